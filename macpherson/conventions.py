@@ -1,0 +1,106 @@
+"""Vehicle axes, sign conventions and the formulas of the wheel-alignment characteristics.
+
+The one place where signs are decided. Everything else calls these functions.
+
+Axes (the paper's data): **x rearward, y outboard for a right wheel, z up**; a left wheel has
+``side = -1`` (outboard = -y). Angles in rad, lengths in m inside the code.
+
+============  ===============================================================================
+toe           rotation of the wheel about the vertical; **toe-in positive** (the front of the
+              wheel turned towards the vehicle centre line).
+camber        tilt of the wheel plane from the vertical; **top outward positive**.
+caster        side-view inclination of the steer axis; **top rearward positive**.
+kpi           kingpin (steer-axis) inclination in front view; **top inboard positive**.
+scrub_radius  ground-plane lateral distance from the steer axis' ground point to the contact
+              patch centre; **positive when the contact patch is outboard** of the axis point.
+trail         mechanical (caster) trail: ground-plane longitudinal distance from the steer
+              axis' ground point to the contact patch centre; **positive when the axis point
+              is ahead of the contact patch**.
+============  ===============================================================================
+
+The contact patch centre is the lowest point of the wheel's mid-plane circle of radius
+``tyre_radius`` about the wheel centre; the ground is the horizontal plane through it.
+
+The formulas work on arrays (a leading axis over positions) and on complex numbers, so
+that their derivatives can be taken exactly by the complex-step method
+(:mod:`macpherson.characteristics`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "AXES",
+    "SIGNS",
+    "toe",
+    "camber",
+    "caster",
+    "kpi",
+    "contact_point",
+    "steer_axis_ground_point",
+    "scrub_radius",
+    "trail",
+]
+
+AXES = "x rearward, y outboard (right wheel), z up"
+SIGNS = {
+    "toe": "toe-in positive",
+    "camber": "top outward positive",
+    "caster": "top rearward positive",
+    "kpi": "top inboard positive",
+    "scrub_radius": "contact patch outboard of the steer axis' ground point positive",
+    "trail": "steer axis' ground point ahead of the contact patch positive",
+    "wheel_load": "ground pushing the wheel up positive",
+    "half_track_change": "contact patch moving outboard positive",
+    "wheel_centre_dx": "rearward positive",
+    "wheel_centre_dy": "outboard positive (right wheel: +y)",
+    "spring_force": "compression positive",
+}
+
+
+def toe(spin: np.ndarray, side: int) -> np.ndarray:
+    """Toe angle [rad] from the outboard spin axis ``spin`` (..., 3)."""
+    return np.arctan(-spin[..., 0] / (side * spin[..., 1]))
+
+
+def camber(spin: np.ndarray, side: int) -> np.ndarray:
+    """Camber angle [rad] from the outboard spin axis (top outward positive on both sides)."""
+    del side  # the outboard end dips for a top-outward wheel on either side
+    return np.arctan(-spin[..., 2] / np.sqrt(spin[..., 0] ** 2 + spin[..., 1] ** 2))
+
+
+def caster(lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Caster angle [rad] of the steer axis from ``lower`` to ``upper`` point (..., 3)."""
+    k = upper - lower
+    return np.arctan(k[..., 0] / k[..., 2])
+
+
+def kpi(lower: np.ndarray, upper: np.ndarray, side: int) -> np.ndarray:
+    """Kingpin inclination [rad] (top inboard positive)."""
+    k = upper - lower
+    return np.arctan(-side * k[..., 1] / k[..., 2])
+
+
+def contact_point(centre: np.ndarray, spin: np.ndarray, radius: float) -> np.ndarray:
+    """Contact patch centre [m]: lowest point of the wheel-plane circle."""
+    sz = spin[..., 2:3]
+    down = sz * spin - np.array([0.0, 0.0, 1.0])
+    return centre + radius * down / np.sqrt(1.0 - sz**2)
+
+
+def steer_axis_ground_point(lower: np.ndarray, upper: np.ndarray, ground_z) -> np.ndarray:
+    """Intersection of the steer axis with the horizontal plane ``z = ground_z``."""
+    k = upper - lower
+    t = (ground_z - lower[..., 2]) / k[..., 2]
+    return lower + t[..., None] * k
+
+
+def scrub_radius(contact: np.ndarray, axis_ground: np.ndarray, side: int) -> np.ndarray:
+    """Scrub radius [m] (contact patch outboard of the axis point positive)."""
+    return side * (contact[..., 1] - axis_ground[..., 1])
+
+
+def trail(contact: np.ndarray, axis_ground: np.ndarray) -> np.ndarray:
+    """Mechanical trail [m] (axis point ahead of the contact patch positive; x rearward)."""
+    return contact[..., 0] - axis_ground[..., 0]

@@ -1,0 +1,386 @@
+"""Static equilibrium of a suspension at one wheel-travel position.
+
+Unknowns: the free coordinates ``q`` (on the configuration manifold, steps through
+``pin.integrate``) and the multipliers ``lam`` of the loop closures and of the driving
+constraint that imposes the wheel-centre height. Equations (paper eq. 7-8):
+
+    Phi(q) = 0,            Phi = [closure residuals; z_E(q) - z_target]
+    R(q, lam) = Phi_q^T lam - Q(q) = 0,
+
+with ``Q`` the generalized forces of bushings and springs. Newton's matrix (the KKT matrix)
+
+    [[ R_q, Phi_q^T ], [ Phi_q, 0 ]]
+
+is assembled from exact derivatives: Pinocchio's ``computeStaticTorqueDerivatives`` for the
+Jacobian-transpose term with wrenches held in the joint frames, plus the element stiffness and
+the rotation of world-fixed forces (:mod:`macpherson.forces`). The multiplier of the driving
+constraint is minus the vertical wheel load.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from scipy.linalg import lapack
+
+from .exceptions import ConvergenceError, SingularConfigurationError
+from .forces import (
+    bushing_wrench,
+    force_action,
+    motion_action,
+    point_force_rotation_derivative,
+    point_force_wrench,
+    point_jacobian,
+    skew,
+)
+from .model import SuspensionData, SuspensionModel
+
+__all__ = [
+    "Evaluation",
+    "Equilibrium",
+    "evaluate",
+    "solve_equilibrium",
+    "wheel_centre_height",
+    "kkt_solve",
+    "is_singular",
+]
+
+_EZ = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Residuals and exact derivatives at one ``(q, lam)``, over the full tangent space
+    (free, locked and parameter coordinates alike).
+
+    Attributes:
+        residual: ``R = Phi_q^T lam - Q`` (nv,) [N or N m].
+        phi: Constraint residual (m,) [m]; the last row is the driving constraint.
+        phi_q: Constraint Jacobian (m, nv).
+        tangent: ``dR/dq`` (nv, nv) at fixed ``lam`` (only when requested).
+        q_forces: Generalized forces ``Q`` of the elements (nv,).
+    """
+
+    residual: np.ndarray
+    phi: np.ndarray
+    phi_q: np.ndarray
+    tangent: np.ndarray | None
+    q_forces: np.ndarray
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """A converged (or failed) static equilibrium.
+
+    Attributes:
+        q: Configuration (nq,).
+        lam: Multipliers (m,): closures then the driving constraint.
+        travel: Wheel travel [m] (wheel-centre height above its design value).
+        converged: Whether the tolerances were met.
+        iterations: Newton iterations.
+        residual_norm: Max-norm of ``[R_free; Phi]`` at the solution.
+        evaluation: Residuals and derivatives at the solution.
+    """
+
+    q: np.ndarray
+    lam: np.ndarray
+    travel: float
+    converged: bool
+    iterations: int
+    residual_norm: float
+    evaluation: Evaluation
+
+    @property
+    def wheel_load(self) -> float:
+        """Vertical force of the ground on the wheel [N] (positive upward)."""
+        return -float(self.lam[-1])
+
+
+def _jacobians(sm: SuspensionModel, sd: SuspensionData, joints) -> dict[int, np.ndarray]:
+    out = {}
+    for j in joints:
+        if j not in out:
+            out[j] = (
+                pin.getJointJacobian(sm.model, sd.data, j, pin.LOCAL)
+                if j > 0
+                else np.zeros((6, sm.nv))
+            )
+    return out
+
+
+def wheel_centre_height(sm: SuspensionModel, sd: SuspensionData, q: np.ndarray) -> float:
+    """Wheel-centre height [m] at configuration ``q``."""
+    pin.forwardKinematics(sm.model, sd.data, q)
+    a = sm.wheel_centre
+    return float(sd.data.oMi[a.joint].act(a.point)[2])
+
+
+def evaluate(
+    sm: SuspensionModel,
+    sd: SuspensionData,
+    q: np.ndarray,
+    lam: np.ndarray,
+    z_target: float,
+    *,
+    tangent: bool = True,
+    kt_scale: np.ndarray | None = None,
+    kr_scale: np.ndarray | None = None,
+) -> Evaluation:
+    """Residuals of the equilibrium equations and their exact derivatives.
+
+    Args:
+        sm, sd: Model and workspace.
+        q: Configuration (nq,).
+        lam: Multipliers (m,), closures then the driving constraint.
+        z_target: Imposed wheel-centre height [m].
+        tangent: Also compute ``dR/dq``.
+        kt_scale, kr_scale: Optional per-bushing (n_bushings, 3) multipliers of the bushing
+            stiffness (used by finite-difference checks of stiffness sensitivities).
+    """
+    model, data, fext = sm.model, sd.data, sd.fext
+    nv = model.nv
+    pin.computeJointJacobians(model, data, q)
+    omi = data.oMi
+    for f in fext:
+        f.vector[:] = 0.0
+    needed = [a.joint for c in sm.closures for a in (c.a, c.b)]
+    needed += [a.joint for b in sm.bushings for a in (b.a, b.c)]
+    needed += [a.joint for s in sm.springs for a in (s.a, s.b)]
+    needed.append(sm.wheel_centre.joint)
+    jac = _jacobians(sm, sd, needed)
+    dw = {j: np.zeros((6, nv)) for j in jac} if tangent else {}
+    q_elem = np.zeros(nv)
+
+    def add(j: int, w: np.ndarray, sign: float) -> None:
+        if j > 0:
+            fext[j].vector[:] += sign * w
+        if sign > 0:  # element force: contributes to Q
+            q_elem[:] += jac[j].T @ w
+
+    # Springs: force F n on seat b, -F n on seat a, F = k (L0 - L), n from a to b.
+    for s in sm.springs:
+        ja, jb = s.a.joint, s.b.joint
+        pa, pb = omi[ja].act(s.a.point), omi[jb].act(s.b.point)
+        d = pb - pa
+        length = float(np.linalg.norm(d))
+        n = d / length
+        force = s.stiffness * (s.free_length - length)
+        fb = force * n
+        add(jb, point_force_wrench(omi[jb], s.b.point, fb), 1.0)
+        add(ja, point_force_wrench(omi[ja], s.a.point, -fb), 1.0)
+        if tangent:
+            ks = -s.stiffness * np.outer(n, n) + (force / length) * (np.eye(3) - np.outer(n, n))
+            dd = point_jacobian(omi[jb], jac[jb], s.b.point) - point_jacobian(
+                omi[ja], jac[ja], s.a.point
+            )
+            dfb = ks @ dd
+            for j, p, f, df in ((jb, s.b.point, fb, dfb), (ja, s.a.point, -fb, -dfb)):
+                rt = omi[j].rotation.T
+                dw[j] += point_force_rotation_derivative(omi[j], jac[j], p, f)
+                dw[j] += np.vstack([rt @ df, skew(p) @ (rt @ df)])
+
+    # Bushings.
+    for i, b in enumerate(sm.bushings):
+        kt = b.kt if kt_scale is None else b.kt * kt_scale[i]
+        kr = b.kr if kr_scale is None else b.kr * kr_scale[i]
+        ja, jc = b.a.joint, b.c.joint
+        o_m_a = omi[ja] * b.a.placement
+        o_m_c = omi[jc] * b.c.placement
+        w, k_rel, k_a, a_m_c = bushing_wrench(o_m_a, o_m_c, kt, kr)
+        xa, xc = force_action(b.a.placement), force_action(b.c.placement)
+        add(jc, xc @ (-w), 1.0)
+        add(ja, xa @ (force_action(a_m_c) @ w), 1.0)
+        if tangent:
+            j_c = motion_action(b.c.placement.inverse()) @ jac[jc]
+            j_a = motion_action(b.a.placement.inverse()) @ jac[ja]
+            nu = j_c - motion_action(a_m_c.inverse()) @ j_a
+            dw[jc] += xc @ (-k_rel @ nu)
+            dw[ja] += xa @ (k_a @ nu)
+
+    # Constraint forces: Phi_q^T lam enters R with a plus sign, i.e. as wrench -w_lam in fext.
+    m = sm.n_constraints
+    phi = np.empty(m)
+    phi_q = np.empty((m, nv))
+    row = 0
+    for c in sm.closures:
+        ja, jb = c.a.joint, c.b.joint
+        pa, pb = omi[ja].act(c.a.point), omi[jb].act(c.b.point)
+        phi[row : row + 3] = pa - pb
+        phi_q[row : row + 3] = point_jacobian(omi[ja], jac[ja], c.a.point) - point_jacobian(
+            omi[jb], jac[jb], c.b.point
+        )
+        f = lam[row : row + 3]
+        add(ja, point_force_wrench(omi[ja], c.a.point, f), -1.0)
+        add(jb, point_force_wrench(omi[jb], c.b.point, -f), -1.0)
+        if tangent:
+            dw[ja] -= point_force_rotation_derivative(omi[ja], jac[ja], c.a.point, f)
+            dw[jb] -= point_force_rotation_derivative(omi[jb], jac[jb], c.b.point, -f)
+        row += 3
+    je, pe = sm.wheel_centre.joint, sm.wheel_centre.point
+    phi[row] = omi[je].act(pe)[2] - z_target
+    phi_q[row] = point_jacobian(omi[je], jac[je], pe)[2]
+    fz = lam[row] * _EZ
+    add(je, point_force_wrench(omi[je], pe, fz), -1.0)
+    if tangent:
+        dw[je] -= point_force_rotation_derivative(omi[je], jac[je], pe, fz)
+
+    if tangent:
+        dtau = pin.computeStaticTorqueDerivatives(model, data, q, fext)
+        residual = data.tau.copy()
+        k = dtau.copy()
+        for j, d in dw.items():
+            k -= jac[j].T @ d
+    else:
+        residual = pin.computeStaticTorque(model, data, q, fext).copy()
+        k = None
+    return Evaluation(residual, phi, phi_q, k, q_elem)
+
+
+def _assemble_kkt(sm: SuspensionModel, sd: SuspensionData, ev: Evaluation) -> np.ndarray:
+    a = sm.active
+    na = a.size
+    kkt = sd.kkt
+    kkt[:na, :na] = ev.tangent[np.ix_(a, a)]
+    kkt[:na, na:] = ev.phi_q[:, a].T
+    kkt[na:, :na] = ev.phi_q[:, a]
+    kkt[na:, na:] = 0.0
+    return kkt
+
+
+def is_singular(kkt: np.ndarray, *, rtol: float = 1e-12, zero: float = 1e-14) -> bool:
+    """Whether a KKT matrix is numerically singular, independent of its mixed units.
+
+    A row or column whose entries are all below ``zero`` times the largest entry of the
+    matrix (roundoff zero) is an unrestrained motion (or a redundant constraint); otherwise
+    the matrix is
+    equilibrated (Ruiz scaling) and its LAPACK reciprocal condition number compared with
+    ``rtol``.
+    """
+    a = np.abs(kkt)
+    big = a.max()
+    if big == 0.0 or np.any(a.max(axis=0) < zero * big) or np.any(a.max(axis=1) < zero * big):
+        return True
+    b = kkt.copy()
+    for _ in range(8):
+        r = 1.0 / np.sqrt(np.abs(b).max(axis=1))
+        c = 1.0 / np.sqrt(np.abs(b).max(axis=0))
+        b = r[:, None] * b * c[None, :]
+    lu, _, info = lapack.dgetrf(b)
+    if info != 0:
+        return True
+    rcond, _ = lapack.dgecon(lu, np.abs(b).sum(axis=0).max(), norm="1")
+    return bool(rcond < rtol)
+
+
+def _singular_error(travel: float, res: float, it: int) -> SingularConfigurationError:
+    return SingularConfigurationError(
+        "the equilibrium matrix is singular (a motion is unrestrained, a constraint is "
+        "redundant, or the mechanism is at a dead point)",
+        travel=travel,
+        residual=res,
+        iterations=it,
+    )
+
+
+def _factorize(sd: SuspensionData, kkt: np.ndarray, travel: float, res: float, it: int) -> None:
+    lu, piv, info = lapack.dgetrf(kkt)
+    if info != 0:
+        raise _singular_error(travel, res, it)
+    sd.lu, sd.piv = lu, piv
+
+
+def kkt_solve(sd: SuspensionData, rhs: np.ndarray) -> np.ndarray:
+    """Solve with the last factorized KKT matrix (``rhs``: (n,) or (n, k))."""
+    x, info = lapack.dgetrs(sd.lu, sd.piv, rhs)
+    if info != 0:  # pragma: no cover - dgetrs only fails on bad arguments
+        raise RuntimeError(f"dgetrs info={info}")
+    return x
+
+
+def _scatter(sm: SuspensionModel, dv_active: np.ndarray) -> np.ndarray:
+    dv = np.zeros(sm.nv)
+    dv[sm.active] = dv_active
+    return dv
+
+
+def solve_equilibrium(
+    sm: SuspensionModel,
+    sd: SuspensionData,
+    travel: float,
+    *,
+    q: np.ndarray | None = None,
+    lam: np.ndarray | None = None,
+    z_design: float | None = None,
+    tol_force: float = 1e-7,
+    tol_position: float = 1e-11,
+    tol_step: float = 1e-13,
+    max_iter: int = 30,
+    max_step: float = 0.05,
+    check_singular: bool = True,
+) -> Equilibrium:
+    """Newton solve of the static equilibrium at one wheel travel.
+
+    Args:
+        sm, sd: Model and workspace (the workspace keeps the factorized KKT matrix of the
+            solution, for sensitivities and continuation).
+        travel: Wheel-centre height above design [m].
+        q, lam: Starting point (default: design configuration, zero multipliers).
+        z_design: Design wheel-centre height [m] (default: computed from ``sm.q0``).
+        tol_force: Tolerance on the free-coordinate force residual [N, N m].
+        tol_position: Tolerance on the constraint residual [m].
+        tol_step: A Newton step below this [m, rad] is roundoff: the iterate is accepted
+            (stiff elements can keep the force residual above ``tol_force``).
+        max_iter: Newton iteration limit.
+        max_step: Largest allowed norm of one step in the free coordinates [m or rad];
+            longer steps are scaled down (damping far from the solution).
+        check_singular: Check the first Newton matrix for singularity (an unrestrained
+            motion) with :func:`is_singular`; a failed solve is always checked.
+
+    Raises:
+        ConvergenceError: no convergence within ``max_iter`` (travel out of reach).
+        SingularConfigurationError: singular Newton matrix.
+    """
+    if not np.isfinite(travel):
+        raise ConvergenceError(f"travel = {travel!r} is not a finite number")
+    q = sm.q0.copy() if q is None else np.array(q, float)
+    lam = np.zeros(sm.n_constraints) if lam is None else np.array(lam, float)
+    if z_design is None:
+        z_design = wheel_centre_height(sm, sd, sm.q0)
+    target = z_design + travel
+    na = sm.n_active
+    res = np.inf
+    for it in range(max_iter + 1):
+        ev = evaluate(sm, sd, q, lam, target)
+        r = np.concatenate([ev.residual[sm.active], ev.phi])
+        if not np.all(np.isfinite(r)):
+            raise ConvergenceError("residual is not finite", travel=travel, iterations=it)
+        res_f = float(np.max(np.abs(ev.residual[sm.active]))) if na else 0.0
+        res_p = float(np.max(np.abs(ev.phi)))
+        res = max(res_f, res_p)
+        kkt = _assemble_kkt(sm, sd, ev)
+        if it == 0 and check_singular and is_singular(kkt):
+            raise _singular_error(travel, res, it)
+        _factorize(sd, kkt, travel, res, it)
+        if res_f <= tol_force and res_p <= tol_position:
+            return Equilibrium(q, lam, travel, True, it, res, ev)
+        if it == max_iter:
+            break
+        step = -kkt_solve(sd, r)
+        dv = step[:na]
+        if it > 0 and res_p <= 10.0 * tol_position and np.max(np.abs(dv)) <= tol_step:
+            # roundoff-limited: very stiff elements turn 1e-16 m into more than tol_force
+            return Equilibrium(q, lam, travel, True, it, res, ev)
+        nrm = float(np.linalg.norm(dv))
+        scale = 1.0 if nrm <= max_step else max_step / nrm
+        q = pin.integrate(sm.model, q, _scatter(sm, scale * dv))
+        lam = lam + scale * step[na:]
+    if is_singular(kkt):
+        raise _singular_error(travel, res, max_iter)
+    raise ConvergenceError(
+        "Newton did not converge (the travel may be out of the mechanism's reach)",
+        travel=travel,
+        residual=res,
+        iterations=max_iter,
+    )

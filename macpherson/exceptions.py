@@ -1,0 +1,94 @@
+"""Exceptions of the ``macpherson`` package.
+
+One base, :class:`SuspensionError`, and a few precise kinds. Each carries what is needed to
+debug: the file and element for input errors, the travel position, residual and iteration
+count for solver failures.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "SuspensionError",
+    "FormatError",
+    "ModelError",
+    "AssemblyError",
+    "ConvergenceError",
+    "SingularConfigurationError",
+    "ToleranceFileError",
+]
+
+
+class SuspensionError(Exception):
+    """Base class of every error raised by :mod:`macpherson`."""
+
+
+class FormatError(SuspensionError):
+    """A suspension description (URDF with extensions) is malformed or incomplete.
+
+    Attributes:
+        path: File the description came from (``"<string>"`` when parsed from text).
+        element: The offending element, e.g. ``"sus:linear_bushing 'A'"``.
+    """
+
+    def __init__(self, message: str, *, path: str = "<string>", element: str | None = None):
+        self.path = str(path)
+        self.element = element
+        where = f"{self.path}" + (f", {element}" if element else "")
+        super().__init__(f"{where}: {message}")
+
+
+class ModelError(SuspensionError):
+    """A valid description that cannot be turned into a model (e.g. a bad option value)."""
+
+
+class AssemblyError(SuspensionError):
+    """The mechanism cannot be assembled or driven to the requested position.
+
+    Attributes:
+        travel: Wheel travel [m] at which it failed (``None`` when not travel-related).
+        residual: Norm of the equilibrium/constraint residual at the last iterate.
+        iterations: Newton iterations taken.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        travel: float | None = None,
+        residual: float | None = None,
+        iterations: int | None = None,
+    ):
+        self.travel = travel
+        self.residual = residual
+        self.iterations = iterations
+        parts = [message]
+        if travel is not None:
+            parts.append(f"travel = {travel * 1e3:+.3f} mm")
+        if residual is not None:
+            parts.append(f"residual = {residual:.3e}")
+        if iterations is not None:
+            parts.append(f"iterations = {iterations}")
+        super().__init__("; ".join(parts))
+
+
+class ConvergenceError(AssemblyError):
+    """Newton did not converge (travel out of reach, or too large a step)."""
+
+
+class SingularConfigurationError(AssemblyError):
+    """The equilibrium (KKT) matrix is singular: a free motion is not restrained."""
+
+
+class ToleranceFileError(SuspensionError):
+    """A tolerance file is malformed, incomplete or names unknown elements.
+
+    Attributes:
+        path: The tolerance file.
+        variable: The design variable concerned, if any.
+    """
+
+    def __init__(self, message: str, *, path: str = "<string>", variable: str | None = None):
+        self.path = str(path)
+        self.variable = variable
+        where = self.path + (f", variable '{variable}'" if variable else "")
+        super().__init__(f"{where}: {message}")

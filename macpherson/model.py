@@ -1,0 +1,410 @@
+"""Build the Pinocchio model of a suspension and our force elements and closures.
+
+The only module that builds Pinocchio models. :func:`build_model` turns a
+:class:`~macpherson.spec.SuspensionSpec` into an immutable :class:`SuspensionModel`
+(Pinocchio ``Model`` + loop closures + bushings + springs + wheel + steer axis, every attachment
+expressed as *(joint index, placement in the joint frame)*); :meth:`SuspensionModel.create_data`
+makes the reusable workspace.
+
+Two modes, as Adams/Car's kinematic/compliant switch:
+
+* ``compliant`` (default): every body on bushings hangs from its partner on a free-flyer;
+  the bushings' six-axis stiffness holds it.
+* ``kinematic``: each bushing is replaced by the ideal joint it declares
+  (``sus:kinematic_joint``): a revolute or spherical tree joint where its body hangs from its
+  partner on a floating joint, otherwise a ball loop closure; bushings carry no force; joints
+  named in ``sus:kinematic_lock`` are held.
+
+Design variables (see :mod:`macpherson.tolerances`) that move joints or points are inserted as
+*parameter joints*: extra Pinocchio joints held at zero, so that the derivatives of every
+residual with respect to a design variable are columns of the same Jacobians and tangents as
+the derivatives with respect to the configuration.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .exceptions import ModelError
+from .spec import SuspensionSpec
+
+__all__ = [
+    "MODES",
+    "Attachment",
+    "ParameterSite",
+    "SuspensionModel",
+    "SuspensionData",
+    "build_model",
+]
+
+MODES = ("compliant", "kinematic")
+
+
+@dataclass(frozen=True)
+class Attachment:
+    """A point or frame fixed on a body: Pinocchio joint index and placement in that joint's
+    frame."""
+
+    joint: int
+    placement: pin.SE3
+
+    @property
+    def point(self) -> np.ndarray:
+        return self.placement.translation
+
+
+@dataclass(frozen=True)
+class ParameterSite:
+    """Where a design variable enters the model as a parameter joint (held at zero).
+
+    Attributes:
+        name: Parameter-joint name (unique).
+        target: ``"joint:<name>"`` (inserted just before that tree joint, in its parent's
+            frame at the joint origin, so it moves the joint), or ``"closure:<name>:A"`` /
+            ``"closure:<name>:B"`` (moves that side's point of a ball closure, in its body's
+            frame).
+        kind: ``"prismatic"`` (translation along ``axis``) or ``"revolute"`` (rotation about
+            ``axis`` through the site).
+        axis: Unit axis in the frame described above.
+    """
+
+    name: str
+    target: str
+    kind: str
+    axis: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class _Closure:
+    name: str
+    a: Attachment
+    b: Attachment
+
+
+@dataclass(frozen=True)
+class _Bushing:
+    name: str
+    a: Attachment  # frame A (deflections measured in it)
+    c: Attachment  # frame C
+    kt: np.ndarray  # (3,) N/m
+    kr: np.ndarray  # (3,) N m/rad
+
+
+@dataclass(frozen=True)
+class _Spring:
+    name: str
+    a: Attachment
+    b: Attachment
+    stiffness: float
+    free_length: float
+
+
+def _se3(xyz, rpy) -> pin.SE3:
+    return pin.SE3(pin.rpy.rpyToMatrix(*map(float, rpy)), np.asarray(xyz, float))
+
+
+def _static_rotation(toe: float, camber: float, side: int) -> np.ndarray:
+    """Rotation taking the nominal outboard spin axis to one with the given static toe and
+    camber (conventions of :mod:`macpherson.conventions`)."""
+    # toe-in: outboard end of the spin axis turns forward (-x) for a right wheel.
+    rz = pin.utils.rotate("z", side * toe)
+    # camber top-out: outboard end of the spin axis dips (-z) for a right wheel.
+    rx = pin.utils.rotate("x", -side * camber)
+    return rz @ rx
+
+
+@dataclass(frozen=True, eq=False)
+class SuspensionModel:
+    """Immutable description of a suspension ready for analysis.
+
+    Attributes:
+        spec: The description it was built from.
+        mode: ``"compliant"`` or ``"kinematic"``.
+        model: The Pinocchio model (gravity zero: the analysis is quasi-static with external
+            loads only at the wheel).
+        q0: Configuration at the design geometry (every joint at zero).
+        active: Tangent indices of the free coordinates (neither parameter nor locked).
+        parameters: Tangent index of each parameter joint, in ``parameter_sites`` order.
+        closures, bushings, springs: Force elements and loop closures.
+        wheel_centre: Wheel-centre frame (its origin is the wheel centre).
+        spin_axis: Outboard spin axis in the wheel-centre joint frame (unit).
+        steer_lower, steer_upper: Steer-axis points.
+        link_frames: Every link's attachment (joint and link frame in the joint frame).
+        tyre_radius: [m]; side: +1 right wheel, -1 left.
+    """
+
+    spec: SuspensionSpec
+    mode: str
+    model: pin.Model
+    q0: np.ndarray
+    active: np.ndarray
+    parameters: np.ndarray
+    parameter_sites: tuple[ParameterSite, ...]
+    closures: tuple[_Closure, ...]
+    bushings: tuple[_Bushing, ...]
+    springs: tuple[_Spring, ...]
+    wheel_centre: Attachment
+    spin_axis: np.ndarray
+    steer_lower: Attachment
+    steer_upper: Attachment
+    link_frames: dict = field(repr=False)
+    tyre_radius: float = 0.3
+    side: int = 1
+
+    @property
+    def nv(self) -> int:
+        return self.model.nv
+
+    @property
+    def n_active(self) -> int:
+        return int(self.active.size)
+
+    @property
+    def n_constraints(self) -> int:
+        """Closure rows plus the wheel-travel driving constraint."""
+        return 3 * len(self.closures) + 1
+
+    def attachment(self, link: str, xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0)) -> Attachment:
+        """Attachment of a link-local point/frame."""
+        if link not in self.link_frames:
+            raise ModelError(f"unknown link '{link}' in {self.spec.path}")
+        j, m = self.link_frames[link]
+        return Attachment(j, m * _se3(xyz, rpy))
+
+    def create_data(self) -> SuspensionData:
+        """A fresh workspace for this model (create one per thread/process)."""
+        return SuspensionData(self)
+
+
+class SuspensionData:
+    """Reusable workspace: Pinocchio ``Data``, external-force vector, KKT matrix storage.
+
+    Create it with :meth:`SuspensionModel.create_data` once the model is final.
+    """
+
+    def __init__(self, model: SuspensionModel):
+        self.model = model
+        self.data = model.model.createData()
+        self.fext = pin.StdVec_Force()
+        for _ in range(model.model.njoints):
+            self.fext.append(pin.Force.Zero())
+        n = model.n_active + model.n_constraints
+        self.kkt = np.zeros((n, n), order="F")
+        self.lu = None  # LU factors of the last KKT matrix (scipy lapack dgetrf output)
+        self.piv = None
+
+
+def build_model(
+    spec: SuspensionSpec,
+    *,
+    mode: str = "compliant",
+    parameter_sites: tuple[ParameterSite, ...] | list[ParameterSite] = (),
+) -> SuspensionModel:
+    """Build the analysis model of a suspension.
+
+    Args:
+        spec: Parsed description.
+        mode: ``"compliant"`` (bushings elastic) or ``"kinematic"`` (ideal joints).
+        parameter_sites: Design-variable sites to insert as parameter joints.
+
+    Raises:
+        ModelError: unknown mode, a kinematic joint that cannot replace its bushing, a link
+            left free in kinematic mode, a bad parameter site.
+    """
+    if mode not in MODES:
+        raise ModelError(f"mode = '{mode}' is not one of {MODES}")
+    where = spec.path
+    joints_by_child = {j.child: j for j in spec.joints}
+
+    # Kinematic substitutes for floating joints, and bushings that become closures.
+    substitute: dict[str, tuple[str, object]] = {}
+    kin_closures: list[tuple[str, str, str]] = []  # (name, frame_a, frame_c)
+    if mode == "kinematic":
+        for b in spec.bushings:
+            if b.kinematic_joint == "none":
+                continue
+            fa, fc = spec.frame(b.frame_a), spec.frame(b.frame_c)
+            j = joints_by_child.get(fc.link)
+            if j is not None and j.type == "floating" and j.parent == fa.link:
+                if j.name in substitute:
+                    raise ModelError(
+                        f"{where}: bushings '{substitute[j.name][2]}' and '{b.name}' both give "
+                        f"a kinematic joint for link '{fc.link}'; set one to type='none'"
+                    )
+                substitute[j.name] = (b.kinematic_joint, b, b.name)
+            elif b.kinematic_joint == "spherical":
+                kin_closures.append((b.name, b.frame_a, b.frame_c))
+            else:
+                raise ModelError(
+                    f"{where}: sus:linear_bushing '{b.name}': kinematic_joint "
+                    f"'{b.kinematic_joint}' needs link '{fc.link}' to hang from '{fa.link}' on a "
+                    "floating joint (only 'spherical' can close a loop)"
+                )
+        for j in spec.joints:
+            if j.type == "floating" and j.name not in substitute:
+                raise ModelError(
+                    f"{where}: joint '{j.name}' (floating) has no bushing with a "
+                    "sus:kinematic_joint: link '{j.child}' would be free in kinematic mode"
+                )
+
+    sites_by_target: dict[str, list[ParameterSite]] = {}
+    for s in parameter_sites:
+        if s.kind not in ("prismatic", "revolute"):
+            raise ModelError(f"parameter site '{s.name}': kind '{s.kind}' unknown")
+        sites_by_target.setdefault(s.target, []).append(s)
+    joint_names = {j.name for j in spec.joints}
+    closure_names = {c.name for c in spec.closures}
+    for t in sites_by_target:
+        kind, _, rest = t.partition(":")
+        ok = (kind == "joint" and rest in joint_names) or (
+            kind == "closure" and rest[:-2] in closure_names and rest[-2:] in (":A", ":B")
+        )
+        if not ok:
+            raise ModelError(f"{where}: parameter site target '{t}' names no joint or closure")
+
+    model = pin.Model()
+    model.name = spec.name
+    model.gravity = pin.Motion.Zero()
+    link_frames: dict[str, tuple[int, pin.SE3]] = {spec.root: (0, pin.SE3.Identity())}
+    param_joint_ids: dict[str, int] = {}
+
+    def add_params(parent: int, placement: pin.SE3, sites: list[ParameterSite]) -> tuple:
+        for s in sites:
+            axis = np.asarray(s.axis, float)
+            jm = (
+                pin.JointModelPrismaticUnaligned(axis)
+                if s.kind == "prismatic"
+                else pin.JointModelRevoluteUnaligned(axis)
+            )
+            jid = model.addJoint(parent, jm, placement, "param:" + s.name)
+            model.appendBodyToJoint(jid, pin.Inertia.Zero(), pin.SE3.Identity())
+            param_joint_ids[s.name] = jid
+            parent, placement = jid, pin.SE3.Identity()
+        return parent, placement
+
+    locked_joint_ids: list[int] = []
+    pending = list(spec.joints)
+    while pending:
+        progressed = False
+        for j in list(pending):
+            if j.parent not in link_frames:
+                continue
+            pending.remove(j)
+            progressed = True
+            pj, pm = link_frames[j.parent]
+            origin = pm * _se3(j.xyz, j.rpy)
+            pj, origin = add_params(pj, origin, sites_by_target.get("joint:" + j.name, []))
+            if j.type == "fixed":
+                link_frames[j.child] = (pj, origin)
+                continue
+            child_in_joint = pin.SE3.Identity()
+            jtype, axis = j.type, np.asarray(j.axis, float)
+            if j.name in substitute:
+                ktype, b, _ = substitute[j.name]
+                fa = spec.frame(b.frame_a)
+                frame_a = pm * _se3(fa.xyz, fa.rpy)  # bushing frame A in parent joint frame
+                # place the ideal joint at bushing frame A; the link keeps its frame.
+                child_in_joint = frame_a.inverse() * origin
+                origin = frame_a
+                jtype, axis = ktype, np.asarray(b.kinematic_axis, float)
+            if jtype in ("revolute", "continuous"):
+                jm = pin.JointModelRevoluteUnaligned(axis)
+            elif jtype == "prismatic":
+                jm = pin.JointModelPrismaticUnaligned(axis)
+            elif jtype == "floating":
+                jm = pin.JointModelFreeFlyer()
+            elif jtype == "spherical":
+                jm = pin.JointModelSpherical()
+            elif jtype == "fixed":
+                link_frames[j.child] = (pj, origin * child_in_joint)
+                continue
+            else:  # pragma: no cover - guarded by the parser
+                raise ModelError(f"joint type {jtype}")
+            jid = model.addJoint(pj, jm, origin, j.name)
+            model.appendBodyToJoint(jid, pin.Inertia.Zero(), pin.SE3.Identity())
+            link_frames[j.child] = (jid, child_in_joint)
+            if mode == "kinematic" and j.name in spec.kinematic_locks:
+                locked_joint_ids.append(jid)
+        if not progressed:  # pragma: no cover - the parser checks the tree
+            raise ModelError(f"{where}: joints {[j.name for j in pending]} are not connected")
+
+    def att(link: str, xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0)) -> Attachment:
+        jid, m = link_frames[link]
+        return Attachment(jid, m * _se3(xyz, rpy))
+
+    closures = []
+    for c in spec.closures:
+        ends = []
+        for side, link, p in (("A", c.body_a, c.p_ap), ("B", c.body_b, c.p_bq)):
+            a = att(link, p)
+            sites = sites_by_target.get(f"closure:{c.name}:{side}", [])
+            if sites:
+                jid, _ = add_params(a.joint, a.placement, sites)
+                a = Attachment(jid, pin.SE3.Identity())
+            ends.append(a)
+        closures.append(_Closure(c.name, ends[0], ends[1]))
+    for name, fa_name, fc_name in kin_closures:
+        fa, fc = spec.frame(fa_name), spec.frame(fc_name)
+        closures.append(_Closure("kinematic:" + name, att(fa.link, fa.xyz), att(fc.link, fc.xyz)))
+
+    bushings = []
+    if mode == "compliant":
+        for b in spec.bushings:
+            fa, fc = spec.frame(b.frame_a), spec.frame(b.frame_c)
+            bushings.append(
+                _Bushing(
+                    b.name,
+                    att(fa.link, fa.xyz, fa.rpy),
+                    att(fc.link, fc.xyz, fc.rpy),
+                    np.array(b.force_stiffness),
+                    np.array(b.torque_stiffness),
+                )
+            )
+    springs = tuple(
+        _Spring(
+            s.name, att(s.link_a, s.point_a), att(s.link_b, s.point_b), s.stiffness, s.free_length
+        )
+        for s in spec.springs
+    )
+    w = spec.wheel
+    wheel = att(w.link)
+    # Spin axis in the wheel's joint frame: the link's axis, then the static toe and camber
+    # applied about the vehicle axes at the design configuration.
+    rot = _static_rotation(w.static_toe, w.static_camber, w.side)
+    q0 = pin.neutral(model)
+    data = model.createData()
+    pin.forwardKinematics(model, data, q0)
+    r_joint = data.oMi[wheel.joint].rotation
+    spin = r_joint.T @ (rot @ (r_joint @ wheel.placement.rotation @ np.asarray(w.spin_axis)))
+
+    sa = spec.steer_axis
+    param_idx = []
+    for s in parameter_sites:
+        param_idx.append(model.joints[param_joint_ids[s.name]].idx_v)
+    excluded = set(param_idx)
+    for jid in locked_joint_ids:
+        jm = model.joints[jid]
+        excluded.update(range(jm.idx_v, jm.idx_v + jm.nv))
+    active = np.array([i for i in range(model.nv) if i not in excluded], dtype=int)
+    return SuspensionModel(
+        spec=spec,
+        mode=mode,
+        model=model,
+        q0=q0,
+        active=active,
+        parameters=np.array(param_idx, dtype=int),
+        parameter_sites=tuple(parameter_sites),
+        closures=tuple(closures),
+        bushings=tuple(bushings),
+        springs=springs,
+        wheel_centre=wheel,
+        spin_axis=spin / np.linalg.norm(spin),
+        steer_lower=att(sa.lower_link, sa.lower_xyz),
+        steer_upper=att(sa.upper_link, sa.upper_xyz),
+        link_frames=link_frames,
+        tyre_radius=w.tyre_radius,
+        side=w.side,
+    )

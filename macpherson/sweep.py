@@ -1,0 +1,182 @@
+"""Wheel-travel sweep: continuation of the static equilibrium over a list of positions.
+
+The sweep starts at the design position (travel 0), then marches outwards in both directions.
+Each position is started from a tangent predictor: the derivative of the solution with respect
+to the imposed travel, one back-substitution on the previous position's factorized Newton
+matrix. That same derivative gives the wheel rate exactly.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .characteristics import (
+    CHARACTERISTICS,
+    feature_context,
+    features,
+    geometric_values,
+)
+from .equilibrium import Equilibrium, kkt_solve, solve_equilibrium, wheel_centre_height
+from .exceptions import AssemblyError
+from .model import SuspensionData, SuspensionModel
+
+__all__ = ["SweepResult", "sweep", "travel_grid"]
+
+Visitor = Callable[[int, Equilibrium, np.ndarray, SuspensionData], None]
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """Equilibria and characteristics over the travel.
+
+    Attributes:
+        travel: Wheel travel [m] (n,), in the order requested.
+        mode: ``"compliant"`` or ``"kinematic"``.
+        q: Configurations (n, nq); lam: multipliers (n, m).
+        values: Characteristic name -> (n,) array, SI units (:data:`CHARACTERISTICS`).
+        design: Characteristic name -> value at travel 0 (design position).
+        iterations: Newton iterations per position (n,).
+        residual: Residual max-norm per position (n,).
+        features: Feature vectors (n, 18) (see :mod:`macpherson.characteristics`).
+    """
+
+    travel: np.ndarray
+    mode: str
+    q: np.ndarray
+    lam: np.ndarray
+    values: dict[str, np.ndarray]
+    design: dict[str, float]
+    iterations: np.ndarray
+    residual: np.ndarray
+    features: np.ndarray = field(repr=False)
+
+    def relative(self, name: str) -> np.ndarray:
+        """Characteristic minus its value at the design position (SI)."""
+        return self.values[name] - self.design[name]
+
+    def to_dict(self) -> dict:
+        """Engineering-unit dictionary (the ``--json`` layout, see docs/cli.md)."""
+        out: dict = {"mode": self.mode, "travel_mm": (self.travel * 1e3).tolist()}
+        for name, ch in CHARACTERISTICS.items():
+            key = f"{name}_{ch.unit.replace('/', '_per_')}"
+            out[key] = (self.values[name] * ch.factor).tolist()
+        for name, ch in CHARACTERISTICS.items():
+            out.setdefault("design", {})[f"{name}_{ch.unit.replace('/', '_per_')}"] = float(
+                self.design[name] * ch.factor
+            )
+        return out
+
+
+def travel_grid(spec: str) -> np.ndarray:
+    """Parse ``FROM:TO:STEP`` in mm (inclusive of TO when on the grid) into metres."""
+    parts = spec.split(":")
+    if len(parts) != 3:
+        raise ValueError(f"travel '{spec}' is not FROM:TO:STEP in mm")
+    try:
+        lo, hi, step = (float(p) for p in parts)
+    except ValueError:
+        raise ValueError(f"travel '{spec}' is not FROM:TO:STEP in mm") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and np.isfinite(step)) or step <= 0 or hi < lo:
+        raise ValueError(f"travel '{spec}' needs FROM <= TO and STEP > 0 (mm)")
+    n = int(np.floor((hi - lo) / step + 1e-9)) + 1
+    return (lo + step * np.arange(n)) * 1e-3
+
+
+def _predict(
+    sm: SuspensionModel, sd: SuspensionData, eq: Equilibrium, dtravel: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Tangent predictor from a converged equilibrium (whose KKT factorization is in ``sd``).
+
+    Returns the predicted q and lam at ``travel + dtravel``, and the derivative of the
+    solution with respect to travel (free coordinates then multipliers).
+    """
+    na = sm.n_active
+    rhs = np.zeros(na + sm.n_constraints)
+    rhs[-1] = 1.0  # d(Phi_drive)/d(travel) = -1  ->  KKT d = -(-e)
+    d = kkt_solve(sd, rhs)
+    dv = np.zeros(sm.nv)
+    dv[sm.active] = d[:na] * dtravel
+    return pin.integrate(sm.model, eq.q, dv), eq.lam + d[na:] * dtravel, d
+
+
+def sweep(
+    sm: SuspensionModel,
+    travel: Sequence[float] | np.ndarray,
+    *,
+    data: SuspensionData | None = None,
+    visitor: Visitor | None = None,
+    **newton,
+) -> SweepResult:
+    """Solve the equilibrium at every travel position and evaluate the characteristics.
+
+    Args:
+        sm: Suspension model.
+        travel: Wheel-centre travel positions [m] (any order; solved from 0 outwards).
+        data: Workspace to reuse (default: a new one).
+        visitor: Called as ``visitor(index, equilibrium, dsol_dtravel, data)`` at each
+            converged position, while ``data`` holds that position's factorized Newton matrix
+            (sensitivities use it).
+        **newton: Options of :func:`~macpherson.equilibrium.solve_equilibrium`.
+
+    Raises:
+        AssemblyError: a position cannot be reached (names the position).
+    """
+    travel = np.asarray(travel, float)
+    if travel.ndim != 1 or travel.size == 0 or not np.all(np.isfinite(travel)):
+        raise AssemblyError(
+            f"travel must be a non-empty 1-D array of finite values, got {travel!r}"
+        )
+    sd = sm.create_data() if data is None else data
+    ctx = feature_context(sm, sd)
+    z0 = wheel_centre_height(sm, sd, sm.q0)
+    n = travel.size
+    q_out = np.zeros((n, sm.model.nq))
+    lam_out = np.zeros((n, sm.n_constraints))
+    x_out = np.zeros((n, 18))
+    load = np.zeros(n)
+    rate = np.zeros(n)
+    iters = np.zeros(n, dtype=int)
+    res = np.zeros(n)
+
+    def record(i: int, eq: Equilibrium, d: np.ndarray) -> None:
+        q_out[i], lam_out[i] = eq.q, eq.lam
+        x_out[i] = features(sm, sd, eq.q)
+        load[i] = eq.wheel_load
+        rate[i] = -d[-1]
+        iters[i], res[i] = eq.iterations, eq.residual_norm
+        if visitor is not None:
+            visitor(i, eq, d, sd)
+
+    eq0 = solve_equilibrium(sm, sd, 0.0, z_design=z0, **newton)
+    _, _, d0 = _predict(sm, sd, eq0, 0.0)
+    x0 = features(sm, sd, eq0.q)
+    design = {k: float(v) for k, v in geometric_values(x0, ctx).items()}
+    design["wheel_load"] = eq0.wheel_load
+    design["wheel_rate"] = float(-d0[-1])
+
+    order = np.argsort(travel)
+    for branch in (order[travel[order] >= 0.0], order[travel[order] < 0.0][::-1]):
+        eq, d, s_prev = eq0, d0, 0.0
+        for i in branch:
+            s = float(travel[i])
+            q_pred, lam_pred, _ = _predict(sm, sd, eq, s - s_prev)
+            eq = solve_equilibrium(
+                sm, sd, s, q=q_pred, lam=lam_pred, z_design=z0, check_singular=False, **newton
+            )
+            _, _, d = _predict(sm, sd, eq, 0.0)
+            record(i, eq, d)
+            s_prev = s
+        # the next branch restarts from the design solution; refresh its factorization
+        if branch.size:
+            eq0 = solve_equilibrium(
+                sm, sd, 0.0, q=eq0.q, lam=eq0.lam, z_design=z0, check_singular=False, **newton
+            )
+
+    values = geometric_values(x_out, ctx)
+    values["wheel_load"] = load
+    values["wheel_rate"] = rate
+    return SweepResult(travel, sm.mode, q_out, lam_out, values, design, iters, res, x_out)

@@ -1,0 +1,125 @@
+"""Equilibrium residual, Jacobians and tangent against central finite differences;
+convergence along the sweep; symmetry; failures raise clear errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import macpherson as mp
+from macpherson.equilibrium import evaluate
+
+from .fd import rel_err, tangent_fd
+
+
+def _random_state(sm, rng, spread=0.05):
+    q = pin.integrate(sm.model, sm.q0, spread * rng.standard_normal(sm.nv))
+    lam = 1000.0 * rng.standard_normal(sm.n_constraints)
+    return q, lam
+
+
+def test_tangent_and_jacobian_vs_fd(model, rng):
+    sd = model.create_data()
+    for _ in range(3):
+        q, lam = _random_state(model, rng)
+        ev = evaluate(model, sd, q, lam, 0.12)
+        k_fd = tangent_fd(
+            model.model,
+            q,
+            lambda x, lam=lam: evaluate(model, sd, x, lam, 0.12, tangent=False).residual,
+        )
+        p_fd = tangent_fd(
+            model.model, q, lambda x, lam=lam: evaluate(model, sd, x, lam, 0.12, tangent=False).phi
+        )
+        assert rel_err(ev.tangent, k_fd) < 1e-7
+        assert rel_err(ev.phi_q, p_fd) < 1e-7
+        # R = Phi_q^T lam - Q
+        assert np.allclose(ev.residual, ev.phi_q.T @ lam - ev.q_forces, atol=1e-8)
+
+
+def test_element_forces_vs_energy(model, rng):
+    """Q is minus the gradient of the elastic energy (springs and bushings)."""
+    from macpherson.forces import vee_skew
+
+    sd = model.create_data()
+
+    def energy(q):
+        pin.forwardKinematics(model.model, sd.data, q)
+        omi = sd.data.oMi
+        e = 0.0
+        for s in model.springs:
+            d = omi[s.b.joint].act(s.b.point) - omi[s.a.joint].act(s.a.point)
+            e += 0.5 * s.stiffness * (np.linalg.norm(d) - s.free_length) ** 2
+        for b in model.bushings:
+            m = (omi[b.a.joint] * b.a.placement).actInv(omi[b.c.joint] * b.c.placement)
+            th = vee_skew(m.rotation)
+            e += 0.5 * (m.translation @ (b.kt * m.translation) + th @ (b.kr * th))
+        return e
+
+    q, lam = _random_state(model, rng)
+    ev = evaluate(model, sd, q, lam, 0.1, tangent=False)
+    grad = tangent_fd(model.model, q, energy)
+    assert rel_err(ev.q_forces, -grad) < 1e-6
+
+
+def test_sweep_converges_with_small_residual(strut_sweeps):
+    for res in strut_sweeps.values():
+        assert np.all(res.residual < 1e-6)
+        assert np.all(res.iterations <= 6)
+
+
+def test_tangent_symmetric_at_equilibrium(model):
+    sd = model.create_data()
+    for travel in (-0.06, 0.0, 0.07):
+        eq = mp.solve_equilibrium(model, sd, travel)
+        a = model.active
+        k = eq.evaluation.tangent[np.ix_(a, a)]
+        assert np.max(np.abs(k - k.T)) <= 1e-7 * np.max(np.abs(k))
+
+
+def test_design_wheel_load_balances_spring(strut_spec):
+    """Kinematic mode: virtual work, wheel load x travel rate = spring force x spring rate."""
+    sm = mp.build_model(strut_spec, mode="kinematic")
+    res = mp.sweep(sm, [-0.001, 0.0, 0.001])
+    dl = (res.values["spring_length"][2] - res.values["spring_length"][0]) / 0.002
+    load = res.values["wheel_load"][1]
+    assert load == pytest.approx(-res.values["spring_force"][1] * dl, rel=1e-5)
+
+
+def test_out_of_reach_raises(model):
+    sd = model.create_data()
+    with pytest.raises(
+        mp.AssemblyError,
+        match=r"travel = \+600\.000 mm; residual = .*"
+        r"iterations = \d+",
+    ):
+        mp.solve_equilibrium(model, sd, 0.6, max_iter=15)
+
+
+def test_nan_travel_raises(model):
+    with pytest.raises(mp.ConvergenceError, match="travel = nan is not a finite number"):
+        mp.solve_equilibrium(model, model.create_data(), float("nan"))
+    with pytest.raises(mp.AssemblyError, match="finite values"):
+        mp.sweep(model, [0.0, float("nan")])
+
+
+def test_singular_configuration_raises(strut_spec):
+    """Without the kinematic lock the damper rod spins freely: the matrix is singular."""
+    import dataclasses
+
+    spec = dataclasses.replace(strut_spec, kinematic_locks=())
+    sm = mp.build_model(spec, mode="kinematic")
+    with pytest.raises(mp.SingularConfigurationError, match="singular"):
+        mp.solve_equilibrium(sm, sm.create_data(), 0.0)
+
+
+def test_build_model_errors(strut_spec):
+    import dataclasses
+
+    with pytest.raises(mp.ModelError, match="mode = 'elastic' is not one of"):
+        mp.build_model(strut_spec, mode="elastic")
+    bushings = tuple(dataclasses.replace(b, kinematic_joint="none") for b in strut_spec.bushings)
+    spec = dataclasses.replace(strut_spec, bushings=bushings)
+    with pytest.raises(mp.ModelError, match="joint 'lower_arm_mount' .* would be free"):
+        mp.build_model(spec, mode="kinematic")
