@@ -15,7 +15,7 @@ import numpy as np
 
 from . import __version__
 from .characteristics import CHARACTERISTICS
-from .exceptions import SuspensionError
+from .exceptions import SuspensionError, ToleranceFileError
 from .format import load_spec
 from .io import write_csv, write_json
 from .model import build_model
@@ -86,7 +86,54 @@ def build_parser() -> argparse.ArgumentParser:
         "every 10th; files get all)",
     )
     p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("sensitivity", help="exact design sensitivities and tolerance ranking")
+    _add_model_args(p)
+    _add_tolerance_arg(p)
+    p.add_argument("--json", metavar="FILE", help="write sensitivities as JSON (docs/cli.md)")
+    p.add_argument(
+        "--top",
+        type=int,
+        default=8,
+        metavar="N",
+        help="variables listed per characteristic (default 8)",
+    )
+    p.set_defaults(func=_cmd_sensitivity)
     return parser
+
+
+def _add_tolerance_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--tolerances",
+        metavar="FILE",
+        default=None,
+        help="tolerance file (TOML; default: <URDF stem>.tolerances.toml beside the "
+        "URDF, or the bundled strut's)",
+    )
+
+
+def _tolerance_path(args: argparse.Namespace):
+    from pathlib import Path
+
+    if args.tolerances:
+        return Path(args.tolerances)
+    urdf = Path(args.urdf) if args.urdf else bundled("macpherson.urdf")
+    guess = urdf.with_name(urdf.stem + ".tolerances.toml")
+    if not guess.is_file():
+        raise ToleranceFileError(
+            "no --tolerances given and no tolerance file beside the URDF", path=str(guess)
+        )
+    return guess
+
+
+def _load_sensitivity_model(args: argparse.Namespace):
+    from .sensitivity import build_sensitivity_model
+    from .tolerances import load_tolerances
+
+    spec = load_spec(args.urdf or bundled("macpherson.urdf"))
+    tol = load_tolerances(_tolerance_path(args), spec)
+    mode = "kinematic" if args.kinematic else "compliant"
+    return build_sensitivity_model(spec, tol, mode=mode), tol
 
 
 def _load_model(args: argparse.Namespace, **kw):
@@ -144,6 +191,62 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         )
         write_csv(args.csv, ["travel_mm"] + [_key(n) for n in names], rows)
         print(f"# wrote {args.csv}")
+    return 0
+
+
+#: Characteristics reported by ``macpherson sensitivity``.
+SENSITIVITY_REPORT = ("toe", "camber", "caster", "kpi", "wheel_load")
+
+
+def _cmd_sensitivity(args: argparse.Namespace) -> int:
+    from .sensitivity import sensitivity_sweep
+
+    sm, tol = _load_sensitivity_model(args)
+    res = sensitivity_sweep(sm, tol, args.travel)
+    print(
+        f"# {sm.spec.name}: {len(tol.variables)} design variables ({len(tol.components)} "
+        f"random components) from {tol.path}; {res.sweep.mode} mode; sigma = T/"
+        f"{tol.sigma_rule:g}"
+    )
+    travel_mm = res.travel * 1e3
+    for name in SENSITIVITY_REPORT:
+        ch = CHARACTERISTICS[name]
+        contrib = res.contributions(name)
+        total = contrib.sum(axis=1)
+        i = int(np.argmax(total))
+        grad = res.variable_gradient(name)[i]
+        std = np.sqrt(total[i]) * ch.factor
+        print(
+            f"\n{name}: worst position {travel_mm[i]:+.1f} mm, value "
+            f"{res.sweep.values[name][i] * ch.factor:.4f} {ch.unit}, first-order std "
+            f"{std:.4g} {ch.unit}"
+        )
+        print(f"  {'rank':>4} {'variable':<26} {'tolerance':>16} {'sensitivity':>22} {'share':>7}")
+        order = np.argsort(-contrib[i])
+        for rank, k in enumerate(order[: args.top], 1):
+            v = tol.variables[k]
+            share = contrib[i, k] / total[i] if total[i] > 0 else 0.0
+            sens = f"{grad[k]:+.4g} {ch.unit}/{v.unit}"
+            print(
+                f"  {rank:>4} {v.name:<26} {v.tolerance:>9.4g} {v.unit:<6} {sens:>22} {share:>6.1%}"
+            )
+    if args.json:
+        out: dict = {
+            "mode": res.sweep.mode,
+            "travel_mm": travel_mm.tolist(),
+            "variables": tol.names,
+            "variable_units": [v.unit for v in tol.variables],
+            "components": [c.name for c in tol.components],
+        }
+        for name in SENSITIVITY_REPORT:
+            ch = CHARACTERISTICS[name]
+            unit = ch.unit.replace("/", "_per_")
+            out[f"{name}_{unit}"] = (res.sweep.values[name] * ch.factor).tolist()
+            out[f"d_{name}"] = res.variable_gradient(name).tolist()
+            out[f"d_{name}_components"] = res.gradient_file_units(name).tolist()
+            out[f"std_{name}_{unit}"] = (res.std(name) * ch.factor).tolist()
+        write_json(args.json, out)
+        print(f"\n# wrote {args.json}")
     return 0
 
 

@@ -125,8 +125,7 @@ def evaluate(
     z_target: float,
     *,
     tangent: bool = True,
-    kt_scale: np.ndarray | None = None,
-    kr_scale: np.ndarray | None = None,
+    rates: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Evaluation:
     """Residuals of the equilibrium equations and their exact derivatives.
 
@@ -136,8 +135,8 @@ def evaluate(
         lam: Multipliers (m,), closures then the driving constraint.
         z_target: Imposed wheel-centre height [m].
         tangent: Also compute ``dR/dq``.
-        kt_scale, kr_scale: Optional per-bushing (n_bushings, 3) multipliers of the bushing
-            stiffness (used by finite-difference checks of stiffness sensitivities).
+        rates: Optional ``(kt, kr)`` arrays (n_bushings, 3) [N/m, N m/rad] replacing the
+            model's bushing rates (a sample of the stiffness design variables).
     """
     model, data, fext = sm.model, sd.data, sd.fext
     nv = model.nv
@@ -183,8 +182,7 @@ def evaluate(
 
     # Bushings.
     for i, b in enumerate(sm.bushings):
-        kt = b.kt if kt_scale is None else b.kt * kt_scale[i]
-        kr = b.kr if kr_scale is None else b.kr * kr_scale[i]
+        kt, kr = (b.kt, b.kr) if rates is None else (rates[0][i], rates[1][i])
         ja, jc = b.a.joint, b.c.joint
         o_m_a = omi[ja] * b.a.placement
         o_m_c = omi[jc] * b.c.placement
@@ -319,6 +317,7 @@ def solve_equilibrium(
     max_iter: int = 30,
     max_step: float = 0.05,
     check_singular: bool = True,
+    rates: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Equilibrium:
     """Newton solve of the static equilibrium at one wheel travel.
 
@@ -335,6 +334,7 @@ def solve_equilibrium(
         max_iter: Newton iteration limit.
         max_step: Largest allowed norm of one step in the free coordinates [m or rad];
             longer steps are scaled down (damping far from the solution).
+        rates: Bushing rates replacing the model's (see :func:`evaluate`).
         check_singular: Check the first Newton matrix for singularity (an unrestrained
             motion) with :func:`is_singular`; a failed solve is always checked.
 
@@ -352,7 +352,7 @@ def solve_equilibrium(
     na = sm.n_active
     res = np.inf
     for it in range(max_iter + 1):
-        ev = evaluate(sm, sd, q, lam, target)
+        ev = evaluate(sm, sd, q, lam, target, rates=rates)
         r = np.concatenate([ev.residual[sm.active], ev.phi])
         if not np.all(np.isfinite(r)):
             raise ConvergenceError("residual is not finite", travel=travel, iterations=it)

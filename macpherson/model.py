@@ -62,10 +62,10 @@ class ParameterSite:
 
     Attributes:
         name: Parameter-joint name (unique).
-        target: ``"joint:<name>"`` (inserted just before that tree joint, in its parent's
-            frame at the joint origin, so it moves the joint), or ``"closure:<name>:A"`` /
-            ``"closure:<name>:B"`` (moves that side's point of a ball closure, in its body's
-            frame).
+        target: ``"joint:<name>"`` (inserted just before that tree joint, at the joint's
+            origin with axes of the parent link frame, so it moves the joint), or
+            ``"closure:<name>:A"`` / ``"closure:<name>:B"`` (moves that side's point of a ball
+            closure, in its body's frame).
         kind: ``"prismatic"`` (translation along ``axis``) or ``"revolute"`` (rotation about
             ``axis`` through the site).
         axis: Unit axis in the frame described above.
@@ -296,7 +296,13 @@ def build_model(
             progressed = True
             pj, pm = link_frames[j.parent]
             origin = pm * _se3(j.xyz, j.rpy)
-            pj, origin = add_params(pj, origin, sites_by_target.get("joint:" + j.name, []))
+            sites = sites_by_target.get("joint:" + j.name, [])
+            if sites:
+                if j.name in substitute or j.type == "floating":
+                    raise ModelError(f"{where}: parameter site on floating joint '{j.name}'")
+                # parameter joints at the joint's point, axes in the parent link frame
+                pj, base = add_params(pj, pm * _se3(j.xyz, (0.0, 0.0, 0.0)), sites)
+                origin = base * _se3((0.0, 0.0, 0.0), j.rpy)
             if j.type == "fixed":
                 link_frames[j.child] = (pj, origin)
                 continue

@@ -109,6 +109,7 @@ def sweep(
     *,
     data: SuspensionData | None = None,
     visitor: Visitor | None = None,
+    q_start: np.ndarray | None = None,
     **newton,
 ) -> SweepResult:
     """Solve the equilibrium at every travel position and evaluate the characteristics.
@@ -120,7 +121,12 @@ def sweep(
         visitor: Called as ``visitor(index, equilibrium, dsol_dtravel, data)`` at each
             converged position, while ``data`` holds that position's factorized Newton matrix
             (sensitivities use it).
-        **newton: Options of :func:`~macpherson.equilibrium.solve_equilibrium`.
+        q_start: Configuration to start from (default ``sm.q0``). Its parameter-joint
+            coordinates are held: they are the values of the kinematic design variables (a
+            perturbed design). Travel stays measured from the *nominal* design wheel-centre
+            height.
+        **newton: Options of :func:`~macpherson.equilibrium.solve_equilibrium` (including
+            ``rates``, bushing rates of a perturbed design).
 
     Raises:
         AssemblyError: a position cannot be reached (names the position).
@@ -151,7 +157,7 @@ def sweep(
         if visitor is not None:
             visitor(i, eq, d, sd)
 
-    eq0 = solve_equilibrium(sm, sd, 0.0, z_design=z0, **newton)
+    eq0 = solve_equilibrium(sm, sd, 0.0, q=q_start, z_design=z0, **newton)
     _, _, d0 = _predict(sm, sd, eq0, 0.0)
     x0 = features(sm, sd, eq0.q)
     design = {k: float(v) for k, v in geometric_values(x0, ctx).items()}

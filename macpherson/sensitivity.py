@@ -1,0 +1,225 @@
+"""Exact design sensitivities by direct differentiation of the equilibrium (paper eq. 9-15).
+
+At a converged equilibrium, for every design-variable component ``b`` at once,
+
+    [[ R_q, Phi_q^T ], [ Phi_q, 0 ]] [q_b; lam_b] = -[ R_b ; Phi_b ],
+
+solved with the Newton matrix already factorized by the solver, then chained (eq. 6) into
+every characteristic: ``dc/db = dc/dx (dx/dq q_b + dx/db)`` with ``x`` the features of
+:mod:`macpherson.characteristics`, and ``d(wheel load)/db = -dlam_drive/db``.
+
+Right-hand sides: kinematic variables are parameter joints of the model (held at zero), so
+``R_b`` and ``Phi_b`` are their columns of the exact tangent and constraint Jacobian; bushing
+rates enter only the bushing wrench, ``R_b = nu^T dw/dk`` with ``nu`` the relative-motion
+Jacobian of the bushing.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .characteristics import (
+    CHARACTERISTICS,
+    GEOMETRIC,
+    feature_context,
+    feature_jacobian,
+    geometric_gradients,
+)
+from .equilibrium import Equilibrium, kkt_solve
+from .exceptions import ModelError
+from .forces import motion_action
+from .model import SuspensionData, SuspensionModel, build_model
+from .spec import SuspensionSpec
+from .sweep import SweepResult, sweep
+from .tolerances import ToleranceSpec
+
+__all__ = [
+    "SENSITIVITY_CHARACTERISTICS",
+    "SensitivityResult",
+    "build_sensitivity_model",
+    "sensitivity_sweep",
+    "equilibrium_sensitivities",
+]
+
+#: Characteristics whose design sensitivities are computed.
+SENSITIVITY_CHARACTERISTICS = GEOMETRIC + ("wheel_load",)
+
+
+def build_sensitivity_model(
+    spec: SuspensionSpec, tol: ToleranceSpec, *, mode: str = "compliant"
+) -> SuspensionModel:
+    """The model with the tolerance file's kinematic variables as parameter joints."""
+    return build_model(spec, mode=mode, parameter_sites=tol.parameter_sites)
+
+
+@dataclass(frozen=True)
+class SensitivityResult:
+    """Characteristics and their exact gradients over the travel.
+
+    Attributes:
+        sweep: The underlying sweep (values in SI).
+        tolerances: The tolerance file.
+        gradient: Characteristic -> (n_positions, n_components) d(char)/d(component), SI per
+            SI (component order of ``tolerances.components``).
+    """
+
+    sweep: SweepResult
+    tolerances: ToleranceSpec
+    gradient: dict[str, np.ndarray] = field(repr=False)
+
+    @property
+    def travel(self) -> np.ndarray:
+        return self.sweep.travel
+
+    def gradient_file_units(self, name: str) -> np.ndarray:
+        """(n, n_components) in the characteristic's engineering unit per the variable's file
+        unit (e.g. deg/mm, deg per N/mm)."""
+        f_var = np.array(
+            [self.tolerances.variables[c.variable].factor for c in self.tolerances.components]
+        )
+        return self.gradient[name] * f_var[None, :] * CHARACTERISTICS[name].factor
+
+    def variable_gradient(self, name: str) -> np.ndarray:
+        """(n, n_variables) per variable in engineering units: the component's derivative for
+        one-component variables, the root-sum-square over components otherwise (a clearance
+        has no sign; its effect is the RSS)."""
+        g = self.gradient_file_units(name)
+        out = np.zeros((g.shape[0], len(self.tolerances.variables)))
+        for i, v in enumerate(self.tolerances.variables):
+            cols = list(v.components)
+            out[:, i] = (
+                g[:, cols[0]] if len(cols) == 1 else np.sqrt(np.sum(g[:, cols] ** 2, axis=1))
+            )
+        return out
+
+    def contributions(self, name: str, tolerances: np.ndarray | None = None) -> np.ndarray:
+        """(n, n_variables) variance contribution ``sum_c (a_c sigma_c)^2`` [SI^2] of each
+        variable (MVFO, eq. 3)."""
+        s = self.tolerances.sigma(tolerances)
+        return (self.gradient[name] * s[None, :]) ** 2 @ self.tolerances.component_matrix().T
+
+    def std(self, name: str, tolerances: np.ndarray | None = None) -> np.ndarray:
+        """First-order standard deviation of a characteristic at each position [SI]."""
+        return np.sqrt(self.contributions(name, tolerances).sum(axis=1))
+
+
+def _stiffness_rhs(sm: SuspensionModel, sd: SuspensionData, tol: ToleranceSpec) -> np.ndarray:
+    """R_b (nv, n_components) of the bushing-rate components at the kinematics in ``sd``
+    (zero columns for kinematic components and in kinematic mode)."""
+    omi = sd.data.oMi
+    out = np.zeros((sm.nv, len(tol.components)))
+    by_name = {b.name: b for b in sm.bushings}
+    cache = {}
+    for k, c in enumerate(tol.components):
+        if c.bushing is None or c.bushing not in by_name:
+            continue
+        b = by_name[c.bushing]
+        if b.name not in cache:
+            ja, jc = b.a.joint, b.c.joint
+            jac_a = (
+                pin.getJointJacobian(sm.model, sd.data, ja, pin.LOCAL)
+                if ja > 0
+                else np.zeros((6, sm.nv))
+            )
+            jac_c = (
+                pin.getJointJacobian(sm.model, sd.data, jc, pin.LOCAL)
+                if jc > 0
+                else np.zeros((6, sm.nv))
+            )
+            a_m_c = (omi[ja] * b.a.placement).actInv(omi[jc] * b.c.placement)
+            nu = motion_action(b.c.placement.inverse()) @ jac_c - motion_action(a_m_c.inverse()) @ (
+                motion_action(b.a.placement.inverse()) @ jac_a
+            )
+            r = a_m_c.rotation
+            theta = 0.5 * np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+            g = 0.5 * (np.trace(r) * np.eye(3) - r.T)
+            cache[b.name] = (nu, r, a_m_c.translation, theta, g)
+        nu, r, p, theta, g = cache[b.name]
+        dw = np.zeros(6)
+        for ax in c.axes:
+            if c.translational:
+                dw[:3] += r.T[:, ax] * p[ax]
+            else:
+                dw[3:] += g.T[:, ax] * theta[ax]
+        # R = Phi_q^T lam - Q and Q = -nu^T w: dR/dk = nu^T dw/dk
+        out[:, k] = nu.T @ dw
+    return out
+
+
+def equilibrium_sensitivities(
+    sm: SuspensionModel,
+    sd: SuspensionData,
+    eq: Equilibrium,
+    tol: ToleranceSpec,
+    ctx=None,
+) -> dict[str, np.ndarray]:
+    """Gradients (n_components,) of every characteristic at one converged equilibrium whose
+    Newton matrix is factorized in ``sd``.
+
+    Raises:
+        ModelError: the model was not built with this tolerance file's parameter sites.
+    """
+    if len(sm.parameter_sites) != len(tol.parameter_sites) or any(
+        a.name != b.name for a, b in zip(sm.parameter_sites, tol.parameter_sites, strict=True)
+    ):
+        raise ModelError(
+            "the model was not built with this tolerance file's parameter sites "
+            "(use build_sensitivity_model)"
+        )
+    ctx = feature_context(sm, sd) if ctx is None else ctx
+    ev = eq.evaluation
+    a = sm.active
+    na = a.size
+    ncomp = len(tol.components)
+    kin_cols = [k for k, c in enumerate(tol.components) if c.site is not None]
+    rhs = np.zeros((na + sm.n_constraints, ncomp))
+    pidx = sm.parameters  # tangent index of each parameter joint, in site order
+    rhs[:na, kin_cols] = ev.tangent[np.ix_(a, pidx)]
+    rhs[na:, kin_cols] = ev.phi_q[:, pidx]
+    pin.computeJointJacobians(sm.model, sd.data, eq.q)
+    rhs[:na] += _stiffness_rhs(sm, sd, tol)[a]
+    sol = -kkt_solve(sd, rhs)
+    jx = feature_jacobian(sm, sd)
+    dx = jx[:, a] @ sol[:na]
+    dx[:, kin_cols] += jx[:, pidx]
+    x = np.empty(jx.shape[0])
+    from .characteristics import features
+
+    x[:] = features(sm, sd)
+    grads = geometric_gradients(x, ctx)
+    out = {name: grads[name] @ dx for name in GEOMETRIC}
+    out["wheel_load"] = -sol[-1]
+    return out
+
+
+def sensitivity_sweep(
+    sm: SuspensionModel,
+    tol: ToleranceSpec,
+    travel: Sequence[float] | np.ndarray,
+    **newton,
+) -> SensitivityResult:
+    """Sweep the travel and compute every characteristic's design sensitivities at each
+    position (one multi-right-hand-side back-substitution per position).
+
+    Args:
+        sm: Model built by :func:`build_sensitivity_model` with ``tol``.
+        tol: Tolerance file.
+        travel: Positions [m].
+        **newton: Options of :func:`~macpherson.equilibrium.solve_equilibrium`.
+    """
+    sd = sm.create_data()
+    ctx = feature_context(sm, sd)
+    n = np.asarray(travel).size
+    grads = {name: np.zeros((n, len(tol.components))) for name in SENSITIVITY_CHARACTERISTICS}
+
+    def visit(i: int, eq: Equilibrium, _d: np.ndarray, data: SuspensionData) -> None:
+        g = equilibrium_sensitivities(sm, data, eq, tol, ctx)
+        for name in SENSITIVITY_CHARACTERISTICS:
+            grads[name][i] = g[name]
+
+    res = sweep(sm, travel, data=sd, visitor=visit, **newton)
+    return SensitivityResult(res, tol, grads)

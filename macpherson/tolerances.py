@@ -1,0 +1,418 @@
+"""Tolerance files: design variables, their tolerances, and the characteristics' limit bands.
+
+A tolerance file (TOML, ``docs/tolerances.md``) lists design variables by the URDF element they
+act on and their *kind*, in engineering units. :func:`load_tolerances` validates it against
+the suspension (unknown elements, nominal values that disagree with the URDF, non-positive
+tolerances...) and returns a :class:`ToleranceSpec`: per variable its *components* (the
+independent random numbers it stands for) and, for kinematic kinds, the
+:class:`~macpherson.model.ParameterSite` each component is modelled by.
+
+Kinds (paper Table 2):
+
+========================================  ===========  ===========================================
+kind                                      element      components
+========================================  ===========  ===========================================
+``length``                                ``C:A|B``    1: closure C's point on that side moves
+                                                       along the line from its link's origin
+``position``                              joint        1: the joint's origin moves along
+                                                       ``component`` x/y/z of the parent link
+``ball_clearance``                        joint or     3: ball centre offset in the housing
+                                          ``C:A|B``    (parent link / that side's link) x, y, z
+``cylindrical_radial_clearance``          prismatic    2: axis offset perpendicular to the slide
+                                          joint
+``cylindrical_conical_clearance``         prismatic    2: axis tilt about the two perpendicular
+                                          joint        axes through the joint origin
+``bushing_radial``/``_axial``/            bushing      1: stiffness along x and y / along z /
+``_conical``/``_torsional``                            about x and y / about z of its frame A
+========================================  ===========  ===========================================
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .exceptions import ToleranceFileError
+from .model import ParameterSite
+from .spec import SuspensionSpec
+
+__all__ = [
+    "KINDS",
+    "UNITS",
+    "Variable",
+    "Component",
+    "Limit",
+    "ToleranceSpec",
+    "load_tolerances",
+    "parse_tolerances",
+]
+
+_DEG = math.pi / 180.0
+#: Engineering unit -> factor to SI.
+UNITS = {"mm": 1e-3, "deg": _DEG, "N/mm": 1e3, "N mm/deg": 1e-3 / _DEG}
+#: kind -> (unit expected, number of components, kinematic?)
+KINDS = {
+    "length": ("mm", 1, True),
+    "position": ("mm", 1, True),
+    "ball_clearance": ("mm", 3, True),
+    "cylindrical_radial_clearance": ("mm", 2, True),
+    "cylindrical_conical_clearance": ("deg", 2, True),
+    "bushing_radial": ("N/mm", 1, False),
+    "bushing_axial": ("N/mm", 1, False),
+    "bushing_conical": ("N mm/deg", 1, False),
+    "bushing_torsional": ("N mm/deg", 1, False),
+}
+#: bushing kind -> (translational?, axes)
+BUSHING_AXES = {
+    "bushing_radial": (True, (0, 1)),
+    "bushing_axial": (True, (2,)),
+    "bushing_conical": (False, (0, 1)),
+    "bushing_torsional": (False, (2,)),
+}
+_AXES = {"x": 0, "y": 1, "z": 2}
+
+
+@dataclass(frozen=True)
+class Component:
+    """One independent random number of a variable.
+
+    Attributes:
+        variable: Index of its variable.
+        name: e.g. ``"ball_B_clearance[x]"``.
+        site: Parameter site for kinematic kinds (``None`` for stiffness).
+        bushing: Bushing name for stiffness kinds; ``translational``/``axes`` which stiffness
+            entries the variable scales.
+    """
+
+    variable: int
+    name: str
+    site: ParameterSite | None = None
+    bushing: str | None = None
+    translational: bool = True
+    axes: tuple[int, ...] = ()
+
+
+@dataclass(frozen=True)
+class Variable:
+    """A design variable of the tolerance file (values in its engineering ``unit``)."""
+
+    name: str
+    label: str
+    kind: str
+    element: str
+    unit: str
+    nominal: float
+    tolerance: float
+    components: tuple[int, ...]
+    cost_weight: float = 1.0
+    distribution: str = "normal"
+
+    @property
+    def factor(self) -> float:
+        """SI value of one file unit."""
+        return UNITS[self.unit]
+
+    @property
+    def kinematic(self) -> bool:
+        return KINDS[self.kind][2]
+
+
+@dataclass(frozen=True)
+class Limit:
+    """Two-sided band ``+- band`` [SI] about the nominal curve of a characteristic."""
+
+    characteristic: str
+    band: float
+    unit: str
+
+
+@dataclass(frozen=True)
+class ToleranceSpec:
+    """A validated tolerance file."""
+
+    path: str
+    variables: tuple[Variable, ...]
+    components: tuple[Component, ...]
+    limits: tuple[Limit, ...]
+    sigma_rule: float = 3.0
+
+    @property
+    def parameter_sites(self) -> tuple[ParameterSite, ...]:
+        return tuple(c.site for c in self.components if c.site is not None)
+
+    @property
+    def names(self) -> list[str]:
+        return [v.name for v in self.variables]
+
+    def sigma(self, tolerances: np.ndarray | None = None) -> np.ndarray:
+        """Standard deviation of every *component* [SI] (``tolerances`` in file units,
+        per variable; default: the file's)."""
+        t = np.array([v.tolerance for v in self.variables]) if tolerances is None else tolerances
+        f = np.array([v.factor for v in self.variables])
+        per_var = np.asarray(t, float) * f / self.sigma_rule
+        return per_var[[c.variable for c in self.components]]
+
+    def component_matrix(self) -> np.ndarray:
+        """(n_variables, n_components) 0/1 matrix mapping components to their variable."""
+        m = np.zeros((len(self.variables), len(self.components)))
+        for j, c in enumerate(self.components):
+            m[c.variable, j] = 1.0
+        return m
+
+    def limit(self, name: str) -> Limit:
+        for lim in self.limits:
+            if lim.characteristic == name:
+                return lim
+        raise KeyError(name)
+
+
+def _tup(v) -> tuple[float, float, float]:
+    return tuple(float(x) for x in v)
+
+
+def _perpendicular(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors completing ``u`` to a right-handed orthonormal basis (e1 close to
+    the x or y axis)."""
+    u = u / np.linalg.norm(u)
+    ref = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = ref - (ref @ u) * u
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(u, e1)
+
+
+def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") -> ToleranceSpec:
+    """Validate a decoded tolerance file against a suspension.
+
+    Raises:
+        ToleranceFileError: naming the file, the variable and the offending value.
+    """
+
+    def fail(msg: str, var: str | None = None) -> ToleranceFileError:
+        return ToleranceFileError(msg, path=path, variable=var)
+
+    sigma_rule = data.get("sigma_rule", 3.0)
+    if not isinstance(sigma_rule, int | float) or not sigma_rule > 0:
+        raise fail(f"sigma_rule = {sigma_rule!r} must be a positive number")
+    raw_vars = data.get("variable")
+    if not isinstance(raw_vars, list) or not raw_vars:
+        raise fail("no [[variable]] entries")
+    joints = {j.name: j for j in spec.joints}
+    closures = {c.name: c for c in spec.closures}
+    bushings = {b.name: b for b in spec.bushings}
+    variables: list[Variable] = []
+    components: list[Component] = []
+    seen = set()
+
+    def one(k: int, rv) -> None:
+        if not isinstance(rv, dict):
+            raise fail(f"[[variable]] #{k + 1} is not a table")
+        name = rv.get("name")
+        if not isinstance(name, str) or not name:
+            raise fail(f"[[variable]] #{k + 1} has no 'name'")
+        if name in seen:
+            raise fail("duplicate variable name", name)
+        seen.add(name)
+        for key in ("kind", "element", "unit", "nominal", "tolerance"):
+            if key not in rv:
+                raise fail(f"missing field '{key}'", name)
+        kind, element, unit = rv["kind"], str(rv["element"]), rv["unit"]
+        if kind not in KINDS:
+            raise fail(f"kind = '{kind}' is unknown (kinds: {', '.join(KINDS)})", name)
+        want_unit, ncomp, _ = KINDS[kind]
+        if unit != want_unit:
+            raise fail(f"unit = '{unit}' but kind '{kind}' is given in '{want_unit}'", name)
+        nominal, tol = rv["nominal"], rv["tolerance"]
+        for key, val in (("nominal", nominal), ("tolerance", tol)):
+            if not isinstance(val, int | float) or isinstance(val, bool) or not math.isfinite(val):
+                raise fail(f"{key} = {val!r} is not a finite number", name)
+        if not tol > 0:
+            raise fail(f"tolerance = {tol!r} {unit} must be positive", name)
+        weight = rv.get("cost_weight", 1.0)
+        if not isinstance(weight, int | float) or not weight > 0:
+            raise fail(f"cost_weight = {weight!r} must be positive", name)
+        dist = rv.get("distribution", "normal")
+        if dist not in ("normal", "uniform", "lognormal"):
+            raise fail(f"distribution = '{dist}' (use normal, uniform or lognormal)", name)
+        f = UNITS[unit]
+        vi = len(variables)
+        comps: list[Component] = []
+
+        def closure_side(el: str) -> tuple[str, str, tuple, str]:
+            cname, _, side = el.partition(":")
+            if cname not in closures or side not in ("A", "B"):
+                raise fail(
+                    f"element = '{el}' is not '<ball_constraint>:A' or ':B' (closures: "
+                    f"{', '.join(closures) or 'none'})",
+                    name,
+                )
+            c = closures[cname]
+            return (
+                cname,
+                side,
+                (c.p_ap if side == "A" else c.p_bq),
+                (c.body_a if side == "A" else c.body_b),
+            )
+
+        def joint_of(el: str, types: tuple[str, ...] | None = None):
+            if el not in joints:
+                raise fail(f"element = '{el}' is not a joint (joints: {', '.join(joints)})", name)
+            j = joints[el]
+            if types and j.type not in types:
+                raise fail(f"joint '{el}' is {j.type}; kind '{kind}' needs {'/'.join(types)}", name)
+            return j
+
+        def check_nominal(model_value: float) -> None:
+            # the paper prints lengths to 0.01 mm: accept its rounding, nothing coarser
+            slack = 0.005 if unit == "mm" else 0.0
+            if abs(model_value - nominal) > 1e-6 * max(1.0, abs(nominal)) + slack:
+                raise fail(
+                    f"nominal = {nominal} {unit} but the suspension file has "
+                    f"{model_value:.6g} {unit}",
+                    name,
+                )
+
+        if kind == "length":
+            cname, side, p, _ = closure_side(element)
+            p = np.asarray(p, float)
+            check_nominal(float(np.linalg.norm(p)) / f)
+            comps.append(
+                Component(
+                    vi,
+                    name,
+                    ParameterSite(
+                        name, f"closure:{cname}:{side}", "prismatic", _tup(p / np.linalg.norm(p))
+                    ),
+                )
+            )
+        elif kind == "position":
+            comp = rv.get("component")
+            if comp not in _AXES:
+                raise fail(f"component = {comp!r} must be 'x', 'y' or 'z'", name)
+            j = joint_of(element)
+            check_nominal(j.xyz[_AXES[comp]] / f)
+            axis = np.zeros(3)
+            axis[_AXES[comp]] = 1.0
+            comps.append(
+                Component(
+                    vi, name, ParameterSite(name, f"joint:{element}", "prismatic", _tup(axis))
+                )
+            )
+        elif kind == "ball_clearance":
+            check_nominal(0.0)
+            target = (
+                f"closure:{closure_side(element)[0]}:{element[-1]}"
+                if ":" in element
+                else f"joint:{joint_of(element).name}"
+            )
+            for ax, i in _AXES.items():
+                e = np.zeros(3)
+                e[i] = 1.0
+                comps.append(
+                    Component(
+                        vi,
+                        f"{name}[{ax}]",
+                        ParameterSite(f"{name}[{ax}]", target, "prismatic", _tup(e)),
+                    )
+                )
+        elif kind in ("cylindrical_radial_clearance", "cylindrical_conical_clearance"):
+            check_nominal(0.0)
+            j = joint_of(element, ("prismatic",))
+            u = pin.rpy.rpyToMatrix(*j.rpy) @ np.asarray(j.axis)  # in the parent link frame
+            e1, e2 = _perpendicular(u)
+            ptype = "prismatic" if kind == "cylindrical_radial_clearance" else "revolute"
+            for tag, e in (("1", e1), ("2", e2)):
+                comps.append(
+                    Component(
+                        vi,
+                        f"{name}[{tag}]",
+                        ParameterSite(f"{name}[{tag}]", f"joint:{element}", ptype, _tup(e)),
+                    )
+                )
+        else:
+            if element not in bushings:
+                raise fail(
+                    f"element = '{element}' is not a bushing (bushings: "
+                    f"{', '.join(bushings) or 'none'})",
+                    name,
+                )
+            trans, axes = BUSHING_AXES[kind]
+            b = bushings[element]
+            k = b.force_stiffness if trans else b.torque_stiffness
+            vals = {round(k[a] / f, 6) for a in axes}
+            if len(vals) != 1:
+                raise fail(
+                    f"bushing '{element}' has different stiffness on the axes {axes} "
+                    f"({[k[a] / f for a in axes]} {unit}): one variable cannot scale "
+                    "them together",
+                    name,
+                )
+            check_nominal(k[axes[0]] / f)
+            comps.append(Component(vi, name, None, element, trans, axes))
+        idx = tuple(range(len(components), len(components) + len(comps)))
+        assert len(comps) == ncomp
+        components.extend(comps)
+        variables.append(
+            Variable(
+                name,
+                str(rv.get("label", name)),
+                kind,
+                element,
+                unit,
+                float(nominal),
+                float(tol),
+                idx,
+                float(weight),
+                dist,
+            )
+        )
+
+    for k, rv in enumerate(raw_vars):
+        one(k, rv)
+
+    limits = []
+    raw_limits = data.get("limits", {})
+    if not isinstance(raw_limits, dict):
+        raise fail("[limits] must be a table")
+    from .characteristics import CHARACTERISTICS
+
+    for cname, lim in raw_limits.items():
+        if cname not in CHARACTERISTICS:
+            raise fail(
+                f"[limits] names unknown characteristic '{cname}' (known: "
+                f"{', '.join(CHARACTERISTICS)})"
+            )
+        if not isinstance(lim, dict) or "band" not in lim:
+            raise fail(f"[limits] {cname} needs {{ band = ..., unit = ... }}")
+        unit = lim.get("unit", CHARACTERISTICS[cname].unit)
+        band = lim["band"]
+        if not isinstance(band, int | float) or not band > 0:
+            raise fail(f"[limits] {cname}: band = {band!r} must be positive")
+        ch = CHARACTERISTICS[cname]
+        if unit != ch.unit:
+            raise fail(f"[limits] {cname}: unit = '{unit}', expected '{ch.unit}'")
+        limits.append(Limit(cname, float(band) / ch.factor, unit))
+    return ToleranceSpec(
+        path, tuple(variables), tuple(components), tuple(limits), float(sigma_rule)
+    )
+
+
+def load_tolerances(path: str | Path, spec: SuspensionSpec) -> ToleranceSpec:
+    """Read and validate a tolerance file (TOML) against a suspension.
+
+    Raises:
+        ToleranceFileError: unreadable or invalid TOML, unknown names, missing fields,
+            non-positive tolerances, nominal values that disagree with the suspension file.
+    """
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ToleranceFileError(f"cannot read file ({exc.strerror})", path=str(p)) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ToleranceFileError(f"not valid TOML ({exc})", path=str(p)) from None
+    return parse_tolerances(data, spec, path=str(p))

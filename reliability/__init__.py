@@ -1,0 +1,79 @@
+"""Generic structural-reliability toolbox.
+
+Random variables (:mod:`~reliability.variables`), limit states ``g(x)`` with ``g > 0`` safe
+(:mod:`~reliability.limit_state`), and the methods MVFO (:mod:`~reliability.mvfo`), FORM by
+iHL-RF (:mod:`~reliability.form`), SORM (:mod:`~reliability.sorm`), crude Monte Carlo and
+importance sampling (:mod:`~reliability.sampling`). Benchmarks with known answers are in
+:mod:`~reliability.usecases`. Runtime dependencies: numpy, scipy, tqdm.
+"""
+
+from . import usecases
+from .exceptions import (
+    ConvergenceError,
+    ConvergenceWarning,
+    InputError,
+    LimitStateError,
+    ReliabilityError,
+)
+from .form import form, form_series_bounds, form_two_sided
+from .limit_state import LimitState, as_limit_state
+from .mvfo import mvfo, mvfo_from_gradient, mvfo_two_sided, mvfo_two_sided_from_gradient
+from .results import (
+    FORMResult,
+    FORMSystemResult,
+    MVFOResult,
+    SamplingResult,
+    SORMResult,
+    TwoSidedFORMResult,
+    TwoSidedMVFOResult,
+)
+from .sampling import (
+    binomial_interval,
+    estimate_probability,
+    importance_sampling,
+    monte_carlo,
+    monte_carlo_system,
+    monte_carlo_two_sided,
+)
+from .sorm import main_curvatures, sorm, sorm_probabilities
+from .variables import LogNormal, Normal, RandomVariable, RandomVector, Uniform, as_generator
+
+__all__ = [
+    "ConvergenceError",
+    "ConvergenceWarning",
+    "FORMResult",
+    "FORMSystemResult",
+    "InputError",
+    "LimitState",
+    "LimitStateError",
+    "LogNormal",
+    "MVFOResult",
+    "Normal",
+    "RandomVariable",
+    "RandomVector",
+    "ReliabilityError",
+    "SORMResult",
+    "SamplingResult",
+    "TwoSidedFORMResult",
+    "TwoSidedMVFOResult",
+    "Uniform",
+    "as_generator",
+    "as_limit_state",
+    "binomial_interval",
+    "estimate_probability",
+    "form",
+    "form_series_bounds",
+    "form_two_sided",
+    "importance_sampling",
+    "main_curvatures",
+    "monte_carlo",
+    "monte_carlo_system",
+    "monte_carlo_two_sided",
+    "mvfo",
+    "mvfo_from_gradient",
+    "mvfo_two_sided",
+    "mvfo_two_sided_from_gradient",
+    "sorm",
+    "sorm_probabilities",
+    "usecases",
+]

@@ -1,0 +1,267 @@
+"""Frozen result records returned by the reliability methods.
+
+All probabilities are probabilities of failure ``pf`` unless named otherwise; ``reliability`` is
+``1 - pf``. Array fields are stored as read-only copies, so a result cannot be altered after the
+fact. Variable-indexed arrays (gradients, ``alpha``, importances) follow the order of the
+:class:`~reliability.variables.RandomVector`, whose names are kept in ``names``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.special import ndtri
+
+__all__ = [
+    "FORMResult",
+    "FORMSystemResult",
+    "MVFOResult",
+    "SORMResult",
+    "SamplingResult",
+    "TwoSidedFORMResult",
+    "TwoSidedMVFOResult",
+]
+
+FloatOrArray = float | NDArray[np.float64]
+
+
+class _Frozen:
+    """Mixin freezing the numpy arrays of a frozen dataclass."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):  # type: ignore[arg-type]
+            value = getattr(self, f.name)
+            if isinstance(value, np.ndarray):
+                value = np.array(value, copy=True)
+                value.setflags(write=False)
+                object.__setattr__(self, f.name, value)
+
+
+@dataclass(frozen=True, eq=False)
+class MVFOResult(_Frozen):
+    """Mean-value first-order (MVFO / FOSM) result for one or ``m`` limit states.
+
+    Scalars become arrays of shape ``(m,)`` (and ``(d,)`` arrays become ``(m, d)``) when
+    :func:`~reliability.mvfo.mvfo_from_gradient` is called on ``m`` limit states at once.
+
+    Attributes:
+        beta: Cornell reliability index ``mu_g / sigma_g``.
+        pf: ``Phi(-beta)``.
+        reliability: ``1 - pf``.
+        mean_g: ``g`` at the mean point (first-order mean of ``g``).
+        std_g: First-order standard deviation ``sqrt(sum (a_i sigma_i)^2)``.
+        gradient: ``a = dg/dx`` at the mean point, shape ``(d,)``.
+        alpha: Sensitivity factors ``-a_i sigma_i / sigma_g`` (unit vector towards failure).
+        importance: Variance shares ``alpha_i^2 = (a_i sigma_i)^2 / sigma_g^2`` (sum to 1).
+        n_calls: Evaluations of ``g`` (including finite differences); 0 for array input.
+        names: Variable names, or None.
+    """
+
+    beta: FloatOrArray
+    pf: FloatOrArray
+    reliability: FloatOrArray
+    mean_g: FloatOrArray
+    std_g: FloatOrArray
+    gradient: NDArray[np.float64]
+    alpha: NDArray[np.float64]
+    importance: NDArray[np.float64]
+    n_calls: int = 0
+    names: tuple[str, ...] | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class TwoSidedMVFOResult(_Frozen):
+    """MVFO result for a response ``Y`` that must stay within ``lower < Y < upper``.
+
+    ``reliability = Phi(beta_upper) + Phi(beta_lower) - 1`` and ``pf = pf_lower + pf_upper``
+    with ``beta_upper = (upper - mu_Y)/sigma_Y`` and ``beta_lower = (mu_Y - lower)/sigma_Y``.
+
+    Attributes:
+        mean: First-order mean ``mu_Y = Y(mean point)``.
+        std: First-order standard deviation ``sigma_Y``.
+        lower: Lower bound.
+        upper: Upper bound.
+        beta_lower: ``(mu_Y - lower) / sigma_Y``.
+        beta_upper: ``(upper - mu_Y) / sigma_Y``.
+        pf_lower: ``P(Y <= lower) = Phi(-beta_lower)``.
+        pf_upper: ``P(Y >= upper) = Phi(-beta_upper)``.
+        pf: ``pf_lower + pf_upper``.
+        reliability: ``1 - pf``.
+        gradient: ``dY/dx`` at the mean point.
+        importance: Variance shares ``(a_i sigma_i)^2 / sigma_Y^2``.
+        n_calls: Evaluations of ``Y``; 0 for array input.
+        names: Variable names, or None.
+    """
+
+    mean: FloatOrArray
+    std: FloatOrArray
+    lower: FloatOrArray
+    upper: FloatOrArray
+    beta_lower: FloatOrArray
+    beta_upper: FloatOrArray
+    pf_lower: FloatOrArray
+    pf_upper: FloatOrArray
+    pf: FloatOrArray
+    reliability: FloatOrArray
+    gradient: NDArray[np.float64]
+    importance: NDArray[np.float64]
+    n_calls: int = 0
+    names: tuple[str, ...] | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class FORMResult(_Frozen):
+    """First-order reliability method result.
+
+    Attributes:
+        beta: Signed Hasofer-Lind index ``alpha . u*``: ``|u*|`` when the mean (median) point
+            is safe, ``-|u*|`` when it lies in the failure domain.
+        pf: ``Phi(-beta)``.
+        reliability: ``1 - pf``.
+        u_star: Design point in standard normal space, shape ``(d,)``.
+        x_star: Design point in physical space.
+        alpha: ``-grad_u G / |grad_u G|`` at ``u*`` (unit vector, ``u* = beta alpha``).
+        importance: ``alpha_i^2`` (sum to 1).
+        g_star: ``g(x*)`` (close to 0 when converged).
+        gradient_u: ``grad_u G(u*)``.
+        iterations: iHL-RF iterations performed.
+        n_calls: Evaluations of ``g`` spent (finite differences included).
+        n_grad_calls: Gradient requests.
+        converged: Whether both convergence criteria were met. A result with ``converged=False``
+            is the last iterate, not an estimate.
+        residual: Last convergence measure (max of both criteria relative to ``tol``; <= 1 when
+            converged).
+        names: Variable names.
+    """
+
+    beta: float
+    pf: float
+    reliability: float
+    u_star: NDArray[np.float64]
+    x_star: NDArray[np.float64]
+    alpha: NDArray[np.float64]
+    importance: NDArray[np.float64]
+    g_star: float
+    gradient_u: NDArray[np.float64]
+    iterations: int
+    n_calls: int
+    n_grad_calls: int
+    converged: bool
+    residual: float
+    names: tuple[str, ...] | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class SORMResult(_Frozen):
+    """Second-order reliability result at the FORM design point.
+
+    Attributes:
+        beta_breitung: Generalized index ``-Phi^-1(pf_breitung)``.
+        pf_breitung: Breitung (1984) asymptotic formula.
+        beta_hr: Generalized index of the Hohenbichler-Rackwitz formula.
+        pf_hr: Hohenbichler-Rackwitz (1988) formula.
+        beta_tvedt: Generalized index of Tvedt's formula.
+        pf_tvedt: Tvedt (1984) three-term formula.
+        curvatures: Main curvatures ``kappa_i`` (``d - 1``), positive when the limit-state
+            surface curves away from the origin (smaller ``pf`` than FORM).
+        form: The underlying FORM result.
+        n_calls: Evaluations of ``g`` spent by the Hessian (FORM excluded).
+    """
+
+    beta_breitung: float
+    pf_breitung: float
+    beta_hr: float
+    pf_hr: float
+    beta_tvedt: float
+    pf_tvedt: float
+    curvatures: NDArray[np.float64]
+    form: FORMResult
+    n_calls: int = 0
+
+
+@dataclass(frozen=True, eq=False)
+class SamplingResult(_Frozen):
+    """Sampling estimate of a probability of failure with its uncertainty.
+
+    Attributes:
+        pf: Estimate of the probability.
+        cov: Coefficient of variation of the estimator ``std_error / pf`` (inf if ``pf == 0``).
+        std_error: Estimated standard deviation of the estimator.
+        ci_low: Lower bound of the confidence interval.
+        ci_high: Upper bound of the confidence interval.
+        confidence: Confidence level of the interval, e.g. 0.95.
+        ci_method: ``"normal"``, ``"wilson"`` or ``"clopper-pearson"``.
+        n_samples: Samples drawn.
+        n_failures: Samples in the failure domain.
+        converged: True if ``cov <= target_cov`` with at least ``min_failures`` failures was
+            reached before the sample budget ran out.
+        target_cov: Requested coefficient of variation.
+        method: ``"monte carlo"``, ``"importance sampling"``, ...
+        design_point_u: Centre of the importance density (importance sampling only).
+    """
+
+    pf: float
+    cov: float
+    std_error: float
+    ci_low: float
+    ci_high: float
+    confidence: float
+    ci_method: str
+    n_samples: int
+    n_failures: int
+    converged: bool
+    target_cov: float
+    method: str = "monte carlo"
+    design_point_u: NDArray[np.float64] | None = None
+
+    @property
+    def reliability(self) -> float:
+        """``1 - pf``."""
+        return 1.0 - self.pf
+
+    @property
+    def beta(self) -> float:
+        """Generalized reliability index ``-Phi^-1(pf)``."""
+        return float(-ndtri(self.pf))
+
+
+@dataclass(frozen=True, eq=False)
+class TwoSidedFORMResult:
+    """FORM for ``lower < Y < upper`` as two tails: ``pf = pf_lower + pf_upper``.
+
+    Attributes:
+        pf: ``lower.pf + upper.pf`` (a tail with an infinite bound counts 0).
+        reliability: ``1 - pf``.
+        lower: FORM on ``g = Y - lower`` (None if ``lower = -inf``).
+        upper: FORM on ``g = upper - Y`` (None if ``upper = +inf``).
+        converged: Both tails converged.
+    """
+
+    pf: float
+    reliability: float
+    lower: FORMResult | None
+    upper: FORMResult | None
+    converged: bool
+
+
+@dataclass(frozen=True, eq=False)
+class FORMSystemResult(_Frozen):
+    """First-order bounds of a series system ``F = F_1 u ... u F_m``.
+
+    Attributes:
+        pf_lower_unimodal: ``max_k pf_k``.
+        pf_upper_unimodal: ``min(1, sum_k pf_k)``.
+        pf_lower_ditlevsen: Ditlevsen lower bound (components ordered by decreasing ``pf``).
+        pf_upper_ditlevsen: Ditlevsen upper bound.
+        correlation: ``rho_kl = alpha_k . alpha_l``, shape ``(m, m)``.
+        components: FORM result of each component.
+    """
+
+    pf_lower_unimodal: float
+    pf_upper_unimodal: float
+    pf_lower_ditlevsen: float
+    pf_upper_ditlevsen: float
+    correlation: NDArray[np.float64]
+    components: tuple[FORMResult, ...]
