@@ -19,22 +19,13 @@ constraint is minus the vertical wheel load.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 from scipy.linalg import lapack
 
 from .exceptions import ConvergenceError, SingularConfigurationError
-from .forces import (
-    bushing_wrench,
-    force_action,
-    motion_action,
-    point_force_rotation_derivative,
-    point_force_wrench,
-    point_jacobian,
-    skew,
-)
 from .model import SuspensionData, SuspensionModel
 
 __all__ = [
@@ -46,8 +37,6 @@ __all__ = [
     "kkt_solve",
     "is_singular",
 ]
-
-_EZ = np.array([0.0, 0.0, 1.0])
 
 
 @dataclass(frozen=True)
@@ -61,6 +50,8 @@ class Evaluation:
         phi_q: Constraint Jacobian (m, nv).
         tangent: ``dR/dq`` (nv, nv) at fixed ``lam`` (only when requested).
         q_forces: Generalized forces ``Q`` of the elements (nv,).
+        aux: Intermediates (world points, point Jacobians, bushing kinematics) reused by
+            the characteristics and the sensitivities.
     """
 
     residual: np.ndarray
@@ -68,6 +59,7 @@ class Evaluation:
     phi_q: np.ndarray
     tangent: np.ndarray | None
     q_forces: np.ndarray
+    aux: dict = field(default_factory=dict, repr=False)
 
 
 @dataclass(frozen=True)
@@ -138,102 +130,11 @@ def evaluate(
         rates: Optional ``(kt, kr)`` arrays (n_bushings, 3) [N/m, N m/rad] replacing the
             model's bushing rates (a sample of the stiffness design variables).
     """
-    model, data, fext = sm.model, sd.data, sd.fext
-    nv = model.nv
-    pin.computeJointJacobians(model, data, q)
-    omi = data.oMi
-    for f in fext:
-        f.vector[:] = 0.0
-    needed = [a.joint for c in sm.closures for a in (c.a, c.b)]
-    needed += [a.joint for b in sm.bushings for a in (b.a, b.c)]
-    needed += [a.joint for s in sm.springs for a in (s.a, s.b)]
-    needed.append(sm.wheel_centre.joint)
-    jac = _jacobians(sm, sd, needed)
-    dw = {j: np.zeros((6, nv)) for j in jac} if tangent else {}
-    q_elem = np.zeros(nv)
-
-    def add(j: int, w: np.ndarray, sign: float) -> None:
-        if j > 0:
-            fext[j].vector[:] += sign * w
-        if sign > 0:  # element force: contributes to Q
-            q_elem[:] += jac[j].T @ w
-
-    # Springs: force F n on seat b, -F n on seat a, F = k (L0 - L), n from a to b.
-    for s in sm.springs:
-        ja, jb = s.a.joint, s.b.joint
-        pa, pb = omi[ja].act(s.a.point), omi[jb].act(s.b.point)
-        d = pb - pa
-        length = float(np.linalg.norm(d))
-        n = d / length
-        force = s.stiffness * (s.free_length - length)
-        fb = force * n
-        add(jb, point_force_wrench(omi[jb], s.b.point, fb), 1.0)
-        add(ja, point_force_wrench(omi[ja], s.a.point, -fb), 1.0)
-        if tangent:
-            ks = -s.stiffness * np.outer(n, n) + (force / length) * (np.eye(3) - np.outer(n, n))
-            dd = point_jacobian(omi[jb], jac[jb], s.b.point) - point_jacobian(
-                omi[ja], jac[ja], s.a.point
-            )
-            dfb = ks @ dd
-            for j, p, f, df in ((jb, s.b.point, fb, dfb), (ja, s.a.point, -fb, -dfb)):
-                rt = omi[j].rotation.T
-                dw[j] += point_force_rotation_derivative(omi[j], jac[j], p, f)
-                dw[j] += np.vstack([rt @ df, skew(p) @ (rt @ df)])
-
-    # Bushings.
-    for i, b in enumerate(sm.bushings):
-        kt, kr = (b.kt, b.kr) if rates is None else (rates[0][i], rates[1][i])
-        ja, jc = b.a.joint, b.c.joint
-        o_m_a = omi[ja] * b.a.placement
-        o_m_c = omi[jc] * b.c.placement
-        w, k_rel, k_a, a_m_c = bushing_wrench(o_m_a, o_m_c, kt, kr)
-        xa, xc = force_action(b.a.placement), force_action(b.c.placement)
-        add(jc, xc @ (-w), 1.0)
-        add(ja, xa @ (force_action(a_m_c) @ w), 1.0)
-        if tangent:
-            j_c = motion_action(b.c.placement.inverse()) @ jac[jc]
-            j_a = motion_action(b.a.placement.inverse()) @ jac[ja]
-            nu = j_c - motion_action(a_m_c.inverse()) @ j_a
-            dw[jc] += xc @ (-k_rel @ nu)
-            dw[ja] += xa @ (k_a @ nu)
-
-    # Constraint forces: Phi_q^T lam enters R with a plus sign, i.e. as wrench -w_lam in fext.
-    m = sm.n_constraints
-    phi = np.empty(m)
-    phi_q = np.empty((m, nv))
-    row = 0
-    for c in sm.closures:
-        ja, jb = c.a.joint, c.b.joint
-        pa, pb = omi[ja].act(c.a.point), omi[jb].act(c.b.point)
-        phi[row : row + 3] = pa - pb
-        phi_q[row : row + 3] = point_jacobian(omi[ja], jac[ja], c.a.point) - point_jacobian(
-            omi[jb], jac[jb], c.b.point
-        )
-        f = lam[row : row + 3]
-        add(ja, point_force_wrench(omi[ja], c.a.point, f), -1.0)
-        add(jb, point_force_wrench(omi[jb], c.b.point, -f), -1.0)
-        if tangent:
-            dw[ja] -= point_force_rotation_derivative(omi[ja], jac[ja], c.a.point, f)
-            dw[jb] -= point_force_rotation_derivative(omi[jb], jac[jb], c.b.point, -f)
-        row += 3
-    je, pe = sm.wheel_centre.joint, sm.wheel_centre.point
-    phi[row] = omi[je].act(pe)[2] - z_target
-    phi_q[row] = point_jacobian(omi[je], jac[je], pe)[2]
-    fz = lam[row] * _EZ
-    add(je, point_force_wrench(omi[je], pe, fz), -1.0)
-    if tangent:
-        dw[je] -= point_force_rotation_derivative(omi[je], jac[je], pe, fz)
-
-    if tangent:
-        dtau = pin.computeStaticTorqueDerivatives(model, data, q, fext)
-        residual = data.tau.copy()
-        k = dtau.copy()
-        for j, d in dw.items():
-            k -= jac[j].T @ d
-    else:
-        residual = pin.computeStaticTorque(model, data, q, fext).copy()
-        k = None
-    return Evaluation(residual, phi, phi_q, k, q_elem)
+    pin.computeJointJacobians(sm.model, sd.data, q)
+    residual, q_forces, phi, phi_q, k, aux = sm.kernel.evaluate(
+        sd.data, lam, z_target, tangent=tangent, rates=rates
+    )
+    return Evaluation(residual, phi, phi_q, k, q_forces, aux)
 
 
 def _assemble_kkt(sm: SuspensionModel, sd: SuspensionData, ev: Evaluation) -> np.ndarray:
@@ -318,6 +219,7 @@ def solve_equilibrium(
     max_step: float = 0.05,
     check_singular: bool = True,
     rates: tuple[np.ndarray, np.ndarray] | None = None,
+    chord: bool = False,
 ) -> Equilibrium:
     """Newton solve of the static equilibrium at one wheel travel.
 
@@ -337,6 +239,13 @@ def solve_equilibrium(
         rates: Bushing rates replacing the model's (see :func:`evaluate`).
         check_singular: Check the first Newton matrix for singularity (an unrestrained
             motion) with :func:`is_singular`; a failed solve is always checked.
+        chord: Factorize the Newton matrix once (at the starting point, e.g. a predictor)
+            and take chord steps with it, refreshing it only when a step fails to contract
+            by 10x. A chord solve is accepted on step size: when the last step ``d_k`` and
+            the one before satisfy ``|d_k|^2 / |d_(k-1)| <= tol_position / 10`` (an estimate
+            of the remaining error of a contracting iteration), ``q + d_k`` is returned
+            without a further evaluation; ``evaluation`` then belongs to the previous
+            iterate and has no tangent. Used by sweeps from a tangent predictor.
 
     Raises:
         ConvergenceError: no convergence within ``max_iter`` (travel out of reach).
@@ -351,31 +260,41 @@ def solve_equilibrium(
     target = z_design + travel
     na = sm.n_active
     res = np.inf
+    kkt = None
+    refresh = True
+    prev = np.inf
     for it in range(max_iter + 1):
-        ev = evaluate(sm, sd, q, lam, target, rates=rates)
+        ev = evaluate(sm, sd, q, lam, target, rates=rates, tangent=refresh)
         r = np.concatenate([ev.residual[sm.active], ev.phi])
         if not np.all(np.isfinite(r)):
             raise ConvergenceError("residual is not finite", travel=travel, iterations=it)
-        res_f = float(np.max(np.abs(ev.residual[sm.active]))) if na else 0.0
+        res_f = float(np.max(np.abs(r[:na]))) if na else 0.0
         res_p = float(np.max(np.abs(ev.phi)))
         res = max(res_f, res_p)
-        kkt = _assemble_kkt(sm, sd, ev)
-        if it == 0 and check_singular and is_singular(kkt):
-            raise _singular_error(travel, res, it)
-        _factorize(sd, kkt, travel, res, it)
+        if refresh:
+            kkt = _assemble_kkt(sm, sd, ev)
+            if it == 0 and check_singular and is_singular(kkt):
+                raise _singular_error(travel, res, it)
+            _factorize(sd, kkt, travel, res, it)
         if res_f <= tol_force and res_p <= tol_position:
             return Equilibrium(q, lam, travel, True, it, res, ev)
         if it == max_iter:
             break
         step = -kkt_solve(sd, r)
         dv = step[:na]
-        if it > 0 and res_p <= 10.0 * tol_position and np.max(np.abs(dv)) <= tol_step:
+        size = float(np.max(np.abs(dv))) if na else 0.0
+        if it > 0 and res_p <= 10.0 * tol_position and size <= tol_step:
             # roundoff-limited: very stiff elements turn 1e-16 m into more than tol_force
             return Equilibrium(q, lam, travel, True, it, res, ev)
         nrm = float(np.linalg.norm(dv))
         scale = 1.0 if nrm <= max_step else max_step / nrm
         q = pin.integrate(sm.model, q, _scatter(sm, scale * dv))
         lam = lam + scale * step[na:]
+        if chord:
+            if scale == 1.0 and it > 0 and size * size <= 0.1 * tol_position * prev:
+                return Equilibrium(q, lam, travel, True, it + 1, res, ev)
+            refresh = size > 0.1 * prev
+        prev = size
     if is_singular(kkt):
         raise _singular_error(travel, res, max_iter)
     raise ConvergenceError(

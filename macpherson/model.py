@@ -153,6 +153,12 @@ class SuspensionModel:
     link_frames: dict = field(repr=False)
     tyre_radius: float = 0.3
     side: int = 1
+    kernel: object = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        from .kinetics import Kernel
+
+        object.__setattr__(self, "kernel", Kernel(self))
 
     @property
     def nv(self) -> int:

@@ -20,18 +20,17 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 
 from .characteristics import (
     CHARACTERISTICS,
     GEOMETRIC,
     feature_context,
     feature_jacobian,
+    features,
     geometric_gradients,
 )
-from .equilibrium import Equilibrium, kkt_solve
+from .equilibrium import Equilibrium, _assemble_kkt, _factorize, evaluate, kkt_solve
 from .exceptions import ModelError
-from .forces import motion_action
 from .model import SuspensionData, SuspensionModel, build_model
 from .spec import SuspensionSpec
 from .sweep import SweepResult, sweep
@@ -107,47 +106,50 @@ class SensitivityResult:
         return np.sqrt(self.contributions(name, tolerances).sum(axis=1))
 
 
-def _stiffness_rhs(sm: SuspensionModel, sd: SuspensionData, tol: ToleranceSpec) -> np.ndarray:
-    """R_b (nv, n_components) of the bushing-rate components at the kinematics in ``sd``
-    (zero columns for kinematic components and in kinematic mode)."""
-    omi = sd.data.oMi
+def _stiffness_rhs(sm: SuspensionModel, aux: dict, tol: ToleranceSpec) -> np.ndarray:
+    """R_b (nv, n_components) of the bushing-rate components (zero columns for kinematic
+    components, and every column in kinematic mode where bushings carry no force)."""
     out = np.zeros((sm.nv, len(tol.components)))
-    by_name = {b.name: b for b in sm.bushings}
-    cache = {}
+    index = {b.name: i for i, b in enumerate(sm.bushings)}
+    per_rate = sm.kernel.stiffness_rhs(aux)  # (nb, 6, nv)
     for k, c in enumerate(tol.components):
-        if c.bushing is None or c.bushing not in by_name:
-            continue
-        b = by_name[c.bushing]
-        if b.name not in cache:
-            ja, jc = b.a.joint, b.c.joint
-            jac_a = (
-                pin.getJointJacobian(sm.model, sd.data, ja, pin.LOCAL)
-                if ja > 0
-                else np.zeros((6, sm.nv))
-            )
-            jac_c = (
-                pin.getJointJacobian(sm.model, sd.data, jc, pin.LOCAL)
-                if jc > 0
-                else np.zeros((6, sm.nv))
-            )
-            a_m_c = (omi[ja] * b.a.placement).actInv(omi[jc] * b.c.placement)
-            nu = motion_action(b.c.placement.inverse()) @ jac_c - motion_action(a_m_c.inverse()) @ (
-                motion_action(b.a.placement.inverse()) @ jac_a
-            )
-            r = a_m_c.rotation
-            theta = 0.5 * np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-            g = 0.5 * (np.trace(r) * np.eye(3) - r.T)
-            cache[b.name] = (nu, r, a_m_c.translation, theta, g)
-        nu, r, p, theta, g = cache[b.name]
-        dw = np.zeros(6)
-        for ax in c.axes:
-            if c.translational:
-                dw[:3] += r.T[:, ax] * p[ax]
-            else:
-                dw[3:] += g.T[:, ax] * theta[ax]
-        # R = Phi_q^T lam - Q and Q = -nu^T w: dR/dk = nu^T dw/dk
-        out[:, k] = nu.T @ dw
+        if c.bushing is not None and c.bushing in index:
+            rates = [a if c.translational else 3 + a for a in c.axes]
+            out[:, k] = per_rate[index[c.bushing], rates].sum(axis=0)
     return out
+
+
+def _check_sites(sm: SuspensionModel, tol: ToleranceSpec) -> None:
+    if len(sm.parameter_sites) != len(tol.parameter_sites) or any(
+        a.name != b.name for a, b in zip(sm.parameter_sites, tol.parameter_sites, strict=True)
+    ):
+        raise ModelError(
+            "the model was not built with this tolerance file's parameter sites "
+            "(use build_sensitivity_model)"
+        )
+
+
+def _feature_sensitivities(
+    sm: SuspensionModel, sd: SuspensionData, eq: Equilibrium, tol: ToleranceSpec
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Features x (18,), their design derivatives dx/db (18, n_components) and the wheel
+    load's (n_components,) at one equilibrium (exact tangent re-evaluated at ``eq.q``)."""
+    ev = evaluate(sm, sd, eq.q, eq.lam, 0.0)
+    _factorize(sd, _assemble_kkt(sm, sd, ev), eq.travel, eq.residual_norm, eq.iterations)
+    a = sm.active
+    na = a.size
+    kin_cols = [k for k, c in enumerate(tol.components) if c.site is not None]
+    rhs = np.zeros((na + sm.n_constraints, len(tol.components)))
+    pidx = sm.parameters  # tangent index of each parameter joint, in site order
+    rhs[:na, kin_cols] = ev.tangent[np.ix_(a, pidx)]
+    rhs[na:, kin_cols] = ev.phi_q[:, pidx]
+    if sm.bushings:
+        rhs[:na] += _stiffness_rhs(sm, ev.aux, tol)[a]
+    sol = -kkt_solve(sd, rhs)
+    jx = feature_jacobian(sm, sd)  # kinematics of eq.q are in sd (evaluate above)
+    dx = jx[:, a] @ sol[:na]
+    dx[:, kin_cols] += jx[:, pidx]
+    return features(sm, sd), dx, -sol[-1]
 
 
 def equilibrium_sensitivities(
@@ -157,42 +159,21 @@ def equilibrium_sensitivities(
     tol: ToleranceSpec,
     ctx=None,
 ) -> dict[str, np.ndarray]:
-    """Gradients (n_components,) of every characteristic at one converged equilibrium whose
-    Newton matrix is factorized in ``sd``.
+    """Gradients (n_components,) of every characteristic at one converged equilibrium.
+
+    The exact tangent and constraint Jacobian are evaluated at ``eq.q`` and the Newton
+    matrix factorized there (left in ``sd``), so the result does not depend on how the
+    equilibrium was reached (Newton or chord steps).
 
     Raises:
         ModelError: the model was not built with this tolerance file's parameter sites.
     """
-    if len(sm.parameter_sites) != len(tol.parameter_sites) or any(
-        a.name != b.name for a, b in zip(sm.parameter_sites, tol.parameter_sites, strict=True)
-    ):
-        raise ModelError(
-            "the model was not built with this tolerance file's parameter sites "
-            "(use build_sensitivity_model)"
-        )
+    _check_sites(sm, tol)
     ctx = feature_context(sm, sd) if ctx is None else ctx
-    ev = eq.evaluation
-    a = sm.active
-    na = a.size
-    ncomp = len(tol.components)
-    kin_cols = [k for k, c in enumerate(tol.components) if c.site is not None]
-    rhs = np.zeros((na + sm.n_constraints, ncomp))
-    pidx = sm.parameters  # tangent index of each parameter joint, in site order
-    rhs[:na, kin_cols] = ev.tangent[np.ix_(a, pidx)]
-    rhs[na:, kin_cols] = ev.phi_q[:, pidx]
-    pin.computeJointJacobians(sm.model, sd.data, eq.q)
-    rhs[:na] += _stiffness_rhs(sm, sd, tol)[a]
-    sol = -kkt_solve(sd, rhs)
-    jx = feature_jacobian(sm, sd)
-    dx = jx[:, a] @ sol[:na]
-    dx[:, kin_cols] += jx[:, pidx]
-    x = np.empty(jx.shape[0])
-    from .characteristics import features
-
-    x[:] = features(sm, sd)
+    x, dx, dload = _feature_sensitivities(sm, sd, eq, tol)
     grads = geometric_gradients(x, ctx)
     out = {name: grads[name] @ dx for name in GEOMETRIC}
-    out["wheel_load"] = -sol[-1]
+    out["wheel_load"] = dload
     return out
 
 
@@ -211,15 +192,19 @@ def sensitivity_sweep(
         travel: Positions [m].
         **newton: Options of :func:`~macpherson.equilibrium.solve_equilibrium`.
     """
+    _check_sites(sm, tol)
     sd = sm.create_data()
     ctx = feature_context(sm, sd)
     n = np.asarray(travel).size
-    grads = {name: np.zeros((n, len(tol.components))) for name in SENSITIVITY_CHARACTERISTICS}
+    ncomp = len(tol.components)
+    dx = np.zeros((n, 18, ncomp))
+    dload = np.zeros((n, ncomp))
 
     def visit(i: int, eq: Equilibrium, _d: np.ndarray, data: SuspensionData) -> None:
-        g = equilibrium_sensitivities(sm, data, eq, tol, ctx)
-        for name in SENSITIVITY_CHARACTERISTICS:
-            grads[name][i] = g[name]
+        _, dx[i], dload[i] = _feature_sensitivities(sm, data, eq, tol)
 
     res = sweep(sm, travel, data=sd, visitor=visit, **newton)
-    return SensitivityResult(res, tol, grads)
+    grads = geometric_gradients(res.features, ctx)  # all positions at once
+    out = {name: np.einsum("nf,nfc->nc", grads[name], dx) for name in GEOMETRIC}
+    out["wheel_load"] = dload
+    return SensitivityResult(res, tol, out)

@@ -40,7 +40,8 @@ class SweepResult:
         values: Characteristic name -> (n,) array, SI units (:data:`CHARACTERISTICS`).
         design: Characteristic name -> value at travel 0 (design position).
         iterations: Newton iterations per position (n,).
-        residual: Residual max-norm per position (n,).
+        residual: Residual max-norm per position (n,) at the last *evaluated* iterate (chord
+            iterations accept a final step on its size, without evaluating after it).
         features: Feature vectors (n, 18) (see :mod:`macpherson.characteristics`).
     """
 
@@ -86,21 +87,22 @@ def travel_grid(spec: str) -> np.ndarray:
     return (lo + step * np.arange(n)) * 1e-3
 
 
-def _predict(
-    sm: SuspensionModel, sd: SuspensionData, eq: Equilibrium, dtravel: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Tangent predictor from a converged equilibrium (whose KKT factorization is in ``sd``).
-
-    Returns the predicted q and lam at ``travel + dtravel``, and the derivative of the
-    solution with respect to travel (free coordinates then multipliers).
-    """
-    na = sm.n_active
-    rhs = np.zeros(na + sm.n_constraints)
+def _derivative(sm: SuspensionModel, sd: SuspensionData) -> np.ndarray:
+    """Derivative of the solution (free coordinates, then multipliers) with respect to the
+    imposed travel, from the Newton matrix factorized last in ``sd``."""
+    rhs = np.zeros(sm.n_active + sm.n_constraints)
     rhs[-1] = 1.0  # d(Phi_drive)/d(travel) = -1  ->  KKT d = -(-e)
-    d = kkt_solve(sd, rhs)
+    return kkt_solve(sd, rhs)
+
+
+def _predict(
+    sm: SuspensionModel, eq: Equilibrium, d: np.ndarray, dtravel: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Tangent predictor: q and lam at ``travel + dtravel``."""
+    na = sm.n_active
     dv = np.zeros(sm.nv)
     dv[sm.active] = d[:na] * dtravel
-    return pin.integrate(sm.model, eq.q, dv), eq.lam + d[na:] * dtravel, d
+    return pin.integrate(sm.model, eq.q, dv), eq.lam + d[na:] * dtravel
 
 
 def sweep(
@@ -119,8 +121,9 @@ def sweep(
         travel: Wheel-centre travel positions [m] (any order; solved from 0 outwards).
         data: Workspace to reuse (default: a new one).
         visitor: Called as ``visitor(index, equilibrium, dsol_dtravel, data)`` at each
-            converged position, while ``data`` holds that position's factorized Newton matrix
-            (sensitivities use it).
+            converged position (the equilibria come from chord iterations: a visitor that
+            needs the exact tangent at the solution re-evaluates it, as the sensitivities
+            do).
         q_start: Configuration to start from (default ``sm.q0``). Its parameter-joint
             coordinates are held: they are the values of the kinematic design variables (a
             perturbed design). Travel stays measured from the *nominal* design wheel-centre
@@ -158,7 +161,7 @@ def sweep(
             visitor(i, eq, d, sd)
 
     eq0 = solve_equilibrium(sm, sd, 0.0, q=q_start, z_design=z0, **newton)
-    _, _, d0 = _predict(sm, sd, eq0, 0.0)
+    d0 = _derivative(sm, sd)
     x0 = features(sm, sd, eq0.q)
     design = {k: float(v) for k, v in geometric_values(x0, ctx).items()}
     design["wheel_load"] = eq0.wheel_load
@@ -169,18 +172,21 @@ def sweep(
         eq, d, s_prev = eq0, d0, 0.0
         for i in branch:
             s = float(travel[i])
-            q_pred, lam_pred, _ = _predict(sm, sd, eq, s - s_prev)
+            q_pred, lam_pred = _predict(sm, eq, d, s - s_prev)
             eq = solve_equilibrium(
-                sm, sd, s, q=q_pred, lam=lam_pred, z_design=z0, check_singular=False, **newton
+                sm,
+                sd,
+                s,
+                q=q_pred,
+                lam=lam_pred,
+                z_design=z0,
+                check_singular=False,
+                chord=True,
+                **newton,
             )
-            _, _, d = _predict(sm, sd, eq, 0.0)
+            d = _derivative(sm, sd)
             record(i, eq, d)
             s_prev = s
-        # the next branch restarts from the design solution; refresh its factorization
-        if branch.size:
-            eq0 = solve_equilibrium(
-                sm, sd, 0.0, q=eq0.q, lam=eq0.lam, z_design=z0, check_singular=False, **newton
-            )
 
     values = geometric_values(x_out, ctx)
     values["wheel_load"] = load

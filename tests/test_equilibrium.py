@@ -63,9 +63,16 @@ def test_element_forces_vs_energy(model, rng):
     assert rel_err(ev.q_forces, -grad) < 1e-6
 
 
-def test_sweep_converges_with_small_residual(strut_sweeps):
-    for res in strut_sweeps.values():
-        assert np.all(res.residual < 1e-6)
+def test_sweep_converges_with_small_residual(strut_spec, strut_sweeps):
+    """Re-evaluate the equilibrium equations at every configuration a sweep returns."""
+    for mode, res in strut_sweeps.items():
+        sm = mp.build_model(strut_spec, mode=mode)
+        sd = sm.create_data()
+        z0 = mp.equilibrium.wheel_centre_height(sm, sd, sm.q0)
+        for i, travel in enumerate(res.travel):
+            ev = evaluate(sm, sd, res.q[i], res.lam[i], z0 + travel, tangent=False)
+            assert np.max(np.abs(ev.residual[sm.active])) < 1e-6  # N, N m
+            assert np.max(np.abs(ev.phi)) < 1e-10  # m
         assert np.all(res.iterations <= 6)
 
 

@@ -1,0 +1,327 @@
+"""Vectorized assembly of the equilibrium residual, constraint Jacobian and exact tangent.
+
+Everything is expressed in world (vehicle) coordinates with Pinocchio's ``WORLD`` Jacobian
+``J`` (6 x nv): column ``k`` is the spatial twist ``S_k = (v_k, w_k)`` of coordinate ``k``
+about the world origin. A body carrying a world wrench ``W = (f, m)`` (moment about the world
+origin) receives the generalized force ``S_k . W`` on every coordinate ``k`` that supports it.
+
+Exact tangent of ``R = Phi_q^T lam - Q`` (``lam`` fixed):
+
+* the motion of the twists themselves: ``dS_k/dv_i = S_i x S_k`` when coordinate ``i``'s joint
+  is an ancestor of (or the same as) ``k``'s, so with ``W_k`` the sum of the wrenches on the
+  bodies ``k`` supports, ``d(S_k . W_k)/dv_i = w_i . (v_k x f + w_k x m) + v_i . (w_k x f)``;
+* the motion of the points where point forces act (their moment arm);
+* the elements' own stiffness: the spring's axial and geometric stiffness, the bushings'
+  energy Hessian in relative-motion coordinates transported to the world, and the rotation of
+  the bushing wrench with frame C.
+
+The whole evaluation is a few dozen numpy calls on stacked arrays (points, bushings): Python
+overhead, not Pinocchio, is the cost here (docs/architecture.md, performance).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+__all__ = ["Kernel", "skew_batch"]
+
+_EPS = np.zeros((3, 3, 3))
+_EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
+_EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
+_I3 = np.eye(3)
+
+
+_SKEW = (-_EPS).transpose(2, 0, 1).reshape(3, 9)  # v @ _SKEW = vec(skew(v))
+
+
+def skew_batch(v: np.ndarray) -> np.ndarray:
+    """Cross-product matrices of the rows of ``v`` (n, 3) -> (n, 3, 3)."""
+    return (v @ _SKEW).reshape(-1, 3, 3)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (n, 3) arrays (faster than np.cross for small n)."""
+    return ((a @ _SKEW).reshape(-1, 3, 3) @ b[:, :, None])[:, :, 0]
+
+
+def _mv(m: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Batched matrix-vector product (n, 3, 3) x (n, 3) -> (n, 3)."""
+    return (m @ v[:, :, None])[:, :, 0]
+
+
+def _mtv(m: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Batched transposed matrix-vector product m^T v."""
+    return (v[:, None, :] @ m)[:, 0, :]
+
+
+def _sandwich(a: np.ndarray, m: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """sum_n a[n]^T m[n] b[n] for a (n, r, k), m (n, r, s), b (n, s, l) -> (k, l)."""
+    n, r, k = a.shape
+    return a.reshape(n * r, k).T @ (m @ b).reshape(n * r, b.shape[2])
+
+
+class Kernel:
+    """Precomputed index structure of a :class:`~macpherson.model.SuspensionModel`.
+
+    Built once per model (it is part of the immutable model). Points are every attachment
+    where a point force acts or a characteristic is read: spring seats, closure points, the
+    wheel centre, the steer-axis points.
+    """
+
+    def __init__(self, sm) -> None:
+        model = sm.model
+        nv, nj = model.nv, model.njoints
+        self.nv = nv
+        parents = list(model.parents)
+        jdof = np.zeros(nv, dtype=int)
+        for j in range(1, nj):
+            jm = model.joints[j]
+            jdof[jm.idx_v : jm.idx_v + jm.nv] = j
+
+        def ancestors(j: int) -> set[int]:
+            out = set()
+            while j > 0:
+                out.add(j)
+                j = parents[j]
+            return out
+
+        anc_sets = [ancestors(j) for j in range(nj)]
+        # desc[k, j]: coordinate k supports (moves) joint j's body
+        self.desc = np.array(
+            [[1.0 if jdof[k] in anc_sets[j] else 0.0 for j in range(nj)] for k in range(nv)]
+        )
+        # anc_t[k, i]: coordinate i's joint is an ancestor of or the same as k's joint
+        self.anc_t = np.array(
+            [[1.0 if jdof[i] in anc_sets[jdof[k]] else 0.0 for i in range(nv)] for k in range(nv)]
+        )
+
+        points: list[tuple[int, np.ndarray]] = []
+
+        def point(att) -> int:
+            points.append((att.joint, np.array(att.point, float)))
+            return len(points) - 1
+
+        self.spring_a = np.array([point(s.a) for s in sm.springs], dtype=int)
+        self.spring_b = np.array([point(s.b) for s in sm.springs], dtype=int)
+        self.spring_k = np.array([s.stiffness for s in sm.springs])
+        self.spring_l0 = np.array([s.free_length for s in sm.springs])
+        self.closure_a = np.array([point(c.a) for c in sm.closures], dtype=int)
+        self.closure_b = np.array([point(c.b) for c in sm.closures], dtype=int)
+        self.wheel = point(sm.wheel_centre)
+        self.steer_lower = point(sm.steer_lower)
+        self.steer_upper = point(sm.steer_upper)
+        self.n_closures = len(sm.closures)
+        self.pt_joint = np.array([j for j, _ in points], dtype=int)
+        self.pt_local = np.array([p for _, p in points]).reshape(-1, 3)
+        self.pt_mask = self.desc[:, self.pt_joint].T.copy()  # (Np, nv)
+
+        b = sm.bushings
+        self.nb = len(b)
+        self.b_ja = np.array([x.a.joint for x in b], dtype=int)
+        self.b_jc = np.array([x.c.joint for x in b], dtype=int)
+        self.b_ra = np.array([x.a.placement.rotation for x in b]).reshape(-1, 3, 3)
+        self.b_ta = np.array([x.a.placement.translation for x in b]).reshape(-1, 3)
+        self.b_rc = np.array([x.c.placement.rotation for x in b]).reshape(-1, 3, 3)
+        self.b_tc = np.array([x.c.placement.translation for x in b]).reshape(-1, 3)
+        self.b_kt = np.array([x.kt for x in b]).reshape(-1, 3)
+        self.b_kr = np.array([x.kr for x in b]).reshape(-1, 3)
+        self.b_mask_a = self.desc[:, self.b_ja].T.copy()
+        self.b_mask_c = self.desc[:, self.b_jc].T.copy()
+
+        # joints whose placements are needed, and each user's slot in that list
+        used = sorted(
+            set(self.pt_joint.tolist())
+            | set(self.b_ja.tolist())
+            | set(self.b_jc.tolist())
+            | {sm.wheel_centre.joint}
+        )
+        slot = {j: i for i, j in enumerate(used)}
+        self.used = used
+        self.pt_slot = np.array([slot[j] for j in self.pt_joint], dtype=int)
+        self.b_slot_a = np.array([slot[j] for j in self.b_ja], dtype=int)
+        self.b_slot_c = np.array([slot[j] for j in self.b_jc], dtype=int)
+        self.wheel_slot = slot[sm.wheel_centre.joint]
+        self.spin_local = np.asarray(sm.spin_axis, float)
+        self.wheel_mask = self.desc[:, sm.wheel_centre.joint].copy()
+        self.m = 3 * self.n_closures + 1
+
+    # ------------------------------------------------------------------------------------
+    def placements(self, data: pin.Data) -> tuple[np.ndarray, np.ndarray]:
+        """World rotations (n_used, 3, 3) and translations (n_used, 3) of the used joints."""
+        omi = data.oMi
+        hom = np.array([omi[j].homogeneous for j in self.used])
+        return hom[:, :3, :3], hom[:, :3, 3]
+
+    def points(self, rot: np.ndarray, tr: np.ndarray) -> np.ndarray:
+        """World positions (Np, 3) of the kernel's points."""
+        s = self.pt_slot
+        return _mv(rot[s], self.pt_local) + tr[s]
+
+    def point_jacobians(self, jw: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """World velocity Jacobians (Np, 3, nv) of points ``p`` (Np, 3)."""
+        n = p.shape[0]
+        sw = (skew_batch(p).reshape(3 * n, 3) @ jw[3:]).reshape(n, 3, -1)
+        return (jw[None, :3] - sw) * self.pt_mask[:, None, :]
+
+    # ------------------------------------------------------------------------------------
+    def evaluate(
+        self,
+        data: pin.Data,
+        lam: np.ndarray,
+        z_target: float,
+        *,
+        tangent: bool,
+        rates: tuple[np.ndarray, np.ndarray] | None = None,
+    ):
+        """Residual, element forces, constraint residual and Jacobian, tangent.
+
+        ``pin.computeJointJacobians`` must have been called at the configuration.
+        """
+        jw = data.J  # (6, nv) WORLD
+        rot, tr = self.placements(data)
+        p = self.points(rot, tr)
+        jp = self.point_jacobians(jw, p)
+        nv = self.nv
+        h = np.zeros_like(p)  # point forces entering R = Phi_q^T lam - Q with their sign
+        he = np.zeros_like(p)  # element forces (for Q)
+
+        # springs: force F n on seat b, -F n on seat a
+        sa, sb = self.spring_a, self.spring_b
+        if sa.size:
+            d = p[sb] - p[sa]
+            length = np.sqrt(np.einsum("ij,ij->i", d, d))
+            n = d / length[:, None]
+            force = self.spring_k * (self.spring_l0 - length)
+            fb = force[:, None] * n
+            he[sb] += fb
+            he[sa] -= fb
+        h -= he
+        # constraint forces
+        ca, cb = self.closure_a, self.closure_b
+        nc = self.n_closures
+        lam_c = lam[: 3 * nc].reshape(nc, 3)
+        h[ca] += lam_c
+        h[cb] -= lam_c
+        h[self.wheel, 2] += lam[-1]
+        jp_flat = jp.reshape(-1, nv)
+        residual = h.ravel() @ jp_flat
+        q_forces = he.ravel() @ jp_flat
+
+        # bushings
+        nb = self.nb
+        if nb:
+            kt, kr = (self.b_kt, self.b_kr) if rates is None else rates
+            ra_j, rc_j = rot[self.b_slot_a], rot[self.b_slot_c]
+            o_ra = ra_j @ self.b_ra
+            o_ta = _mv(ra_j, self.b_ta) + tr[self.b_slot_a]
+            o_rc = rc_j @ self.b_rc
+            o_tc = _mv(rc_j, self.b_tc) + tr[self.b_slot_c]
+            r_rel = np.swapaxes(o_ra, 1, 2) @ o_rc
+            p_rel = _mtv(o_ra, o_tc - o_ta)
+            theta = 0.5 * np.stack(
+                [
+                    r_rel[:, 2, 1] - r_rel[:, 1, 2],
+                    r_rel[:, 0, 2] - r_rel[:, 2, 0],
+                    r_rel[:, 1, 0] - r_rel[:, 0, 1],
+                ],
+                axis=1,
+            )
+            ktp = kt * p_rel
+            f_c = _mtv(r_rel, ktp)
+            y = kr * theta
+            tr_r = np.einsum("nii->n", r_rel)
+            g = 0.5 * (tr_r[:, None, None] * _I3 - np.swapaxes(r_rel, 1, 2))
+            tau_c = _mtv(g, y)
+            f_w = _mv(o_rc, f_c)
+            m_w = _mv(o_rc, tau_c) + _cross(o_tc, f_w)
+            wb = np.concatenate([f_w, m_w], axis=1)  # (nb, 6) world wrench
+            jc6 = jw[None] * self.b_mask_c[:, None, :]
+            ja6 = jw[None] * self.b_mask_a[:, None, :]
+            jrel = jc6 - ja6
+            rb = wb.ravel() @ jrel.reshape(-1, nv)
+            residual += rb
+            q_forces -= rb
+
+        # constraints
+        m = self.m
+        phi = np.empty(m)
+        phi_q = np.empty((m, nv))
+        if nc:
+            phi[: 3 * nc] = (p[ca] - p[cb]).ravel()
+            phi_q[: 3 * nc] = (jp[ca] - jp[cb]).reshape(3 * nc, nv)
+        phi[-1] = p[self.wheel, 2] - z_target
+        phi_q[-1] = jp[self.wheel, 2]
+        aux = {"points": p, "point_jacobians": jp}
+        if nb:
+            aux.update(
+                bushing_jrel=jrel,
+                bushing_r_rel=r_rel,
+                bushing_p_rel=p_rel,
+                bushing_theta=theta,
+                bushing_g=g,
+                bushing_o_rc=o_rc,
+                bushing_o_tc=o_tc,
+            )
+        if not tangent:
+            return residual, q_forces, phi, phi_q, None, aux
+
+        # --- tangent -------------------------------------------------------------------
+        # wrenches per joint (world, about the origin) for the motion of the twists
+        wsub = self.pt_mask.T @ np.concatenate([h, _cross(p, h)], axis=1)  # (nv, 6)
+        if nb:
+            wsub += (self.b_mask_c - self.b_mask_a).T @ wb
+        vk, wk = jw[:3].T, jw[3:].T
+        x = _cross(vk, wsub[:, :3]) + _cross(wk, wsub[:, 3:])
+        yv = _cross(wk, wsub[:, :3])
+        k = (x @ jw[3:] + yv @ jw[:3]) * self.anc_t
+        # moment arm of point forces: -w_i^T [h]x J_p
+        om_p = jw[None, 3:] * self.pt_mask[:, None, :]
+        k -= _sandwich(om_p, skew_batch(h), jp)
+        if sa.size:
+            nn = np.einsum("ni,nj->nij", n, n)
+            ks = -self.spring_k[:, None, None] * nn + (force / length)[:, None, None] * (_I3 - nn)
+            dj = jp[sb] - jp[sa]
+            k -= _sandwich(dj, ks, dj)
+        if nb:
+            # K_rel: d(w in C)/d(relative motion in C)
+            krel = np.zeros((nb, 6, 6))
+            r_t = np.swapaxes(r_rel, 1, 2)
+            krel[:, :3, :3] = r_t @ (kt[:, :, None] * r_rel)
+            krel[:, :3, 3:] = skew_batch(f_c)
+            krel[:, 3:, 3:] = np.swapaxes(g, 1, 2) @ (kr[:, :, None] * g) + 0.5 * (
+                r_rel @ skew_batch(y) - 2.0 * np.einsum("ni,nj->nij", y, theta)
+            )
+            # world: K_w = Ad*(oMc) K_rel Ad(oMc)^-1
+            adf = np.zeros((nb, 6, 6))
+            adf[:, :3, :3] = o_rc
+            adf[:, 3:, 3:] = o_rc
+            adf[:, 3:, :3] = skew_batch(o_tc) @ o_rc
+            adinv = np.zeros((nb, 6, 6))
+            adinv[:, :3, :3] = r_t_c = np.swapaxes(o_rc, 1, 2)
+            adinv[:, 3:, 3:] = r_t_c
+            adinv[:, :3, 3:] = -r_t_c @ skew_batch(o_tc)
+            kw = adf @ krel @ adinv
+            # rotation of the wrench with frame C: A(W) J_c, A(W) nu = nu x* W
+            aw = np.zeros((nb, 6, 6))
+            sf, sm_ = skew_batch(f_w), skew_batch(m_w)
+            aw[:, :3, 3:] = -sf
+            aw[:, 3:, :3] = -sf
+            aw[:, 3:, 3:] = -sm_
+            k += _sandwich(jrel, kw, jrel) + _sandwich(jrel, aw, jc6)
+        return residual, q_forces, phi, phi_q, k, aux
+
+    def stiffness_rhs(self, aux: dict) -> np.ndarray:
+        """dR/dk (nb, 6, nv) for each bushing's six rates (along x, y, z, then about x, y, z
+        of frame A), from the intermediates of :meth:`evaluate`: ``R = J_rel^T W`` with
+        ``W = Ad*(oMc) w`` and ``w`` linear in the rates."""
+        r_rel, p_rel = aux["bushing_r_rel"], aux["bushing_p_rel"]
+        o_rc, o_tc = aux["bushing_o_rc"], aux["bushing_o_tc"]
+        nb = r_rel.shape[0]
+        dw = np.zeros((nb, 6, 6))  # [bushing, rate, wrench component] (world)
+        df = (r_rel * p_rel[:, :, None]) @ np.swapaxes(o_rc, 1, 2)  # rows: d f_w / d kt_a
+        dt = (aux["bushing_g"] * aux["bushing_theta"][:, :, None]) @ np.swapaxes(o_rc, 1, 2)
+        dw[:, :3, :3] = df
+        dw[:, :3, 3:] = np.cross(o_tc[:, None, :], df)
+        dw[:, 3:, 3:] = dt
+        return dw @ aux["bushing_jrel"]
