@@ -19,6 +19,7 @@ from .exceptions import (
     SingularConfigurationError,
     SuspensionError,
     ToleranceFileError,
+    ViewerError,
 )
 from .format import load_spec, parse_spec
 from .model import ParameterSite, SuspensionData, SuspensionModel, build_model
@@ -41,6 +42,7 @@ __all__ = [
     "SingularConfigurationError",
     "SuspensionError",
     "ToleranceFileError",
+    "ViewerError",
     "load_spec",
     "parse_spec",
     "ParameterSite",

@@ -99,6 +99,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="variables listed per characteristic (default 8)",
     )
     p.set_defaults(func=_cmd_sensitivity)
+
+    from .viewer_cli import add_view_parser  # imports this module: keep it lazy
+
+    add_view_parser(sub)
     return parser
 
 

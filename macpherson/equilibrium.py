@@ -220,6 +220,8 @@ def solve_equilibrium(
     check_singular: bool = True,
     rates: tuple[np.ndarray, np.ndarray] | None = None,
     chord: bool = False,
+    factorized: bool = False,
+    chord_contraction: float = 0.1,
 ) -> Equilibrium:
     """Newton solve of the static equilibrium at one wheel travel.
 
@@ -241,11 +243,17 @@ def solve_equilibrium(
             motion) with :func:`is_singular`; a failed solve is always checked.
         chord: Factorize the Newton matrix once (at the starting point, e.g. a predictor)
             and take chord steps with it, refreshing it only when a step fails to contract
-            by 10x. A chord solve is accepted on step size: when the last step ``d_k`` and
-            the one before satisfy ``|d_k|^2 / |d_(k-1)| <= tol_position / 10`` (an estimate
-            of the remaining error of a contracting iteration), ``q + d_k`` is returned
+            by ``1 / chord_contraction``. A chord solve is accepted on step size: when the
+            last step ``d_k`` and the one before satisfy
+            ``|d_k|^2 / |d_(k-1)| <= tol_position / 10`` (an estimate of the remaining error
+            of a contracting iteration), ``q + d_k`` is returned
             without a further evaluation; ``evaluation`` then belongs to the previous
             iterate and has no tangent. Used by sweeps from a tangent predictor.
+        chord_contraction: With ``chord``, re-evaluate the tangent and refactorize when a
+            step is larger than this fraction of the previous one.
+        factorized: With ``chord``, start from the Newton matrix already factorized in
+            ``sd`` (e.g. the nominal design's, for a perturbed design near it) instead of
+            evaluating a tangent at the starting point.
 
     Raises:
         ConvergenceError: no convergence within ``max_iter`` (travel out of reach).
@@ -261,7 +269,7 @@ def solve_equilibrium(
     na = sm.n_active
     res = np.inf
     kkt = None
-    refresh = True
+    refresh = not (chord and factorized and sd.lu is not None)
     prev = np.inf
     for it in range(max_iter + 1):
         ev = evaluate(sm, sd, q, lam, target, rates=rates, tangent=refresh)
@@ -293,9 +301,9 @@ def solve_equilibrium(
         if chord:
             if scale == 1.0 and it > 0 and size * size <= 0.1 * tol_position * prev:
                 return Equilibrium(q, lam, travel, True, it + 1, res, ev)
-            refresh = size > 0.1 * prev
+            refresh = size > chord_contraction * prev
         prev = size
-    if is_singular(kkt):
+    if kkt is not None and is_singular(kkt):
         raise _singular_error(travel, res, max_iter)
     raise ConvergenceError(
         "Newton did not converge (the travel may be out of the mechanism's reach)",

@@ -15,6 +15,7 @@ __all__ = [
     "ConvergenceError",
     "SingularConfigurationError",
     "ToleranceFileError",
+    "ViewerError",
 ]
 
 
@@ -92,3 +93,7 @@ class ToleranceFileError(SuspensionError):
         self.variable = variable
         where = self.path + (f", variable '{variable}'" if variable else "")
         super().__init__(f"{where}: {message}")
+
+
+class ViewerError(SuspensionError):
+    """The viewer cannot build, serve or write a scene (bad input, busy port, bad path)."""

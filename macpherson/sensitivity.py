@@ -42,6 +42,7 @@ __all__ = [
     "build_sensitivity_model",
     "sensitivity_sweep",
     "equilibrium_sensitivities",
+    "solution_sensitivities",
 ]
 
 #: Characteristics whose design sensitivities are computed.
@@ -129,12 +130,14 @@ def _check_sites(sm: SuspensionModel, tol: ToleranceSpec) -> None:
         )
 
 
-def _feature_sensitivities(
-    sm: SuspensionModel, sd: SuspensionData, eq: Equilibrium, tol: ToleranceSpec
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Features x (18,), their design derivatives dx/db (18, n_components) and the wheel
-    load's (n_components,) at one equilibrium (exact tangent re-evaluated at ``eq.q``)."""
-    ev = evaluate(sm, sd, eq.q, eq.lam, 0.0)
+def solution_sensitivities(
+    sm: SuspensionModel, sd: SuspensionData, eq: Equilibrium, tol: ToleranceSpec, rates=None
+) -> np.ndarray:
+    """Derivatives of the solution (free coordinates, then multipliers) with respect to every
+    component, ``(n_active + m, n_components)``, by eq. 15 at ``eq`` (the exact tangent is
+    re-evaluated at ``eq.q`` with the bushing ``rates`` of the design, and the Newton matrix
+    factorized there and left in ``sd``)."""
+    ev = evaluate(sm, sd, eq.q, eq.lam, 0.0, rates=rates)
     _factorize(sd, _assemble_kkt(sm, sd, ev), eq.travel, eq.residual_norm, eq.iterations)
     a = sm.active
     na = a.size
@@ -145,10 +148,20 @@ def _feature_sensitivities(
     rhs[na:, kin_cols] = ev.phi_q[:, pidx]
     if sm.bushings:
         rhs[:na] += _stiffness_rhs(sm, ev.aux, tol)[a]
-    sol = -kkt_solve(sd, rhs)
+    return -kkt_solve(sd, rhs)
+
+
+def _feature_sensitivities(
+    sm: SuspensionModel, sd: SuspensionData, eq: Equilibrium, tol: ToleranceSpec, rates=None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Features x (18,), their design derivatives dx/db (18, n_components) and the wheel
+    load's (n_components,) at one equilibrium."""
+    sol = solution_sensitivities(sm, sd, eq, tol, rates)
+    a = sm.active
     jx = feature_jacobian(sm, sd)  # kinematics of eq.q are in sd (evaluate above)
-    dx = jx[:, a] @ sol[:na]
-    dx[:, kin_cols] += jx[:, pidx]
+    dx = jx[:, a] @ sol[: a.size]
+    kin_cols = [k for k, c in enumerate(tol.components) if c.site is not None]
+    dx[:, kin_cols] += jx[:, sm.parameters]
     return features(sm, sd), dx, -sol[-1]
 
 
@@ -158,6 +171,7 @@ def equilibrium_sensitivities(
     eq: Equilibrium,
     tol: ToleranceSpec,
     ctx=None,
+    rates=None,
 ) -> dict[str, np.ndarray]:
     """Gradients (n_components,) of every characteristic at one converged equilibrium.
 
@@ -170,7 +184,7 @@ def equilibrium_sensitivities(
     """
     _check_sites(sm, tol)
     ctx = feature_context(sm, sd) if ctx is None else ctx
-    x, dx, dload = _feature_sensitivities(sm, sd, eq, tol)
+    x, dx, dload = _feature_sensitivities(sm, sd, eq, tol, rates)
     grads = geometric_gradients(x, ctx)
     out = {name: grads[name] @ dx for name in GEOMETRIC}
     out["wheel_load"] = dload

@@ -8,6 +8,17 @@ importance sampling (:mod:`~reliability.sampling`). Benchmarks with known answer
 """
 
 from . import usecases
+from .allocation import (
+    AllocationCheck,
+    AllocationProblem,
+    AllocationRecord,
+    AllocationResult,
+    allocate_min_cost,
+    allocate_paper,
+    ks_min,
+    paper_objective,
+    verify_allocation,
+)
 from .exceptions import (
     ConvergenceError,
     ConvergenceWarning,
@@ -39,6 +50,10 @@ from .sorm import main_curvatures, sorm, sorm_probabilities
 from .variables import LogNormal, Normal, RandomVariable, RandomVector, Uniform, as_generator
 
 __all__ = [
+    "AllocationCheck",
+    "AllocationProblem",
+    "AllocationRecord",
+    "AllocationResult",
     "ConvergenceError",
     "ConvergenceWarning",
     "FORMResult",
@@ -57,6 +72,8 @@ __all__ = [
     "TwoSidedFORMResult",
     "TwoSidedMVFOResult",
     "Uniform",
+    "allocate_min_cost",
+    "allocate_paper",
     "as_generator",
     "as_limit_state",
     "binomial_interval",
@@ -65,6 +82,7 @@ __all__ = [
     "form_series_bounds",
     "form_two_sided",
     "importance_sampling",
+    "ks_min",
     "main_curvatures",
     "monte_carlo",
     "monte_carlo_system",
@@ -73,7 +91,9 @@ __all__ = [
     "mvfo_from_gradient",
     "mvfo_two_sided",
     "mvfo_two_sided_from_gradient",
+    "paper_objective",
     "sorm",
     "sorm_probabilities",
     "usecases",
+    "verify_allocation",
 ]

@@ -1,0 +1,192 @@
+"""Perturbed designs: the full nonlinear model at a sample of the design variables.
+
+A design is a vector ``x`` over the tolerance file's *components* (SI): offsets from nominal
+for the kinematic components (they become the parameter-joint coordinates of the model) and
+absolute rates for the bushing components. :class:`PositionModel` solves the equilibrium of
+such designs at one travel position, warm-started from the nominal equilibrium there and
+iterating with the nominal factorized Newton matrix (chord steps: a tolerance-sized
+perturbation converges in two or three residual evaluations), and returns characteristic
+values and, on request, their exact gradients (direct differentiation at the perturbed
+design). Travel stays measured from the nominal design wheel-centre height.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+import reliability as rel
+
+from .characteristics import feature_context, features, geometric_gradients, geometric_values
+from .equilibrium import Equilibrium, solve_equilibrium, wheel_centre_height
+from .model import SuspensionModel
+from .sensitivity import _check_sites, _feature_sensitivities, solution_sensitivities
+from .tolerances import ToleranceSpec
+
+__all__ = ["DesignMap", "PositionModel", "random_vector"]
+
+
+@dataclass(frozen=True)
+class DesignMap:
+    """How a component vector maps onto the model: parameter-joint ``idx_q`` of each
+    kinematic component, and (bushing index, rate index 0..5) of each stiffness component."""
+
+    kin_cols: np.ndarray
+    kin_idx_q: np.ndarray
+    stiff_cols: np.ndarray
+    stiff_bushing: tuple[tuple[int, ...], ...]
+    stiff_rate: tuple[tuple[int, ...], ...]
+    nominal: np.ndarray  # (n_components,) nominal x: 0 for offsets, the rate for stiffness
+    kt0: np.ndarray
+    kr0: np.ndarray
+
+    @classmethod
+    def build(cls, sm: SuspensionModel, tol: ToleranceSpec) -> DesignMap:
+        _check_sites(sm, tol)
+        kin_cols, kin_idx, st_cols, st_b, st_r = [], [], [], [], []
+        nominal = np.zeros(len(tol.components))
+        names = [b.name for b in sm.spec.bushings]
+        present = [b.name for b in sm.bushings]
+        for k, c in enumerate(tol.components):
+            if c.site is not None:
+                kin_cols.append(k)
+                jid = sm.model.getJointId("param:" + c.site.name)
+                kin_idx.append(sm.model.joints[jid].idx_q)
+            else:
+                b = sm.spec.bushings[names.index(c.bushing)]
+                vals = b.force_stiffness if c.translational else b.torque_stiffness
+                nominal[k] = vals[c.axes[0]]
+                if c.bushing in present:  # kinematic mode: no bushing, no effect
+                    st_cols.append(k)
+                    st_b.append((present.index(c.bushing),) * len(c.axes))
+                    st_r.append(tuple(a if c.translational else 3 + a for a in c.axes))
+        kt0 = np.array([b.kt for b in sm.bushings]).reshape(-1, 3)
+        kr0 = np.array([b.kr for b in sm.bushings]).reshape(-1, 3)
+        return cls(
+            np.array(kin_cols, int),
+            np.array(kin_idx, int),
+            np.array(st_cols, int),
+            tuple(st_b),
+            tuple(st_r),
+            nominal,
+            kt0,
+            kr0,
+        )
+
+    def apply(self, q_nominal: np.ndarray, x: np.ndarray):
+        """Starting configuration (parameter coordinates set) and bushing rates of design
+        ``x`` (components, SI)."""
+        q = q_nominal.copy()
+        q[self.kin_idx_q] = x[self.kin_cols]
+        if not self.stiff_cols.size:
+            return q, None
+        kt, kr = self.kt0.copy(), self.kr0.copy()
+        for col, bs, rs in zip(self.stiff_cols, self.stiff_bushing, self.stiff_rate, strict=True):
+            for b, r in zip(bs, rs, strict=True):
+                (kt if r < 3 else kr)[b, r % 3] = x[col]
+        return q, (kt, kr)
+
+
+def random_vector(
+    tol: ToleranceSpec, tolerances: np.ndarray | None = None, design: DesignMap | None = None
+) -> rel.RandomVector:
+    """The random components as a :class:`reliability.RandomVector` (SI): kinematic offsets
+    centred on 0, bushing rates on their nominal value, sigma = T / sigma_rule, with each
+    variable's distribution (normal by default; uniform with the same sigma; lognormal
+    with the same mean and sigma, for rates only)."""
+    sig = tol.sigma(tolerances)
+    nominal = np.zeros(len(tol.components)) if design is None else design.nominal
+    out = []
+    for k, c in enumerate(tol.components):
+        v = tol.variables[c.variable]
+        m, s = float(nominal[k]), float(sig[k])
+        if v.distribution == "uniform":
+            half = s * np.sqrt(3.0)
+            out.append(rel.Uniform(m - half, m + half, name=c.name))
+        elif v.distribution == "lognormal" and m > 0:
+            out.append(rel.LogNormal(m, s, name=c.name))
+        else:
+            out.append(rel.Normal(m, s, name=c.name))
+    return rel.RandomVector(tuple(out))
+
+
+class PositionModel:
+    """The nonlinear model of perturbed designs at one travel position.
+
+    Args:
+        sm: Model built with the tolerance file's parameter sites.
+        tol: Tolerance file.
+        travel: Position [m].
+        q_guess, lam_guess: Nominal equilibrium (or a guess) at that position, e.g. from a
+            sweep; default: solved from the design configuration.
+    """
+
+    def __init__(
+        self,
+        sm: SuspensionModel,
+        tol: ToleranceSpec,
+        travel: float,
+        *,
+        q_guess: np.ndarray | None = None,
+        lam_guess: np.ndarray | None = None,
+    ):
+        self.sm, self.tol, self.travel = sm, tol, float(travel)
+        self.sd = sm.create_data()
+        self.ctx = feature_context(sm, self.sd)
+        self.z0 = wheel_centre_height(sm, self.sd, sm.q0)
+        self.map = DesignMap.build(sm, tol)
+        self.nominal: Equilibrium = solve_equilibrium(
+            sm, self.sd, self.travel, q=q_guess, lam=lam_guess, z_design=self.z0
+        )
+        # first-order predictor of a perturbed design's solution: eq. 15 at nominal
+        self._dsol = solution_sensitivities(sm, self.sd, self.nominal, tol)
+        self.n_solves = 0
+
+    @property
+    def x0(self) -> np.ndarray:
+        return self.map.nominal
+
+    def solve(self, x: np.ndarray) -> tuple[Equilibrium, tuple | None]:
+        """Equilibrium of design ``x``: from the first-order predictor (the nominal solution
+        plus its design derivatives times ``x - x0``), one exact tangent, then chord steps."""
+        x = np.asarray(x, float)
+        q, rates = self.map.apply(self.nominal.q, x)
+        d = self._dsol @ (x - self.map.nominal)
+        na = self.sm.n_active
+        dv = np.zeros(self.sm.nv)
+        dv[self.sm.active] = d[:na]
+        q = pin.integrate(self.sm.model, q, dv)
+        eq = solve_equilibrium(
+            self.sm,
+            self.sd,
+            self.travel,
+            q=q,
+            lam=self.nominal.lam + d[na:],
+            z_design=self.z0,
+            rates=rates,
+            chord=True,
+            check_singular=False,
+        )
+        self.n_solves += 1
+        return eq, rates
+
+    def values(self, x: np.ndarray) -> dict[str, float]:
+        """Characteristics (SI) of design ``x``."""
+        eq, _ = self.solve(x)
+        vals = geometric_values(features(self.sm, self.sd, eq.q), self.ctx)
+        out = {k: float(v) for k, v in vals.items()}
+        out["wheel_load"] = eq.wheel_load
+        return out
+
+    def values_and_gradients(self, x: np.ndarray) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+        """Characteristics and their exact gradients (n_components,) at design ``x``."""
+        eq, rates = self.solve(x)
+        xf, dx, dload = _feature_sensitivities(self.sm, self.sd, eq, self.tol, rates)
+        vals = {k: float(v) for k, v in geometric_values(xf, self.ctx).items()}
+        vals["wheel_load"] = eq.wheel_load
+        g = geometric_gradients(xf, self.ctx)
+        grads = {k: g[k] @ dx for k in g}
+        grads["wheel_load"] = dload
+        return vals, grads

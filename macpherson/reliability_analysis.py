@@ -1,0 +1,435 @@
+"""Reliability of the wheel-alignment specifications over the travel (paper section 4).
+
+Each characteristic with a limit in the tolerance file must stay inside ``nominal +- band``
+(eq. 20-25): the band is about the nominal curve of the characteristic, as absolute angles by
+default (the paper's reading) or relative to the design position (as after a wheel alignment
+that resets static values). Methods:
+
+* MVFO at every position (eq. 26-31) from the exact sensitivities (cheap, the paper's method);
+* FORM (and SORM) on the full nonlinear model at chosen positions, with exact gradients at
+  every iterate (direct differentiation at the perturbed design);
+* Monte Carlo on the full nonlinear model at chosen positions (every sample re-solves the
+  equilibrium) with a confidence interval, in parallel over local cores;
+* the reliability that a characteristic stays in its band over the **whole** travel at once
+  (a series system over positions), by Monte Carlo over whole sweeps (nonlinear) and over
+  the first-order model.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+import reliability as rel
+
+from .characteristics import CHARACTERISTICS
+from .exceptions import ModelError
+from .format import load_spec
+from .parallel import chunk_seeds, run_chunks
+from .perturbed import DesignMap, PositionModel, random_vector
+from .sensitivity import SensitivityResult, build_sensitivity_model, sensitivity_sweep
+from .sweep import sweep
+from .tolerances import ToleranceSpec, load_tolerances
+
+__all__ = [
+    "PAPER_MIN_RELIABILITY",
+    "TravelReliability",
+    "PointEstimate",
+    "mvfo_over_travel",
+    "form_at",
+    "monte_carlo_at",
+    "whole_travel_linear",
+    "whole_travel_monte_carlo",
+]
+
+#: The paper's minimum reliabilities (Table 4, initial design; text of section 4):
+#: (value, travel [mm]). The text gives caster 0.996, Table 4 0.995.
+PAPER_MIN_RELIABILITY = {"toe": (0.963, -80.0), "camber": (0.989, 90.0), "caster": (0.995, 90.0)}
+
+
+@dataclass(frozen=True)
+class TravelReliability:
+    """MVFO reliability of one characteristic over the travel.
+
+    Attributes:
+        name: Characteristic; band: half-width [SI]; relative: band about the curve relative
+            to the design position.
+        travel: [m] (n,); nominal: the nominal curve [SI]; std: first-order std [SI].
+        reliability: P(inside the band) per position (eq. 29-31).
+        beta_lower, beta_upper: Reliability indices of the two tails.
+        min_index: Position of the minimum reliability.
+        importance: (n, n_variables) variance share of each variable per position.
+    """
+
+    name: str
+    band: float
+    relative: bool
+    travel: np.ndarray
+    nominal: np.ndarray
+    std: np.ndarray
+    reliability: np.ndarray
+    beta_lower: np.ndarray
+    beta_upper: np.ndarray
+    importance: np.ndarray = field(repr=False)
+
+    @property
+    def min_index(self) -> int:
+        return int(np.argmin(self.reliability))
+
+    @property
+    def min_value(self) -> float:
+        return float(self.reliability[self.min_index])
+
+    @property
+    def min_travel(self) -> float:
+        return float(self.travel[self.min_index])
+
+
+def _relative_parts(sens: SensitivityResult, name: str, sens0: SensitivityResult | None):
+    vals = sens.sweep.values[name]
+    grad = sens.gradient[name]
+    if sens0 is None:
+        return vals, grad
+    return vals - sens0.sweep.values[name][0], grad - sens0.gradient[name][0][None, :]
+
+
+def mvfo_over_travel(
+    sens: SensitivityResult,
+    *,
+    relative: bool = False,
+    tolerances: np.ndarray | None = None,
+    design_sensitivity: SensitivityResult | None = None,
+) -> dict[str, TravelReliability]:
+    """MVFO reliability of every limited characteristic at every position.
+
+    Args:
+        sens: Sensitivity sweep.
+        relative: Band about the curve relative to the design position (needs the
+            sensitivities at travel 0: ``design_sensitivity``, computed if not given).
+        tolerances: Tolerances in file units (default: the file's).
+    """
+    tol = sens.tolerances
+    if relative and design_sensitivity is None:
+        raise ModelError("relative=True needs design_sensitivity (a sensitivity sweep at travel 0)")
+    sig = tol.sigma(tolerances)
+    cm = tol.component_matrix()
+    out = {}
+    for lim in tol.limits:
+        if lim.characteristic not in sens.gradient:
+            raise ModelError(f"no sensitivities for limited characteristic '{lim.characteristic}'")
+        mean, grad = _relative_parts(
+            sens, lim.characteristic, design_sensitivity if relative else None
+        )
+        r = rel.mvfo_two_sided_from_gradient(
+            mean, grad, sig, lower=mean - lim.band, upper=mean + lim.band
+        )
+        contrib = (grad * sig[None, :]) ** 2 @ cm.T
+        share = contrib / np.maximum(contrib.sum(axis=1, keepdims=True), 1e-300)
+        out[lim.characteristic] = TravelReliability(
+            lim.characteristic,
+            lim.band,
+            relative,
+            sens.travel,
+            mean,
+            np.asarray(r.std),
+            np.asarray(r.reliability),
+            np.asarray(r.beta_lower),
+            np.asarray(r.beta_upper),
+            share,
+        )
+    return out
+
+
+@dataclass(frozen=True)
+class PointEstimate:
+    """A reliability estimate of one characteristic at one position (or over the travel).
+
+    Attributes:
+        method: ``"form"``, ``"sorm"``, ``"mc"``, ``"is"``, ``"mc-whole-travel"``,
+            ``"linear-whole-travel"``.
+        travel: [m] (``nan`` for whole-travel estimates).
+        reliability: Estimate of P(inside the band).
+        ci: Confidence interval of the reliability (sampling methods), else ``None``.
+        n_samples: Samples or limit-state calls.
+        converged: The method's own convergence flag.
+        importance: alpha^2 per variable (FORM), else ``None``.
+    """
+
+    name: str
+    method: str
+    travel: float
+    reliability: float
+    ci: tuple[float, float] | None = None
+    n_samples: int = 0
+    converged: bool = True
+    importance: np.ndarray | None = None
+    details: dict = field(default_factory=dict, repr=False)
+
+
+# ---------------------------------------------------------------------------------------
+# Worker context (one per process): model + position models, built once.
+
+
+def _context(
+    urdf: str, tolerances: str, mode: str, positions: tuple[float, ...], guesses: tuple | None
+):
+    spec = load_spec(urdf)
+    tol = load_tolerances(tolerances, spec)
+    sm = build_sensitivity_model(spec, tol, mode=mode)
+    pms = []
+    for i, s in enumerate(positions):
+        qg, lg = guesses[i] if guesses is not None else (None, None)
+        pms.append(PositionModel(sm, tol, s, q_guess=qg, lam_guess=lg))
+    return {"sm": sm, "tol": tol, "pms": pms}
+
+
+def _mc_chunk(
+    ctx, seed: np.random.SeedSequence, n: int, names: tuple[str, ...], tolerances
+) -> np.ndarray:
+    """(n, n_positions, n_names) characteristic values of n samples."""
+    pms = ctx["pms"]
+    rv = random_vector(ctx["tol"], tolerances, pms[0].map)
+    x = rv.sample(n, np.random.default_rng(seed))
+    out = np.empty((n, len(pms), len(names)))
+    for i in range(n):
+        for j, pm in enumerate(pms):
+            v = pm.values(x[i])
+            out[i, j] = [v[k] for k in names]
+    return out
+
+
+def _sweep_chunk(
+    ctx,
+    seed: np.random.SeedSequence,
+    n: int,
+    names: tuple[str, ...],
+    tolerances,
+    travel: np.ndarray,
+) -> np.ndarray:
+    """(n, n_travel, n_names) characteristic values over whole sweeps of n samples."""
+    sm, tol = ctx["sm"], ctx["tol"]
+    dmap = DesignMap.build(sm, tol)
+    rv = random_vector(tol, tolerances, dmap)
+    x = rv.sample(n, np.random.default_rng(seed))
+    out = np.empty((n, travel.size, len(names)))
+    for i in range(n):
+        q, rates = dmap.apply(sm.q0, x[i])
+        res = sweep(sm, travel, q_start=q, rates=rates)
+        out[i] = np.stack([res.values[k] for k in names], axis=1)
+    return out
+
+
+def _interval(n_inside: int, n: int, confidence: float) -> tuple[float, float]:
+    """Clopper-Pearson interval of the reliability from ``n_inside`` of ``n`` samples."""
+    lo, hi = rel.binomial_interval(n - n_inside, n, confidence=confidence, method="clopper-pearson")
+    return 1.0 - float(hi), 1.0 - float(lo)
+
+
+def monte_carlo_at(
+    urdf: str | Path,
+    tolerances_path: str | Path,
+    positions: Sequence[float],
+    limits: dict[str, tuple[np.ndarray, np.ndarray]],
+    *,
+    mode: str = "compliant",
+    n_samples: int = 2000,
+    seed: int = 0,
+    workers: int | None = None,
+    chunk: int = 250,
+    tolerances: np.ndarray | None = None,
+    confidence: float = 0.95,
+    progress: bool = False,
+    guesses: Sequence | None = None,
+) -> dict[str, list[PointEstimate]]:
+    """Monte Carlo on the full nonlinear model at given positions.
+
+    Args:
+        urdf, tolerances_path: Files (workers rebuild the model from them).
+        positions: Travel positions [m].
+        limits: name -> (lower, upper) arrays over ``positions`` [SI] (absolute bands).
+        n_samples: Samples (each re-solves the equilibrium at every position).
+        seed: Seed of the ``SeedSequence``; results do not depend on ``workers``.
+        chunk: Samples per task.
+        guesses: Optional nominal (q, lam) per position (e.g. from a sweep).
+    """
+    names = tuple(limits)
+    seeds = chunk_seeds(seed, n_samples, chunk)
+    g = tuple(guesses) if guesses is not None else None
+    parts = run_chunks(
+        _mc_chunk,
+        [(s, n, names, tolerances) for s, n in seeds],
+        initializer=_context,
+        initargs=(str(urdf), str(tolerances_path), mode, tuple(map(float, positions)), g),
+        workers=workers,
+        progress=progress,
+        desc="Monte Carlo",
+    )
+    vals = np.concatenate(parts, axis=0)
+    out: dict[str, list[PointEstimate]] = {}
+    for k, name in enumerate(names):
+        lo, up = limits[name]
+        inside = (vals[:, :, k] > lo[None, :]) & (vals[:, :, k] < up[None, :])
+        ests = []
+        for j, s in enumerate(positions):
+            n_in = int(inside[:, j].sum())
+            ests.append(
+                PointEstimate(
+                    name,
+                    "mc",
+                    float(s),
+                    n_in / n_samples,
+                    _interval(n_in, n_samples, confidence),
+                    n_samples,
+                    details={"std": float(np.std(vals[:, j, k]))},
+                )
+            )
+        out[name] = ests
+    return out
+
+
+def whole_travel_monte_carlo(
+    urdf: str | Path,
+    tolerances_path: str | Path,
+    travel: np.ndarray,
+    limits: dict[str, tuple[np.ndarray, np.ndarray]],
+    *,
+    mode: str = "compliant",
+    n_samples: int = 500,
+    seed: int = 0,
+    workers: int | None = None,
+    chunk: int = 25,
+    tolerances: np.ndarray | None = None,
+    confidence: float = 0.95,
+    progress: bool = False,
+) -> dict[str, PointEstimate]:
+    """P(every position of ``travel`` inside its band), each sample a whole nonlinear sweep."""
+    names = tuple(limits)
+    seeds = chunk_seeds(seed, n_samples, chunk)
+    parts = run_chunks(
+        _sweep_chunk,
+        [(s, n, names, tolerances, np.asarray(travel)) for s, n in seeds],
+        initializer=_context,
+        initargs=(str(urdf), str(tolerances_path), mode, (), None),
+        workers=workers,
+        progress=progress,
+        desc="whole-travel Monte Carlo",
+    )
+    vals = np.concatenate(parts, axis=0)
+    out = {}
+    for k, name in enumerate(names):
+        lo, up = limits[name]
+        ok = np.all((vals[:, :, k] > lo[None, :]) & (vals[:, :, k] < up[None, :]), axis=1)
+        n_in = int(ok.sum())
+        out[name] = PointEstimate(
+            name,
+            "mc-whole-travel",
+            float("nan"),
+            n_in / n_samples,
+            _interval(n_in, n_samples, confidence),
+            n_samples,
+        )
+    return out
+
+
+def whole_travel_linear(
+    sens: SensitivityResult,
+    tr: dict[str, TravelReliability],
+    *,
+    n_samples: int = 200_000,
+    seed: int = 0,
+    tolerances: np.ndarray | None = None,
+    confidence: float = 0.95,
+    batch: int = 20_000,
+) -> dict[str, PointEstimate]:
+    """P(inside the band at every position) under the first-order model
+    ``c(s) = nominal(s) + a(s) . (x - x0)``, by Monte Carlo (cheap: a matrix product)."""
+    tol = sens.tolerances
+    sig = tol.sigma(tolerances)
+    rng = np.random.default_rng(seed)
+    out = {}
+    for name, t in tr.items():
+        grad = sens.gradient[name] if not t.relative else None
+        if grad is None:
+            continue
+        n_in = 0
+        for start in range(0, n_samples, batch):
+            m = min(batch, n_samples - start)
+            z = rng.standard_normal((m, sig.size)) * sig[None, :]
+            dev = z @ grad.T  # (m, n_positions)
+            n_in += int(np.sum(np.all(np.abs(dev) < t.band, axis=1)))
+        out[name] = PointEstimate(
+            name,
+            "linear-whole-travel",
+            float("nan"),
+            n_in / n_samples,
+            _interval(n_in, n_samples, confidence),
+            n_samples,
+        )
+    return out
+
+
+def form_at(
+    pm: PositionModel,
+    name: str,
+    lower: float,
+    upper: float,
+    *,
+    tolerances: np.ndarray | None = None,
+    with_sorm: bool = False,
+) -> list[PointEstimate]:
+    """FORM (and optionally SORM) of ``lower < c(x) < upper`` at one position, both tails,
+    on the full nonlinear model with exact gradients."""
+    tol = pm.tol
+    rv = random_vector(tol, tolerances, pm.map)
+
+    def value(x):
+        return pm.values(x)[name]
+
+    def grad(x):
+        return pm.values_and_gradients(x)[1][name]
+
+    ls = rel.LimitState(value, grad, name=name)
+    res = rel.form_two_sided(ls, rv, lower=lower, upper=upper, form_options={"on_failure": "warn"})
+    cm = tol.component_matrix()
+    tails = [t for t in (res.lower, res.upper)]
+    imp_tail = max(tails, key=lambda t: t.pf)  # the dominant tail's importance
+    importance = cm @ np.asarray(imp_tail.importance)
+    out = [
+        PointEstimate(
+            name,
+            "form",
+            pm.travel,
+            float(res.reliability),
+            n_samples=int(sum(t.n_calls for t in tails)),
+            converged=bool(all(t.converged for t in tails)),
+            importance=importance,
+            details={"beta_lower": float(res.lower.beta), "beta_upper": float(res.upper.beta)},
+        )
+    ]
+    if with_sorm:
+        pf = 0.0
+        for t, sign in ((res.lower, 1.0), (res.upper, -1.0)):
+            bound = lower if sign > 0 else upper
+            tail = rel.LimitState(
+                lambda x, b=bound, s=sign: s * (value(x) - b),
+                lambda x, s=sign: s * grad(x),
+                name=f"{name} tail",
+            )
+            pf += float(rel.sorm(tail, rv, form_result=t).pf_tvedt)
+        out.append(PointEstimate(name, "sorm", pm.travel, 1.0 - pf, converged=out[0].converged))
+    return out
+
+
+def tolerance_importance(
+    tr: TravelReliability, tol: ToleranceSpec, top: int = 3
+) -> list[tuple[str, float]]:
+    """The ``top`` variables by variance share at the position of minimum reliability."""
+    share = tr.importance[tr.min_index]
+    order = np.argsort(-share)[:top]
+    return [(tol.variables[i].name, float(share[i])) for i in order]
+
+
+__all__ += ["tolerance_importance", "CHARACTERISTICS", "sensitivity_sweep"]
