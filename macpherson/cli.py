@@ -13,9 +13,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from reliability import ReliabilityError
+
 from . import __version__
 from .characteristics import CHARACTERISTICS
-from .exceptions import SuspensionError, ToleranceFileError
+from .exceptions import ModelError, SuspensionError, ToleranceFileError
 from .format import load_spec
 from .io import write_csv, write_json
 from .model import build_model
@@ -100,8 +102,41 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=_cmd_sensitivity)
 
-    from .viewer_cli import add_view_parser  # imports this module: keep it lazy
+    p = sub.add_parser(
+        "study",
+        help="the whole study: sweeps, sensitivities, reliability, tolerance optimization, report",
+    )
+    _add_model_args(p)
+    _add_tolerance_arg(p)
+    p.add_argument("--out", default="study", metavar="DIR", help="report folder (default: study/)")
+    p.add_argument(
+        "--samples",
+        type=int,
+        default=2000,
+        metavar="N",
+        help="nonlinear Monte Carlo samples per checked position (default 2000)",
+    )
+    p.add_argument(
+        "--whole-samples",
+        type=int,
+        default=200,
+        metavar="N",
+        help="nonlinear whole-travel Monte Carlo sweeps (default 200; 0 skips)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: all)")
+    p.add_argument(
+        "--target", type=float, default=None, help="target reliability (default 0.997, the paper's)"
+    )
+    p.add_argument("--no-viewer", action="store_true", help="skip the 3-D viewer file")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=_cmd_study)
 
+    # these modules import this one: keep the imports lazy
+    from .reliability_cli import add_reliability_parser
+    from .viewer_cli import add_view_parser
+
+    add_reliability_parser(sub)
     add_view_parser(sub)
     return parser
 
@@ -254,12 +289,58 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_study(args: argparse.Namespace) -> int:
+    import time
+
+    from .report import table4, table5, write_report
+    from .study import StudyOptions, run_study
+
+    if args.kinematic:
+        raise ModelError("the study runs both modes itself; drop --kinematic")
+    for key in ("samples", "whole_samples"):
+        if getattr(args, key) < 0 or (key == "samples" and args.samples == 0):
+            raise ModelError(f"--{key.replace('_', '-')} = {getattr(args, key)} is not allowed")
+    if args.target is not None and not 0.5 < args.target < 1.0:
+        raise ModelError(f"--target = {args.target} must be between 0.5 and 1")
+    urdf = args.urdf or bundled("macpherson.urdf")
+    tol_path = _tolerance_path(args)
+    opts = StudyOptions(
+        travel=args.travel,
+        mc_samples=args.samples,
+        whole_samples=args.whole_samples,
+        seed=args.seed,
+        workers=args.workers,
+        progress=not args.quiet,
+        **({} if args.target is None else {"target": args.target}),
+    )
+    t0 = time.perf_counter()
+    res = run_study(urdf, tol_path, opts)
+    if not args.quiet:
+        print(f"[6/6] writing the report to {args.out}/")
+    write_report(res, args.out, viewer=not args.no_viewer)
+    from .report import T4_HEAD, T5_HEAD
+
+    print("\nTable 4 (ours beside the paper's):")
+    print_table(T4_HEAD, table4(res))
+    print("\nTable 5 (tolerances; ours beside the paper's):")
+    print_table(T5_HEAD, table5(res))
+    print(f"\n# report: {args.out}/report.html ({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
+def print_table(head: list[str], rows: list[list[str]]) -> None:
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
+    print("  ".join(h.ljust(w) for h, w in zip(head, widths, strict=True)))
+    for r in rows:
+        print("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except SuspensionError as exc:
+    except (SuspensionError, ReliabilityError) as exc:
         print(f"macpherson {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except FileNotFoundError as exc:

@@ -28,6 +28,7 @@ import reliability as rel
 from .characteristics import CHARACTERISTICS
 from .exceptions import ModelError
 from .format import load_spec
+from .paper import MIN_RELIABILITY
 from .parallel import chunk_seeds, run_chunks
 from .perturbed import DesignMap, PositionModel, random_vector
 from .sensitivity import SensitivityResult, build_sensitivity_model, sensitivity_sweep
@@ -45,9 +46,8 @@ __all__ = [
     "whole_travel_monte_carlo",
 ]
 
-#: The paper's minimum reliabilities (Table 4, initial design; text of section 4):
-#: (value, travel [mm]). The text gives caster 0.996, Table 4 0.995.
-PAPER_MIN_RELIABILITY = {"toe": (0.963, -80.0), "camber": (0.989, 90.0), "caster": (0.995, 90.0)}
+#: The paper's minimum reliabilities (see :mod:`macpherson.paper`).
+PAPER_MIN_RELIABILITY = MIN_RELIABILITY
 
 
 @dataclass(frozen=True)
@@ -379,6 +379,7 @@ def form_at(
     *,
     tolerances: np.ndarray | None = None,
     with_sorm: bool = False,
+    form_tol: float = 1e-6,
 ) -> list[PointEstimate]:
     """FORM (and optionally SORM) of ``lower < c(x) < upper`` at one position, both tails,
     on the full nonlinear model with exact gradients."""
@@ -392,7 +393,11 @@ def form_at(
         return pm.values_and_gradients(x)[1][name]
 
     ls = rel.LimitState(value, grad, name=name)
-    res = rel.form_two_sided(ls, rv, lower=lower, upper=upper, form_options={"on_failure": "warn"})
+    # the limit state comes from a Newton solve converged to ~1e-12 relative: ask FORM for
+    # 1e-6 on the design-point change and |g| rather than its default 1e-8
+    res = rel.form_two_sided(
+        ls, rv, lower=lower, upper=upper, form_options={"on_failure": "warn", "tol": form_tol}
+    )
     cm = tol.component_matrix()
     tails = [t for t in (res.lower, res.upper)]
     imp_tail = max(tails, key=lambda t: t.pf)  # the dominant tail's importance
@@ -409,7 +414,18 @@ def form_at(
             details={"beta_lower": float(res.lower.beta), "beta_upper": float(res.upper.beta)},
         )
     ]
-    if with_sorm:
+    if with_sorm and not out[0].converged:
+        out.append(
+            PointEstimate(
+                name,
+                "sorm",
+                pm.travel,
+                float("nan"),
+                converged=False,
+                details={"reason": "FORM did not converge"},
+            )
+        )
+    elif with_sorm:
         pf = 0.0
         for t, sign in ((res.lower, 1.0), (res.upper, -1.0)):
             bound = lower if sign > 0 else upper

@@ -111,6 +111,8 @@ class Variable:
     components: tuple[int, ...]
     cost_weight: float = 1.0
     distribution: str = "normal"
+    tolerance_min: float | None = None
+    tolerance_max: float | None = None
 
     @property
     def factor(self) -> float:
@@ -235,6 +237,16 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
         weight = rv.get("cost_weight", 1.0)
         if not isinstance(weight, int | float) or not weight > 0:
             raise fail(f"cost_weight = {weight!r} must be positive", name)
+        bounds = []
+        for key in ("tolerance_min", "tolerance_max"):
+            b = rv.get(key)
+            if b is not None and (not isinstance(b, int | float) or not b > 0):
+                raise fail(f"{key} = {b!r} must be a positive number", name)
+            bounds.append(None if b is None else float(b))
+        if bounds[0] is not None and bounds[0] > tol:
+            raise fail(f"tolerance_min = {bounds[0]} is above tolerance = {tol}", name)
+        if bounds[1] is not None and bounds[1] < tol:
+            raise fail(f"tolerance_max = {bounds[1]} is below tolerance = {tol}", name)
         dist = rv.get("distribution", "normal")
         if dist not in ("normal", "uniform", "lognormal"):
             raise fail(f"distribution = '{dist}' (use normal, uniform or lognormal)", name)
@@ -368,6 +380,8 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
                 idx,
                 float(weight),
                 dist,
+                bounds[0],
+                bounds[1],
             )
         )
 

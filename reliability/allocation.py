@@ -235,7 +235,8 @@ class AllocationProblem:
         tolerances: Initial tolerances ``T0`` (the default start point and the reference of
             ``cost_cap_ratio``), shape ``(n_v,)``, ``t_min <= T0 <= t_max``, caller's units.
         t_min: Lower bounds of the tolerances, ``> 0``, shape ``(n_v,)``.
-        t_max: Upper bounds of the tolerances, ``>= t_min``, finite, shape ``(n_v,)``.
+        t_max: Upper bounds of the tolerances, ``>= t_min``, finite, shape ``(n_v,)``;
+            ``t_max == t_min`` fixes the variable (it is left out of the optimization).
         factor: Unit factor ``f_v`` (caller's unit -> gradient unit), ``> 0``; default 1.
         weights: Cost weights ``w_v > 0`` of ``Cost = sum w_v / T_v``; default 1.
         sigma_rule: ``k`` in ``sigma = T f / k`` (``T = k sigma``), ``> 0``; default 3.

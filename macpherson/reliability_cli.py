@@ -1,0 +1,335 @@
+"""``macpherson reliability``: reliability of toe, camber, caster over the travel.
+
+MVFO at every position (the paper's method); FORM/SORM, Monte Carlo and importance sampling on
+the full nonlinear model at the positions of MVFO's minima (and any ``--positions``); the
+reliability over the whole travel at once. Prints the paper's values beside ours.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+import reliability as rel
+
+from . import cli as _cli
+from . import reliability_analysis as ra
+from .characteristics import CHARACTERISTICS
+from .io import write_json
+from .perturbed import PositionModel, random_vector
+from .sensitivity import sensitivity_sweep
+
+__all__ = ["add_reliability_parser", "run_reliability", "METHODS"]
+
+METHODS = ("mvfo", "form", "sorm", "mc", "is", "all")
+
+
+def _positions(text: str) -> list[float]:
+    try:
+        return [float(t) * 1e-3 for t in text.split(",") if t.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"positions '{text}' is not a comma list of mm") from None
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"'{text}' must be a positive integer")
+    return v
+
+
+def add_reliability_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser("reliability", help="reliability of toe/camber/caster over the travel")
+    _cli._add_model_args(p)
+    _cli._add_tolerance_arg(p)
+    p.add_argument(
+        "--method",
+        choices=METHODS,
+        default="mvfo",
+        help="mvfo (default), form, sorm, mc, is, or all",
+    )
+    p.add_argument(
+        "--samples",
+        type=_positive_int,
+        default=2000,
+        metavar="N",
+        help="Monte Carlo / importance samples per position (default 2000)",
+    )
+    p.add_argument(
+        "--whole-samples",
+        type=_positive_int,
+        default=400,
+        metavar="N",
+        help="nonlinear whole-travel Monte Carlo sweeps (with mc/all; default 400)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=None,
+        help="local processes for Monte Carlo (default: all cores)",
+    )
+    p.add_argument(
+        "--positions",
+        type=_positions,
+        default=None,
+        metavar="MM,MM,...",
+        help="extra positions [mm] for the nonlinear methods",
+    )
+    p.add_argument(
+        "--relative",
+        action="store_true",
+        help="bands about the curve relative to the design position (as after a "
+        "wheel alignment); default: absolute angles, as the paper",
+    )
+    p.add_argument("--json", metavar="FILE", help="write the results as JSON (docs/cli.md)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.set_defaults(func=_cmd_reliability)
+    return p
+
+
+def _num(v: float) -> float | None:
+    """JSON has no NaN: a method that produced no number gives null."""
+    return None if not np.isfinite(v) else float(v)
+
+
+def _entry(ests: list[ra.PointEstimate]) -> tuple[dict, dict]:
+    d = {
+        "travel_mm": [e.travel * 1e3 for e in ests],
+        "value": [_num(e.reliability) for e in ests],
+        "converged": [e.converged for e in ests],
+    }
+    if any(e.ci is not None for e in ests):
+        d["ci"] = [list(e.ci) if e.ci else None for e in ests]
+    vals = [e.reliability if np.isfinite(e.reliability) else np.inf for e in ests]
+    i = int(np.argmin(vals))
+    m = {
+        "value": _num(ests[i].reliability),
+        "travel_mm": ests[i].travel * 1e3,
+        "converged": ests[i].converged,
+    }
+    if ests[i].ci is not None:
+        m["ci"] = list(ests[i].ci)
+    return d, m
+
+
+def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -> dict:
+    """Run the requested methods; returns the JSON-ready dictionary."""
+    if sm is None:
+        sm, tol = _cli._load_sensitivity_model(args)
+    travel = args.travel
+    if sens is None:
+        sens = sensitivity_sweep(sm, tol, travel)
+    design = sensitivity_sweep(sm, tol, [0.0]) if args.relative else None
+    tr = ra.mvfo_over_travel(sens, relative=args.relative, design_sensitivity=design)
+    methods = {"mvfo"} | ({"form", "sorm", "mc", "is"} if args.method == "all" else {args.method})
+    out: dict = {
+        "mode": sens.sweep.mode,
+        "relative": bool(args.relative),
+        "travel_mm": (travel * 1e3).tolist(),
+        "methods": sorted(methods),
+    }
+    for name, t in tr.items():
+        ch = CHARACTERISTICS[name]
+        imp = {
+            tol.variables[i].name: float(t.importance[t.min_index, i])
+            for i in range(len(tol.variables))
+        }
+        out[name] = {
+            "band_" + ch.unit: t.band * ch.factor,
+            "reliability_mvfo": t.reliability.tolist(),
+            "min_mvfo": {"value": t.min_value, "travel_mm": t.min_travel * 1e3},
+            "std_mvfo_" + ch.unit: (t.std * ch.factor).tolist(),
+            "importance_mvfo": imp,
+        }
+        if name in ra.PAPER_MIN_RELIABILITY and not args.relative:
+            v, s = ra.PAPER_MIN_RELIABILITY[name]
+            out[name]["paper_min"] = {"value": v, "travel_mm": s}
+    nonlinear = methods & {"form", "sorm", "mc", "is"}
+    if nonlinear:
+        pos = sorted({t.min_travel for t in tr.values()} | set(args.positions or []))
+        idx = [int(np.argmin(np.abs(travel - p))) for p in pos]
+        pos = [float(travel[i]) for i in idx]
+        if args.relative:
+            raise _cli.ModelError("the nonlinear methods use absolute bands; drop --relative")
+        limits = {n: (t.nominal[idx] - t.band, t.nominal[idx] + t.band) for n, t in tr.items()}
+        out["nonlinear_positions_mm"] = [p * 1e3 for p in pos]
+        progress = not args.no_progress
+        if methods & {"form", "sorm", "is"}:
+            pms = [
+                PositionModel(sm, tol, p, q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i])
+                for p, i in zip(pos, idx, strict=True)
+            ]
+            for name in tr:
+                lo, up = limits[name]
+                form_e, sorm_e, is_e = [], [], []
+                for j, pm in enumerate(pms):
+                    res = ra.form_at(pm, name, lo[j], up[j], with_sorm="sorm" in methods)
+                    form_e.append(res[0])
+                    if "sorm" in methods:
+                        sorm_e.append(res[1])
+                    if "is" in methods:
+                        is_e.append(
+                            _importance_sampling(
+                                pm, name, lo[j], up[j], res[0], args.samples, args.seed
+                            )
+                        )
+                for key, ests in (("form", form_e), ("sorm", sorm_e), ("is", is_e)):
+                    if ests:
+                        d, m = _entry(ests)
+                        out[name][f"reliability_{key}"] = d
+                        out[name][f"min_{key}"] = m
+                worst = min(form_e, key=lambda e: e.reliability)
+                out[name]["importance_form"] = {
+                    tol.variables[i].name: float(worst.importance[i])
+                    for i in range(len(tol.variables))
+                }
+        if "mc" in methods:
+            t0 = time.perf_counter()
+            mc = ra.monte_carlo_at(
+                sm.spec.path,
+                tol.path,
+                pos,
+                limits,
+                mode=sm.mode,
+                n_samples=args.samples,
+                seed=args.seed,
+                workers=args.workers,
+                progress=progress,
+                guesses=[(sens.sweep.q[i], sens.sweep.lam[i]) for i in idx],
+            )
+            dt = time.perf_counter() - t0
+            out["mc_solves_per_second"] = args.samples * len(pos) / dt
+            for name, ests in mc.items():
+                d, m = _entry(ests)
+                out[name]["reliability_mc"] = d
+                out[name]["min_mc"] = m
+            grid = travel[:: max(1, travel.size // 35)]
+            full = {n: np.interp(grid, travel, t.nominal) for n, t in tr.items()}
+            wl = {n: (full[n] - tr[n].band, full[n] + tr[n].band) for n in tr}
+            whole = ra.whole_travel_monte_carlo(
+                sm.spec.path,
+                tol.path,
+                grid,
+                wl,
+                mode=sm.mode,
+                n_samples=args.whole_samples,
+                seed=args.seed + 1,
+                workers=args.workers,
+                progress=progress,
+            )
+            for name, e in whole.items():
+                out[name]["whole_travel_mc"] = {
+                    "value": e.reliability,
+                    "ci": list(e.ci),
+                    "samples": e.n_samples,
+                    "grid_mm": (grid * 1e3).tolist(),
+                }
+    if not args.relative:
+        for name, e in ra.whole_travel_linear(sens, tr, seed=args.seed).items():
+            out[name]["whole_travel_linear"] = {
+                "value": e.reliability,
+                "ci": list(e.ci),
+                "samples": e.n_samples,
+            }
+    return out
+
+
+def _importance_sampling(
+    pm: PositionModel,
+    name: str,
+    lower: float,
+    upper: float,
+    form_est: ra.PointEstimate,
+    n: int,
+    seed: int,
+) -> ra.PointEstimate:
+    """Importance sampling of both tails around their FORM design points."""
+    rv = random_vector(pm.tol, None, pm.map)
+    pf, var, calls = 0.0, 0.0, 0
+    for sign, bound in ((1.0, lower), (-1.0, upper)):
+        ls = rel.LimitState(
+            lambda x, s=sign, b=bound: s * (pm.values(x)[name] - b),
+            lambda x, s=sign: s * pm.values_and_gradients(x)[1][name],
+            name=f"{name} tail",
+        )
+        fr = rel.form(ls, rv, on_failure="warn", tol=1e-6)
+        r = rel.importance_sampling(
+            ls,
+            rv,
+            rng=np.random.default_rng(seed),
+            design_point_u=fr.u_star,
+            target_cov=0.05,
+            max_samples=n,
+            batch_size=min(n, 500),
+        )
+        pf += r.pf
+        var += (r.cov * r.pf) ** 2
+        calls += r.n_samples
+    half = 1.96 * np.sqrt(var)
+    return ra.PointEstimate(
+        name,
+        "is",
+        pm.travel,
+        1.0 - pf,
+        (max(0.0, 1.0 - pf - half), min(1.0, 1.0 - pf + half)),
+        calls,
+    )
+
+
+def _cmd_reliability(args: argparse.Namespace) -> int:
+    out = run_reliability(args)
+    print(
+        f"# reliability over {len(out['travel_mm'])} positions, {out['mode']} mode, "
+        f"{'relative' if out['relative'] else 'absolute'} bands; methods: "
+        f"{', '.join(out['methods'])}"
+    )
+    for name in ("toe", "camber", "caster"):
+        if name not in out:
+            continue
+        d = out[name]
+        unit = CHARACTERISTICS[name].unit
+        line = (
+            f"{name:>7}: band +-{d['band_' + unit]:.3g} {unit}; MVFO min "
+            f"{d['min_mvfo']['value']:.4f} at {d['min_mvfo']['travel_mm']:+.0f} mm"
+        )
+        for key in ("form", "sorm", "is", "mc"):
+            if f"min_{key}" in d:
+                m = d[f"min_{key}"]
+                ci = f" [{m['ci'][0]:.4f}, {m['ci'][1]:.4f}]" if "ci" in m else ""
+                val = "n/a" if m["value"] is None else f"{m['value']:.4f}"
+                flag = "" if m.get("converged", True) else " (NOT converged)"
+                line += f"; {key.upper()} {val}{ci}{flag} at {m['travel_mm']:+.0f} mm"
+        if "paper_min" in d:
+            line += (
+                f"   (paper: {d['paper_min']['value']:.3f} at "
+                f"{d['paper_min']['travel_mm']:+.0f} mm)"
+            )
+        print(line)
+        if "whole_travel_mc" in d:
+            w = d["whole_travel_mc"]
+            print(
+                f"         whole travel (nonlinear MC, {w['samples']} sweeps): "
+                f"{w['value']:.4f} [{w['ci'][0]:.4f}, {w['ci'][1]:.4f}]"
+            )
+        if "whole_travel_linear" in d:
+            w = d["whole_travel_linear"]
+            print(
+                f"         whole travel (first-order model, {w['samples']} samples): "
+                f"{w['value']:.4f}"
+            )
+        top = sorted(d["importance_mvfo"].items(), key=lambda kv: -kv[1])[:3]
+        print(
+            "         top tolerances at the minimum: " + ", ".join(f"{k} {v:.1%}" for k, v in top)
+        )
+    if "mc_solves_per_second" in out:
+        print(f"# Monte Carlo: {out['mc_solves_per_second']:.0f} equilibrium solves per second")
+    if args.json:
+        write_json(args.json, out)
+        print(f"# wrote {args.json}")
+    return 0

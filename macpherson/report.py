@@ -1,0 +1,515 @@
+"""The study's report: figures (PNG), tables, ``report.md``, a self-contained ``report.html``,
+the numbers as JSON and CSV, and the static 3-D viewer. Every file is written whole or not at
+all (:mod:`macpherson.io`)."""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from . import paper  # noqa: E402
+from .characteristics import CHARACTERISTICS  # noqa: E402
+from .io import write_csv, write_json, write_text_atomic  # noqa: E402
+from .study import StudyResult  # noqa: E402
+
+__all__ = ["write_report", "table4", "table5", "ARTEFACTS"]
+
+LIMITED = ("toe", "camber", "caster")
+FORMULATIONS = {"paper": "paper formulation (eq. 32-34)", "min_cost": "minimum cost"}
+#: Files the report folder always holds.
+ARTEFACTS = (
+    "report.html",
+    "report.md",
+    "study.json",
+    "sweep.csv",
+    "reliability.csv",
+    "tolerances.csv",
+    "fig_characteristics.png",
+    "fig_reliability.png",
+    "fig_history.png",
+    "fig_importance.png",
+    "viewer.html",
+)
+
+
+def _png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _fig_characteristics(r: StudyResult) -> bytes:
+    names = [n for n in LIMITED if any(lim.characteristic == n for lim in r.tolerances.limits)]
+    fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 3.6), squeeze=False)
+    mm = r.sensitivity.travel * 1e3
+    for ax, name in zip(axes[0], names, strict=True):
+        ch = CHARACTERISTICS[name]
+        y = r.sweeps["compliant"].values[name] * ch.factor
+        band = r.tolerances.limit(name).band * ch.factor
+        ax.fill_between(
+            mm,
+            y - band,
+            y + band,
+            color="tab:blue",
+            alpha=0.15,
+            label=f"limit band +-{band:g} {ch.unit}",
+        )
+        ax.plot(mm, y, color="tab:blue", label="compliant (nominal)")
+        ax.plot(
+            mm,
+            r.sweeps["kinematic"].values[name] * ch.factor,
+            "--",
+            color="tab:gray",
+            label="kinematic",
+        )
+        sd = r.initial[name].std * ch.factor
+        ax.plot(mm, y + 3 * sd, ":", color="tab:red", lw=1, label="nominal +-3 sigma (MVFO)")
+        ax.plot(mm, y - 3 * sd, ":", color="tab:red", lw=1)
+        ax.set_xlabel("wheel travel [mm]")
+        ax.set_ylabel(f"{name} [{ch.unit}] ({ch.sign})")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle("Characteristics over the travel with their limit bands (paper Figs. 4-6)")
+    fig.tight_layout()
+    return _png(fig)
+
+
+def _fig_reliability(r: StudyResult) -> bytes:
+    names = list(r.initial)
+    fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 3.6), squeeze=False)
+    mm = r.sensitivity.travel * 1e3
+    styles = {
+        "initial": ("tab:red", "initial"),
+        "paper": ("tab:green", FORMULATIONS["paper"]),
+        "min_cost": ("tab:blue", FORMULATIONS["min_cost"]),
+    }
+    for ax, name in zip(axes[0], names, strict=True):
+        curves = [("initial", r.initial[name], r.initial_mc.get(name, []))]
+        curves += [(k, o.mvfo[name], o.mc.get(name, [])) for k, o in r.optima.items()]
+        for key, tr, mc in curves:
+            color, label = styles[key]
+            ax.plot(mm, tr.reliability, color=color, label=f"{label} (MVFO)")
+            for e in mc:
+                ax.errorbar(
+                    [e.travel * 1e3],
+                    [e.reliability],
+                    yerr=[[e.reliability - e.ci[0]], [e.ci[1] - e.reliability]],
+                    fmt="o",
+                    color=color,
+                    ms=4,
+                    capsize=3,
+                )
+        if name in paper.MIN_RELIABILITY:
+            v, s = paper.MIN_RELIABILITY[name]
+            ax.plot([s], [v], "kx", ms=8, label="paper, initial minimum")
+        ax.axhline(r.options.target, color="k", lw=0.8, ls="--", label="target")
+        ax.set_xlabel("wheel travel [mm]")
+        ax.set_ylabel(f"P({name} inside its band)")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7, loc="lower left")
+    fig.suptitle(
+        "Reliability over the travel, initial and optimal (paper Figs. 7-12); dots: "
+        "nonlinear Monte Carlo with 95 % CI"
+    )
+    fig.tight_layout()
+    return _png(fig)
+
+
+def _fig_history(r: StudyResult) -> bytes:
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    for ax, key in zip(axes, ("paper", "min_cost"), strict=True):
+        h = r.optima[key].allocation.history
+        it = [x.iteration for x in h]
+        obj = [x.objective for x in h]
+        if key == "paper":
+            ax.semilogy(it, np.maximum(obj, 1e-16), "o-", ms=3)
+            ax.set_ylabel("performance index I(x), eq. 33")
+        else:
+            ax.plot(it, obj, "o-", ms=3)
+            ax.set_ylabel("cost = sum w/T (file units)")
+        ax.set_xlabel("iteration")
+        ax.set_title(FORMULATIONS[key], fontsize=9)
+        ax.grid(alpha=0.3)
+    fig.suptitle("Optimization history (paper Fig. 13)")
+    return _png(fig)
+
+
+def _fig_importance(r: StudyResult, top: int = 10) -> bytes:
+    names = list(r.initial)
+    fig, axes = plt.subplots(1, len(names), figsize=(4.6 * len(names), 3.8), squeeze=False)
+    var = r.tolerances.names
+    for ax, name in zip(axes[0], names, strict=True):
+        tr = r.initial[name]
+        share = tr.importance[tr.min_index]
+        order = np.argsort(share)[-top:]
+        ax.barh([var[i] for i in order], share[order] * 100, color="tab:orange")
+        ax.set_xlabel("share of variance at the minimum [%]")
+        ax.set_title(f"{name} at {tr.min_travel * 1e3:+.0f} mm", fontsize=9)
+        ax.tick_params(axis="y", labelsize=7)
+        ax.grid(alpha=0.3, axis="x")
+    fig.suptitle("Tolerance importance (MVFO variance shares, initial design)")
+    fig.tight_layout()
+    return _png(fig)
+
+
+def table4(r: StudyResult) -> list[list[str]]:
+    """Rows: quantity, ours initial, ours optimal (paper formulation), ours min-cost, paper
+    initial, paper optimal."""
+    p, m = r.optima["paper"].allocation, r.optima["min_cost"].allocation
+    rows = [
+        [
+            "Cost (sum 1/T, file units)",
+            f"{p.cost_initial:.3f}",
+            f"{p.cost_optimal:.3f} ({(p.cost_optimal / p.cost_initial - 1) * 100:+.1f} %)",
+            f"{m.cost_optimal:.3f} ({(m.cost_optimal / m.cost_initial - 1) * 100:+.1f} %)",
+            f"{paper.TABLE4['cost'][0]}",
+            f"{paper.TABLE4['cost'][1]} (-11.5 %)",
+        ]
+    ]
+    for k, name in enumerate(p.response_names):
+        pi, po = paper.TABLE4.get(name, ("", ""))
+        rows.append(
+            [
+                f"Minimum reliability, {name}",
+                f"{p.min_reliability_initial[k]:.4f}",
+                f"{p.min_reliability_optimal[k]:.4f}",
+                f"{m.min_reliability_optimal[k]:.4f}",
+                f"{pi}",
+                f"{po}",
+            ]
+        )
+    return rows
+
+
+def table5(r: StudyResult) -> list[list[str]]:
+    """Rows: variable, unit, initial, optimal (paper formulation), optimal (min cost), change
+    marks, paper initial, paper optimal."""
+    p, m = r.optima["paper"].allocation, r.optima["min_cost"].allocation
+    rows = []
+    for i, v in enumerate(r.tolerances.variables):
+        pi, po = paper.TABLE5.get(v.name, (None, None))
+
+        def mark(new: float, old: float) -> str:
+            return "tighter" if new < 0.995 * old else "looser" if new > 1.005 * old else "same"
+
+        rows.append(
+            [
+                v.name,
+                v.unit,
+                f"{v.tolerance:g}",
+                f"{p.T_opt[i]:.4g}",
+                mark(p.T_opt[i], v.tolerance),
+                f"{m.T_opt[i]:.4g}",
+                mark(m.T_opt[i], v.tolerance),
+                "" if pi is None else f"{pi:g}",
+                "" if po is None else f"{po:g}",
+                "" if po is None else mark(po, pi),
+            ]
+        )
+    return rows
+
+
+T4_HEAD = [
+    "",
+    "ours: initial",
+    "ours: optimal (paper form.)",
+    "ours: optimal (min cost)",
+    "paper: initial",
+    "paper: optimal",
+]
+T5_HEAD = [
+    "variable",
+    "unit",
+    "initial",
+    "optimal (paper form.)",
+    "",
+    "optimal (min cost)",
+    "",
+    "paper initial",
+    "paper optimal",
+    "paper change",
+]
+
+
+def _md_table(head: list[str], rows: list[list[str]]) -> str:
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    out += ["| " + " | ".join(row) + " |" for row in rows]
+    return "\n".join(out)
+
+
+def _html_table(head: list[str], rows: list[list[str]]) -> str:
+    th = "".join(f"<th>{html.escape(h)}</th>" for h in head)
+    body = "".join(
+        "<tr>"
+        + "".join(f'<td class="{html.escape(c)}">{html.escape(c)}</td>' for c in row)
+        + "</tr>"
+        for row in rows
+    )
+    return f"<table><thead><tr>{th}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def _summary(r: StudyResult) -> dict:
+    out: dict = {
+        "suspension": r.spec.path,
+        "tolerances": r.tolerances.path,
+        "travel_mm": (r.sensitivity.travel * 1e3).tolist(),
+        "target": r.options.target,
+        "cost_cap_ratio": r.options.cost_cap_ratio,
+        "timings_s": r.timings,
+        "variables": r.tolerances.names,
+    }
+    for name, tr in r.initial.items():
+        d = {
+            "reliability_mvfo": tr.reliability.tolist(),
+            "min_mvfo": {"value": tr.min_value, "travel_mm": tr.min_travel * 1e3},
+            "min_form": [
+                {"value": e.reliability, "travel_mm": e.travel * 1e3, "converged": e.converged}
+                for e in r.initial_form.get(name, [])
+            ],
+            "mc": [
+                {
+                    "value": e.reliability,
+                    "ci": list(e.ci),
+                    "travel_mm": e.travel * 1e3,
+                    "samples": e.n_samples,
+                }
+                for e in r.initial_mc.get(name, [])
+            ],
+            "importance_mvfo": dict(
+                zip(r.tolerances.names, tr.importance[tr.min_index].tolist(), strict=True)
+            ),
+        }
+        if name in r.initial_whole:
+            e = r.initial_whole[name]
+            d["whole_travel_mc"] = {
+                "value": e.reliability,
+                "ci": list(e.ci),
+                "samples": e.n_samples,
+            }
+        if name in r.initial_whole_linear:
+            e = r.initial_whole_linear[name]
+            d["whole_travel_linear"] = {"value": e.reliability, "samples": e.n_samples}
+        if name in paper.MIN_RELIABILITY:
+            v, s = paper.MIN_RELIABILITY[name]
+            d["paper_min"] = {"value": v, "travel_mm": s}
+        out[name] = d
+    for key, o in r.optima.items():
+        a = o.allocation
+        out[f"optimum_{key}"] = {
+            "success": a.success,
+            "message": a.message,
+            "cost_initial": a.cost_initial,
+            "cost_optimal": a.cost_optimal,
+            "cost_cap": a.cost_cap,
+            "tolerances": dict(zip(r.tolerances.names, a.T_opt.tolist(), strict=True)),
+            "min_reliability_mvfo": dict(
+                zip(a.response_names, a.min_reliability_optimal.tolist(), strict=True)
+            ),
+            "mc": {
+                n: [
+                    {"value": e.reliability, "ci": list(e.ci), "travel_mm": e.travel * 1e3}
+                    for e in ests
+                ]
+                for n, ests in o.mc.items()
+            },
+            "history": [
+                {
+                    "iteration": h.iteration,
+                    "objective": h.objective,
+                    "cost": h.cost,
+                    "min_reliability": h.min_reliability.tolist(),
+                }
+                for h in a.history
+            ],
+        }
+    return out
+
+
+def write_report(r: StudyResult, out_dir: str | Path, *, viewer: bool = True) -> list[Path]:
+    """Write every artefact of the study into ``out_dir``; returns the paths written."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    figs = {
+        "fig_characteristics.png": _fig_characteristics(r),
+        "fig_reliability.png": _fig_reliability(r),
+        "fig_history.png": _fig_history(r),
+        "fig_importance.png": _fig_importance(r),
+    }
+    for name, data in figs.items():
+        written.append(write_text_atomic(out / name, data))
+    written.append(write_json(out / "study.json", _summary(r)))
+    sw = r.sweeps["compliant"]
+    cols = list(CHARACTERISTICS)
+    written.append(
+        write_csv(
+            out / "sweep.csv",
+            ["travel_mm"]
+            + [f"{c}_{CHARACTERISTICS[c].unit.replace('/', '_per_')}" for c in cols]
+            + [f"kinematic_{c}_{CHARACTERISTICS[c].unit.replace('/', '_per_')}" for c in cols],
+            (
+                [float(sw.travel[i] * 1e3)]
+                + [float(sw.values[c][i] * CHARACTERISTICS[c].factor) for c in cols]
+                + [
+                    float(r.sweeps["kinematic"].values[c][i] * CHARACTERISTICS[c].factor)
+                    for c in cols
+                ]
+                for i in range(sw.travel.size)
+            ),
+        )
+    )
+    head = ["travel_mm"]
+    series = []
+    for name in r.initial:
+        head += [f"{name}_initial", f"{name}_paper_optimum", f"{name}_min_cost_optimum"]
+        series += [
+            r.initial[name].reliability,
+            r.optima["paper"].mvfo[name].reliability,
+            r.optima["min_cost"].mvfo[name].reliability,
+        ]
+    written.append(
+        write_csv(
+            out / "reliability.csv",
+            head,
+            (
+                [float(sw.travel[i] * 1e3)] + [float(s[i]) for s in series]
+                for i in range(sw.travel.size)
+            ),
+        )
+    )
+    written.append(write_csv(out / "tolerances.csv", T5_HEAD, table5(r)))
+    if viewer:
+        from .viewer import export_html
+
+        written.append(export_html(out / "viewer.html", _viewer_model(r), sw))
+    t4, t5 = table4(r), table5(r)
+    md = _markdown(r, t4, t5)
+    written.append(write_text_atomic(out / "report.md", md))
+    written.append(write_text_atomic(out / "report.html", _html(r, t4, t5, figs)))
+    return written
+
+
+def _viewer_model(r: StudyResult):
+    from .sensitivity import build_sensitivity_model
+
+    return build_sensitivity_model(r.spec, r.tolerances, mode="compliant")
+
+
+def _findings(r: StudyResult) -> list[str]:
+    lines = []
+    for name, tr in r.initial.items():
+        top = np.argsort(-tr.importance[tr.min_index])[:3]
+        tops = ", ".join(
+            f"{r.tolerances.names[i]} ({tr.importance[tr.min_index][i]:.0%})" for i in top
+        )
+        mc = min(r.initial_mc.get(name, []), key=lambda e: e.reliability, default=None)
+        mc_txt = (
+            f"; nonlinear Monte Carlo {mc.reliability:.4f} [{mc.ci[0]:.4f}, "
+            f"{mc.ci[1]:.4f}] at {mc.travel * 1e3:+.0f} mm"
+            if mc
+            else ""
+        )
+        pap = paper.MIN_RELIABILITY.get(name)
+        pap_txt = f" (paper: {pap[0]:.3f} at {pap[1]:+.0f} mm)" if pap else ""
+        lines.append(
+            f"{name}: minimum MVFO reliability {tr.min_value:.4f} at "
+            f"{tr.min_travel * 1e3:+.0f} mm{pap_txt}{mc_txt}; dominant tolerances: "
+            f"{tops}."
+        )
+    return lines
+
+
+def _markdown(r: StudyResult, t4, t5) -> str:
+    p, m = r.optima["paper"].allocation, r.optima["min_cost"].allocation
+    parts = [
+        f"# Reliability-based tolerance study: {r.spec.name}",
+        "",
+        f"Suspension `{r.spec.path}`, tolerances `{r.tolerances.path}`, "
+        f"{r.sensitivity.travel.size} travel positions "
+        f"({r.sensitivity.travel[0] * 1e3:+.0f} to {r.sensitivity.travel[-1] * 1e3:+.0f} mm), "
+        f"target reliability {r.options.target} (sigma = T/{r.tolerances.sigma_rule:g}). "
+        "Vehicle axes x rearward, y outboard, z up; toe-in, camber top-out, caster "
+        "top-rearward positive. Limits are bands about the nominal curves, absolute angles.",
+        "",
+        "## Findings",
+        "",
+        *[f"- {line}" for line in _findings(r)],
+        f"- Paper formulation: cost {p.cost_initial:.3f} -> {p.cost_optimal:.3f} "
+        f"(cap {p.cost_cap:.3f} = {r.options.cost_cap_ratio:.4f} of the initial cost), "
+        f"I = {p.objective_optimal:.3g}; success: {p.success}.",
+        f"- Minimum cost: {m.cost_initial:.3f} -> {m.cost_optimal:.3f} with every "
+        f"reliability >= {r.options.target} at every position; success: {m.success}.",
+        "",
+        "## Table 4: cost and minimum reliability",
+        "",
+        _md_table(T4_HEAD, t4),
+        "",
+        "The paper's costs (775.34, 685.78) cannot be reproduced from the units of its Table 3 "
+        "(sum of 1/T in those units is about 42.2); ours are in the tolerance file's units and "
+        "the paper's cap is applied as a ratio of the initial cost.",
+        "",
+        "## Table 5: tolerances",
+        "",
+        _md_table(T5_HEAD, t5),
+        "",
+        "## Figures",
+        "",
+        "![characteristics](fig_characteristics.png)",
+        "![reliability](fig_reliability.png)",
+        "![history](fig_history.png)",
+        "![importance](fig_importance.png)",
+        "",
+        "3-D viewer of the travel sweep: [viewer.html](viewer.html) (offline).",
+        "",
+        "Timings [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in r.timings.items()),
+        "",
+    ]
+    return "\n".join(parts)
+
+
+def _html(r: StudyResult, t4, t5, figs: dict[str, bytes]) -> str:
+    imgs = "".join(
+        f'<figure><img alt="{k}" src="data:image/png;base64,'
+        f'{base64.b64encode(v).decode()}"/></figure>'
+        for k, v in figs.items()
+    )
+    p, m = r.optima["paper"].allocation, r.optima["min_cost"].allocation
+    findings = "".join(f"<li>{html.escape(x)}</li>" for x in _findings(r))
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<title>Tolerance study: {html.escape(r.spec.name)}</title>
+<style>
+body {{ font-family: sans-serif; margin: 2em; max-width: 1400px; }}
+table {{ border-collapse: collapse; margin: 1em 0; font-size: 0.9em; }}
+th, td {{ border: 1px solid #bbb; padding: 3px 8px; text-align: right; }}
+th {{ background: #eee; }} td:first-child {{ text-align: left; }}
+td.tighter {{ background: #fde2e2; }} td.looser {{ background: #e2f3e2; }}
+img {{ max-width: 100%; }}
+</style></head><body>
+<h1>Reliability-based tolerance study: {html.escape(r.spec.name)}</h1>
+<p>Suspension <code>{html.escape(r.spec.path)}</code>, tolerances
+<code>{html.escape(r.tolerances.path)}</code>, {r.sensitivity.travel.size} travel positions,
+target reliability {r.options.target} (sigma = T/{r.tolerances.sigma_rule:g}). Axes: x rearward,
+y outboard, z up; toe-in, camber top-out, caster top-rearward positive.
+<a href="viewer.html">Open the 3-D viewer of the sweep</a> (offline).</p>
+<h2>Findings</h2><ul>{findings}
+<li>Paper formulation: cost {p.cost_initial:.3f} &rarr; {p.cost_optimal:.3f} (cap
+{p.cost_cap:.3f}), I = {p.objective_optimal:.3g}.</li>
+<li>Minimum cost: {m.cost_initial:.3f} &rarr; {m.cost_optimal:.3f}, every reliability &ge;
+{r.options.target} at every position.</li></ul>
+<h2>Table 4: cost and minimum reliability</h2>{_html_table(T4_HEAD, t4)}
+<p>The paper's costs cannot be reproduced from the units of its Table 3; ours are in the
+tolerance file's units and the paper's cap is applied as a ratio of the initial cost.</p>
+<h2>Table 5: tolerances (red: tighter, green: looser)</h2>{_html_table(T5_HEAD, t5)}
+<h2>Figures</h2>{imgs}
+</body></html>
+"""

@@ -1,0 +1,257 @@
+"""The paper's whole chain on one suspension: the product's main job.
+
+sweep (both modes) -> exact sensitivities -> reliability of the initial design (MVFO, checked
+by FORM and by Monte Carlo on the full nonlinear model) -> tolerance optimization (the paper's
+formulation, eq. 32-34, and the standard minimum-cost one) -> reliability of each optimum
+(MVFO and nonlinear Monte Carlo). :mod:`macpherson.report` writes the report.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+import reliability as rel
+
+from . import paper
+from . import reliability_analysis as ra
+from .exceptions import ModelError
+from .format import load_spec
+from .perturbed import PositionModel
+from .sensitivity import SensitivityResult, build_sensitivity_model, sensitivity_sweep
+from .spec import SuspensionSpec
+from .sweep import SweepResult, sweep
+from .tolerances import ToleranceSpec, load_tolerances
+
+__all__ = ["StudyOptions", "StudyResult", "Optimum", "run_study", "allocation_problem"]
+
+
+@dataclass(frozen=True)
+class StudyOptions:
+    """Options of :func:`run_study` (SI travel; tolerances in file units).
+
+    Attributes:
+        travel: Positions [m].
+        target: Target reliability (the paper's 0.997).
+        cost_cap_ratio: Paper formulation's cost cap relative to the initial cost
+            (690 / 775.34).
+        bound_factors: Default bounds of each tolerance, as factors of its initial value,
+            where the tolerance file gives no ``tolerance_min``/``tolerance_max``.
+        mc_samples: Nonlinear Monte Carlo samples per checked position.
+        whole_samples: Nonlinear whole-travel Monte Carlo sweeps (0 to skip).
+        seed: Seed of every Monte Carlo run.
+        workers: Local processes (``None``: all cores).
+        progress: Print progress.
+    """
+
+    travel: np.ndarray = field(default_factory=lambda: np.arange(-80, 91, 1) * 1e-3)
+    target: float = paper.TARGET
+    cost_cap_ratio: float = paper.COST_CAP[0] / paper.COST_CAP[1]
+    bound_factors: tuple[float, float] = (0.1, 10.0)
+    mc_samples: int = 2000
+    whole_samples: int = 200
+    seed: int = 0
+    workers: int | None = None
+    progress: bool = True
+
+
+@dataclass(frozen=True)
+class Optimum:
+    """One optimization and the reliability of its result.
+
+    Attributes:
+        allocation: The optimizer's result (tolerances in file units).
+        mvfo: MVFO reliability over the travel at the optimal tolerances.
+        mc: Nonlinear Monte Carlo at the MVFO minima of the optimum.
+    """
+
+    allocation: rel.AllocationResult
+    mvfo: dict[str, ra.TravelReliability]
+    mc: dict[str, list[ra.PointEstimate]]
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    spec: SuspensionSpec
+    tolerances: ToleranceSpec
+    options: StudyOptions
+    sweeps: dict[str, SweepResult]
+    sensitivity: SensitivityResult
+    initial: dict[str, ra.TravelReliability]
+    initial_form: dict[str, list[ra.PointEstimate]]
+    initial_mc: dict[str, list[ra.PointEstimate]]
+    initial_whole: dict[str, ra.PointEstimate]
+    initial_whole_linear: dict[str, ra.PointEstimate]
+    optima: dict[str, Optimum]
+    timings: dict[str, float]
+
+
+def allocation_problem(sens: SensitivityResult, options: StudyOptions) -> rel.AllocationProblem:
+    """The tolerance-allocation problem of a sensitivity sweep: responses = the limited
+    characteristics, positions = the travel, gradients per component, bands about the
+    nominal curves, tolerances in the file's units."""
+    tol = sens.tolerances
+    names = tuple(lim.characteristic for lim in tol.limits)
+    if not names:
+        raise ModelError(f"{tol.path}: no [limits]: nothing to optimize for")
+    grads = np.stack([sens.gradient[n] for n in names])
+    mean = np.stack([sens.sweep.values[n] for n in names])
+    band = np.array([tol.limit(n).band for n in names])[:, None]
+    t0 = np.array([v.tolerance for v in tol.variables])
+    lo_f, hi_f = options.bound_factors
+    t_min = np.array(
+        [
+            v.tolerance_min if v.tolerance_min is not None else lo_f * v.tolerance
+            for v in tol.variables
+        ]
+    )
+    t_max = []
+    for v in tol.variables:
+        if v.tolerance_max is not None:
+            t_max.append(v.tolerance_max)
+        elif v.kinematic:
+            t_max.append(hi_f * v.tolerance)
+        else:  # a rate's tolerance stays below half its nominal value (sigma <= 1/6 of it)
+            t_max.append(max(v.tolerance, min(hi_f * v.tolerance, 0.5 * abs(v.nominal))))
+    t_max = np.array(t_max)
+    return rel.AllocationProblem(
+        gradients=grads,
+        mean=mean,
+        lower=mean - band,
+        upper=mean + band,
+        component_variable=np.array([c.variable for c in tol.components]),
+        tolerances=t0,
+        t_min=t_min,
+        t_max=t_max,
+        factor=np.array([v.factor for v in tol.variables]),
+        weights=np.array([v.cost_weight for v in tol.variables]),
+        sigma_rule=tol.sigma_rule,
+        variable_names=tuple(tol.names),
+        response_names=names,
+    )
+
+
+def _say(options: StudyOptions, msg: str) -> None:
+    if options.progress:
+        print(msg, flush=True)
+
+
+def _check(
+    urdf,
+    tol_path,
+    sens: SensitivityResult,
+    tr: dict[str, ra.TravelReliability],
+    options: StudyOptions,
+    tolerances: np.ndarray | None,
+    seed: int,
+) -> dict[str, list[ra.PointEstimate]]:
+    """Nonlinear Monte Carlo at the MVFO minima (and the travel ends)."""
+    travel = sens.travel
+    pos = sorted({t.min_travel for t in tr.values()})
+    idx = [int(np.argmin(np.abs(travel - p))) for p in pos]
+    limits = {n: (t.nominal[idx] - t.band, t.nominal[idx] + t.band) for n, t in tr.items()}
+    return ra.monte_carlo_at(
+        urdf,
+        tol_path,
+        [float(travel[i]) for i in idx],
+        limits,
+        mode=sens.sweep.mode,
+        n_samples=options.mc_samples,
+        seed=seed,
+        workers=options.workers,
+        tolerances=tolerances,
+        progress=options.progress,
+        guesses=[(sens.sweep.q[i], sens.sweep.lam[i]) for i in idx],
+    )
+
+
+def run_study(
+    urdf: str | Path, tolerances: str | Path, options: StudyOptions | None = None
+) -> StudyResult:
+    """Run the whole study (see the module docstring)."""
+    options = StudyOptions() if options is None else options
+    timings: dict[str, float] = {}
+    t = time.perf_counter()
+    spec = load_spec(urdf)
+    tol = load_tolerances(tolerances, spec)
+    travel = np.asarray(options.travel, float)
+    _say(options, f"[1/6] sweeps over {travel.size} positions (compliant, kinematic)")
+    sweeps = {}
+    models = {}
+    for mode in ("compliant", "kinematic"):
+        models[mode] = build_sensitivity_model(spec, tol, mode=mode)
+        sweeps[mode] = sweep(models[mode], travel)
+    timings["sweeps"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    _say(
+        options,
+        f"[2/6] exact sensitivities to {len(tol.variables)} variables "
+        f"({len(tol.components)} components)",
+    )
+    sm = models["compliant"]
+    sens = sensitivity_sweep(sm, tol, travel)
+    timings["sensitivities"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    _say(options, "[3/6] reliability of the initial design: MVFO, FORM, nonlinear Monte Carlo")
+    initial = ra.mvfo_over_travel(sens)
+    form = {}
+    for name, tr in initial.items():
+        i = tr.min_index
+        pm = PositionModel(
+            sm, tol, float(travel[i]), q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i]
+        )
+        form[name] = ra.form_at(pm, name, tr.nominal[i] - tr.band, tr.nominal[i] + tr.band)
+    mc = _check(urdf, tolerances, sens, initial, options, None, options.seed)
+    whole_lin = ra.whole_travel_linear(sens, initial, seed=options.seed)
+    whole = {}
+    if options.whole_samples:
+        grid = travel[:: max(1, travel.size // 35)]
+        limits = {
+            n: (
+                np.interp(grid, travel, tr.nominal) - tr.band,
+                np.interp(grid, travel, tr.nominal) + tr.band,
+            )
+            for n, tr in initial.items()
+        }
+        whole = ra.whole_travel_monte_carlo(
+            urdf,
+            tolerances,
+            grid,
+            limits,
+            n_samples=options.whole_samples,
+            seed=options.seed + 1,
+            workers=options.workers,
+            progress=options.progress,
+        )
+    timings["reliability"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    _say(options, "[4/6] tolerance optimization: paper formulation (eq. 32-34) and minimum cost")
+    problem = allocation_problem(sens, options)
+    allocs = {
+        "paper": rel.allocate_paper(
+            problem, target=options.target, cost_cap_ratio=options.cost_cap_ratio
+        ),
+        "min_cost": rel.allocate_min_cost(problem, target=options.target),
+    }
+    timings["optimization"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    _say(options, "[5/6] verification of the optima: MVFO and nonlinear Monte Carlo")
+    optima = {}
+    for k, (key, a) in enumerate(allocs.items()):
+        tr_opt = ra.mvfo_over_travel(sens, tolerances=a.T_opt)
+        optima[key] = Optimum(
+            a,
+            tr_opt,
+            _check(urdf, tolerances, sens, tr_opt, options, a.T_opt, options.seed + 10 + k),
+        )
+    timings["verification"] = time.perf_counter() - t
+    return StudyResult(
+        spec, tol, options, sweeps, sens, initial, form, mc, whole, whole_lin, optima, timings
+    )
