@@ -25,7 +25,7 @@ from .model import SuspensionModel
 from .sensitivity import _check_sites, _feature_sensitivities, solution_sensitivities
 from .tolerances import ToleranceSpec
 
-__all__ = ["DesignMap", "PositionModel", "random_vector"]
+__all__ = ["DesignMap", "PositionModel", "random_vector", "envelope_designs", "design_sweep"]
 
 
 @dataclass(frozen=True)
@@ -190,3 +190,40 @@ class PositionModel:
         grads = {k: g[k] @ dx for k in g}
         grads["wheel_load"] = dload
         return vals, grads
+
+
+def envelope_designs(
+    sens,
+    names: tuple[str, ...] = ("toe", "camber"),
+    *,
+    k: float = 3.0,
+    tolerances: np.ndarray | None = None,
+) -> dict[str, np.ndarray]:
+    """Designs at +-k sigma of each characteristic's worst position: the MVFO most probable
+    points ``x0 +- k Sigma a / sigma_c`` (``Sigma`` the components' covariance, ``a`` the
+    characteristic's gradient there), the designs that move the characteristic by exactly
+    ``+-k`` first-order standard deviations with the least improbable tolerance combination.
+
+    Returns:
+        label (e.g. ``"toe +3 sigma"``) -> component vector (SI).
+    """
+    tol = sens.tolerances
+    sig = tol.sigma(tolerances)
+    out = {}
+    for name in names:
+        sd = sens.std(name, tolerances)
+        i = int(np.argmax(sd))
+        a = sens.gradient[name][i]
+        direction = sig**2 * a / max(sd[i], 1e-300)
+        for sign in (1.0, -1.0):
+            out[f"{name} {'+' if sign > 0 else '-'}{k:g} sigma"] = sign * k * direction
+    return out
+
+
+def design_sweep(sm: SuspensionModel, tol: ToleranceSpec, travel, offset: np.ndarray):
+    """Sweep of the design ``x0 + offset`` (offset over components, SI)."""
+    from .sweep import sweep
+
+    dmap = DesignMap.build(sm, tol)
+    q, rates = dmap.apply(sm.q0, dmap.nominal + np.asarray(offset, float))
+    return sweep(sm, travel, q_start=q, rates=rates)

@@ -388,9 +388,7 @@ def write_report(r: StudyResult, out_dir: str | Path, *, viewer: bool = True) ->
     )
     written.append(write_csv(out / "tolerances.csv", T5_HEAD, table5(r)))
     if viewer:
-        from .viewer import export_html
-
-        written.append(export_html(out / "viewer.html", _viewer_model(r), sw))
+        written.append(_write_viewer(r, out / "viewer.html"))
     t4, t5 = table4(r), table5(r)
     md = _markdown(r, t4, t5)
     written.append(write_text_atomic(out / "report.md", md))
@@ -398,10 +396,33 @@ def write_report(r: StudyResult, out_dir: str | Path, *, viewer: bool = True) ->
     return written
 
 
-def _viewer_model(r: StudyResult):
-    from .sensitivity import build_sensitivity_model
+#: Ghost deviations are drawn magnified by this factor (tolerance effects are sub-mm).
+GHOST_SCALE = 10.0
 
-    return build_sensitivity_model(r.spec, r.tolerances, mode="compliant")
+
+def _write_viewer(r: StudyResult, path: Path) -> Path:
+    """The static viewer of the compliant sweep with a tolerance envelope: ghost wheels at
+    +-3 sigma of toe and camber (their MVFO most probable designs), deviations x10."""
+    from .perturbed import design_sweep, envelope_designs
+    from .sensitivity import build_sensitivity_model
+    from .viewer import export_html
+
+    sm = build_sensitivity_model(r.spec, r.tolerances, mode="compliant")
+    travel = r.sensitivity.travel
+    ghosts = {
+        label: design_sweep(sm, r.tolerances, travel, x)
+        for label, x in envelope_designs(r.sensitivity).items()
+    }
+    nominal = r.sweeps["compliant"]
+    return export_html(
+        path,
+        sm,
+        nominal,
+        ghosts=ghosts,
+        ghost_scale=GHOST_SCALE,
+        title=f"{r.spec.name}: compliant sweep with +-3 sigma toe/camber "
+        f"ghosts (deviations x{GHOST_SCALE:g})",
+    )
 
 
 def _findings(r: StudyResult) -> list[str]:

@@ -134,3 +134,21 @@ def test_cli_reliability_bad_args(capsys):
     with pytest.raises(SystemExit):
         main(["reliability", "--samples", "0"])
     assert "must be a positive integer" in capsys.readouterr().err
+
+
+def test_envelope_designs_move_by_three_sigma(setup):
+    """The +-3 sigma envelope designs (MVFO most probable points) shift the characteristic by
+    +-3 first-order sigma at its worst position, on the full nonlinear model."""
+    from macpherson.perturbed import design_sweep, envelope_designs
+
+    sm, tol, sens, tr = setup
+    env = envelope_designs(sens, ("toe",))
+    i = int(np.argmax(sens.std("toe")))
+    sd = sens.std("toe")[i]
+    for label, sign in (("toe +3 sigma", 1.0), ("toe -3 sigma", -1.0)):
+        res = design_sweep(sm, tol, GRID, env[label])
+        shift = res.values["toe"][i] - sens.sweep.values["toe"][i]
+        assert shift == pytest.approx(sign * 3 * sd, rel=0.02)
+        # the design sits at 3 sigma in standard space: |u| = 3
+        u = env[label] / tol.sigma()
+        assert np.linalg.norm(u) == pytest.approx(3.0, rel=1e-12)
