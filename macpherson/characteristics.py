@@ -46,6 +46,12 @@ class Characteristic:
     factor: float
     sign: str
 
+    @property
+    def key(self) -> str:
+        """Column/JSON name with its unit, e.g. ``toe_deg``, ``wheel_rate_N_per_mm``."""
+        unit = self.unit.replace(" ", "_").replace("/", "_per_").replace("%", "percent")
+        return f"{self.name}_{unit}"
+
 
 def _c(name: str, unit: str, factor: float, sign: str = "") -> Characteristic:
     return Characteristic(name, unit, factor, sign or cv.SIGNS.get(name, ""))
@@ -68,6 +74,18 @@ CHARACTERISTICS: dict[str, Characteristic] = {
         _c("spring_force", "N", 1.0),
         _c("wheel_load", "N", 1.0),
         _c("wheel_rate", "N/mm", 1e-3, "d(wheel load)/d(travel)"),
+        _c("roll_centre_height", "mm", 1e3, "above the ground, symmetric axle"),
+        _c("fv_ic_y", "mm", 1e3, "front-view instant centre, vehicle y"),
+        _c("fv_ic_z", "mm", 1e3, "front-view instant centre, vehicle z"),
+        _c("sv_ic_x", "mm", 1e3, "side-view instant centre, vehicle x"),
+        _c("sv_ic_z", "mm", 1e3, "side-view instant centre, vehicle z"),
+        _c("fvsa_length", "mm", 1e3, "front-view swing arm, IC inboard of the patch positive"),
+        _c("svsa_length", "mm", 1e3, "side-view swing arm, IC behind the patch positive"),
+        _c("roll_camber", "deg/deg", 1.0, "+1: the wheel leans with the body"),
+        _c("anti_dive", "%", 1.0, "front axle, braking"),
+        _c("anti_lift", "%", 1.0, "front: traction; rear: braking"),
+        _c("anti_squat", "%", 1.0, "rear axle, traction"),
+        _c("ride_rate", "N/mm", 1e-3, "wheel rate in series with the tyre"),
     )
 }
 #: Characteristics that are functions of the configuration only (differentiable by

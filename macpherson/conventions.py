@@ -35,6 +35,7 @@ __all__ = [
     "SIGNS",
     "toe",
     "camber",
+    "camber_gradient",
     "caster",
     "kpi",
     "contact_point",
@@ -68,6 +69,15 @@ def camber(spin: np.ndarray, side: int) -> np.ndarray:
     """Camber angle [rad] from the outboard spin axis (top outward positive on both sides)."""
     del side  # the outboard end dips for a top-outward wheel on either side
     return np.arctan(-spin[..., 2] / np.sqrt(spin[..., 0] ** 2 + spin[..., 1] ** 2))
+
+
+def camber_gradient(spin: np.ndarray) -> np.ndarray:
+    """d(camber)/d(spin) (3,) for a unit spin axis (camber's own formula differentiated)."""
+    sx, sy, sz = spin
+    rho2 = sx * sx + sy * sy
+    rho = np.sqrt(rho2)
+    den = rho2 + sz * sz
+    return np.array([sz * sx / rho, sz * sy / rho, -rho]) / den
 
 
 def caster(lower: np.ndarray, upper: np.ndarray) -> np.ndarray:

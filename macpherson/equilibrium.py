@@ -118,6 +118,7 @@ def evaluate(
     *,
     tangent: bool = True,
     rates: tuple[np.ndarray, np.ndarray] | None = None,
+    loads: np.ndarray | None = None,
 ) -> Evaluation:
     """Residuals of the equilibrium equations and their exact derivatives.
 
@@ -129,10 +130,11 @@ def evaluate(
         tangent: Also compute ``dR/dq``.
         rates: Optional ``(kt, kr)`` arrays (n_bushings, 3) [N/m, N m/rad] replacing the
             model's bushing rates (a sample of the stiffness design variables).
+        loads: Optional (2, 6) external wheel loads (see :meth:`Kernel.evaluate`).
     """
     pin.computeJointJacobians(sm.model, sd.data, q)
     residual, q_forces, phi, phi_q, k, aux = sm.kernel.evaluate(
-        sd.data, lam, z_target, tangent=tangent, rates=rates
+        sd.data, lam, z_target, tangent=tangent, rates=rates, loads=loads
     )
     return Evaluation(residual, phi, phi_q, k, q_forces, aux)
 
@@ -222,6 +224,7 @@ def solve_equilibrium(
     chord: bool = False,
     factorized: bool = False,
     chord_contraction: float = 0.1,
+    loads: np.ndarray | None = None,
 ) -> Equilibrium:
     """Newton solve of the static equilibrium at one wheel travel.
 
@@ -239,6 +242,7 @@ def solve_equilibrium(
         max_step: Largest allowed norm of one step in the free coordinates [m or rad];
             longer steps are scaled down (damping far from the solution).
         rates: Bushing rates replacing the model's (see :func:`evaluate`).
+        loads: External wheel loads (see :func:`evaluate`).
         check_singular: Check the first Newton matrix for singularity (an unrestrained
             motion) with :func:`is_singular`; a failed solve is always checked.
         chord: Factorize the Newton matrix once (at the starting point, e.g. a predictor)
@@ -272,7 +276,7 @@ def solve_equilibrium(
     refresh = not (chord and factorized and sd.lu is not None)
     prev = np.inf
     for it in range(max_iter + 1):
-        ev = evaluate(sm, sd, q, lam, target, rates=rates, tangent=refresh)
+        ev = evaluate(sm, sd, q, lam, target, rates=rates, tangent=refresh, loads=loads)
         r = np.concatenate([ev.residual[sm.active], ev.phi])
         if not np.all(np.isfinite(r)):
             raise ConvergenceError("residual is not finite", travel=travel, iterations=it)

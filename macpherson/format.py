@@ -42,6 +42,7 @@ _KNOWN_EXT = {
     "steer_axis",
     "hardpoint",
     "kinematic_lock",
+    "rack",
 }
 
 
@@ -395,6 +396,17 @@ def parse_spec(text: str, *, path: str = "<string>") -> SuspensionSpec:
             raise rd.fail(f"unknown joint '{jn}'", "sus:kinematic_lock")
         locks.append(jn)
 
+    racks = root.findall(_NS + "rack")
+    if len(racks) > 1:
+        raise rd.fail(f"at most one <sus:rack>, found {len(racks)}")
+    rack = None
+    if racks:
+        rack = rd.attr(racks[0], "joint", "sus:rack")
+        if rack not in jnames:
+            raise rd.fail(f"unknown joint '{rack}'", "sus:rack")
+        if next(j for j in joints if j.name == rack).type != "prismatic":
+            raise rd.fail(f"joint '{rack}' must be prismatic (the rack slides)", "sus:rack")
+
     for kind, items in (
         ("frame", frames),
         ("linear_bushing", bushings),
@@ -421,6 +433,7 @@ def parse_spec(text: str, *, path: str = "<string>") -> SuspensionSpec:
         steer_axis=steer,
         hardpoints=tuple(hardpoints),
         kinematic_locks=tuple(locks),
+        rack=rack,
     )
 
 

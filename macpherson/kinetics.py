@@ -33,6 +33,7 @@ _I3 = np.eye(3)
 
 
 _SKEW = (-_EPS).transpose(2, 0, 1).reshape(3, 9)  # v @ _SKEW = vec(skew(v))
+_TH_P, _TH_M = np.array([7, 2, 3]), np.array([5, 6, 1])  # vee(R - R^T) from the flat R
 
 
 def skew_batch(v: np.ndarray) -> np.ndarray:
@@ -111,6 +112,7 @@ class Kernel:
         self.wheel = point(sm.wheel_centre)
         self.steer_lower = point(sm.steer_lower)
         self.steer_upper = point(sm.steer_upper)
+        self.contact = point(sm.contact_patch)
         self.n_closures = len(sm.closures)
         self.pt_joint = np.array([j for j, _ in points], dtype=int)
         self.pt_local = np.array([p for _, p in points]).reshape(-1, 3)
@@ -145,6 +147,19 @@ class Kernel:
         self.spin_local = np.asarray(sm.spin_axis, float)
         self.wheel_mask = self.desc[:, sm.wheel_centre.joint].copy()
         self.m = 3 * self.n_closures + 1
+        # Constraint incidence: phi = M^T p_flat (- target), phi_q = M^T J_p_flat, and the
+        # constraint forces on the points are M lam (closures +-lam, drive lam e_z).
+        npts = len(points)
+        inc = np.zeros((3 * npts, self.m))
+        for c in range(self.n_closures):
+            for ax in range(3):
+                inc[3 * self.closure_a[c] + ax, 3 * c + ax] = 1.0
+                inc[3 * self.closure_b[c] + ax, 3 * c + ax] = -1.0
+        inc[3 * self.wheel + 2, self.m - 1] = 1.0
+        self.incidence = inc
+        self.incidence_t = inc.T.copy()
+        # bushings whose frame A is on the fixed root: its placement is constant
+        self.b_root = bool(self.nb) and bool(np.all(self.b_ja == 0))
 
     # ------------------------------------------------------------------------------------
     def placements(self, data: pin.Data) -> tuple[np.ndarray, np.ndarray]:
@@ -173,19 +188,29 @@ class Kernel:
         *,
         tangent: bool,
         rates: tuple[np.ndarray, np.ndarray] | None = None,
+        loads: np.ndarray | None = None,
     ):
         """Residual, element forces, constraint residual and Jacobian, tangent.
 
         ``pin.computeJointJacobians`` must have been called at the configuration.
+
+        Args:
+            loads: Optional external loads on the wheel, (2, 6) world ``[force; couple]``:
+                row 0 at the contact patch (a point fixed in the wheel at its design
+                position), row 1 at the wheel centre [N, N m].
         """
         jw = data.J  # (6, nv) WORLD
         rot, tr = self.placements(data)
         p = self.points(rot, tr)
         jp = self.point_jacobians(jw, p)
         nv = self.nv
-        h = np.zeros_like(p)  # point forces entering R = Phi_q^T lam - Q with their sign
-        he = np.zeros_like(p)  # element forces (for Q)
+        jp_flat = jp.reshape(-1, nv)
 
+        # constraints: phi = M^T p, phi_q = M^T J_p; their forces M lam enter R with a plus
+        phi = self.incidence_t @ p.ravel()
+        phi[-1] -= z_target
+        phi_q = self.incidence_t @ jp_flat
+        he = np.zeros_like(p)  # element point forces (for Q)
         # springs: force F n on seat b, -F n on seat a
         sa, sb = self.spring_a, self.spring_b
         if sa.size:
@@ -196,64 +221,49 @@ class Kernel:
             fb = force[:, None] * n
             he[sb] += fb
             he[sa] -= fb
-        h -= he
-        # constraint forces
-        ca, cb = self.closure_a, self.closure_b
-        nc = self.n_closures
-        lam_c = lam[: 3 * nc].reshape(nc, 3)
-        h[ca] += lam_c
-        h[cb] -= lam_c
-        h[self.wheel, 2] += lam[-1]
-        jp_flat = jp.reshape(-1, nv)
-        residual = h.ravel() @ jp_flat
+        couple = None
+        if loads is not None:
+            he[self.contact] += loads[0, :3]
+            he[self.wheel] += loads[1, :3]
+            couple = loads[0, 3:] + loads[1, 3:]
         q_forces = he.ravel() @ jp_flat
+        if couple is not None:
+            q_forces += couple @ (jw[3:] * self.wheel_mask[None, :])
+        residual = lam @ phi_q - q_forces
 
         # bushings
         nb = self.nb
         if nb:
             kt, kr = (self.b_kt, self.b_kr) if rates is None else rates
-            ra_j, rc_j = rot[self.b_slot_a], rot[self.b_slot_c]
-            o_ra = ra_j @ self.b_ra
-            o_ta = _mv(ra_j, self.b_ta) + tr[self.b_slot_a]
+            rc_j = rot[self.b_slot_c]
+            if self.b_root:
+                o_ra, o_ta = self.b_ra, self.b_ta
+            else:
+                ra_j = rot[self.b_slot_a]
+                o_ra = ra_j @ self.b_ra
+                o_ta = _mv(ra_j, self.b_ta) + tr[self.b_slot_a]
             o_rc = rc_j @ self.b_rc
             o_tc = _mv(rc_j, self.b_tc) + tr[self.b_slot_c]
             r_rel = np.swapaxes(o_ra, 1, 2) @ o_rc
             p_rel = _mtv(o_ra, o_tc - o_ta)
-            theta = 0.5 * np.stack(
-                [
-                    r_rel[:, 2, 1] - r_rel[:, 1, 2],
-                    r_rel[:, 0, 2] - r_rel[:, 2, 0],
-                    r_rel[:, 1, 0] - r_rel[:, 0, 1],
-                ],
-                axis=1,
-            )
-            ktp = kt * p_rel
-            f_c = _mtv(r_rel, ktp)
+            rr = r_rel.reshape(nb, 9)
+            theta = 0.5 * (rr[:, _TH_P] - rr[:, _TH_M])
+            f_c = _mtv(r_rel, kt * p_rel)
             y = kr * theta
-            tr_r = np.einsum("nii->n", r_rel)
-            g = 0.5 * (tr_r[:, None, None] * _I3 - np.swapaxes(r_rel, 1, 2))
-            tau_c = _mtv(g, y)
+            tr_r = rr[:, 0] + rr[:, 4] + rr[:, 8]
+            tau_c = 0.5 * (tr_r[:, None] * y - _mv(r_rel, y))  # G^T y
             f_w = _mv(o_rc, f_c)
             m_w = _mv(o_rc, tau_c) + _cross(o_tc, f_w)
             wb = np.concatenate([f_w, m_w], axis=1)  # (nb, 6) world wrench
             jc6 = jw[None] * self.b_mask_c[:, None, :]
-            ja6 = jw[None] * self.b_mask_a[:, None, :]
-            jrel = jc6 - ja6
+            jrel = jc6 if self.b_root else jc6 - jw[None] * self.b_mask_a[:, None, :]
             rb = wb.ravel() @ jrel.reshape(-1, nv)
             residual += rb
             q_forces -= rb
 
-        # constraints
-        m = self.m
-        phi = np.empty(m)
-        phi_q = np.empty((m, nv))
-        if nc:
-            phi[: 3 * nc] = (p[ca] - p[cb]).ravel()
-            phi_q[: 3 * nc] = (jp[ca] - jp[cb]).reshape(3 * nc, nv)
-        phi[-1] = p[self.wheel, 2] - z_target
-        phi_q[-1] = jp[self.wheel, 2]
         aux = {"points": p, "point_jacobians": jp}
         if nb:
+            g = 0.5 * (tr_r[:, None, None] * _I3 - np.swapaxes(r_rel, 1, 2))
             aux.update(
                 bushing_jrel=jrel,
                 bushing_r_rel=r_rel,
@@ -267,8 +277,12 @@ class Kernel:
             return residual, q_forces, phi, phi_q, None, aux
 
         # --- tangent -------------------------------------------------------------------
+        # all point forces entering R (constraint forces minus element forces)
+        h = (self.incidence @ lam).reshape(-1, 3) - he
         # wrenches per joint (world, about the origin) for the motion of the twists
         wsub = self.pt_mask.T @ np.concatenate([h, _cross(p, h)], axis=1)  # (nv, 6)
+        if couple is not None:
+            wsub[:, 3:] -= self.wheel_mask[:, None] * couple[None, :]
         if nb:
             wsub += (self.b_mask_c - self.b_mask_a).T @ wb
         vk, wk = jw[:3].T, jw[3:].T

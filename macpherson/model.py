@@ -132,6 +132,8 @@ class SuspensionModel:
         wheel_centre: Wheel-centre frame (its origin is the wheel centre).
         spin_axis: Outboard spin axis in the wheel-centre joint frame (unit).
         steer_lower, steer_upper: Steer-axis points.
+        contact_patch: The contact patch centre at the design configuration, as a point
+            fixed in the wheel (where static load events apply their forces).
         link_frames: Every link's attachment (joint and link frame in the joint frame).
         tyre_radius: [m]; side: +1 right wheel, -1 left.
     """
@@ -150,6 +152,7 @@ class SuspensionModel:
     spin_axis: np.ndarray
     steer_lower: Attachment
     steer_upper: Attachment
+    contact_patch: Attachment
     link_frames: dict = field(repr=False)
     tyre_radius: float = 0.3
     side: int = 1
@@ -338,7 +341,7 @@ def build_model(
             jid = model.addJoint(pj, jm, origin, j.name)
             model.appendBodyToJoint(jid, pin.Inertia.Zero(), pin.SE3.Identity())
             link_frames[j.child] = (jid, child_in_joint)
-            if mode == "kinematic" and j.name in spec.kinematic_locks:
+            if (mode == "kinematic" and j.name in spec.kinematic_locks) or j.name == spec.rack:
                 locked_joint_ids.append(jid)
         if not progressed:  # pragma: no cover - the parser checks the tree
             raise ModelError(f"{where}: joints {[j.name for j in pending]} are not connected")
@@ -391,6 +394,13 @@ def build_model(
     pin.forwardKinematics(model, data, q0)
     r_joint = data.oMi[wheel.joint].rotation
     spin = r_joint.T @ (rot @ (r_joint @ wheel.placement.rotation @ np.asarray(w.spin_axis)))
+    spin /= np.linalg.norm(spin)
+    # design contact patch: lowest point of the wheel-plane circle (conventions.contact_point)
+    from .conventions import contact_point
+
+    centre_w = data.oMi[wheel.joint].act(wheel.point)
+    contact_w = contact_point(centre_w, r_joint @ spin, w.tyre_radius)
+    contact = Attachment(wheel.joint, pin.SE3(np.eye(3), data.oMi[wheel.joint].actInv(contact_w)))
 
     sa = spec.steer_axis
     param_idx = []
@@ -416,6 +426,7 @@ def build_model(
         spin_axis=spin / np.linalg.norm(spin),
         steer_lower=att(sa.lower_link, sa.lower_xyz),
         steer_upper=att(sa.upper_link, sa.upper_xyz),
+        contact_patch=contact,
         link_frames=link_frames,
         tyre_radius=w.tyre_radius,
         side=w.side,

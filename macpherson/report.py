@@ -349,7 +349,7 @@ def write_report(r: StudyResult, out_dir: str | Path, *, viewer: bool = True) ->
         written.append(write_text_atomic(out / name, data))
     written.append(write_json(out / "study.json", _summary(r)))
     sw = r.sweeps["compliant"]
-    cols = list(CHARACTERISTICS)
+    cols = [c for c in CHARACTERISTICS if c in sw.values]
     written.append(
         write_csv(
             out / "sweep.csv",

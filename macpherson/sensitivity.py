@@ -131,13 +131,18 @@ def _check_sites(sm: SuspensionModel, tol: ToleranceSpec) -> None:
 
 
 def solution_sensitivities(
-    sm: SuspensionModel, sd: SuspensionData, eq: Equilibrium, tol: ToleranceSpec, rates=None
+    sm: SuspensionModel,
+    sd: SuspensionData,
+    eq: Equilibrium,
+    tol: ToleranceSpec,
+    rates=None,
+    loads=None,
 ) -> np.ndarray:
     """Derivatives of the solution (free coordinates, then multipliers) with respect to every
     component, ``(n_active + m, n_components)``, by eq. 15 at ``eq`` (the exact tangent is
     re-evaluated at ``eq.q`` with the bushing ``rates`` of the design, and the Newton matrix
     factorized there and left in ``sd``)."""
-    ev = evaluate(sm, sd, eq.q, eq.lam, 0.0, rates=rates)
+    ev = evaluate(sm, sd, eq.q, eq.lam, 0.0, rates=rates, loads=loads)
     _factorize(sd, _assemble_kkt(sm, sd, ev), eq.travel, eq.residual_norm, eq.iterations)
     a = sm.active
     na = a.size
@@ -152,11 +157,16 @@ def solution_sensitivities(
 
 
 def _feature_sensitivities(
-    sm: SuspensionModel, sd: SuspensionData, eq: Equilibrium, tol: ToleranceSpec, rates=None
+    sm: SuspensionModel,
+    sd: SuspensionData,
+    eq: Equilibrium,
+    tol: ToleranceSpec,
+    rates=None,
+    loads=None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Features x (18,), their design derivatives dx/db (18, n_components) and the wheel
     load's (n_components,) at one equilibrium."""
-    sol = solution_sensitivities(sm, sd, eq, tol, rates)
+    sol = solution_sensitivities(sm, sd, eq, tol, rates, loads)
     a = sm.active
     jx = feature_jacobian(sm, sd)  # kinematics of eq.q are in sd (evaluate above)
     dx = jx[:, a] @ sol[: a.size]
@@ -172,6 +182,7 @@ def equilibrium_sensitivities(
     tol: ToleranceSpec,
     ctx=None,
     rates=None,
+    loads=None,
 ) -> dict[str, np.ndarray]:
     """Gradients (n_components,) of every characteristic at one converged equilibrium.
 
@@ -184,7 +195,7 @@ def equilibrium_sensitivities(
     """
     _check_sites(sm, tol)
     ctx = feature_context(sm, sd) if ctx is None else ctx
-    x, dx, dload = _feature_sensitivities(sm, sd, eq, tol, rates)
+    x, dx, dload = _feature_sensitivities(sm, sd, eq, tol, rates, loads)
     grads = geometric_gradients(x, ctx)
     out = {name: grads[name] @ dx for name in GEOMETRIC}
     out["wheel_load"] = dload

@@ -167,6 +167,7 @@ class SuspensionSpec:
     steer_axis: SteerAxis | None = None
     hardpoints: tuple[Hardpoint, ...] = ()
     kinematic_locks: tuple[str, ...] = ()
+    rack: str | None = None
     extras: dict = field(default_factory=dict, compare=False, hash=False)
 
     def link(self, name: str) -> Link:

@@ -17,10 +17,12 @@ import pinocchio as pin
 from .characteristics import (
     CHARACTERISTICS,
     feature_context,
+    feature_jacobian,
     features,
     geometric_values,
 )
 from .equilibrium import Equilibrium, kkt_solve, solve_equilibrium, wheel_centre_height
+from .events import SCREW_KEYS, VEHICLE_KEYS, screw_point
 from .exceptions import AssemblyError
 from .model import SuspensionData, SuspensionModel
 
@@ -40,8 +42,7 @@ class SweepResult:
         values: Characteristic name -> (n,) array, SI units (:data:`CHARACTERISTICS`).
         design: Characteristic name -> value at travel 0 (design position).
         iterations: Newton iterations per position (n,).
-        residual: Residual max-norm per position (n,) at the last *evaluated* iterate (chord
-            iterations accept a final step on its size, without evaluating after it).
+        residual: Residual max-norm per position (n,).
         features: Feature vectors (n, 18) (see :mod:`macpherson.characteristics`).
     """
 
@@ -61,15 +62,20 @@ class SweepResult:
 
     def to_dict(self) -> dict:
         """Engineering-unit dictionary (the ``--json`` layout, see docs/cli.md)."""
-        out: dict = {"mode": self.mode, "travel_mm": (self.travel * 1e3).tolist()}
+        out: dict = {"mode": self.mode, "travel_mm": (self.travel * 1e3).tolist(), "design": {}}
         for name, ch in CHARACTERISTICS.items():
-            key = f"{name}_{ch.unit.replace('/', '_per_')}"
-            out[key] = (self.values[name] * ch.factor).tolist()
-        for name, ch in CHARACTERISTICS.items():
-            out.setdefault("design", {})[f"{name}_{ch.unit.replace('/', '_per_')}"] = float(
-                self.design[name] * ch.factor
-            )
+            if name not in self.values:
+                continue
+            key = ch.key
+            out[key] = [_json_number(v * ch.factor) for v in self.values[name]]
+            if name in self.design:
+                out["design"][key] = _json_number(self.design[name] * ch.factor)
         return out
+
+
+def _json_number(v: float) -> float | None:
+    """JSON has no NaN: undefined values (e.g. an instant centre at infinity) are null."""
+    return float(v) if np.isfinite(v) else None
 
 
 def travel_grid(spec: str) -> np.ndarray:
@@ -112,6 +118,7 @@ def sweep(
     data: SuspensionData | None = None,
     visitor: Visitor | None = None,
     q_start: np.ndarray | None = None,
+    vehicle=None,
     **newton,
 ) -> SweepResult:
     """Solve the equilibrium at every travel position and evaluate the characteristics.
@@ -121,9 +128,10 @@ def sweep(
         travel: Wheel-centre travel positions [m] (any order; solved from 0 outwards).
         data: Workspace to reuse (default: a new one).
         visitor: Called as ``visitor(index, equilibrium, dsol_dtravel, data)`` at each
-            converged position (the equilibria come from chord iterations: a visitor that
-            needs the exact tangent at the solution re-evaluates it, as the sensitivities
-            do).
+            converged position, while ``data`` holds the Newton matrix factorized at the
+            solution's last iterate.
+        vehicle: :class:`~macpherson.events.Vehicle` parameters: adds anti-dive/lift/squat
+            and ride rate to the instant-screw geometry (which is always computed).
         q_start: Configuration to start from (default ``sm.q0``). Its parameter-joint
             coordinates are held: they are the values of the kinematic design variables (a
             perturbed design). Travel stays measured from the *nominal* design wheel-centre
@@ -151,9 +159,19 @@ def sweep(
     iters = np.zeros(n, dtype=int)
     res = np.zeros(n)
 
+    screw = {k: np.zeros(n) for k in SCREW_KEYS + (VEHICLE_KEYS if vehicle is not None else ())}
+
     def record(i: int, eq: Equilibrium, d: np.ndarray) -> None:
         q_out[i], lam_out[i] = eq.q, eq.lam
         x_out[i] = features(sm, sd, eq.q)
+        # the last Newton evaluation was at eq.q: its Jacobians are in sd
+        dv = np.zeros(sm.nv)
+        dv[sm.active] = d[: sm.n_active]
+        geo = screw_point(
+            sm, sd.data.J, x_out[i], dv, feature_jacobian(sm, sd), ctx, -d[-1], vehicle
+        )
+        for k in screw:
+            screw[k][i] = geo[k]
         load[i] = eq.wheel_load
         rate[i] = -d[-1]
         iters[i], res[i] = eq.iterations, eq.residual_norm
@@ -166,6 +184,12 @@ def sweep(
     design = {k: float(v) for k, v in geometric_values(x0, ctx).items()}
     design["wheel_load"] = eq0.wheel_load
     design["wheel_rate"] = float(-d0[-1])
+    dv0 = np.zeros(sm.nv)
+    dv0[sm.active] = d0[: sm.n_active]
+    pin.computeJointJacobians(sm.model, sd.data, eq0.q)
+    design.update(
+        screw_point(sm, sd.data.J, x0, dv0, feature_jacobian(sm, sd), ctx, float(-d0[-1]), vehicle)
+    )
 
     order = np.argsort(travel)
     for branch in (order[travel[order] >= 0.0], order[travel[order] < 0.0][::-1]):
@@ -181,7 +205,6 @@ def sweep(
                 lam=lam_pred,
                 z_design=z0,
                 check_singular=False,
-                chord=True,
                 **newton,
             )
             d = _derivative(sm, sd)
@@ -191,4 +214,5 @@ def sweep(
     values = geometric_values(x_out, ctx)
     values["wheel_load"] = load
     values["wheel_rate"] = rate
+    values.update(screw)
     return SweepResult(travel, sm.mode, q_out, lam_out, values, design, iters, res, x_out)

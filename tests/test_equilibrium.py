@@ -130,3 +130,26 @@ def test_build_model_errors(strut_spec):
     spec = dataclasses.replace(strut_spec, bushings=bushings)
     with pytest.raises(mp.ModelError, match="joint 'lower_arm_mount' .* would be free"):
         mp.build_model(spec, mode="kinematic")
+
+
+@pytest.mark.parametrize("grid", ["-80:90:1", "-80:90:17"])
+def test_wheel_rate_is_exact_travel_derivative(strut_spec, grid):
+    """The sweep's wheel rate equals d(load)/d(travel) from the tangent at each solution, and
+    central differences of the wheel load."""
+    from macpherson.equilibrium import _assemble_kkt, _factorize, wheel_centre_height
+    from macpherson.sweep import _derivative
+
+    sm = mp.build_model(strut_spec)
+    sd = sm.create_data()
+    res = mp.sweep(sm, mp.travel_grid(grid))
+    z0 = wheel_centre_height(sm, sd, sm.q0)
+    exact = []
+    for i, s in enumerate(res.travel):
+        ev = evaluate(sm, sd, res.q[i], res.lam[i], z0 + s)
+        _factorize(sd, _assemble_kkt(sm, sd, ev), s, 0.0, 0)
+        exact.append(-_derivative(sm, sd)[-1])
+    assert np.allclose(res.values["wheel_rate"], exact, rtol=1e-8)
+    h = 1e-5
+    fd = mp.sweep(sm, [0.03 - h, 0.03 + h]).values["wheel_load"]
+    rate = mp.sweep(sm, [0.03]).values["wheel_rate"][0]
+    assert rate == pytest.approx((fd[1] - fd[0]) / (2 * h), rel=1e-5)

@@ -27,13 +27,8 @@ def _points(sm, q, names):
 def test_strut_invariants(strut_spec, strut_sweeps):
     sm = mp.build_model(strut_spec, mode="kinematic")
     res = strut_sweeps["kinematic"]
-    a, g, c, t = (
-        np.array(x.xyz)
-        for x in sorted(
-            (h for h in strut_spec.hardpoints if h.name in "AGCT"),
-            key=lambda h: "AGCT".index(h.name),
-        )
-    )
+    fixed, _ = _points(sm, sm.q0, ["A", "G", "C", "T"])  # chassis and the locked rack
+    a, g, c, t = (fixed[k] for k in "AGCT")
     p0, _ = _points(sm, sm.q0, ["B", "H"])
     axis = (g - a) / np.linalg.norm(g - a)
     r0 = np.linalg.norm(np.cross(p0["B"] - a, axis))

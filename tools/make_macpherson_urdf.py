@@ -194,11 +194,18 @@ def main() -> None:
     w(f'    <axis xyz="{fmt(strut)}"/>\n')
     w("  </joint>\n\n")
     # Tie rod: universal joint at T (two revolutes), ball at H closes the loop.
-    w("  <!-- Tie rod: universal joint T on the (locked) rack, ball joint H to the knuckle. -->\n")
+    w("  <!-- Steering rack: a slide of the tie-rod inner point T along the rack axis (vehicle y),\n")
+    w("       locked (declared by sus:rack) unless a steering event drives it. -->\n")
+    w('  <link name="rack">\n' + tiny + "  </link>\n")
+    w('  <joint name="rack" type="prismatic">\n')
+    w(f'    <parent link="chassis"/><child link="rack"/><origin xyz="{fmt(T)}" rpy="0 0 0"/>\n')
+    w(f'    <axis xyz="0 1 0"/><limit lower="-0.08" upper="0.08" effort="{big:g}" velocity="1"/>\n')
+    w("  </joint>\n")
+    w("  <!-- Tie rod: universal joint T on the rack, ball joint H to the knuckle. -->\n")
     w('  <link name="tie_rod_cross">\n' + tiny + "  </link>\n")
     w('  <joint name="T_1" type="revolute">\n')
     w(
-        f'    <parent link="chassis"/><child link="tie_rod_cross"/><origin xyz="{fmt(T)}" rpy="0 0 0"/>\n'
+        '    <parent link="rack"/><child link="tie_rod_cross"/><origin xyz="0 0 0" rpy="0 0 0"/>\n'
     )
     w(
         f'    <axis xyz="{fmt(u1)}"/><limit lower="-1.5" upper="1.5" effort="{big:g}" velocity="1"/>\n'
@@ -259,6 +266,8 @@ def main() -> None:
         "       free to spin about its own axis without moving anything; lock that idle motion. -->\n"
     )
     w('  <sus:kinematic_lock joint="D_spin"/>\n\n')
+    w("  <!-- The steering input: held at its value in every mode; steering events set it. -->\n")
+    w('  <sus:rack joint="rack"/>\n\n')
     w("  <!-- Coil spring: upper seat S0 on the body (dual-path top mount: the spring does not\n")
     w("       load bushing C), lower seat S1 on the strut tube (knuckle). -->\n")
     w(
@@ -281,7 +290,7 @@ def main() -> None:
         ("A", "chassis", A),
         ("G", "chassis", G),
         ("C", "chassis", C),
-        ("T", "chassis", T),
+        ("T", "rack", np.zeros(3)),
         ("S0", "chassis", S0),
         ("B", "knuckle", np.zeros(3)),
         ("D", "knuckle", D - B),

@@ -64,12 +64,21 @@
     <axis xyz="0.0386001965 -0.0968943708 0.9945458792"/>
   </joint>
 
-  <!-- Tie rod: universal joint T on the (locked) rack, ball joint H to the knuckle. -->
+  <!-- Steering rack: a slide of the tie-rod inner point T along the rack axis (vehicle y),
+       locked (declared by sus:rack) unless a steering event drives it. -->
+  <link name="rack">
+    <inertial><mass value="0.001"/><inertia ixx="1e-6" ixy="0" ixz="0" iyy="1e-6" iyz="0" izz="1e-6"/></inertial>
+  </link>
+  <joint name="rack" type="prismatic">
+    <parent link="chassis"/><child link="rack"/><origin xyz="1.136 0.296 0.158" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/><limit lower="-0.08" upper="0.08" effort="1000" velocity="1"/>
+  </joint>
+  <!-- Tie rod: universal joint T on the rack, ball joint H to the knuckle. -->
   <link name="tie_rod_cross">
     <inertial><mass value="0.001"/><inertia ixx="1e-6" ixy="0" ixz="0" iyy="1e-6" iyz="0" izz="1e-6"/></inertial>
   </link>
   <joint name="T_1" type="revolute">
-    <parent link="chassis"/><child link="tie_rod_cross"/><origin xyz="1.136 0.296 0.158" rpy="0 0 0"/>
+    <parent link="rack"/><child link="tie_rod_cross"/><origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="-0.002121303245 0.02152498881 0.9997660601"/><limit lower="-1.5" upper="1.5" effort="1000" velocity="1"/>
   </joint>
   <link name="tie_rod">
@@ -125,6 +134,9 @@
        free to spin about its own axis without moving anything; lock that idle motion. -->
   <sus:kinematic_lock joint="D_spin"/>
 
+  <!-- The steering input: held at its value in every mode; steering events set it. -->
+  <sus:rack joint="rack"/>
+
   <!-- Coil spring: upper seat S0 on the body (dual-path top mount: the spring does not
        load bushing C), lower seat S1 on the strut tube (knuckle). -->
   <sus:coil_spring name="spring" stiffness="21670" free_length="0.31">
@@ -145,7 +157,7 @@
   <sus:hardpoint name="A" link="chassis" xyz="1.014 0.351 -0.005"/>
   <sus:hardpoint name="G" link="chassis" xyz="1.322 0.351 0.003"/>
   <sus:hardpoint name="C" link="chassis" xyz="1 0.551 0.605"/>
-  <sus:hardpoint name="T" link="chassis" xyz="1.136 0.296 0.158"/>
+  <sus:hardpoint name="T" link="rack" xyz="0 0 0"/>
   <sus:hardpoint name="S0" link="chassis" xyz="0.9982 0.567 0.558"/>
   <sus:hardpoint name="B" link="knuckle" xyz="0 0 0"/>
   <sus:hardpoint name="D" link="knuckle" xyz="0.0148 -0.1177 0.3785"/>

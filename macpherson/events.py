@@ -1,0 +1,513 @@
+"""K&C test events beyond parallel travel: steering, static loads, compliance matrix, and the
+instant-screw geometry (instant centres, roll centre, swing arms, anti-geometry).
+
+As on a K&C rig, the body is fixed and the wheel-centre height is held by the driving
+constraint during steering and load events. Loads act at the contact patch (a point fixed in
+the wheel at its design position) or at the wheel centre. ISO 8855 signs at this interface:
+x forward, y left, z up (our vehicle axes are x rearward, y right); a positive lateral force
+pushes the wheel to the left, a positive longitudinal force forward (traction, at the wheel
+centre; a negative one is braking, at the contact patch), a positive aligning torque turns
+the wheel to the left; steer angle is positive to the left.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from . import conventions as cv
+from .characteristics import (
+    feature_context,
+    feature_jacobian,
+    features,
+    geometric_gradients,
+    geometric_values,
+)
+from .equilibrium import (
+    Equilibrium,
+    _assemble_kkt,
+    _factorize,
+    evaluate,
+    kkt_solve,
+    solve_equilibrium,
+    wheel_centre_height,
+)
+from .exceptions import ModelError
+from .model import SuspensionData, SuspensionModel
+
+__all__ = [
+    "LOAD_KINDS",
+    "Vehicle",
+    "load_vehicle",
+    "LoadSweep",
+    "load_sweep",
+    "SteeringSweep",
+    "steering_sweep",
+    "compliance_matrix",
+    "SCREW_KEYS",
+    "VEHICLE_KEYS",
+    "screw_point",
+    "screw_geometry",
+]
+
+_ISO_X = np.array([-1.0, 0.0, 0.0])  # ISO forward in our axes
+_ISO_Y = np.array([0.0, -1.0, 0.0])  # ISO left
+_ISO_Z = np.array([0.0, 0.0, 1.0])
+#: kind -> (loads row: 0 contact patch, 1 wheel centre; force or couple; ISO direction)
+LOAD_KINDS = {
+    "lateral": ("force", _ISO_Y),
+    "longitudinal": ("force", _ISO_X),
+    "aligning": ("couple", _ISO_Z),
+    "vertical": ("force", _ISO_Z),
+}
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """Vehicle parameters for anti-geometry, Ackermann and ride rate (SI).
+
+    Attributes:
+        wheelbase, cg_height: [m].
+        brake_front: Share of the braking force on the front axle (0..1).
+        drive_front: Share of the drive force on the front axle (0..1).
+        axle: ``"front"`` or ``"rear"``: which axle this suspension is.
+        tyre_rate: Vertical tyre rate [N/m].
+        centreline_y: Lateral position of the vehicle centre line [m] (roll centre, track).
+        outboard_brakes: Brake torque reacted by the knuckle (at the contact patch) or, if
+            false, by the body (at the wheel centre).
+    """
+
+    wheelbase: float = 2.7
+    cg_height: float = 0.55
+    brake_front: float = 0.7
+    drive_front: float = 1.0
+    axle: str = "front"
+    tyre_rate: float = 250e3
+    centreline_y: float = 0.0
+    outboard_brakes: bool = True
+    path: str = "<defaults>"
+
+
+def load_vehicle(path: str | Path | None) -> Vehicle:
+    """Read a vehicle parameter file (TOML, engineering units: ``wheelbase_mm``,
+    ``cg_height_mm``, ``brake_front``, ``drive_front``, ``axle``, ``tyre_rate_N_per_mm``,
+    ``centreline_y_mm``, ``outboard_brakes``); ``None`` gives the defaults."""
+    if path is None:
+        return Vehicle()
+    p = Path(path)
+    try:
+        d = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ModelError(f"{p}: cannot read the vehicle file ({exc})") from None
+    v = Vehicle()
+    vals = {}
+    for key, attr, f in (
+        ("wheelbase_mm", "wheelbase", 1e-3),
+        ("cg_height_mm", "cg_height", 1e-3),
+        ("tyre_rate_N_per_mm", "tyre_rate", 1e3),
+        ("centreline_y_mm", "centreline_y", 1e-3),
+        ("brake_front", "brake_front", 1.0),
+        ("drive_front", "drive_front", 1.0),
+    ):
+        if key in d:
+            x = d[key]
+            if not isinstance(x, int | float) or not math.isfinite(x):
+                raise ModelError(f"{p}: {key} = {x!r} is not a number")
+            if attr in ("wheelbase", "cg_height", "tyre_rate") and x <= 0:
+                raise ModelError(f"{p}: {key} = {x!r} must be positive")
+            if attr in ("brake_front", "drive_front") and not 0 <= x <= 1:
+                raise ModelError(f"{p}: {key} = {x!r} must be between 0 and 1")
+            vals[attr] = float(x) * f
+    if "axle" in d:
+        if d["axle"] not in ("front", "rear"):
+            raise ModelError(f"{p}: axle = {d['axle']!r} must be 'front' or 'rear'")
+        vals["axle"] = d["axle"]
+    if "outboard_brakes" in d:
+        vals["outboard_brakes"] = bool(d["outboard_brakes"])
+    from dataclasses import replace
+
+    return replace(v, path=str(p), **vals)
+
+
+# ---------------------------------------------------------------------------------------
+
+
+def _reference(
+    sm: SuspensionModel, sd: SuspensionData, travel: float, q=None, lam=None
+) -> tuple[Equilibrium, float]:
+    z0 = wheel_centre_height(sm, sd, sm.q0)
+    eq = solve_equilibrium(sm, sd, travel, q=q, lam=lam, z_design=z0)
+    return eq, z0
+
+
+def _load_array(kind: str, value: float) -> np.ndarray:
+    what, direction = LOAD_KINDS[kind]
+    loads = np.zeros((2, 6))
+    if what == "couple":
+        loads[0, 3:] = value * direction
+    elif kind == "longitudinal" and value > 0:
+        loads[1, :3] = value * direction  # traction at the wheel centre
+    else:
+        loads[0, :3] = value * direction  # at the contact patch
+    return loads
+
+
+@dataclass(frozen=True)
+class LoadSweep:
+    """A static load event at one travel position.
+
+    Attributes:
+        kind: ``lateral``, ``longitudinal``, ``aligning`` or ``vertical``.
+        load: Load levels [N or N m] (ISO signs).
+        travel: Wheel travel [m].
+        values: Characteristic name -> (n,) SI (toe, camber, ..., wheel load).
+        centre: Wheel-centre position (n, 3) [m]; rotation: knuckle rotation vector (n, 3)
+            [rad] relative to the unloaded state, both in vehicle axes.
+        slopes: Least-squares slopes over the load range: ``toe``, ``camber`` [rad per N or
+            per N m], ``centre_x``, ``centre_y``, ``centre_z`` [m per N or per N m].
+        equilibria: The solved equilibria (for sensitivities).
+    """
+
+    kind: str
+    load: np.ndarray
+    travel: float
+    values: dict[str, np.ndarray]
+    centre: np.ndarray
+    rotation: np.ndarray
+    slopes: dict[str, float]
+    equilibria: tuple[Equilibrium, ...] = field(repr=False, default=())
+
+
+def _slope(x: np.ndarray, y: np.ndarray) -> float:
+    xm = x - x.mean()
+    den = float(xm @ xm)
+    return float(xm @ (y - y.mean()) / den) if den > 0 else float("nan")
+
+
+def load_sweep(
+    sm: SuspensionModel, kind: str, loads: np.ndarray, *, travel: float = 0.0, **newton
+) -> LoadSweep:
+    """Sweep a wheel load at fixed wheel-centre height (the K&C rig's load events).
+
+    Args:
+        sm: Model.
+        kind: One of :data:`LOAD_KINDS`.
+        loads: Load levels [N, or N m for ``aligning``], ISO signs.
+        travel: Wheel travel at which the wheel-centre height is held [m].
+    """
+    if kind not in LOAD_KINDS:
+        raise ModelError(f"load kind '{kind}' is not one of {tuple(LOAD_KINDS)}")
+    loads = np.asarray(loads, float)
+    if loads.ndim != 1 or loads.size < 2 or not np.all(np.isfinite(loads)):
+        raise ModelError(f"loads must be at least two finite levels, got {loads!r}")
+    sd = sm.create_data()
+    ctx = feature_context(sm, sd)
+    eq0, z0 = _reference(sm, sd, travel)
+    pin.forwardKinematics(sm.model, sd.data, eq0.q)
+    r0 = sd.data.oMi[sm.wheel_centre.joint].rotation.copy()
+    order = np.argsort(np.abs(loads))
+    eqs: list[Equilibrium | None] = [None] * loads.size
+    xs = np.zeros((loads.size, 18))
+    rot = np.zeros((loads.size, 3))
+    wl = np.zeros(loads.size)
+    prev_pos, prev_neg = eq0, eq0
+    for i in order:
+        start = prev_pos if loads[i] >= 0 else prev_neg
+        eq = solve_equilibrium(
+            sm,
+            sd,
+            travel,
+            q=start.q,
+            lam=start.lam,
+            z_design=z0,
+            loads=_load_array(kind, loads[i]),
+            check_singular=False,
+            **newton,
+        )
+        eqs[i] = eq
+        if loads[i] >= 0:
+            prev_pos = eq
+        else:
+            prev_neg = eq
+        xs[i] = features(sm, sd, eq.q)
+        rot[i] = pin.log3(sd.data.oMi[sm.wheel_centre.joint].rotation @ r0.T)
+        wl[i] = eq.wheel_load
+    values = geometric_values(xs, ctx)
+    values["wheel_load"] = wl
+    centre = xs[:, 0:3]
+    slopes = {
+        "toe": _slope(loads, values["toe"]),
+        "camber": _slope(loads, values["camber"]),
+        "centre_x": _slope(loads, centre[:, 0]),
+        "centre_y": _slope(loads, centre[:, 1]),
+        "centre_z": _slope(loads, centre[:, 2]),
+    }
+    return LoadSweep(kind, loads, float(travel), values, centre, rot, slopes, tuple(eqs))
+
+
+@dataclass(frozen=True)
+class SteeringSweep:
+    """Steering event: rack travel at a fixed wheel travel.
+
+    Attributes:
+        rack: Rack positions [m] (positive along the rack joint's axis).
+        steer: Road-wheel steer angle [rad], positive to the left (ISO).
+        values: Characteristics (toe, camber, caster, kpi, scrub_radius, trail, ...) SI.
+        ratio: Steering ratio d(rack)/d(steer) at rack 0 [m/rad], exact (eq. 15 on the rack).
+        inner, ideal_inner, ackermann_error: Mirrored inner-wheel steer angle, the ideal
+            Ackermann inner angle for the outer angle ``steer`` and their difference [rad]
+            (NaN where the wheel is not the outer one or no symmetric rack position exists).
+        ackermann_percent: (inner - outer) / (ideal inner - outer) x 100.
+    """
+
+    rack: np.ndarray
+    travel: float
+    steer: np.ndarray
+    values: dict[str, np.ndarray]
+    ratio: float
+    inner: np.ndarray
+    ideal_inner: np.ndarray
+    ackermann_error: np.ndarray
+    ackermann_percent: np.ndarray
+    track: float
+    wheelbase: float
+    equilibria: tuple[Equilibrium, ...] = field(repr=False, default=())
+
+
+def _rack_index(sm: SuspensionModel) -> tuple[int, int]:
+    name = sm.spec.rack
+    if name is None:
+        raise ModelError(f"{sm.spec.path}: no <sus:rack>: the steering is not modelled")
+    jm = sm.model.joints[sm.model.getJointId(name)]
+    return jm.idx_q, jm.idx_v
+
+
+def _column_derivative(
+    sm: SuspensionModel, sd: SuspensionData, eq: Equilibrium, col: int, loads=None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Derivative of the solution with respect to a held coordinate ``col`` (tangent index),
+    and the exact features' derivative (eq. 15 with that coordinate as the variable)."""
+    ev = evaluate(sm, sd, eq.q, eq.lam, 0.0, loads=loads)
+    _factorize(sd, _assemble_kkt(sm, sd, ev), eq.travel, eq.residual_norm, eq.iterations)
+    a = sm.active
+    rhs = np.concatenate([ev.tangent[a, col], ev.phi_q[:, col]])
+    d = -kkt_solve(sd, rhs)
+    jx = feature_jacobian(sm, sd)
+    return d, jx[:, a] @ d[: a.size] + jx[:, col]
+
+
+def steering_sweep(
+    sm: SuspensionModel,
+    rack: np.ndarray,
+    *,
+    travel: float = 0.0,
+    vehicle: Vehicle | None = None,
+    **newton,
+) -> SteeringSweep:
+    """Steer through rack positions at a fixed wheel travel (wheel-centre height held)."""
+    iq, iv = _rack_index(sm)
+    rack = np.asarray(rack, float)
+    if rack.ndim != 1 or rack.size == 0 or not np.all(np.isfinite(rack)):
+        raise ModelError(f"rack positions must be finite, got {rack!r}")
+    vehicle = Vehicle() if vehicle is None else vehicle
+    sd = sm.create_data()
+    ctx = feature_context(sm, sd)
+    eq0, z0 = _reference(sm, sd, travel)
+    x0 = features(sm, sd, eq0.q)
+    d0, dx0 = _column_derivative(sm, sd, eq0, iv)
+    na = sm.n_active
+    eqs: list[Equilibrium | None] = [None] * rack.size
+    xs = np.zeros((rack.size, 18))
+    up = [int(i) for i in np.argsort(rack) if rack[i] >= 0]
+    down = [int(i) for i in np.argsort(rack)[::-1] if rack[i] < 0]
+    for branch in (up, down):
+        eq, d, r_prev = eq0, d0, 0.0
+        for i in branch:
+            dv = np.zeros(sm.nv)
+            dv[sm.active] = d[:na] * (rack[i] - r_prev)
+            q = pin.integrate(sm.model, eq.q, dv)
+            q[iq] = rack[i]
+            eq = solve_equilibrium(
+                sm,
+                sd,
+                travel,
+                q=q,
+                lam=eq.lam + d[na:] * (rack[i] - r_prev),
+                z_design=z0,
+                check_singular=False,
+                **newton,
+            )
+            d, _ = _column_derivative(sm, sd, eq, iv)
+            eqs[i] = eq
+            xs[i] = features(sm, sd, eq.q)
+            r_prev = rack[i]
+    values = geometric_values(xs, ctx)
+    toe0 = float(geometric_values(x0, ctx)["toe"])
+    steer = sm.side * (values["toe"] - toe0)
+    dsteer = sm.side * float(geometric_gradients(x0, ctx)["toe"] @ dx0)
+    ratio = 1.0 / dsteer if dsteer != 0 else float("inf")
+    contact = cv.contact_point(x0[0:3], x0[3:6], sm.tyre_radius)
+    track = 2.0 * abs(float(contact[1]) - vehicle.centreline_y)
+    inner = np.full(rack.size, np.nan)
+    ideal = np.full(rack.size, np.nan)
+    for i, r in enumerate(rack):
+        j = np.flatnonzero(np.isclose(rack, -r, atol=1e-12))
+        if steer[i] > 1e-9 and j.size:  # this (right-side) wheel is the outer one
+            inner[i] = -steer[j[0]]
+            ideal[i] = math.atan(
+                vehicle.wheelbase / (vehicle.wheelbase / math.tan(steer[i]) - track)
+            )
+    err = inner - ideal
+    with np.errstate(invalid="ignore", divide="ignore"):
+        pct = (inner - steer) / (ideal - steer) * 100.0
+    return SteeringSweep(
+        rack,
+        float(travel),
+        steer,
+        values,
+        ratio,
+        inner,
+        ideal,
+        err,
+        pct,
+        track,
+        vehicle.wheelbase,
+        tuple(eqs),
+    )
+
+
+def compliance_matrix(
+    sm: SuspensionModel,
+    *,
+    travel: float = 0.0,
+    hold_height: bool = False,
+    data: SuspensionData | None = None,
+) -> np.ndarray:
+    """Wheel-centre compliance (6 x 6): ``[dx, dy, dz, rx, ry, rz]`` per unit
+    ``[Fx, Fy, Fz, Mx, My, Mz]`` at the wheel centre, vehicle axes, SI (m/N, rad/N, m/(N m),
+    rad/(N m)), from the exact equilibrium tangent (no finite differences). The body is fixed;
+    with ``hold_height`` the wheel-centre height is held (vertical row and column zero),
+    otherwise the wheel moves against the spring (vertical compliance = 1 / wheel rate)."""
+    sd = sm.create_data() if data is None else data
+    eq, _ = _reference(sm, sd, travel)
+    ev = evaluate(sm, sd, eq.q, eq.lam, 0.0)
+    kkt = _assemble_kkt(sm, sd, ev).copy()
+    if not hold_height:
+        kkt = kkt[:-1, :-1]
+    a = sm.active
+    jw = sd.data.J
+    mask = sm.kernel.wheel_mask
+    centre = sd.data.oMi[sm.wheel_centre.joint].act(sm.wheel_centre.point)
+    jv = (jw[:3] - np.cross(centre, jw[3:].T).T) * mask[None, :]  # wheel-centre velocity
+    jr = jw[3:] * mask[None, :]  # angular velocity
+    g = np.vstack([jv, jr])  # (6, nv): generalized force of a unit wrench is g^T e
+    rhs = np.zeros((kkt.shape[0], 6))
+    rhs[: a.size] = g[:, a].T
+    sol = np.linalg.solve(kkt, rhs)
+    return g[:, a] @ sol[: a.size]
+
+
+SCREW_KEYS = (
+    "fv_ic_y",
+    "fv_ic_z",
+    "sv_ic_x",
+    "sv_ic_z",
+    "roll_centre_height",
+    "fvsa_length",
+    "svsa_length",
+    "roll_camber",
+)
+VEHICLE_KEYS = ("anti_dive", "anti_lift", "anti_squat", "ride_rate")
+
+
+def screw_point(
+    sm: SuspensionModel,
+    jw: np.ndarray,
+    x: np.ndarray,
+    dv: np.ndarray,
+    jx: np.ndarray,
+    ctx,
+    rate: float,
+    vehicle: Vehicle | None,
+) -> dict[str, float]:
+    """Instant-screw geometry at one position from the exact travel derivative ``dv`` of the
+    coordinates (``jw``: WORLD Jacobian at the solution, ``x``/``jx``: features and their
+    Jacobian there). Keys :data:`SCREW_KEYS` (and :data:`VEHICLE_KEYS` with a vehicle)."""
+    veh = Vehicle() if vehicle is None else vehicle
+    twist = (jw * sm.kernel.wheel_mask[None, :]) @ dv  # world spatial twist per unit travel
+    v0, w = twist[:3], twist[3:]
+    e = x[0:3]
+    p = cv.contact_point(e, x[3:6], sm.tyre_radius)
+    nan = float("nan")
+    out = dict.fromkeys(SCREW_KEYS, nan)
+    if abs(w[0]) > 1e-12:  # front view, plane x = e_x: in-plane velocity zero
+        fz = (v0[1] + w[2] * e[0]) / w[0]
+        fy = (w[1] * e[0] - v0[2]) / w[0]
+        out.update(fv_ic_y=fy, fv_ic_z=fz, fvsa_length=sm.side * (p[1] - fy))
+        if abs(fy - p[1]) > 1e-12:
+            out["roll_centre_height"] = (fz - p[2]) * (veh.centreline_y - p[1]) / (fy - p[1])
+    anti = dict.fromkeys(VEHICLE_KEYS, nan)
+    if abs(w[1]) > 1e-12:  # side view, plane y = e_y
+        sz = (w[2] * e[1] - v0[0]) / w[1]
+        sx = (v0[2] + w[0] * e[1]) / w[1]
+        out.update(sv_ic_x=sx, sv_ic_z=sz, svsa_length=sx - p[0])
+        ratio = veh.wheelbase / veh.cg_height
+        tan_p = (sz - p[2]) / (sx - p[0]) if sx != p[0] else nan
+        tan_e = (sz - e[2]) / (sx - e[0]) if sx != e[0] else nan
+        tan_b = tan_p if veh.outboard_brakes else tan_e
+        if veh.axle == "front":
+            anti["anti_dive"] = tan_b * ratio * veh.brake_front * 100.0
+            anti["anti_lift"] = tan_e * ratio * veh.drive_front * 100.0
+        else:
+            anti["anti_lift"] = -tan_b * ratio * (1.0 - veh.brake_front) * 100.0
+            anti["anti_squat"] = -tan_e * ratio * (1.0 - veh.drive_front) * 100.0
+    dcamber = float(cv.camber_gradient(x[3:6]) @ (jx[3:6] @ dv))
+    out["roll_camber"] = dcamber * abs(p[1] - veh.centreline_y) + 1.0
+    if vehicle is not None:
+        anti["ride_rate"] = rate * veh.tyre_rate / (rate + veh.tyre_rate)
+        out.update(anti)
+    return {k: float(v) for k, v in out.items()}
+
+
+def screw_geometry(
+    sm: SuspensionModel, sweep_result, *, vehicle: Vehicle | None = None
+) -> dict[str, np.ndarray]:
+    """Instant centres and the geometry derived from them at every position of a sweep
+    (keys :data:`SCREW_KEYS`, plus :data:`VEHICLE_KEYS` with a vehicle), SI. The front-view
+    instant centre lies in the vertical plane x = wheel-centre x, the side-view one in the
+    plane y = wheel-centre y; roll centre height is above the ground (contact patch), for a
+    symmetric axle about ``vehicle.centreline_y``; swing-arm lengths are horizontal, from the
+    contact patch (front view: IC inboard positive; side view: IC behind positive);
+    roll camber is d(camber to the ground)/d(body roll), +1 when the wheel leans with the body
+    (this wheel in bump by half the track times the roll angle)."""
+    from .sweep import _derivative
+
+    sd = sm.create_data()
+    ctx = feature_context(sm, sd)
+    z0 = wheel_centre_height(sm, sd, sm.q0)
+    rows = []
+    for i in range(sweep_result.travel.size):
+        q, lam = sweep_result.q[i], sweep_result.lam[i]
+        ev = evaluate(sm, sd, q, lam, z0 + sweep_result.travel[i])
+        _factorize(sd, _assemble_kkt(sm, sd, ev), float(sweep_result.travel[i]), 0.0, 0)
+        d = _derivative(sm, sd)
+        dv = np.zeros(sm.nv)
+        dv[sm.active] = d[: sm.n_active]
+        rows.append(
+            screw_point(
+                sm,
+                sd.data.J,
+                features(sm, sd, q),
+                dv,
+                feature_jacobian(sm, sd),
+                ctx,
+                float(-d[-1]),
+                vehicle,
+            )
+        )
+    return {k: np.array([r[k] for r in rows]) for k in rows[0]}

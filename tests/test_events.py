@@ -1,0 +1,156 @@
+"""K&C events against hand-checkable cases: the compliance matrix against finite-difference
+loading and the wheel rate, load sweeps against the compliance matrix, the steering ratio
+against finite differences and the steering-arm geometry, the instant centre against the arm
+lines of a double wishbone where that construction is exact."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import macpherson as mp
+from macpherson import events as ev
+from macpherson.equilibrium import solve_equilibrium, wheel_centre_height
+
+from .kc_fixtures import P, planar_double_wishbone
+
+
+@pytest.fixture(scope="module")
+def strut(strut_spec):
+    return mp.build_model(strut_spec, mode="compliant")
+
+
+def test_free_vertical_compliance_is_inverse_wheel_rate(strut):
+    c = ev.compliance_matrix(strut, travel=0.02)
+    rate = mp.sweep(strut, [0.02]).values["wheel_rate"][0]
+    assert c[2, 2] == pytest.approx(1.0 / rate, rel=1e-6)
+    # holding the height conditions the free compliance on dz = 0 (Schur complement)
+    held = ev.compliance_matrix(strut, travel=0.02, hold_height=True)
+    cond = c - np.outer(c[:, 2], c[2, :]) / c[2, 2]
+    assert np.allclose(held, cond, rtol=1e-6, atol=1e-12 * np.abs(c).max())
+    assert np.allclose(c, c.T, rtol=1e-6, atol=1e-12 * np.abs(c).max())  # reciprocity
+
+
+def test_held_compliance_vs_finite_difference_loading(strut):
+    held = ev.compliance_matrix(strut, hold_height=True)
+    sd = strut.create_data()
+    z0 = wheel_centre_height(strut, sd, strut.q0)
+    eq0 = solve_equilibrium(strut, sd, 0.0)
+    import pinocchio as pin
+
+    def response(loads):
+        eq = solve_equilibrium(
+            strut,
+            sd,
+            0.0,
+            q=eq0.q,
+            lam=eq0.lam,
+            z_design=z0,
+            loads=loads,
+            tol_force=1e-10,
+            tol_position=1e-14,
+        )
+        pin.forwardKinematics(strut.model, sd.data, eq.q)
+        m = sd.data.oMi[strut.wheel_centre.joint]
+        return m.act(strut.wheel_centre.point), m.rotation.copy()
+
+    _, r0 = response(np.zeros((2, 6)))
+    for k, h in ((0, 50.0), (1, 50.0), (3, 5.0), (4, 5.0), (5, 5.0)):
+        lp, lm = np.zeros((2, 6)), np.zeros((2, 6))
+        lp[1, k], lm[1, k] = h, -h
+        (ep, rp), (em, rm) = response(lp), response(lm)
+        dpos = (ep - em) / (2 * h)
+        drot = (pin.log3(rp @ r0.T) - pin.log3(rm @ r0.T)) / (2 * h)
+        col = np.concatenate([dpos, drot])
+        assert np.allclose(held[:, k], col, rtol=1e-4, atol=1e-5 * np.abs(held[:, k]).max())
+
+
+def test_lateral_load_sweep_matches_compliance(strut):
+    """Small loads: the wheel-centre deflection slope of a contact-patch lateral force equals
+    the held compliance applied to the equivalent wheel-centre wrench."""
+    ls = ev.load_sweep(strut, "lateral", np.linspace(-100.0, 100.0, 5))
+    held = ev.compliance_matrix(strut, hold_height=True)
+    sd = strut.create_data()
+    eq = solve_equilibrium(strut, sd, 0.0)
+    import pinocchio as pin
+
+    pin.forwardKinematics(strut.model, sd.data, eq.q)
+    m = sd.data.oMi[strut.wheel_centre.joint]
+    centre = m.act(strut.wheel_centre.point)
+    contact = m.act(strut.contact_patch.point)
+    f = np.array([0.0, -1.0, 0.0])  # ISO +y (left) per newton
+    wrench = np.concatenate([f, np.cross(contact - centre, f)])
+    pred = held @ wrench
+    got = np.array([ls.slopes["centre_x"], ls.slopes["centre_y"], ls.slopes["centre_z"]])
+    assert np.allclose(got, pred[:3], rtol=2e-3, atol=1e-3 * np.abs(pred[:3]).max())
+
+
+def test_load_kinds_and_errors(strut):
+    al = ev.load_sweep(strut, "aligning", [-20.0, 0.0, 20.0])
+    assert np.all(np.isfinite(al.values["toe"]))
+    assert al.slopes["centre_z"] == pytest.approx(0.0, abs=1e-12)  # height held
+    with pytest.raises(mp.ModelError, match="load kind 'side' is not one of"):
+        ev.load_sweep(strut, "side", [0.0, 1.0])
+    with pytest.raises(mp.ModelError, match="at least two finite levels"):
+        ev.load_sweep(strut, "lateral", [1.0])
+
+
+def test_steering_ratio_vs_finite_differences_and_geometry(strut):
+    h = 1e-4
+    st = ev.steering_sweep(strut, np.array([-h, 0.0, h]))
+    fd = (2 * h) / (st.steer[2] - st.steer[0])
+    assert st.ratio == pytest.approx(fd, rel=1e-5)
+    # geometry: rack motion / steering-arm rotation ~ the perpendicular lever arm of the tie
+    # rod about the steer axis (B->C), projected on the rack direction
+    b, c, h_pt, t = (
+        np.array(x) * 1e-3
+        for x in ((975.4, 693.3, -26), (1000, 551, 605), (1102, 641, 150.5), (1136, 296, 158))
+    )
+    k = (c - b) / np.linalg.norm(c - b)
+    rod = (h_pt - t) / np.linalg.norm(h_pt - t)
+    lever = np.cross(k, h_pt - b)  # velocity of H per unit steer rotation
+    ratio_geo = (lever @ rod) / rod[1]  # rack travel (along y) giving that rod motion
+    assert abs(st.ratio) == pytest.approx(abs(ratio_geo), rel=0.1)
+
+
+def test_ackermann_needs_symmetric_rack(strut):
+    st = ev.steering_sweep(strut, np.array([-0.02, 0.0, 0.02]))
+    outer = st.steer > 0
+    assert np.all(np.isfinite(st.ackermann_error[outer]))
+    assert np.all(np.isnan(st.ackermann_error[~outer]))
+
+
+def test_no_rack_raises():
+    spec = planar_double_wishbone()
+    with pytest.raises(mp.ModelError, match="no <sus:rack>"):
+        ev.steering_sweep(mp.build_model(spec), np.array([0.0]))
+
+
+def test_instant_centre_is_arm_line_intersection():
+    spec = planar_double_wishbone()
+    sm = mp.build_model(spec, mode="kinematic")
+    res = mp.sweep(sm, [0.0])
+    g = ev.screw_geometry(sm, res)
+
+    def line_intersection(a1, b1, a2, b2):
+        m = np.array([b1 - a1, a2 - b2]).T
+        t = np.linalg.solve(m, a2 - a1)
+        return a1 + t[0] * (b1 - a1)
+
+    yz = {k: P[k][1:] for k in P}
+    ic = line_intersection(yz["LF"], yz["BL"], yz["UF"], yz["BU"])
+    assert np.allclose([g["fv_ic_y"][0], g["fv_ic_z"][0]], ic, atol=1e-9)
+    # roll centre: the line from the contact patch through the IC, at the centre line
+    p = np.array([P["E"][1], P["E"][2] - 0.3])
+    rc = p[1] + (ic[1] - p[1]) * (0.0 - p[0]) / (ic[0] - p[0]) - p[1]
+    assert g["roll_centre_height"][0] == pytest.approx(rc, abs=1e-9)
+
+
+def test_vehicle_file_errors(tmp_path):
+    bad = tmp_path / "v.toml"
+    bad.write_text("wheelbase_mm = -5\n")
+    with pytest.raises(mp.ModelError, match=r"v\.toml: wheelbase_mm = -5 must be positive"):
+        ev.load_vehicle(bad)
+    bad.write_text('axle = "middle"\n')
+    with pytest.raises(mp.ModelError, match="axle = 'middle' must be 'front' or 'rear'"):
+        ev.load_vehicle(bad)
