@@ -74,6 +74,8 @@ CHARACTERISTICS: dict[str, Characteristic] = {
         _c("spring_force", "N", 1.0),
         _c("wheel_load", "N", 1.0),
         _c("wheel_rate", "N/mm", 1e-3, "d(wheel load)/d(travel)"),
+        _c("bump_steer", "deg/m", _DEG, "d(toe)/d(travel), toe-in in bump positive"),
+        _c("camber_gain", "deg/m", _DEG, "d(camber)/d(travel)"),
         _c("roll_centre_height", "mm", 1e3, "above the ground, symmetric axle"),
         _c("fv_ic_y", "mm", 1e3, "front-view instant centre, vehicle y"),
         _c("fv_ic_z", "mm", 1e3, "front-view instant centre, vehicle z"),

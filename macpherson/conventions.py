@@ -36,6 +36,7 @@ __all__ = [
     "toe",
     "camber",
     "camber_gradient",
+    "toe_gradient",
     "caster",
     "kpi",
     "contact_point",
@@ -69,6 +70,13 @@ def camber(spin: np.ndarray, side: int) -> np.ndarray:
     """Camber angle [rad] from the outboard spin axis (top outward positive on both sides)."""
     del side  # the outboard end dips for a top-outward wheel on either side
     return np.arctan(-spin[..., 2] / np.sqrt(spin[..., 0] ** 2 + spin[..., 1] ** 2))
+
+
+def toe_gradient(spin: np.ndarray, side: int) -> np.ndarray:
+    """d(toe)/d(spin) (3,) (toe's own formula differentiated)."""
+    sx, sy, _ = spin
+    den = sx * sx + sy * sy
+    return side * np.array([-sy, sx, 0.0]) / den
 
 
 def camber_gradient(spin: np.ndarray) -> np.ndarray:

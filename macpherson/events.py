@@ -49,6 +49,9 @@ __all__ = [
     "SteeringSweep",
     "steering_sweep",
     "compliance_matrix",
+    "steering_sensitivities",
+    "kc_summary",
+    "load_sensitivities",
     "SCREW_KEYS",
     "VEHICLE_KEYS",
     "screw_point",
@@ -138,10 +141,10 @@ def load_vehicle(path: str | Path | None) -> Vehicle:
 
 
 def _reference(
-    sm: SuspensionModel, sd: SuspensionData, travel: float, q=None, lam=None
+    sm: SuspensionModel, sd: SuspensionData, travel: float, q=None, rates=None
 ) -> tuple[Equilibrium, float]:
     z0 = wheel_centre_height(sm, sd, sm.q0)
-    eq = solve_equilibrium(sm, sd, travel, q=q, lam=lam, z_design=z0)
+    eq = solve_equilibrium(sm, sd, travel, q=q, z_design=z0, rates=rates)
     return eq, z0
 
 
@@ -190,7 +193,13 @@ def _slope(x: np.ndarray, y: np.ndarray) -> float:
 
 
 def load_sweep(
-    sm: SuspensionModel, kind: str, loads: np.ndarray, *, travel: float = 0.0, **newton
+    sm: SuspensionModel,
+    kind: str,
+    loads: np.ndarray,
+    *,
+    travel: float = 0.0,
+    q_start: np.ndarray | None = None,
+    **newton,
 ) -> LoadSweep:
     """Sweep a wheel load at fixed wheel-centre height (the K&C rig's load events).
 
@@ -207,7 +216,7 @@ def load_sweep(
         raise ModelError(f"loads must be at least two finite levels, got {loads!r}")
     sd = sm.create_data()
     ctx = feature_context(sm, sd)
-    eq0, z0 = _reference(sm, sd, travel)
+    eq0, z0 = _reference(sm, sd, travel, q=q_start, rates=newton.get("rates"))
     pin.forwardKinematics(sm.model, sd.data, eq0.q)
     r0 = sd.data.oMi[sm.wheel_centre.joint].rotation.copy()
     order = np.argsort(np.abs(loads))
@@ -288,11 +297,11 @@ def _rack_index(sm: SuspensionModel) -> tuple[int, int]:
 
 
 def _column_derivative(
-    sm: SuspensionModel, sd: SuspensionData, eq: Equilibrium, col: int, loads=None
+    sm: SuspensionModel, sd: SuspensionData, eq: Equilibrium, col: int, loads=None, rates=None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Derivative of the solution with respect to a held coordinate ``col`` (tangent index),
     and the exact features' derivative (eq. 15 with that coordinate as the variable)."""
-    ev = evaluate(sm, sd, eq.q, eq.lam, 0.0, loads=loads)
+    ev = evaluate(sm, sd, eq.q, eq.lam, 0.0, loads=loads, rates=rates)
     _factorize(sd, _assemble_kkt(sm, sd, ev), eq.travel, eq.residual_norm, eq.iterations)
     a = sm.active
     rhs = np.concatenate([ev.tangent[a, col], ev.phi_q[:, col]])
@@ -307,6 +316,7 @@ def steering_sweep(
     *,
     travel: float = 0.0,
     vehicle: Vehicle | None = None,
+    q_start: np.ndarray | None = None,
     **newton,
 ) -> SteeringSweep:
     """Steer through rack positions at a fixed wheel travel (wheel-centre height held)."""
@@ -317,9 +327,9 @@ def steering_sweep(
     vehicle = Vehicle() if vehicle is None else vehicle
     sd = sm.create_data()
     ctx = feature_context(sm, sd)
-    eq0, z0 = _reference(sm, sd, travel)
+    eq0, z0 = _reference(sm, sd, travel, q=q_start, rates=newton.get("rates"))
     x0 = features(sm, sd, eq0.q)
-    d0, dx0 = _column_derivative(sm, sd, eq0, iv)
+    d0, dx0 = _column_derivative(sm, sd, eq0, iv, rates=newton.get("rates"))
     na = sm.n_active
     eqs: list[Equilibrium | None] = [None] * rack.size
     xs = np.zeros((rack.size, 18))
@@ -342,7 +352,7 @@ def steering_sweep(
                 check_singular=False,
                 **newton,
             )
-            d, _ = _column_derivative(sm, sd, eq, iv)
+            d, _ = _column_derivative(sm, sd, eq, iv, rates=newton.get("rates"))
             eqs[i] = eq
             xs[i] = features(sm, sd, eq.q)
             r_prev = rack[i]
@@ -413,6 +423,8 @@ def compliance_matrix(
 
 
 SCREW_KEYS = (
+    "bump_steer",
+    "camber_gain",
     "fv_ic_y",
     "fv_ic_z",
     "sv_ic_x",
@@ -466,7 +478,10 @@ def screw_point(
         else:
             anti["anti_lift"] = -tan_b * ratio * (1.0 - veh.brake_front) * 100.0
             anti["anti_squat"] = -tan_e * ratio * (1.0 - veh.drive_front) * 100.0
-    dcamber = float(cv.camber_gradient(x[3:6]) @ (jx[3:6] @ dv))
+    dspin = jx[3:6] @ dv
+    dcamber = float(cv.camber_gradient(x[3:6]) @ dspin)
+    out["bump_steer"] = float(cv.toe_gradient(x[3:6], sm.side) @ dspin)
+    out["camber_gain"] = dcamber
     out["roll_camber"] = dcamber * abs(p[1] - veh.centreline_y) + 1.0
     if vehicle is not None:
         anti["ride_rate"] = rate * veh.tyre_rate / (rate + veh.tyre_rate)
@@ -511,3 +526,187 @@ def screw_geometry(
             )
         )
     return {k: np.array([r[k] for r in rows]) for k in rows[0]}
+
+
+def steering_sensitivities(sm: SuspensionModel, tol, st: SteeringSweep) -> dict[str, np.ndarray]:
+    """Exact design sensitivities (n_rack, n_components) of the steering sweep's
+    characteristics (eq. 15 at every steered equilibrium; ``steer`` relative to rack 0).
+
+    ``sm`` must be built with the tolerance file's parameter sites
+    (:func:`~macpherson.sensitivity.build_sensitivity_model`)."""
+    from .sensitivity import equilibrium_sensitivities
+
+    sd = sm.create_data()
+    ctx = feature_context(sm, sd)
+    rows = [equilibrium_sensitivities(sm, sd, eq, tol, ctx) for eq in st.equilibria]
+    out = {k: np.array([r[k] for r in rows]) for k in rows[0]}
+    i0 = int(np.argmin(np.abs(st.rack)))
+    if st.rack[i0] != 0.0:
+        eq0, _ = _reference(sm, sd, st.travel)
+        g0 = equilibrium_sensitivities(sm, sd, eq0, tol, ctx)["toe"]
+    else:
+        g0 = out["toe"][i0]
+    out["steer"] = sm.side * (out["toe"] - g0[None, :])
+    return out
+
+
+def load_sensitivities(
+    sm: SuspensionModel, tol, ls: LoadSweep
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Exact design sensitivities of a load sweep: per load level (n, n_components) for every
+    characteristic (eq. 15 at each loaded equilibrium, the load in the tangent), and of the
+    least-squares slopes (``toe``, ``camber``: the compliance steer and camber; ``centre_x``,
+    ``centre_y``, ``centre_z``), which are linear in the levels' values."""
+    from .sensitivity import _feature_sensitivities
+
+    sd = sm.create_data()
+    ctx = feature_context(sm, sd)
+    per: dict[str, list] = {}
+    dcentre = []
+    for level, eq in zip(ls.load, ls.equilibria, strict=True):
+        x, dx, dload = _feature_sensitivities(sm, sd, eq, tol, None, _load_array(ls.kind, level))
+        g = geometric_gradients(x, ctx)
+        for k, v in g.items():
+            per.setdefault(k, []).append(v @ dx)
+        per.setdefault("wheel_load", []).append(dload)
+        dcentre.append(dx[0:3])
+    levels = {k: np.array(v) for k, v in per.items()}
+    w = ls.load - ls.load.mean()
+    w = w / float(w @ w)
+    dc = np.array(dcentre)  # (n, 3, n_components)
+    slopes = {
+        "toe": w @ levels["toe"],
+        "camber": w @ levels["camber"],
+        "centre_x": w @ dc[:, 0],
+        "centre_y": w @ dc[:, 1],
+        "centre_z": w @ dc[:, 2],
+    }
+    return levels, slopes
+
+
+def kc_summary(
+    sm: SuspensionModel, sweep_result, *, vehicle: Vehicle | None = None
+) -> list[tuple[str, float, str, str]]:
+    """The K&C summary at the design position, in the style of an Adams/Car suspension
+    report: rows of (characteristic, value, unit, sign convention), engineering units."""
+    from .characteristics import CHARACTERISTICS
+
+    veh = Vehicle() if vehicle is None else vehicle
+    d = sweep_result.design
+    rows: list[tuple[str, float, str, str]] = []
+    for name in (
+        "toe",
+        "camber",
+        "caster",
+        "kpi",
+        "scrub_radius",
+        "trail",
+        "wheel_load",
+        "wheel_rate",
+        "ride_rate",
+        "bump_steer",
+        "camber_gain",
+        "roll_centre_height",
+        "fvsa_length",
+        "svsa_length",
+        "roll_camber",
+        "anti_dive",
+        "anti_lift",
+        "anti_squat",
+    ):
+        if name in d and np.isfinite(d[name]):
+            ch = CHARACTERISTICS[name]
+            rows.append((name, float(d[name] * ch.factor), ch.unit, ch.sign))
+    deg = 180.0 / math.pi
+    lat = load_sweep(sm, "lateral", np.linspace(-1000.0, 1000.0, 5))
+    rows.append(
+        (
+            "lateral force compliance steer",
+            lat.slopes["toe"] * deg * 1e3,
+            "deg/kN",
+            "toe-in per kN of lateral force to the left (ISO +y)",
+        )
+    )
+    rows.append(
+        (
+            "lateral force compliance camber",
+            lat.slopes["camber"] * deg * 1e3,
+            "deg/kN",
+            "top-out per kN to the left",
+        )
+    )
+    rows.append(
+        (
+            "lateral force wheel-centre deflection",
+            -lat.slopes["centre_y"] * 1e6,
+            "mm/kN",
+            "to the left per kN to the left",
+        )
+    )
+    al = load_sweep(sm, "aligning", np.linspace(-100.0, 100.0, 5))
+    rows.append(
+        (
+            "aligning torque compliance steer",
+            al.slopes["toe"] * deg * 1e3,
+            "deg/kNm",
+            "toe-in per kN m of aligning torque turning the wheel left",
+        )
+    )
+    br = load_sweep(sm, "longitudinal", np.linspace(-2000.0, 0.0, 5))
+    rows.append(
+        (
+            "braking force compliance steer",
+            -br.slopes["toe"] * deg * 1e3,
+            "deg/kN",
+            "toe-in per kN of braking force at the contact patch",
+        )
+    )
+    rows.append(
+        (
+            "braking force wheel-centre recession",
+            br.slopes["centre_x"] * -1e6,
+            "mm/kN",
+            "rearward per kN of braking force",
+        )
+    )
+    if sm.spec.rack is not None:
+        st = steering_sweep(sm, np.array([-0.02, 0.0, 0.02]), vehicle=veh)
+        rows.append(
+            (
+                "steering ratio",
+                st.ratio * 1e3 / deg,
+                "mm/deg",
+                "rack travel per degree of road-wheel steer (at the design position)",
+            )
+        )
+        ok = np.isfinite(st.ackermann_percent)
+        if np.any(ok):
+            i = int(np.flatnonzero(ok)[-1])
+            rows.append(
+                (
+                    f"Ackermann at {st.steer[i] * deg:.1f} deg outer",
+                    float(st.ackermann_percent[i]),
+                    "%",
+                    f"of ideal, wheelbase {veh.wheelbase * 1e3:.0f} mm",
+                )
+            )
+    c = compliance_matrix(sm)
+    for i, (label, f, unit) in enumerate(
+        (
+            ("x", 1e6, "mm/kN"),
+            ("y", 1e6, "mm/kN"),
+            ("z", 1e6, "mm/kN"),
+            ("rx", deg * 1e3, "deg/kNm"),
+            ("ry", deg * 1e3, "deg/kNm"),
+            ("rz", deg * 1e3, "deg/kNm"),
+        )
+    ):
+        rows.append(
+            (
+                f"wheel-centre compliance {label}{label}",
+                float(c[i, i] * f),
+                unit,
+                "vehicle axes, body fixed, against the spring",
+            )
+        )
+    return rows

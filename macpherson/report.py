@@ -240,6 +240,13 @@ T5_HEAD = [
 ]
 
 
+KC_HEAD = ["characteristic", "value", "unit", "sign convention"]
+
+
+def _kc_rows(r: StudyResult) -> list[list[str]]:
+    return [[name, f"{value:.4g}", unit, sign] for name, value, unit, sign in r.kc]
+
+
 def _md_table(head: list[str], rows: list[list[str]]) -> str:
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     out += ["| " + " | ".join(row) + " |" for row in rows]
@@ -331,6 +338,9 @@ def _summary(r: StudyResult) -> dict:
                 for h in a.history
             ],
         }
+    out["kc_summary"] = [
+        {"characteristic": n, "value": v, "unit": u, "sign": sg} for n, v, u, sg in r.kc
+    ]
     return out
 
 
@@ -482,6 +492,10 @@ def _markdown(r: StudyResult, t4, t5) -> str:
         "",
         _md_table(T5_HEAD, t5),
         "",
+        "## K&C summary at the design position",
+        "",
+        _md_table(KC_HEAD, _kc_rows(r)),
+        "",
         "## Figures",
         "",
         "![characteristics](fig_characteristics.png)",
@@ -531,6 +545,7 @@ y outboard, z up; toe-in, camber top-out, caster top-rearward positive.
 <p>The paper's costs cannot be reproduced from the units of its Table 3; ours are in the
 tolerance file's units and the paper's cap is applied as a ratio of the initial cost.</p>
 <h2>Table 5: tolerances (red: tighter, green: looser)</h2>{_html_table(T5_HEAD, t5)}
+<h2>K&amp;C summary at the design position</h2>{_html_table(KC_HEAD, _kc_rows(r))}
 <h2>Figures</h2>{imgs}
 </body></html>
 """

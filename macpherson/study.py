@@ -87,6 +87,7 @@ class StudyResult:
     initial_whole_linear: dict[str, ra.PointEstimate]
     optima: dict[str, Optimum]
     timings: dict[str, float]
+    kc: list = field(default_factory=list)
 
 
 def allocation_problem(sens: SensitivityResult, options: StudyOptions) -> rel.AllocationProblem:
@@ -168,17 +169,33 @@ def _check(
     )
 
 
+def vehicle_beside(urdf: str | Path) -> Path | None:
+    """``<stem>.vehicle.toml`` beside a URDF, if there is one."""
+    p = Path(urdf)
+    guess = p.with_name(p.stem + ".vehicle.toml")
+    return guess if guess.is_file() else None
+
+
 def run_study(
-    urdf: str | Path, tolerances: str | Path, options: StudyOptions | None = None
+    urdf: str | Path,
+    tolerances: str | Path,
+    options: StudyOptions | None = None,
+    *,
+    vehicle: str | Path | None = None,
 ) -> StudyResult:
-    """Run the whole study (see the module docstring)."""
+    """Run the whole study (see the module docstring).
+
+    Args:
+        vehicle: Vehicle parameter file for the K&C summary (default: ``<stem>.vehicle.toml``
+            beside the URDF, else generic values).
+    """
     options = StudyOptions() if options is None else options
     timings: dict[str, float] = {}
     t = time.perf_counter()
     spec = load_spec(urdf)
     tol = load_tolerances(tolerances, spec)
     travel = np.asarray(options.travel, float)
-    _say(options, f"[1/6] sweeps over {travel.size} positions (compliant, kinematic)")
+    _say(options, f"[1/7] sweeps over {travel.size} positions (compliant, kinematic)")
     sweeps = {}
     models = {}
     for mode in ("compliant", "kinematic"):
@@ -189,7 +206,7 @@ def run_study(
     t = time.perf_counter()
     _say(
         options,
-        f"[2/6] exact sensitivities to {len(tol.variables)} variables "
+        f"[2/7] exact sensitivities to {len(tol.variables)} variables "
         f"({len(tol.components)} components)",
     )
     sm = models["compliant"]
@@ -197,7 +214,7 @@ def run_study(
     timings["sensitivities"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    _say(options, "[3/6] reliability of the initial design: MVFO, FORM, nonlinear Monte Carlo")
+    _say(options, "[3/7] reliability of the initial design: MVFO, FORM, nonlinear Monte Carlo")
     initial = ra.mvfo_over_travel(sens)
     form = {}
     for name, tr in initial.items():
@@ -231,7 +248,7 @@ def run_study(
     timings["reliability"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    _say(options, "[4/6] tolerance optimization: paper formulation (eq. 32-34) and minimum cost")
+    _say(options, "[4/7] tolerance optimization: paper formulation (eq. 32-34) and minimum cost")
     problem = allocation_problem(sens, options)
     allocs = {
         "paper": rel.allocate_paper(
@@ -242,7 +259,7 @@ def run_study(
     timings["optimization"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    _say(options, "[5/6] verification of the optima: MVFO and nonlinear Monte Carlo")
+    _say(options, "[5/7] verification of the optima: MVFO and nonlinear Monte Carlo")
     optima = {}
     for k, (key, a) in enumerate(allocs.items()):
         tr_opt = ra.mvfo_over_travel(sens, tolerances=a.T_opt)
@@ -252,6 +269,15 @@ def run_study(
             _check(urdf, tolerances, sens, tr_opt, options, a.T_opt, options.seed + 10 + k),
         )
     timings["verification"] = time.perf_counter() - t
+
+    t = time.perf_counter()
+    _say(options, "[6/7] K&C summary: loads, steering, compliance, instant-screw geometry")
+    from .events import kc_summary, load_vehicle
+
+    veh = load_vehicle(vehicle if vehicle is not None else vehicle_beside(urdf))
+    kc_sweep = sweep(models["compliant"], [0.0], vehicle=veh)
+    kc = kc_summary(models["compliant"], kc_sweep, vehicle=veh)
+    timings["kc"] = time.perf_counter() - t
     return StudyResult(
-        spec, tol, options, sweeps, sens, initial, form, mc, whole, whole_lin, optima, timings
+        spec, tol, options, sweeps, sens, initial, form, mc, whole, whole_lin, optima, timings, kc
     )

@@ -154,3 +154,97 @@ def test_vehicle_file_errors(tmp_path):
     bad.write_text('axle = "middle"\n')
     with pytest.raises(mp.ModelError, match="axle = 'middle' must be 'front' or 'rear'"):
         ev.load_vehicle(bad)
+
+
+def _perturbed_start(sm, tol, k, h):
+    c = tol.components[k]
+    q, rates = sm.q0.copy(), None
+    if c.site is not None:
+        q[sm.model.joints[sm.model.getJointId("param:" + c.site.name)].idx_q] += h
+    else:
+        kt = np.array([b.kt for b in sm.bushings])
+        kr = np.array([b.kr for b in sm.bushings])
+        i = [b.name for b in sm.bushings].index(c.bushing)
+        for ax in c.axes:
+            (kt if c.translational else kr)[i, ax] += h
+        rates = (kt, kr)
+    return q, rates
+
+
+TIGHT = {"tol_force": 1e-10, "tol_position": 1e-14}
+
+
+@pytest.mark.parametrize("name", ["tie_rod_length", "lower_arm_Fy", "bush_C_radial",
+                                  "bush_A_conical"])
+def test_compliance_steer_sensitivity_vs_fd(strut_spec, name):
+    """The lateral-force compliance steer (least-squares slope of toe over the load sweep) is
+    a characteristic like toe: its design sensitivity is exact (eq. 15 at each loaded
+    equilibrium) and agrees with central differences of re-solved perturbed designs."""
+    from macpherson.sensitivity import build_sensitivity_model
+    from macpherson.tolerances import load_tolerances
+
+    from .conftest import URDF_DIR
+
+    tol = load_tolerances(URDF_DIR / "macpherson.tolerances.toml", strut_spec)
+    sm = build_sensitivity_model(strut_spec, tol)
+    loads = np.linspace(-3000.0, 3000.0, 5)
+    _, slopes = ev.load_sensitivities(sm, tol, ev.load_sweep(sm, "lateral", loads))
+    v = tol.variables[tol.names.index(name)]
+    k = v.components[0]
+    h = 1e-6 if tol.components[k].site is not None else 1e-5 * v.nominal * v.factor
+    (qp, rp), (qm, rm) = _perturbed_start(sm, tol, k, h), _perturbed_start(sm, tol, k, -h)
+    sp = ev.load_sweep(sm, "lateral", loads, q_start=qp, rates=rp, **TIGHT)
+    sn = ev.load_sweep(sm, "lateral", loads, q_start=qm, rates=rm, **TIGHT)
+    for key in ("toe", "camber", "centre_y"):
+        fd = (sp.slopes[key] - sn.slopes[key]) / (2 * h)
+        assert slopes[key][k] == pytest.approx(fd, rel=1e-5), key
+
+
+def test_steer_angle_sensitivity_vs_fd(strut_spec):
+    from macpherson.sensitivity import build_sensitivity_model
+    from macpherson.tolerances import load_tolerances
+
+    from .conftest import URDF_DIR
+
+    tol = load_tolerances(URDF_DIR / "macpherson.tolerances.toml", strut_spec)
+    sm = build_sensitivity_model(strut_spec, tol)
+    rack = np.array([-0.02, 0.0, 0.02])
+    sens = ev.steering_sensitivities(sm, tol, ev.steering_sweep(sm, rack))
+    for name in ("tie_rod_length", "lower_arm_Fx"):
+        k = tol.variables[tol.names.index(name)].components[0]
+        h = 1e-6
+        (qp, _), (qm, _) = _perturbed_start(sm, tol, k, h), _perturbed_start(sm, tol, k, -h)
+        fd = (ev.steering_sweep(sm, rack, q_start=qp, **TIGHT).steer
+              - ev.steering_sweep(sm, rack, q_start=qm, **TIGHT).steer) / (2 * h)
+        assert np.allclose(sens["steer"][:, k], fd, rtol=1e-5, atol=1e-8)
+
+
+def test_events_cli(tmp_path, capsys):
+    import json
+
+    from macpherson.cli import main
+
+    js = tmp_path / "s.json"
+    assert main(["steer", "--rack=-20:20:20", "--json", str(js)]) == 0
+    d = json.loads(js.read_text())
+    assert d["steering_ratio_mm_per_deg"] == pytest.approx(2.06, rel=0.05)
+    assert len(d["steer_deg"]) == 3 and d["ackermann_error_deg"][0] is None
+    js = tmp_path / "l.json"
+    assert main(["load", "--lateral=-2:2:1", "--json", str(js), "--csv",
+                 str(tmp_path / "l.csv")]) == 0
+    d = json.loads(js.read_text())
+    assert "toe_deg_per_kN" in d["slopes"] and len(d["toe_deg"]) == 5
+    js = tmp_path / "c.json"
+    assert main(["compliance", "--json", str(js)]) == 0
+    d = json.loads(js.read_text())
+    assert len(d["matrix"]) == 6 and d["diagonal"][2] > 0
+    out = capsys.readouterr().out
+    assert "mm of rack per deg" in out and "deg/kN" in out
+
+
+def test_events_cli_errors(capsys):
+    from macpherson.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["load"])
+    assert "one of the arguments --lateral" in capsys.readouterr().err

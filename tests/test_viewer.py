@@ -302,12 +302,13 @@ def test_bad_arguments_raise_model_errors(strut, coarse, envelope, tmp_path, str
     with pytest.raises(ViewerError, match="fps = 0.0 must be a positive"):
         v.animate_sweep(vis, strut, coarse, fps=0)
     kin = mp.build_model(strut_spec, mode="kinematic")
-    with pytest.raises(ViewerError, match=r"shape \(18, 9\), expected \(18, 15\)"):
+    nk, nc = kin.model.nq, strut.model.nq
+    with pytest.raises(ViewerError, match=rf"shape \(18, {nk}\), expected \(18, {nc}\)"):
         v.animate_sweep(vis, strut, mp.sweep(kin, coarse.travel))
     other = mp.sweep(strut, mp.travel_grid("-80:90:20"))
     with pytest.raises(ViewerError, match="ghost 'g': its sweep has other travel positions"):
         v.animate_sweep(vis, strut, coarse, ghosts={"g": other})
-    with pytest.raises(ViewerError, match=r"ghost 'g': configurations of shape \(9, 15\)"):
+    with pytest.raises(ViewerError, match=rf"ghost 'g': configurations of shape \(9, {nc}\)"):
         v.animate_sweep(vis, strut, coarse, ghosts={"g": other.q})
     with pytest.raises(ViewerError, match="ghost scale = -1.0"):
         v.ghost_transforms(strut, coarse, envelope, scale=-1)
