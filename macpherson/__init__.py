@@ -14,6 +14,7 @@ from .equilibrium import Equilibrium, evaluate, solve_equilibrium
 from .exceptions import (
     AssemblyError,
     ConvergenceError,
+    ExecutionError,
     FormatError,
     ModelError,
     SingularConfigurationError,
@@ -37,6 +38,7 @@ __all__ = [
     "solve_equilibrium",
     "AssemblyError",
     "ConvergenceError",
+    "ExecutionError",
     "FormatError",
     "ModelError",
     "SingularConfigurationError",

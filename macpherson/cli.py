@@ -38,6 +38,8 @@ _SWEEP_COLUMNS = (
     "spring_force",
     "wheel_load",
     "wheel_rate",
+    "roll_centre_height",
+    "roll_camber",
 )
 
 
@@ -78,6 +80,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sweep", help="wheel-travel sweep: K&C characteristics table")
     _add_model_args(p)
     p.add_argument("--json", metavar="FILE", help="write the sweep as JSON (docs/cli.md)")
+    p.add_argument(
+        "--vehicle",
+        metavar="FILE",
+        default=None,
+        help="vehicle parameters (TOML) for anti-dive/lift/squat and ride rate",
+    )
     p.add_argument("--csv", metavar="FILE", help="write the sweep as CSV")
     p.add_argument(
         "--every",
@@ -129,15 +137,26 @@ def build_parser() -> argparse.ArgumentParser:
         "--target", type=float, default=None, help="target reliability (default 0.997, the paper's)"
     )
     p.add_argument("--no-viewer", action="store_true", help="skip the 3-D viewer file")
+    p.add_argument(
+        "--vehicle",
+        metavar="FILE",
+        default=None,
+        help="vehicle parameters for the K&C summary (default: <URDF stem>"
+        ".vehicle.toml beside the URDF, else generic values)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_cmd_study)
 
     # these modules import this one: keep the imports lazy
+    from .batch_cli import add_batch_parser
+    from .events_cli import add_events_parser
     from .reliability_cli import add_reliability_parser
     from .viewer_cli import add_view_parser
 
     add_reliability_parser(sub)
+    add_events_parser(sub)
     add_view_parser(sub)
+    add_batch_parser(sub)
     return parser
 
 
@@ -182,7 +201,7 @@ def _load_model(args: argparse.Namespace, **kw):
 
 
 def _key(name: str) -> str:
-    return f"{name}_{CHARACTERISTICS[name].unit.replace('/', '_per_')}"
+    return CHARACTERISTICS[name].key
 
 
 def print_sweep_table(res: SweepResult, every: int = 1, file=None) -> None:
@@ -203,8 +222,11 @@ def print_sweep_table(res: SweepResult, every: int = 1, file=None) -> None:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .events import load_vehicle
+
     sm = _load_model(args)
-    res = sweep(sm, args.travel)
+    vehicle = load_vehicle(args.vehicle) if args.vehicle else None
+    res = sweep(sm, args.travel, vehicle=vehicle)
     print(f"# {sm.spec.name} ({sm.spec.path}), {res.mode} mode, {res.travel.size} positions")
     print(
         "# axes: x rearward, y outboard, z up; toe-in, camber top-out, caster top-rearward, "
@@ -222,7 +244,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         write_json(args.json, res.to_dict())
         print(f"# wrote {args.json}")
     if args.csv:
-        names = list(CHARACTERISTICS)
+        names = [n for n in CHARACTERISTICS if n in res.values]
         rows = (
             [float(res.travel[i] * 1e3)]
             + [float(res.values[n][i] * CHARACTERISTICS[n].factor) for n in names]
@@ -314,16 +336,17 @@ def _cmd_study(args: argparse.Namespace) -> int:
         **({} if args.target is None else {"target": args.target}),
     )
     t0 = time.perf_counter()
-    res = run_study(urdf, tol_path, opts)
+    res = run_study(urdf, tol_path, opts, vehicle=args.vehicle)
     if not args.quiet:
-        print(f"[6/6] writing the report to {args.out}/")
+        print(f"[7/7] writing the report to {args.out}/")
     write_report(res, args.out, viewer=not args.no_viewer)
-    from .report import T4_HEAD, T5_HEAD
+    from .report import t4_head, t5_head
 
-    print("\nTable 4 (ours beside the paper's):")
-    print_table(T4_HEAD, table4(res))
-    print("\nTable 5 (tolerances; ours beside the paper's):")
-    print_table(T5_HEAD, table5(res))
+    beside = " (ours beside the paper's)" if res.tolerances.paper_reference else ""
+    print(f"\nTable 4: cost and minimum reliability{beside}:")
+    print_table(t4_head(res), table4(res))
+    print(f"\nTable 5: tolerances{beside}:")
+    print_table(t5_head(res), table5(res))
     print(f"\n# report: {args.out}/report.html ({time.perf_counter() - t0:.1f} s)")
     return 0
 

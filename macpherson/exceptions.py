@@ -16,6 +16,7 @@ __all__ = [
     "SingularConfigurationError",
     "ToleranceFileError",
     "ViewerError",
+    "ExecutionError",
 ]
 
 
@@ -97,3 +98,9 @@ class ToleranceFileError(SuspensionError):
 
 class ViewerError(SuspensionError):
     """The viewer cannot build, serve or write a scene (bad input, busy port, bad path)."""
+
+
+class ExecutionError(SuspensionError):
+    """Parallel execution failed: a bad executor option, an unreachable Dask scheduler,
+    workers lost more often than the retry budget allows, or chunk results that do not
+    account for every chunk exactly once (:mod:`macpherson.parallel`)."""

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import ModelError
+from .exceptions import AssemblyError, ModelError
 from .spec import SuspensionSpec
 
 __all__ = [
@@ -41,6 +41,9 @@ __all__ = [
 ]
 
 MODES = ("compliant", "kinematic")
+#: Largest gap [m] of a loop closure at the design geometry (the file's points are given to
+#: about 1e-7 m).
+CLOSURE_TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -211,6 +214,7 @@ def build_model(
     *,
     mode: str = "compliant",
     parameter_sites: tuple[ParameterSite, ...] | list[ParameterSite] = (),
+    require_closed: bool = True,
 ) -> SuspensionModel:
     """Build the analysis model of a suspension.
 
@@ -218,6 +222,10 @@ def build_model(
         spec: Parsed description.
         mode: ``"compliant"`` (bushings elastic) or ``"kinematic"`` (ideal joints).
         parameter_sites: Design-variable sites to insert as parameter joints.
+        require_closed: Check that every loop closure is closed at the design geometry (a
+            file error otherwise). Design variants that move one side of a closure on
+            purpose (``macpherson batch`` overrides) leave it open and let the equilibrium
+            re-close it, as tolerance perturbations do.
 
     Raises:
         ModelError: unknown mode, a kinematic joint that cannot replace its bushing, a link
@@ -256,7 +264,7 @@ def build_model(
             if j.type == "floating" and j.name not in substitute:
                 raise ModelError(
                     f"{where}: joint '{j.name}' (floating) has no bushing with a "
-                    "sus:kinematic_joint: link '{j.child}' would be free in kinematic mode"
+                    f"sus:kinematic_joint: link '{j.child}' would be free in kinematic mode"
                 )
 
     sites_by_target: dict[str, list[ParameterSite]] = {}
@@ -401,6 +409,17 @@ def build_model(
     centre_w = data.oMi[wheel.joint].act(wheel.point)
     contact_w = contact_point(centre_w, r_joint @ spin, w.tyre_radius)
     contact = Attachment(wheel.joint, pin.SE3(np.eye(3), data.oMi[wheel.joint].actInv(contact_w)))
+
+    # every loop must be closed at the file's design geometry (all joints at zero)
+    for c in closures if require_closed else ():
+        gap = data.oMi[c.a.joint].act(c.a.point) - data.oMi[c.b.joint].act(c.b.point)
+        if float(np.linalg.norm(gap)) > CLOSURE_TOLERANCE:
+            parts = ", ".join(f"{g:.3f}" for g in gap * 1e3)
+            raise AssemblyError(
+                f"{where}: loop closure '{c.name}' is open by {np.linalg.norm(gap) * 1e3:.3f} mm "
+                f"at the design geometry (its points differ by ({parts}) mm in vehicle axes): "
+                "check p_AP/p_BQ, the bushing frames, or the joint origins"
+            )
 
     sa = spec.steer_axis
     param_idx = []

@@ -26,7 +26,7 @@ import numpy as np
 import reliability as rel
 
 from .characteristics import CHARACTERISTICS
-from .exceptions import ModelError
+from .exceptions import ExecutionError, ModelError
 from .format import load_spec
 from .paper import MIN_RELIABILITY
 from .parallel import chunk_seeds, run_chunks
@@ -228,6 +228,20 @@ def _interval(n_inside: int, n: int, confidence: float) -> tuple[float, float]:
     return 1.0 - float(hi), 1.0 - float(lo)
 
 
+def _completed(parts, seeds) -> tuple[np.ndarray, int, dict]:
+    """The samples of the completed chunks, their exact count, and the partial-run details
+    (``{}`` for a complete run); an interrupted run with no completed chunk re-raises."""
+    n = sum(seeds[i][1] for i in parts.indices)
+    if not parts:
+        raise KeyboardInterrupt
+    vals = np.concatenate(parts, axis=0)
+    if vals.shape[0] != n:
+        raise ExecutionError(f"{vals.shape[0]} samples returned for {n} asked")
+    if not parts.interrupted:
+        return vals, n, {}
+    return vals, n, {"partial": True, "chunks": (len(parts), parts.n_chunks)}
+
+
 def monte_carlo_at(
     urdf: str | Path,
     tolerances_path: str | Path,
@@ -243,6 +257,9 @@ def monte_carlo_at(
     confidence: float = 0.95,
     progress: bool = False,
     guesses: Sequence | None = None,
+    scheduler: str | None = None,
+    executor: str | object = "auto",
+    on_interrupt: str = "raise",
 ) -> dict[str, list[PointEstimate]]:
     """Monte Carlo on the full nonlinear model at given positions.
 
@@ -254,6 +271,10 @@ def monte_carlo_at(
         seed: Seed of the ``SeedSequence``; results do not depend on ``workers``.
         chunk: Samples per task.
         guesses: Optional nominal (q, lam) per position (e.g. from a sweep).
+        scheduler, executor: Where the chunks run (:func:`macpherson.parallel.run_chunks`).
+        on_interrupt: ``"partial"``: a ``KeyboardInterrupt`` returns the estimates of the
+            chunks completed by then (``n_samples`` counts them; ``details["partial"]`` is
+            True) instead of raising.
     """
     names = tuple(limits)
     seeds = chunk_seeds(seed, n_samples, chunk)
@@ -264,10 +285,13 @@ def monte_carlo_at(
         initializer=_context,
         initargs=(str(urdf), str(tolerances_path), mode, tuple(map(float, positions)), g),
         workers=workers,
+        scheduler=scheduler,
+        executor=executor,
         progress=progress,
         desc="Monte Carlo",
+        on_interrupt=on_interrupt,
     )
-    vals = np.concatenate(parts, axis=0)
+    vals, n_samples, partial = _completed(parts, seeds)
     out: dict[str, list[PointEstimate]] = {}
     for k, name in enumerate(names):
         lo, up = limits[name]
@@ -283,7 +307,7 @@ def monte_carlo_at(
                     n_in / n_samples,
                     _interval(n_in, n_samples, confidence),
                     n_samples,
-                    details={"std": float(np.std(vals[:, j, k]))},
+                    details={"std": float(np.std(vals[:, j, k])), **partial},
                 )
             )
         out[name] = ests
@@ -304,8 +328,13 @@ def whole_travel_monte_carlo(
     tolerances: np.ndarray | None = None,
     confidence: float = 0.95,
     progress: bool = False,
+    scheduler: str | None = None,
+    executor: str | object = "auto",
+    on_interrupt: str = "raise",
 ) -> dict[str, PointEstimate]:
-    """P(every position of ``travel`` inside its band), each sample a whole nonlinear sweep."""
+    """P(every position of ``travel`` inside its band), each sample a whole nonlinear sweep.
+
+    ``scheduler``, ``executor`` and ``on_interrupt`` as for :func:`monte_carlo_at`."""
     names = tuple(limits)
     seeds = chunk_seeds(seed, n_samples, chunk)
     parts = run_chunks(
@@ -314,10 +343,13 @@ def whole_travel_monte_carlo(
         initializer=_context,
         initargs=(str(urdf), str(tolerances_path), mode, (), None),
         workers=workers,
+        scheduler=scheduler,
+        executor=executor,
         progress=progress,
         desc="whole-travel Monte Carlo",
+        on_interrupt=on_interrupt,
     )
-    vals = np.concatenate(parts, axis=0)
+    vals, n_samples, partial = _completed(parts, seeds)
     out = {}
     for k, name in enumerate(names):
         lo, up = limits[name]
@@ -330,6 +362,7 @@ def whole_travel_monte_carlo(
             n_in / n_samples,
             _interval(n_in, n_samples, confidence),
             n_samples,
+            details=dict(partial),
         )
     return out
 

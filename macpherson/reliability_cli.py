@@ -75,6 +75,12 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
         help="local processes for Monte Carlo (default: all cores)",
     )
     p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="run Monte Carlo on the Dask scheduler at tcp://HOST:PORT (docs/parallel.md)",
+    )
+    p.add_argument(
         "--positions",
         type=_positions,
         default=None,
@@ -147,7 +153,7 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
             "std_mvfo_" + ch.unit: (t.std * ch.factor).tolist(),
             "importance_mvfo": imp,
         }
-        if name in ra.PAPER_MIN_RELIABILITY and not args.relative:
+        if name in ra.PAPER_MIN_RELIABILITY and not args.relative and tol.paper_reference:
             v, s = ra.PAPER_MIN_RELIABILITY[name]
             out[name]["paper_min"] = {"value": v, "travel_mm": s}
     nonlinear = methods & {"form", "sorm", "mc", "is"}
@@ -200,6 +206,7 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
                 n_samples=args.samples,
                 seed=args.seed,
                 workers=args.workers,
+                scheduler=getattr(args, "scheduler", None),
                 progress=progress,
                 guesses=[(sens.sweep.q[i], sens.sweep.lam[i]) for i in idx],
             )
@@ -221,6 +228,7 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
                 n_samples=args.whole_samples,
                 seed=args.seed + 1,
                 workers=args.workers,
+                scheduler=getattr(args, "scheduler", None),
                 progress=progress,
             )
             for name, e in whole.items():

@@ -108,7 +108,7 @@ def _fig_reliability(r: StudyResult) -> bytes:
                     ms=4,
                     capsize=3,
                 )
-        if name in paper.MIN_RELIABILITY:
+        if r.tolerances.paper_reference and name in paper.MIN_RELIABILITY:
             v, s = paper.MIN_RELIABILITY[name]
             ax.plot([s], [v], "kx", ms=8, label="paper, initial minimum")
         ax.axhline(r.options.target, color="k", lw=0.8, ls="--", label="target")
@@ -187,7 +187,7 @@ def table4(r: StudyResult) -> list[list[str]]:
                 f"{po}",
             ]
         )
-    return rows
+    return rows if r.tolerances.paper_reference else [row[:4] for row in rows]
 
 
 def table5(r: StudyResult) -> list[list[str]]:
@@ -215,7 +215,7 @@ def table5(r: StudyResult) -> list[list[str]]:
                 "" if po is None else mark(po, pi),
             ]
         )
-    return rows
+    return rows if r.tolerances.paper_reference else [row[:7] for row in rows]
 
 
 T4_HEAD = [
@@ -240,11 +240,25 @@ T5_HEAD = [
 ]
 
 
+def _paper_cost(r: StudyResult) -> str:
+    if not r.tolerances.paper_reference:
+        return ""
+    return " (the paper's own costs cannot be reproduced from the units of its Table 3)"
+
+
 KC_HEAD = ["characteristic", "value", "unit", "sign convention"]
 
 
 def _kc_rows(r: StudyResult) -> list[list[str]]:
     return [[name, f"{value:.4g}", unit, sign] for name, value, unit, sign in r.kc]
+
+
+def t4_head(r: StudyResult) -> list[str]:
+    return T4_HEAD if r.tolerances.paper_reference else T4_HEAD[:4]
+
+
+def t5_head(r: StudyResult) -> list[str]:
+    return T5_HEAD if r.tolerances.paper_reference else T5_HEAD[:7]
 
 
 def _md_table(head: list[str], rows: list[list[str]]) -> str:
@@ -305,7 +319,7 @@ def _summary(r: StudyResult) -> dict:
         if name in r.initial_whole_linear:
             e = r.initial_whole_linear[name]
             d["whole_travel_linear"] = {"value": e.reliability, "samples": e.n_samples}
-        if name in paper.MIN_RELIABILITY:
+        if r.tolerances.paper_reference and name in paper.MIN_RELIABILITY:
             v, s = paper.MIN_RELIABILITY[name]
             d["paper_min"] = {"value": v, "travel_mm": s}
         out[name] = d
@@ -396,7 +410,7 @@ def write_report(r: StudyResult, out_dir: str | Path, *, viewer: bool = True) ->
             ),
         )
     )
-    written.append(write_csv(out / "tolerances.csv", T5_HEAD, table5(r)))
+    written.append(write_csv(out / "tolerances.csv", t5_head(r), table5(r)))
     if viewer:
         written.append(_write_viewer(r, out / "viewer.html"))
     t4, t5 = table4(r), table5(r)
@@ -449,7 +463,7 @@ def _findings(r: StudyResult) -> list[str]:
             if mc
             else ""
         )
-        pap = paper.MIN_RELIABILITY.get(name)
+        pap = paper.MIN_RELIABILITY.get(name) if r.tolerances.paper_reference else None
         pap_txt = f" (paper: {pap[0]:.3f} at {pap[1]:+.0f} mm)" if pap else ""
         lines.append(
             f"{name}: minimum MVFO reliability {tr.min_value:.4f} at "
@@ -482,15 +496,20 @@ def _markdown(r: StudyResult, t4, t5) -> str:
         "",
         "## Table 4: cost and minimum reliability",
         "",
-        _md_table(T4_HEAD, t4),
+        _md_table(t4_head(r), t4),
         "",
-        "The paper's costs (775.34, 685.78) cannot be reproduced from the units of its Table 3 "
-        "(sum of 1/T in those units is about 42.2); ours are in the tolerance file's units and "
-        "the paper's cap is applied as a ratio of the initial cost.",
+        (
+            "The paper's costs (775.34, 685.78) cannot be reproduced from the units of its "
+            "Table 3 (sum of 1/T in those units is about 42.2); ours are in the tolerance file's "
+            "units and the paper's cap is applied as a ratio of the initial cost."
+            if r.tolerances.paper_reference
+            else "Cost is the sum of weight/tolerance in the tolerance file's units; the cost "
+            "cap of the paper formulation is a ratio of the initial cost."
+        ),
         "",
         "## Table 5: tolerances",
         "",
-        _md_table(T5_HEAD, t5),
+        _md_table(t5_head(r), t5),
         "",
         "## K&C summary at the design position",
         "",
@@ -541,10 +560,10 @@ y outboard, z up; toe-in, camber top-out, caster top-rearward positive.
 {p.cost_cap:.3f}), I = {p.objective_optimal:.3g}.</li>
 <li>Minimum cost: {m.cost_initial:.3f} &rarr; {m.cost_optimal:.3f}, every reliability &ge;
 {r.options.target} at every position.</li></ul>
-<h2>Table 4: cost and minimum reliability</h2>{_html_table(T4_HEAD, t4)}
-<p>The paper's costs cannot be reproduced from the units of its Table 3; ours are in the
-tolerance file's units and the paper's cap is applied as a ratio of the initial cost.</p>
-<h2>Table 5: tolerances (red: tighter, green: looser)</h2>{_html_table(T5_HEAD, t5)}
+<h2>Table 4: cost and minimum reliability</h2>{_html_table(t4_head(r), t4)}
+<p>Cost is the sum of weight/tolerance in the tolerance file's units; the paper
+formulation's cost cap is a ratio of the initial cost{_paper_cost(r)}.</p>
+<h2>Table 5: tolerances (red: tighter, green: looser)</h2>{_html_table(t5_head(r), t5)}
 <h2>K&amp;C summary at the design position</h2>{_html_table(KC_HEAD, _kc_rows(r))}
 <h2>Figures</h2>{imgs}
 </body></html>

@@ -50,10 +50,13 @@ SENSITIVITY_CHARACTERISTICS = GEOMETRIC + ("wheel_load",)
 
 
 def build_sensitivity_model(
-    spec: SuspensionSpec, tol: ToleranceSpec, *, mode: str = "compliant"
+    spec: SuspensionSpec, tol: ToleranceSpec, *, mode: str = "compliant", require_closed=True
 ) -> SuspensionModel:
-    """The model with the tolerance file's kinematic variables as parameter joints."""
-    return build_model(spec, mode=mode, parameter_sites=tol.parameter_sites)
+    """The model with the tolerance file's kinematic variables as parameter joints (options as
+    :func:`~macpherson.model.build_model`)."""
+    return build_model(
+        spec, mode=mode, parameter_sites=tol.parameter_sites, require_closed=require_closed
+    )
 
 
 @dataclass(frozen=True)

@@ -142,6 +142,7 @@ class ToleranceSpec:
     components: tuple[Component, ...]
     limits: tuple[Limit, ...]
     sigma_rule: float = 3.0
+    paper_reference: bool = False
 
     @property
     def parameter_sites(self) -> tuple[ParameterSite, ...]:
@@ -410,8 +411,16 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
         if unit != ch.unit:
             raise fail(f"[limits] {cname}: unit = '{unit}', expected '{ch.unit}'")
         limits.append(Limit(cname, float(band) / ch.factor, unit))
+    flag = data.get("compare_with_paper", False)
+    if not isinstance(flag, bool):
+        raise fail(f"compare_with_paper = {flag!r} must be true or false")
     return ToleranceSpec(
-        path, tuple(variables), tuple(components), tuple(limits), float(sigma_rule)
+        path,
+        tuple(variables),
+        tuple(components),
+        tuple(limits),
+        float(sigma_rule),
+        flag,
     )
 
 

@@ -153,3 +153,27 @@ def test_wheel_rate_is_exact_travel_derivative(strut_spec, grid):
     fd = mp.sweep(sm, [0.03 - h, 0.03 + h]).values["wheel_load"]
     rate = mp.sweep(sm, [0.03]).values["wheel_rate"][0]
     assert rate == pytest.approx((fd[1] - fd[0]) / (2 * h), rel=1e-5)
+
+
+def test_open_loop_at_design_is_an_error(strut_spec):
+    """A closure point 10 cm off would otherwise let Newton assemble another mechanism."""
+    import dataclasses
+
+    (h,) = strut_spec.closures
+    bad = dataclasses.replace(h, p_bq=(h.p_bq[0], h.p_bq[1] + 0.1, h.p_bq[2]))
+    spec = dataclasses.replace(strut_spec, closures=(bad,))
+    with pytest.raises(
+        mp.AssemblyError,
+        match=r"loop closure 'H' is open by 100\.000 mm at the "
+        r"design geometry \(its points differ by "
+        r"\(0\.000, -100\.000, 0\.000\) mm",
+    ):
+        mp.build_model(spec)
+
+
+def test_missing_kinematic_substitute_names_the_link(strut_spec):
+    import dataclasses
+
+    bushings = tuple(dataclasses.replace(b, kinematic_joint="none") for b in strut_spec.bushings)
+    with pytest.raises(mp.ModelError, match="link 'lower_arm' would be free in kinematic mode"):
+        mp.build_model(dataclasses.replace(strut_spec, bushings=bushings), mode="kinematic")

@@ -174,8 +174,9 @@ def _perturbed_start(sm, tol, k, h):
 TIGHT = {"tol_force": 1e-10, "tol_position": 1e-14}
 
 
-@pytest.mark.parametrize("name", ["tie_rod_length", "lower_arm_Fy", "bush_C_radial",
-                                  "bush_A_conical"])
+@pytest.mark.parametrize(
+    "name", ["tie_rod_length", "lower_arm_Fy", "bush_C_radial", "bush_A_conical"]
+)
 def test_compliance_steer_sensitivity_vs_fd(strut_spec, name):
     """The lateral-force compliance steer (least-squares slope of toe over the load sweep) is
     a characteristic like toe: its design sensitivity is exact (eq. 15 at each loaded
@@ -214,8 +215,10 @@ def test_steer_angle_sensitivity_vs_fd(strut_spec):
         k = tol.variables[tol.names.index(name)].components[0]
         h = 1e-6
         (qp, _), (qm, _) = _perturbed_start(sm, tol, k, h), _perturbed_start(sm, tol, k, -h)
-        fd = (ev.steering_sweep(sm, rack, q_start=qp, **TIGHT).steer
-              - ev.steering_sweep(sm, rack, q_start=qm, **TIGHT).steer) / (2 * h)
+        fd = (
+            ev.steering_sweep(sm, rack, q_start=qp, **TIGHT).steer
+            - ev.steering_sweep(sm, rack, q_start=qm, **TIGHT).steer
+        ) / (2 * h)
         assert np.allclose(sens["steer"][:, k], fd, rtol=1e-5, atol=1e-8)
 
 
@@ -230,8 +233,9 @@ def test_events_cli(tmp_path, capsys):
     assert d["steering_ratio_mm_per_deg"] == pytest.approx(2.06, rel=0.05)
     assert len(d["steer_deg"]) == 3 and d["ackermann_error_deg"][0] is None
     js = tmp_path / "l.json"
-    assert main(["load", "--lateral=-2:2:1", "--json", str(js), "--csv",
-                 str(tmp_path / "l.csv")]) == 0
+    assert (
+        main(["load", "--lateral=-2:2:1", "--json", str(js), "--csv", str(tmp_path / "l.csv")]) == 0
+    )
     d = json.loads(js.read_text())
     assert "toe_deg_per_kN" in d["slopes"] and len(d["toe_deg"]) == 5
     js = tmp_path / "c.json"

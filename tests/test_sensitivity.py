@@ -68,14 +68,17 @@ def test_sensitivities_vs_finite_differences(sens):
                 continue
             fd = (rp.values[name] - rm.values[name]) / (2 * h)
             scale = np.max(np.abs(res.gradient[name]))  # largest sensitivity of this output
-            # "not negligible": above 1e-6 of the largest sensitivity of this characteristic
+            # "not negligible": above 1e-3 of the largest sensitivity of this characteristic
+            # (relative agreement 1e-5); below, where a sensitivity crosses zero near a test
+            # position, the central difference's own error dominates: agreement to 1e-8 of
+            # the largest sensitivity, absolute.
             for i in range(TRAVEL.size):
-                if abs(fd[i]) > 1e-6 * scale:
+                if abs(fd[i]) > 1e-3 * scale:
                     err = abs(an[i] - fd[i]) / abs(fd[i])
                     worst = max(worst, err)
                     assert err < 1e-5, (c.name, name, TRAVEL[i], an[i], fd[i])
                 else:
-                    assert abs(an[i]) < 1e-5 * scale, (c.name, name, an[i], fd[i])
+                    assert abs(an[i] - fd[i]) < 1e-8 * scale, (c.name, name, an[i], fd[i])
     print(f"worst relative FD disagreement: {worst:.2e}")
 
 

@@ -194,7 +194,9 @@ def main() -> None:
     w(f'    <axis xyz="{fmt(strut)}"/>\n')
     w("  </joint>\n\n")
     # Tie rod: universal joint at T (two revolutes), ball at H closes the loop.
-    w("  <!-- Steering rack: a slide of the tie-rod inner point T along the rack axis (vehicle y),\n")
+    w(
+        "  <!-- Steering rack: a slide of the tie-rod inner point T along the rack axis (vehicle y),\n"
+    )
     w("       locked (declared by sus:rack) unless a steering event drives it. -->\n")
     w('  <link name="rack">\n' + tiny + "  </link>\n")
     w('  <joint name="rack" type="prismatic">\n')
@@ -204,9 +206,7 @@ def main() -> None:
     w("  <!-- Tie rod: universal joint T on the rack, ball joint H to the knuckle. -->\n")
     w('  <link name="tie_rod_cross">\n' + tiny + "  </link>\n")
     w('  <joint name="T_1" type="revolute">\n')
-    w(
-        '    <parent link="rack"/><child link="tie_rod_cross"/><origin xyz="0 0 0" rpy="0 0 0"/>\n'
-    )
+    w('    <parent link="rack"/><child link="tie_rod_cross"/><origin xyz="0 0 0" rpy="0 0 0"/>\n')
     w(
         f'    <axis xyz="{fmt(u1)}"/><limit lower="-1.5" upper="1.5" effort="{big:g}" velocity="1"/>\n'
     )

@@ -1,0 +1,703 @@
+"""Design-variant studies: the reliability of many variants of a suspension, one table.
+
+A *variant* is a suspension and its tolerance file, from either
+
+* a folder of URDF files, each with ``<stem>.tolerances.toml`` beside it (variant name: the
+  stem), or
+* a CSV table of hardpoint overrides applied to a base URDF: first column the variant name,
+  then columns ``<element>.<x|y|z>`` in mm (an empty cell keeps the base value), where the
+  element is
+
+  - a **joint**: its origin in its parent link's frame (``B.x`` = x of the lower-arm vector
+    F = B - A of the bundled strut); the child link and everything on it move with it, as
+    for the tolerance kind ``position``;
+  - a **closure side** ``<ball_constraint>:A`` or ``:B``: that point in its link's frame
+    (``H:A.z`` = height of the tie-rod ball joint on the knuckle). A bare closure name
+    (``H.z``) means the side on which a ``sus:hardpoint`` of the same name sits.
+
+  Other hardpoints (chassis pickups that are not a joint origin) are refused: moving one
+  cleanly would mean moving every frame, joint, spring seat and visual attached there. The
+  tolerance file's nominal values of the variables on a moved element (kinds ``position``
+  and ``length``) follow the override.
+
+Per variant (one task each, on :mod:`macpherson.parallel`): sweep with exact sensitivities,
+MVFO reliability of every limited characteristic over the travel (its minimum and where), the
+design toe/camber/caster/KPI; optionally (``optimize``) the minimum-cost tolerance allocation
+and (``nonlinear``) Monte Carlo on the full nonlinear model at the MVFO minima, its chunks
+spread over the workers with the seeds of :func:`macpherson.parallel.chunk_seeds` (every
+variant gets the same seed: common random numbers, so variants compare with less noise). The
+variants travel to the workers as parsed specifications: the workers need the package, not
+the files. A variant whose solve fails gets its error in the table; the others go on.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import math
+import time
+import tomllib
+from collections import OrderedDict
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import reliability as rel
+
+from . import paper
+from . import reliability_analysis as ra
+from .exceptions import ModelError, SuspensionError, ToleranceFileError
+from .format import load_spec
+from .io import write_csv
+from .parallel import chunk_seeds, executor_session, run_chunks
+from .perturbed import PositionModel
+from .resources import bundled
+from .sensitivity import build_sensitivity_model, sensitivity_sweep
+from .spec import SuspensionSpec
+from .tolerances import ToleranceSpec, parse_tolerances
+
+__all__ = [
+    "DESIGN_COLUMNS",
+    "Variant",
+    "BatchOptions",
+    "VariantSummary",
+    "BatchResult",
+    "apply_overrides",
+    "variants_from_folder",
+    "variants_from_csv",
+    "load_variants",
+    "run_batch",
+    "write_batch_csv",
+    "format_batch_table",
+]
+
+#: Design-position characteristics of the summary table.
+DESIGN_COLUMNS = ("toe", "camber", "caster", "kpi")
+_AXES = {"x": 0, "y": 1, "z": 2}
+_MM = 1e-3
+_MODEL_CACHE = 4
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One design variant: a suspension and its (decoded) tolerance file.
+
+    Attributes:
+        name: Variant name (the URDF stem or the CSV row's first cell).
+        spec: The suspension.
+        tolerance_data: The decoded tolerance file, nominal values matching ``spec``.
+        tolerance_path: Where the tolerance file came from (for messages).
+        source: The URDF file, or ``<table>:<row>`` for a CSV row.
+        overrides: ``(column, value [mm])`` applied to the base suspension.
+    """
+
+    name: str
+    spec: SuspensionSpec
+    tolerance_data: dict = field(repr=False)
+    tolerance_path: str = "<dict>"
+    source: str = ""
+    overrides: tuple[tuple[str, float], ...] = ()
+
+    def tolerances(self) -> ToleranceSpec:
+        """The validated tolerance file of this variant."""
+        return parse_tolerances(self.tolerance_data, self.spec, path=self.tolerance_path)
+
+
+@dataclass(frozen=True)
+class BatchOptions:
+    """Options of :func:`run_batch` (SI travel).
+
+    Attributes:
+        travel: Positions [m].
+        mode: ``"compliant"`` or ``"kinematic"``.
+        nonlinear: Also Monte Carlo on the full nonlinear model at each variant's MVFO minima.
+        mc_samples: Samples per variant (each re-solves the equilibrium at every checked
+            position).
+        chunk: Samples per task.
+        optimize: Also the minimum-cost tolerance allocation (its cost beside the initial).
+        target: Target reliability of the allocation.
+        seed: Seed of every variant's Monte Carlo.
+        workers, scheduler, executor: Where the tasks run
+            (:func:`macpherson.parallel.run_chunks`).
+        progress: Progress bars.
+    """
+
+    travel: np.ndarray = field(default_factory=lambda: np.arange(-80, 91, 1) * 1e-3)
+    mode: str = "compliant"
+    nonlinear: bool = False
+    mc_samples: int = 2000
+    chunk: int = 250
+    optimize: bool = False
+    target: float = paper.TARGET
+    seed: int = 0
+    workers: int | None = None
+    scheduler: str | None = None
+    executor: Any = "auto"
+    progress: bool = False
+
+
+@dataclass(frozen=True)
+class VariantSummary:
+    """One row of the summary table (SI values).
+
+    Attributes:
+        name, source: The variant.
+        design: Toe, camber, caster, KPI at the design position [rad].
+        mvfo: Limited characteristic -> (minimum MVFO reliability, its travel [m]).
+        mc: Limited characteristic -> nonlinear Monte Carlo at that travel (``nonlinear``).
+        cost_initial, cost_min_cost: Tolerance cost of the file's tolerances and of the
+            minimum-cost allocation (``optimize``); min_cost_success: the allocation's flag.
+        error: Why the variant has no (or incomplete) results, else ``None``.
+    """
+
+    name: str
+    source: str
+    design: dict[str, float] = field(default_factory=dict)
+    mvfo: dict[str, tuple[float, float]] = field(default_factory=dict)
+    mc: dict[str, ra.PointEstimate] = field(default_factory=dict)
+    cost_initial: float | None = None
+    cost_min_cost: float | None = None
+    min_cost_success: bool | None = None
+    error: str | None = None
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """The summary of a batch.
+
+    Attributes:
+        variants: One summary per variant, in input order.
+        characteristics: Limited characteristics over all variants (table columns).
+        options: The options.
+        timings: Seconds per stage (``mvfo``, ``nonlinear``).
+    """
+
+    variants: tuple[VariantSummary, ...]
+    characteristics: tuple[str, ...]
+    options: BatchOptions
+    timings: dict[str, float]
+
+    @property
+    def failed(self) -> tuple[VariantSummary, ...]:
+        """The variants with an error."""
+        return tuple(v for v in self.variants if v.error)
+
+    def table(self) -> tuple[list[str], list[list]]:
+        """Header and rows of the CSV table: angles in deg, travel in mm."""
+        head = ["variant", "source"] + [f"{n}_deg" for n in DESIGN_COLUMNS]
+        for c in self.characteristics:
+            head += [f"{c}_R_min_mvfo", f"{c}_at_mm"]
+        if self.options.nonlinear:
+            for c in self.characteristics:
+                head += [f"{c}_R_mc", f"{c}_R_mc_ci_low", f"{c}_R_mc_ci_high"]
+            head.append("mc_samples")
+        if self.options.optimize:
+            head += ["cost_initial", "cost_min_cost", "min_cost_success"]
+        head.append("error")
+        rows = []
+        for v in self.variants:
+            row: list = [v.name, v.source]
+            row += [_deg(v.design.get(n)) for n in DESIGN_COLUMNS]
+            for c in self.characteristics:
+                r, s = v.mvfo.get(c, (None, None))
+                row += [r, None if s is None else s / _MM]
+            if self.options.nonlinear:
+                for c in self.characteristics:
+                    e = v.mc.get(c)
+                    row += [None, None, None] if e is None else [e.reliability, *e.ci]
+                row.append(next((e.n_samples for e in v.mc.values()), None))
+            if self.options.optimize:
+                ok = v.min_cost_success
+                row += [v.cost_initial, v.cost_min_cost, None if ok is None else str(ok).lower()]
+            row.append(v.error or "")
+            rows.append(["" if x is None else x for x in row])
+        return head, rows
+
+
+def _deg(v: float | None) -> float | None:
+    return None if v is None else math.degrees(v)
+
+
+# ---------------------------------------------------------------------------------------
+# Variants
+
+
+def _read_tolerance_data(path: Path) -> dict:
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ToleranceFileError(f"cannot read file ({exc.strerror})", path=str(path)) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ToleranceFileError(f"not valid TOML ({exc})", path=str(path)) from None
+
+
+def _beside(urdf: Path) -> Path:
+    tol = urdf.with_name(urdf.stem + ".tolerances.toml")
+    if not tol.is_file():
+        raise ToleranceFileError("no tolerance file beside the URDF", path=str(tol))
+    return tol
+
+
+def _close(a, b) -> bool:
+    return bool(np.allclose(a, b, rtol=0.0, atol=1e-9))
+
+
+def apply_overrides(
+    spec: SuspensionSpec, tolerance_data: dict, overrides: Mapping[str, float], *, where: str = ""
+) -> tuple[SuspensionSpec, dict]:
+    """Move joint origins and closure points of ``spec`` (see the module docstring).
+
+    Args:
+        spec: Base suspension.
+        tolerance_data: Its decoded tolerance file (not modified).
+        overrides: ``"<element>.<x|y|z>"`` -> new coordinate [mm] in the element's link frame.
+        where: Prefix of error messages (e.g. ``"table.csv, row 3"``).
+
+    Returns:
+        The new suspension and a copy of the tolerance data whose nominal values follow.
+
+    Raises:
+        ModelError: an unknown element or axis, or a hardpoint that is neither a joint origin
+            nor a closure point.
+    """
+    pre = f"{where}: " if where else ""
+    joints = {j.name: j for j in spec.joints}
+    closures = {c.name: c for c in spec.closures}
+    hardpoints = {h.name: h for h in spec.hardpoints}
+    moved: dict[tuple[str, str], list[float]] = {}
+    for key, value in overrides.items():
+        name, _, axis = str(key).strip().rpartition(".")
+        if axis not in _AXES or not name:
+            raise ModelError(f"{pre}column '{key}' is not <joint or closure>.<x|y|z>")
+        if not math.isfinite(value):
+            raise ModelError(f"{pre}column '{key}': {value!r} is not a finite number of mm")
+        if name in joints:
+            target = ("joint", name)
+            start = joints[name].xyz
+        else:
+            cname, colon, side = name.partition(":")
+            c = closures.get(cname)
+            if c is None:
+                if name in hardpoints:
+                    h = hardpoints[name]
+                    raise ModelError(
+                        f"{pre}column '{key}': hardpoint '{name}' (on {h.link}) is neither a "
+                        "joint origin nor a closure point: override a joint "
+                        f"({', '.join(joints)}) or a closure side "
+                        f"({', '.join(f'{n}:A, {n}:B' for n in closures) or 'none'})"
+                    )
+                raise ModelError(
+                    f"{pre}column '{key}': '{name}' is not a joint ({', '.join(joints)}) or a "
+                    f"closure side ({', '.join(f'{n}:A, {n}:B' for n in closures) or 'none'})"
+                )
+            if not colon:
+                h = hardpoints.get(cname)
+                if h is not None and h.link == c.body_a and _close(h.xyz, c.p_ap):
+                    side = "A"
+                elif h is not None and h.link == c.body_b and _close(h.xyz, c.p_bq):
+                    side = "B"
+                else:
+                    raise ModelError(
+                        f"{pre}column '{key}': closure '{cname}' has two sides: write "
+                        f"'{cname}:A.{axis}' ({c.body_a}) or '{cname}:B.{axis}' ({c.body_b})"
+                    )
+            if side not in ("A", "B"):
+                raise ModelError(f"{pre}column '{key}': closure side '{side}' is not A or B")
+            target = ("closure", f"{cname}:{side}")
+            start = c.p_ap if side == "A" else c.p_bq
+        xyz = moved.setdefault(target, list(start))
+        xyz[_AXES[axis]] = float(value) * _MM
+    data = copy.deepcopy(tolerance_data)
+    new_joints = list(spec.joints)
+    new_closures = list(spec.closures)
+    new_hardpoints = list(spec.hardpoints)
+    variables = data.get("variable") if isinstance(data.get("variable"), list) else []
+    for (kind, name), xyz in moved.items():
+        xyz_t = (xyz[0], xyz[1], xyz[2])
+        if kind == "joint":
+            new_joints = [replace(j, xyz=xyz_t) if j.name == name else j for j in new_joints]
+            for v in variables:
+                if (
+                    isinstance(v, dict)
+                    and v.get("kind") == "position"
+                    and str(v.get("element")) == name
+                    and v.get("component") in _AXES
+                ):
+                    v["nominal"] = xyz_t[_AXES[v["component"]]] / _MM
+            continue
+        cname, _, side = name.partition(":")
+        c = closures[cname]
+        old, link = (c.p_ap, c.body_a) if side == "A" else (c.p_bq, c.body_b)
+        nc = replace(c, p_ap=xyz_t) if side == "A" else replace(c, p_bq=xyz_t)
+        new_closures = [nc if x.name == cname else x for x in new_closures]
+        new_hardpoints = [
+            replace(h, xyz=xyz_t)
+            if h.name == cname and h.link == link and _close(h.xyz, old)
+            else h
+            for h in new_hardpoints
+        ]
+        for v in variables:
+            if isinstance(v, dict) and v.get("kind") == "length" and str(v.get("element")) == name:
+                v["nominal"] = float(np.linalg.norm(xyz_t)) / _MM
+    new = replace(
+        spec,
+        joints=tuple(new_joints),
+        closures=tuple(new_closures),
+        hardpoints=tuple(new_hardpoints),
+    )
+    return new, data
+
+
+def variants_from_folder(folder: str | Path) -> list[Variant]:
+    """Every ``*.urdf`` of ``folder`` (sorted by name) with its ``<stem>.tolerances.toml``.
+
+    Raises:
+        ModelError: no URDF in the folder. FormatError, ToleranceFileError: a bad file.
+    """
+    folder = Path(folder)
+    urdfs = sorted(folder.glob("*.urdf"))
+    if not urdfs:
+        raise ModelError(f"{folder}: no *.urdf files")
+    out = []
+    for u in urdfs:
+        spec = load_spec(u)
+        tol = _beside(u)
+        v = Variant(u.stem, spec, _read_tolerance_data(tol), str(tol), str(u))
+        v.tolerances()  # validate now: an input error stops the batch before it starts
+        out.append(v)
+    return out
+
+
+def variants_from_csv(
+    table: str | Path,
+    base: str | Path | None = None,
+    tolerances: str | Path | None = None,
+) -> list[Variant]:
+    """The variants of a CSV table of overrides applied to ``base``.
+
+    Args:
+        table: CSV file: header ``variant,<element>.<x|y|z>,...``; one row per variant; rows
+            whose first cell starts with ``#`` are comments.
+        base: Base URDF (default: the bundled strut).
+        tolerances: Base tolerance file (default: ``<stem>.tolerances.toml`` beside ``base``).
+
+    Raises:
+        ModelError: an unreadable or malformed table (the message names file, row, column).
+    """
+    table = Path(table)
+    base = Path(base) if base is not None else bundled("macpherson.urdf")
+    tol_path = Path(tolerances) if tolerances is not None else _beside(base)
+    spec = load_spec(base)
+    data = _read_tolerance_data(tol_path)
+    try:
+        text = table.read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise ModelError(f"{table}: cannot read file ({exc.strerror})") from None
+    rows = [r for r in csv.reader(text.splitlines()) if r and any(c.strip() for c in r)]
+    rows = [r for r in rows if not r[0].lstrip().startswith("#")]
+    if len(rows) < 2:
+        raise ModelError(f"{table}: needs a header row and at least one variant row")
+    head = [h.strip() for h in rows[0]]
+    out, seen = [], set()
+    for k, r in enumerate(rows[1:], 2):
+        where = f"{table}, row {k}"
+        if len(r) > len(head):
+            raise ModelError(f"{where}: {len(r)} cells for {len(head)} columns")
+        name = r[0].strip()
+        if not name:
+            raise ModelError(f"{where}: no variant name in the first column")
+        if name in seen:
+            raise ModelError(f"{where}: duplicate variant name '{name}'")
+        seen.add(name)
+        ov: dict[str, float] = {}
+        for col, cell in zip(head[1:], r[1:], strict=False):
+            if not cell.strip():
+                continue
+            try:
+                ov[col] = float(cell)
+            except ValueError:
+                raise ModelError(f"{where}, column '{col}': {cell!r} is not a number") from None
+        vspec, vdata = apply_overrides(spec, data, ov, where=where)
+        vspec = replace(vspec, name=f"{spec.name} [{name}]")
+        v = Variant(name, vspec, vdata, str(tol_path), f"{table}:{k}", tuple(ov.items()))
+        v.tolerances()
+        out.append(v)
+    return out
+
+
+def load_variants(
+    source: str | Path, *, base: str | Path | None = None, tolerances: str | Path | None = None
+) -> list[Variant]:
+    """Variants of a folder of URDF files or of a CSV table of overrides (see module)."""
+    source = Path(source)
+    if source.is_dir():
+        if base is not None or tolerances is not None:
+            raise ModelError("a base URDF / tolerance file applies to a CSV table, not a folder")
+        return variants_from_folder(source)
+    if source.suffix.lower() == ".csv":
+        return variants_from_csv(source, base, tolerances)
+    if not source.exists():
+        raise ModelError(f"{source}: no such folder or CSV table")
+    raise ModelError(f"{source}: not a folder of URDF files or a .csv table of overrides")
+
+
+# ---------------------------------------------------------------------------------------
+# Tasks (module level: they run in worker processes)
+
+
+def _variant_context(travel: tuple[float, ...], mode: str, optimize: bool, target: float):
+    return {"travel": np.asarray(travel, float), "mode": mode, "opt": optimize, "target": target}
+
+
+def _variant_job(ctx: dict, index: int, variant: Variant) -> dict:
+    """MVFO of one variant (and its allocation): what the table and the nonlinear stage need."""
+    try:
+        tol = variant.tolerances()
+        # an override that moves one side of a closure leaves it open at the design
+        # geometry on purpose: the equilibrium re-closes it (as for tolerance perturbations)
+        sm = build_sensitivity_model(variant.spec, tol, mode=ctx["mode"], require_closed=False)
+        sens = sensitivity_sweep(sm, tol, ctx["travel"])
+        tr = ra.mvfo_over_travel(sens)
+        out: dict = {
+            "design": {n: float(sens.sweep.design[n]) for n in DESIGN_COLUMNS},
+            "mvfo": {n: (t.min_value, t.min_travel) for n, t in tr.items()},
+        }
+        pos = sorted({t.min_index for t in tr.values()})
+        out["check"] = {
+            "positions": tuple(float(sens.travel[i]) for i in pos),
+            "guesses": tuple((sens.sweep.q[i], sens.sweep.lam[i]) for i in pos),
+            "limits": {
+                n: (t.nominal[pos] - t.band, t.nominal[pos] + t.band) for n, t in tr.items()
+            },
+            "at": {n: pos.index(t.min_index) for n, t in tr.items()},
+        }
+        if ctx["opt"]:
+            from .study import StudyOptions, allocation_problem
+
+            problem = allocation_problem(sens, StudyOptions(travel=ctx["travel"]))
+            a = rel.allocate_min_cost(problem, target=ctx["target"])
+            out["cost"] = (float(a.cost_initial), float(a.cost_optimal), bool(a.success))
+        return out
+    except (SuspensionError, rel.ReliabilityError) as exc:
+        return {"error": f"{type(exc).__name__}: {exc}"}
+
+
+def _mc_context(jobs: tuple) -> dict:
+    return {"jobs": jobs, "models": OrderedDict()}
+
+
+def _variant_mc(ctx: dict, job: int, seed: np.random.SeedSequence, n: int) -> np.ndarray | str:
+    """(n, n_positions, n_names) characteristic values of one variant's samples, or the error."""
+    spec, data, tol_path, mode, positions, guesses, names = ctx["jobs"][job]
+    models = ctx["models"]
+    try:
+        if job not in models:
+            tol = parse_tolerances(data, spec, path=tol_path)
+            sm = build_sensitivity_model(spec, tol, mode=mode, require_closed=False)
+            pms = [
+                PositionModel(sm, tol, s, q_guess=q, lam_guess=lam)
+                for s, (q, lam) in zip(positions, guesses, strict=True)
+            ]
+            models[job] = {"tol": tol, "pms": pms}
+            while len(models) > _MODEL_CACHE:
+                models.popitem(last=False)
+        models.move_to_end(job)
+        return ra._mc_chunk(models[job], seed, n, names, None)
+    except SuspensionError as exc:
+        return f"{type(exc).__name__}: {exc}"
+
+
+# ---------------------------------------------------------------------------------------
+
+
+def run_batch(
+    variants: Sequence[Variant] | str | Path,
+    options: BatchOptions | None = None,
+    *,
+    base: str | Path | None = None,
+    tolerances: str | Path | None = None,
+) -> BatchResult:
+    """Run every variant (see the module docstring) and collect the summary.
+
+    Args:
+        variants: The variants, or a folder / CSV table to read them from
+            (:func:`load_variants`, with ``base`` and ``tolerances``).
+        options: Options (default :class:`BatchOptions`).
+
+    Raises:
+        ModelError: bad options or inputs. ExecutionError: the execution layer failed.
+    """
+    options = BatchOptions() if options is None else options
+    if isinstance(variants, str | Path):
+        variants = load_variants(variants, base=base, tolerances=tolerances)
+    variants = list(variants)
+    if not variants:
+        raise ModelError("no variants to run")
+    names = [v.name for v in variants]
+    if len(set(names)) != len(names):
+        raise ModelError(f"duplicate variant names in {names}")
+    if options.mode not in ("compliant", "kinematic"):
+        raise ModelError(f"mode = {options.mode!r} is not 'compliant' or 'kinematic'")
+    if options.nonlinear and (options.mc_samples < 1 or options.chunk < 1):
+        raise ModelError(
+            f"mc_samples = {options.mc_samples} and chunk = {options.chunk} must be positive"
+        )
+    travel = np.asarray(options.travel, float)
+    timings = {}
+    mc: dict[int, dict[str, ra.PointEstimate] | str] = {}
+    with executor_session(
+        workers=options.workers, scheduler=options.scheduler, executor=options.executor
+    ) as where:
+        t = time.perf_counter()
+        jobs = run_chunks(
+            _variant_job,
+            [(i, v) for i, v in enumerate(variants)],
+            initializer=_variant_context,
+            initargs=(tuple(travel), options.mode, options.optimize, options.target),
+            progress=options.progress,
+            desc="variants",
+            **where,
+        )
+        timings["mvfo"] = time.perf_counter() - t
+        if options.nonlinear:
+            t = time.perf_counter()
+            mc = _nonlinear(variants, jobs, options, where)
+            timings["nonlinear"] = time.perf_counter() - t
+    chars: list[str] = []
+    rows = []
+    for i, (v, job) in enumerate(zip(variants, jobs, strict=True)):
+        if "error" in job:
+            rows.append(VariantSummary(v.name, v.source, error=job["error"]))
+            continue
+        chars += [c for c in job["mvfo"] if c not in chars]
+        cost = job.get("cost", (None, None, None))
+        est = mc.get(i, {})
+        rows.append(
+            VariantSummary(
+                v.name,
+                v.source,
+                job["design"],
+                job["mvfo"],
+                est if isinstance(est, dict) else {},
+                *cost,
+                error=None if isinstance(est, dict) else f"nonlinear check: {est}",
+            )
+        )
+    return BatchResult(tuple(rows), tuple(chars), options, timings)
+
+
+def _nonlinear(variants, jobs, options: BatchOptions, where: dict) -> dict:
+    """Monte Carlo at each variant's MVFO minima, all variants' chunks in one run."""
+    payload, owner = [], []
+    for i, (v, job) in enumerate(zip(variants, jobs, strict=True)):
+        if "error" in job or not job["mvfo"]:
+            continue
+        chk = job["check"]
+        names = tuple(job["mvfo"])
+        payload.append(
+            (
+                v.spec,
+                v.tolerance_data,
+                v.tolerance_path,
+                options.mode,
+                chk["positions"],
+                chk["guesses"],
+                names,
+            )
+        )
+        owner.append(i)
+    seeds = chunk_seeds(options.seed, options.mc_samples, options.chunk)
+    chunks = [(j, s, n) for j in range(len(payload)) for s, n in seeds]
+    if not chunks:
+        return {}
+    parts = run_chunks(
+        _variant_mc,
+        chunks,
+        initializer=_mc_context,
+        initargs=(tuple(payload),),
+        progress=options.progress,
+        desc="nonlinear checks",
+        **where,
+    )
+    out: dict = {}
+    per = len(seeds)
+    for j, i in enumerate(owner):
+        got = parts[j * per : (j + 1) * per]
+        err = next((g for g in got if isinstance(g, str)), None)
+        if err is not None:
+            out[i] = err
+            continue
+        vals = np.concatenate(got, axis=0)
+        if vals.shape[0] != options.mc_samples:
+            out[i] = f"{vals.shape[0]} samples for {options.mc_samples}"
+            continue
+        chk = jobs[i]["check"]
+        ests = {}
+        for k, name in enumerate(payload[j][6]):
+            p = chk["at"][name]
+            lo, up = chk["limits"][name]
+            x = vals[:, p, k]
+            n_in = int(np.sum((x > lo[p]) & (x < up[p])))
+            n = vals.shape[0]
+            ests[name] = ra.PointEstimate(
+                name,
+                "mc",
+                chk["positions"][p],
+                n_in / n,
+                ra._interval(n_in, n, 0.95),
+                n,
+                details={"std": float(np.std(x))},
+            )
+        out[i] = ests
+    return out
+
+
+def write_batch_csv(result: BatchResult, path: str | Path) -> Path:
+    """Write the summary table as CSV (written whole or not at all)."""
+    head, rows = result.table()
+    return write_csv(path, head, rows)
+
+
+def format_batch_table(result: BatchResult) -> str:
+    """The summary as a text table: design angles [deg], MVFO minima (and nonlinear Monte
+    Carlo with its 95 % interval) per limited characteristic, costs, errors."""
+    head = ["variant"] + [f"{n} [deg]" for n in DESIGN_COLUMNS]
+    head += [f"R_min {c} @ [mm]" for c in result.characteristics]
+    opt = result.options
+    if opt.nonlinear:
+        head += [f"R_mc {c} [95% CI]" for c in result.characteristics]
+    if opt.optimize:
+        head += ["cost initial", "cost min-cost"]
+    head.append("error")
+    rows = []
+    for v in result.variants:
+        r = [v.name] + [
+            f"{math.degrees(v.design[n]):+.4f}" if n in v.design else "" for n in DESIGN_COLUMNS
+        ]
+        for c in result.characteristics:
+            m = v.mvfo.get(c)
+            r.append("" if m is None else f"{m[0]:.4f} @ {m[1] / _MM:+.0f}")
+        if opt.nonlinear:
+            for c in result.characteristics:
+                e = v.mc.get(c)
+                r.append("" if e is None else f"{e.reliability:.4f} [{e.ci[0]:.4f}, {e.ci[1]:.4f}]")
+        if opt.optimize:
+            for x in (v.cost_initial, v.cost_min_cost):
+                r.append("" if x is None else f"{x:.2f}")
+            if v.min_cost_success is False:
+                r[-1] += " (not converged)"
+        r.append(v.error or "")
+        rows.append(r)
+    if not any(v.error for v in result.variants):
+        head.pop()
+        rows = [r[:-1] for r in rows]
+    widths = [
+        max(len(h), *(len(x) for x in col))
+        for h, col in zip(head, zip(*rows, strict=True), strict=True)
+    ]
+    lines = ["  ".join(h.ljust(w) for h, w in zip(head, widths, strict=True))]
+    lines += ["  ".join(x.ljust(w) for x, w in zip(r, widths, strict=True)) for r in rows]
+    return "\n".join(line.rstrip() for line in lines)

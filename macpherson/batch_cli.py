@@ -1,0 +1,154 @@
+"""``macpherson batch``: the reliability of many design variants, one summary table.
+
+``macpherson batch FOLDER`` runs every ``*.urdf`` of the folder (each with its
+``<stem>.tolerances.toml``); ``macpherson batch TABLE.csv [--base URDF]`` runs the variants of a
+table of hardpoint overrides (:mod:`macpherson.batch`). Prints the table and writes it as CSV.
+Exit status 0 when every variant ran, 1 when some failed (their error is in the table), 2 on
+bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from . import cli as _cli
+from .batch import BatchOptions, format_batch_table, run_batch, write_batch_csv
+from .exceptions import ModelError
+from .paper import TARGET
+
+__all__ = ["add_batch_parser"]
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"'{text}' must be a positive integer")
+    return v
+
+
+def add_batch_parser(sub) -> argparse.ArgumentParser:
+    """Add the ``batch`` subcommand to the subparsers ``sub``."""
+    p = sub.add_parser(
+        "batch",
+        help="reliability of many design variants (folder of URDF or CSV of overrides)",
+    )
+    p.add_argument(
+        "source",
+        help="folder of URDF files (each with <stem>.tolerances.toml) or a CSV table of "
+        "overrides: variant,<joint or closure>.<x|y|z> [mm],...",
+    )
+    p.add_argument(
+        "--base",
+        metavar="URDF",
+        default=None,
+        help="base suspension of a CSV table (default: the bundled MacPherson strut)",
+    )
+    p.add_argument(
+        "--tolerances",
+        metavar="FILE",
+        default=None,
+        help="tolerance file of the base (default: <URDF stem>.tolerances.toml beside it)",
+    )
+    p.add_argument(
+        "--travel",
+        type=_cli._travel,
+        default=_cli.travel_grid("-80:90:1"),
+        metavar="FROM:TO:STEP",
+        help="wheel travel in mm (default -80:90:1)",
+    )
+    p.add_argument(
+        "--kinematic", action="store_true", help="kinematic mode: bushings replaced by ideal joints"
+    )
+    p.add_argument(
+        "--out",
+        metavar="FILE",
+        default="batch.csv",
+        help="summary table (CSV; default batch.csv)",
+    )
+    p.add_argument(
+        "--nonlinear",
+        action="store_true",
+        help="also Monte Carlo on the full nonlinear model at each variant's MVFO minima",
+    )
+    p.add_argument(
+        "--samples",
+        type=_positive_int,
+        default=2000,
+        metavar="N",
+        help="nonlinear Monte Carlo samples per variant (with --nonlinear; default 2000)",
+    )
+    p.add_argument(
+        "--chunk",
+        type=_positive_int,
+        default=250,
+        metavar="N",
+        help="Monte Carlo samples per task (default 250)",
+    )
+    p.add_argument(
+        "--optimize",
+        action="store_true",
+        help="also the minimum-cost tolerance allocation of each variant (its cost)",
+    )
+    p.add_argument(
+        "--target",
+        type=float,
+        default=None,
+        help=f"target reliability of --optimize (default {TARGET}, the paper's)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=None,
+        help="local processes, or LocalCluster workers with --dask (default: all cores)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="run on the Dask scheduler at tcp://HOST:PORT (docs/parallel.md)",
+    )
+    p.add_argument(
+        "--dask",
+        action="store_true",
+        help="run on a Dask LocalCluster of --workers workers started for the run",
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.set_defaults(func=_cmd_batch)
+    return p
+
+
+def _cmd_batch(args: argparse.Namespace) -> int:
+    if args.target is not None and not 0.5 < args.target < 1.0:
+        raise ModelError(f"--target = {args.target} must be between 0.5 and 1")
+    opts = BatchOptions(
+        travel=args.travel,
+        mode="kinematic" if args.kinematic else "compliant",
+        nonlinear=args.nonlinear,
+        mc_samples=args.samples,
+        chunk=args.chunk,
+        optimize=args.optimize,
+        target=TARGET if args.target is None else args.target,
+        seed=args.seed,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        executor="dask" if args.dask else "auto",
+        progress=not args.no_progress,
+    )
+    t0 = time.perf_counter()
+    res = run_batch(args.source, opts, base=args.base, tolerances=args.tolerances)
+    print(
+        f"# {len(res.variants)} variants, {args.travel.size} positions, {opts.mode} mode; "
+        "R_min: minimum MVFO reliability over the travel and its position"
+    )
+    print(format_batch_table(res))
+    write_batch_csv(res, args.out)
+    print(f"# wrote {args.out} ({time.perf_counter() - t0:.1f} s)")
+    if res.failed:
+        print(f"# {len(res.failed)} variant(s) failed: see the error column")
+        return 1
+    return 0
