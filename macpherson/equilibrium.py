@@ -247,12 +247,13 @@ def solve_equilibrium(
             motion) with :func:`is_singular`; a failed solve is always checked.
         chord: Factorize the Newton matrix once (at the starting point, e.g. a predictor)
             and take chord steps with it, refreshing it only when a step fails to contract
-            by ``1 / chord_contraction``. A chord solve is accepted on step size: when the
-            last step ``d_k`` and the one before satisfy
-            ``|d_k|^2 / |d_(k-1)| <= tol_position / 10`` (an estimate of the remaining error
-            of a contracting iteration), ``q + d_k`` is returned
-            without a further evaluation; ``evaluation`` then belongs to the previous
-            iterate and has no tangent. Used by sweeps from a tangent predictor.
+            by ``1 / chord_contraction`` (used for perturbed designs near a nominal one).
+
+    Both iterations accept on step size: when the last step ``d_k`` and the one before
+    satisfy ``|d_k|^2 / |d_(k-1)| <= tol_position / 10`` (an upper estimate of the remaining
+    error of a contracting iteration), ``q + d_k`` is returned without a further evaluation;
+    ``evaluation`` then belongs to the previous iterate (with Newton, also the factorization
+    left in ``sd``, within ``|d_k|`` of the solution).
         chord_contraction: With ``chord``, re-evaluate the tangent and refactorize when a
             step is larger than this fraction of the previous one.
         factorized: With ``chord``, start from the Newton matrix already factorized in
@@ -302,9 +303,12 @@ def solve_equilibrium(
         scale = 1.0 if nrm <= max_step else max_step / nrm
         q = pin.integrate(sm.model, q, _scatter(sm, scale * dv))
         lam = lam + scale * step[na:]
+        if scale == 1.0 and it > 0 and size * size <= 0.1 * tol_position * prev:
+            # contracting fast enough that the remaining error is below tol_position / 10:
+            # accept on step size (Newton: the factorization in sd is from the iterate just
+            # before, within |d_k| of the solution)
+            return Equilibrium(q, lam, travel, True, it + 1, res, ev)
         if chord:
-            if scale == 1.0 and it > 0 and size * size <= 0.1 * tol_position * prev:
-                return Equilibrium(q, lam, travel, True, it + 1, res, ev)
             refresh = size > chord_contraction * prev
         prev = size
     if kkt is not None and is_singular(kkt):

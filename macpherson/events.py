@@ -54,7 +54,8 @@ __all__ = [
     "load_sensitivities",
     "SCREW_KEYS",
     "VEHICLE_KEYS",
-    "screw_point",
+    "knuckle_twist",
+    "screw_arrays",
     "screw_geometry",
 ]
 
@@ -437,56 +438,64 @@ SCREW_KEYS = (
 VEHICLE_KEYS = ("anti_dive", "anti_lift", "anti_squat", "ride_rate")
 
 
-def screw_point(
-    sm: SuspensionModel,
-    jw: np.ndarray,
-    x: np.ndarray,
-    dv: np.ndarray,
-    jx: np.ndarray,
-    ctx,
-    rate: float,
-    vehicle: Vehicle | None,
-) -> dict[str, float]:
-    """Instant-screw geometry at one position from the exact travel derivative ``dv`` of the
-    coordinates (``jw``: WORLD Jacobian at the solution, ``x``/``jx``: features and their
-    Jacobian there). Keys :data:`SCREW_KEYS` (and :data:`VEHICLE_KEYS` with a vehicle)."""
+def knuckle_twist(sm: SuspensionModel, jw: np.ndarray, dv: np.ndarray) -> np.ndarray:
+    """World spatial twist (6,) of the wheel's body per unit travel (``jw``: WORLD Jacobian at
+    the solution, ``dv``: exact travel derivative of the coordinates)."""
+    return (jw * sm.kernel.wheel_mask[None, :]) @ dv
+
+
+def screw_arrays(
+    sm: SuspensionModel, x: np.ndarray, twist: np.ndarray, rate: np.ndarray, vehicle: Vehicle | None
+) -> dict[str, np.ndarray]:
+    """Instant-screw geometry at n positions from the features ``x`` (n, 18) and the knuckle
+    twists per unit travel (n, 6) (see :func:`screw_geometry` for the definitions). Keys
+    :data:`SCREW_KEYS`, plus :data:`VEHICLE_KEYS` with a vehicle; NaN where undefined (an
+    instant centre at infinity)."""
     veh = Vehicle() if vehicle is None else vehicle
-    twist = (jw * sm.kernel.wheel_mask[None, :]) @ dv  # world spatial twist per unit travel
-    v0, w = twist[:3], twist[3:]
-    e = x[0:3]
-    p = cv.contact_point(e, x[3:6], sm.tyre_radius)
-    nan = float("nan")
-    out = dict.fromkeys(SCREW_KEYS, nan)
-    if abs(w[0]) > 1e-12:  # front view, plane x = e_x: in-plane velocity zero
-        fz = (v0[1] + w[2] * e[0]) / w[0]
-        fy = (w[1] * e[0] - v0[2]) / w[0]
-        out.update(fv_ic_y=fy, fv_ic_z=fz, fvsa_length=sm.side * (p[1] - fy))
-        if abs(fy - p[1]) > 1e-12:
-            out["roll_centre_height"] = (fz - p[2]) * (veh.centreline_y - p[1]) / (fy - p[1])
-    anti = dict.fromkeys(VEHICLE_KEYS, nan)
-    if abs(w[1]) > 1e-12:  # side view, plane y = e_y
-        sz = (w[2] * e[1] - v0[0]) / w[1]
-        sx = (v0[2] + w[0] * e[1]) / w[1]
-        out.update(sv_ic_x=sx, sv_ic_z=sz, svsa_length=sx - p[0])
-        ratio = veh.wheelbase / veh.cg_height
-        tan_p = (sz - p[2]) / (sx - p[0]) if sx != p[0] else nan
-        tan_e = (sz - e[2]) / (sx - e[0]) if sx != e[0] else nan
-        tan_b = tan_p if veh.outboard_brakes else tan_e
-        if veh.axle == "front":
-            anti["anti_dive"] = tan_b * ratio * veh.brake_front * 100.0
-            anti["anti_lift"] = tan_e * ratio * veh.drive_front * 100.0
-        else:
-            anti["anti_lift"] = -tan_b * ratio * (1.0 - veh.brake_front) * 100.0
-            anti["anti_squat"] = -tan_e * ratio * (1.0 - veh.drive_front) * 100.0
-    dspin = jx[3:6] @ dv
-    dcamber = float(cv.camber_gradient(x[3:6]) @ dspin)
-    out["bump_steer"] = float(cv.toe_gradient(x[3:6], sm.side) @ dspin)
-    out["camber_gain"] = dcamber
-    out["roll_camber"] = dcamber * abs(p[1] - veh.centreline_y) + 1.0
+    x, twist = np.atleast_2d(x), np.atleast_2d(twist)
+    v0, w = twist[:, :3], twist[:, 3:]
+    e, spin = x[:, 0:3], x[:, 3:6]
+    p = cv.contact_point(e, spin, sm.tyre_radius)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        wx = np.where(np.abs(w[:, 0]) > 1e-12, w[:, 0], np.nan)
+        fz = (v0[:, 1] + w[:, 2] * e[:, 0]) / wx  # front view: plane x = e_x
+        fy = (w[:, 1] * e[:, 0] - v0[:, 2]) / wx
+        rc = (fz - p[:, 2]) * (veh.centreline_y - p[:, 1]) / (fy - p[:, 1])
+        wy = np.where(np.abs(w[:, 1]) > 1e-12, w[:, 1], np.nan)
+        sz = (w[:, 2] * e[:, 1] - v0[:, 0]) / wy  # side view: plane y = e_y
+        sx = (v0[:, 2] + w[:, 0] * e[:, 1]) / wy
+        tan_p = (sz - p[:, 2]) / (sx - p[:, 0])
+        tan_e = (sz - e[:, 2]) / (sx - e[:, 0])
+    dspin = np.cross(w, spin)  # d(spin)/d(travel) = omega x spin
+    dcamber = np.array([cv.camber_gradient(s) @ d for s, d in zip(spin, dspin, strict=True)])
+    dtoe = np.array([cv.toe_gradient(s, sm.side) @ d for s, d in zip(spin, dspin, strict=True)])
+    out = {
+        "bump_steer": dtoe,
+        "camber_gain": dcamber,
+        "fv_ic_y": fy,
+        "fv_ic_z": fz,
+        "sv_ic_x": sx,
+        "sv_ic_z": sz,
+        "roll_centre_height": rc,
+        "fvsa_length": sm.side * (p[:, 1] - fy),
+        "svsa_length": sx - p[:, 0],
+        "roll_camber": dcamber * np.abs(p[:, 1] - veh.centreline_y) + 1.0,
+    }
     if vehicle is not None:
-        anti["ride_rate"] = rate * veh.tyre_rate / (rate + veh.tyre_rate)
-        out.update(anti)
-    return {k: float(v) for k, v in out.items()}
+        ratio = veh.wheelbase / veh.cg_height
+        tan_b = tan_p if veh.outboard_brakes else tan_e
+        nan = np.full(len(x), np.nan)
+        if veh.axle == "front":
+            out["anti_dive"] = tan_b * ratio * veh.brake_front * 100.0
+            out["anti_lift"] = tan_e * ratio * veh.drive_front * 100.0
+            out["anti_squat"] = nan
+        else:
+            out["anti_dive"] = nan
+            out["anti_lift"] = -tan_b * ratio * (1.0 - veh.brake_front) * 100.0
+            out["anti_squat"] = -tan_e * ratio * (1.0 - veh.drive_front) * 100.0
+        rate = np.asarray(rate, float)
+        out["ride_rate"] = rate * veh.tyre_rate / (rate + veh.tyre_rate)
+    return out
 
 
 def screw_geometry(
@@ -503,29 +512,20 @@ def screw_geometry(
     from .sweep import _derivative
 
     sd = sm.create_data()
-    ctx = feature_context(sm, sd)
     z0 = wheel_centre_height(sm, sd, sm.q0)
-    rows = []
-    for i in range(sweep_result.travel.size):
+    n = sweep_result.travel.size
+    xs, tw, rate = np.zeros((n, 18)), np.zeros((n, 6)), np.zeros(n)
+    for i in range(n):
         q, lam = sweep_result.q[i], sweep_result.lam[i]
         ev = evaluate(sm, sd, q, lam, z0 + sweep_result.travel[i])
         _factorize(sd, _assemble_kkt(sm, sd, ev), float(sweep_result.travel[i]), 0.0, 0)
         d = _derivative(sm, sd)
         dv = np.zeros(sm.nv)
         dv[sm.active] = d[: sm.n_active]
-        rows.append(
-            screw_point(
-                sm,
-                sd.data.J,
-                features(sm, sd, q),
-                dv,
-                feature_jacobian(sm, sd),
-                ctx,
-                float(-d[-1]),
-                vehicle,
-            )
-        )
-    return {k: np.array([r[k] for r in rows]) for k in rows[0]}
+        tw[i] = knuckle_twist(sm, sd.data.J, dv)
+        xs[i] = features(sm, sd, q)
+        rate[i] = -d[-1]
+    return screw_arrays(sm, xs, tw, rate, vehicle)
 
 
 def steering_sensitivities(sm: SuspensionModel, tol, st: SteeringSweep) -> dict[str, np.ndarray]:

@@ -311,18 +311,17 @@ class Kernel:
             adf[:, :3, :3] = o_rc
             adf[:, 3:, 3:] = o_rc
             adf[:, 3:, :3] = skew_batch(o_tc) @ o_rc
-            adinv = np.zeros((nb, 6, 6))
-            adinv[:, :3, :3] = r_t_c = np.swapaxes(o_rc, 1, 2)
-            adinv[:, 3:, 3:] = r_t_c
-            adinv[:, :3, 3:] = -r_t_c @ skew_batch(o_tc)
-            kw = adf @ krel @ adinv
+            kw = adf @ krel @ np.swapaxes(adf, 1, 2)  # Ad(M)^-1 = Ad*(M)^T
             # rotation of the wrench with frame C: A(W) J_c, A(W) nu = nu x* W
             aw = np.zeros((nb, 6, 6))
             sf, sm_ = skew_batch(f_w), skew_batch(m_w)
             aw[:, :3, 3:] = -sf
             aw[:, 3:, :3] = -sf
             aw[:, 3:, 3:] = -sm_
-            k += _sandwich(jrel, kw, jrel) + _sandwich(jrel, aw, jc6)
+            if self.b_root:  # J_c = J_rel
+                k += _sandwich(jrel, kw + aw, jrel)
+            else:
+                k += _sandwich(jrel, kw, jrel) + _sandwich(jrel, aw, jc6)
         return residual, q_forces, phi, phi_q, k, aux
 
     def stiffness_rhs(self, aux: dict) -> np.ndarray:

@@ -17,12 +17,11 @@ import pinocchio as pin
 from .characteristics import (
     CHARACTERISTICS,
     feature_context,
-    feature_jacobian,
     features,
     geometric_values,
 )
 from .equilibrium import Equilibrium, kkt_solve, solve_equilibrium, wheel_centre_height
-from .events import SCREW_KEYS, VEHICLE_KEYS, screw_point
+from .events import knuckle_twist, screw_arrays
 from .exceptions import AssemblyError
 from .model import SuspensionData, SuspensionModel
 
@@ -159,19 +158,15 @@ def sweep(
     iters = np.zeros(n, dtype=int)
     res = np.zeros(n)
 
-    screw = {k: np.zeros(n) for k in SCREW_KEYS + (VEHICLE_KEYS if vehicle is not None else ())}
+    twists = np.zeros((n, 6))
 
     def record(i: int, eq: Equilibrium, d: np.ndarray) -> None:
         q_out[i], lam_out[i] = eq.q, eq.lam
         x_out[i] = features(sm, sd, eq.q)
-        # the last Newton evaluation was at eq.q: its Jacobians are in sd
+        # the Jacobians of the last Newton iterate (within the final step of eq.q) are in sd
         dv = np.zeros(sm.nv)
         dv[sm.active] = d[: sm.n_active]
-        geo = screw_point(
-            sm, sd.data.J, x_out[i], dv, feature_jacobian(sm, sd), ctx, -d[-1], vehicle
-        )
-        for k in screw:
-            screw[k][i] = geo[k]
+        twists[i] = knuckle_twist(sm, sd.data.J, dv)
         load[i] = eq.wheel_load
         rate[i] = -d[-1]
         iters[i], res[i] = eq.iterations, eq.residual_norm
@@ -187,9 +182,8 @@ def sweep(
     dv0 = np.zeros(sm.nv)
     dv0[sm.active] = d0[: sm.n_active]
     pin.computeJointJacobians(sm.model, sd.data, eq0.q)
-    design.update(
-        screw_point(sm, sd.data.J, x0, dv0, feature_jacobian(sm, sd), ctx, float(-d0[-1]), vehicle)
-    )
+    geo0 = screw_arrays(sm, x0, knuckle_twist(sm, sd.data.J, dv0), [design["wheel_rate"]], vehicle)
+    design.update({k: float(v[0]) for k, v in geo0.items()})
 
     order = np.argsort(travel)
     for branch in (order[travel[order] >= 0.0], order[travel[order] < 0.0][::-1]):
@@ -214,5 +208,5 @@ def sweep(
     values = geometric_values(x_out, ctx)
     values["wheel_load"] = load
     values["wheel_rate"] = rate
-    values.update(screw)
+    values.update(screw_arrays(sm, x_out, twists, rate, vehicle))
     return SweepResult(travel, sm.mode, q_out, lam_out, values, design, iters, res, x_out)
