@@ -20,16 +20,6 @@ from .paper import TARGET
 __all__ = ["add_batch_parser"]
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        v = 0
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"'{text}' must be a positive integer")
-    return v
-
-
 def add_batch_parser(sub) -> argparse.ArgumentParser:
     """Add the ``batch`` subcommand to the subparsers ``sub``."""
     p = sub.add_parser(
@@ -76,14 +66,14 @@ def add_batch_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--samples",
-        type=_positive_int,
+        type=_cli.positive_int,
         default=2000,
         metavar="N",
         help="nonlinear Monte Carlo samples per variant (with --nonlinear; default 2000)",
     )
     p.add_argument(
         "--chunk",
-        type=_positive_int,
+        type=_cli.positive_int,
         default=250,
         metavar="N",
         help="Monte Carlo samples per task (default 250)",
@@ -102,7 +92,7 @@ def add_batch_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument(
         "--workers",
-        type=_positive_int,
+        type=_cli.positive_int,
         default=None,
         help="local processes, or LocalCluster workers with --dask (default: all cores)",
     )

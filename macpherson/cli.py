@@ -43,6 +43,17 @@ _SWEEP_COLUMNS = (
 )
 
 
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"'{text}' must be a positive integer")
+    return v
+
+
 def _travel(text: str) -> np.ndarray:
     try:
         return travel_grid(text)

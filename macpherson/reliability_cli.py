@@ -33,16 +33,6 @@ def _positions(text: str) -> list[float]:
         raise argparse.ArgumentTypeError(f"positions '{text}' is not a comma list of mm") from None
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        v = 0
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"'{text}' must be a positive integer")
-    return v
-
-
 def add_reliability_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser("reliability", help="reliability of toe/camber/caster over the travel")
     _cli._add_model_args(p)
@@ -55,14 +45,14 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--samples",
-        type=_positive_int,
+        type=_cli.positive_int,
         default=2000,
         metavar="N",
         help="Monte Carlo / importance samples per position (default 2000)",
     )
     p.add_argument(
         "--whole-samples",
-        type=_positive_int,
+        type=_cli.positive_int,
         default=400,
         metavar="N",
         help="nonlinear whole-travel Monte Carlo sweeps (with mc/all; default 400)",
@@ -70,7 +60,7 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument(
         "--workers",
-        type=_positive_int,
+        type=_cli.positive_int,
         default=None,
         help="local processes for Monte Carlo (default: all cores)",
     )
