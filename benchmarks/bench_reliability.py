@@ -47,8 +47,11 @@ def main() -> None:
     # --- throughput -----------------------------------------------------------------
     x = rv.sample(3000, np.random.default_rng(0))
     t = time.perf_counter()
-    for row in x:
+    for row in x[:1000]:
         pm.values(row)
+    one_by_one = 1000 / (time.perf_counter() - t)
+    t = time.perf_counter()
+    pm.values_batch(x)
     serial = x.shape[0] / (time.perf_counter() - t)
     lim = {"toe": (tr.nominal[[i]] - tr.band, tr.nominal[[i]] + tr.band)}
     n = 6000
@@ -65,8 +68,8 @@ def main() -> None:
     )
     two = n / (time.perf_counter() - t)
     print(
-        f"nonlinear Monte Carlo: {serial:7.0f} solves/s serial (one core), "
-        f"{two:7.0f} solves/s with 2 processes (including start-up)"
+        f"nonlinear Monte Carlo: {one_by_one:7.0f} solves/s one by one, {serial:7.0f} "
+        f"batched (one core), {two:7.0f} with 2 processes (monte_carlo_at, start-up included)"
     )
 
     # --- ours -------------------------------------------------------------------------

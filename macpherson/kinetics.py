@@ -338,3 +338,167 @@ class Kernel:
         dw[:, :3, 3:] = np.cross(o_tc[:, None, :], df)
         dw[:, 3:, 3:] = dt
         return dw @ aux["bushing_jrel"]
+
+
+def _bcross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product over the last axis (any leading shape)."""
+    return np.stack(
+        [
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ],
+        axis=-1,
+    )
+
+
+def _bskew(v: np.ndarray) -> np.ndarray:
+    """Cross-product matrices over the last axis: (..., 3) -> (..., 3, 3)."""
+    return (v @ _SKEW).reshape(v.shape[:-1] + (3, 3))
+
+
+def _bsandwich(a: np.ndarray, m: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """sum_n a[:, n]^T m[:, n] b[:, n] for a (B, n, r, k), m (B, n, r, s), b (B, n, s, l)."""
+    bsz, n, r, k = a.shape
+    return np.swapaxes(a.reshape(bsz, n * r, k), 1, 2) @ (m @ b).reshape(bsz, n * r, -1)
+
+
+def evaluate_batch(
+    kernel: Kernel,
+    jw: np.ndarray,
+    rot: np.ndarray,
+    tr: np.ndarray,
+    lam: np.ndarray,
+    z_target: np.ndarray,
+    *,
+    tangent: bool = True,
+    rates: tuple[np.ndarray, np.ndarray] | None = None,
+):
+    """:meth:`Kernel.evaluate` for a batch of B configurations at once (no external loads;
+    ``rates``: per-configuration bushing rates, (B, nb, 3) each, or ``None``): the same
+    algebra with a leading batch axis, so that the numpy call
+    overhead is paid once for all of them (the continuation's batched Newton).
+
+    Args:
+        jw: WORLD Jacobians (B, 6, nv); rot, tr: placements of the kernel's used joints
+            (B, n_used, 3, 3) and (B, n_used, 3); lam: (B, m); z_target: (B,).
+
+    Returns:
+        residual (B, nv), phi (B, m), phi_q (B, m, nv), tangent (B, nv, nv) or None.
+    """
+    K = kernel
+    bsz, _, nv = jw.shape
+    s = K.pt_slot
+    p = np.einsum("bnij,nj->bni", rot[:, s], K.pt_local) + tr[:, s]  # (B, Np, 3)
+    sw = _bskew(p) @ jw[:, None, 3:]  # (B, Np, 3, nv)
+    jp = (jw[:, None, :3] - sw) * K.pt_mask[None, :, None, :]
+    npt = p.shape[1]
+    jp_flat = jp.reshape(bsz, 3 * npt, nv)
+    phi = p.reshape(bsz, -1) @ K.incidence
+    phi[:, -1] -= z_target
+    phi_q = K.incidence_t @ jp_flat  # (B, m, nv)
+    he = np.zeros_like(p)
+    sa, sb = K.spring_a, K.spring_b
+    if sa.size:
+        d = p[:, sb] - p[:, sa]
+        length = np.sqrt(np.sum(d * d, axis=-1))  # (B, ns)
+        n = d / length[..., None]
+        force = K.spring_k * (K.spring_l0 - length)
+        fb = force[..., None] * n
+        he[:, sb] += fb
+        he[:, sa] -= fb
+    q_forces = (he.reshape(bsz, 1, -1) @ jp_flat)[:, 0]
+    residual = (lam[:, None, :] @ phi_q)[:, 0] - q_forces
+    nb = K.nb
+    if nb:
+        kt, kr = (K.b_kt, K.b_kr) if rates is None else rates
+        rc_j = rot[:, K.b_slot_c]
+        if K.b_root:
+            o_ra = np.broadcast_to(K.b_ra, (bsz, nb, 3, 3))
+            o_ta = np.broadcast_to(K.b_ta, (bsz, nb, 3))
+        else:
+            ra_j = rot[:, K.b_slot_a]
+            o_ra = ra_j @ K.b_ra
+            o_ta = np.einsum("bnij,nj->bni", ra_j, K.b_ta) + tr[:, K.b_slot_a]
+        o_rc = rc_j @ K.b_rc
+        o_tc = np.einsum("bnij,nj->bni", rc_j, K.b_tc) + tr[:, K.b_slot_c]
+        r_rel = np.swapaxes(o_ra, -1, -2) @ o_rc
+        p_rel = np.einsum("bnji,bnj->bni", o_ra, o_tc - o_ta)
+        rr = r_rel.reshape(bsz, nb, 9)
+        theta = 0.5 * (rr[..., _TH_P] - rr[..., _TH_M])
+        f_c = np.einsum("bnji,bnj->bni", r_rel, kt * p_rel)
+        y = kr * theta
+        tr_r = rr[..., 0] + rr[..., 4] + rr[..., 8]
+        tau_c = 0.5 * (tr_r[..., None] * y - np.einsum("bnij,bnj->bni", r_rel, y))
+        f_w = np.einsum("bnij,bnj->bni", o_rc, f_c)
+        m_w = np.einsum("bnij,bnj->bni", o_rc, tau_c) + _bcross(o_tc, f_w)
+        wb = np.concatenate([f_w, m_w], axis=-1)  # (B, nb, 6)
+        jc6 = jw[:, None] * K.b_mask_c[None, :, None, :]
+        jrel = jc6 if K.b_root else jc6 - jw[:, None] * K.b_mask_a[None, :, None, :]
+        rb = (wb.reshape(bsz, 1, -1) @ jrel.reshape(bsz, 6 * nb, nv))[:, 0]
+        residual += rb
+    aux = {"points": p, "point_jacobians": jp}
+    if nb:
+        aux.update(
+            bushing_jrel=jrel,
+            bushing_r_rel=r_rel,
+            bushing_p_rel=p_rel,
+            bushing_theta=theta,
+            bushing_o_rc=o_rc,
+            bushing_o_tc=o_tc,
+            bushing_g=0.5 * (tr_r[..., None, None] * _I3 - np.swapaxes(r_rel, -1, -2)),
+        )
+    if not tangent:
+        return residual, phi, phi_q, None, aux
+    h = (lam @ K.incidence.T).reshape(bsz, npt, 3) - he
+    wsub = K.pt_mask.T @ np.concatenate([h, _bcross(p, h)], axis=-1)  # (B, nv, 6)
+    if nb:
+        wsub += (K.b_mask_c - K.b_mask_a).T @ wb
+    vk, wk = np.swapaxes(jw[:, :3], 1, 2), np.swapaxes(jw[:, 3:], 1, 2)  # (B, nv, 3)
+    x = _bcross(vk, wsub[..., :3]) + _bcross(wk, wsub[..., 3:])
+    yv = _bcross(wk, wsub[..., :3])
+    k = (x @ jw[:, 3:] + yv @ jw[:, :3]) * K.anc_t
+    om_p = jw[:, None, 3:] * K.pt_mask[None, :, None, :]
+    k -= _bsandwich(om_p, _bskew(h), jp)
+    if sa.size:
+        nn = n[..., :, None] * n[..., None, :]
+        ks = -K.spring_k[:, None, None] * nn + (force / length)[..., None, None] * (_I3 - nn)
+        dj = jp[:, sb] - jp[:, sa]
+        k -= _bsandwich(dj, ks, dj)
+    if nb:
+        g = 0.5 * (tr_r[..., None, None] * _I3 - np.swapaxes(r_rel, -1, -2))
+        krel = np.zeros((bsz, nb, 6, 6))
+        krel[..., :3, :3] = np.swapaxes(r_rel, -1, -2) @ (kt[..., :, None] * r_rel)
+        krel[..., :3, 3:] = _bskew(f_c)
+        krel[..., 3:, 3:] = np.swapaxes(g, -1, -2) @ (kr[..., :, None] * g) + 0.5 * (
+            r_rel @ _bskew(y) - 2.0 * y[..., :, None] * theta[..., None, :]
+        )
+        adf = np.zeros((bsz, nb, 6, 6))
+        adf[..., :3, :3] = o_rc
+        adf[..., 3:, 3:] = o_rc
+        adf[..., 3:, :3] = _bskew(o_tc) @ o_rc
+        kw = adf @ krel @ np.swapaxes(adf, -1, -2)
+        aw = np.zeros((bsz, nb, 6, 6))
+        sf = _bskew(f_w)
+        aw[..., :3, 3:] = -sf
+        aw[..., 3:, :3] = -sf
+        aw[..., 3:, 3:] = -_bskew(m_w)
+        if K.b_root:
+            k += _bsandwich(jrel, kw + aw, jrel)
+        else:
+            k += _bsandwich(jrel, kw, jrel) + _bsandwich(jrel, aw, jc6)
+    return residual, phi, phi_q, k, aux
+
+
+def stiffness_rhs_batch(aux: dict) -> np.ndarray:
+    """:meth:`Kernel.stiffness_rhs` for a batch: (B, nb, 6, nv)."""
+    r_rel, p_rel = aux["bushing_r_rel"], aux["bushing_p_rel"]
+    o_rc, o_tc = aux["bushing_o_rc"], aux["bushing_o_tc"]
+    o_rc_t = np.swapaxes(o_rc, -1, -2)
+    df = (r_rel * p_rel[..., None]) @ o_rc_t
+    dt = (aux["bushing_g"] * aux["bushing_theta"][..., None]) @ o_rc_t
+    dw = np.zeros(r_rel.shape[:-2] + (6, 6))
+    dw[..., :3, :3] = df
+    dw[..., :3, 3:] = _bcross(o_tc[..., None, :], df)
+    dw[..., 3:, 3:] = dt
+    return dw @ aux["bushing_jrel"]

@@ -172,6 +172,38 @@ class PositionModel:
         self.n_solves += 1
         return eq, rates
 
+    def values_batch(self, xs: np.ndarray) -> dict[str, np.ndarray]:
+        """Characteristics (SI) of many designs ``xs`` (n, n_components) at once: batched
+        Newton from each design's first-order predictor (same tolerances and acceptance as
+        :meth:`solve`)."""
+        from .sweep import _newton_batch
+
+        xs = np.atleast_2d(np.asarray(xs, float))
+        n = xs.shape[0]
+        na = self.sm.n_active
+        starts, kts, krs = [], [], []
+        for x in xs:
+            q, rates = self.map.apply(self.nominal.q, x)
+            d = self._dsol @ (x - self.map.nominal)
+            dv = np.zeros(self.sm.nv)
+            dv[self.sm.active] = d[:na]
+            starts.append((pin.integrate(self.sm.model, q, dv), self.nominal.lam + d[na:]))
+            if rates is not None:
+                kts.append(rates[0])
+                krs.append(rates[1])
+        rates = (np.array(kts), np.array(krs)) if kts else None
+        qs = np.zeros((n, self.sm.model.nq))
+        loads = np.zeros(n)
+        for i, eq, _, _ in _newton_batch(
+            self.sm, self.sd, np.full(n, self.travel), starts, self.z0, np.arange(n), rates=rates
+        ):
+            qs[i], loads[i] = eq.q, eq.wheel_load
+        self.n_solves += n
+        feats = np.array([features(self.sm, self.sd, q) for q in qs])
+        out = geometric_values(feats, self.ctx)
+        out["wheel_load"] = loads
+        return out
+
     def values(self, x: np.ndarray) -> dict[str, float]:
         """Characteristics (SI) of design ``x``."""
         eq, _ = self.solve(x)

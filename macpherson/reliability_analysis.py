@@ -194,10 +194,9 @@ def _mc_chunk(
     rv = random_vector(ctx["tol"], tolerances, pms[0].map)
     x = rv.sample(n, np.random.default_rng(seed))
     out = np.empty((n, len(pms), len(names)))
-    for i in range(n):
-        for j, pm in enumerate(pms):
-            v = pm.values(x[i])
-            out[i, j] = [v[k] for k in names]
+    for j, pm in enumerate(pms):  # every sample of the chunk at once (batched Newton)
+        v = pm.values_batch(x)
+        out[:, j] = np.stack([v[k] for k in names], axis=1)
     return out
 
 

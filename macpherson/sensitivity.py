@@ -205,6 +205,10 @@ def equilibrium_sensitivities(
     return out
 
 
+#: From this many positions on, the sensitivities are solved for all positions at once.
+BATCH_SENSITIVITIES = 12
+
+
 def sensitivity_sweep(
     sm: SuspensionModel,
     tol: ToleranceSpec,
@@ -228,11 +232,76 @@ def sensitivity_sweep(
     dx = np.zeros((n, 18, ncomp))
     dload = np.zeros((n, ncomp))
 
-    def visit(i: int, eq: Equilibrium, _d: np.ndarray, data: SuspensionData) -> None:
-        _, dx[i], dload[i] = _feature_sensitivities(sm, data, eq, tol)
+    if n >= BATCH_SENSITIVITIES:
+        res = sweep(sm, travel, data=sd, **newton)
+        dx[:], dload[:] = batched_feature_sensitivities(sm, sd, res.q, res.lam, tol)
+    else:
 
-    res = sweep(sm, travel, data=sd, visitor=visit, **newton)
+        def visit(i: int, eq: Equilibrium, _d: np.ndarray, data: SuspensionData) -> None:
+            _, dx[i], dload[i] = _feature_sensitivities(sm, data, eq, tol)
+
+        res = sweep(sm, travel, data=sd, visitor=visit, **newton)
     grads = geometric_gradients(res.features, ctx)  # all positions at once
     out = {name: np.einsum("nf,nfc->nc", grads[name], dx) for name in GEOMETRIC}
     out["wheel_load"] = dload
     return SensitivityResult(res, tol, out)
+
+
+def batched_feature_sensitivities(
+    sm: SuspensionModel, sd: SuspensionData, q: np.ndarray, lam: np.ndarray, tol: ToleranceSpec
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 15 at n converged equilibria at once: one batched exact tangent at the solutions
+    (:func:`~macpherson.kinetics.evaluate_batch`) and one batched solve for all components.
+
+    Returns:
+        ``dx`` (n, 18, n_components), the features' design derivatives, and ``dload``
+        (n, n_components), the wheel load's.
+    """
+    import pinocchio as pin
+
+    from .kinetics import evaluate_batch, skew_batch, stiffness_rhs_batch
+
+    model, kern = sm.model, sm.kernel
+    n = q.shape[0]
+    nu = len(kern.used)
+    jw = np.empty((n, 6, model.nv))
+    rot = np.empty((n, nu, 3, 3))
+    tr = np.empty((n, nu, 3))
+    for b in range(n):
+        pin.computeJointJacobians(model, sd.data, q[b])
+        jw[b] = sd.data.J
+        rot[b], tr[b] = kern.placements(sd.data)
+    _, _, phi_q, k, aux = evaluate_batch(kern, jw, rot, tr, lam, np.zeros(n))
+    a = sm.active
+    na, m = a.size, sm.n_constraints
+    kkt = np.zeros((n, na + m, na + m))
+    kkt[:, :na, :na] = k[:, a][:, :, a]
+    kkt[:, :na, na:] = np.swapaxes(phi_q[:, :, a], 1, 2)
+    kkt[:, na:, :na] = phi_q[:, :, a]
+    ncomp = len(tol.components)
+    kin_cols = [c for c, comp in enumerate(tol.components) if comp.site is not None]
+    pidx = sm.parameters
+    rhs = np.zeros((n, na + m, ncomp))
+    rhs[:, :na, kin_cols] = k[:, a][:, :, pidx]
+    rhs[:, na:, kin_cols] = phi_q[:, :, pidx]
+    if sm.bushings:
+        per_rate = stiffness_rhs_batch(aux)  # (n, nb, 6, nv)
+        index = {b.name: i for i, b in enumerate(sm.bushings)}
+        for c, comp in enumerate(tol.components):
+            if comp.bushing is not None and comp.bushing in index:
+                rates = [ax if comp.translational else 3 + ax for ax in comp.axes]
+                rhs[:, :na, c] += per_rate[:, index[comp.bushing], rates].sum(axis=1)[:, a]
+    sol = -np.linalg.solve(kkt, rhs)  # (n, na + m, ncomp)
+    jp = aux["point_jacobians"]  # (n, Np, 3, nv)
+    jx = np.zeros((n, 18, model.nv))
+    jx[:, 0:3] = jp[:, kern.wheel]
+    spin = rot[:, kern.wheel_slot] @ kern.spin_local
+    jx[:, 3:6] = -skew_batch(spin) @ (jw[:, 3:] * kern.wheel_mask[None, None, :])
+    jx[:, 6:9] = jp[:, kern.steer_lower]
+    jx[:, 9:12] = jp[:, kern.steer_upper]
+    if kern.spring_a.size:
+        jx[:, 12:15] = jp[:, kern.spring_a[0]]
+        jx[:, 15:18] = jp[:, kern.spring_b[0]]
+    dx = jx[:, :, a] @ sol[:, :na]
+    dx[:, :, kin_cols] += jx[:, :, pidx]
+    return dx, -sol[:, -1]

@@ -22,7 +22,7 @@ from .characteristics import (
 )
 from .equilibrium import Equilibrium, kkt_solve, solve_equilibrium, wheel_centre_height
 from .events import knuckle_twist, screw_arrays
-from .exceptions import AssemblyError
+from .exceptions import AssemblyError, ConvergenceError, SingularConfigurationError
 from .model import SuspensionData, SuspensionModel
 
 __all__ = ["SweepResult", "sweep", "travel_grid"]
@@ -100,6 +100,130 @@ def _derivative(sm: SuspensionModel, sd: SuspensionData) -> np.ndarray:
     return kkt_solve(sd, rhs)
 
 
+#: Below this many positions a sweep is solved position by position.
+BATCH_MIN = 12
+#: Spacing [m] of the anchor positions solved one by one before the rest are solved at once.
+ANCHOR_SPACING = 0.01
+
+
+def _newton_batch(
+    sm: SuspensionModel,
+    sd: SuspensionData,
+    travel: np.ndarray,
+    starts,
+    z0: float,
+    index: np.ndarray,
+    *,
+    tol_force: float = 1e-7,
+    tol_position: float = 1e-11,
+    tol_step: float = 1e-13,
+    max_iter: int = 30,
+    max_step: float = 0.05,
+    rates: tuple[np.ndarray, np.ndarray] | None = None,
+):
+    """Newton on many positions at once: one batched assembly
+    (:func:`~macpherson.kinetics.evaluate_batch`) and one batched LU solve per iteration,
+    with the convergence tests and step-size acceptance of
+    :func:`~macpherson.equilibrium.solve_equilibrium` applied per position.
+
+    Args:
+        rates: Optional per-position bushing rates, (n, nb, 3) each (perturbed designs).
+
+    Yields ``(index, equilibrium, dsol_dtravel, world_jacobian)`` per position.
+    """
+    from .kinetics import evaluate_batch
+
+    model, kern = sm.model, sm.kernel
+    a = sm.active
+    na, m = a.size, sm.n_constraints
+    nb = travel.size
+    q = np.array([s[0] for s in starts])
+    lam = np.array([s[1] for s in starts])
+    target = z0 + travel
+    done = np.zeros(nb, dtype=bool)
+    iters = np.zeros(nb, dtype=int)
+    resn = np.zeros(nb)
+    prev = np.full(nb, np.inf)
+    jw_all = np.zeros((nb, 6, model.nv))
+    kkt_last = np.zeros((nb, na + m, na + m))
+    nu = len(kern.used)
+    for it in range(max_iter + 1):
+        todo = np.flatnonzero(~done)
+        if todo.size == 0:
+            break
+        jw = np.empty((todo.size, 6, model.nv))
+        rot = np.empty((todo.size, nu, 3, 3))
+        tr = np.empty((todo.size, nu, 3))
+        for j, b in enumerate(todo):
+            pin.computeJointJacobians(model, sd.data, q[b])
+            jw[j] = sd.data.J
+            rot[j], tr[j] = kern.placements(sd.data)
+        sub_rates = None if rates is None else (rates[0][todo], rates[1][todo])
+        res, phi, phi_q, k, _ = evaluate_batch(
+            kern, jw, rot, tr, lam[todo], target[todo], rates=sub_rates
+        )
+        r = np.concatenate([res[:, a], phi], axis=1)
+        if not np.all(np.isfinite(r)):
+            bad = todo[np.flatnonzero(~np.all(np.isfinite(r), axis=1))[0]]
+            raise ConvergenceError(
+                "residual is not finite", travel=float(travel[bad]), iterations=it
+            )
+        rf = np.max(np.abs(r[:, :na]), axis=1)
+        rp = np.max(np.abs(phi), axis=1)
+        kkt = np.zeros((todo.size, na + m, na + m))
+        kkt[:, :na, :na] = k[:, a][:, :, a]
+        kkt[:, :na, na:] = np.swapaxes(phi_q[:, :, a], 1, 2)
+        kkt[:, na:, :na] = phi_q[:, :, a]
+        jw_all[todo] = jw
+        kkt_last[todo] = kkt
+        resn[todo] = np.maximum(rf, rp)
+        iters[todo] = it
+        conv = (rf <= tol_force) & (rp <= tol_position)
+        done[todo[conv]] = True
+        live = ~conv
+        if not np.any(live) or it == max_iter:
+            break
+        try:
+            step = -np.linalg.solve(kkt[live], r[live][:, :, None])[:, :, 0]
+        except np.linalg.LinAlgError:
+            raise SingularConfigurationError(
+                "the equilibrium matrix is singular (a motion is unrestrained, a constraint is "
+                "redundant, or the mechanism is at a dead point)",
+                travel=float(travel[todo[live][0]]),
+                iterations=it,
+            ) from None
+        dv = step[:, :na]
+        size = np.max(np.abs(dv), axis=1)
+        nrm = np.linalg.norm(dv, axis=1)
+        scale = np.where(nrm <= max_step, 1.0, max_step / np.maximum(nrm, 1e-300))
+        for j, b in enumerate(todo[live]):
+            if it > 0 and rp[live][j] <= 10.0 * tol_position and size[j] <= tol_step:
+                done[b] = True  # roundoff-limited (stiff elements)
+                continue
+            full = np.zeros(model.nv)
+            full[a] = scale[j] * dv[j]
+            q[b] = pin.integrate(model, q[b], full)
+            lam[b] = lam[b] + scale[j] * step[j, na:]
+            if scale[j] == 1.0 and it > 0 and size[j] ** 2 <= 0.1 * tol_position * prev[b]:
+                done[b] = True  # accepted on step size, as in solve_equilibrium
+                iters[b] = it + 1
+            prev[b] = size[j]
+    if not np.all(done):
+        b = int(np.flatnonzero(~done)[0])
+        raise ConvergenceError(
+            "Newton did not converge (the travel may be out of the mechanism's reach)",
+            travel=float(travel[b]),
+            residual=float(resn[b]),
+            iterations=max_iter,
+        )
+    rhs = np.zeros((nb, na + m, 1))
+    rhs[:, -1, 0] = 1.0
+    d = np.linalg.solve(kkt_last, rhs)[:, :, 0]
+    for b in range(nb):
+        eq = Equilibrium(q[b], lam[b], float(travel[b]), True, int(iters[b]), float(resn[b]), None)
+        yield index[b], eq, d[b], jw_all[b]
+
+
 def _predict(
     sm: SuspensionModel, eq: Equilibrium, d: np.ndarray, dtravel: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -160,13 +284,13 @@ def sweep(
 
     twists = np.zeros((n, 6))
 
-    def record(i: int, eq: Equilibrium, d: np.ndarray) -> None:
+    def record(i: int, eq: Equilibrium, d: np.ndarray, jw: np.ndarray | None = None) -> None:
         q_out[i], lam_out[i] = eq.q, eq.lam
         x_out[i] = features(sm, sd, eq.q)
-        # the Jacobians of the last Newton iterate (within the final step of eq.q) are in sd
+        # the Jacobians of the last Newton iterate (within the final step of eq.q)
         dv = np.zeros(sm.nv)
         dv[sm.active] = d[: sm.n_active]
-        twists[i] = knuckle_twist(sm, sd.data.J, dv)
+        twists[i] = knuckle_twist(sm, sd.data.J if jw is None else jw, dv)
         load[i] = eq.wheel_load
         rate[i] = -d[-1]
         iters[i], res[i] = eq.iterations, eq.residual_norm
@@ -186,10 +310,18 @@ def sweep(
     design.update({k: float(v[0]) for k, v in geo0.items()})
 
     order = np.argsort(travel)
+    batched = (
+        n >= BATCH_MIN
+        and not newton.get("rates") is not None
+        and set(newton) <= {"tol_force", "tol_position", "tol_step", "max_iter", "max_step"}
+    )
+    anchors: dict[int, tuple[Equilibrium, np.ndarray]] = {}
     for branch in (order[travel[order] >= 0.0], order[travel[order] < 0.0][::-1]):
         eq, d, s_prev = eq0, d0, 0.0
         for i in branch:
             s = float(travel[i])
+            if batched and abs(s - s_prev) < ANCHOR_SPACING and i != branch[-1]:
+                continue  # solved below, in the batch, from this anchor's predictor
             q_pred, lam_pred = _predict(sm, eq, d, s - s_prev)
             eq = solve_equilibrium(
                 sm,
@@ -203,7 +335,19 @@ def sweep(
             )
             d = _derivative(sm, sd)
             record(i, eq, d)
+            anchors[int(i)] = (eq, d)
             s_prev = s
+    if batched:
+        rest = np.array([i for i in range(n) if i not in anchors], dtype=int)
+        if rest.size:
+            known = [(0.0, eq0, d0)] + [(float(travel[i]), e, dd) for i, (e, dd) in anchors.items()]
+            svals = np.array([k[0] for k in known])
+            starts = []
+            for i in rest:
+                _, e, dd = known[int(np.argmin(np.abs(svals - travel[i])))]
+                starts.append(_predict(sm, e, dd, float(travel[i]) - e.travel))
+            for i, eq, d, jw in _newton_batch(sm, sd, travel[rest], starts, z0, rest, **newton):
+                record(int(i), eq, d, jw)
 
     values = geometric_values(x_out, ctx)
     values["wheel_load"] = load

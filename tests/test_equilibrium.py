@@ -178,3 +178,65 @@ def test_missing_kinematic_substitute_names_the_link(strut_spec):
     bushings = tuple(dataclasses.replace(b, kinematic_joint="none") for b in strut_spec.bushings)
     with pytest.raises(mp.ModelError, match="link 'lower_arm' would be free in kinematic mode"):
         mp.build_model(dataclasses.replace(strut_spec, bushings=bushings), mode="kinematic")
+
+
+def test_batched_assembly_equals_single(model, rng):
+    """evaluate_batch (the batched Newton's assembly) equals evaluate at every configuration,
+    with per-configuration bushing rates."""
+    from macpherson.kinetics import evaluate_batch
+
+    sd = model.create_data()
+    k = model.kernel
+    b = 4
+    qs = [
+        pin.integrate(model.model, model.q0, 0.05 * rng.standard_normal(model.nv)) for _ in range(b)
+    ]
+    lams = 1000.0 * rng.standard_normal((b, model.n_constraints))
+    z = 0.1 + 0.01 * rng.standard_normal(b)
+    rates = None
+    if model.bushings:
+        kt0 = np.array([x.kt for x in model.bushings])
+        kr0 = np.array([x.kr for x in model.bushings])
+        rates = (
+            kt0 * (1 + 0.1 * rng.standard_normal((b,) + kt0.shape)),
+            kr0 * (1 + 0.1 * rng.standard_normal((b,) + kr0.shape)),
+        )
+    jw = np.zeros((b, 6, model.nv))
+    rot = np.zeros((b, len(k.used), 3, 3))
+    tr = np.zeros((b, len(k.used), 3))
+    ref = []
+    for i in range(b):
+        pin.computeJointJacobians(model.model, sd.data, qs[i])
+        jw[i] = sd.data.J
+        rot[i], tr[i] = k.placements(sd.data)
+        ri = None if rates is None else (rates[0][i], rates[1][i])
+        ref.append(evaluate(model, sd, qs[i], lams[i], z[i], rates=ri))
+    res, phi, phi_q, tan, _ = evaluate_batch(k, jw, rot, tr, lams, z, rates=rates)
+    for i in range(b):
+        assert rel_err(res[i], ref[i].residual) < 1e-13
+        assert rel_err(tan[i], ref[i].tangent) < 1e-13
+        assert np.allclose(phi[i], ref[i].phi, atol=1e-15)
+        assert np.allclose(phi_q[i], ref[i].phi_q, atol=1e-14)
+
+
+def test_batched_sweep_equals_sequential(model):
+    """Sweeps of 12 positions or more solve most positions in one batched Newton; the results
+    equal the position-by-position continuation to solver precision."""
+    import sys
+
+    smod = sys.modules["macpherson.sweep"]
+    grid = mp.travel_grid("-80:90:5")
+    batched = mp.sweep(model, grid)
+    old = smod.BATCH_MIN
+    smod.BATCH_MIN = 10**9
+    try:
+        seq = mp.sweep(model, grid)
+    finally:
+        smod.BATCH_MIN = old
+    for name in ("toe", "camber", "caster", "kpi", "wheel_load"):
+        scale = np.max(np.abs(seq.values[name]))
+        assert np.max(np.abs(batched.values[name] - seq.values[name])) < 1e-9 * scale, name
+    # quantities from the travel derivative: the factorization is within the last step
+    for name in ("wheel_rate", "roll_centre_height", "bump_steer"):
+        scale = np.max(np.abs(seq.values[name]))
+        assert np.max(np.abs(batched.values[name] - seq.values[name])) < 1e-6 * scale, name

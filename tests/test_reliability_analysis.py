@@ -152,3 +152,19 @@ def test_envelope_designs_move_by_three_sigma(setup):
         # the design sits at 3 sigma in standard space: |u| = 3
         u = env[label] / tol.sigma()
         assert np.linalg.norm(u) == pytest.approx(3.0, rel=1e-12)
+
+
+def test_batched_monte_carlo_solves_equal_single(setup):
+    """The Monte Carlo chunks solve all their samples in one batched Newton: the same values
+    as one-by-one solves, to solver precision."""
+    from macpherson.perturbed import random_vector
+
+    sm, tol, sens, tr = setup
+    pm = PositionModel(sm, tol, GRID[0], q_guess=sens.sweep.q[0], lam_guess=sens.sweep.lam[0])
+    x = random_vector(tol, None, pm.map).sample(40, np.random.default_rng(5))
+    batch = pm.values_batch(x)
+    for i in range(0, 40, 7):
+        one = pm.values(x[i])
+        for name in ("toe", "camber", "caster"):
+            assert batch[name][i] == pytest.approx(one[name], abs=1e-11)
+        assert batch["wheel_load"][i] == pytest.approx(one["wheel_load"], rel=1e-9)

@@ -206,3 +206,25 @@ def test_model_must_match_tolerances(strut_spec):
     eq = mp.solve_equilibrium(sm, sd, 0.0)
     with pytest.raises(mp.ModelError, match="not built with this tolerance file"):
         equilibrium_sensitivities(sm, sd, eq, tol)
+
+
+def test_batched_sensitivities_equal_per_position(spec):
+    """From 12 positions on, eq. 15 is solved for all positions at once; it equals the
+    per-position solution (itself tested against finite differences above)."""
+    import sys
+
+    smod = sys.modules["macpherson.sensitivity"]
+    tol = load_tolerances(_tolerance_file(spec), spec)
+    for mode in ("compliant", "kinematic"):
+        sm = build_sensitivity_model(spec, tol, mode=mode)
+        grid = mp.travel_grid("-80:90:10")
+        batched = sensitivity_sweep(sm, tol, grid)
+        old = smod.BATCH_SENSITIVITIES
+        smod.BATCH_SENSITIVITIES = 10**9
+        try:
+            single = sensitivity_sweep(sm, tol, grid)
+        finally:
+            smod.BATCH_SENSITIVITIES = old
+        for name in SENSITIVITY_CHARACTERISTICS:
+            scale = max(np.max(np.abs(single.gradient[name])), 1e-300)
+            assert np.max(np.abs(batched.gradient[name] - single.gradient[name])) < 1e-8 * scale
