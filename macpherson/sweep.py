@@ -103,7 +103,7 @@ def _derivative(sm: SuspensionModel, sd: SuspensionData) -> np.ndarray:
 #: Below this many positions a sweep is solved position by position.
 BATCH_MIN = 12
 #: Spacing [m] of the anchor positions solved one by one before the rest are solved at once.
-ANCHOR_SPACING = 0.01
+ANCHOR_SPACING = 0.02
 
 
 def _newton_batch(
