@@ -156,6 +156,12 @@ def build_parser() -> argparse.ArgumentParser:
         ".vehicle.toml beside the URDF, else generic values)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="run the Monte Carlo checks on a Dask cluster (tcp://HOST:PORT)",
+    )
     p.set_defaults(func=_cmd_study)
 
     # these modules import this one: keep the imports lazy
@@ -343,6 +349,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
         whole_samples=args.whole_samples,
         seed=args.seed,
         workers=args.workers,
+        scheduler=args.scheduler,
         progress=not args.quiet,
         **({} if args.target is None else {"target": args.target}),
     )

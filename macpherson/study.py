@@ -44,6 +44,7 @@ class StudyOptions:
         whole_samples: Nonlinear whole-travel Monte Carlo sweeps (0 to skip).
         seed: Seed of every Monte Carlo run.
         workers: Local processes (``None``: all cores).
+        scheduler: Dask scheduler address (``tcp://HOST:PORT``) for the Monte Carlo checks.
         progress: Print progress.
     """
 
@@ -55,6 +56,7 @@ class StudyOptions:
     whole_samples: int = 200
     seed: int = 0
     workers: int | None = None
+    scheduler: str | None = None
     progress: bool = True
 
 
@@ -163,6 +165,7 @@ def _check(
         n_samples=options.mc_samples,
         seed=seed,
         workers=options.workers,
+        scheduler=options.scheduler,
         tolerances=tolerances,
         progress=options.progress,
         guesses=[(sens.sweep.q[i], sens.sweep.lam[i]) for i in idx],
@@ -243,6 +246,7 @@ def run_study(
             n_samples=options.whole_samples,
             seed=options.seed + 1,
             workers=options.workers,
+            scheduler=options.scheduler,
             progress=options.progress,
         )
     timings["reliability"] = time.perf_counter() - t

@@ -107,3 +107,22 @@ def test_bad_tolerance_file(capsys, tmp_path):
     bad.write_text('[[variable]]\nname = "L"\n')
     assert main(["study", "--tolerances", str(bad), "--quiet", "--out", str(tmp_path)]) == 2
     assert "t.toml, variable 'L': missing field 'kind'" in capsys.readouterr().err
+
+
+def test_study_bad_scheduler_message(capsys, tmp_path):
+    args = [
+        "study",
+        "--travel=-80:90:85",
+        "--samples",
+        "20",
+        "--whole-samples",
+        "0",
+        "--no-viewer",
+        "--quiet",
+        "--scheduler",
+        "tcp://127.0.0.1:9",
+        "--out",
+        str(tmp_path / "s"),
+    ]
+    assert main(args) == 2
+    assert "tcp://127.0.0.1:9" in capsys.readouterr().err
