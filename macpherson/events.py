@@ -438,6 +438,11 @@ SCREW_KEYS = (
 VEHICLE_KEYS = ("anti_dive", "anti_lift", "anti_squat", "ride_rate")
 
 
+def _abs(z: np.ndarray) -> np.ndarray:
+    """|z| that keeps the complex step's derivative (sign of the real part)."""
+    return np.where(np.real(z) >= 0, z, -z)
+
+
 def knuckle_twist(sm: SuspensionModel, jw: np.ndarray, dv: np.ndarray) -> np.ndarray:
     """World spatial twist (6,) of the wheel's body per unit travel (``jw``: WORLD Jacobian at
     the solution, ``dv``: exact travel derivative of the coordinates)."""
@@ -479,7 +484,7 @@ def screw_arrays(
         "roll_centre_height": rc,
         "fvsa_length": sm.side * (p[:, 1] - fy),
         "svsa_length": sx - p[:, 0],
-        "roll_camber": dcamber * np.abs(p[:, 1] - veh.centreline_y) + 1.0,
+        "roll_camber": dcamber * _abs(p[:, 1] - veh.centreline_y) + 1.0,
     }
     if vehicle is not None:
         ratio = veh.wheelbase / veh.cg_height

@@ -467,18 +467,19 @@ def evaluate_batch(
         k -= _bsandwich(dj, ks, dj)
     if nb:
         g = 0.5 * (tr_r[..., None, None] * _I3 - np.swapaxes(r_rel, -1, -2))
-        krel = np.zeros((bsz, nb, 6, 6))
+        dt_ = np.result_type(p, kt, kr)  # complex when differentiated by the complex step
+        krel = np.zeros((bsz, nb, 6, 6), dtype=dt_)
         krel[..., :3, :3] = np.swapaxes(r_rel, -1, -2) @ (kt[..., :, None] * r_rel)
         krel[..., :3, 3:] = _bskew(f_c)
         krel[..., 3:, 3:] = np.swapaxes(g, -1, -2) @ (kr[..., :, None] * g) + 0.5 * (
             r_rel @ _bskew(y) - 2.0 * y[..., :, None] * theta[..., None, :]
         )
-        adf = np.zeros((bsz, nb, 6, 6))
+        adf = np.zeros((bsz, nb, 6, 6), dtype=dt_)
         adf[..., :3, :3] = o_rc
         adf[..., 3:, 3:] = o_rc
         adf[..., 3:, :3] = _bskew(o_tc) @ o_rc
         kw = adf @ krel @ np.swapaxes(adf, -1, -2)
-        aw = np.zeros((bsz, nb, 6, 6))
+        aw = np.zeros((bsz, nb, 6, 6), dtype=dt_)
         sf = _bskew(f_w)
         aw[..., :3, 3:] = -sf
         aw[..., 3:, :3] = -sf

@@ -88,6 +88,21 @@ class TravelReliability:
         return float(self.travel[self.min_index])
 
 
+def needs_travel_derivatives(tol: ToleranceSpec) -> bool:
+    """Whether a tolerance file limits a quantity built on the travel derivative."""
+    from .sensitivity import DERIVED
+
+    return any(lim.characteristic in DERIVED for lim in tol.limits)
+
+
+def nonlinear_names(tr: dict) -> list[str]:
+    """Limited characteristics the nonlinear methods (Monte Carlo, FORM) evaluate: those of
+    the configuration itself (not of its travel derivative)."""
+    from .sensitivity import SENSITIVITY_CHARACTERISTICS
+
+    return [n for n in tr if n in SENSITIVITY_CHARACTERISTICS]
+
+
 def _relative_parts(sens: SensitivityResult, name: str, sens0: SensitivityResult | None):
     vals = sens.sweep.values[name]
     grad = sens.gradient[name]
@@ -119,7 +134,11 @@ def mvfo_over_travel(
     out = {}
     for lim in tol.limits:
         if lim.characteristic not in sens.gradient:
-            raise ModelError(f"no sensitivities for limited characteristic '{lim.characteristic}'")
+            raise ModelError(
+                f"no sensitivities for limited characteristic '{lim.characteristic}' (a "
+                "quantity of the travel derivative needs sensitivity_sweep(..., "
+                "travel_derivatives=True))"
+            )
         mean, grad = _relative_parts(
             sens, lim.characteristic, design_sensitivity if relative else None
         )

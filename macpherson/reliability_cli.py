@@ -120,7 +120,9 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
         sm, tol = _cli._load_sensitivity_model(args)
     travel = args.travel
     if sens is None:
-        sens = sensitivity_sweep(sm, tol, travel)
+        sens = sensitivity_sweep(
+            sm, tol, travel, travel_derivatives=ra.needs_travel_derivatives(tol)
+        )
     design = sensitivity_sweep(sm, tol, [0.0]) if args.relative else None
     tr = ra.mvfo_over_travel(sens, relative=args.relative, design_sensitivity=design)
     methods = {"mvfo"} | ({"form", "sorm", "mc", "is"} if args.method == "all" else {args.method})
@@ -153,7 +155,10 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
         pos = [float(travel[i]) for i in idx]
         if args.relative:
             raise _cli.ModelError("the nonlinear methods use absolute bands; drop --relative")
-        limits = {n: (t.nominal[idx] - t.band, t.nominal[idx] + t.band) for n, t in tr.items()}
+        limits = {
+            n: (tr[n].nominal[idx] - tr[n].band, tr[n].nominal[idx] + tr[n].band)
+            for n in ra.nonlinear_names(tr)
+        }
         out["nonlinear_positions_mm"] = [p * 1e3 for p in pos]
         progress = not args.no_progress
         if methods & {"form", "sorm", "is"}:
@@ -161,7 +166,7 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
                 PositionModel(sm, tol, p, q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i])
                 for p, i in zip(pos, idx, strict=True)
             ]
-            for name in tr:
+            for name in ra.nonlinear_names(tr):
                 lo, up = limits[name]
                 form_e, sorm_e, is_e = [], [], []
                 for j, pm in enumerate(pms):
@@ -207,8 +212,9 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
                 out[name]["reliability_mc"] = d
                 out[name]["min_mc"] = m
             grid = travel[:: max(1, travel.size // 35)]
-            full = {n: np.interp(grid, travel, t.nominal) for n, t in tr.items()}
-            wl = {n: (full[n] - tr[n].band, full[n] + tr[n].band) for n in tr}
+            names = ra.nonlinear_names(tr)
+            full = {n: np.interp(grid, travel, tr[n].nominal) for n in names}
+            wl = {n: (full[n] - tr[n].band, full[n] + tr[n].band) for n in names}
             whole = ra.whole_travel_monte_carlo(
                 sm.spec.path,
                 tol.path,

@@ -38,6 +38,8 @@ from .tolerances import ToleranceSpec
 
 __all__ = [
     "SENSITIVITY_CHARACTERISTICS",
+    "DERIVED",
+    "travel_derivative_sensitivities",
     "SensitivityResult",
     "build_sensitivity_model",
     "sensitivity_sweep",
@@ -47,6 +49,21 @@ __all__ = [
 
 #: Characteristics whose design sensitivities are computed.
 SENSITIVITY_CHARACTERISTICS = GEOMETRIC + ("wheel_load",)
+#: Quantities built on the travel derivative, differentiated on request
+#: (``sensitivity_sweep(..., travel_derivatives=True)``).
+DERIVED = (
+    "wheel_rate",
+    "bump_steer",
+    "camber_gain",
+    "fv_ic_y",
+    "fv_ic_z",
+    "sv_ic_x",
+    "sv_ic_z",
+    "roll_centre_height",
+    "fvsa_length",
+    "svsa_length",
+    "roll_camber",
+)
 
 
 def build_sensitivity_model(
@@ -213,6 +230,9 @@ def sensitivity_sweep(
     sm: SuspensionModel,
     tol: ToleranceSpec,
     travel: Sequence[float] | np.ndarray,
+    *,
+    travel_derivatives: bool = False,
+    vehicle=None,
     **newton,
 ) -> SensitivityResult:
     """Sweep the travel and compute every characteristic's design sensitivities at each
@@ -222,6 +242,10 @@ def sensitivity_sweep(
         sm: Model built by :func:`build_sensitivity_model` with ``tol``.
         tol: Tolerance file.
         travel: Positions [m].
+        travel_derivatives: Also the sensitivities of the quantities built on the travel
+            derivative (:data:`DERIVED`: wheel rate, bump steer, camber gain, instant
+            centres, roll centre, swing arms, roll camber; with ``vehicle``, anti-geometry
+            and ride rate), by :func:`travel_derivative_sensitivities`.
         **newton: Options of :func:`~macpherson.equilibrium.solve_equilibrium`.
     """
     _check_sites(sm, tol)
@@ -244,6 +268,8 @@ def sensitivity_sweep(
     grads = geometric_gradients(res.features, ctx)  # all positions at once
     out = {name: np.einsum("nf,nfc->nc", grads[name], dx) for name in GEOMETRIC}
     out["wheel_load"] = dload
+    if travel_derivatives:
+        out.update(travel_derivative_sensitivities(sm, sd, res.q, res.lam, tol, ctx, vehicle))
     return SensitivityResult(res, tol, out)
 
 
@@ -305,3 +331,163 @@ def batched_feature_sensitivities(
     dx = jx[:, :, a] @ sol[:, :na]
     dx[:, :, kin_cols] += jx[:, :, pidx]
     return dx, -sol[:, -1]
+
+
+_H = 1e-30  # complex-step size (exact to rounding: no subtraction)
+
+
+def _input_directions(
+    sm: SuspensionModel, jw: np.ndarray, rot: np.ndarray, tr: np.ndarray, u: np.ndarray
+):
+    """Directional derivatives of the kinematic inputs of the batched assembly along tangent
+    directions ``u`` (B, nv): the twists move as ``dS_k = sum_i u_i S_i x S_k`` over the
+    ancestors ``i`` of ``k``, the used joints' placements with their twists."""
+    kern = sm.kernel
+    # twist of the ancestors' motion seen by each column k: W_k = sum_i anc_t[k, i] u_i S_i
+    w = np.einsum("bsi,ki->bsk", jw * u[:, None, :], kern.anc_t)  # (B, 6, nv)
+    ws, wv = w[:, 3:], w[:, :3]
+    sv, so = jw[:, :3], jw[:, 3:]
+    djw = np.empty_like(jw)
+    djw[:, :3] = np.cross(ws, sv, axis=1) + np.cross(wv, so, axis=1)
+    djw[:, 3:] = np.cross(ws, so, axis=1)
+    # joint twists: V_j = sum_i desc[i, j] u_i S_i for the used joints
+    v = np.einsum("bsi,ij->bjs", jw * u[:, None, :], kern.desc[:, kern.used])  # (B, nu, 6)
+    om = v[..., 3:]
+    drot = np.einsum("bjik,bjkl->bjil", -np.einsum("ijk,bnk->bnij", _EPS3, om), rot)
+    dtr = v[..., :3] + np.cross(om, tr, axis=-1)
+    return djw, drot, dtr
+
+
+_EPS3 = np.zeros((3, 3, 3))
+_EPS3[0, 1, 2] = _EPS3[1, 2, 0] = _EPS3[2, 0, 1] = 1.0
+_EPS3[0, 2, 1] = _EPS3[2, 1, 0] = _EPS3[1, 0, 2] = -1.0
+
+
+def travel_derivative_sensitivities(
+    sm: SuspensionModel,
+    sd: SuspensionData,
+    q: np.ndarray,
+    lam: np.ndarray,
+    tol: ToleranceSpec,
+    ctx,
+    vehicle=None,
+) -> dict[str, np.ndarray]:
+    """Exact design sensitivities (n, n_components) of the quantities built on the travel
+    derivative of the solution: the wheel rate and the instant-screw geometry
+    (:data:`macpherson.events.SCREW_KEYS`, plus the vehicle ones with a vehicle).
+
+    The travel derivative ``t`` solves ``KKT t = e``; its design derivative
+    ``dt/db = -KKT^-1 (dKKT/db) t`` needs the derivative of the exact tangent along the
+    solution's own design derivative ``(q_b, lam_b, b)``: obtained by the complex step on the
+    batched assembly (:func:`~macpherson.kinetics.evaluate_batch`), whose kinematic inputs
+    (Jacobian columns, placements) are moved along that direction analytically
+    (``dS_k = S_i x S_k``); exact to rounding, no finite differences.
+    """
+    import pinocchio as pin
+
+    from .events import knuckle_twist, screw_arrays
+    from .kinetics import evaluate_batch
+
+    model, kern = sm.model, sm.kernel
+    n = q.shape[0]
+    nu = len(kern.used)
+    jw = np.empty((n, 6, model.nv))
+    rot = np.empty((n, nu, 3, 3))
+    tr = np.empty((n, nu, 3))
+    for b in range(n):
+        pin.computeJointJacobians(model, sd.data, q[b])
+        jw[b] = sd.data.J
+        rot[b], tr[b] = kern.placements(sd.data)
+    _, _, phi_q, k, aux = evaluate_batch(kern, jw, rot, tr, lam, np.zeros(n))
+    a = sm.active
+    na, m = a.size, sm.n_constraints
+
+    def kkt_of(kk, pq):
+        out = np.zeros((kk.shape[0], na + m, na + m), dtype=kk.dtype)
+        out[:, :na, :na] = kk[:, a][:, :, a]
+        out[:, :na, na:] = np.swapaxes(pq[:, :, a], 1, 2)
+        out[:, na:, :na] = pq[:, :, a]
+        return out
+
+    kkt = kkt_of(k, phi_q)
+    e = np.zeros((n, na + m, 1))
+    e[:, -1, 0] = 1.0
+    t = np.linalg.solve(kkt, e)[:, :, 0]  # travel derivative (n, na + m)
+    # the solution's design derivatives (eq. 15) and the features'
+    dx, _ = batched_feature_sensitivities(sm, sd, q, lam, tol)
+    sol = _batched_solution_sensitivities(sm, kkt, k, phi_q, aux, tol)  # (n, na+m, ncomp)
+    x = np.array([features(sm, sd, qq) for qq in q])
+    dv_t = np.zeros((n, model.nv))
+    dv_t[:, a] = t[:, :na]
+    twist = np.array([knuckle_twist(sm, jw[b], dv_t[b]) for b in range(n)])
+    rate = -t[:, -1]
+    kin = {
+        c: sm.parameters[j]
+        for j, c in enumerate([c for c, comp in enumerate(tol.components) if comp.site is not None])
+    }
+    index = {bb.name: i for i, bb in enumerate(sm.bushings)}
+    ncomp = len(tol.components)
+    out: dict[str, np.ndarray] = {}
+    for c, comp in enumerate(tol.components):
+        u = np.zeros((n, model.nv))
+        u[:, a] = sol[:, :na, c]
+        if c in kin:
+            u[:, kin[c]] = 1.0
+        djw, drot, dtr = _input_directions(sm, jw, rot, tr, u)
+        rates = None
+        if comp.bushing is not None and comp.bushing in index:
+            kt = np.broadcast_to(kern.b_kt, (n,) + kern.b_kt.shape).astype(complex)
+            kr = np.broadcast_to(kern.b_kr, (n,) + kern.b_kr.shape).astype(complex)
+            for ax in comp.axes:
+                (kt if comp.translational else kr)[:, index[comp.bushing], ax] += 1j * _H
+            rates = (kt, kr)
+        _, _, pq_c, k_c, _ = evaluate_batch(
+            kern,
+            jw + 1j * _H * djw,
+            rot + 1j * _H * drot,
+            tr + 1j * _H * dtr,
+            lam + 1j * _H * sol[:, na:, c],
+            np.zeros(n),
+            rates=rates,
+        )
+        dkkt = kkt_of(k_c, pq_c).imag / _H
+        dt = -np.linalg.solve(kkt, (dkkt @ t[:, :, None]))[:, :, 0]
+        ddv = np.zeros((n, model.nv))
+        ddv[:, a] = dt[:, :na]
+        dtwist = np.array(
+            [
+                knuckle_twist(sm, djw[b], dv_t[b]) + knuckle_twist(sm, jw[b], ddv[b])
+                for b in range(n)
+            ]
+        )
+        drate = -dt[:, -1]
+        geo = screw_arrays(
+            sm, x + 1j * _H * dx[:, :, c], twist + 1j * _H * dtwist, rate + 1j * _H * drate, vehicle
+        )
+        for key, val in geo.items():
+            out.setdefault(key, np.zeros((n, ncomp)))[:, c] = np.imag(val) / _H
+        out.setdefault("wheel_rate", np.zeros((n, ncomp)))[:, c] = drate
+    return out
+
+
+def _batched_solution_sensitivities(sm, kkt, k, phi_q, aux, tol) -> np.ndarray:
+    """Eq. 15 for all positions from an already assembled batch (n, na + m, n_components)."""
+    from .kinetics import stiffness_rhs_batch
+
+    a = sm.active
+    na, m = a.size, sm.n_constraints
+    n = kkt.shape[0]
+    ncomp = len(tol.components)
+    kin_cols = [c for c, comp in enumerate(tol.components) if comp.site is not None]
+    pidx = sm.parameters
+    rhs = np.zeros((n, na + m, ncomp))
+    rhs[:, :na, kin_cols] = k[:, a][:, :, pidx]
+    rhs[:, na:, kin_cols] = phi_q[:, :, pidx]
+    if sm.bushings:
+        per_rate = stiffness_rhs_batch(aux)
+        index = {b.name: i for i, b in enumerate(sm.bushings)}
+        for c, comp in enumerate(tol.components):
+            if comp.bushing is not None and comp.bushing in index:
+                rates = [ax if comp.translational else 3 + ax for ax in comp.axes]
+                rhs[:, :na, c] += per_rate[:, index[comp.bushing], rates].sum(axis=1)[:, a]
+    return -np.linalg.solve(kkt, rhs)

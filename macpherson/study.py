@@ -155,7 +155,10 @@ def _check(
     travel = sens.travel
     pos = sorted({t.min_travel for t in tr.values()})
     idx = [int(np.argmin(np.abs(travel - p))) for p in pos]
-    limits = {n: (t.nominal[idx] - t.band, t.nominal[idx] + t.band) for n, t in tr.items()}
+    limits = {
+        n: (tr[n].nominal[idx] - tr[n].band, tr[n].nominal[idx] + tr[n].band)
+        for n in ra.nonlinear_names(tr)
+    }
     return ra.monte_carlo_at(
         urdf,
         tol_path,
@@ -213,14 +216,15 @@ def run_study(
         f"({len(tol.components)} components)",
     )
     sm = models["compliant"]
-    sens = sensitivity_sweep(sm, tol, travel)
+    sens = sensitivity_sweep(sm, tol, travel, travel_derivatives=ra.needs_travel_derivatives(tol))
     timings["sensitivities"] = time.perf_counter() - t
 
     t = time.perf_counter()
     _say(options, "[3/7] reliability of the initial design: MVFO, FORM, nonlinear Monte Carlo")
     initial = ra.mvfo_over_travel(sens)
     form = {}
-    for name, tr in initial.items():
+    for name in ra.nonlinear_names(initial):
+        tr = initial[name]
         i = tr.min_index
         pm = PositionModel(
             sm, tol, float(travel[i]), q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i]
@@ -233,10 +237,10 @@ def run_study(
         grid = travel[:: max(1, travel.size // 35)]
         limits = {
             n: (
-                np.interp(grid, travel, tr.nominal) - tr.band,
-                np.interp(grid, travel, tr.nominal) + tr.band,
+                np.interp(grid, travel, initial[n].nominal) - initial[n].band,
+                np.interp(grid, travel, initial[n].nominal) + initial[n].band,
             )
-            for n, tr in initial.items()
+            for n in ra.nonlinear_names(initial)
         }
         whole = ra.whole_travel_monte_carlo(
             urdf,

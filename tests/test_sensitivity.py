@@ -228,3 +228,86 @@ def test_batched_sensitivities_equal_per_position(spec):
         for name in SENSITIVITY_CHARACTERISTICS:
             scale = max(np.max(np.abs(single.gradient[name])), 1e-300)
             assert np.max(np.abs(batched.gradient[name] - single.gradient[name])) < 1e-8 * scale
+
+
+DERIVED_TRAVEL = np.array([-0.05, 0.0, 0.04])
+
+
+@pytest.mark.parametrize("mode", ["compliant", "kinematic"])
+def test_travel_derivative_sensitivities_vs_fd(spec, mode):
+    """Wheel rate and the instant-screw geometry (roll centre, swing arms, bump steer, camber
+    gain, roll camber) carry exact design sensitivities: the complex step through the batched
+    assembly along the solution's own design derivative, against central differences of
+    re-solved perturbed designs."""
+    import sys
+
+    from macpherson.characteristics import feature_context
+    from macpherson.sensitivity import DERIVED, travel_derivative_sensitivities
+
+    tol = load_tolerances(_tolerance_file(spec), spec)
+    sm = build_sensitivity_model(spec, tol, mode=mode)
+    smod = sys.modules["macpherson.sweep"]
+    old = smod.BATCH_MIN
+    smod.BATCH_MIN = 10**9  # tiny grids: one by one either way
+    try:
+        res = mp.sweep(sm, DERIVED_TRAVEL, **NEWTON)
+        sd = sm.create_data()
+        g = travel_derivative_sensitivities(sm, sd, res.q, res.lam, tol, feature_context(sm, sd))
+        picked = [tol.variables[tol.names.index(n)].components[0] for n in tol.names[:4]]
+        picked += [c for c, comp in enumerate(tol.components) if comp.site is None][:2]
+        worst = 0.0
+        for k in picked:
+            c = tol.components[k]
+            if c.site is None and not sm.bushings:
+                continue
+            v = tol.variables[c.variable]
+            h = 1e-6 if c.site is not None else 1e-5 * v.nominal * v.factor
+            rp, rm = _perturbed_sweep_at(sm, tol, k, h), _perturbed_sweep_at(sm, tol, k, -h)
+            for name in DERIVED:
+                fd = (rp.values[name] - rm.values[name]) / (2 * h)
+                an = g[name][:, k]
+                scale = max(np.max(np.abs(g[name])), 1e-300)
+                for i in range(DERIVED_TRAVEL.size):
+                    if abs(fd[i]) > 1e-3 * scale:
+                        err = abs(an[i] - fd[i]) / abs(fd[i])
+                        worst = max(worst, err)
+                        assert err < 1e-4, (c.name, name, DERIVED_TRAVEL[i], an[i], fd[i])
+                    else:
+                        assert abs(an[i] - fd[i]) < 1e-6 * scale, (c.name, name, an[i], fd[i])
+    finally:
+        smod.BATCH_MIN = old
+    print(f"worst relative FD disagreement (travel-derivative quantities): {worst:.2e}")
+
+
+def _perturbed_sweep_at(sm, tol, k, h):
+    c = tol.components[k]
+    q = sm.q0.copy()
+    rates = None
+    if c.site is not None:
+        q[sm.model.joints[sm.model.getJointId("param:" + c.site.name)].idx_q] += h
+    else:
+        kt = np.array([b.kt for b in sm.bushings])
+        kr = np.array([b.kr for b in sm.bushings])
+        i = [b.name for b in sm.bushings].index(c.bushing)
+        for ax in c.axes:
+            (kt if c.translational else kr)[i, ax] += h
+        rates = (kt, kr)
+    return mp.sweep(sm, DERIVED_TRAVEL, q_start=q, rates=rates, **NEWTON)
+
+
+def test_limit_on_roll_centre_height(strut_spec):
+    """A derived quantity can carry a limit: MVFO reliability of the roll-centre height."""
+    import tomllib
+
+    from macpherson import reliability_analysis as ra
+
+    data = tomllib.loads((URDF_DIR / "macpherson.tolerances.toml").read_text())
+    data["limits"] = {"roll_centre_height": {"band": 1.0, "unit": "mm"}}  # sigma 0.15-0.5 mm
+    tol = parse_tolerances(data, strut_spec, path="rc.toml")
+    assert ra.needs_travel_derivatives(tol)
+    sm = build_sensitivity_model(strut_spec, tol)
+    res = sensitivity_sweep(sm, tol, mp.travel_grid("-80:90:34"), travel_derivatives=True)
+    tr = ra.mvfo_over_travel(res)["roll_centre_height"]
+    assert 0.0 < tr.min_value < 1.0 and np.all(tr.std > 0)
+    with pytest.raises(mp.ModelError, match="travel_derivatives=True"):
+        ra.mvfo_over_travel(sensitivity_sweep(sm, tol, mp.travel_grid("-80:90:85")))
