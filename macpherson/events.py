@@ -51,6 +51,7 @@ __all__ = [
     "compliance_matrix",
     "steering_sensitivities",
     "kc_summary",
+    "compliance_sensitivities",
     "load_sensitivities",
     "SCREW_KEYS",
     "VEHICLE_KEYS",
@@ -398,15 +399,18 @@ def compliance_matrix(
     travel: float = 0.0,
     hold_height: bool = False,
     data: SuspensionData | None = None,
+    q_start: np.ndarray | None = None,
+    rates: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """Wheel-centre compliance (6 x 6): ``[dx, dy, dz, rx, ry, rz]`` per unit
     ``[Fx, Fy, Fz, Mx, My, Mz]`` at the wheel centre, vehicle axes, SI (m/N, rad/N, m/(N m),
     rad/(N m)), from the exact equilibrium tangent (no finite differences). The body is fixed;
     with ``hold_height`` the wheel-centre height is held (vertical row and column zero),
-    otherwise the wheel moves against the spring (vertical compliance = 1 / wheel rate)."""
+    otherwise the wheel moves against the spring (vertical compliance = 1 / wheel rate).
+    ``q_start``/``rates``: a perturbed design (as for :func:`~macpherson.sweep.sweep`)."""
     sd = sm.create_data() if data is None else data
-    eq, _ = _reference(sm, sd, travel)
-    ev = evaluate(sm, sd, eq.q, eq.lam, 0.0)
+    eq, _ = _reference(sm, sd, travel, q=q_start, rates=rates)
+    ev = evaluate(sm, sd, eq.q, eq.lam, 0.0, rates=rates)
     kkt = _assemble_kkt(sm, sd, ev).copy()
     if not hold_height:
         kkt = kkt[:-1, :-1]
@@ -715,3 +719,74 @@ def kc_summary(
             )
         )
     return rows
+
+
+def compliance_sensitivities(
+    sm: SuspensionModel, tol, *, travel: float = 0.0, hold_height: bool = False
+) -> np.ndarray:
+    """Exact design sensitivities of the compliance matrix, (n_components, 6, 6) SI per SI:
+    the complex step through the batched assembly (Jacobians, placements, multipliers and
+    rates moved along the solution's own design derivative, eq. 15), the reduced Newton
+    matrix and the wheel-centre Jacobian, then the complex solve ``G K^-1 G^T``."""
+    import pinocchio as pin
+
+    from .kinetics import evaluate_batch
+    from .sensitivity import _H, _batched_solution_sensitivities, _check_sites, _input_directions
+
+    _check_sites(sm, tol)
+    kern, model = sm.kernel, sm.model
+    sd = sm.create_data()
+    eq, _ = _reference(sm, sd, travel)
+    pin.computeJointJacobians(model, sd.data, eq.q)
+    jw = sd.data.J[None].copy()
+    rot, tr = kern.placements(sd.data)
+    rot, tr = rot[None], tr[None]
+    lam = eq.lam[None]
+    _, _, phi_q, k, aux = evaluate_batch(kern, jw, rot, tr, lam, np.zeros(1))
+    a = sm.active
+    na, m = a.size, sm.n_constraints
+
+    def kkt_of(kk, pq):
+        out = np.zeros((na + m, na + m), dtype=kk.dtype)
+        out[:na, :na] = kk[0][np.ix_(a, a)]
+        out[:na, na:] = pq[0][:, a].T
+        out[na:, :na] = pq[0][:, a]
+        return out if hold_height else out[:-1, :-1]
+
+    full = np.zeros((1, na + m, na + m))
+    full[0, :na, :na] = k[0][np.ix_(a, a)]
+    full[0, :na, na:] = phi_q[0][:, a].T
+    full[0, na:, :na] = phi_q[0][:, a]
+    sol = _batched_solution_sensitivities(sm, full, k, phi_q, aux, tol)[0]  # (na+m, ncomp)
+
+    def compliance(jw_, rot_, tr_, kkt_):
+        centre = rot_[kern.wheel_slot] @ kern.pt_local[kern.wheel] + tr_[kern.wheel_slot]
+        mask = kern.wheel_mask[None, :]
+        jv = (jw_[:3] - np.cross(centre, jw_[3:].T).T) * mask
+        g = np.vstack([jv, jw_[3:] * mask])[:, a]
+        rhs = np.zeros((kkt_.shape[0], 6), dtype=g.dtype)
+        rhs[:na] = g.T
+        return g @ np.linalg.solve(kkt_, rhs)[:na]
+
+    index = {b.name: i for i, b in enumerate(sm.bushings)}
+    kin = [c for c, comp in enumerate(tol.components) if comp.site is not None]
+    out = np.zeros((len(tol.components), 6, 6))
+    for c, comp in enumerate(tol.components):
+        u = np.zeros((1, model.nv))
+        u[0, a] = sol[:na, c]
+        if c in kin:
+            u[0, sm.parameters[kin.index(c)]] = 1.0
+        djw, drot, dtr = _input_directions(sm, jw, rot, tr, u)
+        rates = None
+        if comp.bushing is not None and comp.bushing in index:
+            kt = kern.b_kt[None].astype(complex)
+            kr = kern.b_kr[None].astype(complex)
+            for ax in comp.axes:
+                (kt if comp.translational else kr)[0, index[comp.bushing], ax] += 1j * _H
+            rates = (kt, kr)
+        jwc, rotc, trc = jw + 1j * _H * djw, rot + 1j * _H * drot, tr + 1j * _H * dtr
+        _, _, pq_c, k_c, _ = evaluate_batch(
+            kern, jwc, rotc, trc, lam + 1j * _H * sol[na:, c], np.zeros(1), rates=rates
+        )
+        out[c] = np.imag(compliance(jwc[0], rotc[0], trc[0], kkt_of(k_c, pq_c))) / _H
+    return out

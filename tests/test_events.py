@@ -252,3 +252,61 @@ def test_events_cli_errors(capsys):
     with pytest.raises(SystemExit):
         main(["load"])
     assert "one of the arguments --lateral" in capsys.readouterr().err
+
+
+def test_compliance_sensitivities_vs_fd(strut_spec):
+    """The compliance matrix carries exact design sensitivities (complex step through the
+    batched assembly), against central differences of perturbed designs' matrices."""
+    from macpherson.sensitivity import build_sensitivity_model
+    from macpherson.tolerances import load_tolerances
+
+    from .conftest import URDF_DIR
+
+    tol = load_tolerances(URDF_DIR / "macpherson.tolerances.toml", strut_spec)
+    sm = build_sensitivity_model(strut_spec, tol)
+    dc = ev.compliance_sensitivities(sm, tol, travel=0.02)
+    for name in ("tie_rod_length", "lower_arm_Fy", "bush_C_radial", "bush_G_axial"):
+        v = tol.variables[tol.names.index(name)]
+        k = v.components[0]
+        h = 1e-6 if tol.components[k].site is not None else 1e-5 * v.nominal * v.factor
+        (qp, rp), (qm, rm) = _perturbed_start(sm, tol, k, h), _perturbed_start(sm, tol, k, -h)
+        fd = (
+            ev.compliance_matrix(sm, travel=0.02, q_start=qp, rates=rp)
+            - ev.compliance_matrix(sm, travel=0.02, q_start=qm, rates=rm)
+        ) / (2 * h)
+        assert np.max(np.abs(dc[k] - fd)) < 1e-5 * np.max(np.abs(fd)), name
+
+
+def test_compliance_steer_enters_the_optimization(strut_spec):
+    """An event characteristic is a response like toe: its MVFO reliability and a minimum-cost
+    tolerance allocation from its exact sensitivities (here the lateral-force compliance
+    steer, limited to +-20 % of its nominal value)."""
+    import reliability as rel
+    from macpherson.sensitivity import build_sensitivity_model
+    from macpherson.tolerances import load_tolerances
+
+    from .conftest import URDF_DIR
+
+    tol = load_tolerances(URDF_DIR / "macpherson.tolerances.toml", strut_spec)
+    sm = build_sensitivity_model(strut_spec, tol)
+    ls = ev.load_sweep(sm, "lateral", np.linspace(-1000.0, 1000.0, 5))
+    _, slopes = ev.load_sensitivities(sm, tol, ls)
+    mean = np.array([[ls.slopes["toe"]]])
+    band = 0.2 * abs(ls.slopes["toe"])
+    t0 = np.array([v.tolerance for v in tol.variables])
+    prob = rel.AllocationProblem(
+        gradients=slopes["toe"][None, None, :],
+        mean=mean,
+        lower=mean - band,
+        upper=mean + band,
+        component_variable=np.array([c.variable for c in tol.components]),
+        tolerances=t0,
+        t_min=0.1 * t0,
+        t_max=10 * t0,
+        factor=np.array([v.factor for v in tol.variables]),
+        sigma_rule=tol.sigma_rule,
+    )
+    r0 = prob.reliability(t0)[0, 0]
+    assert 0.0 < r0 < 1.0
+    res = rel.allocate_min_cost(prob, target=0.99, tol=1e-9, max_iter=2000)
+    assert res.success and prob.reliability(res.T_opt)[0, 0] >= 0.99 - 1e-9
