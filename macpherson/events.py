@@ -52,6 +52,7 @@ __all__ = [
     "steering_sensitivities",
     "kc_summary",
     "compliance_sensitivities",
+    "steering_ratio_sensitivities",
     "load_sensitivities",
     "SCREW_KEYS",
     "VEHICLE_KEYS",
@@ -556,6 +557,44 @@ def steering_sensitivities(sm: SuspensionModel, tol, st: SteeringSweep) -> dict[
     else:
         g0 = out["toe"][i0]
     out["steer"] = sm.side * (out["toe"] - g0[None, :])
+    # Ackermann error of the mirrored inner wheel: inner = -steer(-rack), ideal from the outer
+    # angle, the wheelbase and the track (contact patches at rack 0, their own sensitivity)
+    ncomp = g0.size
+    err = np.full((st.rack.size, ncomp), np.nan)
+    tr_ = st.track
+    if np.any(np.isfinite(st.ackermann_error)):
+        from .sensitivity import _feature_sensitivities
+
+        eq0, _ = _reference(sm, sd, st.travel)
+        x0, dx0, _ = _feature_sensitivities(sm, sd, eq0, tol)
+        h = 1e-30
+        dtrack = np.array(
+            [
+                np.imag(
+                    2.0
+                    * cv.contact_point(
+                        x0[0:3] + 1j * h * dx0[0:3, c],
+                        x0[3:6] + 1j * h * dx0[3:6, c],
+                        sm.tyre_radius,
+                    )[1]
+                )
+                / h
+                for c in range(ncomp)
+            ]
+        ) * np.sign(st.track)
+        big_l = st.wheelbase
+        for i, r in enumerate(st.rack):
+            j = np.flatnonzero(np.isclose(st.rack, -r, atol=1e-12))
+            if not np.isfinite(st.ackermann_error[i]) or not j.size:
+                continue
+            d_o = st.steer[i]
+            den = big_l / math.tan(d_o) - tr_
+            # ideal = atan(L / den): d ideal = -(L / (den^2 + L^2)) d den
+            dden_do = -big_l / math.sin(d_o) ** 2
+            fac = -big_l / (den**2 + big_l**2)
+            d_ideal = fac * (dden_do * out["steer"][i] - dtrack)
+            err[i] = -out["steer"][j[0]] - d_ideal
+    out["ackermann_error"] = err
     return out
 
 
@@ -789,4 +828,79 @@ def compliance_sensitivities(
             kern, jwc, rotc, trc, lam + 1j * _H * sol[na:, c], np.zeros(1), rates=rates
         )
         out[c] = np.imag(compliance(jwc[0], rotc[0], trc[0], kkt_of(k_c, pq_c))) / _H
+    return out
+
+
+def steering_ratio_sensitivities(sm: SuspensionModel, tol, *, travel: float = 0.0) -> np.ndarray:
+    """Exact design sensitivities (n_components,) of the steering ratio d(rack)/d(steer) at
+    rack 0 [m/rad per SI]: the rack derivative of the solution and of the features, and the
+    toe gradient, all carried through the complex step along the solution's design derivative
+    (as :func:`compliance_sensitivities`)."""
+    import pinocchio as pin
+
+    from . import conventions as cv_
+    from .kinetics import evaluate_batch
+    from .sensitivity import (
+        _H,
+        _batched_solution_sensitivities,
+        _check_sites,
+        _input_directions,
+        feature_jacobian_batch,
+    )
+
+    _check_sites(sm, tol)
+    _, col = _rack_index(sm)
+    kern, model = sm.kernel, sm.model
+    sd = sm.create_data()
+    eq, _ = _reference(sm, sd, travel)
+    pin.computeJointJacobians(model, sd.data, eq.q)
+    jw = sd.data.J[None].copy()
+    rot, tr = kern.placements(sd.data)
+    rot, tr = rot[None], tr[None]
+    lam = eq.lam[None]
+    a = sm.active
+    na, m = a.size, sm.n_constraints
+
+    def parts(jw_, rot_, tr_, lam_, rates=None):
+        _, _, pq, kk, aux = evaluate_batch(kern, jw_, rot_, tr_, lam_, np.zeros(1), rates=rates)
+        kkt = np.zeros((1, na + m, na + m), dtype=kk.dtype)
+        kkt[0, :na, :na] = kk[0][np.ix_(a, a)]
+        kkt[0, :na, na:] = pq[0][:, a].T
+        kkt[0, na:, :na] = pq[0][:, a]
+        return kk, pq, aux, kkt
+
+    k, phi_q, aux, kkt = parts(jw, rot, tr, lam)
+    sol = _batched_solution_sensitivities(sm, kkt, k, phi_q, aux, tol)[0]
+    x = features(sm, sd, eq.q)
+    from .sensitivity import batched_feature_sensitivities
+
+    dx, _ = batched_feature_sensitivities(sm, sd, eq.q[None], lam, tol)
+
+    def rack_rate(kk, pq, aux_, kkt_, jw_, rot_, xx):
+        rhs = np.concatenate([kk[0][a, col], pq[0][:, col]])
+        t = -np.linalg.solve(kkt_[0], rhs)
+        jx = feature_jacobian_batch(kern, jw_, rot_, aux_)[0]
+        dxr = jx[:, a] @ t[:na] + jx[:, col]
+        return sm.side * (cv_.toe_gradient(xx[3:6], sm.side) @ dxr[3:6])
+
+    index = {b.name: i for i, b in enumerate(sm.bushings)}
+    kin = [c for c, comp in enumerate(tol.components) if comp.site is not None]
+    out = np.zeros(len(tol.components))
+    for c, comp in enumerate(tol.components):
+        u = np.zeros((1, model.nv))
+        u[0, a] = sol[:na, c]
+        if c in kin:
+            u[0, sm.parameters[kin.index(c)]] = 1.0
+        djw, drot, dtr = _input_directions(sm, jw, rot, tr, u)
+        rates = None
+        if comp.bushing is not None and comp.bushing in index:
+            kt = kern.b_kt[None].astype(complex)
+            kr = kern.b_kr[None].astype(complex)
+            for ax in comp.axes:
+                (kt if comp.translational else kr)[0, index[comp.bushing], ax] += 1j * _H
+            rates = (kt, kr)
+        jwc, rotc, trc = jw + 1j * _H * djw, rot + 1j * _H * drot, tr + 1j * _H * dtr
+        kk, pq, auxc, kktc = parts(jwc, rotc, trc, lam + 1j * _H * sol[na:, c], rates)
+        dsteer = rack_rate(kk, pq, auxc, kktc, jwc, rotc, x + 1j * _H * dx[0, :, c])
+        out[c] = np.imag(1.0 / dsteer) / _H
     return out

@@ -273,6 +273,23 @@ def sensitivity_sweep(
     return SensitivityResult(res, tol, out)
 
 
+def feature_jacobian_batch(kern, jw: np.ndarray, rot: np.ndarray, aux: dict) -> np.ndarray:
+    """d(features)/dv (n, 18, nv) from a batched assembly's point Jacobians (real or complex)."""
+    jp = aux["point_jacobians"]  # (n, Np, 3, nv)
+    n, nv = jw.shape[0], jw.shape[2]
+    jx = np.zeros((n, 18, nv), dtype=jp.dtype)
+    jx[:, 0:3] = jp[:, kern.wheel]
+    spin = rot[:, kern.wheel_slot] @ kern.spin_local
+    skew = -np.einsum("ijk,nk->nij", _EPS3, spin)
+    jx[:, 3:6] = -skew @ (jw[:, 3:] * kern.wheel_mask[None, None, :])
+    jx[:, 6:9] = jp[:, kern.steer_lower]
+    jx[:, 9:12] = jp[:, kern.steer_upper]
+    if kern.spring_a.size:
+        jx[:, 12:15] = jp[:, kern.spring_a[0]]
+        jx[:, 15:18] = jp[:, kern.spring_b[0]]
+    return jx
+
+
 def batched_feature_sensitivities(
     sm: SuspensionModel, sd: SuspensionData, q: np.ndarray, lam: np.ndarray, tol: ToleranceSpec
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -285,7 +302,7 @@ def batched_feature_sensitivities(
     """
     import pinocchio as pin
 
-    from .kinetics import evaluate_batch, skew_batch, stiffness_rhs_batch
+    from .kinetics import evaluate_batch, stiffness_rhs_batch
 
     model, kern = sm.model, sm.kernel
     n = q.shape[0]
@@ -318,16 +335,7 @@ def batched_feature_sensitivities(
                 rates = [ax if comp.translational else 3 + ax for ax in comp.axes]
                 rhs[:, :na, c] += per_rate[:, index[comp.bushing], rates].sum(axis=1)[:, a]
     sol = -np.linalg.solve(kkt, rhs)  # (n, na + m, ncomp)
-    jp = aux["point_jacobians"]  # (n, Np, 3, nv)
-    jx = np.zeros((n, 18, model.nv))
-    jx[:, 0:3] = jp[:, kern.wheel]
-    spin = rot[:, kern.wheel_slot] @ kern.spin_local
-    jx[:, 3:6] = -skew_batch(spin) @ (jw[:, 3:] * kern.wheel_mask[None, None, :])
-    jx[:, 6:9] = jp[:, kern.steer_lower]
-    jx[:, 9:12] = jp[:, kern.steer_upper]
-    if kern.spring_a.size:
-        jx[:, 12:15] = jp[:, kern.spring_a[0]]
-        jx[:, 15:18] = jp[:, kern.spring_b[0]]
+    jx = feature_jacobian_batch(kern, jw, rot, aux)
     dx = jx[:, :, a] @ sol[:, :na]
     dx[:, :, kin_cols] += jx[:, :, pidx]
     return dx, -sol[:, -1]

@@ -310,3 +310,27 @@ def test_compliance_steer_enters_the_optimization(strut_spec):
     assert 0.0 < r0 < 1.0
     res = rel.allocate_min_cost(prob, target=0.99, tol=1e-9, max_iter=2000)
     assert res.success and prob.reliability(res.T_opt)[0, 0] >= 0.99 - 1e-9
+
+
+def test_steering_ratio_and_ackermann_sensitivities_vs_fd(strut_spec):
+    from macpherson.sensitivity import build_sensitivity_model
+    from macpherson.tolerances import load_tolerances
+
+    from .conftest import URDF_DIR
+
+    tol = load_tolerances(URDF_DIR / "macpherson.tolerances.toml", strut_spec)
+    sm = build_sensitivity_model(strut_spec, tol)
+    rack = np.array([-0.02, 0.0, 0.02])
+    ratio = ev.steering_ratio_sensitivities(sm, tol)
+    ack = ev.steering_sensitivities(sm, tol, ev.steering_sweep(sm, rack))["ackermann_error"]
+    for name in ("tie_rod_length", "lower_arm_Fx", "ball_T_clearance", "bush_C_radial"):
+        v = tol.variables[tol.names.index(name)]
+        k = v.components[0]
+        h = 1e-6 if tol.components[k].site is not None else 1e-5 * v.nominal * v.factor
+        (qp, rp), (qm, rm) = _perturbed_start(sm, tol, k, h), _perturbed_start(sm, tol, k, -h)
+        sp = ev.steering_sweep(sm, rack, q_start=qp, rates=rp, **TIGHT)
+        sn = ev.steering_sweep(sm, rack, q_start=qm, rates=rm, **TIGHT)
+        fd = (sp.ratio - sn.ratio) / (2 * h)
+        assert ratio[k] == pytest.approx(fd, rel=1e-5, abs=1e-9 * abs(sp.ratio)), name
+        fd_ack = (sp.ackermann_error[2] - sn.ackermann_error[2]) / (2 * h)
+        assert ack[2, k] == pytest.approx(fd_ack, rel=1e-5, abs=1e-9), name
