@@ -760,6 +760,24 @@ def kc_summary(
     return rows
 
 
+def _design_batch(sm: SuspensionModel, tol, travel: float):
+    """The nominal equilibrium at ``travel`` as a batch of one, with its assembly, Newton
+    matrix and the solution's design derivatives (eq. 15), for the complex-step
+    sensitivities below."""
+    from .kinetics import evaluate_batch
+    from .sensitivity import _batched_solution_sensitivities, _check_sites, gather_batch, kkt_batch
+
+    _check_sites(sm, tol)
+    sd = sm.create_data()
+    eq, _ = _reference(sm, sd, travel)
+    jw, rot, tr = gather_batch(sm, sd, eq.q[None])
+    lam = eq.lam[None]
+    _, _, phi_q, k, aux = evaluate_batch(sm.kernel, jw, rot, tr, lam, np.zeros(1))
+    kkt = kkt_batch(sm, k, phi_q)
+    sol = _batched_solution_sensitivities(sm, kkt, k, phi_q, aux, tol)
+    return sd, eq, jw, rot, tr, lam, k, phi_q, aux, kkt, sol
+
+
 def compliance_sensitivities(
     sm: SuspensionModel, tol, *, travel: float = 0.0, hold_height: bool = False
 ) -> np.ndarray:
@@ -767,38 +785,16 @@ def compliance_sensitivities(
     the complex step through the batched assembly (Jacobians, placements, multipliers and
     rates moved along the solution's own design derivative, eq. 15), the reduced Newton
     matrix and the wheel-centre Jacobian, then the complex solve ``G K^-1 G^T``."""
-    import pinocchio as pin
-
     from .kinetics import evaluate_batch
-    from .sensitivity import _H, _batched_solution_sensitivities, _check_sites, _input_directions
+    from .sensitivity import _H, design_inputs, kkt_batch
 
-    _check_sites(sm, tol)
-    kern, model = sm.kernel, sm.model
-    sd = sm.create_data()
-    eq, _ = _reference(sm, sd, travel)
-    pin.computeJointJacobians(model, sd.data, eq.q)
-    jw = sd.data.J[None].copy()
-    rot, tr = kern.placements(sd.data)
-    rot, tr = rot[None], tr[None]
-    lam = eq.lam[None]
-    _, _, phi_q, k, aux = evaluate_batch(kern, jw, rot, tr, lam, np.zeros(1))
+    kern = sm.kernel
     a = sm.active
-    na, m = a.size, sm.n_constraints
-
-    def kkt_of(kk, pq):
-        out = np.zeros((na + m, na + m), dtype=kk.dtype)
-        out[:na, :na] = kk[0][np.ix_(a, a)]
-        out[:na, na:] = pq[0][:, a].T
-        out[na:, :na] = pq[0][:, a]
-        return out if hold_height else out[:-1, :-1]
-
-    full = np.zeros((1, na + m, na + m))
-    full[0, :na, :na] = k[0][np.ix_(a, a)]
-    full[0, :na, na:] = phi_q[0][:, a].T
-    full[0, na:, :na] = phi_q[0][:, a]
-    sol = _batched_solution_sensitivities(sm, full, k, phi_q, aux, tol)[0]  # (na+m, ncomp)
+    na = a.size
+    _, _, jw, rot, tr, lam, _, _, _, _, sol = _design_batch(sm, tol, travel)
 
     def compliance(jw_, rot_, tr_, kkt_):
+        kkt_ = kkt_ if hold_height else kkt_[:-1, :-1]
         centre = rot_[kern.wheel_slot] @ kern.pt_local[kern.wheel] + tr_[kern.wheel_slot]
         mask = kern.wheel_mask[None, :]
         jv = (jw_[:3] - np.cross(centre, jw_[3:].T).T) * mask
@@ -807,27 +803,11 @@ def compliance_sensitivities(
         rhs[:na] = g.T
         return g @ np.linalg.solve(kkt_, rhs)[:na]
 
-    index = {b.name: i for i, b in enumerate(sm.bushings)}
-    kin = [c for c, comp in enumerate(tol.components) if comp.site is not None]
     out = np.zeros((len(tol.components), 6, 6))
-    for c, comp in enumerate(tol.components):
-        u = np.zeros((1, model.nv))
-        u[0, a] = sol[:na, c]
-        if c in kin:
-            u[0, sm.parameters[kin.index(c)]] = 1.0
-        djw, drot, dtr = _input_directions(sm, jw, rot, tr, u)
-        rates = None
-        if comp.bushing is not None and comp.bushing in index:
-            kt = kern.b_kt[None].astype(complex)
-            kr = kern.b_kr[None].astype(complex)
-            for ax in comp.axes:
-                (kt if comp.translational else kr)[0, index[comp.bushing], ax] += 1j * _H
-            rates = (kt, kr)
-        jwc, rotc, trc = jw + 1j * _H * djw, rot + 1j * _H * drot, tr + 1j * _H * dtr
-        _, _, pq_c, k_c, _ = evaluate_batch(
-            kern, jwc, rotc, trc, lam + 1j * _H * sol[na:, c], np.zeros(1), rates=rates
-        )
-        out[c] = np.imag(compliance(jwc[0], rotc[0], trc[0], kkt_of(k_c, pq_c))) / _H
+    for c in range(len(tol.components)):
+        jwc, rotc, trc, lamc, rates = design_inputs(sm, tol, jw, rot, tr, lam, sol, c)
+        _, _, pq_c, k_c, _ = evaluate_batch(kern, jwc, rotc, trc, lamc, np.zeros(1), rates=rates)
+        out[c] = np.imag(compliance(jwc[0], rotc[0], trc[0], kkt_batch(sm, k_c, pq_c)[0])) / _H
     return out
 
 
@@ -836,71 +816,36 @@ def steering_ratio_sensitivities(sm: SuspensionModel, tol, *, travel: float = 0.
     rack 0 [m/rad per SI]: the rack derivative of the solution and of the features, and the
     toe gradient, all carried through the complex step along the solution's design derivative
     (as :func:`compliance_sensitivities`)."""
-    import pinocchio as pin
-
-    from . import conventions as cv_
     from .kinetics import evaluate_batch
     from .sensitivity import (
         _H,
-        _batched_solution_sensitivities,
-        _check_sites,
-        _input_directions,
+        _feature_derivatives,
+        design_inputs,
         feature_jacobian_batch,
+        kkt_batch,
     )
 
-    _check_sites(sm, tol)
     _, col = _rack_index(sm)
-    kern, model = sm.kernel, sm.model
-    sd = sm.create_data()
-    eq, _ = _reference(sm, sd, travel)
-    pin.computeJointJacobians(model, sd.data, eq.q)
-    jw = sd.data.J[None].copy()
-    rot, tr = kern.placements(sd.data)
-    rot, tr = rot[None], tr[None]
-    lam = eq.lam[None]
+    kern = sm.kernel
     a = sm.active
-    na, m = a.size, sm.n_constraints
-
-    def parts(jw_, rot_, tr_, lam_, rates=None):
-        _, _, pq, kk, aux = evaluate_batch(kern, jw_, rot_, tr_, lam_, np.zeros(1), rates=rates)
-        kkt = np.zeros((1, na + m, na + m), dtype=kk.dtype)
-        kkt[0, :na, :na] = kk[0][np.ix_(a, a)]
-        kkt[0, :na, na:] = pq[0][:, a].T
-        kkt[0, na:, :na] = pq[0][:, a]
-        return kk, pq, aux, kkt
-
-    k, phi_q, aux, kkt = parts(jw, rot, tr, lam)
-    sol = _batched_solution_sensitivities(sm, kkt, k, phi_q, aux, tol)[0]
+    na = a.size
+    sd, eq, jw, rot, tr, lam, _, _, aux, _, sol = _design_batch(sm, tol, travel)
     x = features(sm, sd, eq.q)
-    from .sensitivity import batched_feature_sensitivities
+    dx = _feature_derivatives(sm, jw, rot, aux, sol, tol)[0]
 
-    dx, _ = batched_feature_sensitivities(sm, sd, eq.q[None], lam, tol)
-
-    def rack_rate(kk, pq, aux_, kkt_, jw_, rot_, xx):
+    def rack_rate(kk, pq, aux_, jw_, rot_, xx):
         rhs = np.concatenate([kk[0][a, col], pq[0][:, col]])
-        t = -np.linalg.solve(kkt_[0], rhs)
+        t = -np.linalg.solve(kkt_batch(sm, kk, pq)[0], rhs)
         jx = feature_jacobian_batch(kern, jw_, rot_, aux_)[0]
         dxr = jx[:, a] @ t[:na] + jx[:, col]
-        return sm.side * (cv_.toe_gradient(xx[3:6], sm.side) @ dxr[3:6])
+        return sm.side * (cv.toe_gradient(xx[3:6], sm.side) @ dxr[3:6])
 
-    index = {b.name: i for i, b in enumerate(sm.bushings)}
-    kin = [c for c, comp in enumerate(tol.components) if comp.site is not None]
     out = np.zeros(len(tol.components))
-    for c, comp in enumerate(tol.components):
-        u = np.zeros((1, model.nv))
-        u[0, a] = sol[:na, c]
-        if c in kin:
-            u[0, sm.parameters[kin.index(c)]] = 1.0
-        djw, drot, dtr = _input_directions(sm, jw, rot, tr, u)
-        rates = None
-        if comp.bushing is not None and comp.bushing in index:
-            kt = kern.b_kt[None].astype(complex)
-            kr = kern.b_kr[None].astype(complex)
-            for ax in comp.axes:
-                (kt if comp.translational else kr)[0, index[comp.bushing], ax] += 1j * _H
-            rates = (kt, kr)
-        jwc, rotc, trc = jw + 1j * _H * djw, rot + 1j * _H * drot, tr + 1j * _H * dtr
-        kk, pq, auxc, kktc = parts(jwc, rotc, trc, lam + 1j * _H * sol[na:, c], rates)
-        dsteer = rack_rate(kk, pq, auxc, kktc, jwc, rotc, x + 1j * _H * dx[0, :, c])
+    for c in range(len(tol.components)):
+        jwc, rotc, trc, lamc, rates = design_inputs(sm, tol, jw, rot, tr, lam, sol, c)
+        _, _, pq_c, k_c, aux_c = evaluate_batch(
+            kern, jwc, rotc, trc, lamc, np.zeros(1), rates=rates
+        )
+        dsteer = rack_rate(k_c, pq_c, aux_c, jwc, rotc, x + 1j * _H * dx[:, c])
         out[c] = np.imag(1.0 / dsteer) / _H
     return out

@@ -300,45 +300,12 @@ def batched_feature_sensitivities(
         ``dx`` (n, 18, n_components), the features' design derivatives, and ``dload``
         (n, n_components), the wheel load's.
     """
-    import pinocchio as pin
+    from .kinetics import evaluate_batch
 
-    from .kinetics import evaluate_batch, stiffness_rhs_batch
-
-    model, kern = sm.model, sm.kernel
-    n = q.shape[0]
-    nu = len(kern.used)
-    jw = np.empty((n, 6, model.nv))
-    rot = np.empty((n, nu, 3, 3))
-    tr = np.empty((n, nu, 3))
-    for b in range(n):
-        pin.computeJointJacobians(model, sd.data, q[b])
-        jw[b] = sd.data.J
-        rot[b], tr[b] = kern.placements(sd.data)
-    _, _, phi_q, k, aux = evaluate_batch(kern, jw, rot, tr, lam, np.zeros(n))
-    a = sm.active
-    na, m = a.size, sm.n_constraints
-    kkt = np.zeros((n, na + m, na + m))
-    kkt[:, :na, :na] = k[:, a][:, :, a]
-    kkt[:, :na, na:] = np.swapaxes(phi_q[:, :, a], 1, 2)
-    kkt[:, na:, :na] = phi_q[:, :, a]
-    ncomp = len(tol.components)
-    kin_cols = [c for c, comp in enumerate(tol.components) if comp.site is not None]
-    pidx = sm.parameters
-    rhs = np.zeros((n, na + m, ncomp))
-    rhs[:, :na, kin_cols] = k[:, a][:, :, pidx]
-    rhs[:, na:, kin_cols] = phi_q[:, :, pidx]
-    if sm.bushings:
-        per_rate = stiffness_rhs_batch(aux)  # (n, nb, 6, nv)
-        index = {b.name: i for i, b in enumerate(sm.bushings)}
-        for c, comp in enumerate(tol.components):
-            if comp.bushing is not None and comp.bushing in index:
-                rates = [ax if comp.translational else 3 + ax for ax in comp.axes]
-                rhs[:, :na, c] += per_rate[:, index[comp.bushing], rates].sum(axis=1)[:, a]
-    sol = -np.linalg.solve(kkt, rhs)  # (n, na + m, ncomp)
-    jx = feature_jacobian_batch(kern, jw, rot, aux)
-    dx = jx[:, :, a] @ sol[:, :na]
-    dx[:, :, kin_cols] += jx[:, :, pidx]
-    return dx, -sol[:, -1]
+    jw, rot, tr = gather_batch(sm, sd, q)
+    _, _, phi_q, k, aux = evaluate_batch(sm.kernel, jw, rot, tr, lam, np.zeros(q.shape[0]))
+    sol = _batched_solution_sensitivities(sm, kkt_batch(sm, k, phi_q), k, phi_q, aux, tol)
+    return _feature_derivatives(sm, jw, rot, aux, sol, tol), -sol[:, -1]
 
 
 _H = 1e-30  # complex-step size (exact to rounding: no subtraction)
@@ -389,79 +356,38 @@ def travel_derivative_sensitivities(
     solution's own design derivative ``(q_b, lam_b, b)``: obtained by the complex step on the
     batched assembly (:func:`~macpherson.kinetics.evaluate_batch`), whose kinematic inputs
     (Jacobian columns, placements) are moved along that direction analytically
-    (``dS_k = S_i x S_k``); exact to rounding, no finite differences.
+    (``dS_k = S_i x S_k``, :func:`design_inputs`); exact to rounding, no finite differences.
     """
-    import pinocchio as pin
-
     from .events import knuckle_twist, screw_arrays
     from .kinetics import evaluate_batch
 
     model, kern = sm.model, sm.kernel
     n = q.shape[0]
-    nu = len(kern.used)
-    jw = np.empty((n, 6, model.nv))
-    rot = np.empty((n, nu, 3, 3))
-    tr = np.empty((n, nu, 3))
-    for b in range(n):
-        pin.computeJointJacobians(model, sd.data, q[b])
-        jw[b] = sd.data.J
-        rot[b], tr[b] = kern.placements(sd.data)
+    jw, rot, tr = gather_batch(sm, sd, q)
     _, _, phi_q, k, aux = evaluate_batch(kern, jw, rot, tr, lam, np.zeros(n))
     a = sm.active
     na, m = a.size, sm.n_constraints
-
-    def kkt_of(kk, pq):
-        out = np.zeros((kk.shape[0], na + m, na + m), dtype=kk.dtype)
-        out[:, :na, :na] = kk[:, a][:, :, a]
-        out[:, :na, na:] = np.swapaxes(pq[:, :, a], 1, 2)
-        out[:, na:, :na] = pq[:, :, a]
-        return out
-
-    kkt = kkt_of(k, phi_q)
+    kkt = kkt_batch(sm, k, phi_q)
     e = np.zeros((n, na + m, 1))
     e[:, -1, 0] = 1.0
     t = np.linalg.solve(kkt, e)[:, :, 0]  # travel derivative (n, na + m)
     # the solution's design derivatives (eq. 15) and the features'
-    dx, _ = batched_feature_sensitivities(sm, sd, q, lam, tol)
     sol = _batched_solution_sensitivities(sm, kkt, k, phi_q, aux, tol)  # (n, na+m, ncomp)
+    dx = _feature_derivatives(sm, jw, rot, aux, sol, tol)
     x = np.array([features(sm, sd, qq) for qq in q])
     dv_t = np.zeros((n, model.nv))
     dv_t[:, a] = t[:, :na]
     twist = np.array([knuckle_twist(sm, jw[b], dv_t[b]) for b in range(n)])
     rate = -t[:, -1]
-    kin = {
-        c: sm.parameters[j]
-        for j, c in enumerate([c for c, comp in enumerate(tol.components) if comp.site is not None])
-    }
-    index = {bb.name: i for i, bb in enumerate(sm.bushings)}
-    ncomp = len(tol.components)
     out: dict[str, np.ndarray] = {}
-    for c, comp in enumerate(tol.components):
-        u = np.zeros((n, model.nv))
-        u[:, a] = sol[:, :na, c]
-        if c in kin:
-            u[:, kin[c]] = 1.0
-        djw, drot, dtr = _input_directions(sm, jw, rot, tr, u)
-        rates = None
-        if comp.bushing is not None and comp.bushing in index:
-            kt = np.broadcast_to(kern.b_kt, (n,) + kern.b_kt.shape).astype(complex)
-            kr = np.broadcast_to(kern.b_kr, (n,) + kern.b_kr.shape).astype(complex)
-            for ax in comp.axes:
-                (kt if comp.translational else kr)[:, index[comp.bushing], ax] += 1j * _H
-            rates = (kt, kr)
-        _, _, pq_c, k_c, _ = evaluate_batch(
-            kern,
-            jw + 1j * _H * djw,
-            rot + 1j * _H * drot,
-            tr + 1j * _H * dtr,
-            lam + 1j * _H * sol[:, na:, c],
-            np.zeros(n),
-            rates=rates,
-        )
-        dkkt = kkt_of(k_c, pq_c).imag / _H
+    for c in range(len(tol.components)):
+        jwc, rotc, trc, lamc, rates = design_inputs(sm, tol, jw, rot, tr, lam, sol, c)
+        _, _, pq_c, k_c, _ = evaluate_batch(kern, jwc, rotc, trc, lamc, np.zeros(n), rates=rates)
+        dkkt = kkt_batch(sm, k_c, pq_c).imag / _H
         dt = -np.linalg.solve(kkt, (dkkt @ t[:, :, None]))[:, :, 0]
         ddv = np.zeros((n, model.nv))
         ddv[:, a] = dt[:, :na]
+        djw = jwc.imag / _H
         dtwist = np.array(
             [
                 knuckle_twist(sm, djw[b], dv_t[b]) + knuckle_twist(sm, jw[b], ddv[b])
@@ -473,9 +399,81 @@ def travel_derivative_sensitivities(
             sm, x + 1j * _H * dx[:, :, c], twist + 1j * _H * dtwist, rate + 1j * _H * drate, vehicle
         )
         for key, val in geo.items():
-            out.setdefault(key, np.zeros((n, ncomp)))[:, c] = np.imag(val) / _H
-        out.setdefault("wheel_rate", np.zeros((n, ncomp)))[:, c] = drate
+            out.setdefault(key, np.zeros((n, len(tol.components))))[:, c] = np.imag(val) / _H
+        out.setdefault("wheel_rate", np.zeros((n, len(tol.components))))[:, c] = drate
     return out
+
+
+def gather_batch(sm: SuspensionModel, sd: SuspensionData, q: np.ndarray):
+    """WORLD Jacobians (n, 6, nv) and used-joint placements of configurations ``q`` (n, nq),
+    the kinematic inputs of :func:`~macpherson.kinetics.evaluate_batch`."""
+    import pinocchio as pin
+
+    kern, model = sm.kernel, sm.model
+    n = q.shape[0]
+    nu = len(kern.used)
+    jw = np.empty((n, 6, model.nv))
+    rot = np.empty((n, nu, 3, 3))
+    tr = np.empty((n, nu, 3))
+    for b in range(n):
+        pin.computeJointJacobians(model, sd.data, q[b])
+        jw[b] = sd.data.J
+        rot[b], tr[b] = kern.placements(sd.data)
+    return jw, rot, tr
+
+
+def kkt_batch(sm: SuspensionModel, k: np.ndarray, phi_q: np.ndarray) -> np.ndarray:
+    """Newton (KKT) matrices (n, na + m, na + m) of a batched assembly (real or complex)."""
+    a = sm.active
+    na, m = a.size, sm.n_constraints
+    out = np.zeros((k.shape[0], na + m, na + m), dtype=k.dtype)
+    out[:, :na, :na] = k[:, a][:, :, a]
+    out[:, :na, na:] = np.swapaxes(phi_q[:, :, a], 1, 2)
+    out[:, na:, :na] = phi_q[:, :, a]
+    return out
+
+
+def design_inputs(sm: SuspensionModel, tol: ToleranceSpec, jw, rot, tr, lam, sol, c: int):
+    """Complex-step inputs of the batched assembly for design component ``c``: Jacobians,
+    placements and multipliers moved by ``i h`` along the solution's design derivative
+    ``sol[:, :, c]`` (eq. 15), and the bushing rates with ``i h`` on that component's rate.
+
+    Returns ``(jw, rot, tr, lam, rates)``, complex (``rates`` is None for a kinematic one)."""
+    kern = sm.kernel
+    a = sm.active
+    n = jw.shape[0]
+    comp = tol.components[c]
+    u = np.zeros((n, sm.model.nv))
+    u[:, a] = sol[:, : a.size, c]
+    if comp.site is not None:
+        kin = [j for j, cc in enumerate(tol.components) if cc.site is not None]
+        u[:, sm.parameters[kin.index(c)]] = 1.0
+    djw, drot, dtr = _input_directions(sm, jw, rot, tr, u)
+    rates = None
+    index = {b.name: i for i, b in enumerate(sm.bushings)}
+    if comp.bushing is not None and comp.bushing in index:
+        kt = np.broadcast_to(kern.b_kt, (n,) + kern.b_kt.shape).astype(complex)
+        kr = np.broadcast_to(kern.b_kr, (n,) + kern.b_kr.shape).astype(complex)
+        for ax in comp.axes:
+            (kt if comp.translational else kr)[:, index[comp.bushing], ax] += 1j * _H
+        rates = (kt, kr)
+    return (
+        jw + 1j * _H * djw,
+        rot + 1j * _H * drot,
+        tr + 1j * _H * dtr,
+        lam + 1j * _H * sol[:, a.size :, c],
+        rates,
+    )
+
+
+def _feature_derivatives(sm, jw, rot, aux, sol, tol) -> np.ndarray:
+    """dx/db (n, 18, n_components) from the solution's design derivatives."""
+    a = sm.active
+    jx = feature_jacobian_batch(sm.kernel, jw, rot, aux)
+    dx = jx[:, :, a] @ sol[:, : a.size]
+    kin_cols = [c for c, comp in enumerate(tol.components) if comp.site is not None]
+    dx[:, :, kin_cols] += jx[:, :, sm.parameters]
+    return dx
 
 
 def _batched_solution_sensitivities(sm, kkt, k, phi_q, aux, tol) -> np.ndarray:

@@ -33,7 +33,7 @@ def sens(request, spec):
     return sm, tol, sensitivity_sweep(sm, tol, TRAVEL, **NEWTON)
 
 
-def _perturbed_sweep(sm, tol, k, h):
+def _perturbed_sweep(sm, tol, k, h, travel=TRAVEL):
     c = tol.components[k]
     q = sm.q0.copy()
     rates = None
@@ -48,7 +48,7 @@ def _perturbed_sweep(sm, tol, k, h):
         for ax in c.axes:
             (kt if c.translational else kr)[i, ax] += h
         rates = (kt, kr)
-    return mp.sweep(sm, TRAVEL, q_start=q, rates=rates, **NEWTON)
+    return mp.sweep(sm, travel, q_start=q, rates=rates, **NEWTON)
 
 
 def test_sensitivities_vs_finite_differences(sens):
@@ -262,7 +262,8 @@ def test_travel_derivative_sensitivities_vs_fd(spec, mode):
                 continue
             v = tol.variables[c.variable]
             h = 1e-6 if c.site is not None else 1e-5 * v.nominal * v.factor
-            rp, rm = _perturbed_sweep_at(sm, tol, k, h), _perturbed_sweep_at(sm, tol, k, -h)
+            rp = _perturbed_sweep(sm, tol, k, h, DERIVED_TRAVEL)
+            rm = _perturbed_sweep(sm, tol, k, -h, DERIVED_TRAVEL)
             for name in DERIVED:
                 fd = (rp.values[name] - rm.values[name]) / (2 * h)
                 an = g[name][:, k]
@@ -277,22 +278,6 @@ def test_travel_derivative_sensitivities_vs_fd(spec, mode):
     finally:
         smod.BATCH_MIN = old
     print(f"worst relative FD disagreement (travel-derivative quantities): {worst:.2e}")
-
-
-def _perturbed_sweep_at(sm, tol, k, h):
-    c = tol.components[k]
-    q = sm.q0.copy()
-    rates = None
-    if c.site is not None:
-        q[sm.model.joints[sm.model.getJointId("param:" + c.site.name)].idx_q] += h
-    else:
-        kt = np.array([b.kt for b in sm.bushings])
-        kr = np.array([b.kr for b in sm.bushings])
-        i = [b.name for b in sm.bushings].index(c.bushing)
-        for ax in c.axes:
-            (kt if c.translational else kr)[i, ax] += h
-        rates = (kt, kr)
-    return mp.sweep(sm, DERIVED_TRAVEL, q_start=q, rates=rates, **NEWTON)
 
 
 def test_limit_on_roll_centre_height(strut_spec):
