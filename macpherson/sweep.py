@@ -310,9 +310,12 @@ def sweep(
     design.update({k: float(v[0]) for k, v in geo0.items()})
 
     order = np.argsort(travel)
+    # the batched Newton leaves no per-position factorization in ``sd``: a visitor, bushing
+    # rates of a perturbed design or other solver options take the one-by-one path
     batched = (
         n >= BATCH_MIN
-        and not newton.get("rates") is not None
+        and visitor is None
+        and newton.get("rates") is None
         and set(newton) <= {"tol_force", "tol_position", "tol_step", "max_iter", "max_step"}
     )
     anchors: dict[int, tuple[Equilibrium, np.ndarray]] = {}
