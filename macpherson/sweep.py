@@ -310,13 +310,13 @@ def sweep(
     design.update({k: float(v[0]) for k, v in geo0.items()})
 
     order = np.argsort(travel)
-    # the batched Newton leaves no per-position factorization in ``sd``: a visitor, bushing
-    # rates of a perturbed design or other solver options take the one-by-one path
+    # the batched Newton leaves no per-position factorization in ``sd``: a visitor or other
+    # solver options take the one-by-one path
     batched = (
         n >= BATCH_MIN
         and visitor is None
-        and newton.get("rates") is None
-        and set(newton) <= {"tol_force", "tol_position", "tol_step", "max_iter", "max_step"}
+        and set(newton)
+        <= {"tol_force", "tol_position", "tol_step", "max_iter", "max_step", "rates"}
     )
     anchors: dict[int, tuple[Equilibrium, np.ndarray]] = {}
     for branch in (order[travel[order] >= 0.0], order[travel[order] < 0.0][::-1]):
@@ -349,7 +349,14 @@ def sweep(
             for i in rest:
                 _, e, dd = known[int(np.argmin(np.abs(svals - travel[i])))]
                 starts.append(_predict(sm, e, dd, float(travel[i]) - e.travel))
-            for i, eq, d, jw in _newton_batch(sm, sd, travel[rest], starts, z0, rest, **newton):
+            opts = {k: v for k, v in newton.items() if k != "rates"}
+            if newton.get("rates") is not None:  # one perturbed design: the same rates
+                kt, kr = newton["rates"]
+                opts["rates"] = (
+                    np.broadcast_to(kt, (rest.size,) + np.shape(kt)),
+                    np.broadcast_to(kr, (rest.size,) + np.shape(kr)),
+                )
+            for i, eq, d, jw in _newton_batch(sm, sd, travel[rest], starts, z0, rest, **opts):
                 record(int(i), eq, d, jw)
 
     values = geometric_values(x_out, ctx)

@@ -219,20 +219,34 @@ def test_batched_assembly_equals_single(model, rng):
         assert np.allclose(phi_q[i], ref[i].phi_q, atol=1e-14)
 
 
-def test_batched_sweep_equals_sequential(model):
-    """Sweeps of 12 positions or more solve most positions in one batched Newton; the results
-    equal the position-by-position continuation to solver precision."""
+def _sweep_pair(model, grid, **kw):
     import sys
 
     smod = sys.modules["macpherson.sweep"]
-    grid = mp.travel_grid("-80:90:5")
-    batched = mp.sweep(model, grid)
+    batched = mp.sweep(model, grid, **kw)
     old = smod.BATCH_MIN
     smod.BATCH_MIN = 10**9
     try:
-        seq = mp.sweep(model, grid)
+        seq = mp.sweep(model, grid, **kw)
     finally:
         smod.BATCH_MIN = old
+    return batched, seq
+
+
+@pytest.mark.parametrize("perturbed", [False, True])
+def test_batched_sweep_equals_sequential(model, perturbed):
+    """Sweeps of 12 positions or more solve most positions in one batched Newton; the results
+    equal the position-by-position continuation to solver precision (also for a perturbed
+    design's bushing rates)."""
+    kw = {}
+    if perturbed:
+        if not model.bushings:
+            pytest.skip("kinematic mode has no bushing rates")
+        kw["rates"] = (
+            np.array([b.kt for b in model.bushings]) * 1.1,
+            np.array([b.kr for b in model.bushings]) * 0.9,
+        )
+    batched, seq = _sweep_pair(model, mp.travel_grid("-80:90:5"), **kw)
     for name in ("toe", "camber", "caster", "kpi", "wheel_load"):
         scale = np.max(np.abs(seq.values[name]))
         assert np.max(np.abs(batched.values[name] - seq.values[name])) < 1e-9 * scale, name
