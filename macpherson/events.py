@@ -761,21 +761,16 @@ def kc_summary(
 
 
 def _design_batch(sm: SuspensionModel, tol, travel: float):
-    """The nominal equilibrium at ``travel`` as a batch of one, with its assembly, Newton
-    matrix and the solution's design derivatives (eq. 15), for the complex-step
-    sensitivities below."""
-    from .kinetics import evaluate_batch
-    from .sensitivity import _batched_solution_sensitivities, _check_sites, gather_batch, kkt_batch
+    """The nominal equilibrium at ``travel`` as a batch of one, with its assembly and the
+    solution's design derivatives (eq. 15), for the complex-step sensitivities below."""
+    from .sensitivity import _check_sites, design_assembly
 
     _check_sites(sm, tol)
     sd = sm.create_data()
     eq, _ = _reference(sm, sd, travel)
-    jw, rot, tr = gather_batch(sm, sd, eq.q[None])
     lam = eq.lam[None]
-    _, _, phi_q, k, aux = evaluate_batch(sm.kernel, jw, rot, tr, lam, np.zeros(1))
-    kkt = kkt_batch(sm, k, phi_q)
-    sol = _batched_solution_sensitivities(sm, kkt, k, phi_q, aux, tol)
-    return sd, eq, jw, rot, tr, lam, k, phi_q, aux, kkt, sol
+    jw, rot, tr, _, aux, sol = design_assembly(sm, sd, eq.q[None], lam, tol)
+    return sd, eq, jw, rot, tr, lam, aux, sol
 
 
 def compliance_sensitivities(
@@ -791,7 +786,7 @@ def compliance_sensitivities(
     kern = sm.kernel
     a = sm.active
     na = a.size
-    _, _, jw, rot, tr, lam, _, _, _, _, sol = _design_batch(sm, tol, travel)
+    _, _, jw, rot, tr, lam, _, sol = _design_batch(sm, tol, travel)
 
     def compliance(jw_, rot_, tr_, kkt_):
         kkt_ = kkt_ if hold_height else kkt_[:-1, :-1]
@@ -829,7 +824,7 @@ def steering_ratio_sensitivities(sm: SuspensionModel, tol, *, travel: float = 0.
     kern = sm.kernel
     a = sm.active
     na = a.size
-    sd, eq, jw, rot, tr, lam, _, _, aux, _, sol = _design_batch(sm, tol, travel)
+    sd, eq, jw, rot, tr, lam, aux, sol = _design_batch(sm, tol, travel)
     x = features(sm, sd, eq.q)
     dx = _feature_derivatives(sm, jw, rot, aux, sol, tol)[0]
 

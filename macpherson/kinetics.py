@@ -324,21 +324,6 @@ class Kernel:
                 k += _sandwich(jrel, kw, jrel) + _sandwich(jrel, aw, jc6)
         return residual, q_forces, phi, phi_q, k, aux
 
-    def stiffness_rhs(self, aux: dict) -> np.ndarray:
-        """dR/dk (nb, 6, nv) for each bushing's six rates (along x, y, z, then about x, y, z
-        of frame A), from the intermediates of :meth:`evaluate`: ``R = J_rel^T W`` with
-        ``W = Ad*(oMc) w`` and ``w`` linear in the rates."""
-        r_rel, p_rel = aux["bushing_r_rel"], aux["bushing_p_rel"]
-        o_rc, o_tc = aux["bushing_o_rc"], aux["bushing_o_tc"]
-        nb = r_rel.shape[0]
-        dw = np.zeros((nb, 6, 6))  # [bushing, rate, wrench component] (world)
-        df = (r_rel * p_rel[:, :, None]) @ np.swapaxes(o_rc, 1, 2)  # rows: d f_w / d kt_a
-        dt = (aux["bushing_g"] * aux["bushing_theta"][:, :, None]) @ np.swapaxes(o_rc, 1, 2)
-        dw[:, :3, :3] = df
-        dw[:, :3, 3:] = np.cross(o_tc[:, None, :], df)
-        dw[:, 3:, 3:] = dt
-        return dw @ aux["bushing_jrel"]
-
 
 def _bcross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross product over the last axis (any leading shape)."""
@@ -492,7 +477,10 @@ def evaluate_batch(
 
 
 def stiffness_rhs_batch(aux: dict) -> np.ndarray:
-    """:meth:`Kernel.stiffness_rhs` for a batch: (B, nb, 6, nv)."""
+    """dR/dk (..., nb, 6, nv) for each bushing's six rates (along x, y, z, then about x, y, z
+    of frame A), from the intermediates of :meth:`Kernel.evaluate` (leading axes none) or
+    :func:`evaluate_batch` (B): ``R = J_rel^T W`` with ``W = Ad*(oMc) w`` and ``w`` linear in
+    the rates."""
     r_rel, p_rel = aux["bushing_r_rel"], aux["bushing_p_rel"]
     o_rc, o_tc = aux["bushing_o_rc"], aux["bushing_o_tc"]
     o_rc_t = np.swapaxes(o_rc, -1, -2)

@@ -127,17 +127,50 @@ class SensitivityResult:
         return np.sqrt(self.contributions(name, tolerances).sum(axis=1))
 
 
-def _stiffness_rhs(sm: SuspensionModel, aux: dict, tol: ToleranceSpec) -> np.ndarray:
-    """R_b (nv, n_components) of the bushing-rate components (zero columns for kinematic
-    components, and every column in kinematic mode where bushings carry no force)."""
-    out = np.zeros((sm.nv, len(tol.components)))
-    index = {b.name: i for i, b in enumerate(sm.bushings)}
-    per_rate = sm.kernel.stiffness_rhs(aux)  # (nb, 6, nv)
-    for k, c in enumerate(tol.components):
-        if c.bushing is not None and c.bushing in index:
-            rates = [a if c.translational else 3 + a for a in c.axes]
-            out[:, k] = per_rate[index[c.bushing], rates].sum(axis=0)
-    return out
+def _kinematic_columns(tol: ToleranceSpec) -> list[int]:
+    """Indices of the components that are kinematic (a parameter joint's), in file order;
+    they correspond one to one, in that order, to ``sm.parameters``."""
+    return [c for c, comp in enumerate(tol.components) if comp.site is not None]
+
+
+def _design_rhs(
+    sm: SuspensionModel, tangent: np.ndarray, phi_q: np.ndarray, aux: dict, tol: ToleranceSpec
+) -> np.ndarray:
+    """``[R_b; Phi_b]`` (..., n_active + m, n_components) of eq. 15 from one assembly or a
+    batch of them (any leading axes): the parameter joints' columns of the exact tangent and
+    constraint Jacobian for the kinematic components, ``nu^T dw/dk`` for the bushing-rate
+    ones (zero in kinematic mode, where bushings carry no force)."""
+    from .kinetics import stiffness_rhs_batch
+
+    a = sm.active
+    na = a.size
+    kin_cols = _kinematic_columns(tol)
+    pidx = sm.parameters  # tangent index of each parameter joint, in site order
+    rhs = np.zeros(tangent.shape[:-2] + (na + sm.n_constraints, len(tol.components)))
+    rhs[..., :na, kin_cols] = tangent[..., a, :][..., pidx]
+    rhs[..., na:, kin_cols] = phi_q[..., pidx]
+    if sm.bushings:
+        per_rate = stiffness_rhs_batch(aux)  # (..., nb, 6, nv)
+        index = {b.name: i for i, b in enumerate(sm.bushings)}
+        for c, comp in enumerate(tol.components):
+            if comp.bushing is not None and comp.bushing in index:
+                rates = [ax if comp.translational else 3 + ax for ax in comp.axes]
+                rhs[..., :na, c] += per_rate[..., index[comp.bushing], rates, :].sum(axis=-2)[
+                    ..., a
+                ]
+    return rhs
+
+
+def _chain_features(
+    sm: SuspensionModel, jx: np.ndarray, sol: np.ndarray, tol: ToleranceSpec
+) -> np.ndarray:
+    """dx/db (..., 18, n_components) from the feature Jacobian ``jx`` (..., 18, nv) and the
+    solution's design derivatives ``sol`` (..., n_active + m, n_components): eq. 6, plus the
+    parameter joints' own columns for the kinematic components."""
+    a = sm.active
+    dx = jx[..., a] @ sol[..., : a.size, :]
+    dx[..., _kinematic_columns(tol)] += jx[..., sm.parameters]
+    return dx
 
 
 def _check_sites(sm: SuspensionModel, tol: ToleranceSpec) -> None:
@@ -164,16 +197,7 @@ def solution_sensitivities(
     factorized there and left in ``sd``)."""
     ev = evaluate(sm, sd, eq.q, eq.lam, 0.0, rates=rates, loads=loads)
     _factorize(sd, _assemble_kkt(sm, sd, ev), eq.travel, eq.residual_norm, eq.iterations)
-    a = sm.active
-    na = a.size
-    kin_cols = [k for k, c in enumerate(tol.components) if c.site is not None]
-    rhs = np.zeros((na + sm.n_constraints, len(tol.components)))
-    pidx = sm.parameters  # tangent index of each parameter joint, in site order
-    rhs[:na, kin_cols] = ev.tangent[np.ix_(a, pidx)]
-    rhs[na:, kin_cols] = ev.phi_q[:, pidx]
-    if sm.bushings:
-        rhs[:na] += _stiffness_rhs(sm, ev.aux, tol)[a]
-    return -kkt_solve(sd, rhs)
+    return -kkt_solve(sd, _design_rhs(sm, ev.tangent, ev.phi_q, ev.aux, tol))
 
 
 def _feature_sensitivities(
@@ -187,12 +211,8 @@ def _feature_sensitivities(
     """Features x (18,), their design derivatives dx/db (18, n_components) and the wheel
     load's (n_components,) at one equilibrium."""
     sol = solution_sensitivities(sm, sd, eq, tol, rates, loads)
-    a = sm.active
     jx = feature_jacobian(sm, sd)  # kinematics of eq.q are in sd (evaluate above)
-    dx = jx[:, a] @ sol[: a.size]
-    kin_cols = [k for k, c in enumerate(tol.components) if c.site is not None]
-    dx[:, kin_cols] += jx[:, sm.parameters]
-    return features(sm, sd), dx, -sol[-1]
+    return features(sm, sd), _chain_features(sm, jx, sol, tol), -sol[-1]
 
 
 def equilibrium_sensitivities(
@@ -300,12 +320,28 @@ def batched_feature_sensitivities(
         ``dx`` (n, 18, n_components), the features' design derivatives, and ``dload``
         (n, n_components), the wheel load's.
     """
+    jw, rot, _, _, aux, sol = design_assembly(sm, sd, q, lam, tol)
+    return _feature_derivatives(sm, jw, rot, aux, sol, tol), -sol[:, -1]
+
+
+def design_assembly(
+    sm: SuspensionModel, sd: SuspensionData, q: np.ndarray, lam: np.ndarray, tol: ToleranceSpec
+):
+    """The batched exact assembly at n converged equilibria ``(q, lam)`` (n, nq), (n, m) and
+    the solution's design derivatives there (eq. 15), the common start of every batched
+    sensitivity.
+
+    Returns:
+        ``(jw, rot, tr, kkt, aux, sol)``: the kinematic inputs (:func:`gather_batch`), the
+        Newton matrices (n, na + m, na + m), the assembly's intermediates and ``sol``
+        (n, na + m, n_components).
+    """
     from .kinetics import evaluate_batch
 
     jw, rot, tr = gather_batch(sm, sd, q)
     _, _, phi_q, k, aux = evaluate_batch(sm.kernel, jw, rot, tr, lam, np.zeros(q.shape[0]))
-    sol = _batched_solution_sensitivities(sm, kkt_batch(sm, k, phi_q), k, phi_q, aux, tol)
-    return _feature_derivatives(sm, jw, rot, aux, sol, tol), -sol[:, -1]
+    kkt = kkt_batch(sm, k, phi_q)
+    return jw, rot, tr, kkt, aux, _batched_solution_sensitivities(sm, kkt, k, phi_q, aux, tol)
 
 
 _H = 1e-30  # complex-step size (exact to rounding: no subtraction)
@@ -363,17 +399,14 @@ def travel_derivative_sensitivities(
 
     model, kern = sm.model, sm.kernel
     n = q.shape[0]
-    jw, rot, tr = gather_batch(sm, sd, q)
-    _, _, phi_q, k, aux = evaluate_batch(kern, jw, rot, tr, lam, np.zeros(n))
+    # the solution's design derivatives (eq. 15) and the features'
+    jw, rot, tr, kkt, aux, sol = design_assembly(sm, sd, q, lam, tol)
+    dx = _feature_derivatives(sm, jw, rot, aux, sol, tol)
     a = sm.active
     na, m = a.size, sm.n_constraints
-    kkt = kkt_batch(sm, k, phi_q)
     e = np.zeros((n, na + m, 1))
     e[:, -1, 0] = 1.0
     t = np.linalg.solve(kkt, e)[:, :, 0]  # travel derivative (n, na + m)
-    # the solution's design derivatives (eq. 15) and the features'
-    sol = _batched_solution_sensitivities(sm, kkt, k, phi_q, aux, tol)  # (n, na+m, ncomp)
-    dx = _feature_derivatives(sm, jw, rot, aux, sol, tol)
     x = np.array([features(sm, sd, qq) for qq in q])
     dv_t = np.zeros((n, model.nv))
     dv_t[:, a] = t[:, :na]
@@ -446,8 +479,7 @@ def design_inputs(sm: SuspensionModel, tol: ToleranceSpec, jw, rot, tr, lam, sol
     u = np.zeros((n, sm.model.nv))
     u[:, a] = sol[:, : a.size, c]
     if comp.site is not None:
-        kin = [j for j, cc in enumerate(tol.components) if cc.site is not None]
-        u[:, sm.parameters[kin.index(c)]] = 1.0
+        u[:, sm.parameters[_kinematic_columns(tol).index(c)]] = 1.0
     djw, drot, dtr = _input_directions(sm, jw, rot, tr, u)
     rates = None
     index = {b.name: i for i, b in enumerate(sm.bushings)}
@@ -468,32 +500,9 @@ def design_inputs(sm: SuspensionModel, tol: ToleranceSpec, jw, rot, tr, lam, sol
 
 def _feature_derivatives(sm, jw, rot, aux, sol, tol) -> np.ndarray:
     """dx/db (n, 18, n_components) from the solution's design derivatives."""
-    a = sm.active
-    jx = feature_jacobian_batch(sm.kernel, jw, rot, aux)
-    dx = jx[:, :, a] @ sol[:, : a.size]
-    kin_cols = [c for c, comp in enumerate(tol.components) if comp.site is not None]
-    dx[:, :, kin_cols] += jx[:, :, sm.parameters]
-    return dx
+    return _chain_features(sm, feature_jacobian_batch(sm.kernel, jw, rot, aux), sol, tol)
 
 
 def _batched_solution_sensitivities(sm, kkt, k, phi_q, aux, tol) -> np.ndarray:
     """Eq. 15 for all positions from an already assembled batch (n, na + m, n_components)."""
-    from .kinetics import stiffness_rhs_batch
-
-    a = sm.active
-    na, m = a.size, sm.n_constraints
-    n = kkt.shape[0]
-    ncomp = len(tol.components)
-    kin_cols = [c for c, comp in enumerate(tol.components) if comp.site is not None]
-    pidx = sm.parameters
-    rhs = np.zeros((n, na + m, ncomp))
-    rhs[:, :na, kin_cols] = k[:, a][:, :, pidx]
-    rhs[:, na:, kin_cols] = phi_q[:, :, pidx]
-    if sm.bushings:
-        per_rate = stiffness_rhs_batch(aux)
-        index = {b.name: i for i, b in enumerate(sm.bushings)}
-        for c, comp in enumerate(tol.components):
-            if comp.bushing is not None and comp.bushing in index:
-                rates = [ax if comp.translational else 3 + ax for ax in comp.axes]
-                rhs[:, :na, c] += per_rate[:, index[comp.bushing], rates].sum(axis=1)[:, a]
-    return -np.linalg.solve(kkt, rhs)
+    return -np.linalg.solve(kkt, _design_rhs(sm, k, phi_q, aux, tol))
