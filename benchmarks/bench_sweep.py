@@ -3,7 +3,9 @@
 Prints the time per sweep and per position for the production solver (analytic tangent,
 tangent predictor, chord steps) and, measured in the same run, for a Newton solver whose
 tangent is taken by central finite differences of the residual (the baseline), and the ratio.
-Medians of repeated runs. Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_sweep.py``.
+Then the exact assembly (residual, Jacobian, tangent) at one configuration by the
+single-configuration kernel against the batched one called with a batch of one (why both
+exist). Medians of repeated runs. Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_sweep.py``.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import pinocchio as pin
 
 import macpherson as mp
 from macpherson.equilibrium import evaluate, wheel_centre_height
+from macpherson.kinetics import evaluate_batch
 
 
 def fd_newton_sweep(sm: mp.SuspensionModel, travel: np.ndarray, h: float = 1e-7) -> None:
@@ -61,6 +64,22 @@ def timed(fn, repeat: int) -> float:
     return statistics.median(out)
 
 
+def assembly_timings(sm: mp.SuspensionModel, n: int = 2000) -> tuple[float, float]:
+    """Seconds per exact assembly at one equilibrium: ``Kernel.evaluate`` and
+    ``evaluate_batch`` with B = 1 (same kinematics, computed once)."""
+    sd = sm.create_data()
+    eq = mp.solve_equilibrium(sm, sd, 0.03)
+    pin.computeJointJacobians(sm.model, sd.data, eq.q)
+    kern, z = sm.kernel, np.array([0.0])
+    rot, tr = kern.placements(sd.data)
+    jw, rot, tr, lam = sd.data.J[None], rot[None], tr[None], eq.lam[None]
+    t_single = timed(
+        lambda: [kern.evaluate(sd.data, eq.lam, 0.0, tangent=True) for _ in range(n)], 5
+    )
+    t_batch = timed(lambda: [evaluate_batch(kern, jw, rot, tr, lam, z) for _ in range(n)], 5)
+    return t_single / n, t_batch / n
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=11)
@@ -78,6 +97,11 @@ def main() -> None:
             f"({t_fast / travel.size * 1e6:6.1f} us/position, "
             f"{res.iterations.sum() / travel.size:.2f} iterations/position)   "
             f"FD-tangent Newton {t_fd * 1e3:7.1f} ms   ratio {t_fd / t_fast:5.1f}x"
+        )
+        t_one, t_b1 = assembly_timings(sm)
+        print(
+            f"{'':>9}  assembly: Kernel.evaluate {t_one * 1e6:6.1f} us   "
+            f"evaluate_batch(B=1) {t_b1 * 1e6:6.1f} us   ratio {t_b1 / t_one:4.2f}x"
         )
 
 
