@@ -38,12 +38,16 @@ __all__ = [
     "SuspensionModel",
     "SuspensionData",
     "build_model",
+    "check_constraint_rank",
 ]
 
 MODES = ("compliant", "kinematic")
 #: Largest gap [m] of a loop closure at the design geometry (the file's points are given to
 #: about 1e-7 m).
 CLOSURE_TOLERANCE = 1e-6
+#: Relative tolerance on the singular values of the constraint Jacobian (to its largest one)
+#: under which a constraint row counts as dependent on the others.
+RANK_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -216,7 +220,122 @@ def build_model(
     parameter_sites: tuple[ParameterSite, ...] | list[ParameterSite] = (),
     require_closed: bool = True,
 ) -> SuspensionModel:
-    """Build the analysis model of a suspension.
+    """Build the analysis model of a suspension and check that it is not over-constrained.
+
+    Args:
+        spec: Parsed description.
+        mode: ``"compliant"`` (bushings elastic) or ``"kinematic"`` (ideal joints).
+        parameter_sites: Design-variable sites to insert as parameter joints.
+        require_closed: Check that every loop closure is closed at the design geometry (see
+            :func:`_build`).
+
+    Raises:
+        ModelError: as :func:`_build`; and a redundant loop closure (its constraint rows
+            depend on those of the closures before it at the design position), in this mode
+            or, for the closures of the file in compliant mode, with every bushing replaced
+            by its ``sus:kinematic_joint`` (a ball joint fighting the bushings); or loop
+            closures that leave the wheel no vertical travel.
+    """
+    sm = _build(spec, mode=mode, parameter_sites=parameter_sites, require_closed=require_closed)
+    check_constraint_rank(sm)
+    if mode == "compliant" and spec.closures:
+        try:
+            ideal = _build(spec, mode="kinematic", require_closed=False)
+        except (ModelError, AssemblyError):
+            ideal = None  # the file declares no complete kinematic idealisation
+        if ideal is not None:
+            check_constraint_rank(ideal, idealised=True)
+    return sm
+
+
+def _point_rows(model: pin.Model, data: pin.Data, att: Attachment, active: np.ndarray):
+    """World Jacobian (3, n_active) of an attachment point [m per unit of coordinate]."""
+    jw = pin.getJointJacobian(model, data, att.joint, pin.WORLD)
+    p = data.oMi[att.joint].act(att.point)
+    return (jw[:3] - pin.skew(p) @ jw[3:])[:, active]
+
+
+def _rank(rows: np.ndarray, scale: float) -> int:
+    if rows.size == 0:
+        return 0
+    s = np.linalg.svd(rows, compute_uv=False)
+    return int(np.sum(s > RANK_TOLERANCE * scale))
+
+
+def check_constraint_rank(sm: SuspensionModel, *, idealised: bool = False) -> None:
+    """Refuse redundant loop closures at the design position (rank of the constraint
+    Jacobian over the free coordinates, by SVD with a relative tolerance).
+
+    A closure is redundant when some of its three rows are linear combinations of the rows
+    of the closures before it (file order); the driving constraint (wheel-centre height)
+    must be independent of the closures, or the wheel cannot travel.
+
+    Args:
+        sm: A built model.
+        idealised: ``sm`` is the kinematic idealisation of a compliant model: its bushing
+            closures (``kinematic:*``) are the structure and come first, and only the file's
+            closures are blamed; the driving constraint is not checked (bushings may be
+            meant to deflect).
+
+    Raises:
+        ModelError: naming the redundant closure(s) and the number of dependent rows.
+    """
+    model, data = sm.model, sm.model.createData()
+    pin.computeJointJacobians(model, data, sm.q0)
+    rows = {
+        c.name: _point_rows(model, data, c.a, sm.active) - _point_rows(model, data, c.b, sm.active)
+        for c in sm.closures
+    }
+    # bushings' spherical kinematic joints are the structure: first, blamed last
+    order = [c.name for c in sm.closures if c.name.startswith("kinematic:")] + [
+        c.name for c in sm.closures if not c.name.startswith("kinematic:")
+    ]
+    drive = _point_rows(model, data, sm.wheel_centre, sm.active)[2:3]
+    stack = np.vstack([rows[n] for n in order] + ([] if idealised else [drive]))
+    scale = float(np.linalg.norm(stack, 2)) if stack.size else 1.0
+    if _rank(stack, scale) == stack.shape[0]:
+        return  # the usual case: one SVD
+    where = sm.spec.path
+    redundant, rank = [], 0
+    for k, n in enumerate(order):
+        r = _rank(np.vstack([rows[m] for m in order[: k + 1]]), scale)
+        if r < rank + 3 and not (idealised and n.startswith("kinematic:")):
+            what = (
+                f"the spherical sus:kinematic_joint of bushing '{n[len('kinematic:') :]}'"
+                if n.startswith("kinematic:")
+                else f"sus:ball_constraint '{n}'"
+            )
+            redundant.append(f"{what} ({rank + 3 - r} of its 3 rows)")
+        rank = r
+    how = (
+        " with every bushing replaced by its sus:kinematic_joint (a ball joint that fights "
+        "the bushings)"
+        if idealised
+        else f" in {sm.mode} mode"
+    )
+    if redundant:
+        raise ModelError(
+            f"{where}: over-constrained{how}: {', '.join(redundant)} only repeat(s) "
+            "constraints of the joints and closures before it at the design position "
+            f"(constraint Jacobian rank {rank} of {3 * len(order)} rows): remove the "
+            "redundant closure or free a joint"
+        )
+    if not idealised:
+        raise ModelError(
+            f"{where}: the loop closures {', '.join(repr(n) for n in order)} leave the wheel "
+            f"centre no vertical travel in {sm.mode} mode at the design position: the wheel "
+            "cannot be driven through its travel"
+        )
+
+
+def _build(
+    spec: SuspensionSpec,
+    *,
+    mode: str = "compliant",
+    parameter_sites: tuple[ParameterSite, ...] | list[ParameterSite] = (),
+    require_closed: bool = True,
+) -> SuspensionModel:
+    """Build the analysis model of a suspension (no rank check).
 
     Args:
         spec: Parsed description.
