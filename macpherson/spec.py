@@ -8,6 +8,7 @@ tuples of floats so that a spec is immutable and hashable.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 Vec3 = tuple[float, float, float]
 
@@ -170,20 +171,20 @@ class SuspensionSpec:
     rack: str | None = None
     extras: dict = field(default_factory=dict, compare=False, hash=False)
 
+    @cached_property
+    def _by_name(self) -> dict[str, dict]:
+        # built once, on first lookup (a frozen dataclass keeps it in its __dict__)
+        return {
+            "link": {x.name: x for x in self.links},
+            "joint": {x.name: x for x in self.joints},
+            "frame": {x.name: x for x in self.frames},
+        }
+
     def link(self, name: str) -> Link:
-        for link in self.links:
-            if link.name == name:
-                return link
-        raise KeyError(name)
+        return self._by_name["link"][name]
 
     def joint(self, name: str) -> Joint:
-        for joint in self.joints:
-            if joint.name == name:
-                return joint
-        raise KeyError(name)
+        return self._by_name["joint"][name]
 
     def frame(self, name: str) -> Frame:
-        for frame in self.frames:
-            if frame.name == name:
-                return frame
-        raise KeyError(name)
+        return self._by_name["frame"][name]
