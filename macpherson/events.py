@@ -102,42 +102,61 @@ class Vehicle:
 def load_vehicle(path: str | Path | None) -> Vehicle:
     """Read a vehicle parameter file (TOML, engineering units: ``wheelbase_mm``,
     ``cg_height_mm``, ``brake_front``, ``drive_front``, ``axle``, ``tyre_rate_N_per_mm``,
-    ``centreline_y_mm``, ``outboard_brakes``); ``None`` gives the defaults."""
+    ``centreline_y_mm``, ``outboard_brakes``); ``None`` gives the defaults.
+
+    Raises:
+        ModelError: one line naming the file: unreadable, not UTF-8, not TOML, an unknown
+            (misspelled) key, or a value of the wrong type or outside its range.
+    """
+    from .tolerances import nearest, not_utf8_message, read_toml_text, refuse_unknown_keys
+
     if path is None:
         return Vehicle()
     p = Path(path)
     try:
-        d = tomllib.loads(p.read_text(encoding="utf-8"))
+        d = tomllib.loads(read_toml_text(p))
+    except UnicodeDecodeError as exc:
+        raise ModelError(f"{p}: {not_utf8_message(exc)}") from None
     except (OSError, tomllib.TOMLDecodeError) as exc:
         raise ModelError(f"{p}: cannot read the vehicle file ({exc})") from None
-    v = Vehicle()
+    numbers = (  # key, attribute, factor to SI, valid range in file units
+        ("wheelbase_mm", "wheelbase", 1e-3, "> 0", lambda x: x > 0),
+        ("cg_height_mm", "cg_height", 1e-3, "> 0", lambda x: x > 0),
+        ("tyre_rate_N_per_mm", "tyre_rate", 1e3, "> 0", lambda x: x > 0),
+        ("centreline_y_mm", "centreline_y", 1e-3, "any finite number", lambda x: True),
+        ("brake_front", "brake_front", 1.0, "between 0 and 1", lambda x: 0 <= x <= 1),
+        ("drive_front", "drive_front", 1.0, "between 0 and 1", lambda x: 0 <= x <= 1),
+    )
+    valid = [k[0] for k in numbers] + ["axle", "outboard_brakes"]
+
+    def fail(msg: str) -> ModelError:
+        return ModelError(f"{p}: {msg}")
+
+    refuse_unknown_keys(d, valid, "the vehicle file", fail)
     vals = {}
-    for key, attr, f in (
-        ("wheelbase_mm", "wheelbase", 1e-3),
-        ("cg_height_mm", "cg_height", 1e-3),
-        ("tyre_rate_N_per_mm", "tyre_rate", 1e3),
-        ("centreline_y_mm", "centreline_y", 1e-3),
-        ("brake_front", "brake_front", 1.0),
-        ("drive_front", "drive_front", 1.0),
-    ):
+    for key, attr, f, rng, ok in numbers:
         if key in d:
             x = d[key]
-            if not isinstance(x, int | float) or not math.isfinite(x):
-                raise ModelError(f"{p}: {key} = {x!r} is not a number")
-            if attr in ("wheelbase", "cg_height", "tyre_rate") and x <= 0:
-                raise ModelError(f"{p}: {key} = {x!r} must be positive")
-            if attr in ("brake_front", "drive_front") and not 0 <= x <= 1:
-                raise ModelError(f"{p}: {key} = {x!r} must be between 0 and 1")
+            number = isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+            if not number:
+                raise fail(f"{key} = {x!r} is not a number (valid: {rng})")
+            if not ok(x):
+                if rng.startswith(">"):
+                    raise fail(f"{key} = {x!r} must be positive (valid: {rng})")
+                raise fail(f"{key} = {x!r} must be {rng}")
             vals[attr] = float(x) * f
     if "axle" in d:
         if d["axle"] not in ("front", "rear"):
-            raise ModelError(f"{p}: axle = {d['axle']!r} must be 'front' or 'rear'")
+            hint = nearest(d["axle"], ("front", "rear")) if isinstance(d["axle"], str) else ""
+            raise fail(f"axle = {d['axle']!r}{hint} must be 'front' or 'rear'")
         vals["axle"] = d["axle"]
     if "outboard_brakes" in d:
-        vals["outboard_brakes"] = bool(d["outboard_brakes"])
+        if not isinstance(d["outboard_brakes"], bool):
+            raise fail(f"outboard_brakes = {d['outboard_brakes']!r} must be true or false")
+        vals["outboard_brakes"] = d["outboard_brakes"]
     from dataclasses import replace
 
-    return replace(v, path=str(p), **vals)
+    return replace(Vehicle(), path=str(p), **vals)
 
 
 # ---------------------------------------------------------------------------------------

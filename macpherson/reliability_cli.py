@@ -118,6 +118,7 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
     """Run the requested methods; returns the JSON-ready dictionary."""
     if sm is None:
         sm, tol = _cli._load_sensitivity_model(args)
+    tol.require_limits()
     travel = args.travel
     if sens is None:
         sens = sensitivity_sweep(

@@ -200,6 +200,7 @@ def run_study(
     t = time.perf_counter()
     spec = load_spec(urdf)
     tol = load_tolerances(tolerances, spec)
+    tol.require_limits()
     travel = np.asarray(options.travel, float)
     _say(options, f"[1/7] sweeps over {travel.size} positions (compliant, kinematic)")
     sweeps = {}

@@ -29,6 +29,7 @@ kind                                      element      components
 
 from __future__ import annotations
 
+import difflib
 import math
 import tomllib
 from dataclasses import dataclass
@@ -75,6 +76,44 @@ BUSHING_AXES = {
     "bushing_torsional": (False, (2,)),
 }
 _AXES = {"x": 0, "y": 1, "z": 2}
+#: Keys a tolerance file may hold, per level.
+TOP_KEYS = ("suspension", "sigma_rule", "compare_with_paper", "limits", "variable")
+VARIABLE_KEYS = (
+    "name",
+    "label",
+    "kind",
+    "element",
+    "unit",
+    "nominal",
+    "tolerance",
+    "component",
+    "cost_weight",
+    "distribution",
+    "tolerance_min",
+    "tolerance_max",
+)
+LIMIT_KEYS = ("band", "unit")
+DISTRIBUTIONS = ("normal", "uniform", "lognormal")
+
+
+def nearest(word: str, valid) -> str:
+    """``" (did you mean 'x'?)"`` for the nearest valid key, or ``""``."""
+    best = difflib.get_close_matches(str(word), list(valid), n=1, cutoff=0.6)
+    return f" (did you mean '{best[0]}'?)" if best else ""
+
+
+def refuse_unknown_keys(table: dict, valid, where: str, fail) -> None:
+    """Raise ``fail(message)`` for the first key of ``table`` not in ``valid``, suggesting
+    the nearest valid one (a misspelled key would otherwise be ignored silently)."""
+    for key in table:
+        if key not in valid:
+            raise fail(
+                f"unknown key '{key}' in {where}{nearest(key, valid)} (valid: {', '.join(valid)})"
+            )
+
+
+def _is_number(val) -> bool:
+    return isinstance(val, int | float) and not isinstance(val, bool) and math.isfinite(val)
 
 
 @dataclass(frozen=True)
@@ -173,6 +212,27 @@ class ToleranceSpec:
                 return lim
         raise KeyError(name)
 
+    def require_limits(self, names: tuple[str, ...] | list[str] = ()) -> None:
+        """Check that the file has a ``[limits]`` table (and a band for each of ``names``):
+        the reliability methods and the optimization need them.
+
+        Raises:
+            ToleranceFileError: one line naming the file and what is missing.
+        """
+        if not self.limits:
+            raise ToleranceFileError(
+                "no [limits] table: reliability needs a limit band per characteristic, e.g. "
+                '[limits] toe = { band = 0.2, unit = "deg" } (docs/tolerances.md)',
+                path=self.path,
+            )
+        have = {lim.characteristic for lim in self.limits}
+        missing = [n for n in names if n not in have]
+        if missing:
+            raise ToleranceFileError(
+                f"[limits] has no band for {', '.join(missing)} (has: {', '.join(sorted(have))})",
+                path=self.path,
+            )
+
 
 def _tup(v) -> tuple[float, float, float]:
     return tuple(float(x) for x in v)
@@ -198,9 +258,16 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
     def fail(msg: str, var: str | None = None) -> ToleranceFileError:
         return ToleranceFileError(msg, path=path, variable=var)
 
+    refuse_unknown_keys(data, TOP_KEYS, "the file's top level", fail)
     sigma_rule = data.get("sigma_rule", 3.0)
-    if not isinstance(sigma_rule, int | float) or not sigma_rule > 0:
-        raise fail(f"sigma_rule = {sigma_rule!r} must be a positive number")
+    if not _is_number(sigma_rule) or not sigma_rule > 0:
+        raise fail(
+            f"sigma_rule = {sigma_rule!r} must be a positive number (valid: finite, > 0; "
+            "3 for T = 3 sigma)"
+        )
+    suspension = data.get("suspension", "")
+    if not isinstance(suspension, str):
+        raise fail(f"suspension = {suspension!r} must be a string (a file name)")
     raw_vars = data.get("variable")
     if not isinstance(raw_vars, list) or not raw_vars:
         raise fail("no [[variable]] entries")
@@ -210,6 +277,7 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
     variables: list[Variable] = []
     components: list[Component] = []
     seen = set()
+    acts_on: dict[tuple, str] = {}  # (kind, element, component) -> variable name
 
     def one(k: int, rv) -> None:
         if not isinstance(rv, dict):
@@ -220,37 +288,57 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
         if name in seen:
             raise fail("duplicate variable name", name)
         seen.add(name)
+        refuse_unknown_keys(rv, VARIABLE_KEYS, "[[variable]]", lambda m: fail(m, name))
         for key in ("kind", "element", "unit", "nominal", "tolerance"):
             if key not in rv:
                 raise fail(f"missing field '{key}'", name)
-        kind, element, unit = rv["kind"], str(rv["element"]), rv["unit"]
+        for key in ("kind", "element", "unit", "label", "distribution", "component"):
+            if key in rv and not isinstance(rv[key], str):
+                raise fail(f"{key} = {rv[key]!r} must be a string", name)
+        kind, element, unit = rv["kind"], rv["element"], rv["unit"]
         if kind not in KINDS:
             raise fail(f"kind = '{kind}' is unknown (kinds: {', '.join(KINDS)})", name)
         want_unit, ncomp, _ = KINDS[kind]
         if unit != want_unit:
             raise fail(f"unit = '{unit}' but kind '{kind}' is given in '{want_unit}'", name)
+        if "component" in rv and kind != "position":
+            raise fail(f"component = {rv['component']!r}: only kind 'position' takes one", name)
         nominal, tol = rv["nominal"], rv["tolerance"]
         for key, val in (("nominal", nominal), ("tolerance", tol)):
-            if not isinstance(val, int | float) or isinstance(val, bool) or not math.isfinite(val):
-                raise fail(f"{key} = {val!r} is not a finite number", name)
+            if not _is_number(val):
+                raise fail(f"{key} = {val!r} is not a finite number (valid: a number)", name)
         if not tol > 0:
-            raise fail(f"tolerance = {tol!r} {unit} must be positive", name)
+            raise fail(f"tolerance = {tol!r} {unit} must be positive (valid: > 0 {unit})", name)
         weight = rv.get("cost_weight", 1.0)
-        if not isinstance(weight, int | float) or not weight > 0:
-            raise fail(f"cost_weight = {weight!r} must be positive", name)
+        if not _is_number(weight) or not weight > 0:
+            raise fail(f"cost_weight = {weight!r} must be positive (valid: finite, > 0)", name)
         bounds = []
         for key in ("tolerance_min", "tolerance_max"):
             b = rv.get(key)
-            if b is not None and (not isinstance(b, int | float) or not b > 0):
-                raise fail(f"{key} = {b!r} must be a positive number", name)
+            if b is not None and (not _is_number(b) or not b > 0):
+                raise fail(f"{key} = {b!r} must be a positive number (valid: > 0 {unit})", name)
             bounds.append(None if b is None else float(b))
         if bounds[0] is not None and bounds[0] > tol:
             raise fail(f"tolerance_min = {bounds[0]} is above tolerance = {tol}", name)
         if bounds[1] is not None and bounds[1] < tol:
             raise fail(f"tolerance_max = {bounds[1]} is below tolerance = {tol}", name)
         dist = rv.get("distribution", "normal")
-        if dist not in ("normal", "uniform", "lognormal"):
-            raise fail(f"distribution = '{dist}' (use normal, uniform or lognormal)", name)
+        if dist not in DISTRIBUTIONS:
+            raise fail(
+                f"distribution = '{dist}'{nearest(dist, DISTRIBUTIONS)} (use normal, uniform "
+                "or lognormal)",
+                name,
+            )
+        target = (kind, element, rv.get("component"))
+        if target in acts_on:
+            what = f"kind '{kind}' on element '{element}'" + (
+                f" component '{target[2]}'" if target[2] else ""
+            )
+            raise fail(
+                f"variables '{acts_on[target]}' and '{name}' are the same {what}: one "
+                "manufacturing deviation listed twice would count twice; keep one"
+            )
+        acts_on[target] = name
         f = UNITS[unit]
         vi = len(variables)
         comps: list[Component] = []
@@ -398,16 +486,20 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
     for cname, lim in raw_limits.items():
         if cname not in CHARACTERISTICS:
             raise fail(
-                f"[limits] names unknown characteristic '{cname}' (known: "
-                f"{', '.join(CHARACTERISTICS)})"
+                f"[limits] names unknown characteristic '{cname}'{nearest(cname, CHARACTERISTICS)}"
+                f" (known: {', '.join(CHARACTERISTICS)})"
             )
         if not isinstance(lim, dict) or "band" not in lim:
             raise fail(f"[limits] {cname} needs {{ band = ..., unit = ... }}")
-        unit = lim.get("unit", CHARACTERISTICS[cname].unit)
-        band = lim["band"]
-        if not isinstance(band, int | float) or not band > 0:
-            raise fail(f"[limits] {cname}: band = {band!r} must be positive")
+        refuse_unknown_keys(lim, LIMIT_KEYS, f"[limits] {cname}", fail)
         ch = CHARACTERISTICS[cname]
+        unit = lim.get("unit", ch.unit)
+        band = lim["band"]
+        if not _is_number(band) or not band > 0:
+            raise fail(
+                f"[limits] {cname}: band = {band!r} must be positive (valid: a finite number "
+                f"> 0 {ch.unit})"
+            )
         if unit != ch.unit:
             raise fail(f"[limits] {cname}: unit = '{unit}', expected '{ch.unit}'")
         limits.append(Limit(cname, float(band) / ch.factor, unit))
@@ -433,9 +525,29 @@ def load_tolerances(path: str | Path, spec: SuspensionSpec) -> ToleranceSpec:
     """
     p = Path(path)
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        data = tomllib.loads(read_toml_text(p))
     except OSError as exc:
         raise ToleranceFileError(f"cannot read file ({exc.strerror})", path=str(p)) from None
+    except UnicodeDecodeError as exc:
+        raise ToleranceFileError(not_utf8_message(exc), path=str(p)) from None
     except tomllib.TOMLDecodeError as exc:
         raise ToleranceFileError(f"not valid TOML ({exc})", path=str(p)) from None
     return parse_tolerances(data, spec, path=str(p))
+
+
+def read_toml_text(path: Path) -> str:
+    """A TOML file's text: TOML is UTF-8 (a leading byte-order mark is dropped).
+
+    Raises:
+        OSError, UnicodeDecodeError: as reading and decoding do.
+    """
+    return path.read_bytes().decode("utf-8-sig")
+
+
+def not_utf8_message(exc: UnicodeDecodeError) -> str:
+    """One line for a file that is not UTF-8."""
+    line = exc.object.count(b"\n", 0, exc.start) + 1
+    return (
+        f"the file is not UTF-8 (byte 0x{exc.object[exc.start]:02x} on line {line}): TOML "
+        "files must be UTF-8; save it as UTF-8"
+    )
