@@ -500,7 +500,8 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
                 rd.rpy(el.get("rpy", "0 0 0"), "rpy", element),
             )
         )
-    frame_names = {f.name for f in frames}
+    frames_by_name = {f.name: f for f in frames}
+    frame_names = frames_by_name.keys()
 
     def need_frame(fname: str, element: str) -> str:
         if fname not in frame_names:
@@ -533,6 +534,13 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
         fc = need_frame(
             rd.attr(rd.child(el, _NS + "bushing_frameC", element), "name", element), element
         )
+        if frames_by_name[fa].link == frames_by_name[fc].link:
+            raise rd.fail(
+                f"frames '{fa}' and '{fc}' are both on link '{frames_by_name[fa].link}': a "
+                "bushing joins "
+                "two different links",
+                element,
+            )
         kt = stiffness(el, "bushing_force_stiffness", element)
         kr = stiffness(el, "bushing_torque_stiffness", element)
         kin = el.find(_NS + "kinematic_joint")
@@ -560,6 +568,12 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
         body_b = need_link(
             rd.attr(rd.child(el, _NS + "ball_constraint_body_B", element), "name", element), element
         )
+        if body_a == body_b:
+            raise rd.fail(
+                f"body_A and body_B are both link '{body_a}': a loop closure joins two "
+                "different links",
+                element,
+            )
         p_ap = rd.point(
             rd.attr(rd.child(el, _NS + "ball_constraint_p_AP", element), "value", element),
             "p_AP",
@@ -584,6 +598,11 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
                     need_link(rd.attr(seat, "link", element), element),
                     rd.point(seat.get("xyz", "0 0 0"), f"sus:{tag} xyz", element),
                 )
+            )
+        if seats[0][0] == seats[1][0]:
+            raise rd.fail(
+                f"both seats are on link '{seats[0][0]}': a spring joins two different links",
+                element,
             )
         springs.append(
             SpringSpec(
@@ -638,7 +657,7 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
     )
     if not length >= MIN_STEER_AXIS:
         raise rd.fail(
-            f"the lower and upper points are {length * 1e3:.4g} mm apart at the design "
+            f"the lower and upper points are {round(length * 1e3, 4):g} mm apart at the design "
             f"position: a steer axis needs them at least {MIN_STEER_AXIS * 1e3:g} mm apart",
             element,
         )
@@ -646,8 +665,8 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
         length = _distance(pose.point(sp.link_a, sp.point_a), pose.point(sp.link_b, sp.point_b))
         if not length >= MIN_STEER_AXIS:
             raise rd.fail(
-                f"the seats are {length * 1e3:.4g} mm apart at the design position: a spring "
-                f"needs them at least {MIN_STEER_AXIS * 1e3:g} mm apart (its line of action)",
+                f"the seats are {round(length * 1e3, 4):g} mm apart at the design position: a "
+                f"spring needs them at least {MIN_STEER_AXIS * 1e3:g} mm apart (line of action)",
                 f"sus:coil_spring '{sp.name}'",
             )
 

@@ -321,10 +321,16 @@ def check_constraint_rank(sm: SuspensionModel, *, idealised: bool = False) -> No
             "redundant closure or free a joint"
         )
     if not idealised:
+        alone = float(np.linalg.norm(drive)) <= RANK_TOLERANCE * scale
+        by = (
+            f"the joints leave the wheel centre (link '{sm.spec.wheel.link}')"
+            if alone or not order
+            else f"the loop closures {', '.join(repr(n) for n in order)} leave the wheel centre"
+        )
         raise ModelError(
-            f"{where}: the loop closures {', '.join(repr(n) for n in order)} leave the wheel "
-            f"centre no vertical travel in {sm.mode} mode at the design position: the wheel "
-            "cannot be driven through its travel"
+            f"{where}: {by} no vertical travel in "
+            f"{sm.mode} mode at the design position: the wheel cannot be driven through its "
+            "travel"
         )
 
 

@@ -113,7 +113,7 @@ URDF_CASES = [
     ),
     (
         '<sus:seat_B link="knuckle" xyz="0.0173 -0.0883 0.444"/>',
-        '<sus:seat_B link="chassis" xyz="0.9982 0.567 0.558"/>',
+        '<sus:seat_B link="knuckle" xyz="0.0228 -0.1263 0.584"/>',  # = seat A
         r"sus:coil_spring 'spring': the seats are 0 mm apart at the design position",
     ),
     (  # millimetres where metres are expected
@@ -131,6 +131,21 @@ URDF_CASES = [
         '<sphere radius="0.03"/>',
         '<box size="0.1 0 0.1"/>',
         r"link 'strut_upper': box size = '0\.1 0 0\.1' m must be positive",
+    ),
+    (
+        '<sus:bushing_frameC name="A_arm"/>',
+        '<sus:bushing_frameC name="G_chassis"/>',
+        r"sus:linear_bushing 'A': frames 'A_chassis' and 'G_chassis' are both on link 'chassis'",
+    ),
+    (
+        '<sus:ball_constraint_body_B name="tie_rod"/>',
+        '<sus:ball_constraint_body_B name="knuckle"/>',
+        r"sus:ball_constraint 'H': body_A and body_B are both link 'knuckle'",
+    ),
+    (
+        '<sus:seat_A link="chassis" xyz="0.9982 0.567 0.558"/>',
+        '<sus:seat_A link="knuckle" xyz="0.0173 -0.0883 0.5"/>',
+        r"sus:coil_spring 'spring': both seats are on link 'knuckle'",
     ),
 ]
 
@@ -166,12 +181,20 @@ OVER = [
         "compliant",
         r"the loop closures 'H', 'X' leave the wheel centre no vertical travel",
     ),
+    (  # no extra closure: the wheel fixed to the body
+        "<sus:kinematic_lock",
+        "compliant",
+        r"the joints leave the wheel centre \(link 'chassis'\) no vertical travel",
+    ),
 ]
 
 
 @pytest.mark.parametrize(("closure", "mode", "match"), OVER)
 def test_over_constrained_refused(closure, mode, match):
-    spec = mp.parse_spec(_mutate(STRUT, "<sus:kinematic_lock", closure), path="over.urdf")
+    text = _mutate(STRUT, "<sus:kinematic_lock", closure)
+    if closure == "<sus:kinematic_lock":
+        text = _mutate(text, '<sus:wheel link="wheel"', '<sus:wheel link="chassis"')
+    spec = mp.parse_spec(text, path="over.urdf")
     with pytest.raises(ModelError, match=r"over\.urdf: " + match):
         build_model(spec, mode=mode)
 
