@@ -408,6 +408,8 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
         raise rd.fail(f"not well-formed XML ({exc})") from None
+    except LookupError as exc:  # an encoding the declaration names but Python does not know
+        raise rd.fail(f"the XML declaration names an {exc}: save the file as UTF-8") from None
     if root.tag != "robot":
         raise rd.fail(f"root element is <{root.tag}>, expected <robot>")
     name = root.get("name", Path(path).stem)

@@ -239,6 +239,13 @@ def test_utf16_urdf_with_bom_reads(tmp_path, bom_declared):
     [
         (_latin1(STRUT), r"latin\.urdf: the file is not UTF-8 \(byte 0xe9 on line 15\); UTF-8 is"),
         (STRUT.encode("utf-32"), r"latin\.urdf: the file is UTF-32: save it as UTF-8"),
+        (
+            _mutate(
+                STRUT, '<?xml version="1.0"?>', '<?xml version="1.0" encoding="klingon"?>'
+            ).encode(),
+            r"latin\.urdf: the XML declaration names an unknown encoding: klingon: save the file "
+            r"as UTF-8",
+        ),
     ],
 )
 def test_undeclared_encoding_refused(tmp_path, data, match):
