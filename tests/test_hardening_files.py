@@ -516,3 +516,36 @@ def test_parsing_is_linear(make, small):
     assert len(mp.parse_spec(big_text).links + mp.parse_spec(big_text).hardpoints) > 10 * small
     ratio = _best_time(big_text) / _best_time(make(small))
     assert ratio < 20.0, f"time(10 n) / time(n) = {ratio:.1f}"
+
+
+def test_steer_axis_length_in_rotated_link_frames():
+    """The steer-axis check places points through rotated joint origins as Pinocchio does:
+    an upper point on the damper rod put (through Pinocchio) where the lower point is, with
+    rotated joint frames on the way, is 0 mm from it."""
+    import numpy as np
+    import pinocchio as pin
+
+    from macpherson.model import _build
+
+    text = STRUT
+    for old, new in (
+        ('<origin xyz="1.014 0.351 -0.005" rpy="0 0 0"/>', 'rpy="0.3 -0.2 0.5"'),
+        ('<origin xyz="-0.0386 0.3423 -0.021" rpy="0 0 0"/>', 'rpy="-0.7 0.4 1.1"'),
+    ):
+        text = _mutate(text, old, old.replace('rpy="0 0 0"', new))
+    sm = _build(mp.parse_spec(text), require_closed=False)
+    data = sm.model.createData()
+    pin.forwardKinematics(sm.model, data, sm.q0)
+    b = sm.attachment("knuckle")
+    lower_w = data.oMi[b.joint].act(b.point)
+    j, m = sm.link_frames["strut_upper"]
+    local = (data.oMi[j] * m).actInv(lower_w)
+    upper = " ".join(f"{x:.12g}" for x in local)
+    assert np.linalg.norm(local - [0.0098, -0.0246, 0.2525]) > 0.05  # a different point
+    bad = _mutate(
+        text,
+        '<sus:upper link="strut_upper" xyz="0.0098 -0.0246 0.2525"/>',
+        f'<sus:upper link="strut_upper" xyz="{upper}"/>',
+    )
+    with pytest.raises(FormatError, match=r"sus:steer_axis: the lower and upper points are 0 mm"):
+        mp.parse_spec(bad, path="bad.urdf")
