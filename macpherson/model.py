@@ -15,6 +15,11 @@ Two modes, as Adams/Car's kinematic/compliant switch:
   partner on a floating joint, otherwise a ball loop closure; bushings carry no force; joints
   named in ``sus:kinematic_lock`` are held.
 
+:func:`build_model` refuses an over-constrained mechanism: at the design position the loop
+closures' rows of the constraint Jacobian must be independent (SVD rank), in compliant mode also
+with every bushing replaced by its kinematic joint, and the wheel centre must be free to travel
+(:func:`check_constraint_rank`).
+
 Design variables (see :mod:`macpherson.tolerances`) that move joints or points are inserted as
 *parameter joints*: extra Pinocchio joints held at zero, so that the derivatives of every
 residual with respect to a design variable are columns of the same Jacobians and tangents as
