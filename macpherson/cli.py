@@ -238,12 +238,19 @@ def print_sweep_table(res: SweepResult, every: int = 1, file=None) -> None:
         print(" ".join(f"{v:{w}.3f}" for v, w in zip(vals, widths, strict=True)), file=file)
 
 
+def print_warnings(command: str, warnings: Sequence[str]) -> None:
+    """The physical-check warnings of a sweep, one line each on stderr."""
+    for w in warnings:
+        print(f"macpherson {command}: warning: {w}", file=sys.stderr)
+
+
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .events import load_vehicle
 
     sm = _load_model(args)
     vehicle = load_vehicle(args.vehicle) if args.vehicle else None
     res = sweep(sm, args.travel, vehicle=vehicle)
+    print_warnings("sweep", res.warnings)
     print(f"# {sm.spec.name} ({sm.spec.path}), {res.mode} mode, {res.travel.size} positions")
     print(
         "# axes: x rearward, y outboard, z up; toe-in, camber top-out, caster top-rearward, "

@@ -14,6 +14,7 @@ from . import cli as _cli
 from . import events as ev
 from .characteristics import CHARACTERISTICS
 from .io import write_csv, write_json
+from .sweep import sweep
 
 __all__ = ["add_events_parser"]
 
@@ -101,7 +102,13 @@ def add_events_parser(sub) -> None:
 
 
 def _model(args):
-    return _cli._load_model(args)
+    sm = _cli._load_model(args)
+    # the held travel itself: what no real suspension reaches (joint limits, spring solid,
+    # lift-off, snap-through), checked along a sweep from the design to it, on stderr
+    at = args.at * 1e-3
+    grid = np.linspace(0.0, at, max(2, int(np.ceil(abs(at) / 0.01)) + 1)) if at else [0.0]
+    _cli.print_warnings(args.command, sweep(sm, grid).warnings)
+    return sm
 
 
 def _cmd_steer(args: argparse.Namespace) -> int:

@@ -211,7 +211,13 @@ def parse_spec(text: str, *, path: str = "<string>") -> SuspensionSpec:
             ax = el.find("axis")
             if ax is not None:
                 axis = _unit(rd.floats(ax.get("xyz"), 3, "axis xyz", element), rd, "axis", element)
-        joints.append(Joint(jname, jtype, parent, child, xyz, rpy, axis))
+        limit = None
+        lim = el.find("limit") if jtype in ("revolute", "prismatic") else None
+        if lim is not None and lim.get("lower") is not None and lim.get("upper") is not None:
+            limit = (rd.number(lim, "lower", element), rd.number(lim, "upper", element))
+            if not limit[0] <= limit[1]:
+                raise rd.fail(f"limit lower = {limit[0]!r} above upper = {limit[1]!r}", element)
+        joints.append(Joint(jname, jtype, parent, child, xyz, rpy, axis, limit))
     jnames = [j.name for j in joints]
     dupj = {n for n in jnames if jnames.count(n) > 1}
     if dupj:
@@ -329,15 +335,22 @@ def parse_spec(text: str, *, path: str = "<string>") -> SuspensionSpec:
                     rd.floats(seat.get("xyz", "0 0 0"), 3, f"sus:{tag} xyz", element),
                 )
             )
+        free = rd.number(el, "free_length", element, positive=True)
+        solid = rd.number(el, "solid_length", element, default=0.0)
+        if not 0.0 <= solid < free:
+            raise rd.fail(
+                f"solid_length = {solid!r} must be in [0, free_length = {free!r}) m", element
+            )
         springs.append(
             SpringSpec(
                 sname,
                 rd.number(el, "stiffness", element, positive=True),
-                rd.number(el, "free_length", element, positive=True),
+                free,
                 seats[0][0],
                 seats[0][1],
                 seats[1][0],
                 seats[1][1],
+                solid,
             )
         )
 

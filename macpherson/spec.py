@@ -54,7 +54,9 @@ class Link:
 @dataclass(frozen=True)
 class Joint:
     """A tree joint. ``xyz``/``rpy``: joint frame in the parent link frame [m, rad];
-    ``axis``: unit axis in the joint frame (revolute, continuous, prismatic)."""
+    ``axis``: unit axis in the joint frame (revolute, continuous, prismatic); ``limit``: the
+    URDF ``<limit lower upper>`` of a revolute or prismatic joint [rad or m], else ``None``
+    (checked after a sweep, :mod:`macpherson.physical_checks`)."""
 
     name: str
     type: str
@@ -63,6 +65,7 @@ class Joint:
     xyz: Vec3 = (0.0, 0.0, 0.0)
     rpy: Vec3 = (0.0, 0.0, 0.0)
     axis: Vec3 = (1.0, 0.0, 0.0)
+    limit: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -107,7 +110,8 @@ class BallConstraint:
 @dataclass(frozen=True)
 class Spring:
     """Linear coil spring between seat points (link-local [m]); force
-    ``stiffness * (free_length - length)`` pushes the seats apart when positive."""
+    ``stiffness * (free_length - length)`` pushes the seats apart when positive.
+    ``solid_length`` [m]: the coils touch (``0.0``: not given; the seats may then not meet)."""
 
     name: str
     stiffness: float
@@ -116,6 +120,7 @@ class Spring:
     point_a: Vec3
     link_b: str
     point_b: Vec3
+    solid_length: float = 0.0
 
 
 @dataclass(frozen=True)

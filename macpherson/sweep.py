@@ -43,6 +43,8 @@ class SweepResult:
         iterations: Newton iterations per position (n,).
         residual: Residual max-norm per position (n,).
         features: Feature vectors (n, 18) (see :mod:`macpherson.characteristics`).
+        warnings: Positions no real suspension reaches (first bad position and value per
+            quantity, :func:`macpherson.physical_checks.check_sweep`); empty when all is well.
     """
 
     travel: np.ndarray
@@ -54,6 +56,7 @@ class SweepResult:
     iterations: np.ndarray
     residual: np.ndarray
     features: np.ndarray = field(repr=False)
+    warnings: tuple[str, ...] = ()
 
     def relative(self, name: str) -> np.ndarray:
         """Characteristic minus its value at the design position (SI)."""
@@ -62,6 +65,7 @@ class SweepResult:
     def to_dict(self) -> dict:
         """Engineering-unit dictionary (the ``--json`` layout, see docs/cli.md)."""
         out: dict = {"mode": self.mode, "travel_mm": (self.travel * 1e3).tolist(), "design": {}}
+        out["warnings"] = list(self.warnings)
         for name, ch in CHARACTERISTICS.items():
             if name not in self.values:
                 continue
@@ -242,6 +246,7 @@ def sweep(
     visitor: Visitor | None = None,
     q_start: np.ndarray | None = None,
     vehicle=None,
+    checks: bool = True,
     **newton,
 ) -> SweepResult:
     """Solve the equilibrium at every travel position and evaluate the characteristics.
@@ -259,6 +264,9 @@ def sweep(
             coordinates are held: they are the values of the kinematic design variables (a
             perturbed design). Travel stays measured from the *nominal* design wheel-centre
             height.
+        checks: Check the solved positions for what no real suspension does
+            (:func:`macpherson.physical_checks.check_sweep`: ``warnings``); a design
+            position that is already impossible raises ``ModelError``.
         **newton: Options of :func:`~macpherson.equilibrium.solve_equilibrium` (including
             ``rates``, bushing rates of a perturbed design).
 
@@ -363,4 +371,20 @@ def sweep(
     values["wheel_load"] = load
     values["wheel_rate"] = rate
     values.update(screw_arrays(sm, x_out, twists, rate, vehicle))
-    return SweepResult(travel, sm.mode, q_out, lam_out, values, design, iters, res, x_out)
+    warnings = ()
+    if checks:
+        from .physical_checks import check_sweep
+
+        warnings = check_sweep(
+            sm,
+            travel,
+            q_out,
+            lam_out,
+            rate,
+            design_q=eq0.q,
+            design_lam=eq0.lam,
+            design_rate=design["wheel_rate"],
+            rates=newton.get("rates"),
+            data=sd,
+        )
+    return SweepResult(travel, sm.mode, q_out, lam_out, values, design, iters, res, x_out, warnings)

@@ -1,0 +1,194 @@
+"""What the model computes but a real suspension cannot do: checks on a solved sweep.
+
+A sweep's equations stay solvable well past the mechanism's reach: the bushings stretch, the
+spring seats pass through each other, the wheel would have to be pulled down onto the road.
+:func:`check_sweep` looks at the solved positions and names, per quantity and per side of the
+design position (rebound, bump), the bad position nearest the design with its value. The
+curves are kept (they are the model's honest answer up to there); the warnings say from where
+they describe no real suspension (docs/modelling-choices.md):
+
+* a coil spring's length along its design seat axis at or below zero (the seats have met or
+  passed each other) or below its ``solid_length`` (the coils touch);
+* the wheel load changing sign from the design's (the wheel lifts off: the road cannot pull);
+* the wheel rate changing sign from the design's (the suspension snaps through: the wheel
+  under a load would jump to another equilibrium);
+* a joint with a URDF ``<limit lower upper>`` outside it (for the strut, the damper stroke
+  ``D_slide``: the bump and rebound stops);
+* the sign of the determinant of the equilibrium (KKT) matrix changing from the design's:
+  the continuation has passed a dead point (toggle) of the mechanism or a loss of stability.
+
+A design position that is already impossible (a spring at or below its solid length, a joint
+outside its limit at travel 0) is a file error and refused.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .equilibrium import evaluate, wheel_centre_height
+from .exceptions import ModelError
+from .model import SuspensionData, SuspensionModel
+
+__all__ = ["check_sweep"]
+
+_MM = 1e3
+
+
+def _first_bad(travel: np.ndarray, bad: np.ndarray) -> list[int]:
+    """Per side of the design (rebound, bump): the index of the bad position nearest the
+    design, if any."""
+    out = []
+    for side in (travel < 0.0, travel >= 0.0):
+        idx = np.flatnonzero(bad & side)
+        if idx.size:
+            out.append(int(idx[np.argmin(np.abs(travel[idx]))]))
+    return out
+
+
+def _at(travel: float) -> str:
+    return f"from travel {travel * _MM:+.1f} mm"
+
+
+def _spring_axis_lengths(sm: SuspensionModel, sd: SuspensionData, q: np.ndarray, u0) -> list:
+    pin.forwardKinematics(sm.model, sd.data, q)
+    out = []
+    for s, u in zip(sm.springs, u0, strict=True):
+        d = sd.data.oMi[s.b.joint].act(s.b.point) - sd.data.oMi[s.a.joint].act(s.a.point)
+        out.append(float(d @ u) if u is not None else float(np.linalg.norm(d)))
+    return out
+
+
+def _limited_joints(sm: SuspensionModel) -> list[tuple[str, int, float, float, str, float]]:
+    """(name, idx_q, lower, upper, unit, factor) of every modelled joint with a limit."""
+    out = []
+    for j in sm.spec.joints:
+        if j.limit is None or not sm.model.existJointName(j.name):
+            continue
+        jm = sm.model.joints[sm.model.getJointId(j.name)]
+        if jm.nq != 1:  # a floating joint replaced by a kinematic substitute
+            continue
+        unit, f = ("mm", _MM) if j.type == "prismatic" else ("deg", 180.0 / np.pi)
+        out.append((j.name, jm.idx_q, j.limit[0], j.limit[1], unit, f))
+    return out
+
+
+def _kkt_sign(sm: SuspensionModel, sd: SuspensionData, q, lam, z: float, rates) -> float:
+    ev = evaluate(sm, sd, q, lam, z, rates=rates)
+    a = sm.active
+    na, m = a.size, sm.n_constraints
+    kkt = np.zeros((na + m, na + m))
+    kkt[:na, :na] = ev.tangent[np.ix_(a, a)]
+    kkt[:na, na:] = ev.phi_q[:, a].T
+    kkt[na:, :na] = ev.phi_q[:, a]
+    return float(np.linalg.slogdet(kkt)[0])
+
+
+def check_sweep(
+    sm: SuspensionModel,
+    travel: np.ndarray,
+    q: np.ndarray,
+    lam: np.ndarray,
+    wheel_rate: np.ndarray,
+    *,
+    design_q: np.ndarray,
+    design_lam: np.ndarray,
+    design_rate: float,
+    rates: tuple[np.ndarray, np.ndarray] | None = None,
+    data: SuspensionData | None = None,
+) -> tuple[str, ...]:
+    """Physically impossible positions of a solved sweep (see the module docstring).
+
+    Args:
+        sm: The model the sweep was solved on.
+        travel: Positions [m] (n,); q: configurations (n, nq); lam: multipliers (n, m)
+            (the last is minus the wheel load [N]); wheel_rate: (n,) [N/m].
+        design_q, design_lam, design_rate: The equilibrium at travel 0 and its wheel rate
+            [N/m] (the reference of every sign).
+        rates: Bushing rates of a perturbed design (as for the sweep).
+        data: Workspace to reuse.
+
+    Returns:
+        One warning per quantity and side naming the first bad position and the value there
+        (empty when every position is possible).
+
+    Raises:
+        ModelError: the design position itself is impossible (names file, element, value and
+            the valid range).
+    """
+    sd = sm.create_data() if data is None else data
+    travel = np.asarray(travel, float)
+    path = sm.spec.path
+    out: list[str] = []
+
+    # springs: length along the design seat axis
+    d0 = _spring_axis_lengths(sm, sd, design_q, [None] * len(sm.springs))
+    pin.forwardKinematics(sm.model, sd.data, design_q)
+    axes = []
+    for s in sm.springs:
+        d = sd.data.oMi[s.b.joint].act(s.b.point) - sd.data.oMi[s.a.joint].act(s.a.point)
+        axes.append(d / np.linalg.norm(d) if np.linalg.norm(d) > 0.0 else None)
+    lengths = np.array([_spring_axis_lengths(sm, sd, qi, axes) for qi in q]).reshape(
+        travel.size, len(sm.springs)
+    )
+    for k, (s, spec) in enumerate(zip(sm.springs, sm.spec.springs, strict=True)):
+        solid = spec.solid_length
+        what = (
+            f"below its solid length {solid * _MM:.1f} mm"
+            if solid > 0.0
+            else "at or below zero (the seats have met or passed each other)"
+        )
+        if d0[k] <= solid:
+            raise ModelError(
+                f"{path}, sus:coil_spring '{s.name}': length {d0[k] * _MM:.1f} mm at the design "
+                f"position is {what}: the valid range is above {solid * _MM:.1f} mm"
+            )
+        for i in _first_bad(travel, lengths[:, k] <= solid):
+            out.append(
+                f"spring '{s.name}' length {lengths[i, k] * _MM:.1f} mm {what} {_at(travel[i])}"
+            )
+
+    # wheel load and wheel rate: their signs at the design
+    load0 = -float(design_lam[-1])
+    load = -lam[:, -1]
+    if load0 > 0.0:
+        for i in _first_bad(travel, load < 0.0):
+            out.append(
+                f"wheel load {load[i]:.1f} N below zero (the wheel lifts off: the road cannot "
+                f"pull; design {load0:.1f} N) {_at(travel[i])}"
+            )
+    if design_rate > 0.0:
+        for i in _first_bad(travel, wheel_rate < 0.0):
+            out.append(
+                f"wheel rate {wheel_rate[i] / _MM:.2f} N/mm below zero (the suspension snaps "
+                f"through: a dead point or buckling; design {design_rate / _MM:.2f} N/mm) "
+                f"{_at(travel[i])}"
+            )
+
+    # URDF joint limits
+    for name, iq, lo, up, unit, f in _limited_joints(sm):
+        rng = f"[{lo * f:+.1f}, {up * f:+.1f}] {unit}"
+        v0 = float(design_q[iq])
+        if not lo <= v0 <= up:
+            raise ModelError(
+                f"{path}, joint '{name}': {v0 * f:+.1f} {unit} at the design position is "
+                f"outside its limit: the valid range is {rng}"
+            )
+        v = q[:, iq]
+        for i in _first_bad(travel, (v < lo) | (v > up)):
+            out.append(
+                f"joint '{name}' at {v[i] * f:+.1f} {unit} beyond its limit {rng} {_at(travel[i])}"
+            )
+
+    # dead point / loss of stability: the sign of det(KKT) relative to the design
+    z0 = wheel_centre_height(sm, sd, sm.q0)
+    ref = _kkt_sign(sm, sd, design_q, design_lam, z0, rates)
+    signs = np.array(
+        [_kkt_sign(sm, sd, q[i], lam[i], z0 + travel[i], rates) for i in range(travel.size)]
+    )
+    for i in _first_bad(travel, signs != ref):
+        out.append(
+            "the equilibrium matrix's determinant changes sign from the design's (the "
+            f"mechanism has passed a dead point or become unstable) {_at(travel[i])}"
+        )
+    return tuple(out)
