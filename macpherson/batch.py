@@ -28,12 +28,22 @@ spread over the workers with the seeds of :func:`macpherson.parallel.chunk_seeds
 variant gets the same seed: common random numbers, so variants compare with less noise). The
 variants travel to the workers as parsed specifications: the workers need the package, not
 the files. A variant whose solve fails gets its error in the table; the others go on.
+
+A folder variant gets every check of ``macpherson sweep``: its loops must close at the
+file's geometry (an open loop is an error row naming the closure and the gap), and the
+physical checks of :mod:`macpherson.physical_checks` go to the ``warnings`` column. A CSV
+variant may move one side of a closure (``H:A.z``): that opens the loop at the file's
+geometry on purpose, and the equilibrium re-closes it (as for tolerance perturbations), so
+CSV variants are built without the closure check. A variant name (CSV cell or file stem) with
+a control or other non-printable character is refused: it would reach the terminal and the
+CSV table.
 """
 
 from __future__ import annotations
 
 import copy
 import csv
+import io
 import math
 import time
 import tomllib
@@ -92,6 +102,9 @@ class Variant:
         tolerance_path: Where the tolerance file came from (for messages).
         source: The URDF file, or ``<table>:<row>`` for a CSV row.
         overrides: ``(column, value [mm])`` applied to the base suspension.
+        require_closed: Check that every loop closes at the file's geometry (folder
+            variants); ``False`` for CSV override variants, which may move one side of a
+            closure on purpose.
     """
 
     name: str
@@ -100,6 +113,7 @@ class Variant:
     tolerance_path: str = "<dict>"
     source: str = ""
     overrides: tuple[tuple[str, float], ...] = ()
+    require_closed: bool = True
 
     def tolerances(self) -> ToleranceSpec:
         """The validated tolerance file of this variant."""
@@ -151,6 +165,8 @@ class VariantSummary:
         cost_initial, cost_min_cost: Tolerance cost of the file's tolerances and of the
             minimum-cost allocation (``optimize``); min_cost_success: the allocation's flag.
         error: Why the variant has no (or incomplete) results, else ``None``.
+        warnings: The sweep's physical-check warnings
+            (:func:`macpherson.physical_checks.check_sweep`).
     """
 
     name: str
@@ -162,6 +178,7 @@ class VariantSummary:
     cost_min_cost: float | None = None
     min_cost_success: bool | None = None
     error: str | None = None
+    warnings: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -193,10 +210,10 @@ class BatchResult:
         if self.options.nonlinear:
             for c in self.characteristics:
                 head += [f"{c}_R_mc", f"{c}_R_mc_ci_low", f"{c}_R_mc_ci_high"]
-            head.append("mc_samples")
+            head += ["mc_samples", "mc_failed_samples"]
         if self.options.optimize:
             head += ["cost_initial", "cost_min_cost", "min_cost_success"]
-        head.append("error")
+        head += ["warnings", "error"]
         rows = []
         for v in self.variants:
             row: list = [v.name, v.source]
@@ -209,10 +226,11 @@ class BatchResult:
                     e = v.mc.get(c)
                     row += [None, None, None] if e is None else [e.reliability, *e.ci]
                 row.append(next((e.n_samples for e in v.mc.values()), None))
+                row.append(max((e.failed_samples for e in v.mc.values()), default=None))
             if self.options.optimize:
                 ok = v.min_cost_success
                 row += [v.cost_initial, v.cost_min_cost, None if ok is None else str(ok).lower()]
-            row.append(v.error or "")
+            row += ["; ".join(v.warnings), v.error or ""]
             rows.append(["" if x is None else x for x in row])
         return head, rows
 
@@ -239,6 +257,22 @@ def _beside(urdf: Path) -> Path:
     if not tol.is_file():
         raise ToleranceFileError("no tolerance file beside the URDF", path=str(tol))
     return tol
+
+
+def _printable(text: str) -> str:
+    """``text`` with every non-printable character escaped (for messages)."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
+def _check_name(name: str, where: str) -> None:
+    """Refuse a variant name with a control (or other non-printable) character."""
+    bad = sorted({c for c in name if not c.isprintable()})
+    if bad:
+        codes = ", ".join(f"U+{ord(c):04X}" for c in bad)
+        raise ModelError(
+            f"{_printable(where)}: variant name '{_printable(name)}' contains the "
+            f"non-printable character(s) {codes}: use printable characters only"
+        )
 
 
 def _close(a, b) -> bool:
@@ -363,6 +397,7 @@ def variants_from_folder(folder: str | Path) -> list[Variant]:
         raise ModelError(f"{folder}: no *.urdf files")
     out = []
     for u in urdfs:
+        _check_name(u.stem, str(u))
         spec = load_spec(u)
         tol = _beside(u)
         v = Variant(u.stem, spec, _read_tolerance_data(tol), str(tol), str(u))
@@ -396,7 +431,8 @@ def variants_from_csv(
         text = table.read_text(encoding="utf-8-sig")
     except OSError as exc:
         raise ModelError(f"{table}: cannot read file ({exc.strerror})") from None
-    rows = [r for r in csv.reader(text.splitlines()) if r and any(c.strip() for c in r)]
+    # io.StringIO, not splitlines: a quoted cell may hold a line break (refused below)
+    rows = [r for r in csv.reader(io.StringIO(text)) if r and any(c.strip() for c in r)]
     rows = [r for r in rows if not r[0].lstrip().startswith("#")]
     if len(rows) < 2:
         raise ModelError(f"{table}: needs a header row and at least one variant row")
@@ -409,6 +445,7 @@ def variants_from_csv(
         name = r[0].strip()
         if not name:
             raise ModelError(f"{where}: no variant name in the first column")
+        _check_name(name, where)
         if name in seen:
             raise ModelError(f"{where}: duplicate variant name '{name}'")
         seen.add(name)
@@ -422,7 +459,9 @@ def variants_from_csv(
                 raise ModelError(f"{where}, column '{col}': {cell!r} is not a number") from None
         vspec, vdata = apply_overrides(spec, data, ov, where=where)
         vspec = replace(vspec, name=f"{spec.name} [{name}]")
-        v = Variant(name, vspec, vdata, str(tol_path), f"{table}:{k}", tuple(ov.items()))
+        # an override may move one side of a closure: the loop is open at the file's geometry
+        # on purpose and the equilibrium re-closes it, so no closure check (require_closed)
+        v = Variant(name, vspec, vdata, str(tol_path), f"{table}:{k}", tuple(ov.items()), False)
         v.tolerances()
         out.append(v)
     return out
@@ -456,12 +495,15 @@ def _variant_job(ctx: dict, index: int, variant: Variant) -> dict:
     """MVFO of one variant (and its allocation): what the table and the nonlinear stage need."""
     try:
         tol = variant.tolerances()
-        # an override that moves one side of a closure leaves it open at the design
-        # geometry on purpose: the equilibrium re-closes it (as for tolerance perturbations)
-        sm = build_sensitivity_model(variant.spec, tol, mode=ctx["mode"], require_closed=False)
+        # folder variants: the closure check of ``macpherson sweep``; CSV override variants
+        # may leave a closure open at the file's geometry on purpose (see Variant)
+        sm = build_sensitivity_model(
+            variant.spec, tol, mode=ctx["mode"], require_closed=variant.require_closed
+        )
         sens = sensitivity_sweep(sm, tol, ctx["travel"])
         tr = ra.mvfo_over_travel(sens)
         out: dict = {
+            "warnings": tuple(sens.sweep.warnings),
             "design": {n: float(sens.sweep.design[n]) for n in DESIGN_COLUMNS},
             "mvfo": {n: (t.min_value, t.min_travel) for n, t in tr.items()},
         }
@@ -485,23 +527,25 @@ def _variant_job(ctx: dict, index: int, variant: Variant) -> dict:
         return {"error": f"{type(exc).__name__}: {exc}"}
 
 
-def _mc_context(jobs: tuple) -> dict:
-    return {"jobs": jobs, "models": OrderedDict()}
+def _mc_context(jobs: tuple, chunk: int = 0) -> dict:
+    return {"jobs": jobs, "models": OrderedDict(), "chunk": chunk}
 
 
-def _variant_mc(ctx: dict, job: int, seed: np.random.SeedSequence, n: int) -> np.ndarray | str:
-    """(n, n_positions, n_names) characteristic values of one variant's samples, or the error."""
-    spec, data, tol_path, mode, positions, guesses, names = ctx["jobs"][job]
+def _variant_mc(ctx: dict, job: int, seed: np.random.SeedSequence, n: int) -> ra._Chunk | str:
+    """(n, n_positions, n_names) characteristic values of one variant's samples (NaN for a
+    sample that does not assemble, :func:`macpherson.reliability_analysis.monte_carlo_at`),
+    or the error."""
+    spec, data, tol_path, mode, positions, guesses, names, closed = ctx["jobs"][job]
     models = ctx["models"]
     try:
         if job not in models:
             tol = parse_tolerances(data, spec, path=tol_path)
-            sm = build_sensitivity_model(spec, tol, mode=mode, require_closed=False)
+            sm = build_sensitivity_model(spec, tol, mode=mode, require_closed=closed)
             pms = [
                 PositionModel(sm, tol, s, q_guess=q, lam_guess=lam)
                 for s, (q, lam) in zip(positions, guesses, strict=True)
             ]
-            models[job] = {"tol": tol, "pms": pms}
+            models[job] = {"tol": tol, "pms": pms, "chunk": ctx["chunk"]}
             while len(models) > _MODEL_CACHE:
                 models.popitem(last=False)
         models.move_to_end(job)
@@ -537,6 +581,8 @@ def run_batch(
     if not variants:
         raise ModelError("no variants to run")
     names = [v.name for v in variants]
+    for v in variants:
+        _check_name(v.name, v.source or "variant")
     if len(set(names)) != len(names):
         raise ModelError(f"duplicate variant names in {names}")
     if options.mode not in ("compliant", "kinematic"):
@@ -584,6 +630,7 @@ def run_batch(
                 est if isinstance(est, dict) else {},
                 *cost,
                 error=None if isinstance(est, dict) else f"nonlinear check: {est}",
+                warnings=job.get("warnings", ()),
             )
         )
     return BatchResult(tuple(rows), tuple(chars), options, timings)
@@ -606,6 +653,7 @@ def _nonlinear(variants, jobs, options: BatchOptions, where: dict) -> dict:
                 chk["positions"],
                 chk["guesses"],
                 names,
+                v.require_closed,
             )
         )
         owner.append(i)
@@ -617,7 +665,7 @@ def _nonlinear(variants, jobs, options: BatchOptions, where: dict) -> dict:
         _variant_mc,
         chunks,
         initializer=_mc_context,
-        initargs=(tuple(payload),),
+        initargs=(tuple(payload), options.chunk),
         progress=options.progress,
         desc="nonlinear checks",
         **where,
@@ -630,7 +678,12 @@ def _nonlinear(variants, jobs, options: BatchOptions, where: dict) -> dict:
         if err is not None:
             out[i] = err
             continue
-        vals = np.concatenate(got, axis=0)
+        for g in got:
+            for f in g.failures:
+                ra.log.warning(
+                    "variant '%s': %s; counted as outside", variants[i].name, f.message()
+                )
+        vals = np.concatenate([g.values for g in got], axis=0)
         if vals.shape[0] != options.mc_samples:
             out[i] = f"{vals.shape[0]} samples for {options.mc_samples}"
             continue
@@ -649,7 +702,8 @@ def _nonlinear(variants, jobs, options: BatchOptions, where: dict) -> dict:
                 n_in / n,
                 ra._interval(n_in, n, 0.95),
                 n,
-                details={"std": float(np.std(x))},
+                details={"std": ra._std(x)},
+                failed_samples=int(np.isnan(x).sum()),
             )
         out[i] = ests
     return out
@@ -663,7 +717,8 @@ def write_batch_csv(result: BatchResult, path: str | Path) -> Path:
 
 def format_batch_table(result: BatchResult) -> str:
     """The summary as a text table: design angles [deg], MVFO minima (and nonlinear Monte
-    Carlo with its 95 % interval) per limited characteristic, costs, errors."""
+    Carlo with its 95 % interval) per limited characteristic, costs, physical-check
+    warnings, errors (those two columns only when a variant has one)."""
     head = ["variant"] + [f"{n} [deg]" for n in DESIGN_COLUMNS]
     head += [f"R_min {c} @ [mm]" for c in result.characteristics]
     opt = result.options
@@ -671,7 +726,7 @@ def format_batch_table(result: BatchResult) -> str:
         head += [f"R_mc {c} [95% CI]" for c in result.characteristics]
     if opt.optimize:
         head += ["cost initial", "cost min-cost"]
-    head.append("error")
+    head += ["warnings", "error"]
     rows = []
     for v in result.variants:
         r = [v.name] + [
@@ -689,11 +744,13 @@ def format_batch_table(result: BatchResult) -> str:
                 r.append("" if x is None else f"{x:.2f}")
             if v.min_cost_success is False:
                 r[-1] += " (not converged)"
-        r.append(v.error or "")
+        r += ["; ".join(v.warnings), v.error or ""]
         rows.append(r)
-    if not any(v.error for v in result.variants):
-        head.pop()
-        rows = [r[:-1] for r in rows]
+    used = [any(v.warnings for v in result.variants), any(v.error for v in result.variants)]
+    for col in [c for c, u in zip((-2, -1), used, strict=True) if not u]:
+        head.pop(col)
+        for r in rows:
+            r.pop(col)
     widths = [
         max(len(h), *(len(x) for x in col))
         for h, col in zip(head, zip(*rows, strict=True), strict=True)

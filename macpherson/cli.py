@@ -162,6 +162,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="run the Monte Carlo checks on a Dask cluster (tcp://HOST:PORT)",
     )
+    from .reliability_cli import add_strict_arg
+
+    add_strict_arg(p)
     p.set_defaults(func=_cmd_study)
 
     # these modules import this one: keep the imports lazy
@@ -358,10 +361,13 @@ def _cmd_study(args: argparse.Namespace) -> int:
         workers=args.workers,
         scheduler=args.scheduler,
         progress=not args.quiet,
+        strict=args.strict,
         **({} if args.target is None else {"target": args.target}),
     )
     t0 = time.perf_counter()
     res = run_study(urdf, tol_path, opts, vehicle=args.vehicle)
+    for mode, sw in res.sweeps.items():
+        print_warnings("study", [f"{mode} sweep: {w}" for w in sw.warnings])
     if not args.quiet:
         print(f"[7/7] writing the report to {args.out}/")
     write_report(res, args.out, viewer=not args.no_viewer)

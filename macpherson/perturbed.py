@@ -148,12 +148,21 @@ class PositionModel:
     def x0(self) -> np.ndarray:
         return self.map.nominal
 
-    def solve(self, x: np.ndarray) -> tuple[Equilibrium, tuple | None]:
+    def solve(
+        self, x: np.ndarray, *, start: tuple[np.ndarray, Equilibrium] | None = None
+    ) -> tuple[Equilibrium, tuple | None]:
         """Equilibrium of design ``x``: from the first-order predictor (the nominal solution
-        plus its design derivatives times ``x - x0``), one exact tangent, then chord steps."""
+        plus its design derivatives times ``x - x0``), one exact tangent, then chord steps.
+
+        Args:
+            start: ``(x_start, equilibrium of x_start)``, a solved design to continue from
+                (predictor from there, full Newton steps): continuation toward a design too
+                far from nominal for the chord iteration.
+        """
         x = np.asarray(x, float)
-        q, rates = self.map.apply(self.nominal.q, x)
-        d = self._dsol @ (x - self.map.nominal)
+        x_from, eq_from = (self.map.nominal, self.nominal) if start is None else start
+        q, rates = self.map.apply(eq_from.q, x)
+        d = self._dsol @ (x - np.asarray(x_from, float))
         na = self.sm.n_active
         dv = np.zeros(self.sm.nv)
         dv[self.sm.active] = d[:na]
@@ -163,10 +172,10 @@ class PositionModel:
             self.sd,
             self.travel,
             q=q,
-            lam=self.nominal.lam + d[na:],
+            lam=eq_from.lam + d[na:],
             z_design=self.z0,
             rates=rates,
-            chord=True,
+            chord=start is None,
             check_singular=False,
         )
         self.n_solves += 1
@@ -204,9 +213,11 @@ class PositionModel:
         out["wheel_load"] = loads
         return out
 
-    def values(self, x: np.ndarray) -> dict[str, float]:
-        """Characteristics (SI) of design ``x``."""
-        eq, _ = self.solve(x)
+    def values(
+        self, x: np.ndarray, *, start: tuple[np.ndarray, Equilibrium] | None = None
+    ) -> dict[str, float]:
+        """Characteristics (SI) of design ``x`` (``start`` as for :meth:`solve`)."""
+        eq, _ = self.solve(x, start=start)
         vals = geometric_values(features(self.sm, self.sd, eq.q), self.ctx)
         out = {k: float(v) for k, v in vals.items()}
         out["wheel_load"] = eq.wheel_load

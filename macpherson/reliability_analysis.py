@@ -13,10 +13,21 @@ that resets static values). Methods:
 * the reliability that a characteristic stays in its band over the **whole** travel at once
   (a series system over positions), by Monte Carlo over whole sweeps (nonlinear) and over
   the first-order model.
+
+A Monte Carlo sample whose equilibrium fails (a tolerance combination so far from nominal
+that the chord iteration from the nominal solution diverges) is retried by continuation: the
+designs ``x0 + t (x - x0)`` for ``t`` in :data:`CONTINUATION`, each started from the previous
+one's solution with full Newton steps. A sample that still fails does not assemble: it counts
+as outside the specification (the conservative reading), each estimate reports how many of
+its samples failed (``failed_samples``), and one log line (logger ``macpherson``) names the
+sample's index, its chunk's seed and its largest standardized variables. With ``strict`` the
+run stops at the first such sample instead, saying that it is a sample, not the nominal
+design. Chunks and their seeds do not depend on the workers, so neither do the failures.
 """
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,7 +37,7 @@ import numpy as np
 import reliability as rel
 
 from .characteristics import CHARACTERISTICS
-from .exceptions import ExecutionError, ModelError
+from .exceptions import AssemblyError, ExecutionError, ModelError
 from .format import load_spec
 from .paper import MIN_RELIABILITY
 from .parallel import chunk_seeds, run_chunks
@@ -39,6 +50,8 @@ __all__ = [
     "PAPER_MIN_RELIABILITY",
     "TravelReliability",
     "PointEstimate",
+    "FailedSample",
+    "CONTINUATION",
     "mvfo_over_travel",
     "form_at",
     "monte_carlo_at",
@@ -48,6 +61,12 @@ __all__ = [
 
 #: The paper's minimum reliabilities (see :mod:`macpherson.paper`).
 PAPER_MIN_RELIABILITY = MIN_RELIABILITY
+#: Continuation steps ``t`` from the nominal design toward a sample that fails to assemble.
+CONTINUATION = (0.25, 0.5, 0.75, 1.0)
+#: Standardized variables named in the log line of a failed sample.
+_N_LARGEST = 3
+
+log = logging.getLogger("macpherson")
 
 
 @dataclass(frozen=True)
@@ -175,6 +194,8 @@ class PointEstimate:
         n_samples: Samples or limit-state calls.
         converged: The method's own convergence flag.
         importance: alpha^2 per variable (FORM), else ``None``.
+        failed_samples: Samples (of ``n_samples``) whose equilibrium failed even by
+            continuation: counted as outside the specification (sampling methods).
     """
 
     name: str
@@ -186,6 +207,92 @@ class PointEstimate:
     converged: bool = True
     importance: np.ndarray | None = None
     details: dict = field(default_factory=dict, repr=False)
+    failed_samples: int = 0
+
+
+@dataclass(frozen=True)
+class FailedSample:
+    """A Monte Carlo sample whose equilibrium failed, even by continuation.
+
+    Attributes:
+        index: Sample index in the run (chunk order).
+        chunk: Its chunk; entropy, spawn_key: the chunk's ``SeedSequence`` (the sample is row
+            ``index - first index of the chunk`` of that chunk's draw).
+        travel: Position where it failed [m].
+        largest: The largest standardized variables ``(name, u)`` (u-space, by |u|).
+        error: The solver's message.
+    """
+
+    index: int
+    chunk: int
+    entropy: int
+    spawn_key: tuple[int, ...]
+    travel: float
+    largest: tuple[tuple[str, float], ...]
+    error: str
+
+    def message(self) -> str:
+        """The log line."""
+        big = ", ".join(f"{n} {u:+.2f}" for n, u in self.largest)
+        return (
+            f"Monte Carlo sample {self.index} (chunk {self.chunk}, SeedSequence entropy "
+            f"{self.entropy} spawn_key {self.spawn_key}) does not assemble at travel "
+            f"{self.travel * 1e3:+.1f} mm ({self.error}); largest standardized variables: "
+            f"{big}"
+        )
+
+
+@dataclass(frozen=True)
+class _Chunk:
+    """What a Monte Carlo chunk returns: its values (NaN for failed samples) and failures."""
+
+    values: np.ndarray
+    failures: tuple[FailedSample, ...] = ()
+
+
+def _failure(
+    ctx: dict,
+    rv: rel.RandomVector,
+    x: np.ndarray,
+    row: int,
+    seed: np.random.SeedSequence,
+    travel: float,
+    exc: Exception,
+) -> FailedSample:
+    """The record of row ``row`` of the chunk drawn from ``seed``: every chunk before the
+    k-th is full (:func:`~macpherson.parallel.chunk_seeds`), so it starts at ``k chunk``."""
+    u = rv.to_u(x[None, :])[0]
+    order = np.argsort(-np.abs(u))[:_N_LARGEST]
+    key = tuple(int(k) for k in seed.spawn_key)
+    k = key[-1] if key else 0
+    return FailedSample(
+        k * int(ctx.get("chunk", 0)) + row,
+        k,
+        int(seed.entropy),
+        key,
+        float(travel),
+        tuple((rv.names[k], float(u[k])) for k in order),
+        str(exc),
+    )
+
+
+def _strict_error(f: FailedSample) -> AssemblyError:
+    return AssemblyError(
+        f"{f.message()}: a Monte Carlo sample, not the nominal design (which assembles); "
+        "without --strict it counts as outside the specification"
+    )
+
+
+def _continued_values(pm: PositionModel, x: np.ndarray) -> dict[str, float]:
+    """Characteristics of design ``x`` by continuation from the nominal one
+    (:data:`CONTINUATION`)."""
+    x0 = pm.x0
+    start = None
+    for t in CONTINUATION[:-1]:
+        xt = x0 + t * (x - x0)
+        eq, _ = pm.solve(xt, start=start)
+        start = (xt, eq)
+    return pm.values(x, start=start)
 
 
 # ---------------------------------------------------------------------------------------
@@ -193,8 +300,15 @@ class PointEstimate:
 
 
 def _context(
-    urdf: str, tolerances: str, mode: str, positions: tuple[float, ...], guesses: tuple | None
+    urdf: str,
+    tolerances: str,
+    mode: str,
+    positions: tuple[float, ...],
+    guesses: tuple | None,
+    chunk: int = 0,
+    strict: bool = False,
 ):
+    """The worker's model, position models, and the run's chunk size and ``strict``."""
     spec = load_spec(urdf)
     tol = load_tolerances(tolerances, spec)
     sm = build_sensitivity_model(spec, tol, mode=mode)
@@ -202,21 +316,40 @@ def _context(
     for i, s in enumerate(positions):
         qg, lg = guesses[i] if guesses is not None else (None, None)
         pms.append(PositionModel(sm, tol, s, q_guess=qg, lam_guess=lg))
-    return {"sm": sm, "tol": tol, "pms": pms}
+    return {"sm": sm, "tol": tol, "pms": pms, "chunk": chunk, "strict": strict}
 
 
 def _mc_chunk(
     ctx, seed: np.random.SeedSequence, n: int, names: tuple[str, ...], tolerances
-) -> np.ndarray:
-    """(n, n_positions, n_names) characteristic values of n samples."""
+) -> _Chunk:
+    """(n, n_positions, n_names) characteristic values of n samples; a sample that fails
+    even by continuation gets NaN there (``ctx["strict"]``: raises instead)."""
     pms = ctx["pms"]
     rv = random_vector(ctx["tol"], tolerances, pms[0].map)
     x = rv.sample(n, np.random.default_rng(seed))
     out = np.empty((n, len(pms), len(names)))
+    failures = []
     for j, pm in enumerate(pms):  # every sample of the chunk at once (batched Newton)
-        v = pm.values_batch(x)
-        out[:, j] = np.stack([v[k] for k in names], axis=1)
-    return out
+        try:
+            v = pm.values_batch(x)
+            out[:, j] = np.stack([v[k] for k in names], axis=1)
+            continue
+        except AssemblyError:
+            pass
+        for i in range(n):  # one sample failed: one by one, by continuation if needed
+            try:
+                try:
+                    vi = pm.values(x[i])
+                except AssemblyError:
+                    vi = _continued_values(pm, x[i])
+                out[i, j] = [vi[k] for k in names]
+            except AssemblyError as exc:
+                f = _failure(ctx, rv, x[i], i, seed, pm.travel, exc)
+                if ctx.get("strict", False):
+                    raise _strict_error(f) from None
+                failures.append(f)
+                out[i, j] = np.nan
+    return _Chunk(out, tuple(failures))
 
 
 def _sweep_chunk(
@@ -226,18 +359,53 @@ def _sweep_chunk(
     names: tuple[str, ...],
     tolerances,
     travel: np.ndarray,
-) -> np.ndarray:
-    """(n, n_travel, n_names) characteristic values over whole sweeps of n samples."""
+) -> _Chunk:
+    """(n, n_travel, n_names) characteristic values over whole sweeps of n samples; a sample
+    whose sweep fails even from a design position reached by continuation gets NaN."""
     sm, tol = ctx["sm"], ctx["tol"]
     dmap = DesignMap.build(sm, tol)
     rv = random_vector(tol, tolerances, dmap)
     x = rv.sample(n, np.random.default_rng(seed))
     out = np.empty((n, travel.size, len(names)))
+    failures = []
     for i in range(n):
-        q, rates = dmap.apply(sm.q0, x[i])
-        res = sweep(sm, travel, q_start=q, rates=rates)
-        out[i] = np.stack([res.values[k] for k in names], axis=1)
-    return out
+        try:
+            try:
+                q, rates = dmap.apply(sm.q0, x[i])
+                res = sweep(sm, travel, q_start=q, rates=rates, checks=False)
+            except AssemblyError:
+                q, rates = _continued_design(ctx, dmap, x[i])
+                res = sweep(sm, travel, q_start=q, rates=rates, checks=False)
+            out[i] = np.stack([res.values[k] for k in names], axis=1)
+        except AssemblyError as exc:
+            at = exc.travel if exc.travel is not None else 0.0
+            f = _failure(ctx, rv, x[i], i, seed, at, exc)
+            if ctx.get("strict", False):
+                raise _strict_error(f) from None
+            failures.append(f)
+            out[i] = np.nan
+    return _Chunk(out, tuple(failures))
+
+
+def _continued_design(ctx, dmap: DesignMap, x: np.ndarray):
+    """Design configuration (and bushing rates) of ``x`` at travel 0, by continuation from
+    the nominal design (:data:`CONTINUATION`)."""
+    pm = ctx.get("pm0")
+    if pm is None:
+        pm = ctx["pm0"] = PositionModel(ctx["sm"], ctx["tol"], 0.0)
+    x0 = pm.x0
+    start = None
+    for t in CONTINUATION:
+        xt = x0 + t * (x - x0)
+        eq, rates = pm.solve(xt, start=start)
+        start = (xt, eq)
+    return start[1].q, rates
+
+
+def _std(x: np.ndarray) -> float:
+    """Standard deviation of the samples that assembled (NaN when none did)."""
+    ok = x[np.isfinite(x)]
+    return float(np.std(ok)) if ok.size else float("nan")
 
 
 def _interval(n_inside: int, n: int, confidence: float) -> tuple[float, float]:
@@ -248,11 +416,15 @@ def _interval(n_inside: int, n: int, confidence: float) -> tuple[float, float]:
 
 def _completed(parts, seeds) -> tuple[np.ndarray, int, dict]:
     """The samples of the completed chunks, their exact count, and the partial-run details
-    (``{}`` for a complete run); an interrupted run with no completed chunk re-raises."""
+    (``{}`` for a complete run); an interrupted run with no completed chunk re-raises. Each
+    failed sample is logged once."""
     n = sum(seeds[i][1] for i in parts.indices)
     if not parts:
         raise KeyboardInterrupt
-    vals = np.concatenate(parts, axis=0)
+    for p in parts:
+        for f in p.failures:
+            log.warning("%s; counted as outside the specification", f.message())
+    vals = np.concatenate([p.values for p in parts], axis=0)
     if vals.shape[0] != n:
         raise ExecutionError(f"{vals.shape[0]} samples returned for {n} asked")
     if not parts.interrupted:
@@ -278,6 +450,7 @@ def monte_carlo_at(
     scheduler: str | None = None,
     executor: str | object = "auto",
     on_interrupt: str = "raise",
+    strict: bool = False,
 ) -> dict[str, list[PointEstimate]]:
     """Monte Carlo on the full nonlinear model at given positions.
 
@@ -293,6 +466,8 @@ def monte_carlo_at(
         on_interrupt: ``"partial"``: a ``KeyboardInterrupt`` returns the estimates of the
             chunks completed by then (``n_samples`` counts them; ``details["partial"]`` is
             True) instead of raising.
+        strict: Stop at the first sample that does not assemble (``AssemblyError`` naming
+            the sample) instead of counting it as outside the specification.
     """
     names = tuple(limits)
     seeds = chunk_seeds(seed, n_samples, chunk)
@@ -301,7 +476,15 @@ def monte_carlo_at(
         _mc_chunk,
         [(s, n, names, tolerances) for s, n in seeds],
         initializer=_context,
-        initargs=(str(urdf), str(tolerances_path), mode, tuple(map(float, positions)), g),
+        initargs=(
+            str(urdf),
+            str(tolerances_path),
+            mode,
+            tuple(map(float, positions)),
+            g,
+            chunk,
+            strict,
+        ),
         workers=workers,
         scheduler=scheduler,
         executor=executor,
@@ -317,6 +500,7 @@ def monte_carlo_at(
         ests = []
         for j, s in enumerate(positions):
             n_in = int(inside[:, j].sum())
+            failed = int(np.isnan(vals[:, j, k]).sum())
             ests.append(
                 PointEstimate(
                     name,
@@ -325,7 +509,8 @@ def monte_carlo_at(
                     n_in / n_samples,
                     _interval(n_in, n_samples, confidence),
                     n_samples,
-                    details={"std": float(np.std(vals[:, j, k])), **partial},
+                    details={"std": _std(vals[:, j, k]), **partial},
+                    failed_samples=failed,
                 )
             )
         out[name] = ests
@@ -349,17 +534,20 @@ def whole_travel_monte_carlo(
     scheduler: str | None = None,
     executor: str | object = "auto",
     on_interrupt: str = "raise",
+    strict: bool = False,
 ) -> dict[str, PointEstimate]:
     """P(every position of ``travel`` inside its band), each sample a whole nonlinear sweep.
 
-    ``scheduler``, ``executor`` and ``on_interrupt`` as for :func:`monte_carlo_at`."""
+    ``scheduler``, ``executor``, ``on_interrupt`` and ``strict`` as for
+    :func:`monte_carlo_at` (a sample whose sweep fails anywhere counts as outside)."""
     names = tuple(limits)
     seeds = chunk_seeds(seed, n_samples, chunk)
+    tr = np.asarray(travel)
     parts = run_chunks(
         _sweep_chunk,
-        [(s, n, names, tolerances, np.asarray(travel)) for s, n in seeds],
+        [(s, n, names, tolerances, tr) for s, n in seeds],
         initializer=_context,
-        initargs=(str(urdf), str(tolerances_path), mode, (), None),
+        initargs=(str(urdf), str(tolerances_path), mode, (), None, chunk, strict),
         workers=workers,
         scheduler=scheduler,
         executor=executor,
@@ -381,6 +569,7 @@ def whole_travel_monte_carlo(
             _interval(n_in, n_samples, confidence),
             n_samples,
             details=dict(partial),
+            failed_samples=int(np.any(np.isnan(vals[:, :, k]), axis=1).sum()),
         )
     return out
 

@@ -85,8 +85,19 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument("--json", metavar="FILE", help="write the results as JSON (docs/cli.md)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_strict_arg(p)
     p.set_defaults(func=_cmd_reliability)
     return p
+
+
+def add_strict_arg(p: argparse.ArgumentParser) -> None:
+    """``--strict``: a Monte Carlo sample that does not assemble stops the run."""
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="stop at a Monte Carlo sample whose equilibrium fails (default: retry it by "
+        "continuation, else count it as outside the specification and report the count)",
+    )
 
 
 def _num(v: float) -> float | None:
@@ -102,6 +113,8 @@ def _entry(ests: list[ra.PointEstimate]) -> tuple[dict, dict]:
     }
     if any(e.ci is not None for e in ests):
         d["ci"] = [list(e.ci) if e.ci else None for e in ests]
+    if any(e.method == "mc" for e in ests):
+        d["failed_samples"] = [e.failed_samples for e in ests]
     vals = [e.reliability if np.isfinite(e.reliability) else np.inf for e in ests]
     i = int(np.argmin(vals))
     m = {
@@ -111,6 +124,8 @@ def _entry(ests: list[ra.PointEstimate]) -> tuple[dict, dict]:
     }
     if ests[i].ci is not None:
         m["ci"] = list(ests[i].ci)
+    if ests[i].method == "mc":
+        m["failed_samples"] = ests[i].failed_samples
     return d, m
 
 
@@ -204,6 +219,7 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
                 scheduler=getattr(args, "scheduler", None),
                 progress=progress,
                 guesses=[(sens.sweep.q[i], sens.sweep.lam[i]) for i in idx],
+                strict=getattr(args, "strict", False),
             )
             dt = time.perf_counter() - t0
             out["mc_solves_per_second"] = args.samples * len(pos) / dt
@@ -226,12 +242,14 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
                 workers=args.workers,
                 scheduler=getattr(args, "scheduler", None),
                 progress=progress,
+                strict=getattr(args, "strict", False),
             )
             for name, e in whole.items():
                 out[name]["whole_travel_mc"] = {
                     "value": e.reliability,
                     "ci": list(e.ci),
                     "samples": e.n_samples,
+                    "failed_samples": e.failed_samples,
                     "grid_mm": (grid * 1e3).tolist(),
                 }
     if not args.relative:
@@ -308,6 +326,8 @@ def _cmd_reliability(args: argparse.Namespace) -> int:
                 ci = f" [{m['ci'][0]:.4f}, {m['ci'][1]:.4f}]" if "ci" in m else ""
                 val = "n/a" if m["value"] is None else f"{m['value']:.4f}"
                 flag = "" if m.get("converged", True) else " (NOT converged)"
+                if m.get("failed_samples"):
+                    flag += f" ({m['failed_samples']} samples did not assemble: outside)"
                 line += f"; {key.upper()} {val}{ci}{flag} at {m['travel_mm']:+.0f} mm"
         if "paper_min" in d:
             line += (
@@ -320,6 +340,11 @@ def _cmd_reliability(args: argparse.Namespace) -> int:
             print(
                 f"         whole travel (nonlinear MC, {w['samples']} sweeps): "
                 f"{w['value']:.4f} [{w['ci'][0]:.4f}, {w['ci'][1]:.4f}]"
+                + (
+                    f" ({w['failed_samples']} sweeps did not assemble: outside)"
+                    if w.get("failed_samples")
+                    else ""
+                )
             )
         if "whole_travel_linear" in d:
             w = d["whole_travel_linear"]

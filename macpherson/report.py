@@ -287,6 +287,7 @@ def _summary(r: StudyResult) -> dict:
         "cost_cap_ratio": r.options.cost_cap_ratio,
         "timings_s": r.timings,
         "variables": r.tolerances.names,
+        "warnings": _warnings(r),
     }
     for name, tr in r.initial.items():
         d = {
@@ -302,6 +303,7 @@ def _summary(r: StudyResult) -> dict:
                     "ci": list(e.ci),
                     "travel_mm": e.travel * 1e3,
                     "samples": e.n_samples,
+                    "failed_samples": e.failed_samples,
                 }
                 for e in r.initial_mc.get(name, [])
             ],
@@ -315,6 +317,7 @@ def _summary(r: StudyResult) -> dict:
                 "value": e.reliability,
                 "ci": list(e.ci),
                 "samples": e.n_samples,
+                "failed_samples": e.failed_samples,
             }
         if name in r.initial_whole_linear:
             e = r.initial_whole_linear[name]
@@ -337,7 +340,12 @@ def _summary(r: StudyResult) -> dict:
             ),
             "mc": {
                 n: [
-                    {"value": e.reliability, "ci": list(e.ci), "travel_mm": e.travel * 1e3}
+                    {
+                        "value": e.reliability,
+                        "ci": list(e.ci),
+                        "travel_mm": e.travel * 1e3,
+                        "failed_samples": e.failed_samples,
+                    }
                     for e in ests
                 ]
                 for n, ests in o.mc.items()
@@ -449,8 +457,32 @@ def _write_viewer(r: StudyResult, path: Path) -> Path:
     )
 
 
+def _warnings(r: StudyResult) -> list[str]:
+    """The sweeps' physical-check warnings and the Monte Carlo samples that did not
+    assemble (counted as outside the specification)."""
+    out = [f"{mode} sweep: {w}" for mode, sw in r.sweeps.items() for w in sw.warnings]
+    runs = [("initial design", r.initial_mc, r.initial_whole)]
+    runs += [(f"{k} optimum", o.mc, {}) for k, o in r.optima.items()]
+    for label, mc, whole in runs:
+        for name, ests in mc.items():
+            for e in ests:
+                if e.failed_samples:
+                    out.append(
+                        f"{label}, {name}: {e.failed_samples} of {e.n_samples} Monte Carlo "
+                        f"samples at {e.travel * 1e3:+.0f} mm did not assemble (counted as "
+                        "outside the specification)"
+                    )
+        for name, e in whole.items():
+            if e.failed_samples:
+                out.append(
+                    f"{label}, {name}: {e.failed_samples} of {e.n_samples} whole-travel sweeps "
+                    "did not assemble (counted as outside the specification)"
+                )
+    return out
+
+
 def _findings(r: StudyResult) -> list[str]:
-    lines = []
+    lines = [f"Warning: {w}." for w in _warnings(r)]
     for name, tr in r.initial.items():
         top = np.argsort(-tr.importance[tr.min_index])[:3]
         tops = ", ".join(

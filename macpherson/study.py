@@ -46,6 +46,8 @@ class StudyOptions:
         workers: Local processes (``None``: all cores).
         scheduler: Dask scheduler address (``tcp://HOST:PORT``) for the Monte Carlo checks.
         progress: Print progress.
+        strict: Stop at a Monte Carlo sample that does not assemble (default: count it as
+            outside, :func:`macpherson.reliability_analysis.monte_carlo_at`).
     """
 
     travel: np.ndarray = field(default_factory=lambda: np.arange(-80, 91, 1) * 1e-3)
@@ -58,6 +60,7 @@ class StudyOptions:
     workers: int | None = None
     scheduler: str | None = None
     progress: bool = True
+    strict: bool = False
 
 
 @dataclass(frozen=True)
@@ -172,6 +175,7 @@ def _check(
         tolerances=tolerances,
         progress=options.progress,
         guesses=[(sens.sweep.q[i], sens.sweep.lam[i]) for i in idx],
+        strict=options.strict,
     )
 
 
@@ -252,6 +256,7 @@ def run_study(
             workers=options.workers,
             scheduler=options.scheduler,
             progress=options.progress,
+            strict=options.strict,
         )
     timings["reliability"] = time.perf_counter() - t
 
