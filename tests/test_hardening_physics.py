@@ -299,6 +299,48 @@ def test_failing_samples_are_counted_and_logged(monkeypatch, mc_problem, caplog)
     )
 
 
+def _scaled_tolerances(tmp_path, factor: float):
+    text = re.sub(
+        r"^tolerance = ([0-9.eE+-]+)",
+        lambda m: f"tolerance = {float(m.group(1)) * factor:g}",
+        TOL.read_text(),
+        flags=re.M,
+    )
+    text = text.replace('suspension = "macpherson.urdf"', f'suspension = "{URDF.as_posix()}"')
+    path = tmp_path / "wide.tolerances.toml"
+    path.write_text(text)
+    return path
+
+
+def test_tolerances_so_wide_that_a_sample_does_not_assemble(tmp_path, strut_spec, caplog):
+    """Twenty times the paper's tolerances: sample 106 of seed 0 does not reach +90 mm even by
+    continuation. The run finishes, counts it, logs it; local processes give the same."""
+    path = _scaled_tolerances(tmp_path, 20.0)
+    tol = load_tolerances(path, strut_spec)
+    sm = build_sensitivity_model(strut_spec, tol)
+    sens = sensitivity_sweep(sm, tol, GRID)
+    tr = ra.mvfo_over_travel(sens)
+    idx = [0, 5]
+    limits = {n: (tr[n].nominal[idx] - tr[n].band, tr[n].nominal[idx] + tr[n].band) for n in tr}
+    kw = dict(guesses=[(sens.sweep.q[i], sens.sweep.lam[i]) for i in idx], n_samples=200, chunk=50)
+    pos = [float(GRID[i]) for i in idx]
+    with caplog.at_level(logging.WARNING, logger="macpherson"):
+        got = ra.monte_carlo_at(URDF, path, pos, limits, workers=1, **kw)
+    assert [e.failed_samples for e in got["toe"]] == [0, 1]
+    lines = [r.getMessage() for r in caplog.records]
+    assert len(lines) == 1
+    assert lines[0].startswith(
+        "Monte Carlo sample 106 (chunk 2, SeedSequence entropy 0 spawn_key (2,)) does not "
+        "assemble at travel +90.0 mm"
+    )
+    par = ra.monte_carlo_at(URDF, path, pos, limits, workers=2, executor="processes", **kw)
+    for name in got:
+        for a, b in zip(got[name], par[name], strict=True):
+            assert (a.reliability, a.failed_samples) == (b.reliability, b.failed_samples)
+    with pytest.raises(AssemblyError, match=r"sample 106 .* not the nominal design"):
+        ra.monte_carlo_at(URDF, path, pos, limits, workers=1, strict=True, **kw)
+
+
 def test_failing_samples_exact_reliability(monkeypatch, mc_problem):
     """The failed samples, and only they, turn from inside to outside: compare with the
     per-sample values of the unpatched model."""
