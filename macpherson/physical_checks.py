@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .equilibrium import evaluate, wheel_centre_height
+from .equilibrium import wheel_centre_height
 from .exceptions import ModelError
 from .model import SuspensionData, SuspensionModel
 
@@ -73,15 +73,33 @@ def _limited_joints(sm: SuspensionModel) -> list[tuple[str, int, float, float, s
     return out
 
 
-def _kkt_sign(sm: SuspensionModel, sd: SuspensionData, q, lam, z: float, rates) -> float:
-    ev = evaluate(sm, sd, q, lam, z, rates=rates)
+def _kkt_signs(
+    sm: SuspensionModel, sd: SuspensionData, q: np.ndarray, lam: np.ndarray, z, rates
+) -> np.ndarray:
+    """Sign of det of the equilibrium (KKT) matrix at each configuration (n,), from one
+    batched assembly (:func:`macpherson.kinetics.evaluate_batch`, as the sweep's Newton)."""
+    from .kinetics import evaluate_batch
+
+    kern, n = sm.kernel, q.shape[0]
+    jw = np.empty((n, 6, sm.nv))
+    rot = np.empty((n, len(kern.used), 3, 3))
+    tr = np.empty((n, len(kern.used), 3))
+    for i in range(n):
+        pin.computeJointJacobians(sm.model, sd.data, q[i])
+        jw[i] = sd.data.J
+        rot[i], tr[i] = kern.placements(sd.data)
+    if rates is not None:
+        rates = tuple(np.broadcast_to(r, (n,) + np.shape(r)) for r in rates)
+    _, _, phi_q, k, _ = evaluate_batch(
+        kern, jw, rot, tr, lam, np.broadcast_to(z, (n,)).astype(float), rates=rates
+    )
     a = sm.active
     na, m = a.size, sm.n_constraints
-    kkt = np.zeros((na + m, na + m))
-    kkt[:na, :na] = ev.tangent[np.ix_(a, a)]
-    kkt[:na, na:] = ev.phi_q[:, a].T
-    kkt[na:, :na] = ev.phi_q[:, a]
-    return float(np.linalg.slogdet(kkt)[0])
+    kkt = np.zeros((n, na + m, na + m))
+    kkt[:, :na, :na] = k[:, a][:, :, a]
+    kkt[:, :na, na:] = np.swapaxes(phi_q[:, :, a], 1, 2)
+    kkt[:, na:, :na] = phi_q[:, :, a]
+    return np.linalg.slogdet(kkt)[0]
 
 
 def check_sweep(
@@ -182,10 +200,15 @@ def check_sweep(
 
     # dead point / loss of stability: the sign of det(KKT) relative to the design
     z0 = wheel_centre_height(sm, sd, sm.q0)
-    ref = _kkt_sign(sm, sd, design_q, design_lam, z0, rates)
-    signs = np.array(
-        [_kkt_sign(sm, sd, q[i], lam[i], z0 + travel[i], rates) for i in range(travel.size)]
+    signs = _kkt_signs(
+        sm,
+        sd,
+        np.vstack([design_q[None, :], q]),
+        np.vstack([design_lam[None, :], lam]),
+        z0 + np.concatenate([[0.0], travel]),
+        rates,
     )
+    ref, signs = signs[0], signs[1:]
     for i in _first_bad(travel, signs != ref):
         out.append(
             "the equilibrium matrix's determinant changes sign from the design's (the "

@@ -193,9 +193,9 @@ def test_bad_solid_length_is_a_file_error(tmp_path, attrs, match):
 
 
 def test_dead_point_is_a_change_of_sign_of_the_equilibrium_matrix(strut_sweeps):
-    """A configuration whose KKT determinant has the other sign from the design's (here: the
-    design's own matrix with the sign of one stiffness row flipped through a monkeypatched
-    evaluation) is named; the same arrays with the design's sign give nothing."""
+    """Positions whose KKT determinant has the other sign from the design's (here the last
+    two, flipped through a monkeypatched determinant) are named from the first; the true
+    signs of a normal sweep give nothing."""
     res = strut_sweeps["compliant"]
     sm = mp.build_model(mp.load_spec(URDF))
     i0 = int(np.argmin(np.abs(res.travel)))
@@ -203,21 +203,44 @@ def test_dead_point_is_a_change_of_sign_of_the_equilibrium_matrix(strut_sweeps):
     assert check_sweep(sm, res.travel, res.q, res.lam, res.values["wheel_rate"], **kw) == ()
     import macpherson.physical_checks as pc
 
-    real = pc._kkt_sign
-    flip = {float(res.travel[-2]), float(res.travel[-1])}
+    real = pc._kkt_signs
+    flip = res.travel >= res.travel[-2] - 1e-12  # the last two positions
 
     def fake(sm_, sd, q, lam, z, rates):
         s = real(sm_, sd, q, lam, z, rates)
-        travel = z - mp.equilibrium.wheel_centre_height(sm_, sd, sm_.q0)
-        return -s if any(abs(travel - f) < 1e-9 for f in flip) else s
+        s[1:][flip] *= -1.0  # row 0: the design
+        return s
 
-    pc._kkt_sign = fake
+    pc._kkt_signs = fake
     try:
         w = check_sweep(sm, res.travel, res.q, res.lam, res.values["wheel_rate"], **kw)
     finally:
-        pc._kkt_sign = real
+        pc._kkt_signs = real
     assert len(w) == 1 and "dead point" in w[0]
     assert w[0].endswith(f"from travel {res.travel[-2] * 1e3:+.1f} mm")
+
+
+@pytest.mark.parametrize("mode", ["compliant", "kinematic"])
+def test_kkt_signs_equal_the_one_by_one_determinants(strut_spec, mode):
+    """The batched signs against numpy's determinant of the matrix assembled position by
+    position from :func:`macpherson.equilibrium.evaluate` (the unbatched kernel)."""
+    import macpherson.physical_checks as pc
+    from macpherson.equilibrium import evaluate, wheel_centre_height
+
+    sm = mp.build_model(strut_spec, mode=mode)
+    res = mp.sweep(sm, mp.travel_grid("-80:90:17"))
+    sd = sm.create_data()
+    z = wheel_centre_height(sm, sd, sm.q0) + res.travel
+    a, m = sm.active, sm.n_constraints
+    want = []
+    for i in range(res.travel.size):
+        ev = evaluate(sm, sd, res.q[i], res.lam[i], z[i])
+        kkt = np.block(
+            [[ev.tangent[np.ix_(a, a)], ev.phi_q[:, a].T], [ev.phi_q[:, a], np.zeros((m, m))]]
+        )
+        want.append(np.sign(np.linalg.det(kkt)))
+    got = pc._kkt_signs(sm, sd, res.q, res.lam, z, None)
+    assert got.tolist() == want and set(want) == {want[0]}
 
 
 # ---------------------------------------------------------------------------------------
