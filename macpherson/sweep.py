@@ -272,6 +272,8 @@ def sweep(
 
     Raises:
         AssemblyError: a position cannot be reached (names the position).
+        ModelError: with ``checks``, the design position itself is impossible (a spring at or
+            below its solid length, a joint outside its limit).
     """
     travel = np.asarray(travel, float)
     if travel.ndim != 1 or travel.size == 0 or not np.all(np.isfinite(travel)):
