@@ -50,13 +50,13 @@ def _at(travel: float) -> str:
     return f"from travel {travel * _MM:+.1f} mm"
 
 
-def _spring_axis_lengths(sm: SuspensionModel, sd: SuspensionData, q: np.ndarray, u0) -> list:
+def _seat_vectors(sm: SuspensionModel, sd: SuspensionData, q: np.ndarray) -> np.ndarray:
+    """Seat A -> seat B of every spring (n_springs, 3) [m] at configuration ``q``."""
     pin.forwardKinematics(sm.model, sd.data, q)
-    out = []
-    for s, u in zip(sm.springs, u0, strict=True):
-        d = sd.data.oMi[s.b.joint].act(s.b.point) - sd.data.oMi[s.a.joint].act(s.a.point)
-        out.append(float(d @ u) if u is not None else float(np.linalg.norm(d)))
-    return out
+    o = sd.data.oMi
+    return np.array(
+        [o[s.b.joint].act(s.b.point) - o[s.a.joint].act(s.a.point) for s in sm.springs]
+    ).reshape(len(sm.springs), 3)
 
 
 def _limited_joints(sm: SuspensionModel) -> list[tuple[str, int, float, float, str, float]]:
@@ -139,16 +139,12 @@ def check_sweep(
     path = sm.spec.path
     out: list[str] = []
 
-    # springs: length along the design seat axis
-    d0 = _spring_axis_lengths(sm, sd, design_q, [None] * len(sm.springs))
-    pin.forwardKinematics(sm.model, sd.data, design_q)
-    axes = []
-    for s in sm.springs:
-        d = sd.data.oMi[s.b.joint].act(s.b.point) - sd.data.oMi[s.a.joint].act(s.a.point)
-        axes.append(d / np.linalg.norm(d) if np.linalg.norm(d) > 0.0 else None)
-    lengths = np.array([_spring_axis_lengths(sm, sd, qi, axes) for qi in q]).reshape(
-        travel.size, len(sm.springs)
-    )
+    # springs: length along the design seat axis (negative once the seats have passed)
+    v0 = _seat_vectors(sm, sd, design_q)
+    d0 = np.linalg.norm(v0, axis=1)
+    axes = v0 / np.maximum(d0, 1e-300)[:, None]
+    lengths = np.array([np.sum(_seat_vectors(sm, sd, qi) * axes, axis=1) for qi in q])
+    lengths = lengths.reshape(travel.size, len(sm.springs))
     for k, (s, spec) in enumerate(zip(sm.springs, sm.spec.springs, strict=True)):
         solid = spec.solid_length
         what = (
