@@ -9,7 +9,6 @@ import json
 import logging
 import re
 import shutil
-import sys
 from dataclasses import replace
 
 import numpy as np
@@ -496,7 +495,3 @@ def test_report_lists_warnings_and_failed_samples():
     ]
     r.initial = {}
     assert _findings(r)[0] == "Warning: " + _warnings(r)[0] + "."
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(pytest.main([__file__, "-q"]))
