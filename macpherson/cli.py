@@ -162,6 +162,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="run the Monte Carlo checks on a Dask cluster (tcp://HOST:PORT)",
     )
+    from .reliability_cli import add_strict_arg
+
+    add_strict_arg(p)
     p.set_defaults(func=_cmd_study)
 
     # these modules import this one: keep the imports lazy
@@ -238,12 +241,19 @@ def print_sweep_table(res: SweepResult, every: int = 1, file=None) -> None:
         print(" ".join(f"{v:{w}.3f}" for v, w in zip(vals, widths, strict=True)), file=file)
 
 
+def print_warnings(command: str, warnings: Sequence[str]) -> None:
+    """The physical-check warnings of a sweep, one line each on stderr."""
+    for w in warnings:
+        print(f"macpherson {command}: warning: {w}", file=sys.stderr)
+
+
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .events import load_vehicle
 
     sm = _load_model(args)
     vehicle = load_vehicle(args.vehicle) if args.vehicle else None
     res = sweep(sm, args.travel, vehicle=vehicle)
+    print_warnings("sweep", res.warnings)
     print(f"# {sm.spec.name} ({sm.spec.path}), {res.mode} mode, {res.travel.size} positions")
     print(
         "# axes: x rearward, y outboard, z up; toe-in, camber top-out, caster top-rearward, "
@@ -351,10 +361,13 @@ def _cmd_study(args: argparse.Namespace) -> int:
         workers=args.workers,
         scheduler=args.scheduler,
         progress=not args.quiet,
+        strict=args.strict,
         **({} if args.target is None else {"target": args.target}),
     )
     t0 = time.perf_counter()
     res = run_study(urdf, tol_path, opts, vehicle=args.vehicle)
+    for mode, sw in res.sweeps.items():
+        print_warnings("study", [f"{mode} sweep: {w}" for w in sw.warnings])
     if not args.quiet:
         print(f"[7/7] writing the report to {args.out}/")
     write_report(res, args.out, viewer=not args.no_viewer)

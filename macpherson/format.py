@@ -61,7 +61,7 @@ _ATTRIBUTES = {
     "ball_constraint_body_B": ("name",),
     "ball_constraint_p_AP": ("value",),
     "ball_constraint_p_BQ": ("value",),
-    "coil_spring": ("name", "stiffness", "free_length"),
+    "coil_spring": ("name", "stiffness", "free_length", "solid_length"),
     "seat_A": ("link", "xyz"),
     "seat_B": ("link", "xyz"),
     "wheel": ("link", "spin_axis", "tyre_radius", "side", "static_toe", "static_camber"),
@@ -467,7 +467,13 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
             ax = el.find("axis")
             if ax is not None:
                 axis = _unit(rd.floats(ax.get("xyz"), 3, "axis xyz", element), rd, "axis", element)
-        joints.append(Joint(jname, jtype, parent, child, xyz, rpy, axis))
+        limit = None
+        lim = el.find("limit") if jtype in ("revolute", "prismatic") else None
+        if lim is not None and lim.get("lower") is not None and lim.get("upper") is not None:
+            limit = (rd.number(lim, "lower", element), rd.number(lim, "upper", element))
+            if not limit[0] <= limit[1]:
+                raise rd.fail(f"limit lower = {limit[0]!r} above upper = {limit[1]!r}", element)
+        joints.append(Joint(jname, jtype, parent, child, xyz, rpy, axis, limit))
     jnames = [j.name for j in joints]
     _no_duplicates(rd, "joint", jnames)
     jname_set = set(jnames)
@@ -606,15 +612,22 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
                 f"both seats are on link '{seats[0][0]}': a spring joins two different links",
                 element,
             )
+        free = rd.number(el, "free_length", element, positive=True, unit="m")
+        solid = rd.number(el, "solid_length", element, default=0.0, unit="m")
+        if not 0.0 <= solid < free:
+            raise rd.fail(
+                f"solid_length = {solid!r} must be in [0, free_length = {free!r}) m", element
+            )
         springs.append(
             SpringSpec(
                 sname,
                 rd.number(el, "stiffness", element, positive=True, unit="N/m"),
-                rd.number(el, "free_length", element, positive=True, unit="m"),
+                free,
                 seats[0][0],
                 seats[0][1],
                 seats[1][0],
                 seats[1][1],
+                solid,
             )
         )
 
