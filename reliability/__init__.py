@@ -19,6 +19,8 @@ from .allocation import (
     paper_objective,
     verify_allocation,
 )
+from .copula import GaussianCopula, validate_correlation
+from .distributions import RayleighVector, TruncatedNormal, UniformBall
 from .exceptions import (
     ConvergenceError,
     ConvergenceWarning,
@@ -47,9 +49,23 @@ from .sampling import (
     monte_carlo_two_sided,
 )
 from .sorm import main_curvatures, sorm, sorm_probabilities
-from .variables import LogNormal, Normal, RandomVariable, RandomVector, Uniform, as_generator
+from .variables import (
+    LogNormal,
+    Normal,
+    RandomBlock,
+    RandomVariable,
+    RandomVector,
+    Uniform,
+    as_generator,
+)
 
 __all__ = [
+    "RandomBlock",
+    "validate_correlation",
+    "UniformBall",
+    "TruncatedNormal",
+    "RayleighVector",
+    "GaussianCopula",
     "AllocationCheck",
     "AllocationProblem",
     "AllocationRecord",

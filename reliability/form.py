@@ -47,8 +47,12 @@ METHOD = "FORM (iHL-RF)"
 def ustar_gradient(
     ls: LimitState, variables: RandomVector, u: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    """Gradient of ``G(u) = g(T(u))`` in standard space: ``dg/dx_i * dx_i/du_i``."""
-    return ls.gradient(variables.to_x(u)) * variables.jacobian_x_u(u)
+    """Gradient of ``G(u) = g(T(u))`` in standard space: ``(dx/du)^T dg/dx``.
+
+    ``dx/du`` is diagonal for independent variables (``dg/dx_i * dx_i/du_i``) and dense with a
+    copula or a random block (:meth:`~reliability.RandomVector.jacobian`).
+    """
+    return variables.gradient_to_u(u, ls.gradient(variables.to_x(u)))
 
 
 def _check_options(tol: float, max_iter: int, on_failure: str) -> None:
@@ -76,7 +80,7 @@ def form(
 
     Args:
         limit_state: ``g(x)`` (safe if > 0) as a :class:`~reliability.LimitState` or callable.
-        variables: The independent random variables.
+        variables: The random variables (independent, or with a copula / random blocks).
         u0: Starting point in standard space, shape ``(d,)``; default the origin.
         tol: Tolerance of both criteria: ``|d| <= tol max(1, |u|)`` and
             ``|G(u)| <= tol max(|G(u0)|, |grad G(u0)|)``.
@@ -198,7 +202,7 @@ def form_two_sided(
 
     Args:
         response: ``Y(x)`` as a :class:`~reliability.LimitState` or callable.
-        variables: The independent random variables.
+        variables: The random variables (independent, or with a copula / random blocks).
         lower: Lower bound (``-inf`` for none).
         upper: Upper bound (``+inf`` for none).
         form_options: Keyword options of :func:`form` (``tol``, ``max_iter``, ``on_failure``).
@@ -263,7 +267,7 @@ def form_series_bounds(
 
     Args:
         limit_states: The component limit states.
-        variables: The independent random variables.
+        variables: The random variables (independent, or with a copula / random blocks).
         form_options: Keyword options of :func:`form`, used for each component.
     """
     if len(limit_states) == 0:

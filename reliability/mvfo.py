@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import ndtr
 
+from .copula import validate_correlation
 from .exceptions import InputError
 from .limit_state import LimitStateLike, as_limit_state
 from .results import MVFOResult, TwoSidedMVFOResult
@@ -46,9 +47,24 @@ def _finite(name: str, value: ArrayLike) -> NDArray[np.float64]:
 
 
 def _linearize(
-    mean: ArrayLike, gradient: ArrayLike, std: ArrayLike, what: str
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Validate shapes; return mean (m?), gradient (m?, d), contributions a*sigma, sigma_g."""
+    mean: ArrayLike,
+    gradient: ArrayLike,
+    std: ArrayLike,
+    what: str,
+    correlation: ArrayLike | None = None,
+) -> tuple[
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+]:
+    """Validate shapes; return mean (m?), gradient (m?, d), sigma_g, alpha, variance shares.
+
+    With a correlation ``R`` of ``x``: ``sigma_g^2 = c^T R c`` (``c = a * sigma``), the
+    shares are ``c_i (R c)_i / sigma_g^2`` (they sum to 1 and may be negative) and
+    ``alpha = -L^T c / sigma_g`` (``L L^T = R``), a unit vector of the independent standard space.
+    """
     mean_a = _finite(f"{what}", mean)
     grad_a = _finite("gradient", gradient)
     std_a = _finite("std", std)
@@ -66,8 +82,22 @@ def _linearize(
     if np.any(std_a <= 0.0):
         raise InputError(f"std must be > 0, got std={std_a.reshape(-1)[np.argmin(std_a)]}")
     contrib = grad_a * std_a
-    sigma = np.sqrt(np.sum(contrib**2, axis=-1))
-    return mean_a, grad_a, contrib, sigma
+    if correlation is None:
+        weighted, rotated = contrib, contrib
+    else:
+        R, L = validate_correlation(correlation)
+        if R.shape[0] != grad_a.shape[-1]:
+            raise InputError(
+                f"correlation has shape {R.shape}, expected ({grad_a.shape[-1]}, "
+                f"{grad_a.shape[-1]})"
+            )
+        weighted, rotated = contrib @ R, contrib @ L
+    sigma = np.sqrt(np.maximum(np.sum(contrib * weighted, axis=-1), 0.0))
+    zero = sigma[..., None] == 0.0
+    safe = np.where(sigma == 0.0, 1.0, sigma)[..., None]
+    alpha = np.where(zero, 0.0, -rotated / safe)
+    shares = np.where(zero, 0.0, contrib * weighted / safe**2)
+    return mean_a, grad_a, sigma, alpha, shares
 
 
 def _ratio(num: NDArray[np.float64], sigma: NDArray[np.float64], what: str) -> NDArray[np.float64]:
@@ -86,13 +116,22 @@ def _out(a: NDArray[np.float64]) -> float | NDArray[np.float64]:
     return float(a) if a.ndim == 0 else a
 
 
-def mvfo_from_gradient(mean_g: ArrayLike, gradient: ArrayLike, std: ArrayLike) -> MVFOResult:
+def mvfo_from_gradient(
+    mean_g: ArrayLike,
+    gradient: ArrayLike,
+    std: ArrayLike,
+    *,
+    correlation: ArrayLike | None = None,
+) -> MVFOResult:
     """MVFO from a mean value and gradient computed by the caller (vectorized).
 
     Args:
         mean_g: ``g(mu_x)``, scalar or shape ``(m,)`` for ``m`` limit states.
         gradient: ``dg/dx`` at ``mu_x``, shape ``(d,)`` or ``(m, d)``.
         std: Standard deviations ``sigma_i`` of the variables, shape ``(d,)`` (or ``(m, d)``).
+        correlation: Optional ``(d, d)`` linear correlation matrix of the variables; then
+            ``sigma_g^2 = sum_ij a_i s_i R_ij a_j s_j`` and the importances are the covariance
+            shares ``c_i (R c)_i / sigma_g^2`` (``c = a * s``), which sum to 1.
 
     Returns:
         An :class:`MVFOResult`; its scalar fields are arrays of shape ``(m,)`` for array input.
@@ -101,10 +140,8 @@ def mvfo_from_gradient(mean_g: ArrayLike, gradient: ArrayLike, std: ArrayLike) -
         InputError: On inconsistent shapes, non-finite values, ``std <= 0``, or a limit state
             with zero gradient and zero mean.
     """
-    mean_a, grad_a, contrib, sigma = _linearize(mean_g, gradient, std, "mean_g")
+    mean_a, grad_a, sigma, alpha, shares = _linearize(mean_g, gradient, std, "mean_g", correlation)
     beta = _ratio(mean_a, sigma, "mvfo")
-    safe_sigma = np.where(sigma == 0.0, 1.0, sigma)[..., None]
-    alpha = np.where(sigma[..., None] == 0.0, 0.0, -contrib / safe_sigma)
     return MVFOResult(
         beta=_out(beta),
         pf=_out(ndtr(-beta)),
@@ -113,8 +150,16 @@ def mvfo_from_gradient(mean_g: ArrayLike, gradient: ArrayLike, std: ArrayLike) -
         std_g=_out(sigma),
         gradient=grad_a,
         alpha=alpha,
-        importance=alpha**2,
+        importance=shares,
     )
+
+
+def _correlation(variables: RandomVector) -> NDArray[np.float64] | None:
+    """Linear correlation of ``x`` (None when the coordinates are uncorrelated)."""
+    if variables.is_independent:
+        return None
+    R = variables.correlation
+    return None if np.array_equal(R, np.eye(variables.dim)) else R
 
 
 def mvfo(limit_state: LimitStateLike, variables: RandomVector) -> MVFOResult:
@@ -122,7 +167,9 @@ def mvfo(limit_state: LimitStateLike, variables: RandomVector) -> MVFOResult:
 
     Args:
         limit_state: ``g(x)`` (safe if > 0), a :class:`~reliability.LimitState` or callable.
-        variables: The independent random variables.
+        variables: The random variables; with a copula the first-order variance is
+            ``a^T Sigma a`` with the covariance ``Sigma`` of ``x``
+            (:attr:`~reliability.RandomVector.covariance`).
 
     Returns:
         :class:`MVFOResult` with ``beta = g(mu) / sigma_g`` and ``pf = Phi(-beta)``.
@@ -132,7 +179,7 @@ def mvfo(limit_state: LimitStateLike, variables: RandomVector) -> MVFOResult:
     mean = variables.mean
     mean_g = ls(mean)
     grad = ls.gradient(mean)
-    res = mvfo_from_gradient(mean_g, grad, variables.std)
+    res = mvfo_from_gradient(mean_g, grad, variables.std, correlation=_correlation(variables))
     return MVFOResult(**{**res.__dict__, "n_calls": ls.n_calls - calls0, "names": variables.names})
 
 
@@ -143,6 +190,7 @@ def mvfo_two_sided_from_gradient(
     *,
     lower: ArrayLike,
     upper: ArrayLike,
+    correlation: ArrayLike | None = None,
 ) -> TwoSidedMVFOResult:
     """Two-sided MVFO for ``lower < Y < upper`` from a mean and gradient (vectorized).
 
@@ -152,6 +200,8 @@ def mvfo_two_sided_from_gradient(
         std: Standard deviations of the variables, shape ``(d,)`` (or ``(m, d)``).
         lower: Lower bound(s), broadcastable to ``mean``; ``-inf`` for none.
         upper: Upper bound(s), broadcastable to ``mean``; ``+inf`` for none.
+        correlation: Optional ``(d, d)`` correlation matrix of the variables (see
+            :func:`mvfo_from_gradient`).
 
     Returns:
         :class:`TwoSidedMVFOResult`.
@@ -159,7 +209,7 @@ def mvfo_two_sided_from_gradient(
     Raises:
         InputError: On bad shapes, NaN bounds or ``lower >= upper``.
     """
-    mean_a, grad_a, contrib, sigma = _linearize(mean, gradient, std, "mean")
+    mean_a, grad_a, sigma, _, importance = _linearize(mean, gradient, std, "mean", correlation)
     lo = np.asarray(lower, dtype=float)
     up = np.asarray(upper, dtype=float)
     if np.any(np.isnan(lo)) or np.any(np.isnan(up)):
@@ -175,8 +225,6 @@ def mvfo_two_sided_from_gradient(
     beta_up = _ratio(up - mean_a, sigma, "mvfo_two_sided (upper)")
     beta_lo = _ratio(mean_a - lo, sigma, "mvfo_two_sided (lower)")
     pf_up, pf_lo = ndtr(-beta_up), ndtr(-beta_lo)
-    safe_sigma = np.where(sigma == 0.0, 1.0, sigma)[..., None]
-    importance = np.where(sigma[..., None] == 0.0, 0.0, (contrib / safe_sigma) ** 2)
     return TwoSidedMVFOResult(
         mean=_out(mean_a),
         std=_out(sigma),
@@ -204,7 +252,7 @@ def mvfo_two_sided(
 
     Args:
         response: ``Y(x)`` as a :class:`~reliability.LimitState` or callable.
-        variables: The independent random variables.
+        variables: The random variables (with a copula: see :func:`mvfo`).
         lower: Lower bound of ``Y`` (``-inf`` for none).
         upper: Upper bound of ``Y`` (``+inf`` for none).
 
@@ -216,7 +264,12 @@ def mvfo_two_sided(
     calls0 = ls.n_calls
     mean = variables.mean
     res = mvfo_two_sided_from_gradient(
-        ls(mean), ls.gradient(mean), variables.std, lower=lower, upper=upper
+        ls(mean),
+        ls.gradient(mean),
+        variables.std,
+        lower=lower,
+        upper=upper,
+        correlation=_correlation(variables),
     )
     return TwoSidedMVFOResult(
         **{**res.__dict__, "n_calls": ls.n_calls - calls0, "names": variables.names}

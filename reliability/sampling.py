@@ -256,7 +256,7 @@ def monte_carlo(
 
     Args:
         limit_state: ``g(x)`` as a :class:`~reliability.LimitState` (give ``g_batch`` for speed).
-        variables: The independent random variables.
+        variables: The random variables (independent, or with a copula / random blocks).
         rng: Generator or seed.
         target_cov, max_samples, batch_size, confidence, min_failures, ci_method, progress:
             As in :func:`estimate_probability`.
@@ -293,7 +293,7 @@ def monte_carlo_system(
 
     Args:
         limit_states: The component limit states ``g_k``.
-        variables: The independent random variables.
+        variables: The random variables (independent, or with a copula / random blocks).
         rng: Generator or seed.
         kind: ``"series"`` (failure if any ``g_k <= 0``) or ``"parallel"`` (if all).
         target_cov, max_samples, batch_size, confidence, min_failures, ci_method, progress:
@@ -343,7 +343,7 @@ def monte_carlo_two_sided(
 
     Args:
         response: ``Y(x)`` as a :class:`~reliability.LimitState` or callable.
-        variables: The independent random variables.
+        variables: The random variables (independent, or with a copula / random blocks).
         lower: Lower bound (``-inf`` for none).
         upper: Upper bound (``+inf`` for none).
         rng: Generator or seed.
@@ -391,7 +391,7 @@ def importance_sampling(
 
     Args:
         limit_state: ``g(x)`` as a :class:`~reliability.LimitState` or callable.
-        variables: The independent random variables.
+        variables: The random variables (independent, or with a copula / random blocks).
         rng: Generator or seed.
         design_point_u: Centre ``u*`` in standard space; if None, :func:`~reliability.form` is
             run (with ``form_options``). The estimate is unbiased for any centre; a good one

@@ -47,9 +47,11 @@ def hessian_u(
 
     Analytic when ``ls`` has a Hessian:
     ``H_u = J H_x J + diag(dg/dx * d2x/du2)`` with ``J = diag(dx/du)``; otherwise central
-    differences of the u-gradient with step ``step``, symmetrized.
+    differences of the u-gradient with step ``step``, symmetrized (also with a copula or a
+    random block, whose transform has a dense Jacobian: the u-gradient then uses the exact
+    x-gradient and the exact Jacobian ``dx/du``).
     """
-    if ls.has_hessian:
+    if ls.has_hessian and variables.is_componentwise:
         x = variables.to_x(u)
         jac = variables.jacobian_x_u(u)
         h = jac[:, None] * ls.hessian(x) * jac[None, :]
@@ -145,7 +147,7 @@ def sorm(
 
     Args:
         limit_state: ``g(x)`` as a :class:`~reliability.LimitState` or callable.
-        variables: The independent random variables.
+        variables: The random variables (independent, or with a copula / random blocks).
         form_result: A converged FORM result for this limit state; computed if None.
         hessian_step: u-space step of the finite-difference Hessian (no analytic Hessian).
         form_options: Keyword options of :func:`~reliability.form`, used when ``form_result`` is
