@@ -20,6 +20,13 @@ from .allocation import (
     verify_allocation,
 )
 from .copula import GaussianCopula, validate_correlation
+from .designs import (
+    DESIGNS,
+    ReplicatedEstimate,
+    as_seed_sequence,
+    replicated_mean,
+    standard_normal_design,
+)
 from .distributions import RayleighVector, TruncatedNormal, UniformBall
 from .exceptions import (
     ConvergenceError,
@@ -60,6 +67,11 @@ from .variables import (
 )
 
 __all__ = [
+    "standard_normal_design",
+    "replicated_mean",
+    "as_seed_sequence",
+    "ReplicatedEstimate",
+    "DESIGNS",
     "RandomBlock",
     "validate_correlation",
     "UniformBall",

@@ -1,4 +1,4 @@
-"""Sampling estimators of failure probabilities: crude Monte Carlo and importance sampling.
+"""Sampling estimators of failure probabilities: Monte Carlo (crude, LHS, QMC), importance sampling.
 
 All estimators share one engine, :func:`estimate_probability`, that draws batches until the
 coefficient of variation of the estimator reaches ``target_cov`` (with at least
@@ -11,6 +11,11 @@ coefficient of variation of the estimator reaches ``target_cov`` (with at least
 * Importance sampling in standard space with the density ``h = N(u*, I)`` centred at the design
   point: ``pf = mean(1[G(U) <= 0] w(U))`` with ``w = phi(U) / h(U) = exp(-U.u* + |u*|^2 / 2)``;
   the variance is the sample variance of the weighted indicators over ``n`` (normal CI).
+
+* Latin hypercube and scrambled Sobol' designs (``design="lhs"``/``"sobol"`` of the Monte Carlo
+  functions): replicated randomizations with a Student interval over the replicates
+  (:mod:`~reliability.designs`), widened to the Clopper-Pearson interval of the pooled counts
+  when there are fewer than ``min_failures`` failures.
 
 Randomness comes only from the ``rng`` argument, consumed batch after batch, so a seed and a
 ``batch_size`` determine the result.
@@ -28,6 +33,7 @@ from scipy import stats
 from scipy.special import ndtri
 from tqdm.auto import tqdm
 
+from .designs import check_design, replicated_mean
 from .exceptions import InputError
 from .form import form
 from .limit_state import LimitStateLike, as_limit_state
@@ -251,8 +257,10 @@ def monte_carlo(
     min_failures: int = 10,
     ci_method: str = "auto",
     progress: bool = False,
+    design: str = "mc",
+    replicates: int = 16,
 ) -> SamplingResult:
-    """Crude Monte Carlo estimate of ``P(g(X) <= 0)``, vectorized through ``g_batch``.
+    """Monte Carlo estimate of ``P(g(X) <= 0)``, vectorized through ``g_batch``.
 
     Args:
         limit_state: ``g(x)`` as a :class:`~reliability.LimitState` (give ``g_batch`` for speed).
@@ -260,10 +268,19 @@ def monte_carlo(
         rng: Generator or seed.
         target_cov, max_samples, batch_size, confidence, min_failures, ci_method, progress:
             As in :func:`estimate_probability`.
+        design: ``"mc"`` (crude, sequential with the ``target_cov`` stop), or ``"lhs"`` /
+            ``"sobol"`` (Latin hypercube / scrambled Sobol', see :mod:`~reliability.designs`):
+            ``replicates`` independent randomizations of ``max_samples // replicates`` points
+            each (rounded down to a power of 2 for Sobol') and a Student interval over them.
+        replicates: Number of randomizations of an ``"lhs"``/``"sobol"`` design.
     """
     ls = as_limit_state(limit_state)
-    return estimate_probability(
-        lambda n, gen: ls.batch(variables.sample(n, gen)) <= 0.0,
+    return _estimate(
+        lambda X: ls.batch(X) <= 0.0,
+        variables,
+        design=design,
+        replicates=replicates,
+        method="monte carlo",
         rng=rng,
         target_cov=target_cov,
         max_samples=max_samples,
@@ -288,8 +305,10 @@ def monte_carlo_system(
     min_failures: int = 10,
     ci_method: str = "auto",
     progress: bool = False,
+    design: str = "mc",
+    replicates: int = 16,
 ) -> SamplingResult:
-    """Crude Monte Carlo for a system of limit states evaluated on the same samples.
+    """Monte Carlo for a system of limit states evaluated on the same samples.
 
     Args:
         limit_states: The component limit states ``g_k``.
@@ -298,6 +317,7 @@ def monte_carlo_system(
         kind: ``"series"`` (failure if any ``g_k <= 0``) or ``"parallel"`` (if all).
         target_cov, max_samples, batch_size, confidence, min_failures, ci_method, progress:
             As in :func:`estimate_probability`.
+        design, replicates: As in :func:`monte_carlo`.
     """
     if kind not in ("series", "parallel"):
         raise InputError(f"monte_carlo_system: kind must be 'series' or 'parallel', got {kind!r}")
@@ -306,12 +326,14 @@ def monte_carlo_system(
     comps = [as_limit_state(g, name=f"g{k + 1}") for k, g in enumerate(limit_states)]
     reduce = np.any if kind == "series" else np.all
 
-    def indicator(n: int, gen: np.random.Generator) -> NDArray[np.bool_]:
-        X = variables.sample(n, gen)
+    def indicator(X: NDArray[np.float64]) -> NDArray[np.bool_]:
         return reduce(np.stack([c.batch(X) <= 0.0 for c in comps]), axis=0)
 
-    return estimate_probability(
+    return _estimate(
         indicator,
+        variables,
+        design=design,
+        replicates=replicates,
         rng=rng,
         target_cov=target_cov,
         max_samples=max_samples,
@@ -338,8 +360,10 @@ def monte_carlo_two_sided(
     min_failures: int = 10,
     ci_method: str = "auto",
     progress: bool = False,
+    design: str = "mc",
+    replicates: int = 16,
 ) -> SamplingResult:
-    """Crude Monte Carlo of ``P(Y <= lower or Y >= upper)`` (exact counting of both tails).
+    """Monte Carlo of ``P(Y <= lower or Y >= upper)`` (exact counting of both tails).
 
     Args:
         response: ``Y(x)`` as a :class:`~reliability.LimitState` or callable.
@@ -349,18 +373,22 @@ def monte_carlo_two_sided(
         rng: Generator or seed.
         target_cov, max_samples, batch_size, confidence, min_failures, ci_method, progress:
             As in :func:`estimate_probability`.
+        design, replicates: As in :func:`monte_carlo`.
     """
     lower, upper = float(lower), float(upper)
     if math.isnan(lower) or math.isnan(upper) or lower >= upper:
         raise InputError(f"monte_carlo_two_sided: need lower < upper, got {lower}, {upper}")
     ls = as_limit_state(response, name="Y")
 
-    def indicator(n: int, gen: np.random.Generator) -> NDArray[np.bool_]:
-        y = ls.batch(variables.sample(n, gen))
+    def indicator(X: NDArray[np.float64]) -> NDArray[np.bool_]:
+        y = ls.batch(X)
         return (y <= lower) | (y >= upper)
 
-    return estimate_probability(
+    return _estimate(
         indicator,
+        variables,
+        design=design,
+        replicates=replicates,
         rng=rng,
         target_cov=target_cov,
         max_samples=max_samples,
@@ -370,6 +398,90 @@ def monte_carlo_two_sided(
         ci_method=ci_method,
         progress=progress,
         method="monte carlo (two-sided)",
+    )
+
+
+def _estimate(
+    indicator_x: Callable[[NDArray[np.float64]], ArrayLike],
+    variables: RandomVector,
+    *,
+    design: str,
+    replicates: int,
+    method: str,
+    rng: RngLike,
+    target_cov: float,
+    max_samples: int,
+    batch_size: int,
+    confidence: float,
+    min_failures: int,
+    ci_method: str,
+    progress: bool,
+) -> SamplingResult:
+    """Failure probability of ``indicator_x(X)`` by crude MC or a replicated design."""
+    check_design(design)
+    if design == "mc":
+        return estimate_probability(
+            lambda n, gen: indicator_x(variables.sample(n, gen)),
+            rng=rng,
+            target_cov=target_cov,
+            max_samples=max_samples,
+            batch_size=batch_size,
+            confidence=confidence,
+            min_failures=min_failures,
+            ci_method=ci_method,
+            progress=progress,
+            method=method,
+        )
+    _check_options(target_cov, max_samples, batch_size, confidence, min_failures, ci_method)
+    if isinstance(replicates, bool) or not isinstance(replicates, (int, np.integer)):
+        raise InputError(f"replicates must be an integer >= 2, got replicates={replicates!r}")
+    n = int(max_samples) // max(int(replicates), 1)
+    if design == "sobol" and n >= 1:
+        n = 1 << (n.bit_length() - 1)
+    if n < 1:
+        raise InputError(
+            f"{method}: max_samples={max_samples} gives no point to each of the "
+            f"replicates={replicates} replicates"
+        )
+
+    def h(X: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.asarray(indicator_x(X), dtype=bool).astype(float)
+
+    est = replicated_mean(
+        h,
+        variables,
+        n=n,
+        replicates=replicates,
+        design=design,
+        rng=rng,
+        confidence=confidence,
+        batch_size=batch_size,
+    )
+    n_total = est.n_samples
+    n_f = int(round(float(est.replicates.sum()) * n))
+    pf = est.mean
+    low, high = max(0.0, est.ci_low), min(1.0, est.ci_high)
+    used = "student-t over replicates"
+    if n_f < min_failures:
+        # too few failures for the spread of the replicates to mean anything: widen to the
+        # exact binomial interval of the pooled counts
+        cp_low, cp_high = binomial_interval(n_f, n_total, confidence=confidence)
+        low, high = min(low, cp_low), max(high, cp_high)
+        used += " widened to clopper-pearson (few failures)"
+    cov = est.std_error / pf if pf > 0 else math.inf
+    return SamplingResult(
+        pf=pf,
+        cov=cov,
+        std_error=est.std_error,
+        ci_low=low,
+        ci_high=high,
+        confidence=confidence,
+        ci_method=used,
+        n_samples=n_total,
+        n_failures=n_f,
+        converged=bool(n_f >= min_failures and cov <= target_cov),
+        target_cov=target_cov,
+        method=f"{method} ({design}, {replicates} replicates of {n})",
     )
 
 

@@ -263,7 +263,8 @@ def test_correlated_lognormal_ratio_exact() -> None:
 
 
 def test_correlated_lognormal_sum_against_quadrature() -> None:
-    # pf = P(R + S <= c) by 1-D quadrature over the normal score w1 of R, w2 | w1 ~ N(rho w1, 1-rho^2)
+    # pf = P(R + S <= c) by 1-D quadrature over the normal score w1 of R,
+    # with w2 | w1 ~ N(rho w1, 1 - rho^2)
     c = 11.0
     r, s = LOGNORMALS.variables
 
