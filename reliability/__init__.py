@@ -55,6 +55,7 @@ from .sampling import (
     monte_carlo_system,
     monte_carlo_two_sided,
 )
+from .sensitivity_indices import SobolResult, sobol_indices
 from .sorm import main_curvatures, sorm, sorm_probabilities
 from .variables import (
     LogNormal,
@@ -67,6 +68,8 @@ from .variables import (
 )
 
 __all__ = [
+    "sobol_indices",
+    "SobolResult",
     "standard_normal_design",
     "replicated_mean",
     "as_seed_sequence",
