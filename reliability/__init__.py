@@ -19,6 +19,20 @@ from .allocation import (
     paper_objective,
     verify_allocation,
 )
+from .capability import (
+    CapabilityResult,
+    capability_from_moments,
+    capability_from_samples,
+    cp,
+    cpk,
+    ppm,
+    ppm_interval,
+    ppm_normal,
+    ppm_of_sampling,
+    sigma_from_tolerance,
+    sigma_rule,
+    tolerance_from_sigma,
+)
 from .copula import GaussianCopula, validate_correlation
 from .designs import (
     DESIGNS,
@@ -68,6 +82,18 @@ from .variables import (
 )
 
 __all__ = [
+    "tolerance_from_sigma",
+    "sigma_rule",
+    "sigma_from_tolerance",
+    "ppm_of_sampling",
+    "ppm_normal",
+    "ppm_interval",
+    "ppm",
+    "cpk",
+    "cp",
+    "capability_from_samples",
+    "capability_from_moments",
+    "CapabilityResult",
     "sobol_indices",
     "SobolResult",
     "standard_normal_design",
