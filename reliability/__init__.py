@@ -1,9 +1,14 @@
 """Generic structural-reliability toolbox.
 
-Random variables (:mod:`~reliability.variables`), limit states ``g(x)`` with ``g > 0`` safe
+Random variables (:mod:`~reliability.variables`, :mod:`~reliability.distributions`), random
+vectors with a Gaussian copula (:mod:`~reliability.random_vector`, :mod:`~reliability.copula`),
+limit states ``g(x)`` with ``g > 0`` safe
 (:mod:`~reliability.limit_state`), and the methods MVFO (:mod:`~reliability.mvfo`), FORM by
 iHL-RF (:mod:`~reliability.form`), SORM (:mod:`~reliability.sorm`), crude Monte Carlo and
-importance sampling (:mod:`~reliability.sampling`). Benchmarks with known answers are in
+importance sampling (:mod:`~reliability.sampling`, with Latin hypercube and Sobol' designs
+from :mod:`~reliability.designs`), Sobol indices (:mod:`~reliability.sensitivity_indices`),
+capability and ppm (:mod:`~reliability.capability`), and an optional OpenTURNS export
+(:mod:`~reliability.openturns_interop`, not imported here). Benchmarks with known answers are in
 :mod:`~reliability.usecases`. Runtime dependencies: numpy, scipy, tqdm.
 """
 
@@ -52,6 +57,7 @@ from .exceptions import (
 from .form import form, form_series_bounds, form_two_sided
 from .limit_state import LimitState, as_limit_state
 from .mvfo import mvfo, mvfo_from_gradient, mvfo_two_sided, mvfo_two_sided_from_gradient
+from .random_vector import RandomVector
 from .results import (
     FORMResult,
     FORMSystemResult,
@@ -76,64 +82,52 @@ from .variables import (
     Normal,
     RandomBlock,
     RandomVariable,
-    RandomVector,
     Uniform,
     as_generator,
 )
 
 __all__ = [
-    "tolerance_from_sigma",
-    "sigma_rule",
-    "sigma_from_tolerance",
-    "ppm_of_sampling",
-    "ppm_normal",
-    "ppm_interval",
-    "ppm",
-    "cpk",
-    "cp",
-    "capability_from_samples",
-    "capability_from_moments",
-    "CapabilityResult",
-    "sobol_indices",
-    "SobolResult",
-    "standard_normal_design",
-    "replicated_mean",
-    "as_seed_sequence",
-    "ReplicatedEstimate",
-    "DESIGNS",
-    "RandomBlock",
-    "validate_correlation",
-    "UniformBall",
-    "TruncatedNormal",
-    "RayleighVector",
-    "GaussianCopula",
     "AllocationCheck",
     "AllocationProblem",
     "AllocationRecord",
     "AllocationResult",
+    "CapabilityResult",
     "ConvergenceError",
     "ConvergenceWarning",
+    "DESIGNS",
     "FORMResult",
     "FORMSystemResult",
+    "GaussianCopula",
     "InputError",
     "LimitState",
     "LimitStateError",
     "LogNormal",
     "MVFOResult",
     "Normal",
+    "RandomBlock",
     "RandomVariable",
     "RandomVector",
+    "RayleighVector",
     "ReliabilityError",
+    "ReplicatedEstimate",
     "SORMResult",
     "SamplingResult",
+    "SobolResult",
+    "TruncatedNormal",
     "TwoSidedFORMResult",
     "TwoSidedMVFOResult",
     "Uniform",
+    "UniformBall",
     "allocate_min_cost",
     "allocate_paper",
     "as_generator",
     "as_limit_state",
+    "as_seed_sequence",
     "binomial_interval",
+    "capability_from_moments",
+    "capability_from_samples",
+    "cp",
+    "cpk",
     "estimate_probability",
     "form",
     "form_series_bounds",
@@ -149,8 +143,19 @@ __all__ = [
     "mvfo_two_sided",
     "mvfo_two_sided_from_gradient",
     "paper_objective",
+    "ppm",
+    "ppm_interval",
+    "ppm_normal",
+    "ppm_of_sampling",
+    "replicated_mean",
+    "sigma_from_tolerance",
+    "sigma_rule",
+    "sobol_indices",
     "sorm",
     "sorm_probabilities",
+    "standard_normal_design",
+    "tolerance_from_sigma",
     "usecases",
+    "validate_correlation",
     "verify_allocation",
 ]

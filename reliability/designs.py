@@ -32,8 +32,9 @@ from scipy.special import ndtri
 from scipy.stats import qmc
 
 from .exceptions import InputError
+from .random_vector import RandomVector
 from .results import _Frozen
-from .variables import RandomVector, RngLike
+from .variables import RngLike
 
 __all__ = [
     "DESIGNS",

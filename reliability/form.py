@@ -36,8 +36,8 @@ from scipy.special import ndtr
 
 from .exceptions import ConvergenceError, ConvergenceWarning, InputError, LimitStateError
 from .limit_state import LimitState, LimitStateLike, as_limit_state
+from .random_vector import RandomVector
 from .results import FORMResult, FORMSystemResult, TwoSidedFORMResult
-from .variables import RandomVector
 
 __all__ = ["form", "form_series_bounds", "form_two_sided", "ustar_gradient"]
 

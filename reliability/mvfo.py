@@ -27,8 +27,8 @@ from scipy.special import ndtr
 from .copula import validate_correlation
 from .exceptions import InputError
 from .limit_state import LimitStateLike, as_limit_state
+from .random_vector import RandomVector
 from .results import MVFOResult, TwoSidedMVFOResult
-from .variables import RandomVector
 
 __all__ = [
     "mvfo",

@@ -3,7 +3,7 @@
 All probabilities are probabilities of failure ``pf`` unless named otherwise; ``reliability`` is
 ``1 - pf``. Array fields are stored as read-only copies, so a result cannot be altered after the
 fact. Variable-indexed arrays (gradients, ``alpha``, importances) follow the order of the
-:class:`~reliability.variables.RandomVector`, whose names are kept in ``names``.
+:class:`~reliability.random_vector.RandomVector`, whose names are kept in ``names``.
 """
 
 from __future__ import annotations

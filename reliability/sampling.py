@@ -37,8 +37,9 @@ from .designs import check_design, replicated_mean
 from .exceptions import InputError
 from .form import form
 from .limit_state import LimitStateLike, as_limit_state
+from .random_vector import RandomVector
 from .results import SamplingResult
-from .variables import RandomVector, RngLike, as_generator
+from .variables import RngLike, as_generator
 
 __all__ = [
     "binomial_interval",

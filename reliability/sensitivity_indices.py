@@ -41,8 +41,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from .designs import as_seed_sequence, check_design, standard_normal_design
 from .exceptions import InputError, LimitStateError
+from .random_vector import RandomVector
 from .results import _Frozen
-from .variables import RandomBlock, RandomVector, RngLike
+from .variables import RandomBlock, RngLike
 
 __all__ = ["SobolResult", "sobol_indices"]
 

@@ -32,8 +32,8 @@ from scipy.special import ndtr, ndtri
 from .exceptions import ConvergenceError, InputError
 from .form import form, ustar_gradient
 from .limit_state import LimitState, LimitStateLike, as_limit_state
+from .random_vector import RandomVector
 from .results import FORMResult, SORMResult
-from .variables import RandomVector
 
 __all__ = ["hessian_u", "main_curvatures", "sorm", "sorm_probabilities"]
 

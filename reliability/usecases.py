@@ -20,7 +20,8 @@ from scipy import integrate
 from scipy.special import ndtr
 
 from .limit_state import LimitState
-from .variables import Normal, RandomVector
+from .random_vector import RandomVector
+from .variables import Normal
 
 __all__ = ["UseCase", "cubic", "four_branch", "four_branch_system", "r_minus_s", "rp22"]
 
