@@ -290,7 +290,8 @@ class UniformBall(_RadialBlock):
 
     def _radius(self, q: NDArray, s: NDArray) -> NDArray:
         d = self.dim
-        return self.radius * np.where(q <= 0.5, q ** (1.0 / d), np.exp(np.log1p(-s) / d))
+        with np.errstate(divide="ignore"):
+            return self.radius * np.where(q <= 0.5, q ** (1.0 / d), np.exp(np.log1p(-s) / d))
 
     def _tails(self, r: NDArray) -> tuple[NDArray, NDArray]:
         q = np.minimum(r / self.radius, 1.0) ** self.dim

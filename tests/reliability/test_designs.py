@@ -130,3 +130,16 @@ def test_few_failures_widen_to_clopper_pearson() -> None:
 def test_design_errors(call, match: str) -> None:
     with pytest.raises(InputError, match=match):
         call()
+
+
+def test_series_system_with_design() -> None:
+    # union of two disjoint tails x_a > 4 or x_a < -2 of N(1, 1): pf = 2 Phi(-3)
+    comps = [
+        LimitState(None, g_batch=lambda X: 4.0 - X[:, 0]),
+        LimitState(None, g_batch=lambda X: X[:, 0] + 2.0),
+    ]
+    from reliability import monte_carlo_system
+
+    res = monte_carlo_system(comps, RV, rng=2, design="lhs", max_samples=2**18, replicates=8)
+    assert res.ci_low <= 2 * ndtr(-3.0) <= res.ci_high
+    assert res.method == "monte carlo (series system) (lhs, 8 replicates of 32768)"

@@ -294,3 +294,27 @@ def test_correlated_lognormal_sum_against_quadrature() -> None:
     # MVFO uses the Nataf covariance: first-order std of R + S
     cov = LOGNORMALS.covariance
     assert mvfo(ls, LOGNORMALS).std_g == pytest.approx(math.sqrt(cov.sum()), rel=1e-12)
+
+
+def test_clearance_ball_through_form_and_sampling() -> None:
+    # 2-D clearance disk of radius 0.5: P(x1 >= c) is the circular segment
+    # (R^2 acos(c/R) - c sqrt(R^2 - c^2)) / (pi R^2)
+    radius, c = 0.5, 0.35
+    rv = RandomVector((UniformBall(radius, 2, name="gap"), Normal(0.0, 1.0, "z")))
+    exact = (radius**2 * math.acos(c / radius) - c * math.sqrt(radius**2 - c**2)) / (
+        math.pi * radius**2
+    )
+    ls = LimitState(
+        lambda x: c - x[0], lambda x: np.array([-1.0, 0.0, 0.0]), g_batch=lambda X: c - X[:, 0]
+    )
+    mc = monte_carlo(ls, rv, rng=9, target_cov=0.01)
+    assert mc.ci_low <= exact <= mc.ci_high
+    fr = form(ls, rv, on_failure="raise")
+    assert fr.x_star[0] == pytest.approx(c, abs=1e-9) and abs(fr.x_star[1]) < 1e-6
+    # the plane x1 = c is curved in u-space: FORM is off by ~30 %, SORM (Tvedt) by < 2 %
+    assert fr.pf == pytest.approx(exact, rel=0.4)
+    sr = sorm(ls, rv, form_result=fr)
+    assert sr.pf_tvedt == pytest.approx(exact, rel=0.02)
+    is_ = importance_sampling(ls, rv, rng=10, design_point_u=fr.u_star, target_cov=0.01)
+    assert is_.ci_low <= exact <= is_.ci_high
+    assert mvfo(ls, rv).std_g == pytest.approx(radius / 2.0)  # sqrt(r^2 / (d + 2))
