@@ -78,7 +78,11 @@ def test_openturns_form_equals_ours() -> None:
     solver.setMaximumAbsoluteError(1e-12)
     solver.setMaximumResidualError(1e-12)
     solver.setMaximumConstraintError(1e-12)
-    algo = ot.FORM(solver, event, RV.mean)
+    solver.setStartingPoint([0.0] * RV.dim)  # the median point, as our FORM's default u0
+    try:
+        algo = ot.FORM(solver, event)
+    except TypeError:  # OpenTURNS < 1.24 wants a physical starting point
+        algo = ot.FORM(solver, event, RV.to_x(np.zeros(RV.dim)))
     algo.run()
     theirs = algo.getResult()
     assert theirs.getHasoferReliabilityIndex() == pytest.approx(ours.beta, rel=1e-6)
