@@ -22,8 +22,9 @@ neither on ``batch_size`` nor on the order in which replicates are evaluated.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -38,14 +39,20 @@ from .variables import RngLike
 
 __all__ = [
     "DESIGNS",
+    "MapFn",
     "ReplicatedEstimate",
     "as_seed_sequence",
+    "check_design",
+    "evaluate_in_chunks",
     "replicated_mean",
     "standard_normal_design",
 ]
 
 DESIGNS = ("mc", "lhs", "sobol")
 """Names of the sampling designs."""
+
+MapFn = Callable[[Callable[[Any], Any], Iterable[Any]], Iterable[Any]]
+"""A ``map``-like callable, e.g. the built-in ``map`` or ``concurrent.futures.Executor.map``."""
 
 
 def as_seed_sequence(rng: RngLike) -> np.random.SeedSequence:
@@ -138,17 +145,27 @@ class ReplicatedEstimate(_Frozen):
 
 
 def evaluate_in_chunks(
-    fn: Callable[[NDArray[np.float64]], ArrayLike], points: NDArray[np.float64], batch_size: int
+    fn: Callable[[NDArray[np.float64]], ArrayLike],
+    points: NDArray[np.float64],
+    batch_size: int,
+    *,
+    map_fn: MapFn | None = None,
 ) -> NDArray[np.float64]:
-    """``fn`` on consecutive row chunks of ``points``, concatenated (chunking-invariant)."""
+    """``fn`` on consecutive row chunks of ``points``, concatenated in order.
+
+    The chunks are evaluated by ``map_fn`` (default the built-in ``map``; e.g. an executor's
+    ``map``); since the points exist before and the outputs are assembled in order, the result
+    depends neither on ``batch_size`` nor on the executor.
+
+    Raises:
+        InputError: If ``batch_size`` is not an integer >= 1.
+    """
     if isinstance(batch_size, bool) or not isinstance(batch_size, (int, np.integer)):
         raise InputError(f"batch_size must be an integer >= 1, got batch_size={batch_size!r}")
     if batch_size < 1:
         raise InputError(f"batch_size must be an integer >= 1, got batch_size={batch_size!r}")
-    parts = [
-        np.asarray(fn(points[i : i + batch_size]), dtype=float)
-        for i in range(0, points.shape[0], int(batch_size))
-    ]
+    chunks = [points[i : i + batch_size] for i in range(0, points.shape[0], int(batch_size))]
+    parts = [np.asarray(p, dtype=float) for p in (map_fn or map)(fn, chunks)]
     return np.concatenate(parts, axis=0)
 
 

@@ -32,22 +32,19 @@ on the assembled arrays, so the result does not depend on the chunk size or the 
 from __future__ import annotations
 
 import warnings
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .designs import as_seed_sequence, check_design, standard_normal_design
+from .designs import MapFn, as_seed_sequence, evaluate_in_chunks, standard_normal_design
 from .exceptions import InputError, LimitStateError
 from .random_vector import RandomVector
 from .results import _Frozen
 from .variables import RandomBlock, RngLike
 
 __all__ = ["SobolResult", "sobol_indices"]
-
-MapFn = Callable[[Callable[[Any], Any], Iterable[Any]], Iterable[Any]]
 
 
 @dataclass(frozen=True, eq=False)
@@ -239,7 +236,6 @@ def sobol_indices(
         LimitStateError: If ``f`` returns the wrong shape or non-finite values.
     """
     if design not in ("mc", "sobol"):
-        check_design(design)
         raise InputError(f"sobol_indices: design must be 'mc' or 'sobol', got {design!r}")
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
         raise InputError(f"sobol_indices: n must be an integer >= 2, got n={n!r}")
@@ -249,10 +245,6 @@ def sobol_indices(
         raise InputError(f"sobol_indices: n_bootstrap must be an integer >= 0, got {n_bootstrap}")
     if not (isinstance(confidence, (int, float)) and 0.0 < confidence < 1.0):
         raise InputError(f"sobol_indices: confidence must be in (0, 1), got {confidence!r}")
-    if isinstance(batch_size, bool) or not isinstance(batch_size, (int, np.integer)):
-        raise InputError(f"sobol_indices: batch_size must be an integer >= 1, got {batch_size!r}")
-    if batch_size < 1:
-        raise InputError(f"sobol_indices: batch_size must be an integer >= 1, got {batch_size}")
     labels, cols, _ = _partition(variables, groups)
     d, n = variables.dim, int(n)
     ss_sample, ss_boot = as_seed_sequence(rng).spawn(2)
@@ -264,13 +256,11 @@ def sobol_indices(
         ab[:, c] = b[:, c]
         stacked.append(ab)
     points = np.concatenate(stacked)
-    chunks = [points[i : i + batch_size] for i in range(0, points.shape[0], int(batch_size))]
 
     def run(chunk: NDArray[np.float64]) -> NDArray[np.float64]:
         return _as_outputs(f(variables.to_x(chunk)), chunk.shape[0])
 
-    parts = list((map_fn or map)(run, chunks))
-    values = np.concatenate(parts)
+    values = evaluate_in_chunks(run, points, batch_size, map_fn=map_fn)
     k = values.shape[1]
     names_out = tuple(outputs) if outputs is not None else tuple(f"y{i + 1}" for i in range(k))
     if len(names_out) != k:

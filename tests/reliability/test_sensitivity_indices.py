@@ -179,6 +179,11 @@ CORRELATED = RandomVector((Normal(0, 1, "p"), Normal(0, 1, "q")), copula=[[1.0, 
         ),
         (lambda: sobol_indices(ishigami, ISHIGAMI, n=1, rng=1), InputError, r"n must be"),
         (
+            lambda: sobol_indices(ishigami, ISHIGAMI, n=8, rng=1, batch_size=0),
+            InputError,
+            r"batch_size must be an integer >= 1, got batch_size=0",
+        ),
+        (
             lambda: sobol_indices(lambda X: X[:, 0] / 0.0, ISHIGAMI, n=8, rng=1),
             LimitStateError,
             r"non-finite value",
