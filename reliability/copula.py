@@ -124,6 +124,7 @@ class GaussianCopula:
         object.__setattr__(self, "correlation", R)
         object.__setattr__(self, "names", names)
         object.__setattr__(self, "cholesky", L)
+        object.__setattr__(self, "_independent", bool(np.array_equal(R, np.eye(R.shape[0]))))
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, GaussianCopula):
@@ -141,7 +142,7 @@ class GaussianCopula:
     @property
     def is_independent(self) -> bool:
         """True if the correlation is the identity."""
-        return bool(np.array_equal(self.correlation, np.eye(self.dim)))
+        return self._independent  # type: ignore[attr-defined]
 
     @classmethod
     def independent(cls, names: Sequence[str]) -> GaussianCopula:

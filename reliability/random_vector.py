@@ -119,6 +119,7 @@ class RandomVector:
         object.__setattr__(self, "copula", copula)
         object.__setattr__(self, "_slices", tuple(slices))
         object.__setattr__(self, "_dim", start)
+        object.__setattr__(self, "_has_blocks", any(isinstance(v, RandomBlock) for v in variables))
 
     @classmethod
     def from_dict(
@@ -150,7 +151,7 @@ class RandomVector:
     @property
     def has_blocks(self) -> bool:
         """True if a component is a :class:`RandomBlock`."""
-        return any(isinstance(v, RandomBlock) for v in self.variables)
+        return self._has_blocks  # type: ignore[attr-defined]
 
     @property
     def is_independent(self) -> bool:
