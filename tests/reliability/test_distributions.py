@@ -318,3 +318,26 @@ def test_clearance_ball_through_form_and_sampling() -> None:
     is_ = importance_sampling(ls, rv, rng=10, design_point_u=fr.u_star, target_cov=0.01)
     assert is_.ci_low <= exact <= is_.ci_high
     assert mvfo(ls, rv).std_g == pytest.approx(radius / 2.0)  # sqrt(r^2 / (d + 2))
+
+
+def test_mvfo_arrays_with_correlation() -> None:
+    from reliability import mvfo_from_gradient, mvfo_two_sided
+
+    cov = CORRELATED_NORMAL.covariance
+    R, std = CORRELATED_NORMAL.correlation, CORRELATED_NORMAL.std
+    grads = np.array([COEF, [0.5, 1.0, -1.0], [0.0, 0.0, 2.0]])
+    means = np.array([1.0, -0.5, 2.0])
+    res = mvfo_from_gradient(means, grads, std, correlation=R)
+    for k in range(3):
+        single = mvfo_from_gradient(means[k], grads[k], std, correlation=R)
+        assert res.beta[k] == pytest.approx(single.beta, rel=1e-14)
+        assert res.std_g[k] == pytest.approx(math.sqrt(grads[k] @ cov @ grads[k]), rel=1e-12)
+        np.testing.assert_allclose(np.sum(res.importance[k]), 1.0)
+        assert np.linalg.norm(res.alpha[k]) == pytest.approx(1.0)
+    y = LimitState(lambda x: float(COEF @ x), lambda x: COEF.copy())
+    two = mvfo_two_sided(y, CORRELATED_NORMAL, lower=-2.0, upper=3.0)
+    s = math.sqrt(COEF @ cov @ COEF)
+    m = float(COEF @ CORRELATED_NORMAL.mean)
+    assert two.pf == pytest.approx(float(ndtr((-2.0 - m) / s) + ndtr((m - 3.0) / s)), rel=1e-12)
+    with pytest.raises(InputError, match=r"correlation has shape \(2, 2\), expected \(3, 3\)"):
+        mvfo_from_gradient(1.0, COEF, std, correlation=np.eye(2))
