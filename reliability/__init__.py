@@ -1,9 +1,14 @@
 """Generic structural-reliability toolbox.
 
-Random variables (:mod:`~reliability.variables`), limit states ``g(x)`` with ``g > 0`` safe
+Random variables (:mod:`~reliability.variables`, :mod:`~reliability.distributions`), random
+vectors with a Gaussian copula (:mod:`~reliability.random_vector`, :mod:`~reliability.copula`),
+limit states ``g(x)`` with ``g > 0`` safe
 (:mod:`~reliability.limit_state`), and the methods MVFO (:mod:`~reliability.mvfo`), FORM by
 iHL-RF (:mod:`~reliability.form`), SORM (:mod:`~reliability.sorm`), crude Monte Carlo and
-importance sampling (:mod:`~reliability.sampling`). Benchmarks with known answers are in
+importance sampling (:mod:`~reliability.sampling`, with Latin hypercube and Sobol' designs
+from :mod:`~reliability.designs`), Sobol indices (:mod:`~reliability.sensitivity_indices`),
+capability and ppm (:mod:`~reliability.capability`), and an optional OpenTURNS export
+(:mod:`~reliability.openturns_interop`, not imported here). Benchmarks with known answers are in
 :mod:`~reliability.usecases`. Runtime dependencies: numpy, scipy, tqdm.
 """
 
@@ -19,6 +24,29 @@ from .allocation import (
     paper_objective,
     verify_allocation,
 )
+from .capability import (
+    CapabilityResult,
+    capability_from_moments,
+    capability_from_samples,
+    cp,
+    cpk,
+    ppm,
+    ppm_interval,
+    ppm_normal,
+    ppm_of_sampling,
+    sigma_from_tolerance,
+    sigma_rule,
+    tolerance_from_sigma,
+)
+from .copula import GaussianCopula, validate_correlation
+from .designs import (
+    DESIGNS,
+    ReplicatedEstimate,
+    as_seed_sequence,
+    replicated_mean,
+    standard_normal_design,
+)
+from .distributions import RayleighVector, TruncatedNormal, UniformBall
 from .exceptions import (
     ConvergenceError,
     ConvergenceWarning,
@@ -29,6 +57,7 @@ from .exceptions import (
 from .form import form, form_series_bounds, form_two_sided
 from .limit_state import LimitState, as_limit_state
 from .mvfo import mvfo, mvfo_from_gradient, mvfo_two_sided, mvfo_two_sided_from_gradient
+from .random_vector import RandomVector
 from .results import (
     FORMResult,
     FORMSystemResult,
@@ -46,37 +75,59 @@ from .sampling import (
     monte_carlo_system,
     monte_carlo_two_sided,
 )
+from .sensitivity_indices import SobolResult, sobol_indices
 from .sorm import main_curvatures, sorm, sorm_probabilities
-from .variables import LogNormal, Normal, RandomVariable, RandomVector, Uniform, as_generator
+from .variables import (
+    LogNormal,
+    Normal,
+    RandomBlock,
+    RandomVariable,
+    Uniform,
+    as_generator,
+)
 
 __all__ = [
     "AllocationCheck",
     "AllocationProblem",
     "AllocationRecord",
     "AllocationResult",
+    "CapabilityResult",
     "ConvergenceError",
     "ConvergenceWarning",
+    "DESIGNS",
     "FORMResult",
     "FORMSystemResult",
+    "GaussianCopula",
     "InputError",
     "LimitState",
     "LimitStateError",
     "LogNormal",
     "MVFOResult",
     "Normal",
+    "RandomBlock",
     "RandomVariable",
     "RandomVector",
+    "RayleighVector",
     "ReliabilityError",
+    "ReplicatedEstimate",
     "SORMResult",
     "SamplingResult",
+    "SobolResult",
+    "TruncatedNormal",
     "TwoSidedFORMResult",
     "TwoSidedMVFOResult",
     "Uniform",
+    "UniformBall",
     "allocate_min_cost",
     "allocate_paper",
     "as_generator",
     "as_limit_state",
+    "as_seed_sequence",
     "binomial_interval",
+    "capability_from_moments",
+    "capability_from_samples",
+    "cp",
+    "cpk",
     "estimate_probability",
     "form",
     "form_series_bounds",
@@ -92,8 +143,19 @@ __all__ = [
     "mvfo_two_sided",
     "mvfo_two_sided_from_gradient",
     "paper_objective",
+    "ppm",
+    "ppm_interval",
+    "ppm_normal",
+    "ppm_of_sampling",
+    "replicated_mean",
+    "sigma_from_tolerance",
+    "sigma_rule",
+    "sobol_indices",
     "sorm",
     "sorm_probabilities",
+    "standard_normal_design",
+    "tolerance_from_sigma",
     "usecases",
+    "validate_correlation",
     "verify_allocation",
 ]

@@ -1,4 +1,4 @@
-"""Independent random variables and their isoprobabilistic transform to standard normal space.
+"""Random variables and vectors and their isoprobabilistic transform to standard normal space.
 
 Each marginal ``X_i`` is mapped to a standard normal ``U_i`` by the marginal (Nataf, which for
 independent variables is also the Rosenblatt) transform
@@ -10,6 +10,10 @@ independent variables is also the Rosenblatt) transform
 whose Jacobian is diagonal: ``dx_i/du_i = phi(u_i) / f_i(x_i)``. Closed forms are used for every
 distribution (no numerical ``F^{-1}(Phi(u))`` in the tails).
 
+Vectors of them, with random *blocks* (:class:`RandomBlock`, e.g. a clearance vector uniform
+in a ball) and a :class:`~reliability.GaussianCopula`, are
+:class:`~reliability.random_vector.RandomVector`.
+
 Randomness always flows through an explicit generator; :func:`as_generator` turns a seed into a
 :class:`numpy.random.Generator`.
 """
@@ -17,7 +21,6 @@ Randomness always flows through an explicit generator; :func:`as_generator` turn
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,8 +32,8 @@ from .exceptions import InputError
 __all__ = [
     "LogNormal",
     "Normal",
+    "RandomBlock",
     "RandomVariable",
-    "RandomVector",
     "RngLike",
     "Uniform",
     "as_generator",
@@ -317,128 +320,54 @@ class Uniform(RandomVariable):
         return -(self.high - self.low) * u * _phi(u)
 
 
-@dataclass(frozen=True)
-class RandomVector:
-    """A vector of independent random variables with names, and its transform to u-space.
+class RandomBlock:
+    """Interface of a random *vector* block of ``dim`` dependent coordinates (e.g. a clearance).
 
-    Arrays of points have the variables along the last axis: a point is shape ``(d,)``, a batch
-    of ``n`` points shape ``(n, d)``.
-
-    Args:
-        variables: The marginals, in order.
-        names: Optional names; default to each variable's ``name``, else ``"x1"``, ``"x2"``, ...
-
-    Raises:
-        InputError: If there is no variable, an element is not a :class:`RandomVariable`, or
-            names are duplicated or of the wrong count.
+    A block maps ``dim`` independent standard normals ``w`` to its physical coordinates ``x``
+    with a dense, invertible transform. Implementations (frozen dataclasses) live in
+    :mod:`~reliability.distributions`: :class:`~reliability.UniformBall`,
+    :class:`~reliability.RayleighVector`.
     """
 
-    variables: tuple[RandomVariable, ...]
-    names: tuple[str, ...] | None = None
-
-    def __post_init__(self) -> None:
-        variables = tuple(self.variables)
-        if not variables:
-            raise InputError("RandomVector: needs at least one variable, got variables=()")
-        for i, var in enumerate(variables):
-            if not isinstance(var, RandomVariable):
-                raise InputError(
-                    f"RandomVector: variable {i} must be a Normal, LogNormal or Uniform, "
-                    f"got {var!r}"
-                )
-        if self.names is None:
-            names = tuple(v.name or f"x{i + 1}" for i, v in enumerate(variables))
-        else:
-            names = tuple(str(n) for n in self.names)
-            if len(names) != len(variables):
-                raise InputError(
-                    f"RandomVector: got {len(names)} names for {len(variables)} variables: "
-                    f"names={names!r}"
-                )
-        duplicates = sorted({n for n in names if names.count(n) > 1})
-        if duplicates:
-            raise InputError(f"RandomVector: duplicated variable names {duplicates!r}")
-        object.__setattr__(self, "variables", variables)
-        object.__setattr__(self, "names", names)
-
-    @classmethod
-    def from_dict(cls, variables: Mapping[str, RandomVariable]) -> RandomVector:
-        """Build from an ordered mapping ``{name: variable}``."""
-        return cls(tuple(variables.values()), tuple(variables.keys()))
-
-    def __len__(self) -> int:
-        return len(self.variables)
-
-    @property
-    def dim(self) -> int:
-        """Number of variables ``d``."""
-        return len(self.variables)
+    name: str | None
+    dim: int
 
     @property
     def mean(self) -> NDArray[np.float64]:
-        """Means, shape ``(d,)``."""
-        return np.array([v.mean for v in self.variables])  # type: ignore[attr-defined]
+        """Mean vector, shape ``(dim,)``."""
+        raise NotImplementedError
+
+    @property
+    def covariance(self) -> NDArray[np.float64]:
+        """Covariance matrix, shape ``(dim, dim)``."""
+        raise NotImplementedError
 
     @property
     def std(self) -> NDArray[np.float64]:
-        """Standard deviations, shape ``(d,)``."""
-        return np.array([v.std for v in self.variables])  # type: ignore[attr-defined]
+        """Standard deviations of the coordinates, shape ``(dim,)``."""
+        return np.sqrt(np.diag(self.covariance))
 
-    def _columns(self, a: ArrayLike, what: str) -> NDArray[np.float64]:
-        arr = np.asarray(a, dtype=float)
-        if arr.ndim not in (1, 2) or arr.shape[-1] != self.dim:
-            raise InputError(
-                f"RandomVector: {what} must have shape ({self.dim},) or (n, {self.dim}), "
-                f"got shape {arr.shape}"
-            )
-        return arr
+    def x_from_w(self, w: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Physical coordinates of standard normal points ``w`` (shape ``(..., dim)``)."""
+        raise NotImplementedError
 
-    def _apply(self, method: str, a: ArrayLike, what: str) -> NDArray[np.float64]:
-        arr = self._columns(a, what)
-        out = np.empty_like(arr)
-        for j, var in enumerate(self.variables):
-            out[..., j] = getattr(var, method)(arr[..., j])
-        return out
+    def w_from_x(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Standard normal points of physical coordinates ``x`` (shape ``(..., dim)``)."""
+        raise NotImplementedError
 
-    def to_x(self, u: ArrayLike) -> NDArray[np.float64]:
-        """Map standard normal points ``u`` (shape ``(d,)`` or ``(n, d)``) to physical space."""
-        return self._apply("x_from_u", u, "u")
+    def jacobian(self, w: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Jacobian ``dx/dw``, shape ``(..., dim, dim)``."""
+        raise NotImplementedError
 
-    def to_u(self, x: ArrayLike) -> NDArray[np.float64]:
-        """Map physical points ``x`` (shape ``(d,)`` or ``(n, d)``) to standard normal space."""
-        return self._apply("u_from_x", x, "x")
+    def coordinate_names(self, base: str) -> tuple[str, ...]:
+        """Names of the coordinates of a block called ``base``: ``base[1]``, ``base[2]``, ..."""
+        return tuple(f"{base}[{i + 1}]" for i in range(self.dim))
 
-    def jacobian_x_u(self, u: ArrayLike) -> NDArray[np.float64]:
-        """Diagonal of the Jacobian ``dx/du`` at ``u``, same shape as ``u``.
 
-        The transform of independent variables is component-wise, so the full Jacobian is
-        ``np.diag(jacobian_x_u(u))``; the chain rule reads ``dG/du_i = dg/dx_i * dx_i/du_i``.
-        """
-        return self._apply("dx_du", u, "u")
+def __getattr__(name: str) -> object:
+    """``reliability.variables.RandomVector`` still works (it lives in :mod:`.random_vector`)."""
+    if name == "RandomVector":
+        from .random_vector import RandomVector
 
-    def hessian_x_u(self, u: ArrayLike) -> NDArray[np.float64]:
-        """Diagonal second derivatives ``d2x_i/du_i^2`` at ``u``, same shape as ``u``."""
-        return self._apply("d2x_du2", u, "u")
-
-    def sample(self, n: int, rng: RngLike) -> NDArray[np.float64]:
-        """Draw ``n`` independent samples, shape ``(n, d)``, as ``T(U)`` with ``U ~ N(0, I)``.
-
-        Args:
-            n: Number of samples (>= 0).
-            rng: Generator or seed (see :func:`as_generator`).
-        """
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-            raise InputError(f"RandomVector.sample: n must be an integer >= 0, got n={n!r}")
-        gen = as_generator(rng)
-        return self.to_x(gen.standard_normal((int(n), self.dim)))
-
-    def index(self, name: str) -> int:
-        """Position of the variable called ``name``."""
-        try:
-            return self.names.index(name)  # type: ignore[union-attr]
-        except ValueError:
-            raise InputError(f"RandomVector: no variable named {name!r}") from None
-
-    def as_dict(self, values: Sequence[float] | NDArray[np.float64]) -> dict[str, float]:
-        """Label a vector of ``d`` values with the variable names."""
-        return dict(zip(self.names, (float(v) for v in values), strict=True))  # type: ignore[arg-type]
+        return RandomVector
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
