@@ -53,9 +53,9 @@ def add_batch_parser(sub) -> argparse.ArgumentParser:
     p.add_argument(
         "--kinematic", action="store_true", help="kinematic mode: bushings replaced by ideal joints"
     )
-    p.add_argument(
+    _cli.add_output(
+        p,
         "--out",
-        metavar="FILE",
         default="batch.csv",
         help="summary table (CSV; default batch.csv)",
     )
@@ -89,7 +89,7 @@ def add_batch_parser(sub) -> argparse.ArgumentParser:
         default=None,
         help=f"target reliability of --optimize (default {TARGET}, the paper's)",
     )
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=_cli.seed, default=0, help="random seed, >= 0 (default 0)")
     p.add_argument(
         "--workers",
         type=_cli.positive_int,
@@ -131,12 +131,12 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     )
     t0 = time.perf_counter()
     res = run_batch(args.source, opts, base=args.base, tolerances=args.tolerances)
+    write_batch_csv(res, args.out)  # files first
     print(
         f"# {len(res.variants)} variants, {args.travel.size} positions, {opts.mode} mode; "
         "R_min: minimum MVFO reliability over the travel and its position"
     )
     print(format_batch_table(res))
-    write_batch_csv(res, args.out)
     print(f"# wrote {args.out} ({time.perf_counter() - t0:.1f} s)")
     if res.failed:
         print(f"# {len(res.failed)} variant(s) failed: see the error column")

@@ -1,14 +1,21 @@
 """Command line: ``macpherson <command> [URDF] [options]``.
 
 Commands print tables in engineering units (mm, deg, N, N/mm) and write JSON/CSV on request.
-Errors of the package are printed as one line naming the file/element/position and exit with
-status 2.
+Every output path of a command is checked before any computation (:func:`check_outputs`), and
+files are written before the tables are printed. Exit status (docs/cli.md, "Exit status and
+errors"): 0 done; 2 bad input (one line naming the file, element, value and valid range); 130
+interrupted (one line); 141 standard output closed early (files written, rest of the table
+dropped); 1 an internal error (a bug: the traceback is printed).
 """
 
 from __future__ import annotations
 
 import argparse
+import io
+import math
+import os
 import sys
+import traceback
 from collections.abc import Sequence
 
 import numpy as np
@@ -17,14 +24,24 @@ from reliability import ReliabilityError
 
 from . import __version__
 from .characteristics import CHARACTERISTICS
-from .exceptions import ModelError, SuspensionError, ToleranceFileError
+from .exceptions import ModelError, OutputPathError, SuspensionError, ToleranceFileError
 from .format import load_spec
-from .io import write_csv, write_json
+from .io import check_output_dir, check_output_path, write_csv, write_json
 from .model import build_model
 from .resources import bundled
 from .sweep import SweepResult, sweep, travel_grid
 
-__all__ = ["main", "build_parser"]
+__all__ = [
+    "main",
+    "build_parser",
+    "run",
+    "check_outputs",
+    "add_output",
+    "positive_int",
+    "non_negative_int",
+    "seed",
+    "finite_float",
+]
 
 _SWEEP_COLUMNS = (
     "toe",
@@ -43,15 +60,98 @@ _SWEEP_COLUMNS = (
 )
 
 
-def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
+def _integer(text: str, minimum: int, what: str) -> int:
     try:
         v = int(text)
     except ValueError:
-        v = 0
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"'{text}' must be a positive integer")
+        raise argparse.ArgumentTypeError(f"'{text}' is not an integer ({what})") from None
+    if v < minimum:
+        raise argparse.ArgumentTypeError(f"'{text}' must be {what}")
     return v
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1 (counts: samples, workers, rows, steps)."""
+    return _integer(text, 1, "a positive integer, >= 1")
+
+
+def non_negative_int(text: str) -> int:
+    """argparse type: an integer >= 0 (a count where 0 means "none")."""
+    return _integer(text, 0, "a non-negative integer, >= 0")
+
+
+def seed(text: str) -> int:
+    """argparse type: a random seed, an integer >= 0 (``numpy.random.SeedSequence``)."""
+    return _integer(text, 0, "a seed: an integer >= 0")
+
+
+def finite_float(text: str) -> float:
+    """argparse type: a finite number."""
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"'{text}' is not a finite number")
+    return v
+
+
+#: Kinds of output argument -> what :func:`check_outputs` checks.
+OUTPUT_KINDS = ("file", "dir", "report")
+
+
+def add_output(p: argparse.ArgumentParser, flag: str, *, kind: str = "file", **kw) -> None:
+    """Add an output-path option to ``p`` and register it, so that :func:`check_outputs`
+    checks it before the command runs. Every option that names a file or folder the command
+    writes must be added through this function.
+
+    Args:
+        p: The subcommand's parser.
+        flag: The option, e.g. ``"--json"``.
+        kind: ``"file"`` (a file replaced atomically), ``"dir"`` (a folder) or ``"report"``
+            (a study report folder, replaced whole: :func:`macpherson.report.check_report_dir`).
+        **kw: Passed to ``add_argument`` (``metavar`` defaults to ``FILE``/``DIR``).
+    """
+    if kind not in OUTPUT_KINDS:
+        raise ValueError(f"output kind '{kind}' is not one of {OUTPUT_KINDS}")
+    kw.setdefault("metavar", "FILE" if kind == "file" else "DIR")
+    action = p.add_argument(flag, **kw)
+    outputs = tuple(p.get_default("output_args") or ())
+    p.set_defaults(output_args=outputs + ((action.dest, flag, kind),))
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """Check every output path of the command in ``args`` (registered by :func:`add_output`),
+    without touching anything: run before any computation.
+
+    Raises:
+        OutputPathError: a path is refused (naming the option and the reason), or two options
+            name the same file.
+    """
+    seen: dict[str, str] = {}
+    for dest, flag, kind in getattr(args, "output_args", None) or ():
+        value = getattr(args, dest, None)
+        if value is None:
+            continue
+        try:
+            if kind == "file":
+                target = check_output_path(value)
+            elif kind == "dir":
+                target = check_output_dir(value)
+            else:
+                from .report import check_report_dir
+
+                target = check_report_dir(value)
+        except OutputPathError as exc:
+            raise OutputPathError(exc.reason, path=exc.path, option=flag) from None
+        key = os.path.normcase(str(target))
+        if key in seen:
+            raise OutputPathError(
+                f"is also the file of {seen[key]}: give each output its own file",
+                path=str(value),
+                option=flag,
+            )
+        seen[key] = flag
 
 
 def _travel(text: str) -> np.ndarray:
@@ -90,17 +190,17 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("sweep", help="wheel-travel sweep: K&C characteristics table")
     _add_model_args(p)
-    p.add_argument("--json", metavar="FILE", help="write the sweep as JSON (docs/cli.md)")
+    add_output(p, "--json", help="write the sweep as JSON (docs/cli.md)")
     p.add_argument(
         "--vehicle",
         metavar="FILE",
         default=None,
         help="vehicle parameters (TOML) for anti-dive/lift/squat and ride rate",
     )
-    p.add_argument("--csv", metavar="FILE", help="write the sweep as CSV")
+    add_output(p, "--csv", help="write the sweep as CSV")
     p.add_argument(
         "--every",
-        type=int,
+        type=positive_int,
         default=None,
         metavar="N",
         help="print every N-th position (default: all up to 25 positions, else "
@@ -111,10 +211,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sensitivity", help="exact design sensitivities and tolerance ranking")
     _add_model_args(p)
     _add_tolerance_arg(p)
-    p.add_argument("--json", metavar="FILE", help="write sensitivities as JSON (docs/cli.md)")
+    add_output(p, "--json", help="write sensitivities as JSON (docs/cli.md)")
     p.add_argument(
         "--top",
-        type=int,
+        type=positive_int,
         default=8,
         metavar="N",
         help="variables listed per characteristic (default 8)",
@@ -127,23 +227,31 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_model_args(p)
     _add_tolerance_arg(p)
-    p.add_argument("--out", default="study", metavar="DIR", help="report folder (default: study/)")
+    add_output(
+        p,
+        "--out",
+        kind="report",
+        default="study",
+        help="report folder, replaced whole (default: study/)",
+    )
     p.add_argument(
         "--samples",
-        type=int,
+        type=positive_int,
         default=2000,
         metavar="N",
         help="nonlinear Monte Carlo samples per checked position (default 2000)",
     )
     p.add_argument(
         "--whole-samples",
-        type=int,
+        type=non_negative_int,
         default=200,
         metavar="N",
         help="nonlinear whole-travel Monte Carlo sweeps (default 200; 0 skips)",
     )
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--workers", type=int, default=None, help="local processes (default: all)")
+    p.add_argument("--seed", type=seed, default=0, help="random seed, >= 0 (default 0)")
+    p.add_argument(
+        "--workers", type=positive_int, default=None, help="local processes (default: all)"
+    )
     p.add_argument(
         "--target", type=float, default=None, help="target reliability (default 0.997, the paper's)"
     )
@@ -244,6 +352,17 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     sm = _load_model(args)
     vehicle = load_vehicle(args.vehicle) if args.vehicle else None
     res = sweep(sm, args.travel, vehicle=vehicle)
+    wrote = []  # files first: a reader that stops early (| head) must not cost them
+    if args.json is not None:
+        wrote.append(write_json(args.json, res.to_dict()))
+    if args.csv is not None:
+        names = [n for n in CHARACTERISTICS if n in res.values]
+        rows = (
+            [float(res.travel[i] * 1e3)]
+            + [float(res.values[n][i] * CHARACTERISTICS[n].factor) for n in names]
+            for i in range(res.travel.size)
+        )
+        wrote.append(write_csv(args.csv, ["travel_mm"] + [_key(n) for n in names], rows))
     print(f"# {sm.spec.name} ({sm.spec.path}), {res.mode} mode, {res.travel.size} positions")
     print(
         "# axes: x rearward, y outboard, z up; toe-in, camber top-out, caster top-rearward, "
@@ -257,18 +376,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         f"deg, caster {np.degrees(d['caster']):.4f} deg, KPI {np.degrees(d['kpi']):.4f} deg, "
         f"wheel load {d['wheel_load']:.1f} N, wheel rate {d['wheel_rate'] * 1e-3:.3f} N/mm"
     )
-    if args.json:
-        write_json(args.json, res.to_dict())
-        print(f"# wrote {args.json}")
-    if args.csv:
-        names = [n for n in CHARACTERISTICS if n in res.values]
-        rows = (
-            [float(res.travel[i] * 1e3)]
-            + [float(res.values[n][i] * CHARACTERISTICS[n].factor) for n in names]
-            for i in range(res.travel.size)
-        )
-        write_csv(args.csv, ["travel_mm"] + [_key(n) for n in names], rows)
-        print(f"# wrote {args.csv}")
+    for path in wrote:
+        print(f"# wrote {path}")
     return 0
 
 
@@ -281,12 +390,28 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
 
     sm, tol = _load_sensitivity_model(args)
     res = sensitivity_sweep(sm, tol, args.travel)
+    travel_mm = res.travel * 1e3
+    if args.json is not None:  # files first
+        out: dict = {
+            "mode": res.sweep.mode,
+            "travel_mm": travel_mm.tolist(),
+            "variables": tol.names,
+            "variable_units": [v.unit for v in tol.variables],
+            "components": [c.name for c in tol.components],
+        }
+        for name in SENSITIVITY_REPORT:
+            ch = CHARACTERISTICS[name]
+            unit = ch.unit.replace("/", "_per_")
+            out[f"{name}_{unit}"] = (res.sweep.values[name] * ch.factor).tolist()
+            out[f"d_{name}"] = res.variable_gradient(name).tolist()
+            out[f"d_{name}_components"] = res.gradient_file_units(name).tolist()
+            out[f"std_{name}_{unit}"] = (res.std(name) * ch.factor).tolist()
+        write_json(args.json, out)
     print(
         f"# {sm.spec.name}: {len(tol.variables)} design variables ({len(tol.components)} "
         f"random components) from {tol.path}; {res.sweep.mode} mode; sigma = T/"
         f"{tol.sigma_rule:g}"
     )
-    travel_mm = res.travel * 1e3
     for name in SENSITIVITY_REPORT:
         ch = CHARACTERISTICS[name]
         contrib = res.contributions(name)
@@ -308,22 +433,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
             print(
                 f"  {rank:>4} {v.name:<26} {v.tolerance:>9.4g} {v.unit:<6} {sens:>22} {share:>6.1%}"
             )
-    if args.json:
-        out: dict = {
-            "mode": res.sweep.mode,
-            "travel_mm": travel_mm.tolist(),
-            "variables": tol.names,
-            "variable_units": [v.unit for v in tol.variables],
-            "components": [c.name for c in tol.components],
-        }
-        for name in SENSITIVITY_REPORT:
-            ch = CHARACTERISTICS[name]
-            unit = ch.unit.replace("/", "_per_")
-            out[f"{name}_{unit}"] = (res.sweep.values[name] * ch.factor).tolist()
-            out[f"d_{name}"] = res.variable_gradient(name).tolist()
-            out[f"d_{name}_components"] = res.gradient_file_units(name).tolist()
-            out[f"std_{name}_{unit}"] = (res.std(name) * ch.factor).tolist()
-        write_json(args.json, out)
+    if args.json is not None:
         print(f"\n# wrote {args.json}")
     return 0
 
@@ -336,9 +446,6 @@ def _cmd_study(args: argparse.Namespace) -> int:
 
     if args.kinematic:
         raise ModelError("the study runs both modes itself; drop --kinematic")
-    for key in ("samples", "whole_samples"):
-        if getattr(args, key) < 0 or (key == "samples" and args.samples == 0):
-            raise ModelError(f"--{key.replace('_', '-')} = {getattr(args, key)} is not allowed")
     if args.target is not None and not 0.5 < args.target < 1.0:
         raise ModelError(f"--target = {args.target} must be between 0.5 and 1")
     urdf = args.urdf or bundled("macpherson.urdf")
@@ -376,14 +483,109 @@ def print_table(head: list[str], rows: list[list[str]]) -> None:
         print("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)))
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+class _QuietPipe(io.TextIOBase):
+    """Standard output that stops quietly when its reader goes away (``| head``): the first
+    ``BrokenPipeError`` points the descriptor at ``/dev/null`` and later output is dropped, so
+    the command finishes its work and writes its files."""
+
+    def __init__(self, stream):
+        self._stream = stream
+        self.broken = False
+
+    def _close_quietly(self) -> None:
+        self.broken = True
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, self._stream.fileno())
+            os.close(devnull)
+        except (OSError, ValueError, io.UnsupportedOperation):
+            pass
+
+    def write(self, text: str) -> int:
+        if not self.broken:
+            try:
+                self._stream.write(text)
+            except BrokenPipeError:
+                self._close_quietly()
+        return len(text)
+
+    def flush(self) -> None:
+        if not self.broken:
+            try:
+                self._stream.flush()
+            except BrokenPipeError:
+                self._close_quietly()
+
+    def writable(self) -> bool:
+        return True
+
+    def fileno(self) -> int:
+        return self._stream.fileno()
+
+    def isatty(self) -> bool:
+        return self._stream.isatty()
+
+    @property
+    def encoding(self):  # type: ignore[override]
+        return getattr(self._stream, "encoding", "utf-8")
+
+
+def _error(command: str, message: str) -> None:
+    print(f"macpherson {command}: error: {' '.join(str(message).split())}", file=sys.stderr)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the parsed command under the error contract (docs/cli.md, "Exit status and
+    errors"): check every output path first, then dispatch.
+
+    Returns:
+        0 done; 2 bad input (one line on stderr); 130 interrupted (one line); 141 standard
+        output closed by its reader (files written); 1 an internal error (traceback printed).
+    """
+    command = args.command
+    guard = _QuietPipe(sys.stdout)
+    saved, sys.stdout = sys.stdout, guard
     try:
-        return int(args.func(args) or 0)
+        check_outputs(args)
+        status = int(args.func(args) or 0)
+        guard.flush()
+        return 141 if guard.broken else status
+    except KeyboardInterrupt:
+        print(f"macpherson {command}: interrupted", file=sys.stderr)
+        return 130
     except (SuspensionError, ReliabilityError) as exc:
-        print(f"macpherson {args.command}: error: {exc}", file=sys.stderr)
+        _error(command, str(exc))
         return 2
-    except FileNotFoundError as exc:
-        print(f"macpherson {args.command}: error: {exc}", file=sys.stderr)
+    except UnicodeDecodeError as exc:
+        _error(command, f"an input file is not UTF-8 text ({exc.reason} at byte {exc.start})")
         return 2
+    except OSError as exc:
+        if exc.filename is None:  # not about a file the user named
+            return _internal(command, exc)
+        _error(command, f"{exc.filename}: {exc.strerror or exc}")
+        return 2
+    except Exception as exc:  # a bug: say so, with the traceback
+        return _internal(command, exc)
+    finally:
+        sys.stdout = saved
+
+
+def _internal(command: str, exc: BaseException | None) -> int:
+    if exc is not None:
+        traceback.print_exception(exc)
+    print(
+        f"macpherson {command}: internal error (a bug: please report it with the traceback above)",
+        file=sys.stderr,
+    )
+    return 1
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``macpherson <command> ...``; returns the exit status (see :func:`run`)."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except KeyboardInterrupt:
+        print("macpherson: interrupted", file=sys.stderr)
+        return 130
+    return run(args)

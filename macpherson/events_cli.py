@@ -38,13 +38,13 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--kinematic", action="store_true", help="kinematic mode")
     p.add_argument(
         "--at",
-        type=float,
+        type=_cli.finite_float,
         default=0.0,
         metavar="MM",
         help="wheel travel at which the wheel-centre height is held [mm]",
     )
-    p.add_argument("--json", metavar="FILE")
-    p.add_argument("--csv", metavar="FILE")
+    _cli.add_output(p, "--json", help="write the results as JSON")
+    _cli.add_output(p, "--csv", help="write the table as CSV")
 
 
 def add_events_parser(sub) -> None:
@@ -128,8 +128,7 @@ def _cmd_steer(args: argparse.Namespace) -> int:
             st.ackermann_percent[i],
         ]
         rows.append([float(v) for v in row])
-    _table(heads, rows)
-    print(
+    note = (
         f"# track {st.track * 1e3:.1f} mm (contact patches), wheelbase "
         f"{st.wheelbase * 1e3:.0f} mm ({vehicle.path})"
     )
@@ -141,7 +140,7 @@ def _cmd_steer(args: argparse.Namespace) -> int:
     }
     for k, h in enumerate(heads[1:], 1):
         out[h] = [_num(r[k]) for r in rows]
-    _files(args, heads, rows, out)
+    _files(args, heads, rows, out, note)
     return 0
 
 
@@ -182,7 +181,6 @@ def _cmd_load(args: argparse.Namespace) -> int:
         + [float(ls.values["wheel_load"][i])]
         for i in range(ls.load.size)
     ]
-    _table(heads, rows)
     out = {
         "kind": kind,
         "travel_mm": args.at,
@@ -225,7 +223,6 @@ def _cmd_compliance(args: argparse.Namespace) -> int:
     )
     heads = ["response"] + ["Fx", "Fy", "Fz", "Mx", "My", "Mz"]
     rows = [[COMPLIANCE_LABELS[i]] + [float(v) for v in c[i]] for i in range(6)]
-    _table(heads, rows)
     out = {
         "travel_mm": args.at,
         "hold_height": args.hold_height,
@@ -255,14 +252,25 @@ def _table(heads: list[str], rows: list[list]) -> None:
         )
 
 
-def _files(args, heads, rows, out) -> None:
-    if args.json:
-        write_json(args.json, out)
-        print(f"# wrote {args.json}")
-    if args.csv:
-        write_csv(
-            args.csv,
-            heads,
-            ([v if not isinstance(v, float) or np.isfinite(v) else "" for v in r] for r in rows),
+def _files(args, heads, rows, out, note: str | None = None) -> None:
+    """Write the requested files, then print the table (files first: a reader that stops
+    early, ``| head``, must not cost them)."""
+    wrote = []
+    if args.json is not None:
+        wrote.append(write_json(args.json, out))
+    if args.csv is not None:
+        wrote.append(
+            write_csv(
+                args.csv,
+                heads,
+                (
+                    [v if not isinstance(v, float) or np.isfinite(v) else "" for v in r]
+                    for r in rows
+                ),
+            )
         )
-        print(f"# wrote {args.csv}")
+    _table(heads, rows)
+    if note:
+        print(note)
+    for path in wrote:
+        print(f"# wrote {path}")

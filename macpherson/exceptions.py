@@ -17,6 +17,8 @@ __all__ = [
     "ToleranceFileError",
     "ViewerError",
     "ExecutionError",
+    "OutputPathError",
+    "OutputValueError",
 ]
 
 
@@ -104,3 +106,39 @@ class ExecutionError(SuspensionError):
     """Parallel execution failed: a bad executor option, an unreachable Dask scheduler,
     workers lost more often than the retry budget allows, or chunk results that do not
     account for every chunk exactly once (:mod:`macpherson.parallel`)."""
+
+
+class OutputPathError(SuspensionError, ValueError):
+    """An output path cannot be written: empty, a directory where a file is wanted (or a file
+    where a folder is wanted), a device, FIFO or socket, a parent that is not a writable
+    folder, a read-only or pseudo file system (``/proc``, ``/sys``), or the write itself
+    failed (disk full...). Raised before any computation by
+    :func:`macpherson.io.check_output_path` and :func:`macpherson.io.check_output_dir`.
+
+    Attributes:
+        path: The output path as given.
+        option: The command-line option that named it (e.g. ``"--json"``), if any.
+        reason: The message without the path.
+    """
+
+    def __init__(self, message: str, *, path: str, option: str | None = None):
+        self.reason = message
+        self.path = str(path)
+        self.option = option
+        shown = self.path if self.path.strip() else repr(self.path)
+        super().__init__(f"{option + ' ' if option else ''}{shown}: {message}")
+
+
+class OutputValueError(SuspensionError, ValueError):
+    """A result cannot be written as asked, e.g. an infinite number in a JSON file (JSON has
+    no infinity).
+
+    Attributes:
+        path: The output file.
+        where: Location of the value in the document, e.g. ``"$.toe.band_deg"``.
+    """
+
+    def __init__(self, message: str, *, path: str, where: str | None = None):
+        self.path = str(path)
+        self.where = where
+        super().__init__(f"{self.path}" + (f", {where}" if where else "") + f": {message}")

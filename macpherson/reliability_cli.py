@@ -21,16 +21,43 @@ from .io import write_json
 from .perturbed import PositionModel, random_vector
 from .sensitivity import sensitivity_sweep
 
-__all__ = ["add_reliability_parser", "run_reliability", "METHODS"]
+__all__ = ["add_reliability_parser", "run_reliability", "check_positions", "METHODS"]
 
 METHODS = ("mvfo", "form", "sorm", "mc", "is", "all")
 
 
 def _positions(text: str) -> list[float]:
     try:
-        return [float(t) * 1e-3 for t in text.split(",") if t.strip()]
+        mm = [float(t) for t in text.split(",") if t.strip()]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"positions '{text}' is not a comma list of mm") from None
+        mm = []
+    if not mm or not all(np.isfinite(mm)):
+        raise argparse.ArgumentTypeError(f"positions '{text}' is not a comma list of mm")
+    return [v * 1e-3 for v in mm]
+
+
+def check_positions(positions: list[float] | None, travel: np.ndarray) -> list[int]:
+    """Indices in ``travel`` of the requested extra ``positions`` [m].
+
+    Raises:
+        ModelError: a position outside the travel range, or between its grid positions (the
+            nonlinear methods start from the sweep's equilibria, so they run on the grid).
+    """
+    idx = []
+    lo, hi = float(travel.min()), float(travel.max())
+    step = f", step {abs(travel[1] - travel[0]) * 1e3:g} mm" if travel.size > 1 else ""
+    span = f"the travel grid {lo * 1e3:+g}..{hi * 1e3:+g} mm{step}"
+    for p in positions or []:
+        if not lo - 1e-9 <= p <= hi + 1e-9:
+            raise _cli.ModelError(f"--positions {p * 1e3:g} mm is outside {span}")
+        i = int(np.argmin(np.abs(travel - p)))
+        if abs(travel[i] - p) > 1e-9:
+            raise _cli.ModelError(
+                f"--positions {p * 1e3:g} mm is not on {span} (nearest: "
+                f"{travel[i] * 1e3:+g} mm): choose a grid position or change --travel"
+            )
+        idx.append(i)
+    return idx
 
 
 def add_reliability_parser(sub) -> argparse.ArgumentParser:
@@ -57,7 +84,7 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
         metavar="N",
         help="nonlinear whole-travel Monte Carlo sweeps (with mc/all; default 400)",
     )
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=_cli.seed, default=0, help="random seed, >= 0 (default 0)")
     p.add_argument(
         "--workers",
         type=_cli.positive_int,
@@ -83,7 +110,7 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
         help="bands about the curve relative to the design position (as after a "
         "wheel alignment); default: absolute angles, as the paper",
     )
-    p.add_argument("--json", metavar="FILE", help="write the results as JSON (docs/cli.md)")
+    _cli.add_output(p, "--json", help="write the results as JSON (docs/cli.md)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.set_defaults(func=_cmd_reliability)
     return p
@@ -116,6 +143,7 @@ def _entry(ests: list[ra.PointEstimate]) -> tuple[dict, dict]:
 
 def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -> dict:
     """Run the requested methods; returns the JSON-ready dictionary."""
+    check_positions(args.positions, args.travel)
     if sm is None:
         sm, tol = _cli._load_sensitivity_model(args)
     travel = args.travel
@@ -288,6 +316,8 @@ def _importance_sampling(
 
 def _cmd_reliability(args: argparse.Namespace) -> int:
     out = run_reliability(args)
+    if args.json is not None:  # files first
+        write_json(args.json, out)
     print(
         f"# reliability over {len(out['travel_mm'])} positions, {out['mode']} mode, "
         f"{'relative' if out['relative'] else 'absolute'} bands; methods: "
@@ -333,7 +363,6 @@ def _cmd_reliability(args: argparse.Namespace) -> int:
         )
     if "mc_solves_per_second" in out:
         print(f"# Monte Carlo: {out['mc_solves_per_second']:.0f} equilibrium solves per second")
-    if args.json:
-        write_json(args.json, out)
+    if args.json is not None:
         print(f"# wrote {args.json}")
     return 0

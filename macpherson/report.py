@@ -1,12 +1,20 @@
 """The study's report: figures (PNG), tables, ``report.md``, a self-contained ``report.html``,
-the numbers as JSON and CSV, and the static 3-D viewer. Every file is written whole or not at
-all (:mod:`macpherson.io`)."""
+the numbers as JSON and CSV, and the static 3-D viewer. The folder is one consistent set: it is
+written into a temporary folder beside the target, which then takes the target's place, so an
+interrupted run leaves the previous set or the new one, never a mixture (:func:`write_report`)."""
 
 from __future__ import annotations
 
 import base64
+import contextlib
 import html
 import io
+import os
+import secrets
+import shutil
+import signal
+import tempfile
+import threading
 from pathlib import Path
 
 import matplotlib
@@ -17,10 +25,11 @@ import numpy as np  # noqa: E402
 
 from . import paper  # noqa: E402
 from .characteristics import CHARACTERISTICS  # noqa: E402
-from .io import write_csv, write_json, write_text_atomic  # noqa: E402
+from .exceptions import OutputPathError  # noqa: E402
+from .io import check_output_dir, write_csv, write_json, write_text_atomic  # noqa: E402
 from .study import StudyResult  # noqa: E402
 
-__all__ = ["write_report", "table4", "table5", "ARTEFACTS"]
+__all__ = ["write_report", "check_report_dir", "table4", "table5", "ARTEFACTS"]
 
 LIMITED = ("toe", "camber", "caster")
 FORMULATIONS = {"paper": "paper formulation (eq. 32-34)", "min_cost": "minimum cost"}
@@ -358,10 +367,117 @@ def _summary(r: StudyResult) -> dict:
     return out
 
 
+def check_report_dir(out_dir: str | Path) -> Path:
+    """Check, without touching anything, that ``out_dir`` can take a report: a new folder, or
+    an existing one that holds nothing but report files (:data:`ARTEFACTS`), since the folder
+    is replaced whole. Also refused: the current folder or one that contains it (it would be
+    swapped away under the shell), and everything :func:`macpherson.io.check_output_dir`
+    refuses.
+
+    Returns:
+        The folder that will be replaced, every symbolic link resolved.
+
+    Raises:
+        OutputPathError: the folder cannot take the report; the message says why.
+    """
+    target = check_output_dir(out_dir)
+    if target.is_dir():
+        cwd = Path.cwd().resolve()
+        if cwd == target or target in cwd.parents:
+            raise OutputPathError(
+                "is the current folder or contains it; the report replaces its folder "
+                "whole: name a folder beside it, e.g. --out ../study",
+                path=str(out_dir),
+            )
+        foreign = sorted(p.name for p in target.iterdir() if p.name not in ARTEFACTS)
+        if foreign:
+            shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
+            raise OutputPathError(
+                f"holds {len(foreign)} file(s) the report does not write ({shown}); the "
+                "report replaces its folder whole: choose another folder or empty this one",
+                path=str(out_dir),
+            )
+    return target
+
+
+@contextlib.contextmanager
+def _sigint_deferred():
+    """Hold SIGINT back while the block runs (it is delivered right after): the swap of two
+    folders must not be cut between its two renames."""
+    main = threading.current_thread() is threading.main_thread()
+    if not (main and hasattr(signal, "pthread_sigmask")):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _swap_in(new: Path, target: Path) -> None:
+    """Put the folder ``new`` in the place of ``target`` (renamed away, then removed)."""
+    with _sigint_deferred():
+        if not target.exists():
+            os.rename(new, target)
+            return
+        old = target.with_name(f".{target.name}.old-{secrets.token_hex(4)}")
+        os.rename(target, old)
+        try:
+            os.rename(new, target)
+        except BaseException:
+            os.rename(old, target)
+            raise
+        shutil.rmtree(old, ignore_errors=True)
+
+
 def write_report(r: StudyResult, out_dir: str | Path, *, viewer: bool = True) -> list[Path]:
-    """Write every artefact of the study into ``out_dir``; returns the paths written."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    """Write every artefact of the study into ``out_dir``, replacing the folder whole.
+
+    The files are written into a temporary folder beside ``out_dir`` (``.<name>.*.new``), which
+    then takes its place: the previous folder is renamed away and removed. An interruption
+    (an exception, ``KeyboardInterrupt``) leaves the previous folder as it was and no
+    temporary folder. A symbolic link ``out_dir`` is kept: its target folder is replaced.
+    Nothing outside ``out_dir`` is left behind.
+
+    Args:
+        r: The study.
+        out_dir: Report folder (made, or replaced; see :func:`check_report_dir`).
+        viewer: Also write the static 3-D viewer ``viewer.html``.
+
+    Returns:
+        The paths written, under ``out_dir`` as given.
+
+    Raises:
+        OutputPathError: ``out_dir`` cannot take the report (:func:`check_report_dir`), or a
+            file cannot be written.
+    """
+    target = check_report_dir(out_dir)
+    umask = os.umask(0)
+    os.umask(umask)
+    try:
+        mode = target.stat().st_mode & 0o7777
+    except FileNotFoundError:
+        mode = 0o777 & ~umask
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".new", dir=target.parent))
+    except OSError as exc:
+        raise OutputPathError(
+            f"cannot make a folder beside it ({exc.strerror or exc})", path=str(out_dir)
+        ) from None
+    try:
+        written = _write_set(r, tmp, viewer=viewer)
+        os.chmod(tmp, mode)  # mkdtemp makes 0700
+        _swap_in(tmp, target)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return [Path(out_dir) / p.name for p in written]
+
+
+def _write_set(r: StudyResult, out: Path, *, viewer: bool) -> list[Path]:
+    """Write every artefact of the study into the (new, empty) folder ``out``."""
     written = []
     figs = {
         "fig_characteristics.png": _fig_characteristics(r),

@@ -77,8 +77,17 @@ def _json_number(v: float) -> float | None:
     return float(v) if np.isfinite(v) else None
 
 
+#: Most positions a ``FROM:TO:STEP`` grid may have (a sweep of this many takes minutes).
+MAX_POSITIONS = 100_000
+
+
 def travel_grid(spec: str) -> np.ndarray:
-    """Parse ``FROM:TO:STEP`` in mm (inclusive of TO when on the grid) into metres."""
+    """Parse ``FROM:TO:STEP`` in mm (inclusive of TO when on the grid) into metres.
+
+    Raises:
+        ValueError: not ``FROM:TO:STEP``, ``FROM > TO``, ``STEP <= 0``, or more than
+            :data:`MAX_POSITIONS` positions.
+    """
     parts = spec.split(":")
     if len(parts) != 3:
         raise ValueError(f"travel '{spec}' is not FROM:TO:STEP in mm")
@@ -88,7 +97,14 @@ def travel_grid(spec: str) -> np.ndarray:
         raise ValueError(f"travel '{spec}' is not FROM:TO:STEP in mm") from None
     if not (np.isfinite(lo) and np.isfinite(hi) and np.isfinite(step)) or step <= 0 or hi < lo:
         raise ValueError(f"travel '{spec}' needs FROM <= TO and STEP > 0 (mm)")
-    n = int(np.floor((hi - lo) / step + 1e-9)) + 1
+    count = np.floor((hi - lo) / step + 1e-9) + 1  # may be inf for a tiny step
+    if not count <= MAX_POSITIONS:
+        shown = f"{count:.0f}" if count < 1e12 else f"{count:.3g}"
+        raise ValueError(
+            f"travel '{spec}' gives {shown} positions, more than the {MAX_POSITIONS} "
+            "allowed: use a larger STEP"
+        )
+    n = int(count)
     return (lo + step * np.arange(n)) * 1e-3
 
 

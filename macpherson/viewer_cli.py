@@ -19,7 +19,6 @@ from collections.abc import Sequence
 
 # the module, not its names: macpherson.cli may import this module while it is initialised
 from . import cli as _cli
-from .exceptions import SuspensionError
 from .sweep import sweep
 
 __all__ = ["add_view_parser", "main"]
@@ -61,9 +60,7 @@ def add_view_parser(subparsers) -> argparse.ArgumentParser:
         "travel position.",
     )
     _cli._add_model_args(p)
-    p.add_argument(
-        "--html", metavar="FILE", help="write a self-contained HTML file and exit (no server)"
-    )
+    _cli.add_output(p, "--html", help="write a self-contained HTML file and exit (no server)")
     p.add_argument(
         "--no-browser", action="store_true", help="serve without opening a browser window"
     )
@@ -90,7 +87,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
     sm = _cli._load_model(args)
     res = sweep(sm, args.travel)
-    if args.html:
+    if args.html is not None:
         t0 = time.perf_counter()
         path = viewer.export_html(args.html, sm, res, fps=args.fps)
         size = path.stat().st_size
@@ -109,11 +106,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="macpherson")
     add_view_parser(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(argv)
-    try:
-        return int(args.func(args) or 0)
-    except (SuspensionError, FileNotFoundError) as exc:
-        print(f"macpherson {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+    return _cli.run(args)  # the error contract of the main command line
 
 
 if __name__ == "__main__":

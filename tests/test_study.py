@@ -105,7 +105,8 @@ def test_infeasible_target_message(capsys, tmp_path):
 def test_bad_tolerance_file(capsys, tmp_path):
     bad = tmp_path / "t.toml"
     bad.write_text('[[variable]]\nname = "L"\n')
-    assert main(["study", "--tolerances", str(bad), "--quiet", "--out", str(tmp_path)]) == 2
+    out = str(tmp_path / "s")  # not tmp_path: it holds t.toml (a report folder is replaced whole)
+    assert main(["study", "--tolerances", str(bad), "--quiet", "--out", out]) == 2
     assert "t.toml, variable 'L': missing field 'kind'" in capsys.readouterr().err
 
 
