@@ -529,6 +529,9 @@ class _QuietPipe(io.TextIOBase):
     def encoding(self):  # type: ignore[override]
         return getattr(self._stream, "encoding", "utf-8")
 
+    def __getattr__(self, name: str):  # buffer, reconfigure, ...: the real stream's
+        return getattr(self._stream, name)
+
 
 def _error(command: str, message: str) -> None:
     print(f"macpherson {command}: error: {' '.join(str(message).split())}", file=sys.stderr)
@@ -549,7 +552,7 @@ def run(args: argparse.Namespace) -> int:
         check_outputs(args)
         status = int(args.func(args) or 0)
         guard.flush()
-        return 141 if guard.broken else status
+        return 141 if guard.broken and status == 0 else status
     except KeyboardInterrupt:
         print(f"macpherson {command}: interrupted", file=sys.stderr)
         return 130

@@ -77,7 +77,7 @@ def _json_number(v: float) -> float | None:
     return float(v) if np.isfinite(v) else None
 
 
-#: Most positions a ``FROM:TO:STEP`` grid may have (a sweep of this many takes minutes).
+#: Most positions a ``FROM:TO:STEP`` grid may have (a sweep of this many: about a minute).
 MAX_POSITIONS = 100_000
 
 

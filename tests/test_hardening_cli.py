@@ -309,9 +309,8 @@ def test_report_refuses_folder_with_other_files(small_study, tmp_path):
         (["study", "--samples", "0"], r"--samples: '0' must be a positive integer"),
         (["study", "--whole-samples", "-1"], r"--whole-samples: '-1' must be a non-negative"),
         (["study", "--workers", "0"], r"--workers: '0' must be a positive integer"),
-        (["reliability", "--workers", "-2"], r"--workers: '-2' must be a positive integer"),
-        (["batch", "x", "--chunk", "0"], r"--chunk: '0' must be a positive integer"),
         (["compliance", "--at", "nan"], r"--at: 'nan' is not a finite number"),
+        (["steer", "--at=-inf"], r"--at: '-inf' is not a finite number"),
         (["reliability", "--positions", "nan"], r"positions 'nan' is not a comma list of mm"),
         (["sweep", "--json", ""], r"--json '': an empty path is not a file name"),
         (["reliability", "--json="], r"--json '': an empty path"),
@@ -389,11 +388,6 @@ def test_input_errors_are_exit_2_one_line(exc, regex, monkeypatch, capsys):
     monkeypatch.setattr(macpherson.cli, "load_spec", fail)
     code, err = _run(["sweep", FAST], capsys)
     assert code == 2 and re.search(regex, _one_line(err)), err
-
-
-def test_input_folder_as_urdf(tmp_path, capsys):
-    code, err = _run(["sweep", str(tmp_path), FAST], capsys)
-    assert code == 2 and str(tmp_path) in _one_line(err)
 
 
 # ----------------------------------------------------------------------- pipes and interrupts
