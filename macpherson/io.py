@@ -10,13 +10,17 @@ can refuse a bad output path before any computation.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
 import math
 import os
+import signal
 import stat
 import tempfile
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 
 from .exceptions import OutputPathError, OutputValueError
@@ -27,6 +31,7 @@ __all__ = [
     "write_text_atomic",
     "write_json",
     "write_csv",
+    "sigint_deferred",
 ]
 
 #: File systems on which no output file belongs (kernel interfaces, not storage).
@@ -232,6 +237,31 @@ def write_text_atomic(path: str | Path, text: str | bytes) -> Path:
             os.unlink(tmp)
         raise
     return Path(given)
+
+
+@contextlib.contextmanager
+def sigint_deferred() -> Iterator[None]:
+    """Hold a Ctrl-C (SIGINT) back while the block runs and raise its ``KeyboardInterrupt``
+    right after: for steps that must not be cut in the middle (the two renames of a folder
+    swap; a fork, whose at-fork hooks would swallow the exception and lose the interrupt).
+
+    The signal is caught by a Python handler that only records it (blocking it in one thread
+    is not enough: another thread may take it). A no-op outside the main thread.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if caught:
+            if callable(previous):
+                previous(signal.SIGINT, None)  # the default handler raises KeyboardInterrupt
+            elif previous == signal.SIG_DFL:
+                raise KeyboardInterrupt
 
 
 def _non_finite(obj, where: str = "$") -> tuple[str, float] | None:

@@ -47,6 +47,7 @@ from typing import Any
 import numpy as np
 
 from .exceptions import ExecutionError
+from .io import sigint_deferred
 
 __all__ = [
     "EXECUTORS",
@@ -207,21 +208,6 @@ def _terminate(pool: cf.ProcessPoolExecutor) -> None:
         p.join(timeout=5)
 
 
-@contextlib.contextmanager
-def _sigint_held():
-    """Hold SIGINT back while the pool forks its workers, and deliver it right after: a
-    ``KeyboardInterrupt`` raised inside an at-fork hook (e.g. ``logging``'s) is printed as
-    "Exception ignored" and lost, so Ctrl-C would not stop the run."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
-
-
 def _run_processes(fn, chunks, run: _Run, initializer, initargs, workers: int, max_retries: int):
     ctx = mp_.get_context("fork")
     while True:
@@ -236,7 +222,7 @@ def _run_processes(fn, chunks, run: _Run, initializer, initargs, workers: int, m
         futs: dict[cf.Future, int] = {}
         broken = False
         try:
-            with _sigint_held():  # submit forks the workers; see _sigint_held
+            with sigint_deferred():  # submit forks: at-fork hooks would lose a Ctrl-C
                 futs = {pool.submit(_call, fn, chunks[i]): i for i in pending}
             for f in cf.as_completed(futs):
                 try:

@@ -6,15 +6,12 @@ interrupted run leaves the previous set or the new one, never a mixture (:func:`
 from __future__ import annotations
 
 import base64
-import contextlib
 import html
 import io
 import os
 import secrets
 import shutil
-import signal
 import tempfile
-import threading
 from pathlib import Path
 
 import matplotlib
@@ -26,7 +23,13 @@ import numpy as np  # noqa: E402
 from . import paper  # noqa: E402
 from .characteristics import CHARACTERISTICS  # noqa: E402
 from .exceptions import OutputPathError  # noqa: E402
-from .io import check_output_dir, write_csv, write_json, write_text_atomic  # noqa: E402
+from .io import (  # noqa: E402
+    check_output_dir,
+    sigint_deferred,
+    write_csv,
+    write_json,
+    write_text_atomic,
+)
 from .study import StudyResult  # noqa: E402
 
 __all__ = ["write_report", "check_report_dir", "table4", "table5", "ARTEFACTS"]
@@ -400,24 +403,9 @@ def check_report_dir(out_dir: str | Path) -> Path:
     return target
 
 
-@contextlib.contextmanager
-def _sigint_deferred():
-    """Hold SIGINT back while the block runs (it is delivered right after): the swap of two
-    folders must not be cut between its two renames."""
-    main = threading.current_thread() is threading.main_thread()
-    if not (main and hasattr(signal, "pthread_sigmask")):
-        yield
-        return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
-
-
 def _swap_in(new: Path, target: Path) -> None:
     """Put the folder ``new`` in the place of ``target`` (renamed away, then removed)."""
-    with _sigint_deferred():
+    with sigint_deferred():  # not cut between the two renames
         if not target.exists():
             os.rename(new, target)
             return

@@ -222,6 +222,31 @@ def test_check_output_functions(tmp_path):
     assert issubclass(OutputPathError, ValueError)
 
 
+@pytest.mark.parametrize(
+    ("fault", "regex"),
+    [
+        ("read_only_fs", r"is on a read-only file system"),
+        ("no_permission", r"folder .* is not writable"),
+    ],
+)
+def test_unwritable_folder_refused(fault, regex, tmp_path, monkeypatch, capsys, no_work):
+    """Root bypasses permission bits and no read-only mount is at hand: the file system's
+    answers are replaced (os.statvfs, os.access) for the folder of the output only."""
+    real_statvfs, real_access = os.statvfs, os.access
+    mine = str(tmp_path)
+
+    class ReadOnly:
+        f_flag = os.ST_RDONLY
+
+    if fault == "read_only_fs":
+        monkeypatch.setattr(os, "statvfs", lambda p: ReadOnly() if p == mine else real_statvfs(p))
+    else:
+        monkeypatch.setattr(os, "access", lambda p, m: p != mine and real_access(p, m))
+    code, err = _run(["sweep", FAST, "--json", str(tmp_path / "x.json")], capsys)
+    assert code == 2 and re.search(rf"--json .*x\.json: .*{regex}", _one_line(err)), err
+    assert list(tmp_path.iterdir()) == []
+
+
 # ------------------------------------------------------------------------- report folder swap
 
 
@@ -458,3 +483,17 @@ def test_sigint_is_one_line_exit_130(argv, started, tmp_path):
     assert "Traceback" not in text and "KeyboardInterrupt" not in text
     last = [ln for ln in re.split(r"[\r\n]", text) if ln.strip()][-1]
     assert re.fullmatch(rf"macpherson( {argv[0]})?: interrupted", last), text
+
+
+def test_sigint_deferred_over_a_block():
+    """A Ctrl-C inside the block does not cut it: the block finishes, then it is raised."""
+    from macpherson.io import sigint_deferred
+
+    done = []
+    with pytest.raises(KeyboardInterrupt):
+        with sigint_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)  # the handler runs here: it only records the signal
+            done.append(1)
+    assert done == [1]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
