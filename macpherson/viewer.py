@@ -60,7 +60,7 @@ from meshcat.servers.tree import SceneTree, find_node, walk
 
 from . import conventions as cv
 from .characteristics import CHARACTERISTICS
-from .exceptions import ViewerError
+from .exceptions import OutputPathError, ViewerError
 from .io import write_text_atomic
 from .model import Attachment, SuspensionModel
 from .sweep import SweepResult
@@ -948,7 +948,7 @@ def export_html(
     text = static_html(model, result, fps=fps, ghosts=ghosts, ghost_scale=ghost_scale, title=title)
     try:
         return write_text_atomic(path, text)
-    except OSError as exc:
+    except (OSError, OutputPathError) as exc:
         raise ViewerError(f"cannot write the viewer page to {path}: {exc}") from None
 
 
