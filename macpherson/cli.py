@@ -96,6 +96,9 @@ def finite_float(text: str) -> float:
     return v
 
 
+#: Arguments that name input files (an output naming one of them is refused).
+INPUT_ARGS = ("urdf", "tolerances", "vehicle", "base", "source")
+
 #: Kinds of output argument -> what :func:`check_outputs` checks.
 OUTPUT_KINDS = ("file", "dir", "report")
 
@@ -125,10 +128,14 @@ def check_outputs(args: argparse.Namespace) -> None:
     without touching anything: run before any computation.
 
     Raises:
-        OutputPathError: a path is refused (naming the option and the reason), or two options
-            name the same file.
+        OutputPathError: a path is refused (naming the option and the reason), two options
+            name the same file, or an output is an input file of the command.
     """
     seen: dict[str, str] = {}
+    for name in INPUT_ARGS:  # an output must not overwrite an input
+        value = getattr(args, name, None)
+        if isinstance(value, str) and value and os.path.isfile(value):
+            seen[os.path.normcase(os.path.realpath(value))] = f"the input {value}"
     for dest, flag, kind in getattr(args, "output_args", None) or ():
         value = getattr(args, dest, None)
         if value is None:
@@ -147,11 +154,11 @@ def check_outputs(args: argparse.Namespace) -> None:
         key = os.path.normcase(str(target))
         if key in seen:
             raise OutputPathError(
-                f"is also the file of {seen[key]}: give each output its own file",
+                f"is also {seen[key]}: give each output its own file",
                 path=str(value),
                 option=flag,
             )
-        seen[key] = flag
+        seen[key] = f"the file of {flag}"
 
 
 def _travel(text: str) -> np.ndarray:

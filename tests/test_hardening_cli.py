@@ -159,6 +159,18 @@ def test_same_file_for_two_outputs(tmp_path, capsys, no_work):
     assert re.search(r"--csv .*x: is also the file of --json", _one_line(err))
 
 
+@pytest.mark.parametrize("option", ["--json", "--csv"])
+def test_output_over_an_input_refused(option, tmp_path, capsys, no_work):
+    urdf = tmp_path / "s.urdf"
+    urdf.write_text((URDF_DIR / "macpherson.urdf").read_text())
+    link = tmp_path / "l.json"
+    link.symlink_to(urdf.name)
+    code, err = _run(["sweep", str(urdf), FAST, option, str(link)], capsys)
+    assert code == 2
+    assert re.search(rf"{option} .*l\.json: is also the input .*s\.urdf", _one_line(err))
+    assert urdf.read_text() == (URDF_DIR / "macpherson.urdf").read_text()
+
+
 def test_every_output_option_is_checked():
     """Every --json/--csv/--out/--html/-o option of every command is registered with
     cli.add_output, so cli.check_outputs checks it before the command runs."""
