@@ -47,6 +47,7 @@ from typing import Any
 import numpy as np
 
 from .exceptions import ExecutionError
+from .io import sigint_deferred
 
 __all__ = [
     "EXECUTORS",
@@ -221,7 +222,8 @@ def _run_processes(fn, chunks, run: _Run, initializer, initargs, workers: int, m
         futs: dict[cf.Future, int] = {}
         broken = False
         try:
-            futs = {pool.submit(_call, fn, chunks[i]): i for i in pending}
+            with sigint_deferred():  # submit forks: at-fork hooks would lose a Ctrl-C
+                futs = {pool.submit(_call, fn, chunks[i]): i for i in pending}
             for f in cf.as_completed(futs):
                 try:
                     value = f.result()
