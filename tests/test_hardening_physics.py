@@ -18,7 +18,7 @@ import macpherson as mp
 from macpherson import batch
 from macpherson import reliability_analysis as ra
 from macpherson.cli import main
-from macpherson.exceptions import AssemblyError, ConvergenceError, ModelError
+from macpherson.exceptions import AssemblyError, ConvergenceError, ModelError, SuspensionError
 from macpherson.parallel import chunk_seeds
 from macpherson.perturbed import DesignMap, PositionModel, random_vector
 from macpherson.physical_checks import check_sweep
@@ -452,8 +452,8 @@ def test_reliability_cli_reports_failed_samples(monkeypatch, mc_problem, tmp_pat
     assert len(err.strip().splitlines()) == 1
 
 
-class _Stop(Exception):
-    pass
+class _Stop(SuspensionError):
+    """Stops the study at its first Monte Carlo run (a package error: exit 2, one line)."""
 
 
 def test_study_strict_reaches_every_monte_carlo_run(monkeypatch, capsys):
@@ -467,8 +467,7 @@ def test_study_strict_reaches_every_monte_carlo_run(monkeypatch, capsys):
 
     monkeypatch.setattr(ra, "monte_carlo_at", mc)
     for flag in ([], ["--strict"]):
-        with pytest.raises(_Stop):
-            main(["study", "--travel=-80:90:85", "--quiet", "--no-viewer", *flag])
+        assert main(["study", "--travel=-80:90:85", "--quiet", "--no-viewer", *flag]) == 2
     assert seen == [False, True]
 
 
