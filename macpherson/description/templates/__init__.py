@@ -1,0 +1,108 @@
+"""Installed suspension templates: hardpoint table -> URDF (``sus:`` format).
+
+``TEMPLATES`` maps a template's name to its :class:`~.base.Template`; :func:`build_urdf`
+checks a table against a template (required and unknown points, bushings, spring, rack, the
+plausibility checks of :mod:`macpherson.description.sanity`), writes the URDF text and reads
+it back with :func:`macpherson.format.parse_spec`, so what it returns always loads.
+"""
+
+from __future__ import annotations
+
+from types import MappingProxyType
+
+from ...exceptions import FormatError
+from ..hardpoints import HardpointTable, suggest
+from ..sanity import check_table
+from . import double_wishbone, macpherson
+from .base import Point, Template
+
+__all__ = ["TEMPLATES", "Point", "Template", "get_template", "build_urdf"]
+
+TEMPLATES: MappingProxyType = MappingProxyType(
+    {t.name: t for t in (macpherson.TEMPLATE, double_wishbone.TEMPLATE)}
+)
+
+
+def get_template(name: str) -> Template:
+    """The template called ``name``.
+
+    Raises:
+        FormatError: no such template (the nearest name is suggested).
+    """
+    if name not in TEMPLATES:
+        raise FormatError(
+            f"unknown template '{name}'{suggest(name, tuple(TEMPLATES))}",
+            path="<command line>",
+            element="template",
+        )
+    return TEMPLATES[name]
+
+
+def _check_against(table: HardpointTable, t: Template) -> None:
+    def fail(key: str, msg: str) -> FormatError:
+        return FormatError(msg, path=table.path, element=key)
+
+    need = t.hardpoint_names
+    for k in table.points:
+        if k not in need:
+            raise fail(
+                f"hardpoints.{k}",
+                f"template '{t.name}' has no hardpoint '{k}'{suggest(k, need)}",
+            )
+    for k in need:
+        if k not in table.points:
+            raise fail(f"hardpoints.{k}", f"missing hardpoint '{k}' (template '{t.name}')")
+    for k in table.bushings:
+        if k not in t.bushings:
+            raise fail(
+                f"bushings.{k}", f"template '{t.name}' has no bushing '{k}'{suggest(k, t.bushings)}"
+            )
+    for k in t.bushings:
+        if k not in table.bushings:
+            raise fail(
+                f"bushings.{k}",
+                f"missing table [bushings.{k}] (radial, axial [N/mm], conical, torsional "
+                "[N mm/deg])",
+            )
+    if table.spring is None:
+        raise fail("spring", f"missing table [spring] (template '{t.name}')")
+    if table.spring.on is not None and table.spring.on not in t.spring_on:
+        raise fail(
+            "spring.on",
+            f"on = '{table.spring.on}' is not a link the spring can sit on in template "
+            f"'{t.name}' (valid: {', '.join(t.spring_on)})",
+        )
+    if t.steering and table.rack is None:
+        raise fail("rack", f"missing table [rack] (template '{t.name}' steers)")
+    if not t.steering and table.rack is not None:
+        raise fail("rack", f"template '{t.name}' has no steering: remove [rack]")
+
+
+def build_urdf(table: HardpointTable, template: str | None = None) -> str:
+    """URDF text of ``table`` built with ``template`` (default: the table's ``template``).
+
+    Raises:
+        FormatError: no template named, a mismatch between the table and the template, an
+            implausible table, or a generated file that does not load (a bug).
+    """
+    from ...format import parse_spec
+
+    name = template or table.template
+    if name is None:
+        raise FormatError(
+            f"no template given and the table names none (templates: {', '.join(TEMPLATES)})",
+            path=table.path,
+            element="template",
+        )
+    if template and table.template and template != table.template:
+        raise FormatError(
+            f"template = '{table.template}' in the table, but '{template}' was asked for",
+            path=table.path,
+            element="template",
+        )
+    t = get_template(name)
+    _check_against(table, t)
+    check_table(table, t)
+    text = t.build(table)
+    parse_spec(text, path=f"<{t.name} from {table.path}>")
+    return text
