@@ -174,6 +174,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_events_parser(sub)
     add_view_parser(sub)
     add_batch_parser(sub)
+    __import__("macpherson.description_cli", fromlist=["_"]).add_description_parsers(sub)
     return parser
 
 

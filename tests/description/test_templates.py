@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import macpherson as mp
-from macpherson.description import TEMPLATES, build_urdf, load_hardpoints
+import macpherson.tolerances
+from macpherson.description import TEMPLATES, build_urdf, load_hardpoints, parse_hardpoints
 from macpherson.exceptions import FormatError
+
+from . import direct_solve
 
 URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
 
@@ -36,3 +41,91 @@ def test_left_corner_builds_and_loads():
     t = load_hardpoints(URDF_DIR / "double_wishbone.hardpoints.toml").mirrored()
     spec = mp.parse_spec(build_urdf(t))
     assert spec.wheel.side == -1 and spec.wheel.spin_axis == (0.0, -1.0, 0.0)
+
+
+TRAVEL = "-50:50:5"
+
+
+def _table_points(path: Path) -> dict:
+    """Points straight from the TOML (project frame, mm -> m), not through the reader."""
+    d = tomllib.loads(path.read_text())
+    pts = {k: np.array(v) / 1000.0 for k, v in d["hardpoints"].items()}
+    pts["E"] = np.array(d["wheel"]["centre"]) / 1000.0
+    return pts
+
+
+def _kinematic_sweep(urdf_text: str):
+    model = mp.build_model(mp.parse_spec(urdf_text), mode="kinematic")
+    res = mp.sweep(model, mp.travel_grid(TRAVEL))
+    return res.travel, np.degrees(res.values["toe"]), np.degrees(res.values["camber"])
+
+
+@pytest.mark.parametrize(
+    ("name", "solve"),
+    [("macpherson", direct_solve.macpherson), ("double_wishbone", direct_solve.double_wishbone)],
+)
+@pytest.mark.parametrize("mirror", [False, True], ids=["right", "left"])
+def test_template_sweep_matches_direct_constraint_solve(name, solve, mirror):
+    path = URDF_DIR / f"{name}.hardpoints.toml"
+    table = load_hardpoints(path)
+    side = 1
+    pts = _table_points(path)
+    if mirror:
+        table, side = table.mirrored(), -1
+        pts = {k: v * [1, -1, 1] for k, v in pts.items()}
+    travel, toe, camber = _kinematic_sweep(build_urdf(table))
+    toe_ref, camber_ref = solve(pts, travel, side)
+    # curves far from flat compared with the tolerance (the wishbone's bump steer is tuned small)
+    assert np.ptp(toe_ref) > 5e-3 and np.ptp(camber_ref) > 0.05
+    np.testing.assert_allclose(toe, toe_ref, atol=1e-6, rtol=0)
+    np.testing.assert_allclose(camber, camber_ref, atol=1e-6, rtol=0)
+
+
+def test_coil_over_on_the_upper_arm():
+    """Moving the coil-over's lower eye to the upper arm changes the load path, not the
+    kinematics; the spring seat is written in the upper arm's frame."""
+    path = URDF_DIR / "double_wishbone.hardpoints.toml"
+    d = tomllib.loads(path.read_text())
+    d["spring"]["on"] = "upper_arm"
+    d["spring"]["lower"] = [1000.0, 560.0, 222.0]
+    d["spring"]["upper"] = [1000.0, 520.0, 420.0]
+    spec = mp.parse_spec(build_urdf(parse_hardpoints(d, path="upper.toml")))
+    (spring,) = spec.springs
+    assert spring.link_b == "upper_arm"
+    np.testing.assert_allclose(spring.point_b, np.array([120.0, 155.0, 8.0]) / 1000, atol=1e-12)
+    res = mp.sweep(mp.build_model(spec, mode="compliant"), mp.travel_grid("-20:20:20"))
+    assert np.all(res.values["spring_force"] > 0)
+    travel, toe, camber = _kinematic_sweep(build_urdf(parse_hardpoints(d, path="upper.toml")))
+    toe_ref, camber_ref = direct_solve.double_wishbone(_table_points(path), travel)
+    np.testing.assert_allclose(toe, toe_ref, atol=1e-6, rtol=0)
+
+
+def test_tolerances_out_nominals_match_the_bundled_files():
+    """The written tolerance file validates against the built URDF and its nominals agree
+    with the bundled tolerance files (which hold the paper's rounded values)."""
+    from macpherson.description.tolerance_table import tolerance_text
+
+    for name in ("macpherson", "double_wishbone"):
+        table = load_hardpoints(URDF_DIR / f"{name}.hardpoints.toml")
+        spec = mp.parse_spec(build_urdf(table))
+        ours = tomllib.loads(tolerance_text(table, spec, f"{name}.urdf"))
+        ref = tomllib.loads((URDF_DIR / f"{name}.tolerances.toml").read_text())
+        assert [v["name"] for v in ours["variable"]] == [v["name"] for v in ref["variable"]]
+        for a, b in zip(ours["variable"], ref["variable"], strict=True):
+            assert a["nominal"] == pytest.approx(b["nominal"], abs=0.005), a["name"]
+            assert a["tolerance"] == b["tolerance"]
+        mp.tolerances.parse_tolerances(ours, mp.load_spec(URDF_DIR / f"{name}.urdf"))
+
+
+def test_tolerances_out_follows_a_moved_hardpoint():
+    from macpherson.description.tolerance_table import tolerance_text
+
+    d = tomllib.loads((URDF_DIR / "macpherson.hardpoints.toml").read_text())
+    d["hardpoints"]["B"][0] += 5.0
+    table = parse_hardpoints(d, path="moved.toml")
+    spec = mp.parse_spec(build_urdf(table))
+    var = {v["name"]: v for v in tomllib.loads(tolerance_text(table, spec, "m.urdf"))["variable"]}
+    assert var["lower_arm_Fx"]["nominal"] == pytest.approx(-38.6 + 5.0, abs=1e-9)
+    d["tolerances"]["variable"][0]["nominal"] = 346.75
+    with pytest.raises(FormatError, match=r"variable\[0\]\.nominal: nominal is computed"):
+        tolerance_text(parse_hardpoints(d, path="t.toml"), spec, "m.urdf")

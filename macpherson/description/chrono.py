@@ -1,0 +1,272 @@
+"""Chrono::Vehicle JSON suspension templates -> hardpoint table -> URDF.
+
+Chrono's suspension files (``data/vehicle/**/suspension/*.json`` in projectchrono/chrono)
+give the hardpoints of the **left** corner in the suspension's reference frame: x forward,
+y left, z up, metres (ISO 8855 axes); Chrono mirrors them (y -> -y) for the right corner.
+Which point is which joint follows Chrono's C++ templates
+(``src/chrono_vehicle/wheeled_vehicle/suspension/Ch<Template>.cpp``):
+
+* ``MacPhersonStrut``: the control arm turns about the line through its two chassis points
+  (revolute) and carries the upright on a spherical joint at ``Location Upright``; the strut
+  is a cylindrical joint along the spring line at the spring's upright point, with a
+  universal joint to the chassis at the spring's chassis point; the tie rod is a distance
+  constraint between its two points; the spindle (wheel centre) is the spindle's ``COM``.
+  -> template ``macpherson``: A/G = arm front/back, B = arm upright point, C = S0 = spring
+  chassis point, D = S1 = spring upright point, T/H = tie rod chassis/upright points.
+* ``DoubleWishbone``: both arms turn about their chassis lines and carry the upright on
+  spherical joints; tie rod as above; the spring acts between the chassis and the lower arm
+  (``Location Arm``). -> template ``double_wishbone`` (LF/LR, UF/UR, BL, BU, T, H, S0, S1 on
+  the lower arm).
+
+Chrono's ideal joints become stiff bushings (:data:`IDEAL_BUSHING`), so the compliant mode is
+close to the kinematic one. What a quasi-static kinematic model has no use for (masses,
+inertias, radii, the damper, the axle inertia, bushing damping) is listed in the import's
+notes, never dropped silently; anything else unknown is refused.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+
+import numpy as np
+
+from ..exceptions import FormatError
+from .hardpoints import Bushing, HardpointTable, Rack, SpringTable, WheelTable, to_project
+
+__all__ = ["ChronoImport", "IDEAL_BUSHING", "TEMPLATE_OF", "load_chrono"]
+
+#: Chrono template -> this project's template.
+TEMPLATE_OF = {"MacPhersonStrut": "macpherson", "DoubleWishbone": "double_wishbone"}
+
+_DEG = math.pi / 180.0
+#: Rates standing for Chrono's ideal joints: stiff translation (1e5 N/mm), nearly free
+#: rotation (10 N mm/deg), as (force [N/m], torque [N m/rad]).
+IDEAL_BUSHING = ((1e8, 1e8, 1e8), (10e-3 / _DEG, 10e-3 / _DEG, 10e-3 / _DEG))
+
+# Keys with no role in a quasi-static kinematic model: reported as notes.
+_UNUSED = {
+    "Mass",
+    "COM",
+    "Inertia",
+    "Moments of Inertia",
+    "Products of Inertia",
+    "Radius",
+    "Width",
+    "Bushing Data",
+    "Location CM",
+}
+
+
+@dataclass(frozen=True)
+class ChronoImport:
+    """A Chrono suspension file turned into a hardpoint table.
+
+    Attributes:
+        table: The hardpoint table (project frame, SI, the requested side).
+        template: This project's template for it.
+        chrono_template: Chrono's template name.
+        notes: What was not used, or assumed, one line each.
+    """
+
+    table: HardpointTable
+    template: str
+    chrono_template: str
+    notes: tuple[str, ...]
+
+
+class _Json:
+    def __init__(self, path: str, data: dict):
+        self.path, self.data = path, data
+        self.used: set[tuple[str, ...]] = set()
+        self.notes: list[str] = []
+
+    def fail(self, key: str, msg: str) -> FormatError:
+        return FormatError(msg, path=self.path, element=key)
+
+    def section(self, name: str) -> dict:
+        s = self.data.get(name)
+        if not isinstance(s, dict):
+            raise self.fail(f'"{name}"', f'missing section "{name}" (Chrono template file)')
+        return s
+
+    def number(self, sec: str, key: str, *, default=None) -> float:
+        s = self.section(sec) if sec else self.data
+        v = s.get(key, default)
+        name = f'"{sec}"."{key}"' if sec else f'"{key}"'
+        if v is None:
+            raise self.fail(name, f'missing "{key}"')
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise self.fail(name, f"{v!r} is not a finite number")
+        self.used.add((sec, key))
+        return float(v)
+
+    def point(self, sec: str, key: str) -> np.ndarray:
+        v = self.section(sec).get(key)
+        name = f'"{sec}"."{key}"'
+        ok = isinstance(v, list) and len(v) == 3
+        if not ok or not all(isinstance(x, int | float) and math.isfinite(x) for x in v):
+            raise self.fail(name, f"{v!r} must be [x, y, z] in metres")
+        if max(abs(x) for x in v) > 10.0:
+            raise self.fail(name, f"{v!r}: beyond 10 m, it looks like mm (Chrono files are in m)")
+        self.used.add((sec, key))
+        return to_project(v, "iso8855")  # Chrono: x forward, y left, z up -> project axes
+
+    def unused_report(self) -> None:
+        skipped = []
+        for sec, val in self.data.items():
+            if sec in ("Name", "Type", "Template"):
+                continue
+            if isinstance(val, dict):
+                for k in val:
+                    if (sec, k) in self.used:
+                        continue
+                    if k in _UNUSED or sec in ("Shock", "Axle", "Strut"):
+                        skipped.append(f"{sec}.{k}")
+                    else:
+                        raise self.fail(
+                            f'"{sec}"."{k}"',
+                            "not understood by the importer (refused, not ignored)",
+                        )
+            elif ("", sec) not in self.used:
+                raise self.fail(f'"{sec}"', "not understood by the importer (refused, not ignored)")
+        if skipped:
+            self.notes.append("not used by the quasi-static kinematic model: " + ", ".join(skipped))
+
+
+def _spring(js: _Json, lower_key: str) -> SpringTable:
+    s = js.section("Spring")
+    upper, lower = js.point("Spring", "Location Chassis"), js.point("Spring", lower_key)
+    free = js.number("Spring", "Free Length")
+    preload = js.number("Spring", "Preload", default=0.0) if "Preload" in s else 0.0
+    if "Spring Coefficient" in s:
+        rate = js.number("Spring", "Spring Coefficient")
+    elif "Curve Data" in s:
+        curve = np.asarray(s["Curve Data"], float)
+        if curve.ndim != 2 or curve.shape[1] != 2 or len(curve) < 2:
+            raise js.fail('"Spring"."Curve Data"', "must be [[deflection, force], ...]")
+        rate = abs(float(np.polyfit(curve[:, 0], curve[:, 1], 1)[0]))
+        js.used.add(("Spring", "Curve Data"))
+        js.notes.append(
+            f"nonlinear spring curve replaced by its least-squares rate {rate * 1e-3:.4g} N/mm"
+        )
+    else:
+        raise js.fail('"Spring"', 'needs "Spring Coefficient" or "Curve Data"')
+    for k in ("Minimum Length", "Maximum Length"):
+        if k in s:
+            js.used.add(("Spring", k))
+            js.notes.append(f"Spring.{k} (a bump/rebound stop) is not modelled")
+    if not rate > 0:
+        raise js.fail('"Spring"', f"rate {rate!r} N/m must be positive")
+    # Chrono: force = preload - rate (length - free) (compression positive) -> free + preload/k
+    return SpringTable(rate=rate, upper=upper, lower=lower, free_length=free + preload / rate)
+
+
+def load_chrono(
+    path: str | Path, *, side: str = "right", tyre_radius: float | None = None
+) -> ChronoImport:
+    """Read a Chrono::Vehicle suspension JSON file as a hardpoint table.
+
+    Args:
+        path: The JSON file.
+        side: ``"right"`` (default: Chrono's left corner mirrored) or ``"left"``.
+        tyre_radius: Loaded tyre radius [m]; Chrono's suspension files carry none, so the
+            default 0.3 m is assumed and said in the notes.
+
+    Raises:
+        FormatError: unreadable file, not a suspension template, an unsupported template,
+            a missing or malformed point, or a key the importer does not understand.
+    """
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise FormatError(f"cannot read file ({exc.strerror})", path=str(p)) from None
+    except json.JSONDecodeError as exc:
+        raise FormatError(f"not valid JSON ({exc})", path=str(p)) from None
+    if side not in ("right", "left"):
+        raise FormatError(f"side = {side!r} must be 'right' or 'left'", path=str(p), element="side")
+    if not isinstance(data, dict) or data.get("Type") != "Suspension":
+        raise FormatError('not a Chrono suspension file ("Type": "Suspension")', path=str(p))
+    kind = data.get("Template")
+    if kind not in TEMPLATE_OF:
+        raise FormatError(
+            f'"Template" = {kind!r} is not supported (supported: {", ".join(TEMPLATE_OF)})',
+            path=str(p),
+            element='"Template"',
+        )
+    js = _Json(str(p), data)
+    camber = js.number("", "Camber Angle (deg)", default=0.0) * _DEG
+    toe = js.number("", "Toe Angle (deg)", default=0.0) * _DEG
+    centre = js.point("Spindle", "COM")
+    # Chrono's left spindle: Rz(-toe) Rx(-camber) about its y axis (outboard = +y, ISO)
+    spin_iso = np.array(
+        [math.cos(camber) * math.sin(toe), math.cos(camber) * math.cos(toe), -math.sin(camber)]
+    )
+    if kind == "MacPhersonStrut":
+        arm, tie = "Control Arm", "Tierod"
+        pts = {
+            "A": js.point(arm, "Location Chassis Front"),
+            "G": js.point(arm, "Location Chassis Back"),
+            "B": js.point(arm, "Location Upright"),
+            "C": js.point("Spring", "Location Chassis"),
+            "D": js.point("Spring", "Location Upright"),
+            "T": js.point(tie, "Location Chassis"),
+            "H": js.point(tie, "Location Upright"),
+        }
+        spring = _spring(js, "Location Upright")
+        bushings = ("A", "G", "C")
+        js.notes.append(
+            "strut axis along the spring points, as Chrono's ChMacPhersonStrut (the Shock "
+            "section's points are not used)"
+        )
+    else:
+        up, lo, tie = "Upper Control Arm", "Lower Control Arm", "Tierod"
+        pts = {
+            "LF": js.point(lo, "Location Chassis Front"),
+            "LR": js.point(lo, "Location Chassis Back"),
+            "UF": js.point(up, "Location Chassis Front"),
+            "UR": js.point(up, "Location Chassis Back"),
+            "BL": js.point(lo, "Location Upright"),
+            "BU": js.point(up, "Location Upright"),
+            "T": js.point(tie, "Location Chassis"),
+            "H": js.point(tie, "Location Upright"),
+        }
+        spring = _spring(js, "Location Arm")
+        spring = SpringTable(**{**spring.__dict__, "on": "lower_arm"})
+        bushings = ("LF", "LR", "UF", "UR")
+    js.unused_report()
+    if tyre_radius is None:
+        tyre_radius = 0.3
+        js.notes.append(
+            "tyre radius 300 mm assumed (Chrono suspension files carry none; set --tyre-radius)"
+        )
+    js.notes.append(
+        "ideal joints as stiff bushings: 1e5 N/mm, 10 N mm/deg (compliant mode ~ kinematic)"
+    )
+    rel = str(p)
+    table = HardpointTable(
+        path=rel,
+        points=MappingProxyType(pts),
+        wheel=WheelTable(
+            centre=centre,
+            tyre_radius=float(tyre_radius),
+            spin_axis=to_project(spin_iso, "iso8855"),
+        ),
+        spring=spring,
+        bushings=MappingProxyType({k: Bushing(*IDEAL_BUSHING) for k in bushings}),
+        rack=Rack(axis=np.array([0.0, -1.0, 0.0])),  # mirrored: +y for the right corner
+        side=-1,  # Chrono's files describe the left corner
+        template=TEMPLATE_OF[kind],
+        name=str(data.get("Name", kind)).replace(" ", "_"),
+        title=f"{data.get('Name', kind)} (Chrono::Vehicle {kind}), {side} wheel.",
+        generated_by=f"macpherson import-chrono from {p.name}",
+        source_frame="iso8855",
+        unit="m",
+    )
+    if side == "right":
+        table = table.mirrored()
+    return ChronoImport(table, TEMPLATE_OF[kind], kind, tuple(js.notes))
