@@ -107,6 +107,8 @@ class _Json:
     def point(self, sec: str, key: str) -> np.ndarray:
         v = self.section(sec).get(key)
         name = f'"{sec}"."{key}"'
+        if v is None:
+            raise self.fail(name, f'missing (the point "{key}" of section "{sec}")')
         ok = isinstance(v, list) and len(v) == 3
         if not ok or not all(isinstance(x, int | float) and math.isfinite(x) for x in v):
             raise self.fail(name, f"{v!r} must be [x, y, z] in metres")

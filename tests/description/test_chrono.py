@@ -1,0 +1,130 @@
+"""Chrono::Vehicle importer on Chrono's own files (tests/data/chrono/, BSD-3, see README)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import macpherson as mp
+from macpherson.description import build_urdf
+from macpherson.description.chrono import load_chrono
+from macpherson.exceptions import FormatError
+
+from . import direct_solve
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "chrono"
+TRAVEL = "-50:50:5"
+ISO = np.array([-1.0, -1.0, 1.0])  # ISO 8855 -> project axes (a half turn about z)
+
+
+def _raw_points(path: Path, side: int) -> tuple[dict, str]:
+    """Hardpoints read straight from the JSON (left corner, ISO, m) -> project frame, side."""
+    d = json.loads(path.read_text())
+    mirror = np.array([1.0, 1.0 if side < 0 else -1.0, 1.0])
+
+    def pt(sec, key):
+        return ISO * mirror * np.array(d[sec][key], float)
+
+    if d["Template"] == "MacPhersonStrut":
+        arm = "Control Arm"
+        pts = {
+            "A": pt(arm, "Location Chassis Front"),
+            "G": pt(arm, "Location Chassis Back"),
+            "B": pt(arm, "Location Upright"),
+            "C": pt("Spring", "Location Chassis"),
+            "D": pt("Spring", "Location Upright"),
+        }
+        solve = direct_solve.macpherson
+    else:
+        lo, up = "Lower Control Arm", "Upper Control Arm"
+        pts = {
+            "LF": pt(lo, "Location Chassis Front"),
+            "LR": pt(lo, "Location Chassis Back"),
+            "UF": pt(up, "Location Chassis Front"),
+            "UR": pt(up, "Location Chassis Back"),
+            "BL": pt(lo, "Location Upright"),
+            "BU": pt(up, "Location Upright"),
+        }
+        solve = direct_solve.double_wishbone
+    pts |= {
+        "T": pt("Tierod", "Location Chassis"),
+        "H": pt("Tierod", "Location Upright"),
+        "E": pt("Spindle", "COM"),
+    }
+    return pts, solve
+
+
+@pytest.mark.parametrize("stem", ["MacPhersonStrut", "DoubleWishbone"])
+@pytest.mark.parametrize("side", ["right", "left"])
+def test_import_loads_builds_and_sweeps_like_a_direct_solve(stem, side, tmp_path):
+    path = DATA / f"{stem}.json"
+    imp = load_chrono(path, side=side)
+    out = tmp_path / "imported.urdf"
+    out.write_text(build_urdf(imp.table))
+    spec = mp.load_spec(out)
+    assert spec.wheel.side == (1 if side == "right" else -1)
+    res = mp.sweep(mp.build_model(spec, mode="kinematic"), mp.travel_grid(TRAVEL))
+    s = 1 if side == "right" else -1
+    pts, solve = _raw_points(path, s)
+    toe_ref, camber_ref = solve(pts, res.travel, s)
+    assert np.ptp(toe_ref) > 0.5 and np.ptp(camber_ref) > 0.5
+    np.testing.assert_allclose(np.degrees(res.values["toe"]), toe_ref, atol=1e-6, rtol=0)
+    np.testing.assert_allclose(np.degrees(res.values["camber"]), camber_ref, atol=1e-6, rtol=0)
+    assert any("tyre radius 300 mm assumed" in n for n in imp.notes)
+    assert any("Shock" in n for n in imp.notes)  # the damper is reported, not dropped
+
+
+def test_static_toe_and_camber_follow_chrono(tmp_path):
+    """Chrono turns the spindle by Rz(toe) Rx(camber) (right side); toe-in and top-out are
+    positive there as here."""
+    d = json.loads((DATA / "DoubleWishbone.json").read_text())
+    d["Toe Angle (deg)"], d["Camber Angle (deg)"] = 0.5, -1.25
+    f = tmp_path / "dw.json"
+    f.write_text(json.dumps(d))
+    spec = mp.parse_spec(build_urdf(load_chrono(f).table))
+    res = mp.sweep(mp.build_model(spec, mode="kinematic"), mp.travel_grid(TRAVEL))
+    assert np.degrees(res.design["toe"]) == pytest.approx(0.5, abs=1e-9)
+    assert np.degrees(res.design["camber"]) == pytest.approx(-1.25, abs=1e-9)
+    # Chrono's right spindle y axis points left; the outboard spin axis is its opposite
+    spin_iso = -Rotation.from_euler("ZX", np.radians([0.5, -1.25])).apply([0.0, 1.0, 0.0])
+    pts, solve = _raw_points(f, 1)
+    toe_ref, camber_ref = solve(pts, res.travel, 1, spin0=ISO * spin_iso)
+    np.testing.assert_allclose(np.degrees(res.values["toe"]), toe_ref, atol=1e-6, rtol=0)
+    np.testing.assert_allclose(np.degrees(res.values["camber"]), camber_ref, atol=1e-6, rtol=0)
+
+
+def test_compliant_mode_of_an_import_is_close_to_kinematic():
+    spec = mp.parse_spec(build_urdf(load_chrono(DATA / "MacPhersonStrut.json").table))
+    grid = mp.travel_grid("-30:30:30")
+    kin = mp.sweep(mp.build_model(spec, mode="kinematic"), grid)
+    comp = mp.sweep(mp.build_model(spec, mode="compliant"), grid)
+    np.testing.assert_allclose(comp.values["toe"], kin.values["toe"], atol=np.radians(0.01))
+
+
+def test_unsupported_and_bad_files_refused(tmp_path):
+    with pytest.raises(FormatError, match=r'"Template" = \'SemiTrailingArm\' is not supported'):
+        load_chrono(DATA / "SemiTrailingArm.json")
+    d = json.loads((DATA / "MacPhersonStrut.json").read_text())
+    d["Control Arm"]["Location Chassis Front"] = [220.0, 520.0, -156.0]
+    f = tmp_path / "mm.json"
+    f.write_text(json.dumps(d))
+    with pytest.raises(
+        FormatError, match=r'"Control Arm"\."Location Chassis Front": .*looks like mm'
+    ):
+        load_chrono(f)
+    d = json.loads((DATA / "MacPhersonStrut.json").read_text())
+    d["Control Arm"]["Location Chasis Front"] = d["Control Arm"].pop("Location Chassis Front")
+    f.write_text(json.dumps(d))
+    with pytest.raises(FormatError, match=r'"Control Arm"\."Location Chassis Front": missing'):
+        load_chrono(f)
+    d = json.loads((DATA / "MacPhersonStrut.json").read_text())
+    d["Anti-roll Bar"] = {"Stiffness": 1.0}
+    f.write_text(json.dumps(d))
+    with pytest.raises(
+        FormatError, match=r"not understood by the importer \(refused, not ignored\)"
+    ):
+        load_chrono(f)
