@@ -61,6 +61,10 @@ _UNUSED = {
 }
 
 
+# Top-level keys with no role here (inertia bookkeeping).
+_UNUSED_TOP = {"Vehicle-Frame Inertia"}
+
+
 @dataclass(frozen=True)
 class ChronoImport:
     """A Chrono suspension file turned into a hardpoint table.
@@ -122,6 +126,9 @@ class _Json:
         for sec, val in self.data.items():
             if sec in ("Name", "Type", "Template"):
                 continue
+            if sec in _UNUSED_TOP:
+                skipped.append(sec)
+                continue
             if isinstance(val, dict):
                 for k in val:
                     if (sec, k) in self.used:
@@ -144,16 +151,25 @@ def _spring(js: _Json, lower_key: str) -> SpringTable:
     upper, lower = js.point("Spring", "Location Chassis"), js.point("Spring", lower_key)
     free = js.number("Spring", "Free Length")
     preload = js.number("Spring", "Preload", default=0.0) if "Preload" in s else 0.0
+    # Chrono's spring force, compression positive: preload - f(length - free), f(x) = k x
+    # for "Spring Coefficient"; here: rate * (free_length - length).
     if "Spring Coefficient" in s:
         rate = js.number("Spring", "Spring Coefficient")
+        free_length = free + preload / rate if rate > 0 else free
     elif "Curve Data" in s:
         curve = np.asarray(s["Curve Data"], float)
         if curve.ndim != 2 or curve.shape[1] != 2 or len(curve) < 2:
-            raise js.fail('"Spring"."Curve Data"', "must be [[deflection, force], ...]")
-        rate = abs(float(np.polyfit(curve[:, 0], curve[:, 1], 1)[0]))
+            raise js.fail('"Spring"."Curve Data"', "must be [[deformation, force], ...]")
         js.used.add(("Spring", "Curve Data"))
+        # the linear spring tangent to the curve at the design length (same force and rate)
+        length = float(np.linalg.norm(upper - lower))
+        d, h = length - free, 1e-4
+        f0, fp, fm = (float(np.interp(d + e, curve[:, 0], curve[:, 1])) for e in (0, h, -h))
+        rate = (fp - fm) / (2 * h)
+        free_length = length + (preload - f0) / rate if rate > 0 else free
         js.notes.append(
-            f"nonlinear spring curve replaced by its least-squares rate {rate * 1e-3:.4g} N/mm"
+            f"nonlinear spring curve replaced by its tangent at the design length: "
+            f"{rate * 1e-3:.6g} N/mm, {preload - f0:.6g} N at design"
         )
     else:
         raise js.fail('"Spring"', 'needs "Spring Coefficient" or "Curve Data"')
@@ -163,8 +179,7 @@ def _spring(js: _Json, lower_key: str) -> SpringTable:
             js.notes.append(f"Spring.{k} (a bump/rebound stop) is not modelled")
     if not rate > 0:
         raise js.fail('"Spring"', f"rate {rate!r} N/m must be positive")
-    # Chrono: force = preload - rate (length - free) (compression positive) -> free + preload/k
-    return SpringTable(rate=rate, upper=upper, lower=lower, free_length=free + preload / rate)
+    return SpringTable(rate=rate, upper=upper, lower=lower, free_length=free_length)
 
 
 def load_chrono(

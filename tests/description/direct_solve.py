@@ -30,6 +30,21 @@ def _toe_camber(spin, side):
     return np.degrees(toe), np.degrees(camber)
 
 
+def _jacobian(residual, h=1e-7):
+    """Central differences with a fixed step (fsolve's own step scales with |x|, useless at
+    a design solution of ~1e-17)."""
+
+    def jac(x, t):
+        cols = []
+        for j in range(x.size):
+            e = np.zeros(x.size)
+            e[j] = h
+            cols.append((np.asarray(residual(x + e, t)) - np.asarray(residual(x - e, t))) / (2 * h))
+        return np.column_stack(cols)
+
+    return jac
+
+
 def _sweep(residual, n_unknowns, pose, travel, spin0, side):
     """Continuation from the design outwards in both directions."""
     travel = np.asarray(travel, float)
@@ -38,7 +53,16 @@ def _sweep(residual, n_unknowns, pose, travel, spin0, side):
     x_pos = x_neg = np.zeros(n_unknowns)
     for i in order:
         x0 = x_pos if travel[i] >= 0 else x_neg
-        x, _, ier, msg = fsolve(residual, x0, args=(travel[i],), xtol=1e-13, full_output=True)
+        # MINPACK's first trust region is 100 |x0| unless x0 == 0: snap round-off to zero
+        x0 = np.where(np.abs(x0) < 1e-12, 0.0, x0)
+        x, _, ier, msg = fsolve(
+            residual,
+            x0,
+            args=(travel[i],),
+            fprime=_jacobian(residual),
+            xtol=1e-13,
+            full_output=True,
+        )
         # "no good progress" at the round-off floor is fine: the residual decides
         assert np.max(np.abs(residual(x, travel[i]))) < 1e-12, msg
         if travel[i] >= 0:

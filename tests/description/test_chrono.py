@@ -58,7 +58,9 @@ def _raw_points(path: Path, side: int) -> tuple[dict, str]:
     return pts, solve
 
 
-@pytest.mark.parametrize("stem", ["MacPhersonStrut", "DoubleWishbone"])
+@pytest.mark.parametrize(
+    "stem", ["MacPhersonStrut", "DoubleWishbone", "HMMWV_DoubleWishboneFront_bushings"]
+)
 @pytest.mark.parametrize("side", ["right", "left"])
 def test_import_loads_builds_and_sweeps_like_a_direct_solve(stem, side, tmp_path):
     path = DATA / f"{stem}.json"
@@ -71,7 +73,7 @@ def test_import_loads_builds_and_sweeps_like_a_direct_solve(stem, side, tmp_path
     s = 1 if side == "right" else -1
     pts, solve = _raw_points(path, s)
     toe_ref, camber_ref = solve(pts, res.travel, s)
-    assert np.ptp(toe_ref) > 0.5 and np.ptp(camber_ref) > 0.5
+    assert np.ptp(toe_ref) > 0.5 and np.ptp(camber_ref) > 0.5  # curves that can differ
     np.testing.assert_allclose(np.degrees(res.values["toe"]), toe_ref, atol=1e-6, rtol=0)
     np.testing.assert_allclose(np.degrees(res.values["camber"]), camber_ref, atol=1e-6, rtol=0)
     assert any("tyre radius 300 mm assumed" in n for n in imp.notes)
@@ -128,3 +130,19 @@ def test_unsupported_and_bad_files_refused(tmp_path):
         FormatError, match=r"not understood by the importer \(refused, not ignored\)"
     ):
         load_chrono(f)
+
+
+def test_nonlinear_spring_curve_is_replaced_by_its_tangent():
+    imp = load_chrono(DATA / "HMMWV_DoubleWishboneFront_bushings.json")
+    s = imp.table.spring
+    length = float(np.linalg.norm(s.upper - s.lower))
+    # the curve is 3629.923 N at +-0.02 m and 8991.945 N at +-0.04 m around 0; the design
+    # deformation is length - 0.339 m, between -0.1 and -0.08 m: slope (52791.592 -
+    # 31840.681) / 0.02 m there, force -(f(d)) as compression
+    d = length - 0.339
+    assert -0.1 < d < -0.08
+    assert s.rate == pytest.approx((52791.592 - 31840.681) / 0.02, rel=1e-9)
+    f_d = -52791.592 + (d + 0.1) / 0.02 * (52791.592 - 31840.681)
+    assert s.rate * (s.free_length - length) == pytest.approx(-f_d, rel=1e-9)
+    assert any("tangent at the design length" in n for n in imp.notes)
+    assert any("Bushing Data" in n for n in imp.notes)
