@@ -119,8 +119,9 @@ def _cmd_templates(args: argparse.Namespace) -> int:
         for p in t.points:
             key = p.name if "." in p.name else f"hardpoints.{p.name}"
             print(f"  {key:<18} {p.body:<9} {p.text}")
-        print(f"  bushings: {', '.join(t.bushings)}; spring on: {'|'.join(t.spring_on)}", end="")
-        print("; [rack] required" if t.steering else "; no steering")
+        rack = {True: "[rack] required", False: "no steering", None: "[rack] optional"}
+        bushings = ", ".join(t.bushings) or "none (ideal joints)"
+        print(f"  bushings: {bushings}; spring on: {'|'.join(t.spring_on)}; {rack[t.steering]}")
     return 0
 
 

@@ -129,3 +129,25 @@ def double_wishbone(P: dict, travel, side: int = 1, spin0=None):
         ]
 
     return _sweep(residual, 5, pose, travel, spin0, side)
+
+
+def five_link(P: dict, travel, side: int = 1, spin0=None):
+    """Toe and camber [deg] over ``travel`` [m] of an upright held by five rods of fixed
+    length (body point ``<r>C`` to upright point ``<r>U``; the tie rod T-H)."""
+    spin0 = np.array([0.0, side, 0.0]) if spin0 is None else np.asarray(spin0)
+    rods = [(P[f"{r}C"], P[f"{r}U"]) for r in ("L1", "L2", "U1", "U2")] + [(P["T"], P["H"])]
+    rods = [(np.asarray(c, float), np.asarray(u, float)) for c, u in rods]
+    E0 = np.asarray(P["E"], float)
+    lengths = [np.linalg.norm(u - c) for c, u in rods]
+
+    def pose(x):
+        return Rotation.from_rotvec(x[3:6])
+
+    def moved(x, p0):  # the upright turns about the wheel centre and translates
+        return E0 + x[:3] + pose(x).apply(p0 - E0)
+
+    def residual(x, t):
+        r = [np.linalg.norm(moved(x, u) - c) - n for (c, u), n in zip(rods, lengths, strict=True)]
+        return [*r, moved(x, E0)[2] - E0[2] - t]
+
+    return _sweep(residual, 6, pose, travel, spin0, side)

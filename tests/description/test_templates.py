@@ -33,7 +33,7 @@ def test_template_mismatch_and_unknown_template():
 
 
 def test_registry_lists_required_points():
-    assert set(TEMPLATES) >= {"macpherson", "double_wishbone"}
+    assert set(TEMPLATES) >= {"macpherson", "double_wishbone", "multilink"}
     assert TEMPLATES["macpherson"].hardpoint_names == ("A", "G", "C", "T", "B", "D", "H")
 
 
@@ -62,7 +62,11 @@ def _kinematic_sweep(urdf_text: str):
 
 @pytest.mark.parametrize(
     ("name", "solve"),
-    [("macpherson", direct_solve.macpherson), ("double_wishbone", direct_solve.double_wishbone)],
+    [
+        ("macpherson", direct_solve.macpherson),
+        ("double_wishbone", direct_solve.double_wishbone),
+        ("five_link", direct_solve.five_link),
+    ],
 )
 @pytest.mark.parametrize("mirror", [False, True], ids=["right", "left"])
 def test_template_sweep_matches_direct_constraint_solve(name, solve, mirror):
@@ -129,3 +133,39 @@ def test_tolerances_out_follows_a_moved_hardpoint():
     d["tolerances"]["variable"][0]["nominal"] = 346.75
     with pytest.raises(FormatError, match=r"variable\[0\]\.nominal: nominal is computed"):
         tolerance_text(parse_hardpoints(d, path="t.toml"), spec, "m.urdf")
+
+
+def test_five_link_without_rack_and_parallel_rods():
+    """Without [rack] the toe link sits on the body (a rear axle); parallel lower rods give
+    no virtual kingpin and are refused."""
+    path = URDF_DIR / "five_link.hardpoints.toml"
+    d = tomllib.loads(path.read_text())
+    del d["rack"]
+    spec = mp.parse_spec(build_urdf(parse_hardpoints(d, path="rear.toml")))
+    assert spec.rack is None and spec.joint("T_1").parent == "chassis"
+    travel, toe, camber = _kinematic_sweep(build_urdf(parse_hardpoints(d, path="rear.toml")))
+    toe_ref, _ = direct_solve.five_link(_table_points(path), travel)
+    np.testing.assert_allclose(toe, toe_ref, atol=1e-6, rtol=0)
+    lf, lu = np.array(d["hardpoints"]["L1C"]), np.array(d["hardpoints"]["L1U"])
+    d["hardpoints"]["L2C"] = (lf + [200.0, 0, 0]).tolist()
+    d["hardpoints"]["L2U"] = (lu + [200.0, 0, 0]).tolist()
+    with pytest.raises(FormatError, match=r"rods L1, L2 are parallel"):
+        build_urdf(parse_hardpoints(d, path="par.toml"))
+
+
+def test_five_link_steer_axis_is_the_virtual_kingpin():
+    """The steer axis runs from the midpoint of the shortest segment between the lower rods'
+    lines to that of the upper rods' lines (least squares here, not the template's formula)."""
+    path = URDF_DIR / "five_link.hardpoints.toml"
+    spec = mp.parse_spec(build_urdf(load_hardpoints(path)))
+    p = _table_points(path)
+
+    def closest(a, b):
+        d1, d2 = p[f"{a}U"] - p[f"{a}C"], p[f"{b}U"] - p[f"{b}C"]
+        (t, s), *_ = np.linalg.lstsq(np.column_stack([d1, -d2]), p[f"{b}C"] - p[f"{a}C"])
+        return 0.5 * (p[f"{a}C"] + t * d1 + p[f"{b}C"] + s * d2)
+
+    ax = spec.steer_axis
+    assert ax.lower_link == ax.upper_link == "upright"
+    np.testing.assert_allclose(np.array(ax.lower_xyz) + p["L1U"], closest("L1", "L2"), atol=1e-9)
+    np.testing.assert_allclose(np.array(ax.upper_xyz) + p["L1U"], closest("U1", "U2"), atol=1e-9)

@@ -13,13 +13,13 @@ from types import MappingProxyType
 from ...exceptions import FormatError
 from ..hardpoints import HardpointTable, suggest
 from ..sanity import check_table
-from . import double_wishbone, macpherson
+from . import double_wishbone, macpherson, multilink
 from .base import Point, Template
 
 __all__ = ["TEMPLATES", "Point", "Template", "get_template", "build_urdf"]
 
 TEMPLATES: MappingProxyType = MappingProxyType(
-    {t.name: t for t in (macpherson.TEMPLATE, double_wishbone.TEMPLATE)}
+    {t.name: t for t in (macpherson.TEMPLATE, double_wishbone.TEMPLATE, multilink.TEMPLATE)}
 )
 
 
@@ -72,9 +72,9 @@ def _check_against(table: HardpointTable, t: Template) -> None:
             f"on = '{table.spring.on}' is not a link the spring can sit on in template "
             f"'{t.name}' (valid: {', '.join(t.spring_on)})",
         )
-    if t.steering and table.rack is None:
+    if t.steering is True and table.rack is None:
         raise fail("rack", f"missing table [rack] (template '{t.name}' steers)")
-    if not t.steering and table.rack is not None:
+    if t.steering is False and table.rack is not None:
         raise fail("rack", f"template '{t.name}' has no steering: remove [rack]")
 
 

@@ -61,7 +61,7 @@ class Template:
         bushings: Names of the ``[bushings.NAME]`` tables it needs.
         spring_on: Links the spring's lower seat may be on (first: default).
         kingpin: Hardpoint names of the design steer axis (lower, upper), or ``None``.
-        steering: Whether it needs a ``[rack]``.
+        steering: ``True``: needs a ``[rack]``; ``False``: has none; ``None``: optional.
         build: ``build(table) -> URDF text``.
     """
 
@@ -71,7 +71,7 @@ class Template:
     bushings: tuple[str, ...]
     spring_on: tuple[str, ...]
     kingpin: tuple[str, str] | None
-    steering: bool
+    steering: bool | None
     build: Callable[[HardpointTable], str]
 
     @property

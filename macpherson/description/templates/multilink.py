@@ -1,0 +1,202 @@
+"""Five-link (multi-link) suspension: the upright held by five rods with a universal joint on
+the body (the rod cannot spin about itself) and a ball joint on the upright. Two lower rods
+L1, L2, two upper rods U1, U2, and the toe / tie rod T-H (on a locked rack when the table has
+a ``[rack]``, else fixed to the body: a rear axle's toe link). One degree of freedom per
+corner (plus the rack). The upright hangs from rod L1 on its ball joint; the other four rods
+close loops. The spring (or coil-over) acts from the body to the upright.
+
+The joints are ideal (no bushings): compliant mode differs from kinematic mode only by the
+spring. The design steer axis is the virtual kingpin: from the point where the lower rods'
+lines come closest to the point where the upper rods' lines do, fixed in the upright at
+design (over travel and steer the instantaneous axis differs: issue 14, item 5).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...exceptions import FormatError
+from ..hardpoints import HardpointTable
+from .base import (
+    Point,
+    Template,
+    ball_block,
+    hardpoint_lines,
+    header,
+    spring_free_length,
+    wheel_element,
+)
+from .xml import BIG, COLOURS, INERTIAL, TINY, bar, cylinder, fmt, num, sphere, universal_axes
+
+__all__ = ["TEMPLATE", "build", "virtual_point"]
+
+RODS = ("L1", "L2", "U1", "U2")
+
+POINTS = (
+    *(Point(f"{r}C", "chassis", f"rod {r}, body end (universal joint)") for r in RODS),
+    Point("T", "chassis", "toe / tie rod, body end (universal joint; on the rack if [rack])"),
+    Point("L1U", "upright", "rod L1, upright end: the upright's ball joint"),
+    *(Point(f"{r}U", "upright", f"rod {r}, upright end (ball joint)") for r in RODS[1:]),
+    Point("H", "upright", "toe / tie rod, upright end (ball joint)"),
+    Point("wheel.centre", "upright", "wheel centre E"),
+    Point("spring.upper", "chassis", "spring upper seat S0"),
+    Point("spring.lower", "upright", "spring lower seat S1"),
+)
+
+
+def virtual_point(p1, q1, p2, q2, *, path: str, what: str) -> np.ndarray:
+    """Midpoint of the shortest segment between the lines p1-q1 and p2-q2 [m].
+
+    Raises:
+        FormatError: the lines are parallel (no virtual kingpin point).
+    """
+    d1, d2, w = q1 - p1, q2 - p2, p1 - p2
+    a, b, c = d1 @ d1, d1 @ d2, d2 @ d2
+    den = a * c - b * b
+    if den < 1e-12 * a * c:
+        raise FormatError(
+            f"rods {what} are parallel: they define no virtual kingpin point",
+            path=path,
+            element="hardpoints",
+        )
+    t = (b * (d2 @ w) - c * (d1 @ w)) / den
+    s = (a * (d2 @ w) - b * (d1 @ w)) / den
+    return 0.5 * ((p1 + t * d1) + (p2 + s * d2))
+
+
+def _rod(name: str, parent: str, c: np.ndarray, u: np.ndarray, origin: np.ndarray) -> str:
+    """Universal joint at body point ``c`` (placed relative to the parent link's ``origin``)
+    and the rod link (origin at ``c``) reaching to ``u``."""
+    u1, u2 = universal_axes(c, u)
+    return (
+        f'  <link name="{name}_cross">\n' + TINY + "  </link>\n"
+        f'  <joint name="{name}_1" type="revolute">\n'
+        f'    <parent link="{parent}"/><child link="{name}_cross"/><origin xyz="{fmt(c - origin)}" '
+        'rpy="0 0 0"/>\n'
+        f'    <axis xyz="{fmt(u1)}"/><limit lower="-1.5" upper="1.5" effort="{BIG:g}" '
+        'velocity="1"/>\n'
+        "  </joint>\n"
+        f'  <link name="{name}">\n'
+        + INERTIAL
+        + bar(c, u, c, 0.010, COLOURS["blue"])
+        + "  </link>\n"
+        f'  <joint name="{name}_2" type="revolute">\n'
+        f'    <parent link="{name}_cross"/><child link="{name}"/><origin xyz="0 0 0" '
+        'rpy="0 0 0"/>\n'
+        f'    <axis xyz="{fmt(u2)}"/><limit lower="-1.5" upper="1.5" effort="{BIG:g}" '
+        'velocity="1"/>\n'
+        "  </joint>\n"
+    )
+
+
+def build(table: HardpointTable) -> str:
+    """URDF text of a five-link suspension from ``table`` (project frame, SI)."""
+    P = {k: table.point(k) for k in table.points}
+    E, S0, S1 = table.wheel.centre, table.spring.upper, table.spring.lower
+    T, H, B = P["T"], P["H"], P["L1U"]  # B: the upright's origin
+    lower = virtual_point(P["L1C"], P["L1U"], P["L2C"], P["L2U"], path=table.path, what="L1, L2")
+    upper = virtual_point(P["U1C"], P["U1U"], P["U2C"], P["U2U"], path=table.path, what="U1, U2")
+    side = "right" if table.side > 0 else "left"
+    out: list[str] = []
+    w = out.append
+    w(
+        header(
+            table,
+            f"Five-link suspension, {side} wheel.",
+            "Extension elements (namespace sus) are described in docs/urdf-format.md.",
+        )
+    )
+    w(f'<robot name="{table.name or "five_link"}" xmlns:sus="urn:rbdo-suspension:urdf:1">\n')
+    w('  <link name="chassis">\n')
+    for r in RODS:
+        w(sphere(0.012, COLOURS["dark"], P[f"{r}C"]))
+    w("  </link>\n\n")
+    w("  <!-- Rods: a universal joint on the body (no spin about the rod), a ball joint on the\n")
+    w("       upright. The upright hangs from rod L1 on its ball joint L1U. -->\n")
+    for r in RODS:
+        w(_rod(r, "chassis", P[f"{r}C"], P[f"{r}U"], np.zeros(3)))
+    w("\n  <!-- Upright (with the hub and the wheel): ball joint L1U on rod L1. -->\n")
+    w('  <link name="upright">\n' + INERTIAL)
+    for k in ("L2U", "U1U", "U2U", "H"):
+        w(bar(B, P[k], B, 0.016, COLOURS["grey"]))
+    w(bar(B, E, B, 0.016, COLOURS["grey"]) + sphere(0.016, COLOURS["red"], np.zeros(3)))
+    w("  </link>\n")
+    w('  <joint name="L1U" type="floating">\n')
+    w(
+        f'    <parent link="L1"/><child link="upright"/><origin xyz="{fmt(B - P["L1C"])}" '
+        'rpy="0 0 0"/>\n'
+    )
+    w('    <sus:joint_type value="spherical"/>\n')
+    w("  </joint>\n\n")
+    w("  <!-- Wheel: fixed to the upright at the wheel centre E; spin axis along the link's")
+    w(" y. -->\n")
+    w('  <link name="wheel">\n' + TINY)
+    w(cylinder(table.wheel.tyre_radius, table.wheel.width, COLOURS["tyre"], rpy=(np.pi / 2, 0, 0)))
+    w("  </link>\n")
+    w('  <joint name="wheel_mount" type="fixed">\n')
+    w(
+        f'    <parent link="upright"/><child link="wheel"/><origin xyz="{fmt(E - B)}" '
+        'rpy="0 0 0"/>\n'
+    )
+    w("  </joint>\n\n")
+    rack = table.rack
+    if rack is not None:
+        w("  <!-- Steering rack: a slide of the tie-rod inner point T, locked (declared by\n")
+        w("       sus:rack) unless a steering event drives it. -->\n")
+        w('  <link name="rack">\n' + TINY + "  </link>\n")
+        w('  <joint name="rack" type="prismatic">\n')
+        w(f'    <parent link="chassis"/><child link="rack"/><origin xyz="{fmt(T)}" rpy="0 0 0"/>\n')
+        w(
+            f'    <axis xyz="{fmt(rack.axis)}"/><limit lower="{-rack.travel:g}" '
+            f'upper="{rack.travel:g}" effort="{BIG:g}" velocity="1"/>\n'
+        )
+        w("  </joint>\n")
+        w(_rod("T", "rack", T, H, T))
+    else:
+        w("  <!-- Toe link: universal joint T on the body, ball joint H on the upright. -->\n")
+        w(_rod("T", "chassis", T, H, np.zeros(3)))
+    w("\n  <!-- ===== Extension elements (docs/urdf-format.md) ===== -->\n")
+    w("  <!-- Loop closures: the upright ends of rods L2, U1, U2 and of the toe rod. -->\n")
+    for r in ("L2", "U1", "U2"):
+        w(ball_block(f"{r}U", "upright", r, P[f"{r}U"] - B, P[f"{r}U"] - P[f"{r}C"]))
+    w(ball_block("H", "upright", "T", H - B, H - T))
+    if rack is not None:
+        w("\n  <!-- The steering input: held at its value in every mode. -->\n")
+        w('  <sus:rack joint="rack"/>\n')
+    w("\n  <!-- Coil spring: upper seat S0 on the body, lower seat S1 on the upright. -->\n")
+    w(
+        f'  <sus:coil_spring name="spring" stiffness="{num(table.spring.rate)}" '
+        f'free_length="{num(spring_free_length(table))}">\n'
+    )
+    w(f'    <sus:seat_A link="chassis" xyz="{fmt(S0)}"/>\n')
+    w(f'    <sus:seat_B link="upright" xyz="{fmt(S1 - B)}"/>\n')
+    w("  </sus:coil_spring>\n\n")
+    w("  <!-- Wheel: centre = origin of link wheel, spin axis in that link, tyre radius. -->\n")
+    w(wheel_element(table))
+    w("  <!-- Steer axis: the design virtual kingpin, from the lower rods' closest-approach")
+    w(" point\n       to the upper rods', fixed in the upright. -->\n")
+    w("  <sus:steer_axis>\n")
+    w(f'    <sus:lower link="upright" xyz="{fmt(lower - B)}"/>\n')
+    w(f'    <sus:upper link="upright" xyz="{fmt(upper - B)}"/>\n')
+    w("  </sus:steer_axis>\n\n")
+    w("  <!-- Hardpoints (for reports and the viewer). -->\n")
+    hp = [(f"{r}C", "chassis", P[f"{r}C"]) for r in RODS]
+    hp += [("T", "rack" if rack is not None else "chassis", np.zeros(3) if rack is not None else T)]
+    hp += [("S0", "chassis", S0)]
+    hp += [(k, "upright", P[k] - B) for k in ("L1U", "L2U", "U1U", "U2U", "H")]
+    hp += [("E", "upright", E - B), ("S1", "upright", S1 - B)]
+    w(hardpoint_lines(hp))
+    w("</robot>\n")
+    return "".join(out)
+
+
+TEMPLATE = Template(
+    name="multilink",
+    summary="five-link (four rods and a toe / tie rod, ideal joints; [rack] optional)",
+    points=POINTS,
+    bushings=(),
+    spring_on=("upright",),
+    kingpin=None,
+    steering=None,
+    build=build,
+)
