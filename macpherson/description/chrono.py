@@ -17,6 +17,14 @@ Which point is which joint follows Chrono's C++ templates
   spherical joints; tie rod as above; the spring acts between the chassis and the lower arm
   (``Location Arm``). -> template ``double_wishbone`` (LF/LR, UF/UR, BL, BU, T, H, S0, S1 on
   the lower arm).
+* ``MultiLink``: an upper A-arm (revolute about its chassis line, spherical on the upright),
+  a lateral link and a trailing link (each a universal joint on the chassis, with the axes
+  given in the file, and a spherical joint on the upright), the tie rod as above, the spring
+  from the chassis to the trailing link (``Location Link``). -> template ``multilink``: the
+  A-arm as the two rods U1, U2 (front, back) meeting at its ball joint (the same motion of
+  the upright), L1 = lateral link (carrying the upright), L2 = trailing link with the spring,
+  T/H = tie rod; no rack (Chrono's file does not say whether the corner steers: the tie rod's
+  inner point is on the body).
 
 Chrono's ideal joints become stiff bushings (:data:`IDEAL_BUSHING`), so the compliant mode is
 close to the kinematic one. What a quasi-static kinematic model has no use for (masses,
@@ -40,7 +48,11 @@ from .hardpoints import Bushing, HardpointTable, Rack, SpringTable, WheelTable, 
 __all__ = ["ChronoImport", "IDEAL_BUSHING", "TEMPLATE_OF", "load_chrono"]
 
 #: Chrono template -> this project's template.
-TEMPLATE_OF = {"MacPhersonStrut": "macpherson", "DoubleWishbone": "double_wishbone"}
+TEMPLATE_OF = {
+    "MacPhersonStrut": "macpherson",
+    "DoubleWishbone": "double_wishbone",
+    "MultiLink": "multilink",
+}
 
 _DEG = math.pi / 180.0
 #: Rates standing for Chrono's ideal joints: stiff translation (1e5 N/mm), nearly free
@@ -63,6 +75,10 @@ _UNUSED = {
 
 # Top-level keys with no role here (inertia bookkeeping).
 _UNUSED_TOP = {"Vehicle-Frame Inertia"}
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
 
 
 @dataclass(frozen=True)
@@ -108,7 +124,7 @@ class _Json:
         self.used.add((sec, key))
         return float(v)
 
-    def point(self, sec: str, key: str) -> np.ndarray:
+    def point(self, sec: str, key: str, *, direction: bool = False) -> np.ndarray:
         v = self.section(sec).get(key)
         name = f'"{sec}"."{key}"'
         if v is None:
@@ -116,7 +132,7 @@ class _Json:
         ok = isinstance(v, list) and len(v) == 3
         if not ok or not all(isinstance(x, int | float) and math.isfinite(x) for x in v):
             raise self.fail(name, f"{v!r} must be [x, y, z] in metres")
-        if max(abs(x) for x in v) > 10.0:
+        if not direction and max(abs(x) for x in v) > 10.0:
             raise self.fail(name, f"{v!r}: beyond 10 m, it looks like mm (Chrono files are in m)")
         self.used.add((sec, key))
         return to_project(v, "iso8855")  # Chrono: x forward, y left, z up -> project axes
@@ -223,6 +239,7 @@ def load_chrono(
     spin_iso = np.array(
         [math.cos(camber) * math.sin(toe), math.cos(camber) * math.cos(toe), -math.sin(camber)]
     )
+    universals: dict = {}
     if kind == "MacPhersonStrut":
         arm, tie = "Control Arm", "Tierod"
         pts = {
@@ -240,7 +257,7 @@ def load_chrono(
             "strut axis along the spring points, as Chrono's ChMacPhersonStrut (the Shock "
             "section's points are not used)"
         )
-    else:
+    elif kind == "DoubleWishbone":
         up, lo, tie = "Upper Control Arm", "Lower Control Arm", "Tierod"
         pts = {
             "LF": js.point(lo, "Location Chassis Front"),
@@ -255,15 +272,43 @@ def load_chrono(
         spring = _spring(js, "Location Arm")
         spring = SpringTable(**{**spring.__dict__, "on": "lower_arm"})
         bushings = ("LF", "LR", "UF", "UR")
+    else:
+        ua, lat, tl = "Upper Arm", "Lateral", "Trailing Link"
+        pts = {
+            "L1C": js.point(lat, "Location Chassis"),
+            "L1U": js.point(lat, "Location Upright"),
+            "L2C": js.point(tl, "Location Chassis"),
+            "L2U": js.point(tl, "Location Upright"),
+            "U1C": js.point(ua, "Location Chassis Front"),
+            "U1U": js.point(ua, "Location Upright"),
+            "U2C": js.point(ua, "Location Chassis Back"),
+            "U2U": js.point(ua, "Location Upright"),
+            "T": js.point("Tierod", "Location Chassis"),
+            "H": js.point("Tierod", "Location Upright"),
+        }
+        spring = _spring(js, "Location Link")
+        spring = SpringTable(**{**spring.__dict__, "on": "L2"})
+        bushings = ()
+        for rod, sec in (("L1", lat), ("L2", tl)):
+            if "Universal Joint Axis Chassis" in js.section(sec):
+                universals[rod] = (
+                    _unit(js.point(sec, "Universal Joint Axis Chassis", direction=True)),
+                    _unit(js.point(sec, "Universal Joint Axis Link", direction=True)),
+                )
+        js.notes.append(
+            "upper A-arm as two rods meeting at its ball joint; no rack: the tie rod's inner "
+            "point is on the body (a rear corner)"
+        )
     js.unused_report()
     if tyre_radius is None:
         tyre_radius = 0.3
         js.notes.append(
             "tyre radius 300 mm assumed (Chrono suspension files carry none; set --tyre-radius)"
         )
-    js.notes.append(
-        "ideal joints as stiff bushings: 1e5 N/mm, 10 N mm/deg (compliant mode ~ kinematic)"
-    )
+    if bushings:
+        js.notes.append(
+            "ideal joints as stiff bushings: 1e5 N/mm, 10 N mm/deg (compliant mode ~ kinematic)"
+        )
     rel = str(p)
     table = HardpointTable(
         path=rel,
@@ -275,7 +320,8 @@ def load_chrono(
         ),
         spring=spring,
         bushings=MappingProxyType({k: Bushing(*IDEAL_BUSHING) for k in bushings}),
-        rack=Rack(axis=np.array([0.0, -1.0, 0.0])),  # mirrored: +y for the right corner
+        rack=None if kind == "MultiLink" else Rack(axis=np.array([0.0, -1.0, 0.0])),
+        universals=MappingProxyType(universals),
         side=-1,  # Chrono's files describe the left corner
         template=TEMPLATE_OF[kind],
         name=str(data.get("Name", kind)).replace(" ", "_"),

@@ -60,12 +60,14 @@ _TOP_KEYS = (
     "spring",
     "bushings",
     "rack",
+    "universal",
     "tolerances",
 )
 _WHEEL_KEYS = ("centre", "tyre_radius", "width", "spin_axis", "static_toe", "static_camber")
 _SPRING_KEYS = ("rate", "free_length", "preload", "upper", "lower", "on")
 _BUSHING_KEYS = ("radial", "axial", "conical", "torsional", "axis")
 _RACK_KEYS = ("axis", "travel")
+_UNIVERSAL_KEYS = ("chassis", "link")
 
 
 def suggest(key: str, valid: tuple[str, ...] | list[str]) -> str:
@@ -152,6 +154,8 @@ class HardpointTable:
         points: Hardpoint name -> position [m], project frame (read-only mapping).
         wheel, spring, rack: The corresponding sections.
         bushings: Bushing name -> rates (read-only mapping).
+        universals: Rod name -> (axis fixed to the body, axis fixed to the rod) of its
+            universal joint (unit, project frame), where the table gives them.
         side: ``+1`` right corner, ``-1`` left corner.
         template: Template named by the table, or ``None``.
         name: URDF robot name, or ``None`` for the template's.
@@ -177,6 +181,7 @@ class HardpointTable:
     tolerances: Any = None
     source_frame: str = "project"
     unit: str = "mm"
+    universals: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
 
     def point(self, name: str) -> np.ndarray:
         """Hardpoint ``name`` [m] (a copy); ``"wheel.centre"``, ``"spring.upper"`` and
@@ -206,6 +211,9 @@ class HardpointTable:
                 {k: replace(b, axis=mir(b.axis)) for k, b in self.bushings.items()}
             ),
             rack=None if self.rack is None else replace(self.rack, axis=mir(self.rack.axis)),
+            universals=MappingProxyType(
+                {k: (mir(a), mir(b)) for k, (a, b) in self.universals.items()}
+            ),
             side=-self.side,
         )
 
@@ -371,6 +379,27 @@ def parse_hardpoints(data: dict, *, path: str = "<string>") -> HardpointTable:
                 rd.number(r, "travel", "rack", lo=0.0, default=80.0 if unit == "mm" else 0.08)
             ),
         )
+    universals = {}
+    raw_u = data.get("universal", {})
+    if not isinstance(raw_u, dict):
+        raise rd.fail("universal", "universal must be a table of [universal.ROD] tables")
+    for name, u in raw_u.items():
+        where = f"universal.{name}"
+        if not isinstance(u, dict):
+            raise rd.fail(where, f"{where} = {u!r} must be a table")
+        rd.known(u, where, _UNIVERSAL_KEYS)
+        for k in _UNIVERSAL_KEYS:
+            if k not in u:
+                raise rd.fail(f"{where}.{k}", f"missing key '{k}' (axis [x, y, z])")
+        a, b = (
+            rd.direction(u["chassis"], f"{where}.chassis"),
+            rd.direction(u["link"], f"{where}.link"),
+        )
+        if np.linalg.norm(np.cross(a, b)) < 0.1:
+            raise rd.fail(
+                where, f"the two axes {u['chassis']} and {u['link']} are (nearly) parallel"
+            )
+        universals[name] = (a, b)
     tol = data.get("tolerances")
     if tol is not None and not isinstance(tol, dict):
         raise rd.fail("tolerances", "tolerances must be a table [tolerances]")
@@ -389,6 +418,7 @@ def parse_hardpoints(data: dict, *, path: str = "<string>") -> HardpointTable:
         tolerances=tol,
         source_frame=frame,
         unit=unit,
+        universals=MappingProxyType(universals),
     )
 
 

@@ -72,6 +72,13 @@ def table_toml(table: HardpointTable) -> str:
         ]
         if b.axis is not None:
             out.append(f"axis = [{', '.join(repr(float(x) + 0.0) for x in b.axis)}]")
+    for name, (a, b) in table.universals.items():
+        out += [
+            "",
+            f"[universal.{name}]",
+            f"chassis = [{', '.join(repr(float(x) + 0.0) for x in a)}]",
+            f"link = [{', '.join(repr(float(x) + 0.0) for x in b)}]",
+        ]
     if table.rack is not None:
         out += [
             "",

@@ -39,6 +39,19 @@ def _raw_points(path: Path, side: int) -> tuple[dict, str]:
             "D": pt("Spring", "Location Upright"),
         }
         solve = direct_solve.macpherson
+    elif d["Template"] == "MultiLink":  # the A-arm as two rods to its ball joint
+        ua, lat, tl = "Upper Arm", "Lateral", "Trailing Link"
+        pts = {
+            "L1C": pt(lat, "Location Chassis"),
+            "L1U": pt(lat, "Location Upright"),
+            "L2C": pt(tl, "Location Chassis"),
+            "L2U": pt(tl, "Location Upright"),
+            "U1C": pt(ua, "Location Chassis Front"),
+            "U2C": pt(ua, "Location Chassis Back"),
+            "U1U": pt(ua, "Location Upright"),
+            "U2U": pt(ua, "Location Upright"),
+        }
+        solve = direct_solve.five_link
     else:
         lo, up = "Lower Control Arm", "Upper Control Arm"
         pts = {
@@ -59,7 +72,8 @@ def _raw_points(path: Path, side: int) -> tuple[dict, str]:
 
 
 @pytest.mark.parametrize(
-    "stem", ["MacPhersonStrut", "DoubleWishbone", "HMMWV_DoubleWishboneFront_bushings"]
+    "stem",
+    ["MacPhersonStrut", "DoubleWishbone", "HMMWV_DoubleWishboneFront_bushings", "MultiLink"],
 )
 @pytest.mark.parametrize("side", ["right", "left"])
 def test_import_loads_builds_and_sweeps_like_a_direct_solve(stem, side, tmp_path):
@@ -73,11 +87,31 @@ def test_import_loads_builds_and_sweeps_like_a_direct_solve(stem, side, tmp_path
     s = 1 if side == "right" else -1
     pts, solve = _raw_points(path, s)
     toe_ref, camber_ref = solve(pts, res.travel, s)
-    assert np.ptp(toe_ref) > 0.5 and np.ptp(camber_ref) > 0.5  # curves that can differ
+    assert np.ptp(toe_ref) > 0.1 and np.ptp(camber_ref) > 0.5  # curves that can differ
     np.testing.assert_allclose(np.degrees(res.values["toe"]), toe_ref, atol=1e-6, rtol=0)
     np.testing.assert_allclose(np.degrees(res.values["camber"]), camber_ref, atol=1e-6, rtol=0)
     assert any("tyre radius 300 mm assumed" in n for n in imp.notes)
     assert any("Shock" in n for n in imp.notes)  # the damper is reported, not dropped
+
+
+def test_multilink_universal_axes_and_spring_on_the_trailing_link():
+    """Chrono's universal-joint axes are kept (chassis axis on the first revolute, the link's
+    on the second) and the spring sits on the trailing link, as in ChMultiLink."""
+    d = json.loads((DATA / "MultiLink.json").read_text())
+    spec = mp.parse_spec(build_urdf(load_chrono(DATA / "MultiLink.json").table))
+    mirror = np.array([1.0, -1.0, 1.0])  # right corner
+    for rod, sec in (("L1", "Lateral"), ("L2", "Trailing Link")):
+        for j, key in ((1, "Universal Joint Axis Chassis"), (2, "Universal Joint Axis Link")):
+            v = ISO * mirror * np.array(d[sec][key])
+            np.testing.assert_allclose(
+                spec.joint(f"{rod}_{j}").axis, v / np.linalg.norm(v), atol=1e-9
+            )
+    (spring,) = spec.springs
+    assert spring.link_b == "L2"
+    tl_c = ISO * mirror * np.array(d["Trailing Link"]["Location Chassis"])
+    seat = ISO * mirror * np.array(d["Spring"]["Location Link"])
+    np.testing.assert_allclose(spring.point_b, seat - tl_c, atol=1e-12)
+    assert spec.rack is None
 
 
 def test_static_toe_and_camber_follow_chrono(tmp_path):

@@ -64,6 +64,13 @@ def _check_against(table: HardpointTable, t: Template) -> None:
                 f"missing table [bushings.{k}] (radial, axial [N/mm], conical, torsional "
                 "[N mm/deg])",
             )
+    for k in table.universals:
+        if k not in t.universals:
+            raise fail(
+                f"universal.{k}",
+                f"template '{t.name}' takes no universal-joint axes for '{k}'"
+                + (suggest(k, t.universals) if t.universals else ""),
+            )
     if table.spring is None:
         raise fail("spring", f"missing table [spring] (template '{t.name}')")
     if table.spring.on is not None and table.spring.on not in t.spring_on:

@@ -63,6 +63,7 @@ class Template:
         kingpin: Hardpoint names of the design steer axis (lower, upper), or ``None``.
         steering: ``True``: needs a ``[rack]``; ``False``: has none; ``None``: optional.
         build: ``build(table) -> URDF text``.
+        universals: Rods whose universal-joint axes a ``[universal.ROD]`` table may give.
     """
 
     name: str
@@ -73,6 +74,7 @@ class Template:
     kingpin: tuple[str, str] | None
     steering: bool | None
     build: Callable[[HardpointTable], str]
+    universals: tuple[str, ...] = ()
 
     @property
     def hardpoint_names(self) -> tuple[str, ...]:

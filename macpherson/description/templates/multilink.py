@@ -40,7 +40,11 @@ POINTS = (
     Point("H", "upright", "toe / tie rod, upright end (ball joint)"),
     Point("wheel.centre", "upright", "wheel centre E"),
     Point("spring.upper", "chassis", "spring upper seat S0"),
-    Point("spring.lower", "upright", "spring lower seat S1"),
+    Point(
+        "spring.lower",
+        "upright",
+        "spring lower seat S1 (on the upright or the rod named by spring.on)",
+    ),
 )
 
 
@@ -64,10 +68,23 @@ def virtual_point(p1, q1, p2, q2, *, path: str, what: str) -> np.ndarray:
     return 0.5 * ((p1 + t * d1) + (p2 + s * d2))
 
 
-def _rod(name: str, parent: str, c: np.ndarray, u: np.ndarray, origin: np.ndarray) -> str:
+def _rod(table: HardpointTable, name: str, parent: str, c, u, origin) -> str:
     """Universal joint at body point ``c`` (placed relative to the parent link's ``origin``)
-    and the rod link (origin at ``c``) reaching to ``u``."""
-    u1, u2 = universal_axes(c, u)
+    and the rod link (origin at ``c``) reaching to ``u``; the joint's axes are the table's
+    ``[universal.NAME]`` or, by default, perpendicular to the rod (vertical-ish first)."""
+    if name in table.universals:
+        u1, u2 = table.universals[name]
+        d = (u - c) / np.linalg.norm(u - c)
+        n = np.cross(u1, u2)
+        if abs(d @ n) < 0.05 * np.linalg.norm(n):
+            raise FormatError(
+                f"the rod {name} lies (nearly) in the plane of its universal joint's axes: "
+                "it could spin about them without moving the upright",
+                path=table.path,
+                element=f"universal.{name}",
+            )
+    else:
+        u1, u2 = universal_axes(c, u)
     return (
         f'  <link name="{name}_cross">\n' + TINY + "  </link>\n"
         f'  <joint name="{name}_1" type="revolute">\n'
@@ -114,7 +131,7 @@ def build(table: HardpointTable) -> str:
     w("  <!-- Rods: a universal joint on the body (no spin about the rod), a ball joint on the\n")
     w("       upright. The upright hangs from rod L1 on its ball joint L1U. -->\n")
     for r in RODS:
-        w(_rod(r, "chassis", P[f"{r}C"], P[f"{r}U"], np.zeros(3)))
+        w(_rod(table, r, "chassis", P[f"{r}C"], P[f"{r}U"], np.zeros(3)))
     w("\n  <!-- Upright (with the hub and the wheel): ball joint L1U on rod L1. -->\n")
     w('  <link name="upright">\n' + INERTIAL)
     for k in ("L2U", "U1U", "U2U", "H"):
@@ -151,10 +168,10 @@ def build(table: HardpointTable) -> str:
             f'upper="{rack.travel:g}" effort="{BIG:g}" velocity="1"/>\n'
         )
         w("  </joint>\n")
-        w(_rod("T", "rack", T, H, T))
+        w(_rod(table, "T", "rack", T, H, T))
     else:
         w("  <!-- Toe link: universal joint T on the body, ball joint H on the upright. -->\n")
-        w(_rod("T", "chassis", T, H, np.zeros(3)))
+        w(_rod(table, "T", "chassis", T, H, np.zeros(3)))
     w("\n  <!-- ===== Extension elements (docs/urdf-format.md) ===== -->\n")
     w("  <!-- Loop closures: the upright ends of rods L2, U1, U2 and of the toe rod. -->\n")
     for r in ("L2", "U1", "U2"):
@@ -163,13 +180,17 @@ def build(table: HardpointTable) -> str:
     if rack is not None:
         w("\n  <!-- The steering input: held at its value in every mode. -->\n")
         w('  <sus:rack joint="rack"/>\n')
-    w("\n  <!-- Coil spring: upper seat S0 on the body, lower seat S1 on the upright. -->\n")
+    w(
+        "\n  <!-- Coil spring: upper seat S0 on the body, lower seat S1 on the upright or a"
+        " rod. -->\n"
+    )
     w(
         f'  <sus:coil_spring name="spring" stiffness="{num(table.spring.rate)}" '
         f'free_length="{num(spring_free_length(table))}">\n'
     )
     w(f'    <sus:seat_A link="chassis" xyz="{fmt(S0)}"/>\n')
-    w(f'    <sus:seat_B link="upright" xyz="{fmt(S1 - B)}"/>\n')
+    on = table.spring.on or "upright"
+    w(f'    <sus:seat_B link="{on}" xyz="{fmt(S1 - (B if on == "upright" else P[f"{on}C"]))}"/>\n')
     w("  </sus:coil_spring>\n\n")
     w("  <!-- Wheel: centre = origin of link wheel, spin axis in that link, tyre radius. -->\n")
     w(wheel_element(table))
@@ -184,7 +205,8 @@ def build(table: HardpointTable) -> str:
     hp += [("T", "rack" if rack is not None else "chassis", np.zeros(3) if rack is not None else T)]
     hp += [("S0", "chassis", S0)]
     hp += [(k, "upright", P[k] - B) for k in ("L1U", "L2U", "U1U", "U2U", "H")]
-    hp += [("E", "upright", E - B), ("S1", "upright", S1 - B)]
+    on = table.spring.on or "upright"
+    hp += [("E", "upright", E - B), ("S1", on, S1 - (B if on == "upright" else P[f"{on}C"]))]
     w(hardpoint_lines(hp))
     w("</robot>\n")
     return "".join(out)
@@ -195,8 +217,9 @@ TEMPLATE = Template(
     summary="five-link (four rods and a toe / tie rod, ideal joints; [rack] optional)",
     points=POINTS,
     bushings=(),
-    spring_on=("upright",),
+    spring_on=("upright", *RODS),
     kingpin=None,
     steering=None,
     build=build,
+    universals=(*RODS, "T"),
 )
