@@ -25,6 +25,9 @@ Which point is which joint follows Chrono's C++ templates
   the upright), L1 = lateral link (carrying the upright), L2 = trailing link with the spring,
   T/H = tie rod; no rack (Chrono's file does not say whether the corner steers: the tie rod's
   inner point is on the body).
+* ``SemiTrailingArm``: the arm turns about the line through its two chassis points
+  (``Location Chassis Outer``/``Inner``) and carries the spindle (``Location Spindle``); the
+  spring acts from the chassis to the arm. -> template ``semi_trailing_arm`` (PO, PI, A).
 
 Chrono's ideal joints become stiff bushings (:data:`IDEAL_BUSHING`), so the compliant mode is
 close to the kinematic one. What a quasi-static kinematic model has no use for (masses,
@@ -52,6 +55,7 @@ TEMPLATE_OF = {
     "MacPhersonStrut": "macpherson",
     "DoubleWishbone": "double_wishbone",
     "MultiLink": "multilink",
+    "SemiTrailingArm": "semi_trailing_arm",
 }
 
 _DEG = math.pi / 180.0
@@ -272,6 +276,15 @@ def load_chrono(
         spring = _spring(js, "Location Arm")
         spring = SpringTable(**{**spring.__dict__, "on": "lower_arm"})
         bushings = ("LF", "LR", "UF", "UR")
+    elif kind == "SemiTrailingArm":
+        ta = "Trailing Arm"
+        pts = {
+            "PO": js.point(ta, "Location Chassis Outer"),
+            "PI": js.point(ta, "Location Chassis Inner"),
+            "A": js.point(ta, "Location Spindle"),
+        }
+        spring = _spring(js, "Location Arm")
+        bushings = ("PO", "PI")
     else:
         ua, lat, tl = "Upper Arm", "Lateral", "Trailing Link"
         pts = {
@@ -320,7 +333,9 @@ def load_chrono(
         ),
         spring=spring,
         bushings=MappingProxyType({k: Bushing(*IDEAL_BUSHING) for k in bushings}),
-        rack=None if kind == "MultiLink" else Rack(axis=np.array([0.0, -1.0, 0.0])),
+        rack=None
+        if kind in ("MultiLink", "SemiTrailingArm")
+        else Rack(axis=np.array([0.0, -1.0, 0.0])),  # mirrored: +y for the right corner
         universals=MappingProxyType(universals),
         side=-1,  # Chrono's files describe the left corner
         template=TEMPLATE_OF[kind],

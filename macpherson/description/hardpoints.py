@@ -37,6 +37,7 @@ __all__ = [
     "parse_hardpoints",
     "suggest",
     "to_project",
+    "design_free_length",
 ]
 
 #: Frames a table may be written in: name -> diagonal of the rotation to the project frame.
@@ -216,6 +217,16 @@ class HardpointTable:
             ),
             side=-self.side,
         )
+
+
+def design_free_length(spring: SpringTable) -> float:
+    """Free length [m]: the table's, or from its preload at the design seat distance (rounded
+    to 0.1 mm, so the preload is met to within 0.05 mm times the rate)."""
+    if spring.free_length is not None:
+        return spring.free_length
+    return round(
+        float(np.linalg.norm(spring.upper - spring.lower)) + spring.preload / spring.rate, 4
+    )
 
 
 class _Reader:

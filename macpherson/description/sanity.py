@@ -7,7 +7,7 @@ possible but unusual gets a :class:`HardpointWarning`. The thresholds:
   mm file (metres written as mm), or any beyond 10 m (mm written as metres): refused;
 * the wheel centre must be outboard of every body point for the declared side, and on that
   side of the centre line (a frame or side mix-up otherwise): refused;
-* spring seats closer than 1 mm: refused;
+* spring seats closer than 1 mm: refused; a spring in tension at design: warning;
 * tyre radius outside 0.1-1.0 m: refused (a unit slip); outside 0.15-0.6 m: warning;
 * design caster (from the template's steer-axis points) below -1 deg: warning (an ISO 8855
   table declared as ``frame = "project"`` flips x).
@@ -21,7 +21,7 @@ import warnings
 import numpy as np
 
 from ..exceptions import FormatError
-from .hardpoints import HardpointTable
+from .hardpoints import HardpointTable, design_free_length
 
 __all__ = ["HardpointWarning", "check_table", "TYRE_RADIUS_RANGE"]
 
@@ -93,6 +93,15 @@ def check_table(table: HardpointTable, template) -> None:
                 f"{_mm(table.spring.lower)} coincide ({gap * 1e3:.3g} mm apart; valid: >= 1 mm)",
                 path=path,
                 element="spring.lower",
+            )
+        free = design_free_length(table.spring)
+        if free < gap:
+            warnings.warn(
+                f"{path}, spring: free length {free * 1e3:.1f} mm is shorter than the design "
+                f"seat distance {gap * 1e3:.1f} mm: the spring pulls at design "
+                f"({table.spring.rate * (free - gap):.0f} N), the wheel load there is negative",
+                HardpointWarning,
+                stacklevel=2,
             )
     r = table.wheel.tyre_radius
     lo, hi = TYRE_RADIUS_RANGE

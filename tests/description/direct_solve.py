@@ -151,3 +151,19 @@ def five_link(P: dict, travel, side: int = 1, spin0=None):
         return [*r, moved(x, E0)[2] - E0[2] - t]
 
     return _sweep(residual, 6, pose, travel, spin0, side)
+
+
+def semi_trailing_arm(P: dict, travel, side: int = 1, spin0=None):
+    """Toe and camber [deg] over ``travel`` [m] of a wheel carried by an arm turning about
+    the axis PO-PI."""
+    spin0 = np.array([0.0, side, 0.0]) if spin0 is None else np.asarray(spin0)
+    PO, PI, E0 = (np.asarray(P[k], float) for k in ("PO", "PI", "E"))
+    u = _unit(PI - PO)
+
+    def pose(x):
+        return Rotation.from_rotvec(x[0] * u)
+
+    def residual(x, t):
+        return [_about(E0, PO, u, x[0])[2] - E0[2] - t]
+
+    return _sweep(residual, 1, pose, travel, spin0, side)

@@ -10,7 +10,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import macpherson as mp
-from macpherson.description import build_urdf
+from macpherson.description import HardpointWarning, build_urdf
 from macpherson.description.chrono import load_chrono
 from macpherson.exceptions import FormatError
 
@@ -76,6 +76,7 @@ def _raw_points(path: Path, side: int) -> tuple[dict, str]:
     ["MacPhersonStrut", "DoubleWishbone", "HMMWV_DoubleWishboneFront_bushings", "MultiLink"],
 )
 @pytest.mark.parametrize("side", ["right", "left"])
+@pytest.mark.filterwarnings("ignore::macpherson.description.HardpointWarning")
 def test_import_loads_builds_and_sweeps_like_a_direct_solve(stem, side, tmp_path):
     path = DATA / f"{stem}.json"
     imp = load_chrono(path, side=side)
@@ -133,6 +134,49 @@ def test_static_toe_and_camber_follow_chrono(tmp_path):
     np.testing.assert_allclose(np.degrees(res.values["camber"]), camber_ref, atol=1e-6, rtol=0)
 
 
+def test_spring_pulling_at_design_warns():
+    """Chrono's design position need not be a static equilibrium: its generic strut's spring
+    is 34 mm longer than free at design; the build says so."""
+    with pytest.warns(HardpointWarning, match=r"free length 306.0 mm is shorter than the design"):
+        build_urdf(load_chrono(DATA / "MacPhersonStrut.json").table)
+
+
+def test_semi_trailing_arm_import(tmp_path):
+    """One DOF, no steering: loads; the compliant sweep (stiff bushings) follows the rigid
+    rotation about the pivot axis; the kinematic sweep is compared exactly once the one-DOF
+    kinetics bug (issue 14, item 5) is fixed."""
+    d = json.loads((DATA / "SemiTrailingArm.json").read_text())
+    with pytest.warns(HardpointWarning, match=r"sus:steer_axis is a placeholder"):
+        text = build_urdf(load_chrono(DATA / "SemiTrailingArm.json").table)
+    out = tmp_path / "sta.urdf"
+    out.write_text(text)
+    spec = mp.load_spec(out)
+    assert spec.rack is None and spec.joint("arm_mount").parent == "chassis"
+    mirror = ISO * np.array([1.0, -1.0, 1.0])
+    ta = d["Trailing Arm"]
+    pts = {
+        "PO": mirror * np.array(ta["Location Chassis Outer"]),
+        "PI": mirror * np.array(ta["Location Chassis Inner"]),
+        "E": mirror * np.array(d["Spindle"]["COM"]),
+    }
+    grid = mp.travel_grid(TRAVEL)
+    comp = mp.sweep(mp.build_model(spec, mode="compliant"), grid)
+    toe_ref, camber_ref = direct_solve.semi_trailing_arm(pts, comp.travel, 1)
+    assert np.ptp(toe_ref) > 1.0 and np.ptp(camber_ref) > 2.0
+    # bushing deflection under the spring (1e5 N/mm): hundredths of a degree at most
+    np.testing.assert_allclose(np.degrees(comp.values["toe"]), toe_ref, atol=1e-3, rtol=0)
+    np.testing.assert_allclose(np.degrees(comp.values["camber"]), camber_ref, atol=0.02, rtol=0)
+    try:
+        kin = mp.sweep(mp.build_model(spec, mode="kinematic"), grid)
+    except ValueError as exc:  # the known one-DOF shape bug in kinetics.py, fixed elsewhere
+        if "matmul" not in str(exc):
+            raise
+        pytest.xfail(f"one-DOF kinematic sweep: {exc}")
+    np.testing.assert_allclose(np.degrees(kin.values["toe"]), toe_ref, atol=1e-6, rtol=0)
+    np.testing.assert_allclose(np.degrees(kin.values["camber"]), camber_ref, atol=1e-6, rtol=0)
+
+
+@pytest.mark.filterwarnings("ignore::macpherson.description.HardpointWarning")
 def test_compliant_mode_of_an_import_is_close_to_kinematic():
     spec = mp.parse_spec(build_urdf(load_chrono(DATA / "MacPhersonStrut.json").table))
     grid = mp.travel_grid("-30:30:30")
@@ -142,11 +186,12 @@ def test_compliant_mode_of_an_import_is_close_to_kinematic():
 
 
 def test_unsupported_and_bad_files_refused(tmp_path):
-    with pytest.raises(FormatError, match=r'"Template" = \'SemiTrailingArm\' is not supported'):
-        load_chrono(DATA / "SemiTrailingArm.json")
+    f = tmp_path / "irs.json"
+    f.write_text(json.dumps({"Type": "Suspension", "Template": "ThreeLinkIRS"}))
+    with pytest.raises(FormatError, match=r'"Template" = \'ThreeLinkIRS\' is not supported'):
+        load_chrono(f)
     d = json.loads((DATA / "MacPhersonStrut.json").read_text())
     d["Control Arm"]["Location Chassis Front"] = [220.0, 520.0, -156.0]
-    f = tmp_path / "mm.json"
     f.write_text(json.dumps(d))
     with pytest.raises(
         FormatError, match=r'"Control Arm"\."Location Chassis Front": .*looks like mm'

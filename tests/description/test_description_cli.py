@@ -77,7 +77,9 @@ def test_import_chrono_and_rebuild_from_its_table(tmp_path, capsys):
 
 
 def test_import_chrono_unsupported_exits_2(tmp_path, capsys):
-    argv = ["import-chrono", str(CHRONO / "SemiTrailingArm.json"), "-o", str(tmp_path / "x.urdf")]
+    f = tmp_path / "irs.json"
+    f.write_text('{"Type": "Suspension", "Template": "ThreeLinkIRS"}')
+    argv = ["import-chrono", str(f), "-o", str(tmp_path / "x.urdf")]
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "is not supported" in err

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import macpherson as mp
+import macpherson.description
 import macpherson.tolerances
 from macpherson.description import TEMPLATES, build_urdf, load_hardpoints, parse_hardpoints
 from macpherson.exceptions import FormatError
@@ -169,3 +170,28 @@ def test_five_link_steer_axis_is_the_virtual_kingpin():
     assert ax.lower_link == ax.upper_link == "upright"
     np.testing.assert_allclose(np.array(ax.lower_xyz) + p["L1U"], closest("L1", "L2"), atol=1e-9)
     np.testing.assert_allclose(np.array(ax.upper_xyz) + p["L1U"], closest("U1", "U2"), atol=1e-9)
+
+
+def test_semi_trailing_arm_table_refuses_a_rack():
+    d = {
+        "template": "semi_trailing_arm",
+        "frame": "project",
+        "hardpoints": {"PO": [-500, 900, 0], "PI": [-420, 600, -50], "A": [0, 900, 0]},
+        "wheel": {"centre": [0, 1100, 0], "tyre_radius": 300},
+        "spring": {
+            "rate": 35,
+            "free_length": 420,
+            "upper": [-300, 800, 400],
+            "lower": [-300, 800, 0],
+        },
+        "bushings": {
+            k: {"radial": 1e4, "axial": 1e4, "conical": 100, "torsional": 10} for k in ("PO", "PI")
+        },
+        "rack": {},
+    }
+    with pytest.raises(FormatError, match=r"rack: template 'semi_trailing_arm' has no steering"):
+        build_urdf(parse_hardpoints(d, path="sta.toml"))
+    del d["rack"]
+    with pytest.warns(mp.description.HardpointWarning, match=r"placeholder"):
+        spec = mp.parse_spec(build_urdf(parse_hardpoints(d, path="sta.toml")))
+    assert [b.name for b in spec.bushings] == ["PO", "PI"]

@@ -13,13 +13,21 @@ from types import MappingProxyType
 from ...exceptions import FormatError
 from ..hardpoints import HardpointTable, suggest
 from ..sanity import check_table
-from . import double_wishbone, macpherson, multilink
+from . import double_wishbone, macpherson, multilink, semi_trailing_arm
 from .base import Point, Template
 
 __all__ = ["TEMPLATES", "Point", "Template", "get_template", "build_urdf"]
 
 TEMPLATES: MappingProxyType = MappingProxyType(
-    {t.name: t for t in (macpherson.TEMPLATE, double_wishbone.TEMPLATE, multilink.TEMPLATE)}
+    {
+        t.name: t
+        for t in (
+            macpherson.TEMPLATE,
+            double_wishbone.TEMPLATE,
+            multilink.TEMPLATE,
+            semi_trailing_arm.TEMPLATE,
+        )
+    }
 )
 
 

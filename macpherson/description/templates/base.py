@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..hardpoints import HardpointTable
+from ..hardpoints import HardpointTable, design_free_length
 from .xml import BIG, INERTIAL, TINY, fmt, frame_z_to_rpy, universal_axes
 
 __all__ = [
@@ -209,9 +209,5 @@ def hardpoint_lines(points: list[tuple[str, str, np.ndarray]]) -> str:
 
 
 def spring_free_length(table: HardpointTable) -> float:
-    """Free length [m]: the table's, or from its preload at the design seat distance
-    (rounded to 0.1 mm, so the preload is met to within 0.05 mm times the rate)."""
-    s = table.spring
-    if s.free_length is not None:
-        return s.free_length
-    return round(float(np.linalg.norm(s.upper - s.lower)) + s.preload / s.rate, 4)
+    """Free length [m] of the table's spring (:func:`~..hardpoints.design_free_length`)."""
+    return design_free_length(table.spring)
