@@ -141,6 +141,9 @@ def test_spring_pulling_at_design_warns():
         build_urdf(load_chrono(DATA / "MacPhersonStrut.json").table)
 
 
+@pytest.mark.filterwarnings(
+    "ignore:.*the spring pulls at design:macpherson.description.HardpointWarning"
+)
 def test_semi_trailing_arm_import(tmp_path):
     """One DOF, no steering: loads; the compliant sweep (stiff bushings) follows the rigid
     rotation about the pivot axis; the kinematic sweep is compared exactly once the one-DOF
