@@ -3,6 +3,7 @@
 ::
 
     macpherson build TEMPLATE HARDPOINTS.toml -o OUT.urdf [--tolerances-out FILE]
+                     [--side left|right]
     macpherson templates
     macpherson import-chrono FILE.json -o OUT.urdf [--side left|right] [--tyre-radius MM]
                              [--hardpoints-out FILE]
@@ -41,6 +42,12 @@ def add_description_parsers(subparsers) -> None:
         default=None,
         help="also write the tolerance file of the table's [tolerances] section, with the "
         "nominals of the built geometry",
+    )
+    p.add_argument(
+        "--side",
+        choices=("right", "left"),
+        default=None,
+        help="corner to build (default: the table's side; the other one is its mirror image)",
     )
     p.set_defaults(func=_cmd_build)
 
@@ -100,6 +107,8 @@ def _cmd_build(args: argparse.Namespace) -> int:
 
     get_template(args.template)
     table = load_hardpoints(args.hardpoints)
+    if args.side is not None and (args.side == "right") != (table.side > 0):
+        table = table.mirrored()
     text, spec = _built("build", table, args.template)
     out = Path(args.output)
     tol = tolerance_text(table, spec, out.name) if args.tolerances_out else None

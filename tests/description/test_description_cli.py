@@ -83,3 +83,12 @@ def test_import_chrono_unsupported_exits_2(tmp_path, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "is not supported" in err
+
+
+def test_build_other_side_is_the_mirror(tmp_path, capsys):
+    out = tmp_path / "left.urdf"
+    assert main(["build", "macpherson", str(STRUT), "-o", str(out), "--side", "left"]) == 0
+    left, right = mp.load_spec(out), mp.load_spec(ROOT / "urdf" / "macpherson.urdf")
+    assert left.wheel.side == -1
+    for a, b in zip(left.joints, right.joints, strict=True):
+        assert np.allclose(a.xyz, np.array(b.xyz) * [1, -1, 1], rtol=0, atol=1e-12)
