@@ -340,7 +340,7 @@ def load_chrono(
         side=-1,  # Chrono's files describe the left corner
         template=TEMPLATE_OF[kind],
         name=str(data.get("Name", kind)).replace(" ", "_"),
-        title=f"{data.get('Name', kind)} (Chrono::Vehicle {kind}), {side} wheel.",
+        title=f"{data.get('Name', kind)} (Chrono::Vehicle {kind}), left wheel.",  # the file's
         generated_by=f"macpherson import-chrono from {p.name}",
         source_frame="iso8855",
         unit="m",

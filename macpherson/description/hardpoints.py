@@ -216,7 +216,17 @@ class HardpointTable:
                 {k: (mir(a), mir(b)) for k, (a, b) in self.universals.items()}
             ),
             side=-self.side,
+            title=None if self.title is None else _swap_side(self.title),
         )
+
+
+def _swap_side(text: str) -> str:
+    """``text`` with "right wheel" and "left wheel" exchanged (a mirrored table's title)."""
+    return (
+        text.replace("right wheel", "\0")
+        .replace("left wheel", "right wheel")
+        .replace("\0", "left wheel")
+    )
 
 
 def design_free_length(spring: SpringTable) -> float:

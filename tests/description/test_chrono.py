@@ -91,6 +91,7 @@ def test_import_loads_builds_and_sweeps_like_a_direct_solve(stem, side, tmp_path
     assert np.ptp(toe_ref) > 0.1 and np.ptp(camber_ref) > 0.5  # curves that can differ
     np.testing.assert_allclose(np.degrees(res.values["toe"]), toe_ref, atol=1e-6, rtol=0)
     np.testing.assert_allclose(np.degrees(res.values["camber"]), camber_ref, atol=1e-6, rtol=0)
+    assert f"{side} wheel" in out.read_text().splitlines()[1]
     assert any("tyre radius 300 mm assumed" in n for n in imp.notes)
     assert any("Shock" in n for n in imp.notes)  # the damper is reported, not dropped
 

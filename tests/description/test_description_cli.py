@@ -90,5 +90,7 @@ def test_build_other_side_is_the_mirror(tmp_path, capsys):
     assert main(["build", "macpherson", str(STRUT), "-o", str(out), "--side", "left"]) == 0
     left, right = mp.load_spec(out), mp.load_spec(ROOT / "urdf" / "macpherson.urdf")
     assert left.wheel.side == -1
+    assert "Table 1 of the paper" in out.read_text().splitlines()[1]
+    assert "left wheel" in out.read_text().splitlines()[1]
     for a, b in zip(left.joints, right.joints, strict=True):
         assert np.allclose(a.xyz, np.array(b.xyz) * [1, -1, 1], rtol=0, atol=1e-12)
