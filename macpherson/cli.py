@@ -103,14 +103,14 @@ INPUT_ARGS = ("urdf", "tolerances", "vehicle", "base", "source")
 OUTPUT_KINDS = ("file", "dir", "report")
 
 
-def add_output(p: argparse.ArgumentParser, flag: str, *, kind: str = "file", **kw) -> None:
+def add_output(p: argparse.ArgumentParser, *flags: str, kind: str = "file", **kw) -> None:
     """Add an output-path option to ``p`` and register it, so that :func:`check_outputs`
     checks it before the command runs. Every option that names a file or folder the command
     writes must be added through this function.
 
     Args:
         p: The subcommand's parser.
-        flag: The option, e.g. ``"--json"``.
+        *flags: The option and its aliases, e.g. ``"--json"`` or ``"-o", "--output"``.
         kind: ``"file"`` (a file replaced atomically), ``"dir"`` (a folder) or ``"report"``
             (a study report folder, replaced whole: :func:`macpherson.report.check_report_dir`).
         **kw: Passed to ``add_argument`` (``metavar`` defaults to ``FILE``/``DIR``).
@@ -118,9 +118,9 @@ def add_output(p: argparse.ArgumentParser, flag: str, *, kind: str = "file", **k
     if kind not in OUTPUT_KINDS:
         raise ValueError(f"output kind '{kind}' is not one of {OUTPUT_KINDS}")
     kw.setdefault("metavar", "FILE" if kind == "file" else "DIR")
-    action = p.add_argument(flag, **kw)
+    action = p.add_argument(*flags, **kw)
     outputs = tuple(p.get_default("output_args") or ())
-    p.set_defaults(output_args=outputs + ((action.dest, flag, kind),))
+    p.set_defaults(output_args=outputs + ((action.dest, flags[-1], kind),))
 
 
 def check_outputs(args: argparse.Namespace) -> None:

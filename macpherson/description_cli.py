@@ -20,6 +20,7 @@ import sys
 import warnings
 from pathlib import Path
 
+from . import cli as _cli
 from .description.sanity import HardpointWarning
 
 __all__ = ["add_description_parsers"]
@@ -35,8 +36,9 @@ def add_description_parsers(subparsers) -> None:
     )
     p.add_argument("template", help="template name (macpherson templates)")
     p.add_argument("hardpoints", help="hardpoint table (TOML)")
-    p.add_argument("-o", "--output", required=True, metavar="OUT.urdf", help="URDF to write")
-    p.add_argument(
+    _cli.add_output(p, "-o", "--output", required=True, metavar="OUT.urdf", help="URDF to write")
+    _cli.add_output(
+        p,
         "--tolerances-out",
         metavar="FILE",
         default=None,
@@ -62,7 +64,7 @@ def add_description_parsers(subparsers) -> None:
         "(x forward, y left, z up, m); --side right (default) mirrors it.",
     )
     p.add_argument("json", help="Chrono suspension file (JSON)")
-    p.add_argument("-o", "--output", required=True, metavar="OUT.urdf", help="URDF to write")
+    _cli.add_output(p, "-o", "--output", required=True, metavar="OUT.urdf", help="URDF to write")
     p.add_argument("--side", choices=("right", "left"), default="right", help="default: right")
     p.add_argument(
         "--tyre-radius",
@@ -71,7 +73,8 @@ def add_description_parsers(subparsers) -> None:
         metavar="MM",
         help="loaded tyre radius in mm (Chrono suspension files carry none; default 300)",
     )
-    p.add_argument(
+    _cli.add_output(
+        p,
         "--hardpoints-out",
         metavar="FILE",
         default=None,

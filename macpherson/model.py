@@ -255,7 +255,8 @@ def build_model(
 
 def _point_rows(model: pin.Model, data: pin.Data, att: Attachment, active: np.ndarray):
     """World Jacobian (3, n_active) of an attachment point [m per unit of coordinate]."""
-    jw = pin.getJointJacobian(model, data, att.joint, pin.WORLD)
+    # (6, nv) whatever nv: Pinocchio returns a (6,) vector for a single coordinate
+    jw = np.asarray(pin.getJointJacobian(model, data, att.joint, pin.WORLD)).reshape(6, -1)
     p = data.oMi[att.joint].act(att.point)
     return (jw[:3] - pin.skew(p) @ jw[3:])[:, active]
 
