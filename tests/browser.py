@@ -4,12 +4,21 @@ Driven by Selenium through ``/usr/bin/chromedriver``; no browser or driver is ev
 (Selenium Manager is told to stay offline). Every session gets a fresh profile directory and
 the flags that keep Chromium from talking to the network by itself; WebGL runs on SwiftShader
 (software), so screenshots show the real rendering with no GPU.
+
+Every :meth:`Browser.get` opens its page in a fresh tab, and :meth:`Browser.requested_urls`
+reports only what that page asked for (:func:`page_requests`): Chromium's own start-up and
+new-tab pages (``chrome://new-tab-page...``, a search engine's start page) load in another tab,
+at their own pace, and are not counted.
+
+Without the browser the tests that need it skip, except in CI (``CI`` set to anything but
+``""``, ``0``, ``false``, ``no``): there they fail, so a CI run can never pass by not running them.
 """
 
 from __future__ import annotations
 
 import base64
 import io
+import json
 import os
 import shutil
 import tempfile
@@ -22,10 +31,10 @@ import numpy as np
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMEDRIVER = "/usr/bin/chromedriver"
-#: Why the browser tests are skipped when they are.
+#: Why the browser tests are skipped (or, in CI, fail) when they are.
 SKIP_REASON = (
-    f"{CHROMIUM} is absent: install Debian's chromium and chromium-driver to run the "
-    "browser tests (apt-get install -y chromium chromium-driver)"
+    f"{CHROMIUM} or {CHROMEDRIVER} is absent: install Debian's chromium and chromium-driver "
+    "to run the browser tests (apt-get install -y chromium chromium-driver)"
 )
 FLAGS = (
     "--headless",
@@ -45,7 +54,85 @@ ARTIFACTS = Path(__file__).resolve().parent / "artifacts"
 
 
 def have_browser() -> bool:
-    return os.path.exists(CHROMIUM)
+    return os.path.exists(CHROMIUM) and os.path.exists(CHROMEDRIVER)
+
+
+def in_ci() -> bool:
+    """The tests run in CI (``CI`` set, as GitHub, GitLab and ``.ci/run`` do)."""
+    return os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
+
+
+def require_browser() -> None:
+    """Skip the calling test without the browser; in CI, fail it instead."""
+    import pytest
+
+    if have_browser():
+        return
+    if in_ci():
+        pytest.fail(f"CI={os.environ['CI']!r} and {SKIP_REASON}", pytrace=False)
+    pytest.skip(SKIP_REASON)
+
+
+def page_requests(entries: list[dict], target: str, url: str | None = None) -> list[str]:
+    """The URLs one page asked for, from a chromedriver performance log.
+
+    The page is the first document at ``url`` (default: the first document) loaded in the
+    main frame of the tab ``target`` (a tab's main frame id is its DevTools target id, which
+    is chromedriver's window handle). Kept:
+    the ``Network.requestWillBeSent`` of that document and of every later document of the
+    main frame (navigations the page starts), requests of any loader of its child frames,
+    requests with no frame (workers), WebSockets it opens and windows it opens
+    (``Page.windowOpen``). Left out: entries of other tabs (``webview``), and requests of
+    the main frame's earlier documents (its ``loaderId``), even when they arrive late.
+
+    Args:
+        entries: ``driver.get_log("performance")`` items, in log order.
+        target: The tab's window handle.
+        url: The page's address (compared percent-decoded).
+
+    Raises:
+        AssertionError: the page's document request is not in the log (nothing to check
+            against: never a silent pass).
+    """
+    frames = {target}  # the main frame and its descendants
+    loaders: set[str] = set()  # documents of the main frame from the page on
+    urls: list[str] = []
+    for entry in entries:
+        envelope = json.loads(entry["message"])
+        if envelope.get("webview", target) != target:
+            continue
+        msg = envelope["message"]
+        method, params = msg.get("method"), msg.get("params", {})
+        if method == "Page.frameAttached" and params.get("parentFrameId") in frames:
+            frames.add(params["frameId"])
+        elif method == "Page.frameNavigated":
+            frame = params.get("frame", {})
+            if frame.get("parentId") in frames:
+                frames.add(frame["id"])
+        if method == "Network.requestWillBeSent":
+            frame = params.get("frameId")
+            if frame == target:
+                if params.get("type") == "Document" and (
+                    loaders or url is None or _same_url(params["request"]["url"], url)
+                ):
+                    loaders.add(params.get("loaderId"))
+                if params.get("loaderId") not in loaders:
+                    continue  # an earlier document of the tab (about:blank, a start page)
+            elif frame and frame not in frames:
+                continue
+            elif not loaders:
+                continue  # before the page
+            urls.append(params["request"]["url"])
+        elif method in ("Network.webSocketCreated", "Page.windowOpen") and loaders:
+            urls.append(params["url"])
+    assert loaders, f"{url or 'no document'} was not loaded in tab {target}: log {entries!r}"
+    return urls
+
+
+def _same_url(a: str, b: str) -> bool:
+    from urllib.parse import unquote
+
+    return unquote(a) == unquote(b)
 
 
 class Browser:
@@ -53,8 +140,24 @@ class Browser:
 
     def __init__(self, driver):
         self.driver = driver
+        self._tab: str | None = None
+        self._url: str | None = None
+        self._log: list[dict] = []
 
     def get(self, url: str) -> None:
+        """Open ``url`` in a fresh tab (the previous one opened here is closed), with the
+        performance log drained first: what the log holds from now on is this page's, or
+        another tab's."""
+        previous = self._tab
+        self.driver.switch_to.new_window("tab")
+        self._tab = self.driver.current_window_handle
+        if previous is not None and previous in self.driver.window_handles:
+            self.driver.switch_to.window(previous)
+            self.driver.close()
+            self.driver.switch_to.window(self._tab)
+        self.driver.get_log("performance")
+        self._log = []
+        self._url = url
         self.driver.get(url)
 
     def js(self, script: str, *args):
@@ -98,15 +201,12 @@ class Browser:
         return _rgb(base64.b64decode(url.partition(",")[2]))
 
     def requested_urls(self) -> list[str]:
-        """URLs the page asked for since the last call (from the DevTools performance log)."""
-        import json
-
-        urls = []
-        for entry in self.driver.get_log("performance"):
-            msg = json.loads(entry["message"])["message"]
-            if msg.get("method") == "Network.requestWillBeSent":
-                urls.append(msg["params"]["request"]["url"])
-        return urls
+        """Every URL the page opened by the last :meth:`get` asked for so far, itself
+        included (:func:`page_requests` of the DevTools performance log)."""
+        if self._tab is None:
+            raise AssertionError("no page opened yet: call get() first")
+        self._log.extend(self.driver.get_log("performance"))
+        return page_requests(self._log, self._tab, self._url)
 
     def console_errors(self) -> list[str]:
         return [e["message"] for e in self.driver.get_log("browser") if e["level"] == "SEVERE"]
@@ -136,6 +236,7 @@ def chromium(width: int = 1200, height: int = 800) -> Iterator[Browser]:
     opts.set_capability("goog:loggingPrefs", {"performance": "ALL", "browser": "ALL"})
     driver = webdriver.Chrome(service=Service(executable_path=CHROMEDRIVER), options=opts)
     try:
+        driver.get_log("performance")  # start-up: the first tab's own loads are not a page's
         yield Browser(driver)
     finally:
         driver.quit()

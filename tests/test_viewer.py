@@ -34,13 +34,18 @@ from macpherson.viewer_cli import main as view_main
 from .browser import (
     ARTIFACTS,
     SKIP_REASON,
+    Browser,
     changed_fraction,
     chromium,
     have_browser,
+    in_ci,
+    page_requests,
     pixel_stats,
+    require_browser,
 )
 
-needs_browser = pytest.mark.skipif(not have_browser(), reason=SKIP_REASON)
+#: Skipped without the browser, except in CI where the ``browser`` fixture fails instead.
+needs_browser = pytest.mark.skipif(not have_browser() and not in_ci(), reason=SKIP_REASON)
 REPO = Path(__file__).resolve().parents[1]
 #: The viewer's background, as 8-bit RGB.
 BACKGROUND = np.round(np.array(v._BACKGROUND) * 255)
@@ -103,8 +108,7 @@ def _clip(anim, path: str):
 
 @pytest.fixture(scope="module")
 def browser():
-    if not have_browser():
-        pytest.skip(SKIP_REASON)
+    require_browser()
     with chromium() as b:
         yield b
 
@@ -405,7 +409,6 @@ def _scene_pose(browser, path: str) -> tuple[list, list]:
 def test_static_html_renders_offline_in_chromium(browser, strut, fine, tmp_path):
     path = v.export_html(tmp_path / "view.html", strut, fine)
     n = fine.travel.size
-    browser.requested_urls()  # forget the start page's requests
     browser.get(path.as_uri())
     browser.wait_for("window.suspensionViewer && window.suspensionViewer.ready")
     browser.next_frames(3)
@@ -443,6 +446,127 @@ def test_static_html_renders_offline_in_chromium(browser, strut, fine, tmp_path)
     assert changed_fraction(canvas0, last) > 0.005
     shown = browser.js("return document.getElementById('sus-values').rows[0].cells[1].textContent")
     assert float(shown) == pytest.approx(90.0)  # the overlay shows the travel of the frame
+
+
+def _perf(webview: str, method: str, **params) -> dict:
+    """One chromedriver performance-log entry."""
+    message = {"message": {"method": method, "params": params}, "webview": webview}
+    return {"level": "INFO", "message": json.dumps(message), "timestamp": 0}
+
+
+def _sent(webview: str, url: str, frame: str, loader: str, kind: str = "Image") -> dict:
+    return _perf(
+        webview,
+        "Network.requestWillBeSent",
+        request={"url": url},
+        frameId=frame,
+        loaderId=loader,
+        type=kind,
+        documentURL=url,
+    )
+
+
+class _FakeDriver:
+    """A chromedriver whose performance log is what Debian's Chromium 150 writes: the
+    start-up tab keeps loading chrome://new-tab-page while the page is open elsewhere."""
+
+    START, PAGE, PAGE_URL = "START0", "PAGE1", "file:///tmp/view%5B1%5D.html"
+
+    def __init__(self):
+        self.window_handles = [self.START]
+        self.current_window_handle = self.START
+        self.switch_to = self
+        self.pending = [_sent(self.START, "chrome://new-tab-page/", self.START, "S0", "Document")]
+
+    def new_window(self, kind):
+        self.window_handles.append(self.PAGE)
+        self.current_window_handle = self.PAGE
+
+    def window(self, handle):
+        self.current_window_handle = handle
+
+    def close(self):
+        self.window_handles.remove(self.current_window_handle)
+
+    def get(self, url):
+        tab = self.current_window_handle
+        url = url.replace("%5B", "[").replace("%5D", "]")  # Chromium decodes some of it
+        self.pending += [
+            _sent(self.START, "chrome://new-tab-page/strings.m.js", self.START, "S0"),
+            _sent(tab, "chrome://new-tab-page/", tab, "B0", "Document"),  # before the page
+            _sent(tab, url, tab, "P1", "Document"),
+            _sent(tab, "chrome://new-tab-page/late.js", tab, "B0", "Script"),  # late, not ours
+            _perf(tab, "Page.frameAttached", frameId="CHILD", parentFrameId=tab),
+            _sent(tab, "http://cdn.example/three.js", tab, "P1", "Script"),
+            _sent(tab, "https://ads.example/frame.html", "CHILD", "C1", "Document"),
+            _sent(tab, "chrome://new-tab-page/other-frame", "OTHER", "O1"),
+            _perf(tab, "Network.webSocketCreated", requestId="9", url="ws://evil.example/"),
+            _sent(self.START, "chrome://new-tab-page/icons.svg", self.START, "S0"),
+        ]
+
+    def get_log(self, kind):
+        assert kind == "performance"
+        out, self.pending = self.pending, []
+        return out
+
+
+def test_requested_urls_are_the_pages_own_not_the_start_tabs():
+    browser = Browser(_FakeDriver())
+    browser.get(_FakeDriver.PAGE_URL)
+    assert browser.requested_urls() == [
+        "file:///tmp/view[1].html",
+        "http://cdn.example/three.js",
+        "https://ads.example/frame.html",
+        "ws://evil.example/",
+    ]
+    assert browser.driver.window_handles == [_FakeDriver.START, _FakeDriver.PAGE]
+    log = [_sent("PAGE1", "file:///tmp/view.html", "PAGE1", "P1", "Document")]
+    assert page_requests(log, "PAGE1", "file:///tmp/view.html") == ["file:///tmp/view.html"]
+    with pytest.raises(AssertionError, match=r"file:///tmp/other.html was not loaded in tab"):
+        page_requests(log, "PAGE1", "file:///tmp/other.html")  # never a silent pass
+
+
+def test_browser_tests_fail_in_ci_without_the_browser(monkeypatch):
+    from . import browser as harness
+
+    monkeypatch.setattr(harness, "CHROMEDRIVER", "/nonexistent/chromedriver")
+    monkeypatch.setenv("CI", "true")
+    with pytest.raises(pytest.fail.Exception, match=r"CI='true' and .*chromedriver is absent"):
+        require_browser()
+    monkeypatch.setenv("CI", "")
+    with pytest.raises(pytest.skip.Exception, match=r"chromedriver is absent"):
+        require_browser()
+
+
+@needs_browser
+def test_requested_urls_catch_the_pages_request_not_another_tabs(browser, tmp_path):
+    noise = tmp_path / "noise.html"
+    noise.write_text(
+        "<script>var n = 0; setInterval(function () {"
+        " new Image().src = 'http://127.0.0.1:9/noise-' + n++; }, 10);</script>"
+    )
+    page = tmp_path / "page.html"
+    page.write_text('<p>page</p><img src="http://127.0.0.1:9/deliberate.png">')
+    driver = browser.driver
+    here = driver.current_window_handle
+    driver.switch_to.new_window("tab")
+    other = driver.current_window_handle
+    driver.get(noise.as_uri())
+    sent = [browser.wait_for("n > 2 && n")]
+    driver.switch_to.window(here)
+    try:
+        browser.get(page.as_uri())
+        page_tab = driver.current_window_handle
+        browser.wait_for("document.readyState === 'complete'")
+        time.sleep(0.3)
+        urls = browser.requested_urls()
+    finally:
+        driver.switch_to.window(other)
+        sent.append(browser.js("return n;"))
+        driver.close()
+        driver.switch_to.window(page_tab)
+    assert sent[1] > sent[0]  # the other tab kept sending while the page was open
+    assert urls == [page.as_uri(), "http://127.0.0.1:9/deliberate.png"]
 
 
 def _listening(port: int) -> list[str]:
