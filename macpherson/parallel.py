@@ -9,9 +9,11 @@ Each worker builds a *context* (e.g. the model and its position models) once, wi
 ``initializer(*initargs)``, and then runs many chunks ``fn(context, *chunk)``. Executors:
 
 * ``"serial"``: this process;
-* ``"processes"``: local processes (``fork``) of a :class:`concurrent.futures.ProcessPoolExecutor`;
-  a worker process that dies (killed, out of memory, crashed) breaks the pool: the pool is
-  rebuilt and only the unfinished chunks are resubmitted;
+* ``"processes"``: local processes of a :class:`concurrent.futures.ProcessPoolExecutor`,
+  started by ``fork`` on Linux and by the platform's default elsewhere (``spawn`` on Windows
+  and macOS), or as ``start_method=`` or the environment variable ``MACPHERSON_START_METHOD``
+  say (:func:`pick_start_method`); a worker process that dies (killed, out of memory, crashed)
+  breaks the pool: the pool is rebuilt and only the unfinished chunks are resubmitted;
 * ``"dask"``: a Dask ``distributed`` cluster, either a running scheduler (``scheduler=
   "tcp://HOST:PORT"``), an existing ``distributed.Client``, or a ``LocalCluster`` with
   ``workers`` worker processes started for the run and closed after it. ``initializer`` and
@@ -36,7 +38,9 @@ import os
 import pickle
 import re
 import signal
+import sys
 import threading
+import time
 import uuid
 from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
@@ -54,6 +58,7 @@ __all__ = [
     "run_chunks",
     "chunk_seeds",
     "default_workers",
+    "pick_start_method",
     "connect",
     "local_cluster",
     "executor_session",
@@ -64,11 +69,18 @@ __all__ = [
 EXECUTORS = ("auto", "serial", "processes", "dask")
 #: Seconds allowed to reach a Dask scheduler.
 CONNECT_TIMEOUT = 10.0
+#: Environment variable choosing how local worker processes start (:func:`pick_start_method`).
+START_METHOD_ENV = "MACPHERSON_START_METHOD"
 #: Default number of times a run may lose workers (processes: pool rebuilds; dask: times one
 #: chunk is resubmitted) before it fails.
 MAX_RETRIES = 3
 #: Contexts a Dask worker process keeps (least recently used dropped first).
 WORKER_CACHE_SIZE = 8
+#: Seconds a Dask run waits while the cluster has no worker (every worker lost, or none yet)
+#: before it fails with an :class:`~macpherson.exceptions.ExecutionError`.
+NO_WORKER_TIMEOUT = 30.0
+#: Seconds between two looks at a Dask run's futures (and, every 10th, at its workers).
+_POLL = 0.05
 
 _ADDRESS = re.compile(r"^(tcp|tls)://[^\s:/]+:\d{1,5}$")
 _STATE: dict[str, Any] = {}
@@ -82,6 +94,32 @@ def default_workers() -> int:
         1,
         len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1),
     )
+
+
+def pick_start_method(method: str | None = None) -> str:
+    """How local worker processes are started.
+
+    Args:
+        method: ``"fork"``, ``"spawn"`` or ``"forkserver"`` (those the platform has);
+            ``None``: the environment variable ``MACPHERSON_START_METHOD`` if set, else
+            ``"fork"`` on Linux (cheapest: the model is not imported again) and the
+            platform's default elsewhere (``"spawn"`` on Windows and macOS).
+
+    Raises:
+        ExecutionError: a method this platform does not have (the message names where it
+            came from and the valid ones).
+    """
+    where = "start_method"
+    if method is None and os.environ.get(START_METHOD_ENV, "").strip():
+        method, where = os.environ[START_METHOD_ENV].strip(), START_METHOD_ENV
+    valid = mp_.get_all_start_methods()
+    if method is None:
+        return "fork" if sys.platform.startswith("linux") and "fork" in valid else valid[0]
+    if method not in valid:
+        raise ExecutionError(
+            f"{where} = {method!r} is not a start method of this platform ({', '.join(valid)})"
+        )
+    return method
 
 
 def chunk_seeds(
@@ -113,6 +151,7 @@ class ChunkResults(list):
         workers: Workers used (processes, or Dask workers at the start of the run).
         resubmitted: Chunks submitted again after a worker was lost.
         restarts: Local process pools rebuilt after a worker died.
+        start_method: How the local worker processes started (``"processes"`` only).
     """
 
     def __init__(
@@ -126,6 +165,7 @@ class ChunkResults(list):
         workers: int = 1,
         resubmitted: int = 0,
         restarts: int = 0,
+        start_method: str | None = None,
     ):
         super().__init__(items)
         self.indices = tuple(indices)
@@ -135,6 +175,7 @@ class ChunkResults(list):
         self.workers = workers
         self.resubmitted = resubmitted
         self.restarts = restarts
+        self.start_method = start_method
 
     @property
     def complete(self) -> bool:
@@ -207,8 +248,10 @@ def _terminate(pool: cf.ProcessPoolExecutor) -> None:
         p.join(timeout=5)
 
 
-def _run_processes(fn, chunks, run: _Run, initializer, initargs, workers: int, max_retries: int):
-    ctx = mp_.get_context("fork")
+def _run_processes(
+    fn, chunks, run: _Run, initializer, initargs, workers: int, max_retries: int, method: str
+):
+    ctx = mp_.get_context(method)
     while True:
         pending = run.pending()
         if not pending:
@@ -337,9 +380,46 @@ def local_cluster(workers: int):
         processes=True,
         host="127.0.0.1",
         dashboard_address="127.0.0.1:0",
-        silence_logs=logging.ERROR,
+        silence_logs=logging.CRITICAL,  # losses are in the run's own account
     )
     return cluster, distributed.Client(cluster, set_as_default=False)
+
+
+def _unfinished(run: _Run) -> str:
+    done = len(run.results)
+    return f"{done} of {run.n} chunks done, {run.n - done} not completed"
+
+
+def _dask_workers(client, run: _Run) -> int:
+    """Workers the scheduler has now (an ``ExecutionError`` if it does not answer)."""
+    try:
+        return len(client.nthreads())
+    except Exception as exc:
+        raise ExecutionError(
+            f"the Dask scheduler stopped answering ({type(exc).__name__}: {exc}); "
+            f"{_unfinished(run)}"
+        ) from None
+
+
+def _lost_every_worker(run: _Run, since: float) -> ExecutionError:
+    return ExecutionError(
+        f"every Dask worker was lost (none for {time.monotonic() - since:.0f} s, "
+        f"NO_WORKER_TIMEOUT = {NO_WORKER_TIMEOUT:g} s); {_unfinished(run)}"
+    )
+
+
+def _scatter(client, payload: _Payload, run: _Run):
+    """``payload`` on every worker, waiting up to :data:`NO_WORKER_TIMEOUT` for one."""
+    since = time.monotonic()
+    while True:
+        if _dask_workers(client, run):
+            try:
+                return client.scatter(payload, broadcast=True, hash=False, timeout=5)
+            except (TimeoutError, OSError):  # its last worker left meanwhile
+                pass
+        if time.monotonic() - since > NO_WORKER_TIMEOUT:
+            raise _lost_every_worker(run, since)
+        time.sleep(10 * _POLL)
 
 
 def _run_dask(fn, chunks, run: _Run, initializer, initargs, client, max_retries: int):
@@ -351,7 +431,7 @@ def _run_dask(fn, chunks, run: _Run, initializer, initargs, client, max_retries:
     run.workers = len(client.scheduler_info().get("workers", {})) or 1
     payload = _Payload(_context_key(initializer, initargs), initializer, tuple(initargs))
     token = uuid.uuid4().hex[:12]
-    shared = client.scatter(payload, broadcast=True, hash=False)
+    shared = _scatter(client, payload, run)
     attempts = dict.fromkeys(range(run.n), 0)
     index: dict[str, int] = {}
     live: dict[int, Any] = {}
@@ -375,29 +455,44 @@ def _run_dask(fn, chunks, run: _Run, initializer, initargs, client, max_retries:
     try:
         for i in run.pending():
             ac.add(submit(i))
-        for fut in ac:
-            i = index[fut.key]
-            if fut.status == "finished":
-                j, value = fut.result()
-                if j != i:
-                    raise ExecutionError(f"task of chunk {i} returned chunk {j}")
-                run.store(i, value)
-                live.pop(i, None)
-                fut.release()  # the worker may drop it: nothing recomputed if it dies later
+        alone_since: float | None = None  # since when the cluster has had no worker
+        polls = 0
+        while not ac.is_empty():
+            batch = ac.next_batch(block=False)
+            if not batch:
+                polls += 1
+                if polls % 10 == 0:
+                    if _dask_workers(client, run):
+                        alone_since = None
+                    elif alone_since is None:
+                        alone_since = time.monotonic()
+                    elif time.monotonic() - alone_since > NO_WORKER_TIMEOUT:
+                        raise _lost_every_worker(run, alone_since)
+                time.sleep(_POLL)
                 continue
-            exc = fut.exception() if fut.status == "error" else None
-            if exc is not None and not isinstance(exc, KilledWorker):
-                fut.result()  # the chunk's own error, with its type and traceback
-            attempts[i] += 1
-            if attempts[i] > max_retries:
-                raise ExecutionError(
-                    f"chunk {i} lost its worker {attempts[i]} times (max_retries = "
-                    f"{max_retries}): {exc or fut.status}"
-                )
-            run.resubmitted += 1
-            if shared.status != "finished":  # every copy of the context was lost
-                shared = client.scatter(payload, broadcast=True, hash=False)
-            ac.add(submit(i))
+            for fut in batch:
+                i = index[fut.key]
+                if fut.status == "finished":
+                    j, value = fut.result()
+                    if j != i:
+                        raise ExecutionError(f"task of chunk {i} returned chunk {j}")
+                    run.store(i, value)
+                    live.pop(i, None)
+                    fut.release()  # the worker may drop it: nothing recomputed if it dies later
+                    continue
+                exc = fut.exception() if fut.status == "error" else None
+                if exc is not None and not isinstance(exc, KilledWorker):
+                    fut.result()  # the chunk's own error, with its type and traceback
+                attempts[i] += 1
+                if attempts[i] > max_retries:
+                    raise ExecutionError(
+                        f"chunk {i} lost its worker {attempts[i]} times (max_retries = "
+                        f"{max_retries}): {exc or fut.status}; {_unfinished(run)}"
+                    )
+                run.resubmitted += 1
+                if shared.status != "finished":  # every copy of the context was lost
+                    shared = _scatter(client, payload, run)
+                ac.add(submit(i))
     except BaseException:
         for i, fut in list(live.items()):
             if fut.status == "finished" and i not in run.results:
@@ -407,7 +502,8 @@ def _run_dask(fn, chunks, run: _Run, initializer, initargs, client, max_retries:
                     continue
                 if j == i:
                     run.store(i, value)
-        client.cancel(list(live.values()), force=True)
+        with contextlib.suppress(Exception):  # a dead scheduler must not mask the reason
+            client.cancel(list(live.values()), force=True)
         raise
     finally:
         live.clear()
@@ -490,6 +586,7 @@ def run_chunks(
     desc: str = "",
     on_interrupt: str = "raise",
     max_retries: int = MAX_RETRIES,
+    start_method: str | None = None,
 ) -> ChunkResults:
     """Run ``fn(context, *chunk)`` for every chunk; results in chunk order.
 
@@ -511,6 +608,10 @@ def run_chunks(
             ``"partial"``: it stops the workers and returns the chunks completed so far.
         max_retries: Worker losses tolerated (processes: pool rebuilds in the run; dask:
             resubmissions of one chunk).
+        start_method: How local worker processes start (:func:`pick_start_method`; ``None``:
+            ``MACPHERSON_START_METHOD``, else the platform's choice). With ``"spawn"`` and
+            ``"forkserver"``, ``fn``, ``initializer`` and every argument are pickled by
+            reference: module-level callables of importable modules.
 
     Returns:
         The results, a :class:`ChunkResults` (a list) in chunk order.
@@ -523,6 +624,7 @@ def run_chunks(
         raise ExecutionError(f"on_interrupt = {on_interrupt!r} is not 'raise' or 'partial'")
     chunks = list(chunks)
     kind, client, workers = _resolve(executor, scheduler, workers, len(chunks))
+    method = pick_start_method(start_method) if kind == "processes" else None
     if not chunks:
         return ChunkResults(executor=kind)
     bar = None
@@ -540,7 +642,7 @@ def run_chunks(
                 for i, c in enumerate(chunks):
                     run.store(i, fn(ctx, *c))
         elif kind == "processes":
-            _run_processes(fn, chunks, run, initializer, initargs, workers, max_retries)
+            _run_processes(fn, chunks, run, initializer, initargs, workers, max_retries, method)
         else:
             if client is None:
                 if scheduler is not None:
@@ -573,4 +675,5 @@ def run_chunks(
         workers=1 if kind == "serial" else run.workers,
         resubmitted=run.resubmitted,
         restarts=run.restarts,
+        start_method=method,
     )
