@@ -40,6 +40,7 @@ import math
 import os
 import re
 import select
+import signal
 import subprocess
 import sys
 import threading
@@ -88,6 +89,12 @@ __all__ = [
 ROOT = "suspension"
 #: The only address the live server listens on.
 LOOPBACK = "127.0.0.1"
+#: Host names the live server answers to (with its own port), in ``Host`` and ``Origin``.
+LOOPBACK_NAMES = ("127.0.0.1", "localhost", "[::1]")
+#: Signals that stop :func:`serve` as Ctrl-C does (the server ended, then return).
+STOP_SIGNALS = ("SIGTERM", "SIGHUP")
+#: Seconds between two looks of the server subprocess at its parent.
+_WATCHDOG_PERIOD = 0.25
 
 #: A ghost (tolerance-envelope) configuration set: a sweep or an (n, nq) array of
 #: configurations of the nominal model, or either of them paired with the model they belong to
@@ -955,22 +962,93 @@ def export_html(
 # ----------------------------------------------------------------------------- live server
 
 
+def _allowed_hosts(port: int) -> frozenset[str]:
+    """``Host`` header values of the server on ``port`` (lower case)."""
+    return frozenset(f"{name}:{port}" for name in LOOPBACK_NAMES)
+
+
+def _request_allowed(host: str | None, origin: str | None, port: int) -> bool:
+    """A request addressed to the loopback server on ``port``: ``Host`` one of the loopback
+    names with that port, and ``Origin``, if sent, ``http://`` and one of those too. Refuses
+    DNS rebinding (a page of ``evil.example`` whose name now resolves to 127.0.0.1 sends
+    ``Host: evil.example:PORT``) and other sites' pages opening the WebSocket."""
+    allowed = _allowed_hosts(port)
+    if host is None or host.strip().lower() not in allowed:
+        return False
+    if origin is None:
+        return True
+    scheme, sep, rest = origin.strip().lower().partition("://")
+    return scheme == "http" and bool(sep) and rest.rstrip("/") in allowed
+
+
+def _loopback_only(handler: type) -> type:
+    """``handler`` refusing (403) requests not addressed to the loopback server."""
+    import tornado.web
+
+    class Handler(handler):
+        def prepare(self):
+            port = self.application.settings["loopback_port"]
+            headers = self.request.headers
+            if not _request_allowed(headers.get("Host"), headers.get("Origin"), port):
+                raise tornado.web.HTTPError(403, "not a loopback request for port %s", port)
+            return super().prepare()
+
+        def check_origin(self, origin):  # WebSocket: prepare() has checked it
+            return True
+
+    Handler.__name__ = Handler.__qualname__ = f"Loopback{handler.__name__}"
+    return Handler
+
+
+def _watch_parent(parent: int) -> None:
+    """Exit this process when ``parent`` is gone: its end of our stdin closed (it exited,
+    was killed, or closed the pipe), or we were re-parented. Runs in a daemon thread."""
+    while True:
+        if os.getppid() != parent:
+            os._exit(0)
+        ready, _, _ = select.select([0], [], [], _WATCHDOG_PERIOD)
+        if ready and not os.read(0, 4096):
+            os._exit(0)
+
+
 def _bridge_main(argv: list[str] | None = None) -> None:
     """Entry point of the server subprocess: meshcat's ZMQ/websocket bridge, listening on
-    127.0.0.1 only (meshcat's own ``main`` binds the web server to every interface)."""
+    127.0.0.1 only (meshcat's own ``main`` binds the web server to every interface) and
+    answering only requests addressed to it by a loopback name (:func:`_request_allowed`).
+    With ``--parent PID`` it exits as soon as that process is gone (:func:`_watch_parent`)."""
     import argparse
 
+    import tornado.web
     from meshcat.servers import zmqserver
 
     p = argparse.ArgumentParser(prog="python -m macpherson.viewer")
     p.add_argument("--port", type=int, default=None)
+    p.add_argument("--parent", type=int, default=None)
     args = p.parse_args(argv)
+    if args.parent is not None:
+        threading.Thread(target=_watch_parent, args=(args.parent,), daemon=True).start()
 
     class _LoopbackBridge(zmqserver.ZMQWebSocketBridge):
         def make_app(self):
-            app = super().make_app()
+            # meshcat's two routes, each behind the Host/Origin check
+            app = tornado.web.Application(
+                [
+                    (
+                        r"/static/(.*)",
+                        _loopback_only(zmqserver.StaticFileHandlerNoCache),
+                        {"path": zmqserver.VIEWER_ROOT, "default_filename": zmqserver.VIEWER_HTML},
+                    ),
+                    (r"/", _loopback_only(zmqserver.WebSocketHandler), {"bridge": self}),
+                ],
+                loopback_port=None,
+            )
             listen = app.listen
-            app.listen = lambda port, **kw: listen(port, address=LOOPBACK, **kw)
+
+            def listen_on_loopback(port, **kw):
+                app.settings["loopback_port"] = port
+                return listen(port, address=LOOPBACK, **kw)
+
+            app.listen = listen_on_loopback
             return app
 
     # the ZMQ socket binds to host (127.0.0.1); the web server through make_app above
@@ -1001,9 +1079,11 @@ def _read_line(proc: subprocess.Popen, deadline: float) -> str:
 class LiveViewer:
     """meshcat's server on 127.0.0.1 showing a sweep, as a context manager.
 
-    Starts the server as a subprocess (``python -m macpherson.viewer``), connects a
-    ``meshcat.Visualizer`` to it, draws the scene and loads the animation. :meth:`close` (or
-    leaving the ``with`` block) ends the server process and waits for it.
+    Starts the server as a subprocess (``python -m macpherson.viewer``) in its own process
+    group, connects a ``meshcat.Visualizer`` to it, draws the scene and loads the animation.
+    :meth:`close` (or leaving the ``with`` block) ends the server's process group and waits
+    for it. The server never outlives this process: it watches the pipe of its stdin, which
+    closes when this process ends however it ends (even by SIGKILL), and its parent id.
 
     Attributes:
         url: The page to open, ``http://127.0.0.1:PORT/static/``.
@@ -1037,7 +1117,7 @@ class LiveViewer:
         ghost_transforms(model, result, ghosts or {}, scale=ghost_scale)
         self.process: subprocess.Popen | None = None
         self.vis: meshcat.Visualizer | None = None
-        args = [sys.executable, "-u", "-m", "macpherson.viewer"]
+        args = [sys.executable, "-u", "-m", "macpherson.viewer", "--parent", str(os.getpid())]
         if port is not None:
             args += ["--port", str(int(port))]
         env = dict(os.environ)
@@ -1045,7 +1125,7 @@ class LiveViewer:
         env["PYTHONPATH"] = os.pathsep.join(p for p in (here, env.get("PYTHONPATH")) if p)
         self.process = subprocess.Popen(
             args,
-            stdin=subprocess.DEVNULL,
+            stdin=subprocess.PIPE,  # never written: it closes when we end (the watchdog)
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             env=env,
@@ -1091,7 +1171,8 @@ class LiveViewer:
         return self.process.pid
 
     def close(self) -> None:
-        """End the server process (terminate, then kill after 5 s) and wait for it."""
+        """End the server's process group (SIGTERM, then SIGKILL after 5 s) and wait for
+        the server."""
         if self.vis is not None:
             try:
                 self.vis.window.zmq_socket.close(linger=0)
@@ -1099,19 +1180,65 @@ class LiveViewer:
                 pass
             self.vis = None
         proc = self.process
-        if proc is not None and proc.poll() is None:
-            proc.terminate()
+        if proc is None:
+            return
+        if proc.poll() is None:
+            _signal_group(proc, signal.SIGTERM)
             try:
                 proc.wait(timeout=5)
             except subprocess.TimeoutExpired:
-                proc.kill()
+                _signal_group(proc, signal.SIGKILL)
                 proc.wait()
+        _signal_group(proc, signal.SIGKILL)  # anything the server itself left in its group
+        if proc.stdin is not None:
+            with contextlib.suppress(OSError):
+                proc.stdin.close()
 
     def __enter__(self) -> LiveViewer:
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _signal_group(proc: subprocess.Popen, sig: int) -> None:
+    """Send ``sig`` to the process group of ``proc`` (its own: ``start_new_session``)."""
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(proc.pid, sig)
+
+
+class _Stopped(Exception):
+    """A stop signal (:data:`STOP_SIGNALS`) reached :func:`serve`."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _raise_stopped(signum: int, _frame) -> None:
+    for name in STOP_SIGNALS:  # once: a second signal must not interrupt the shutdown
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), signal.SIG_IGN)
+    raise _Stopped(signum)
+
+
+@contextlib.contextmanager
+def _stop_signals():
+    """While it lives, SIGTERM and SIGHUP raise :class:`_Stopped` (main thread only: a
+    library caller in another thread keeps its own handlers)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {}
+    try:
+        for name in STOP_SIGNALS:
+            if hasattr(signal, name):
+                sig = getattr(signal, name)
+                previous[sig] = signal.signal(sig, _raise_stopped)
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def _drain(stream) -> None:
@@ -1135,8 +1262,9 @@ def serve(
 ) -> None:
     """Serve the animated sweep on http://127.0.0.1:PORT/static/ until Ctrl-C.
 
-    Prints the URL, optionally opens it in the default browser, and on Ctrl-C (or if the server
-    dies) ends the server process before returning: nothing is left running.
+    Prints the URL, optionally opens it in the default browser, and on Ctrl-C, SIGTERM or
+    SIGHUP (or if the server dies) ends the server process before returning: nothing is left
+    running.
 
     Args:
         model, result, fps, ghosts, ghost_scale: As :func:`animate_sweep`.
@@ -1149,26 +1277,31 @@ def serve(
     """
     out = sys.stdout if file is None else file
     viewer = None
-    try:
-        viewer = LiveViewer(
-            model, result, port=port, fps=fps, ghosts=ghosts, ghost_scale=ghost_scale
-        )
-        print(f"macpherson view: serving {viewer.url}  (Ctrl-C to stop)", file=out, flush=True)
-        print(
-            "# the animation is loaded paused: Open Controls > Animations > default > play",
-            file=out,
-            flush=True,
-        )
-        if open_browser:
-            webbrowser.open(viewer.url, new=2)
-        while viewer.process.poll() is None:
-            time.sleep(0.2)
-        raise ViewerError(f"the meshcat server stopped (exit status {viewer.process.returncode})")
-    except KeyboardInterrupt:
-        print("macpherson view: stopped", file=out, flush=True)
-    finally:
-        if viewer is not None:
-            viewer.close()
+    with _stop_signals():
+        try:
+            viewer = LiveViewer(
+                model, result, port=port, fps=fps, ghosts=ghosts, ghost_scale=ghost_scale
+            )
+            print(f"macpherson view: serving {viewer.url}  (Ctrl-C to stop)", file=out, flush=True)
+            print(
+                "# the animation is loaded paused: Open Controls > Animations > default > play",
+                file=out,
+                flush=True,
+            )
+            if open_browser:
+                webbrowser.open(viewer.url, new=2)
+            while viewer.process.poll() is None:
+                time.sleep(0.2)
+            raise ViewerError(
+                f"the meshcat server stopped (exit status {viewer.process.returncode})"
+            )
+        except KeyboardInterrupt:
+            print("macpherson view: stopped", file=out, flush=True)
+        except _Stopped as stop:
+            print(f"macpherson view: stopped ({stop})", file=out, flush=True)
+        finally:
+            if viewer is not None:
+                viewer.close()
 
 
 if __name__ == "__main__":

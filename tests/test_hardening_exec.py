@@ -11,11 +11,15 @@ Scenarios that start a Dask cluster run in a subprocess (this process forks loca
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
+import signal
+import socket
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import numpy as np
@@ -220,3 +224,159 @@ def test_start_method_choices(monkeypatch):
     # serial runs do not start processes: no start method, whatever the environment
     res = par.run_chunks(_square, [(1,), (2,)], initializer=_nothing, workers=1)
     assert list(res) == [1, 4] and res.start_method is None
+
+
+# ---------------------------------------------------------------------------------------
+# Item 13: the live viewer's server does not outlive its command, and answers loopback only
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _refused(port: int) -> bool:
+    with socket.socket() as s:
+        s.settimeout(2)
+        return s.connect_ex(("127.0.0.1", port)) != 0
+
+
+def _children(pid: int) -> list[int]:
+    kids = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            with contextlib.suppress(OSError):
+                stat = Path(f"/proc/{d}/stat").read_text()
+                if int(stat.rpartition(")")[2].split()[1]) == pid:
+                    kids.append(int(d))
+    return kids
+
+
+def _alive(pid: int) -> bool:
+    """Running (a zombie is not: it only waits for a parent to read its status)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rpartition(")")[2].split()[0] != "Z"
+
+
+def _start_view(port: int) -> subprocess.Popen:
+    """``macpherson view --no-browser --port PORT`` (:func:`_serving` waits for it)."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "macpherson.viewer_cli", "view", "--no-browser"]
+        + ["--port", str(port), "--kinematic", "--travel=-80:90:40"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=_env(),
+    )
+
+
+def _serving(proc: subprocess.Popen, port: int) -> int:
+    """Wait until ``proc`` serves on ``port``; its server's process id."""
+    line = ""
+    while "serving" not in line:
+        line = proc.stdout.readline()
+        if not line:
+            proc.kill()
+            raise AssertionError(f"the viewer did not start: {proc.communicate()[1]}")
+    assert f"http://127.0.0.1:{port}/static/" in line
+    servers = _children(proc.pid)
+    assert len(servers) == 1 and not _refused(port)
+    return servers[0]
+
+
+def test_view_never_outlives_its_command():
+    """SIGTERM (``timeout``), SIGHUP (terminal closed): the command ends its server and
+    exits 0; SIGKILL (no handler runs): the server notices its parent is gone and exits.
+    The three commands run side by side."""
+    cases = {"SIGTERM": _free_port(), "SIGHUP": _free_port(), "SIGKILL": _free_port()}
+    procs = {name: _start_view(port) for name, port in cases.items()}
+    servers: dict[str, int] = {}
+    try:
+        for name, port in cases.items():
+            servers[name] = _serving(procs[name], port)
+        for name, proc in procs.items():
+            proc.send_signal(getattr(signal, name))
+        results = {name: proc.communicate(timeout=20) for name, proc in procs.items()}
+    finally:
+        for proc in procs.values():
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        leaked = [pid for pid in servers.values() if _alive(pid)]
+    try:
+        _check_views(cases, procs, servers, results)
+    finally:  # a server left behind (the defect tested) is ended here, not by the next run
+        for pid in leaked:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+
+
+def _check_views(cases, procs, servers, results) -> None:
+    for name in ("SIGTERM", "SIGHUP"):
+        out, err = results[name]
+        assert procs[name].returncode == 0, (name, err)
+        assert f"macpherson view: stopped ({name})" in out, (name, out)
+        assert "Traceback" not in err, (name, err)
+        assert _refused(cases[name]), name
+        assert not os.path.exists(f"/proc/{servers[name]}"), name  # ended and reaped
+    assert procs["SIGKILL"].returncode == -signal.SIGKILL
+    deadline = time.monotonic() + 10
+    while _alive(servers["SIGKILL"]) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _alive(servers["SIGKILL"])  # a zombie at most, if init does not reap it
+    assert _refused(cases["SIGKILL"])
+
+
+@pytest.fixture(scope="module")
+def live(strut_spec):
+    from macpherson import viewer as v
+
+    sm = mp.build_model(strut_spec, mode="kinematic")
+    with v.LiveViewer(sm, mp.sweep(sm, mp.travel_grid("-80:90:40"))) as viewer:
+        yield viewer, int(re.fullmatch(r"http://127\.0\.0\.1:(\d+)/static/", viewer.url)[1])
+
+
+def _status(port: int, path: str, headers: dict[str, str]) -> int:
+    """Status code of a raw ``GET path`` with exactly these headers."""
+    lines = [f"GET {path} HTTP/1.1", *(f"{k}: {v}" for k, v in headers.items()), "", ""]
+    with socket.create_connection(("127.0.0.1", port), timeout=10) as s:
+        s.sendall("\r\n".join(lines).encode())
+        status = s.makefile("rb").readline().decode()
+    return int(status.split()[1])
+
+
+WEBSOCKET = {
+    "Connection": "Upgrade",
+    "Upgrade": "websocket",
+    "Sec-WebSocket-Version": "13",
+    "Sec-WebSocket-Key": "dGhlIHNhbXBsZSBub25jZQ==",
+}
+
+
+def test_live_server_answers_only_requests_for_its_loopback_name_and_port(live):
+    _, port = live
+    for host in (f"127.0.0.1:{port}", f"localhost:{port}", f"[::1]:{port}", f"LOCALHOST:{port}"):
+        assert _status(port, "/static/", {"Host": host}) == 200, host
+    ok = f"127.0.0.1:{port}"
+    assert _status(port, "/", {"Host": ok, **WEBSOCKET}) == 101
+    assert _status(port, "/", {"Host": ok, "Origin": f"http://{ok}", **WEBSOCKET}) == 101
+    other_name = {"Host": ok, "Origin": f"http://localhost:{port}"}
+    assert _status(port, "/", {**other_name, **WEBSOCKET}) == 101
+    refused = [
+        {"Host": "evil.example"},
+        {"Host": f"evil.example:{port}"},  # DNS rebinding: evil.example now resolves to us
+        {"Host": f"127.0.0.1:{port + 1}"},
+        {"Host": "127.0.0.1"},
+        {"Host": ok, "Origin": "http://evil.example"},
+        {"Host": ok, "Origin": f"http://evil.example:{port}"},
+        {"Host": ok, "Origin": f"https://{ok}"},
+        {"Host": ok, "Origin": "null"},
+    ]
+    for headers in refused:
+        assert _status(port, "/static/", headers) == 403, headers
+        assert _status(port, "/", {**headers, **WEBSOCKET}) == 403, headers
+    assert _status(port, "/", WEBSOCKET) in (400, 403)  # no Host at all
