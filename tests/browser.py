@@ -78,12 +78,12 @@ def page_requests(entries: list[dict], target: str, url: str | None = None) -> l
 
     The page is the first document at ``url`` (default: the first document) loaded in the
     main frame of the tab ``target`` (a tab's main frame id is its DevTools target id, which
-    is chromedriver's window handle). Kept:
-    the ``Network.requestWillBeSent`` of that document and of every later document of the
-    main frame (navigations the page starts), requests of any loader of its child frames,
-    requests with no frame (workers), WebSockets it opens and windows it opens
-    (``Page.windowOpen``). Left out: entries of other tabs (``webview``), and requests of
-    the main frame's earlier documents (its ``loaderId``), even when they arrive late.
+    is chromedriver's window handle). Kept: the ``Network.requestWillBeSent`` of that
+    document and of every later document of the main frame (navigations the page starts),
+    requests of any loader of its child frames, requests with no frame (workers), WebSockets
+    it opens and windows it opens (``Page.windowOpen``). Left out: entries of other tabs
+    (``webview``), and requests of the main frame's earlier documents (their ``loaderId``),
+    even when they arrive late.
 
     Args:
         entries: ``driver.get_log("performance")`` items, in log order.
@@ -125,7 +125,10 @@ def page_requests(entries: list[dict], target: str, url: str | None = None) -> l
             urls.append(params["request"]["url"])
         elif method in ("Network.webSocketCreated", "Page.windowOpen") and loaders:
             urls.append(params["url"])
-    assert loaders, f"{url or 'no document'} was not loaded in tab {target}: log {entries!r}"
+    assert loaders, (
+        f"{url or 'no document'} was not loaded in tab {target} ({len(entries)} log entries, "
+        f"the last ones: {entries[-5:]!r})"
+    )
     return urls
 
 
