@@ -472,17 +472,24 @@ def _run_dask(fn, chunks, run: _Run, initializer, initargs, client, max_retries:
                 continue
             for fut in batch:
                 i = index[fut.key]
+                exc = None
                 if fut.status == "finished":
-                    j, value = fut.result()
-                    if j != i:
-                        raise ExecutionError(f"task of chunk {i} returned chunk {j}")
-                    run.store(i, value)
-                    live.pop(i, None)
-                    fut.release()  # the worker may drop it: nothing recomputed if it dies later
-                    continue
-                exc = fut.exception() if fut.status == "error" else None
-                if exc is not None and not isinstance(exc, KilledWorker):
-                    fut.result()  # the chunk's own error, with its type and traceback
+                    try:
+                        j, value = fut.result()
+                    except (cf.CancelledError, OSError) as lost:
+                        # finished, but its result went with its worker before it was fetched
+                        exc = lost
+                    else:
+                        if j != i:
+                            raise ExecutionError(f"task of chunk {i} returned chunk {j}")
+                        run.store(i, value)
+                        live.pop(i, None)
+                        fut.release()  # the worker may drop it: not recomputed if it dies later
+                        continue
+                elif fut.status == "error":
+                    exc = fut.exception()
+                    if not isinstance(exc, KilledWorker):
+                        fut.result()  # the chunk's own error, with its type and traceback
                 attempts[i] += 1
                 if attempts[i] > max_retries:
                     raise ExecutionError(

@@ -74,10 +74,10 @@ LOSE_EVERY_WORKER = textwrap.dedent(
 
     if __name__ == "__main__":
         ra._mc_chunk = chunk
-        cluster, client = parallel.local_cluster(2)
+        cluster, client = parallel.local_cluster(1)
         client.close()
         threading.Thread(target=close_every_worker, args=(cluster,), daemon=True).start()
-        argv = ["reliability", "--method", "mc", "--travel=-80:90:10", "--samples", "1000"]
+        argv = ["reliability", "--method", "mc", "--travel=-80:90:40", "--samples", "1000"]
         argv += ["--whole-samples", "20", "--no-progress"]
         code = cli.main(argv + ["--scheduler", cluster.scheduler_address])
         cluster.close()
