@@ -1006,6 +1006,9 @@ def _watch_parent(parent: int) -> None:
     while True:
         if os.getppid() != parent:
             os._exit(0)
+        if os.name != "posix":  # select() takes sockets only: the parent id alone
+            time.sleep(_WATCHDOG_PERIOD)
+            continue
         ready, _, _ = select.select([0], [], [], _WATCHDOG_PERIOD)
         if ready and not os.read(0, 4096):
             os._exit(0)
@@ -1183,13 +1186,13 @@ class LiveViewer:
         if proc is None:
             return
         if proc.poll() is None:
-            _signal_group(proc, signal.SIGTERM)
+            _signal_group(proc, kill=False)
             try:
                 proc.wait(timeout=5)
             except subprocess.TimeoutExpired:
-                _signal_group(proc, signal.SIGKILL)
+                _signal_group(proc, kill=True)
                 proc.wait()
-        _signal_group(proc, signal.SIGKILL)  # anything the server itself left in its group
+        _signal_group(proc, kill=True)  # anything the server itself left in its group
         if proc.stdin is not None:
             with contextlib.suppress(OSError):
                 proc.stdin.close()
@@ -1201,10 +1204,17 @@ class LiveViewer:
         self.close()
 
 
-def _signal_group(proc: subprocess.Popen, sig: int) -> None:
-    """Send ``sig`` to the process group of ``proc`` (its own: ``start_new_session``)."""
+def _signal_group(proc: subprocess.Popen, *, kill: bool) -> None:
+    """SIGTERM (or SIGKILL) to the process group of ``proc`` (its own: ``start_new_session``);
+    where there are no process groups (Windows), to ``proc`` alone while it runs."""
+    if not hasattr(os, "killpg"):
+        if proc.poll() is None and kill:
+            proc.kill()
+        elif proc.poll() is None:
+            proc.terminate()
+        return
     with contextlib.suppress(ProcessLookupError, PermissionError):
-        os.killpg(proc.pid, sig)
+        os.killpg(proc.pid, signal.SIGKILL if kill else signal.SIGTERM)
 
 
 class _Stopped(Exception):
