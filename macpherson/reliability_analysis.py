@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.special import ndtr
 
 import reliability as rel
 
@@ -41,8 +42,9 @@ from .exceptions import AssemblyError, ExecutionError, ModelError
 from .format import load_spec
 from .paper import MIN_RELIABILITY
 from .parallel import chunk_seeds, run_chunks
-from .perturbed import DesignMap, PositionModel, random_vector
+from .perturbed import DesignMap, PositionModel
 from .sensitivity import SensitivityResult, build_sensitivity_model, sensitivity_sweep
+from .spec import SuspensionSpec
 from .sweep import sweep
 from .tolerances import ToleranceSpec, load_tolerances
 
@@ -51,10 +53,14 @@ __all__ = [
     "TravelReliability",
     "PointEstimate",
     "FailedSample",
+    "MonteCarloSamples",
     "CONTINUATION",
     "mvfo_over_travel",
     "form_at",
     "monte_carlo_at",
+    "importance_sampling_at",
+    "first_order_moments",
+    "limit_state_at",
     "whole_travel_linear",
     "whole_travel_monte_carlo",
 ]
@@ -106,6 +112,46 @@ class TravelReliability:
     def min_travel(self) -> float:
         return float(self.travel[self.min_index])
 
+    @property
+    def ppm(self) -> np.ndarray:
+        """First-order parts per million outside the band per position (normal
+        characteristic of the first-order mean and std; from the tails, accurate far out)."""
+        return 1e6 * (ndtr(-self.beta_lower) + ndtr(-self.beta_upper))
+
+    @property
+    def cp(self) -> np.ndarray:
+        """First-order ``Cp = (U - L) / (6 sigma)`` per position."""
+        return 2.0 * self.band / (6.0 * self.std)
+
+    @property
+    def cpk(self) -> np.ndarray:
+        """First-order ``Cpk = min(U - mu, mu - L) / (3 sigma)`` per position (the band is
+        about the first-order mean, so ``Cpk = Cp``)."""
+        return np.minimum(self.beta_lower, self.beta_upper) / 3.0
+
+    def to_dataframe(self):
+        """A ``pandas.DataFrame``, one row per position (travel in mm, values and std in the
+        characteristic's file unit, reliability, ppm, Cp, Cpk).
+
+        Raises:
+            ImportError: pandas is not installed (one line).
+        """
+        from .quality import dataframe
+
+        f = CHARACTERISTICS[self.name].factor if self.name in CHARACTERISTICS else 1.0
+        unit = CHARACTERISTICS[self.name].unit if self.name in CHARACTERISTICS else "SI"
+        return dataframe(
+            {
+                "travel [mm]": self.travel * 1e3,
+                f"nominal [{unit}]": self.nominal * f,
+                f"std [{unit}]": self.std * f,
+                "reliability": self.reliability,
+                "ppm": self.ppm,
+                "cp": self.cp,
+                "cpk": self.cpk,
+            }
+        )
+
 
 def needs_travel_derivatives(tol: ToleranceSpec) -> bool:
     """Whether a tolerance file limits a quantity built on the travel derivative."""
@@ -148,7 +194,7 @@ def mvfo_over_travel(
     tol = sens.tolerances
     if relative and design_sensitivity is None:
         raise ModelError("relative=True needs design_sensitivity (a sensitivity sweep at travel 0)")
-    sig = tol.sigma(tolerances)
+    sig, corr, shift = first_order_moments(tol, tolerances)
     cm = tol.component_matrix()
     out = {}
     for lim in tol.limits:
@@ -161,10 +207,12 @@ def mvfo_over_travel(
         mean, grad = _relative_parts(
             sens, lim.characteristic, design_sensitivity if relative else None
         )
+        mu = mean if shift is None else mean + grad @ shift
         r = rel.mvfo_two_sided_from_gradient(
-            mean, grad, sig, lower=mean - lim.band, upper=mean + lim.band
+            mu, grad, sig, lower=mean - lim.band, upper=mean + lim.band, correlation=corr
         )
-        contrib = (grad * sig[None, :]) ** 2 @ cm.T
+        c = grad * sig[None, :]
+        contrib = (c * (c if corr is None else c @ corr)) @ cm.T  # c_i (R c)_i per variable
         share = contrib / np.maximum(contrib.sum(axis=1, keepdims=True), 1e-300)
         out[lim.characteristic] = TravelReliability(
             lim.characteristic,
@@ -179,6 +227,31 @@ def mvfo_over_travel(
             share,
         )
     return out
+
+
+def first_order_moments(
+    tol: ToleranceSpec, tolerances: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """Moments of the components for the first-order model ``c = c0 + a . (x - x0)``:
+    standard deviations [SI], linear correlation (``None`` if independent) and the mean
+    offset ``E[x] - x0`` [SI] (``None`` if zero, e.g. a truncation off-centre). The moments are
+    those of each variable's distribution (a truncated normal's std is below its parent's
+    sigma, a uniform ball's ``radius / sqrt(5)`` per axis) and the copula's linear
+    correlation (the normal-score rho for normal marginals, Nataf's otherwise): the
+    first-order variance is ``a^T Sigma a``."""
+    rv = tol.random_vector(tolerances)
+    if rv.is_independent and all(type(v) is rel.Normal for v in rv.variables):
+        return tol.sigma(tolerances), None, None
+    cov = rv.covariance
+    std = np.sqrt(np.diag(cov))
+    corr = cov / np.outer(std, std)
+    np.fill_diagonal(corr, 1.0)
+    shift = rv.mean - tol.nominal_values()
+    return (
+        std,
+        None if np.array_equal(corr, np.eye(corr.shape[0])) else corr,
+        None if not np.any(shift) else shift,
+    )
 
 
 @dataclass(frozen=True)
@@ -208,6 +281,18 @@ class PointEstimate:
     importance: np.ndarray | None = None
     details: dict = field(default_factory=dict, repr=False)
     failed_samples: int = 0
+
+    @property
+    def ppm(self) -> float:
+        """Parts per million outside the band, ``1e6 (1 - R)``."""
+        return 1e6 * (1.0 - self.reliability)
+
+    @property
+    def ppm_ci(self) -> tuple[float, float] | None:
+        """Confidence interval of :attr:`ppm` (sampling methods), else ``None``."""
+        if self.ci is None:
+            return None
+        return 1e6 * (1.0 - self.ci[1]), 1e6 * (1.0 - self.ci[0])
 
 
 @dataclass(frozen=True)
@@ -248,6 +333,7 @@ class _Chunk:
 
     values: np.ndarray
     failures: tuple[FailedSample, ...] = ()
+    inputs: np.ndarray | None = None
 
 
 def _failure(
@@ -300,8 +386,8 @@ def _continued_values(pm: PositionModel, x: np.ndarray) -> dict[str, float]:
 
 
 def _context(
-    urdf: str,
-    tolerances: str,
+    urdf: str | SuspensionSpec,
+    tolerances: str | ToleranceSpec,
     mode: str,
     positions: tuple[float, ...],
     guesses: tuple | None,
@@ -309,8 +395,8 @@ def _context(
     strict: bool = False,
 ):
     """The worker's model, position models, and the run's chunk size and ``strict``."""
-    spec = load_spec(urdf)
-    tol = load_tolerances(tolerances, spec)
+    spec = urdf if isinstance(urdf, SuspensionSpec) else load_spec(urdf)
+    tol = tolerances if isinstance(tolerances, ToleranceSpec) else load_tolerances(tolerances, spec)
     sm = build_sensitivity_model(spec, tol, mode=mode)
     pms = []
     for i, s in enumerate(positions):
@@ -325,7 +411,7 @@ def _mc_chunk(
     """(n, n_positions, n_names) characteristic values of n samples; a sample that fails
     even by continuation gets NaN there (``ctx["strict"]``: raises instead)."""
     pms = ctx["pms"]
-    rv = random_vector(ctx["tol"], tolerances, pms[0].map)
+    rv = ctx["tol"].random_vector(tolerances, nominal=pms[0].map.nominal)
     x = rv.sample(n, np.random.default_rng(seed))
     out = np.empty((n, len(pms), len(names)))
     failures = []
@@ -349,7 +435,7 @@ def _mc_chunk(
                     raise _strict_error(f) from None
                 failures.append(f)
                 out[i, j] = np.nan
-    return _Chunk(out, tuple(failures))
+    return _Chunk(out, tuple(failures), x)
 
 
 def _sweep_chunk(
@@ -364,7 +450,7 @@ def _sweep_chunk(
     whose sweep fails even from a design position reached by continuation gets NaN."""
     sm, tol = ctx["sm"], ctx["tol"]
     dmap = DesignMap.build(sm, tol)
-    rv = random_vector(tol, tolerances, dmap)
+    rv = tol.random_vector(tolerances, nominal=dmap.nominal)
     x = rv.sample(n, np.random.default_rng(seed))
     out = np.empty((n, travel.size, len(names)))
     failures = []
@@ -384,7 +470,7 @@ def _sweep_chunk(
                 raise _strict_error(f) from None
             failures.append(f)
             out[i] = np.nan
-    return _Chunk(out, tuple(failures))
+    return _Chunk(out, tuple(failures), x)
 
 
 def _continued_design(ctx, dmap: DesignMap, x: np.ndarray):
@@ -414,7 +500,7 @@ def _interval(n_inside: int, n: int, confidence: float) -> tuple[float, float]:
     return 1.0 - float(hi), 1.0 - float(lo)
 
 
-def _completed(parts, seeds) -> tuple[np.ndarray, int, dict]:
+def _completed(parts, seeds) -> tuple[np.ndarray, int, dict, np.ndarray]:
     """The samples of the completed chunks, their exact count, and the partial-run details
     (``{}`` for a complete run); an interrupted run with no completed chunk re-raises. Each
     failed sample is logged once."""
@@ -425,16 +511,17 @@ def _completed(parts, seeds) -> tuple[np.ndarray, int, dict]:
         for f in p.failures:
             log.warning("%s; counted as outside the specification", f.message())
     vals = np.concatenate([p.values for p in parts], axis=0)
+    inputs = np.concatenate([p.inputs for p in parts], axis=0)
     if vals.shape[0] != n:
         raise ExecutionError(f"{vals.shape[0]} samples returned for {n} asked")
     if not parts.interrupted:
-        return vals, n, {}
-    return vals, n, {"partial": True, "chunks": (len(parts), parts.n_chunks)}
+        return vals, n, {}, inputs
+    return vals, n, {"partial": True, "chunks": (len(parts), parts.n_chunks)}, inputs
 
 
 def monte_carlo_at(
-    urdf: str | Path,
-    tolerances_path: str | Path,
+    urdf: str | Path | SuspensionSpec,
+    tolerances_path: str | Path | ToleranceSpec,
     positions: Sequence[float],
     limits: dict[str, tuple[np.ndarray, np.ndarray]],
     *,
@@ -451,11 +538,14 @@ def monte_carlo_at(
     executor: str | object = "auto",
     on_interrupt: str = "raise",
     strict: bool = False,
-) -> dict[str, list[PointEstimate]]:
+    return_samples: bool = False,
+) -> dict[str, list[PointEstimate]] | tuple[dict[str, list[PointEstimate]], MonteCarloSamples]:
     """Monte Carlo on the full nonlinear model at given positions.
 
     Args:
-        urdf, tolerances_path: Files (workers rebuild the model from them).
+        urdf, tolerances_path: Files (workers rebuild the model from them), or the
+            in-memory :class:`~macpherson.spec.SuspensionSpec` and
+            :class:`~macpherson.tolerances.ToleranceSpec` (sent to the workers).
         positions: Travel positions [m].
         limits: name -> (lower, upper) arrays over ``positions`` [SI] (absolute bands).
         n_samples: Samples (each re-solves the equilibrium at every position).
@@ -468,6 +558,8 @@ def monte_carlo_at(
             True) instead of raising.
         strict: Stop at the first sample that does not assemble (``AssemblyError`` naming
             the sample) instead of counting it as outside the specification.
+        return_samples: Also return the samples (:class:`MonteCarloSamples`: the inputs and
+            the characteristics of every sample), as ``(estimates, samples)``.
     """
     names = tuple(limits)
     seeds = chunk_seeds(seed, n_samples, chunk)
@@ -477,8 +569,8 @@ def monte_carlo_at(
         [(s, n, names, tolerances) for s, n in seeds],
         initializer=_context,
         initargs=(
-            str(urdf),
-            str(tolerances_path),
+            _source(urdf),
+            _source(tolerances_path),
             mode,
             tuple(map(float, positions)),
             g,
@@ -492,7 +584,7 @@ def monte_carlo_at(
         desc="Monte Carlo",
         on_interrupt=on_interrupt,
     )
-    vals, n_samples, partial = _completed(parts, seeds)
+    vals, n_samples, partial, inputs = _completed(parts, seeds)
     out: dict[str, list[PointEstimate]] = {}
     for k, name in enumerate(names):
         lo, up = limits[name]
@@ -514,12 +606,81 @@ def monte_carlo_at(
                 )
             )
         out[name] = ests
-    return out
+    if not return_samples:
+        return out
+    tol = (
+        tolerances_path
+        if isinstance(tolerances_path, ToleranceSpec)
+        else _context(_source(urdf), _source(tolerances_path), mode, (), None)["tol"]
+    )
+    return out, MonteCarloSamples(
+        tuple(map(float, positions)),
+        names,
+        tol.component_names,
+        tuple(
+            (tol.variables[c.variable].unit, tol.variables[c.variable].factor)
+            for c in tol.components
+        ),
+        inputs,
+        vals,
+        {n: (np.asarray(limits[n][0], float), np.asarray(limits[n][1], float)) for n in names},
+        int(seed),
+    )
+
+
+def _source(x):
+    """A file path as a string (workers reopen it), an in-memory spec as itself."""
+    return x if isinstance(x, (SuspensionSpec, ToleranceSpec)) else str(x)
+
+
+@dataclass(frozen=True)
+class MonteCarloSamples:
+    """The samples of a Monte Carlo run at positions (from ``monte_carlo_at(...,
+    return_samples=True)``).
+
+    Attributes:
+        positions: Travel positions [m]; names: characteristics; components: input names;
+            component_units: (file unit, SI per file unit) of each input.
+        inputs: (n, n_components) sampled designs [SI: offsets in m/rad, rates in N/m,
+            N m/rad].
+        outputs: (n, n_positions, n_names) characteristic values [SI]; NaN where a sample
+            did not assemble.
+        limits: name -> (lower, upper) over the positions [SI].
+        seed: The run's seed.
+    """
+
+    positions: tuple[float, ...]
+    names: tuple[str, ...]
+    components: tuple[str, ...]
+    component_units: tuple[tuple[str, float], ...]
+    inputs: np.ndarray = field(repr=False)
+    outputs: np.ndarray = field(repr=False)
+    limits: dict = field(repr=False)
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for a in (self.inputs, self.outputs, *(v for lu in self.limits.values() for v in lu)):
+            a.flags.writeable = False
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.inputs.shape[0])
+
+    def values(self, name: str, position: int = 0) -> np.ndarray:
+        """Samples of characteristic ``name`` at position index ``position`` [SI]."""
+        return self.outputs[:, position, self.names.index(name)]
+
+    def to_dataframe(self):
+        """The samples as a ``pandas.DataFrame`` in file units
+        (:func:`macpherson.quality.sample_columns`)."""
+        from .quality import dataframe, sample_columns
+
+        return dataframe(sample_columns(self))
 
 
 def whole_travel_monte_carlo(
-    urdf: str | Path,
-    tolerances_path: str | Path,
+    urdf: str | Path | SuspensionSpec,
+    tolerances_path: str | Path | ToleranceSpec,
     travel: np.ndarray,
     limits: dict[str, tuple[np.ndarray, np.ndarray]],
     *,
@@ -547,7 +708,7 @@ def whole_travel_monte_carlo(
         _sweep_chunk,
         [(s, n, names, tolerances, tr) for s, n in seeds],
         initializer=_context,
-        initargs=(str(urdf), str(tolerances_path), mode, (), None, chunk, strict),
+        initargs=(_source(urdf), _source(tolerances_path), mode, (), None, chunk, strict),
         workers=workers,
         scheduler=scheduler,
         executor=executor,
@@ -555,7 +716,7 @@ def whole_travel_monte_carlo(
         desc="whole-travel Monte Carlo",
         on_interrupt=on_interrupt,
     )
-    vals, n_samples, partial = _completed(parts, seeds)
+    vals, n_samples, partial, _ = _completed(parts, seeds)
     out = {}
     for k, name in enumerate(names):
         lo, up = limits[name]
@@ -588,6 +749,9 @@ def whole_travel_linear(
     ``c(s) = nominal(s) + a(s) . (x - x0)``, by Monte Carlo (cheap: a matrix product)."""
     tol = sens.tolerances
     sig = tol.sigma(tolerances)
+    rv = tol.random_vector(tolerances)
+    plain = rv.is_independent and all(type(v) is rel.Normal for v in rv.variables)
+    x0 = tol.nominal_values()
     rng = np.random.default_rng(seed)
     out = {}
     for name, t in tr.items():
@@ -597,7 +761,10 @@ def whole_travel_linear(
         n_in = 0
         for start in range(0, n_samples, batch):
             m = min(batch, n_samples - start)
-            z = rng.standard_normal((m, sig.size)) * sig[None, :]
+            if plain:  # independent normals (the paper's): as before, bit for bit
+                z = rng.standard_normal((m, sig.size)) * sig[None, :]
+            else:  # the file's distributions and copula
+                z = rv.sample(m, rng) - x0[None, :]
             dev = z @ grad.T  # (m, n_positions)
             n_in += int(np.sum(np.all(np.abs(dev) < t.band, axis=1)))
         out[name] = PointEstimate(
@@ -624,7 +791,7 @@ def form_at(
     """FORM (and optionally SORM) of ``lower < c(x) < upper`` at one position, both tails,
     on the full nonlinear model with exact gradients."""
     tol = pm.tol
-    rv = random_vector(tol, tolerances, pm.map)
+    rv = tol.random_vector(tolerances, nominal=pm.map.nominal)
 
     def value(x):
         return pm.values(x)[name]
@@ -689,3 +856,67 @@ def tolerance_importance(
 
 
 __all__ += ["tolerance_importance", "CHARACTERISTICS", "sensitivity_sweep"]
+
+
+def limit_state_at(
+    pm: PositionModel, name: str, bound: float, *, side: str = "upper"
+) -> rel.LimitState:
+    """The limit state of one tail of ``name``'s band at ``pm``'s position, on the full
+    nonlinear model with its exact gradient: ``g(x) = bound - c(x)`` for the ``"upper"``
+    side, ``c(x) - bound`` for the ``"lower"`` one (failure ``g <= 0``; x over the
+    components [SI]). Export it with
+    ``reliability.openturns_interop.to_openturns_function(ls, len(pm.tol.components))``."""
+    if side not in ("upper", "lower"):
+        raise ModelError(f"side = {side!r} must be 'upper' or 'lower'")
+    sign = -1.0 if side == "upper" else 1.0
+    return rel.LimitState(
+        lambda x: sign * (pm.values(x)[name] - bound),
+        lambda x: sign * pm.values_and_gradients(x)[1][name],
+        name=f"{name} {side}",
+    )
+
+
+def importance_sampling_at(
+    pm: PositionModel,
+    name: str,
+    lower: float,
+    upper: float,
+    *,
+    n_samples: int = 2000,
+    seed: int = 0,
+    tolerances: np.ndarray | None = None,
+    target_cov: float = 0.05,
+) -> PointEstimate:
+    """Importance sampling of both tails of ``lower < c(x) < upper`` around their FORM design
+    points, in the standard space of the tolerance file's random vector (its distributions
+    and copula), on the full nonlinear model.
+
+    Returns:
+        A :class:`PointEstimate` (method ``"is"``) with a normal 95 % interval.
+    """
+    rv = pm.tol.random_vector(tolerances, nominal=pm.map.nominal)
+    pf, var, calls = 0.0, 0.0, 0
+    for side, bound in (("lower", lower), ("upper", upper)):
+        ls = limit_state_at(pm, name, bound, side=side)
+        fr = rel.form(ls, rv, on_failure="warn", tol=1e-6)
+        r = rel.importance_sampling(
+            ls,
+            rv,
+            rng=np.random.default_rng(seed),
+            design_point_u=fr.u_star,
+            target_cov=target_cov,
+            max_samples=n_samples,
+            batch_size=min(n_samples, 500),
+        )
+        pf += r.pf
+        var += (r.cov * r.pf) ** 2
+        calls += r.n_samples
+    half = 1.96 * np.sqrt(var)
+    return PointEstimate(
+        name,
+        "is",
+        pm.travel,
+        1.0 - pf,
+        (max(0.0, 1.0 - pf - half), min(1.0, 1.0 - pf + half)),
+        calls,
+    )

@@ -32,11 +32,14 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
-from dataclasses import dataclass
+from collections.abc import Iterable
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+
+import reliability as rel
 
 from .exceptions import ToleranceFileError
 from .model import ParameterSite
@@ -48,9 +51,14 @@ __all__ = [
     "Variable",
     "Component",
     "Limit",
+    "CorrelationGroup",
+    "CorrelationPair",
     "ToleranceSpec",
+    "DISTRIBUTIONS",
+    "VECTOR_DISTRIBUTIONS",
     "load_tolerances",
     "parse_tolerances",
+    "limits",
 ]
 
 _DEG = math.pi / 180.0
@@ -77,7 +85,15 @@ BUSHING_AXES = {
 }
 _AXES = {"x": 0, "y": 1, "z": 2}
 #: Keys a tolerance file may hold, per level.
-TOP_KEYS = ("suspension", "sigma_rule", "compare_with_paper", "limits", "variable")
+TOP_KEYS = (
+    "suspension",
+    "sigma_rule",
+    "cpk",
+    "compare_with_paper",
+    "limits",
+    "correlation",
+    "variable",
+)
 VARIABLE_KEYS = (
     "name",
     "label",
@@ -91,9 +107,19 @@ VARIABLE_KEYS = (
     "distribution",
     "tolerance_min",
     "tolerance_max",
+    "sigma_rule",
+    "cpk",
+    "low",
+    "high",
 )
 LIMIT_KEYS = ("band", "unit")
-DISTRIBUTIONS = ("normal", "uniform", "lognormal")
+CORRELATION_KEYS = ("group", "pair")
+GROUP_KEYS = ("name", "variables", "rho")
+PAIR_KEYS = ("variables", "rho")
+#: Distributions of every component of a variable (independent, same scale).
+DISTRIBUTIONS = ("normal", "truncated_normal", "uniform", "lognormal")
+#: Distributions of a clearance vector as a whole (its components together).
+VECTOR_DISTRIBUTIONS = ("uniform_ball", "rayleigh")
 
 
 def nearest(word: str, valid) -> str:
@@ -152,6 +178,10 @@ class Variable:
     distribution: str = "normal"
     tolerance_min: float | None = None
     tolerance_max: float | None = None
+    sigma_rule: float | None = None
+    cpk: float | None = None
+    low: float | None = None
+    high: float | None = None
 
     @property
     def factor(self) -> float:
@@ -162,14 +192,84 @@ class Variable:
     def kinematic(self) -> bool:
         return KINDS[self.kind][2]
 
+    def bounds(self, tolerance: float | None = None) -> tuple[float, float]:
+        """Truncation bounds of a ``truncated_normal`` variable [file unit, absolute]: the
+        file's ``low``/``high``, else ``nominal -+ tolerance`` (a sorted batch)."""
+        t = self.tolerance if tolerance is None else float(tolerance)
+        lo = self.nominal - t if self.low is None else self.low
+        hi = self.nominal + t if self.high is None else self.high
+        return lo, hi
+
+
+@dataclass(frozen=True)
+class CorrelationGroup:
+    """A common cause (``"same fixture"``, ``"same batch"``): every pair of its variables has
+    the normal-score correlation ``rho`` (groups add up: ``rho_ij = sum of the groups
+    shared``)."""
+
+    name: str
+    variables: tuple[str, ...]
+    rho: float
+
+
+@dataclass(frozen=True)
+class CorrelationPair:
+    """The normal-score correlation ``rho`` of two variables."""
+
+    variables: tuple[str, str]
+    rho: float
+
 
 @dataclass(frozen=True)
 class Limit:
-    """Two-sided band ``+- band`` [SI] about the nominal curve of a characteristic."""
+    """Two-sided band ``+- band`` [SI] about the nominal curve of a characteristic.
+
+    ``unit`` is the file unit the band is written in; :attr:`band_file` is the band in it and
+    :meth:`from_file_units` builds a limit from it (``Limit.from_file_units("toe", 0.2)``).
+    """
 
     characteristic: str
     band: float
     unit: str
+
+    @classmethod
+    def from_file_units(cls, characteristic: str, band: float, unit: str | None = None) -> Limit:
+        """The limit ``+- band`` [the characteristic's file unit, e.g. deg for toe].
+
+        Raises:
+            ToleranceFileError: unknown characteristic, band not finite and > 0, wrong unit.
+        """
+        from .characteristics import CHARACTERISTICS
+
+        if characteristic not in CHARACTERISTICS:
+            raise ToleranceFileError(
+                f"no characteristic '{characteristic}'{nearest(characteristic, CHARACTERISTICS)}"
+                f" (known: {', '.join(CHARACTERISTICS)})"
+            )
+        ch = CHARACTERISTICS[characteristic]
+        if not _is_number(band) or not band > 0:
+            raise ToleranceFileError(
+                f"{characteristic}: band = {band!r} must be positive (valid: a finite number "
+                f"> 0 {ch.unit})"
+            )
+        if unit is not None and unit != ch.unit:
+            raise ToleranceFileError(f"{characteristic}: unit = '{unit}', expected '{ch.unit}'")
+        return cls(characteristic, float(band) / ch.factor, ch.unit)
+
+    @property
+    def band_file(self) -> float:
+        """The band in :attr:`unit` (the file's unit)."""
+        from .characteristics import CHARACTERISTICS
+
+        return self.band * CHARACTERISTICS[self.characteristic].factor
+
+    def __repr__(self) -> str:
+        return f"Limit({self.characteristic!r}, band=+-{self.band_file:.6g} {self.unit})"
+
+
+def limits(**bands: float) -> tuple[Limit, ...]:
+    """Limits by characteristic name in file units: ``limits(toe=0.2, camber=0.1)`` (deg)."""
+    return tuple(Limit.from_file_units(name, band) for name, band in bands.items())
 
 
 @dataclass(frozen=True)
@@ -182,6 +282,9 @@ class ToleranceSpec:
     limits: tuple[Limit, ...]
     sigma_rule: float = 3.0
     paper_reference: bool = False
+    cpk: float = 1.0
+    groups: tuple[CorrelationGroup, ...] = ()
+    pairs: tuple[CorrelationPair, ...] = ()
 
     @property
     def parameter_sites(self) -> tuple[ParameterSite, ...]:
@@ -191,13 +294,214 @@ class ToleranceSpec:
     def names(self) -> list[str]:
         return [v.name for v in self.variables]
 
-    def sigma(self, tolerances: np.ndarray | None = None) -> np.ndarray:
-        """Standard deviation of every *component* [SI] (``tolerances`` in file units,
-        per variable; default: the file's)."""
+    def sigma_factor(self) -> np.ndarray:
+        """``T / sigma`` of every variable: its sigma rule (else the file's) times its
+        capability ``cpk`` (else the file's): ``T = k Cpk sigma``."""
+        return np.array(
+            [
+                (self.sigma_rule if v.sigma_rule is None else v.sigma_rule)
+                * (self.cpk if v.cpk is None else v.cpk)
+                for v in self.variables
+            ]
+        )
+
+    def _tolerances(self, tolerances: np.ndarray | None) -> np.ndarray:
         t = np.array([v.tolerance for v in self.variables]) if tolerances is None else tolerances
+        return np.asarray(t, float)
+
+    def sigma(self, tolerances: np.ndarray | None = None) -> np.ndarray:
+        """Scale ``sigma = T / (k Cpk)`` of every *component* [SI] (``tolerances`` in file
+        units, per variable; default: the file's): the standard deviation of a normal,
+        uniform or lognormal variable, the parent normal's of a truncated one, the Rayleigh
+        scale (a uniform ball's radius is ``T`` itself)."""
         f = np.array([v.factor for v in self.variables])
-        per_var = np.asarray(t, float) * f / self.sigma_rule
+        k = self.sigma_factor()
+        per_var = self._tolerances(tolerances) * f / k
         return per_var[[c.variable for c in self.components]]
+
+    @property
+    def component_names(self) -> tuple[str, ...]:
+        return tuple(c.name for c in self.components)
+
+    @property
+    def is_independent(self) -> bool:
+        """No correlation table."""
+        return not (self.groups or self.pairs)
+
+    def correlation_matrix(self) -> np.ndarray:
+        """Normal-score correlation of the components (n_components, n_components), from
+        the ``[correlation]`` groups and pairs (identity without them)."""
+        index = {self.variables[c.variable].name: j for j, c in enumerate(self.components)}
+        r = np.eye(len(self.components))
+        for g in self.groups:
+            idx = [index[n] for n in g.variables]
+            for a in idx:
+                for b in idx:
+                    if a != b:
+                        r[a, b] += g.rho
+        for p in self.pairs:
+            a, b = (index[n] for n in p.variables)
+            r[a, b] += p.rho
+            r[b, a] += p.rho
+        return r
+
+    def nominal_values(self) -> np.ndarray:
+        """Nominal value of every component [SI]: 0 for the kinematic offsets, the file's
+        rate for stiffness."""
+        return np.array(
+            [
+                0.0 if (v := self.variables[c.variable]).kinematic else v.nominal * v.factor
+                for c in self.components
+            ]
+        )
+
+    def random_vector(
+        self, tolerances: np.ndarray | None = None, *, nominal: np.ndarray | None = None
+    ) -> rel.RandomVector:
+        """The components as a :class:`reliability.RandomVector` [SI], with the copula.
+
+        Kinematic offsets are centred on 0, bushing rates on their nominal value
+        (``nominal``: the components' nominal values, e.g. ``DesignMap.nominal``; default
+        from the file). Per variable, with ``sigma`` from :meth:`sigma`: ``normal``;
+        ``uniform`` of the same sigma (``+- sqrt(3) sigma``; ``sigma_rule = "uniform"`` makes
+        it ``+- T``); ``lognormal`` of the same mean and sigma (rates); ``truncated_normal``:
+        ``N(mean, sigma)`` restricted to ``[low, high]`` (default ``nominal -+ T``);
+        ``uniform_ball``: uniform in the ball of radius ``T`` (a clearance); ``rayleigh``:
+        isotropic, magnitude Rayleigh of scale sigma.
+
+        Args:
+            tolerances: Tolerances in file units, per variable (default: the file's).
+        """
+        sig = self.sigma(tolerances)
+        t = self._tolerances(tolerances)
+        if nominal is None:
+            nominal = self.nominal_values()
+        out: list = []
+        for i, v in enumerate(self.variables):
+            comps = list(v.components)
+            m = [float(nominal[k]) for k in comps]
+            name = v.name
+            if v.distribution == "uniform_ball":
+                out.append(
+                    rel.UniformBall(t[i] * v.factor, dim=len(comps), center=tuple(m), name=name)
+                )
+                continue
+            if v.distribution == "rayleigh":
+                out.append(
+                    rel.RayleighVector(
+                        float(sig[comps[0]]), dim=len(comps), center=tuple(m), name=name
+                    )
+                )
+                continue
+            for k, mk in zip(comps, m, strict=True):
+                cname, s = self.components[k].name, float(sig[k])
+                if v.distribution == "uniform":
+                    half = s * np.sqrt(3.0)
+                    out.append(rel.Uniform(mk - half, mk + half, name=cname))
+                elif v.distribution == "lognormal":
+                    out.append(rel.LogNormal(mk, s, name=cname))
+                elif v.distribution == "truncated_normal":
+                    lo, hi = v.bounds(t[i])
+                    out.append(
+                        rel.TruncatedNormal(
+                            mk,
+                            s,
+                            mk + (lo - v.nominal) * v.factor,
+                            mk + (hi - v.nominal) * v.factor,
+                            name=cname,
+                        )
+                    )
+                else:
+                    out.append(rel.Normal(mk, s, name=cname))
+        copula = None if self.is_independent else self.correlation_matrix()
+        return rel.RandomVector(tuple(out), self.component_names, copula)
+
+    def variable(self, name: str) -> Variable:
+        """The variable called ``name``.
+
+        Raises:
+            ToleranceFileError: no such variable (the nearest name suggested).
+        """
+        for v in self.variables:
+            if v.name == name:
+                return v
+        raise ToleranceFileError(
+            f"no variable '{name}'{nearest(name, self.names)} (variables: {', '.join(self.names)})",
+            path=self.path,
+        )
+
+    def with_tolerance(self, name: str, value: float) -> ToleranceSpec:
+        """A copy with variable ``name``'s tolerance set to ``value`` [its file unit].
+
+        Raises:
+            ToleranceFileError: unknown variable, value not finite and > 0, or outside the
+                variable's ``tolerance_min``/``tolerance_max``.
+        """
+        v = self.variable(name)
+        if not _is_number(value) or not value > 0:
+            raise ToleranceFileError(
+                f"tolerance = {value!r} {v.unit} must be positive (valid: > 0 {v.unit})",
+                path=self.path,
+                variable=name,
+            )
+        for bound, ok in (
+            (v.tolerance_min, lambda b: value >= b),
+            (v.tolerance_max, lambda b: value <= b),
+        ):
+            if bound is not None and not ok(bound):
+                raise ToleranceFileError(
+                    f"tolerance = {value} {v.unit} is outside [{v.tolerance_min}, "
+                    f"{v.tolerance_max}] {v.unit} (tolerance_min/tolerance_max)",
+                    path=self.path,
+                    variable=name,
+                )
+        new = replace(v, tolerance=float(value))
+        return replace(self, variables=tuple(new if w.name == name else w for w in self.variables))
+
+    def with_limits(self, new: Iterable[Limit]) -> ToleranceSpec:
+        """A copy with these limits (e.g. ``tol.with_limits(limits(toe=0.15))``) replacing
+        those of the same characteristics."""
+        new = tuple(new)
+        names = {lim.characteristic for lim in new}
+        return replace(
+            self, limits=tuple(x for x in self.limits if x.characteristic not in names) + new
+        )
+
+    def select(self, names: Iterable[str]) -> ToleranceSpec:
+        """A copy with only the variables ``names`` (in the file's order); the correlation
+        restricted to them. The other variables stay at nominal.
+
+        Raises:
+            ToleranceFileError: an unknown name, or nothing selected.
+        """
+        keep = set(names)
+        for n in keep:
+            self.variable(n)
+        if not keep:
+            raise ToleranceFileError("no variable selected", path=self.path)
+        vars_, comps = [], []
+        for v in self.variables:
+            if v.name not in keep:
+                continue
+            idx = tuple(range(len(comps), len(comps) + len(v.components)))
+            comps.extend(replace(self.components[k], variable=len(vars_)) for k in v.components)
+            vars_.append(replace(v, components=idx))
+        groups = tuple(
+            replace(g, variables=m)
+            for g in self.groups
+            if len(m := tuple(n for n in g.variables if n in keep)) > 1
+        )
+        pairs = tuple(p for p in self.pairs if set(p.variables) <= keep)
+        return replace(
+            self, variables=tuple(vars_), components=tuple(comps), groups=groups, pairs=pairs
+        )
+
+    def exclude(self, names: Iterable[str]) -> ToleranceSpec:
+        """A copy without the variables ``names`` (see :meth:`select`)."""
+        drop = set(names)
+        for n in drop:
+            self.variable(n)
+        return self.select(v.name for v in self.variables if v.name not in drop)
 
     def component_matrix(self) -> np.ndarray:
         """(n_variables, n_components) 0/1 matrix mapping components to their variable."""
@@ -259,12 +563,8 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
         return ToleranceFileError(msg, path=path, variable=var)
 
     refuse_unknown_keys(data, TOP_KEYS, "the file's top level", fail)
-    sigma_rule = data.get("sigma_rule", 3.0)
-    if not _is_number(sigma_rule) or not sigma_rule > 0:
-        raise fail(
-            f"sigma_rule = {sigma_rule!r} must be a positive number (valid: finite, > 0; "
-            "3 for T = 3 sigma)"
-        )
+    sigma_rule = _sigma_rule(data.get("sigma_rule", 3.0), fail)
+    file_cpk = _capability(data.get("cpk", 1.0), fail)
     suspension = data.get("suspension", "")
     if not isinstance(suspension, str):
         raise fail(f"suspension = {suspension!r} must be a string (a file name)")
@@ -323,12 +623,62 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
         if bounds[1] is not None and bounds[1] < tol:
             raise fail(f"tolerance_max = {bounds[1]} is below tolerance = {tol}", name)
         dist = rv.get("distribution", "normal")
-        if dist not in DISTRIBUTIONS:
+        vector = ncomp > 1 and KINDS[kind][2]
+        valid = DISTRIBUTIONS + (VECTOR_DISTRIBUTIONS if vector else ())
+        if dist not in valid:
+            hint = "" if vector else " (uniform_ball and rayleigh are for clearance vectors)"
             raise fail(
-                f"distribution = '{dist}'{nearest(dist, DISTRIBUTIONS)} (use normal, uniform "
-                "or lognormal)",
+                f"distribution = '{dist}'{nearest(dist, valid)} (valid: {', '.join(valid)})"
+                + (hint if dist in VECTOR_DISTRIBUTIONS else ""),
                 name,
             )
+        if dist == "lognormal" and KINDS[kind][2]:
+            raise fail(
+                f"distribution = 'lognormal' is for stiffness (a positive rate); kind '{kind}' "
+                "is an offset about 0 (valid: normal, truncated_normal, uniform"
+                + (", uniform_ball, rayleigh)" if vector else ")"),
+                name,
+            )
+        v_rule = (
+            None
+            if "sigma_rule" not in rv
+            else _sigma_rule(rv["sigma_rule"], lambda m: fail(m, name))
+        )
+        v_cpk = None if "cpk" not in rv else _capability(rv["cpk"], lambda m: fail(m, name))
+        if dist == "uniform_ball" and (v_rule is not None or v_cpk is not None):
+            raise fail(
+                "sigma_rule/cpk do not apply to distribution 'uniform_ball' (its radius is "
+                "the tolerance itself)",
+                name,
+            )
+        if isinstance(rv.get("sigma_rule"), str) and v_cpk is not None:
+            if rv["sigma_rule"].strip().lower() == "uniform":
+                raise fail("cpk applies to a sigma rule, not to sigma_rule = 'uniform'", name)
+        trunc = []
+        for key in ("low", "high"):
+            b = rv.get(key)
+            if b is None:
+                trunc.append(None)
+                continue
+            if dist != "truncated_normal":
+                raise fail(
+                    f"{key} = {b!r}: truncation bounds are for distribution = "
+                    f"'truncated_normal' (this variable is '{dist}')",
+                    name,
+                )
+            if not _is_number(b):
+                raise fail(f"{key} = {b!r} is not a finite number (valid: a number, {unit})", name)
+            trunc.append(float(b))
+        lo_t = nominal - tol if trunc[0] is None else trunc[0]
+        hi_t = nominal + tol if trunc[1] is None else trunc[1]
+        if not lo_t < nominal < hi_t:
+            raise fail(
+                f"truncation [low, high] = [{lo_t}, {hi_t}] {unit} must hold the nominal "
+                f"{nominal} {unit} strictly inside (valid: low < nominal < high)",
+                name,
+            )
+        if dist == "truncated_normal" and kind.startswith("bushing") and not lo_t > 0:
+            raise fail(f"low = {lo_t} {unit}: a stiffness must stay > 0 (valid: low > 0)", name)
         target = (kind, element, rv.get("component"))
         if target in acts_on:
             what = f"kind '{kind}' on element '{element}'" + (
@@ -471,6 +821,10 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
                 dist,
                 bounds[0],
                 bounds[1],
+                v_rule,
+                v_cpk,
+                trunc[0],
+                trunc[1],
             )
         )
 
@@ -506,14 +860,122 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
     flag = data.get("compare_with_paper", False)
     if not isinstance(flag, bool):
         raise fail(f"compare_with_paper = {flag!r} must be true or false")
-    return ToleranceSpec(
+    groups, pairs = _correlation(data.get("correlation"), variables, fail)
+    out = ToleranceSpec(
         path,
         tuple(variables),
         tuple(components),
         tuple(limits),
         float(sigma_rule),
         flag,
+        float(file_cpk),
+        groups,
+        pairs,
     )
+    if not out.is_independent:
+        try:
+            rel.GaussianCopula(out.correlation_matrix(), out.component_names)
+        except rel.InputError as exc:
+            raise fail(f"[correlation]: {exc} (lower a rho or split a group)") from None
+    return out
+
+
+def _sigma_rule(value, fail) -> float:
+    """The factor ``k`` of ``T = k sigma``: a number > 0, or ``"3sigma"``, ``"4.5 sigma"``,
+    ``"uniform"`` (``k = sqrt(3)``)."""
+    if isinstance(value, str):
+        try:
+            return rel.sigma_rule(value)
+        except rel.InputError:
+            pass
+        raise fail(
+            f"sigma_rule = {value!r} is not a sigma rule (valid: a number > 0, '3sigma', "
+            "'4.5 sigma', 'uniform')"
+        )
+    if not _is_number(value) or not value > 0:
+        raise fail(
+            f"sigma_rule = {value!r} must be a positive number (valid: finite, > 0; "
+            "3 for T = 3 sigma)"
+        )
+    return float(value)
+
+
+def _capability(value, fail) -> float:
+    """A process capability ``Cpk`` (> 0; ``T = k Cpk sigma``)."""
+    if not _is_number(value) or not value > 0:
+        raise fail(f"cpk = {value!r} must be a positive number (valid: finite, > 0, e.g. 1.33)")
+    return float(value)
+
+
+def _correlation(raw, variables: list[Variable], fail):
+    """The ``[correlation]`` table: ``[[correlation.group]]`` (name, variables, rho in
+    [0, 1)) and ``[[correlation.pair]]`` (variables = [a, b], rho in (-1, 1))."""
+    if raw is None:
+        return (), ()
+    if not isinstance(raw, dict):
+        raise fail(
+            "[correlation] must be a table with [[correlation.group]] / [[correlation.pair]]"
+        )
+    refuse_unknown_keys(raw, CORRELATION_KEYS, "[correlation]", fail)
+    by_name = {v.name: v for v in variables}
+
+    def members(where: str, names, n: int | None) -> tuple[str, ...]:
+        if not isinstance(names, list) or not all(isinstance(x, str) for x in names):
+            raise fail(f"{where}: variables = {names!r} must be a list of variable names")
+        if n is not None and len(names) != n:
+            raise fail(f"{where}: variables = {names!r} must name exactly {n} variables")
+        if len(names) < 2 or len(set(names)) != len(names):
+            raise fail(f"{where}: variables = {names!r} must name at least 2 different variables")
+        for x in names:
+            if x not in by_name:
+                raise fail(
+                    f"{where}: no variable '{x}'{nearest(x, by_name)} (variables: "
+                    f"{', '.join(by_name)})"
+                )
+            v = by_name[x]
+            if len(v.components) != 1:
+                raise fail(
+                    f"{where}: variable '{x}' ({v.kind}) has {len(v.components)} components; "
+                    "a correlation couples single-component variables"
+                )
+        return tuple(names)
+
+    def rho_of(where: str, t: dict, low: float, closed: bool) -> float:
+        rho = t.get("rho")
+        ok = _is_number(rho) and (low <= rho if closed else low < rho) and rho < 1
+        if not ok:
+            rng = f"[{low:g}, 1)" if closed else f"({low:g}, 1)"
+            raise fail(f"{where}: rho = {rho!r} must be a number in {rng}")
+        return float(rho)
+
+    groups, pairs, seen = [], [], set()
+    for k, t in enumerate(_table_list(raw.get("group", []), "[[correlation.group]]", fail)):
+        refuse_unknown_keys(t, GROUP_KEYS, "[[correlation.group]]", fail)
+        gname = t.get("name")
+        if not isinstance(gname, str) or not gname:
+            raise fail(f'[[correlation.group]] #{k + 1} needs a name (e.g. "same fixture")')
+        where = f"[[correlation.group]] '{gname}'"
+        if gname in seen:
+            raise fail(f"{where}: duplicate group name")
+        seen.add(gname)
+        m = members(where, t.get("variables"), None)
+        groups.append(CorrelationGroup(gname, m, rho_of(where, t, 0.0, True)))
+    done = set()
+    for k, t in enumerate(_table_list(raw.get("pair", []), "[[correlation.pair]]", fail)):
+        refuse_unknown_keys(t, PAIR_KEYS, "[[correlation.pair]]", fail)
+        where = f"[[correlation.pair]] #{k + 1}"
+        a, b = members(where, t.get("variables"), 2)
+        if frozenset((a, b)) in done:
+            raise fail(f"{where}: the pair ('{a}', '{b}') is given twice")
+        done.add(frozenset((a, b)))
+        pairs.append(CorrelationPair((a, b), rho_of(where, t, -1.0, False)))
+    return tuple(groups), tuple(pairs)
+
+
+def _table_list(raw, where: str, fail) -> list[dict]:
+    if not isinstance(raw, list) or not all(isinstance(t, dict) for t in raw):
+        raise fail(f"{where} must be an array of tables ([[...]] entries)")
+    return raw
 
 
 def load_tolerances(path: str | Path, spec: SuspensionSpec) -> ToleranceSpec:
