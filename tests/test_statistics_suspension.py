@@ -367,3 +367,48 @@ def test_limit_file_units():
         limits(tow=0.2)
     with pytest.raises(ToleranceFileError, match=r"toe: band = -1 must be positive"):
         limits(toe=-1)
+
+
+# --- Sobol indices on the nonlinear model ----------------------------------------------------
+
+
+def test_sobol_first_order_matches_mvfo_shares(base):
+    """Nearly linear strut at the toe worst position: first-order and total Sobol indices
+    (per variable, scrambled Sobol' base samples, 24k equilibrium solves) equal the MVFO
+    variance shares within 0.05 where the share exceeds 0.05, and sum to about one."""
+    from macpherson.global_sensitivity import sobol_at
+
+    tol, sm, sens, tr = base
+    i = tr["toe"].min_index
+    pm = PositionModel(sm, tol, GRID[i], q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i])
+    res = sobol_at(pm, ("toe", "camber", "caster"), n=1024, seed=1, design="sobol")
+    for name, s in res.items():
+        share = tr[name].importance[i]
+        first = np.array([s.first[v.name] for v in tol.variables])
+        total = np.array([s.total[v.name] for v in tol.variables])
+        big = share > 0.05
+        assert big.any()
+        assert np.max(np.abs(first - share)[big]) < 0.05, name
+        assert np.max(np.abs(total - share)[big]) < 0.05, name
+        assert first.sum() == pytest.approx(1.0, abs=0.06)
+        assert s.n_evaluations == (len(tol.variables) + 2) * 1024
+        lo, hi = s.first_ci[tol.variables[int(np.argmax(share))].name]
+        assert lo < hi
+
+
+def test_sobol_independent_of_chunking_and_seeded(base):
+    from macpherson.global_sensitivity import sobol_at
+
+    tol, sm, _, _ = base
+    pm = PositionModel(sm, tol, GRID[3])
+    a = sobol_at(pm, ("toe",), n=40, seed=7, batch_size=13, n_bootstrap=20)["toe"]
+    b = sobol_at(pm, ("toe",), n=40, seed=7, batch_size=200, n_bootstrap=20)["toe"]
+    c = sobol_at(pm, ("toe",), n=40, seed=8, n_bootstrap=20)["toe"]
+    assert a.first == b.first and a.total_ci == b.total_ci
+    assert c.first != a.first
+    comp = sobol_at(pm, ("toe",), n=8, seed=7, per="component", n_bootstrap=0)["toe"]
+    assert len(comp.first) == len(tol.components)
+    with pytest.raises(ModelError, match=r"per = 'axis' must be 'variable' or 'component'"):
+        sobol_at(pm, ("toe",), n=8, per="axis")
+    with pytest.raises(ModelError, match=r"no characteristic 'tow' at a position"):
+        sobol_at(pm, ("tow",), n=8)
