@@ -28,7 +28,7 @@ design. Chunks and their seeds do not depend on the workers, so neither do the f
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -920,3 +920,104 @@ def importance_sampling_at(
         (max(0.0, 1.0 - pf - half), min(1.0, 1.0 - pf + half)),
         calls,
     )
+
+
+def travel_reliability(
+    spec: SuspensionSpec,
+    tol: ToleranceSpec,
+    travel: np.ndarray,
+    *,
+    mode: str = "compliant",
+    relative: bool = False,
+    tolerances: np.ndarray | None = None,
+) -> dict[str, TravelReliability]:
+    """MVFO reliability over the travel from in-memory objects: builds the model with the
+    tolerance file's parameter sites, sweeps the sensitivities and applies
+    :func:`mvfo_over_travel` (``travel`` [m], e.g. ``macpherson.travel_grid("-80:90:5")``).
+
+    Raises:
+        ToleranceFileError: the tolerances have no ``[limits]``.
+    """
+    tol.require_limits()
+    sm = build_sensitivity_model(spec, tol, mode=mode)
+    sens = sensitivity_sweep(
+        sm, tol, np.asarray(travel, float), travel_derivatives=needs_travel_derivatives(tol)
+    )
+    design = sensitivity_sweep(sm, tol, np.zeros(1)) if relative else None
+    return mvfo_over_travel(
+        sens, relative=relative, tolerances=tolerances, design_sensitivity=design
+    )
+
+
+def band_limits(
+    tr: Mapping[str, TravelReliability], positions: Sequence[float]
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """``name -> (lower, upper)`` [SI] at ``positions`` [m] for :func:`monte_carlo_at`: each
+    characteristic's band about its nominal curve (interpolated linearly between the sweep's
+    positions; absolute bands)."""
+    pos = np.asarray(positions, float)
+    out = {}
+    for name, t in tr.items():
+        if t.relative:
+            raise ModelError(f"{name}: band_limits needs absolute bands (relative=False)")
+        nom = np.interp(pos, t.travel, t.nominal)
+        out[name] = (nom - t.band, nom + t.band)
+    return out
+
+
+def estimates_dataframe(estimates: Mapping[str, Sequence[PointEstimate]]):
+    """Point estimates (``monte_carlo_at``, ``form_at``...) as a ``pandas.DataFrame``: one
+    row per characteristic and position (travel in mm, reliability, ppm and their
+    intervals)."""
+    from .quality import dataframe
+
+    rows = [e for ests in estimates.values() for e in ests]
+    ci = [e.ci or (np.nan, np.nan) for e in rows]
+    pci = [e.ppm_ci or (np.nan, np.nan) for e in rows]
+    return dataframe(
+        {
+            "characteristic": [e.name for e in rows],
+            "method": [e.method for e in rows],
+            "travel [mm]": [e.travel * 1e3 for e in rows],
+            "reliability": [e.reliability for e in rows],
+            "reliability_low": [c[0] for c in ci],
+            "reliability_high": [c[1] for c in ci],
+            "ppm": [e.ppm for e in rows],
+            "ppm_low": [c[0] for c in pci],
+            "ppm_high": [c[1] for c in pci],
+            "n_samples": [e.n_samples for e in rows],
+            "failed_samples": [e.failed_samples for e in rows],
+        }
+    )
+
+
+__all__ += ["travel_reliability", "band_limits", "estimates_dataframe"]
+
+
+def openturns_function_at(pm: PositionModel, name: str, bound: float, *, side: str = "upper"):
+    """:func:`limit_state_at` as an ``openturns.Function`` of the components [SI] with the
+    exact gradient (needs ``openturns``)."""
+    from reliability.openturns_interop import to_openturns_function
+
+    return to_openturns_function(limit_state_at(pm, name, bound, side=side), len(pm.tol.components))
+
+
+def openturns_event_at(
+    pm: PositionModel,
+    name: str,
+    bound: float,
+    *,
+    side: str = "upper",
+    tolerances: np.ndarray | None = None,
+):
+    """The tail ``g <= 0`` of :func:`limit_state_at` as an ``openturns.ThresholdEvent`` on the
+    tolerance file's distribution (marginals and normal copula), for OpenTURNS' own
+    algorithms (FORM, subset simulation, directional sampling...). Clearance vectors with
+    ``uniform_ball``/``rayleigh`` have no OpenTURNS counterpart and are refused."""
+    from reliability.openturns_interop import to_openturns_event
+
+    rv = pm.tol.random_vector(tolerances, nominal=pm.map.nominal)
+    return to_openturns_event(limit_state_at(pm, name, bound, side=side), rv)
+
+
+__all__ += ["openturns_function_at", "openturns_event_at"]

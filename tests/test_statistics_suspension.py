@@ -58,6 +58,16 @@ def _pair(members: str, rho: float) -> str:
 TF = '"tie_rod_length", "lower_arm_Fy"'
 
 
+def _parse_correlated(tol):
+    """The bundled file with a "same fixture" group (rho 0.5) on the lower arm vector."""
+    import tomllib
+
+    from macpherson.format import load_spec
+
+    text = _with(extra=_group("same fixture", '"lower_arm_Fx", "lower_arm_Fy"', 0.5))
+    return parse_tolerances(tomllib.loads(text), load_spec(URDF), path="t.toml")
+
+
 def _mvfo(sens, tol):
     from dataclasses import replace
 
@@ -412,3 +422,38 @@ def test_sobol_independent_of_chunking_and_seeded(base):
         sobol_at(pm, ("toe",), n=8, per="axis")
     with pytest.raises(ModelError, match=r"no characteristic 'tow' at a position"):
         sobol_at(pm, ("tow",), n=8)
+
+
+# --- OpenTURNS ---------------------------------------------------------------------------------
+
+
+def test_openturns_form_on_the_exported_limit_state_equals_ours(base):
+    """Toe upper tail at its worst position, correlated file: OpenTURNS FORM (Abdo-Rackwitz)
+    on the exported function (exact gradient) and distribution gives our beta and design
+    point."""
+    ot = pytest.importorskip("openturns")
+    tol0, sm, sens, tr = base
+    tol = _parse_correlated(tol0)
+    i = tr["toe"].min_index
+    pm = PositionModel(sm, tol, GRID[i], q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i])
+    bound = tr["toe"].nominal[i] + tr["toe"].band
+    fn = ra.openturns_function_at(pm, "toe", bound)
+    x = pm.x0 + 1e-4 * np.arange(len(tol.components)) / len(tol.components)
+    _, grads = pm.values_and_gradients(x)
+    np.testing.assert_allclose(np.array(fn.gradient(x)).ravel(), -grads["toe"], rtol=1e-12)
+    rv = tol.random_vector(nominal=pm.map.nominal)
+    ours = rel.form(ra.limit_state_at(pm, "toe", bound), rv, on_failure="raise", tol=1e-6)
+    solver = ot.AbdoRackwitz()
+    solver.setMaximumIterationNumber(100)
+    for setter in ("AbsoluteError", "ResidualError", "ConstraintError"):
+        getattr(solver, f"setMaximum{setter}")(1e-8)
+    # OpenTURNS 1.27 reads the solver's starting point in physical space: the nominal
+    # design (u = 0); at x = 0 the bushing rates would be zero
+    solver.setStartingPoint(rv.to_x(np.zeros(rv.dim)).tolist())
+    algo = ot.FORM(solver, ra.openturns_event_at(pm, "toe", bound))
+    algo.run()
+    theirs = algo.getResult()
+    assert theirs.getHasoferReliabilityIndex() == pytest.approx(ours.beta, rel=1e-5)
+    np.testing.assert_allclose(
+        np.array(theirs.getStandardSpaceDesignPoint()), ours.u_star, rtol=0, atol=1e-4
+    )
