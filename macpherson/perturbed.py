@@ -92,24 +92,11 @@ class DesignMap:
 def random_vector(
     tol: ToleranceSpec, tolerances: np.ndarray | None = None, design: DesignMap | None = None
 ) -> rel.RandomVector:
-    """The random components as a :class:`reliability.RandomVector` (SI): kinematic offsets
-    centred on 0, bushing rates on their nominal value, sigma = T / sigma_rule, with each
-    variable's distribution (normal by default; uniform with the same sigma; lognormal
-    with the same mean and sigma, for rates only)."""
-    sig = tol.sigma(tolerances)
-    nominal = np.zeros(len(tol.components)) if design is None else design.nominal
-    out = []
-    for k, c in enumerate(tol.components):
-        v = tol.variables[c.variable]
-        m, s = float(nominal[k]), float(sig[k])
-        if v.distribution == "uniform":
-            half = s * np.sqrt(3.0)
-            out.append(rel.Uniform(m - half, m + half, name=c.name))
-        elif v.distribution == "lognormal" and m > 0:
-            out.append(rel.LogNormal(m, s, name=c.name))
-        else:
-            out.append(rel.Normal(m, s, name=c.name))
-    return rel.RandomVector(tuple(out))
+    """The random components as a :class:`reliability.RandomVector` (SI), with each
+    variable's distribution and the file's copula: :meth:`ToleranceSpec.random_vector`
+    centred on ``design``'s nominal values (kinematic offsets on 0, bushing rates on their
+    nominal value)."""
+    return tol.random_vector(tolerances, nominal=None if design is None else design.nominal)
 
 
 class PositionModel:

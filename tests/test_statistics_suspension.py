@@ -82,21 +82,26 @@ def _index(tol, name: str) -> int:
 
 
 def test_default_file_is_the_papers_reading(base):
-    """Independent normals, sigma = T/3, identity copula: the random vector is exactly the
-    one the solver used before."""
+    """Independent normals, sigma = T/3, identity copula: offsets about 0, rates about the
+    URDF's values (and perturbed.random_vector is the same vector)."""
     from macpherson.perturbed import DesignMap, random_vector
 
     tol, sm, _, _ = base
     dm = DesignMap.build(sm, tol)
-    assert tol.is_independent
-    assert tol.random_vector(nominal=dm.nominal) == random_vector(tol, None, dm)
-    assert np.array_equal(
-        tol.sigma(),
-        [
-            tol.variables[c.variable].tolerance * tol.variables[c.variable].factor / 3
-            for c in tol.components
-        ],
+    expected = rel.RandomVector(
+        tuple(
+            rel.Normal(
+                float(dm.nominal[k]),
+                tol.variables[c.variable].tolerance * tol.variables[c.variable].factor / 3,
+                name=c.name,
+            )
+            for k, c in enumerate(tol.components)
+        )
     )
+    assert tol.is_independent
+    assert tol.random_vector(nominal=dm.nominal) == expected
+    assert random_vector(tol, None, dm) == expected
+    assert np.all(dm.nominal[[c.site is not None for c in tol.components]] == 0.0)
 
 
 def test_correlated_pair_first_order_variance_closed_form(strut_spec, base):
@@ -457,3 +462,20 @@ def test_openturns_form_on_the_exported_limit_state_equals_ours(base):
     np.testing.assert_allclose(
         np.array(theirs.getStandardSpaceDesignPoint()), ours.u_star, rtol=0, atol=1e-4
     )
+
+
+def test_importance_sampling_with_the_copula(strut_spec, base):
+    """Importance sampling around the FORM design points in the correlated file's standard
+    space: its interval holds the correlated MVFO reliability (nearly linear model), not the
+    independent one."""
+    tol0, sm, sens, tr0 = base
+    tol = _parse(strut_spec, _with(extra=_group("same fixture", TF, 0.8)))
+    t = _mvfo(sens, tol)["toe"]
+    i = t.min_index
+    pm = PositionModel(sm, tol, GRID[i], q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i])
+    e = ra.importance_sampling_at(
+        pm, "toe", t.nominal[i] - t.band, t.nominal[i] + t.band, n_samples=400, seed=3
+    )
+    assert e.method == "is" and e.n_samples > 0
+    assert e.ci[0] - 0.01 <= t.reliability[i] <= e.ci[1] + 0.01
+    assert abs(e.reliability - tr0["toe"].reliability[i]) > 0.03
