@@ -125,8 +125,8 @@ class TravelReliability:
 
     @property
     def cpk(self) -> np.ndarray:
-        """First-order ``Cpk = min(U - mu, mu - L) / (3 sigma)`` per position (the band is
-        about the first-order mean, so ``Cpk = Cp``)."""
+        """First-order ``Cpk = min(U - mu, mu - L) / (3 sigma)`` per position (equal to
+        ``Cp`` unless a truncation off-centre shifts the first-order mean)."""
         return np.minimum(self.beta_lower, self.beta_upper) / 3.0
 
     def to_dataframe(self):

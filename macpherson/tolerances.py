@@ -7,6 +7,11 @@ tolerances...) and returns a :class:`ToleranceSpec`: per variable its *component
 independent random numbers it stands for) and, for kinematic kinds, the
 :class:`~macpherson.model.ParameterSite` each component is modelled by.
 
+Distributions, sigma rules, capability and correlations are read and modelled in
+:mod:`macpherson.tolerance_statistics` (:meth:`ToleranceSpec.random_vector`); the Python API
+(:meth:`ToleranceSpec.with_tolerance`, :meth:`~ToleranceSpec.select`,
+:meth:`~ToleranceSpec.exclude`, :func:`limits`) is in ``docs/python-api.md``.
+
 Kinds (paper Table 2):
 
 ========================================  ===========  ===========================================
@@ -35,6 +40,7 @@ import tomllib
 from collections.abc import Iterable
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -45,17 +51,16 @@ from .exceptions import ToleranceFileError
 from .model import ParameterSite
 from .spec import SuspensionSpec
 
+if TYPE_CHECKING:
+    from .tolerance_statistics import CorrelationGroup, CorrelationPair
+
 __all__ = [
     "KINDS",
     "UNITS",
     "Variable",
     "Component",
     "Limit",
-    "CorrelationGroup",
-    "CorrelationPair",
     "ToleranceSpec",
-    "DISTRIBUTIONS",
-    "VECTOR_DISTRIBUTIONS",
     "load_tolerances",
     "parse_tolerances",
     "limits",
@@ -113,13 +118,6 @@ VARIABLE_KEYS = (
     "high",
 )
 LIMIT_KEYS = ("band", "unit")
-CORRELATION_KEYS = ("group", "pair")
-GROUP_KEYS = ("name", "variables", "rho")
-PAIR_KEYS = ("variables", "rho")
-#: Distributions of every component of a variable (independent, same scale).
-DISTRIBUTIONS = ("normal", "truncated_normal", "uniform", "lognormal")
-#: Distributions of a clearance vector as a whole (its components together).
-VECTOR_DISTRIBUTIONS = ("uniform_ball", "rayleigh")
 
 
 def nearest(word: str, valid) -> str:
@@ -138,7 +136,7 @@ def refuse_unknown_keys(table: dict, valid, where: str, fail) -> None:
             )
 
 
-def _is_number(val) -> bool:
+def is_number(val) -> bool:
     return isinstance(val, int | float) and not isinstance(val, bool) and math.isfinite(val)
 
 
@@ -202,25 +200,6 @@ class Variable:
 
 
 @dataclass(frozen=True)
-class CorrelationGroup:
-    """A common cause (``"same fixture"``, ``"same batch"``): every pair of its variables has
-    the normal-score correlation ``rho`` (groups add up: ``rho_ij = sum of the groups
-    shared``)."""
-
-    name: str
-    variables: tuple[str, ...]
-    rho: float
-
-
-@dataclass(frozen=True)
-class CorrelationPair:
-    """The normal-score correlation ``rho`` of two variables."""
-
-    variables: tuple[str, str]
-    rho: float
-
-
-@dataclass(frozen=True)
 class Limit:
     """Two-sided band ``+- band`` [SI] about the nominal curve of a characteristic.
 
@@ -247,7 +226,7 @@ class Limit:
                 f" (known: {', '.join(CHARACTERISTICS)})"
             )
         ch = CHARACTERISTICS[characteristic]
-        if not _is_number(band) or not band > 0:
+        if not is_number(band) or not band > 0:
             raise ToleranceFileError(
                 f"{characteristic}: band = {band!r} must be positive (valid: a finite number "
                 f"> 0 {ch.unit})"
@@ -331,19 +310,9 @@ class ToleranceSpec:
     def correlation_matrix(self) -> np.ndarray:
         """Normal-score correlation of the components (n_components, n_components), from
         the ``[correlation]`` groups and pairs (identity without them)."""
-        index = {self.variables[c.variable].name: j for j, c in enumerate(self.components)}
-        r = np.eye(len(self.components))
-        for g in self.groups:
-            idx = [index[n] for n in g.variables]
-            for a in idx:
-                for b in idx:
-                    if a != b:
-                        r[a, b] += g.rho
-        for p in self.pairs:
-            a, b = (index[n] for n in p.variables)
-            r[a, b] += p.rho
-            r[b, a] += p.rho
-        return r
+        from .tolerance_statistics import correlation_matrix
+
+        return correlation_matrix(self)
 
     def nominal_values(self) -> np.ndarray:
         """Nominal value of every component [SI]: 0 for the kinematic offsets, the file's
@@ -372,49 +341,9 @@ class ToleranceSpec:
         Args:
             tolerances: Tolerances in file units, per variable (default: the file's).
         """
-        sig = self.sigma(tolerances)
-        t = self._tolerances(tolerances)
-        if nominal is None:
-            nominal = self.nominal_values()
-        out: list = []
-        for i, v in enumerate(self.variables):
-            comps = list(v.components)
-            m = [float(nominal[k]) for k in comps]
-            name = v.name
-            if v.distribution == "uniform_ball":
-                out.append(
-                    rel.UniformBall(t[i] * v.factor, dim=len(comps), center=tuple(m), name=name)
-                )
-                continue
-            if v.distribution == "rayleigh":
-                out.append(
-                    rel.RayleighVector(
-                        float(sig[comps[0]]), dim=len(comps), center=tuple(m), name=name
-                    )
-                )
-                continue
-            for k, mk in zip(comps, m, strict=True):
-                cname, s = self.components[k].name, float(sig[k])
-                if v.distribution == "uniform":
-                    half = s * np.sqrt(3.0)
-                    out.append(rel.Uniform(mk - half, mk + half, name=cname))
-                elif v.distribution == "lognormal":
-                    out.append(rel.LogNormal(mk, s, name=cname))
-                elif v.distribution == "truncated_normal":
-                    lo, hi = v.bounds(t[i])
-                    out.append(
-                        rel.TruncatedNormal(
-                            mk,
-                            s,
-                            mk + (lo - v.nominal) * v.factor,
-                            mk + (hi - v.nominal) * v.factor,
-                            name=cname,
-                        )
-                    )
-                else:
-                    out.append(rel.Normal(mk, s, name=cname))
-        copula = None if self.is_independent else self.correlation_matrix()
-        return rel.RandomVector(tuple(out), self.component_names, copula)
+        from .tolerance_statistics import random_vector
+
+        return random_vector(self, tolerances, nominal)
 
     def variable(self, name: str) -> Variable:
         """The variable called ``name``.
@@ -438,7 +367,7 @@ class ToleranceSpec:
                 variable's ``tolerance_min``/``tolerance_max``.
         """
         v = self.variable(name)
-        if not _is_number(value) or not value > 0:
+        if not is_number(value) or not value > 0:
             raise ToleranceFileError(
                 f"tolerance = {value!r} {v.unit} must be positive (valid: > 0 {v.unit})",
                 path=self.path,
@@ -474,27 +403,9 @@ class ToleranceSpec:
         Raises:
             ToleranceFileError: an unknown name, or nothing selected.
         """
-        keep = set(names)
-        for n in keep:
-            self.variable(n)
-        if not keep:
-            raise ToleranceFileError("no variable selected", path=self.path)
-        vars_, comps = [], []
-        for v in self.variables:
-            if v.name not in keep:
-                continue
-            idx = tuple(range(len(comps), len(comps) + len(v.components)))
-            comps.extend(replace(self.components[k], variable=len(vars_)) for k in v.components)
-            vars_.append(replace(v, components=idx))
-        groups = tuple(
-            replace(g, variables=m)
-            for g in self.groups
-            if len(m := tuple(n for n in g.variables if n in keep)) > 1
-        )
-        pairs = tuple(p for p in self.pairs if set(p.variables) <= keep)
-        return replace(
-            self, variables=tuple(vars_), components=tuple(comps), groups=groups, pairs=pairs
-        )
+        from .tolerance_statistics import select
+
+        return select(self, names)
 
     def exclude(self, names: Iterable[str]) -> ToleranceSpec:
         """A copy without the variables ``names`` (see :meth:`select`)."""
@@ -563,8 +474,15 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
         return ToleranceFileError(msg, path=path, variable=var)
 
     refuse_unknown_keys(data, TOP_KEYS, "the file's top level", fail)
-    sigma_rule = _sigma_rule(data.get("sigma_rule", 3.0), fail)
-    file_cpk = _capability(data.get("cpk", 1.0), fail)
+    from .tolerance_statistics import (
+        capability,
+        parse_correlation,
+        sigma_rule_factor,
+        variable_statistics,
+    )
+
+    sigma_rule = sigma_rule_factor(data.get("sigma_rule", 3.0), fail)
+    file_cpk = capability(data.get("cpk", 1.0), fail)
     suspension = data.get("suspension", "")
     if not isinstance(suspension, str):
         raise fail(f"suspension = {suspension!r} must be a string (a file name)")
@@ -605,80 +523,26 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
             raise fail(f"component = {rv['component']!r}: only kind 'position' takes one", name)
         nominal, tol = rv["nominal"], rv["tolerance"]
         for key, val in (("nominal", nominal), ("tolerance", tol)):
-            if not _is_number(val):
+            if not is_number(val):
                 raise fail(f"{key} = {val!r} is not a finite number (valid: a number)", name)
         if not tol > 0:
             raise fail(f"tolerance = {tol!r} {unit} must be positive (valid: > 0 {unit})", name)
         weight = rv.get("cost_weight", 1.0)
-        if not _is_number(weight) or not weight > 0:
+        if not is_number(weight) or not weight > 0:
             raise fail(f"cost_weight = {weight!r} must be positive (valid: finite, > 0)", name)
         bounds = []
         for key in ("tolerance_min", "tolerance_max"):
             b = rv.get(key)
-            if b is not None and (not _is_number(b) or not b > 0):
+            if b is not None and (not is_number(b) or not b > 0):
                 raise fail(f"{key} = {b!r} must be a positive number (valid: > 0 {unit})", name)
             bounds.append(None if b is None else float(b))
         if bounds[0] is not None and bounds[0] > tol:
             raise fail(f"tolerance_min = {bounds[0]} is above tolerance = {tol}", name)
         if bounds[1] is not None and bounds[1] < tol:
             raise fail(f"tolerance_max = {bounds[1]} is below tolerance = {tol}", name)
-        dist = rv.get("distribution", "normal")
-        vector = ncomp > 1 and KINDS[kind][2]
-        valid = DISTRIBUTIONS + (VECTOR_DISTRIBUTIONS if vector else ())
-        if dist not in valid:
-            hint = "" if vector else " (uniform_ball and rayleigh are for clearance vectors)"
-            raise fail(
-                f"distribution = '{dist}'{nearest(dist, valid)} (valid: {', '.join(valid)})"
-                + (hint if dist in VECTOR_DISTRIBUTIONS else ""),
-                name,
-            )
-        if dist == "lognormal" and KINDS[kind][2]:
-            raise fail(
-                f"distribution = 'lognormal' is for stiffness (a positive rate); kind '{kind}' "
-                "is an offset about 0 (valid: normal, truncated_normal, uniform"
-                + (", uniform_ball, rayleigh)" if vector else ")"),
-                name,
-            )
-        v_rule = (
-            None
-            if "sigma_rule" not in rv
-            else _sigma_rule(rv["sigma_rule"], lambda m: fail(m, name))
+        dist, v_rule, v_cpk, trunc = variable_statistics(
+            rv, kind, unit, nominal, tol, lambda m: fail(m, name)
         )
-        v_cpk = None if "cpk" not in rv else _capability(rv["cpk"], lambda m: fail(m, name))
-        if dist == "uniform_ball" and (v_rule is not None or v_cpk is not None):
-            raise fail(
-                "sigma_rule/cpk do not apply to distribution 'uniform_ball' (its radius is "
-                "the tolerance itself)",
-                name,
-            )
-        if isinstance(rv.get("sigma_rule"), str) and v_cpk is not None:
-            if rv["sigma_rule"].strip().lower() == "uniform":
-                raise fail("cpk applies to a sigma rule, not to sigma_rule = 'uniform'", name)
-        trunc = []
-        for key in ("low", "high"):
-            b = rv.get(key)
-            if b is None:
-                trunc.append(None)
-                continue
-            if dist != "truncated_normal":
-                raise fail(
-                    f"{key} = {b!r}: truncation bounds are for distribution = "
-                    f"'truncated_normal' (this variable is '{dist}')",
-                    name,
-                )
-            if not _is_number(b):
-                raise fail(f"{key} = {b!r} is not a finite number (valid: a number, {unit})", name)
-            trunc.append(float(b))
-        lo_t = nominal - tol if trunc[0] is None else trunc[0]
-        hi_t = nominal + tol if trunc[1] is None else trunc[1]
-        if not lo_t < nominal < hi_t:
-            raise fail(
-                f"truncation [low, high] = [{lo_t}, {hi_t}] {unit} must hold the nominal "
-                f"{nominal} {unit} strictly inside (valid: low < nominal < high)",
-                name,
-            )
-        if dist == "truncated_normal" and kind.startswith("bushing") and not lo_t > 0:
-            raise fail(f"low = {lo_t} {unit}: a stiffness must stay > 0 (valid: low > 0)", name)
         target = (kind, element, rv.get("component"))
         if target in acts_on:
             what = f"kind '{kind}' on element '{element}'" + (
@@ -849,7 +713,7 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
         ch = CHARACTERISTICS[cname]
         unit = lim.get("unit", ch.unit)
         band = lim["band"]
-        if not _is_number(band) or not band > 0:
+        if not is_number(band) or not band > 0:
             raise fail(
                 f"[limits] {cname}: band = {band!r} must be positive (valid: a finite number "
                 f"> 0 {ch.unit})"
@@ -860,7 +724,7 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
     flag = data.get("compare_with_paper", False)
     if not isinstance(flag, bool):
         raise fail(f"compare_with_paper = {flag!r} must be true or false")
-    groups, pairs = _correlation(data.get("correlation"), variables, fail)
+    groups, pairs = parse_correlation(data.get("correlation"), variables, fail)
     out = ToleranceSpec(
         path,
         tuple(variables),
@@ -878,104 +742,6 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
         except rel.InputError as exc:
             raise fail(f"[correlation]: {exc} (lower a rho or split a group)") from None
     return out
-
-
-def _sigma_rule(value, fail) -> float:
-    """The factor ``k`` of ``T = k sigma``: a number > 0, or ``"3sigma"``, ``"4.5 sigma"``,
-    ``"uniform"`` (``k = sqrt(3)``)."""
-    if isinstance(value, str):
-        try:
-            return rel.sigma_rule(value)
-        except rel.InputError:
-            pass
-        raise fail(
-            f"sigma_rule = {value!r} is not a sigma rule (valid: a number > 0, '3sigma', "
-            "'4.5 sigma', 'uniform')"
-        )
-    if not _is_number(value) or not value > 0:
-        raise fail(
-            f"sigma_rule = {value!r} must be a positive number (valid: finite, > 0; "
-            "3 for T = 3 sigma)"
-        )
-    return float(value)
-
-
-def _capability(value, fail) -> float:
-    """A process capability ``Cpk`` (> 0; ``T = k Cpk sigma``)."""
-    if not _is_number(value) or not value > 0:
-        raise fail(f"cpk = {value!r} must be a positive number (valid: finite, > 0, e.g. 1.33)")
-    return float(value)
-
-
-def _correlation(raw, variables: list[Variable], fail):
-    """The ``[correlation]`` table: ``[[correlation.group]]`` (name, variables, rho in
-    [0, 1)) and ``[[correlation.pair]]`` (variables = [a, b], rho in (-1, 1))."""
-    if raw is None:
-        return (), ()
-    if not isinstance(raw, dict):
-        raise fail(
-            "[correlation] must be a table with [[correlation.group]] / [[correlation.pair]]"
-        )
-    refuse_unknown_keys(raw, CORRELATION_KEYS, "[correlation]", fail)
-    by_name = {v.name: v for v in variables}
-
-    def members(where: str, names, n: int | None) -> tuple[str, ...]:
-        if not isinstance(names, list) or not all(isinstance(x, str) for x in names):
-            raise fail(f"{where}: variables = {names!r} must be a list of variable names")
-        if n is not None and len(names) != n:
-            raise fail(f"{where}: variables = {names!r} must name exactly {n} variables")
-        if len(names) < 2 or len(set(names)) != len(names):
-            raise fail(f"{where}: variables = {names!r} must name at least 2 different variables")
-        for x in names:
-            if x not in by_name:
-                raise fail(
-                    f"{where}: no variable '{x}'{nearest(x, by_name)} (variables: "
-                    f"{', '.join(by_name)})"
-                )
-            v = by_name[x]
-            if len(v.components) != 1:
-                raise fail(
-                    f"{where}: variable '{x}' ({v.kind}) has {len(v.components)} components; "
-                    "a correlation couples single-component variables"
-                )
-        return tuple(names)
-
-    def rho_of(where: str, t: dict, low: float, closed: bool) -> float:
-        rho = t.get("rho")
-        ok = _is_number(rho) and (low <= rho if closed else low < rho) and rho < 1
-        if not ok:
-            rng = f"[{low:g}, 1)" if closed else f"({low:g}, 1)"
-            raise fail(f"{where}: rho = {rho!r} must be a number in {rng}")
-        return float(rho)
-
-    groups, pairs, seen = [], [], set()
-    for k, t in enumerate(_table_list(raw.get("group", []), "[[correlation.group]]", fail)):
-        refuse_unknown_keys(t, GROUP_KEYS, "[[correlation.group]]", fail)
-        gname = t.get("name")
-        if not isinstance(gname, str) or not gname:
-            raise fail(f'[[correlation.group]] #{k + 1} needs a name (e.g. "same fixture")')
-        where = f"[[correlation.group]] '{gname}'"
-        if gname in seen:
-            raise fail(f"{where}: duplicate group name")
-        seen.add(gname)
-        m = members(where, t.get("variables"), None)
-        groups.append(CorrelationGroup(gname, m, rho_of(where, t, 0.0, True)))
-    done = set()
-    for k, t in enumerate(_table_list(raw.get("pair", []), "[[correlation.pair]]", fail)):
-        refuse_unknown_keys(t, PAIR_KEYS, "[[correlation.pair]]", fail)
-        where = f"[[correlation.pair]] #{k + 1}"
-        a, b = members(where, t.get("variables"), 2)
-        if frozenset((a, b)) in done:
-            raise fail(f"{where}: the pair ('{a}', '{b}') is given twice")
-        done.add(frozenset((a, b)))
-        pairs.append(CorrelationPair((a, b), rho_of(where, t, -1.0, False)))
-    return tuple(groups), tuple(pairs)
-
-
-def _table_list(raw, where: str, fail) -> list[dict]:
-    if not isinstance(raw, list) or not all(isinstance(t, dict) for t in raw):
-        raise fail(f"{where} must be an array of tables ([[...]] entries)")
-    return raw
 
 
 def load_tolerances(path: str | Path, spec: SuspensionSpec) -> ToleranceSpec:
