@@ -340,12 +340,13 @@ def test_monte_carlo_samples_quality_and_export(strut_spec, base, tmp_path):
     pos = [GRID[0], GRID[9]]
     lim = {"toe": (t.nominal[[0, 9]] - t.band, t.nominal[[0, 9]] + t.band)}
     est, smp = ra.monte_carlo_at(
-        URDF, TOL, pos, lim, n_samples=300, seed=2, workers=1, return_samples=True
+        strut_spec, tol, pos, lim, n_samples=300, seed=2, workers=1, return_samples=True
     )
     assert smp.inputs.shape == (300, len(tol.components)) and smp.outputs.shape == (300, 2, 1)
-    # the same samples as without return_samples, and they are the ones that were scored
+    # in-memory objects = the files; the samples are the ones that were scored
     again = ra.monte_carlo_at(URDF, TOL, pos, lim, n_samples=300, seed=2, workers=1)
-    assert again["toe"][0].reliability == est["toe"][0].reliability
+    assert [e.details for e in again["toe"]] == [e.details for e in est["toe"]]
+    assert again["toe"][1].reliability == est["toe"][1].reliability
     y = smp.values("toe", 0)
     inside = np.mean((y > lim["toe"][0][0]) & (y < lim["toe"][1][0]))
     assert inside == est["toe"][0].reliability
@@ -479,3 +480,29 @@ def test_importance_sampling_with_the_copula(strut_spec, base):
     assert e.method == "is" and e.n_samples > 0
     assert e.ci[0] - 0.01 <= t.reliability[i] <= e.ci[1] + 0.01
     assert abs(e.reliability - tr0["toe"].reliability[i]) > 0.03
+
+
+def test_whole_travel_with_the_copula_and_in_memory_objects(strut_spec, base):
+    """The whole-travel estimates sample the file's random vector: the first-order one from
+    the copula (below the pointwise minimum, and different from the independent one), the
+    nonlinear one from in-memory objects."""
+    tol0, _, sens, tr0 = base
+    tol = _parse(strut_spec, _with(extra=_group("same fixture", TF, 0.8)))
+    tr = _mvfo(sens, tol)
+    from dataclasses import replace
+
+    lin = ra.whole_travel_linear(replace(sens, tolerances=tol), tr, n_samples=40_000, seed=1)
+    lin0 = ra.whole_travel_linear(sens, tr0, n_samples=40_000, seed=1)
+    e, e0 = lin["toe"], lin0["toe"]
+    assert e.reliability <= tr["toe"].min_value + 0.01
+    assert e.ci[0] > e0.ci[1]  # the correlation lowers the toe variance here
+    grid = GRID[::6]
+    nom = np.interp(grid, GRID, tr["toe"].nominal)
+    lim = {"toe": (nom - tr["toe"].band, nom + tr["toe"].band)}
+    kw = dict(n_samples=20, chunk=10, workers=1, seed=3)
+    a = ra.whole_travel_monte_carlo(strut_spec, tol, grid, lim, **kw)["toe"]
+    assert a.n_samples == 20 and 0.0 <= a.reliability <= 1.0
+    # in-memory objects and files: the same run
+    b = ra.whole_travel_monte_carlo(strut_spec, tol0, grid, lim, **kw)["toe"]
+    c = ra.whole_travel_monte_carlo(URDF, TOL, grid, lim, **kw)["toe"]
+    assert b.reliability == c.reliability and b.ci == c.ci
