@@ -7,6 +7,11 @@ tolerances...) and returns a :class:`ToleranceSpec`: per variable its *component
 independent random numbers it stands for) and, for kinematic kinds, the
 :class:`~macpherson.model.ParameterSite` each component is modelled by.
 
+Distributions, sigma rules, capability and correlations are read and modelled in
+:mod:`macpherson.tolerance_statistics` (:meth:`ToleranceSpec.random_vector`); the Python API
+(:meth:`ToleranceSpec.with_tolerance`, :meth:`~ToleranceSpec.select`,
+:meth:`~ToleranceSpec.exclude`, :func:`limits`) is in ``docs/python-api.md``.
+
 Kinds (paper Table 2):
 
 ========================================  ===========  ===========================================
@@ -32,15 +37,22 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
-from dataclasses import dataclass
+from collections.abc import Iterable
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
+import reliability as rel
+
 from .exceptions import ToleranceFileError
 from .model import ParameterSite
 from .spec import SuspensionSpec
+
+if TYPE_CHECKING:
+    from .tolerance_statistics import CorrelationGroup, CorrelationPair
 
 __all__ = [
     "KINDS",
@@ -51,6 +63,7 @@ __all__ = [
     "ToleranceSpec",
     "load_tolerances",
     "parse_tolerances",
+    "limits",
 ]
 
 _DEG = math.pi / 180.0
@@ -77,7 +90,15 @@ BUSHING_AXES = {
 }
 _AXES = {"x": 0, "y": 1, "z": 2}
 #: Keys a tolerance file may hold, per level.
-TOP_KEYS = ("suspension", "sigma_rule", "compare_with_paper", "limits", "variable")
+TOP_KEYS = (
+    "suspension",
+    "sigma_rule",
+    "cpk",
+    "compare_with_paper",
+    "limits",
+    "correlation",
+    "variable",
+)
 VARIABLE_KEYS = (
     "name",
     "label",
@@ -91,9 +112,12 @@ VARIABLE_KEYS = (
     "distribution",
     "tolerance_min",
     "tolerance_max",
+    "sigma_rule",
+    "cpk",
+    "low",
+    "high",
 )
 LIMIT_KEYS = ("band", "unit")
-DISTRIBUTIONS = ("normal", "uniform", "lognormal")
 
 
 def nearest(word: str, valid) -> str:
@@ -112,7 +136,7 @@ def refuse_unknown_keys(table: dict, valid, where: str, fail) -> None:
             )
 
 
-def _is_number(val) -> bool:
+def is_number(val) -> bool:
     return isinstance(val, int | float) and not isinstance(val, bool) and math.isfinite(val)
 
 
@@ -152,6 +176,10 @@ class Variable:
     distribution: str = "normal"
     tolerance_min: float | None = None
     tolerance_max: float | None = None
+    sigma_rule: float | None = None
+    cpk: float | None = None
+    low: float | None = None
+    high: float | None = None
 
     @property
     def factor(self) -> float:
@@ -162,14 +190,65 @@ class Variable:
     def kinematic(self) -> bool:
         return KINDS[self.kind][2]
 
+    def bounds(self, tolerance: float | None = None) -> tuple[float, float]:
+        """Truncation bounds of a ``truncated_normal`` variable [file unit, absolute]: the
+        file's ``low``/``high``, else ``nominal -+ tolerance`` (a sorted batch)."""
+        t = self.tolerance if tolerance is None else float(tolerance)
+        lo = self.nominal - t if self.low is None else self.low
+        hi = self.nominal + t if self.high is None else self.high
+        return lo, hi
+
 
 @dataclass(frozen=True)
 class Limit:
-    """Two-sided band ``+- band`` [SI] about the nominal curve of a characteristic."""
+    """Two-sided band ``+- band`` [SI] about the nominal curve of a characteristic.
+
+    ``unit`` is the file unit the band is written in; :attr:`band_file` is the band in it and
+    :meth:`from_file_units` builds a limit from it (``Limit.from_file_units("toe", 0.2)``).
+    """
 
     characteristic: str
     band: float
     unit: str
+
+    @classmethod
+    def from_file_units(cls, characteristic: str, band: float, unit: str | None = None) -> Limit:
+        """The limit ``+- band`` [the characteristic's file unit, e.g. deg for toe].
+
+        Raises:
+            ToleranceFileError: unknown characteristic, band not finite and > 0, wrong unit.
+        """
+        from .characteristics import CHARACTERISTICS
+
+        if characteristic not in CHARACTERISTICS:
+            raise ToleranceFileError(
+                f"no characteristic '{characteristic}'{nearest(characteristic, CHARACTERISTICS)}"
+                f" (known: {', '.join(CHARACTERISTICS)})"
+            )
+        ch = CHARACTERISTICS[characteristic]
+        if not is_number(band) or not band > 0:
+            raise ToleranceFileError(
+                f"{characteristic}: band = {band!r} must be positive (valid: a finite number "
+                f"> 0 {ch.unit})"
+            )
+        if unit is not None and unit != ch.unit:
+            raise ToleranceFileError(f"{characteristic}: unit = '{unit}', expected '{ch.unit}'")
+        return cls(characteristic, float(band) / ch.factor, ch.unit)
+
+    @property
+    def band_file(self) -> float:
+        """The band in :attr:`unit` (the file's unit)."""
+        from .characteristics import CHARACTERISTICS
+
+        return self.band * CHARACTERISTICS[self.characteristic].factor
+
+    def __repr__(self) -> str:
+        return f"Limit({self.characteristic!r}, band=+-{self.band_file:.6g} {self.unit})"
+
+
+def limits(**bands: float) -> tuple[Limit, ...]:
+    """Limits by characteristic name in file units: ``limits(toe=0.2, camber=0.1)`` (deg)."""
+    return tuple(Limit.from_file_units(name, band) for name, band in bands.items())
 
 
 @dataclass(frozen=True)
@@ -182,6 +261,9 @@ class ToleranceSpec:
     limits: tuple[Limit, ...]
     sigma_rule: float = 3.0
     paper_reference: bool = False
+    cpk: float = 1.0
+    groups: tuple[CorrelationGroup, ...] = ()
+    pairs: tuple[CorrelationPair, ...] = ()
 
     @property
     def parameter_sites(self) -> tuple[ParameterSite, ...]:
@@ -191,13 +273,146 @@ class ToleranceSpec:
     def names(self) -> list[str]:
         return [v.name for v in self.variables]
 
-    def sigma(self, tolerances: np.ndarray | None = None) -> np.ndarray:
-        """Standard deviation of every *component* [SI] (``tolerances`` in file units,
-        per variable; default: the file's)."""
+    def sigma_factor(self) -> np.ndarray:
+        """``T / sigma`` of every variable: its sigma rule (else the file's) times its
+        capability ``cpk`` (else the file's): ``T = k Cpk sigma``."""
+        return np.array(
+            [
+                (self.sigma_rule if v.sigma_rule is None else v.sigma_rule)
+                * (self.cpk if v.cpk is None else v.cpk)
+                for v in self.variables
+            ]
+        )
+
+    def _tolerances(self, tolerances: np.ndarray | None) -> np.ndarray:
         t = np.array([v.tolerance for v in self.variables]) if tolerances is None else tolerances
+        return np.asarray(t, float)
+
+    def sigma(self, tolerances: np.ndarray | None = None) -> np.ndarray:
+        """Scale ``sigma = T / (k Cpk)`` of every *component* [SI] (``tolerances`` in file
+        units, per variable; default: the file's): the standard deviation of a normal,
+        uniform or lognormal variable, the parent normal's of a truncated one, the Rayleigh
+        scale (a uniform ball's radius is ``T`` itself)."""
         f = np.array([v.factor for v in self.variables])
-        per_var = np.asarray(t, float) * f / self.sigma_rule
+        k = self.sigma_factor()
+        per_var = self._tolerances(tolerances) * f / k
         return per_var[[c.variable for c in self.components]]
+
+    @property
+    def component_names(self) -> tuple[str, ...]:
+        return tuple(c.name for c in self.components)
+
+    @property
+    def is_independent(self) -> bool:
+        """No correlation table."""
+        return not (self.groups or self.pairs)
+
+    def correlation_matrix(self) -> np.ndarray:
+        """Normal-score correlation of the components (n_components, n_components), from
+        the ``[correlation]`` groups and pairs (identity without them)."""
+        from .tolerance_statistics import correlation_matrix
+
+        return correlation_matrix(self)
+
+    def nominal_values(self) -> np.ndarray:
+        """Nominal value of every component [SI]: 0 for the kinematic offsets, the file's
+        rate for stiffness."""
+        return np.array(
+            [
+                0.0 if (v := self.variables[c.variable]).kinematic else v.nominal * v.factor
+                for c in self.components
+            ]
+        )
+
+    def random_vector(
+        self, tolerances: np.ndarray | None = None, *, nominal: np.ndarray | None = None
+    ) -> rel.RandomVector:
+        """The components as a :class:`reliability.RandomVector` [SI], with the copula.
+
+        Kinematic offsets are centred on 0, bushing rates on their nominal value
+        (``nominal``: the components' nominal values, e.g. ``DesignMap.nominal``; default
+        from the file). Per variable, with ``sigma`` from :meth:`sigma`: ``normal``;
+        ``uniform`` of the same sigma (``+- sqrt(3) sigma``; ``sigma_rule = "uniform"`` makes
+        it ``+- T``); ``lognormal`` of the same mean and sigma (rates); ``truncated_normal``:
+        ``N(mean, sigma)`` restricted to ``[low, high]`` (default ``nominal -+ T``);
+        ``uniform_ball``: uniform in the ball of radius ``T`` (a clearance); ``rayleigh``:
+        isotropic, magnitude Rayleigh of scale sigma.
+
+        Args:
+            tolerances: Tolerances in file units, per variable (default: the file's).
+        """
+        from .tolerance_statistics import random_vector
+
+        return random_vector(self, tolerances, nominal)
+
+    def variable(self, name: str) -> Variable:
+        """The variable called ``name``.
+
+        Raises:
+            ToleranceFileError: no such variable (the nearest name suggested).
+        """
+        for v in self.variables:
+            if v.name == name:
+                return v
+        raise ToleranceFileError(
+            f"no variable '{name}'{nearest(name, self.names)} (variables: {', '.join(self.names)})",
+            path=self.path,
+        )
+
+    def with_tolerance(self, name: str, value: float) -> ToleranceSpec:
+        """A copy with variable ``name``'s tolerance set to ``value`` [its file unit].
+
+        Raises:
+            ToleranceFileError: unknown variable, value not finite and > 0, or outside the
+                variable's ``tolerance_min``/``tolerance_max``.
+        """
+        v = self.variable(name)
+        if not is_number(value) or not value > 0:
+            raise ToleranceFileError(
+                f"tolerance = {value!r} {v.unit} must be positive (valid: > 0 {v.unit})",
+                path=self.path,
+                variable=name,
+            )
+        for bound, ok in (
+            (v.tolerance_min, lambda b: value >= b),
+            (v.tolerance_max, lambda b: value <= b),
+        ):
+            if bound is not None and not ok(bound):
+                raise ToleranceFileError(
+                    f"tolerance = {value} {v.unit} is outside [{v.tolerance_min}, "
+                    f"{v.tolerance_max}] {v.unit} (tolerance_min/tolerance_max)",
+                    path=self.path,
+                    variable=name,
+                )
+        new = replace(v, tolerance=float(value))
+        return replace(self, variables=tuple(new if w.name == name else w for w in self.variables))
+
+    def with_limits(self, new: Iterable[Limit]) -> ToleranceSpec:
+        """A copy with these limits (e.g. ``tol.with_limits(limits(toe=0.15))``) replacing
+        those of the same characteristics."""
+        new = tuple(new)
+        names = {lim.characteristic for lim in new}
+        return replace(
+            self, limits=tuple(x for x in self.limits if x.characteristic not in names) + new
+        )
+
+    def select(self, names: Iterable[str]) -> ToleranceSpec:
+        """A copy with only the variables ``names`` (in the file's order); the correlation
+        restricted to them. The other variables stay at nominal.
+
+        Raises:
+            ToleranceFileError: an unknown name, or nothing selected.
+        """
+        from .tolerance_statistics import select
+
+        return select(self, names)
+
+    def exclude(self, names: Iterable[str]) -> ToleranceSpec:
+        """A copy without the variables ``names`` (see :meth:`select`)."""
+        drop = set(names)
+        for n in drop:
+            self.variable(n)
+        return self.select(v.name for v in self.variables if v.name not in drop)
 
     def component_matrix(self) -> np.ndarray:
         """(n_variables, n_components) 0/1 matrix mapping components to their variable."""
@@ -259,12 +474,15 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
         return ToleranceFileError(msg, path=path, variable=var)
 
     refuse_unknown_keys(data, TOP_KEYS, "the file's top level", fail)
-    sigma_rule = data.get("sigma_rule", 3.0)
-    if not _is_number(sigma_rule) or not sigma_rule > 0:
-        raise fail(
-            f"sigma_rule = {sigma_rule!r} must be a positive number (valid: finite, > 0; "
-            "3 for T = 3 sigma)"
-        )
+    from .tolerance_statistics import (
+        capability,
+        parse_correlation,
+        sigma_rule_factor,
+        variable_statistics,
+    )
+
+    sigma_rule = sigma_rule_factor(data.get("sigma_rule", 3.0), fail)
+    file_cpk = capability(data.get("cpk", 1.0), fail)
     suspension = data.get("suspension", "")
     if not isinstance(suspension, str):
         raise fail(f"suspension = {suspension!r} must be a string (a file name)")
@@ -305,30 +523,26 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
             raise fail(f"component = {rv['component']!r}: only kind 'position' takes one", name)
         nominal, tol = rv["nominal"], rv["tolerance"]
         for key, val in (("nominal", nominal), ("tolerance", tol)):
-            if not _is_number(val):
+            if not is_number(val):
                 raise fail(f"{key} = {val!r} is not a finite number (valid: a number)", name)
         if not tol > 0:
             raise fail(f"tolerance = {tol!r} {unit} must be positive (valid: > 0 {unit})", name)
         weight = rv.get("cost_weight", 1.0)
-        if not _is_number(weight) or not weight > 0:
+        if not is_number(weight) or not weight > 0:
             raise fail(f"cost_weight = {weight!r} must be positive (valid: finite, > 0)", name)
         bounds = []
         for key in ("tolerance_min", "tolerance_max"):
             b = rv.get(key)
-            if b is not None and (not _is_number(b) or not b > 0):
+            if b is not None and (not is_number(b) or not b > 0):
                 raise fail(f"{key} = {b!r} must be a positive number (valid: > 0 {unit})", name)
             bounds.append(None if b is None else float(b))
         if bounds[0] is not None and bounds[0] > tol:
             raise fail(f"tolerance_min = {bounds[0]} is above tolerance = {tol}", name)
         if bounds[1] is not None and bounds[1] < tol:
             raise fail(f"tolerance_max = {bounds[1]} is below tolerance = {tol}", name)
-        dist = rv.get("distribution", "normal")
-        if dist not in DISTRIBUTIONS:
-            raise fail(
-                f"distribution = '{dist}'{nearest(dist, DISTRIBUTIONS)} (use normal, uniform "
-                "or lognormal)",
-                name,
-            )
+        dist, v_rule, v_cpk, trunc = variable_statistics(
+            rv, kind, unit, nominal, tol, lambda m: fail(m, name)
+        )
         target = (kind, element, rv.get("component"))
         if target in acts_on:
             what = f"kind '{kind}' on element '{element}'" + (
@@ -471,6 +685,10 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
                 dist,
                 bounds[0],
                 bounds[1],
+                v_rule,
+                v_cpk,
+                trunc[0],
+                trunc[1],
             )
         )
 
@@ -495,7 +713,7 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
         ch = CHARACTERISTICS[cname]
         unit = lim.get("unit", ch.unit)
         band = lim["band"]
-        if not _is_number(band) or not band > 0:
+        if not is_number(band) or not band > 0:
             raise fail(
                 f"[limits] {cname}: band = {band!r} must be positive (valid: a finite number "
                 f"> 0 {ch.unit})"
@@ -506,14 +724,24 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
     flag = data.get("compare_with_paper", False)
     if not isinstance(flag, bool):
         raise fail(f"compare_with_paper = {flag!r} must be true or false")
-    return ToleranceSpec(
+    groups, pairs = parse_correlation(data.get("correlation"), variables, fail)
+    out = ToleranceSpec(
         path,
         tuple(variables),
         tuple(components),
         tuple(limits),
         float(sigma_rule),
         flag,
+        float(file_cpk),
+        groups,
+        pairs,
     )
+    if not out.is_independent:
+        try:
+            rel.GaussianCopula(out.correlation_matrix(), out.component_names)
+        except rel.InputError as exc:
+            raise fail(f"[correlation]: {exc} (lower a rho or split a group)") from None
+    return out
 
 
 def load_tolerances(path: str | Path, spec: SuspensionSpec) -> ToleranceSpec:
