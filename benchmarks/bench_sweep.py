@@ -19,7 +19,7 @@ import pinocchio as pin
 
 import macpherson as mp
 from macpherson.equilibrium import evaluate, wheel_centre_height
-from macpherson.kinetics import evaluate_batch
+from macpherson.kinetics import assemble, gather
 
 
 def fd_newton_sweep(sm: mp.SuspensionModel, travel: np.ndarray, h: float = 1e-7) -> None:
@@ -69,14 +69,11 @@ def assembly_timings(sm: mp.SuspensionModel, n: int = 2000) -> tuple[float, floa
     ``evaluate_batch`` with B = 1 (same kinematics, computed once)."""
     sd = sm.create_data()
     eq = mp.solve_equilibrium(sm, sd, 0.03)
-    pin.computeJointJacobians(sm.model, sd.data, eq.q)
     kern, z = sm.kernel, np.array([0.0])
-    rot, tr = kern.placements(sd.data)
-    jw, rot, tr, lam = sd.data.J[None], rot[None], tr[None], eq.lam[None]
-    t_single = timed(
-        lambda: [kern.evaluate(sd.data, eq.lam, 0.0, tangent=True) for _ in range(n)], 5
-    )
-    t_batch = timed(lambda: [evaluate_batch(kern, jw, rot, tr, lam, z) for _ in range(n)], 5)
+    jw, rot, tr = gather(kern, sm.model, sd.data, eq.q[None])
+    lam = eq.lam[None]
+    t_single = timed(lambda: [evaluate(sm, sd, eq.q, eq.lam, 0.0) for _ in range(n)], 5)
+    t_batch = timed(lambda: [assemble(kern, jw, rot, tr, lam, z) for _ in range(n)], 5)
     return t_single / n, t_batch / n
 
 

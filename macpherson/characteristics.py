@@ -19,7 +19,6 @@ import numpy as np
 import pinocchio as pin
 
 from . import conventions as cv
-from .forces import point_jacobian, skew
 from .model import SuspensionData, SuspensionModel
 
 __all__ = [
@@ -30,6 +29,7 @@ __all__ = [
     "feature_context",
     "features",
     "feature_jacobian",
+    "feature_jacobian_batch",
     "geometric_values",
     "geometric_gradients",
 ]
@@ -168,40 +168,41 @@ def features(sm: SuspensionModel, sd: SuspensionData, q: np.ndarray | None = Non
     return _raw_features(sm, sd)
 
 
-def feature_jacobian(
-    sm: SuspensionModel, sd: SuspensionData, jac: dict | None = None
+def feature_jacobian_batch(
+    kernel, jw: np.ndarray, rot: np.ndarray, point_jacobians: np.ndarray
 ) -> np.ndarray:
-    """d(features)/dv (18 x nv); needs ``computeJointJacobians`` at the current q in ``sd``.
+    """d(features)/dv (B, 18, nv) of B configurations from their kinematic inputs
+    (:func:`~macpherson.kinetics.gather`: WORLD Jacobians (B, 6, nv), used-joint rotations)
+    and the assembly's point Jacobians (B, Np, 3, nv) (real or complex)."""
+    jp = point_jacobians
+    n, nv = jw.shape[0], jw.shape[2]
+    k = kernel
+    jx = np.zeros((n, N_FEATURES, nv), dtype=jp.dtype)
+    jx[:, 0:3] = jp[:, k.wheel]
+    spin = rot[:, k.wheel_slot] @ k.spin_local
+    sk = np.zeros((n, 3, 3), dtype=spin.dtype)
+    sk[:, 0, 1], sk[:, 0, 2], sk[:, 1, 2] = -spin[:, 2], spin[:, 1], -spin[:, 0]
+    sk[:, 1, 0], sk[:, 2, 0], sk[:, 2, 1] = spin[:, 2], -spin[:, 1], spin[:, 0]
+    jx[:, 3:6] = -sk @ (jw[:, 3:] * k.wheel_mask[None, None, :])
+    jx[:, 6:9] = jp[:, k.steer_lower]
+    jx[:, 9:12] = jp[:, k.steer_upper]
+    if k.spring_a.size:
+        jx[:, 12:15] = jp[:, k.spring_a[0]]
+        jx[:, 15:18] = jp[:, k.spring_b[0]]
+    return jx
 
-    Args:
-        jac: Optional cache of LOCAL joint Jacobians by joint index.
-    """
-    model, data = sm.model, sd.data
-    omi = data.oMi
-    jac = {} if jac is None else jac
 
-    def jj(j: int) -> np.ndarray:
-        if j not in jac:
-            jac[j] = (
-                pin.getJointJacobian(model, data, j, pin.LOCAL)
-                if j > 0
-                else np.zeros((6, model.nv))
-            )
-        return jac[j]
+def feature_jacobian(sm: SuspensionModel, sd: SuspensionData) -> np.ndarray:
+    """d(features)/dv (18 x nv) at the configuration whose kinematics are in ``sd`` (after
+    ``computeJointJacobians``): :func:`feature_jacobian_batch` with a batch of one."""
+    from .kinetics import point_jacobians
 
-    out = np.zeros((N_FEATURES, model.nv))
-    w = sm.wheel_centre
-    out[0:3] = point_jacobian(omi[w.joint], jj(w.joint), w.point)
-    r = omi[w.joint].rotation
-    spin = r @ sm.spin_axis
-    out[3:6] = -skew(spin) @ (r @ jj(w.joint)[3:])
-    for sl, a in ((slice(6, 9), sm.steer_lower), (slice(9, 12), sm.steer_upper)):
-        out[sl] = point_jacobian(omi[a.joint], jj(a.joint), a.point)
-    if sm.springs:
-        s = sm.springs[0]
-        out[12:15] = point_jacobian(omi[s.a.joint], jj(s.a.joint), s.a.point)
-        out[15:18] = point_jacobian(omi[s.b.joint], jj(s.b.joint), s.b.point)
-    return out
+    k = sm.kernel
+    jw = np.reshape(sd.data.J, (1, 6, sm.nv))
+    omi = sd.data.oMi
+    hom = np.array([omi[j].homogeneous for j in k.used])[None]
+    rot, tr = hom[..., :3, :3], hom[..., :3, 3]
+    return feature_jacobian_batch(k, jw, rot, point_jacobians(k, jw, rot, tr))[0]
 
 
 def geometric_values(x: np.ndarray, ctx: FeatureContext) -> dict[str, np.ndarray]:

@@ -7,13 +7,12 @@ constraint that imposes the wheel-centre height. Equations (paper eq. 7-8):
     Phi(q) = 0,            Phi = [closure residuals; z_E(q) - z_target]
     R(q, lam) = Phi_q^T lam - Q(q) = 0,
 
-with ``Q`` the generalized forces of bushings and springs. Newton's matrix (the KKT matrix)
-
-    [[ R_q, Phi_q^T ], [ Phi_q, 0 ]]
-
-is assembled from exact derivatives: Pinocchio's ``computeStaticTorqueDerivatives`` for the
-Jacobian-transpose term with wrenches held in the joint frames, plus the element stiffness and
-the rotation of world-fixed forces (:mod:`macpherson.forces`). The multiplier of the driving
+with ``Q`` the generalized forces of bushings, springs and external loads. Newton's matrix
+(the KKT matrix) ``[[ R_q, Phi_q^T ], [ Phi_q, 0 ]]`` is assembled from the exact world-frame
+tangent of :mod:`macpherson.kinetics` (the same batched assembly for one configuration and
+for many). This module is the one-position face of the numerical core: :func:`evaluate` and
+:func:`solve_equilibrium` are the batched :func:`~macpherson.kinetics.assemble` and
+:func:`~macpherson.newton.newton` with a batch of one. The multiplier of the driving
 constraint is minus the vertical wheel load.
 """
 
@@ -25,8 +24,10 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg import lapack
 
-from .exceptions import ConvergenceError, SingularConfigurationError
+from .exceptions import ConvergenceError
+from .kinetics import assemble, gather
 from .model import SuspensionData, SuspensionModel
+from .newton import NewtonOptions, is_singular, kkt_matrix, lu_factor, newton
 
 __all__ = [
     "Evaluation",
@@ -34,8 +35,10 @@ __all__ = [
     "evaluate",
     "solve_equilibrium",
     "wheel_centre_height",
+    "factorize",
     "kkt_solve",
     "is_singular",
+    "NewtonOptions",
 ]
 
 
@@ -90,18 +93,6 @@ class Equilibrium:
         return -float(self.lam[-1])
 
 
-def _jacobians(sm: SuspensionModel, sd: SuspensionData, joints) -> dict[int, np.ndarray]:
-    out = {}
-    for j in joints:
-        if j not in out:
-            out[j] = (
-                pin.getJointJacobian(sm.model, sd.data, j, pin.LOCAL)
-                if j > 0
-                else np.zeros((6, sm.nv))
-            )
-    return out
-
-
 def wheel_centre_height(sm: SuspensionModel, sd: SuspensionData, q: np.ndarray) -> float:
     """Wheel-centre height [m] at configuration ``q``."""
     pin.forwardKinematics(sm.model, sd.data, q)
@@ -120,7 +111,9 @@ def evaluate(
     rates: tuple[np.ndarray, np.ndarray] | None = None,
     loads: np.ndarray | None = None,
 ) -> Evaluation:
-    """Residuals of the equilibrium equations and their exact derivatives.
+    """Residuals of the equilibrium equations and their exact derivatives at one
+    configuration (the batched :func:`~macpherson.kinetics.assemble` with a batch of one;
+    ``sd`` is left with the kinematics and Jacobians of ``q``).
 
     Args:
         sm, sd: Model and workspace.
@@ -130,66 +123,49 @@ def evaluate(
         tangent: Also compute ``dR/dq``.
         rates: Optional ``(kt, kr)`` arrays (n_bushings, 3) [N/m, N m/rad] replacing the
             model's bushing rates (a sample of the stiffness design variables).
-        loads: Optional (2, 6) external wheel loads (see :meth:`Kernel.evaluate`).
+        loads: Optional (2, 6) external wheel loads (see
+            :func:`~macpherson.kinetics.assemble`).
     """
-    pin.computeJointJacobians(sm.model, sd.data, q)
-    residual, q_forces, phi, phi_q, k, aux = sm.kernel.evaluate(
-        sd.data, lam, z_target, tangent=tangent, rates=rates, loads=loads
+    jw, rot, tr = gather(sm.kernel, sm.model, sd.data, q)
+    a = assemble(
+        sm.kernel,
+        jw,
+        rot,
+        tr,
+        np.asarray(lam, float)[None],
+        np.array([z_target], float),
+        tangent=tangent,
+        rates=rates,
+        loads=loads,
     )
-    return Evaluation(residual, phi, phi_q, k, q_forces, aux)
+    return _single(a)
 
 
-def _assemble_kkt(sm: SuspensionModel, sd: SuspensionData, ev: Evaluation) -> np.ndarray:
-    a = sm.active
-    na = a.size
-    kkt = sd.kkt
-    kkt[:na, :na] = ev.tangent[np.ix_(a, a)]
-    kkt[:na, na:] = ev.phi_q[:, a].T
-    kkt[na:, :na] = ev.phi_q[:, a]
-    kkt[na:, na:] = 0.0
-    return kkt
-
-
-def is_singular(kkt: np.ndarray, *, rtol: float = 1e-12, zero: float = 1e-14) -> bool:
-    """Whether a KKT matrix is numerically singular, independent of its mixed units.
-
-    A row or column whose entries are all below ``zero`` times the largest entry of the
-    matrix (roundoff zero) is an unrestrained motion (or a redundant constraint); otherwise
-    the matrix is
-    equilibrated (Ruiz scaling) and its LAPACK reciprocal condition number compared with
-    ``rtol``.
-    """
-    a = np.abs(kkt)
-    big = a.max()
-    if big == 0.0 or np.any(a.max(axis=0) < zero * big) or np.any(a.max(axis=1) < zero * big):
-        return True
-    b = kkt.copy()
-    for _ in range(8):
-        r = 1.0 / np.sqrt(np.abs(b).max(axis=1))
-        c = 1.0 / np.sqrt(np.abs(b).max(axis=0))
-        b = r[:, None] * b * c[None, :]
-    lu, _, info = lapack.dgetrf(b)
-    if info != 0:
-        return True
-    rcond, _ = lapack.dgecon(lu, np.abs(b).sum(axis=0).max(), norm="1")
-    return bool(rcond < rtol)
-
-
-def _singular_error(travel: float, res: float, it: int) -> SingularConfigurationError:
-    return SingularConfigurationError(
-        "the equilibrium matrix is singular (a motion is unrestrained, a constraint is "
-        "redundant, or the mechanism is at a dead point)",
-        travel=travel,
-        residual=res,
-        iterations=it,
+def _single(a) -> Evaluation:
+    aux = {k: v[0] for k, v in a.aux.items()}
+    return Evaluation(
+        a.residual[0],
+        a.phi[0],
+        a.phi_q[0],
+        None if a.tangent is None else a.tangent[0],
+        a.q_forces[0],
+        aux,
     )
 
 
-def _factorize(sd: SuspensionData, kkt: np.ndarray, travel: float, res: float, it: int) -> None:
-    lu, piv, info = lapack.dgetrf(kkt)
-    if info != 0:
-        raise _singular_error(travel, res, it)
-    sd.lu, sd.piv = lu, piv
+def factorize(
+    sm: SuspensionModel, sd: SuspensionData, ev: Evaluation, *, travel: float = float("nan")
+) -> np.ndarray:
+    """Assemble the Newton (KKT) matrix of an evaluation (with its tangent), factorize it
+    into ``sd`` (for :func:`kkt_solve`) and return it (na + m, na + m).
+
+    Raises:
+        SingularConfigurationError: the matrix is exactly singular.
+    """
+    kkt = kkt_matrix(sm, ev.tangent[None], ev.phi_q[None])
+    f = lu_factor(kkt, travel=np.array([travel]))
+    sd.lu, sd.piv = f.lu[0], f.piv[0]
+    return kkt[0]
 
 
 def kkt_solve(sd: SuspensionData, rhs: np.ndarray) -> np.ndarray:
@@ -200,12 +176,6 @@ def kkt_solve(sd: SuspensionData, rhs: np.ndarray) -> np.ndarray:
     return x
 
 
-def _scatter(sm: SuspensionModel, dv_active: np.ndarray) -> np.ndarray:
-    dv = np.zeros(sm.nv)
-    dv[sm.active] = dv_active
-    return dv
-
-
 def solve_equilibrium(
     sm: SuspensionModel,
     sd: SuspensionData,
@@ -214,51 +184,27 @@ def solve_equilibrium(
     q: np.ndarray | None = None,
     lam: np.ndarray | None = None,
     z_design: float | None = None,
-    tol_force: float = 1e-7,
-    tol_position: float = 1e-11,
-    tol_step: float = 1e-13,
-    max_iter: int = 30,
-    max_step: float = 0.05,
-    check_singular: bool = True,
     rates: tuple[np.ndarray, np.ndarray] | None = None,
-    chord: bool = False,
-    factorized: bool = False,
-    chord_contraction: float = 0.1,
     loads: np.ndarray | None = None,
+    options: NewtonOptions | None = None,
 ) -> Equilibrium:
-    """Newton solve of the static equilibrium at one wheel travel.
+    """Newton solve of the static equilibrium at one wheel travel (:func:`~macpherson.newton.
+    newton` with a batch of one).
 
     Args:
         sm, sd: Model and workspace (the workspace keeps the factorized KKT matrix of the
-            solution, for sensitivities and continuation).
+            solution's last evaluated iterate, for sensitivities and continuation).
         travel: Wheel-centre height above design [m].
         q, lam: Starting point (default: design configuration, zero multipliers).
         z_design: Design wheel-centre height [m] (default: computed from ``sm.q0``).
-        tol_force: Tolerance on the free-coordinate force residual [N, N m].
-        tol_position: Tolerance on the constraint residual [m].
-        tol_step: A Newton step below this [m, rad] is roundoff: the iterate is accepted
-            (stiff elements can keep the force residual above ``tol_force``).
-        max_iter: Newton iteration limit.
-        max_step: Largest allowed norm of one step in the free coordinates [m or rad];
-            longer steps are scaled down (damping far from the solution).
         rates: Bushing rates replacing the model's (see :func:`evaluate`).
         loads: External wheel loads (see :func:`evaluate`).
-        check_singular: Check the first Newton matrix for singularity (an unrestrained
-            motion) with :func:`is_singular`; a failed solve is always checked.
-        chord: Factorize the Newton matrix once (at the starting point, e.g. a predictor)
-            and take chord steps with it, refreshing it only when a step fails to contract
-            by ``1 / chord_contraction`` (used for perturbed designs near a nominal one).
+        options: Tolerances, iteration limit, damping, chord steps
+            (:class:`~macpherson.newton.NewtonOptions`).
 
-    Both iterations accept on step size: when the last step ``d_k`` and the one before
-    satisfy ``|d_k|^2 / |d_(k-1)| <= tol_position / 10`` (an upper estimate of the remaining
-    error of a contracting iteration), ``q + d_k`` is returned without a further evaluation;
-    ``evaluation`` then belongs to the previous iterate (with Newton, also the factorization
-    left in ``sd``, within ``|d_k|`` of the solution).
-        chord_contraction: With ``chord``, re-evaluate the tangent and refactorize when a
-            step is larger than this fraction of the previous one.
-        factorized: With ``chord``, start from the Newton matrix already factorized in
-            ``sd`` (e.g. the nominal design's, for a perturbed design near it) instead of
-            evaluating a tangent at the starting point.
+    Returns:
+        The equilibrium; ``evaluation`` is the assembly at its last evaluated iterate
+        (within the last accepted step of ``q``).
 
     Raises:
         ConvergenceError: no convergence within ``max_iter`` (travel out of reach).
@@ -270,52 +216,24 @@ def solve_equilibrium(
     lam = np.zeros(sm.n_constraints) if lam is None else np.array(lam, float)
     if z_design is None:
         z_design = wheel_centre_height(sm, sd, sm.q0)
-    target = z_design + travel
-    na = sm.n_active
-    res = np.inf
-    kkt = None
-    refresh = not (chord and factorized and sd.lu is not None)
-    prev = np.inf
-    for it in range(max_iter + 1):
-        ev = evaluate(sm, sd, q, lam, target, rates=rates, tangent=refresh, loads=loads)
-        r = np.concatenate([ev.residual[sm.active], ev.phi])
-        if not np.all(np.isfinite(r)):
-            raise ConvergenceError("residual is not finite", travel=travel, iterations=it)
-        res_f = float(np.max(np.abs(r[:na]))) if na else 0.0
-        res_p = float(np.max(np.abs(ev.phi)))
-        res = max(res_f, res_p)
-        if refresh:
-            kkt = _assemble_kkt(sm, sd, ev)
-            if it == 0 and check_singular and is_singular(kkt):
-                raise _singular_error(travel, res, it)
-            _factorize(sd, kkt, travel, res, it)
-        if res_f <= tol_force and res_p <= tol_position:
-            return Equilibrium(q, lam, travel, True, it, res, ev)
-        if it == max_iter:
-            break
-        step = -kkt_solve(sd, r)
-        dv = step[:na]
-        size = float(np.max(np.abs(dv))) if na else 0.0
-        if it > 0 and res_p <= 10.0 * tol_position and size <= tol_step:
-            # roundoff-limited: very stiff elements turn 1e-16 m into more than tol_force
-            return Equilibrium(q, lam, travel, True, it, res, ev)
-        nrm = float(np.linalg.norm(dv))
-        scale = 1.0 if nrm <= max_step else max_step / nrm
-        q = pin.integrate(sm.model, q, _scatter(sm, scale * dv))
-        lam = lam + scale * step[na:]
-        if scale == 1.0 and it > 0 and size * size <= 0.1 * tol_position * prev:
-            # contracting fast enough that the remaining error is below tol_position / 10:
-            # accept on step size (Newton: the factorization in sd is from the iterate just
-            # before, within |d_k| of the solution)
-            return Equilibrium(q, lam, travel, True, it + 1, res, ev)
-        if chord:
-            refresh = size > chord_contraction * prev
-        prev = size
-    if kkt is not None and is_singular(kkt):
-        raise _singular_error(travel, res, max_iter)
-    raise ConvergenceError(
-        "Newton did not converge (the travel may be out of the mechanism's reach)",
-        travel=travel,
-        residual=res,
-        iterations=max_iter,
+    res = newton(
+        sm,
+        sd.data,
+        q[None],
+        lam[None],
+        np.array([z_design + travel]),
+        np.array([float(travel)]),
+        options=options,
+        rates=rates,
+        loads=loads,
+    )
+    sd.lu, sd.piv = res.factors.lu[0], res.factors.piv[0]
+    return Equilibrium(
+        res.q[0],
+        res.lam[0],
+        float(travel),
+        True,
+        int(res.iterations[0]),
+        float(res.residual[0]),
+        _single(res.assembly),
     )

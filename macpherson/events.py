@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -30,15 +30,15 @@ from .characteristics import (
 )
 from .equilibrium import (
     Equilibrium,
-    _assemble_kkt,
-    _factorize,
     evaluate,
+    factorize,
     kkt_solve,
     solve_equilibrium,
     wheel_centre_height,
 )
 from .exceptions import ModelError
 from .model import SuspensionData, SuspensionModel
+from .newton import NewtonOptions, kkt_matrix
 
 __all__ = [
     "LOAD_KINDS",
@@ -135,7 +135,6 @@ def load_vehicle(path: str | Path | None) -> Vehicle:
         vals["axle"] = d["axle"]
     if "outboard_brakes" in d:
         vals["outboard_brakes"] = bool(d["outboard_brakes"])
-    from dataclasses import replace
 
     return replace(v, path=str(p), **vals)
 
@@ -144,10 +143,10 @@ def load_vehicle(path: str | Path | None) -> Vehicle:
 
 
 def _reference(
-    sm: SuspensionModel, sd: SuspensionData, travel: float, q=None, rates=None
+    sm: SuspensionModel, sd: SuspensionData, travel: float, q=None, rates=None, options=None
 ) -> tuple[Equilibrium, float]:
     z0 = wheel_centre_height(sm, sd, sm.q0)
-    eq = solve_equilibrium(sm, sd, travel, q=q, z_design=z0, rates=rates)
+    eq = solve_equilibrium(sm, sd, travel, q=q, z_design=z0, rates=rates, options=options)
     return eq, z0
 
 
@@ -202,7 +201,8 @@ def load_sweep(
     *,
     travel: float = 0.0,
     q_start: np.ndarray | None = None,
-    **newton,
+    rates: tuple[np.ndarray, np.ndarray] | None = None,
+    options: NewtonOptions | None = None,
 ) -> LoadSweep:
     """Sweep a wheel load at fixed wheel-centre height (the K&C rig's load events).
 
@@ -211,6 +211,8 @@ def load_sweep(
         kind: One of :data:`LOAD_KINDS`.
         loads: Load levels [N, or N m for ``aligning``], ISO signs.
         travel: Wheel travel at which the wheel-centre height is held [m].
+        q_start, rates: A perturbed design (as for :func:`~macpherson.sweep.sweep`).
+        options: Newton's rules (:class:`~macpherson.newton.NewtonOptions`).
     """
     if kind not in LOAD_KINDS:
         raise ModelError(f"load kind '{kind}' is not one of {tuple(LOAD_KINDS)}")
@@ -219,7 +221,8 @@ def load_sweep(
         raise ModelError(f"loads must be at least two finite levels, got {loads!r}")
     sd = sm.create_data()
     ctx = feature_context(sm, sd)
-    eq0, z0 = _reference(sm, sd, travel, q=q_start, rates=newton.get("rates"))
+    eq0, z0 = _reference(sm, sd, travel, q=q_start, rates=rates, options=options)
+    opt = replace(NewtonOptions() if options is None else options, check_singular=False)
     pin.forwardKinematics(sm.model, sd.data, eq0.q)
     r0 = sd.data.oMi[sm.wheel_centre.joint].rotation.copy()
     order = np.argsort(np.abs(loads))
@@ -238,8 +241,8 @@ def load_sweep(
             lam=start.lam,
             z_design=z0,
             loads=_load_array(kind, loads[i]),
-            check_singular=False,
-            **newton,
+            rates=rates,
+            options=opt,
         )
         eqs[i] = eq
         if loads[i] >= 0:
@@ -305,7 +308,7 @@ def _column_derivative(
     """Derivative of the solution with respect to a held coordinate ``col`` (tangent index),
     and the exact features' derivative (eq. 15 with that coordinate as the variable)."""
     ev = evaluate(sm, sd, eq.q, eq.lam, 0.0, loads=loads, rates=rates)
-    _factorize(sd, _assemble_kkt(sm, sd, ev), eq.travel, eq.residual_norm, eq.iterations)
+    factorize(sm, sd, ev, travel=eq.travel)
     a = sm.active
     rhs = np.concatenate([ev.tangent[a, col], ev.phi_q[:, col]])
     d = -kkt_solve(sd, rhs)
@@ -320,9 +323,11 @@ def steering_sweep(
     travel: float = 0.0,
     vehicle: Vehicle | None = None,
     q_start: np.ndarray | None = None,
-    **newton,
+    rates: tuple[np.ndarray, np.ndarray] | None = None,
+    options: NewtonOptions | None = None,
 ) -> SteeringSweep:
-    """Steer through rack positions at a fixed wheel travel (wheel-centre height held)."""
+    """Steer through rack positions at a fixed wheel travel (wheel-centre height held);
+    ``q_start``/``rates``: a perturbed design, ``options``: Newton's rules."""
     iq, iv = _rack_index(sm)
     rack = np.asarray(rack, float)
     if rack.ndim != 1 or rack.size == 0 or not np.all(np.isfinite(rack)):
@@ -330,9 +335,10 @@ def steering_sweep(
     vehicle = Vehicle() if vehicle is None else vehicle
     sd = sm.create_data()
     ctx = feature_context(sm, sd)
-    eq0, z0 = _reference(sm, sd, travel, q=q_start, rates=newton.get("rates"))
+    eq0, z0 = _reference(sm, sd, travel, q=q_start, rates=rates, options=options)
+    opt = replace(NewtonOptions() if options is None else options, check_singular=False)
     x0 = features(sm, sd, eq0.q)
-    d0, dx0 = _column_derivative(sm, sd, eq0, iv, rates=newton.get("rates"))
+    d0, dx0 = _column_derivative(sm, sd, eq0, iv, rates=rates)
     na = sm.n_active
     eqs: list[Equilibrium | None] = [None] * rack.size
     xs = np.zeros((rack.size, 18))
@@ -352,10 +358,10 @@ def steering_sweep(
                 q=q,
                 lam=eq.lam + d[na:] * (rack[i] - r_prev),
                 z_design=z0,
-                check_singular=False,
-                **newton,
+                rates=rates,
+                options=opt,
             )
-            d, _ = _column_derivative(sm, sd, eq, iv, rates=newton.get("rates"))
+            d, _ = _column_derivative(sm, sd, eq, iv, rates=rates)
             eqs[i] = eq
             xs[i] = features(sm, sd, eq.q)
             r_prev = rack[i]
@@ -412,11 +418,11 @@ def compliance_matrix(
     sd = sm.create_data() if data is None else data
     eq, _ = _reference(sm, sd, travel, q=q_start, rates=rates)
     ev = evaluate(sm, sd, eq.q, eq.lam, 0.0, rates=rates)
-    kkt = _assemble_kkt(sm, sd, ev).copy()
+    kkt = kkt_matrix(sm, ev.tangent[None], ev.phi_q[None])[0]
     if not hold_height:
         kkt = kkt[:-1, :-1]
     a = sm.active
-    jw = sd.data.J
+    jw = np.reshape(sd.data.J, (6, sm.nv))
     mask = sm.kernel.wheel_mask
     centre = sd.data.oMi[sm.wheel_centre.joint].act(sm.wheel_centre.point)
     jv = (jw[:3] - np.cross(centre, jw[3:].T).T) * mask[None, :]  # wheel-centre velocity
@@ -528,11 +534,11 @@ def screw_geometry(
     for i in range(n):
         q, lam = sweep_result.q[i], sweep_result.lam[i]
         ev = evaluate(sm, sd, q, lam, z0 + sweep_result.travel[i])
-        _factorize(sd, _assemble_kkt(sm, sd, ev), float(sweep_result.travel[i]), 0.0, 0)
+        factorize(sm, sd, ev, travel=float(sweep_result.travel[i]))
         d = _derivative(sm, sd)
         dv = np.zeros(sm.nv)
         dv[sm.active] = d[: sm.n_active]
-        tw[i] = knuckle_twist(sm, sd.data.J, dv)
+        tw[i] = knuckle_twist(sm, np.reshape(sd.data.J, (6, sm.nv)), dv)
         xs[i] = features(sm, sd, q)
         rate[i] = -d[-1]
     return screw_arrays(sm, xs, tw, rate, vehicle)
@@ -769,7 +775,7 @@ def _design_batch(sm: SuspensionModel, tol, travel: float):
     sd = sm.create_data()
     eq, _ = _reference(sm, sd, travel)
     lam = eq.lam[None]
-    jw, rot, tr, _, aux, sol = design_assembly(sm, sd, eq.q[None], lam, tol)
+    jw, rot, tr, _, aux, sol, _ = design_assembly(sm, sd, eq.q[None], lam, tol)
     return sd, eq, jw, rot, tr, lam, aux, sol
 
 
@@ -780,8 +786,8 @@ def compliance_sensitivities(
     the complex step through the batched assembly (Jacobians, placements, multipliers and
     rates moved along the solution's own design derivative, eq. 15), the reduced Newton
     matrix and the wheel-centre Jacobian, then the complex solve ``G K^-1 G^T``."""
-    from .kinetics import evaluate_batch
-    from .sensitivity import _H, design_inputs, kkt_batch
+    from .kinetics import assemble
+    from .sensitivity import _H, design_inputs
 
     kern = sm.kernel
     a = sm.active
@@ -801,8 +807,9 @@ def compliance_sensitivities(
     out = np.zeros((len(tol.components), 6, 6))
     for c in range(len(tol.components)):
         jwc, rotc, trc, lamc, rates = design_inputs(sm, tol, jw, rot, tr, lam, sol, c)
-        _, _, pq_c, k_c, _ = evaluate_batch(kern, jwc, rotc, trc, lamc, np.zeros(1), rates=rates)
-        out[c] = np.imag(compliance(jwc[0], rotc[0], trc[0], kkt_batch(sm, k_c, pq_c)[0])) / _H
+        asm = assemble(kern, jwc, rotc, trc, lamc, np.zeros(1), rates=rates)
+        kkt_c = kkt_matrix(sm, asm.tangent, asm.phi_q)[0]
+        out[c] = np.imag(compliance(jwc[0], rotc[0], trc[0], kkt_c)) / _H
     return out
 
 
@@ -811,14 +818,9 @@ def steering_ratio_sensitivities(sm: SuspensionModel, tol, *, travel: float = 0.
     rack 0 [m/rad per SI]: the rack derivative of the solution and of the features, and the
     toe gradient, all carried through the complex step along the solution's design derivative
     (as :func:`compliance_sensitivities`)."""
-    from .kinetics import evaluate_batch
-    from .sensitivity import (
-        _H,
-        _feature_derivatives,
-        design_inputs,
-        feature_jacobian_batch,
-        kkt_batch,
-    )
+    from .characteristics import feature_jacobian_batch
+    from .kinetics import assemble
+    from .sensitivity import _H, _feature_derivatives, design_inputs
 
     _, col = _rack_index(sm)
     kern = sm.kernel
@@ -830,17 +832,15 @@ def steering_ratio_sensitivities(sm: SuspensionModel, tol, *, travel: float = 0.
 
     def rack_rate(kk, pq, aux_, jw_, rot_, xx):
         rhs = np.concatenate([kk[0][a, col], pq[0][:, col]])
-        t = -np.linalg.solve(kkt_batch(sm, kk, pq)[0], rhs)
-        jx = feature_jacobian_batch(kern, jw_, rot_, aux_)[0]
+        t = -np.linalg.solve(kkt_matrix(sm, kk, pq)[0], rhs)
+        jx = feature_jacobian_batch(kern, jw_, rot_, aux_["point_jacobians"])[0]
         dxr = jx[:, a] @ t[:na] + jx[:, col]
         return sm.side * (cv.toe_gradient(xx[3:6], sm.side) @ dxr[3:6])
 
     out = np.zeros(len(tol.components))
     for c in range(len(tol.components)):
         jwc, rotc, trc, lamc, rates = design_inputs(sm, tol, jw, rot, tr, lam, sol, c)
-        _, _, pq_c, k_c, aux_c = evaluate_batch(
-            kern, jwc, rotc, trc, lamc, np.zeros(1), rates=rates
-        )
-        dsteer = rack_rate(k_c, pq_c, aux_c, jwc, rotc, x + 1j * _H * dx[:, c])
+        asm = assemble(kern, jwc, rotc, trc, lamc, np.zeros(1), rates=rates)
+        dsteer = rack_rate(asm.tangent, asm.phi_q, asm.aux, jwc, rotc, x + 1j * _H * dx[:, c])
         out[c] = np.imag(1.0 / dsteer) / _H
     return out

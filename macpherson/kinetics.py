@@ -1,4 +1,5 @@
-"""Vectorized assembly of the equilibrium residual, constraint Jacobian and exact tangent.
+"""One vectorized assembly of the equilibrium residual, constraint Jacobian and exact tangent,
+for any number of configurations at once (a single configuration is a batch of one).
 
 Everything is expressed in world (vehicle) coordinates with Pinocchio's ``WORLD`` Jacobian
 ``J`` (6 x nv): column ``k`` is the spatial twist ``S_k = (v_k, w_k)`` of coordinate ``k``
@@ -15,51 +16,68 @@ Exact tangent of ``R = Phi_q^T lam - Q`` (``lam`` fixed):
   energy Hessian in relative-motion coordinates transported to the world, and the rotation of
   the bushing wrench with frame C.
 
-The whole evaluation is a few dozen numpy calls on stacked arrays (points, bushings): Python
-overhead, not Pinocchio, is the cost here (docs/architecture.md, performance).
+Bushing model (energy-based, hence a symmetric tangent at equilibrium): frame C relative to
+frame A, ``M = oMa^-1 oMc = (R, p)``; deflections ``p`` (translation, in A) and
+``theta = vee(R - R^T)/2`` (axial vector of the skew part of R: the rotation vector to third
+order, exact at zero and free of the log map's small-angle singularity); energy
+``E = (p^T Kt p + theta^T Kr theta)/2``.
+
+The kinematic inputs (WORLD Jacobians and the placements of the few joints the elements use)
+come from :func:`gather`; :func:`assemble` is then a fixed sequence of numpy calls on stacked
+arrays with a leading batch axis ``B`` (points, bushings), so that the Python overhead is paid
+once per batch, not once per configuration (docs/architecture.md, numerical core).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["Kernel", "skew_batch"]
+__all__ = [
+    "Kernel",
+    "Assembly",
+    "gather",
+    "assemble",
+    "point_jacobians",
+    "stiffness_rhs_batch",
+    "skew_batch",
+]
 
 _EPS = np.zeros((3, 3, 3))
 _EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
 _EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
 _I3 = np.eye(3)
 
-
 _SKEW = (-_EPS).transpose(2, 0, 1).reshape(3, 9)  # v @ _SKEW = vec(skew(v))
 _TH_P, _TH_M = np.array([7, 2, 3]), np.array([5, 6, 1])  # vee(R - R^T) from the flat R
 
 
 def skew_batch(v: np.ndarray) -> np.ndarray:
-    """Cross-product matrices of the rows of ``v`` (n, 3) -> (n, 3, 3)."""
-    return (v @ _SKEW).reshape(-1, 3, 3)
+    """Cross-product matrices over the last axis: (..., 3) -> (..., 3, 3)."""
+    return (v @ _SKEW).reshape(v.shape[:-1] + (3, 3))
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross product of (n, 3) arrays (faster than np.cross for small n)."""
-    return ((a @ _SKEW).reshape(-1, 3, 3) @ b[:, :, None])[:, :, 0]
+    """Cross product over the last axis (any leading shapes that broadcast)."""
+    return (skew_batch(a) @ b[..., None])[..., 0]
 
 
 def _mv(m: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Batched matrix-vector product (n, 3, 3) x (n, 3) -> (n, 3)."""
-    return (m @ v[:, :, None])[:, :, 0]
+    """Batched matrix-vector product (..., 3, 3) x (..., 3) -> (..., 3)."""
+    return (m @ v[..., None])[..., 0]
 
 
 def _mtv(m: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Batched transposed matrix-vector product m^T v."""
-    return (v[:, None, :] @ m)[:, 0, :]
+    return (v[..., None, :] @ m)[..., 0, :]
 
 
 def _sandwich(a: np.ndarray, m: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """sum_n a[n]^T m[n] b[n] for a (n, r, k), m (n, r, s), b (n, s, l) -> (k, l)."""
-    n, r, k = a.shape
-    return a.reshape(n * r, k).T @ (m @ b).reshape(n * r, b.shape[2])
+    """sum_n a[:, n]^T m[:, n] b[:, n] for a (B, n, r, k), m (B, n, r, s), b (B, n, s, l)."""
+    bsz, n, r, k = a.shape
+    return np.swapaxes(a.reshape(bsz, n * r, k), 1, 2) @ (m @ b).reshape(bsz, n * r, -1)
 
 
 class Kernel:
@@ -161,194 +179,65 @@ class Kernel:
         # bushings whose frame A is on the fixed root: its placement is constant
         self.b_root = bool(self.nb) and bool(np.all(self.b_ja == 0))
 
-    # ------------------------------------------------------------------------------------
-    def placements(self, data: pin.Data) -> tuple[np.ndarray, np.ndarray]:
-        """World rotations (n_used, 3, 3) and translations (n_used, 3) of the used joints."""
-        omi = data.oMi
-        hom = np.array([omi[j].homogeneous for j in self.used])
-        return hom[:, :3, :3], hom[:, :3, 3]
 
-    def points(self, rot: np.ndarray, tr: np.ndarray) -> np.ndarray:
-        """World positions (Np, 3) of the kernel's points."""
-        s = self.pt_slot
-        return _mv(rot[s], self.pt_local) + tr[s]
-
-    def point_jacobians(self, jw: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """World velocity Jacobians (Np, 3, nv) of points ``p`` (Np, 3)."""
-        n = p.shape[0]
-        sw = (skew_batch(p).reshape(3 * n, 3) @ jw[3:]).reshape(n, 3, -1)
-        return (jw[None, :3] - sw) * self.pt_mask[:, None, :]
-
-    # ------------------------------------------------------------------------------------
-    def evaluate(
-        self,
-        data: pin.Data,
-        lam: np.ndarray,
-        z_target: float,
-        *,
-        tangent: bool,
-        rates: tuple[np.ndarray, np.ndarray] | None = None,
-        loads: np.ndarray | None = None,
-    ):
-        """Residual, element forces, constraint residual and Jacobian, tangent.
-
-        ``pin.computeJointJacobians`` must have been called at the configuration.
-
-        Args:
-            loads: Optional external loads on the wheel, (2, 6) world ``[force; couple]``:
-                row 0 at the contact patch (a point fixed in the wheel at its design
-                position), row 1 at the wheel centre [N, N m].
-        """
-        jw = data.J  # (6, nv) WORLD
-        rot, tr = self.placements(data)
-        p = self.points(rot, tr)
-        jp = self.point_jacobians(jw, p)
-        nv = self.nv
-        jp_flat = jp.reshape(-1, nv)
-
-        # constraints: phi = M^T p, phi_q = M^T J_p; their forces M lam enter R with a plus
-        phi = self.incidence_t @ p.ravel()
-        phi[-1] -= z_target
-        phi_q = self.incidence_t @ jp_flat
-        he = np.zeros_like(p)  # element point forces (for Q)
-        # springs: force F n on seat b, -F n on seat a
-        sa, sb = self.spring_a, self.spring_b
-        if sa.size:
-            d = p[sb] - p[sa]
-            length = np.sqrt(np.einsum("ij,ij->i", d, d))
-            n = d / length[:, None]
-            force = self.spring_k * (self.spring_l0 - length)
-            fb = force[:, None] * n
-            he[sb] += fb
-            he[sa] -= fb
-        couple = None
-        if loads is not None:
-            he[self.contact] += loads[0, :3]
-            he[self.wheel] += loads[1, :3]
-            couple = loads[0, 3:] + loads[1, 3:]
-        q_forces = he.ravel() @ jp_flat
-        if couple is not None:
-            q_forces += couple @ (jw[3:] * self.wheel_mask[None, :])
-        residual = lam @ phi_q - q_forces
-
-        # bushings
-        nb = self.nb
-        if nb:
-            kt, kr = (self.b_kt, self.b_kr) if rates is None else rates
-            rc_j = rot[self.b_slot_c]
-            if self.b_root:
-                o_ra, o_ta = self.b_ra, self.b_ta
-            else:
-                ra_j = rot[self.b_slot_a]
-                o_ra = ra_j @ self.b_ra
-                o_ta = _mv(ra_j, self.b_ta) + tr[self.b_slot_a]
-            o_rc = rc_j @ self.b_rc
-            o_tc = _mv(rc_j, self.b_tc) + tr[self.b_slot_c]
-            r_rel = np.swapaxes(o_ra, 1, 2) @ o_rc
-            p_rel = _mtv(o_ra, o_tc - o_ta)
-            rr = r_rel.reshape(nb, 9)
-            theta = 0.5 * (rr[:, _TH_P] - rr[:, _TH_M])
-            f_c = _mtv(r_rel, kt * p_rel)
-            y = kr * theta
-            tr_r = rr[:, 0] + rr[:, 4] + rr[:, 8]
-            tau_c = 0.5 * (tr_r[:, None] * y - _mv(r_rel, y))  # G^T y
-            f_w = _mv(o_rc, f_c)
-            m_w = _mv(o_rc, tau_c) + _cross(o_tc, f_w)
-            wb = np.concatenate([f_w, m_w], axis=1)  # (nb, 6) world wrench
-            jc6 = jw[None] * self.b_mask_c[:, None, :]
-            jrel = jc6 if self.b_root else jc6 - jw[None] * self.b_mask_a[:, None, :]
-            rb = wb.ravel() @ jrel.reshape(-1, nv)
-            residual += rb
-            q_forces -= rb
-
-        aux = {"points": p, "point_jacobians": jp}
-        if nb:
-            g = 0.5 * (tr_r[:, None, None] * _I3 - np.swapaxes(r_rel, 1, 2))
-            aux.update(
-                bushing_jrel=jrel,
-                bushing_r_rel=r_rel,
-                bushing_p_rel=p_rel,
-                bushing_theta=theta,
-                bushing_g=g,
-                bushing_o_rc=o_rc,
-                bushing_o_tc=o_tc,
-            )
-        if not tangent:
-            return residual, q_forces, phi, phi_q, None, aux
-
-        # --- tangent -------------------------------------------------------------------
-        # all point forces entering R (constraint forces minus element forces)
-        h = (self.incidence @ lam).reshape(-1, 3) - he
-        # wrenches per joint (world, about the origin) for the motion of the twists
-        wsub = self.pt_mask.T @ np.concatenate([h, _cross(p, h)], axis=1)  # (nv, 6)
-        if couple is not None:
-            wsub[:, 3:] -= self.wheel_mask[:, None] * couple[None, :]
-        if nb:
-            wsub += (self.b_mask_c - self.b_mask_a).T @ wb
-        vk, wk = jw[:3].T, jw[3:].T
-        x = _cross(vk, wsub[:, :3]) + _cross(wk, wsub[:, 3:])
-        yv = _cross(wk, wsub[:, :3])
-        k = (x @ jw[3:] + yv @ jw[:3]) * self.anc_t
-        # moment arm of point forces: -w_i^T [h]x J_p
-        om_p = jw[None, 3:] * self.pt_mask[:, None, :]
-        k -= _sandwich(om_p, skew_batch(h), jp)
-        if sa.size:
-            nn = np.einsum("ni,nj->nij", n, n)
-            ks = -self.spring_k[:, None, None] * nn + (force / length)[:, None, None] * (_I3 - nn)
-            dj = jp[sb] - jp[sa]
-            k -= _sandwich(dj, ks, dj)
-        if nb:
-            # K_rel: d(w in C)/d(relative motion in C)
-            krel = np.zeros((nb, 6, 6))
-            r_t = np.swapaxes(r_rel, 1, 2)
-            krel[:, :3, :3] = r_t @ (kt[:, :, None] * r_rel)
-            krel[:, :3, 3:] = skew_batch(f_c)
-            krel[:, 3:, 3:] = np.swapaxes(g, 1, 2) @ (kr[:, :, None] * g) + 0.5 * (
-                r_rel @ skew_batch(y) - 2.0 * np.einsum("ni,nj->nij", y, theta)
-            )
-            # world: K_w = Ad*(oMc) K_rel Ad(oMc)^-1
-            adf = np.zeros((nb, 6, 6))
-            adf[:, :3, :3] = o_rc
-            adf[:, 3:, 3:] = o_rc
-            adf[:, 3:, :3] = skew_batch(o_tc) @ o_rc
-            kw = adf @ krel @ np.swapaxes(adf, 1, 2)  # Ad(M)^-1 = Ad*(M)^T
-            # rotation of the wrench with frame C: A(W) J_c, A(W) nu = nu x* W
-            aw = np.zeros((nb, 6, 6))
-            sf, sm_ = skew_batch(f_w), skew_batch(m_w)
-            aw[:, :3, 3:] = -sf
-            aw[:, 3:, :3] = -sf
-            aw[:, 3:, 3:] = -sm_
-            if self.b_root:  # J_c = J_rel
-                k += _sandwich(jrel, kw + aw, jrel)
-            else:
-                k += _sandwich(jrel, kw, jrel) + _sandwich(jrel, aw, jc6)
-        return residual, q_forces, phi, phi_q, k, aux
+def gather(kernel: Kernel, model: pin.Model, data: pin.Data, q: np.ndarray):
+    """The kinematic inputs of :func:`assemble` at configurations ``q`` (B, nq): WORLD
+    Jacobians (B, 6, nv) (2-D per configuration whatever ``nv``, also for one coordinate)
+    and the world rotations (B, n_used, 3, 3) and translations (B, n_used, 3) of the
+    kernel's used joints. ``data`` is left at the last configuration (its ``oMi`` and ``J``).
+    """
+    q = np.atleast_2d(q)
+    n, nv = q.shape[0], model.nv
+    used = kernel.used
+    jw = np.empty((n, 6, nv))
+    hom = np.empty((n, len(used), 4, 4))
+    omi = data.oMi
+    for b in range(n):
+        pin.computeJointJacobians(model, data, q[b])
+        jw[b] = np.reshape(data.J, (6, nv))  # pin gives (6,) for a single coordinate
+        hb = hom[b]
+        for i, j in enumerate(used):
+            hb[i] = omi[j].homogeneous
+    return jw, hom[:, :, :3, :3], hom[:, :, :3, 3]
 
 
-def _bcross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product over the last axis (any leading shape)."""
-    return np.stack(
-        [
-            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
-        ],
-        axis=-1,
-    )
+def _points(K: Kernel, jw, rot, tr):
+    s = K.pt_slot
+    p = _mv(rot[:, s], K.pt_local) + tr[:, s]  # (B, Np, 3)
+    jp = (jw[:, None, :3] - skew_batch(p) @ jw[:, None, 3:]) * K.pt_mask[:, None, :]
+    return p, jp  # (B, Np, 3), (B, Np, 3, nv)
 
 
-def _bskew(v: np.ndarray) -> np.ndarray:
-    """Cross-product matrices over the last axis: (..., 3) -> (..., 3, 3)."""
-    return (v @ _SKEW).reshape(v.shape[:-1] + (3, 3))
+def point_jacobians(kernel: Kernel, jw, rot, tr) -> np.ndarray:
+    """World velocity Jacobians (B, Np, 3, nv) of the kernel's points (as in
+    :func:`assemble`'s ``aux["point_jacobians"]``)."""
+    return _points(kernel, jw, rot, tr)[1]
 
 
-def _bsandwich(a: np.ndarray, m: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """sum_n a[:, n]^T m[:, n] b[:, n] for a (B, n, r, k), m (B, n, r, s), b (B, n, s, l)."""
-    bsz, n, r, k = a.shape
-    return np.swapaxes(a.reshape(bsz, n * r, k), 1, 2) @ (m @ b).reshape(bsz, n * r, -1)
+@dataclass(frozen=True)
+class Assembly:
+    """Residuals and exact derivatives at B configurations (leading axis B), over the full
+    tangent space (free, locked and parameter coordinates alike).
+
+    Attributes:
+        residual: ``R = Phi_q^T lam - Q`` (B, nv) [N or N m].
+        q_forces: Generalized forces ``Q`` of the elements and external loads (B, nv).
+        phi: Constraint residual (B, m) [m]; the last row is the driving constraint.
+        phi_q: Constraint Jacobian (B, m, nv).
+        tangent: ``dR/dq`` (B, nv, nv) at fixed ``lam``, or None when not requested.
+        aux: Intermediates (world points and their Jacobians, bushing kinematics) reused by
+            the characteristics and the sensitivities.
+    """
+
+    residual: np.ndarray
+    q_forces: np.ndarray
+    phi: np.ndarray
+    phi_q: np.ndarray
+    tangent: np.ndarray | None
+    aux: dict = field(default_factory=dict, repr=False)
 
 
-def evaluate_batch(
+def assemble(
     kernel: Kernel,
     jw: np.ndarray,
     rot: np.ndarray,
@@ -358,33 +247,37 @@ def evaluate_batch(
     *,
     tangent: bool = True,
     rates: tuple[np.ndarray, np.ndarray] | None = None,
-):
-    """:meth:`Kernel.evaluate` for a batch of B configurations at once (no external loads;
-    ``rates``: per-configuration bushing rates, (B, nb, 3) each, or ``None``): the same
-    algebra with a leading batch axis, so that the numpy call
-    overhead is paid once for all of them (the continuation's batched Newton).
+    loads: np.ndarray | None = None,
+) -> Assembly:
+    """Residual, element forces, constraint residual and Jacobian, exact tangent of B
+    configurations (real, or complex for the complex-step sensitivities).
 
     Args:
-        jw: WORLD Jacobians (B, 6, nv); rot, tr: placements of the kernel's used joints
-            (B, n_used, 3, 3) and (B, n_used, 3); lam: (B, m); z_target: (B,).
-
-    Returns:
-        residual (B, nv), phi (B, m), phi_q (B, m, nv), tangent (B, nv, nv) or None.
+        kernel: The model's index structure.
+        jw, rot, tr: Kinematic inputs from :func:`gather`, (B, 6, nv), (B, n_used, 3, 3),
+            (B, n_used, 3) (or moved copies of them, complex).
+        lam: Multipliers (B, m), closures then the driving constraint.
+        z_target: Imposed wheel-centre heights (B,) [m].
+        tangent: Also compute ``dR/dq``.
+        rates: Optional ``(kt, kr)`` bushing rates replacing the model's [N/m, N m/rad],
+            (n_bushings, 3) shared by the batch or (B, n_bushings, 3) each.
+        loads: Optional external wheel loads, (2, 6) shared or (B, 2, 6) each, world
+            ``[force; couple]``: row 0 at the contact patch (a point fixed in the wheel at
+            its design position), row 1 at the wheel centre [N, N m].
     """
     K = kernel
     bsz, _, nv = jw.shape
-    s = K.pt_slot
-    p = np.einsum("bnij,nj->bni", rot[:, s], K.pt_local) + tr[:, s]  # (B, Np, 3)
-    sw = _bskew(p) @ jw[:, None, 3:]  # (B, Np, 3, nv)
-    jp = (jw[:, None, :3] - sw) * K.pt_mask[None, :, None, :]
+    p, jp = _points(K, jw, rot, tr)
+    jo = jw[:, None, 3:]
     npt = p.shape[1]
     jp_flat = jp.reshape(bsz, 3 * npt, nv)
+    # constraints: phi = M^T p, phi_q = M^T J_p; their forces M lam enter R with a plus
     phi = p.reshape(bsz, -1) @ K.incidence
     phi[:, -1] -= z_target
     phi_q = K.incidence_t @ jp_flat  # (B, m, nv)
-    he = np.zeros_like(p)
+    he = np.zeros_like(p)  # element and external point forces (for Q)
     sa, sb = K.spring_a, K.spring_b
-    if sa.size:
+    if sa.size:  # springs: force F n on seat b, -F n on seat a
         d = p[:, sb] - p[:, sa]
         length = np.sqrt(np.sum(d * d, axis=-1))  # (B, ns)
         n = d / length[..., None]
@@ -392,94 +285,112 @@ def evaluate_batch(
         fb = force[..., None] * n
         he[:, sb] += fb
         he[:, sa] -= fb
+    couple = None
+    if loads is not None:
+        loads = np.broadcast_to(loads, (bsz, 2, 6))
+        he[:, K.contact] += loads[:, 0, :3]
+        he[:, K.wheel] += loads[:, 1, :3]
+        couple = loads[:, 0, 3:] + loads[:, 1, 3:]  # (B, 3)
     q_forces = (he.reshape(bsz, 1, -1) @ jp_flat)[:, 0]
+    if couple is not None:
+        q_forces += (couple[:, None, :] @ jw[:, 3:])[:, 0] * K.wheel_mask
     residual = (lam[:, None, :] @ phi_q)[:, 0] - q_forces
     nb = K.nb
+    aux = {"points": p, "point_jacobians": jp}
     if nb:
         kt, kr = (K.b_kt, K.b_kr) if rates is None else rates
         rc_j = rot[:, K.b_slot_c]
         if K.b_root:
-            o_ra = np.broadcast_to(K.b_ra, (bsz, nb, 3, 3))
-            o_ta = np.broadcast_to(K.b_ta, (bsz, nb, 3))
+            o_ra, o_ta = K.b_ra, K.b_ta
         else:
             ra_j = rot[:, K.b_slot_a]
             o_ra = ra_j @ K.b_ra
-            o_ta = np.einsum("bnij,nj->bni", ra_j, K.b_ta) + tr[:, K.b_slot_a]
+            o_ta = _mv(ra_j, K.b_ta) + tr[:, K.b_slot_a]
         o_rc = rc_j @ K.b_rc
-        o_tc = np.einsum("bnij,nj->bni", rc_j, K.b_tc) + tr[:, K.b_slot_c]
+        o_tc = _mv(rc_j, K.b_tc) + tr[:, K.b_slot_c]
         r_rel = np.swapaxes(o_ra, -1, -2) @ o_rc
-        p_rel = np.einsum("bnji,bnj->bni", o_ra, o_tc - o_ta)
+        p_rel = _mtv(o_ra, o_tc - o_ta)
         rr = r_rel.reshape(bsz, nb, 9)
         theta = 0.5 * (rr[..., _TH_P] - rr[..., _TH_M])
-        f_c = np.einsum("bnji,bnj->bni", r_rel, kt * p_rel)
+        f_c = _mtv(r_rel, kt * p_rel)
         y = kr * theta
         tr_r = rr[..., 0] + rr[..., 4] + rr[..., 8]
-        tau_c = 0.5 * (tr_r[..., None] * y - np.einsum("bnij,bnj->bni", r_rel, y))
-        f_w = np.einsum("bnij,bnj->bni", o_rc, f_c)
-        m_w = np.einsum("bnij,bnj->bni", o_rc, tau_c) + _bcross(o_tc, f_w)
-        wb = np.concatenate([f_w, m_w], axis=-1)  # (B, nb, 6)
-        jc6 = jw[:, None] * K.b_mask_c[None, :, None, :]
-        jrel = jc6 if K.b_root else jc6 - jw[:, None] * K.b_mask_a[None, :, None, :]
+        tau_c = 0.5 * (tr_r[..., None] * y - _mv(r_rel, y))  # G^T y
+        f_w = _mv(o_rc, f_c)
+        m_w = _mv(o_rc, tau_c) + _cross(o_tc, f_w)
+        wb = np.concatenate([f_w, m_w], axis=-1)  # (B, nb, 6) world wrench
+        jc6 = jw[:, None] * K.b_mask_c[:, None, :]
+        jrel = jc6 if K.b_root else jc6 - jw[:, None] * K.b_mask_a[:, None, :]
         rb = (wb.reshape(bsz, 1, -1) @ jrel.reshape(bsz, 6 * nb, nv))[:, 0]
         residual += rb
-    aux = {"points": p, "point_jacobians": jp}
-    if nb:
+        q_forces -= rb
+        g = 0.5 * (tr_r[..., None, None] * _I3 - np.swapaxes(r_rel, -1, -2))
         aux.update(
             bushing_jrel=jrel,
             bushing_r_rel=r_rel,
             bushing_p_rel=p_rel,
             bushing_theta=theta,
+            bushing_g=g,
             bushing_o_rc=o_rc,
             bushing_o_tc=o_tc,
-            bushing_g=0.5 * (tr_r[..., None, None] * _I3 - np.swapaxes(r_rel, -1, -2)),
         )
     if not tangent:
-        return residual, phi, phi_q, None, aux
-    h = (lam @ K.incidence.T).reshape(bsz, npt, 3) - he
-    wsub = K.pt_mask.T @ np.concatenate([h, _bcross(p, h)], axis=-1)  # (B, nv, 6)
+        return Assembly(residual, q_forces, phi, phi_q, None, aux)
+
+    # --- tangent -------------------------------------------------------------------
+    # all point forces entering R (constraint forces minus element forces)
+    h = (lam @ K.incidence_t).reshape(bsz, npt, 3) - he
+    # wrenches per joint (world, about the origin) for the motion of the twists
+    wsub = K.pt_mask.T @ np.concatenate([h, _cross(p, h)], axis=-1)  # (B, nv, 6)
+    if couple is not None:
+        wsub[..., 3:] -= K.wheel_mask[:, None] * couple[:, None, :]
     if nb:
         wsub += (K.b_mask_c - K.b_mask_a).T @ wb
     vk, wk = np.swapaxes(jw[:, :3], 1, 2), np.swapaxes(jw[:, 3:], 1, 2)  # (B, nv, 3)
-    x = _bcross(vk, wsub[..., :3]) + _bcross(wk, wsub[..., 3:])
-    yv = _bcross(wk, wsub[..., :3])
+    x = _cross(vk, wsub[..., :3]) + _cross(wk, wsub[..., 3:])
+    yv = _cross(wk, wsub[..., :3])
     k = (x @ jw[:, 3:] + yv @ jw[:, :3]) * K.anc_t
-    om_p = jw[:, None, 3:] * K.pt_mask[None, :, None, :]
-    k -= _bsandwich(om_p, _bskew(h), jp)
+    # moment arm of point forces: -w_i^T [h]x J_p
+    om_p = jo * K.pt_mask[:, None, :]
+    k -= _sandwich(om_p, skew_batch(h), jp)
     if sa.size:
         nn = n[..., :, None] * n[..., None, :]
         ks = -K.spring_k[:, None, None] * nn + (force / length)[..., None, None] * (_I3 - nn)
         dj = jp[:, sb] - jp[:, sa]
-        k -= _bsandwich(dj, ks, dj)
+        k -= _sandwich(dj, ks, dj)
     if nb:
-        g = 0.5 * (tr_r[..., None, None] * _I3 - np.swapaxes(r_rel, -1, -2))
         dt_ = np.result_type(p, kt, kr)  # complex when differentiated by the complex step
+        # K_rel: d(w in C)/d(relative motion in C)
         krel = np.zeros((bsz, nb, 6, 6), dtype=dt_)
-        krel[..., :3, :3] = np.swapaxes(r_rel, -1, -2) @ (kt[..., :, None] * r_rel)
-        krel[..., :3, 3:] = _bskew(f_c)
+        r_t = np.swapaxes(r_rel, -1, -2)
+        krel[..., :3, :3] = r_t @ (kt[..., :, None] * r_rel)
+        krel[..., :3, 3:] = skew_batch(f_c)
         krel[..., 3:, 3:] = np.swapaxes(g, -1, -2) @ (kr[..., :, None] * g) + 0.5 * (
-            r_rel @ _bskew(y) - 2.0 * y[..., :, None] * theta[..., None, :]
+            r_rel @ skew_batch(y) - 2.0 * y[..., :, None] * theta[..., None, :]
         )
+        # world: K_w = Ad*(oMc) K_rel Ad(oMc)^-1, Ad(M)^-1 = Ad*(M)^T
         adf = np.zeros((bsz, nb, 6, 6), dtype=dt_)
         adf[..., :3, :3] = o_rc
         adf[..., 3:, 3:] = o_rc
-        adf[..., 3:, :3] = _bskew(o_tc) @ o_rc
+        adf[..., 3:, :3] = skew_batch(o_tc) @ o_rc
         kw = adf @ krel @ np.swapaxes(adf, -1, -2)
+        # rotation of the wrench with frame C: A(W) J_c, A(W) nu = nu x* W
         aw = np.zeros((bsz, nb, 6, 6), dtype=dt_)
-        sf = _bskew(f_w)
+        sf = skew_batch(f_w)
         aw[..., :3, 3:] = -sf
         aw[..., 3:, :3] = -sf
-        aw[..., 3:, 3:] = -_bskew(m_w)
-        if K.b_root:
-            k += _bsandwich(jrel, kw + aw, jrel)
+        aw[..., 3:, 3:] = -skew_batch(m_w)
+        if K.b_root:  # J_c = J_rel
+            k += _sandwich(jrel, kw + aw, jrel)
         else:
-            k += _bsandwich(jrel, kw, jrel) + _bsandwich(jrel, aw, jc6)
-    return residual, phi, phi_q, k, aux
+            k += _sandwich(jrel, kw, jrel) + _sandwich(jrel, aw, jc6)
+    return Assembly(residual, q_forces, phi, phi_q, k, aux)
 
 
 def stiffness_rhs_batch(aux: dict) -> np.ndarray:
     """dR/dk (..., nb, 6, nv) for each bushing's six rates (along x, y, z, then about x, y, z
-    of frame A), from the intermediates of :meth:`Kernel.evaluate` (leading axes none) or
-    :func:`evaluate_batch` (B): ``R = J_rel^T W`` with ``W = Ad*(oMc) w`` and ``w`` linear in
+    of frame A), from the intermediates of :func:`assemble` (leading axis B) or of a
+    slice of it: ``R = J_rel^T W`` with ``W = Ad*(oMc) w`` and ``w`` linear in
     the rates."""
     r_rel, p_rel = aux["bushing_r_rel"], aux["bushing_p_rel"]
     o_rc, o_tc = aux["bushing_o_rc"], aux["bushing_o_tc"]
@@ -488,6 +399,6 @@ def stiffness_rhs_batch(aux: dict) -> np.ndarray:
     dt = (aux["bushing_g"] * aux["bushing_theta"][..., None]) @ o_rc_t
     dw = np.zeros(r_rel.shape[:-2] + (6, 6))
     dw[..., :3, :3] = df
-    dw[..., :3, 3:] = _bcross(o_tc[..., None, :], df)
+    dw[..., :3, 3:] = _cross(o_tc[..., None, :], df)
     dw[..., 3:, 3:] = dt
     return dw @ aux["bushing_jrel"]

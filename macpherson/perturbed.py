@@ -22,6 +22,7 @@ import reliability as rel
 from .characteristics import feature_context, features, geometric_gradients, geometric_values
 from .equilibrium import Equilibrium, solve_equilibrium, wheel_centre_height
 from .model import SuspensionModel
+from .newton import NewtonOptions, newton
 from .sensitivity import _check_sites, _feature_sensitivities, solution_sensitivities
 from .tolerances import ToleranceSpec
 
@@ -112,6 +113,12 @@ def random_vector(
     return rel.RandomVector(tuple(out))
 
 
+#: Perturbed designs one by one: chord steps from the first-order predictor.
+_CHORD = NewtonOptions(chord=True, check_singular=False)
+#: Many perturbed designs at once: Newton steps (the batch amortizes the tangent).
+_BATCH = NewtonOptions(check_singular=False)
+
+
 class PositionModel:
     """The nonlinear model of perturbed designs at one travel position.
 
@@ -166,8 +173,7 @@ class PositionModel:
             lam=self.nominal.lam + d[na:],
             z_design=self.z0,
             rates=rates,
-            chord=True,
-            check_singular=False,
+            options=_CHORD,
         )
         self.n_solves += 1
         return eq, rates
@@ -176,8 +182,6 @@ class PositionModel:
         """Characteristics (SI) of many designs ``xs`` (n, n_components) at once: batched
         Newton from each design's first-order predictor (same tolerances and acceptance as
         :meth:`solve`)."""
-        from .sweep import _newton_batch
-
         xs = np.atleast_2d(np.asarray(xs, float))
         n = xs.shape[0]
         na = self.sm.n_active
@@ -192,12 +196,17 @@ class PositionModel:
                 kts.append(rates[0])
                 krs.append(rates[1])
         rates = (np.array(kts), np.array(krs)) if kts else None
-        qs = np.zeros((n, self.sm.model.nq))
-        loads = np.zeros(n)
-        for i, eq, _, _ in _newton_batch(
-            self.sm, self.sd, np.full(n, self.travel), starts, self.z0, np.arange(n), rates=rates
-        ):
-            qs[i], loads[i] = eq.q, eq.wheel_load
+        sol = newton(
+            self.sm,
+            self.sd.data,
+            np.array([s[0] for s in starts]),
+            np.array([s[1] for s in starts]),
+            np.full(n, self.z0 + self.travel),
+            np.full(n, self.travel),
+            options=_BATCH,
+            rates=rates,
+        )
+        qs, loads = sol.q, -sol.lam[:, -1]
         self.n_solves += n
         feats = np.array([features(self.sm, self.sd, q) for q in qs])
         out = geometric_values(feats, self.ctx)

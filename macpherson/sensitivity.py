@@ -25,13 +25,15 @@ from .characteristics import (
     CHARACTERISTICS,
     GEOMETRIC,
     feature_context,
-    feature_jacobian,
+    feature_jacobian_batch,
     features,
     geometric_gradients,
 )
-from .equilibrium import Equilibrium, _assemble_kkt, _factorize, evaluate, kkt_solve
+from .equilibrium import Equilibrium
 from .exceptions import ModelError
+from .kinetics import assemble, gather, stiffness_rhs_batch
 from .model import SuspensionData, SuspensionModel, build_model
+from .newton import NewtonOptions, kkt_matrix, lu_factor
 from .spec import SuspensionSpec
 from .sweep import SweepResult, sweep
 from .tolerances import ToleranceSpec
@@ -140,8 +142,6 @@ def _design_rhs(
     batch of them (any leading axes): the parameter joints' columns of the exact tangent and
     constraint Jacobian for the kinematic components, ``nu^T dw/dk`` for the bushing-rate
     ones (zero in kinematic mode, where bushings carry no force)."""
-    from .kinetics import stiffness_rhs_batch
-
     a = sm.active
     na = a.size
     kin_cols = _kinematic_columns(tol)
@@ -195,9 +195,16 @@ def solution_sensitivities(
     component, ``(n_active + m, n_components)``, by eq. 15 at ``eq`` (the exact tangent is
     re-evaluated at ``eq.q`` with the bushing ``rates`` of the design, and the Newton matrix
     factorized there and left in ``sd``)."""
-    ev = evaluate(sm, sd, eq.q, eq.lam, 0.0, rates=rates, loads=loads)
-    _factorize(sd, _assemble_kkt(sm, sd, ev), eq.travel, eq.residual_norm, eq.iterations)
-    return -kkt_solve(sd, _design_rhs(sm, ev.tangent, ev.phi_q, ev.aux, tol))
+    return _single_design(sm, sd, eq, tol, rates, loads)[1][0]
+
+
+def _single_design(sm, sd, eq, tol, rates, loads):
+    """:func:`design_assembly` at one equilibrium, its factorization left in ``sd``."""
+    jw, rot, _, _, aux, sol, fac = design_assembly(
+        sm, sd, eq.q[None], eq.lam[None], tol, rates=rates, loads=loads, travel=[eq.travel]
+    )
+    sd.lu, sd.piv = fac.lu[0], fac.piv[0]
+    return (jw, rot, aux), sol
 
 
 def _feature_sensitivities(
@@ -210,9 +217,9 @@ def _feature_sensitivities(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Features x (18,), their design derivatives dx/db (18, n_components) and the wheel
     load's (n_components,) at one equilibrium."""
-    sol = solution_sensitivities(sm, sd, eq, tol, rates, loads)
-    jx = feature_jacobian(sm, sd)  # kinematics of eq.q are in sd (evaluate above)
-    return features(sm, sd), _chain_features(sm, jx, sol, tol), -sol[-1]
+    (jw, rot, aux), sol = _single_design(sm, sd, eq, tol, rates, loads)
+    dx = _feature_derivatives(sm, jw, rot, aux, sol, tol)[0]
+    return features(sm, sd), dx, -sol[0, -1]  # kinematics of eq.q are in sd (gather above)
 
 
 def equilibrium_sensitivities(
@@ -253,7 +260,7 @@ def sensitivity_sweep(
     *,
     travel_derivatives: bool = False,
     vehicle=None,
-    **newton,
+    options: NewtonOptions | None = None,
 ) -> SensitivityResult:
     """Sweep the travel and compute every characteristic's design sensitivities at each
     position (one multi-right-hand-side back-substitution per position).
@@ -266,7 +273,8 @@ def sensitivity_sweep(
             derivative (:data:`DERIVED`: wheel rate, bump steer, camber gain, instant
             centres, roll centre, swing arms, roll camber; with ``vehicle``, anti-geometry
             and ride rate), by :func:`travel_derivative_sensitivities`.
-        **newton: Options of :func:`~macpherson.equilibrium.solve_equilibrium`.
+        vehicle: Vehicle parameters (anti-geometry and ride rate).
+        options: Newton's tolerances (:class:`~macpherson.newton.NewtonOptions`).
     """
     _check_sites(sm, tol)
     sd = sm.create_data()
@@ -277,14 +285,14 @@ def sensitivity_sweep(
     dload = np.zeros((n, ncomp))
 
     if n >= BATCH_SENSITIVITIES:
-        res = sweep(sm, travel, data=sd, **newton)
+        res = sweep(sm, travel, data=sd, options=options)
         dx[:], dload[:] = batched_feature_sensitivities(sm, sd, res.q, res.lam, tol)
     else:
 
         def visit(i: int, eq: Equilibrium, _d: np.ndarray, data: SuspensionData) -> None:
             _, dx[i], dload[i] = _feature_sensitivities(sm, data, eq, tol)
 
-        res = sweep(sm, travel, data=sd, visitor=visit, **newton)
+        res = sweep(sm, travel, data=sd, visitor=visit, options=options)
     grads = geometric_gradients(res.features, ctx)  # all positions at once
     out = {name: np.einsum("nf,nfc->nc", grads[name], dx) for name in GEOMETRIC}
     out["wheel_load"] = dload
@@ -293,55 +301,51 @@ def sensitivity_sweep(
     return SensitivityResult(res, tol, out)
 
 
-def feature_jacobian_batch(kern, jw: np.ndarray, rot: np.ndarray, aux: dict) -> np.ndarray:
-    """d(features)/dv (n, 18, nv) from a batched assembly's point Jacobians (real or complex)."""
-    jp = aux["point_jacobians"]  # (n, Np, 3, nv)
-    n, nv = jw.shape[0], jw.shape[2]
-    jx = np.zeros((n, 18, nv), dtype=jp.dtype)
-    jx[:, 0:3] = jp[:, kern.wheel]
-    spin = rot[:, kern.wheel_slot] @ kern.spin_local
-    skew = -np.einsum("ijk,nk->nij", _EPS3, spin)
-    jx[:, 3:6] = -skew @ (jw[:, 3:] * kern.wheel_mask[None, None, :])
-    jx[:, 6:9] = jp[:, kern.steer_lower]
-    jx[:, 9:12] = jp[:, kern.steer_upper]
-    if kern.spring_a.size:
-        jx[:, 12:15] = jp[:, kern.spring_a[0]]
-        jx[:, 15:18] = jp[:, kern.spring_b[0]]
-    return jx
-
-
 def batched_feature_sensitivities(
     sm: SuspensionModel, sd: SuspensionData, q: np.ndarray, lam: np.ndarray, tol: ToleranceSpec
 ) -> tuple[np.ndarray, np.ndarray]:
     """Eq. 15 at n converged equilibria at once: one batched exact tangent at the solutions
-    (:func:`~macpherson.kinetics.evaluate_batch`) and one batched solve for all components.
+    (:func:`~macpherson.kinetics.assemble`) and one batched solve for all components.
 
     Returns:
         ``dx`` (n, 18, n_components), the features' design derivatives, and ``dload``
         (n, n_components), the wheel load's.
     """
-    jw, rot, _, _, aux, sol = design_assembly(sm, sd, q, lam, tol)
+    jw, rot, _, _, aux, sol, _ = design_assembly(sm, sd, q, lam, tol)
     return _feature_derivatives(sm, jw, rot, aux, sol, tol), -sol[:, -1]
 
 
 def design_assembly(
-    sm: SuspensionModel, sd: SuspensionData, q: np.ndarray, lam: np.ndarray, tol: ToleranceSpec
+    sm: SuspensionModel,
+    sd: SuspensionData,
+    q: np.ndarray,
+    lam: np.ndarray,
+    tol: ToleranceSpec,
+    *,
+    rates=None,
+    loads=None,
+    travel=None,
 ):
     """The batched exact assembly at n converged equilibria ``(q, lam)`` (n, nq), (n, m) and
-    the solution's design derivatives there (eq. 15), the common start of every batched
-    sensitivity.
+    the solution's design derivatives there (eq. 15), the common start of every sensitivity
+    (one position is a batch of one).
+
+    Args:
+        rates, loads: Bushing rates and external loads of the design (see
+            :func:`~macpherson.kinetics.assemble`).
+        travel: The positions' travel (n,) [m], for the error of a singular matrix.
 
     Returns:
-        ``(jw, rot, tr, kkt, aux, sol)``: the kinematic inputs (:func:`gather_batch`), the
-        Newton matrices (n, na + m, na + m), the assembly's intermediates and ``sol``
-        (n, na + m, n_components).
+        ``(jw, rot, tr, kkt, aux, sol, factors)``: the kinematic inputs
+        (:func:`~macpherson.kinetics.gather`), the Newton matrices (n, na + m, na + m), the
+        assembly's intermediates, ``sol`` (n, na + m, n_components) and the LU factors.
     """
-    from .kinetics import evaluate_batch
-
-    jw, rot, tr = gather_batch(sm, sd, q)
-    _, _, phi_q, k, aux = evaluate_batch(sm.kernel, jw, rot, tr, lam, np.zeros(q.shape[0]))
-    kkt = kkt_batch(sm, k, phi_q)
-    return jw, rot, tr, kkt, aux, _batched_solution_sensitivities(sm, kkt, k, phi_q, aux, tol)
+    jw, rot, tr = gather(sm.kernel, sm.model, sd.data, q)
+    asm = assemble(sm.kernel, jw, rot, tr, lam, np.zeros(q.shape[0]), rates=rates, loads=loads)
+    kkt = kkt_matrix(sm, asm.tangent, asm.phi_q)
+    fac = lu_factor(kkt, travel=travel)
+    sol = -fac.solve(_design_rhs(sm, asm.tangent, asm.phi_q, asm.aux, tol))
+    return jw, rot, tr, kkt, asm.aux, sol, fac
 
 
 _H = 1e-30  # complex-step size (exact to rounding: no subtraction)
@@ -390,23 +394,22 @@ def travel_derivative_sensitivities(
     The travel derivative ``t`` solves ``KKT t = e``; its design derivative
     ``dt/db = -KKT^-1 (dKKT/db) t`` needs the derivative of the exact tangent along the
     solution's own design derivative ``(q_b, lam_b, b)``: obtained by the complex step on the
-    batched assembly (:func:`~macpherson.kinetics.evaluate_batch`), whose kinematic inputs
+    batched assembly (:func:`~macpherson.kinetics.assemble`), whose kinematic inputs
     (Jacobian columns, placements) are moved along that direction analytically
     (``dS_k = S_i x S_k``, :func:`design_inputs`); exact to rounding, no finite differences.
     """
     from .events import knuckle_twist, screw_arrays
-    from .kinetics import evaluate_batch
 
     model, kern = sm.model, sm.kernel
     n = q.shape[0]
     # the solution's design derivatives (eq. 15) and the features'
-    jw, rot, tr, kkt, aux, sol = design_assembly(sm, sd, q, lam, tol)
+    jw, rot, tr, kkt, aux, sol, fac = design_assembly(sm, sd, q, lam, tol)
     dx = _feature_derivatives(sm, jw, rot, aux, sol, tol)
     a = sm.active
     na, m = a.size, sm.n_constraints
     e = np.zeros((n, na + m, 1))
     e[:, -1, 0] = 1.0
-    t = np.linalg.solve(kkt, e)[:, :, 0]  # travel derivative (n, na + m)
+    t = fac.solve(e)[:, :, 0]  # travel derivative (n, na + m)
     x = np.array([features(sm, sd, qq) for qq in q])
     dv_t = np.zeros((n, model.nv))
     dv_t[:, a] = t[:, :na]
@@ -415,9 +418,9 @@ def travel_derivative_sensitivities(
     out: dict[str, np.ndarray] = {}
     for c in range(len(tol.components)):
         jwc, rotc, trc, lamc, rates = design_inputs(sm, tol, jw, rot, tr, lam, sol, c)
-        _, _, pq_c, k_c, _ = evaluate_batch(kern, jwc, rotc, trc, lamc, np.zeros(n), rates=rates)
-        dkkt = kkt_batch(sm, k_c, pq_c).imag / _H
-        dt = -np.linalg.solve(kkt, (dkkt @ t[:, :, None]))[:, :, 0]
+        asm_c = assemble(kern, jwc, rotc, trc, lamc, np.zeros(n), rates=rates)
+        dkkt = kkt_matrix(sm, asm_c.tangent, asm_c.phi_q).imag / _H
+        dt = -fac.solve(dkkt @ t[:, :, None])[:, :, 0]
         ddv = np.zeros((n, model.nv))
         ddv[:, a] = dt[:, :na]
         djw = jwc.imag / _H
@@ -434,35 +437,6 @@ def travel_derivative_sensitivities(
         for key, val in geo.items():
             out.setdefault(key, np.zeros((n, len(tol.components))))[:, c] = np.imag(val) / _H
         out.setdefault("wheel_rate", np.zeros((n, len(tol.components))))[:, c] = drate
-    return out
-
-
-def gather_batch(sm: SuspensionModel, sd: SuspensionData, q: np.ndarray):
-    """WORLD Jacobians (n, 6, nv) and used-joint placements of configurations ``q`` (n, nq),
-    the kinematic inputs of :func:`~macpherson.kinetics.evaluate_batch`."""
-    import pinocchio as pin
-
-    kern, model = sm.kernel, sm.model
-    n = q.shape[0]
-    nu = len(kern.used)
-    jw = np.empty((n, 6, model.nv))
-    rot = np.empty((n, nu, 3, 3))
-    tr = np.empty((n, nu, 3))
-    for b in range(n):
-        pin.computeJointJacobians(model, sd.data, q[b])
-        jw[b] = sd.data.J
-        rot[b], tr[b] = kern.placements(sd.data)
-    return jw, rot, tr
-
-
-def kkt_batch(sm: SuspensionModel, k: np.ndarray, phi_q: np.ndarray) -> np.ndarray:
-    """Newton (KKT) matrices (n, na + m, na + m) of a batched assembly (real or complex)."""
-    a = sm.active
-    na, m = a.size, sm.n_constraints
-    out = np.zeros((k.shape[0], na + m, na + m), dtype=k.dtype)
-    out[:, :na, :na] = k[:, a][:, :, a]
-    out[:, :na, na:] = np.swapaxes(phi_q[:, :, a], 1, 2)
-    out[:, na:, :na] = phi_q[:, :, a]
     return out
 
 
@@ -500,9 +474,5 @@ def design_inputs(sm: SuspensionModel, tol: ToleranceSpec, jw, rot, tr, lam, sol
 
 def _feature_derivatives(sm, jw, rot, aux, sol, tol) -> np.ndarray:
     """dx/db (n, 18, n_components) from the solution's design derivatives."""
-    return _chain_features(sm, feature_jacobian_batch(sm.kernel, jw, rot, aux), sol, tol)
-
-
-def _batched_solution_sensitivities(sm, kkt, k, phi_q, aux, tol) -> np.ndarray:
-    """Eq. 15 for all positions from an already assembled batch (n, na + m, n_components)."""
-    return -np.linalg.solve(kkt, _design_rhs(sm, k, phi_q, aux, tol))
+    jx = feature_jacobian_batch(sm.kernel, jw, rot, aux["point_jacobians"])
+    return _chain_features(sm, jx, sol, tol)

@@ -9,7 +9,7 @@ matrix. That same derivative gives the wheel rate exactly.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
@@ -22,8 +22,9 @@ from .characteristics import (
 )
 from .equilibrium import Equilibrium, kkt_solve, solve_equilibrium, wheel_centre_height
 from .events import knuckle_twist, screw_arrays
-from .exceptions import AssemblyError, ConvergenceError, SingularConfigurationError
+from .exceptions import AssemblyError
 from .model import SuspensionData, SuspensionModel
+from .newton import NewtonOptions, newton
 
 __all__ = ["SweepResult", "sweep", "travel_grid"]
 
@@ -106,124 +107,6 @@ BATCH_MIN = 12
 ANCHOR_SPACING = 0.02
 
 
-def _newton_batch(
-    sm: SuspensionModel,
-    sd: SuspensionData,
-    travel: np.ndarray,
-    starts,
-    z0: float,
-    index: np.ndarray,
-    *,
-    tol_force: float = 1e-7,
-    tol_position: float = 1e-11,
-    tol_step: float = 1e-13,
-    max_iter: int = 30,
-    max_step: float = 0.05,
-    rates: tuple[np.ndarray, np.ndarray] | None = None,
-):
-    """Newton on many positions at once: one batched assembly
-    (:func:`~macpherson.kinetics.evaluate_batch`) and one batched LU solve per iteration,
-    with the convergence tests and step-size acceptance of
-    :func:`~macpherson.equilibrium.solve_equilibrium` applied per position.
-
-    Args:
-        rates: Optional per-position bushing rates, (n, nb, 3) each (perturbed designs).
-
-    Yields ``(index, equilibrium, dsol_dtravel, world_jacobian)`` per position.
-    """
-    from .kinetics import evaluate_batch
-
-    model, kern = sm.model, sm.kernel
-    a = sm.active
-    na, m = a.size, sm.n_constraints
-    nb = travel.size
-    q = np.array([s[0] for s in starts])
-    lam = np.array([s[1] for s in starts])
-    target = z0 + travel
-    done = np.zeros(nb, dtype=bool)
-    iters = np.zeros(nb, dtype=int)
-    resn = np.zeros(nb)
-    prev = np.full(nb, np.inf)
-    jw_all = np.zeros((nb, 6, model.nv))
-    kkt_last = np.zeros((nb, na + m, na + m))
-    nu = len(kern.used)
-    for it in range(max_iter + 1):
-        todo = np.flatnonzero(~done)
-        if todo.size == 0:
-            break
-        jw = np.empty((todo.size, 6, model.nv))
-        rot = np.empty((todo.size, nu, 3, 3))
-        tr = np.empty((todo.size, nu, 3))
-        for j, b in enumerate(todo):
-            pin.computeJointJacobians(model, sd.data, q[b])
-            jw[j] = sd.data.J
-            rot[j], tr[j] = kern.placements(sd.data)
-        sub_rates = None if rates is None else (rates[0][todo], rates[1][todo])
-        res, phi, phi_q, k, _ = evaluate_batch(
-            kern, jw, rot, tr, lam[todo], target[todo], rates=sub_rates
-        )
-        r = np.concatenate([res[:, a], phi], axis=1)
-        if not np.all(np.isfinite(r)):
-            bad = todo[np.flatnonzero(~np.all(np.isfinite(r), axis=1))[0]]
-            raise ConvergenceError(
-                "residual is not finite", travel=float(travel[bad]), iterations=it
-            )
-        rf = np.max(np.abs(r[:, :na]), axis=1)
-        rp = np.max(np.abs(phi), axis=1)
-        kkt = np.zeros((todo.size, na + m, na + m))
-        kkt[:, :na, :na] = k[:, a][:, :, a]
-        kkt[:, :na, na:] = np.swapaxes(phi_q[:, :, a], 1, 2)
-        kkt[:, na:, :na] = phi_q[:, :, a]
-        jw_all[todo] = jw
-        kkt_last[todo] = kkt
-        resn[todo] = np.maximum(rf, rp)
-        iters[todo] = it
-        conv = (rf <= tol_force) & (rp <= tol_position)
-        done[todo[conv]] = True
-        live = ~conv
-        if not np.any(live) or it == max_iter:
-            break
-        try:
-            step = -np.linalg.solve(kkt[live], r[live][:, :, None])[:, :, 0]
-        except np.linalg.LinAlgError:
-            raise SingularConfigurationError(
-                "the equilibrium matrix is singular (a motion is unrestrained, a constraint is "
-                "redundant, or the mechanism is at a dead point)",
-                travel=float(travel[todo[live][0]]),
-                iterations=it,
-            ) from None
-        dv = step[:, :na]
-        size = np.max(np.abs(dv), axis=1)
-        nrm = np.linalg.norm(dv, axis=1)
-        scale = np.where(nrm <= max_step, 1.0, max_step / np.maximum(nrm, 1e-300))
-        for j, b in enumerate(todo[live]):
-            if it > 0 and rp[live][j] <= 10.0 * tol_position and size[j] <= tol_step:
-                done[b] = True  # roundoff-limited (stiff elements)
-                continue
-            full = np.zeros(model.nv)
-            full[a] = scale[j] * dv[j]
-            q[b] = pin.integrate(model, q[b], full)
-            lam[b] = lam[b] + scale[j] * step[j, na:]
-            if scale[j] == 1.0 and it > 0 and size[j] ** 2 <= 0.1 * tol_position * prev[b]:
-                done[b] = True  # accepted on step size, as in solve_equilibrium
-                iters[b] = it + 1
-            prev[b] = size[j]
-    if not np.all(done):
-        b = int(np.flatnonzero(~done)[0])
-        raise ConvergenceError(
-            "Newton did not converge (the travel may be out of the mechanism's reach)",
-            travel=float(travel[b]),
-            residual=float(resn[b]),
-            iterations=max_iter,
-        )
-    rhs = np.zeros((nb, na + m, 1))
-    rhs[:, -1, 0] = 1.0
-    d = np.linalg.solve(kkt_last, rhs)[:, :, 0]
-    for b in range(nb):
-        eq = Equilibrium(q[b], lam[b], float(travel[b]), True, int(iters[b]), float(resn[b]), None)
-        yield index[b], eq, d[b], jw_all[b]
-
-
 def _predict(
     sm: SuspensionModel, eq: Equilibrium, d: np.ndarray, dtravel: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -242,7 +125,8 @@ def sweep(
     visitor: Visitor | None = None,
     q_start: np.ndarray | None = None,
     vehicle=None,
-    **newton,
+    rates: tuple[np.ndarray, np.ndarray] | None = None,
+    options: NewtonOptions | None = None,
 ) -> SweepResult:
     """Solve the equilibrium at every travel position and evaluate the characteristics.
 
@@ -259,8 +143,8 @@ def sweep(
             coordinates are held: they are the values of the kinematic design variables (a
             perturbed design). Travel stays measured from the *nominal* design wheel-centre
             height.
-        **newton: Options of :func:`~macpherson.equilibrium.solve_equilibrium` (including
-            ``rates``, bushing rates of a perturbed design).
+        rates: Bushing rates ``(kt, kr)`` (n_bushings, 3) of a perturbed design.
+        options: Newton's tolerances and rules (:class:`~macpherson.newton.NewtonOptions`).
 
     Raises:
         AssemblyError: a position cannot be reached (names the position).
@@ -290,14 +174,16 @@ def sweep(
         # the Jacobians of the last Newton iterate (within the final step of eq.q)
         dv = np.zeros(sm.nv)
         dv[sm.active] = d[: sm.n_active]
-        twists[i] = knuckle_twist(sm, sd.data.J if jw is None else jw, dv)
+        twists[i] = knuckle_twist(sm, np.reshape(sd.data.J, (6, sm.nv)) if jw is None else jw, dv)
         load[i] = eq.wheel_load
         rate[i] = -d[-1]
         iters[i], res[i] = eq.iterations, eq.residual_norm
         if visitor is not None:
             visitor(i, eq, d, sd)
 
-    eq0 = solve_equilibrium(sm, sd, 0.0, q=q_start, z_design=z0, **newton)
+    opt = NewtonOptions() if options is None else options
+    eq0 = solve_equilibrium(sm, sd, 0.0, q=q_start, z_design=z0, rates=rates, options=opt)
+    opt_c = replace(opt, check_singular=False)
     d0 = _derivative(sm, sd)
     x0 = features(sm, sd, eq0.q)
     design = {k: float(v) for k, v in geometric_values(x0, ctx).items()}
@@ -306,18 +192,14 @@ def sweep(
     dv0 = np.zeros(sm.nv)
     dv0[sm.active] = d0[: sm.n_active]
     pin.computeJointJacobians(sm.model, sd.data, eq0.q)
-    geo0 = screw_arrays(sm, x0, knuckle_twist(sm, sd.data.J, dv0), [design["wheel_rate"]], vehicle)
+    jw0 = np.reshape(sd.data.J, (6, sm.nv))
+    geo0 = screw_arrays(sm, x0, knuckle_twist(sm, jw0, dv0), [design["wheel_rate"]], vehicle)
     design.update({k: float(v[0]) for k, v in geo0.items()})
 
     order = np.argsort(travel)
-    # the batched Newton leaves no per-position factorization in ``sd``: a visitor or other
-    # solver options take the one-by-one path
-    batched = (
-        n >= BATCH_MIN
-        and visitor is None
-        and set(newton)
-        <= {"tol_force", "tol_position", "tol_step", "max_iter", "max_step", "rates"}
-    )
+    # the batched Newton leaves no per-position factorization in ``sd``: a visitor takes the
+    # one-by-one path
+    batched = n >= BATCH_MIN and visitor is None
     anchors: dict[int, tuple[Equilibrium, np.ndarray]] = {}
     for branch in (order[travel[order] >= 0.0], order[travel[order] < 0.0][::-1]):
         eq, d, s_prev = eq0, d0, 0.0
@@ -333,8 +215,8 @@ def sweep(
                 q=q_pred,
                 lam=lam_pred,
                 z_design=z0,
-                check_singular=False,
-                **newton,
+                rates=rates,
+                options=opt_c,
             )
             d = _derivative(sm, sd)
             record(i, eq, d)
@@ -349,15 +231,30 @@ def sweep(
             for i in rest:
                 _, e, dd = known[int(np.argmin(np.abs(svals - travel[i])))]
                 starts.append(_predict(sm, e, dd, float(travel[i]) - e.travel))
-            opts = {k: v for k, v in newton.items() if k != "rates"}
-            if newton.get("rates") is not None:  # one perturbed design: the same rates
-                kt, kr = newton["rates"]
-                opts["rates"] = (
-                    np.broadcast_to(kt, (rest.size,) + np.shape(kt)),
-                    np.broadcast_to(kr, (rest.size,) + np.shape(kr)),
+            sol = newton(
+                sm,
+                sd.data,
+                np.array([st[0] for st in starts]),
+                np.array([st[1] for st in starts]),
+                z0 + travel[rest],
+                travel[rest],
+                options=opt_c,
+                rates=rates,
+            )
+            e = np.zeros((rest.size, sm.n_active + sm.n_constraints))
+            e[:, -1] = 1.0  # d(Phi_drive)/d(travel) = -1  ->  KKT d = -(-e)
+            dsol = sol.factors.solve(e)
+            for b, i in enumerate(rest):
+                eq = Equilibrium(
+                    sol.q[b],
+                    sol.lam[b],
+                    float(travel[i]),
+                    True,
+                    int(sol.iterations[b]),
+                    float(sol.residual[b]),
+                    None,
                 )
-            for i, eq, d, jw in _newton_batch(sm, sd, travel[rest], starts, z0, rest, **opts):
-                record(int(i), eq, d, jw)
+                record(int(i), eq, dsol[b], sol.jw[b])
 
     values = geometric_values(x_out, ctx)
     values["wheel_load"] = load

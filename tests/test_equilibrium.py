@@ -9,6 +9,7 @@ import pytest
 
 import macpherson as mp
 from macpherson.equilibrium import evaluate
+from macpherson.newton import NewtonOptions
 
 from .fd import rel_err, tangent_fd
 
@@ -101,7 +102,7 @@ def test_out_of_reach_raises(model):
         match=r"travel = \+600\.000 mm; residual = .*"
         r"iterations = \d+",
     ):
-        mp.solve_equilibrium(model, sd, 0.6, max_iter=15)
+        mp.solve_equilibrium(model, sd, 0.6, options=NewtonOptions(max_iter=15))
 
 
 def test_nan_travel_raises(model):
@@ -136,7 +137,7 @@ def test_build_model_errors(strut_spec):
 def test_wheel_rate_is_exact_travel_derivative(strut_spec, grid):
     """The sweep's wheel rate equals d(load)/d(travel) from the tangent at each solution, and
     central differences of the wheel load."""
-    from macpherson.equilibrium import _assemble_kkt, _factorize, wheel_centre_height
+    from macpherson.equilibrium import factorize, wheel_centre_height
     from macpherson.sweep import _derivative
 
     sm = mp.build_model(strut_spec)
@@ -146,7 +147,7 @@ def test_wheel_rate_is_exact_travel_derivative(strut_spec, grid):
     exact = []
     for i, s in enumerate(res.travel):
         ev = evaluate(sm, sd, res.q[i], res.lam[i], z0 + s)
-        _factorize(sd, _assemble_kkt(sm, sd, ev), s, 0.0, 0)
+        factorize(sm, sd, ev, travel=s)
         exact.append(-_derivative(sm, sd)[-1])
     # Newton accepts on step size: the factorization is within |d_k| <= 1e-8 m of the solution
     assert np.allclose(res.values["wheel_rate"], exact, rtol=1e-6)
@@ -181,9 +182,10 @@ def test_missing_kinematic_substitute_names_the_link(strut_spec):
 
 
 def test_batched_assembly_equals_single(model, rng):
-    """evaluate_batch (the batched Newton's assembly) equals evaluate at every configuration,
-    with per-configuration bushing rates."""
-    from macpherson.kinetics import evaluate_batch
+    """The assembly of B configurations at once equals the same assembly one configuration
+    at a time (a batch of one, tested against finite differences above), with
+    per-configuration bushing rates."""
+    from macpherson.kinetics import assemble, gather
 
     sd = model.create_data()
     k = model.kernel
@@ -201,17 +203,13 @@ def test_batched_assembly_equals_single(model, rng):
             kt0 * (1 + 0.1 * rng.standard_normal((b,) + kt0.shape)),
             kr0 * (1 + 0.1 * rng.standard_normal((b,) + kr0.shape)),
         )
-    jw = np.zeros((b, 6, model.nv))
-    rot = np.zeros((b, len(k.used), 3, 3))
-    tr = np.zeros((b, len(k.used), 3))
     ref = []
+    jw, rot, tr = gather(k, model.model, sd.data, np.array(qs))
     for i in range(b):
-        pin.computeJointJacobians(model.model, sd.data, qs[i])
-        jw[i] = sd.data.J
-        rot[i], tr[i] = k.placements(sd.data)
         ri = None if rates is None else (rates[0][i], rates[1][i])
         ref.append(evaluate(model, sd, qs[i], lams[i], z[i], rates=ri))
-    res, phi, phi_q, tan, _ = evaluate_batch(k, jw, rot, tr, lams, z, rates=rates)
+    asm = assemble(k, jw, rot, tr, lams, z, rates=rates)
+    res, phi, phi_q, tan = asm.residual, asm.phi, asm.phi_q, asm.tangent
     for i in range(b):
         assert rel_err(res[i], ref[i].residual) < 1e-13
         assert rel_err(tan[i], ref[i].tangent) < 1e-13

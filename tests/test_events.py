@@ -11,6 +11,7 @@ import pytest
 import macpherson as mp
 from macpherson import events as ev
 from macpherson.equilibrium import solve_equilibrium, wheel_centre_height
+from macpherson.newton import NewtonOptions
 
 from .kc_fixtures import P, planar_double_wishbone
 
@@ -47,8 +48,7 @@ def test_held_compliance_vs_finite_difference_loading(strut):
             lam=eq0.lam,
             z_design=z0,
             loads=loads,
-            tol_force=1e-10,
-            tol_position=1e-14,
+            options=NewtonOptions(tol_force=1e-10, tol_position=1e-14),
         )
         pin.forwardKinematics(strut.model, sd.data, eq.q)
         m = sd.data.oMi[strut.wheel_centre.joint]
@@ -171,7 +171,7 @@ def _perturbed_start(sm, tol, k, h):
     return q, rates
 
 
-TIGHT = {"tol_force": 1e-10, "tol_position": 1e-14}
+TIGHT = {"options": NewtonOptions(tol_force=1e-10, tol_position=1e-14)}
 
 
 @pytest.mark.parametrize(

@@ -9,6 +9,7 @@ import pinocchio as pin
 import pytest
 
 import macpherson as mp
+from macpherson.newton import NewtonOptions
 from macpherson.sensitivity import (
     SENSITIVITY_CHARACTERISTICS,
     build_sensitivity_model,
@@ -19,7 +20,7 @@ from macpherson.tolerances import load_tolerances, parse_tolerances
 from .conftest import URDF_DIR
 
 TRAVEL = np.array([-0.08, -0.0337, 0.0, 0.0512, 0.09])
-NEWTON = {"tol_force": 1e-10, "tol_position": 1e-14}
+NEWTON = {"options": NewtonOptions(tol_force=1e-10, tol_position=1e-14)}
 
 
 def _tolerance_file(spec):
