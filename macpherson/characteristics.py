@@ -30,6 +30,7 @@ __all__ = [
     "features",
     "feature_jacobian",
     "feature_jacobian_batch",
+    "features_batch",
     "geometric_values",
     "geometric_gradients",
 ]
@@ -166,6 +167,23 @@ def features(sm: SuspensionModel, sd: SuspensionData, q: np.ndarray | None = Non
     if q is not None:
         pin.forwardKinematics(sm.model, sd.data, q)
     return _raw_features(sm, sd)
+
+
+def features_batch(kernel, rot: np.ndarray, tr: np.ndarray) -> np.ndarray:
+    """Feature vectors (B, 18) from the used-joint placements of B configurations
+    (:func:`~macpherson.kinetics.placements`)."""
+    k = kernel
+    s = k.pt_slot
+    p = (rot[:, s] @ k.pt_col)[..., 0] + tr[:, s]  # (B, Np, 3)
+    x = np.zeros((rot.shape[0], N_FEATURES))
+    x[:, 0:3] = p[:, k.wheel]
+    x[:, 3:6] = rot[:, k.wheel_slot] @ k.spin_local
+    x[:, 6:9] = p[:, k.steer_lower]
+    x[:, 9:12] = p[:, k.steer_upper]
+    if k.spring_a.size:
+        x[:, 12:15] = p[:, k.spring_a[0]]
+        x[:, 15:18] = p[:, k.spring_b[0]]
+    return x
 
 
 def feature_jacobian_batch(

@@ -129,19 +129,20 @@ def evaluate(
     jw, rot, tr = gather(sm.kernel, sm.model, sd.data, q)
     a = assemble(
         sm.kernel,
-        jw,
-        rot,
-        tr,
-        np.asarray(lam, float)[None],
-        np.array([z_target], float),
+        jw[0],
+        rot[0],
+        tr[0],
+        np.asarray(lam, float),
+        float(z_target),
         tangent=tangent,
         rates=rates,
         loads=loads,
     )
-    return _single(a)
+    return Evaluation(a.residual, a.phi, a.phi_q, a.tangent, a.q_forces, a.aux)
 
 
 def _single(a) -> Evaluation:
+    """The first configuration of a batched assembly as an :class:`Evaluation`."""
     aux = {k: v[0] for k, v in a.aux.items()}
     return Evaluation(
         a.residual[0],

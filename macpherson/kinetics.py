@@ -39,6 +39,7 @@ __all__ = [
     "Kernel",
     "Assembly",
     "gather",
+    "placements",
     "assemble",
     "point_jacobians",
     "stiffness_rhs_batch",
@@ -59,9 +60,27 @@ def skew_batch(v: np.ndarray) -> np.ndarray:
     return (v @ _SKEW).reshape(v.shape[:-1] + (3, 3))
 
 
+#: Below this many elements a cross product is one product with the Levi-Civita tensor
+#: (fewest numpy calls); above, elementwise (no per-vector matrix product).
+_SMALL = 96
+
+
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross product over the last axis (any leading shapes that broadcast)."""
-    return (skew_batch(a) @ b[..., None])[..., 0]
+    if a.size <= _SMALL and b.size <= _SMALL:
+        return (skew_batch(a) @ b[..., None])[..., 0]
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def _cross_cols(a: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """``a x`` every column of ``m``: a (..., 3), m (..., 3, k) -> (..., 3, k)."""
+    if m.size <= 4 * _SMALL:
+        return skew_batch(a) @ m
+    a0, a1, a2 = a[..., 0, None], a[..., 1, None], a[..., 2, None]
+    m0, m1, m2 = m[..., 0, :], m[..., 1, :], m[..., 2, :]
+    return np.stack([a1 * m2 - a2 * m1, a2 * m0 - a0 * m2, a0 * m1 - a1 * m0], axis=-2)
 
 
 def _mv(m: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -75,9 +94,11 @@ def _mtv(m: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def _sandwich(a: np.ndarray, m: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """sum_n a[:, n]^T m[:, n] b[:, n] for a (B, n, r, k), m (B, n, r, s), b (B, n, s, l)."""
-    bsz, n, r, k = a.shape
-    return np.swapaxes(a.reshape(bsz, n * r, k), 1, 2) @ (m @ b).reshape(bsz, n * r, -1)
+    """sum_n a[..., n]^T m[..., n] b[..., n] for a (..., n, r, k), m (..., n, r, s),
+    b (..., n, s, l) -> (..., k, l)."""
+    *lead, n, r, k = a.shape
+    mb = m @ b
+    return np.swapaxes(a.reshape(*lead, n * r, k), -1, -2) @ mb.reshape(*lead, n * r, -1)
 
 
 class Kernel:
@@ -178,6 +199,16 @@ class Kernel:
         self.incidence_t = inc.T.copy()
         # bushings whose frame A is on the fixed root: its placement is constant
         self.b_root = bool(self.nb) and bool(np.all(self.b_ja == 0))
+        # constant arrays in the shapes the assembly uses
+        self.pt_col = self.pt_local[:, :, None]
+        self.pt_mask3 = self.pt_mask[:, None, :]
+        self.pt_mask_t = self.pt_mask.T.copy()
+        self.b_mask_c3 = self.b_mask_c[:, None, :]
+        self.b_mask_a3 = self.b_mask_a[:, None, :]
+        self.b_mask_dt = (self.b_mask_c - self.b_mask_a).T.copy()
+        self.b_tc_col = self.b_tc[:, :, None]
+        self.b_ta_col = self.b_ta[:, :, None]
+        self.wheel_mask_col = self.wheel_mask[:, None]
 
 
 def gather(kernel: Kernel, model: pin.Model, data: pin.Data, q: np.ndarray):
@@ -186,15 +217,28 @@ def gather(kernel: Kernel, model: pin.Model, data: pin.Data, q: np.ndarray):
     and the world rotations (B, n_used, 3, 3) and translations (B, n_used, 3) of the
     kernel's used joints. ``data`` is left at the last configuration (its ``oMi`` and ``J``).
     """
+    return _kinematics(kernel, model, data, q, True)
+
+
+def placements(kernel: Kernel, model: pin.Model, data: pin.Data, q: np.ndarray):
+    """World rotations (B, n_used, 3, 3) and translations (B, n_used, 3) of the kernel's used
+    joints at configurations ``q`` (B, nq) (forward kinematics only)."""
+    return _kinematics(kernel, model, data, q, False)[1:]
+
+
+def _kinematics(kernel: Kernel, model: pin.Model, data: pin.Data, q: np.ndarray, jac: bool):
     q = np.atleast_2d(q)
     n, nv = q.shape[0], model.nv
     used = kernel.used
-    jw = np.empty((n, 6, nv))
+    jw = np.empty((n, 6, nv)) if jac else None
     hom = np.empty((n, len(used), 4, 4))
     omi = data.oMi
     for b in range(n):
-        pin.computeJointJacobians(model, data, q[b])
-        jw[b] = np.reshape(data.J, (6, nv))  # pin gives (6,) for a single coordinate
+        if jac:
+            pin.computeJointJacobians(model, data, q[b])
+            jw[b] = np.reshape(data.J, (6, nv))  # pin gives (6,) for a single coordinate
+        else:
+            pin.forwardKinematics(model, data, q[b])
         hb = hom[b]
         for i, j in enumerate(used):
             hb[i] = omi[j].homogeneous
@@ -203,15 +247,27 @@ def gather(kernel: Kernel, model: pin.Model, data: pin.Data, q: np.ndarray):
 
 def _points(K: Kernel, jw, rot, tr):
     s = K.pt_slot
-    p = _mv(rot[:, s], K.pt_local) + tr[:, s]  # (B, Np, 3)
-    jp = (jw[:, None, :3] - skew_batch(p) @ jw[:, None, 3:]) * K.pt_mask[:, None, :]
-    return p, jp  # (B, Np, 3), (B, Np, 3, nv)
+    p = (rot[..., s, :, :] @ K.pt_col)[..., 0] + tr[..., s, :]  # (..., Np, 3)
+    jp = (jw[..., None, :3, :] - _cross_cols(p, jw[..., None, 3:, :])) * K.pt_mask3
+    return p, jp  # (..., Np, 3), (..., Np, 3, nv)
 
 
 def point_jacobians(kernel: Kernel, jw, rot, tr) -> np.ndarray:
-    """World velocity Jacobians (B, Np, 3, nv) of the kernel's points (as in
+    """World velocity Jacobians (..., Np, 3, nv) of the kernel's points (as in
     :func:`assemble`'s ``aux["point_jacobians"]``)."""
     return _points(kernel, jw, rot, tr)[1]
+
+
+def batch_of_one(a: Assembly) -> Assembly:
+    """An unbatched assembly (one configuration) as a batch of one (views, no copies)."""
+    return Assembly(
+        a.residual[None],
+        a.q_forces[None],
+        a.phi[None],
+        a.phi_q[None],
+        None if a.tangent is None else a.tangent[None],
+        {k: v[None] for k, v in a.aux.items()},
+    )
 
 
 @dataclass(frozen=True)
@@ -243,88 +299,94 @@ def assemble(
     rot: np.ndarray,
     tr: np.ndarray,
     lam: np.ndarray,
-    z_target: np.ndarray,
+    z_target: np.ndarray | float,
     *,
     tangent: bool = True,
     rates: tuple[np.ndarray, np.ndarray] | None = None,
     loads: np.ndarray | None = None,
 ) -> Assembly:
-    """Residual, element forces, constraint residual and Jacobian, exact tangent of B
-    configurations (real, or complex for the complex-step sensitivities).
+    """Residual, element forces, constraint residual and Jacobian, exact tangent of a batch
+    of configurations (real, or complex for the complex-step sensitivities).
+
+    The leading axes are the batch: ``(B,)`` for B configurations, or none for one (the same
+    code on arrays of one rank less: no batch-axis overhead for a single configuration).
 
     Args:
         kernel: The model's index structure.
-        jw, rot, tr: Kinematic inputs from :func:`gather`, (B, 6, nv), (B, n_used, 3, 3),
-            (B, n_used, 3) (or moved copies of them, complex).
-        lam: Multipliers (B, m), closures then the driving constraint.
-        z_target: Imposed wheel-centre heights (B,) [m].
+        jw, rot, tr: Kinematic inputs from :func:`gather`, (..., 6, nv), (..., n_used, 3, 3),
+            (..., n_used, 3) (or moved copies of them, complex).
+        lam: Multipliers (..., m), closures then the driving constraint.
+        z_target: Imposed wheel-centre heights (...) [m].
         tangent: Also compute ``dR/dq``.
         rates: Optional ``(kt, kr)`` bushing rates replacing the model's [N/m, N m/rad],
-            (n_bushings, 3) shared by the batch or (B, n_bushings, 3) each.
-        loads: Optional external wheel loads, (2, 6) shared or (B, 2, 6) each, world
+            (n_bushings, 3) shared by the batch or (..., n_bushings, 3) each.
+        loads: Optional external wheel loads, (2, 6) shared or (..., 2, 6) each, world
             ``[force; couple]``: row 0 at the contact patch (a point fixed in the wheel at
             its design position), row 1 at the wheel centre [N, N m].
     """
     K = kernel
-    bsz, _, nv = jw.shape
+    lead = jw.shape[:-2]
+    nv = jw.shape[-1]
     p, jp = _points(K, jw, rot, tr)
-    jo = jw[:, None, 3:]
-    npt = p.shape[1]
-    jp_flat = jp.reshape(bsz, 3 * npt, nv)
+    npt = p.shape[-2]
+    jp_flat = jp.reshape(*lead, 3 * npt, nv)
+    jo = jw[..., 3:, :]
     # constraints: phi = M^T p, phi_q = M^T J_p; their forces M lam enter R with a plus
-    phi = p.reshape(bsz, -1) @ K.incidence
-    phi[:, -1] -= z_target
-    phi_q = K.incidence_t @ jp_flat  # (B, m, nv)
+    phi = p.reshape(*lead, 3 * npt) @ K.incidence
+    phi[..., -1] -= z_target
+    phi_q = K.incidence_t @ jp_flat  # (..., m, nv)
     he = np.zeros_like(p)  # element and external point forces (for Q)
     sa, sb = K.spring_a, K.spring_b
     if sa.size:  # springs: force F n on seat b, -F n on seat a
-        d = p[:, sb] - p[:, sa]
-        length = np.sqrt(np.sum(d * d, axis=-1))  # (B, ns)
+        d = p[..., sb, :] - p[..., sa, :]
+        length = np.sqrt(np.sum(d * d, axis=-1))  # (..., ns)
         n = d / length[..., None]
         force = K.spring_k * (K.spring_l0 - length)
         fb = force[..., None] * n
-        he[:, sb] += fb
-        he[:, sa] -= fb
+        he[..., sb, :] += fb
+        he[..., sa, :] -= fb
     couple = None
     if loads is not None:
-        loads = np.broadcast_to(loads, (bsz, 2, 6))
-        he[:, K.contact] += loads[:, 0, :3]
-        he[:, K.wheel] += loads[:, 1, :3]
-        couple = loads[:, 0, 3:] + loads[:, 1, 3:]  # (B, 3)
-    q_forces = (he.reshape(bsz, 1, -1) @ jp_flat)[:, 0]
+        he[..., K.contact, :] += loads[..., 0, :3]
+        he[..., K.wheel, :] += loads[..., 1, :3]
+        couple = loads[..., 0, 3:] + loads[..., 1, 3:]  # (..., 3)
+    q_forces = (he.reshape(*lead, 1, 3 * npt) @ jp_flat)[..., 0, :]
     if couple is not None:
-        q_forces += (couple[:, None, :] @ jw[:, 3:])[:, 0] * K.wheel_mask
-    residual = (lam[:, None, :] @ phi_q)[:, 0] - q_forces
+        q_forces = q_forces + (couple[..., None, :] @ jo)[..., 0, :] * K.wheel_mask
+    residual = (lam[..., None, :] @ phi_q)[..., 0, :] - q_forces
     nb = K.nb
     aux = {"points": p, "point_jacobians": jp}
     if nb:
         kt, kr = (K.b_kt, K.b_kr) if rates is None else rates
-        rc_j = rot[:, K.b_slot_c]
+        rc_j = rot[..., K.b_slot_c, :, :]
         if K.b_root:
             o_ra, o_ta = K.b_ra, K.b_ta
         else:
-            ra_j = rot[:, K.b_slot_a]
+            ra_j = rot[..., K.b_slot_a, :, :]
             o_ra = ra_j @ K.b_ra
-            o_ta = _mv(ra_j, K.b_ta) + tr[:, K.b_slot_a]
+            o_ta = (ra_j @ K.b_ta_col)[..., 0] + tr[..., K.b_slot_a, :]
         o_rc = rc_j @ K.b_rc
-        o_tc = _mv(rc_j, K.b_tc) + tr[:, K.b_slot_c]
-        r_rel = np.swapaxes(o_ra, -1, -2) @ o_rc
-        p_rel = _mtv(o_ra, o_tc - o_ta)
-        rr = r_rel.reshape(bsz, nb, 9)
+        o_tc = (rc_j @ K.b_tc_col)[..., 0] + tr[..., K.b_slot_c, :]
+        o_ra_t = np.swapaxes(o_ra, -1, -2)
+        r_rel = o_ra_t @ o_rc
+        p_rel = (o_ra_t @ (o_tc - o_ta)[..., None])[..., 0]
+        rr = r_rel.reshape(*lead, nb, 9)
         theta = 0.5 * (rr[..., _TH_P] - rr[..., _TH_M])
-        f_c = _mtv(r_rel, kt * p_rel)
+        r_t = np.swapaxes(r_rel, -1, -2)
+        f_c = (r_t @ (kt * p_rel)[..., None])[..., 0]
         y = kr * theta
         tr_r = rr[..., 0] + rr[..., 4] + rr[..., 8]
-        tau_c = 0.5 * (tr_r[..., None] * y - _mv(r_rel, y))  # G^T y
-        f_w = _mv(o_rc, f_c)
-        m_w = _mv(o_rc, tau_c) + _cross(o_tc, f_w)
-        wb = np.concatenate([f_w, m_w], axis=-1)  # (B, nb, 6) world wrench
-        jc6 = jw[:, None] * K.b_mask_c[:, None, :]
-        jrel = jc6 if K.b_root else jc6 - jw[:, None] * K.b_mask_a[:, None, :]
-        rb = (wb.reshape(bsz, 1, -1) @ jrel.reshape(bsz, 6 * nb, nv))[:, 0]
+        tau_c = 0.5 * (tr_r[..., None] * y - (r_rel @ y[..., None])[..., 0])  # G^T y
+        f_w = (o_rc @ f_c[..., None])[..., 0]
+        m_w = (o_rc @ tau_c[..., None])[..., 0] + _cross(o_tc, f_w)
+        wb = np.concatenate([f_w, m_w], axis=-1)  # (..., nb, 6) world wrench
+        jw1 = jw[..., None, :, :]
+        jc6 = jw1 * K.b_mask_c3
+        jrel = jc6 if K.b_root else jc6 - jw1 * K.b_mask_a3
+        rb = (wb.reshape(*lead, 1, 6 * nb) @ jrel.reshape(*lead, 6 * nb, nv))[..., 0, :]
         residual += rb
         q_forces -= rb
-        g = 0.5 * (tr_r[..., None, None] * _I3 - np.swapaxes(r_rel, -1, -2))
+        g = 0.5 * (tr_r[..., None, None] * _I3 - r_t)
         aux.update(
             bushing_jrel=jrel,
             bushing_r_rel=r_rel,
@@ -339,50 +401,54 @@ def assemble(
 
     # --- tangent -------------------------------------------------------------------
     # all point forces entering R (constraint forces minus element forces)
-    h = (lam @ K.incidence_t).reshape(bsz, npt, 3) - he
+    h = (lam @ K.incidence_t).reshape(*lead, npt, 3) - he
     # wrenches per joint (world, about the origin) for the motion of the twists
-    wsub = K.pt_mask.T @ np.concatenate([h, _cross(p, h)], axis=-1)  # (B, nv, 6)
+    wsub = K.pt_mask_t @ np.concatenate([h, _cross(p, h)], axis=-1)  # (..., nv, 6)
     if couple is not None:
-        wsub[..., 3:] -= K.wheel_mask[:, None] * couple[:, None, :]
+        wsub[..., 3:] -= K.wheel_mask_col * couple[..., None, :]
     if nb:
-        wsub += (K.b_mask_c - K.b_mask_a).T @ wb
-    vk, wk = np.swapaxes(jw[:, :3], 1, 2), np.swapaxes(jw[:, 3:], 1, 2)  # (B, nv, 3)
-    x = _cross(vk, wsub[..., :3]) + _cross(wk, wsub[..., 3:])
-    yv = _cross(wk, wsub[..., :3])
-    k = (x @ jw[:, 3:] + yv @ jw[:, :3]) * K.anc_t
+        wsub += K.b_mask_dt @ wb
+    jw_t = np.swapaxes(jw, -1, -2)  # (..., nv, 6)
+    vk, wk, fk = jw_t[..., :3], jw_t[..., 3:], wsub[..., :3]
+    # rows [yv, x] against [J_v; J_w]: x = v_k x f + w_k x m, yv = w_k x f
+    xy = np.concatenate([_cross(wk, fk), _cross(vk, fk) + _cross(wk, wsub[..., 3:])], axis=-1)
+    k = (xy @ jw) * K.anc_t
     # moment arm of point forces: -w_i^T [h]x J_p
-    om_p = jo * K.pt_mask[:, None, :]
-    k -= _sandwich(om_p, skew_batch(h), jp)
+    om_p = jw[..., None, 3:, :] * K.pt_mask3
+    hj = _cross_cols(h, jp).reshape(*lead, 3 * npt, nv)
+    k -= np.swapaxes(om_p.reshape(*lead, 3 * npt, nv), -1, -2) @ hj
     if sa.size:
         nn = n[..., :, None] * n[..., None, :]
         ks = -K.spring_k[:, None, None] * nn + (force / length)[..., None, None] * (_I3 - nn)
-        dj = jp[:, sb] - jp[:, sa]
+        dj = jp[..., sb, :, :] - jp[..., sa, :, :]
         k -= _sandwich(dj, ks, dj)
     if nb:
         dt_ = np.result_type(p, kt, kr)  # complex when differentiated by the complex step
         # K_rel: d(w in C)/d(relative motion in C)
-        krel = np.zeros((bsz, nb, 6, 6), dtype=dt_)
-        r_t = np.swapaxes(r_rel, -1, -2)
+        krel = np.zeros(lead + (nb, 6, 6), dtype=dt_)
         krel[..., :3, :3] = r_t @ (kt[..., :, None] * r_rel)
         krel[..., :3, 3:] = skew_batch(f_c)
         krel[..., 3:, 3:] = np.swapaxes(g, -1, -2) @ (kr[..., :, None] * g) + 0.5 * (
             r_rel @ skew_batch(y) - 2.0 * y[..., :, None] * theta[..., None, :]
         )
         # world: K_w = Ad*(oMc) K_rel Ad(oMc)^-1, Ad(M)^-1 = Ad*(M)^T
-        adf = np.zeros((bsz, nb, 6, 6), dtype=dt_)
+        adf = np.zeros(lead + (nb, 6, 6), dtype=dt_)
         adf[..., :3, :3] = o_rc
         adf[..., 3:, 3:] = o_rc
         adf[..., 3:, :3] = skew_batch(o_tc) @ o_rc
         kw = adf @ krel @ np.swapaxes(adf, -1, -2)
         # rotation of the wrench with frame C: A(W) J_c, A(W) nu = nu x* W
-        aw = np.zeros((bsz, nb, 6, 6), dtype=dt_)
-        sf = skew_batch(f_w)
-        aw[..., :3, 3:] = -sf
-        aw[..., 3:, :3] = -sf
-        aw[..., 3:, 3:] = -skew_batch(m_w)
-        if K.b_root:  # J_c = J_rel
-            k += _sandwich(jrel, kw + aw, jrel)
+        sf, sm_w = skew_batch(f_w), skew_batch(m_w)
+        if K.b_root:  # J_c = J_rel: one sandwich with K_w + A(W)
+            kw[..., :3, 3:] -= sf
+            kw[..., 3:, :3] -= sf
+            kw[..., 3:, 3:] -= sm_w
+            k += _sandwich(jrel, kw, jrel)
         else:
+            aw = np.zeros(lead + (nb, 6, 6), dtype=dt_)
+            aw[..., :3, 3:] = -sf
+            aw[..., 3:, :3] = -sf
+            aw[..., 3:, 3:] = -sm_w
             k += _sandwich(jrel, kw, jrel) + _sandwich(jrel, aw, jc6)
     return Assembly(residual, q_forces, phi, phi_q, k, aux)
 

@@ -18,7 +18,7 @@ import pinocchio as pin
 from scipy.linalg import lapack
 
 from .exceptions import ConvergenceError, SingularConfigurationError
-from .kinetics import Assembly, assemble, gather
+from .kinetics import Assembly, assemble, batch_of_one, gather
 
 __all__ = [
     "NewtonOptions",
@@ -251,7 +251,6 @@ def newton(
     rot_last = np.empty((nbat, nu, 3, 3))
     tr_last = np.empty((nbat, nu, 3))
     asm = None
-    zero = np.zeros(model.nv)
     for it in range(opt.max_iter + 1):
         todo = np.flatnonzero(~done)
         if todo.size == 0:
@@ -259,19 +258,37 @@ def newton(
         all_ = todo.size == nbat
         jw, rot, tr = gather(kern, model, data, q[todo])
         need = refresh[todo]
-        asm = assemble(
-            kern,
-            jw,
-            rot,
-            tr,
-            lam if all_ else lam[todo],
-            target if all_ else target[todo],
-            tangent=bool(need.any()),
-            rates=None
-            if rates is None
-            else (_take(rates[0], todo, rates_b), _take(rates[1], todo, rates_b)),
-            loads=None if loads is None else _take(loads, todo, loads_b),
-        )
+        if todo.size == 1:  # one configuration: the same assembly without the batch axis
+            b0 = todo[0]
+            asm = batch_of_one(
+                assemble(
+                    kern,
+                    jw[0],
+                    rot[0],
+                    tr[0],
+                    lam[b0],
+                    target[b0],
+                    tangent=bool(need[0]),
+                    rates=None
+                    if rates is None
+                    else (_take(rates[0], b0, rates_b), _take(rates[1], b0, rates_b)),
+                    loads=None if loads is None else _take(loads, b0, loads_b),
+                )
+            )
+        else:
+            asm = assemble(
+                kern,
+                jw,
+                rot,
+                tr,
+                lam if all_ else lam[todo],
+                target if all_ else target[todo],
+                tangent=bool(need.any()),
+                rates=None
+                if rates is None
+                else (_take(rates[0], todo, rates_b), _take(rates[1], todo, rates_b)),
+                loads=None if loads is None else _take(loads, todo, loads_b),
+            )
         r = np.concatenate([asm.residual[:, a], asm.phi], axis=1)
         finite = np.all(np.isfinite(r), axis=1)
         if not finite.all():
@@ -301,32 +318,34 @@ def newton(
         if conv.all() or it == opt.max_iter:
             break
         live = np.flatnonzero(~conv)
+        lb = todo[live]  # their batch indices
         step = np.empty((live.size, na + m))
-        for j, i in enumerate(live):
-            b = todo[i]
+        for j, (i, b) in enumerate(zip(live, lb, strict=True)):
             x, _ = lapack.dgetrs(lus[b], pivs[b], r[i])
             step[j] = -x
         dv = step[:, :na]
         size = np.max(np.abs(dv), axis=1) if na else np.zeros(live.size)
-        for j, i in enumerate(live):
-            b = todo[i]
-            if it > 0 and rp[i] <= 10.0 * opt.tol_position and size[j] <= opt.tol_step:
-                done[b] = True  # roundoff-limited: very stiff elements turn 1e-16 m into > tol
-                continue
-            nrm = float(np.linalg.norm(dv[j]))
-            scale = 1.0 if nrm <= opt.max_step else opt.max_step / nrm
-            full = zero.copy()
-            full[a] = scale * dv[j]
-            q[b] = pin.integrate(model, q[b], full)
-            lam[b] = lam[b] + scale * step[j, na:]
-            sj = float(size[j])
-            if scale == 1.0 and it > 0 and sj * sj <= 0.1 * opt.tol_position * prev[b]:
-                # contracting fast enough that the remaining error is below tol_position / 10
-                done[b] = True
-                iters[b] = it + 1
-            if opt.chord:
-                refresh[b] = sj > opt.chord_contraction * prev[b]
-            prev[b] = sj
+        # roundoff-limited: very stiff elements turn 1e-16 m into more than tol_force
+        stop = (size <= opt.tol_step) & (rp[live] <= 10.0 * opt.tol_position) & (it > 0)
+        done[lb[stop]] = True
+        go = ~stop
+        nrm = np.sqrt(np.sum(dv * dv, axis=1))
+        scale = np.where(nrm <= opt.max_step, 1.0, opt.max_step / np.maximum(nrm, 1e-300))
+        full = np.zeros((live.size, model.nv))
+        full[:, a] = scale[:, None] * dv
+        for j in np.flatnonzero(go):
+            b = lb[j]
+            q[b] = pin.integrate(model, q[b], full[j])
+        bg = lb[go]
+        lam[bg] = lam[bg] + scale[go, None] * step[go, na:]
+        # contracting fast enough that the remaining error is below tol_position / 10
+        if it > 0:
+            acc = go & (scale == 1.0) & (size * size <= 0.1 * opt.tol_position * prev[lb])
+            done[lb[acc]] = True
+            iters[lb[acc]] = it + 1
+        if opt.chord:
+            refresh[bg] = size[go] > opt.chord_contraction * prev[bg]
+        prev[bg] = size[go]
     if not done.all():
         b = int(np.flatnonzero(~done)[0])
         if kkt_last[b] is not None and is_singular(kkt_last[b]):

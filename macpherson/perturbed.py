@@ -19,8 +19,15 @@ import pinocchio as pin
 
 import reliability as rel
 
-from .characteristics import feature_context, features, geometric_gradients, geometric_values
+from .characteristics import (
+    feature_context,
+    features,
+    features_batch,
+    geometric_gradients,
+    geometric_values,
+)
 from .equilibrium import Equilibrium, solve_equilibrium, wheel_centre_height
+from .kinetics import placements
 from .model import SuspensionModel
 from .newton import NewtonOptions, newton
 from .sensitivity import _check_sites, _feature_sensitivities, solution_sensitivities
@@ -79,15 +86,29 @@ class DesignMap:
     def apply(self, q_nominal: np.ndarray, x: np.ndarray):
         """Starting configuration (parameter coordinates set) and bushing rates of design
         ``x`` (components, SI)."""
-        q = q_nominal.copy()
-        q[self.kin_idx_q] = x[self.kin_cols]
+        q, rates = self.apply_batch(q_nominal, np.asarray(x, float)[None])
+        return q[0], None if rates is None else (rates[0][0], rates[1][0])
+
+    def apply_batch(self, q_nominal: np.ndarray, xs: np.ndarray):
+        """:meth:`apply` for designs ``xs`` (n, n_components): configurations (n, nq) and
+        bushing rates ``(kt, kr)`` (n, n_bushings, 3) each (``None`` without stiffness
+        components)."""
+        n = xs.shape[0]
+        q = np.repeat(np.asarray(q_nominal, float)[None], n, axis=0)
+        q[:, self.kin_idx_q] = xs[:, self.kin_cols]
         if not self.stiff_cols.size:
             return q, None
-        kt, kr = self.kt0.copy(), self.kr0.copy()
-        for col, bs, rs in zip(self.stiff_cols, self.stiff_bushing, self.stiff_rate, strict=True):
-            for b, r in zip(bs, rs, strict=True):
-                (kt if r < 3 else kr)[b, r % 3] = x[col]
-        return q, (kt, kr)
+        nb = self.kt0.shape[0]
+        r6 = np.repeat(np.concatenate([self.kt0, self.kr0], axis=1)[None], n, axis=0)
+        flat = r6.reshape(n, 6 * nb)
+        src = [c for c, bs in zip(self.stiff_cols, self.stiff_bushing, strict=True) for _ in bs]
+        dst = [
+            6 * b + r
+            for bs, rs in zip(self.stiff_bushing, self.stiff_rate, strict=True)
+            for b, r in zip(bs, rs, strict=True)
+        ]
+        flat[:, dst] = xs[:, src]
+        return q, (r6[:, :, :3], r6[:, :, 3:])
 
 
 def random_vector(
@@ -184,33 +205,28 @@ class PositionModel:
         :meth:`solve`)."""
         xs = np.atleast_2d(np.asarray(xs, float))
         n = xs.shape[0]
-        na = self.sm.n_active
-        starts, kts, krs = [], [], []
-        for x in xs:
-            q, rates = self.map.apply(self.nominal.q, x)
-            d = self._dsol @ (x - self.map.nominal)
-            dv = np.zeros(self.sm.nv)
-            dv[self.sm.active] = d[:na]
-            starts.append((pin.integrate(self.sm.model, q, dv), self.nominal.lam + d[na:]))
-            if rates is not None:
-                kts.append(rates[0])
-                krs.append(rates[1])
-        rates = (np.array(kts), np.array(krs)) if kts else None
+        sm = self.sm
+        na = sm.n_active
+        q, rates = self.map.apply_batch(self.nominal.q, xs)
+        d = (xs - self.map.nominal) @ self._dsol.T  # first-order predictor (n, na + m)
+        dv = np.zeros((n, sm.nv))
+        dv[:, sm.active] = d[:, :na]
+        for i in range(n):
+            q[i] = pin.integrate(sm.model, q[i], dv[i])
         sol = newton(
-            self.sm,
+            sm,
             self.sd.data,
-            np.array([s[0] for s in starts]),
-            np.array([s[1] for s in starts]),
+            q,
+            self.nominal.lam + d[:, na:],
             np.full(n, self.z0 + self.travel),
             np.full(n, self.travel),
             options=_BATCH,
             rates=rates,
         )
-        qs, loads = sol.q, -sol.lam[:, -1]
         self.n_solves += n
-        feats = np.array([features(self.sm, self.sd, q) for q in qs])
-        out = geometric_values(feats, self.ctx)
-        out["wheel_load"] = loads
+        rot, tr = placements(sm.kernel, sm.model, self.sd.data, sol.q)
+        out = geometric_values(features_batch(sm.kernel, rot, tr), self.ctx)
+        out["wheel_load"] = -sol.lam[:, -1]
         return out
 
     def values(self, x: np.ndarray) -> dict[str, float]:
