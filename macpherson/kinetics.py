@@ -229,18 +229,19 @@ def placements(kernel: Kernel, model: pin.Model, data: pin.Data, q: np.ndarray):
 def _kinematics(kernel: Kernel, model: pin.Model, data: pin.Data, q: np.ndarray, jac: bool):
     q = np.atleast_2d(q)
     n, nv = q.shape[0], model.nv
-    used = kernel.used
+    used = [(i, j) for i, j in enumerate(kernel.used) if j > 0]  # the root is fixed
     jw = np.empty((n, 6, nv)) if jac else None
-    hom = np.empty((n, len(used), 4, 4))
+    hom = np.empty((n, len(kernel.used), 4, 4))
+    if len(used) < len(kernel.used):
+        hom[:, kernel.used.index(0)] = np.eye(4)
     omi = data.oMi
     for b in range(n):
-        if jac:
-            pin.computeJointJacobians(model, data, q[b])
-            jw[b] = np.reshape(data.J, (6, nv))  # pin gives (6,) for a single coordinate
+        if jac:  # pin gives (6,) for a single coordinate
+            jw[b] = np.reshape(pin.computeJointJacobians(model, data, q[b]), (6, nv))
         else:
             pin.forwardKinematics(model, data, q[b])
         hb = hom[b]
-        for i, j in enumerate(used):
+        for i, j in used:
             hb[i] = omi[j].homogeneous
     return jw, hom[:, :, :3, :3], hom[:, :, :3, 3]
 

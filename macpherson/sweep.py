@@ -18,11 +18,13 @@ from .characteristics import (
     CHARACTERISTICS,
     feature_context,
     features,
+    features_batch,
     geometric_values,
 )
 from .equilibrium import Equilibrium, kkt_solve, solve_equilibrium, wheel_centre_height
 from .events import knuckle_twist, screw_arrays
 from .exceptions import AssemblyError
+from .kinetics import placements
 from .model import SuspensionData, SuspensionModel
 from .newton import NewtonOptions, newton
 
@@ -107,6 +109,35 @@ BATCH_MIN = 12
 ANCHOR_SPACING = 0.02
 
 
+def _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e):
+    """Newton on the positions ``travel[idx]`` at once from ``starts``: ``(index,
+    equilibrium, (dsol_dtravel, world_jacobian))`` per position, in the order of ``idx``."""
+    sol = newton(
+        sm,
+        sd.data,
+        np.array([st[0] for st in starts]),
+        np.array([st[1] for st in starts]),
+        z0 + travel[idx],
+        travel[idx],
+        options=options,
+        rates=rates,
+    )
+    dsol = sol.factors.solve(np.broadcast_to(e, (idx.size, e.size)))
+    out = []
+    for b, i in enumerate(idx):
+        eq = Equilibrium(
+            sol.q[b],
+            sol.lam[b],
+            float(travel[i]),
+            True,
+            int(sol.iterations[b]),
+            float(sol.residual[b]),
+            None,
+        )
+        out.append((i, eq, (dsol[b], sol.jw[b])))
+    return out
+
+
 def _predict(
     sm: SuspensionModel, eq: Equilibrium, d: np.ndarray, dtravel: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -158,25 +189,17 @@ def sweep(
     ctx = feature_context(sm, sd)
     z0 = wheel_centre_height(sm, sd, sm.q0)
     n = travel.size
+    na, nc = sm.n_active, sm.n_constraints
     q_out = np.zeros((n, sm.model.nq))
-    lam_out = np.zeros((n, sm.n_constraints))
-    x_out = np.zeros((n, 18))
-    load = np.zeros(n)
-    rate = np.zeros(n)
+    lam_out = np.zeros((n, nc))
+    d_out = np.zeros((n, na + nc))
+    jw_out = np.zeros((n, 6, sm.nv))
     iters = np.zeros(n, dtype=int)
     res = np.zeros(n)
 
-    twists = np.zeros((n, 6))
-
-    def record(i: int, eq: Equilibrium, d: np.ndarray, jw: np.ndarray | None = None) -> None:
-        q_out[i], lam_out[i] = eq.q, eq.lam
-        x_out[i] = features(sm, sd, eq.q)
-        # the Jacobians of the last Newton iterate (within the final step of eq.q)
-        dv = np.zeros(sm.nv)
-        dv[sm.active] = d[: sm.n_active]
-        twists[i] = knuckle_twist(sm, np.reshape(sd.data.J, (6, sm.nv)) if jw is None else jw, dv)
-        load[i] = eq.wheel_load
-        rate[i] = -d[-1]
+    def record(i: int, eq: Equilibrium, d: np.ndarray, jw: np.ndarray) -> None:
+        # jw: the Jacobians of the last Newton iterate (within the final step of eq.q)
+        q_out[i], lam_out[i], d_out[i], jw_out[i] = eq.q, eq.lam, d, jw
         iters[i], res[i] = eq.iterations, eq.residual_norm
         if visitor is not None:
             visitor(i, eq, d, sd)
@@ -190,74 +213,76 @@ def sweep(
     design["wheel_load"] = eq0.wheel_load
     design["wheel_rate"] = float(-d0[-1])
     dv0 = np.zeros(sm.nv)
-    dv0[sm.active] = d0[: sm.n_active]
+    dv0[sm.active] = d0[:na]
     pin.computeJointJacobians(sm.model, sd.data, eq0.q)
     jw0 = np.reshape(sd.data.J, (6, sm.nv))
     geo0 = screw_arrays(sm, x0, knuckle_twist(sm, jw0, dv0), [design["wheel_rate"]], vehicle)
     design.update({k: float(v[0]) for k, v in geo0.items()})
 
     order = np.argsort(travel)
-    # the batched Newton leaves no per-position factorization in ``sd``: a visitor takes the
-    # one-by-one path
-    batched = n >= BATCH_MIN and visitor is None
-    anchors: dict[int, tuple[Equilibrium, np.ndarray]] = {}
-    for branch in (order[travel[order] >= 0.0], order[travel[order] < 0.0][::-1]):
-        eq, d, s_prev = eq0, d0, 0.0
-        for i in branch:
-            s = float(travel[i])
-            if batched and abs(s - s_prev) < ANCHOR_SPACING and i != branch[-1]:
-                continue  # solved below, in the batch, from this anchor's predictor
-            q_pred, lam_pred = _predict(sm, eq, d, s - s_prev)
-            eq = solve_equilibrium(
-                sm,
-                sd,
-                s,
-                q=q_pred,
-                lam=lam_pred,
-                z_design=z0,
-                rates=rates,
-                options=opt_c,
-            )
-            d = _derivative(sm, sd)
-            record(i, eq, d)
-            anchors[int(i)] = (eq, d)
-            s_prev = s
-    if batched:
-        rest = np.array([i for i in range(n) if i not in anchors], dtype=int)
+    branches = (order[travel[order] >= 0.0], order[travel[order] < 0.0][::-1])
+    e = np.zeros(na + nc)
+    e[-1] = 1.0  # d(Phi_drive)/d(travel) = -1  ->  KKT d = -(-e)
+    if n < BATCH_MIN or visitor is not None:
+        # one by one: the visitor sees each position's factorization in ``sd``
+        for branch in branches:
+            eq, d, s_prev = eq0, d0, 0.0
+            for i in branch:
+                s = float(travel[i])
+                q_pred, lam_pred = _predict(sm, eq, d, s - s_prev)
+                eq = solve_equilibrium(
+                    sm, sd, s, q=q_pred, lam=lam_pred, z_design=z0, rates=rates, options=opt_c
+                )
+                d = _derivative(sm, sd)
+                record(int(i), eq, d, np.reshape(sd.data.J, (6, sm.nv)))
+                s_prev = s
+    else:
+        # anchors every ANCHOR_SPACING along both branches, the two branches in one batch,
+        # then every other position at once from its nearest anchor's predictor
+        lists = []
+        for branch in branches:
+            kept, s_prev = [], 0.0
+            for i in branch:
+                if abs(travel[i] - s_prev) >= ANCHOR_SPACING or i == branch[-1]:
+                    kept.append(int(i))
+                    s_prev = float(travel[i])
+            lists.append(kept)
+        known = [(eq0, d0)]
+        state = [(eq0, d0), (eq0, d0)]
+        solved = np.zeros(n, dtype=bool)
+        for k in range(max(len(x) for x in lists)):
+            members = [(b, x[k]) for b, x in enumerate(lists) if k < len(x)]
+            starts = [
+                _predict(sm, state[b][0], state[b][1], float(travel[i]) - state[b][0].travel)
+                for b, i in members
+            ]
+            idx = np.array([i for _, i in members])
+            batch = _solve_batch(sm, sd, travel, idx, starts, z0, opt_c, rates, e)
+            for (b, _), (i, eq, d) in zip(members, batch, strict=True):
+                record(int(i), eq, d[0], d[1])
+                state[b] = (eq, d[0])
+                known.append((eq, d[0]))
+                solved[i] = True
+        rest = np.flatnonzero(~solved)
         if rest.size:
-            known = [(0.0, eq0, d0)] + [(float(travel[i]), e, dd) for i, (e, dd) in anchors.items()]
-            svals = np.array([k[0] for k in known])
+            svals = np.array([eq.travel for eq, _ in known])
             starts = []
             for i in rest:
-                _, e, dd = known[int(np.argmin(np.abs(svals - travel[i])))]
-                starts.append(_predict(sm, e, dd, float(travel[i]) - e.travel))
-            sol = newton(
-                sm,
-                sd.data,
-                np.array([st[0] for st in starts]),
-                np.array([st[1] for st in starts]),
-                z0 + travel[rest],
-                travel[rest],
-                options=opt_c,
-                rates=rates,
-            )
-            e = np.zeros((rest.size, sm.n_active + sm.n_constraints))
-            e[:, -1] = 1.0  # d(Phi_drive)/d(travel) = -1  ->  KKT d = -(-e)
-            dsol = sol.factors.solve(e)
-            for b, i in enumerate(rest):
-                eq = Equilibrium(
-                    sol.q[b],
-                    sol.lam[b],
-                    float(travel[i]),
-                    True,
-                    int(sol.iterations[b]),
-                    float(sol.residual[b]),
-                    None,
-                )
-                record(int(i), eq, dsol[b], sol.jw[b])
+                eq, d = known[int(np.argmin(np.abs(svals - travel[i])))]
+                starts.append(_predict(sm, eq, d, float(travel[i]) - eq.travel))
+            batch = _solve_batch(sm, sd, travel, rest, starts, z0, opt_c, rates, e)
+            for i, eq, d in batch:
+                record(int(i), eq, d[0], d[1])
 
+    # characteristics of all positions at once, at the converged configurations
+    rot, tr = placements(sm.kernel, sm.model, sd.data, q_out)
+    x_out = features_batch(sm.kernel, rot, tr)
+    dv = np.zeros((n, sm.nv))
+    dv[:, sm.active] = d_out[:, :na]
+    twists = ((jw_out * sm.kernel.wheel_mask) @ dv[:, :, None])[:, :, 0]  # knuckle_twist
+    rate = -d_out[:, -1]
     values = geometric_values(x_out, ctx)
-    values["wheel_load"] = load
+    values["wheel_load"] = -lam_out[:, -1]
     values["wheel_rate"] = rate
     values.update(screw_arrays(sm, x_out, twists, rate, vehicle))
     return SweepResult(travel, sm.mode, q_out, lam_out, values, design, iters, res, x_out)

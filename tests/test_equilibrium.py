@@ -252,3 +252,60 @@ def test_batched_sweep_equals_sequential(model, perturbed):
     for name in ("wheel_rate", "roll_centre_height", "bump_steer"):
         scale = np.max(np.abs(seq.values[name]))
         assert np.max(np.abs(batched.values[name] - seq.values[name])) < 1e-6 * scale, name
+
+
+_TRAILING_ARM = """<?xml version="1.0"?>
+<robot name="trailing_arm" xmlns:sus="urn:rbdo-suspension:urdf:1">
+  <link name="chassis"/>
+  <link name="arm"/>
+  <joint name="arm_pivot" type="revolute">
+    <parent link="chassis"/><child link="arm"/><origin xyz="0.6 0.5 0.0" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="0" velocity="0"/>
+  </joint>
+  <link name="wheel"/>
+  <joint name="hub" type="fixed">
+    <parent link="arm"/><child link="wheel"/><origin xyz="0.4 0.25 0.0" rpy="0 0 0"/>
+  </joint>
+  <sus:coil_spring name="spring" stiffness="30000" free_length="0.35">
+    <sus:seat_A link="chassis" xyz="0.85 0.5 0.3"/>
+    <sus:seat_B link="arm" xyz="0.25 0.0 0.0"/>
+  </sus:coil_spring>
+  <sus:wheel link="wheel" spin_axis="0 1 0" tyre_radius="0.3" side="right"/>
+  <!-- sus:steer_axis is mandatory: a dummy axis fixed in the arm -->
+  <sus:steer_axis>
+    <sus:lower link="arm" xyz="0.4 0.2 -0.1"/>
+    <sus:upper link="arm" xyz="0.4 0.18 0.2"/>
+  </sus:steer_axis>
+</robot>
+"""
+
+
+def _trailing_arm_load(s: np.ndarray) -> np.ndarray:
+    """Wheel load [N] of the trailing arm at travel ``s`` [m], by virtual work by hand: the
+    arm angle ``a`` about +y puts the wheel centre at z = -0.4 sin(a), the spring seat B at
+    pivot + 0.25 (cos a, 0, -sin a)."""
+    a = np.arcsin(-s / 0.4)
+    seat_b = np.stack([0.6 + 0.25 * np.cos(a), 0.5 + 0 * a, -0.25 * np.sin(a)], axis=-1)
+    d = seat_b - np.array([0.85, 0.5, 0.3])
+    length = np.linalg.norm(d, axis=-1)
+    f_b = (30000.0 * (0.35 - length) / length)[:, None] * d  # spring force on seat B
+    db = np.stack([-0.25 * np.sin(a), 0 * a, -0.25 * np.cos(a)], axis=-1)
+    return -np.sum(f_b * db, axis=-1) / (-0.4 * np.cos(a))
+
+
+@pytest.mark.parametrize("grid", ["-50:50:10", "-50:50:1"])
+def test_one_coordinate_mechanism(tmp_path, grid):
+    """A one-DOF suspension (trailing arm on one revolute joint: Pinocchio's Jacobians have a
+    single column) sweeps one by one and batched; its wheel load and rate equal the
+    virtual-work solution by hand."""
+    path = tmp_path / "trailing_arm.urdf"
+    path.write_text(_TRAILING_ARM)
+    sm = mp.build_model(mp.load_spec(path))
+    assert sm.nv == 1
+    travel = mp.travel_grid(grid)
+    res = mp.sweep(sm, travel)
+    assert np.allclose(res.values["wheel_load"], _trailing_arm_load(travel), rtol=1e-9)
+    h = 1e-6
+    fd = (_trailing_arm_load(travel + h) - _trailing_arm_load(travel - h)) / (2 * h)
+    assert np.allclose(res.values["wheel_rate"], fd, rtol=1e-6)
+    assert np.all(np.isfinite(res.values["camber"]))
