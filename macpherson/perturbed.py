@@ -136,8 +136,8 @@ def random_vector(
 
 #: Perturbed designs one by one: chord steps from the first-order predictor.
 _CHORD = NewtonOptions(chord=True, check_singular=False)
-#: Many perturbed designs at once: Newton steps (the batch amortizes the tangent).
-_BATCH = NewtonOptions(check_singular=False)
+#: Many perturbed designs at once: the same chord steps, one batch.
+_BATCH = NewtonOptions(chord=True, check_singular=False)
 
 
 class PositionModel:
