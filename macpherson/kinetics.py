@@ -50,6 +50,7 @@ _EPS = np.zeros((3, 3, 3))
 _EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
 _EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
 _I3 = np.eye(3)
+_EYE4 = np.eye(4)
 
 _SKEW = (-_EPS).transpose(2, 0, 1).reshape(3, 9)  # v @ _SKEW = vec(skew(v))
 _TH_P, _TH_M = np.array([7, 2, 3]), np.array([5, 6, 1])  # vee(R - R^T) from the flat R
@@ -96,9 +97,9 @@ def _mtv(m: np.ndarray, v: np.ndarray) -> np.ndarray:
 def _sandwich(a: np.ndarray, m: np.ndarray, b: np.ndarray) -> np.ndarray:
     """sum_n a[..., n]^T m[..., n] b[..., n] for a (..., n, r, k), m (..., n, r, s),
     b (..., n, s, l) -> (..., k, l)."""
-    *lead, n, r, k = a.shape
+    lead, (n, r, k) = a.shape[:-3], a.shape[-3:]
     mb = m @ b
-    return np.swapaxes(a.reshape(*lead, n * r, k), -1, -2) @ mb.reshape(*lead, n * r, -1)
+    return a.reshape(lead + (n * r, k)).swapaxes(-1, -2) @ mb.reshape(lead + (n * r, -1))
 
 
 class Kernel:
@@ -179,6 +180,8 @@ class Kernel:
         )
         slot = {j: i for i, j in enumerate(used)}
         self.used = used
+        self.moving_slots = tuple((i, j) for i, j in enumerate(used) if j > 0)
+        self.root_slot = used.index(0) if 0 in used else None
         self.pt_slot = np.array([slot[j] for j in self.pt_joint], dtype=int)
         self.b_slot_a = np.array([slot[j] for j in self.b_ja], dtype=int)
         self.b_slot_c = np.array([slot[j] for j in self.b_jc], dtype=int)
@@ -227,28 +230,28 @@ def placements(kernel: Kernel, model: pin.Model, data: pin.Data, q: np.ndarray):
 
 
 def _kinematics(kernel: Kernel, model: pin.Model, data: pin.Data, q: np.ndarray, jac: bool):
-    q = np.atleast_2d(q)
+    q = q.reshape(-1, q.shape[-1])
     n, nv = q.shape[0], model.nv
-    used = [(i, j) for i, j in enumerate(kernel.used) if j > 0]  # the root is fixed
     jw = np.empty((n, 6, nv)) if jac else None
     hom = np.empty((n, len(kernel.used), 4, 4))
-    if len(used) < len(kernel.used):
-        hom[:, kernel.used.index(0)] = np.eye(4)
+    if kernel.root_slot is not None:  # the root is fixed
+        hom[:, kernel.root_slot] = _EYE4
     omi = data.oMi
+    moving = kernel.moving_slots
     for b in range(n):
         if jac:  # pin gives (6,) for a single coordinate
             jw[b] = np.reshape(pin.computeJointJacobians(model, data, q[b]), (6, nv))
         else:
             pin.forwardKinematics(model, data, q[b])
         hb = hom[b]
-        for i, j in used:
+        for i, j in moving:
             hb[i] = omi[j].homogeneous
     return jw, hom[:, :, :3, :3], hom[:, :, :3, 3]
 
 
 def _points(K: Kernel, jw, rot, tr):
     s = K.pt_slot
-    p = (rot[..., s, :, :] @ K.pt_col)[..., 0] + tr[..., s, :]  # (..., Np, 3)
+    p = (rot.take(s, axis=-3) @ K.pt_col)[..., 0] + tr.take(s, axis=-2)  # (..., Np, 3)
     jp = (jw[..., None, :3, :] - _cross_cols(p, jw[..., None, 3:, :])) * K.pt_mask3
     return p, jp  # (..., Np, 3), (..., Np, 3, nv)
 
@@ -330,17 +333,17 @@ def assemble(
     nv = jw.shape[-1]
     p, jp = _points(K, jw, rot, tr)
     npt = p.shape[-2]
-    jp_flat = jp.reshape(*lead, 3 * npt, nv)
+    jp_flat = jp.reshape(lead + (3 * npt, nv))
     jo = jw[..., 3:, :]
     # constraints: phi = M^T p, phi_q = M^T J_p; their forces M lam enter R with a plus
-    phi = p.reshape(*lead, 3 * npt) @ K.incidence
+    phi = p.reshape(lead + (3 * npt,)) @ K.incidence
     phi[..., -1] -= z_target
     phi_q = K.incidence_t @ jp_flat  # (..., m, nv)
-    he = np.zeros_like(p)  # element and external point forces (for Q)
+    he = np.zeros(p.shape, p.dtype)  # element and external point forces (for Q)
     sa, sb = K.spring_a, K.spring_b
     if sa.size:  # springs: force F n on seat b, -F n on seat a
-        d = p[..., sb, :] - p[..., sa, :]
-        length = np.sqrt(np.sum(d * d, axis=-1))  # (..., ns)
+        d = p.take(sb, axis=-2) - p.take(sa, axis=-2)
+        length = np.sqrt((d * d).sum(axis=-1))  # (..., ns)
         n = d / length[..., None]
         force = K.spring_k * (K.spring_l0 - length)
         fb = force[..., None] * n
@@ -351,7 +354,7 @@ def assemble(
         he[..., K.contact, :] += loads[..., 0, :3]
         he[..., K.wheel, :] += loads[..., 1, :3]
         couple = loads[..., 0, 3:] + loads[..., 1, 3:]  # (..., 3)
-    q_forces = (he.reshape(*lead, 1, 3 * npt) @ jp_flat)[..., 0, :]
+    q_forces = (he.reshape(lead + (1, 3 * npt)) @ jp_flat)[..., 0, :]
     if couple is not None:
         q_forces = q_forces + (couple[..., None, :] @ jo)[..., 0, :] * K.wheel_mask
     residual = (lam[..., None, :] @ phi_q)[..., 0, :] - q_forces
@@ -359,21 +362,21 @@ def assemble(
     aux = {"points": p, "point_jacobians": jp}
     if nb:
         kt, kr = (K.b_kt, K.b_kr) if rates is None else rates
-        rc_j = rot[..., K.b_slot_c, :, :]
+        rc_j = rot.take(K.b_slot_c, axis=-3)
         if K.b_root:
             o_ra, o_ta = K.b_ra, K.b_ta
         else:
-            ra_j = rot[..., K.b_slot_a, :, :]
+            ra_j = rot.take(K.b_slot_a, axis=-3)
             o_ra = ra_j @ K.b_ra
-            o_ta = (ra_j @ K.b_ta_col)[..., 0] + tr[..., K.b_slot_a, :]
+            o_ta = (ra_j @ K.b_ta_col)[..., 0] + tr.take(K.b_slot_a, axis=-2)
         o_rc = rc_j @ K.b_rc
-        o_tc = (rc_j @ K.b_tc_col)[..., 0] + tr[..., K.b_slot_c, :]
-        o_ra_t = np.swapaxes(o_ra, -1, -2)
+        o_tc = (rc_j @ K.b_tc_col)[..., 0] + tr.take(K.b_slot_c, axis=-2)
+        o_ra_t = o_ra.swapaxes(-1, -2)
         r_rel = o_ra_t @ o_rc
         p_rel = (o_ra_t @ (o_tc - o_ta)[..., None])[..., 0]
-        rr = r_rel.reshape(*lead, nb, 9)
-        theta = 0.5 * (rr[..., _TH_P] - rr[..., _TH_M])
-        r_t = np.swapaxes(r_rel, -1, -2)
+        rr = r_rel.reshape(lead + (nb, 9))
+        theta = 0.5 * (rr.take(_TH_P, axis=-1) - rr.take(_TH_M, axis=-1))
+        r_t = r_rel.swapaxes(-1, -2)
         f_c = (r_t @ (kt * p_rel)[..., None])[..., 0]
         y = kr * theta
         tr_r = rr[..., 0] + rr[..., 4] + rr[..., 8]
@@ -384,7 +387,7 @@ def assemble(
         jw1 = jw[..., None, :, :]
         jc6 = jw1 * K.b_mask_c3
         jrel = jc6 if K.b_root else jc6 - jw1 * K.b_mask_a3
-        rb = (wb.reshape(*lead, 1, 6 * nb) @ jrel.reshape(*lead, 6 * nb, nv))[..., 0, :]
+        rb = (wb.reshape(lead + (1, 6 * nb)) @ jrel.reshape(lead + (6 * nb, nv)))[..., 0, :]
         residual += rb
         q_forces -= rb
         g = 0.5 * (tr_r[..., None, None] * _I3 - r_t)
@@ -402,26 +405,27 @@ def assemble(
 
     # --- tangent -------------------------------------------------------------------
     # all point forces entering R (constraint forces minus element forces)
-    h = (lam @ K.incidence_t).reshape(*lead, npt, 3) - he
+    h = (lam @ K.incidence_t).reshape(lead + (npt, 3)) - he
     # wrenches per joint (world, about the origin) for the motion of the twists
     wsub = K.pt_mask_t @ np.concatenate([h, _cross(p, h)], axis=-1)  # (..., nv, 6)
     if couple is not None:
         wsub[..., 3:] -= K.wheel_mask_col * couple[..., None, :]
     if nb:
         wsub += K.b_mask_dt @ wb
-    jw_t = np.swapaxes(jw, -1, -2)  # (..., nv, 6)
-    vk, wk, fk = jw_t[..., :3], jw_t[..., 3:], wsub[..., :3]
+    jw_t = jw.swapaxes(-1, -2)  # (..., nv, 6)
+    fk, mk = wsub[..., :3], wsub[..., 3:]
     # rows [yv, x] against [J_v; J_w]: x = v_k x f + w_k x m, yv = w_k x f
-    xy = np.concatenate([_cross(wk, fk), _cross(vk, fk) + _cross(wk, wsub[..., 3:])], axis=-1)
-    k = (xy @ jw) * K.anc_t
+    vf_wf = _cross(jw_t.reshape(lead + (nv, 2, 3)), fk[..., None, :])  # (..., nv, 2, 3)
+    x = vf_wf[..., 0, :] + _cross(jw_t[..., 3:], mk)
+    k = (np.concatenate([vf_wf[..., 1, :], x], axis=-1) @ jw) * K.anc_t
     # moment arm of point forces: -w_i^T [h]x J_p
     om_p = jw[..., None, 3:, :] * K.pt_mask3
-    hj = _cross_cols(h, jp).reshape(*lead, 3 * npt, nv)
-    k -= np.swapaxes(om_p.reshape(*lead, 3 * npt, nv), -1, -2) @ hj
+    hj = _cross_cols(h, jp).reshape(lead + (3 * npt, nv))
+    k -= om_p.reshape(lead + (3 * npt, nv)).swapaxes(-1, -2) @ hj
     if sa.size:
         nn = n[..., :, None] * n[..., None, :]
         ks = -K.spring_k[:, None, None] * nn + (force / length)[..., None, None] * (_I3 - nn)
-        dj = jp[..., sb, :, :] - jp[..., sa, :, :]
+        dj = jp.take(sb, axis=-3) - jp.take(sa, axis=-3)
         k -= _sandwich(dj, ks, dj)
     if nb:
         dt_ = np.result_type(p, kt, kr)  # complex when differentiated by the complex step
@@ -429,7 +433,7 @@ def assemble(
         krel = np.zeros(lead + (nb, 6, 6), dtype=dt_)
         krel[..., :3, :3] = r_t @ (kt[..., :, None] * r_rel)
         krel[..., :3, 3:] = skew_batch(f_c)
-        krel[..., 3:, 3:] = np.swapaxes(g, -1, -2) @ (kr[..., :, None] * g) + 0.5 * (
+        krel[..., 3:, 3:] = g.swapaxes(-1, -2) @ (kr[..., :, None] * g) + 0.5 * (
             r_rel @ skew_batch(y) - 2.0 * y[..., :, None] * theta[..., None, :]
         )
         # world: K_w = Ad*(oMc) K_rel Ad(oMc)^-1, Ad(M)^-1 = Ad*(M)^T
@@ -437,7 +441,7 @@ def assemble(
         adf[..., :3, :3] = o_rc
         adf[..., 3:, 3:] = o_rc
         adf[..., 3:, :3] = skew_batch(o_tc) @ o_rc
-        kw = adf @ krel @ np.swapaxes(adf, -1, -2)
+        kw = adf @ krel @ adf.swapaxes(-1, -2)
         # rotation of the wrench with frame C: A(W) J_c, A(W) nu = nu x* W
         sf, sm_w = skew_batch(f_w), skew_batch(m_w)
         if K.b_root:  # J_c = J_rel: one sandwich with K_w + A(W)
