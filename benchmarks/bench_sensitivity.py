@@ -56,12 +56,15 @@ def main() -> None:
     sm = build_sensitivity_model(spec, tol)
     travel = mp.travel_grid("-80:90:1")
     sensitivity_sweep(sm, tol, travel)  # warm-up
-    ts = []
-    for _ in range(args.repeat):
+    runs: tuple[list[float], list[float]] = ([], [])
+    for _ in range(args.repeat):  # interleaved: the machine may be shared
         t = time.perf_counter()
         res = sensitivity_sweep(sm, tol, travel)
-        ts.append(time.perf_counter() - t)
-    t_an = statistics.median(ts)
+        runs[0].append(time.perf_counter() - t)
+        t = time.perf_counter()
+        mp.sweep(sm, travel)
+        runs[1].append(time.perf_counter() - t)
+    t_an, t_sweep = statistics.median(runs[0]), statistics.median(runs[1])
     t = time.perf_counter()
     fd = fd_sensitivities(sm, tol, travel)
     t_fd = time.perf_counter() - t
@@ -71,18 +74,13 @@ def main() -> None:
         scale = np.max(np.abs(a))
         mask = np.abs(g) > 1e-6 * scale
         worst = max(worst, float(np.max(np.abs(a[mask] - g[mask]) / np.abs(g[mask]))))
-    t_sweep = statistics.median(
-        [
-            (lambda t0: (mp.sweep(sm, travel), time.perf_counter() - t0)[1])(time.perf_counter())
-            for _ in range(args.repeat)
-        ]
-    )
     print(
         f"{travel.size} positions, {len(tol.variables)} variables "
         f"({len(tol.components)} components)"
     )
     print(f"  plain sweep (same model)           {t_sweep * 1e3:8.1f} ms")
-    print(f"  analytic sweep + sensitivities     {t_an * 1e3:8.1f} ms")
+    ratio = t_an / t_sweep
+    print(f"  analytic sweep + sensitivities     {t_an * 1e3:8.1f} ms  ({ratio:.2f}x the sweep)")
     print(f"  central FD ({2 * len(tol.components)} extra sweeps)       {t_fd * 1e3:8.1f} ms")
     print(f"  ratio FD / analytic                {t_fd / t_an:8.1f}x")
     print(f"  largest relative FD disagreement (toe, camber, caster): {worst:.2e}")
