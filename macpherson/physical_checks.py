@@ -77,29 +77,15 @@ def _kkt_signs(
     sm: SuspensionModel, sd: SuspensionData, q: np.ndarray, lam: np.ndarray, z, rates
 ) -> np.ndarray:
     """Sign of det of the equilibrium (KKT) matrix at each configuration (n,), from one
-    batched assembly (:func:`macpherson.kinetics.evaluate_batch`, as the sweep's Newton)."""
-    from .kinetics import evaluate_batch
+    batched assembly (:func:`macpherson.kinetics.assemble` and
+    :func:`macpherson.newton.kkt_matrix`, as the sweep's Newton)."""
+    from .kinetics import assemble, gather
+    from .newton import kkt_matrix
 
-    kern, n = sm.kernel, q.shape[0]
-    jw = np.empty((n, 6, sm.nv))
-    rot = np.empty((n, len(kern.used), 3, 3))
-    tr = np.empty((n, len(kern.used), 3))
-    for i in range(n):
-        pin.computeJointJacobians(sm.model, sd.data, q[i])
-        jw[i] = sd.data.J
-        rot[i], tr[i] = kern.placements(sd.data)
-    if rates is not None:
-        rates = tuple(np.broadcast_to(r, (n,) + np.shape(r)) for r in rates)
-    _, _, phi_q, k, _ = evaluate_batch(
-        kern, jw, rot, tr, lam, np.broadcast_to(z, (n,)).astype(float), rates=rates
-    )
-    a = sm.active
-    na, m = a.size, sm.n_constraints
-    kkt = np.zeros((n, na + m, na + m))
-    kkt[:, :na, :na] = k[:, a][:, :, a]
-    kkt[:, :na, na:] = np.swapaxes(phi_q[:, :, a], 1, 2)
-    kkt[:, na:, :na] = phi_q[:, :, a]
-    return np.linalg.slogdet(kkt)[0]
+    n = q.shape[0]
+    jw, rot, tr = gather(sm.kernel, sm.model, sd.data, q)
+    asm = assemble(sm.kernel, jw, rot, tr, lam, np.broadcast_to(z, (n,)).astype(float), rates=rates)
+    return np.linalg.slogdet(kkt_matrix(sm, asm.tangent, asm.phi_q))[0]
 
 
 def check_sweep(

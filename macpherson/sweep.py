@@ -9,7 +9,7 @@ matrix. That same derivative gives the wheel rate exactly.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
@@ -18,12 +18,15 @@ from .characteristics import (
     CHARACTERISTICS,
     feature_context,
     features,
+    features_batch,
     geometric_values,
 )
 from .equilibrium import Equilibrium, kkt_solve, solve_equilibrium, wheel_centre_height
 from .events import knuckle_twist, screw_arrays
-from .exceptions import AssemblyError, ConvergenceError, SingularConfigurationError
+from .exceptions import AssemblyError
+from .kinetics import placements
 from .model import SuspensionData, SuspensionModel
+from .newton import NewtonOptions, newton
 
 __all__ = ["SweepResult", "sweep", "travel_grid"]
 
@@ -126,122 +129,33 @@ BATCH_MIN = 12
 ANCHOR_SPACING = 0.02
 
 
-def _newton_batch(
-    sm: SuspensionModel,
-    sd: SuspensionData,
-    travel: np.ndarray,
-    starts,
-    z0: float,
-    index: np.ndarray,
-    *,
-    tol_force: float = 1e-7,
-    tol_position: float = 1e-11,
-    tol_step: float = 1e-13,
-    max_iter: int = 30,
-    max_step: float = 0.05,
-    rates: tuple[np.ndarray, np.ndarray] | None = None,
-):
-    """Newton on many positions at once: one batched assembly
-    (:func:`~macpherson.kinetics.evaluate_batch`) and one batched LU solve per iteration,
-    with the convergence tests and step-size acceptance of
-    :func:`~macpherson.equilibrium.solve_equilibrium` applied per position.
-
-    Args:
-        rates: Optional per-position bushing rates, (n, nb, 3) each (perturbed designs).
-
-    Yields ``(index, equilibrium, dsol_dtravel, world_jacobian)`` per position.
-    """
-    from .kinetics import evaluate_batch
-
-    model, kern = sm.model, sm.kernel
-    a = sm.active
-    na, m = a.size, sm.n_constraints
-    nb = travel.size
-    q = np.array([s[0] for s in starts])
-    lam = np.array([s[1] for s in starts])
-    target = z0 + travel
-    done = np.zeros(nb, dtype=bool)
-    iters = np.zeros(nb, dtype=int)
-    resn = np.zeros(nb)
-    prev = np.full(nb, np.inf)
-    jw_all = np.zeros((nb, 6, model.nv))
-    kkt_last = np.zeros((nb, na + m, na + m))
-    nu = len(kern.used)
-    for it in range(max_iter + 1):
-        todo = np.flatnonzero(~done)
-        if todo.size == 0:
-            break
-        jw = np.empty((todo.size, 6, model.nv))
-        rot = np.empty((todo.size, nu, 3, 3))
-        tr = np.empty((todo.size, nu, 3))
-        for j, b in enumerate(todo):
-            pin.computeJointJacobians(model, sd.data, q[b])
-            jw[j] = sd.data.J
-            rot[j], tr[j] = kern.placements(sd.data)
-        sub_rates = None if rates is None else (rates[0][todo], rates[1][todo])
-        res, phi, phi_q, k, _ = evaluate_batch(
-            kern, jw, rot, tr, lam[todo], target[todo], rates=sub_rates
+def _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e):
+    """Newton on the positions ``travel[idx]`` at once from ``starts``: ``(index,
+    equilibrium, (dsol_dtravel, world_jacobian))`` per position, in the order of ``idx``."""
+    sol = newton(
+        sm,
+        sd.data,
+        np.array([st[0] for st in starts]),
+        np.array([st[1] for st in starts]),
+        z0 + travel[idx],
+        travel[idx],
+        options=options,
+        rates=rates,
+    )
+    dsol = sol.factors.solve(np.broadcast_to(e, (idx.size, e.size)))
+    out = []
+    for b, i in enumerate(idx):
+        eq = Equilibrium(
+            sol.q[b],
+            sol.lam[b],
+            float(travel[i]),
+            True,
+            int(sol.iterations[b]),
+            float(sol.residual[b]),
+            None,
         )
-        r = np.concatenate([res[:, a], phi], axis=1)
-        if not np.all(np.isfinite(r)):
-            bad = todo[np.flatnonzero(~np.all(np.isfinite(r), axis=1))[0]]
-            raise ConvergenceError(
-                "residual is not finite", travel=float(travel[bad]), iterations=it
-            )
-        rf = np.max(np.abs(r[:, :na]), axis=1)
-        rp = np.max(np.abs(phi), axis=1)
-        kkt = np.zeros((todo.size, na + m, na + m))
-        kkt[:, :na, :na] = k[:, a][:, :, a]
-        kkt[:, :na, na:] = np.swapaxes(phi_q[:, :, a], 1, 2)
-        kkt[:, na:, :na] = phi_q[:, :, a]
-        jw_all[todo] = jw
-        kkt_last[todo] = kkt
-        resn[todo] = np.maximum(rf, rp)
-        iters[todo] = it
-        conv = (rf <= tol_force) & (rp <= tol_position)
-        done[todo[conv]] = True
-        live = ~conv
-        if not np.any(live) or it == max_iter:
-            break
-        try:
-            step = -np.linalg.solve(kkt[live], r[live][:, :, None])[:, :, 0]
-        except np.linalg.LinAlgError:
-            raise SingularConfigurationError(
-                "the equilibrium matrix is singular (a motion is unrestrained, a constraint is "
-                "redundant, or the mechanism is at a dead point)",
-                travel=float(travel[todo[live][0]]),
-                iterations=it,
-            ) from None
-        dv = step[:, :na]
-        size = np.max(np.abs(dv), axis=1)
-        nrm = np.linalg.norm(dv, axis=1)
-        scale = np.where(nrm <= max_step, 1.0, max_step / np.maximum(nrm, 1e-300))
-        for j, b in enumerate(todo[live]):
-            if it > 0 and rp[live][j] <= 10.0 * tol_position and size[j] <= tol_step:
-                done[b] = True  # roundoff-limited (stiff elements)
-                continue
-            full = np.zeros(model.nv)
-            full[a] = scale[j] * dv[j]
-            q[b] = pin.integrate(model, q[b], full)
-            lam[b] = lam[b] + scale[j] * step[j, na:]
-            if scale[j] == 1.0 and it > 0 and size[j] ** 2 <= 0.1 * tol_position * prev[b]:
-                done[b] = True  # accepted on step size, as in solve_equilibrium
-                iters[b] = it + 1
-            prev[b] = size[j]
-    if not np.all(done):
-        b = int(np.flatnonzero(~done)[0])
-        raise ConvergenceError(
-            "Newton did not converge (the travel may be out of the mechanism's reach)",
-            travel=float(travel[b]),
-            residual=float(resn[b]),
-            iterations=max_iter,
-        )
-    rhs = np.zeros((nb, na + m, 1))
-    rhs[:, -1, 0] = 1.0
-    d = np.linalg.solve(kkt_last, rhs)[:, :, 0]
-    for b in range(nb):
-        eq = Equilibrium(q[b], lam[b], float(travel[b]), True, int(iters[b]), float(resn[b]), None)
-        yield index[b], eq, d[b], jw_all[b]
+        out.append((i, eq, (dsol[b], sol.jw[b])))
+    return out
 
 
 def _predict(
@@ -263,7 +177,8 @@ def sweep(
     q_start: np.ndarray | None = None,
     vehicle=None,
     checks: bool = True,
-    **newton,
+    rates: tuple[np.ndarray, np.ndarray] | None = None,
+    options: NewtonOptions | None = None,
 ) -> SweepResult:
     """Solve the equilibrium at every travel position and evaluate the characteristics.
 
@@ -283,8 +198,8 @@ def sweep(
         checks: Check the solved positions for what no real suspension does
             (:func:`macpherson.physical_checks.check_sweep`: ``warnings``); a design
             position that is already impossible raises ``ModelError``.
-        **newton: Options of :func:`~macpherson.equilibrium.solve_equilibrium` (including
-            ``rates``, bushing rates of a perturbed design).
+        rates: Bushing rates ``(kt, kr)`` (n_bushings, 3) of a perturbed design.
+        options: Newton's tolerances and rules (:class:`~macpherson.newton.NewtonOptions`).
 
     Raises:
         AssemblyError: a position cannot be reached (names the position).
@@ -300,93 +215,100 @@ def sweep(
     ctx = feature_context(sm, sd)
     z0 = wheel_centre_height(sm, sd, sm.q0)
     n = travel.size
+    na, nc = sm.n_active, sm.n_constraints
     q_out = np.zeros((n, sm.model.nq))
-    lam_out = np.zeros((n, sm.n_constraints))
-    x_out = np.zeros((n, 18))
-    load = np.zeros(n)
-    rate = np.zeros(n)
+    lam_out = np.zeros((n, nc))
+    d_out = np.zeros((n, na + nc))
+    jw_out = np.zeros((n, 6, sm.nv))
     iters = np.zeros(n, dtype=int)
     res = np.zeros(n)
 
-    twists = np.zeros((n, 6))
-
-    def record(i: int, eq: Equilibrium, d: np.ndarray, jw: np.ndarray | None = None) -> None:
-        q_out[i], lam_out[i] = eq.q, eq.lam
-        x_out[i] = features(sm, sd, eq.q)
-        # the Jacobians of the last Newton iterate (within the final step of eq.q)
-        dv = np.zeros(sm.nv)
-        dv[sm.active] = d[: sm.n_active]
-        twists[i] = knuckle_twist(sm, sd.data.J if jw is None else jw, dv)
-        load[i] = eq.wheel_load
-        rate[i] = -d[-1]
+    def record(i: int, eq: Equilibrium, d: np.ndarray, jw: np.ndarray) -> None:
+        # jw: the Jacobians of the last Newton iterate (within the final step of eq.q)
+        q_out[i], lam_out[i], d_out[i], jw_out[i] = eq.q, eq.lam, d, jw
         iters[i], res[i] = eq.iterations, eq.residual_norm
         if visitor is not None:
             visitor(i, eq, d, sd)
 
-    eq0 = solve_equilibrium(sm, sd, 0.0, q=q_start, z_design=z0, **newton)
+    opt = NewtonOptions() if options is None else options
+    eq0 = solve_equilibrium(sm, sd, 0.0, q=q_start, z_design=z0, rates=rates, options=opt)
+    opt_c = replace(opt, check_singular=False)
     d0 = _derivative(sm, sd)
     x0 = features(sm, sd, eq0.q)
     design = {k: float(v) for k, v in geometric_values(x0, ctx).items()}
     design["wheel_load"] = eq0.wheel_load
     design["wheel_rate"] = float(-d0[-1])
     dv0 = np.zeros(sm.nv)
-    dv0[sm.active] = d0[: sm.n_active]
+    dv0[sm.active] = d0[:na]
     pin.computeJointJacobians(sm.model, sd.data, eq0.q)
-    geo0 = screw_arrays(sm, x0, knuckle_twist(sm, sd.data.J, dv0), [design["wheel_rate"]], vehicle)
+    jw0 = np.reshape(sd.data.J, (6, sm.nv))
+    geo0 = screw_arrays(sm, x0, knuckle_twist(sm, jw0, dv0), [design["wheel_rate"]], vehicle)
     design.update({k: float(v[0]) for k, v in geo0.items()})
 
     order = np.argsort(travel)
-    # the batched Newton leaves no per-position factorization in ``sd``: a visitor or other
-    # solver options take the one-by-one path
-    batched = (
-        n >= BATCH_MIN
-        and visitor is None
-        and set(newton)
-        <= {"tol_force", "tol_position", "tol_step", "max_iter", "max_step", "rates"}
-    )
-    anchors: dict[int, tuple[Equilibrium, np.ndarray]] = {}
-    for branch in (order[travel[order] >= 0.0], order[travel[order] < 0.0][::-1]):
-        eq, d, s_prev = eq0, d0, 0.0
-        for i in branch:
-            s = float(travel[i])
-            if batched and abs(s - s_prev) < ANCHOR_SPACING and i != branch[-1]:
-                continue  # solved below, in the batch, from this anchor's predictor
-            q_pred, lam_pred = _predict(sm, eq, d, s - s_prev)
-            eq = solve_equilibrium(
-                sm,
-                sd,
-                s,
-                q=q_pred,
-                lam=lam_pred,
-                z_design=z0,
-                check_singular=False,
-                **newton,
-            )
-            d = _derivative(sm, sd)
-            record(i, eq, d)
-            anchors[int(i)] = (eq, d)
-            s_prev = s
-    if batched:
-        rest = np.array([i for i in range(n) if i not in anchors], dtype=int)
+    branches = (order[travel[order] >= 0.0], order[travel[order] < 0.0][::-1])
+    e = np.zeros(na + nc)
+    e[-1] = 1.0  # d(Phi_drive)/d(travel) = -1  ->  KKT d = -(-e)
+    if n < BATCH_MIN or visitor is not None:
+        # one by one: the visitor sees each position's factorization in ``sd``
+        for branch in branches:
+            eq, d, s_prev = eq0, d0, 0.0
+            for i in branch:
+                s = float(travel[i])
+                q_pred, lam_pred = _predict(sm, eq, d, s - s_prev)
+                eq = solve_equilibrium(
+                    sm, sd, s, q=q_pred, lam=lam_pred, z_design=z0, rates=rates, options=opt_c
+                )
+                d = _derivative(sm, sd)
+                record(int(i), eq, d, np.reshape(sd.data.J, (6, sm.nv)))
+                s_prev = s
+    else:
+        # anchors every ANCHOR_SPACING along both branches, the two branches in one batch,
+        # then every other position at once from its nearest anchor's predictor
+        lists = []
+        for branch in branches:
+            kept, s_prev = [], 0.0
+            for i in branch:
+                if abs(travel[i] - s_prev) >= ANCHOR_SPACING or i == branch[-1]:
+                    kept.append(int(i))
+                    s_prev = float(travel[i])
+            lists.append(kept)
+        known = [(eq0, d0)]
+        state = [(eq0, d0), (eq0, d0)]
+        solved = np.zeros(n, dtype=bool)
+        for k in range(max(len(x) for x in lists)):
+            members = [(b, x[k]) for b, x in enumerate(lists) if k < len(x)]
+            starts = [
+                _predict(sm, state[b][0], state[b][1], float(travel[i]) - state[b][0].travel)
+                for b, i in members
+            ]
+            idx = np.array([i for _, i in members])
+            batch = _solve_batch(sm, sd, travel, idx, starts, z0, opt_c, rates, e)
+            for (b, _), (i, eq, d) in zip(members, batch, strict=True):
+                record(int(i), eq, d[0], d[1])
+                state[b] = (eq, d[0])
+                known.append((eq, d[0]))
+                solved[i] = True
+        rest = np.flatnonzero(~solved)
         if rest.size:
-            known = [(0.0, eq0, d0)] + [(float(travel[i]), e, dd) for i, (e, dd) in anchors.items()]
-            svals = np.array([k[0] for k in known])
+            svals = np.array([eq.travel for eq, _ in known])
             starts = []
             for i in rest:
-                _, e, dd = known[int(np.argmin(np.abs(svals - travel[i])))]
-                starts.append(_predict(sm, e, dd, float(travel[i]) - e.travel))
-            opts = {k: v for k, v in newton.items() if k != "rates"}
-            if newton.get("rates") is not None:  # one perturbed design: the same rates
-                kt, kr = newton["rates"]
-                opts["rates"] = (
-                    np.broadcast_to(kt, (rest.size,) + np.shape(kt)),
-                    np.broadcast_to(kr, (rest.size,) + np.shape(kr)),
-                )
-            for i, eq, d, jw in _newton_batch(sm, sd, travel[rest], starts, z0, rest, **opts):
-                record(int(i), eq, d, jw)
+                eq, d = known[int(np.argmin(np.abs(svals - travel[i])))]
+                starts.append(_predict(sm, eq, d, float(travel[i]) - eq.travel))
+            batch = _solve_batch(sm, sd, travel, rest, starts, z0, opt_c, rates, e)
+            for i, eq, d in batch:
+                record(int(i), eq, d[0], d[1])
 
+    # characteristics of all positions at once, at the converged configurations
+    rot, tr = placements(sm.kernel, sm.model, sd.data, q_out)
+    x_out = features_batch(sm.kernel, rot, tr)
+    dv = np.zeros((n, sm.nv))
+    dv[:, sm.active] = d_out[:, :na]
+    twists = ((jw_out * sm.kernel.wheel_mask) @ dv[:, :, None])[:, :, 0]  # knuckle_twist
+    rate = -d_out[:, -1]
     values = geometric_values(x_out, ctx)
-    values["wheel_load"] = load
+    values["wheel_load"] = -lam_out[:, -1]
     values["wheel_rate"] = rate
     values.update(screw_arrays(sm, x_out, twists, rate, vehicle))
     warnings = ()
@@ -402,7 +324,7 @@ def sweep(
             design_q=eq0.q,
             design_lam=eq0.lam,
             design_rate=design["wheel_rate"],
-            rates=newton.get("rates"),
+            rates=rates,
             data=sd,
         )
     return SweepResult(travel, sm.mode, q_out, lam_out, values, design, iters, res, x_out, warnings)
