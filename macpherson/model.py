@@ -28,7 +28,7 @@ the derivatives with respect to the configuration.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
@@ -75,18 +75,29 @@ class ParameterSite:
     Attributes:
         name: Parameter-joint name (unique).
         target: ``"joint:<name>"`` (inserted just before that tree joint, at the joint's
-            origin with axes of the parent link frame, so it moves the joint), or
+            origin with axes of the parent link frame, so it moves the joint),
             ``"closure:<name>:A"`` / ``"closure:<name>:B"`` (moves that side's point of a ball
-            closure, in its body's frame).
+            closure, in its body's frame), or one of the targets a hardpoint binds
+            (:mod:`macpherson.hardpoint_binding`): ``"child:<joint>"`` (between a tree joint
+            and its child link: moves the child link's geometry against the joint),
+            ``"frame:<name>"`` (a ``sus:frame``'s point on its link; in kinematic mode the
+            frame A of a bushing that becomes a tree joint moves that joint, its frame C the
+            child link's geometry against it), ``"spring:<name>:A"`` / ``":B"`` (a spring
+            seat), ``"steer:lower"`` / ``"steer:upper"`` (a steer-axis point), ``"wheel"``
+            (the wheel centre on its link).
         kind: ``"prismatic"`` (translation along ``axis``) or ``"revolute"`` (rotation about
             ``axis`` through the site).
-        axis: Unit axis in the frame described above.
+        axis: Unit axis in the frame described above (``frame="local"``), or in vehicle axes
+            at the design position (``frame="vehicle"``: mapped into the local frame when the
+            model is built).
+        frame: ``"local"`` or ``"vehicle"``.
     """
 
     name: str
     target: str
     kind: str
     axis: tuple[float, float, float]
+    frame: str = "local"
 
 
 @dataclass(frozen=True)
@@ -404,30 +415,48 @@ def _build(
         sites_by_target.setdefault(s.target, []).append(s)
     joint_names = {j.name for j in spec.joints}
     closure_names = {c.name for c in spec.closures}
+    spring_names = {s.name for s in spec.springs}
+    frame_names = {f.name for f in spec.frames}
     for t in sites_by_target:
         kind, _, rest = t.partition(":")
-        ok = (kind == "joint" and rest in joint_names) or (
-            kind == "closure" and rest[:-2] in closure_names and rest[-2:] in (":A", ":B")
+        ok = (
+            (kind in ("joint", "child") and rest in joint_names)
+            or (kind == "closure" and rest[:-2] in closure_names and rest[-2:] in (":A", ":B"))
+            or (kind == "spring" and rest[:-2] in spring_names and rest[-2:] in (":A", ":B"))
+            or (kind == "frame" and rest in frame_names)
+            or (kind == "steer" and rest in ("lower", "upper"))
+            or t == "wheel"
         )
         if not ok:
             raise ModelError(f"{where}: parameter site target '{t}' names no joint or closure")
+    for s in parameter_sites:
+        if s.frame not in ("local", "vehicle"):
+            raise ModelError(f"parameter site '{s.name}': frame '{s.frame}' unknown")
 
     model = pin.Model()
     model.name = spec.name
     model.gravity = pin.Motion.Zero()
     link_frames: dict[str, tuple[int, pin.SE3]] = {spec.root: (0, pin.SE3.Identity())}
     param_joint_ids: dict[str, int] = {}
+    world: dict[int, pin.SE3] = {0: pin.SE3.Identity()}  # joint frames at the design position
+
+    def add_joint(parent: int, jm, placement: pin.SE3, name: str) -> int:
+        jid = model.addJoint(parent, jm, placement, name)
+        model.appendBodyToJoint(jid, pin.Inertia.Zero(), pin.SE3.Identity())
+        world[jid] = world[parent] * placement
+        return jid
 
     def add_params(parent: int, placement: pin.SE3, sites: list[ParameterSite]) -> tuple:
         for s in sites:
             axis = np.asarray(s.axis, float)
+            if s.frame == "vehicle":  # vehicle axes at design -> axes of the insertion frame
+                axis = (world[parent] * placement).rotation.T @ axis
             jm = (
                 pin.JointModelPrismaticUnaligned(axis)
                 if s.kind == "prismatic"
                 else pin.JointModelRevoluteUnaligned(axis)
             )
-            jid = model.addJoint(parent, jm, placement, "param:" + s.name)
-            model.appendBodyToJoint(jid, pin.Inertia.Zero(), pin.SE3.Identity())
+            jid = add_joint(parent, jm, placement, "param:" + s.name)
             param_joint_ids[s.name] = jid
             parent, placement = jid, pin.SE3.Identity()
         return parent, placement
@@ -455,14 +484,35 @@ def _build(
                 continue
             child_in_joint = pin.SE3.Identity()
             jtype, axis = j.type, np.asarray(j.axis, float)
+            after = sites_by_target.get("child:" + j.name, [])
             if j.name in substitute:
                 ktype, b, _ = substitute[j.name]
                 fa = spec.frame(b.frame_a)
                 frame_a = pm * _se3(fa.xyz, fa.rpy)  # bushing frame A in parent joint frame
-                # place the ideal joint at bushing frame A; the link keeps its frame.
+                # place the ideal joint at bushing frame A; the link hangs from it at its
+                # frame C where the bushing is undeflected at design (frame C's point on the
+                # link is what a moved hardpoint edits), else the link keeps its frame.
+                fc = spec.frame(b.frame_c)
+                fc_local = _se3(fc.xyz, fc.rpy)
                 child_in_joint = frame_a.inverse() * origin
+                if np.linalg.norm((origin * fc_local).translation - frame_a.translation) <= (
+                    CLOSURE_TOLERANCE
+                ):
+                    child_in_joint = pin.SE3(
+                        child_in_joint.rotation, -(child_in_joint.rotation @ fc_local.translation)
+                    )
                 origin = frame_a
                 jtype, axis = ktype, np.asarray(b.kinematic_axis, float)
+                # a hardpoint at the bushing: frame A's sites move the ideal joint, frame C's
+                # the child link's geometry against it
+                before = sites_by_target.get("frame:" + b.frame_a, [])
+                if before:
+                    pj, base = add_params(pj, pm * _se3(fa.xyz, (0.0, 0.0, 0.0)), before)
+                    origin = base * _se3((0.0, 0.0, 0.0), fa.rpy)
+                after = after + [  # frame C's point moves on the link: the link against it
+                    replace(s, axis=tuple(-x for x in s.axis))
+                    for s in sites_by_target.get("frame:" + b.frame_c, [])
+                ]
             if jtype in ("revolute", "continuous"):
                 jm = pin.JointModelRevoluteUnaligned(axis)
             elif jtype == "prismatic":
@@ -472,36 +522,49 @@ def _build(
             elif jtype == "spherical":
                 jm = pin.JointModelSpherical()
             elif jtype == "fixed":
+                if after:
+                    pj, origin = add_params(pj, origin, after)
                 link_frames[j.child] = (pj, origin * child_in_joint)
                 continue
             else:  # pragma: no cover - guarded by the parser
                 raise ModelError(f"joint type {jtype}")
-            jid = model.addJoint(pj, jm, origin, j.name)
-            model.appendBodyToJoint(jid, pin.Inertia.Zero(), pin.SE3.Identity())
+            jid = add_joint(pj, jm, origin, j.name)
             link_frames[j.child] = (jid, child_in_joint)
+            if after:
+                if j.type == "floating" and j.name not in substitute:
+                    raise ModelError(f"{where}: parameter site on floating joint '{j.name}'")
+                link_frames[j.child] = (
+                    add_params(jid, pin.SE3.Identity(), after)[0],
+                    child_in_joint,
+                )
             if (mode == "kinematic" and j.name in spec.kinematic_locks) or j.name == spec.rack:
                 locked_joint_ids.append(jid)
         if not progressed:  # pragma: no cover - the parser checks the tree
             raise ModelError(f"{where}: joints {[j.name for j in pending]} are not connected")
 
-    def att(link: str, xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0)) -> Attachment:
+    def att(link: str, xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0), target=None) -> Attachment:
         jid, m = link_frames[link]
+        sites = sites_by_target.get(target, []) if target else []
+        if sites:  # parameter joints at the point, axes of the link frame
+            jid, _ = add_params(jid, m * _se3(xyz, (0.0, 0.0, 0.0)), sites)
+            return Attachment(jid, _se3((0.0, 0.0, 0.0), rpy))
         return Attachment(jid, m * _se3(xyz, rpy))
 
     closures = []
     for c in spec.closures:
         ends = []
         for side, link, p in (("A", c.body_a, c.p_ap), ("B", c.body_b, c.p_bq)):
-            a = att(link, p)
-            sites = sites_by_target.get(f"closure:{c.name}:{side}", [])
-            if sites:
-                jid, _ = add_params(a.joint, a.placement, sites)
-                a = Attachment(jid, pin.SE3.Identity())
-            ends.append(a)
+            ends.append(att(link, p, target=f"closure:{c.name}:{side}"))
         closures.append(_Closure(c.name, ends[0], ends[1]))
     for name, fa_name, fc_name in kin_closures:
         fa, fc = spec.frame(fa_name), spec.frame(fc_name)
-        closures.append(_Closure("kinematic:" + name, att(fa.link, fa.xyz), att(fc.link, fc.xyz)))
+        closures.append(
+            _Closure(
+                "kinematic:" + name,
+                att(fa.link, fa.xyz, target="frame:" + fa_name),
+                att(fc.link, fc.xyz, target="frame:" + fc_name),
+            )
+        )
 
     bushings = []
     if mode == "compliant":
@@ -510,20 +573,32 @@ def _build(
             bushings.append(
                 _Bushing(
                     b.name,
-                    att(fa.link, fa.xyz, fa.rpy),
-                    att(fc.link, fc.xyz, fc.rpy),
+                    att(fa.link, fa.xyz, fa.rpy, target="frame:" + fa.name),
+                    att(fc.link, fc.xyz, fc.rpy, target="frame:" + fc.name),
                     np.array(b.force_stiffness),
                     np.array(b.torque_stiffness),
                 )
             )
     springs = tuple(
         _Spring(
-            s.name, att(s.link_a, s.point_a), att(s.link_b, s.point_b), s.stiffness, s.free_length
+            s.name,
+            att(s.link_a, s.point_a, target=f"spring:{s.name}:A"),
+            att(s.link_b, s.point_b, target=f"spring:{s.name}:B"),
+            s.stiffness,
+            s.free_length,
         )
         for s in spec.springs
     )
     w = spec.wheel
-    wheel = att(w.link)
+    wheel = att(w.link, target="wheel")
+    sa = spec.steer_axis
+    steer_lower = att(sa.lower_link, sa.lower_xyz, target="steer:lower")
+    steer_upper = att(sa.upper_link, sa.upper_xyz, target="steer:upper")
+    # a site whose entity this mode does not use (a bushing frame in kinematic mode): a
+    # parameter joint that moves nothing (its derivatives are zero)
+    for s in parameter_sites:
+        if s.name not in param_joint_ids:
+            add_params(0, pin.SE3.Identity(), [s])
     # Spin axis in the wheel's joint frame: the link's axis, then the static toe and camber
     # applied about the vehicle axes at the design configuration.
     rot = _static_rotation(w.static_toe, w.static_camber, w.side)
@@ -551,7 +626,6 @@ def _build(
                 "check p_AP/p_BQ, the bushing frames, or the joint origins"
             )
 
-    sa = spec.steer_axis
     param_idx = []
     for s in parameter_sites:
         param_idx.append(model.joints[param_joint_ids[s.name]].idx_v)
@@ -573,8 +647,8 @@ def _build(
         springs=springs,
         wheel_centre=wheel,
         spin_axis=spin / np.linalg.norm(spin),
-        steer_lower=att(sa.lower_link, sa.lower_xyz),
-        steer_upper=att(sa.upper_link, sa.upper_xyz),
+        steer_lower=steer_lower,
+        steer_upper=steer_upper,
         contact_patch=contact,
         link_frames=link_frames,
         tyre_radius=w.tyre_radius,

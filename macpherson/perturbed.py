@@ -31,7 +31,8 @@ __all__ = ["DesignMap", "PositionModel", "random_vector", "envelope_designs", "d
 @dataclass(frozen=True)
 class DesignMap:
     """How a component vector maps onto the model: parameter-joint ``idx_q`` of each
-    kinematic component, and (bushing index, rate index 0..5) of each stiffness component."""
+    parameter site and the kinematic component it takes its value from (``kin_cols``), and
+    (bushing index, rate index 0..5) of each stiffness component."""
 
     kin_cols: np.ndarray
     kin_idx_q: np.ndarray
@@ -50,11 +51,11 @@ class DesignMap:
         names = [b.name for b in sm.spec.bushings]
         present = [b.name for b in sm.bushings]
         for k, c in enumerate(tol.components):
-            if c.site is not None:
+            for site in c.sites:  # a hardpoint coordinate: several sites, one value
                 kin_cols.append(k)
-                jid = sm.model.getJointId("param:" + c.site.name)
+                jid = sm.model.getJointId("param:" + site.name)
                 kin_idx.append(sm.model.joints[jid].idx_q)
-            else:
+            if c.site is None:
                 b = sm.spec.bushings[names.index(c.bushing)]
                 vals = b.force_stiffness if c.translational else b.torque_stiffness
                 nominal[k] = vals[c.axes[0]]

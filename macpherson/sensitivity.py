@@ -127,10 +127,11 @@ class SensitivityResult:
         return np.sqrt(self.contributions(name, tolerances).sum(axis=1))
 
 
-def _kinematic_columns(tol: ToleranceSpec) -> list[int]:
-    """Indices of the components that are kinematic (a parameter joint's), in file order;
-    they correspond one to one, in that order, to ``sm.parameters``."""
-    return [c for c, comp in enumerate(tol.components) if comp.site is not None]
+def _parameter_columns(sm: SuspensionModel, a, tol: ToleranceSpec) -> np.ndarray:
+    """The parameter joints' columns of ``a`` (..., nv) summed into the components' (...,
+    n_components): a component moves every one of its sites (``tol.site_matrix``) by its
+    value; zero for the bushing-rate components."""
+    return a[..., sm.parameters] @ tol.site_matrix()
 
 
 def _design_rhs(
@@ -144,11 +145,9 @@ def _design_rhs(
 
     a = sm.active
     na = a.size
-    kin_cols = _kinematic_columns(tol)
-    pidx = sm.parameters  # tangent index of each parameter joint, in site order
     rhs = np.zeros(tangent.shape[:-2] + (na + sm.n_constraints, len(tol.components)))
-    rhs[..., :na, kin_cols] = tangent[..., a, :][..., pidx]
-    rhs[..., na:, kin_cols] = phi_q[..., pidx]
+    rhs[..., :na, :] = _parameter_columns(sm, tangent[..., a, :], tol)
+    rhs[..., na:, :] = _parameter_columns(sm, phi_q, tol)
     if sm.bushings:
         per_rate = stiffness_rhs_batch(aux)  # (..., nb, 6, nv)
         index = {b.name: i for i, b in enumerate(sm.bushings)}
@@ -169,7 +168,7 @@ def _chain_features(
     parameter joints' own columns for the kinematic components."""
     a = sm.active
     dx = jx[..., a] @ sol[..., : a.size, :]
-    dx[..., _kinematic_columns(tol)] += jx[..., sm.parameters]
+    dx += _parameter_columns(sm, jx, tol)
     return dx
 
 
@@ -479,7 +478,7 @@ def design_inputs(sm: SuspensionModel, tol: ToleranceSpec, jw, rot, tr, lam, sol
     u = np.zeros((n, sm.model.nv))
     u[:, a] = sol[:, : a.size, c]
     if comp.site is not None:
-        u[:, sm.parameters[_kinematic_columns(tol).index(c)]] = 1.0
+        u[:, sm.parameters] += tol.site_matrix()[:, c]
     djw, drot, dtr = _input_directions(sm, jw, rot, tr, u)
     rates = None
     index = {b.name: i for i, b in enumerate(sm.bushings)}

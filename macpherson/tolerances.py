@@ -16,6 +16,9 @@ kind                                      element      components
                                                        along the line from its link's origin
 ``position``                              joint        1: the joint's origin moves along
                                                        ``component`` x/y/z of the parent link
+``position``                              ``hardpoint  1: the hardpoint moves along vehicle axis
+                                          :<name>``    ``component`` on every entity it binds
+                                                       (:mod:`macpherson.hardpoint_binding`)
 ``ball_clearance``                        joint or     3: ball centre offset in the housing
                                           ``C:A|B``    (parent link / that side's link) x, y, z
 ``cylindrical_radial_clearance``          prismatic    2: axis offset perpendicular to the slide
@@ -38,7 +41,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import ToleranceFileError
+from .exceptions import ModelError, ToleranceFileError
 from .model import ParameterSite
 from .spec import SuspensionSpec
 
@@ -123,7 +126,8 @@ class Component:
     Attributes:
         variable: Index of its variable.
         name: e.g. ``"ball_B_clearance[x]"``.
-        site: Parameter site for kinematic kinds (``None`` for stiffness).
+        site: Parameter site for kinematic kinds (``None`` for stiffness); ``extra_sites``
+            the further ones of a hardpoint coordinate (moved by the same value).
         bushing: Bushing name for stiffness kinds; ``translational``/``axes`` which stiffness
             entries the variable scales.
     """
@@ -134,6 +138,13 @@ class Component:
     bushing: str | None = None
     translational: bool = True
     axes: tuple[int, ...] = ()
+    extra_sites: tuple[ParameterSite, ...] = ()
+
+    @property
+    def sites(self) -> tuple[ParameterSite, ...]:
+        """Every parameter site of the component (a hardpoint coordinate has one per bound
+        entity, all at the component's value)."""
+        return () if self.site is None else (self.site, *self.extra_sites)
 
 
 @dataclass(frozen=True)
@@ -185,7 +196,16 @@ class ToleranceSpec:
 
     @property
     def parameter_sites(self) -> tuple[ParameterSite, ...]:
-        return tuple(c.site for c in self.components if c.site is not None)
+        return tuple(s for c in self.components for s in c.sites)
+
+    def site_matrix(self) -> np.ndarray:
+        """(n_sites, n_components) 0/1 matrix: which component's value each parameter site
+        (``parameter_sites`` order) takes; a component's design derivative is the sum of its
+        sites' columns."""
+        cols = [k for k, c in enumerate(self.components) for _ in c.sites]
+        m = np.zeros((len(cols), len(self.components)))
+        m[np.arange(len(cols)), cols] = 1.0
+        return m
 
     @property
     def names(self) -> list[str]:
@@ -390,6 +410,29 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
                     ),
                 )
             )
+        elif kind == "position" and element.startswith("hardpoint:"):
+            comp = rv.get("component")
+            if comp not in _AXES:
+                raise fail(f"component = {comp!r} must be 'x', 'y' or 'z'", name)
+            from .hardpoint_binding import bind_hardpoint
+
+            hname = element[len("hardpoint:") :]
+            have = [h.name for h in spec.hardpoints]
+            if hname not in have:
+                raise fail(
+                    f"element = '{element}': no sus:hardpoint '{hname}'{nearest(hname, have)} "
+                    f"(hardpoints: {', '.join(have) or 'none'})",
+                    name,
+                )
+            try:
+                binding = bind_hardpoint(spec, hname)
+            except ModelError as exc:
+                raise fail(f"element = '{element}': {exc}", name) from None
+            check_nominal(binding.point[_AXES[comp]] / f)
+            axis = np.zeros(3)
+            axis[_AXES[comp]] = 1.0
+            sites = binding.sites(name, axis)
+            comps.append(Component(vi, name, sites[0], extra_sites=sites[1:]))
         elif kind == "position":
             comp = rv.get("component")
             if comp not in _AXES:
