@@ -5,20 +5,24 @@ A *variant* is a suspension and its tolerance file, from either
 * a folder of URDF files, each with ``<stem>.tolerances.toml`` beside it (variant name: the
   stem), or
 * a CSV table of hardpoint overrides applied to a base URDF: first column the variant name,
-  then columns ``<element>.<x|y|z>`` in mm (an empty cell keeps the base value), where the
-  element is
+  then one column per coordinate, in mm (an empty cell keeps the base value):
 
-  - a **joint**: its origin in its parent link's frame (``B.x`` = x of the lower-arm vector
-    F = B - A of the bundled strut); the child link and everything on it move with it, as
-    for the tolerance kind ``position``;
-  - a **closure side** ``<ball_constraint>:A`` or ``:B``: that point in its link's frame
-    (``H:A.z`` = height of the tie-rod ball joint on the knuckle). A bare closure name
-    (``H.z``) means the side on which a ``sus:hardpoint`` of the same name sits.
+  - ``<hardpoint>.<x|y|z>``: a ``sus:hardpoint``'s coordinate in the **vehicle frame** (x
+    rearward, y outboard, z up; Table 1's values: ``B.x`` = 975.4 for the bundled strut), on
+    the chassis or on a link. The point moves on every body that shares it (every joint
+    origin, closure point, bushing frame, spring seat, steer-axis point it binds, with the
+    child link's own coordinates compensated: :mod:`macpherson.hardpoint_binding`, the
+    same code as the tolerance variables on ``hardpoint:<name>``), so every loop stays
+    closed. A cell ``+=5`` / ``-=5``, or any number in a column headed
+    ``<hardpoint>.<x|y|z>+=``, is a change instead of a value.
+  - link-frame forms (kept from before): ``joint:<joint>.<x|y|z>`` (a bare joint name that
+    is no hardpoint also) is that joint's origin in its parent link's frame, the child link
+    and everything on it moving with it (as the tolerance kind ``position`` on a joint);
+    ``<ball_constraint>:<A|B>.<x|y|z>`` is that side's point in its link's frame.
 
-  Other hardpoints (chassis pickups that are not a joint origin) are refused: moving one
-  cleanly would mean moving every frame, joint, spring seat and visual attached there. The
-  tolerance file's nominal values of the variables on a moved element (kinds ``position``
-  and ``length``) follow the override.
+  Hardpoints move first, on the base geometry, in column order; then the link-frame forms.
+  The tolerance file's nominal values (kinds ``position`` and ``length``) of every variable
+  whose model value the overrides change follow.
 
 Per variant (one task each, on :mod:`macpherson.parallel`): sweep with exact sensitivities,
 MVFO reliability of every limited characteristic over the travel (its minimum and where), the
@@ -32,9 +36,10 @@ the files. A variant whose solve fails gets its error in the table; the others g
 A folder variant gets every check of ``macpherson sweep``: its loops must close at the
 file's geometry (an open loop is an error row naming the closure and the gap), and the
 physical checks of :mod:`macpherson.physical_checks` go to the ``warnings`` column. A CSV
-variant may move one side of a closure (``H:A.z``): that opens the loop at the file's
-geometry on purpose, and the equilibrium re-closes it (as for tolerance perturbations), so
-CSV variants are built without the closure check. A variant name (CSV cell or file stem) with
+variant of hardpoint overrides gets the closure check too; one with a link-frame override
+may move one side of a closure (``H:A.z``): that opens the loop at the file's geometry on
+purpose, and the equilibrium re-closes it (as for tolerance perturbations), so it is built
+without the closure check. A variant name (CSV cell or file stem) with
 a control or other non-printable character is refused: it would reach the terminal and the
 CSV table.
 """
@@ -61,10 +66,11 @@ from . import paper
 from . import reliability_analysis as ra
 from .exceptions import ModelError, SuspensionError, ToleranceFileError
 from .format import load_spec
+from .hardpoint_binding import bind_hardpoint, hardpoint_position, move_hardpoint
 from .io import write_csv
 from .parallel import chunk_seeds, executor_session, run_chunks
 from .perturbed import PositionModel
-from .resources import bundled
+from .resources import bundled, bundled_names
 from .sensitivity import build_sensitivity_model, sensitivity_sweep
 from .spec import SuspensionSpec
 from .tolerances import ToleranceSpec, parse_tolerances
@@ -76,6 +82,7 @@ __all__ = [
     "VariantSummary",
     "BatchResult",
     "apply_overrides",
+    "link_frame_overrides",
     "variants_from_folder",
     "variants_from_csv",
     "load_variants",
@@ -103,8 +110,8 @@ class Variant:
         source: The URDF file, or ``<table>:<row>`` for a CSV row.
         overrides: ``(column, value [mm])`` applied to the base suspension.
         require_closed: Check that every loop closes at the file's geometry (folder
-            variants); ``False`` for CSV override variants, which may move one side of a
-            closure on purpose.
+            variants, hardpoint overrides); ``False`` for CSV variants with a link-frame
+            override, which may move one side of a closure on purpose.
     """
 
     name: str
@@ -279,91 +286,113 @@ def _close(a, b) -> bool:
     return bool(np.allclose(a, b, rtol=0.0, atol=1e-9))
 
 
+def _split_key(key: str, pre: str) -> tuple[str, str, bool]:
+    """``"<element>.<axis>"`` or ``"<element>.<axis>+="`` -> (element, axis, delta?)."""
+    text = str(key).strip()
+    delta = text.endswith("+=")
+    body = text[:-2] if delta else text
+    name, _, axis = body.rpartition(".")
+    if axis not in _AXES or not name:
+        raise ModelError(
+            f"{pre}column '{key}' is not <hardpoint>.<x|y|z> (vehicle frame), "
+            "<hardpoint>.<x|y|z>+= (a delta), joint:<joint>.<x|y|z> or "
+            "<closure>:<A|B>.<x|y|z> (link frame)"
+        )
+    return name, axis, delta
+
+
+def _variable_value(spec: SuspensionSpec, v: dict) -> float | None:
+    """The model value [mm] of a ``position``/``length`` variable of decoded tolerance data
+    (``None`` for the other kinds or an element the suspension does not have)."""
+    kind, element, comp = v.get("kind"), str(v.get("element")), v.get("component")
+    try:
+        if kind == "position" and comp in _AXES and element.startswith("hardpoint:"):
+            return float(hardpoint_position(spec, element[len("hardpoint:") :])[_AXES[comp]]) / _MM
+        if kind == "position" and comp in _AXES:
+            return spec.joint(element).xyz[_AXES[comp]] / _MM
+        if kind == "length":
+            cname, _, side = element.partition(":")
+            c = next(c for c in spec.closures if c.name == cname)
+            return float(np.linalg.norm(c.p_ap if side == "A" else c.p_bq)) / _MM
+    except (KeyError, StopIteration, ModelError):
+        return None
+    return None
+
+
 def apply_overrides(
     spec: SuspensionSpec, tolerance_data: dict, overrides: Mapping[str, float], *, where: str = ""
 ) -> tuple[SuspensionSpec, dict]:
-    """Move joint origins and closure points of ``spec`` (see the module docstring).
+    """Move hardpoints, joint origins and closure points of ``spec`` (module docstring).
 
     Args:
         spec: Base suspension.
         tolerance_data: Its decoded tolerance file (not modified).
-        overrides: ``"<element>.<x|y|z>"`` -> new coordinate [mm] in the element's link frame.
+        overrides: ``"<hardpoint>.<x|y|z>"`` -> the hardpoint's vehicle-frame coordinate
+            [mm] (x rearward, y outboard, z up; Table 1's values), ``"<hardpoint>.<x|y|z>+="``
+            -> a change of it [mm]; the link-frame forms ``"joint:<joint>.<x|y|z>"`` (a bare
+            joint name that is no hardpoint also) and ``"<closure>:<A|B>.<x|y|z>"`` -> that
+            coordinate in its link's frame [mm] (``+=`` for a change). Hardpoints move first,
+            on the base geometry, in column order; then the link-frame forms.
         where: Prefix of error messages (e.g. ``"table.csv, row 3"``).
 
     Returns:
-        The new suspension and a copy of the tolerance data whose nominal values follow.
+        The new suspension and a copy of the tolerance data whose ``position``/``length``
+        nominal values follow (each by the change of its model value).
 
     Raises:
-        ModelError: an unknown element or axis, or a hardpoint that is neither a joint origin
-            nor a closure point.
+        ModelError: an unknown element or axis, a bad delta, a hardpoint that binds nothing.
     """
     pre = f"{where}: " if where else ""
     joints = {j.name: j for j in spec.joints}
     closures = {c.name: c for c in spec.closures}
     hardpoints = {h.name: h for h in spec.hardpoints}
+    points: dict[str, np.ndarray] = {}  # hardpoint -> new vehicle-frame position [m]
     moved: dict[tuple[str, str], list[float]] = {}
     for key, value in overrides.items():
-        name, _, axis = str(key).strip().rpartition(".")
-        if axis not in _AXES or not name:
-            raise ModelError(f"{pre}column '{key}' is not <joint or closure>.<x|y|z>")
+        name, axis, delta = _split_key(key, pre)
         if not math.isfinite(value):
             raise ModelError(f"{pre}column '{key}': {value!r} is not a finite number of mm")
-        if name in joints:
-            target = ("joint", name)
-            start = joints[name].xyz
+        if name in hardpoints:
+            try:
+                bind_hardpoint(spec, name)
+            except ModelError as exc:
+                raise ModelError(f"{pre}column '{key}': {exc}") from None
+            p = points.setdefault(name, hardpoint_position(spec, name))
+            p[_AXES[axis]] = (p[_AXES[axis]] if delta else 0.0) + float(value) * _MM
+            continue
+        jname = name[len("joint:") :] if name.startswith("joint:") else name
+        if jname in joints:
+            target = ("joint", jname)
+            start = joints[jname].xyz
         else:
             cname, colon, side = name.partition(":")
             c = closures.get(cname)
-            if c is None:
-                if name in hardpoints:
-                    h = hardpoints[name]
-                    raise ModelError(
-                        f"{pre}column '{key}': hardpoint '{name}' (on {h.link}) is neither a "
-                        "joint origin nor a closure point: override a joint "
-                        f"({', '.join(joints)}) or a closure side "
-                        f"({', '.join(f'{n}:A, {n}:B' for n in closures) or 'none'})"
-                    )
+            if c is None or not colon:
                 raise ModelError(
-                    f"{pre}column '{key}': '{name}' is not a joint ({', '.join(joints)}) or a "
-                    f"closure side ({', '.join(f'{n}:A, {n}:B' for n in closures) or 'none'})"
+                    f"{pre}column '{key}': '{name}' is not a hardpoint "
+                    f"(hardpoints: {', '.join(hardpoints) or 'none'}), a joint (joint:<name>; "
+                    f"joints: {', '.join(joints)}) or a closure side "
+                    f"({', '.join(f'{n}:A, {n}:B' for n in closures) or 'none'})"
                 )
-            if not colon:
-                h = hardpoints.get(cname)
-                if h is not None and h.link == c.body_a and _close(h.xyz, c.p_ap):
-                    side = "A"
-                elif h is not None and h.link == c.body_b and _close(h.xyz, c.p_bq):
-                    side = "B"
-                else:
-                    raise ModelError(
-                        f"{pre}column '{key}': closure '{cname}' has two sides: write "
-                        f"'{cname}:A.{axis}' ({c.body_a}) or '{cname}:B.{axis}' ({c.body_b})"
-                    )
             if side not in ("A", "B"):
                 raise ModelError(f"{pre}column '{key}': closure side '{side}' is not A or B")
             target = ("closure", f"{cname}:{side}")
             start = c.p_ap if side == "A" else c.p_bq
         xyz = moved.setdefault(target, list(start))
-        xyz[_AXES[axis]] = float(value) * _MM
-    data = copy.deepcopy(tolerance_data)
-    new_joints = list(spec.joints)
-    new_closures = list(spec.closures)
-    new_hardpoints = list(spec.hardpoints)
-    variables = data.get("variable") if isinstance(data.get("variable"), list) else []
+        xyz[_AXES[axis]] = (xyz[_AXES[axis]] if delta else 0.0) + float(value) * _MM
+    new = spec
+    for name, p in points.items():
+        new = move_hardpoint(new, name, p - hardpoint_position(new, name))
+    new_joints = list(new.joints)
+    new_closures = list(new.closures)
+    new_hardpoints = list(new.hardpoints)
     for (kind, name), xyz in moved.items():
         xyz_t = (xyz[0], xyz[1], xyz[2])
         if kind == "joint":
             new_joints = [replace(j, xyz=xyz_t) if j.name == name else j for j in new_joints]
-            for v in variables:
-                if (
-                    isinstance(v, dict)
-                    and v.get("kind") == "position"
-                    and str(v.get("element")) == name
-                    and v.get("component") in _AXES
-                ):
-                    v["nominal"] = xyz_t[_AXES[v["component"]]] / _MM
             continue
         cname, _, side = name.partition(":")
-        c = closures[cname]
+        c = next(x for x in new_closures if x.name == cname)
         old, link = (c.p_ap, c.body_a) if side == "A" else (c.p_bq, c.body_b)
         nc = replace(c, p_ap=xyz_t) if side == "A" else replace(c, p_bq=xyz_t)
         new_closures = [nc if x.name == cname else x for x in new_closures]
@@ -373,16 +402,29 @@ def apply_overrides(
             else h
             for h in new_hardpoints
         ]
-        for v in variables:
-            if isinstance(v, dict) and v.get("kind") == "length" and str(v.get("element")) == name:
-                v["nominal"] = float(np.linalg.norm(xyz_t)) / _MM
     new = replace(
-        spec,
+        new,
         joints=tuple(new_joints),
         closures=tuple(new_closures),
         hardpoints=tuple(new_hardpoints),
     )
+    data = copy.deepcopy(tolerance_data)
+    variables = data.get("variable") if isinstance(data.get("variable"), list) else []
+    for v in variables:
+        if not isinstance(v, dict) or not isinstance(v.get("nominal"), int | float):
+            continue
+        before, after = _variable_value(spec, v), _variable_value(new, v)
+        if before is not None and after is not None and not _close(before * _MM, after * _MM):
+            v["nominal"] = after
     return new, data
+
+
+def link_frame_overrides(spec: SuspensionSpec, overrides: Mapping[str, float]) -> bool:
+    """Whether any override uses a link-frame form: it may open a loop at the file's
+    geometry on purpose, so such a variant is built without the closure check (hardpoint
+    overrides move every side of the point and keep the loops closed)."""
+    names = {h.name for h in spec.hardpoints}
+    return any(_split_key(k, "")[0] not in names for k in overrides)
 
 
 def variants_from_folder(folder: str | Path) -> list[Variant]:
@@ -404,6 +446,30 @@ def variants_from_folder(folder: str | Path) -> list[Variant]:
         v.tolerances()  # validate now: an input error stops the batch before it starts
         out.append(v)
     return out
+
+
+def _cell(column: str, cell: str, where: str) -> tuple[str, float]:
+    """One CSV cell -> (override key, mm): ``5`` sets the coordinate, ``+=5`` / ``-=5``
+    changes it (as does any number in a ``<element>.<axis>+=`` column)."""
+    text = cell.strip()
+    key = column.strip()
+    sign = 1.0
+    if text[:2] in ("+=", "-="):
+        if key.endswith("+="):
+            raise ModelError(
+                f"{where}, column '{column}': {cell!r}: the column already holds changes "
+                "(+=): write the number alone"
+            )
+        sign = -1.0 if text[0] == "-" else 1.0
+        text, key = text[2:].strip(), key + "+="
+    try:
+        value = float(text)
+    except ValueError:
+        raise ModelError(
+            f"{where}, column '{column}': {cell!r} is not a number (valid: a coordinate in mm, "
+            "or +=<mm> / -=<mm> for a change)"
+        ) from None
+    return key, sign * value
 
 
 def variants_from_csv(
@@ -451,17 +517,16 @@ def variants_from_csv(
         seen.add(name)
         ov: dict[str, float] = {}
         for col, cell in zip(head[1:], r[1:], strict=False):
-            if not cell.strip():
-                continue
-            try:
-                ov[col] = float(cell)
-            except ValueError:
-                raise ModelError(f"{where}, column '{col}': {cell!r} is not a number") from None
+            if cell.strip():
+                key, value = _cell(col, cell, where)
+                ov[key] = value
         vspec, vdata = apply_overrides(spec, data, ov, where=where)
         vspec = replace(vspec, name=f"{spec.name} [{name}]")
-        # an override may move one side of a closure: the loop is open at the file's geometry
-        # on purpose and the equilibrium re-closes it, so no closure check (require_closed)
-        v = Variant(name, vspec, vdata, str(tol_path), f"{table}:{k}", tuple(ov.items()), False)
+        # a link-frame override may move one side of a closure: the loop is open at the
+        # file's geometry on purpose and the equilibrium re-closes it, so no closure check
+        # (require_closed); hardpoint overrides keep every loop closed and get the check
+        closed = not link_frame_overrides(spec, ov)
+        v = Variant(name, vspec, vdata, str(tol_path), f"{table}:{k}", tuple(ov.items()), closed)
         v.tolerances()
         out.append(v)
     return out
@@ -470,13 +535,17 @@ def variants_from_csv(
 def load_variants(
     source: str | Path, *, base: str | Path | None = None, tolerances: str | Path | None = None
 ) -> list[Variant]:
-    """Variants of a folder of URDF files or of a CSV table of overrides (see module)."""
+    """Variants of a folder of URDF files or of a CSV table of overrides (see module); a
+    bare file name that does not exist but is a bundled table (``macpherson.variants.csv``)
+    is that table."""
     source = Path(source)
     if source.is_dir():
         if base is not None or tolerances is not None:
             raise ModelError("a base URDF / tolerance file applies to a CSV table, not a folder")
         return variants_from_folder(source)
     if source.suffix.lower() == ".csv":
+        if not source.exists() and source.name == str(source) and source.name in bundled_names():
+            source = bundled(source.name)  # a shipped example table, by name
         return variants_from_csv(source, base, tolerances)
     if not source.exists():
         raise ModelError(f"{source}: no such folder or CSV table")

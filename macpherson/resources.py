@@ -25,5 +25,5 @@ def bundled(name: str = DEFAULT_URDF) -> Path:
 
 
 def bundled_names() -> list[str]:
-    """Names of the bundled suspension and tolerance files."""
-    return sorted(p.name for p in _root().iterdir() if p.suffix in (".urdf", ".toml"))
+    """Names of the bundled suspension, tolerance and example variant (CSV) files."""
+    return sorted(p.name for p in _root().iterdir() if p.suffix in (".urdf", ".toml", ".csv"))

@@ -3,6 +3,7 @@ sensitivities against re-solved, rebuilt designs) and ``macpherson batch`` hardp
 
 from __future__ import annotations
 
+import csv
 import tomllib
 from dataclasses import replace
 from pathlib import Path
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 
 import macpherson as mp
+from macpherson import batch
 from macpherson import reliability_analysis as ra
 from macpherson.cli import main
 from macpherson.equilibrium import wheel_centre_height
@@ -226,3 +228,159 @@ def test_kind_position_on_a_joint_is_unchanged(strut):
     v = tol.variables[tol.names.index("lower_arm_Fx")]
     assert tol.components[v.components[0]].site.target == "joint:B"
     assert tol.components[v.components[0]].extra_sites == ()
+
+
+# ---------------------------------------------------------------------------------------
+# macpherson batch: vehicle-frame hardpoint overrides
+
+GRID = np.array([-0.04, 0.0, 0.04])
+
+
+def _edited_urdf_b_forward(tmp_path: Path) -> Path:
+    """The bundled strut with B moved 5 mm along vehicle x, edited by hand: joint B's origin
+    in the lower arm, and every other knuckle coordinate compensated (the knuckle's frame is
+    at B)."""
+    text = URDF.read_text(encoding="utf-8")
+    edits = [
+        ('origin xyz="-0.0386 0.3423 -0.021"', 'origin xyz="-0.0336 0.3423 -0.021"'),  # joint B
+        ('origin xyz="0.0046 0.0267 0.126"', 'origin xyz="-0.0004 0.0267 0.126"'),  # wheel E
+        ('origin xyz="0.0148 -0.1177 0.3785"', 'origin xyz="0.0098 -0.1177 0.3785"'),  # D_slide
+        ('value="0.1266 -0.0523 0.1765"', 'value="0.1216 -0.0523 0.1765"'),  # H on the knuckle
+        ('link="knuckle" xyz="0.0173 -0.0883 0.444"', 'link="knuckle" xyz="0.0123 -0.0883 0.444"'),
+        (
+            'link="knuckle" xyz="0.0148 -0.1177 0.3785"',
+            'link="knuckle" xyz="0.0098 -0.1177 0.3785"',
+        ),
+        (
+            'link="knuckle" xyz="0.1266 -0.0523 0.1765"',
+            'link="knuckle" xyz="0.1216 -0.0523 0.1765"',
+        ),
+        ('link="knuckle" xyz="0.0046 0.0267 0.126"', 'link="knuckle" xyz="-0.0004 0.0267 0.126"'),
+    ]
+    for old, new in edits:
+        assert text.count(old) >= 1, old
+        text = text.replace(old, new)
+    out = tmp_path / "b_forward.urdf"
+    out.write_text(text, encoding="utf-8")
+    return out
+
+
+def _edited_urdf_c_up(tmp_path: Path) -> Path:
+    """The bundled strut with the top mount C (a chassis point) 5 mm higher, edited by hand:
+    both bushing frames, the steer axis's upper point and the hardpoint."""
+    text = URDF.read_text(encoding="utf-8")
+    edits = [
+        ('link="chassis" xyz="1 0.551 0.605"', 'link="chassis" xyz="1 0.551 0.61"'),
+        (
+            'link="strut_upper" xyz="0.0098 -0.0246 0.2525"',
+            'link="strut_upper" xyz="0.0098 -0.0246 0.2575"',
+        ),
+    ]
+    for old, new in edits:
+        assert text.count(old) >= 1, old
+        text = text.replace(old, new)
+    out = tmp_path / "c_up.urdf"
+    out.write_text(text, encoding="utf-8")
+    return out
+
+
+def _same_sweep(a, b) -> None:
+    ra_, rb = mp.sweep(mp.build_model(a), GRID), mp.sweep(mp.build_model(b), GRID)
+    for c in NAMES + ("wheel_load",):
+        assert np.allclose(ra_.values[c], rb.values[c], rtol=1e-9, atol=1e-10), c
+
+
+def test_override_absolute_table1_value_equals_the_edited_urdf(strut, tmp_path):
+    """``B.x=980.4`` (vehicle frame, Table 1's 975.4 + 5) is the hand-edited URDF."""
+    new, data = batch.apply_overrides(strut, _data(), {"B.x": 980.4})
+    assert np.allclose(hardpoint_position(new, "B"), [0.9804, 0.6933, -0.026])
+    _same_sweep(new, mp.load_spec(_edited_urdf_b_forward(tmp_path)))
+    nominal = {v["name"]: v["nominal"] for v in data["variable"]}
+    assert nominal["lower_arm_Fx"] == pytest.approx(-33.6)  # the tolerance file follows
+    parse_tolerances(data, new)  # and still agrees with the suspension
+
+
+def test_override_delta_on_a_chassis_point_equals_the_edited_urdf(strut, tmp_path):
+    new, _ = batch.apply_overrides(strut, _data(), {"C.z+=": 5.0})
+    assert np.allclose(hardpoint_position(new, "C"), [1.0, 0.551, 0.610])
+    _same_sweep(new, mp.load_spec(_edited_urdf_c_up(tmp_path)))
+    same, _ = batch.apply_overrides(strut, _data(), {"C.z": 610.0})
+    _same_sweep(new, same)
+
+
+def test_csv_hardpoint_variants_run_closed(tmp_path, strut):
+    """A CSV of vehicle-frame overrides: absolute, ``+=``/``-=`` cells, a delta column, a
+    chassis point; the variants keep the closure check and run."""
+    table = tmp_path / "v.csv"
+    table.write_text(
+        "variant,B.x,A.z,C.z+=,G.y\n"
+        "strut,,,,\n"
+        "b_back,980.4,,,\n"
+        "a_down,,-=3,,\n"
+        "c_up,,,5,\n"
+        "g_in,,,,341\n"
+    )
+    vs = batch.load_variants(table)
+    assert [v.require_closed for v in vs] == [True] * 5
+    assert np.allclose(hardpoint_position(vs[2].spec, "A"), [1.014, 0.351, -0.008])
+    assert np.allclose(hardpoint_position(vs[4].spec, "G"), [1.322, 0.341, 0.003])
+    _same_sweep(vs[3].spec, mp.load_spec(_edited_urdf_c_up(tmp_path)))
+    res = batch.run_batch(table, batch.BatchOptions(travel=GRID, workers=1))
+    assert all(v.error is None for v in res.variants)
+    caster = [v.design["caster"] for v in res.variants]
+    assert len({round(c, 9) for c in caster}) == 5  # every override changes the design
+    # the old link-frame forms keep working, without the closure check
+    old = tmp_path / "old.csv"
+    old.write_text("variant,joint:B.x,H:A.z\nv,-33.6,181.5\n")
+    (v,) = batch.load_variants(old)
+    assert v.require_closed is False and v.spec.joint("B").xyz[0] == pytest.approx(-0.0336)
+
+
+def test_override_errors(strut, tmp_path, capsys):
+    data = _data()
+    with pytest.raises(
+        ModelError, match=r"row 3: column 'Q.x': 'Q' is not a hardpoint \(hardpoints: A"
+    ):
+        batch.apply_overrides(strut, data, {"Q.x": 1.0}, where="row 3")
+    with pytest.raises(ModelError, match=r"column 'B.w' is not <hardpoint>.<x\|y\|z>"):
+        batch.apply_overrides(strut, data, {"B.w": 1.0})
+    with pytest.raises(ModelError, match=r"column 'B.x\+' is not <hardpoint>"):
+        batch.apply_overrides(strut, data, {"B.x+": 1.0})
+    spec = replace(
+        strut, hardpoints=strut.hardpoints + (Hardpoint("Z", "chassis", (1.0, 0.5, 0.2)),)
+    )
+    with pytest.raises(ModelError, match="column 'Z.x': .*'Z' .*coincides with no joint origin"):
+        batch.apply_overrides(spec, data, {"Z.x": 1.0})
+    cases = [
+        ("variant,A.z\nv,+=abc\n", "column 'A.z': '+=abc' is not a number"),
+        ("variant,A.z\nv,=+5\n", "column 'A.z': '=+5' is not a number"),
+        ("variant,A.z+=\nv,+=5\n", "the column already holds changes"),
+        ("variant,Q.z\nv,5\n", "'Q' is not a hardpoint"),
+        ("variant,A.q\nv,5\n", "column 'A.q' is not <hardpoint>"),
+    ]
+    for text, message in cases:
+        table = tmp_path / "bad.csv"
+        table.write_text(text)
+        argv = ["batch", str(table), "--no-progress", "--out", str(tmp_path / "o.csv")]
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and message in err and "row 2" in err, err
+        assert not (tmp_path / "o.csv").exists()
+
+
+def test_shipped_variants_table_is_the_documented_one_and_runs_by_name(tmp_path, monkeypatch):
+    """docs/parallel.md's example table is shipped (``macpherson.variants.csv``) and runs by
+    name from any directory."""
+    shipped = mp.bundled("macpherson.variants.csv").read_text(encoding="utf-8")
+    doc = (ROOT.parent / "docs" / "parallel.md").read_text(encoding="utf-8")
+    block = doc.split("```\nvariant,", 1)[1].split("```", 1)[0]
+    assert "variant," + block == shipped
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "summary.csv"
+    argv = ["batch", "macpherson.variants.csv", "--travel=-40:40:40", "--workers", "1"]
+    assert main(argv + ["--no-progress", "--out", str(out)]) == 0
+    with out.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["variant"] for r in rows][:3] == ["strut", "b_rearward", "b_up"]
+    assert len(rows) == 7 and all(r["error"] == "" for r in rows)
+    assert len({r["caster_deg"] for r in rows}) == 7

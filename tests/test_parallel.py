@@ -254,7 +254,7 @@ def test_cli_reliability_bad_scheduler(monkeypatch, capsys):
 
 
 def _write_table(path: Path) -> Path:
-    path.write_text("variant,B.x,H.z\nstrut,,\n# a comment row\nb_forward,-33.6,181.5\n")
+    path.write_text("variant,joint:B.x,H:A.z\nstrut,,\n# a comment row\nb_forward,-33.6,181.5\n")
     return path
 
 
@@ -278,19 +278,17 @@ def test_batch_cli_two_variants(tmp_path, capsys, problem):
 
 def test_batch_overrides_follow_into_tolerance_nominals(strut_spec):
     data = batch._read_tolerance_data(TOL)
-    spec, new = batch.apply_overrides(strut_spec, data, {"B.x": -30.0, "H:B.y": 350.0})
+    spec, new = batch.apply_overrides(strut_spec, data, {"joint:B.x": -30.0, "H:B.y": 350.0})
     assert spec.joint("B").xyz[0] == pytest.approx(-0.030)
     assert spec.closures[0].p_bq[1] == pytest.approx(0.350)
     nominal = {v["name"]: v["nominal"] for v in new["variable"]}
     assert nominal["lower_arm_Fx"] == pytest.approx(-30.0)
     assert nominal["tie_rod_length"] == pytest.approx(np.linalg.norm([-34.0, 350.0, -7.5]))
     assert {v["name"]: v["nominal"] for v in data["variable"]}["lower_arm_Fx"] == -38.6
-    h, _ = batch.apply_overrides(strut_spec, data, {"H.z": 180.0})  # hardpoint H: knuckle side
+    h, _ = batch.apply_overrides(strut_spec, data, {"H:A.z": 180.0})  # link frame: knuckle
     assert h.closures[0].p_ap[2] == pytest.approx(0.180)
     assert [x for x in h.hardpoints if x.name == "H"][0].xyz[2] == pytest.approx(0.180)
-    with pytest.raises(ModelError, match="hardpoint 'A' .* neither a joint origin"):
-        batch.apply_overrides(strut_spec, data, {"A.x": 1000.0})
-    with pytest.raises(ModelError, match="'Q' is not a joint"):
+    with pytest.raises(ModelError, match="'Q' is not a hardpoint"):
         batch.apply_overrides(strut_spec, data, {"Q.x": 1.0})
     with pytest.raises(ModelError, match="column 'B.w' is not"):
         batch.apply_overrides(strut_spec, data, {"B.w": 1.0})
