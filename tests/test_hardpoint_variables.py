@@ -148,6 +148,26 @@ def test_hardpoint_sensitivities_match_rebuilt_designs(strut, hp_problem, name, 
         assert np.allclose(sens.gradient[c][:, col], fd, rtol=1e-5, atol=2e-8), (c, mode)
 
 
+def test_travel_derivative_sensitivities_of_hardpoint_variables(strut):
+    """Bump steer, camber gain, wheel rate and roll-centre height (the travel-derivative
+    quantities, complex step along the sites' joint direction) against rebuilt designs."""
+    points = [("B", "z"), ("T", "z"), ("A", "x"), ("E", "z")]
+    tol = parse_tolerances(_with_hardpoints(strut, points), strut)
+    sm = build_sensitivity_model(strut, tol)
+    sens = sensitivity_sweep(sm, tol, TRAVEL, travel_derivatives=True)
+    z0 = wheel_centre_height(sm, sm.create_data(), sm.q0)
+    h = 1e-5
+    for name, comp in points:
+        col = tol.variables[tol.names.index(f"hp_{name}_{comp}")].components[0]
+        d = np.zeros(3)
+        d["xyz".index(comp)] = h
+        plus, minus = (_rebuilt(strut, "compliant", name, s * d, z0) for s in (1.0, -1.0))
+        for c in ("bump_steer", "camber_gain", "wheel_rate", "roll_centre_height"):
+            fd = (plus[c] - minus[c]) / (2 * h)
+            scale = np.abs(fd).max()
+            assert np.allclose(sens.gradient[c][:, col], fd, rtol=1e-5, atol=1e-7 * scale), c
+
+
 def test_hardpoint_gradients_are_not_trivial(hp_problem):
     """The check above is not on zeros: B and T move toe by about 1 deg per mm here."""
     _, tol, _, sens = hp_problem
