@@ -347,7 +347,7 @@ def apply_overrides(
     closures = {c.name: c for c in spec.closures}
     hardpoints = {h.name: h for h in spec.hardpoints}
     points: dict[str, np.ndarray] = {}  # hardpoint -> new vehicle-frame position [m]
-    moved: dict[tuple[str, str], list[float]] = {}
+    link_items: list[tuple[tuple[str, str], str, bool, float]] = []
     for key, value in overrides.items():
         name, axis, delta = _split_key(key, pre)
         if not math.isfinite(value):
@@ -363,7 +363,6 @@ def apply_overrides(
         jname = name[len("joint:") :] if name.startswith("joint:") else name
         if jname in joints:
             target = ("joint", jname)
-            start = joints[jname].xyz
         else:
             cname, colon, side = name.partition(":")
             c = closures.get(cname)
@@ -377,12 +376,24 @@ def apply_overrides(
             if side not in ("A", "B"):
                 raise ModelError(f"{pre}column '{key}': closure side '{side}' is not A or B")
             target = ("closure", f"{cname}:{side}")
-            start = c.p_ap if side == "A" else c.p_bq
-        xyz = moved.setdefault(target, list(start))
-        xyz[_AXES[axis]] = (xyz[_AXES[axis]] if delta else 0.0) + float(value) * _MM
+        link_items.append((target, axis, delta, float(value)))
     new = spec
     for name, p in points.items():
-        new = move_hardpoint(new, name, p - hardpoint_position(new, name))
+        try:
+            new = move_hardpoint(new, name, p - hardpoint_position(new, name))
+        except ModelError as exc:
+            raise ModelError(f"{pre}{exc}") from None
+    # the link-frame forms, from the geometry the hardpoints left
+    moved: dict[tuple[str, str], list[float]] = {}
+    for target, axis, delta, value in link_items:
+        if target[0] == "joint":
+            start = new.joint(target[1]).xyz
+        else:
+            cname, _, side = target[1].partition(":")
+            c = next(x for x in new.closures if x.name == cname)
+            start = c.p_ap if side == "A" else c.p_bq
+        xyz = moved.setdefault(target, list(start))
+        xyz[_AXES[axis]] = (xyz[_AXES[axis]] if delta else 0.0) + value * _MM
     new_joints = list(new.joints)
     new_closures = list(new.closures)
     new_hardpoints = list(new.hardpoints)

@@ -328,6 +328,13 @@ def test_override_delta_on_a_chassis_point_equals_the_edited_urdf(strut, tmp_pat
     _same_sweep(new, same)
 
 
+def test_hardpoint_then_link_frame_override(strut):
+    """A link-frame override applies to the geometry the hardpoint overrides left."""
+    new, _ = batch.apply_overrides(strut, _data(), {"B.x+=": 5.0, "joint:B.z": -20.0})
+    assert np.allclose(new.joint("B").xyz, [-0.0336, 0.3423, -0.020])
+    assert np.allclose(hardpoint_position(new, "B"), [0.9804, 0.6933, -0.025])
+
+
 def test_csv_hardpoint_variants_run_closed(tmp_path, strut):
     """A CSV of vehicle-frame overrides: absolute, ``+=``/``-=`` cells, a delta column, a
     chassis point; the variants keep the closure check and run."""
