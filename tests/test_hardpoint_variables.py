@@ -148,6 +148,42 @@ def test_hardpoint_sensitivities_match_rebuilt_designs(strut, hp_problem, name, 
         assert np.allclose(sens.gradient[c][:, col], fd, rtol=1e-5, atol=2e-8), (c, mode)
 
 
+DW_POINTS = [("LF", "z"), ("UR", "x"), ("BU", "y"), ("BL", "z"), ("H", "z"), ("S1", "x")]
+
+
+@pytest.mark.parametrize("mode", ["compliant", "kinematic"])
+def test_double_wishbone_hardpoint_sensitivities_match_rebuilt_designs(mode):
+    """A second topology: bushing pickups, the lower ball joint (a tree joint), the upper one
+    (a loop closure, with the steer axis's upper point), the tie-rod end, a spring seat."""
+    spec = mp.load_spec(ROOT / "double_wishbone.urdf")
+    data = tomllib.loads((ROOT / "double_wishbone.tolerances.toml").read_text(encoding="utf-8"))
+    for n, c in DW_POINTS:
+        data["variable"].append(
+            {
+                "name": f"hp_{n}_{c}",
+                "kind": "position",
+                "element": f"hardpoint:{n}",
+                "component": c,
+                "unit": "mm",
+                "nominal": float(hardpoint_position(spec, n)["xyz".index(c)] * 1e3),
+                "tolerance": 0.5,
+            }
+        )
+    tol = parse_tolerances(data, spec)
+    sm = build_sensitivity_model(spec, tol, mode=mode)
+    sens = sensitivity_sweep(sm, tol, TRAVEL)
+    z0 = wheel_centre_height(sm, sm.create_data(), sm.q0)
+    h = 1e-5
+    for n, comp in DW_POINTS:
+        col = tol.variables[tol.names.index(f"hp_{n}_{comp}")].components[0]
+        d = np.zeros(3)
+        d["xyz".index(comp)] = h
+        plus, minus = (_rebuilt(spec, mode, n, s * d, z0) for s in (1.0, -1.0))
+        for c in NAMES:
+            fd = (plus[c] - minus[c]) / (2 * h)
+            assert np.allclose(sens.gradient[c][:, col], fd, rtol=1e-5, atol=2e-8), (n, c)
+
+
 def test_travel_derivative_sensitivities_of_hardpoint_variables(strut):
     """Bump steer, camber gain, wheel rate and roll-centre height (the travel-derivative
     quantities, complex step along the sites' joint direction) against rebuilt designs."""
