@@ -448,6 +448,11 @@ def _build(
 
     def add_params(parent: int, placement: pin.SE3, sites: list[ParameterSite]) -> tuple:
         for s in sites:
+            if s.name in param_joint_ids:
+                raise ModelError(
+                    f"{where}: parameter site '{s.name}' would be inserted twice: its target "
+                    f"'{s.target}' is used by two elements; give each element its own frame"
+                )
             axis = np.asarray(s.axis, float)
             if s.frame == "vehicle":  # vehicle axes at design -> axes of the insertion frame
                 axis = (world[parent] * placement).rotation.T @ axis

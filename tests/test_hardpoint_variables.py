@@ -447,3 +447,18 @@ def test_shipped_variants_table_is_the_documented_one_and_runs_by_name(tmp_path,
     assert [r["variant"] for r in rows][:3] == ["strut", "b_rearward", "b_up"]
     assert len(rows) == 7 and all(r["error"] == "" for r in rows)
     assert len({r["caster_deg"] for r in rows}) == 7
+
+
+def test_a_frame_shared_by_two_bushings_is_refused_for_a_hardpoint(strut):
+    """A parameter site is inserted once: a bushing frame shared by two bushings cannot carry
+    a hardpoint's motion for both (one line, not a silently free parameter joint)."""
+    g = next(b for b in strut.bushings if b.name == "G")
+    spec = replace(
+        strut,
+        bushings=tuple(replace(b, frame_c="A_arm") if b is g else b for b in strut.bushings),
+    )
+    site = bind_hardpoint(spec, "A").sites("A_x", (1.0, 0.0, 0.0))
+    with pytest.raises(
+        ModelError, match="parameter site 'A_x@frame:A_arm' would be inserted twice"
+    ):
+        mp.build_model(spec, parameter_sites=site, require_closed=False)
