@@ -38,6 +38,7 @@ written into the file's coordinates.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import lru_cache
 
 import numpy as np
 import pinocchio as pin
@@ -53,6 +54,7 @@ __all__ = [
     "hardpoint_position",
     "bind_hardpoint",
     "unbound_hardpoints",
+    "label_warnings",
     "move_hardpoint",
 ]
 
@@ -196,13 +198,27 @@ def bind_hardpoint(spec: SuspensionSpec, name: str) -> HardpointBinding:
 
 def unbound_hardpoints(spec: SuspensionSpec) -> tuple[str, ...]:
     """Names of the hardpoints that bind nothing (labels only)."""
+    return tuple(name for name, _ in _label_messages(spec))
+
+
+@lru_cache(maxsize=16)
+def _label_messages(spec: SuspensionSpec) -> tuple[tuple[str, str], ...]:
     out = []
     for h in spec.hardpoints:
         try:
             bind_hardpoint(spec, h.name)
-        except ModelError:
-            out.append(h.name)
+        except ModelError as exc:
+            out.append((h.name, str(exc)))
     return tuple(out)
+
+
+def label_warnings(spec: SuspensionSpec) -> tuple[str, ...]:
+    """One warning per hardpoint that binds nothing: moving it in the file moves nothing (a
+    sweep reports them with its physical-check warnings)."""
+    return tuple(
+        f"{msg} (moving it in the file changes nothing: put it exactly at the entity it names)"
+        for _, msg in _label_messages(spec)
+    )
 
 
 def move_hardpoint(spec: SuspensionSpec, name: str, delta) -> SuspensionSpec:

@@ -389,4 +389,7 @@ def sweep(
             rates=newton.get("rates"),
             data=sd,
         )
+        from .hardpoint_binding import label_warnings
+
+        warnings = tuple(warnings) + label_warnings(sm.spec)
     return SweepResult(travel, sm.mode, q_out, lam_out, values, design, iters, res, x_out, warnings)

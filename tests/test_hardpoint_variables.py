@@ -103,6 +103,10 @@ def test_a_label_only_hardpoint_is_refused(strut):
         bind_hardpoint(spec, "Z")
     with pytest.raises(ModelError, match="no sus:hardpoint 'Q' \\(hardpoints: A, G, C"):
         move_hardpoint(spec, "Q", (0.0, 0.0, 0.001))
+    # a sweep says so (a hardpoint moved in the file alone moves nothing)
+    (w,) = mp.sweep(mp.build_model(spec), [0.0, 0.01]).warnings
+    assert "sus:hardpoint 'Z'" in w and "changes nothing" in w
+    assert mp.sweep(mp.build_model(strut), [0.0, 0.01]).warnings == ()
 
 
 @pytest.mark.parametrize("name", ["A", "G", "C", "T", "S0", "B", "D", "H", "E", "S1"])
