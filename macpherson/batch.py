@@ -290,7 +290,7 @@ def _split_key(key: str, pre: str) -> tuple[str, str, bool]:
     """``"<element>.<axis>"`` or ``"<element>.<axis>+="`` -> (element, axis, delta?)."""
     text = str(key).strip()
     delta = text.endswith("+=")
-    body = text[:-2] if delta else text
+    body = text[:-2].rstrip() if delta else text
     name, _, axis = body.rpartition(".")
     if axis not in _AXES or not name:
         raise ModelError(

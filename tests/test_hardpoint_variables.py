@@ -366,6 +366,8 @@ def test_override_delta_on_a_chassis_point_equals_the_edited_urdf(strut, tmp_pat
     _same_sweep(new, mp.load_spec(_edited_urdf_c_up(tmp_path)))
     same, _ = batch.apply_overrides(strut, _data(), {"C.z": 610.0})
     _same_sweep(new, same)
+    spaced, _ = batch.apply_overrides(strut, _data(), {" C.z +=": 5.0})  # a CSV header as typed
+    assert np.allclose(hardpoint_position(spaced, "C"), [1.0, 0.551, 0.610])
 
 
 def test_hardpoint_then_link_frame_override(strut):
