@@ -64,7 +64,6 @@ from .format import load_spec
 from .io import write_csv
 from .parallel import chunk_seeds, executor_session, run_chunks
 from .perturbed import PositionModel
-from .resources import bundled
 from .sensitivity import build_sensitivity_model, sensitivity_sweep
 from .spec import SuspensionSpec
 from .tolerances import ToleranceSpec, parse_tolerances
@@ -410,23 +409,28 @@ def variants_from_csv(
     table: str | Path,
     base: str | Path | None = None,
     tolerances: str | Path | None = None,
+    *,
+    template: str | None = None,
 ) -> list[Variant]:
     """The variants of a CSV table of overrides applied to ``base``.
 
     Args:
         table: CSV file: header ``variant,<element>.<x|y|z>,...``; one row per variant; rows
             whose first cell starts with ``#`` are comments.
-        base: Base URDF (default: the bundled strut).
-        tolerances: Base tolerance file (default: ``<stem>.tolerances.toml`` beside ``base``).
+        base: Base suspension: a URDF, a hardpoint table (built with ``template`` if it
+            names none) or a bundled name (default: the bundled strut).
+        tolerances: Base tolerance file (default: ``<stem>.tolerances.toml`` beside ``base``,
+            else a table's ``[tolerances]`` section).
 
     Raises:
         ModelError: an unreadable or malformed table (the message names file, row, column).
     """
+    from .description.load import load_suspension, suspension_tolerance_data
+
     table = Path(table)
-    base = Path(base) if base is not None else bundled("macpherson.urdf")
-    tol_path = Path(tolerances) if tolerances is not None else _beside(base)
-    spec = load_spec(base)
-    data = _read_tolerance_data(tol_path)
+    base_susp = load_suspension(base, template=template)
+    spec = base_susp.spec
+    data, tol_path = suspension_tolerance_data(base_susp, tolerances)
     try:
         text = table.read_text(encoding="utf-8-sig")
     except OSError as exc:
@@ -468,16 +472,20 @@ def variants_from_csv(
 
 
 def load_variants(
-    source: str | Path, *, base: str | Path | None = None, tolerances: str | Path | None = None
+    source: str | Path,
+    *,
+    base: str | Path | None = None,
+    tolerances: str | Path | None = None,
+    template: str | None = None,
 ) -> list[Variant]:
     """Variants of a folder of URDF files or of a CSV table of overrides (see module)."""
     source = Path(source)
     if source.is_dir():
-        if base is not None or tolerances is not None:
+        if base is not None or tolerances is not None or template is not None:
             raise ModelError("a base URDF / tolerance file applies to a CSV table, not a folder")
         return variants_from_folder(source)
     if source.suffix.lower() == ".csv":
-        return variants_from_csv(source, base, tolerances)
+        return variants_from_csv(source, base, tolerances, template=template)
     if not source.exists():
         raise ModelError(f"{source}: no such folder or CSV table")
     raise ModelError(f"{source}: not a folder of URDF files or a .csv table of overrides")
@@ -563,6 +571,7 @@ def run_batch(
     *,
     base: str | Path | None = None,
     tolerances: str | Path | None = None,
+    template: str | None = None,
 ) -> BatchResult:
     """Run every variant (see the module docstring) and collect the summary.
 
@@ -576,7 +585,7 @@ def run_batch(
     """
     options = BatchOptions() if options is None else options
     if isinstance(variants, str | Path):
-        variants = load_variants(variants, base=base, tolerances=tolerances)
+        variants = load_variants(variants, base=base, tolerances=tolerances, template=template)
     variants = list(variants)
     if not variants:
         raise ModelError("no variants to run")

@@ -3,8 +3,8 @@
 ``macpherson batch FOLDER`` runs every ``*.urdf`` of the folder (each with its
 ``<stem>.tolerances.toml``); ``macpherson batch TABLE.csv [--base URDF]`` runs the variants of a
 table of hardpoint overrides (:mod:`macpherson.batch`). Prints the table and writes it as CSV.
-Exit status 0 when every variant ran, 1 when some failed (their error is in the table), 2 on
-bad input.
+Exit status 0 when every variant ran, 3 when some failed (their error is in the table's
+``error`` column), 2 on bad input.
 """
 
 from __future__ import annotations
@@ -17,7 +17,10 @@ from .batch import BatchOptions, format_batch_table, run_batch, write_batch_csv
 from .exceptions import ModelError
 from .paper import TARGET
 
-__all__ = ["add_batch_parser"]
+__all__ = ["add_batch_parser", "SOME_FAILED"]
+
+#: Exit status when some variants failed (each one's error is in the table's error column).
+SOME_FAILED = 3
 
 
 def add_batch_parser(sub) -> argparse.ArgumentParser:
@@ -29,13 +32,21 @@ def add_batch_parser(sub) -> argparse.ArgumentParser:
     p.add_argument(
         "source",
         help="folder of URDF files (each with <stem>.tolerances.toml) or a CSV table of "
-        "overrides: variant,<joint or closure>.<x|y|z> [mm],...",
+        "overrides: variant,<joint or closure>.<x|y|z> [mm],...; a bundled table by name "
+        "(macpherson.variants.csv)",
     )
     p.add_argument(
         "--base",
-        metavar="URDF",
+        metavar="SUSPENSION",
         default=None,
-        help="base suspension of a CSV table (default: the bundled MacPherson strut)",
+        help="base suspension of a CSV table: a URDF, a hardpoint table (*.toml) or a bundled "
+        "name (default: the bundled MacPherson strut)",
+    )
+    p.add_argument(
+        "--template",
+        metavar="NAME",
+        default=None,
+        help="template of a hardpoint-table base that names none (macpherson templates)",
     )
     p.add_argument(
         "--tolerances",
@@ -100,7 +111,7 @@ def add_batch_parser(sub) -> argparse.ArgumentParser:
         "--scheduler",
         metavar="ADDRESS",
         default=None,
-        help="run on the Dask scheduler at tcp://HOST:PORT (docs/parallel.md)",
+        help="run on the Dask scheduler at tcp://HOST:PORT (workers need the package)",
     )
     p.add_argument(
         "--dask",
@@ -130,7 +141,12 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
     )
     t0 = time.perf_counter()
-    res = run_batch(args.source, opts, base=args.base, tolerances=args.tolerances)
+    from .description.load import resolve
+
+    source = resolve(args.source, what="variants table", suffixes=(".variants.csv", ".csv"))
+    res = run_batch(
+        source, opts, base=args.base, tolerances=args.tolerances, template=args.template
+    )
     write_batch_csv(res, args.out)  # files first
     print(
         f"# {len(res.variants)} variants, {args.travel.size} positions, {opts.mode} mode; "
@@ -140,5 +156,5 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     print(f"# wrote {args.out} ({time.perf_counter() - t0:.1f} s)")
     if res.failed:
         print(f"# {len(res.failed)} variant(s) failed: see the error column")
-        return 1
+        return SOME_FAILED
     return 0

@@ -5,7 +5,7 @@ Every output path of a command is checked before any computation (:func:`check_o
 files are written before the tables are printed. Exit status (docs/cli.md, "Exit status and
 errors"): 0 done; 2 bad input (one line naming the file, element, value and valid range); 130
 interrupted (one line); 141 standard output closed early (files written, rest of the table
-dropped); 1 an internal error (a bug: the traceback is printed).
+dropped); 3 some batch variants failed; 1 an internal error (a bug: the traceback is printed).
 """
 
 from __future__ import annotations
@@ -24,11 +24,9 @@ from reliability import ReliabilityError
 
 from . import __version__
 from .characteristics import CHARACTERISTICS
-from .exceptions import ModelError, OutputPathError, SuspensionError, ToleranceFileError
-from .format import load_spec
+from .exceptions import ModelError, OutputPathError, SuspensionError
 from .io import check_output_dir, check_output_path, write_csv, write_json
 from .model import build_model
-from .resources import bundled
 from .sweep import SweepResult, sweep, travel_grid
 
 __all__ = [
@@ -41,6 +39,10 @@ __all__ = [
     "non_negative_int",
     "seed",
     "finite_float",
+    "add_suspension_arg",
+    "load_suspension_args",
+    "per",
+    "join_negative_values",
 ]
 
 _SWEEP_COLUMNS = (
@@ -168,23 +170,62 @@ def _travel(text: str) -> np.ndarray:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
-def _add_model_args(p: argparse.ArgumentParser) -> None:
+#: What the positional suspension argument accepts (help text of every analysis command).
+SUSPENSION_HELP = (
+    "suspension: a URDF, a hardpoint table (*.toml, built with its template), or a bundled "
+    "name (macpherson, double_wishbone, five_link); default: the bundled MacPherson strut"
+)
+
+
+def add_suspension_arg(p: argparse.ArgumentParser) -> None:
+    """The positional suspension (URDF, hardpoint table or bundled name) and ``--template``."""
+    p.add_argument("urdf", nargs="?", default=None, metavar="SUSPENSION", help=SUSPENSION_HELP)
     p.add_argument(
-        "urdf",
-        nargs="?",
+        "--template",
+        metavar="NAME",
         default=None,
-        help="suspension URDF (default: the bundled MacPherson strut)",
+        help="template of a hardpoint table that names none (macpherson templates)",
     )
+
+
+def _add_model_args(p: argparse.ArgumentParser) -> None:
+    add_suspension_arg(p)
     p.add_argument(
         "--travel",
         type=_travel,
         default=travel_grid("-80:90:1"),
         metavar="FROM:TO:STEP",
-        help="wheel travel in mm, e.g. --travel=-80:90:1 (default)",
+        help="wheel travel in mm, e.g. --travel -80:90:1 (default)",
     )
     p.add_argument(
         "--kinematic", action="store_true", help="kinematic mode: bushings replaced by ideal joints"
     )
+
+
+#: ``macpherson --help``: a self-contained summary (the docs/ folder of the source tree is
+#: not installed by pip; every command's own --help lists its options).
+EPILOG = """\
+getting started (no files needed: bundled suspensions by name):
+  macpherson sweep double_wishbone --travel -80:90:10   K&C table of a bundled suspension
+  macpherson templates                                  templates and their hardpoints
+  macpherson sweep my.hardpoints.toml                   a hardpoint table, built in memory
+  macpherson build macpherson my.hardpoints.toml -o my.urdf --tolerances-out my.tolerances.toml
+  macpherson import-chrono chrono_strut.json -o my.urdf  a Chrono::Vehicle suspension
+  macpherson study macpherson --out study               the whole study and its report
+  macpherson batch macpherson.variants.csv              the bundled example design variants
+
+suspension argument: a URDF, a hardpoint table (*.toml; --template NAME if the table
+names none) or a bundled name (double_wishbone, five_link, macpherson). Its tolerance
+file: --tolerances, else <stem>.tolerances.toml beside it, else the table's [tolerances].
+Ranges: FROM:TO:STEP in mm (--travel -80:90:5 or --travel=-80:90:5).
+
+exit status: 0 done; 2 bad input (one line naming file, element, value and valid range);
+3 batch: some variants failed (the table's error column says why); 130 interrupted;
+141 standard output closed early (files written); 1 an internal error (a bug).
+
+documentation: `macpherson COMMAND --help`; the guides (describe your suspension, hardpoint
+tables, tolerance files, conventions, the study's report) are the docs/ folder of the
+source distribution."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -192,12 +233,14 @@ def build_parser() -> argparse.ArgumentParser:
         prog="macpherson",
         description="Reliability-based tolerance design of suspensions (elasto-kinematics on "
         "Pinocchio). Units: mm, deg, N, N/mm at this interface.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("sweep", help="wheel-travel sweep: K&C characteristics table")
     _add_model_args(p)
-    add_output(p, "--json", help="write the sweep as JSON (docs/cli.md)")
+    add_output(p, "--json", help="write the sweep as JSON (units in the keys)")
     p.add_argument(
         "--vehicle",
         metavar="FILE",
@@ -218,7 +261,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sensitivity", help="exact design sensitivities and tolerance ranking")
     _add_model_args(p)
     _add_tolerance_arg(p)
-    add_output(p, "--json", help="write sensitivities as JSON (docs/cli.md)")
+    add_output(p, "--json", help="write sensitivities as JSON (gradients, std)")
     p.add_argument(
         "--top",
         type=positive_int,
@@ -301,39 +344,45 @@ def _add_tolerance_arg(p: argparse.ArgumentParser) -> None:
         "--tolerances",
         metavar="FILE",
         default=None,
-        help="tolerance file (TOML; default: <URDF stem>.tolerances.toml beside the "
-        "URDF, or the bundled strut's)",
+        help="tolerance file (TOML; default: <stem>.tolerances.toml beside the suspension "
+        "file, else a hardpoint table's [tolerances] section)",
     )
 
 
-def _tolerance_path(args: argparse.Namespace):
-    from pathlib import Path
+def load_suspension_args(args: argparse.Namespace):
+    """The suspension of the command (``args.urdf``, ``args.template``): a URDF, a hardpoint
+    table or a bundled name (:func:`macpherson.description.load.load_suspension`); a table's
+    plausibility warnings go to stderr, one line each."""
+    from .description.load import load_suspension
 
-    if args.tolerances:
-        return Path(args.tolerances)
-    urdf = Path(args.urdf) if args.urdf else bundled("macpherson.urdf")
-    guess = urdf.with_name(urdf.stem + ".tolerances.toml")
-    if not guess.is_file():
-        raise ToleranceFileError(
-            "no --tolerances given and no tolerance file beside the URDF", path=str(guess)
-        )
-    return guess
+    return load_suspension(
+        args.urdf,
+        template=getattr(args, "template", None),
+        warn=lambda w: print_warnings(args.command, [w]),
+    )
 
 
 def _load_sensitivity_model(args: argparse.Namespace):
+    from .description.load import load_suspension_tolerances
     from .sensitivity import build_sensitivity_model
-    from .tolerances import load_tolerances
 
-    spec = load_spec(args.urdf or bundled("macpherson.urdf"))
-    tol = load_tolerances(_tolerance_path(args), spec)
+    susp = load_suspension_args(args)
+    tol = load_suspension_tolerances(susp, args.tolerances)
     mode = "kinematic" if args.kinematic else "compliant"
-    return build_sensitivity_model(spec, tol, mode=mode), tol
+    return build_sensitivity_model(susp.spec, tol, mode=mode), tol
 
 
 def _load_model(args: argparse.Namespace, **kw):
-    path = args.urdf or bundled("macpherson.urdf")
-    spec = load_spec(path)
+    spec = load_suspension_args(args).spec
     return build_model(spec, mode="kinematic" if args.kinematic else "compliant", **kw)
+
+
+def per(unit: str, denominator: str) -> str:
+    """``unit`` per ``denominator``, unambiguous: a compound denominator is parenthesized
+    (``deg/(N/mm)``, ``deg/(N mm/deg)``, ``mm/mm``)."""
+    if any(c in denominator for c in "/ *"):
+        denominator = f"({denominator})"
+    return f"{unit}/{denominator}"
 
 
 def _key(name: str) -> str:
@@ -447,7 +496,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         for rank, k in enumerate(order[: args.top], 1):
             v = tol.variables[k]
             share = contrib[i, k] / total[i] if total[i] > 0 else 0.0
-            sens = f"{grad[k]:+.4g} {ch.unit}/{v.unit}"
+            sens = f"{grad[k]:+.4g} {per(ch.unit, v.unit)}"
             print(
                 f"  {rank:>4} {v.name:<26} {v.tolerance:>9.4g} {v.unit:<6} {sens:>22} {share:>6.1%}"
             )
@@ -466,8 +515,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
         raise ModelError("the study runs both modes itself; drop --kinematic")
     if args.target is not None and not 0.5 < args.target < 1.0:
         raise ModelError(f"--target = {args.target} must be between 0.5 and 1")
-    urdf = args.urdf or bundled("macpherson.urdf")
-    tol_path = _tolerance_path(args)
+    susp = load_suspension_args(args)
     opts = StudyOptions(
         travel=args.travel,
         mc_samples=args.samples,
@@ -480,7 +528,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
         **({} if args.target is None else {"target": args.target}),
     )
     t0 = time.perf_counter()
-    res = run_study(urdf, tol_path, opts, vehicle=args.vehicle)
+    res = run_study(susp, args.tolerances, opts, vehicle=args.vehicle)
     for mode, sw in res.sweeps.items():
         print_warnings("study", [f"{mode} sweep: {w}" for w in sw.warnings])
     if not args.quiet:
@@ -604,11 +652,47 @@ def _internal(command: str, exc: BaseException | None) -> int:
     return 1
 
 
+def _value_options(parser: argparse.ArgumentParser) -> set[str]:
+    """Every option (of the parser and its subcommands) that takes exactly one value."""
+    out: set[str] = set()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                out |= _value_options(sub)
+        elif action.option_strings and action.nargs is None:
+            out.update(action.option_strings)
+    return out
+
+
+def join_negative_values(argv: Sequence[str], parser: argparse.ArgumentParser) -> list[str]:
+    """``--travel -80:90:5`` -> ``--travel=-80:90:5``: argparse takes a value that starts with
+    ``-`` and is not a plain number (``-80:90:5``, ``-40,0,40``) for an option; an option that
+    takes one value gets the next word when that word starts with ``-`` and a digit or a dot."""
+    takes_value = _value_options(parser)
+    argv = list(argv)
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        word = argv[i]
+        if word == "--":
+            out += argv[i:]
+            break
+        nxt = argv[i + 1] if i + 1 < len(argv) else ""
+        if word in takes_value and len(nxt) > 1 and nxt[0] == "-" and nxt[1] in "0123456789.":
+            out.append(f"{word}={nxt}")
+            i += 2
+            continue
+        out.append(word)
+        i += 1
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``macpherson <command> ...``; returns the exit status (see :func:`run`)."""
     parser = build_parser()
+    argv = sys.argv[1:] if argv is None else argv
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(join_negative_values(argv, parser))
     except KeyboardInterrupt:
         print("macpherson: interrupted", file=sys.stderr)
         return 130

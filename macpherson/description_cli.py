@@ -31,7 +31,7 @@ def add_description_parsers(subparsers) -> None:
     p = subparsers.add_parser(
         "build",
         help="hardpoint table (TOML, mm) -> suspension URDF with an installed template",
-        description="Turn a hardpoint table (docs/hardpoint-tables.md) into a suspension URDF "
+        description="Turn a hardpoint table (TOML, mm, vehicle coordinates) into a suspension URDF "
         "with an installed template (list them with 'macpherson templates').",
     )
     p.add_argument("template", help="template name (macpherson templates)")

@@ -30,12 +30,7 @@ def _range(text: str) -> np.ndarray:
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "urdf",
-        nargs="?",
-        default=None,
-        help="suspension URDF (default: the bundled MacPherson strut)",
-    )
+    _cli.add_suspension_arg(p)
     p.add_argument("--kinematic", action="store_true", help="kinematic mode")
     p.add_argument(
         "--at",
@@ -163,10 +158,10 @@ def _cmd_load(args: argparse.Namespace) -> int:
         f"held); ISO signs"
     )
     print(
-        f"# toe {ls.slopes['toe'] * _DEG * 1e3:+.4f} deg/{slope_unit}, camber "
-        f"{ls.slopes['camber'] * _DEG * 1e3:+.4f} deg/{slope_unit}, wheel centre x "
-        f"{ls.slopes['centre_x'] * 1e6:+.4f} y {ls.slopes['centre_y'] * 1e6:+.4f} mm/"
-        f"{slope_unit} (vehicle axes)"
+        f"# toe {ls.slopes['toe'] * _DEG * 1e3:+.4f} {_cli.per('deg', unit)}, camber "
+        f"{ls.slopes['camber'] * _DEG * 1e3:+.4f} {_cli.per('deg', unit)}, wheel centre x "
+        f"{ls.slopes['centre_x'] * 1e6:+.4f} y {ls.slopes['centre_y'] * 1e6:+.4f} "
+        f"{_cli.per('mm', unit)} (vehicle axes)"
     )
     heads = [
         f"load_{unit.replace(' ', '')}",
@@ -209,7 +204,7 @@ COMPLIANCE_LABELS = ("x", "y", "z", "rx", "ry", "rz")
 
 
 def compliance_engineering(c: np.ndarray) -> np.ndarray:
-    """SI compliance -> mm/kN, mm/kNm, deg/kN, deg/kNm."""
+    """SI compliance -> mm/kN, mm/(kN m), deg/kN, deg/(kN m)."""
     f = np.ones((6, 6))
     f[:3, :3] = 1e6  # m/N -> mm/kN
     f[:3, 3:] = 1e6  # m/(N m) -> mm/kNm
@@ -235,7 +230,7 @@ def _cmd_compliance(args: argparse.Namespace) -> int:
         "hold_height": args.hold_height,
         "rows": list(COMPLIANCE_LABELS),
         "columns": heads[1:],
-        "units": "mm/kN, mm/kNm, deg/kN, deg/kNm",
+        "units": "mm/kN, mm/(kN m), deg/kN, deg/(kN m)",
         "matrix": c.tolist(),
         "diagonal": np.diag(c).tolist(),
     }

@@ -640,7 +640,8 @@ def run_chunks(
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(chunks), desc=desc, unit="chunk", leave=False)
+        # disable=None: no bar when stderr is not a terminal (a log file, a pipe, CI)
+        bar = tqdm(total=len(chunks), desc=desc, unit="chunk", leave=False, disable=None)
     run = _Run(len(chunks), bar)
     interrupted = False
     own: tuple = ()

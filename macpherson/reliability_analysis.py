@@ -43,6 +43,7 @@ from .paper import MIN_RELIABILITY
 from .parallel import chunk_seeds, run_chunks
 from .perturbed import DesignMap, PositionModel, random_vector
 from .sensitivity import SensitivityResult, build_sensitivity_model, sensitivity_sweep
+from .spec import SuspensionSpec
 from .sweep import sweep
 from .tolerances import ToleranceSpec, load_tolerances
 
@@ -299,9 +300,15 @@ def _continued_values(pm: PositionModel, x: np.ndarray) -> dict[str, float]:
 # Worker context (one per process): model + position models, built once.
 
 
+def _source(x):
+    """A worker's model source: a parsed spec or tolerance set as it is (a suspension built
+    from a hardpoint table has no file), a path as text."""
+    return x if isinstance(x, SuspensionSpec | ToleranceSpec) else str(x)
+
+
 def _context(
-    urdf: str,
-    tolerances: str,
+    urdf: str | SuspensionSpec,
+    tolerances: str | ToleranceSpec,
     mode: str,
     positions: tuple[float, ...],
     guesses: tuple | None,
@@ -309,8 +316,8 @@ def _context(
     strict: bool = False,
 ):
     """The worker's model, position models, and the run's chunk size and ``strict``."""
-    spec = load_spec(urdf)
-    tol = load_tolerances(tolerances, spec)
+    spec = urdf if isinstance(urdf, SuspensionSpec) else load_spec(urdf)
+    tol = tolerances if isinstance(tolerances, ToleranceSpec) else load_tolerances(tolerances, spec)
     sm = build_sensitivity_model(spec, tol, mode=mode)
     pms = []
     for i, s in enumerate(positions):
@@ -455,7 +462,8 @@ def monte_carlo_at(
     """Monte Carlo on the full nonlinear model at given positions.
 
     Args:
-        urdf, tolerances_path: Files (workers rebuild the model from them).
+        urdf, tolerances_path: Files (workers rebuild the model from them), or the parsed
+            SuspensionSpec and ToleranceSpec (sent to the workers as they are).
         positions: Travel positions [m].
         limits: name -> (lower, upper) arrays over ``positions`` [SI] (absolute bands).
         n_samples: Samples (each re-solves the equilibrium at every position).
@@ -477,8 +485,8 @@ def monte_carlo_at(
         [(s, n, names, tolerances) for s, n in seeds],
         initializer=_context,
         initargs=(
-            str(urdf),
-            str(tolerances_path),
+            _source(urdf),
+            _source(tolerances_path),
             mode,
             tuple(map(float, positions)),
             g,
@@ -547,7 +555,7 @@ def whole_travel_monte_carlo(
         _sweep_chunk,
         [(s, n, names, tolerances, tr) for s, n in seeds],
         initializer=_context,
-        initargs=(str(urdf), str(tolerances_path), mode, (), None, chunk, strict),
+        initargs=(_source(urdf), _source(tolerances_path), mode, (), None, chunk, strict),
         workers=workers,
         scheduler=scheduler,
         executor=executor,

@@ -95,7 +95,7 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
         "--scheduler",
         metavar="ADDRESS",
         default=None,
-        help="run Monte Carlo on the Dask scheduler at tcp://HOST:PORT (docs/parallel.md)",
+        help="run Monte Carlo on the Dask scheduler at tcp://HOST:PORT",
     )
     p.add_argument(
         "--positions",
@@ -110,7 +110,7 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
         help="bands about the curve relative to the design position (as after a "
         "wheel alignment); default: absolute angles, as the paper",
     )
-    _cli.add_output(p, "--json", help="write the results as JSON (docs/cli.md)")
+    _cli.add_output(p, "--json", help="write the results as JSON (per method and position)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     add_strict_arg(p)
     p.set_defaults(func=_cmd_reliability)

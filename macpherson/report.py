@@ -8,6 +8,7 @@ from __future__ import annotations
 import base64
 import html
 import io
+import json
 import os
 import secrets
 import shutil
@@ -22,7 +23,7 @@ import numpy as np  # noqa: E402
 
 from . import paper  # noqa: E402
 from .characteristics import CHARACTERISTICS  # noqa: E402
-from .exceptions import OutputPathError  # noqa: E402
+from .exceptions import ModelError, OutputPathError  # noqa: E402
 from .io import (  # noqa: E402
     check_output_dir,
     sigint_deferred,
@@ -32,10 +33,29 @@ from .io import (  # noqa: E402
 )
 from .study import StudyResult  # noqa: E402
 
-__all__ = ["write_report", "check_report_dir", "table4", "table5", "ARTEFACTS"]
+__all__ = [
+    "write_report",
+    "check_report_dir",
+    "table4",
+    "table5",
+    "ARTEFACTS",
+    "TOLERANCE_FILES",
+    "formulation",
+    "optimal_tolerance_text",
+]
 
 LIMITED = ("toe", "camber", "caster")
 FORMULATIONS = {"paper": "paper formulation (eq. 32-34)", "min_cost": "minimum cost"}
+#: The same formulations named without the paper, for a study of another suspension.
+OWN_FORMULATIONS = {
+    "paper": "maximum reliability under a cost cap (eq. 32-34)",
+    "min_cost": "minimum cost",
+}
+#: The optimized tolerances as tolerance files (the tolerance file's layout), per optimum.
+TOLERANCE_FILES = {
+    "min_cost": "optimal_min_cost.tolerances.toml",
+    "paper": "optimal_paper.tolerances.toml",
+}
 #: Files the report folder always holds.
 ARTEFACTS = (
     "report.html",
@@ -49,7 +69,24 @@ ARTEFACTS = (
     "fig_history.png",
     "fig_importance.png",
     "viewer.html",
+    *TOLERANCE_FILES.values(),
 )
+
+
+def _paper(r: StudyResult) -> bool:
+    """Whether the study is on the paper's own files (``compare_with_paper = true``): only
+    then are the paper's values, its figure and table numbers and "ours"/"paper" shown."""
+    return bool(r.tolerances.paper_reference)
+
+
+def formulation(r: StudyResult, key: str) -> str:
+    """The name of the optimization ``key`` (``"paper"``, ``"min_cost"``) in this report."""
+    return (FORMULATIONS if _paper(r) else OWN_FORMULATIONS)[key]
+
+
+def _ref(r: StudyResult, text: str) -> str:
+    """`` (paper Figs. 4-6)``-like references, for the paper's own files only."""
+    return f" ({text})" if _paper(r) else ""
 
 
 def _png(fig) -> bytes:
@@ -90,7 +127,9 @@ def _fig_characteristics(r: StudyResult) -> bytes:
         ax.set_ylabel(f"{name} [{ch.unit}] ({ch.sign})")
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=7)
-    fig.suptitle("Characteristics over the travel with their limit bands (paper Figs. 4-6)")
+    fig.suptitle(
+        "Characteristics over the travel with their limit bands" + _ref(r, "paper Figs. 4-6")
+    )
     fig.tight_layout()
     return _png(fig)
 
@@ -101,8 +140,8 @@ def _fig_reliability(r: StudyResult) -> bytes:
     mm = r.sensitivity.travel * 1e3
     styles = {
         "initial": ("tab:red", "initial"),
-        "paper": ("tab:green", FORMULATIONS["paper"]),
-        "min_cost": ("tab:blue", FORMULATIONS["min_cost"]),
+        "paper": ("tab:green", formulation(r, "paper")),
+        "min_cost": ("tab:blue", formulation(r, "min_cost")),
     }
     for ax, name in zip(axes[0], names, strict=True):
         curves = [("initial", r.initial[name], r.initial_mc.get(name, []))]
@@ -129,8 +168,9 @@ def _fig_reliability(r: StudyResult) -> bytes:
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=7, loc="lower left")
     fig.suptitle(
-        "Reliability over the travel, initial and optimal (paper Figs. 7-12); dots: "
-        "nonlinear Monte Carlo with 95 % CI"
+        "Reliability over the travel, initial and optimal"
+        + _ref(r, "paper Figs. 7-12")
+        + "; dots: nonlinear Monte Carlo with 95 % CI"
     )
     fig.tight_layout()
     return _png(fig)
@@ -149,9 +189,9 @@ def _fig_history(r: StudyResult) -> bytes:
             ax.plot(it, obj, "o-", ms=3)
             ax.set_ylabel("cost = sum w/T (file units)")
         ax.set_xlabel("iteration")
-        ax.set_title(FORMULATIONS[key], fontsize=9)
+        ax.set_title(formulation(r, key), fontsize=9)
         ax.grid(alpha=0.3)
-    fig.suptitle("Optimization history (paper Fig. 13)")
+    fig.suptitle("Optimization history" + _ref(r, "paper Fig. 13"))
     return _png(fig)
 
 
@@ -265,12 +305,31 @@ def _kc_rows(r: StudyResult) -> list[list[str]]:
     return [[name, f"{value:.4g}", unit, sign] for name, value, unit, sign in r.kc]
 
 
+#: Table heads of a study on another suspension: no "ours", no paper columns.
+OWN_T4_HEAD = ["", "initial", "optimal (max. reliability, cost cap)", "optimal (min cost)"]
+OWN_T5_HEAD = [
+    "variable",
+    "unit",
+    "initial",
+    "optimal (max. reliability, cost cap)",
+    "",
+    "optimal (min cost)",
+    "",
+]
+
+
 def t4_head(r: StudyResult) -> list[str]:
-    return T4_HEAD if r.tolerances.paper_reference else T4_HEAD[:4]
+    return T4_HEAD if _paper(r) else OWN_T4_HEAD
 
 
 def t5_head(r: StudyResult) -> list[str]:
-    return T5_HEAD if r.tolerances.paper_reference else T5_HEAD[:7]
+    return T5_HEAD if _paper(r) else OWN_T5_HEAD
+
+
+def table_title(r: StudyResult, number: int) -> str:
+    """``"Table 4: cost and minimum reliability"`` (the paper's numbers only for its files)."""
+    what = {4: "cost and minimum reliability", 5: "tolerances"}[number]
+    return f"Table {number}: {what}" if _paper(r) else what[0].upper() + what[1:]
 
 
 def _md_table(head: list[str], rows: list[list[str]]) -> str:
@@ -523,6 +582,8 @@ def _write_set(r: StudyResult, out: Path, *, viewer: bool) -> list[Path]:
         )
     )
     written.append(write_csv(out / "tolerances.csv", t5_head(r), table5(r)))
+    for key, name in TOLERANCE_FILES.items():
+        written.append(write_text_atomic(out / name, optimal_tolerance_text(r, key)))
     if viewer:
         written.append(_write_viewer(r, out / "viewer.html"))
     t4, t5 = table4(r), table5(r)
@@ -624,13 +685,14 @@ def _markdown(r: StudyResult, t4, t5) -> str:
         "## Findings",
         "",
         *[f"- {line}" for line in _findings(r)],
-        f"- Paper formulation: cost {p.cost_initial:.3f} -> {p.cost_optimal:.3f} "
+        f"- {formulation(r, 'paper').capitalize()}: cost {p.cost_initial:.3f} -> "
+        f"{p.cost_optimal:.3f} "
         f"(cap {p.cost_cap:.3f} = {r.options.cost_cap_ratio:.4f} of the initial cost), "
         f"I = {p.objective_optimal:.3g}; success: {p.success}.",
         f"- Minimum cost: {m.cost_initial:.3f} -> {m.cost_optimal:.3f} with every "
         f"reliability >= {r.options.target} at every position; success: {m.success}.",
         "",
-        "## Table 4: cost and minimum reliability",
+        f"## {table_title(r, 4)}",
         "",
         _md_table(t4_head(r), t4),
         "",
@@ -640,10 +702,11 @@ def _markdown(r: StudyResult, t4, t5) -> str:
             "units and the paper's cap is applied as a ratio of the initial cost."
             if r.tolerances.paper_reference
             else "Cost is the sum of weight/tolerance in the tolerance file's units; the cost "
-            "cap of the paper formulation is a ratio of the initial cost."
+            f"cap of the reliability maximization is {r.options.cost_cap_ratio:g} times the "
+            "initial cost."
         ),
         "",
-        "## Table 5: tolerances",
+        f"## {table_title(r, 5)}",
         "",
         _md_table(t5_head(r), t5),
         "",
@@ -660,10 +723,73 @@ def _markdown(r: StudyResult, t4, t5) -> str:
         "",
         "3-D viewer of the travel sweep: [viewer.html](viewer.html) (offline).",
         "",
+        "Optimized tolerances as tolerance files (use them with --tolerances): "
+        + ", ".join(f"[{f}]({f}) ({formulation(r, k)})" for k, f in TOLERANCE_FILES.items())
+        + ".",
+        "",
         "Timings [s]: " + ", ".join(f"{k} {v:.2f}" for k, v in r.timings.items()),
         "",
     ]
     return "\n".join(parts)
+
+
+def _tolerance_links(r: StudyResult) -> str:
+    return ", ".join(
+        f'<a href="{f}">{f}</a> ({html.escape(formulation(r, k))})'
+        for k, f in TOLERANCE_FILES.items()
+    )
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int | float):
+        return repr(float(v)) if isinstance(v, float) else repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + " }"
+    raise TypeError(f"cannot write {v!r} as TOML")  # pragma: no cover - tomllib gives no other
+
+
+def _toml_key(k: str) -> str:
+    return k if k.replace("_", "").replace("-", "").isalnum() else json.dumps(k)
+
+
+def optimal_tolerance_text(r: StudyResult, key: str) -> str:
+    """The study's tolerance file with every ``tolerance`` replaced by the optimum ``key``'s
+    (``"paper"``, ``"min_cost"``): the same suspension, nominals, limits and options, so it
+    is read back (``--tolerances``) to the optimum's tolerances exactly."""
+    data = r.tolerance_data
+    if not data:
+        raise ModelError("the study holds no tolerance file to write the optimum into")
+    t_opt = r.optima[key].allocation.T_opt
+    variables = data.get("variable", [])
+    if len(variables) != len(t_opt):  # pragma: no cover - the study read this very file
+        raise ModelError("the tolerance file and the optimum disagree on the variables")
+    lines = [
+        f"# Optimal tolerances ({formulation(r, key)}) of the study of {r.spec.name},",
+        f"# written by macpherson study from {r.tolerances.path}; target reliability "
+        f"{r.options.target}. Layout: docs/tolerances.md.",
+        "",
+    ]
+    tables = {k: v for k, v in data.items() if isinstance(v, dict)}
+    lines += [
+        f"{_toml_key(k)} = {_toml_value(v)}"
+        for k, v in data.items()
+        if k != "variable" and k not in tables
+    ]
+    for name, table in tables.items():
+        lines += ["", f"[{_toml_key(name)}]"]
+        lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in table.items()]
+    for v, t in zip(variables, t_opt, strict=True):
+        entry = dict(v)
+        entry["tolerance"] = float(t)
+        lines += ["", "[[variable]]"]
+        lines += [f"{_toml_key(k)} = {_toml_value(x)}" for k, x in entry.items()]
+    return "\n".join(lines) + "\n"
 
 
 def _html(r: StudyResult, t4, t5, figs: dict[str, bytes]) -> str:
@@ -692,14 +818,17 @@ target reliability {r.options.target} (sigma = T/{r.tolerances.sigma_rule:g}). A
 y outboard, z up; toe-in, camber top-out, caster top-rearward positive.
 <a href="viewer.html">Open the 3-D viewer of the sweep</a> (offline).</p>
 <h2>Findings</h2><ul>{findings}
-<li>Paper formulation: cost {p.cost_initial:.3f} &rarr; {p.cost_optimal:.3f} (cap
+<li>{html.escape(formulation(r, "paper").capitalize())}: cost {p.cost_initial:.3f} &rarr;
+{p.cost_optimal:.3f} (cap
 {p.cost_cap:.3f}), I = {p.objective_optimal:.3g}.</li>
 <li>Minimum cost: {m.cost_initial:.3f} &rarr; {m.cost_optimal:.3f}, every reliability &ge;
 {r.options.target} at every position.</li></ul>
-<h2>Table 4: cost and minimum reliability</h2>{_html_table(t4_head(r), t4)}
-<p>Cost is the sum of weight/tolerance in the tolerance file's units; the paper
-formulation's cost cap is a ratio of the initial cost{_paper_cost(r)}.</p>
-<h2>Table 5: tolerances (red: tighter, green: looser)</h2>{_html_table(t5_head(r), t5)}
+<h2>{table_title(r, 4)}</h2>{_html_table(t4_head(r), t4)}
+<p>Cost is the sum of weight/tolerance in the tolerance file's units; the cost cap of the
+{html.escape(formulation(r, "paper"))} is {r.options.cost_cap_ratio:.4g} times the initial
+cost{_paper_cost(r)}.</p>
+<p>Optimized tolerances as tolerance files: {_tolerance_links(r)}.</p>
+<h2>{table_title(r, 5)} (red: tighter, green: looser)</h2>{_html_table(t5_head(r), t5)}
 <h2>K&amp;C summary at the design position</h2>{_html_table(KC_HEAD, _kc_rows(r))}
 <h2>Figures</h2>{imgs}
 </body></html>

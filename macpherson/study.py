@@ -8,8 +8,9 @@ formulation, eq. 32-34, and the standard minimum-cost one) -> reliability of eac
 
 from __future__ import annotations
 
+import copy
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -18,13 +19,13 @@ import reliability as rel
 
 from . import paper
 from . import reliability_analysis as ra
+from .description.load import Suspension
 from .exceptions import ModelError
-from .format import load_spec
 from .perturbed import PositionModel
 from .sensitivity import SensitivityResult, build_sensitivity_model, sensitivity_sweep
 from .spec import SuspensionSpec
 from .sweep import SweepResult, sweep
-from .tolerances import ToleranceSpec, load_tolerances
+from .tolerances import ToleranceSpec, parse_tolerances
 
 __all__ = ["StudyOptions", "StudyResult", "Optimum", "run_study", "allocation_problem"]
 
@@ -36,8 +37,10 @@ class StudyOptions:
     Attributes:
         travel: Positions [m].
         target: Target reliability (the paper's 0.997).
-        cost_cap_ratio: Paper formulation's cost cap relative to the initial cost
-            (690 / 775.34).
+        cost_cap_ratio: Paper formulation's cost cap relative to the initial cost; ``None``
+            (default): the paper's 690 / 775.34 for the paper's own files (tolerance file
+            with ``compare_with_paper = true``), else 1 (the most reliable allocation that
+            costs no more than the initial one). :func:`run_study` stores the value used.
         bound_factors: Default bounds of each tolerance, as factors of its initial value,
             where the tolerance file gives no ``tolerance_min``/``tolerance_max``.
         mc_samples: Nonlinear Monte Carlo samples per checked position.
@@ -52,7 +55,7 @@ class StudyOptions:
 
     travel: np.ndarray = field(default_factory=lambda: np.arange(-80, 91, 1) * 1e-3)
     target: float = paper.TARGET
-    cost_cap_ratio: float = paper.COST_CAP[0] / paper.COST_CAP[1]
+    cost_cap_ratio: float | None = None
     bound_factors: tuple[float, float] = (0.1, 10.0)
     mc_samples: int = 2000
     whole_samples: int = 200
@@ -93,6 +96,8 @@ class StudyResult:
     optima: dict[str, Optimum]
     timings: dict[str, float]
     kc: list = field(default_factory=list)
+    #: The decoded tolerance file (what the report writes the optima into).
+    tolerance_data: dict = field(default_factory=dict)
 
 
 def allocation_problem(sens: SensitivityResult, options: StudyOptions) -> rel.AllocationProblem:
@@ -180,31 +185,59 @@ def _check(
 
 
 def vehicle_beside(urdf: str | Path) -> Path | None:
-    """``<stem>.vehicle.toml`` beside a URDF, if there is one."""
-    p = Path(urdf)
-    guess = p.with_name(p.stem + ".vehicle.toml")
+    """``<stem>.vehicle.toml`` beside a suspension file (URDF or hardpoint table), if there
+    is one."""
+    from .description.load import beside
+
+    guess = beside(urdf, ".vehicle.toml")
     return guess if guess.is_file() else None
 
 
+#: The paper formulation's cost cap for the paper's own files (690 / 775.34).
+PAPER_COST_CAP_RATIO = paper.COST_CAP[0] / paper.COST_CAP[1]
+
+
 def run_study(
-    urdf: str | Path,
-    tolerances: str | Path,
+    suspension: str | Path | Suspension | None,
+    tolerances: str | Path | ToleranceSpec | None = None,
     options: StudyOptions | None = None,
     *,
     vehicle: str | Path | None = None,
+    template: str | None = None,
 ) -> StudyResult:
     """Run the whole study (see the module docstring).
 
     Args:
+        suspension: A URDF, hardpoint table or bundled name
+            (:func:`macpherson.description.load.load_suspension`, with ``template``), or one
+            already read.
+        tolerances: Tolerance file or parsed tolerances (default: beside the suspension
+            file, or a table's ``[tolerances]`` section).
         vehicle: Vehicle parameter file for the K&C summary (default: ``<stem>.vehicle.toml``
-            beside the URDF, else generic values).
+            beside the suspension file, else generic values).
     """
+    from .description.load import load_suspension, suspension_tolerance_data
+
     options = StudyOptions() if options is None else options
     timings: dict[str, float] = {}
     t = time.perf_counter()
-    spec = load_spec(urdf)
-    tol = load_tolerances(tolerances, spec)
+    susp = (
+        suspension
+        if isinstance(suspension, Suspension)
+        else load_suspension(suspension, template=template)
+    )
+    spec = susp.spec
+    if isinstance(tolerances, ToleranceSpec):
+        tol = tolerances
+        data = suspension_tolerance_data(susp, tol.path)[0] if Path(tol.path).is_file() else {}
+    else:
+        data, label = suspension_tolerance_data(susp, tolerances)
+        tol = parse_tolerances(copy.deepcopy(data), spec, path=label)
     tol.require_limits()
+    if options.cost_cap_ratio is None:
+        cap = PAPER_COST_CAP_RATIO if tol.paper_reference else 1.0
+        options = replace(options, cost_cap_ratio=cap)
+    urdf = spec  # the Monte Carlo workers get the parsed spec and tolerances, not files
     travel = np.asarray(options.travel, float)
     _say(options, f"[1/7] sweeps over {travel.size} positions (compliant, kinematic)")
     sweeps = {}
@@ -235,7 +268,7 @@ def run_study(
             sm, tol, float(travel[i]), q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i]
         )
         form[name] = ra.form_at(pm, name, tr.nominal[i] - tr.band, tr.nominal[i] + tr.band)
-    mc = _check(urdf, tolerances, sens, initial, options, None, options.seed)
+    mc = _check(urdf, tol, sens, initial, options, None, options.seed)
     whole_lin = ra.whole_travel_linear(sens, initial, seed=options.seed)
     whole = {}
     if options.whole_samples:
@@ -249,7 +282,7 @@ def run_study(
         }
         whole = ra.whole_travel_monte_carlo(
             urdf,
-            tolerances,
+            tol,
             grid,
             limits,
             n_samples=options.whole_samples,
@@ -280,7 +313,7 @@ def run_study(
         optima[key] = Optimum(
             a,
             tr_opt,
-            _check(urdf, tolerances, sens, tr_opt, options, a.T_opt, options.seed + 10 + k),
+            _check(urdf, tol, sens, tr_opt, options, a.T_opt, options.seed + 10 + k),
         )
     timings["verification"] = time.perf_counter() - t
 
@@ -288,10 +321,23 @@ def run_study(
     _say(options, "[6/7] K&C summary: loads, steering, compliance, instant-screw geometry")
     from .events import kc_summary, load_vehicle
 
-    veh = load_vehicle(vehicle if vehicle is not None else vehicle_beside(urdf))
+    veh = load_vehicle(vehicle if vehicle is not None else vehicle_beside(susp.path))
     kc_sweep = sweep(models["compliant"], [0.0], vehicle=veh)
     kc = kc_summary(models["compliant"], kc_sweep, vehicle=veh)
     timings["kc"] = time.perf_counter() - t
     return StudyResult(
-        spec, tol, options, sweeps, sens, initial, form, mc, whole, whole_lin, optima, timings, kc
+        spec,
+        tol,
+        options,
+        sweeps,
+        sens,
+        initial,
+        form,
+        mc,
+        whole,
+        whole_lin,
+        optima,
+        timings,
+        kc,
+        data,
     )

@@ -12,8 +12,11 @@ it is wired there, ``python -m macpherson.viewer_cli view ...`` runs it on its o
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
+import signal
 import sys
+import threading
 import time
 from collections.abc import Sequence
 
@@ -97,8 +100,32 @@ def _cmd_view(args: argparse.Namespace) -> int:
         )
         return 0
     print(f"# {sm.spec.name} ({sm.spec.path}), {res.mode} mode, {res.travel.size} positions")
-    viewer.serve(sm, res, port=args.port, fps=args.fps, open_browser=not args.no_browser)
+    with _ctrl_c_noted() as ctrl_c:
+        viewer.serve(sm, res, port=args.port, fps=args.fps, open_browser=not args.no_browser)
+    if ctrl_c:  # serve stopped the server; Ctrl-C is an interrupt: 130 (SIGTERM/SIGHUP: 0)
+        raise KeyboardInterrupt
     return 0
+
+
+@contextlib.contextmanager
+def _ctrl_c_noted():
+    """While it lives, Ctrl-C raises ``KeyboardInterrupt`` as usual and is noted in the list
+    it yields (``serve`` catches the interrupt to stop its server; the command still exits
+    130). Outside the main thread the list stays empty."""
+    noted: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield noted
+        return
+
+    def on_sigint(signum, _frame):
+        noted.append(signum)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, on_sigint)
+    try:
+        yield noted
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

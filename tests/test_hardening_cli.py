@@ -100,7 +100,7 @@ def no_work(monkeypatch):
     import macpherson.cli
     import macpherson.study
 
-    monkeypatch.setattr(macpherson.cli, "load_spec", boom)
+    monkeypatch.setattr(macpherson.cli, "load_suspension_args", boom)
     monkeypatch.setattr(macpherson.study, "run_study", boom)
     monkeypatch.setattr(macpherson.batch_cli, "run_batch", boom)
 
@@ -422,7 +422,7 @@ def test_input_errors_are_exit_2_one_line(exc, regex, monkeypatch, capsys):
     def fail(*a, **k):
         raise exc
 
-    monkeypatch.setattr(macpherson.cli, "load_spec", fail)
+    monkeypatch.setattr(macpherson.cli, "load_suspension_args", fail)
     code, err = _run(["sweep", FAST], capsys)
     assert code == 2 and re.search(regex, _one_line(err)), err
 
@@ -466,11 +466,25 @@ def test_closed_stdout_is_quiet_and_files_are_written(tmp_path):
     assert len(json.loads(j.read_text())["travel_mm"]) == 171
 
 
+def _child_pids(pid: int) -> list[int]:
+    """Processes whose parent is ``pid`` (Linux /proc)."""
+    kids = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat") as fh:
+                    if int(fh.read().rpartition(")")[2].split()[1]) == pid:
+                        kids.append(int(d))
+            except OSError:
+                pass
+    return kids
+
+
 @pytest.mark.parametrize(
     ("argv", "started"),
     [
         (["sweep", "--travel=-80:90:0.01"], None),
-        (["reliability", "--method", "mc", "--samples", "20000", "--workers", "2"], "Monte Carlo"),
+        (["reliability", "--method", "mc", "--samples", "20000", "--workers", "2"], 2),
     ],
     ids=["sweep", "monte-carlo-pool"],
 )
@@ -483,10 +497,11 @@ def test_sigint_is_one_line_exit_130(argv, started, tmp_path):
         t0 = time.monotonic()
         if started is None:
             time.sleep(4.0)
-        else:  # wait for the pool to be at work
-            while started not in err_file.read_text() and time.monotonic() - t0 < 120:
+        else:  # wait for the pool to be at work (no progress bar: stderr is not a terminal)
+            while len(_child_pids(p.pid)) < started and time.monotonic() - t0 < 120:
                 assert p.poll() is None, err_file.read_text()
-                time.sleep(0.2)
+                time.sleep(0.05)
+            time.sleep(0.5)
         assert p.poll() is None, "finished before the interrupt: make the run longer"
         p.send_signal(signal.SIGINT)
         code = p.wait(timeout=120)
