@@ -674,6 +674,8 @@ def test_serve_stops_on_ctrl_c_and_leaves_no_server(tmp_path):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    assert proc.returncode == 0, err
+    assert proc.returncode == 130, err  # Ctrl-C is an interrupt (SIGTERM/SIGHUP: 0, stopped)
     assert "stopped" in out
+    assert err.strip().splitlines()[-1] == "macpherson view: interrupted", err
+    assert "Traceback" not in err
     assert not any(os.path.exists(f"/proc/{p}") for p in servers)
