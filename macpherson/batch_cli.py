@@ -143,7 +143,9 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     from .description.load import resolve
 
-    source = resolve(args.source, what="variants table", suffixes=(".variants.csv", ".csv"))
+    source = resolve(
+        args.source, what="variants table", suffixes=(".variants.csv", ".csv"), folders=True
+    )
     res = run_batch(
         source, opts, base=args.base, tolerances=args.tolerances, template=args.template
     )

@@ -237,8 +237,8 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
         if "mc" in methods:
             t0 = time.perf_counter()
             mc = ra.monte_carlo_at(
-                sm.spec.path,
-                tol.path,
+                sm.spec,  # parsed: a suspension built from a hardpoint table has no file
+                tol,
                 pos,
                 limits,
                 mode=sm.mode,
@@ -261,8 +261,8 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
             full = {n: np.interp(grid, travel, tr[n].nominal) for n in names}
             wl = {n: (full[n] - tr[n].band, full[n] + tr[n].band) for n in names}
             whole = ra.whole_travel_monte_carlo(
-                sm.spec.path,
-                tol.path,
+                sm.spec,  # parsed: a suspension built from a hardpoint table has no file
+                tol,
                 grid,
                 wl,
                 mode=sm.mode,

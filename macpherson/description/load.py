@@ -41,8 +41,10 @@ __all__ = [
     "suspension_tolerance_data",
 ]
 
-#: How a bundled suspension's file may end: a URDF or a hardpoint table.
-SUSPENSION_SUFFIXES = (".urdf", ".hardpoints.toml", ".toml")
+#: How a bundled suspension's file ends: a URDF or a hardpoint table.
+BUNDLED_SUFFIXES = (".urdf", ".hardpoints.toml")
+#: Endings tried after a bare suspension name (``macpherson.hardpoints`` finds the table).
+SUSPENSION_SUFFIXES = (*BUNDLED_SUFFIXES, ".toml")
 #: Suffixes of a hardpoint table (stripped for the file names beside it).
 _TABLE_SUFFIXES = (".hardpoints.toml", ".toml")
 
@@ -68,7 +70,7 @@ def bundled_suspensions() -> list[str]:
     """Names of the bundled suspensions (``macpherson``, ``double_wishbone``, ...)."""
     names = set()
     for f in bundled_names():
-        for suffix in SUSPENSION_SUFFIXES:
+        for suffix in BUNDLED_SUFFIXES:
             if f.endswith(suffix):
                 names.add(f[: -len(suffix)])
     return sorted(names)
@@ -80,21 +82,29 @@ def _bundled_files() -> list[str]:
     return sorted(p.name for p in _root().iterdir() if p.is_file() and not p.name.startswith("_"))
 
 
-def resolve(source: str | Path, *, what: str = "suspension", suffixes=SUSPENSION_SUFFIXES) -> Path:
-    """The file ``source`` names: an existing path, else a bundled file of that name.
+def resolve(
+    source: str | Path,
+    *,
+    what: str = "suspension",
+    suffixes=SUSPENSION_SUFFIXES,
+    folders: bool = False,
+) -> Path:
+    """The file ``source`` names: an existing file, else a bundled file of that name.
 
     Args:
         source: A path, or a bare bundled name (``double_wishbone``, ``macpherson.urdf``,
-            ``macpherson.variants.csv``).
+            ``macpherson.variants.csv``). A folder of that name (the checkout's
+            ``macpherson/`` package) does not hide the bundled name.
         what: What is looked for, for the message (``"suspension"``, ``"variants table"``).
         suffixes: Endings tried after a bare name among the bundled files.
+        folders: An existing folder is returned as it is (``macpherson batch FOLDER``).
 
     Raises:
-        FormatError: neither an existing path nor a bundled name (one line listing the
+        FormatError: neither an existing file nor a bundled name (one line listing the
             bundled names of that kind).
     """
     p = Path(source)
-    if p.exists():
+    if p.is_file() or (p.exists() and (folders or not p.is_dir())):
         return p
     text = str(source)
     if p.name == text:  # a bare name, not a path into a folder
@@ -106,8 +116,9 @@ def resolve(source: str | Path, *, what: str = "suspension", suffixes=SUSPENSION
         have = bundled_suspensions()
     else:
         have = sorted(f for f in _bundled_files() if f.endswith(suffixes))
+    problem = "is a folder, not a file" if p.is_dir() else "no such file"
     raise FormatError(
-        f"no such file, and no bundled {what} of that name (bundled: {', '.join(have)})",
+        f"{problem}, and no bundled {what} of that name (bundled: {', '.join(have)})",
         path=text,
     )
 
