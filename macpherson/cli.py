@@ -1,4 +1,5 @@
-"""Command line: ``macpherson <command> [URDF] [options]``.
+"""Command line: ``macpherson <command> [SUSPENSION] [options]`` (a URDF, hardpoint table or
+bundled name: :mod:`macpherson.description.load`).
 
 Commands print tables in engineering units (mm, deg, N, N/mm) and write JSON/CSV on request.
 Every output path of a command is checked before any computation (:func:`check_outputs`), and
@@ -310,8 +311,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--vehicle",
         metavar="FILE",
         default=None,
-        help="vehicle parameters for the K&C summary (default: <URDF stem>"
-        ".vehicle.toml beside the URDF, else generic values)",
+        help="vehicle parameters for the K&C summary (default: <stem>.vehicle.toml "
+        "beside the suspension file, else generic values)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.add_argument(
@@ -534,12 +535,12 @@ def _cmd_study(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(f"[7/7] writing the report to {args.out}/")
     write_report(res, args.out, viewer=not args.no_viewer)
-    from .report import t4_head, t5_head
+    from .report import t4_head, t5_head, table_title
 
     beside = " (ours beside the paper's)" if res.tolerances.paper_reference else ""
-    print(f"\nTable 4: cost and minimum reliability{beside}:")
+    print(f"\n{table_title(res, 4)}{beside}:")
     print_table(t4_head(res), table4(res))
-    print(f"\nTable 5: tolerances{beside}:")
+    print(f"\n{table_title(res, 5)}{beside}:")
     print_table(t5_head(res), table5(res))
     print(f"\n# report: {args.out}/report.html ({time.perf_counter() - t0:.1f} s)")
     return 0

@@ -2,7 +2,7 @@
 
 ::
 
-    macpherson view [URDF] [--travel=FROM:TO:STEP] [--kinematic] [--html FILE]
+    macpherson view [SUSPENSION] [--travel FROM:TO:STEP] [--kinematic] [--html FILE]
                     [--no-browser] [--fps N] [--port N]
 
 :func:`add_view_parser` adds the subcommand to the main parser of :mod:`macpherson.cli`; until

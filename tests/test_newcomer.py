@@ -425,3 +425,47 @@ def test_study_command_accepts_a_table(tmp_path):
     assert (tmp_path / "s" / "optimal_min_cost.tolerances.toml").is_file()
     report = (tmp_path / "s" / "report.md").read_text()
     assert "paper: initial" in report  # its [tolerances] say compare_with_paper = true
+
+
+# --------------------------------------------------------------------------- the guide
+
+GUIDE = ROOT / "docs" / "describe-your-suspension.md"
+
+
+def _guide_blocks() -> list[str]:
+    """The ``bash`` blocks of parts 1 and 2 of the guide (part 3, the URDF format, runs
+    from a checkout)."""
+    text = GUIDE.read_text().split("\n## 3.")[0]
+    return re.findall(r"```bash\n(.*?)```", text, flags=re.S)
+
+
+def test_guide_shell_blocks_run_as_written(tmp_path):
+    blocks = _guide_blocks()
+    assert len(blocks) >= 6
+    commands = "\n".join(blocks)
+    for needle in ("macpherson sweep my_car.hardpoints.toml", "macpherson study", "import-chrono"):
+        assert needle in commands
+    shutil.copy(ROOT / "tests" / "data" / "chrono" / "MacPhersonStrut.json", tmp_path)
+    env = {**ENV, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
+    for block in blocks:
+        proc = subprocess.run(
+            ["bash", "-e", "-c", block],
+            capture_output=True,
+            text=True,
+            cwd=tmp_path,
+            env=env,
+            timeout=600,
+        )
+        assert proc.returncode == 0, (block, proc.stderr)
+        assert "Traceback" not in proc.stderr
+    for name in ("my_car.urdf", "my_car.html", "strut.urdf", "strut.hardpoints.toml"):
+        assert (tmp_path / name).is_file(), name
+    assert (tmp_path / "my_car_study" / "optimal_paper.tolerances.toml").is_file()
+
+
+def test_old_guide_name_points_to_the_new_one():
+    stub = (ROOT / "docs" / "writing-a-suspension-urdf.md").read_text()
+    assert "describe-your-suspension.md" in stub and len(stub.splitlines()) < 10
+    readme = (ROOT / "README.md").read_text()
+    assert "docs/describe-your-suspension.md" in readme
+    assert "writing-a-suspension-urdf" not in readme
