@@ -469,3 +469,16 @@ def test_old_guide_name_points_to_the_new_one():
     readme = (ROOT / "README.md").read_text()
     assert "docs/describe-your-suspension.md" in readme
     assert "writing-a-suspension-urdf" not in readme
+
+
+def test_a_tables_build_warnings_are_one_line_each_on_stderr(tmp_path):
+    src = ROOT / "tests" / "data" / "chrono" / "SemiTrailingArm.json"
+    proc = _cli(
+        "import-chrono", str(src), "-o", "s.urdf", "--hardpoints-out", "s.toml", cwd=tmp_path
+    )
+    assert proc.returncode == 0, proc.stderr
+    proc = _cli("sweep", "s.toml", "--travel", "-20:20:20", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert lines and all(ln.startswith("macpherson sweep: warning: s.toml") for ln in lines)
+    assert any("placeholder" in ln for ln in lines)
