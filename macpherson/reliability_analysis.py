@@ -385,6 +385,12 @@ def _continued_values(pm: PositionModel, x: np.ndarray) -> dict[str, float]:
 # Worker context (one per process): model + position models, built once.
 
 
+def _source(x):
+    """A worker's model source: a parsed spec or tolerance set as it is (a suspension built
+    from a hardpoint table has no file), a path as text."""
+    return x if isinstance(x, SuspensionSpec | ToleranceSpec) else str(x)
+
+
 def _context(
     urdf: str | SuspensionSpec,
     tolerances: str | ToleranceSpec,

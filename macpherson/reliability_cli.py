@@ -95,7 +95,7 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
         "--scheduler",
         metavar="ADDRESS",
         default=None,
-        help="run Monte Carlo on the Dask scheduler at tcp://HOST:PORT (docs/parallel.md)",
+        help="run Monte Carlo on the Dask scheduler at tcp://HOST:PORT",
     )
     p.add_argument(
         "--positions",
@@ -110,7 +110,7 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
         help="bands about the curve relative to the design position (as after a "
         "wheel alignment); default: absolute angles, as the paper",
     )
-    _cli.add_output(p, "--json", help="write the results as JSON (docs/cli.md)")
+    _cli.add_output(p, "--json", help="write the results as JSON (per method and position)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     add_strict_arg(p)
     p.set_defaults(func=_cmd_reliability)
@@ -237,8 +237,8 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
         if "mc" in methods:
             t0 = time.perf_counter()
             mc = ra.monte_carlo_at(
-                sm.spec.path,
-                tol.path,
+                sm.spec,  # parsed: a suspension built from a hardpoint table has no file
+                tol,
                 pos,
                 limits,
                 mode=sm.mode,
@@ -261,8 +261,8 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
             full = {n: np.interp(grid, travel, tr[n].nominal) for n in names}
             wl = {n: (full[n] - tr[n].band, full[n] + tr[n].band) for n in names}
             whole = ra.whole_travel_monte_carlo(
-                sm.spec.path,
-                tol.path,
+                sm.spec,  # parsed: a suspension built from a hardpoint table has no file
+                tol,
                 grid,
                 wl,
                 mode=sm.mode,
