@@ -3,6 +3,19 @@
 One base, :class:`SuspensionError`, and a few precise kinds. Each carries what is needed to
 debug: the file and element for input errors, the travel position, residual and iteration
 count for solver failures.
+
+Hierarchy rules (checked by ``tests/test_api_hygiene.py``):
+
+* every class here derives from :class:`SuspensionError`;
+* the input errors (:class:`FormatError`, :class:`ToleranceFileError`, :class:`ModelError`,
+  :class:`OutputPathError`, :class:`OutputValueError`) also derive from :class:`ValueError`,
+  so ``except ValueError`` catches a bad argument whichever package raised it;
+* no class shares its name with one of :mod:`reliability.exceptions`: the equilibrium Newton's
+  failure is :class:`EquilibriumConvergenceError` (a kind of :class:`AssemblyError`), the
+  reliability methods' is :class:`reliability.exceptions.ConvergenceError`; the two are
+  unrelated on purpose (one is a mechanism that does not assemble, the other an optimizer
+  that does not converge). ``ConvergenceError`` is kept here as an alias of
+  :class:`EquilibriumConvergenceError` for existing code.
 """
 
 from __future__ import annotations
@@ -12,7 +25,7 @@ __all__ = [
     "FormatError",
     "ModelError",
     "AssemblyError",
-    "ConvergenceError",
+    "EquilibriumConvergenceError",
     "SingularConfigurationError",
     "ToleranceFileError",
     "ViewerError",
@@ -26,7 +39,7 @@ class SuspensionError(Exception):
     """Base class of every error raised by :mod:`macpherson`."""
 
 
-class FormatError(SuspensionError):
+class FormatError(SuspensionError, ValueError):
     """A suspension description (URDF with extensions) is malformed or incomplete.
 
     Attributes:
@@ -41,8 +54,9 @@ class FormatError(SuspensionError):
         super().__init__(f"{where}: {message}")
 
 
-class ModelError(SuspensionError):
-    """A valid description that cannot be turned into a model (e.g. a bad option value)."""
+class ModelError(SuspensionError, ValueError):
+    """A valid description that cannot be turned into a model, or a bad option value
+    (an unknown mode, a travel outside the model's range, a malformed batch table...)."""
 
 
 class AssemblyError(SuspensionError):
@@ -75,15 +89,20 @@ class AssemblyError(SuspensionError):
         super().__init__("; ".join(parts))
 
 
-class ConvergenceError(AssemblyError):
-    """Newton did not converge (travel out of reach, or too large a step)."""
+class EquilibriumConvergenceError(AssemblyError):
+    """The equilibrium Newton did not converge (travel out of reach, or too large a step)."""
+
+
+#: Alias of :class:`EquilibriumConvergenceError` kept for existing code (it is *not*
+#: :class:`reliability.exceptions.ConvergenceError`).
+ConvergenceError = EquilibriumConvergenceError
 
 
 class SingularConfigurationError(AssemblyError):
     """The equilibrium (KKT) matrix is singular: a free motion is not restrained."""
 
 
-class ToleranceFileError(SuspensionError):
+class ToleranceFileError(SuspensionError, ValueError):
     """A tolerance file is malformed, incomplete or names unknown elements.
 
     Attributes:

@@ -2,6 +2,11 @@
 
 Every error raised on purpose by the package derives from :class:`ReliabilityError`, so callers
 can catch the whole family with one ``except`` clause, or a precise subclass when they care.
+The errors about what the caller passed in (:class:`InputError` for an argument,
+:class:`LimitStateError` for a user function returning a bad value) also derive from
+:class:`ValueError`. :class:`ConvergenceError` is this package's own (an iterative method
+that did not converge); it is unrelated to ``macpherson``'s
+``EquilibriumConvergenceError`` (the package knows nothing of suspensions).
 """
 
 from __future__ import annotations
@@ -26,7 +31,7 @@ class InputError(ReliabilityError, ValueError):
     """
 
 
-class LimitStateError(ReliabilityError):
+class LimitStateError(ReliabilityError, ValueError):
     """A user-supplied limit-state (or response) function misbehaved.
 
     Raised when ``g(x)`` or its gradient returns NaN/inf or an array of the wrong shape. The
