@@ -56,6 +56,7 @@ from typing import Any
 import numpy as np
 
 import reliability as rel
+from reliability.results import freeze_fields
 
 from . import paper
 from . import reliability_analysis as ra
@@ -180,6 +181,9 @@ class VariantSummary:
     error: str | None = None
     warnings: tuple[str, ...] = ()
 
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply frozen: read-only arrays and mappings
+
 
 @dataclass(frozen=True)
 class BatchResult:
@@ -196,6 +200,9 @@ class BatchResult:
     characteristics: tuple[str, ...]
     options: BatchOptions
     timings: dict[str, float]
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply frozen: read-only arrays and mappings
 
     @property
     def failed(self) -> tuple[VariantSummary, ...]:

@@ -20,6 +20,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from reliability.results import freeze_fields
+
 from . import conventions as cv
 from .characteristics import (
     feature_context,
@@ -207,6 +209,9 @@ class LoadSweep:
     slopes: dict[str, float]
     equilibria: tuple[Equilibrium, ...] = field(repr=False, default=())
 
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply frozen: read-only arrays and mappings
+
 
 def _slope(x: np.ndarray, y: np.ndarray) -> float:
     xm = x - x.mean()
@@ -308,6 +313,9 @@ class SteeringSweep:
     track: float
     wheelbase: float
     equilibria: tuple[Equilibrium, ...] = field(repr=False, default=())
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply frozen: read-only arrays and mappings
 
 
 def _rack_index(sm: SuspensionModel) -> tuple[int, int]:

@@ -20,7 +20,7 @@ import signal
 import stat
 import tempfile
 import threading
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 from .exceptions import OutputPathError, OutputValueError
@@ -268,7 +268,7 @@ def _non_finite(obj, where: str = "$") -> tuple[str, float] | None:
     """First infinite or NaN float in a JSON-ready object: its location and value."""
     if isinstance(obj, float):
         return None if math.isfinite(obj) else (where, obj)
-    if isinstance(obj, dict):
+    if isinstance(obj, Mapping):
         for k, v in obj.items():
             hit = _non_finite(v, f"{where}.{k}")
             if hit:
@@ -281,6 +281,13 @@ def _non_finite(obj, where: str = "$") -> tuple[str, float] | None:
     return None
 
 
+def _json_default(obj):
+    """Read-only mappings (of frozen results) are written as JSON objects."""
+    if isinstance(obj, Mapping):
+        return dict(obj)
+    raise TypeError(f"Object of type {type(obj).__name__} is not JSON serializable")
+
+
 def write_json(path: str | Path, obj) -> Path:
     """JSON (no NaN: ``allow_nan=False`` so that every file is valid JSON).
 
@@ -290,7 +297,7 @@ def write_json(path: str | Path, obj) -> Path:
         OutputPathError: as :func:`write_text_atomic`.
     """
     try:
-        text = json.dumps(obj, indent=1, allow_nan=False) + "\n"
+        text = json.dumps(obj, indent=1, allow_nan=False, default=_json_default) + "\n"
     except ValueError:
         hit = _non_finite(obj)
         if hit is None:

@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 import reliability as rel
+from reliability.results import freeze_fields
 
 from .characteristics import CHARACTERISTICS
 from .exceptions import AssemblyError, ExecutionError, ModelError
@@ -93,6 +94,9 @@ class TravelReliability:
     beta_lower: np.ndarray
     beta_upper: np.ndarray
     importance: np.ndarray = field(repr=False)
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply frozen: read-only arrays and mappings
 
     @property
     def min_index(self) -> int:
@@ -209,6 +213,9 @@ class PointEstimate:
     details: dict = field(default_factory=dict, repr=False)
     failed_samples: int = 0
 
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply frozen: read-only arrays and mappings
+
 
 @dataclass(frozen=True)
 class FailedSample:
@@ -230,6 +237,9 @@ class FailedSample:
     travel: float
     largest: tuple[tuple[str, float], ...]
     error: str
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply frozen: read-only arrays and mappings
 
     def message(self) -> str:
         """The log line."""

@@ -21,6 +21,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from reliability.results import freeze_fields
+
 from .characteristics import (
     CHARACTERISTICS,
     GEOMETRIC,
@@ -90,6 +92,9 @@ class SensitivityResult:
     sweep: SweepResult
     tolerances: ToleranceSpec
     gradient: dict[str, np.ndarray] = field(repr=False)
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply frozen: read-only arrays and mappings
 
     @property
     def travel(self) -> np.ndarray:

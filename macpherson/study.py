@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 import reliability as rel
+from reliability.results import freeze_fields
 
 from . import paper
 from . import reliability_analysis as ra
@@ -77,6 +78,9 @@ class Optimum:
     mvfo: dict[str, ra.TravelReliability]
     mc: dict[str, list[ra.PointEstimate]]
 
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply frozen: read-only arrays and mappings
+
 
 @dataclass(frozen=True)
 class StudyResult:
@@ -93,6 +97,9 @@ class StudyResult:
     optima: dict[str, Optimum]
     timings: dict[str, float]
     kc: list = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply frozen: read-only arrays and mappings
 
 
 def allocation_problem(sens: SensitivityResult, options: StudyOptions) -> rel.AllocationProblem:
@@ -189,8 +196,8 @@ def vehicle_beside(urdf: str | Path) -> Path | None:
 def run_study(
     urdf: str | Path,
     tolerances: str | Path,
-    options: StudyOptions | None = None,
     *,
+    options: StudyOptions | None = None,
     vehicle: str | Path | None = None,
 ) -> StudyResult:
     """Run the whole study (see the module docstring).

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from reliability.results import freeze_fields
+
 from .characteristics import (
     CHARACTERISTICS,
     feature_context,
@@ -57,6 +59,9 @@ class SweepResult:
     residual: np.ndarray
     features: np.ndarray = field(repr=False)
     warnings: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply frozen: read-only arrays and mappings
 
     def relative(self, name: str) -> np.ndarray:
         """Characteristic minus its value at the design position (SI)."""

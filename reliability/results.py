@@ -1,14 +1,18 @@
 """Frozen result records returned by the reliability methods.
 
 All probabilities are probabilities of failure ``pf`` unless named otherwise; ``reliability`` is
-``1 - pf``. Array fields are stored as read-only copies, so a result cannot be altered after the
-fact. Variable-indexed arrays (gradients, ``alpha``, importances) follow the order of the
+``1 - pf``. Results are frozen deeply (:func:`freeze_fields`): arrays are stored as read-only
+copies, dictionaries as read-only mappings, lists as tuples, so a result cannot be altered after
+the fact. Variable-indexed arrays (gradients, ``alpha``, importances) follow the order of the
 :class:`~reliability.random_vector.RandomVector`, whose names are kept in ``names``.
 """
 
 from __future__ import annotations
 
+import copyreg
+import types
 from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,21 +26,79 @@ __all__ = [
     "SamplingResult",
     "TwoSidedFORMResult",
     "TwoSidedMVFOResult",
+    "freeze",
+    "freeze_fields",
 ]
 
 FloatOrArray = float | NDArray[np.float64]
 
 
+def _mappingproxy(d: dict) -> types.MappingProxyType:
+    return types.MappingProxyType(d)
+
+
+def _reduce_mappingproxy(m: types.MappingProxyType) -> tuple:
+    return _mappingproxy, (dict(m),)
+
+
+# A frozen result crosses process boundaries (process pools, Dask): let its read-only mappings
+# pickle (and deep-copy) as read-only mappings of a fresh dict.
+copyreg.pickle(types.MappingProxyType, _reduce_mappingproxy)
+
+
+def _read_only(a: np.ndarray) -> bool:
+    """``a`` cannot change: neither it nor any array it is a view of is writable."""
+    while a is not None:
+        if not isinstance(a, np.ndarray) or a.flags.writeable:
+            return False
+        a = a.base
+    return True
+
+
+def freeze(value: Any) -> Any:
+    """A read-only version of ``value``, deeply.
+
+    A numpy array becomes a read-only copy (kept as is when neither it nor what it is a view
+    of can change), a dict or mapping a :class:`types.MappingProxyType` of frozen values, a
+    list or tuple a tuple of frozen values (named tuples keep their type); anything else
+    (numbers, strings, frozen dataclasses) is returned unchanged.
+    """
+    if isinstance(value, np.ndarray):
+        if not _read_only(value):
+            value = value.copy()
+            value.flags.writeable = False
+        return value
+    if isinstance(value, dict | types.MappingProxyType):
+        return types.MappingProxyType({k: freeze(v) for k, v in value.items()})
+    if isinstance(value, list):
+        return tuple(freeze(v) for v in value)
+    if isinstance(value, tuple):
+        items = [freeze(v) for v in value]
+        if all(a is b for a, b in zip(items, value, strict=True)):
+            return value
+        return type(value)(*items) if hasattr(value, "_fields") else tuple(items)
+    return value
+
+
+def freeze_fields(obj: Any) -> None:
+    """Freeze every field of a (frozen) dataclass instance in place with :func:`freeze`; call it
+    from ``__post_init__``."""
+    for f in fields(obj):
+        value = getattr(obj, f.name)
+        frozen = freeze(value)
+        if frozen is not value:
+            object.__setattr__(obj, f.name, frozen)
+
+
 class _Frozen:
-    """Mixin freezing the numpy arrays of a frozen dataclass."""
+    """Mixin freezing a frozen dataclass deeply (:func:`freeze_fields`)."""
 
     def __post_init__(self) -> None:
-        for f in fields(self):  # type: ignore[arg-type]
-            value = getattr(self, f.name)
-            if isinstance(value, np.ndarray):
-                value = np.array(value, copy=True)
-                value.setflags(write=False)
-                object.__setattr__(self, f.name, value)
+        freeze_fields(self)
+
+    def __setstate__(self, state: dict) -> None:  # unpickled: frozen again
+        self.__dict__.update(state)
+        freeze_fields(self)
 
 
 @dataclass(frozen=True, eq=False)
@@ -228,7 +290,7 @@ class SamplingResult(_Frozen):
 
 
 @dataclass(frozen=True, eq=False)
-class TwoSidedFORMResult:
+class TwoSidedFORMResult(_Frozen):
     """FORM for ``lower < Y < upper`` as two tails: ``pf = pf_lower + pf_upper``.
 
     Attributes:
