@@ -20,7 +20,7 @@ def main() -> None:
     result = run_study(
         mp.bundled("macpherson.urdf"),
         mp.bundled("macpherson.tolerances.toml"),
-        StudyOptions(mc_samples=args.samples, whole_samples=100),
+        options=StudyOptions(mc_samples=args.samples, whole_samples=100),
     )
     write_report(result, args.out)
     for name, tr in result.initial.items():

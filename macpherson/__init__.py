@@ -13,48 +13,80 @@ from .characteristics import CHARACTERISTICS, Characteristic
 from .equilibrium import Equilibrium, evaluate, solve_equilibrium
 from .exceptions import (
     AssemblyError,
-    ConvergenceError,
+    EquilibriumConvergenceError,
     ExecutionError,
     FormatError,
     ModelError,
+    OutputPathError,
+    OutputValueError,
     SingularConfigurationError,
     SuspensionError,
     ToleranceFileError,
     ViewerError,
 )
+from .exceptions import (
+    ConvergenceError as ConvergenceError,  # alias of EquilibriumConvergenceError (old name)
+)
 from .format import load_spec, parse_spec
 from .model import ParameterSite, SuspensionData, SuspensionModel, build_model
+from .reliability_analysis import (
+    PointEstimate,
+    TravelReliability,
+    form_at,
+    monte_carlo_at,
+    mvfo_over_travel,
+)
 from .resources import bundled, bundled_names
+from .sensitivity import SensitivityResult, build_sensitivity_model, sensitivity_sweep
 from .spec import SuspensionSpec
+from .study import StudyOptions, StudyResult, run_study
 from .sweep import SweepResult, sweep, travel_grid
+from .tolerances import ToleranceSpec, load_tolerances
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "CHARACTERISTICS",
-    "Characteristic",
-    "Equilibrium",
-    "evaluate",
-    "solve_equilibrium",
-    "AssemblyError",
-    "ConvergenceError",
-    "ExecutionError",
-    "FormatError",
-    "ModelError",
-    "SingularConfigurationError",
-    "SuspensionError",
-    "ToleranceFileError",
-    "ViewerError",
+    # description -> model -> sweep -> sensitivities -> reliability -> study
+    "bundled",
+    "bundled_names",
     "load_spec",
     "parse_spec",
+    "SuspensionSpec",
+    "build_model",
     "ParameterSite",
     "SuspensionData",
     "SuspensionModel",
-    "build_model",
-    "bundled",
-    "bundled_names",
-    "SuspensionSpec",
-    "SweepResult",
-    "sweep",
     "travel_grid",
+    "sweep",
+    "SweepResult",
+    "Equilibrium",
+    "evaluate",
+    "solve_equilibrium",
+    "CHARACTERISTICS",
+    "Characteristic",
+    "load_tolerances",
+    "ToleranceSpec",
+    "build_sensitivity_model",
+    "sensitivity_sweep",
+    "SensitivityResult",
+    "mvfo_over_travel",
+    "monte_carlo_at",
+    "form_at",
+    "TravelReliability",
+    "PointEstimate",
+    "run_study",
+    "StudyOptions",
+    "StudyResult",
+    # exceptions
+    "SuspensionError",
+    "FormatError",
+    "ModelError",
+    "ToleranceFileError",
+    "AssemblyError",
+    "EquilibriumConvergenceError",
+    "SingularConfigurationError",
+    "ExecutionError",
+    "ViewerError",
+    "OutputPathError",
+    "OutputValueError",
 ]

@@ -480,7 +480,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
         **({} if args.target is None else {"target": args.target}),
     )
     t0 = time.perf_counter()
-    res = run_study(urdf, tol_path, opts, vehicle=args.vehicle)
+    res = run_study(urdf, tol_path, options=opts, vehicle=args.vehicle)
     for mode, sw in res.sweeps.items():
         print_warnings("study", [f"{mode} sweep: {w}" for w in sw.warnings])
     if not args.quiet:

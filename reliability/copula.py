@@ -36,7 +36,7 @@ def _name(names: Sequence[str] | None, i: int) -> str:
 
 
 def validate_correlation(
-    matrix: ArrayLike, names: Sequence[str] | None = None
+    matrix: ArrayLike, *, names: Sequence[str] | None = None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Check a correlation matrix and return it with its Cholesky factor ``L`` (``L L^T = R``).
 
@@ -120,7 +120,7 @@ class GaussianCopula:
 
     def __post_init__(self) -> None:
         names = None if self.names is None else tuple(str(n) for n in self.names)
-        R, L = validate_correlation(self.correlation, names)
+        R, L = validate_correlation(self.correlation, names=names)
         object.__setattr__(self, "correlation", R)
         object.__setattr__(self, "names", names)
         object.__setattr__(self, "cholesky", L)

@@ -242,7 +242,7 @@ LimitStateLike = LimitState | ScalarFn
 """A :class:`LimitState` or a plain callable ``g(x) -> float`` (wrapped on the fly)."""
 
 
-def as_limit_state(obj: LimitStateLike, name: str = "g") -> LimitState:
+def as_limit_state(obj: LimitStateLike, *, name: str = "g") -> LimitState:
     """Return ``obj`` if it is a :class:`LimitState`, else wrap the callable ``obj``.
 
     Raises:

@@ -273,7 +273,7 @@ def small_study():
         workers=1,
         progress=False,
     )
-    return run_study(URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", opts)
+    return run_study(URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", options=opts)
 
 
 def _old_set(out: Path) -> dict[str, str]:

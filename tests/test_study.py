@@ -26,7 +26,7 @@ def study(tmp_path_factory):
         workers=2,
         progress=False,
     )
-    res = run_study(URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", opts)
+    res = run_study(URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", options=opts)
     out = tmp_path_factory.mktemp("study")
     write_report(res, out)
     return res, out
