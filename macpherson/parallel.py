@@ -38,6 +38,7 @@ import os
 import pickle
 import re
 import signal
+import socket
 import sys
 import threading
 import time
@@ -351,6 +352,21 @@ def _need_distributed():
     return distributed
 
 
+def _probe(address: str, timeout: float) -> None:
+    """Fail at once when nothing listens at the scheduler's address (``distributed.Client``
+    would retry a refused connection until its timeout)."""
+    host, port = address.split("://", 1)[1].rsplit(":", 1)
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout):
+            pass
+    except OSError as exc:
+        if isinstance(exc, TimeoutError):
+            reason = f"no answer within {timeout:g} s"
+        else:
+            reason = exc.strerror or type(exc).__name__
+        raise ExecutionError(f"cannot reach a Dask scheduler at {address} ({reason})") from None
+
+
 def connect(address: str, *, timeout: float | None = None):
     """A ``distributed.Client`` of the scheduler at ``address`` (``tcp://HOST:PORT``).
 
@@ -362,6 +378,7 @@ def connect(address: str, *, timeout: float | None = None):
         raise ExecutionError(f"scheduler address {address!r} is not tcp://HOST:PORT")
     distributed = _need_distributed()
     timeout = CONNECT_TIMEOUT if timeout is None else timeout
+    _probe(address.strip(), timeout)
     try:
         return distributed.Client(address.strip(), timeout=timeout, set_as_default=False)
     except Exception as exc:

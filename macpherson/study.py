@@ -21,6 +21,7 @@ from . import paper
 from . import reliability_analysis as ra
 from .exceptions import ModelError
 from .format import load_spec
+from .parallel import executor_session
 from .perturbed import PositionModel
 from .sensitivity import SensitivityResult, build_sensitivity_model, sensitivity_sweep
 from .spec import SuspensionSpec
@@ -160,6 +161,7 @@ def _check(
     options: StudyOptions,
     tolerances: np.ndarray | None,
     seed: int,
+    where: dict,
 ) -> dict[str, list[ra.PointEstimate]]:
     """Nonlinear Monte Carlo at the MVFO minima (and the travel ends)."""
     travel = sens.travel
@@ -177,12 +179,11 @@ def _check(
         mode=sens.sweep.mode,
         n_samples=options.mc_samples,
         seed=seed,
-        workers=options.workers,
-        scheduler=options.scheduler,
         tolerances=tolerances,
         progress=options.progress,
         guesses=[(sens.sweep.q[i], sens.sweep.lam[i]) for i in idx],
         strict=options.strict,
+        **where,
     )
 
 
@@ -202,16 +203,40 @@ def run_study(
 ) -> StudyResult:
     """Run the whole study (see the module docstring).
 
+    The input files are read and the executor is settled first: with ``options.scheduler``
+    the Dask scheduler is connected to (one client for the whole study) before any
+    computation, so an unreachable one fails at once.
+
     Args:
+        urdf, tolerances: The suspension and its tolerance file.
+        options: Study options (default :class:`StudyOptions`).
         vehicle: Vehicle parameter file for the K&C summary (default: ``<stem>.vehicle.toml``
             beside the URDF, else generic values).
+
+    Raises:
+        FormatError, ToleranceFileError, ModelError: bad input files (or no ``[limits]``).
+        ExecutionError: bad executor options, an unreachable scheduler.
     """
     options = StudyOptions() if options is None else options
-    timings: dict[str, float] = {}
-    t = time.perf_counter()
     spec = load_spec(urdf)
     tol = load_tolerances(tolerances, spec)
     tol.require_limits()
+    with executor_session(workers=options.workers, scheduler=options.scheduler) as where:
+        return _study(urdf, tolerances, spec, tol, options, vehicle, where)
+
+
+def _study(
+    urdf: str | Path,
+    tolerances: str | Path,
+    spec: SuspensionSpec,
+    tol: ToleranceSpec,
+    options: StudyOptions,
+    vehicle: str | Path | None,
+    where: dict,
+) -> StudyResult:
+    """The study's stages, Monte Carlo runs on ``where`` (:func:`executor_session`)."""
+    timings: dict[str, float] = {}
+    t = time.perf_counter()
     travel = np.asarray(options.travel, float)
     _say(options, f"[1/7] sweeps over {travel.size} positions (compliant, kinematic)")
     sweeps = {}
@@ -242,7 +267,7 @@ def run_study(
             sm, tol, float(travel[i]), q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i]
         )
         form[name] = ra.form_at(pm, name, tr.nominal[i] - tr.band, tr.nominal[i] + tr.band)
-    mc = _check(urdf, tolerances, sens, initial, options, None, options.seed)
+    mc = _check(urdf, tolerances, sens, initial, options, None, options.seed, where)
     whole_lin = ra.whole_travel_linear(sens, initial, seed=options.seed)
     whole = {}
     if options.whole_samples:
@@ -261,10 +286,9 @@ def run_study(
             limits,
             n_samples=options.whole_samples,
             seed=options.seed + 1,
-            workers=options.workers,
-            scheduler=options.scheduler,
             progress=options.progress,
             strict=options.strict,
+            **where,
         )
     timings["reliability"] = time.perf_counter() - t
 
@@ -287,7 +311,7 @@ def run_study(
         optima[key] = Optimum(
             a,
             tr_opt,
-            _check(urdf, tolerances, sens, tr_opt, options, a.T_opt, options.seed + 10 + k),
+            _check(urdf, tolerances, sens, tr_opt, options, a.T_opt, options.seed + 10 + k, where),
         )
     timings["verification"] = time.perf_counter() - t
 

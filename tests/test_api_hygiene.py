@@ -322,3 +322,26 @@ def test_meshcat_range_is_pinned():
     project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
     (req,) = [r for r in project["dependencies"] if _requirement_name(r) == "meshcat"]
     assert "<" in req, req
+
+
+# ----------------------------------------------------------------------------------------------
+# markers
+
+#: A test using one of these fixtures carries the marker (so ``-m "not browser"`` / ``-m "not
+#: dask"`` deselects every test that needs Chromium or a Dask cluster).
+MARKER_OF_FIXTURE = {"browser": "browser", "dask_client": "dask"}
+
+
+def test_markers_are_registered():
+    ini = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    names = {m.split(":")[0] for m in ini["tool"]["pytest"]["ini_options"]["markers"]}
+    assert {"browser", "dask", "slow"} <= names
+
+
+def test_tests_needing_a_browser_or_dask_carry_the_marker(request):
+    """Checked over the session's collected tests (the whole suite in a full run)."""
+    missing = []
+    for item in request.session.items:
+        needed = {m for f, m in MARKER_OF_FIXTURE.items() if f in getattr(item, "fixturenames", ())}
+        missing += [f"{item.nodeid}: {m}" for m in needed if item.get_closest_marker(m) is None]
+    assert not missing, missing

@@ -59,6 +59,7 @@ def test_bad_travel_argument(capsys):
     assert "FROM <= TO" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_python_dash_m():
     r = subprocess.run(
         [sys.executable, "-m", "macpherson", "sweep", "--travel=-5:5:5"],

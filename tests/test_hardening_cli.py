@@ -273,7 +273,9 @@ def small_study():
         workers=1,
         progress=False,
     )
-    return run_study(URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", options=opts)
+    return run_study(
+        URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", options=opts
+    )
 
 
 def _old_set(out: Path) -> dict[str, str]:
@@ -284,6 +286,7 @@ def _old_set(out: Path) -> dict[str, str]:
     return files
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fault", [KeyboardInterrupt, RuntimeError])
 def test_interrupted_report_keeps_previous_set(fault, small_study, tmp_path, monkeypatch):
     """Issue 12, item 3: an interrupted report left the new study.json beside the old
@@ -301,6 +304,7 @@ def test_interrupted_report_keeps_previous_set(fault, small_study, tmp_path, mon
     assert [p.name for p in tmp_path.iterdir()] == ["study"]  # no temporary folder left
 
 
+@pytest.mark.slow
 def test_report_replaced_whole(small_study, tmp_path):
     out = tmp_path / "study"
     _old_set(out)
@@ -434,6 +438,7 @@ def _cli(*argv: str) -> list[str]:
     return [sys.executable, "-m", "macpherson", *argv]
 
 
+@pytest.mark.slow
 def test_closed_stdout_is_quiet_and_files_are_written(tmp_path):
     """Issue 12, item 11: `sweep --json F | head -1` printed a BrokenPipe traceback and never
     wrote F. Here the reader is gone before the first line (deterministic), then the same
@@ -466,6 +471,7 @@ def test_closed_stdout_is_quiet_and_files_are_written(tmp_path):
     assert len(json.loads(j.read_text())["travel_mm"]) == 171
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("argv", "started"),
     [

@@ -86,6 +86,8 @@ LOSE_EVERY_WORKER = textwrap.dedent(
 )
 
 
+@pytest.mark.slow
+@pytest.mark.dask
 def test_losing_every_dask_worker_is_one_line_and_exit_2(tmp_path):
     pytest.importorskip("distributed")
     script = tmp_path / "lose_every_worker.py"
@@ -111,6 +113,7 @@ def test_losing_every_dask_worker_is_one_line_and_exit_2(tmp_path):
     assert done + left == 4 and left >= 1
 
 
+@pytest.mark.dask
 def test_dask_run_without_any_worker_fails_in_one_line(monkeypatch):
     """A scheduler with no worker at all: the same error after NO_WORKER_TIMEOUT."""
 
@@ -171,6 +174,7 @@ def _estimates(result: dict) -> list:
     ]
 
 
+@pytest.mark.slow
 def test_spawned_workers_really_are_spawned():
     _PARENT_MARK[:] = [os.getpid()]
     kw = dict(initializer=_nothing, workers=1, executor="processes")
@@ -185,6 +189,7 @@ def test_spawned_workers_really_are_spawned():
     assert all(pid != os.getpid() for pid, _ in spawned)
 
 
+@pytest.mark.slow
 def test_spawn_monte_carlo_bit_identical_to_fork_and_serial(mc_problem, monkeypatch):
     runs: list[par.ChunkResults] = []
 
@@ -288,6 +293,7 @@ def _serving(proc: subprocess.Popen, port: int) -> int:
     return servers[0]
 
 
+@pytest.mark.slow
 def test_view_never_outlives_its_command():
     """SIGTERM (``timeout``), SIGHUP (terminal closed): the command ends its server and
     exits 0; SIGKILL (no handler runs): the server notices its parent is gone and exits.
@@ -357,6 +363,7 @@ WEBSOCKET = {
 }
 
 
+@pytest.mark.slow
 def test_live_server_answers_only_requests_for_its_loopback_name_and_port(live):
     _, port = live
     for host in (f"127.0.0.1:{port}", f"localhost:{port}", f"[::1]:{port}", f"LOCALHOST:{port}"):

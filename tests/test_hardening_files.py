@@ -448,6 +448,7 @@ def _one_line_error(proc: subprocess.CompletedProcess, match: str) -> None:
     assert re.search(match, lines[0]), lines[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("data", "match"),
     [
@@ -475,6 +476,7 @@ def test_cli_sweep_refuses_bad_urdf(tmp_path, data, match):
     _one_line_error(_run("sweep", str(path)), r"bad\.urdf.*" + match)
 
 
+@pytest.mark.slow
 def test_cli_reliability_without_limits(tmp_path):
     tol = _no_limits(tmp_path)
     _one_line_error(
@@ -517,6 +519,7 @@ def _best_time(text: str, repeat: int = 3) -> float:
     return best
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("make", "small"), [(_links, 800), (_hardpoints, 1500)])
 def test_parsing_is_linear(make, small):
     """Ten times the elements take well under 45 times as long (quadratic: 100 times; the

@@ -334,6 +334,7 @@ def _scaled_tolerances(tmp_path, factor: float):
     return path
 
 
+@pytest.mark.slow
 def test_tolerances_so_wide_that_a_sample_does_not_assemble(tmp_path, strut_spec, caplog):
     """Twenty times the paper's tolerances: sample 106 of seed 0 does not reach +90 mm even by
     continuation. The run finishes, counts it, logs it; local processes give the same."""

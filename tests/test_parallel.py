@@ -363,6 +363,8 @@ def dask_client():
     cluster.close()
 
 
+@pytest.mark.slow
+@pytest.mark.dask
 def test_dask_identical_to_serial(problem, dask_client):
     _same(_mc(problem, workers=1), _mc(problem, executor=dask_client))
     grid = GRID[::2]
@@ -378,6 +380,7 @@ def test_dask_identical_to_serial(problem, dask_client):
     }
 
 
+@pytest.mark.dask
 def test_context_built_once_per_dask_worker(dask_client):
     res = par.run_chunks(
         _ctx_chunk,
@@ -397,6 +400,7 @@ def test_context_built_once_per_dask_worker(dask_client):
     assert {r[2] for r in again} <= {c for v in ids.values() for c in v}  # cached, not rebuilt
 
 
+@pytest.mark.dask
 def test_killed_dask_worker_costs_only_its_chunks(problem, tmp_path, monkeypatch, dask_client):
     ref = _mc(problem, workers=1)
     marker = str(tmp_path / "killed")
@@ -407,6 +411,8 @@ def test_killed_dask_worker_costs_only_its_chunks(problem, tmp_path, monkeypatch
     _same(ref, got)
 
 
+@pytest.mark.slow
+@pytest.mark.dask
 def test_dask_local_cluster_for_the_run(problem):
     """``executor="dask"`` without a scheduler starts (and closes) a 2-worker LocalCluster."""
     _same(

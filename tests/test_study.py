@@ -26,12 +26,15 @@ def study(tmp_path_factory):
         workers=2,
         progress=False,
     )
-    res = run_study(URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", options=opts)
+    res = run_study(
+        URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", options=opts
+    )
     out = tmp_path_factory.mktemp("study")
     write_report(res, out)
     return res, out
 
 
+@pytest.mark.slow
 def test_every_artefact_written(study):
     _, out = study
     for name in ARTEFACTS:
@@ -43,6 +46,7 @@ def test_every_artefact_written(study):
     assert d["optimum_min_cost"]["success"] and "history" in d["optimum_paper"]
 
 
+@pytest.mark.slow
 def test_min_cost_optimum_meets_every_position(study):
     res, _ = study
     o = res.optima["min_cost"]
@@ -53,6 +57,7 @@ def test_min_cost_optimum_meets_every_position(study):
     assert np.all(prob.reliability(o.allocation.T_opt) >= res.options.target - 1e-9)
 
 
+@pytest.mark.slow
 def test_paper_formulation_respects_cap(study):
     res, _ = study
     a = res.optima["paper"].allocation
@@ -61,6 +66,7 @@ def test_paper_formulation_respects_cap(study):
     assert a.history[-1].objective <= a.history[0].objective
 
 
+@pytest.mark.slow
 def test_kinematic_pattern_matches_paper(study):
     """The tolerances the paper tightened (tie rod, lower-arm y, conical clearance) are the
     ones ours tighten too (not tuned: a consequence of the sensitivities)."""
@@ -110,7 +116,15 @@ def test_bad_tolerance_file(capsys, tmp_path):
     assert "t.toml, variable 'L': missing field 'kind'" in capsys.readouterr().err
 
 
-def test_study_bad_scheduler_message(capsys, tmp_path):
+def test_study_bad_scheduler_message(capsys, tmp_path, monkeypatch):
+    """The scheduler is checked before any computation (not after the whole study)."""
+    import macpherson.study as study
+
+    def computed(*args, **kwargs):
+        raise AssertionError("the study computed before checking its scheduler")
+
+    monkeypatch.setattr(study, "sweep", computed)
+    monkeypatch.setattr(study, "_study", computed, raising=False)
     args = [
         "study",
         "--travel=-80:90:85",
@@ -126,4 +140,6 @@ def test_study_bad_scheduler_message(capsys, tmp_path):
         str(tmp_path / "s"),
     ]
     assert main(args) == 2
-    assert "tcp://127.0.0.1:9" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "cannot reach a Dask scheduler at tcp://127.0.0.1:9 (Connection refused)" in err
+    assert len(err.strip().splitlines()) == 1

@@ -405,6 +405,8 @@ def _scene_pose(browser, path: str) -> tuple[list, list]:
     )
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 @needs_browser
 def test_static_html_renders_offline_in_chromium(browser, strut, fine, tmp_path):
     path = v.export_html(tmp_path / "view.html", strut, fine)
@@ -538,6 +540,7 @@ def test_browser_tests_fail_in_ci_without_the_browser(monkeypatch):
         require_browser()
 
 
+@pytest.mark.browser
 @needs_browser
 def test_requested_urls_catch_the_pages_request_not_another_tabs(browser, tmp_path):
     noise = tmp_path / "noise.html"
@@ -582,6 +585,8 @@ def _listening(port: int) -> list[str]:
     return out
 
 
+@pytest.mark.slow
+@pytest.mark.browser
 @needs_browser
 def test_live_viewer_in_chromium(browser, strut, coarse):
     n = coarse.travel.size
@@ -645,6 +650,7 @@ def _children(pid: int) -> list[int]:
     return kids
 
 
+@pytest.mark.slow
 def test_serve_stops_on_ctrl_c_and_leaves_no_server(tmp_path):
     proc = subprocess.Popen(
         [sys.executable, "-m", "macpherson.viewer_cli", "view", "--no-browser"]
