@@ -244,11 +244,11 @@ def test_main_chain_options_are_keyword_only(func):
     assert all(p.default is p.empty for p in positional), "an option is positional"
 
 
-@pytest.mark.parametrize("module", [rel], ids=["reliability"])
-def test_reliability_options_are_keyword_only(module):
-    """Every public function of ``reliability``: a parameter with a default is keyword-only,
-    except the few natural positional ones listed here."""
-    allowed = {"tolerance_from_sigma", "sigma_from_tolerance", "sigma_rule", "as_generator"}
+@pytest.mark.parametrize("module", [mp, rel], ids=["macpherson", "reliability"])
+def test_every_public_option_is_keyword_only(module):
+    """Every public function of both packages: a parameter with a default is keyword-only
+    (``bundled(name)``, whose one argument is the file, excepted)."""
+    allowed = {"bundled"}
     bad = []
     for name, func in _public_functions(module):
         for p in inspect.signature(func).parameters.values():
