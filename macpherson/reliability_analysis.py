@@ -36,6 +36,7 @@ import numpy as np
 from scipy.special import ndtr
 
 import reliability as rel
+from reliability.results import freeze_fields
 
 from .characteristics import CHARACTERISTICS
 from .exceptions import AssemblyError, ExecutionError, ModelError
@@ -99,6 +100,9 @@ class TravelReliability:
     beta_lower: np.ndarray
     beta_upper: np.ndarray
     importance: np.ndarray = field(repr=False)
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply frozen: read-only arrays and mappings
 
     @property
     def min_index(self) -> int:
@@ -294,6 +298,9 @@ class PointEstimate:
             return None
         return 1e6 * (1.0 - self.ci[1]), 1e6 * (1.0 - self.ci[0])
 
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply frozen: read-only arrays and mappings
+
 
 @dataclass(frozen=True)
 class FailedSample:
@@ -315,6 +322,9 @@ class FailedSample:
     travel: float
     largest: tuple[tuple[str, float], ...]
     error: str
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply frozen: read-only arrays and mappings
 
     def message(self) -> str:
         """The log line."""

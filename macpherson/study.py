@@ -16,11 +16,13 @@ from pathlib import Path
 import numpy as np
 
 import reliability as rel
+from reliability.results import freeze_fields
 
 from . import paper
 from . import reliability_analysis as ra
 from .description.load import Suspension
 from .exceptions import ModelError
+from .parallel import executor_session
 from .perturbed import PositionModel
 from .sensitivity import SensitivityResult, build_sensitivity_model, sensitivity_sweep
 from .spec import SuspensionSpec
@@ -80,6 +82,9 @@ class Optimum:
     mvfo: dict[str, ra.TravelReliability]
     mc: dict[str, list[ra.PointEstimate]]
 
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply frozen: read-only arrays and mappings
+
 
 @dataclass(frozen=True)
 class StudyResult:
@@ -98,6 +103,9 @@ class StudyResult:
     kc: list = field(default_factory=list)
     #: The decoded tolerance file (what the report writes the optima into).
     tolerance_data: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply frozen: read-only arrays and mappings
 
 
 def allocation_problem(sens: SensitivityResult, options: StudyOptions) -> rel.AllocationProblem:
@@ -158,6 +166,7 @@ def _check(
     options: StudyOptions,
     tolerances: np.ndarray | None,
     seed: int,
+    where: dict,
 ) -> dict[str, list[ra.PointEstimate]]:
     """Nonlinear Monte Carlo at the MVFO minima (and the travel ends)."""
     travel = sens.travel
@@ -175,12 +184,11 @@ def _check(
         mode=sens.sweep.mode,
         n_samples=options.mc_samples,
         seed=seed,
-        workers=options.workers,
-        scheduler=options.scheduler,
         tolerances=tolerances,
         progress=options.progress,
         guesses=[(sens.sweep.q[i], sens.sweep.lam[i]) for i in idx],
         strict=options.strict,
+        **where,
     )
 
 
@@ -200,12 +208,16 @@ PAPER_COST_CAP_RATIO = paper.COST_CAP[0] / paper.COST_CAP[1]
 def run_study(
     suspension: str | Path | Suspension | None,
     tolerances: str | Path | ToleranceSpec | None = None,
-    options: StudyOptions | None = None,
     *,
+    options: StudyOptions | None = None,
     vehicle: str | Path | None = None,
     template: str | None = None,
 ) -> StudyResult:
     """Run the whole study (see the module docstring).
+
+    The input files are read and the executor is settled first: with ``options.scheduler``
+    the Dask scheduler is connected to (one client for the whole study) before any
+    computation, so an unreachable one fails at once.
 
     Args:
         suspension: A URDF, hardpoint table or bundled name
@@ -219,8 +231,6 @@ def run_study(
     from .description.load import load_suspension, suspension_tolerance_data
 
     options = StudyOptions() if options is None else options
-    timings: dict[str, float] = {}
-    t = time.perf_counter()
     susp = (
         suspension
         if isinstance(suspension, Suspension)
@@ -237,6 +247,22 @@ def run_study(
     if options.cost_cap_ratio is None:
         cap = PAPER_COST_CAP_RATIO if tol.paper_reference else 1.0
         options = replace(options, cost_cap_ratio=cap)
+    with executor_session(workers=options.workers, scheduler=options.scheduler) as where:
+        return _study(susp, tol, data, options, vehicle, where)
+
+
+def _study(
+    susp: Suspension,
+    tol: ToleranceSpec,
+    data: dict,
+    options: StudyOptions,
+    vehicle: str | Path | None,
+    where: dict,
+) -> StudyResult:
+    """The study's stages, Monte Carlo runs on ``where`` (:func:`executor_session`)."""
+    timings: dict[str, float] = {}
+    t = time.perf_counter()
+    spec = susp.spec
     urdf = spec  # the Monte Carlo workers get the parsed spec and tolerances, not files
     travel = np.asarray(options.travel, float)
     _say(options, f"[1/7] sweeps over {travel.size} positions (compliant, kinematic)")
@@ -268,7 +294,7 @@ def run_study(
             sm, tol, float(travel[i]), q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i]
         )
         form[name] = ra.form_at(pm, name, tr.nominal[i] - tr.band, tr.nominal[i] + tr.band)
-    mc = _check(urdf, tol, sens, initial, options, None, options.seed)
+    mc = _check(urdf, tol, sens, initial, options, None, options.seed, where)
     whole_lin = ra.whole_travel_linear(sens, initial, seed=options.seed)
     whole = {}
     if options.whole_samples:
@@ -287,10 +313,9 @@ def run_study(
             limits,
             n_samples=options.whole_samples,
             seed=options.seed + 1,
-            workers=options.workers,
-            scheduler=options.scheduler,
             progress=options.progress,
             strict=options.strict,
+            **where,
         )
     timings["reliability"] = time.perf_counter() - t
 
@@ -313,7 +338,7 @@ def run_study(
         optima[key] = Optimum(
             a,
             tr_opt,
-            _check(urdf, tol, sens, tr_opt, options, a.T_opt, options.seed + 10 + k),
+            _check(urdf, tol, sens, tr_opt, options, a.T_opt, options.seed + 10 + k, where),
         )
     timings["verification"] = time.perf_counter() - t
 
