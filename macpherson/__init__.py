@@ -9,39 +9,58 @@ Typical use::
     result.values["toe"]                         # [rad], toe-in positive
 """
 
-from .characteristics import CHARACTERISTICS, Characteristic
-from .equilibrium import Equilibrium, evaluate, solve_equilibrium
-from .exceptions import (
-    AssemblyError,
-    EquilibriumConvergenceError,
-    ExecutionError,
-    FormatError,
-    ModelError,
-    OutputPathError,
-    OutputValueError,
-    SingularConfigurationError,
-    SuspensionError,
-    ToleranceFileError,
-    ViewerError,
-)
-from .exceptions import (
-    ConvergenceError as ConvergenceError,  # alias of EquilibriumConvergenceError (old name)
-)
-from .format import load_spec, parse_spec
-from .model import ParameterSite, SuspensionData, SuspensionModel, build_model
-from .reliability_analysis import (
-    PointEstimate,
-    TravelReliability,
-    form_at,
-    monte_carlo_at,
-    mvfo_over_travel,
-)
-from .resources import bundled, bundled_names
-from .sensitivity import SensitivityResult, build_sensitivity_model, sensitivity_sweep
-from .spec import SuspensionSpec
-from .study import StudyOptions, StudyResult, run_study
-from .sweep import SweepResult, sweep, travel_grid
-from .tolerances import ToleranceSpec, load_tolerances
+import sys as _sys
+
+try:
+    from .characteristics import CHARACTERISTICS, Characteristic
+    from .equilibrium import Equilibrium, evaluate, solve_equilibrium
+    from .exceptions import (
+        AssemblyError,
+        EquilibriumConvergenceError,
+        ExecutionError,
+        FormatError,
+        ModelError,
+        OutputPathError,
+        OutputValueError,
+        SingularConfigurationError,
+        SuspensionError,
+        ToleranceFileError,
+        ViewerError,
+    )
+    from .exceptions import (
+        ConvergenceError as ConvergenceError,  # alias of EquilibriumConvergenceError (old name)
+    )
+    from .format import load_spec, parse_spec
+    from .model import ParameterSite, SuspensionData, SuspensionModel, build_model
+    from .reliability_analysis import (
+        PointEstimate,
+        TravelReliability,
+        form_at,
+        monte_carlo_at,
+        mvfo_over_travel,
+    )
+    from .resources import bundled, bundled_names
+    from .sensitivity import SensitivityResult, build_sensitivity_model, sensitivity_sweep
+    from .spec import SuspensionSpec
+    from .study import StudyOptions, StudyResult, run_study
+    from .sweep import SweepResult, sweep, travel_grid
+    from .tolerances import ToleranceSpec, load_tolerances
+except (KeyboardInterrupt, ImportError) as _exc:
+    # Ctrl-C while the libraries load (about a second; a C extension interrupted while it
+    # loads reports an ImportError caused by the KeyboardInterrupt). Run as the command line
+    # (``macpherson ...`` or ``python -m macpherson``, whose argv[0] is "-m" while the package
+    # is imported), that is the error contract's one line and status 130, not a traceback;
+    # imported by a script, the interrupt is the script's.
+    _chain, _interrupted = _exc, False
+    while _chain is not None and not _interrupted:
+        _interrupted = isinstance(_chain, KeyboardInterrupt)
+        _chain = _chain.__cause__ or _chain.__context__
+    if _interrupted and (
+        _sys.argv[:1] == ["-m"] or _sys.argv[0].rsplit("/", 1)[-1] == "macpherson"
+    ):
+        print("macpherson: interrupted", file=_sys.stderr)
+        raise SystemExit(130) from None
+    raise
 
 __version__ = "0.1.0"
 

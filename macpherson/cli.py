@@ -229,8 +229,16 @@ tables, tolerance files, conventions, the study's report) are the docs/ folder o
 source distribution."""
 
 
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse with the error contract: a bad option or value is one line on stderr
+    (``macpherson <command>: error: ...``) and exit status 2, no usage block."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         prog="macpherson",
         description="Reliability-based tolerance design of suspensions (elasto-kinematics on "
         "Pinocchio). Units: mm, deg, N, N/mm at this interface.",
@@ -690,9 +698,9 @@ def join_negative_values(argv: Sequence[str], parser: argparse.ArgumentParser) -
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``macpherson <command> ...``; returns the exit status (see :func:`run`)."""
-    parser = build_parser()
     argv = sys.argv[1:] if argv is None else argv
     try:
+        parser = build_parser()  # imports the commands' modules: Ctrl-C may land here
         args = parser.parse_args(join_negative_values(argv, parser))
     except KeyboardInterrupt:
         print("macpherson: interrupted", file=sys.stderr)

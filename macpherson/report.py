@@ -13,6 +13,7 @@ import os
 import secrets
 import shutil
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 
 import matplotlib
@@ -747,9 +748,9 @@ def _toml_value(v) -> str:
         return repr(float(v)) if isinstance(v, float) else repr(v)
     if isinstance(v, str):
         return json.dumps(v)
-    if isinstance(v, list):
+    if isinstance(v, list | tuple):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
+    if isinstance(v, Mapping):
         return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + " }"
     raise TypeError(f"cannot write {v!r} as TOML")  # pragma: no cover - tomllib gives no other
 
@@ -775,7 +776,7 @@ def optimal_tolerance_text(r: StudyResult, key: str) -> str:
         f"{r.options.target}. Layout: docs/tolerances.md.",
         "",
     ]
-    tables = {k: v for k, v in data.items() if isinstance(v, dict)}
+    tables = {k: v for k, v in data.items() if isinstance(v, Mapping)}
     lines += [
         f"{_toml_key(k)} = {_toml_value(v)}"
         for k, v in data.items()

@@ -207,7 +207,7 @@ PAPER_COST_CAP_RATIO = paper.COST_CAP[0] / paper.COST_CAP[1]
 
 def run_study(
     suspension: str | Path | Suspension | None,
-    tolerances: str | Path | ToleranceSpec | None = None,
+    tolerances: str | Path | ToleranceSpec | None,
     *,
     options: StudyOptions | None = None,
     vehicle: str | Path | None = None,

@@ -130,7 +130,7 @@ def _ctrl_c_noted():
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Stand-alone ``view`` command (``python -m macpherson.viewer_cli view ...``)."""
-    parser = argparse.ArgumentParser(prog="macpherson")
+    parser = _cli.ArgumentParser(prog="macpherson")
     add_view_parser(parser.add_subparsers(dest="command", required=True))
     args = parser.parse_args(argv)
     return _cli.run(args)  # the error contract of the main command line

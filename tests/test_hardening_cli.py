@@ -530,3 +530,34 @@ def test_sigint_deferred_over_a_block():
             done.append(1)
     assert done == [1]
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+@pytest.mark.parametrize("delay", [0.3, 0.8])
+def test_sigint_while_the_libraries_load_is_one_line(delay):
+    """Ctrl-C during ``import macpherson`` (Pinocchio, numpy, scipy load for about a second)
+    of ``python -m macpherson``: one line and status 130, no traceback."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "macpherson", "sweep", "--kinematic"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    if proc.returncode == 0:  # a fast machine finished first: nothing to check
+        pytest.skip("the sweep finished before the interrupt")
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines() == [err.strip().splitlines()[-1]], err
+    assert err.strip().endswith("interrupted") and "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [["sweep", "--every", "0"], ["sweep", "--no-such-option"], ["nosuchcommand"]],
+)
+def test_bad_option_is_one_line_without_usage(argv, capsys):
+    code, err = _run(argv, capsys)
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1, err
+    assert not err.startswith("usage:") and "--help" in err

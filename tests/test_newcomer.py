@@ -25,6 +25,7 @@ from macpherson.description.load import (
 )
 from macpherson.exceptions import FormatError, ToleranceFileError
 from macpherson.format import load_spec
+from macpherson.resources import bundled
 from macpherson.tolerances import load_tolerances
 
 from .conftest import URDF_DIR
@@ -319,17 +320,16 @@ def test_bundled_variants_table_runs_by_name(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     rows = (tmp_path / "batch.csv").read_text().splitlines()
-    assert [r.split(",")[0] for r in rows[1:]] == [
-        "strut",
-        "b_forward",
-        "tie_rod_end_up",
-        "long_tie_rod",
-    ]
+    shipped = bundled("macpherson.variants.csv").read_text().splitlines()
+    names = [r.split(",")[0] for r in shipped if r and not r.startswith("#")][1:]
+    assert len(names) >= 4
+    assert [r.split(",")[0] for r in rows[1:]] == names
     assert all(r.rstrip().endswith(",") for r in rows[1:])  # the error column is empty
 
 
 def test_batch_with_a_failed_variant_exits_3(tmp_path):
-    (tmp_path / "v.csv").write_text("variant,B.x\nok,\nfar,975.4\n")
+    # Table 1's vehicle x of B written as a link-frame offset: out of reach
+    (tmp_path / "v.csv").write_text("variant,joint:B.x\nok,\nfar,975.4\n")
     proc = _cli(
         "batch", "v.csv", FAST, "--workers", "1", "--no-progress", "--out", "o.csv", cwd=tmp_path
     )
@@ -356,7 +356,7 @@ def dw_study(tmp_path_factory):
         workers=1,
         progress=False,
     )
-    res = run_study("double_wishbone", None, opts)
+    res = run_study("double_wishbone", None, options=opts)
     out = tmp_path_factory.mktemp("dw") / "study"
     write_report(res, out, viewer=False)
     return res, out

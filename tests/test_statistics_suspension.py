@@ -420,7 +420,13 @@ def test_sobol_independent_of_chunking_and_seeded(base):
     a = sobol_at(pm, ("toe",), n=40, seed=7, batch_size=13, n_bootstrap=20)["toe"]
     b = sobol_at(pm, ("toe",), n=40, seed=7, batch_size=200, n_bootstrap=20)["toe"]
     c = sobol_at(pm, ("toe",), n=40, seed=8, n_bootstrap=20)["toe"]
-    assert a.first == b.first and a.total_ci == b.total_ci
+    # the same samples whatever the chunk size; the batched Newton's arithmetic differs in
+    # the last bits between batch sizes (a different matrix-product blocking), not more
+    for k in a.first:
+        assert a.first[k] == pytest.approx(b.first[k], rel=1e-9, abs=1e-15)
+        assert np.allclose(a.total_ci[k], b.total_ci[k], rtol=1e-9, atol=1e-15)
+    again = sobol_at(pm, ("toe",), n=40, seed=7, batch_size=13, n_bootstrap=20)["toe"]
+    assert again.first == a.first and again.total_ci == a.total_ci  # bit-identical rerun
     assert c.first != a.first
     comp = sobol_at(pm, ("toe",), n=8, seed=7, per="component", n_bootstrap=0)["toe"]
     assert len(comp.first) == len(tol.components)
