@@ -51,7 +51,6 @@ import csv
 import io
 import math
 import time
-import tomllib
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -74,7 +73,12 @@ from .perturbed import PositionModel
 from .resources import bundled, bundled_names
 from .sensitivity import build_sensitivity_model, sensitivity_sweep
 from .spec import SuspensionSpec
-from .tolerances import ToleranceSpec, parse_tolerances
+from .tolerances import (
+    ToleranceSpec,
+    not_utf8_message,
+    parse_tolerances,
+    read_tolerance_data,
+)
 
 __all__ = [
     "DESIGN_COLUMNS",
@@ -255,15 +259,6 @@ def _deg(v: float | None) -> float | None:
 
 # ---------------------------------------------------------------------------------------
 # Variants
-
-
-def _read_tolerance_data(path: Path) -> dict:
-    try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ToleranceFileError(f"cannot read file ({exc.strerror})", path=str(path)) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ToleranceFileError(f"not valid TOML ({exc})", path=str(path)) from None
 
 
 def _beside(urdf: Path) -> Path:
@@ -460,8 +455,10 @@ def variants_from_folder(folder: str | Path) -> list[Variant]:
         _check_name(u.stem, str(u))
         spec = load_spec(u)
         tol = _beside(u)
-        v = Variant(u.stem, spec, _read_tolerance_data(tol), str(tol), str(u))
-        v.tolerances()  # validate now: an input error stops the batch before it starts
+        v = Variant(u.stem, spec, read_tolerance_data(tol), str(tol), str(u))
+        # validate now: an input error stops the batch before it starts (every variant gets
+        # reliabilities: the tolerance file needs its [limits])
+        v.tolerances().require_limits()
         out.append(v)
     return out
 
@@ -517,9 +514,11 @@ def variants_from_csv(
     spec = base_susp.spec
     data, tol_path = suspension_tolerance_data(base_susp, tolerances)
     try:
-        text = table.read_text(encoding="utf-8-sig")
+        text = table.read_bytes().decode("utf-8-sig")
     except OSError as exc:
         raise ModelError(f"{table}: cannot read file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise ModelError(f"{table}: {not_utf8_message(exc, 'CSV')}") from None
     # io.StringIO, not splitlines: a quoted cell may hold a line break (refused below)
     rows = [r for r in csv.reader(io.StringIO(text)) if r and any(c.strip() for c in r)]
     rows = [r for r in rows if not r[0].lstrip().startswith("#")]
@@ -550,7 +549,7 @@ def variants_from_csv(
         # (require_closed); hardpoint overrides keep every loop closed and get the check
         closed = not link_frame_overrides(spec, ov)
         v = Variant(name, vspec, vdata, str(tol_path), f"{table}:{k}", tuple(ov.items()), closed)
-        v.tolerances()
+        v.tolerances().require_limits()
         out.append(v)
     return out
 

@@ -795,15 +795,25 @@ def load_tolerances(path: str | Path, spec: SuspensionSpec) -> ToleranceSpec:
             non-positive tolerances, nominal values that disagree with the suspension file.
     """
     p = Path(path)
+    return parse_tolerances(read_tolerance_data(p), spec, path=str(p))
+
+
+def read_tolerance_data(path: str | Path) -> dict:
+    """The decoded TOML of a tolerance file (not yet checked against a suspension).
+
+    Raises:
+        ToleranceFileError: unreadable, not UTF-8, or not valid TOML (one line naming the
+            file).
+    """
+    p = Path(path)
     try:
-        data = tomllib.loads(read_toml_text(p))
+        return tomllib.loads(read_toml_text(p))
     except OSError as exc:
         raise ToleranceFileError(f"cannot read file ({exc.strerror})", path=str(p)) from None
     except UnicodeDecodeError as exc:
         raise ToleranceFileError(not_utf8_message(exc), path=str(p)) from None
     except tomllib.TOMLDecodeError as exc:
         raise ToleranceFileError(f"not valid TOML ({exc})", path=str(p)) from None
-    return parse_tolerances(data, spec, path=str(p))
 
 
 def read_toml_text(path: Path) -> str:
@@ -815,10 +825,10 @@ def read_toml_text(path: Path) -> str:
     return path.read_bytes().decode("utf-8-sig")
 
 
-def not_utf8_message(exc: UnicodeDecodeError) -> str:
-    """One line for a file that is not UTF-8."""
+def not_utf8_message(exc: UnicodeDecodeError, kind: str = "TOML") -> str:
+    """One line for a file that is not UTF-8 (``kind``: what such files are, e.g. "CSV")."""
     line = exc.object.count(b"\n", 0, exc.start) + 1
     return (
-        f"the file is not UTF-8 (byte 0x{exc.object[exc.start]:02x} on line {line}): TOML "
+        f"the file is not UTF-8 (byte 0x{exc.object[exc.start]:02x} on line {line}): {kind} "
         "files must be UTF-8; save it as UTF-8"
     )

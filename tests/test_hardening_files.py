@@ -561,3 +561,34 @@ def test_steer_axis_length_in_rotated_link_frames():
     )
     with pytest.raises(FormatError, match=r"sus:steer_axis: the lower and upper points are 0 mm"):
         mp.parse_spec(bad, path="bad.urdf")
+
+
+def test_batch_folder_without_limits(tmp_path):
+    """A batch variant's tolerance file without [limits] is refused before the batch runs."""
+    folder = tmp_path / "variants"
+    folder.mkdir()
+    (folder / "v.urdf").write_text(STRUT, encoding="utf-8")
+    with open(_no_limits(tmp_path), encoding="utf-8") as fh:
+        (folder / "v.tolerances.toml").write_text(fh.read(), encoding="utf-8")
+    _one_line_error(
+        _run("batch", str(folder), "--no-progress", "--workers", "1"),
+        r"v\.tolerances\.toml: no \[limits\] table",
+    )
+
+
+def test_batch_latin1_files(tmp_path):
+    """Latin-1 tolerance file of a folder variant, and a Latin-1 CSV table: one line each."""
+    folder = tmp_path / "variants"
+    folder.mkdir()
+    (folder / "v.urdf").write_text(STRUT, encoding="utf-8")
+    (folder / "v.tolerances.toml").write_bytes(("# d\xe9port\n" + TOLS).encode("latin-1"))
+    _one_line_error(
+        _run("batch", str(folder), "--no-progress", "--workers", "1"),
+        r"v\.tolerances\.toml: the file is not UTF-8 \(byte 0xe9 on line 1\)",
+    )
+    table = tmp_path / "v.csv"
+    table.write_bytes("variant,B.x\nd\xe9port,975.4\n".encode("latin-1"))
+    _one_line_error(
+        _run("batch", str(table), "--no-progress", "--workers", "1"),
+        r"v\.csv: the file is not UTF-8 \(byte 0xe9 on line 2\): CSV files must be UTF-8",
+    )
