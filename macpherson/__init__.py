@@ -58,8 +58,12 @@ except (KeyboardInterrupt, ImportError) as _exc:
     if _interrupted and (
         _sys.argv[:1] == ["-m"] or _sys.argv[0].rsplit("/", 1)[-1] == "macpherson"
     ):
-        print("macpherson: interrupted", file=_sys.stderr)
-        raise SystemExit(130) from None
+        import os as _os
+
+        print("macpherson: interrupted", file=_sys.stderr, flush=True)
+        # nothing is running or written yet; a plain SystemExit may still end as a death by
+        # SIGINT (an extension interrupted while it loads marks the interrupt as unhandled)
+        _os._exit(130)
     raise
 
 __version__ = "0.1.0"
