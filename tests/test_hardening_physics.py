@@ -23,7 +23,7 @@ from macpherson.parallel import chunk_seeds
 from macpherson.perturbed import DesignMap, PositionModel, random_vector
 from macpherson.physical_checks import check_sweep
 from macpherson.sensitivity import build_sensitivity_model, sensitivity_sweep
-from macpherson.tolerances import load_tolerances
+from macpherson.tolerances import load_tolerances, read_tolerance_data
 
 from .conftest import URDF_DIR
 
@@ -92,7 +92,7 @@ def test_batch_folder_variant_name_with_control_characters_is_refused(tmp_path, 
 
 
 def test_batch_variant_objects_with_control_characters_are_refused(strut_spec):
-    v = batch.Variant("x\x1by", strut_spec, batch._read_tolerance_data(TOL), str(TOL), "api")
+    v = batch.Variant("x\x1by", strut_spec, read_tolerance_data(TOL), str(TOL), "api")
     with pytest.raises(ModelError, match=r"api: variant name 'x\\x1by' contains .* U\+001B"):
         batch.run_batch([v], batch.BatchOptions(travel=GRID, workers=1))
 

@@ -27,7 +27,7 @@ from macpherson import reliability_analysis as ra
 from macpherson.cli import main
 from macpherson.exceptions import ExecutionError, ModelError
 from macpherson.sensitivity import build_sensitivity_model, sensitivity_sweep
-from macpherson.tolerances import load_tolerances
+from macpherson.tolerances import load_tolerances, read_tolerance_data
 
 from .conftest import URDF_DIR
 
@@ -277,7 +277,7 @@ def test_batch_cli_two_variants(tmp_path, capsys, problem):
 
 
 def test_batch_overrides_follow_into_tolerance_nominals(strut_spec):
-    data = batch._read_tolerance_data(TOL)
+    data = read_tolerance_data(TOL)
     spec, new = batch.apply_overrides(strut_spec, data, {"joint:B.x": -30.0, "H:B.y": 350.0})
     assert spec.joint("B").xyz[0] == pytest.approx(-0.030)
     assert spec.closures[0].p_bq[1] == pytest.approx(0.350)
