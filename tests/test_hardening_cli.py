@@ -23,6 +23,7 @@ from macpherson.exceptions import OutputPathError, OutputValueError
 from macpherson.io import check_output_dir, check_output_path, write_json, write_text_atomic
 
 from .conftest import URDF_DIR
+from .procs import child_pids
 
 FAST = "--travel=-10:10:10"
 ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "PYTHONUNBUFFERED": ""}
@@ -471,20 +472,6 @@ def test_closed_stdout_is_quiet_and_files_are_written(tmp_path):
     assert len(json.loads(j.read_text())["travel_mm"]) == 171
 
 
-def _child_pids(pid: int) -> list[int]:
-    """Processes whose parent is ``pid`` (Linux /proc)."""
-    kids = []
-    for d in os.listdir("/proc"):
-        if d.isdigit():
-            try:
-                with open(f"/proc/{d}/stat") as fh:
-                    if int(fh.read().rpartition(")")[2].split()[1]) == pid:
-                        kids.append(int(d))
-            except OSError:
-                pass
-    return kids
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize(
     ("argv", "started"),
@@ -504,7 +491,7 @@ def test_sigint_is_one_line_exit_130(argv, started, tmp_path):
         if started is None:
             time.sleep(4.0)
         else:  # wait for the pool to be at work (no progress bar: stderr is not a terminal)
-            while len(_child_pids(p.pid)) < started and time.monotonic() - t0 < 120:
+            while len(child_pids(p.pid)) < started and time.monotonic() - t0 < 120:
                 assert p.poll() is None, err_file.read_text()
                 time.sleep(0.05)
             time.sleep(0.5)

@@ -31,6 +31,7 @@ from macpherson import reliability_analysis as ra
 from macpherson.exceptions import ExecutionError
 
 from .conftest import URDF_DIR
+from .procs import child_pids
 
 REPO = Path(__file__).resolve().parents[1]
 URDF = URDF_DIR / "macpherson.urdf"
@@ -247,17 +248,6 @@ def _refused(port: int) -> bool:
         return s.connect_ex(("127.0.0.1", port)) != 0
 
 
-def _children(pid: int) -> list[int]:
-    kids = []
-    for d in os.listdir("/proc"):
-        if d.isdigit():
-            with contextlib.suppress(OSError):
-                stat = Path(f"/proc/{d}/stat").read_text()
-                if int(stat.rpartition(")")[2].split()[1]) == pid:
-                    kids.append(int(d))
-    return kids
-
-
 def _alive(pid: int) -> bool:
     """Running (a zombie is not: it only waits for a parent to read its status)."""
     try:
@@ -288,7 +278,7 @@ def _serving(proc: subprocess.Popen, port: int) -> int:
             proc.kill()
             raise AssertionError(f"the viewer did not start: {proc.communicate()[1]}")
     assert f"http://127.0.0.1:{port}/static/" in line
-    servers = _children(proc.pid)
+    servers = child_pids(proc.pid)
     assert len(servers) == 1 and not _refused(port)
     return servers[0]
 

@@ -43,6 +43,7 @@ from .browser import (
     pixel_stats,
     require_browser,
 )
+from .procs import child_pids
 
 #: Skipped without the browser, except in CI where the ``browser`` fixture fails instead.
 needs_browser = pytest.mark.skipif(not have_browser() and not in_ci(), reason=SKIP_REASON)
@@ -637,19 +638,6 @@ def test_live_viewer_reports_a_busy_port(strut, coarse):
             v.LiveViewer(strut, coarse, port=port)
 
 
-def _children(pid: int) -> list[int]:
-    kids = []
-    for d in os.listdir("/proc"):
-        if d.isdigit():
-            try:
-                with open(f"/proc/{d}/stat") as fh:
-                    if int(fh.read().rpartition(")")[2].split()[1]) == pid:
-                        kids.append(int(d))
-            except OSError:
-                pass
-    return kids
-
-
 @pytest.mark.slow
 def test_serve_stops_on_ctrl_c_and_leaves_no_server(tmp_path):
     proc = subprocess.Popen(
@@ -672,7 +660,7 @@ def test_serve_stops_on_ctrl_c_and_leaves_no_server(tmp_path):
         assert url, proc.stderr.read()
         with urllib.request.urlopen(url, timeout=10) as page:
             assert b"MeshCat" in page.read()
-        servers = _children(proc.pid)
+        servers = child_pids(proc.pid)
         assert len(servers) == 1
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=20)
