@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -17,11 +18,20 @@ import reliability as rel
 from . import cli as _cli
 from . import reliability_analysis as ra
 from .characteristics import CHARACTERISTICS
+from .exceptions import ToleranceFileError
 from .io import write_json
 from .perturbed import PositionModel, random_vector
 from .sensitivity import sensitivity_sweep
+from .tolerances import ToleranceSpec, nearest
 
-__all__ = ["add_reliability_parser", "run_reliability", "check_positions", "METHODS"]
+__all__ = [
+    "add_reliability_parser",
+    "run_reliability",
+    "check_positions",
+    "select_variables",
+    "load_reliability_model",
+    "METHODS",
+]
 
 METHODS = ("mvfo", "form", "sorm", "mc", "is", "all")
 
@@ -34,6 +44,61 @@ def _positions(text: str) -> list[float]:
     if not mm or not all(np.isfinite(mm)):
         raise argparse.ArgumentTypeError(f"positions '{text}' is not a comma list of mm")
     return [v * 1e-3 for v in mm]
+
+
+def _names(text: str) -> tuple[str, ...]:
+    names = tuple(t.strip() for t in text.split(","))
+    if not names or not all(names):
+        raise argparse.ArgumentTypeError(f"'{text}' is not a comma list of variable names")
+    return names
+
+
+def select_variables(
+    tol: ToleranceSpec,
+    *,
+    only: Sequence[str] | None = None,
+    exclude: Sequence[str] | None = None,
+) -> ToleranceSpec:
+    """``tol`` restricted to the variables ``only`` (or without ``exclude``): the others stay
+    at nominal (:meth:`~macpherson.tolerances.ToleranceSpec.select`).
+
+    Raises:
+        ToleranceFileError: an unknown name (one line, the nearest name suggested), or no
+            variable left.
+    """
+    for flag, names in (("--only", only), ("--exclude", exclude)):
+        for n in names or ():
+            if n not in tol.names:
+                raise ToleranceFileError(
+                    f"{flag}: no variable '{n}'{nearest(n, tol.names)} "
+                    f"(variables: {', '.join(tol.names)})",
+                    path=tol.path,
+                )
+    if only:
+        tol = tol.select(only)
+    if exclude:
+        if set(exclude) >= set(tol.names):
+            raise ToleranceFileError(
+                "--exclude leaves no variable (keep at least one)", path=tol.path
+            )
+        tol = tol.exclude(exclude)
+    return tol
+
+
+def load_reliability_model(args: argparse.Namespace):
+    """The sensitivity model and tolerances of the command: the suspension and its tolerance
+    file, restricted by ``--only`` / ``--exclude`` before the model is built."""
+    from .description.load import load_suspension_tolerances
+    from .sensitivity import build_sensitivity_model
+
+    susp = _cli.load_suspension_args(args)
+    tol = select_variables(
+        load_suspension_tolerances(susp, args.tolerances),
+        only=getattr(args, "only", None),
+        exclude=getattr(args, "exclude", None),
+    )
+    mode = "kinematic" if args.kinematic else "compliant"
+    return build_sensitivity_model(susp.spec, tol, mode=mode), tol
 
 
 def check_positions(positions: list[float] | None, travel: np.ndarray) -> list[int]:
@@ -64,6 +129,21 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser("reliability", help="reliability of toe/camber/caster over the travel")
     _cli._add_model_args(p)
     _cli._add_tolerance_arg(p)
+    sel = p.add_mutually_exclusive_group()
+    sel.add_argument(
+        "--only",
+        type=_names,
+        default=None,
+        metavar="NAME,NAME",
+        help="vary only these tolerance variables (the others stay at nominal)",
+    )
+    sel.add_argument(
+        "--exclude",
+        type=_names,
+        default=None,
+        metavar="NAME,NAME",
+        help="hold these tolerance variables at nominal (vary all others)",
+    )
     p.add_argument(
         "--method",
         choices=METHODS,
@@ -160,7 +240,7 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
     """Run the requested methods; returns the JSON-ready dictionary."""
     check_positions(args.positions, args.travel)
     if sm is None:
-        sm, tol = _cli._load_sensitivity_model(args)
+        sm, tol = load_reliability_model(args)
     tol.require_limits()
     travel = args.travel
     if sens is None:
@@ -175,6 +255,7 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
         "relative": bool(args.relative),
         "travel_mm": (travel * 1e3).tolist(),
         "methods": sorted(methods),
+        "variables": list(tol.names),
     }
     for name, t in tr.items():
         ch = CHARACTERISTICS[name]
@@ -189,7 +270,13 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
             "std_mvfo_" + ch.unit: (t.std * ch.factor).tolist(),
             "importance_mvfo": imp,
         }
-        if name in ra.PAPER_MIN_RELIABILITY and not args.relative and tol.paper_reference:
+        selected = getattr(args, "only", None) or getattr(args, "exclude", None)
+        if (
+            name in ra.PAPER_MIN_RELIABILITY
+            and not args.relative
+            and tol.paper_reference
+            and not selected  # the paper varies every tolerance
+        ):
             v, s = ra.PAPER_MIN_RELIABILITY[name]
             out[name]["paper_min"] = {"value": v, "travel_mm": s}
     nonlinear = methods & {"form", "sorm", "mc", "is"}

@@ -1,0 +1,115 @@
+"""``macpherson reliability``: variable selection, ppm/Cpk, Sobol indices and sample export on
+the command line, checked against the Python API on the same inputs (same seed)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import macpherson as mp
+from macpherson import reliability_analysis as ra
+from macpherson.cli import main
+from macpherson.tolerances import load_tolerances
+
+TRAVEL = "--travel=-80:90:85"
+GRID = mp.travel_grid("-80:90:85")
+ARM = ["tie_rod_length", "lower_arm_Fx", "lower_arm_Fy", "lower_arm_Fz"]
+
+
+@pytest.fixture(scope="module")
+def strut():
+    spec = mp.load_spec(mp.bundled("macpherson.urdf"))
+    return spec, load_tolerances(mp.bundled("macpherson.tolerances.toml"), spec)
+
+
+def _run(tmp_path, *argv: str) -> dict:
+    js = tmp_path / "r.json"
+    args = ["reliability", TRAVEL, "--no-progress", "--workers", "1", "--json", str(js), *argv]
+    assert main(args) == 0
+    return json.loads(js.read_text())
+
+
+def _error(capsys, *argv: str) -> str:
+    try:
+        status = main(["reliability", TRAVEL, "--no-progress", *argv])
+    except SystemExit as exc:  # argparse: a bad option value
+        status = exc.code
+    assert status == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, err  # one line
+    return err
+
+
+# --- item 1: --only / --exclude ------------------------------------------------------------
+
+
+def test_only_restricts_the_mvfo_to_the_named_variables(tmp_path, strut):
+    spec, tol = strut
+    d = _run(tmp_path, "--only", ",".join(ARM))
+    assert d["variables"] == ARM
+    ref = ra.travel_reliability(spec, tol.select(ARM), GRID)
+    full = ra.travel_reliability(spec, tol, GRID)
+    for name in ("toe", "camber", "caster"):
+        assert set(d[name]["importance_mvfo"]) == set(ARM)
+        np.testing.assert_allclose(d[name]["reliability_mvfo"], ref[name].reliability, rtol=1e-12)
+        assert "paper_min" not in d[name]  # the paper varies every tolerance
+    assert not np.allclose(ref["toe"].reliability, full["toe"].reliability, atol=1e-3)
+
+
+def test_exclude_holds_the_named_variables_at_nominal(tmp_path, strut):
+    spec, tol = strut
+    d = _run(tmp_path, "--exclude", "cyl_D_conical_clearance,tie_rod_length")
+    keep = [n for n in tol.names if n not in ("cyl_D_conical_clearance", "tie_rod_length")]
+    assert d["variables"] == keep
+    ref = ra.travel_reliability(
+        spec, tol.exclude(["cyl_D_conical_clearance", "tie_rod_length"]), GRID
+    )
+    np.testing.assert_allclose(d["toe"]["reliability_mvfo"], ref["toe"].reliability, rtol=1e-12)
+
+
+def test_the_selection_reaches_the_monte_carlo_workers(tmp_path, strut):
+    spec, tol = strut
+    d = _run(
+        tmp_path,
+        "--only",
+        "tie_rod_length",
+        "--method",
+        "mc",
+        "--samples",
+        "60",
+        "--whole-samples",
+        "4",
+    )
+    sel = tol.select(["tie_rod_length"])
+    tr = ra.travel_reliability(spec, sel, GRID)
+    pos = [p * 1e-3 for p in d["nonlinear_positions_mm"]]
+    lim = {n: v for n, v in ra.band_limits(tr, pos).items() if n in ("toe", "camber", "caster")}
+    ref = ra.monte_carlo_at(spec, sel, pos, lim, n_samples=60, seed=0, workers=1)
+    full = ra.monte_carlo_at(spec, tol, pos, lim, n_samples=60, seed=0, workers=1)
+    assert d["toe"]["reliability_mc"]["value"] == [e.reliability for e in ref["toe"]]
+    assert [e.details["std"] for e in ref["toe"]] != [e.details["std"] for e in full["toe"]]
+
+
+def test_unknown_only_name_is_one_line_with_the_nearest(capsys):
+    err = _error(capsys, "--only", "tie_rod_lenght")
+    assert "--only: no variable 'tie_rod_lenght' (did you mean 'tie_rod_length'?)" in err
+
+
+def test_unknown_exclude_name_and_empty_selection(capsys):
+    assert "--exclude: no variable 'bush_X'" in _error(capsys, "--exclude", "bush_X")
+    assert "not allowed with argument --only" in _error(
+        capsys, "--only", "tie_rod_length", "--exclude", "lower_arm_Fx"
+    )
+    assert "leaves no variable" in _error(
+        capsys,
+        "--exclude",
+        ",".join(
+            load_tolerances(
+                mp.bundled("macpherson.tolerances.toml"),
+                mp.load_spec(mp.bundled("macpherson.urdf")),
+            ).names
+        ),
+    )
+    assert "comma list" in _error(capsys, "--only", "tie_rod_length,,x")
