@@ -13,14 +13,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-import reliability as rel
-
 from . import cli as _cli
 from . import reliability_analysis as ra
 from .characteristics import CHARACTERISTICS
 from .exceptions import ToleranceFileError
 from .io import write_json
-from .perturbed import PositionModel, random_vector
+from .perturbed import PositionModel
 from .sensitivity import sensitivity_sweep
 from .tolerances import ToleranceSpec, nearest
 
@@ -218,19 +216,23 @@ def _entry(ests: list[ra.PointEstimate]) -> tuple[dict, dict]:
         "value": [_num(e.reliability) for e in ests],
         "converged": [e.converged for e in ests],
     }
+    d["ppm"] = [_num(e.ppm) for e in ests]
     if any(e.ci is not None for e in ests):
         d["ci"] = [list(e.ci) if e.ci else None for e in ests]
+        d["ppm_ci"] = [list(e.ppm_ci) if e.ci else None for e in ests]
     if any(e.method == "mc" for e in ests):
         d["failed_samples"] = [e.failed_samples for e in ests]
     vals = [e.reliability if np.isfinite(e.reliability) else np.inf for e in ests]
     i = int(np.argmin(vals))
     m = {
         "value": _num(ests[i].reliability),
+        "ppm": _num(ests[i].ppm),
         "travel_mm": ests[i].travel * 1e3,
         "converged": ests[i].converged,
     }
     if ests[i].ci is not None:
         m["ci"] = list(ests[i].ci)
+        m["ppm_ci"] = list(ests[i].ppm_ci)
     if ests[i].method == "mc":
         m["failed_samples"] = ests[i].failed_samples
     return d, m
@@ -266,7 +268,14 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
         out[name] = {
             "band_" + ch.unit: t.band * ch.factor,
             "reliability_mvfo": t.reliability.tolist(),
-            "min_mvfo": {"value": t.min_value, "travel_mm": t.min_travel * 1e3},
+            "ppm_mvfo": t.ppm.tolist(),
+            "cpk_mvfo": t.cpk.tolist(),
+            "min_mvfo": {
+                "value": t.min_value,
+                "ppm": float(t.ppm[t.min_index]),
+                "cpk": float(t.cpk[t.min_index]),
+                "travel_mm": t.min_travel * 1e3,
+            },
             "std_mvfo_" + ch.unit: (t.std * ch.factor).tolist(),
             "importance_mvfo": imp,
         }
@@ -307,8 +316,8 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
                         sorm_e.append(res[1])
                     if "is" in methods:
                         is_e.append(
-                            _importance_sampling(
-                                pm, name, lo[j], up[j], res[0], args.samples, args.seed
+                            ra.importance_sampling_at(
+                                pm, name, lo[j], up[j], n_samples=args.samples, seed=args.seed
                             )
                         )
                 for key, ests in (("form", form_e), ("sorm", sorm_e), ("is", is_e)):
@@ -364,6 +373,8 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
                 out[name]["whole_travel_mc"] = {
                     "value": e.reliability,
                     "ci": list(e.ci),
+                    "ppm": e.ppm,
+                    "ppm_ci": list(e.ppm_ci),
                     "samples": e.n_samples,
                     "failed_samples": e.failed_samples,
                     "grid_mm": (grid * 1e3).tolist(),
@@ -373,50 +384,60 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
             out[name]["whole_travel_linear"] = {
                 "value": e.reliability,
                 "ci": list(e.ci),
+                "ppm": e.ppm,
+                "ppm_ci": list(e.ppm_ci),
                 "samples": e.n_samples,
             }
     return out
 
 
-def _importance_sampling(
-    pm: PositionModel,
-    name: str,
-    lower: float,
-    upper: float,
-    form_est: ra.PointEstimate,
-    n: int,
-    seed: int,
-) -> ra.PointEstimate:
-    """Importance sampling of both tails around their FORM design points."""
-    rv = random_vector(pm.tol, None, pm.map)
-    pf, var, calls = 0.0, 0.0, 0
-    for sign, bound in ((1.0, lower), (-1.0, upper)):
-        ls = rel.LimitState(
-            lambda x, s=sign, b=bound: s * (pm.values(x)[name] - b),
-            lambda x, s=sign: s * pm.values_and_gradients(x)[1][name],
-            name=f"{name} tail",
+def _ppm(v: float | None) -> str:
+    """ppm as a quality engineer reads it: whole ppm, significant digits below 10."""
+    if v is None:
+        return "n/a"
+    return f"{v:.0f}" if v >= 10 else f"{v:.3g}"
+
+
+def print_quality_table(out: dict) -> None:
+    """ppm outside the band (and Cpk) at each method's worst position, one row per
+    characteristic and method."""
+    rows = []
+    for name in ("toe", "camber", "caster"):
+        if name not in out:
+            continue
+        d = out[name]
+        m = d["min_mvfo"]
+        rows.append(
+            [
+                name,
+                "MVFO",
+                f"{m['travel_mm']:+.0f}",
+                f"{m['value']:.4f}",
+                _ppm(m["ppm"]),
+                "",
+                f"{m['cpk']:.3f}",
+            ]
         )
-        fr = rel.form(ls, rv, on_failure="warn", tol=1e-6)
-        r = rel.importance_sampling(
-            ls,
-            rv,
-            rng=np.random.default_rng(seed),
-            design_point_u=fr.u_star,
-            target_cov=0.05,
-            max_samples=n,
-            batch_size=min(n, 500),
-        )
-        pf += r.pf
-        var += (r.cov * r.pf) ** 2
-        calls += r.n_samples
-    half = 1.96 * np.sqrt(var)
-    return ra.PointEstimate(
-        name,
-        "is",
-        pm.travel,
-        1.0 - pf,
-        (max(0.0, 1.0 - pf - half), min(1.0, 1.0 - pf + half)),
-        calls,
+        for key in ("form", "sorm", "is", "mc"):
+            if f"min_{key}" not in d:
+                continue
+            m = d[f"min_{key}"]
+            ci = m.get("ppm_ci")
+            val = "n/a" if m["value"] is None else f"{m['value']:.4f}"
+            rows.append(
+                [
+                    name,
+                    key.upper(),
+                    f"{m['travel_mm']:+.0f}",
+                    val,
+                    _ppm(m["ppm"]),
+                    f"{_ppm(ci[0])} .. {_ppm(ci[1])}" if ci else "",
+                    f"{m['cpk']:.3f}" if "cpk" in m else "",
+                ]
+            )
+    print("# ppm outside the band at each method's worst position")
+    _cli.print_table(
+        ["characteristic", "method", "travel [mm]", "R", "ppm", "ppm 95% CI", "Cpk"], rows
     )
 
 
@@ -474,6 +495,7 @@ def _cmd_reliability(args: argparse.Namespace) -> int:
         print(
             "         top tolerances at the minimum: " + ", ".join(f"{k} {v:.1%}" for k, v in top)
         )
+    print_quality_table(out)
     if "mc_solves_per_second" in out:
         print(f"# Monte Carlo: {out['mc_solves_per_second']:.0f} equilibrium solves per second")
     if args.json is not None:

@@ -11,6 +11,8 @@ import pytest
 import macpherson as mp
 from macpherson import reliability_analysis as ra
 from macpherson.cli import main
+from macpherson.perturbed import PositionModel
+from macpherson.sensitivity import build_sensitivity_model
 from macpherson.tolerances import load_tolerances
 
 TRAVEL = "--travel=-80:90:85"
@@ -113,3 +115,77 @@ def test_unknown_exclude_name_and_empty_selection(capsys):
         ),
     )
     assert "comma list" in _error(capsys, "--only", "tie_rod_length,,x")
+
+
+# --- item 2: ppm and Cpk ----------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def all_methods(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("all")
+    js = tmp / "r.json"
+    argv = ["reliability", TRAVEL, "--no-progress", "--workers", "1", "--json", str(js)]
+    assert main([*argv, "--method", "all", "--samples", "80", "--whole-samples", "4"]) == 0
+    return json.loads(js.read_text())
+
+
+def test_mvfo_ppm_and_cpk_over_the_travel(all_methods, strut):
+    spec, tol = strut
+    tr = ra.travel_reliability(spec, tol, GRID)
+    for name in ("toe", "camber", "caster"):
+        d, t = all_methods[name], tr[name]
+        np.testing.assert_allclose(d["ppm_mvfo"], t.ppm, rtol=1e-12)
+        np.testing.assert_allclose(d["cpk_mvfo"], t.cpk, rtol=1e-12)
+        # ppm is 1e6 (1 - R) of the same estimate (from the tails: exact far out too)
+        np.testing.assert_allclose(
+            d["ppm_mvfo"], 1e6 * (1 - np.array(d["reliability_mvfo"])), rtol=1e-6, atol=1e-6
+        )
+        m = d["min_mvfo"]
+        assert m["ppm"] == pytest.approx(max(t.ppm), rel=1e-12)
+        assert m["cpk"] == pytest.approx(t.cpk[t.min_index], rel=1e-12)
+    # toe's worst position: first-order normal, Cpk = beta / 3
+    assert all_methods["toe"]["min_mvfo"]["cpk"] < 1.0
+
+
+def test_every_estimate_carries_ppm_and_its_interval(all_methods):
+    for name in ("toe", "camber", "caster"):
+        d = all_methods[name]
+        for key in ("form", "sorm", "is", "mc"):
+            r, m = d[f"reliability_{key}"], d[f"min_{key}"]
+            assert r["ppm"] == pytest.approx([1e6 * (1 - v) for v in r["value"]], rel=1e-12)
+            assert m["ppm"] == pytest.approx(1e6 * (1 - m["value"]), rel=1e-12)
+            if key in ("is", "mc"):
+                for (lo, hi), (plo, phi) in zip(r["ci"], r["ppm_ci"], strict=True):
+                    assert (plo, phi) == pytest.approx((1e6 * (1 - hi), 1e6 * (1 - lo)))
+                    assert plo <= 1e6 * (1 - hi) + 1e-6 and phi >= 0
+                assert m["ppm_ci"][0] <= m["ppm"] <= m["ppm_ci"][1]
+            else:
+                assert "ppm_ci" not in r
+        for key in ("whole_travel_mc", "whole_travel_linear"):
+            w = d[key]
+            assert w["ppm"] == pytest.approx(1e6 * (1 - w["value"]), rel=1e-12)
+            assert w["ppm_ci"] == pytest.approx([1e6 * (1 - w["ci"][1]), 1e6 * (1 - w["ci"][0])])
+
+
+def test_importance_sampling_is_the_python_api(all_methods, strut):
+    spec, tol = strut
+    sm = build_sensitivity_model(spec, tol)
+    tr = ra.travel_reliability(spec, tol, GRID)
+    pos = [p * 1e-3 for p in all_methods["nonlinear_positions_mm"]]
+    lim = ra.band_limits(tr, pos)
+    for j, p in enumerate(pos):
+        pm = PositionModel(sm, tol, p)
+        e = ra.importance_sampling_at(pm, "toe", lim["toe"][0][j], lim["toe"][1][j], n_samples=80)
+        d = all_methods["toe"]["reliability_is"]
+        assert d["value"][j] == pytest.approx(e.reliability, rel=1e-9)
+        assert d["ppm"][j] == pytest.approx(e.ppm, rel=1e-6)
+
+
+def test_the_text_table_has_a_ppm_column(capsys, strut):
+    assert main(["reliability", TRAVEL, "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    head = next(line for line in out.splitlines() if line.startswith("characteristic"))
+    assert head.split()[:6] == ["characteristic", "method", "travel", "[mm]", "R", "ppm"]
+    toe = next(line for line in out.splitlines() if line.startswith("toe ") and "MVFO" in line)
+    worst = ra.travel_reliability(*strut, GRID)["toe"].ppm.max()
+    assert toe.split()[4] == f"{worst:.0f}"
