@@ -17,6 +17,7 @@ from . import cli as _cli
 from . import reliability_analysis as ra
 from .characteristics import CHARACTERISTICS
 from .exceptions import ToleranceFileError
+from .global_sensitivity import sobol_at
 from .io import write_json
 from .perturbed import PositionModel
 from .sensitivity import sensitivity_sweep
@@ -31,7 +32,7 @@ __all__ = [
     "METHODS",
 ]
 
-METHODS = ("mvfo", "form", "sorm", "mc", "is", "all")
+METHODS = ("mvfo", "form", "sorm", "mc", "is", "sobol", "all")
 
 
 def _positions(text: str) -> list[float]:
@@ -146,14 +147,15 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
         "--method",
         choices=METHODS,
         default="mvfo",
-        help="mvfo (default), form, sorm, mc, is, or all",
+        help="mvfo (default), form, sorm, mc, is, sobol, or all (= mvfo, form, sorm, mc, is; "
+        "sobol is left out of all: it costs (variables + 2) x --samples solves per position)",
     )
     p.add_argument(
         "--samples",
         type=_cli.positive_int,
         default=2000,
         metavar="N",
-        help="Monte Carlo / importance samples per position (default 2000)",
+        help="Monte Carlo / importance samples per position, Sobol base samples (default 2000)",
     )
     p.add_argument(
         "--whole-samples",
@@ -379,6 +381,8 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
                     "failed_samples": e.failed_samples,
                     "grid_mm": (grid * 1e3).tolist(),
                 }
+    if "sobol" in methods:
+        _sobol(out, tr, sm, tol, sens, args)
     if not args.relative:
         for name, e in ra.whole_travel_linear(sens, tr, seed=args.seed).items():
             out[name]["whole_travel_linear"] = {
@@ -389,6 +393,64 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
                 "samples": e.n_samples,
             }
     return out
+
+
+def _sobol(out: dict, tr: dict, sm, tol: ToleranceSpec, sens, args: argparse.Namespace) -> None:
+    """First-order and total Sobol indices of each limited characteristic at its worst MVFO
+    position (characteristics sharing a position share the samples)."""
+    at: dict[int, list[str]] = {}
+    for name in ra.nonlinear_names(tr):
+        at.setdefault(tr[name].min_index, []).append(name)
+    for i, names in sorted(at.items()):
+        pm = PositionModel(
+            sm, tol, float(args.travel[i]), q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i]
+        )
+        res = sobol_at(pm, names, n=args.samples, seed=args.seed)
+        for name, r in res.items():
+            out[name]["sobol_first"] = dict(r.first)
+            out[name]["sobol_total"] = dict(r.total)
+            out[name]["sobol_ci"] = {
+                "first": {k: list(v) for k, v in r.first_ci.items()},
+                "total": {k: list(v) for k, v in r.total_ci.items()},
+                "confidence": r.confidence,
+            }
+            out[name]["sobol"] = {
+                "travel_mm": r.travel * 1e3,
+                "base_samples": r.n_base,
+                "evaluations": r.n_evaluations,
+                "design": r.design,
+                "seed": args.seed,
+            }
+
+
+def print_sobol_table(out: dict, *, top: int = 8) -> None:
+    """Sobol indices beside the MVFO variance shares at each characteristic's worst position
+    (the ``top`` variables by total index)."""
+    for name in ("toe", "camber", "caster"):
+        d = out.get(name, {})
+        if "sobol_first" not in d:
+            continue
+        first, total, ci = d["sobol_first"], d["sobol_total"], d["sobol_ci"]
+        print(
+            f"# {name}: Sobol indices at {d['sobol']['travel_mm']:+.0f} mm "
+            f"({d['sobol']['base_samples']} base samples, {d['sobol']['evaluations']} solves; "
+            f"{ci['confidence']:.0%} intervals) beside the MVFO variance shares"
+        )
+        keys = sorted(total, key=lambda k: -total[k])[:top]
+        _cli.print_table(
+            ["variable", "MVFO share", "Sobol first", "first CI", "Sobol total", "total CI"],
+            [
+                [
+                    k,
+                    f"{d['importance_mvfo'][k]:.3f}",
+                    f"{first[k]:.3f}",
+                    f"{ci['first'][k][0]:.3f} .. {ci['first'][k][1]:.3f}",
+                    f"{total[k]:.3f}",
+                    f"{ci['total'][k][0]:.3f} .. {ci['total'][k][1]:.3f}",
+                ]
+                for k in keys
+            ],
+        )
 
 
 def _ppm(v: float | None) -> str:
@@ -496,6 +558,7 @@ def _cmd_reliability(args: argparse.Namespace) -> int:
             "         top tolerances at the minimum: " + ", ".join(f"{k} {v:.1%}" for k, v in top)
         )
     print_quality_table(out)
+    print_sobol_table(out)
     if "mc_solves_per_second" in out:
         print(f"# Monte Carlo: {out['mc_solves_per_second']:.0f} equilibrium solves per second")
     if args.json is not None:

@@ -11,6 +11,7 @@ import pytest
 import macpherson as mp
 from macpherson import reliability_analysis as ra
 from macpherson.cli import main
+from macpherson.global_sensitivity import sobol_at
 from macpherson.perturbed import PositionModel
 from macpherson.sensitivity import build_sensitivity_model
 from macpherson.tolerances import load_tolerances
@@ -189,3 +190,47 @@ def test_the_text_table_has_a_ppm_column(capsys, strut):
     toe = next(line for line in out.splitlines() if line.startswith("toe ") and "MVFO" in line)
     worst = ra.travel_reliability(*strut, GRID)["toe"].ppm.max()
     assert toe.split()[4] == f"{worst:.0f}"
+
+
+# --- item 3: --method sobol ----------------------------------------------------------------
+
+
+def test_sobol_indices_are_the_python_api_at_the_worst_position(tmp_path, strut):
+    spec, tol = strut
+    d = _run(tmp_path, "--method", "sobol", "--samples", "64", "--seed", "3")
+    assert d["methods"] == ["mvfo", "sobol"]
+    sm = build_sensitivity_model(spec, tol)
+    tr = ra.travel_reliability(spec, tol, GRID)
+    for name in ("toe", "camber", "caster"):
+        s = d[name]
+        assert s["sobol"]["travel_mm"] == d[name]["min_mvfo"]["travel_mm"]
+        assert s["sobol"]["evaluations"] == (len(tol.variables) + 2) * 64
+        ref = sobol_at(PositionModel(sm, tol, tr[name].min_travel), [name], n=64, seed=3)[name]
+        assert list(s["sobol_first"]) == tol.names == list(s["sobol_total"])
+        for k in tol.names:
+            assert s["sobol_first"][k] == pytest.approx(ref.first[k], rel=1e-6, abs=1e-9)
+            assert s["sobol_total"][k] == pytest.approx(ref.total[k], rel=1e-6, abs=1e-9)
+            assert s["sobol_ci"]["first"][k] == pytest.approx(ref.first_ci[k], abs=1e-9)
+            assert s["sobol_ci"]["total"][k] == pytest.approx(ref.total_ci[k], abs=1e-9)
+        assert s["sobol_ci"]["confidence"] == 0.95
+
+
+def test_sobol_matches_the_mvfo_shares_on_the_nearly_linear_strut(tmp_path, capsys):
+    d = _run(tmp_path, "--method", "sobol", "--samples", "1024", "--only", ",".join(ARM))
+    out = capsys.readouterr().out
+    assert "toe: Sobol indices at -80 mm (1024 base samples, 6144 solves" in out
+    for name in ("toe", "camber", "caster"):
+        assert set(d[name]["sobol_first"]) == set(ARM)
+        for k in ARM:
+            share = d[name]["importance_mvfo"][k]
+            assert d[name]["sobol_first"][k] == pytest.approx(share, abs=0.1)  # Saltelli: noisy
+            assert d[name]["sobol_total"][k] == pytest.approx(share, abs=0.06)  # Jansen
+
+
+def test_sobol_is_not_part_of_all(all_methods, capsys):
+    assert "sobol" not in all_methods["methods"]
+    assert "sobol_first" not in all_methods["toe"]
+    with pytest.raises(SystemExit):
+        main(["reliability", "--help"])
+    helptext = " ".join(capsys.readouterr().out.split())
+    assert "sobol is left out of all" in helptext
