@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import time
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -20,6 +21,7 @@ from .exceptions import ToleranceFileError
 from .global_sensitivity import sobol_at
 from .io import write_json
 from .perturbed import PositionModel
+from .quality import sampled_capability, write_samples
 from .sensitivity import sensitivity_sweep
 from .tolerances import ToleranceSpec, nearest
 
@@ -191,6 +193,12 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
         "wheel alignment); default: absolute angles, as the paper",
     )
     _cli.add_output(p, "--json", help="write the results as JSON (per method and position)")
+    _cli.add_output(
+        p,
+        "--samples-out",
+        help="write the Monte Carlo samples (inputs and characteristics, file units) as "
+        "FILE.csv or FILE.parquet (pyarrow); with --method mc or all",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     add_strict_arg(p)
     p.set_defaults(func=_cmd_reliability)
@@ -224,8 +232,7 @@ def _entry(ests: list[ra.PointEstimate]) -> tuple[dict, dict]:
         d["ppm_ci"] = [list(e.ppm_ci) if e.ci else None for e in ests]
     if any(e.method == "mc" for e in ests):
         d["failed_samples"] = [e.failed_samples for e in ests]
-    vals = [e.reliability if np.isfinite(e.reliability) else np.inf for e in ests]
-    i = int(np.argmin(vals))
+    i = ests.index(ests_min(ests))
     m = {
         "value": _num(ests[i].reliability),
         "ppm": _num(ests[i].ppm),
@@ -240,9 +247,47 @@ def _entry(ests: list[ra.PointEstimate]) -> tuple[dict, dict]:
     return d, m
 
 
+def check_samples_out(args: argparse.Namespace) -> None:
+    """``--samples-out`` needs a Monte Carlo run and a ``.csv`` or ``.parquet`` name (and
+    pyarrow for Parquet): refused before anything is computed.
+
+    Raises:
+        ModelError: one line naming the option, the value and what is valid.
+    """
+    path = getattr(args, "samples_out", None)
+    if path is None:
+        return
+    if args.method not in ("mc", "all"):
+        raise _cli.ModelError(
+            f"--samples-out {path}: the samples are Monte Carlo's; use --method mc or all "
+            f"(not {args.method})"
+        )
+    suffix = Path(path).suffix.lower()
+    if suffix not in (".csv", ".parquet", ".pq"):
+        raise _cli.ModelError(
+            f"--samples-out {path}: the file name must end in .csv or .parquet "
+            f"(not '{suffix or 'no suffix'}')"
+        )
+    if suffix != ".csv":
+        try:
+            import pyarrow  # noqa: F401
+        except ImportError:
+            raise _cli.ModelError(
+                f"--samples-out {path}: Parquet needs pyarrow (pip install pyarrow); "
+                "or write a .csv"
+            ) from None
+
+
 def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -> dict:
     """Run the requested methods; returns the JSON-ready dictionary."""
+    return _run(args, sm=sm, tol=tol, sens=sens)[0]
+
+
+def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
+    """:func:`run_reliability` and the Monte Carlo samples (``None`` without ``mc``)."""
     check_positions(args.positions, args.travel)
+    check_samples_out(args)
+    samples = None
     if sm is None:
         sm, tol = load_reliability_model(args)
     tol.require_limits()
@@ -334,7 +379,7 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
                 }
         if "mc" in methods:
             t0 = time.perf_counter()
-            mc = ra.monte_carlo_at(
+            mc, samples = ra.monte_carlo_at(
                 sm.spec,  # parsed: a suspension built from a hardpoint table has no file
                 tol,
                 pos,
@@ -347,13 +392,23 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
                 progress=progress,
                 guesses=[(sens.sweep.q[i], sens.sweep.lam[i]) for i in idx],
                 strict=getattr(args, "strict", False),
+                return_samples=True,
             )
             dt = time.perf_counter() - t0
             out["mc_solves_per_second"] = args.samples * len(pos) / dt
+            cap = _sampled_capability(samples)
             for name, ests in mc.items():
                 d, m = _entry(ests)
                 out[name]["reliability_mc"] = d
                 out[name]["min_mc"] = m
+                if name in cap:
+                    rows = cap[name]
+                    out[name]["cpk_mc"] = [_num(r.cpk) for r in rows]
+                    out[name]["cpk_mc_ci"] = [
+                        [_num(r.capability.cpk_low), _num(r.capability.cpk_high)] for r in rows
+                    ]
+                    j = [e.travel for e in ests].index(ests_min(ests).travel)
+                    m["cpk"] = _num(rows[j].cpk)
             grid = travel[:: max(1, travel.size // 35)]
             names = ra.nonlinear_names(tr)
             full = {n: np.interp(grid, travel, tr[n].nominal) for n in names}
@@ -392,7 +447,21 @@ def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -
                 "ppm_ci": list(e.ppm_ci),
                 "samples": e.n_samples,
             }
-    return out
+    return out, samples
+
+
+def ests_min(ests: list[ra.PointEstimate]) -> ra.PointEstimate:
+    """The estimate with the lowest reliability (as ``min_<method>``; no number: last)."""
+    return min(ests, key=lambda e: e.reliability if np.isfinite(e.reliability) else np.inf)
+
+
+def _sampled_capability(samples) -> dict:
+    """Sampled Cp/Cpk (``quality.sampled_capability``); none where fewer than two samples
+    assembled."""
+    try:
+        return sampled_capability(samples)
+    except _cli.ModelError:
+        return {}
 
 
 def _sobol(out: dict, tr: dict, sm, tol: ToleranceSpec, sens, args: argparse.Namespace) -> None:
@@ -504,8 +573,10 @@ def print_quality_table(out: dict) -> None:
 
 
 def _cmd_reliability(args: argparse.Namespace) -> int:
-    out = run_reliability(args)
-    if args.json is not None:  # files first
+    out, samples = _run(args)
+    if getattr(args, "samples_out", None) is not None:  # files first
+        write_samples(args.samples_out, samples)
+    if args.json is not None:
         write_json(args.json, out)
     print(
         f"# reliability over {len(out['travel_mm'])} positions, {out['mode']} mode, "
@@ -561,6 +632,7 @@ def _cmd_reliability(args: argparse.Namespace) -> int:
     print_sobol_table(out)
     if "mc_solves_per_second" in out:
         print(f"# Monte Carlo: {out['mc_solves_per_second']:.0f} equilibrium solves per second")
-    if args.json is not None:
-        print(f"# wrote {args.json}")
+    for f in (getattr(args, "samples_out", None), args.json):
+        if f is not None:
+            print(f"# wrote {f}")
     return 0

@@ -3,12 +3,14 @@ the command line, checked against the Python API on the same inputs (same seed).
 
 from __future__ import annotations
 
+import csv
 import json
 
 import numpy as np
 import pytest
 
 import macpherson as mp
+from macpherson import quality
 from macpherson import reliability_analysis as ra
 from macpherson.cli import main
 from macpherson.global_sensitivity import sobol_at
@@ -234,3 +236,111 @@ def test_sobol_is_not_part_of_all(all_methods, capsys):
         main(["reliability", "--help"])
     helptext = " ".join(capsys.readouterr().out.split())
     assert "sobol is left out of all" in helptext
+
+
+# --- item 4: --samples-out, sampled Cpk ------------------------------------------------------
+
+
+def _mc_reference(d, spec, tol, n):
+    tr = ra.travel_reliability(spec, tol, GRID)
+    pos = [p * 1e-3 for p in d["nonlinear_positions_mm"]]
+    return ra.monte_carlo_at(
+        spec,
+        tol,
+        pos,
+        ra.band_limits(tr, pos),
+        n_samples=n,
+        seed=0,
+        workers=1,
+        return_samples=True,
+    )
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_samples_out_writes_the_monte_carlo_samples(tmp_path, strut, suffix):
+    spec, tol = strut
+    f = tmp_path / f"samples{suffix}"
+    d = _run(
+        tmp_path,
+        "--method",
+        "mc",
+        "--samples",
+        "40",
+        "--whole-samples",
+        "3",
+        "--samples-out",
+        str(f),
+    )
+    _, samples = _mc_reference(d, spec, tol, 40)
+    ref = quality.sample_columns(samples)
+    if suffix == ".csv":
+        with f.open(newline="") as fh:
+            rows = list(csv.reader(fh))
+        got = {h: np.array([float(r[i]) for r in rows[1:]]) for i, h in enumerate(rows[0])}
+    else:
+        pq = pytest.importorskip("pyarrow.parquet")
+        got = {k: np.asarray(v) for k, v in pq.read_table(f).to_pydict().items()}
+    assert list(got) == list(ref)
+    assert "toe@-80.0mm [deg]" in got and "tie_rod_length [mm]" in got
+    # the CSV keeps 10 significant digits; the outputs agree to the solver's precision (the
+    # command starts Newton from the sweep's equilibria)
+    for k, v in ref.items():
+        np.testing.assert_allclose(got[k], v, rtol=1e-9, atol=1e-15, err_msg=k)
+
+
+def test_samples_out_with_a_selection_has_only_its_inputs(tmp_path):
+    f = tmp_path / "s.csv"
+    _run(
+        tmp_path,
+        "--method",
+        "mc",
+        "--samples",
+        "10",
+        "--whole-samples",
+        "2",
+        "--only",
+        ",".join(ARM),
+        "--samples-out",
+        str(f),
+    )
+    head = f.read_text().splitlines()[0].split(",")
+    assert [h for h in head if h.endswith("[mm]") and "@" not in h] == [f"{a} [mm]" for a in ARM]
+    assert len(f.read_text().splitlines()) == 11
+
+
+def test_sampled_cpk_is_the_quality_module(tmp_path, strut):
+    spec, tol = strut
+    d = _run(tmp_path, "--method", "mc", "--samples", "60", "--whole-samples", "3")
+    est, samples = _mc_reference(d, spec, tol, 60)
+    cap = quality.sampled_capability(samples)
+    for name in ("toe", "camber", "caster"):
+        rows = cap[name]
+        assert d[name]["cpk_mc"] == pytest.approx([r.cpk for r in rows], rel=1e-12)
+        np.testing.assert_allclose(
+            d[name]["cpk_mc_ci"],
+            [[r.capability.cpk_low, r.capability.cpk_high] for r in rows],
+            rtol=1e-12,
+        )
+        for (lo, hi), c in zip(d[name]["cpk_mc_ci"], d[name]["cpk_mc"], strict=True):
+            assert lo < c < hi
+        j = d[name]["reliability_mc"]["travel_mm"].index(d[name]["min_mc"]["travel_mm"])
+        assert d[name]["min_mc"]["cpk"] == d[name]["cpk_mc"][j]
+        assert d[name]["reliability_mc"]["ppm"] == pytest.approx([e.ppm for e in est[name]])
+
+
+def test_samples_out_needs_monte_carlo_and_a_known_suffix(tmp_path, capsys):
+    f = tmp_path / "s.csv"
+    err = _error(capsys, "--method", "form", "--samples-out", str(f))
+    assert f"--samples-out {f}: the samples are Monte Carlo's; use --method mc or all" in err
+    assert "must end in .csv or .parquet (not '.txt')" in _error(
+        capsys, "--method", "mc", "--samples-out", str(tmp_path / "s.txt")
+    )
+    assert "--samples-out" in _error(capsys, "--method", "mc", "--samples-out", str(tmp_path))
+    assert not f.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_samples_out_is_a_registered_output(capsys):
+    from macpherson.cli import build_parser
+
+    args = build_parser().parse_args(["reliability", "--samples-out", "x.csv"])
+    assert ("samples_out", "--samples-out", "file") in args.output_args
