@@ -99,7 +99,7 @@ def test_cli_reliability_json(tmp_path, capsys):
     assert "paper: 0.963 at -80 mm" in out
     d = json.loads(js.read_text())
     assert len(d["toe"]["reliability_mvfo"]) == GRID.size
-    assert set(d["toe"]["min_mvfo"]) == {"value", "travel_mm"}
+    assert set(d["toe"]["min_mvfo"]) == {"value", "ppm", "cpk", "travel_mm"}
     assert "whole_travel_linear" in d["camber"]
 
 
