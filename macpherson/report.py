@@ -135,7 +135,15 @@ def _fig_characteristics(r: StudyResult) -> bytes:
     return _png(fig)
 
 
+#: ppm below which the reliability figure draws a value on its floor (log axis; 0 ppm, a
+#: Monte Carlo run without a sample outside, has no place on it).
+PPM_FLOOR = 1e-3
+
+
 def _fig_reliability(r: StudyResult) -> bytes:
+    """ppm outside the band, ``1e6 (1 - R)``, over the travel on a log axis, with the
+    target's ``1e6 (1 - target)`` line (paper Figs. 7-12 drawn as a quality engineer reads
+    them: whether an optimum clears the target is the distance below the line)."""
     names = list(r.initial)
     fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 3.6), squeeze=False)
     mm = r.sensitivity.travel * 1e3
@@ -149,12 +157,17 @@ def _fig_reliability(r: StudyResult) -> bytes:
         curves += [(k, o.mvfo[name], o.mc.get(name, [])) for k, o in r.optima.items()]
         for key, tr, mc in curves:
             color, label = styles[key]
-            ax.plot(mm, tr.reliability, color=color, label=f"{label} (MVFO)")
+            ax.plot(mm, np.maximum(tr.ppm, PPM_FLOOR), color=color, label=f"{label} (MVFO)")
             for e in mc:
+                lo, hi = (max(c, PPM_FLOOR) for c in e.ppm_ci)
+                if e.ppm <= 0.0:  # no sample outside: only the upper bound is informative
+                    ax.plot([e.travel * 1e3], [hi], "v", color=color, ms=5)
+                    continue
+                v = max(e.ppm, PPM_FLOOR)
                 ax.errorbar(
                     [e.travel * 1e3],
-                    [e.reliability],
-                    yerr=[[e.reliability - e.ci[0]], [e.ci[1] - e.reliability]],
+                    [v],
+                    yerr=[[v - lo], [hi - v]],
                     fmt="o",
                     color=color,
                     ms=4,
@@ -162,19 +175,82 @@ def _fig_reliability(r: StudyResult) -> bytes:
                 )
         if r.tolerances.paper_reference and name in paper.MIN_RELIABILITY:
             v, s = paper.MIN_RELIABILITY[name]
-            ax.plot([s], [v], "kx", ms=8, label="paper, initial minimum")
-        ax.axhline(r.options.target, color="k", lw=0.8, ls="--", label="target")
+            ax.plot([s], [1e6 * (1 - v)], "kx", ms=8, label="paper, initial minimum")
+        ax.axhline(
+            1e6 * (1 - r.options.target),
+            color="k",
+            lw=0.8,
+            ls="--",
+            label=f"target ({1e6 * (1 - r.options.target):.4g} ppm)",
+        )
+        ax.set_yscale("log")
         ax.set_xlabel("wheel travel [mm]")
-        ax.set_ylabel(f"P({name} inside its band)")
-        ax.grid(alpha=0.3)
-    axes[0][0].legend(fontsize=7, loc="lower left")
+        ax.set_ylabel(f"ppm {name} outside its band")
+        ax.grid(alpha=0.3, which="both")
+    axes[0][0].legend(fontsize=7, loc="best")
     fig.suptitle(
-        "Reliability over the travel, initial and optimal"
+        "ppm outside the band, 1e6 (1 - R), over the travel, initial and optimal"
         + _ref(r, "paper Figs. 7-12")
-        + "; dots: nonlinear Monte Carlo with 95 % CI"
+        + "\ndots: nonlinear Monte Carlo with 95 % CI (v: none outside, the upper bound)"
+        + f"; floor {PPM_FLOOR:g} ppm"
     )
     fig.tight_layout()
     return _png(fig)
+
+
+QUALITY_HEAD = [
+    "characteristic",
+    "design",
+    "worst position [mm]",
+    "R (MVFO)",
+    "ppm (MVFO)",
+    "Cpk (MVFO)",
+    "ppm (Monte Carlo, 95 % CI)",
+]
+
+
+QUALITY_NOTE = (
+    "ppm: parts per million outside the band, 1e6 (1 - R); MVFO's from the two tails of the "
+    "first-order normal characteristic; Cpk = min(U - mu, mu - L) / (3 sigma) of the same "
+    "first-order distribution. The Monte Carlo column is the nonlinear estimate at that "
+    "position, where one was sampled (a sample that does not assemble counts as outside)."
+)
+
+
+def _ppm_text(v: float) -> str:
+    return f"{v:.0f}" if v >= 10 else f"{v:.3g}"
+
+
+def quality_rows(r: StudyResult) -> list[list[str]]:
+    """ppm and Cpk at each characteristic's worst position, initial and optimal designs
+    (first order; the Monte Carlo estimate where one was sampled at that position)."""
+    rows = []
+    for name in r.initial:
+        designs = [("initial", r.initial[name], r.initial_mc.get(name, []))]
+        designs += [
+            (formulation(r, k), o.mvfo[name], o.mc.get(name, [])) for k, o in r.optima.items()
+        ]
+        for label, tr, mc in designs:
+            i = tr.min_index
+            at = [e for e in mc if abs(e.travel - tr.min_travel) < 1e-9 and e.ci is not None]
+            mc_text = (
+                f"{_ppm_text(at[0].ppm)} [{_ppm_text(at[0].ppm_ci[0])}, "
+                f"{_ppm_text(at[0].ppm_ci[1])}]"
+                if at
+                else ""
+            )
+            rows.append(
+                [
+                    name,
+                    label,
+                    f"{tr.min_travel * 1e3:+.0f}",
+                    f"{tr.min_value:.4f}",
+                    _ppm_text(float(tr.ppm[i])),
+                    f"{float(tr.cpk[i]):.3f}",
+                    mc_text,
+                ]
+            )
+    return rows
 
 
 def _fig_history(r: StudyResult) -> bytes:
@@ -711,6 +787,12 @@ def _markdown(r: StudyResult, t4, t5) -> str:
         "",
         _md_table(t5_head(r), t5),
         "",
+        "## ppm and Cpk at the worst position",
+        "",
+        _md_table(QUALITY_HEAD, quality_rows(r)),
+        "",
+        QUALITY_NOTE,
+        "",
         "## K&C summary at the design position",
         "",
         _md_table(KC_HEAD, _kc_rows(r)),
@@ -830,6 +912,8 @@ y outboard, z up; toe-in, camber top-out, caster top-rearward positive.
 cost{_paper_cost(r)}.</p>
 <p>Optimized tolerances as tolerance files: {_tolerance_links(r)}.</p>
 <h2>{table_title(r, 5)} (red: tighter, green: looser)</h2>{_html_table(t5_head(r), t5)}
+<h2>ppm and Cpk at the worst position</h2>{_html_table(QUALITY_HEAD, quality_rows(r))}
+<p>{html.escape(QUALITY_NOTE)}</p>
 <h2>K&amp;C summary at the design position</h2>{_html_table(KC_HEAD, _kc_rows(r))}
 <h2>Figures</h2>{imgs}
 </body></html>

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import macpherson as mp
-from macpherson import quality
+from macpherson import quality, report
 from macpherson import reliability_analysis as ra
 from macpherson.cli import main
 from macpherson.global_sensitivity import sobol_at
@@ -344,3 +344,56 @@ def test_samples_out_is_a_registered_output(capsys):
 
     args = build_parser().parse_args(["reliability", "--samples-out", "x.csv"])
     assert ("samples_out", "--samples-out", "file") in args.output_args
+
+
+# --- item 5: the study report in ppm ----------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def small_study(tmp_path_factory):
+    from macpherson.study import StudyOptions, run_study
+
+    opts = StudyOptions(travel=GRID, mc_samples=60, whole_samples=3, workers=1, progress=False)
+    res = run_study(
+        mp.bundled("macpherson.urdf"), mp.bundled("macpherson.tolerances.toml"), options=opts
+    )
+    out = tmp_path_factory.mktemp("report") / "rep"
+    report.write_report(res, out, viewer=False)
+    return res, out
+
+
+def test_reliability_figure_is_ppm_on_a_log_axis_with_the_target(small_study, monkeypatch):
+    res, _ = small_study
+    figs = []
+    monkeypatch.setattr(report, "_png", lambda fig: figs.append(fig) or b"")
+    report._fig_reliability(res)
+    axes = figs[0].axes
+    assert [ax.get_yscale() for ax in axes] == ["log"] * len(res.initial)
+    for ax, name in zip(axes, res.initial, strict=True):
+        lines = {ln.get_label(): ln for ln in ax.get_lines()}
+        target = next(v for k, v in lines.items() if k.startswith("target"))
+        assert target.get_ydata()[0] == pytest.approx(1e6 * (1 - res.options.target))
+        initial = lines["initial (MVFO)"].get_ydata()
+        np.testing.assert_allclose(
+            initial,
+            np.maximum(1e6 * (1 - res.initial[name].reliability), report.PPM_FLOOR),
+            rtol=1e-6,
+        )
+
+
+def test_report_has_the_ppm_and_cpk_table(small_study):
+    res, out = small_study
+    md = (out / "report.md").read_text()
+    assert "## ppm and Cpk at the worst position" in md
+    html = (out / "report.html").read_text()
+    assert "<h2>ppm and Cpk at the worst position</h2>" in html
+    rows = [ln for ln in md.splitlines() if ln.startswith("| toe | initial |")]
+    assert len(rows) == 1
+    cells = [c.strip() for c in rows[0].strip("|").split("|")]
+    tr = res.initial["toe"]
+    assert cells[2] == f"{tr.min_travel * 1e3:+.0f}"
+    assert float(cells[4]) == pytest.approx(1e6 * (1 - tr.min_value), abs=0.5)
+    assert float(cells[5]) == pytest.approx(tr.cpk[tr.min_index], abs=5e-4)
+    mc = next(e for e in res.initial_mc["toe"] if abs(e.travel - tr.min_travel) < 1e-9)
+    assert cells[6].startswith(f"{mc.ppm:.0f} [")
+    assert "Sobol" not in md.split("## ppm and Cpk")[1].split("##")[0]
