@@ -69,6 +69,7 @@ ARTEFACTS = (
     "fig_reliability.png",
     "fig_history.png",
     "fig_importance.png",
+    "fig_histograms.png",
     "viewer.html",
     *TOLERANCE_FILES.values(),
 )
@@ -290,6 +291,51 @@ def _fig_importance(r: StudyResult, top: int = 10) -> bytes:
     return _png(fig)
 
 
+def _fig_histograms(r: StudyResult) -> bytes:
+    """Histogram of each sampled characteristic at its worst position (initial design, file
+    units) with the band limits, the nominal and the sampled ppm outside in the title."""
+    s = r.initial_samples
+    names = [n for n in r.initial if s is not None and n in s.names]
+    fig, axes = plt.subplots(
+        1, max(1, len(names)), figsize=(4.2 * max(1, len(names)), 3.4), squeeze=False
+    )
+    if not names:
+        axes[0][0].text(0.5, 0.5, "no Monte Carlo samples", ha="center", va="center")
+        axes[0][0].set_axis_off()
+    for ax, name in zip(axes[0], names, strict=False):
+        tr = r.initial[name]
+        j = int(np.argmin(np.abs(np.asarray(s.positions) - tr.min_travel)))
+        ch = CHARACTERISTICS.get(name)
+        f, unit = (ch.factor, ch.unit) if ch is not None else (1.0, "SI")
+        y = s.values(name, j)
+        ok = np.isfinite(y)
+        lo, up = s.limits[name][0][j] * f, s.limits[name][1][j] * f
+        nominal = float(tr.nominal[tr.min_index]) * f
+        ax.hist(y[ok] * f, bins=40, color="tab:gray", alpha=0.8)
+        ax.axvline(lo, color="tab:red", lw=1.2, label="band limits")
+        ax.axvline(up, color="tab:red", lw=1.2)
+        ax.axvline(nominal, color="k", lw=1.0, ls="--", label="nominal")
+        est = [e for e in r.initial_mc.get(name, []) if abs(e.travel - s.positions[j]) < 1e-9]
+        ppm = _ppm_text(est[0].ppm) if est else "?"
+        failed = int(np.count_nonzero(~ok))
+        ax.set_title(
+            f"{name} at {s.positions[j] * 1e3:+.0f} mm: {ppm} ppm outside"
+            + (f" ({failed} not assembled)" if failed else ""),
+            fontsize=9,
+        )
+        ax.set_xlabel(f"{name} [{unit}]")
+        ax.set_ylabel("samples")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7, loc="best")
+    n = s.n_samples if s is not None else 0
+    fig.suptitle(
+        f"Sampled characteristics at the worst position, initial design ({n} nonlinear "
+        "Monte Carlo samples)"
+    )
+    fig.tight_layout()
+    return _png(fig)
+
+
 def table4(r: StudyResult) -> list[list[str]]:
     """Rows: quantity, ours initial, ours optimal (paper formulation), ours min-cost, paper
     initial, paper optimal."""
@@ -426,6 +472,46 @@ def _html_table(head: list[str], rows: list[list[str]]) -> str:
     return f"<table><thead><tr>{th}</tr></thead><tbody>{body}</tbody></table>"
 
 
+def quality_summary(tr, samples) -> dict:
+    """ppm and Cpk of one characteristic at its worst position (study.json): first order
+    (MVFO) and, where the Monte Carlo check sampled that position, from the samples (ppm with
+    its 95 % Clopper-Pearson interval, failed samples outside; Cp/Cpk of the samples that
+    assembled with their chi-square / Bissell intervals)."""
+    from .quality import sampled_capability
+
+    i = tr.min_index
+    out: dict = {
+        "travel_mm": tr.min_travel * 1e3,
+        "first_order": {
+            "ppm": float(tr.ppm[i]),
+            "cp": float(tr.cp[i]),
+            "cpk": float(tr.cpk[i]),
+        },
+        "sampled": None,
+    }
+    if samples is None or tr.name not in samples.names:
+        return out
+    j = int(np.argmin(np.abs(np.asarray(samples.positions) - tr.min_travel)))
+    if abs(samples.positions[j] - tr.min_travel) > 1e-9:
+        return out
+    try:
+        q = sampled_capability(samples)[tr.name][j]
+    except ModelError:  # too few samples assembled for a capability
+        return out
+    c = q.capability
+    out["sampled"] = {
+        "ppm": q.ppm,
+        "ppm_ci": [q.ppm_low, q.ppm_high],
+        "cp": c.cp,
+        "cp_ci": [c.cp_low, c.cp_high],
+        "cpk": c.cpk,
+        "cpk_ci": [c.cpk_low, c.cpk_high],
+        "samples": q.n_samples,
+        "failed_samples": q.failed_samples,
+    }
+    return out
+
+
 def _summary(r: StudyResult) -> dict:
     out: dict = {
         "suspension": r.spec.path,
@@ -458,6 +544,7 @@ def _summary(r: StudyResult) -> dict:
             "importance_mvfo": dict(
                 zip(r.tolerances.names, tr.importance[tr.min_index].tolist(), strict=True)
             ),
+            "quality": quality_summary(tr, r.initial_samples),
         }
         if name in r.initial_whole:
             e = r.initial_whole[name]
@@ -498,6 +585,7 @@ def _summary(r: StudyResult) -> dict:
                 ]
                 for n, ests in o.mc.items()
             },
+            "quality": {n: quality_summary(tr, o.samples) for n, tr in o.mvfo.items()},
             "history": [
                 {
                     "iteration": h.iteration,
@@ -616,6 +704,7 @@ def _write_set(r: StudyResult, out: Path, *, viewer: bool) -> list[Path]:
         "fig_reliability.png": _fig_reliability(r),
         "fig_history.png": _fig_history(r),
         "fig_importance.png": _fig_importance(r),
+        "fig_histograms.png": _fig_histograms(r),
     }
     for name, data in figs.items():
         written.append(write_text_atomic(out / name, data))
@@ -803,6 +892,7 @@ def _markdown(r: StudyResult, t4, t5) -> str:
         "![reliability](fig_reliability.png)",
         "![history](fig_history.png)",
         "![importance](fig_importance.png)",
+        "![histograms](fig_histograms.png)",
         "",
         "3-D viewer of the travel sweep: [viewer.html](viewer.html) (offline).",
         "",

@@ -76,11 +76,13 @@ class Optimum:
         allocation: The optimizer's result (tolerances in file units).
         mvfo: MVFO reliability over the travel at the optimal tolerances.
         mc: Nonlinear Monte Carlo at the MVFO minima of the optimum.
+        samples: That Monte Carlo run's samples (``None`` where there is none).
     """
 
     allocation: rel.AllocationResult
     mvfo: dict[str, ra.TravelReliability]
     mc: dict[str, list[ra.PointEstimate]]
+    samples: ra.MonteCarloSamples | None = None
 
     def __post_init__(self) -> None:
         freeze_fields(self)  # deeply frozen: read-only arrays and mappings
@@ -103,6 +105,9 @@ class StudyResult:
     kc: list = field(default_factory=list)
     #: The decoded tolerance file (what the report writes the optima into).
     tolerance_data: dict = field(default_factory=dict)
+    #: The samples of the initial design's Monte Carlo check at the MVFO minima (the report's
+    #: histograms); ``None`` where no characteristic is evaluated by Monte Carlo.
+    initial_samples: ra.MonteCarloSamples | None = None
 
     def __post_init__(self) -> None:
         freeze_fields(self)  # deeply frozen: read-only arrays and mappings
@@ -167,8 +172,11 @@ def _check(
     tolerances: np.ndarray | None,
     seed: int,
     where: dict,
-) -> dict[str, list[ra.PointEstimate]]:
-    """Nonlinear Monte Carlo at the MVFO minima (and the travel ends)."""
+    *,
+    return_samples: bool = False,
+):
+    """Nonlinear Monte Carlo at the MVFO minima; with ``return_samples`` also the samples
+    (``(estimates, samples)``, :func:`macpherson.reliability_analysis.monte_carlo_at`)."""
     travel = sens.travel
     pos = sorted({t.min_travel for t in tr.values()})
     idx = [int(np.argmin(np.abs(travel - p))) for p in pos]
@@ -188,6 +196,7 @@ def _check(
         progress=options.progress,
         guesses=[(sens.sweep.q[i], sens.sweep.lam[i]) for i in idx],
         strict=options.strict,
+        return_samples=return_samples,
         **where,
     )
 
@@ -294,7 +303,11 @@ def _study(
             sm, tol, float(travel[i]), q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i]
         )
         form[name] = ra.form_at(pm, name, tr.nominal[i] - tr.band, tr.nominal[i] + tr.band)
-    mc = _check(urdf, tol, sens, initial, options, None, options.seed, where)
+    mc, samples = {}, None
+    if ra.nonlinear_names(initial):
+        mc, samples = _check(
+            urdf, tol, sens, initial, options, None, options.seed, where, return_samples=True
+        )
     whole_lin = ra.whole_travel_linear(sens, initial, seed=options.seed)
     whole = {}
     if options.whole_samples:
@@ -335,11 +348,20 @@ def _study(
     optima = {}
     for k, (key, a) in enumerate(allocs.items()):
         tr_opt = ra.mvfo_over_travel(sens, tolerances=a.T_opt)
-        optima[key] = Optimum(
-            a,
-            tr_opt,
-            _check(urdf, tol, sens, tr_opt, options, a.T_opt, options.seed + 10 + k, where),
-        )
+        mc_opt, samples_opt = {}, None
+        if ra.nonlinear_names(tr_opt):
+            mc_opt, samples_opt = _check(
+                urdf,
+                tol,
+                sens,
+                tr_opt,
+                options,
+                a.T_opt,
+                options.seed + 10 + k,
+                where,
+                return_samples=True,
+            )
+        optima[key] = Optimum(a, tr_opt, mc_opt, samples_opt)
     timings["verification"] = time.perf_counter() - t
 
     t = time.perf_counter()
@@ -365,4 +387,5 @@ def _study(
         timings,
         kc,
         data,
+        samples,
     )

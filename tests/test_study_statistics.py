@@ -1,0 +1,84 @@
+"""The study's statistics: the initial design's Monte Carlo samples and their histograms in
+the report (issue 16)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from macpherson.report import ARTEFACTS
+from macpherson.study import StudyOptions, run_study
+
+from .conftest import URDF_DIR
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    from macpherson.report import write_report
+
+    opts = StudyOptions(
+        travel=np.arange(-80, 91, 34) * 1e-3,
+        mc_samples=120,
+        whole_samples=0,
+        workers=1,
+        progress=False,
+    )
+    res = run_study(
+        URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", options=opts
+    )
+    out = tmp_path_factory.mktemp("study_stats")
+    write_report(res, out)
+    return res, out
+
+
+@pytest.mark.slow
+def test_initial_samples_are_those_of_the_check(study):
+    res, _ = study
+    s = res.initial_samples
+    assert s is not None and s.n_samples == 120
+    for name, ests in res.initial_mc.items():
+        tr = res.initial[name]
+        assert any(abs(p - tr.min_travel) < 1e-9 for p in s.positions), name
+        for j, e in enumerate(ests):
+            assert e.travel == pytest.approx(s.positions[j])
+            y = s.values(name, j)
+            lo, up = s.limits[name][0][j], s.limits[name][1][j]
+            inside = int(np.count_nonzero((y > lo) & (y < up)))
+            assert inside / s.n_samples == pytest.approx(e.reliability), (name, j)
+
+
+@pytest.mark.slow
+def test_histogram_figure_written_and_embedded(study):
+    _, out = study
+    assert "fig_histograms.png" in ARTEFACTS
+    png = out / "fig_histograms.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "![histograms](fig_histograms.png)" in (out / "report.md").read_text()
+    assert 'alt="fig_histograms.png"' in (out / "report.html").read_text()
+
+
+@pytest.mark.slow
+def test_study_json_ppm_and_cpk_per_design(study):
+    import json
+
+    res, out = study
+    d = json.loads((out / "study.json").read_text())
+    designs = [(d[n]["quality"], res.initial[n], res.initial_samples) for n in res.initial]
+    for key, o in res.optima.items():
+        designs += [(d[f"optimum_{key}"]["quality"][n], o.mvfo[n], o.samples) for n in o.mvfo]
+    assert len(designs) == 3 * len(res.initial)
+    for q, tr, s in designs:
+        i = tr.min_index
+        assert q["travel_mm"] == pytest.approx(tr.min_travel * 1e3)
+        assert q["first_order"]["ppm"] == pytest.approx(float(tr.ppm[i]))
+        assert q["first_order"]["cpk"] == pytest.approx(float(tr.cpk[i]))
+        j = int(np.argmin(np.abs(np.asarray(s.positions) - tr.min_travel)))
+        y = s.values(tr.name, j)
+        y = y[np.isfinite(y)]
+        lo, up = s.limits[tr.name][0][j], s.limits[tr.name][1][j]
+        cpk = min(up - y.mean(), y.mean() - lo) / (3 * y.std(ddof=1))
+        assert q["sampled"]["cpk"] == pytest.approx(cpk, rel=1e-9)
+        lo_ci, hi_ci = q["sampled"]["cpk_ci"]
+        assert lo_ci < q["sampled"]["cpk"] < hi_ci
+        outside = np.count_nonzero(~((s.values(tr.name, j) > lo) & (s.values(tr.name, j) < up)))
+        assert q["sampled"]["ppm"] == pytest.approx(1e6 * outside / s.n_samples)
