@@ -307,6 +307,14 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="N",
         help="nonlinear whole-travel Monte Carlo sweeps (default 200; 0 skips)",
     )
+    p.add_argument(
+        "--sobol-samples",
+        type=non_negative_int,
+        default=0,
+        metavar="N",
+        help="base samples of the Sobol indices at each characteristic's worst position "
+        "((variables + 2) x N solves per position; default 0: none)",
+    )
     p.add_argument("--seed", type=seed, default=0, help="random seed, >= 0 (default 0)")
     p.add_argument(
         "--workers", type=positive_int, default=None, help="local processes (default: all)"
@@ -529,6 +537,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
         travel=args.travel,
         mc_samples=args.samples,
         whole_samples=args.whole_samples,
+        sobol_samples=args.sobol_samples,
         seed=args.seed,
         workers=args.workers,
         scheduler=args.scheduler,

@@ -32,7 +32,7 @@ from .io import (  # noqa: E402
     write_json,
     write_text_atomic,
 )
-from .study import StudyResult  # noqa: E402
+from .study import StudyResult, allocation_warnings  # noqa: E402
 
 __all__ = [
     "write_report",
@@ -252,6 +252,59 @@ def quality_rows(r: StudyResult) -> list[list[str]]:
                 ]
             )
     return rows
+
+
+SOBOL_HEAD = [
+    "characteristic",
+    "position [mm]",
+    "variable",
+    "MVFO variance share",
+    "Sobol first-order (95 % CI)",
+    "Sobol total (95 % CI)",
+]
+
+SOBOL_NOTE = (
+    "Sobol indices of the initial design on the nonlinear model at each characteristic's "
+    "worst position (first order: Saltelli 2010, total: Jansen; bootstrap intervals), beside "
+    "the local MVFO variance shares; where they differ the characteristic is nonlinear in the "
+    "tolerances over their range. The variables with the largest total index are listed."
+)
+
+
+def sobol_rows(r: StudyResult, top: int = 8) -> list[list[str]]:
+    """The ``top`` variables by total Sobol index of each characteristic, with the MVFO
+    variance share at the same position."""
+    rows = []
+    for name, so in r.sobol.items():
+        tr = r.initial[name]
+        share = dict(zip(r.tolerances.names, tr.importance[tr.min_index], strict=True))
+        for v in sorted(so.total, key=lambda k: -so.total[k])[:top]:
+            f, t = so.first_ci[v], so.total_ci[v]
+            rows.append(
+                [
+                    name,
+                    f"{so.travel * 1e3:+.0f}",
+                    v,
+                    f"{share[v]:.3f}" if v in share else "",
+                    f"{so.first[v]:.3f} [{f[0]:.3f}, {f[1]:.3f}]",
+                    f"{so.total[v]:.3f} [{t[0]:.3f}, {t[1]:.3f}]",
+                ]
+            )
+    return rows
+
+
+def _sobol_summary(so) -> dict:
+    return {
+        "travel_mm": so.travel * 1e3,
+        "first": dict(so.first),
+        "total": dict(so.total),
+        "first_ci": {k: list(v) for k, v in so.first_ci.items()},
+        "total_ci": {k: list(v) for k, v in so.total_ci.items()},
+        "confidence": so.confidence,
+        "base_samples": so.n_base,
+        "evaluations": so.n_evaluations,
+        "design": so.design,
+    }
 
 
 def _fig_history(r: StudyResult) -> bytes:
@@ -546,6 +599,8 @@ def _summary(r: StudyResult) -> dict:
             ),
             "quality": quality_summary(tr, r.initial_samples),
         }
+        if name in r.sobol:
+            d["sobol"] = {**_sobol_summary(r.sobol[name]), "seed": r.options.seed}
         if name in r.initial_whole:
             e = r.initial_whole[name]
             d["whole_travel_mc"] = {
@@ -792,6 +847,8 @@ def _warnings(r: StudyResult) -> list[str]:
     """The sweeps' physical-check warnings and the Monte Carlo samples that did not
     assemble (counted as outside the specification)."""
     out = [f"{mode} sweep: {w}" for mode, sw in r.sweeps.items() for w in sw.warnings]
+    tol = getattr(r, "tolerances", None)  # (a bare namespace in the warnings' tests)
+    out += allocation_warnings(tol) if tol is not None else []
     runs = [("initial design", r.initial_mc, r.initial_whole)]
     runs += [(f"{k} optimum", o.mc, {}) for k, o in r.optima.items()]
     for label, mc, whole in runs:
@@ -882,6 +939,18 @@ def _markdown(r: StudyResult, t4, t5) -> str:
         "",
         QUALITY_NOTE,
         "",
+        *(
+            [
+                "## Sobol indices at the worst position",
+                "",
+                _md_table(SOBOL_HEAD, sobol_rows(r)),
+                "",
+                SOBOL_NOTE,
+                "",
+            ]
+            if r.sobol
+            else []
+        ),
         "## K&C summary at the design position",
         "",
         _md_table(KC_HEAD, _kc_rows(r)),
@@ -965,6 +1034,15 @@ def optimal_tolerance_text(r: StudyResult, key: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _html_sobol(r: StudyResult) -> str:
+    if not r.sobol:
+        return ""
+    return (
+        f"<h2>Sobol indices at the worst position</h2>{_html_table(SOBOL_HEAD, sobol_rows(r))}"
+        f"\n<p>{html.escape(SOBOL_NOTE)}</p>\n"
+    )
+
+
 def _html(r: StudyResult, t4, t5, figs: dict[str, bytes]) -> str:
     imgs = "".join(
         f'<figure><img alt="{k}" src="data:image/png;base64,'
@@ -1004,7 +1082,7 @@ cost{_paper_cost(r)}.</p>
 <h2>{table_title(r, 5)} (red: tighter, green: looser)</h2>{_html_table(t5_head(r), t5)}
 <h2>ppm and Cpk at the worst position</h2>{_html_table(QUALITY_HEAD, quality_rows(r))}
 <p>{html.escape(QUALITY_NOTE)}</p>
-<h2>K&amp;C summary at the design position</h2>{_html_table(KC_HEAD, _kc_rows(r))}
+{_html_sobol(r)}<h2>K&amp;C summary at the design position</h2>{_html_table(KC_HEAD, _kc_rows(r))}
 <h2>Figures</h2>{imgs}
 </body></html>
 """

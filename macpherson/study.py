@@ -9,6 +9,7 @@ formulation, eq. 32-34, and the standard minimum-cost one) -> reliability of eac
 from __future__ import annotations
 
 import copy
+import sys
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -53,6 +54,9 @@ class StudyOptions:
         progress: Print progress.
         strict: Stop at a Monte Carlo sample that does not assemble (default: count it as
             outside, :func:`macpherson.reliability_analysis.monte_carlo_at`).
+        sobol_samples: Base samples of the Sobol indices at each limited characteristic's
+            worst position (:func:`macpherson.global_sensitivity.sobol_at`, ``(variables + 2)
+            x sobol_samples`` solves per position); 0 (default): not computed.
     """
 
     travel: np.ndarray = field(default_factory=lambda: np.arange(-80, 91, 1) * 1e-3)
@@ -66,6 +70,7 @@ class StudyOptions:
     scheduler: str | None = None
     progress: bool = True
     strict: bool = False
+    sobol_samples: int = 0
 
 
 @dataclass(frozen=True)
@@ -108,6 +113,10 @@ class StudyResult:
     #: The samples of the initial design's Monte Carlo check at the MVFO minima (the report's
     #: histograms); ``None`` where no characteristic is evaluated by Monte Carlo.
     initial_samples: ra.MonteCarloSamples | None = None
+    #: Sobol indices of the initial design at each limited characteristic's worst position
+    #: (``options.sobol_samples > 0``), name -> :class:`~macpherson.global_sensitivity.
+    #: SobolAtPosition`.
+    sobol: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         freeze_fields(self)  # deeply frozen: read-only arrays and mappings
@@ -158,6 +167,19 @@ def allocation_problem(sens: SensitivityResult, options: StudyOptions) -> rel.Al
     )
 
 
+def allocation_warnings(tol: ToleranceSpec) -> list[str]:
+    """What the tolerance optimization cannot honour in the tolerance file: its allocation
+    problem (eq. 32-34 and the minimum-cost one) treats the variables as independent."""
+    if tol.is_independent:
+        return []
+    return [
+        f"{tol.path} declares [correlation]: the tolerance optimization treats the variables "
+        "as independent, while MVFO and Monte Carlo of the initial design and of the optima "
+        "use the correlation (an optimum's reliability is the correlated one, its allocation "
+        "was not chosen with it)"
+    ]
+
+
 def _say(options: StudyOptions, msg: str) -> None:
     if options.progress:
         print(msg, flush=True)
@@ -201,6 +223,23 @@ def _check(
     )
 
 
+def _sobol(sm, tol, sens: SensitivityResult, tr: dict, options: StudyOptions) -> dict:
+    """Sobol indices of each limited characteristic at its worst MVFO position (those sharing
+    a position share the samples), seeded by ``options.seed``."""
+    from .global_sensitivity import sobol_at
+
+    at: dict[int, list[str]] = {}
+    for name in ra.nonlinear_names(tr):
+        at.setdefault(tr[name].min_index, []).append(name)
+    out = {}
+    for i, names in sorted(at.items()):
+        pm = PositionModel(
+            sm, tol, float(sens.travel[i]), q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i]
+        )
+        out.update(sobol_at(pm, names, n=int(options.sobol_samples), seed=options.seed))
+    return {n: out[n] for n in tr if n in out}
+
+
 def vehicle_beside(urdf: str | Path) -> Path | None:
     """``<stem>.vehicle.toml`` beside a suspension file (URDF or hardpoint table), if there
     is one."""
@@ -240,6 +279,11 @@ def run_study(
     from .description.load import load_suspension, suspension_tolerance_data
 
     options = StudyOptions() if options is None else options
+    if int(options.sobol_samples) != options.sobol_samples or options.sobol_samples < 0:
+        raise ModelError(
+            f"sobol_samples = {options.sobol_samples!r}: must be a whole number >= 0 "
+            "(0: no Sobol indices)"
+        )
     susp = (
         suspension
         if isinstance(suspension, Suspension)
@@ -253,6 +297,12 @@ def run_study(
         data, label = suspension_tolerance_data(susp, tolerances)
         tol = parse_tolerances(copy.deepcopy(data), spec, path=label)
     tol.require_limits()
+    if options.sobol_samples and not tol.is_independent:
+        raise ModelError(
+            f"{tol.path}: [correlation] with sobol_samples = {options.sobol_samples}: Sobol "
+            "indices need independent variables (set sobol_samples = 0, or drop the "
+            "correlation)"
+        )
     if options.cost_cap_ratio is None:
         cap = PAPER_COST_CAP_RATIO if tol.paper_reference else 1.0
         options = replace(options, cost_cap_ratio=cap)
@@ -331,9 +381,17 @@ def _study(
             **where,
         )
     timings["reliability"] = time.perf_counter() - t
+    sobol = {}
+    if options.sobol_samples:
+        t = time.perf_counter()
+        _say(options, f"      Sobol indices ({options.sobol_samples} base samples)")
+        sobol = _sobol(sm, tol, sens, initial, options)
+        timings["sobol"] = time.perf_counter() - t
 
     t = time.perf_counter()
     _say(options, "[4/7] tolerance optimization: paper formulation (eq. 32-34) and minimum cost")
+    for w in allocation_warnings(tol):
+        print(f"warning: {w}", file=sys.stderr, flush=True)
     problem = allocation_problem(sens, options)
     allocs = {
         "paper": rel.allocate_paper(
@@ -388,4 +446,5 @@ def _study(
         kc,
         data,
         samples,
+        sobol,
     )

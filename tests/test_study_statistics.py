@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from macpherson.report import ARTEFACTS
+from macpherson.report import _warnings as report_warnings
 from macpherson.study import StudyOptions, run_study
 
 from .conftest import URDF_DIR
@@ -82,3 +83,104 @@ def test_study_json_ppm_and_cpk_per_design(study):
         assert lo_ci < q["sampled"]["cpk"] < hi_ci
         outside = np.count_nonzero(~((s.values(tr.name, j) > lo) & (s.values(tr.name, j) < up)))
         assert q["sampled"]["ppm"] == pytest.approx(1e6 * outside / s.n_samples)
+
+
+def test_sobol_samples_refused_when_negative():
+    from macpherson.exceptions import ModelError
+
+    with pytest.raises(ModelError, match=r"sobol_samples = -1: must be a whole number >= 0"):
+        run_study(
+            URDF_DIR / "macpherson.urdf",
+            URDF_DIR / "macpherson.tolerances.toml",
+            options=StudyOptions(sobol_samples=-1, progress=False),
+        )
+
+
+@pytest.mark.slow
+def test_study_sobol_beside_mvfo_shares(tmp_path):
+    import json
+
+    from macpherson.cli import main
+
+    out = tmp_path / "study"
+    rc = main(
+        [
+            "study",
+            str(URDF_DIR / "macpherson.urdf"),
+            "--travel=-80:90:85",
+            "--samples",
+            "60",
+            "--whole-samples",
+            "0",
+            "--sobol-samples",
+            "256",
+            "--workers",
+            "1",
+            "--no-viewer",
+            "--quiet",
+            "--out",
+            str(out),
+        ]
+    )
+    assert rc == 0
+    d = json.loads((out / "study.json").read_text())
+    md = (out / "report.md").read_text()
+    assert "## Sobol indices at the worst position" in md
+    assert "<h2>Sobol indices at the worst position</h2>" in (out / "report.html").read_text()
+    for name in ("toe", "camber"):
+        so, share = d[name]["sobol"], d[name]["importance_mvfo"]
+        assert so["travel_mm"] == pytest.approx(d[name]["min_mvfo"]["travel_mm"])
+        assert so["base_samples"] == 256 and set(so["first"]) == set(share)
+        top = max(share, key=share.get)
+        # nearly linear strut: the dominant variable's first-order index is its MVFO share
+        assert so["first"][top] == pytest.approx(share[top], abs=0.1)
+        lo, hi = so["total_ci"][top]
+        assert lo <= so["total"][top] <= hi
+
+
+@pytest.mark.slow
+def test_correlated_file_warns_that_the_allocation_assumes_independence(tmp_path, capsys):
+    from macpherson.report import write_report
+
+    text = (URDF_DIR / "macpherson.tolerances.toml").read_text()
+    tol = tmp_path / "correlated.tolerances.toml"
+    tol.write_text(
+        text + '\n[[correlation.group]]\nname = "same fixture"\n'
+        'variables = ["lower_arm_Fx", "lower_arm_Fy"]\nrho = 0.5\n'
+    )
+    opts = StudyOptions(
+        travel=np.arange(-80, 91, 85) * 1e-3,
+        mc_samples=40,
+        whole_samples=0,
+        workers=1,
+        progress=False,
+    )
+    res = run_study(URDF_DIR / "macpherson.urdf", tol, options=opts)
+    err = capsys.readouterr().err
+    assert "declares [correlation]: the tolerance optimization treats the variables as " in err
+    write_report(res, tmp_path / "out", viewer=False)
+    md = (tmp_path / "out" / "report.md").read_text()
+    assert "- Warning: " in md and "use the correlation" in md
+    # the independent file says nothing of the kind
+    res0 = run_study(
+        URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", options=opts
+    )
+    assert "[correlation]" not in capsys.readouterr().err
+    assert not any("[correlation]" in w for w in report_warnings(res0))
+
+
+def test_sobol_refused_at_once_for_a_correlated_file(tmp_path):
+    from macpherson.exceptions import ModelError
+
+    tol = tmp_path / "correlated.tolerances.toml"
+    tol.write_text(
+        (URDF_DIR / "macpherson.tolerances.toml").read_text()
+        + '\n[[correlation.group]]\nname = "same fixture"\n'
+        'variables = ["lower_arm_Fx", "lower_arm_Fy"]\nrho = 0.5\n'
+    )
+    with pytest.raises(ModelError, match=r"correlated.tolerances.toml: \[correlation\] with "):
+        run_study(
+            URDF_DIR / "macpherson.urdf",
+            tol,
+            options=StudyOptions(sobol_samples=8, progress=False),
+        )
