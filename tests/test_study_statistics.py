@@ -132,8 +132,11 @@ def test_study_sobol_beside_mvfo_shares(tmp_path):
         assert so["travel_mm"] == pytest.approx(d[name]["min_mvfo"]["travel_mm"])
         assert so["base_samples"] == 256 and set(so["first"]) == set(share)
         top = max(share, key=share.get)
-        # nearly linear strut: the dominant variable's first-order index is its MVFO share
-        assert so["first"][top] == pytest.approx(share[top], abs=0.1)
+        # nearly linear strut: the same dominant variable, its first-order index near its MVFO
+        # share (256 base samples: a few hundredths of sampling error, the wiring is checked
+        # here; tests/test_statistics_suspension.py checks the match at 1,024 samples)
+        assert max(so["total"], key=so["total"].get) == top
+        assert so["first"][top] == pytest.approx(share[top], abs=0.15)
         lo, hi = so["total_ci"][top]
         assert lo <= so["total"][top] <= hi
 
