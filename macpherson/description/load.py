@@ -27,7 +27,7 @@ from ..exceptions import FormatError, ToleranceFileError
 from ..format import load_spec, parse_spec
 from ..resources import DEFAULT_URDF, bundled, bundled_names
 from ..spec import SuspensionSpec
-from ..tolerances import ToleranceSpec, not_utf8_message, parse_tolerances, read_toml_text
+from ..tolerances import ToleranceSpec, parse_tolerances, read_tolerance_data
 from .hardpoints import HardpointTable, load_hardpoints
 
 __all__ = [
@@ -248,11 +248,4 @@ def suspension_tolerance_data(susp: Suspension, path: str | Path | None = None) 
     if src is None:
         text, label = _section_text(susp)
         return tomllib.loads(text), label
-    try:
-        return tomllib.loads(read_toml_text(src)), str(src)
-    except OSError as exc:
-        raise ToleranceFileError(f"cannot read file ({exc.strerror})", path=str(src)) from None
-    except UnicodeDecodeError as exc:
-        raise ToleranceFileError(not_utf8_message(exc), path=str(src)) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ToleranceFileError(f"not valid TOML ({exc})", path=str(src)) from None
+    return read_tolerance_data(src), str(src)
