@@ -21,10 +21,10 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # each worker is one core
 import numpy as np  # noqa: E402
 
 import macpherson as mp  # noqa: E402
-from macpherson import parallel as par  # noqa: E402
-from macpherson import reliability_analysis as ra  # noqa: E402
-from macpherson.sensitivity import build_sensitivity_model, sensitivity_sweep  # noqa: E402
-from macpherson.tolerances import load_tolerances  # noqa: E402
+from macpherson.analysis import reliability as ra  # noqa: E402
+from macpherson.description.tolerances import load_tolerances  # noqa: E402
+from macpherson.execution import parallel as par  # noqa: E402
+from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep  # noqa: E402
 
 URDF = mp.bundled("macpherson.urdf")
 TOL = URDF.with_name("macpherson.tolerances.toml")

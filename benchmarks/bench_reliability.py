@@ -19,10 +19,10 @@ import numpy as np
 
 import macpherson as mp
 import reliability as rel
-from macpherson import reliability_analysis as ra
-from macpherson.perturbed import PositionModel, random_vector
-from macpherson.sensitivity import build_sensitivity_model, sensitivity_sweep
-from macpherson.tolerances import load_tolerances
+from macpherson.analysis import reliability as ra
+from macpherson.description.tolerances import load_tolerances
+from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
+from macpherson.sensitivity.perturbed import PositionModel, random_vector
 
 
 def main() -> None:

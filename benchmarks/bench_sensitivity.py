@@ -16,8 +16,8 @@ import time
 import numpy as np
 
 import macpherson as mp
-from macpherson.sensitivity import build_sensitivity_model, sensitivity_sweep
-from macpherson.tolerances import load_tolerances
+from macpherson.description.tolerances import load_tolerances
+from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
 
 
 def fd_sensitivities(sm, tol, travel, h_len=1e-6, h_rel=1e-5) -> dict[str, np.ndarray]:

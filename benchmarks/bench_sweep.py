@@ -2,7 +2,7 @@
 
 Measured in the same run, interleaved (the machine is shared: medians of many runs, ratios):
 
-* the production sweep (``macpherson.sweep``: anchors and all other positions in batched
+* the production sweep (``macpherson.solve.sweep``: anchors and all other positions in batched
   Newton iterations of the one assembly);
 * the **one-by-one prototype** baseline: one position at a time from 0 outwards, tangent
   predictor from the previous position, one fresh factorization per position and chord steps
@@ -29,10 +29,10 @@ import pinocchio as pin
 from scipy.linalg import lapack
 
 import macpherson as mp
-from macpherson.characteristics import features
-from macpherson.equilibrium import evaluate, kkt_solve, wheel_centre_height
-from macpherson.kinetics import assemble, gather
-from macpherson.newton import kkt_matrix
+from macpherson.characteristics.features import features
+from macpherson.solve.assembly import assemble, gather
+from macpherson.solve.equilibrium import evaluate, kkt_solve, wheel_centre_height
+from macpherson.solve.newton import kkt_matrix
 
 
 def prototype_sweep(sm: mp.SuspensionModel, travel: np.ndarray) -> np.ndarray:

@@ -8,8 +8,8 @@ from __future__ import annotations
 import argparse
 
 import macpherson as mp
-from macpherson.report import write_report
-from macpherson.study import StudyOptions, run_study
+from macpherson.analysis.study import StudyOptions, run_study
+from macpherson.output.report import write_report
 
 
 def main() -> None:

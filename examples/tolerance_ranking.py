@@ -10,8 +10,8 @@ import sys
 import numpy as np
 
 import macpherson as mp
-from macpherson.sensitivity import build_sensitivity_model, sensitivity_sweep
-from macpherson.tolerances import load_tolerances
+from macpherson.description.tolerances import load_tolerances
+from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
 
 
 def main() -> None:

@@ -12,9 +12,19 @@ Typical use::
 import sys as _sys
 
 try:
-    from .characteristics import CHARACTERISTICS, Characteristic
-    from .equilibrium import Equilibrium, evaluate, solve_equilibrium
-    from .exceptions import (
+    from macpherson.analysis.reliability import (
+        PointEstimate,
+        TravelReliability,
+        form_at,
+        monte_carlo_at,
+        mvfo_over_travel,
+    )
+    from macpherson.analysis.study import StudyOptions, StudyResult, run_study
+    from macpherson.characteristics.features import CHARACTERISTICS, Characteristic
+    from macpherson.description.spec import SuspensionSpec
+    from macpherson.description.tolerances import ToleranceSpec, load_tolerances
+    from macpherson.description.urdf_format import load_spec, parse_spec
+    from macpherson.exceptions import (
         AssemblyError,
         EquilibriumConvergenceError,
         ExecutionError,
@@ -27,24 +37,18 @@ try:
         ToleranceFileError,
         ViewerError,
     )
-    from .exceptions import (
+    from macpherson.exceptions import (
         ConvergenceError as ConvergenceError,  # alias of EquilibriumConvergenceError (old name)
     )
-    from .format import load_spec, parse_spec
-    from .model import ParameterSite, SuspensionData, SuspensionModel, build_model
-    from .reliability_analysis import (
-        PointEstimate,
-        TravelReliability,
-        form_at,
-        monte_carlo_at,
-        mvfo_over_travel,
+    from macpherson.model.model import ParameterSite, SuspensionData, SuspensionModel, build_model
+    from macpherson.resources import bundled, bundled_names
+    from macpherson.sensitivity.direct import (
+        SensitivityResult,
+        build_sensitivity_model,
+        sensitivity_sweep,
     )
-    from .resources import bundled, bundled_names
-    from .sensitivity import SensitivityResult, build_sensitivity_model, sensitivity_sweep
-    from .spec import SuspensionSpec
-    from .study import StudyOptions, StudyResult, run_study
-    from .sweep import SweepResult, sweep, travel_grid
-    from .tolerances import ToleranceSpec, load_tolerances
+    from macpherson.solve.equilibrium import Equilibrium, evaluate, solve_equilibrium
+    from macpherson.solve.sweep import SweepResult, sweep, travel_grid
 except (KeyboardInterrupt, ImportError) as _exc:
     # Ctrl-C while the libraries load (about a second; a C extension interrupted while it
     # loads reports an ImportError caused by the KeyboardInterrupt). Run as the command line

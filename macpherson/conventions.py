@@ -23,7 +23,7 @@ The contact patch centre is the lowest point of the wheel's mid-plane circle of 
 
 The formulas work on arrays (a leading axis over positions) and on complex numbers, so
 that their derivatives can be taken exactly by the complex-step method
-(:mod:`macpherson.characteristics`).
+(:mod:`macpherson.characteristics.features`).
 """
 
 from __future__ import annotations

@@ -124,7 +124,7 @@ class ViewerError(SuspensionError):
 class ExecutionError(SuspensionError):
     """Parallel execution failed: a bad executor option, an unreachable Dask scheduler,
     workers lost more often than the retry budget allows, or chunk results that do not
-    account for every chunk exactly once (:mod:`macpherson.parallel`)."""
+    account for every chunk exactly once (:mod:`macpherson.execution.parallel`)."""
 
 
 class OutputPathError(SuspensionError, ValueError):
@@ -132,7 +132,8 @@ class OutputPathError(SuspensionError, ValueError):
     where a folder is wanted), a device, FIFO or socket, a parent that is not a writable
     folder, a read-only or pseudo file system (``/proc``, ``/sys``), or the write itself
     failed (disk full...). Raised before any computation by
-    :func:`macpherson.io.check_output_path` and :func:`macpherson.io.check_output_dir`.
+    :func:`macpherson.output.io.check_output_path` and
+    :func:`macpherson.output.io.check_output_dir`.
 
     Attributes:
         path: The output path as given.

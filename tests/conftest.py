@@ -31,7 +31,7 @@ def model(request, spec) -> mp.SuspensionModel:
 @pytest.fixture(scope="session")
 def strut_sweeps(strut_spec) -> dict[str, mp.SweepResult]:
     grid = mp.travel_grid("-80:90:10")
-    return {m: mp.sweep(mp.build_model(strut_spec, mode=m), grid) for m in mp.model.MODES}
+    return {m: mp.sweep(mp.build_model(strut_spec, mode=m), grid) for m in mp.model.model.MODES}
 
 
 @pytest.fixture

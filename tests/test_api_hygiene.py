@@ -130,7 +130,12 @@ def _assert_frozen(value, where: str) -> None:
         for i, v in enumerate(value):
             _assert_frozen(v, f"{where}[{i}]")
     elif hasattr(value, "__dataclass_fields__") and type(value).__module__.startswith(
-        ("macpherson.sweep", "macpherson.sensitivity", "macpherson.reliability", "reliability")
+        (
+            "macpherson.solve.sweep",
+            "macpherson.sensitivity.direct",
+            "macpherson.reliability",
+            "reliability",
+        )
     ):
         for name in value.__dataclass_fields__:
             _assert_frozen(getattr(value, name), f"{where}.{name}")

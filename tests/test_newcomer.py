@@ -23,10 +23,10 @@ from macpherson.description.load import (
     load_suspension_tolerances,
     resolve,
 )
+from macpherson.description.tolerances import load_tolerances
+from macpherson.description.urdf_format import load_spec
 from macpherson.exceptions import FormatError, ToleranceFileError
-from macpherson.format import load_spec
 from macpherson.resources import bundled
-from macpherson.tolerances import load_tolerances
 
 from .conftest import URDF_DIR
 
@@ -234,7 +234,7 @@ def test_monte_carlo_workers_get_a_table_built_in_memory(tmp_path):
 
 
 def test_ranges_without_equals_sign():
-    from macpherson.cli import build_parser, join_negative_values
+    from macpherson.cli.main import build_parser, join_negative_values
 
     p = build_parser()
     assert join_negative_values(["sweep", "--travel", "-80:90:5"], p) == [
@@ -267,7 +267,7 @@ def test_ranges_without_equals_sign_on_the_command_line(tmp_path):
 
 
 def test_compound_units_are_parenthesized(tmp_path):
-    from macpherson.cli import per
+    from macpherson.cli.main import per
 
     assert per("deg", "N/mm") == "deg/(N/mm)"
     assert per("deg", "N mm/deg") == "deg/(N mm/deg)"
@@ -295,7 +295,7 @@ def _helps(parser) -> list[str]:
 def test_help_is_self_contained():
     """The docs/ folder is not installed: no help points into it, nor to a URL; the main
     help summarizes the start, the suspension argument and the exit statuses."""
-    from macpherson.cli import build_parser
+    from macpherson.cli.main import build_parser
 
     helps = _helps(build_parser())
     assert len(helps) > 10
@@ -346,8 +346,8 @@ def test_batch_with_a_failed_variant_exits_3(tmp_path):
 @pytest.fixture(scope="module")
 def dw_study(tmp_path_factory):
     """A small study on the bundled double wishbone (not the paper's suspension)."""
-    from macpherson.report import write_report
-    from macpherson.study import StudyOptions, run_study
+    from macpherson.analysis.study import StudyOptions, run_study
+    from macpherson.output.report import write_report
 
     opts = StudyOptions(
         travel=np.arange(-80, 91, 85) * 1e-3,
@@ -363,7 +363,7 @@ def dw_study(tmp_path_factory):
 
 
 def test_study_writes_the_optimal_tolerances_back(dw_study):
-    from macpherson.report import TOLERANCE_FILES
+    from macpherson.output.report import TOLERANCE_FILES
 
     res, out = dw_study
     for key, name in TOLERANCE_FILES.items():
@@ -387,8 +387,8 @@ def test_a_study_on_another_suspension_shows_nothing_of_the_paper(dw_study):
 
 
 def test_the_paper_study_keeps_its_comparison():
-    from macpherson.report import formulation, t4_head
-    from macpherson.study import PAPER_COST_CAP_RATIO
+    from macpherson.analysis.study import PAPER_COST_CAP_RATIO
+    from macpherson.output.report import formulation, t4_head
 
     class R:  # the parts of a StudyResult the labels read
         tolerances = load_tolerances(

@@ -63,7 +63,7 @@ def test_selected_spec_mvfo_equals_the_full_one_restricted(doc_namespace):
     """Selecting variables keeps their variances: the selection's first-order variance is
     the full file's minus the dropped variables' contributions."""
     import macpherson as mp
-    from macpherson import reliability_analysis as ra
+    from macpherson.analysis import reliability as ra
 
     spec, tol = doc_namespace["spec"], doc_namespace["tol"]
     grid = mp.travel_grid("-80:90:85")
@@ -81,7 +81,7 @@ def test_to_dataframe(doc_namespace):
     df = ns["toe"].to_dataframe()
     assert isinstance(df, pd.DataFrame) and len(df) == ns["toe"].travel.size
     assert list(df.columns)[:2] == ["travel [mm]", "nominal [deg]"]
-    from macpherson import reliability_analysis as ra
+    from macpherson.analysis import reliability as ra
 
     est = ra.estimates_dataframe(ns["est"])
     assert est["ppm"].iloc[0] == pytest.approx(ns["e"].ppm)

@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from macpherson.description import build_urdf, load_hardpoints
-from macpherson.io import write_text_atomic
+from macpherson.output.io import write_text_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLE = ROOT / "urdf" / "macpherson.hardpoints.toml"

@@ -1,9 +1,9 @@
-"""Suspension descriptions other than a hand-written URDF: hardpoint tables, the installed
-templates that turn them into URDF, and the Chrono::Vehicle importer."""
+"""Stage 1, description: what the user writes (URDF with ``sus:`` extensions, hardpoint tables
+and templates, Chrono::Vehicle JSON, tolerance files) read into frozen specs."""
 
-from .hardpoints import HardpointTable, load_hardpoints, parse_hardpoints
-from .sanity import HardpointWarning
-from .templates import TEMPLATES, build_urdf, get_template
+from macpherson.description.hardpoints import HardpointTable, load_hardpoints, parse_hardpoints
+from macpherson.description.sanity import HardpointWarning
+from macpherson.description.templates import TEMPLATES, build_urdf, get_template
 
 __all__ = [
     "HardpointTable",

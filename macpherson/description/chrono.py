@@ -45,8 +45,15 @@ from types import MappingProxyType
 
 import numpy as np
 
-from ..exceptions import FormatError
-from .hardpoints import Bushing, HardpointTable, Rack, SpringTable, WheelTable, to_project
+from macpherson.description.hardpoints import (
+    Bushing,
+    HardpointTable,
+    Rack,
+    SpringTable,
+    WheelTable,
+    to_project,
+)
+from macpherson.exceptions import FormatError
 
 __all__ = ["ChronoImport", "IDEAL_BUSHING", "TEMPLATE_OF", "load_chrono"]
 

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ..exceptions import FormatError
+from macpherson.exceptions import FormatError
 
 __all__ = [
     "FRAMES",

@@ -5,7 +5,8 @@ suspension and its tolerances.
   bare name looked up among the bundled files (``double_wishbone`` -> the bundled
   ``double_wishbone.urdf``, ``five_link`` -> ``five_link.hardpoints.toml``,
   ``macpherson.variants.csv``), else one line listing the bundled names.
-* :func:`load_suspension` reads a URDF (:func:`macpherson.format.load_spec`) or builds a
+* :func:`load_suspension` reads a URDF (:func:`macpherson.description.urdf_format.load_spec`) or
+builds a
   hardpoint table (``*.toml``) with its template (the table's ``template = ...``, or the
   ``template`` argument, ``--template`` on the command line) and parses the built text,
   without writing any file.
@@ -23,12 +24,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..exceptions import FormatError, ToleranceFileError
-from ..format import load_spec, parse_spec
-from ..resources import DEFAULT_URDF, bundled, bundled_names
-from ..spec import SuspensionSpec
-from ..tolerances import ToleranceSpec, parse_tolerances, read_tolerance_data
-from .hardpoints import HardpointTable, load_hardpoints
+from macpherson.description.hardpoints import HardpointTable, load_hardpoints
+from macpherson.description.spec import SuspensionSpec
+from macpherson.description.tolerances import ToleranceSpec, parse_tolerances, read_tolerance_data
+from macpherson.description.urdf_format import load_spec, parse_spec
+from macpherson.exceptions import FormatError, ToleranceFileError
+from macpherson.resources import DEFAULT_URDF, bundled, bundled_names
 
 __all__ = [
     "Suspension",
@@ -77,7 +78,7 @@ def bundled_suspensions() -> list[str]:
 
 
 def _bundled_files() -> list[str]:
-    from ..resources import _root
+    from macpherson.resources import _root
 
     return sorted(p.name for p in _root().iterdir() if p.is_file() and not p.name.startswith("_"))
 
@@ -166,8 +167,8 @@ def load_suspension(
                 path=str(path),
             )
         return Suspension(load_spec(path), path)
-    from .sanity import HardpointWarning
-    from .templates import build_urdf
+    from macpherson.description.sanity import HardpointWarning
+    from macpherson.description.templates import build_urdf
 
     _refuse_tolerance_file(path)
     table = load_hardpoints(path)
@@ -218,7 +219,7 @@ def _tolerance_source(susp: Suspension, path: str | Path | None) -> Path | None:
 
 
 def _section_text(susp: Suspension) -> tuple[str, str]:
-    from .tolerance_table import tolerance_text
+    from macpherson.description.tolerance_table import tolerance_text
 
     label = f"{susp.path} [tolerances]"
     return tolerance_text(susp.table, susp.spec, susp.path.name), label

@@ -20,8 +20,8 @@ import warnings
 
 import numpy as np
 
-from ..exceptions import FormatError
-from .hardpoints import HardpointTable, design_free_length
+from macpherson.description.hardpoints import HardpointTable, design_free_length
+from macpherson.exceptions import FormatError
 
 __all__ = ["HardpointWarning", "check_table", "TYRE_RADIUS_RANGE"]
 

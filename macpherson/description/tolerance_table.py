@@ -2,7 +2,8 @@
 hardpoint table: the same layout as ``docs/tolerances.md`` without ``nominal`` (the nominals
 are read off the built URDF, so they always match the geometry).
 
-The text written is validated with :func:`macpherson.tolerances.parse_tolerances` against the
+The text written is validated with :func:`macpherson.description.tolerances.parse_tolerances`
+against the
 built suspension before it is returned: a nominal that disagreed would be an error here, not
 in the user's next command.
 """
@@ -15,10 +16,10 @@ import tomllib
 
 import numpy as np
 
-from ..exceptions import FormatError, ToleranceFileError
-from ..spec import SuspensionSpec
-from ..tolerances import BUSHING_AXES, KINDS, UNITS, parse_tolerances
-from .hardpoints import HardpointTable, suggest
+from macpherson.description.hardpoints import HardpointTable, suggest
+from macpherson.description.spec import SuspensionSpec
+from macpherson.description.tolerances import BUSHING_AXES, KINDS, UNITS, parse_tolerances
+from macpherson.exceptions import FormatError, ToleranceFileError
 
 __all__ = ["tolerance_text", "nominal"]
 

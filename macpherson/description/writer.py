@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from .hardpoints import HardpointTable
+from macpherson.description.hardpoints import HardpointTable
 
 __all__ = ["table_toml"]
 

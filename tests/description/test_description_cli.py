@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 import macpherson as mp
-from macpherson.cli import main
+from macpherson.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[2]
 STRUT = ROOT / "urdf" / "macpherson.hardpoints.toml"
@@ -21,7 +21,7 @@ def test_build_writes_urdf_and_tolerances(tmp_path, capsys):
         main(["build", "macpherson", str(STRUT), "-o", str(out), "--tolerances-out", str(tol)]) == 0
     )
     assert out.read_bytes() == (ROOT / "urdf" / "macpherson.urdf").read_bytes()
-    mp.tolerances.load_tolerances(tol, mp.load_spec(out))
+    mp.description.tolerances.load_tolerances(tol, mp.load_spec(out))
     assert tomllib.loads(tol.read_text())["suspension"] == "m.urdf"
     assert "wrote" in capsys.readouterr().out
 

@@ -10,7 +10,7 @@ import pytest
 
 import macpherson as mp
 import macpherson.description
-import macpherson.tolerances
+import macpherson.description.tolerances
 from macpherson.description import TEMPLATES, build_urdf, load_hardpoints, parse_hardpoints
 from macpherson.exceptions import FormatError
 
@@ -119,7 +119,7 @@ def test_tolerances_out_nominals_match_the_bundled_files():
         for a, b in zip(ours["variable"], ref["variable"], strict=True):
             assert a["nominal"] == pytest.approx(b["nominal"], abs=0.005), a["name"]
             assert a["tolerance"] == b["tolerance"]
-        mp.tolerances.parse_tolerances(ours, mp.load_spec(URDF_DIR / f"{name}.urdf"))
+        mp.description.tolerances.parse_tolerances(ours, mp.load_spec(URDF_DIR / f"{name}.urdf"))
 
 
 def test_tolerances_out_follows_a_moved_hardpoint():

@@ -3,18 +3,23 @@
 ``TEMPLATES`` maps a template's name to its :class:`~.base.Template`; :func:`build_urdf`
 checks a table against a template (required and unknown points, bushings, spring, rack, the
 plausibility checks of :mod:`macpherson.description.sanity`), writes the URDF text and reads
-it back with :func:`macpherson.format.parse_spec`, so what it returns always loads.
+it back with :func:`macpherson.description.urdf_format.parse_spec`, so what it returns always loads.
 """
 
 from __future__ import annotations
 
 from types import MappingProxyType
 
-from ...exceptions import FormatError
-from ..hardpoints import HardpointTable, suggest
-from ..sanity import check_table
-from . import double_wishbone, macpherson, multilink, semi_trailing_arm
-from .base import Point, Template
+from macpherson.description.hardpoints import HardpointTable, suggest
+from macpherson.description.sanity import check_table
+from macpherson.description.templates import (
+    double_wishbone,
+    macpherson,
+    multilink,
+    semi_trailing_arm,
+)
+from macpherson.description.templates.base import Point, Template
+from macpherson.exceptions import FormatError
 
 __all__ = ["TEMPLATES", "Point", "Template", "get_template", "build_urdf"]
 
@@ -100,7 +105,7 @@ def build_urdf(table: HardpointTable, template: str | None = None) -> str:
         FormatError: no template named, a mismatch between the table and the template, an
             implausible table, or a generated file that does not load (a bug).
     """
-    from ...format import parse_spec
+    from macpherson.description.urdf_format import parse_spec
 
     name = template or table.template
     if name is None:

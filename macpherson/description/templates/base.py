@@ -14,8 +14,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ..hardpoints import HardpointTable, design_free_length
-from .xml import BIG, INERTIAL, TINY, fmt, frame_z_to_rpy, universal_axes
+from macpherson.description.hardpoints import HardpointTable, design_free_length
+from macpherson.description.templates.xml import (
+    BIG,
+    INERTIAL,
+    TINY,
+    fmt,
+    frame_z_to_rpy,
+    universal_axes,
+)
 
 __all__ = [
     "Point",

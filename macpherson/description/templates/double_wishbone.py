@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..hardpoints import HardpointTable
-from .base import (
+from macpherson.description.hardpoints import HardpointTable
+from macpherson.description.templates.base import (
     Point,
     Template,
     ball_block,
@@ -24,7 +24,16 @@ from .base import (
     spring_free_length,
     wheel_element,
 )
-from .xml import COLOURS, INERTIAL, TINY, bar, cylinder, fmt, num, sphere
+from macpherson.description.templates.xml import (
+    COLOURS,
+    INERTIAL,
+    TINY,
+    bar,
+    cylinder,
+    fmt,
+    num,
+    sphere,
+)
 
 __all__ = ["TEMPLATE", "build"]
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..hardpoints import HardpointTable
-from .base import (
+from macpherson.description.hardpoints import HardpointTable
+from macpherson.description.templates.base import (
     Point,
     Template,
     ball_block,
@@ -24,7 +24,18 @@ from .base import (
     spring_free_length,
     wheel_element,
 )
-from .xml import BIG, COLOURS, INERTIAL, TINY, bar, cylinder, fmt, num, sphere, unit
+from macpherson.description.templates.xml import (
+    BIG,
+    COLOURS,
+    INERTIAL,
+    TINY,
+    bar,
+    cylinder,
+    fmt,
+    num,
+    sphere,
+    unit,
+)
 
 __all__ = ["TEMPLATE", "build"]
 

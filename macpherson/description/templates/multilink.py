@@ -15,9 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...exceptions import FormatError
-from ..hardpoints import HardpointTable
-from .base import (
+from macpherson.description.hardpoints import HardpointTable
+from macpherson.description.templates.base import (
     Point,
     Template,
     ball_block,
@@ -26,7 +25,19 @@ from .base import (
     spring_free_length,
     wheel_element,
 )
-from .xml import BIG, COLOURS, INERTIAL, TINY, bar, cylinder, fmt, num, sphere, universal_axes
+from macpherson.description.templates.xml import (
+    BIG,
+    COLOURS,
+    INERTIAL,
+    TINY,
+    bar,
+    cylinder,
+    fmt,
+    num,
+    sphere,
+    universal_axes,
+)
+from macpherson.exceptions import FormatError
 
 __all__ = ["TEMPLATE", "build", "virtual_point"]
 

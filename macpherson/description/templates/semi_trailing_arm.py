@@ -15,9 +15,9 @@ import warnings
 
 import numpy as np
 
-from ..hardpoints import HardpointTable
-from ..sanity import HardpointWarning
-from .base import (
+from macpherson.description.hardpoints import HardpointTable
+from macpherson.description.sanity import HardpointWarning
+from macpherson.description.templates.base import (
     Point,
     Template,
     bushing_block,
@@ -28,7 +28,16 @@ from .base import (
     spring_free_length,
     wheel_element,
 )
-from .xml import COLOURS, INERTIAL, TINY, bar, cylinder, fmt, num, sphere
+from macpherson.description.templates.xml import (
+    COLOURS,
+    INERTIAL,
+    TINY,
+    bar,
+    cylinder,
+    fmt,
+    num,
+    sphere,
+)
 
 __all__ = ["TEMPLATE", "build"]
 

@@ -1,0 +1,638 @@
+"""``macpherson reliability``: reliability of toe, camber, caster over the travel.
+
+MVFO at every position (the paper's method); FORM/SORM, Monte Carlo and importance sampling on
+the full nonlinear model at the positions of MVFO's minima (and any ``--positions``); the
+reliability over the whole travel at once. Prints the paper's values beside ours.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from macpherson.analysis import reliability as ra
+from macpherson.analysis.global_sensitivity import sobol_at
+from macpherson.analysis.quality import sampled_capability, write_samples
+from macpherson.characteristics.features import CHARACTERISTICS
+from macpherson.cli import main as _cli
+from macpherson.description.tolerances import ToleranceSpec, nearest
+from macpherson.exceptions import ToleranceFileError
+from macpherson.output.io import write_json
+from macpherson.sensitivity.direct import sensitivity_sweep
+from macpherson.sensitivity.perturbed import PositionModel
+
+__all__ = [
+    "add_reliability_parser",
+    "run_reliability",
+    "check_positions",
+    "select_variables",
+    "load_reliability_model",
+    "METHODS",
+]
+
+METHODS = ("mvfo", "form", "sorm", "mc", "is", "sobol", "all")
+
+
+def _positions(text: str) -> list[float]:
+    try:
+        mm = [float(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        mm = []
+    if not mm or not all(np.isfinite(mm)):
+        raise argparse.ArgumentTypeError(f"positions '{text}' is not a comma list of mm")
+    return [v * 1e-3 for v in mm]
+
+
+def _names(text: str) -> tuple[str, ...]:
+    names = tuple(t.strip() for t in text.split(","))
+    if not names or not all(names):
+        raise argparse.ArgumentTypeError(f"'{text}' is not a comma list of variable names")
+    return names
+
+
+def select_variables(
+    tol: ToleranceSpec,
+    *,
+    only: Sequence[str] | None = None,
+    exclude: Sequence[str] | None = None,
+) -> ToleranceSpec:
+    """``tol`` restricted to the variables ``only`` (or without ``exclude``): the others stay
+    at nominal (:meth:`~macpherson.description.tolerances.ToleranceSpec.select`).
+
+    Raises:
+        ToleranceFileError: an unknown name (one line, the nearest name suggested), or no
+            variable left.
+    """
+    for flag, names in (("--only", only), ("--exclude", exclude)):
+        for n in names or ():
+            if n not in tol.names:
+                raise ToleranceFileError(
+                    f"{flag}: no variable '{n}'{nearest(n, tol.names)} "
+                    f"(variables: {', '.join(tol.names)})",
+                    path=tol.path,
+                )
+    if only:
+        tol = tol.select(only)
+    if exclude:
+        if set(exclude) >= set(tol.names):
+            raise ToleranceFileError(
+                "--exclude leaves no variable (keep at least one)", path=tol.path
+            )
+        tol = tol.exclude(exclude)
+    return tol
+
+
+def load_reliability_model(args: argparse.Namespace):
+    """The sensitivity model and tolerances of the command: the suspension and its tolerance
+    file, restricted by ``--only`` / ``--exclude`` before the model is built."""
+    from macpherson.description.load import load_suspension_tolerances
+    from macpherson.sensitivity.direct import build_sensitivity_model
+
+    susp = _cli.load_suspension_args(args)
+    tol = select_variables(
+        load_suspension_tolerances(susp, args.tolerances),
+        only=getattr(args, "only", None),
+        exclude=getattr(args, "exclude", None),
+    )
+    mode = "kinematic" if args.kinematic else "compliant"
+    return build_sensitivity_model(susp.spec, tol, mode=mode), tol
+
+
+def check_positions(positions: list[float] | None, travel: np.ndarray) -> list[int]:
+    """Indices in ``travel`` of the requested extra ``positions`` [m].
+
+    Raises:
+        ModelError: a position outside the travel range, or between its grid positions (the
+            nonlinear methods start from the sweep's equilibria, so they run on the grid).
+    """
+    idx = []
+    lo, hi = float(travel.min()), float(travel.max())
+    step = f", step {abs(travel[1] - travel[0]) * 1e3:g} mm" if travel.size > 1 else ""
+    span = f"the travel grid {lo * 1e3:+g}..{hi * 1e3:+g} mm{step}"
+    for p in positions or []:
+        if not lo - 1e-9 <= p <= hi + 1e-9:
+            raise _cli.ModelError(f"--positions {p * 1e3:g} mm is outside {span}")
+        i = int(np.argmin(np.abs(travel - p)))
+        if abs(travel[i] - p) > 1e-9:
+            raise _cli.ModelError(
+                f"--positions {p * 1e3:g} mm is not on {span} (nearest: "
+                f"{travel[i] * 1e3:+g} mm): choose a grid position or change --travel"
+            )
+        idx.append(i)
+    return idx
+
+
+def add_reliability_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser("reliability", help="reliability of toe/camber/caster over the travel")
+    _cli._add_model_args(p)
+    _cli._add_tolerance_arg(p)
+    sel = p.add_mutually_exclusive_group()
+    sel.add_argument(
+        "--only",
+        type=_names,
+        default=None,
+        metavar="NAME,NAME",
+        help="vary only these tolerance variables (the others stay at nominal)",
+    )
+    sel.add_argument(
+        "--exclude",
+        type=_names,
+        default=None,
+        metavar="NAME,NAME",
+        help="hold these tolerance variables at nominal (vary all others)",
+    )
+    p.add_argument(
+        "--method",
+        choices=METHODS,
+        default="mvfo",
+        help="mvfo (default), form, sorm, mc, is, sobol, or all (= mvfo, form, sorm, mc, is; "
+        "sobol is left out of all: it costs (variables + 2) x --samples solves per position)",
+    )
+    p.add_argument(
+        "--samples",
+        type=_cli.positive_int,
+        default=2000,
+        metavar="N",
+        help="Monte Carlo / importance samples per position, Sobol base samples (default 2000)",
+    )
+    p.add_argument(
+        "--whole-samples",
+        type=_cli.positive_int,
+        default=400,
+        metavar="N",
+        help="nonlinear whole-travel Monte Carlo sweeps (with mc/all; default 400)",
+    )
+    p.add_argument("--seed", type=_cli.seed, default=0, help="random seed, >= 0 (default 0)")
+    p.add_argument(
+        "--workers",
+        type=_cli.positive_int,
+        default=None,
+        help="local processes for Monte Carlo (default: all cores)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="run Monte Carlo on the Dask scheduler at tcp://HOST:PORT",
+    )
+    p.add_argument(
+        "--positions",
+        type=_positions,
+        default=None,
+        metavar="MM,MM,...",
+        help="extra positions [mm] for the nonlinear methods",
+    )
+    p.add_argument(
+        "--relative",
+        action="store_true",
+        help="bands about the curve relative to the design position (as after a "
+        "wheel alignment); default: absolute angles, as the paper",
+    )
+    _cli.add_output(p, "--json", help="write the results as JSON (per method and position)")
+    _cli.add_output(
+        p,
+        "--samples-out",
+        help="write the Monte Carlo samples (inputs and characteristics, file units) as "
+        "FILE.csv or FILE.parquet (pyarrow); with --method mc or all",
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_strict_arg(p)
+    p.set_defaults(func=_cmd_reliability)
+    return p
+
+
+def add_strict_arg(p: argparse.ArgumentParser) -> None:
+    """``--strict``: a Monte Carlo sample that does not assemble stops the run."""
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="stop at a Monte Carlo sample whose equilibrium fails (default: retry it by "
+        "continuation, else count it as outside the specification and report the count)",
+    )
+
+
+def _num(v: float) -> float | None:
+    """JSON has no NaN: a method that produced no number gives null."""
+    return None if not np.isfinite(v) else float(v)
+
+
+def _entry(ests: list[ra.PointEstimate]) -> tuple[dict, dict]:
+    d = {
+        "travel_mm": [e.travel * 1e3 for e in ests],
+        "value": [_num(e.reliability) for e in ests],
+        "converged": [e.converged for e in ests],
+    }
+    d["ppm"] = [_num(e.ppm) for e in ests]
+    if any(e.ci is not None for e in ests):
+        d["ci"] = [list(e.ci) if e.ci else None for e in ests]
+        d["ppm_ci"] = [list(e.ppm_ci) if e.ci else None for e in ests]
+    if any(e.method == "mc" for e in ests):
+        d["failed_samples"] = [e.failed_samples for e in ests]
+    i = ests.index(ests_min(ests))
+    m = {
+        "value": _num(ests[i].reliability),
+        "ppm": _num(ests[i].ppm),
+        "travel_mm": ests[i].travel * 1e3,
+        "converged": ests[i].converged,
+    }
+    if ests[i].ci is not None:
+        m["ci"] = list(ests[i].ci)
+        m["ppm_ci"] = list(ests[i].ppm_ci)
+    if ests[i].method == "mc":
+        m["failed_samples"] = ests[i].failed_samples
+    return d, m
+
+
+def check_samples_out(args: argparse.Namespace) -> None:
+    """``--samples-out`` needs a Monte Carlo run and a ``.csv`` or ``.parquet`` name (and
+    pyarrow for Parquet): refused before anything is computed.
+
+    Raises:
+        ModelError: one line naming the option, the value and what is valid.
+    """
+    path = getattr(args, "samples_out", None)
+    if path is None:
+        return
+    if args.method not in ("mc", "all"):
+        raise _cli.ModelError(
+            f"--samples-out {path}: the samples are Monte Carlo's; use --method mc or all "
+            f"(not {args.method})"
+        )
+    suffix = Path(path).suffix.lower()
+    if suffix not in (".csv", ".parquet", ".pq"):
+        raise _cli.ModelError(
+            f"--samples-out {path}: the file name must end in .csv or .parquet "
+            f"(not '{suffix or 'no suffix'}')"
+        )
+    if suffix != ".csv":
+        try:
+            import pyarrow  # noqa: F401
+        except ImportError:
+            raise _cli.ModelError(
+                f"--samples-out {path}: Parquet needs pyarrow (pip install pyarrow); "
+                "or write a .csv"
+            ) from None
+
+
+def run_reliability(args: argparse.Namespace, *, sm=None, tol=None, sens=None) -> dict:
+    """Run the requested methods; returns the JSON-ready dictionary."""
+    return _run(args, sm=sm, tol=tol, sens=sens)[0]
+
+
+def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
+    """:func:`run_reliability` and the Monte Carlo samples (``None`` without ``mc``)."""
+    check_positions(args.positions, args.travel)
+    check_samples_out(args)
+    samples = None
+    if sm is None:
+        sm, tol = load_reliability_model(args)
+    tol.require_limits()
+    travel = args.travel
+    if sens is None:
+        sens = sensitivity_sweep(
+            sm, tol, travel, travel_derivatives=ra.needs_travel_derivatives(tol)
+        )
+    design = sensitivity_sweep(sm, tol, [0.0]) if args.relative else None
+    tr = ra.mvfo_over_travel(sens, relative=args.relative, design_sensitivity=design)
+    methods = {"mvfo"} | ({"form", "sorm", "mc", "is"} if args.method == "all" else {args.method})
+    out: dict = {
+        "mode": sens.sweep.mode,
+        "relative": bool(args.relative),
+        "travel_mm": (travel * 1e3).tolist(),
+        "methods": sorted(methods),
+        "variables": list(tol.names),
+    }
+    for name, t in tr.items():
+        ch = CHARACTERISTICS[name]
+        imp = {
+            tol.variables[i].name: float(t.importance[t.min_index, i])
+            for i in range(len(tol.variables))
+        }
+        out[name] = {
+            "band_" + ch.unit: t.band * ch.factor,
+            "reliability_mvfo": t.reliability.tolist(),
+            "ppm_mvfo": t.ppm.tolist(),
+            "cpk_mvfo": t.cpk.tolist(),
+            "min_mvfo": {
+                "value": t.min_value,
+                "ppm": float(t.ppm[t.min_index]),
+                "cpk": float(t.cpk[t.min_index]),
+                "travel_mm": t.min_travel * 1e3,
+            },
+            "std_mvfo_" + ch.unit: (t.std * ch.factor).tolist(),
+            "importance_mvfo": imp,
+        }
+        selected = getattr(args, "only", None) or getattr(args, "exclude", None)
+        if (
+            name in ra.PAPER_MIN_RELIABILITY
+            and not args.relative
+            and tol.paper_reference
+            and not selected  # the paper varies every tolerance
+        ):
+            v, s = ra.PAPER_MIN_RELIABILITY[name]
+            out[name]["paper_min"] = {"value": v, "travel_mm": s}
+    nonlinear = methods & {"form", "sorm", "mc", "is"}
+    if nonlinear:
+        pos = sorted({t.min_travel for t in tr.values()} | set(args.positions or []))
+        idx = [int(np.argmin(np.abs(travel - p))) for p in pos]
+        pos = [float(travel[i]) for i in idx]
+        if args.relative:
+            raise _cli.ModelError("the nonlinear methods use absolute bands; drop --relative")
+        limits = {
+            n: (tr[n].nominal[idx] - tr[n].band, tr[n].nominal[idx] + tr[n].band)
+            for n in ra.nonlinear_names(tr)
+        }
+        out["nonlinear_positions_mm"] = [p * 1e3 for p in pos]
+        progress = not args.no_progress
+        if methods & {"form", "sorm", "is"}:
+            pms = [
+                PositionModel(sm, tol, p, q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i])
+                for p, i in zip(pos, idx, strict=True)
+            ]
+            for name in ra.nonlinear_names(tr):
+                lo, up = limits[name]
+                form_e, sorm_e, is_e = [], [], []
+                for j, pm in enumerate(pms):
+                    res = ra.form_at(pm, name, lo[j], up[j], with_sorm="sorm" in methods)
+                    form_e.append(res[0])
+                    if "sorm" in methods:
+                        sorm_e.append(res[1])
+                    if "is" in methods:
+                        is_e.append(
+                            ra.importance_sampling_at(
+                                pm, name, lo[j], up[j], n_samples=args.samples, seed=args.seed
+                            )
+                        )
+                for key, ests in (("form", form_e), ("sorm", sorm_e), ("is", is_e)):
+                    if ests:
+                        d, m = _entry(ests)
+                        out[name][f"reliability_{key}"] = d
+                        out[name][f"min_{key}"] = m
+                worst = min(form_e, key=lambda e: e.reliability)
+                out[name]["importance_form"] = {
+                    tol.variables[i].name: float(worst.importance[i])
+                    for i in range(len(tol.variables))
+                }
+        if "mc" in methods:
+            t0 = time.perf_counter()
+            mc, samples = ra.monte_carlo_at(
+                sm.spec,  # parsed: a suspension built from a hardpoint table has no file
+                tol,
+                pos,
+                limits,
+                mode=sm.mode,
+                n_samples=args.samples,
+                seed=args.seed,
+                workers=args.workers,
+                scheduler=getattr(args, "scheduler", None),
+                progress=progress,
+                guesses=[(sens.sweep.q[i], sens.sweep.lam[i]) for i in idx],
+                strict=getattr(args, "strict", False),
+                return_samples=True,
+            )
+            dt = time.perf_counter() - t0
+            out["mc_solves_per_second"] = args.samples * len(pos) / dt
+            cap = _sampled_capability(samples)
+            for name, ests in mc.items():
+                d, m = _entry(ests)
+                out[name]["reliability_mc"] = d
+                out[name]["min_mc"] = m
+                if name in cap:
+                    rows = cap[name]
+                    out[name]["cpk_mc"] = [_num(r.cpk) for r in rows]
+                    out[name]["cpk_mc_ci"] = [
+                        [_num(r.capability.cpk_low), _num(r.capability.cpk_high)] for r in rows
+                    ]
+                    j = [e.travel for e in ests].index(ests_min(ests).travel)
+                    m["cpk"] = _num(rows[j].cpk)
+            grid = travel[:: max(1, travel.size // 35)]
+            names = ra.nonlinear_names(tr)
+            full = {n: np.interp(grid, travel, tr[n].nominal) for n in names}
+            wl = {n: (full[n] - tr[n].band, full[n] + tr[n].band) for n in names}
+            whole = ra.whole_travel_monte_carlo(
+                sm.spec,  # parsed: a suspension built from a hardpoint table has no file
+                tol,
+                grid,
+                wl,
+                mode=sm.mode,
+                n_samples=args.whole_samples,
+                seed=args.seed + 1,
+                workers=args.workers,
+                scheduler=getattr(args, "scheduler", None),
+                progress=progress,
+                strict=getattr(args, "strict", False),
+            )
+            for name, e in whole.items():
+                out[name]["whole_travel_mc"] = {
+                    "value": e.reliability,
+                    "ci": list(e.ci),
+                    "ppm": e.ppm,
+                    "ppm_ci": list(e.ppm_ci),
+                    "samples": e.n_samples,
+                    "failed_samples": e.failed_samples,
+                    "grid_mm": (grid * 1e3).tolist(),
+                }
+    if "sobol" in methods:
+        _sobol(out, tr, sm, tol, sens, args)
+    if not args.relative:
+        for name, e in ra.whole_travel_linear(sens, tr, seed=args.seed).items():
+            out[name]["whole_travel_linear"] = {
+                "value": e.reliability,
+                "ci": list(e.ci),
+                "ppm": e.ppm,
+                "ppm_ci": list(e.ppm_ci),
+                "samples": e.n_samples,
+            }
+    return out, samples
+
+
+def ests_min(ests: list[ra.PointEstimate]) -> ra.PointEstimate:
+    """The estimate with the lowest reliability (as ``min_<method>``; no number: last)."""
+    return min(ests, key=lambda e: e.reliability if np.isfinite(e.reliability) else np.inf)
+
+
+def _sampled_capability(samples) -> dict:
+    """Sampled Cp/Cpk (``quality.sampled_capability``); none where fewer than two samples
+    assembled."""
+    try:
+        return sampled_capability(samples)
+    except _cli.ModelError:
+        return {}
+
+
+def _sobol(out: dict, tr: dict, sm, tol: ToleranceSpec, sens, args: argparse.Namespace) -> None:
+    """First-order and total Sobol indices of each limited characteristic at its worst MVFO
+    position (characteristics sharing a position share the samples)."""
+    at: dict[int, list[str]] = {}
+    for name in ra.nonlinear_names(tr):
+        at.setdefault(tr[name].min_index, []).append(name)
+    for i, names in sorted(at.items()):
+        pm = PositionModel(
+            sm, tol, float(args.travel[i]), q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i]
+        )
+        res = sobol_at(pm, names, n=args.samples, seed=args.seed)
+        for name, r in res.items():
+            out[name]["sobol_first"] = dict(r.first)
+            out[name]["sobol_total"] = dict(r.total)
+            out[name]["sobol_ci"] = {
+                "first": {k: list(v) for k, v in r.first_ci.items()},
+                "total": {k: list(v) for k, v in r.total_ci.items()},
+                "confidence": r.confidence,
+            }
+            out[name]["sobol"] = {
+                "travel_mm": r.travel * 1e3,
+                "base_samples": r.n_base,
+                "evaluations": r.n_evaluations,
+                "design": r.design,
+                "seed": args.seed,
+            }
+
+
+def print_sobol_table(out: dict, *, top: int = 8) -> None:
+    """Sobol indices beside the MVFO variance shares at each characteristic's worst position
+    (the ``top`` variables by total index)."""
+    for name in ("toe", "camber", "caster"):
+        d = out.get(name, {})
+        if "sobol_first" not in d:
+            continue
+        first, total, ci = d["sobol_first"], d["sobol_total"], d["sobol_ci"]
+        print(
+            f"# {name}: Sobol indices at {d['sobol']['travel_mm']:+.0f} mm "
+            f"({d['sobol']['base_samples']} base samples, {d['sobol']['evaluations']} solves; "
+            f"{ci['confidence']:.0%} intervals) beside the MVFO variance shares"
+        )
+        keys = sorted(total, key=lambda k: -total[k])[:top]
+        _cli.print_table(
+            ["variable", "MVFO share", "Sobol first", "first CI", "Sobol total", "total CI"],
+            [
+                [
+                    k,
+                    f"{d['importance_mvfo'][k]:.3f}",
+                    f"{first[k]:.3f}",
+                    f"{ci['first'][k][0]:.3f} .. {ci['first'][k][1]:.3f}",
+                    f"{total[k]:.3f}",
+                    f"{ci['total'][k][0]:.3f} .. {ci['total'][k][1]:.3f}",
+                ]
+                for k in keys
+            ],
+        )
+
+
+def _ppm(v: float | None) -> str:
+    """ppm as a quality engineer reads it: whole ppm, significant digits below 10."""
+    if v is None:
+        return "n/a"
+    return f"{v:.0f}" if v >= 10 else f"{v:.3g}"
+
+
+def print_quality_table(out: dict) -> None:
+    """ppm outside the band (and Cpk) at each method's worst position, one row per
+    characteristic and method."""
+    rows = []
+    for name in ("toe", "camber", "caster"):
+        if name not in out:
+            continue
+        d = out[name]
+        m = d["min_mvfo"]
+        rows.append(
+            [
+                name,
+                "MVFO",
+                f"{m['travel_mm']:+.0f}",
+                f"{m['value']:.4f}",
+                _ppm(m["ppm"]),
+                "",
+                f"{m['cpk']:.3f}",
+            ]
+        )
+        for key in ("form", "sorm", "is", "mc"):
+            if f"min_{key}" not in d:
+                continue
+            m = d[f"min_{key}"]
+            ci = m.get("ppm_ci")
+            val = "n/a" if m["value"] is None else f"{m['value']:.4f}"
+            rows.append(
+                [
+                    name,
+                    key.upper(),
+                    f"{m['travel_mm']:+.0f}",
+                    val,
+                    _ppm(m["ppm"]),
+                    f"{_ppm(ci[0])} .. {_ppm(ci[1])}" if ci else "",
+                    f"{m['cpk']:.3f}" if "cpk" in m else "",
+                ]
+            )
+    print("# ppm outside the band at each method's worst position")
+    _cli.print_table(
+        ["characteristic", "method", "travel [mm]", "R", "ppm", "ppm 95% CI", "Cpk"], rows
+    )
+
+
+def _cmd_reliability(args: argparse.Namespace) -> int:
+    out, samples = _run(args)
+    if getattr(args, "samples_out", None) is not None:  # files first
+        write_samples(args.samples_out, samples)
+    if args.json is not None:
+        write_json(args.json, out)
+    print(
+        f"# reliability over {len(out['travel_mm'])} positions, {out['mode']} mode, "
+        f"{'relative' if out['relative'] else 'absolute'} bands; methods: "
+        f"{', '.join(out['methods'])}"
+    )
+    for name in ("toe", "camber", "caster"):
+        if name not in out:
+            continue
+        d = out[name]
+        unit = CHARACTERISTICS[name].unit
+        line = (
+            f"{name:>7}: band +-{d['band_' + unit]:.3g} {unit}; MVFO min "
+            f"{d['min_mvfo']['value']:.4f} at {d['min_mvfo']['travel_mm']:+.0f} mm"
+        )
+        for key in ("form", "sorm", "is", "mc"):
+            if f"min_{key}" in d:
+                m = d[f"min_{key}"]
+                ci = f" [{m['ci'][0]:.4f}, {m['ci'][1]:.4f}]" if "ci" in m else ""
+                val = "n/a" if m["value"] is None else f"{m['value']:.4f}"
+                flag = "" if m.get("converged", True) else " (NOT converged)"
+                if m.get("failed_samples"):
+                    flag += f" ({m['failed_samples']} samples did not assemble: outside)"
+                line += f"; {key.upper()} {val}{ci}{flag} at {m['travel_mm']:+.0f} mm"
+        if "paper_min" in d:
+            line += (
+                f"   (paper: {d['paper_min']['value']:.3f} at "
+                f"{d['paper_min']['travel_mm']:+.0f} mm)"
+            )
+        print(line)
+        if "whole_travel_mc" in d:
+            w = d["whole_travel_mc"]
+            print(
+                f"         whole travel (nonlinear MC, {w['samples']} sweeps): "
+                f"{w['value']:.4f} [{w['ci'][0]:.4f}, {w['ci'][1]:.4f}]"
+                + (
+                    f" ({w['failed_samples']} sweeps did not assemble: outside)"
+                    if w.get("failed_samples")
+                    else ""
+                )
+            )
+        if "whole_travel_linear" in d:
+            w = d["whole_travel_linear"]
+            print(
+                f"         whole travel (first-order model, {w['samples']} samples): "
+                f"{w['value']:.4f}"
+            )
+        top = sorted(d["importance_mvfo"].items(), key=lambda kv: -kv[1])[:3]
+        print(
+            "         top tolerances at the minimum: " + ", ".join(f"{k} {v:.1%}" for k, v in top)
+        )
+    print_quality_table(out)
+    print_sobol_table(out)
+    if "mc_solves_per_second" in out:
+        print(f"# Monte Carlo: {out['mc_solves_per_second']:.0f} equilibrium solves per second")
+    for f in (getattr(args, "samples_out", None), args.json):
+        if f is not None:
+            print(f"# wrote {f}")
+    return 0

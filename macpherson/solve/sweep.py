@@ -1,0 +1,342 @@
+"""Wheel-travel sweep: continuation of the static equilibrium over a list of positions.
+
+The sweep starts at the design position (travel 0), then marches outwards in both directions.
+Each position is started from a tangent predictor: the derivative of the solution with respect
+to the imposed travel, one back-substitution on the previous position's factorized Newton
+matrix. That same derivative gives the wheel rate exactly.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import pinocchio as pin
+
+from macpherson.characteristics.features import (
+    CHARACTERISTICS,
+    feature_context,
+    features,
+    features_batch,
+    geometric_values,
+)
+from macpherson.events.kc import knuckle_twist, screw_arrays
+from macpherson.exceptions import AssemblyError
+from macpherson.model.model import SuspensionData, SuspensionModel
+from macpherson.solve.assembly import placements
+from macpherson.solve.equilibrium import (
+    Equilibrium,
+    kkt_solve,
+    solve_equilibrium,
+    wheel_centre_height,
+)
+from macpherson.solve.newton import NewtonOptions, newton
+from reliability.results import freeze_fields
+
+__all__ = ["SweepResult", "sweep", "travel_grid"]
+
+Visitor = Callable[[int, Equilibrium, np.ndarray, SuspensionData], None]
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """Equilibria and characteristics over the travel.
+
+    Attributes:
+        travel: Wheel travel [m] (n,), in the order requested.
+        mode: ``"compliant"`` or ``"kinematic"``.
+        q: Configurations (n, nq); lam: multipliers (n, m).
+        values: Characteristic name -> (n,) array, SI units (:data:`CHARACTERISTICS`).
+        design: Characteristic name -> value at travel 0 (design position).
+        iterations: Newton iterations per position (n,).
+        residual: Residual max-norm per position (n,).
+        features: Feature vectors (n, 18) (see :mod:`macpherson.characteristics.features`).
+        warnings: Positions no real suspension reaches (first bad position and value per
+            quantity, :func:`macpherson.solve.physical_checks.check_sweep`); empty when all is well.
+    """
+
+    travel: np.ndarray
+    mode: str
+    q: np.ndarray
+    lam: np.ndarray
+    values: dict[str, np.ndarray]
+    design: dict[str, float]
+    iterations: np.ndarray
+    residual: np.ndarray
+    features: np.ndarray = field(repr=False)
+    warnings: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply frozen: read-only arrays and mappings
+
+    def relative(self, name: str) -> np.ndarray:
+        """Characteristic minus its value at the design position (SI)."""
+        return self.values[name] - self.design[name]
+
+    def to_dict(self) -> dict:
+        """Engineering-unit dictionary (the ``--json`` layout, see docs/cli.md)."""
+        out: dict = {"mode": self.mode, "travel_mm": (self.travel * 1e3).tolist(), "design": {}}
+        out["warnings"] = list(self.warnings)
+        for name, ch in CHARACTERISTICS.items():
+            if name not in self.values:
+                continue
+            key = ch.key
+            out[key] = [_json_number(v * ch.factor) for v in self.values[name]]
+            if name in self.design:
+                out["design"][key] = _json_number(self.design[name] * ch.factor)
+        return out
+
+
+def _json_number(v: float) -> float | None:
+    """JSON has no NaN: undefined values (e.g. an instant centre at infinity) are null."""
+    return float(v) if np.isfinite(v) else None
+
+
+#: Most positions a ``FROM:TO:STEP`` grid may have (a sweep of this many: about a minute).
+MAX_POSITIONS = 100_000
+
+
+def travel_grid(spec: str) -> np.ndarray:
+    """Parse ``FROM:TO:STEP`` in mm (inclusive of TO when on the grid) into metres.
+
+    Raises:
+        ValueError: not ``FROM:TO:STEP``, ``FROM > TO``, ``STEP <= 0``, or more than
+            :data:`MAX_POSITIONS` positions.
+    """
+    parts = spec.split(":")
+    if len(parts) != 3:
+        raise ValueError(f"travel '{spec}' is not FROM:TO:STEP in mm")
+    try:
+        lo, hi, step = (float(p) for p in parts)
+    except ValueError:
+        raise ValueError(f"travel '{spec}' is not FROM:TO:STEP in mm") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and np.isfinite(step)) or step <= 0 or hi < lo:
+        raise ValueError(f"travel '{spec}' needs FROM <= TO and STEP > 0 (mm)")
+    count = np.floor((hi - lo) / step + 1e-9) + 1  # may be inf for a tiny step
+    if not count <= MAX_POSITIONS:
+        shown = f"{count:.0f}" if count < 1e12 else f"{count:.3g}"
+        raise ValueError(
+            f"travel '{spec}' gives {shown} positions, more than the {MAX_POSITIONS} "
+            "allowed: use a larger STEP"
+        )
+    n = int(count)
+    return (lo + step * np.arange(n)) * 1e-3
+
+
+def _derivative(sm: SuspensionModel, sd: SuspensionData) -> np.ndarray:
+    """Derivative of the solution (free coordinates, then multipliers) with respect to the
+    imposed travel, from the Newton matrix factorized last in ``sd``."""
+    rhs = np.zeros(sm.n_active + sm.n_constraints)
+    rhs[-1] = 1.0  # d(Phi_drive)/d(travel) = -1  ->  KKT d = -(-e)
+    return kkt_solve(sd, rhs)
+
+
+#: Below this many positions a sweep is solved position by position.
+BATCH_MIN = 12
+#: Spacing [m] of the anchor positions solved one by one before the rest are solved at once.
+ANCHOR_SPACING = 0.02
+
+
+def _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e):
+    """Newton on the positions ``travel[idx]`` at once from ``starts``: ``(index,
+    equilibrium, (dsol_dtravel, world_jacobian))`` per position, in the order of ``idx``."""
+    sol = newton(
+        sm,
+        sd.data,
+        np.array([st[0] for st in starts]),
+        np.array([st[1] for st in starts]),
+        z0 + travel[idx],
+        travel[idx],
+        options=options,
+        rates=rates,
+    )
+    dsol = sol.factors.solve(np.broadcast_to(e, (idx.size, e.size)))
+    out = []
+    for b, i in enumerate(idx):
+        eq = Equilibrium(
+            sol.q[b],
+            sol.lam[b],
+            float(travel[i]),
+            True,
+            int(sol.iterations[b]),
+            float(sol.residual[b]),
+            None,
+        )
+        out.append((i, eq, (dsol[b], sol.jw[b])))
+    return out
+
+
+def _predict(
+    sm: SuspensionModel, eq: Equilibrium, d: np.ndarray, dtravel: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Tangent predictor: q and lam at ``travel + dtravel``."""
+    na = sm.n_active
+    dv = np.zeros(sm.nv)
+    dv[sm.active] = d[:na] * dtravel
+    return pin.integrate(sm.model, eq.q, dv), eq.lam + d[na:] * dtravel
+
+
+def sweep(
+    sm: SuspensionModel,
+    travel: Sequence[float] | np.ndarray,
+    *,
+    data: SuspensionData | None = None,
+    visitor: Visitor | None = None,
+    q_start: np.ndarray | None = None,
+    vehicle=None,
+    checks: bool = True,
+    rates: tuple[np.ndarray, np.ndarray] | None = None,
+    options: NewtonOptions | None = None,
+) -> SweepResult:
+    """Solve the equilibrium at every travel position and evaluate the characteristics.
+
+    Args:
+        sm: Suspension model.
+        travel: Wheel-centre travel positions [m] (any order; solved from 0 outwards).
+        data: Workspace to reuse (default: a new one).
+        visitor: Called as ``visitor(index, equilibrium, dsol_dtravel, data)`` at each
+            converged position, while ``data`` holds the Newton matrix factorized at the
+            solution's last iterate.
+        vehicle: :class:`~macpherson.events.kc.Vehicle` parameters: adds anti-dive/lift/squat
+            and ride rate to the instant-screw geometry (which is always computed).
+        q_start: Configuration to start from (default ``sm.q0``). Its parameter-joint
+            coordinates are held: they are the values of the kinematic design variables (a
+            perturbed design). Travel stays measured from the *nominal* design wheel-centre
+            height.
+        checks: Check the solved positions for what no real suspension does
+            (:func:`macpherson.solve.physical_checks.check_sweep`: ``warnings``); a design
+            position that is already impossible raises ``ModelError``.
+        rates: Bushing rates ``(kt, kr)`` (n_bushings, 3) of a perturbed design.
+        options: Newton's tolerances and rules (:class:`~macpherson.solve.newton.NewtonOptions`).
+
+    Raises:
+        AssemblyError: a position cannot be reached (names the position).
+        ModelError: with ``checks``, the design position itself is impossible (a spring at or
+            below its solid length, a joint outside its limit).
+    """
+    travel = np.asarray(travel, float)
+    if travel.ndim != 1 or travel.size == 0 or not np.all(np.isfinite(travel)):
+        raise AssemblyError(
+            f"travel must be a non-empty 1-D array of finite values, got {travel!r}"
+        )
+    sd = sm.create_data() if data is None else data
+    ctx = feature_context(sm, sd)
+    z0 = wheel_centre_height(sm, sd, sm.q0)
+    n = travel.size
+    na, nc = sm.n_active, sm.n_constraints
+    q_out = np.zeros((n, sm.model.nq))
+    lam_out = np.zeros((n, nc))
+    d_out = np.zeros((n, na + nc))
+    jw_out = np.zeros((n, 6, sm.nv))
+    iters = np.zeros(n, dtype=int)
+    res = np.zeros(n)
+
+    def record(i: int, eq: Equilibrium, d: np.ndarray, jw: np.ndarray) -> None:
+        # jw: the Jacobians of the last Newton iterate (within the final step of eq.q)
+        q_out[i], lam_out[i], d_out[i], jw_out[i] = eq.q, eq.lam, d, jw
+        iters[i], res[i] = eq.iterations, eq.residual_norm
+        if visitor is not None:
+            visitor(i, eq, d, sd)
+
+    opt = NewtonOptions() if options is None else options
+    eq0 = solve_equilibrium(sm, sd, 0.0, q=q_start, z_design=z0, rates=rates, options=opt)
+    opt_c = replace(opt, check_singular=False)
+    d0 = _derivative(sm, sd)
+    x0 = features(sm, sd, eq0.q)
+    design = {k: float(v) for k, v in geometric_values(x0, ctx).items()}
+    design["wheel_load"] = eq0.wheel_load
+    design["wheel_rate"] = float(-d0[-1])
+    dv0 = np.zeros(sm.nv)
+    dv0[sm.active] = d0[:na]
+    pin.computeJointJacobians(sm.model, sd.data, eq0.q)
+    jw0 = np.reshape(sd.data.J, (6, sm.nv))
+    geo0 = screw_arrays(sm, x0, knuckle_twist(sm, jw0, dv0), [design["wheel_rate"]], vehicle)
+    design.update({k: float(v[0]) for k, v in geo0.items()})
+
+    order = np.argsort(travel)
+    branches = (order[travel[order] >= 0.0], order[travel[order] < 0.0][::-1])
+    e = np.zeros(na + nc)
+    e[-1] = 1.0  # d(Phi_drive)/d(travel) = -1  ->  KKT d = -(-e)
+    if n < BATCH_MIN or visitor is not None:
+        # one by one: the visitor sees each position's factorization in ``sd``
+        for branch in branches:
+            eq, d, s_prev = eq0, d0, 0.0
+            for i in branch:
+                s = float(travel[i])
+                q_pred, lam_pred = _predict(sm, eq, d, s - s_prev)
+                eq = solve_equilibrium(
+                    sm, sd, s, q=q_pred, lam=lam_pred, z_design=z0, rates=rates, options=opt_c
+                )
+                d = _derivative(sm, sd)
+                record(int(i), eq, d, np.reshape(sd.data.J, (6, sm.nv)))
+                s_prev = s
+    else:
+        # anchors every ANCHOR_SPACING along both branches, the two branches in one batch,
+        # then every other position at once from its nearest anchor's predictor
+        lists = []
+        for branch in branches:
+            kept, s_prev = [], 0.0
+            for i in branch:
+                if abs(travel[i] - s_prev) >= ANCHOR_SPACING or i == branch[-1]:
+                    kept.append(int(i))
+                    s_prev = float(travel[i])
+            lists.append(kept)
+        known = [(eq0, d0)]
+        state = [(eq0, d0), (eq0, d0)]
+        solved = np.zeros(n, dtype=bool)
+        for k in range(max(len(x) for x in lists)):
+            members = [(b, x[k]) for b, x in enumerate(lists) if k < len(x)]
+            starts = [
+                _predict(sm, state[b][0], state[b][1], float(travel[i]) - state[b][0].travel)
+                for b, i in members
+            ]
+            idx = np.array([i for _, i in members])
+            batch = _solve_batch(sm, sd, travel, idx, starts, z0, opt_c, rates, e)
+            for (b, _), (i, eq, d) in zip(members, batch, strict=True):
+                record(int(i), eq, d[0], d[1])
+                state[b] = (eq, d[0])
+                known.append((eq, d[0]))
+                solved[i] = True
+        rest = np.flatnonzero(~solved)
+        if rest.size:
+            svals = np.array([eq.travel for eq, _ in known])
+            starts = []
+            for i in rest:
+                eq, d = known[int(np.argmin(np.abs(svals - travel[i])))]
+                starts.append(_predict(sm, eq, d, float(travel[i]) - eq.travel))
+            batch = _solve_batch(sm, sd, travel, rest, starts, z0, opt_c, rates, e)
+            for i, eq, d in batch:
+                record(int(i), eq, d[0], d[1])
+
+    # characteristics of all positions at once, at the converged configurations
+    rot, tr = placements(sm.kernel, sm.model, sd.data, q_out)
+    x_out = features_batch(sm.kernel, rot, tr)
+    dv = np.zeros((n, sm.nv))
+    dv[:, sm.active] = d_out[:, :na]
+    twists = ((jw_out * sm.kernel.wheel_mask) @ dv[:, :, None])[:, :, 0]  # knuckle_twist
+    rate = -d_out[:, -1]
+    values = geometric_values(x_out, ctx)
+    values["wheel_load"] = -lam_out[:, -1]
+    values["wheel_rate"] = rate
+    values.update(screw_arrays(sm, x_out, twists, rate, vehicle))
+    warnings = ()
+    if checks:
+        from macpherson.solve.physical_checks import check_sweep
+
+        warnings = check_sweep(
+            sm,
+            travel,
+            q_out,
+            lam_out,
+            rate,
+            design_q=eq0.q,
+            design_lam=eq0.lam,
+            design_rate=design["wheel_rate"],
+            rates=rates,
+            data=sd,
+        )
+        from macpherson.description.hardpoint_binding import label_warnings
+
+        warnings = tuple(warnings) + label_warnings(sm.spec)
+    return SweepResult(travel, sm.mode, q_out, lam_out, values, design, iters, res, x_out, warnings)

@@ -1,0 +1,189 @@
+"""The study's statistics: the initial design's Monte Carlo samples and their histograms in
+the report (issue 16)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from macpherson.analysis.study import StudyOptions, run_study
+from macpherson.output.report import ARTEFACTS
+from macpherson.output.report import _warnings as report_warnings
+
+from ..conftest import URDF_DIR
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    from macpherson.output.report import write_report
+
+    opts = StudyOptions(
+        travel=np.arange(-80, 91, 34) * 1e-3,
+        mc_samples=120,
+        whole_samples=0,
+        workers=1,
+        progress=False,
+    )
+    res = run_study(
+        URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", options=opts
+    )
+    out = tmp_path_factory.mktemp("study_stats")
+    write_report(res, out)
+    return res, out
+
+
+@pytest.mark.slow
+def test_initial_samples_are_those_of_the_check(study):
+    res, _ = study
+    s = res.initial_samples
+    assert s is not None and s.n_samples == 120
+    for name, ests in res.initial_mc.items():
+        tr = res.initial[name]
+        assert any(abs(p - tr.min_travel) < 1e-9 for p in s.positions), name
+        for j, e in enumerate(ests):
+            assert e.travel == pytest.approx(s.positions[j])
+            y = s.values(name, j)
+            lo, up = s.limits[name][0][j], s.limits[name][1][j]
+            inside = int(np.count_nonzero((y > lo) & (y < up)))
+            assert inside / s.n_samples == pytest.approx(e.reliability), (name, j)
+
+
+@pytest.mark.slow
+def test_histogram_figure_written_and_embedded(study):
+    _, out = study
+    assert "fig_histograms.png" in ARTEFACTS
+    png = out / "fig_histograms.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "![histograms](fig_histograms.png)" in (out / "report.md").read_text()
+    assert 'alt="fig_histograms.png"' in (out / "report.html").read_text()
+
+
+@pytest.mark.slow
+def test_study_json_ppm_and_cpk_per_design(study):
+    import json
+
+    res, out = study
+    d = json.loads((out / "study.json").read_text())
+    designs = [(d[n]["quality"], res.initial[n], res.initial_samples) for n in res.initial]
+    for key, o in res.optima.items():
+        designs += [(d[f"optimum_{key}"]["quality"][n], o.mvfo[n], o.samples) for n in o.mvfo]
+    assert len(designs) == 3 * len(res.initial)
+    for q, tr, s in designs:
+        i = tr.min_index
+        assert q["travel_mm"] == pytest.approx(tr.min_travel * 1e3)
+        assert q["first_order"]["ppm"] == pytest.approx(float(tr.ppm[i]))
+        assert q["first_order"]["cpk"] == pytest.approx(float(tr.cpk[i]))
+        j = int(np.argmin(np.abs(np.asarray(s.positions) - tr.min_travel)))
+        y = s.values(tr.name, j)
+        y = y[np.isfinite(y)]
+        lo, up = s.limits[tr.name][0][j], s.limits[tr.name][1][j]
+        cpk = min(up - y.mean(), y.mean() - lo) / (3 * y.std(ddof=1))
+        assert q["sampled"]["cpk"] == pytest.approx(cpk, rel=1e-9)
+        lo_ci, hi_ci = q["sampled"]["cpk_ci"]
+        assert lo_ci < q["sampled"]["cpk"] < hi_ci
+        outside = np.count_nonzero(~((s.values(tr.name, j) > lo) & (s.values(tr.name, j) < up)))
+        assert q["sampled"]["ppm"] == pytest.approx(1e6 * outside / s.n_samples)
+
+
+def test_sobol_samples_refused_when_negative():
+    from macpherson.exceptions import ModelError
+
+    with pytest.raises(ModelError, match=r"sobol_samples = -1: must be a whole number >= 0"):
+        run_study(
+            URDF_DIR / "macpherson.urdf",
+            URDF_DIR / "macpherson.tolerances.toml",
+            options=StudyOptions(sobol_samples=-1, progress=False),
+        )
+
+
+@pytest.mark.slow
+def test_study_sobol_beside_mvfo_shares(tmp_path):
+    import json
+
+    from macpherson.cli.main import main
+
+    out = tmp_path / "study"
+    rc = main(
+        [
+            "study",
+            str(URDF_DIR / "macpherson.urdf"),
+            "--travel=-80:90:85",
+            "--samples",
+            "60",
+            "--whole-samples",
+            "0",
+            "--sobol-samples",
+            "256",
+            "--workers",
+            "1",
+            "--no-viewer",
+            "--quiet",
+            "--out",
+            str(out),
+        ]
+    )
+    assert rc == 0
+    d = json.loads((out / "study.json").read_text())
+    md = (out / "report.md").read_text()
+    assert "## Sobol indices at the worst position" in md
+    assert "<h2>Sobol indices at the worst position</h2>" in (out / "report.html").read_text()
+    for name in ("toe", "camber"):
+        so, share = d[name]["sobol"], d[name]["importance_mvfo"]
+        assert so["travel_mm"] == pytest.approx(d[name]["min_mvfo"]["travel_mm"])
+        assert so["base_samples"] == 256 and set(so["first"]) == set(share)
+        top = max(share, key=share.get)
+        # nearly linear strut: the same dominant variable, its first-order index near its MVFO
+        # share (256 base samples: a few hundredths of sampling error, the wiring is checked
+        # here; tests/analysis/test_statistics.py checks the match at 1,024 samples)
+        assert max(so["total"], key=so["total"].get) == top
+        assert so["first"][top] == pytest.approx(share[top], abs=0.15)
+        lo, hi = so["total_ci"][top]
+        assert lo <= so["total"][top] <= hi
+
+
+@pytest.mark.slow
+def test_correlated_file_warns_that_the_allocation_assumes_independence(tmp_path, capsys):
+    from macpherson.output.report import write_report
+
+    text = (URDF_DIR / "macpherson.tolerances.toml").read_text()
+    tol = tmp_path / "correlated.tolerances.toml"
+    tol.write_text(
+        text + '\n[[correlation.group]]\nname = "same fixture"\n'
+        'variables = ["lower_arm_Fx", "lower_arm_Fy"]\nrho = 0.5\n'
+    )
+    opts = StudyOptions(
+        travel=np.arange(-80, 91, 85) * 1e-3,
+        mc_samples=40,
+        whole_samples=0,
+        workers=1,
+        progress=False,
+    )
+    res = run_study(URDF_DIR / "macpherson.urdf", tol, options=opts)
+    err = capsys.readouterr().err
+    assert "declares [correlation]: the tolerance optimization treats the variables as " in err
+    write_report(res, tmp_path / "out", viewer=False)
+    md = (tmp_path / "out" / "report.md").read_text()
+    assert "- Warning: " in md and "use the correlation" in md
+    # the independent file says nothing of the kind
+    res0 = run_study(
+        URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", options=opts
+    )
+    assert "[correlation]" not in capsys.readouterr().err
+    assert not any("[correlation]" in w for w in report_warnings(res0))
+
+
+def test_sobol_refused_at_once_for_a_correlated_file(tmp_path):
+    from macpherson.exceptions import ModelError
+
+    tol = tmp_path / "correlated.tolerances.toml"
+    tol.write_text(
+        (URDF_DIR / "macpherson.tolerances.toml").read_text()
+        + '\n[[correlation.group]]\nname = "same fixture"\n'
+        'variables = ["lower_arm_Fx", "lower_arm_Fy"]\nrho = 0.5\n'
+    )
+    with pytest.raises(ModelError, match=r"correlated.tolerances.toml: \[correlation\] with "):
+        run_study(
+            URDF_DIR / "macpherson.urdf",
+            tol,
+            options=StudyOptions(sobol_samples=8, progress=False),
+        )
