@@ -9,10 +9,9 @@ components together: its index is that of the vector, ``Var(E[c | X_clearance]) 
 which for an additive model is the sum over its components), or per component with
 ``per="component"``. All points are drawn before being solved in chunks, each point's solve
 does not depend on the others in its chunk, so the indices do not depend on ``batch_size`` or
-the executor; the seed fixes them. The nominal values are subtracted before estimating
-(a constant shift leaves the indices unchanged, but the Saltelli first-order estimator's
-variance grows with the output's squared mean: without it, a toe angle of tenths of a degree
-spread by hundredths gives first-order errors of order 1 at 1,000 rows). Sobol indices need
+the executor; the seed fixes them (:func:`reliability.sobol_indices` centres the outputs, so
+a toe angle of tenths of a degree spread by hundredths is estimated as well as its spread
+alone). Sobol indices need
 independent groups: a tolerance file whose ``[correlation]`` couples two variables is
 refused unless they are put in one group (``groups=``).
 
@@ -79,10 +78,8 @@ class SobolAtPosition:
         )
 
 
-def _solver(pm: PositionModel, names: tuple[str, ...], offset: np.ndarray):
-    """Batched characteristics of designs minus ``offset`` (the nominal values: the
-    Saltelli first-order estimator's variance grows with the output's squared mean, the
-    indices do not change); a chunk with a sample that does not assemble is
+def _solver(pm: PositionModel, names: tuple[str, ...]):
+    """Batched characteristics of designs; a chunk with a sample that does not assemble is
     redone one by one (continuation from nominal); a sample that still fails stops the
     estimate (a Sobol index cannot count it as outside)."""
     from .reliability_analysis import _continued_values
@@ -90,7 +87,7 @@ def _solver(pm: PositionModel, names: tuple[str, ...], offset: np.ndarray):
     def f(x: np.ndarray) -> np.ndarray:
         try:
             v = pm.values_batch(x)
-            return np.stack([v[k] for k in names], axis=1) - offset
+            return np.stack([v[k] for k in names], axis=1)
         except AssemblyError:
             pass
         out = np.empty((x.shape[0], len(names)))
@@ -107,7 +104,7 @@ def _solver(pm: PositionModel, names: tuple[str, ...], offset: np.ndarray):
                     "Monte Carlo, which counts it as outside"
                 ) from None
             out[i] = [vi[k] for k in names]
-        return out - offset
+        return out
 
     return f
 
@@ -170,7 +167,7 @@ def sobol_at(
             raise ModelError(f"per = {per!r} must be 'variable' or 'component'")
     rv = tol.random_vector(tolerances, nominal=pm.map.nominal)
     res = rel.sobol_indices(
-        _solver(pm, names, np.array([nominal[k] for k in names])),
+        _solver(pm, names),
         rv,
         n=n,
         rng=np.random.SeedSequence(seed),
@@ -198,7 +195,7 @@ def sobol_at(
                 k: (float(a), float(b))
                 for k, a, b in zip(g, res.total_low[r], res.total_high[r], strict=True)
             },
-            float(res.mean[r] + nominal[name]),
+            float(res.mean[r]),
             float(res.variance[r]),
             res.n_base,
             res.n_evaluations,

@@ -13,8 +13,13 @@ first-order index of group ``i`` is ``S_i = Var(E[Y | X_i]) / Var(Y)`` and the t
     \\quad \\text{(Jansen 1999)},
 
 with ``V`` the sample variance of ``f(A)`` and ``f(B)`` together; the cost is ``(G + 2) n``
-evaluations for ``G`` groups. Confidence intervals are bootstrap percentile intervals over the
-``n`` rows (the same resampled rows for ``A``, ``B`` and every ``AB_i``).
+evaluations for ``G`` groups. The outputs are centred first (every ``f`` minus the sample mean
+of ``f(A)`` and ``f(B)``): the indices are invariant under a constant shift of ``Y``, but the
+first-order estimator's variance grows with ``E[Y]^2`` (its summands hold
+``E[Y] (f(AB_i) - f(A))``), so without centring an output of large mean and small spread (an
+angle of tenths of a degree spread by hundredths) would have first-order errors of order 1.
+Confidence intervals are bootstrap percentile intervals over the ``n`` rows (the same
+resampled rows for ``A``, ``B`` and every ``AB_i``).
 
 The base samples are drawn in the independent standard space ``u`` and mapped by
 :meth:`~reliability.RandomVector.to_x`; swapping the ``u`` columns of a group swaps exactly
@@ -183,14 +188,15 @@ def _as_outputs(values: ArrayLike, n: int) -> NDArray[np.float64]:
     return out
 
 
-def _estimate(fa: NDArray, fb: NDArray, fab: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-    """Saltelli-2010 first-order and Jansen total indices; arrays (n, k) and (G, n, k)."""
+def _estimate(fa: NDArray, fb: NDArray, fab: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """Saltelli-2010 first-order and Jansen total indices and ``V``; arrays (n, k), (G, n, k).
+
+    The outputs are expected centred (see the module docstring)."""
     variance = np.var(np.concatenate([fa, fb]), axis=0, ddof=1)
     safe = np.where(variance > 0.0, variance, np.nan)
     first = np.mean(fb[None] * (fab - fa[None]), axis=1) / safe
     total = 0.5 * np.mean((fa[None] - fab) ** 2, axis=1) / safe
-    mean = np.mean(np.concatenate([fa, fb]), axis=0)
-    return first.T, total.T, mean, variance
+    return first.T, total.T, variance
 
 
 def sobol_indices(
@@ -265,9 +271,11 @@ def sobol_indices(
     names_out = tuple(outputs) if outputs is not None else tuple(f"y{i + 1}" for i in range(k))
     if len(names_out) != k:
         raise InputError(f"sobol_indices: {len(names_out)} output names for {k} outputs")
-    fa, fb = values[:n], values[n : 2 * n]
-    fab = values[2 * n :].reshape(len(cols), n, k)
-    first, total, mean, variance = _estimate(fa, fb, fab)
+    mean = np.mean(values[: 2 * n], axis=0)
+    centred = values - mean  # a constant shift: same indices, far smaller estimator variance
+    fa, fb = centred[:n], centred[n : 2 * n]
+    fab = centred[2 * n :].reshape(len(cols), n, k)
+    first, total, variance = _estimate(fa, fb, fab)
     for i in np.flatnonzero(~(variance > 0.0)):
         warnings.warn(
             f"sobol_indices: output {names_out[i]!r} has zero variance over the sample; its "
@@ -283,7 +291,7 @@ def sobol_indices(
         boot_total = np.empty_like(boot_first)
         for r in range(n_bootstrap):
             idx = gen.integers(0, n, n)
-            boot_first[r], boot_total[r], _, _ = _estimate(fa[idx], fb[idx], fab[:, idx])
+            boot_first[r], boot_total[r], _ = _estimate(fa[idx], fb[idx], fab[:, idx])
         q = [50.0 * (1.0 - confidence), 50.0 * (1.0 + confidence)]
         f_lo, f_hi = np.percentile(boot_first, q, axis=0)
         t_lo, t_hi = np.percentile(boot_total, q, axis=0)

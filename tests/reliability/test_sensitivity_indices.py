@@ -198,3 +198,23 @@ CORRELATED = RandomVector((Normal(0, 1, "p"), Normal(0, 1, "q")), copula=[[1.0, 
 def test_sobol_errors(call, exc: type, match: str) -> None:
     with pytest.raises(exc, match=match), np.errstate(divide="ignore", invalid="ignore"):
         call()
+
+
+@pytest.mark.parametrize("design", ["mc", "sobol"])
+def test_indices_invariant_under_a_constant_shift(design: str) -> None:
+    # Sobol indices of Y + 1e6 are those of Y: the outputs are centred before estimating
+    # (without it the first-order estimator's variance grows with E[Y]^2 and S1 of Y + 1e6
+    # is off by far more than 1). Both agree with the published Ishigami values (Saltelli
+    # et al. 2008: S = 0.3139, 0.4424, 0; ST = 0.5576, 0.4424, 0.2437) within sampling error.
+    n = 2**14
+    res = sobol_indices(ishigami, ISHIGAMI, n=n, rng=3, design=design, n_bootstrap=50)
+    shifted = sobol_indices(
+        lambda X: ishigami(X) + 1e6, ISHIGAMI, n=n, rng=3, design=design, n_bootstrap=50
+    )
+    for key in ("first", "total", "first_low", "first_high", "total_low", "total_high"):
+        np.testing.assert_allclose(getattr(shifted, key), getattr(res, key), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(shifted.variance, res.variance, rtol=1e-9)
+    assert shifted.mean[0] == pytest.approx(res.mean[0] + 1e6, rel=1e-15)
+    tol = 0.03 if design == "mc" else 0.012
+    np.testing.assert_allclose(shifted.first[0], [0.3139, 0.4424, 0.0], atol=tol)
+    np.testing.assert_allclose(shifted.total[0], [0.5576, 0.4424, 0.2437], atol=tol)
