@@ -394,7 +394,7 @@ def _study(
         print(f"warning: {w}", file=sys.stderr, flush=True)
     problem = allocation_problem(sens, options)
     allocs = {
-        "paper": rel.allocate_paper(
+        "paper": rel.allocate_target_matching(
             problem, target=options.target, cost_cap_ratio=options.cost_cap_ratio
         ),
         "min_cost": rel.allocate_min_cost(problem, target=options.target),

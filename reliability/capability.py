@@ -31,7 +31,7 @@ from scipy import stats
 from scipy.special import ndtr, ndtri
 
 from .exceptions import InputError
-from .results import SamplingResult, _Frozen
+from .results import FrozenResult, SamplingResult
 from .sampling import binomial_interval
 
 __all__ = [
@@ -186,7 +186,7 @@ def ppm_of_sampling(result: SamplingResult) -> tuple[float, float, float]:
 
 
 @dataclass(frozen=True, eq=False)
-class CapabilityResult(_Frozen):
+class CapabilityResult(FrozenResult):
     """Capability of one characteristic against a band (NaN where not defined or not sampled).
 
     Attributes:

@@ -34,7 +34,7 @@ from scipy.stats import qmc
 
 from .exceptions import InputError
 from .random_vector import RandomVector
-from .results import _Frozen
+from .results import FrozenResult
 from .variables import RngLike
 
 __all__ = [
@@ -115,7 +115,7 @@ def check_design(design: str) -> None:
 
 
 @dataclass(frozen=True, eq=False)
-class ReplicatedEstimate(_Frozen):
+class ReplicatedEstimate(FrozenResult):
     """Mean of ``R`` independent randomized estimates with its Student confidence interval.
 
     Attributes:

@@ -28,7 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.special import gammainc, gammaincc, gammainccinv, gammaincinv, gammaln, ndtr, ndtri
 
 from .exceptions import InputError
-from .variables import RandomBlock, RandomVariable, _as_float, _label, _phi
+from .variables import RandomBlock, RandomVariable, as_real, phi, var_label
 
 __all__ = ["RayleighVector", "TruncatedNormal", "UniformBall"]
 
@@ -56,26 +56,26 @@ class TruncatedNormal(RandomVariable):
     def __post_init__(self) -> None:
         kind = "TruncatedNormal"
         for key in ("mu", "sigma", "low", "high"):
-            object.__setattr__(self, key, _as_float(kind, self.name, key, getattr(self, key)))
+            object.__setattr__(self, key, as_real(kind, self.name, key, getattr(self, key)))
         for key in ("mu", "sigma"):
             if not math.isfinite(getattr(self, key)):
                 raise InputError(
-                    f"{_label(kind, self.name)}: {key} must be finite, got {getattr(self, key)}"
+                    f"{var_label(kind, self.name)}: {key} must be finite, got {getattr(self, key)}"
                 )
         if self.sigma <= 0.0:
-            raise InputError(f"{_label(kind, self.name)}: sigma must be > 0, got {self.sigma}")
+            raise InputError(f"{var_label(kind, self.name)}: sigma must be > 0, got {self.sigma}")
         if math.isnan(self.low) or math.isnan(self.high) or not self.low < self.high:
             raise InputError(
-                f"{_label(kind, self.name)}: low must be < high, got low={self.low}, "
+                f"{var_label(kind, self.name)}: low must be < high, got low={self.low}, "
                 f"high={self.high}"
             )
         if math.isinf(self.low) and math.isinf(self.high):
             raise InputError(
-                f"{_label(kind, self.name)}: at least one bound must be finite (else use Normal)"
+                f"{var_label(kind, self.name)}: at least one bound must be finite (else use Normal)"
             )
         if self._mass <= 1e-300:
             raise InputError(
-                f"{_label(kind, self.name)}: [low, high] = [{self.low}, {self.high}] holds no "
+                f"{var_label(kind, self.name)}: [low, high] = [{self.low}, {self.high}] holds no "
                 f"probability of N({self.mu}, {self.sigma}^2)"
             )
 
@@ -98,13 +98,13 @@ class TruncatedNormal(RandomVariable):
     def mean(self) -> float:
         """Mean of the truncated variable."""
         a, b, z = self._a, self._b, self._mass
-        return self.mu + self.sigma * float(_phi(np.float64(a)) - _phi(np.float64(b))) / z
+        return self.mu + self.sigma * float(phi(np.float64(a)) - phi(np.float64(b))) / z
 
     @property
     def std(self) -> float:
         """Standard deviation of the truncated variable."""
         a, b, z = self._a, self._b, self._mass
-        pa, pb = float(_phi(np.float64(a))), float(_phi(np.float64(b)))
+        pa, pb = float(phi(np.float64(a))), float(phi(np.float64(b)))
         apa = a * pa if math.isfinite(a) else 0.0
         bpb = b * pb if math.isfinite(b) else 0.0
         var = 1.0 + (apa - bpb) / z - ((pa - pb) / z) ** 2
@@ -116,7 +116,7 @@ class TruncatedNormal(RandomVariable):
     def pdf(self, x: ArrayLike) -> NDArray[np.float64]:
         x = np.asarray(x, dtype=float)
         inside = (x >= self.low) & (x <= self.high)
-        return np.where(inside, _phi(self._z(x)) / (self.sigma * self._mass), 0.0)
+        return np.where(inside, phi(self._z(x)) / (self.sigma * self._mass), 0.0)
 
     def cdf(self, x: ArrayLike) -> NDArray[np.float64]:
         return ndtr(self.u_from_x(x))
@@ -185,19 +185,19 @@ class _RadialBlock(RandomBlock):
 
     def _check(self, kind: str, scale_key: str) -> None:
         if isinstance(self.dim, bool) or not isinstance(self.dim, (int, np.integer)):
-            raise InputError(f"{_label(kind, self.name)}: dim must be an integer >= 1")
+            raise InputError(f"{var_label(kind, self.name)}: dim must be an integer >= 1")
         if self.dim < 1:
-            raise InputError(f"{_label(kind, self.name)}: dim must be >= 1, got dim={self.dim}")
-        scale = _as_float(kind, self.name, scale_key, getattr(self, scale_key))
+            raise InputError(f"{var_label(kind, self.name)}: dim must be >= 1, got dim={self.dim}")
+        scale = as_real(kind, self.name, scale_key, getattr(self, scale_key))
         if not (math.isfinite(scale) and scale > 0.0):
             raise InputError(
-                f"{_label(kind, self.name)}: {scale_key} must be > 0, got {scale_key}={scale}"
+                f"{var_label(kind, self.name)}: {scale_key} must be > 0, got {scale_key}={scale}"
             )
         object.__setattr__(self, scale_key, scale)
         center = (0.0,) * self.dim if self.center is None else tuple(map(float, self.center))
         if len(center) != self.dim or not all(map(math.isfinite, center)):
             raise InputError(
-                f"{_label(kind, self.name)}: center must be {self.dim} finite values, "
+                f"{var_label(kind, self.name)}: center must be {self.dim} finite values, "
                 f"got center={self.center!r}"
             )
         object.__setattr__(self, "center", center)

@@ -21,6 +21,7 @@ from scipy.special import ndtri
 __all__ = [
     "FORMResult",
     "FORMSystemResult",
+    "FrozenResult",
     "MVFOResult",
     "SORMResult",
     "SamplingResult",
@@ -90,8 +91,11 @@ def freeze_fields(obj: Any) -> None:
             object.__setattr__(obj, f.name, frozen)
 
 
-class _Frozen:
-    """Mixin freezing a frozen dataclass deeply (:func:`freeze_fields`)."""
+class FrozenResult:
+    """Mixin freezing a frozen dataclass deeply (:func:`freeze_fields`), also when unpickled.
+
+    Base of every result record (``@dataclass(frozen=True, eq=False) class R(FrozenResult)``).
+    """
 
     def __post_init__(self) -> None:
         freeze_fields(self)
@@ -102,7 +106,7 @@ class _Frozen:
 
 
 @dataclass(frozen=True, eq=False)
-class MVFOResult(_Frozen):
+class MVFOResult(FrozenResult):
     """Mean-value first-order (MVFO / FOSM) result for one or ``m`` limit states.
 
     Scalars become arrays of shape ``(m,)`` (and ``(d,)`` arrays become ``(m, d)``) when
@@ -134,7 +138,7 @@ class MVFOResult(_Frozen):
 
 
 @dataclass(frozen=True, eq=False)
-class TwoSidedMVFOResult(_Frozen):
+class TwoSidedMVFOResult(FrozenResult):
     """MVFO result for a response ``Y`` that must stay within ``lower < Y < upper``.
 
     ``reliability = Phi(beta_upper) + Phi(beta_lower) - 1`` and ``pf = pf_lower + pf_upper``
@@ -174,7 +178,7 @@ class TwoSidedMVFOResult(_Frozen):
 
 
 @dataclass(frozen=True, eq=False)
-class FORMResult(_Frozen):
+class FORMResult(FrozenResult):
     """First-order reliability method result.
 
     Attributes:
@@ -216,7 +220,7 @@ class FORMResult(_Frozen):
 
 
 @dataclass(frozen=True, eq=False)
-class SORMResult(_Frozen):
+class SORMResult(FrozenResult):
     """Second-order reliability result at the FORM design point.
 
     Attributes:
@@ -244,7 +248,7 @@ class SORMResult(_Frozen):
 
 
 @dataclass(frozen=True, eq=False)
-class SamplingResult(_Frozen):
+class SamplingResult(FrozenResult):
     """Sampling estimate of a probability of failure with its uncertainty.
 
     Attributes:
@@ -290,7 +294,7 @@ class SamplingResult(_Frozen):
 
 
 @dataclass(frozen=True, eq=False)
-class TwoSidedFORMResult(_Frozen):
+class TwoSidedFORMResult(FrozenResult):
     """FORM for ``lower < Y < upper`` as two tails: ``pf = pf_lower + pf_upper``.
 
     Attributes:
@@ -309,7 +313,7 @@ class TwoSidedFORMResult(_Frozen):
 
 
 @dataclass(frozen=True, eq=False)
-class FORMSystemResult(_Frozen):
+class FORMSystemResult(FrozenResult):
     """First-order bounds of a series system ``F = F_1 u ... u F_m``.
 
     Attributes:

@@ -46,14 +46,14 @@ from numpy.typing import ArrayLike, NDArray
 from .designs import MapFn, as_seed_sequence, evaluate_in_chunks, standard_normal_design
 from .exceptions import InputError, LimitStateError
 from .random_vector import RandomVector
-from .results import _Frozen
+from .results import FrozenResult
 from .variables import RandomBlock, RngLike
 
 __all__ = ["SobolResult", "sobol_indices"]
 
 
 @dataclass(frozen=True, eq=False)
-class SobolResult(_Frozen):
+class SobolResult(FrozenResult):
     """First-order and total Sobol indices of ``k`` outputs for ``G`` input groups.
 
     Index arrays have shape ``(k, G)`` (outputs along the first axis, groups along the

@@ -37,6 +37,9 @@ __all__ = [
     "RngLike",
     "Uniform",
     "as_generator",
+    "phi",
+    "as_real",
+    "var_label",
 ]
 
 RngLike = np.random.Generator | int | np.integer | np.random.SeedSequence
@@ -65,26 +68,33 @@ def as_generator(rng: RngLike) -> np.random.Generator:
     )
 
 
-def _phi(u: NDArray[np.float64]) -> NDArray[np.float64]:
+def phi(u: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Standard normal density ``phi(u) = exp(-u^2/2) / sqrt(2 pi)``, elementwise."""
     return _INV_SQRT_2PI * np.exp(-0.5 * u * u)
 
 
-def _label(kind: str, name: str | None) -> str:
+def var_label(kind: str, name: str | None) -> str:
+    """``"Normal 'x1'"`` (kind and name) or ``"Normal"`` (unnamed), to start messages."""
     return f"{kind} {name!r}" if name else kind
 
 
 def _check_finite(kind: str, name: str | None, **values: float) -> None:
     for key, value in values.items():
         if not math.isfinite(value):
-            raise InputError(f"{_label(kind, name)}: {key} must be finite, got {key}={value!r}")
+            raise InputError(f"{var_label(kind, name)}: {key} must be finite, got {key}={value!r}")
 
 
-def _as_float(kind: str, name: str | None, key: str, value: object) -> float:
+def as_real(kind: str, name: str | None, key: str, value: object) -> float:
+    """``float(value)`` of a distribution parameter ``key``.
+
+    Raises:
+        InputError: Naming the variable, ``key`` and ``value`` if it is not a real number.
+    """
     try:
         return float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
         raise InputError(
-            f"{_label(kind, name)}: {key} must be a real number, got {key}={value!r}"
+            f"{var_label(kind, name)}: {key} must be a real number, got {key}={value!r}"
         ) from None
 
 
@@ -143,13 +153,15 @@ class Normal(RandomVariable):
 
     def __post_init__(self) -> None:
         for key in ("mean", "std"):
-            object.__setattr__(self, key, _as_float("Normal", self.name, key, getattr(self, key)))
+            object.__setattr__(self, key, as_real("Normal", self.name, key, getattr(self, key)))
         _check_finite("Normal", self.name, mean=self.mean, std=self.std)
         if self.std <= 0.0:
-            raise InputError(f"{_label('Normal', self.name)}: std must be > 0, got std={self.std}")
+            raise InputError(
+                f"{var_label('Normal', self.name)}: std must be > 0, got std={self.std}"
+            )
 
     def pdf(self, x: ArrayLike) -> NDArray[np.float64]:
-        return _phi((np.asarray(x, dtype=float) - self.mean) / self.std) / self.std
+        return phi((np.asarray(x, dtype=float) - self.mean) / self.std) / self.std
 
     def cdf(self, x: ArrayLike) -> NDArray[np.float64]:
         return ndtr((np.asarray(x, dtype=float) - self.mean) / self.std)
@@ -190,16 +202,16 @@ class LogNormal(RandomVariable):
 
     def __post_init__(self) -> None:
         for key in ("mean", "std"):
-            value = _as_float("LogNormal", self.name, key, getattr(self, key))
+            value = as_real("LogNormal", self.name, key, getattr(self, key))
             object.__setattr__(self, key, value)
         _check_finite("LogNormal", self.name, mean=self.mean, std=self.std)
         if self.mean <= 0.0:
             raise InputError(
-                f"{_label('LogNormal', self.name)}: mean must be > 0, got mean={self.mean}"
+                f"{var_label('LogNormal', self.name)}: mean must be > 0, got mean={self.mean}"
             )
         if self.std <= 0.0:
             raise InputError(
-                f"{_label('LogNormal', self.name)}: std must be > 0, got std={self.std}"
+                f"{var_label('LogNormal', self.name)}: std must be > 0, got std={self.std}"
             )
 
     @classmethod
@@ -209,12 +221,12 @@ class LogNormal(RandomVariable):
         Raises:
             InputError: If ``sigma_log`` is not > 0 or a parameter is not finite.
         """
-        mu_log = _as_float("LogNormal", name, "mu_log", mu_log)
-        sigma_log = _as_float("LogNormal", name, "sigma_log", sigma_log)
+        mu_log = as_real("LogNormal", name, "mu_log", mu_log)
+        sigma_log = as_real("LogNormal", name, "sigma_log", sigma_log)
         _check_finite("LogNormal", name, mu_log=mu_log, sigma_log=sigma_log)
         if sigma_log <= 0.0:
             raise InputError(
-                f"{_label('LogNormal', name)}: sigma_log must be > 0, got sigma_log={sigma_log}"
+                f"{var_label('LogNormal', name)}: sigma_log must be > 0, got sigma_log={sigma_log}"
             )
         mean = math.exp(mu_log + 0.5 * sigma_log**2)
         std = mean * math.sqrt(math.expm1(sigma_log**2))
@@ -234,7 +246,7 @@ class LogNormal(RandomVariable):
         x = np.asarray(x, dtype=float)
         with np.errstate(divide="ignore", invalid="ignore"):
             z = (np.log(x) - self.mu_log) / self.sigma_log
-            out = _phi(z) / (self.sigma_log * x)
+            out = phi(z) / (self.sigma_log * x)
         return np.where(x > 0.0, out, 0.0)
 
     def cdf(self, x: ArrayLike) -> NDArray[np.float64]:
@@ -276,11 +288,11 @@ class Uniform(RandomVariable):
 
     def __post_init__(self) -> None:
         for key in ("low", "high"):
-            object.__setattr__(self, key, _as_float("Uniform", self.name, key, getattr(self, key)))
+            object.__setattr__(self, key, as_real("Uniform", self.name, key, getattr(self, key)))
         _check_finite("Uniform", self.name, low=self.low, high=self.high)
         if self.low >= self.high:
             raise InputError(
-                f"{_label('Uniform', self.name)}: low must be < high, "
+                f"{var_label('Uniform', self.name)}: low must be < high, "
                 f"got low={self.low}, high={self.high}"
             )
 
@@ -313,11 +325,11 @@ class Uniform(RandomVariable):
         return ndtri(self.cdf(x))
 
     def dx_du(self, u: ArrayLike) -> NDArray[np.float64]:
-        return (self.high - self.low) * _phi(np.asarray(u, dtype=float))
+        return (self.high - self.low) * phi(np.asarray(u, dtype=float))
 
     def d2x_du2(self, u: ArrayLike) -> NDArray[np.float64]:
         u = np.asarray(u, dtype=float)
-        return -(self.high - self.low) * u * _phi(u)
+        return -(self.high - self.low) * u * phi(u)
 
 
 class RandomBlock:

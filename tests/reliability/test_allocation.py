@@ -15,10 +15,10 @@ from reliability import (
     ConvergenceWarning,
     InputError,
     allocate_min_cost,
-    allocate_paper,
+    allocate_target_matching,
     ks_min,
     mvfo_two_sided_from_gradient,
-    paper_objective,
+    target_deviation_index,
     verify_allocation,
 )
 
@@ -224,7 +224,7 @@ def test_min_cost_analytic_optimum() -> None:
         ("SLSQP", "reliability"),
         ("trust-constr", "variance"),
     ]:
-        res = allocate_min_cost(p, method=method, constraint=constraint)
+        res = allocate_min_cost(p, target=TARGET, method=method, constraint=constraint)
         assert res.success, res.message
         np.testing.assert_allclose(res.T_opt, t_exact, rtol=1e-6)
         assert res.cost_optimal == pytest.approx(np.sum(w / t_exact), rel=1e-6)
@@ -248,9 +248,9 @@ def test_min_cost_two_positions_both_active() -> None:
         t_max=[1.0, 1.0],
         weights=[1.0, 1.0],
     )
-    res = allocate_min_cost(p)
+    res = allocate_min_cost(p, target=TARGET)
     assert res.success, res.message
-    check = verify_allocation(p, res.T_opt)
+    check = verify_allocation(p, res.T_opt, target=TARGET)
     assert check.feasible and np.all(check.reliability >= TARGET - 1e-9)
     # Both active: T^2 solves the 2x2 linear system s @ T^2 = sigma*^2.
     s = p.variance_coefficients[0]
@@ -266,20 +266,20 @@ def test_min_cost_two_positions_both_active() -> None:
     assert res.cost_optimal > 0.995 * best  # and the grid gets close
     # A single-variable tightening (v0 only) is feasible but more expensive.
     hand = np.array([t_both[0] * 0.8, t_both[1]])
-    assert verify_allocation(p, hand).feasible and p.cost(hand) > res.cost_optimal
+    assert verify_allocation(p, hand, target=TARGET).feasible and p.cost(hand) > res.cost_optimal
 
 
 def test_min_cost_random_problem(problem) -> None:
-    res = allocate_min_cost(problem)
+    res = allocate_min_cost(problem, target=TARGET)
     assert res.success, res.message
     assert res.formulation == "min_cost" and res.cost_cap is None
-    check = verify_allocation(problem, res.T_opt)
+    check = verify_allocation(problem, res.T_opt, target=TARGET)
     assert check.feasible
     assert np.all(check.reliability >= TARGET - 1e-9)
     np.testing.assert_allclose(check.min_reliability, res.min_reliability_optimal)
     # The convex program: the reliability form and trust-constr reach the same optimum.
     for kw in ({"constraint": "reliability"}, {"method": "trust-constr"}):
-        other = allocate_min_cost(problem, **kw)
+        other = allocate_min_cost(problem, target=TARGET, **kw)
         assert other.success, other.message
         assert other.cost_optimal == pytest.approx(res.cost_optimal, rel=1e-7)
     # History: record 0 at T0, one per iteration, read-only arrays.
@@ -291,16 +291,16 @@ def test_min_cost_random_problem(problem) -> None:
 
 
 def test_min_cost_from_other_start_and_loose_bounds_active(problem) -> None:
-    ref = allocate_min_cost(problem)
-    res = allocate_min_cost(problem, T0=np.full(5, 1.0))
+    ref = allocate_min_cost(problem, target=TARGET)
+    res = allocate_min_cost(problem, target=TARGET, T0=np.full(5, 1.0))
     assert res.success and res.cost_optimal == pytest.approx(ref.cost_optimal, rel=1e-7)
     # A binding upper bound: v2 cannot be loosened beyond half its optimum.
     cap2 = 0.5 * ref.T_opt[2]
     capped = make_problem(t_max=[5.0, 5.0, cap2, 5.0, 5.0], tolerances=[0.3, 0.3, cap2, 0.3, 0.3])
-    out = allocate_min_cost(capped)
+    out = allocate_min_cost(capped, target=TARGET)
     assert out.success, out.message
     assert out.T_opt[2] == pytest.approx(cap2, rel=1e-12)
-    assert verify_allocation(capped, out.T_opt).feasible
+    assert verify_allocation(capped, out.T_opt, target=TARGET).feasible
     assert out.cost_optimal >= ref.cost_optimal
 
 
@@ -310,15 +310,17 @@ def test_fixed_variable_is_left_alone() -> None:
         t_max=[5.0, 5.0, 0.2, 5.0, 5.0],
         tolerances=[0.3, 0.3, 0.2, 0.3, 0.3],
     )
-    slsqp = allocate_min_cost(fixed)
-    trust = allocate_min_cost(fixed, method="trust-constr")
-    paper = allocate_paper(fixed, cost_cap_ratio=0.89)
+    slsqp = allocate_min_cost(fixed, target=TARGET)
+    trust = allocate_min_cost(fixed, target=TARGET, method="trust-constr")
+    paper = allocate_target_matching(fixed, target=TARGET, cost_cap_ratio=0.89)
     for res in (slsqp, trust, paper):
         assert res.success, res.message
         assert res.T_opt[2] == 0.2
     assert trust.cost_optimal == pytest.approx(slsqp.cost_optimal, rel=1e-7)
     with pytest.raises(InputError, match="every variable is fixed"):
-        allocate_paper(make_problem(t_min=0.3, t_max=0.3), cost_cap_ratio=1.0)
+        allocate_target_matching(
+            make_problem(t_min=0.3, t_max=0.3), target=TARGET, cost_cap_ratio=1.0
+        )
 
 
 def test_min_cost_infeasible_target_names_the_position() -> None:
@@ -333,10 +335,10 @@ def test_min_cost_infeasible_target_names_the_position() -> None:
 
 def test_min_cost_failure_is_reported(problem) -> None:
     with pytest.warns(ConvergenceWarning):
-        res = allocate_min_cost(problem, max_iter=1)
+        res = allocate_min_cost(problem, target=TARGET, max_iter=1)
     assert not res.success
     with pytest.raises(ConvergenceError) as info:
-        allocate_min_cost(problem, max_iter=1, on_failure="raise")
+        allocate_min_cost(problem, target=TARGET, max_iter=1, on_failure="raise")
     assert info.value.iterations >= 1
 
 
@@ -379,16 +381,18 @@ def witness_problem() -> tuple[AllocationProblem, np.ndarray]:
 def test_paper_reaches_target_when_feasible() -> None:
     p, t_star = witness_problem()
     np.testing.assert_allclose(p.min_reliability(t_star)[0], TARGET, atol=1e-12)
-    res = allocate_paper(p, cost_cap_ratio=0.89)
+    res = allocate_target_matching(p, target=TARGET, cost_cap_ratio=0.89)
     assert res.success, res.message
-    assert res.formulation == "paper"
+    assert res.formulation == "target_matching"
     assert res.cost_cap == pytest.approx(0.89 * p.cost(p.tolerances))
     assert res.cost_cap >= p.cost(t_star)  # T* proves I = 0 is reachable under the cap
     assert res.cost_optimal <= res.cost_cap * (1 + 1e-9)
     assert res.objective_initial > 1e-7
     assert res.objective_optimal < 1e-12
     np.testing.assert_allclose(res.min_reliability_optimal, TARGET, atol=1e-6)
-    assert res.objective_optimal == pytest.approx(paper_objective(p, res.T_opt), abs=1e-18)
+    assert res.objective_optimal == pytest.approx(
+        target_deviation_index(p, res.T_opt, target=TARGET), abs=1e-18
+    )
     assert res.rho == pytest.approx(math.log(3) / (1e-6 * TARGET))
     assert res.ks_gap <= 1e-6 * TARGET * (1 + 1e-12)
     # History recorded through the callback; the best-so-far objective never increases.
@@ -443,24 +447,26 @@ def epigraph_reference(p: AllocationProblem, cap: float) -> np.ndarray:
 
 
 def test_paper_active_cap_matches_exact_epigraph(problem) -> None:
-    res = allocate_paper(problem, cost_cap_ratio=0.89)
+    res = allocate_target_matching(problem, target=TARGET, cost_cap_ratio=0.89)
     assert res.success, res.message
     assert res.cost_optimal == pytest.approx(res.cost_cap, rel=1e-9)  # the cap binds
     assert np.all(res.min_reliability_optimal < TARGET)  # epigraph reference is exact here
     t_ref = epigraph_reference(problem, res.cost_cap)
     assert problem.cost(t_ref) <= res.cost_cap * (1 + 1e-8)
-    i_ref = paper_objective(problem, t_ref)
+    i_ref = target_deviation_index(problem, t_ref, target=TARGET)
     assert res.objective_optimal <= i_ref * (1 + 1e-8)
     assert res.objective_optimal == pytest.approx(i_ref, rel=1e-6)
     np.testing.assert_allclose(res.T_opt, t_ref, rtol=1e-5)
     # Without continuation the same point is found on this problem.
-    direct = allocate_paper(problem, cost_cap_ratio=0.89, continuation=False)
+    direct = allocate_target_matching(
+        problem, target=TARGET, cost_cap_ratio=0.89, continuation=False
+    )
     assert direct.objective_optimal == pytest.approx(res.objective_optimal, rel=1e-8)
 
 
 def test_paper_absolute_cap_and_single_position() -> None:
     p = make_problem(n_p=1)
-    res = allocate_paper(p, cost_cap=p.cost(p.tolerances))
+    res = allocate_target_matching(p, target=TARGET, cost_cap=p.cost(p.tolerances))
     assert res.success, res.message
     assert res.rho is None and res.ks_gap is None  # n_p = 1: the min is the value itself
     assert res.cost_optimal <= res.cost_cap * (1 + 1e-9)
@@ -472,10 +478,12 @@ def test_paper_saturated_start(problem) -> None:
     t0 = np.full(5, 0.02)
     assert np.all(problem.reliability(t0) == 1.0)
     with pytest.warns(ConvergenceWarning, match="saturated"):
-        stuck = allocate_paper(problem, cost_cap_ratio=0.89, T0=t0, warm_start=False)
+        stuck = allocate_target_matching(
+            problem, target=TARGET, cost_cap_ratio=0.89, T0=t0, warm_start=False
+        )
     assert not stuck.success and "NOT AN OPTIMUM" in stuck.message
     # The automatic warm start in u = -log pf leaves the plateau; I = 0 is then reached.
-    res = allocate_paper(problem, cost_cap_ratio=0.89, T0=t0)
+    res = allocate_target_matching(problem, target=TARGET, cost_cap_ratio=0.89, T0=t0)
     assert res.success, res.message
     assert "warm start (log pf)" in res.message
     assert res.objective_optimal < 1e-12 and res.cost_optimal <= res.cost_cap * (1 + 1e-9)
@@ -502,13 +510,13 @@ def test_log_failure_probability(problem) -> None:
 
 def test_paper_cap_errors(problem) -> None:
     with pytest.raises(InputError, match="exactly one of cost_cap and cost_cap_ratio"):
-        allocate_paper(problem)
+        allocate_target_matching(problem, target=TARGET)
     with pytest.raises(InputError, match="exactly one of cost_cap and cost_cap_ratio"):
-        allocate_paper(problem, cost_cap=10.0, cost_cap_ratio=0.9)
+        allocate_target_matching(problem, target=TARGET, cost_cap=10.0, cost_cap_ratio=0.9)
     with pytest.raises(InputError, match=r"below Cost\(t_max\)"):
-        allocate_paper(problem, cost_cap=0.1)
+        allocate_target_matching(problem, target=TARGET, cost_cap=0.1)
     with pytest.raises(InputError, match="cost_cap_ratio must be > 0"):
-        allocate_paper(problem, cost_cap_ratio=-1.0)
+        allocate_target_matching(problem, target=TARGET, cost_cap_ratio=-1.0)
 
 
 # --------------------------------------------------------------------------------------------
@@ -518,14 +526,14 @@ def test_paper_cap_errors(problem) -> None:
 
 def test_verify_allocation(problem) -> None:
     t = problem.tolerances
-    check = verify_allocation(problem, t)
+    check = verify_allocation(problem, t, target=TARGET)
     margin = problem.reliability(t) - TARGET
     assert check.worst_margin == pytest.approx(margin.min(), abs=0)
     r, p = np.unravel_index(np.argmin(margin), margin.shape)
     assert (check.worst_response, check.worst_position) == (r, p)
     assert check.within_bounds and check.feasible == (margin.min() >= -1e-9)
     assert check.cost == pytest.approx(problem.cost(t))
-    outside = verify_allocation(problem, np.full(5, 6.0))
+    outside = verify_allocation(problem, np.full(5, 6.0), target=TARGET)
     assert not outside.within_bounds and not outside.feasible
 
 
@@ -574,13 +582,13 @@ def test_bad_call_arguments(problem) -> None:
     with pytest.raises(InputError, match="target must be a reliability in"):
         allocate_min_cost(problem, target=1.0)
     with pytest.raises(InputError, match=r"T0\[4\]=9.0 outside"):
-        allocate_min_cost(problem, T0=[0.3, 0.3, 0.3, 0.3, 9.0])
+        allocate_min_cost(problem, target=TARGET, T0=[0.3, 0.3, 0.3, 0.3, 9.0])
     with pytest.raises(InputError, match="method must be one of"):
-        allocate_min_cost(problem, method="BFGS")
+        allocate_min_cost(problem, target=TARGET, method="BFGS")
     with pytest.raises(InputError, match="constraint must be 'variance' or 'reliability'"):
-        allocate_min_cost(problem, constraint="min")
+        allocate_min_cost(problem, target=TARGET, constraint="min")
     with pytest.raises(InputError, match="on_failure must be"):
-        allocate_paper(problem, cost_cap_ratio=0.9, on_failure="ignore")
+        allocate_target_matching(problem, target=TARGET, cost_cap_ratio=0.9, on_failure="ignore")
 
 
 def test_problem_is_frozen(problem) -> None:
