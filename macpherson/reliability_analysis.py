@@ -212,7 +212,7 @@ def mvfo_over_travel(
             sens, lim.characteristic, design_sensitivity if relative else None
         )
         mu = mean if shift is None else mean + grad @ shift
-        r = rel.mvfo_two_sided_from_gradient(
+        r = rel.mvfo_from_gradient(
             mu, grad, sig, lower=mean - lim.band, upper=mean + lim.band, correlation=corr
         )
         c = grad * sig[None, :]
@@ -818,8 +818,8 @@ def form_at(
     ls = rel.LimitState(value, grad, name=name)
     # the limit state comes from a Newton solve converged to ~1e-12 relative: ask FORM for
     # 1e-6 on the design-point change and |g| rather than its default 1e-8
-    res = rel.form_two_sided(
-        ls, rv, lower=lower, upper=upper, form_options={"on_failure": "warn", "tol": form_tol}
+    res = rel.form(
+        rel.IntervalEvent(ls, lower=lower, upper=upper), rv, on_failure="warn", tol=form_tol
     )
     cm = tol.component_matrix()
     tails = [t for t in (res.lower, res.upper)]

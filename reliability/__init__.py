@@ -2,14 +2,18 @@
 
 Random variables (:mod:`~reliability.variables`, :mod:`~reliability.distributions`), random
 vectors with a Gaussian copula (:mod:`~reliability.random_vector`, :mod:`~reliability.copula`),
-limit states ``g(x)`` with ``g > 0`` safe
-(:mod:`~reliability.limit_state`), and the methods MVFO (:mod:`~reliability.mvfo`), FORM by
-iHL-RF (:mod:`~reliability.form`), SORM (:mod:`~reliability.sorm`), crude Monte Carlo and
-importance sampling (:mod:`~reliability.sampling`, with Latin hypercube and Sobol' designs
-from :mod:`~reliability.designs`), Sobol indices (:mod:`~reliability.sensitivity_indices`),
-capability and ppm (:mod:`~reliability.capability`), and an optional OpenTURNS export
-(:mod:`~reliability.openturns_interop`, not imported here). Benchmarks with known answers are in
-:mod:`~reliability.usecases`. Runtime dependencies: numpy, scipy, tqdm.
+limit states ``g(x)`` with ``g > 0`` safe (:mod:`~reliability.limit_state`), one event object
+for every method, a response leaving an interval (:class:`~reliability.IntervalEvent`,
+:mod:`~reliability.events`; a limit state is the event ``g <= 0``), and the methods MVFO
+(:mod:`~reliability.mvfo`), FORM by iHL-RF (:mod:`~reliability.form`), SORM
+(:mod:`~reliability.sorm`), crude Monte Carlo and importance sampling
+(:mod:`~reliability.sampling`, with Latin hypercube and Sobol' designs from
+:mod:`~reliability.designs` and the options of :mod:`~reliability.sampling_options`), Sobol
+indices (:mod:`~reliability.sensitivity_indices`), capability and ppm
+(:mod:`~reliability.capability`), tolerance allocation (:mod:`~reliability.allocation`), and an
+optional OpenTURNS export (:mod:`~reliability.openturns_interop`, not imported here).
+Benchmarks with known answers are in :mod:`~reliability.usecases`. Runtime dependencies:
+numpy, scipy, tqdm.
 """
 
 from . import usecases
@@ -47,6 +51,7 @@ from .designs import (
     standard_normal_design,
 )
 from .distributions import RayleighVector, TruncatedNormal, UniformBall
+from .events import EventLike, IntervalEvent, as_event
 from .exceptions import (
     ConvergenceError,
     ConvergenceWarning,
@@ -54,9 +59,9 @@ from .exceptions import (
     LimitStateError,
     ReliabilityError,
 )
-from .form import form, form_series_bounds, form_two_sided
+from .form import form, form_series_bounds
 from .limit_state import LimitState, as_limit_state
-from .mvfo import mvfo, mvfo_from_gradient, mvfo_two_sided, mvfo_two_sided_from_gradient
+from .mvfo import mvfo, mvfo_from_gradient
 from .random_vector import RandomVector
 from .results import (
     FORMResult,
@@ -64,8 +69,6 @@ from .results import (
     MVFOResult,
     SamplingResult,
     SORMResult,
-    TwoSidedFORMResult,
-    TwoSidedMVFOResult,
 )
 from .sampling import (
     binomial_interval,
@@ -73,8 +76,8 @@ from .sampling import (
     importance_sampling,
     monte_carlo,
     monte_carlo_system,
-    monte_carlo_two_sided,
 )
+from .sampling_options import SamplingOptions
 from .sensitivity_indices import SobolResult, sobol_indices
 from .sorm import main_curvatures, sorm, sorm_probabilities
 from .variables import (
@@ -95,10 +98,12 @@ __all__ = [
     "ConvergenceError",
     "ConvergenceWarning",
     "DESIGNS",
+    "EventLike",
     "FORMResult",
     "FORMSystemResult",
     "GaussianCopula",
     "InputError",
+    "IntervalEvent",
     "LimitState",
     "LimitStateError",
     "LogNormal",
@@ -111,15 +116,15 @@ __all__ = [
     "ReliabilityError",
     "ReplicatedEstimate",
     "SORMResult",
+    "SamplingOptions",
     "SamplingResult",
     "SobolResult",
     "TruncatedNormal",
-    "TwoSidedFORMResult",
-    "TwoSidedMVFOResult",
     "Uniform",
     "UniformBall",
     "allocate_min_cost",
     "allocate_target_matching",
+    "as_event",
     "as_generator",
     "as_limit_state",
     "as_seed_sequence",
@@ -131,17 +136,13 @@ __all__ = [
     "estimate_probability",
     "form",
     "form_series_bounds",
-    "form_two_sided",
     "importance_sampling",
     "ks_min",
     "main_curvatures",
     "monte_carlo",
     "monte_carlo_system",
-    "monte_carlo_two_sided",
     "mvfo",
     "mvfo_from_gradient",
-    "mvfo_two_sided",
-    "mvfo_two_sided_from_gradient",
     "ppm",
     "ppm_interval",
     "ppm_normal",

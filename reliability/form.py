@@ -20,6 +20,10 @@ point) and ``|G(u_k)| <= tol max(|G(u_0)|, |grad G(u_0)|)`` (the second term, th
 ``g`` over one standard deviation, keeps the test meaningful when ``u_0`` is close to the
 surface). Then ``alpha = -grad G / |grad G|``,
 ``beta = alpha . u*`` (negative when the origin is in the failure domain), ``pf = Phi(-beta)``.
+
+The event is an :class:`~reliability.IntervalEvent` (or a limit state ``g``, the event
+``g <= 0``); a two-sided one is solved tail by tail and its disjoint tails' probabilities are
+added (:func:`combine_tails`).
 """
 
 from __future__ import annotations
@@ -32,14 +36,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import integrate
-from scipy.special import ndtr
+from scipy.special import ndtr, ndtri
 
+from .events import EventLike, as_event
 from .exceptions import ConvergenceError, ConvergenceWarning, InputError, LimitStateError
-from .limit_state import LimitState, LimitStateLike, as_limit_state
+from .limit_state import LimitState
 from .random_vector import RandomVector
-from .results import FORMResult, FORMSystemResult, TwoSidedFORMResult
+from .results import FORMResult, FORMSystemResult
 
-__all__ = ["form", "form_series_bounds", "form_two_sided", "ustar_gradient"]
+__all__ = ["combine_tails", "form", "form_series_bounds", "ustar_gradient"]
 
 METHOD = "FORM (iHL-RF)"
 
@@ -65,7 +70,7 @@ def _check_options(tol: float, max_iter: int, on_failure: str) -> None:
 
 
 def form(
-    limit_state: LimitStateLike,
+    event: EventLike,
     variables: RandomVector,
     *,
     u0: ArrayLike | None = None,
@@ -78,8 +83,16 @@ def form(
 ) -> FORMResult:
     """FORM by iHL-RF with an Armijo line search on ``m(u) = |u|^2/2 + c|G(u)|``.
 
+    A two-sided :class:`~reliability.IntervalEvent` is the union of its two tails
+    ``Y <= lower`` and ``Y >= upper``; they are disjoint, so FORM runs on each tail's limit
+    state (``Y - lower`` and ``upper - Y``, the same options and ``u0`` for both) and the
+    result (``side="interval"``) has ``pf = pf_lower + pf_upper`` with both tail results in
+    ``tails`` (:meth:`FORMResult.tail`, ``.lower``, ``.upper``). The sum neglects nothing of
+    the union; what it inherits is each tail's first-order error.
+
     Args:
-        limit_state: ``g(x)`` (safe if > 0) as a :class:`~reliability.LimitState` or callable.
+        event: An :class:`~reliability.IntervalEvent`, or a limit state ``g`` (failure
+            ``g <= 0``) as a :class:`~reliability.LimitState` or callable.
         variables: The random variables (independent, or with a copula / random blocks).
         u0: Starting point in standard space, shape ``(d,)``; default the origin.
         tol: Tolerance of both criteria: ``|d| <= tol max(1, |u|)`` and
@@ -104,7 +117,75 @@ def form(
         raise InputError(f"form: need gamma > 1 and 0 < armijo < 1, got {gamma=}, {armijo=}")
     if isinstance(max_halvings, bool) or not isinstance(max_halvings, int) or max_halvings < 0:
         raise InputError(f"form: max_halvings must be an integer >= 0, got {max_halvings!r}")
-    ls = as_limit_state(limit_state)
+    ev = as_event(event)
+    tails = tuple(
+        _form_tail(
+            ev.limit_state(side),
+            variables,
+            side=side,
+            u0=u0,
+            tol=tol,
+            max_iter=max_iter,
+            on_failure=on_failure,
+            gamma=gamma,
+            armijo=armijo,
+            max_halvings=max_halvings,
+        )
+        for side in ev.sides
+    )
+    return tails[0] if len(tails) == 1 else combine_tails(tails)
+
+
+def combine_tails(tails: Sequence[FORMResult]) -> FORMResult:
+    """The FORM result of a two-sided event from those of its disjoint tails.
+
+    ``pf = sum pf_k``, ``reliability = 1 - pf``, ``beta = -Phi^-1(pf)``; counts summed,
+    ``converged`` if all, ``residual`` the largest; the design-point fields are those of the
+    more probable tail (the first on a tie).
+
+    Raises:
+        InputError: Unless ``tails`` are one-tail results of distinct sides.
+    """
+    sides = [t.side for t in tails]
+    if len(tails) < 2 or len(set(sides)) != len(sides) or "interval" in sides:
+        raise InputError(f"combine_tails: needs one-tail results of distinct sides, got {sides}")
+    pf = sum(t.pf for t in tails)
+    dom = max(tails, key=lambda t: t.pf)
+    return FORMResult(
+        beta=float(-ndtri(pf)),
+        pf=pf,
+        reliability=1.0 - pf,
+        u_star=dom.u_star,
+        x_star=dom.x_star,
+        alpha=dom.alpha,
+        importance=dom.importance,
+        g_star=dom.g_star,
+        gradient_u=dom.gradient_u,
+        iterations=sum(t.iterations for t in tails),
+        n_calls=sum(t.n_calls for t in tails),
+        n_grad_calls=sum(t.n_grad_calls for t in tails),
+        converged=all(t.converged for t in tails),
+        residual=max(t.residual for t in tails),
+        names=dom.names,
+        side="interval",
+        tails=tuple(tails),
+    )
+
+
+def _form_tail(
+    ls: LimitState,
+    variables: RandomVector,
+    *,
+    side: str,
+    u0: ArrayLike | None,
+    tol: float,
+    max_iter: int,
+    on_failure: str,
+    gamma: float,
+    armijo: float,
+    max_halvings: int,
+) -> FORMResult:
+    """iHL-RF on one limit state (options already checked)."""
     d = variables.dim
     u = np.zeros(d) if u0 is None else np.array(u0, dtype=float)
     if u.shape != (d,) or not np.all(np.isfinite(u)):
@@ -166,7 +247,7 @@ def form(
         )
         if on_failure == "raise":
             raise ConvergenceError(message, method=METHOD, iterations=iterations, residual=residual)
-        warnings.warn(message, ConvergenceWarning, stacklevel=2)
+        warnings.warn(message, ConvergenceWarning, stacklevel=4)
     return FORMResult(
         beta=beta,
         pf=float(ndtr(-beta)),
@@ -183,50 +264,7 @@ def form(
         converged=converged,
         residual=float(residual),
         names=variables.names,
-    )
-
-
-def form_two_sided(
-    response: LimitStateLike,
-    variables: RandomVector,
-    *,
-    lower: float,
-    upper: float,
-    form_options: Mapping[str, Any] | None = None,
-) -> TwoSidedFORMResult:
-    """FORM for a response that must stay in ``(lower, upper)``, as two tails.
-
-    Runs :func:`form` on ``g_lower = Y - lower`` and ``g_upper = upper - Y`` (a tail whose bound
-    is infinite is skipped) and returns ``pf = pf_lower + pf_upper``, which neglects the
-    (first-order negligible) overlap of the two tails.
-
-    Args:
-        response: ``Y(x)`` as a :class:`~reliability.LimitState` or callable.
-        variables: The random variables (independent, or with a copula / random blocks).
-        lower: Lower bound (``-inf`` for none).
-        upper: Upper bound (``+inf`` for none).
-        form_options: Keyword options of :func:`form` (``tol``, ``max_iter``, ``on_failure``).
-
-    Raises:
-        InputError: If ``lower >= upper``, a bound is NaN, or both are infinite.
-    """
-    lower, upper = float(lower), float(upper)
-    if math.isnan(lower) or math.isnan(upper) or lower >= upper:
-        raise InputError(f"form_two_sided: need lower < upper, got lower={lower}, upper={upper}")
-    if math.isinf(lower) and math.isinf(upper):
-        raise InputError("form_two_sided: at least one bound must be finite, got both infinite")
-    ls = as_limit_state(response, name="Y")
-    res_lo = res_up = None
-    if math.isfinite(lower):
-        g_lo = ls.affine(-lower, 1.0, name=f"{ls.name} - {lower:g}")
-        res_lo = form(g_lo, variables, **(form_options or {}))
-    if math.isfinite(upper):
-        g_up = ls.affine(upper, -1.0, name=f"{upper:g} - {ls.name}")
-        res_up = form(g_up, variables, **(form_options or {}))
-    pf = sum(r.pf for r in (res_lo, res_up) if r is not None)
-    converged = all(r.converged for r in (res_lo, res_up) if r is not None)
-    return TwoSidedFORMResult(
-        pf=pf, reliability=1.0 - pf, lower=res_lo, upper=res_up, converged=converged
+        side=side,
     )
 
 
@@ -246,7 +284,7 @@ def _bivariate_tail(beta_1: float, beta_2: float, rho: float) -> float:
 
 
 def form_series_bounds(
-    limit_states: Sequence[LimitStateLike],
+    events: Sequence[EventLike],
     variables: RandomVector,
     *,
     form_options: Mapping[str, Any] | None = None,
@@ -266,15 +304,18 @@ def form_series_bounds(
     the *linearized* system; curvature of the components is not accounted for.
 
     Args:
-        limit_states: The component limit states.
+        events: The components: limit states ``g_k`` (failure ``g_k <= 0``) or
+            :class:`~reliability.IntervalEvent` s, a two-sided event counting as its two tails
+            (two components).
         variables: The random variables (independent, or with a copula / random blocks).
         form_options: Keyword options of :func:`form`, used for each component.
     """
-    if len(limit_states) == 0:
-        raise InputError("form_series_bounds: needs at least one limit state, got none")
+    if len(events) == 0:
+        raise InputError("form_series_bounds: needs at least one event, got none")
     comps = tuple(
-        form(as_limit_state(g, name=f"g{k + 1}"), variables, **(form_options or {}))
-        for k, g in enumerate(limit_states)
+        form(ls, variables, **(form_options or {}))
+        for k, e in enumerate(events)
+        for ls in as_event(e, name=f"g{k + 1}").limit_states()
     )
     alphas = np.array([c.alpha for c in comps])
     rho = np.clip(alphas @ alphas.T, -1.0, 1.0)

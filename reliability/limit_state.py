@@ -2,7 +2,7 @@
 
 Convention: ``g(x) > 0`` is safe and ``g(x) <= 0`` is failure (the surface ``g = 0`` is counted
 as failure; it has probability zero for continuous variables). The same wrapper also serves for a
-plain response ``Y(x)`` in two-sided problems (``lower < Y < upper``).
+plain response ``Y(x)`` of an :class:`~reliability.IntervalEvent` (``lower < Y < upper``).
 """
 
 from __future__ import annotations
@@ -214,7 +214,8 @@ class LimitState:
     def affine(self, offset: float, scale: float, *, name: str | None = None) -> LimitState:
         """New limit state ``offset + scale * self(x)``, with its own call counters.
 
-        Used to turn a response ``Y`` into the limit states ``upper - Y`` and ``Y - lower``.
+        Used to turn a response ``Y`` into the limit states ``upper - Y`` and ``Y - lower`` of
+        an :class:`~reliability.IntervalEvent`.
         Analytic gradient, Hessian and batch functions carry over.
         """
         offset, scale = float(offset), float(scale)

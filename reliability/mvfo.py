@@ -1,41 +1,45 @@
-"""Mean-value first-order (MVFO, a.k.a. FOSM / Cornell) reliability.
+"""Mean-value first-order (MVFO, a.k.a. FOSM / Cornell) reliability of an interval event.
 
-``g`` is linearized at the mean point ``mu_x`` of independent variables with standard deviations
-``sigma_i``:
+The response ``Y`` is linearized at the mean point ``mu_x`` of variables with standard
+deviations ``sigma_i``:
 
 .. math::
 
-    \\mu_g \\approx g(\\mu_x), \\quad
-    \\sigma_g \\approx \\sqrt{\\textstyle\\sum_i (a_i \\sigma_i)^2}, \\quad
-    a_i = \\partial g / \\partial x_i (\\mu_x), \\quad
-    \\beta = \\mu_g / \\sigma_g, \\quad p_f = \\Phi(-\\beta),
+    \\mu_Y \approx Y(\\mu_x), \\quad
+    \\sigma_Y \approx \\sqrt{\textstyle\\sum_i (a_i \\sigma_i)^2}, \\quad
+    a_i = \\partial Y / \\partial x_i (\\mu_x),
 
-and the variance share (importance) of variable ``i`` is ``(a_i sigma_i)^2 / sigma_g^2``. The
-two-sided variant treats a response ``Y`` with bounds ``lower < Y < upper``:
-``P(lower < Y < upper) = Phi(beta_upper) + Phi(beta_lower) - 1``.
+and the event ``Y <= lower or Y >= upper`` (:class:`~reliability.IntervalEvent`) has the two
+disjoint tails
 
-The array entry points (``*_from_gradient``) take means and gradients computed elsewhere (e.g.
-by an adjoint solver) and are vectorized over ``m`` limit states.
+.. math::
+
+    \beta_l = (\\mu_Y - l) / \\sigma_Y, \\quad \beta_u = (u - \\mu_Y) / \\sigma_Y, \\quad
+    p_f = \\Phi(-\beta_l) + \\Phi(-\beta_u),
+
+so ``P(lower < Y < upper) = Phi(beta_u) + Phi(beta_l) - 1``. A limit state ``g`` is the event
+``lower = 0``: ``beta = mu_g / sigma_g``, ``pf = Phi(-beta)``. The variance share (importance)
+of variable ``i`` is ``(a_i sigma_i)^2 / sigma_Y^2``.
+
+The array entry point :func:`mvfo_from_gradient` takes means and gradients computed elsewhere
+(e.g. by an adjoint solver) and is vectorized over ``m`` responses.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.special import ndtr
+from scipy.special import ndtr, ndtri
 
 from .copula import validate_correlation
+from .events import EventLike, as_event
 from .exceptions import InputError
-from .limit_state import LimitStateLike, as_limit_state
 from .random_vector import RandomVector
-from .results import MVFOResult, TwoSidedMVFOResult
+from .results import MVFOResult
 
-__all__ = [
-    "mvfo",
-    "mvfo_from_gradient",
-    "mvfo_two_sided",
-    "mvfo_two_sided_from_gradient",
-]
+__all__ = ["mvfo", "mvfo_from_gradient"]
 
 
 def _finite(name: str, value: ArrayLike) -> NDArray[np.float64]:
@@ -117,37 +121,81 @@ def _out(a: NDArray[np.float64]) -> float | NDArray[np.float64]:
 
 
 def mvfo_from_gradient(
-    mean_g: ArrayLike,
+    mean: ArrayLike,
     gradient: ArrayLike,
     std: ArrayLike,
     *,
+    lower: ArrayLike = 0.0,
+    upper: ArrayLike = math.inf,
     correlation: ArrayLike | None = None,
 ) -> MVFOResult:
-    """MVFO from a mean value and gradient computed by the caller (vectorized).
+    """MVFO of the event ``Y <= lower or Y >= upper`` from a mean and gradient (vectorized).
+
+    The array counterpart of :func:`mvfo` for values computed elsewhere (e.g. by an adjoint
+    solver). The default bounds ``lower = 0``, ``upper = inf`` make it the limit-state event
+    ``g <= 0`` of ``g = Y``.
 
     Args:
-        mean_g: ``g(mu_x)``, scalar or shape ``(m,)`` for ``m`` limit states.
-        gradient: ``dg/dx`` at ``mu_x``, shape ``(d,)`` or ``(m, d)``.
+        mean: ``Y(mu_x)``, scalar or shape ``(m,)`` for ``m`` responses.
+        gradient: ``dY/dx`` at ``mu_x``, shape ``(d,)`` or ``(m, d)``.
         std: Standard deviations ``sigma_i`` of the variables, shape ``(d,)`` (or ``(m, d)``).
+        lower: Lower bound(s) of the safe interval, broadcastable to ``mean``; ``-inf`` for
+            none.
+        upper: Upper bound(s), broadcastable to ``mean``; ``+inf`` for none.
         correlation: Optional ``(d, d)`` linear correlation matrix of the variables; then
-            ``sigma_g^2 = sum_ij a_i s_i R_ij a_j s_j`` and the importances are the covariance
-            shares ``c_i (R c)_i / sigma_g^2`` (``c = a * s``), which sum to 1.
+            ``sigma_Y^2 = sum_ij a_i s_i R_ij a_j s_j`` and the importances are the covariance
+            shares ``c_i (R c)_i / sigma_Y^2`` (``c = a * s``), which sum to 1.
 
     Returns:
         An :class:`MVFOResult`; its scalar fields are arrays of shape ``(m,)`` for array input.
 
     Raises:
-        InputError: On inconsistent shapes, non-finite values, ``std <= 0``, or a limit state
-            with zero gradient and zero mean.
+        InputError: On inconsistent shapes, non-finite values, ``std <= 0``, NaN bounds,
+            ``lower >= upper``, both bounds infinite, or a zero gradient with the mean on a
+            bound.
     """
-    mean_a, grad_a, sigma, alpha, shares = _linearize(mean_g, gradient, std, "mean_g", correlation)
-    beta = _ratio(mean_a, sigma, "mvfo")
+    mean_a, grad_a, sigma, alpha, shares = _linearize(mean, gradient, std, "mean", correlation)
+    lo = np.asarray(lower, dtype=float)
+    up = np.asarray(upper, dtype=float)
+    if np.any(np.isnan(lo)) or np.any(np.isnan(up)):
+        raise InputError(f"bounds must not be NaN, got lower={lower!r}, upper={upper!r}")
+    try:
+        lo, up, _ = np.broadcast_arrays(lo, up, mean_a)
+    except ValueError:
+        raise InputError(
+            f"lower/upper of shapes {lo.shape}/{up.shape} do not broadcast to mean {mean_a.shape}"
+        ) from None
+    if np.any(lo >= up):
+        raise InputError(f"lower must be < upper, got lower={lower!r}, upper={upper!r}")
+    has_lo, has_up = np.isfinite(lo), np.isfinite(up)
+    if not np.all(has_lo | has_up):
+        raise InputError(
+            f"give a finite lower and/or upper bound, got lower={lower!r}, upper={upper!r}"
+        )
+    beta_lo = _ratio(mean_a - lo, sigma, "mvfo (lower)")
+    beta_up = _ratio(up - mean_a, sigma, "mvfo (upper)")
+    pf_lo, pf_up = ndtr(-beta_lo), ndtr(-beta_up)
+    pf = pf_lo + pf_up
+    one_sided = ~(has_lo & has_up)
+    beta = np.where(has_lo & ~has_up, beta_lo, np.where(has_up & ~has_lo, beta_up, -ndtri(pf)))
+    reliability = np.where(
+        one_sided, ndtr(np.where(has_lo, beta_lo, beta_up)), ndtr(beta_up) + ndtr(beta_lo) - 1.0
+    )
+    # alpha points towards the failure of the more probable tail: + for the upper tail
+    upper_dominates = (pf_up > pf_lo)[..., None]
+    alpha = np.where(upper_dominates, -alpha, alpha)
     return MVFOResult(
         beta=_out(beta),
-        pf=_out(ndtr(-beta)),
-        reliability=_out(ndtr(beta)),
-        mean_g=_out(mean_a),
-        std_g=_out(sigma),
+        pf=_out(pf),
+        reliability=_out(reliability),
+        mean=_out(mean_a),
+        std=_out(sigma),
+        lower=_out(np.array(lo)),
+        upper=_out(np.array(up)),
+        beta_lower=_out(beta_lo),
+        beta_upper=_out(beta_up),
+        pf_lower=_out(pf_lo),
+        pf_upper=_out(pf_up),
         gradient=grad_a,
         alpha=alpha,
         importance=shares,
@@ -162,115 +210,32 @@ def _correlation(variables: RandomVector) -> NDArray[np.float64] | None:
     return None if np.array_equal(R, np.eye(variables.dim)) else R
 
 
-def mvfo(limit_state: LimitStateLike, variables: RandomVector) -> MVFOResult:
-    """Mean-value first-order reliability of ``g``: one ``g`` call plus one gradient.
+def mvfo(event: EventLike, variables: RandomVector) -> MVFOResult:
+    """Mean-value first-order probability of an event: one call of ``Y`` plus one gradient.
 
     Args:
-        limit_state: ``g(x)`` (safe if > 0), a :class:`~reliability.LimitState` or callable.
+        event: An :class:`~reliability.IntervalEvent` ``Y <= lower or Y >= upper``, or a limit
+            state ``g`` (the event ``g <= 0``) as a :class:`~reliability.LimitState` or
+            callable.
         variables: The random variables; with a copula the first-order variance is
             ``a^T Sigma a`` with the covariance ``Sigma`` of ``x``
             (:attr:`~reliability.RandomVector.covariance`).
 
     Returns:
-        :class:`MVFOResult` with ``beta = g(mu) / sigma_g`` and ``pf = Phi(-beta)``.
+        :class:`MVFOResult`: ``beta_lower = (mu_Y - lower) / sigma_Y``,
+        ``beta_upper = (upper - mu_Y) / sigma_Y``, ``pf = Phi(-beta_lower) + Phi(-beta_upper)``;
+        for a limit state ``beta = g(mu) / sigma_g`` and ``pf = Phi(-beta)``.
     """
-    ls = as_limit_state(limit_state)
+    ev = as_event(event)
+    ls = ev.response
     calls0 = ls.n_calls
     mean = variables.mean
-    mean_g = ls(mean)
-    grad = ls.gradient(mean)
-    res = mvfo_from_gradient(mean_g, grad, variables.std, correlation=_correlation(variables))
-    return MVFOResult(**{**res.__dict__, "n_calls": ls.n_calls - calls0, "names": variables.names})
-
-
-def mvfo_two_sided_from_gradient(
-    mean: ArrayLike,
-    gradient: ArrayLike,
-    std: ArrayLike,
-    *,
-    lower: ArrayLike,
-    upper: ArrayLike,
-    correlation: ArrayLike | None = None,
-) -> TwoSidedMVFOResult:
-    """Two-sided MVFO for ``lower < Y < upper`` from a mean and gradient (vectorized).
-
-    Args:
-        mean: ``Y(mu_x)``, scalar or shape ``(m,)``.
-        gradient: ``dY/dx`` at ``mu_x``, shape ``(d,)`` or ``(m, d)``.
-        std: Standard deviations of the variables, shape ``(d,)`` (or ``(m, d)``).
-        lower: Lower bound(s), broadcastable to ``mean``; ``-inf`` for none.
-        upper: Upper bound(s), broadcastable to ``mean``; ``+inf`` for none.
-        correlation: Optional ``(d, d)`` correlation matrix of the variables (see
-            :func:`mvfo_from_gradient`).
-
-    Returns:
-        :class:`TwoSidedMVFOResult`.
-
-    Raises:
-        InputError: On bad shapes, NaN bounds or ``lower >= upper``.
-    """
-    mean_a, grad_a, sigma, _, importance = _linearize(mean, gradient, std, "mean", correlation)
-    lo = np.asarray(lower, dtype=float)
-    up = np.asarray(upper, dtype=float)
-    if np.any(np.isnan(lo)) or np.any(np.isnan(up)):
-        raise InputError(f"bounds must not be NaN, got lower={lower!r}, upper={upper!r}")
-    try:
-        lo, up, _ = np.broadcast_arrays(lo, up, mean_a)
-    except ValueError:
-        raise InputError(
-            f"lower/upper of shapes {lo.shape}/{up.shape} do not broadcast to mean {mean_a.shape}"
-        ) from None
-    if np.any(lo >= up):
-        raise InputError(f"lower must be < upper, got lower={lower!r}, upper={upper!r}")
-    beta_up = _ratio(up - mean_a, sigma, "mvfo_two_sided (upper)")
-    beta_lo = _ratio(mean_a - lo, sigma, "mvfo_two_sided (lower)")
-    pf_up, pf_lo = ndtr(-beta_up), ndtr(-beta_lo)
-    return TwoSidedMVFOResult(
-        mean=_out(mean_a),
-        std=_out(sigma),
-        lower=_out(np.array(lo)),
-        upper=_out(np.array(up)),
-        beta_lower=_out(beta_lo),
-        beta_upper=_out(beta_up),
-        pf_lower=_out(pf_lo),
-        pf_upper=_out(pf_up),
-        pf=_out(pf_lo + pf_up),
-        reliability=_out(ndtr(beta_up) + ndtr(beta_lo) - 1.0),
-        gradient=grad_a,
-        importance=importance,
-    )
-
-
-def mvfo_two_sided(
-    response: LimitStateLike,
-    variables: RandomVector,
-    *,
-    lower: float,
-    upper: float,
-) -> TwoSidedMVFOResult:
-    """Two-sided MVFO: probability that the response leaves ``(lower, upper)``.
-
-    Args:
-        response: ``Y(x)`` as a :class:`~reliability.LimitState` or callable.
-        variables: The random variables (with a copula: see :func:`mvfo`).
-        lower: Lower bound of ``Y`` (``-inf`` for none).
-        upper: Upper bound of ``Y`` (``+inf`` for none).
-
-    Returns:
-        :class:`TwoSidedMVFOResult` with
-        ``reliability = Phi((upper - mu_Y)/sigma_Y) + Phi((mu_Y - lower)/sigma_Y) - 1``.
-    """
-    ls = as_limit_state(response, name="Y")
-    calls0 = ls.n_calls
-    mean = variables.mean
-    res = mvfo_two_sided_from_gradient(
+    res = mvfo_from_gradient(
         ls(mean),
         ls.gradient(mean),
         variables.std,
-        lower=lower,
-        upper=upper,
+        lower=ev.lower,
+        upper=ev.upper,
         correlation=_correlation(variables),
     )
-    return TwoSidedMVFOResult(
-        **{**res.__dict__, "n_calls": ls.n_calls - calls0, "names": variables.names}
-    )
+    return MVFOResult(**{**res.__dict__, "n_calls": ls.n_calls - calls0, "names": variables.names})

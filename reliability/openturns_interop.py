@@ -11,8 +11,9 @@
   :meth:`~reliability.RandomVector.to_u`, so FORM design points and indices coincide.
   Random blocks (:class:`~reliability.UniformBall`, :class:`~reliability.RayleighVector`)
   have no OpenTURNS counterpart and are refused.
-* :func:`to_openturns_event`: the failure event ``g(X) <= 0`` as an
-  ``openturns.ThresholdEvent`` for OpenTURNS' algorithms (FORM, subset simulation,
+* :func:`to_openturns_event`: an event (a limit state's ``g(X) <= 0``, an
+  :class:`~reliability.IntervalEvent`) as an ``openturns.ThresholdEvent`` (one tail) or
+  ``openturns.UnionEvent`` (two) for OpenTURNS' algorithms (FORM, subset simulation,
   directional sampling, ...).
 
 Importing this module without OpenTURNS installed raises :class:`ImportError` with the
@@ -27,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from .distributions import TruncatedNormal
+from .events import EventLike, as_event
 from .exceptions import InputError
 from .limit_state import LimitStateLike, as_limit_state
 from .random_vector import RandomVector
@@ -136,8 +138,23 @@ def to_openturns_distribution(variables: RandomVector) -> Any:
     return dist
 
 
-def to_openturns_event(limit_state: LimitStateLike, variables: RandomVector) -> Any:
-    """The failure event ``g(X) <= 0`` as an ``openturns.ThresholdEvent``."""
-    fn = to_openturns_function(limit_state, variables.dim)
-    vector = ot.CompositeRandomVector(fn, ot.RandomVector(to_openturns_distribution(variables)))
-    return ot.ThresholdEvent(vector, ot.LessOrEqual(), 0.0)
+def to_openturns_event(event: EventLike, variables: RandomVector) -> Any:
+    """An event as an OpenTURNS event on the matching distribution.
+
+    A limit state ``g`` (or a one-sided :class:`~reliability.IntervalEvent`, through its tail's
+    limit state) becomes ``openturns.ThresholdEvent(g(X), LessOrEqual, 0)``; a two-sided
+    interval ``openturns.UnionEvent`` of ``Y(X) <= lower`` and ``Y(X) >= upper`` (OpenTURNS'
+    sampling algorithms take it; its FORM takes threshold events only).
+    """
+    ev = as_event(event)
+    X = ot.RandomVector(to_openturns_distribution(variables))
+    if not ev.is_two_sided:
+        fn = to_openturns_function(ev.limit_states()[0], variables.dim)
+        return ot.ThresholdEvent(ot.CompositeRandomVector(fn, X), ot.LessOrEqual(), 0.0)
+    Y = ot.CompositeRandomVector(to_openturns_function(ev.response, variables.dim), X)
+    return ot.UnionEvent(
+        [
+            ot.ThresholdEvent(Y, ot.LessOrEqual(), ev.lower),
+            ot.ThresholdEvent(Y, ot.GreaterOrEqual(), ev.upper),
+        ]
+    )

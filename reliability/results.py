@@ -25,8 +25,6 @@ __all__ = [
     "MVFOResult",
     "SORMResult",
     "SamplingResult",
-    "TwoSidedFORMResult",
-    "TwoSidedMVFOResult",
     "freeze",
     "freeze_fields",
 ]
@@ -107,60 +105,42 @@ class FrozenResult:
 
 @dataclass(frozen=True, eq=False)
 class MVFOResult(FrozenResult):
-    """Mean-value first-order (MVFO / FOSM) result for one or ``m`` limit states.
+    """Mean-value first-order (MVFO / FOSM) result of an event ``Y <= lower or Y >= upper``.
 
-    Scalars become arrays of shape ``(m,)`` (and ``(d,)`` arrays become ``(m, d)``) when
-    :func:`~reliability.mvfo.mvfo_from_gradient` is called on ``m`` limit states at once.
+    A limit state ``g`` is the event ``lower = 0``, ``upper = inf``: then ``mean`` is
+    ``g(mu_x)``, ``beta = beta_lower`` the Cornell index and ``pf = Phi(-beta)``. Scalars become
+    arrays of shape ``(m,)`` (and ``(d,)`` arrays ``(m, d)``) when
+    :func:`~reliability.mvfo_from_gradient` is called on ``m`` responses at once.
 
     Attributes:
-        beta: Cornell reliability index ``mu_g / sigma_g``.
-        pf: ``Phi(-beta)``.
-        reliability: ``1 - pf``.
-        mean_g: ``g`` at the mean point (first-order mean of ``g``).
-        std_g: First-order standard deviation ``sqrt(sum (a_i sigma_i)^2)``.
-        gradient: ``a = dg/dx`` at the mean point, shape ``(d,)``.
-        alpha: Sensitivity factors ``-a_i sigma_i / sigma_g`` (unit vector towards failure).
-        importance: Variance shares ``alpha_i^2 = (a_i sigma_i)^2 / sigma_g^2`` (sum to 1).
-        n_calls: Evaluations of ``g`` (including finite differences); 0 for array input.
+        beta: Reliability index: that of the finite bound for a one-sided event
+            (``beta_lower`` or ``beta_upper``), the generalized index ``-Phi^-1(pf)`` for a
+            two-sided one.
+        pf: ``pf_lower + pf_upper`` (the tails are disjoint).
+        reliability: ``1 - pf``, evaluated as ``Phi(beta)`` for a one-sided event and
+            ``Phi(beta_upper) + Phi(beta_lower) - 1`` for a two-sided one.
+        mean: First-order mean ``mu_Y = Y(mean point)``.
+        std: First-order standard deviation ``sigma_Y = sqrt(a^T Sigma a)``.
+        lower: Lower bound (``-inf`` if none).
+        upper: Upper bound (``+inf`` if none).
+        beta_lower: ``(mu_Y - lower) / sigma_Y`` (``inf`` without a lower bound).
+        beta_upper: ``(upper - mu_Y) / sigma_Y`` (``inf`` without an upper bound).
+        pf_lower: ``P(Y <= lower) = Phi(-beta_lower)``.
+        pf_upper: ``P(Y >= upper) = Phi(-beta_upper)``.
+        gradient: ``a = dY/dx`` at the mean point, shape ``(d,)``.
+        alpha: Sensitivity factors of the more probable tail (the lower one on a tie), a unit
+            vector of the independent standard space towards its failure: ``-a_i sigma_i /
+            sigma_Y`` for the lower tail, ``+a_i sigma_i / sigma_Y`` for the upper one
+            (independent variables).
+        importance: Variance shares ``(a_i sigma_i)^2 / sigma_Y^2`` (sum to 1; covariance
+            shares with a copula).
+        n_calls: Evaluations of ``Y`` (including finite differences); 0 for array input.
         names: Variable names, or None.
     """
 
     beta: FloatOrArray
     pf: FloatOrArray
     reliability: FloatOrArray
-    mean_g: FloatOrArray
-    std_g: FloatOrArray
-    gradient: NDArray[np.float64]
-    alpha: NDArray[np.float64]
-    importance: NDArray[np.float64]
-    n_calls: int = 0
-    names: tuple[str, ...] | None = None
-
-
-@dataclass(frozen=True, eq=False)
-class TwoSidedMVFOResult(FrozenResult):
-    """MVFO result for a response ``Y`` that must stay within ``lower < Y < upper``.
-
-    ``reliability = Phi(beta_upper) + Phi(beta_lower) - 1`` and ``pf = pf_lower + pf_upper``
-    with ``beta_upper = (upper - mu_Y)/sigma_Y`` and ``beta_lower = (mu_Y - lower)/sigma_Y``.
-
-    Attributes:
-        mean: First-order mean ``mu_Y = Y(mean point)``.
-        std: First-order standard deviation ``sigma_Y``.
-        lower: Lower bound.
-        upper: Upper bound.
-        beta_lower: ``(mu_Y - lower) / sigma_Y``.
-        beta_upper: ``(upper - mu_Y) / sigma_Y``.
-        pf_lower: ``P(Y <= lower) = Phi(-beta_lower)``.
-        pf_upper: ``P(Y >= upper) = Phi(-beta_upper)``.
-        pf: ``pf_lower + pf_upper``.
-        reliability: ``1 - pf``.
-        gradient: ``dY/dx`` at the mean point.
-        importance: Variance shares ``(a_i sigma_i)^2 / sigma_Y^2``.
-        n_calls: Evaluations of ``Y``; 0 for array input.
-        names: Variable names, or None.
-    """
-
     mean: FloatOrArray
     std: FloatOrArray
     lower: FloatOrArray
@@ -169,9 +149,8 @@ class TwoSidedMVFOResult(FrozenResult):
     beta_upper: FloatOrArray
     pf_lower: FloatOrArray
     pf_upper: FloatOrArray
-    pf: FloatOrArray
-    reliability: FloatOrArray
     gradient: NDArray[np.float64]
+    alpha: NDArray[np.float64]
     importance: NDArray[np.float64]
     n_calls: int = 0
     names: tuple[str, ...] | None = None
@@ -200,6 +179,15 @@ class FORMResult(FrozenResult):
         residual: Last convergence measure (max of both criteria relative to ``tol``; <= 1 when
             converged).
         names: Variable names.
+        side: The tail: ``"lower"`` (limit state ``Y - lower``, also a plain limit state
+            ``g``), ``"upper"`` (``upper - Y``) or ``"interval"`` (both tails of a two-sided
+            event).
+        tails: For ``side="interval"``: the FORM results of the lower and upper tails; then
+            ``pf`` is their sum (disjoint tails), ``reliability = 1 - pf``, ``beta`` the
+            generalized index ``-Phi^-1(pf)``, ``iterations``, ``n_calls`` and
+            ``n_grad_calls`` sums, ``converged`` both, and the design-point fields (``u_star``,
+            ``x_star``, ``alpha``, ``importance``, ``g_star``, ``gradient_u``, ``residual``)
+            those of the more probable tail. Empty for one tail.
     """
 
     beta: float
@@ -217,6 +205,25 @@ class FORMResult(FrozenResult):
     converged: bool
     residual: float
     names: tuple[str, ...] | None = None
+    side: str = "lower"
+    tails: tuple[FORMResult, ...] = ()
+
+    def tail(self, side: str) -> FORMResult | None:
+        """The result of tail ``side`` (``"lower"``/``"upper"``): this one for a one-tail
+        result of that side, a member of :attr:`tails` for an interval, else None."""
+        if self.side == side:
+            return self
+        return next((t for t in self.tails if t.side == side), None)
+
+    @property
+    def lower(self) -> FORMResult | None:
+        """FORM of the lower tail ``Y - lower`` (None if the event has no lower bound)."""
+        return self.tail("lower")
+
+    @property
+    def upper(self) -> FORMResult | None:
+        """FORM of the upper tail ``upper - Y`` (None if the event has no upper bound)."""
+        return self.tail("upper")
 
 
 @dataclass(frozen=True, eq=False)
@@ -231,9 +238,13 @@ class SORMResult(FrozenResult):
         beta_tvedt: Generalized index of Tvedt's formula.
         pf_tvedt: Tvedt (1984) three-term formula.
         curvatures: Main curvatures ``kappa_i`` (``d - 1``), positive when the limit-state
-            surface curves away from the origin (smaller ``pf`` than FORM).
-        form: The underlying FORM result.
+            surface curves away from the origin (smaller ``pf`` than FORM); of the more probable
+            tail for a two-sided event.
+        form: The underlying FORM result (``side="interval"`` for a two-sided event).
         n_calls: Evaluations of ``g`` spent by the Hessian (FORM excluded).
+        tails: For a two-sided event, the SORM results of the lower and upper tails; the three
+            probabilities are then their sums (disjoint tails) and the indices
+            ``-Phi^-1(pf)``. Empty for one tail.
     """
 
     beta_breitung: float
@@ -245,6 +256,13 @@ class SORMResult(FrozenResult):
     curvatures: NDArray[np.float64]
     form: FORMResult
     n_calls: int = 0
+    tails: tuple[SORMResult, ...] = ()
+
+    def tail(self, side: str) -> SORMResult | None:
+        """The result of tail ``side`` (``"lower"``/``"upper"``), as :meth:`FORMResult.tail`."""
+        if self.form.side == side:
+            return self
+        return next((t for t in self.tails if t.form.side == side), None)
 
 
 @dataclass(frozen=True, eq=False)
@@ -291,25 +309,6 @@ class SamplingResult(FrozenResult):
     def beta(self) -> float:
         """Generalized reliability index ``-Phi^-1(pf)``."""
         return float(-ndtri(self.pf))
-
-
-@dataclass(frozen=True, eq=False)
-class TwoSidedFORMResult(FrozenResult):
-    """FORM for ``lower < Y < upper`` as two tails: ``pf = pf_lower + pf_upper``.
-
-    Attributes:
-        pf: ``lower.pf + upper.pf`` (a tail with an infinite bound counts 0).
-        reliability: ``1 - pf``.
-        lower: FORM on ``g = Y - lower`` (None if ``lower = -inf``).
-        upper: FORM on ``g = upper - Y`` (None if ``upper = +inf``).
-        converged: Both tails converged.
-    """
-
-    pf: float
-    reliability: float
-    lower: FORMResult | None
-    upper: FORMResult | None
-    converged: bool
 
 
 @dataclass(frozen=True, eq=False)

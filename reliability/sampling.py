@@ -33,12 +33,14 @@ from scipy import stats
 from scipy.special import ndtri
 from tqdm.auto import tqdm
 
-from .designs import check_design, replicated_mean
+from .designs import replicated_mean
+from .events import EventLike, as_event
 from .exceptions import InputError
 from .form import form
-from .limit_state import LimitStateLike, as_limit_state
+from .limit_state import LimitState
 from .random_vector import RandomVector
 from .results import SamplingResult
+from .sampling_options import CI_METHODS, SamplingOptions
 from .variables import RngLike, as_generator
 
 __all__ = [
@@ -47,11 +49,9 @@ __all__ = [
     "importance_sampling",
     "monte_carlo",
     "monte_carlo_system",
-    "monte_carlo_two_sided",
 ]
 
 IndicatorBatchFn = Callable[[int, np.random.Generator], ArrayLike]
-_CI_METHODS = ("auto", "normal", "wilson", "clopper-pearson")
 
 
 def binomial_interval(
@@ -83,57 +83,34 @@ def binomial_interval(
         low = 0.0 if k == 0 else float(stats.beta.ppf(a / 2.0, k, n - k + 1))
         high = 1.0 if k == n else float(stats.beta.ppf(1.0 - a / 2.0, k + 1, n - k))
         return low, high
-    raise InputError(f"binomial_interval: unknown method {method!r}, expected one of {_CI_METHODS}")
-
-
-def _check_options(
-    target_cov: float,
-    max_samples: int,
-    batch_size: int,
-    confidence: float,
-    min_failures: int,
-    ci_method: str,
-) -> None:
-    if not (isinstance(target_cov, (int, float)) and target_cov > 0 and math.isfinite(target_cov)):
-        raise InputError(f"target_cov must be > 0, got target_cov={target_cov!r}")
-    for key, value in (("max_samples", max_samples), ("batch_size", batch_size)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-            raise InputError(f"{key} must be an integer >= 1, got {key}={value!r}")
-    if not (isinstance(confidence, (int, float)) and 0.0 < confidence < 1.0):
-        raise InputError(f"confidence must be in (0, 1), got confidence={confidence!r}")
-    if isinstance(min_failures, bool) or not isinstance(min_failures, (int, np.integer)):
-        raise InputError(f"min_failures must be an integer >= 0, got {min_failures!r}")
-    if min_failures < 0:
-        raise InputError(f"min_failures must be an integer >= 0, got {min_failures!r}")
-    if ci_method not in _CI_METHODS:
-        raise InputError(f"ci_method must be one of {_CI_METHODS}, got ci_method={ci_method!r}")
+    raise InputError(f"binomial_interval: unknown method {method!r}, expected one of {CI_METHODS}")
 
 
 def _run(
     batch_fn: Callable[[int, np.random.Generator], tuple[NDArray[np.float64], int]],
     *,
     weighted: bool,
+    opts: SamplingOptions,
     rng: RngLike,
-    target_cov: float,
-    max_samples: int,
-    batch_size: int,
-    confidence: float,
-    min_failures: int,
-    ci_method: str,
-    progress: bool,
     method: str,
     design_point_u: NDArray[np.float64] | None = None,
 ) -> SamplingResult:
     """Batch loop shared by all estimators (Chan's update of mean and sum of squares)."""
-    _check_options(target_cov, max_samples, batch_size, confidence, min_failures, ci_method)
-    if weighted and ci_method not in ("auto", "normal"):
-        raise InputError(f"{method}: only the normal interval applies, got ci_method={ci_method!r}")
+    if weighted and opts.ci_method not in ("auto", "normal"):
+        raise InputError(
+            f"{method}: only the normal interval applies, got ci_method={opts.ci_method!r}"
+        )
+    if opts.design != "mc":
+        raise InputError(
+            f"{method}: draws its own samples, the design must be 'mc', got {opts.design!r}"
+        )
     gen = as_generator(rng)
+    max_samples, confidence = opts.max_samples, opts.confidence
     n, n_f, mean, m2 = 0, 0, 0.0, 0.0
     pf, se, cov, converged = 0.0, 0.0, math.inf, False
-    with tqdm(total=max_samples, disable=not progress, desc=method, unit="sample") as bar:
+    with tqdm(total=max_samples, disable=not opts.progress, desc=method, unit="sample") as bar:
         while n < max_samples:
-            m = int(min(batch_size, max_samples - n))
+            m = int(min(opts.batch_size, max_samples - n))
             values, failures = batch_fn(m, gen)
             b_mean = float(values.mean())
             b_m2 = float(((values - b_mean) ** 2).sum())
@@ -150,15 +127,15 @@ def _run(
             cov = se / pf if pf > 0 else math.inf
             bar.update(m)
             bar.set_postfix(pf=f"{pf:.4g}", cov=f"{cov:.3g}", refresh=False)
-            if n_f >= min_failures and cov <= target_cov:
+            if n_f >= opts.min_failures and cov <= opts.target_cov:
                 converged = True
                 break
     if weighted:
         z = float(ndtri(0.5 + confidence / 2.0))
         ci_low, ci_high, used = max(0.0, pf - z * se), pf + z * se, "normal"
     else:
-        used = ci_method
-        if ci_method == "auto":
+        used = opts.ci_method
+        if used == "auto":
             used = "normal" if min(n_f, n - n_f) >= 50 else "clopper-pearson"
         ci_low, ci_high = binomial_interval(n_f, n, confidence=confidence, method=used)
     return SamplingResult(
@@ -172,7 +149,7 @@ def _run(
         n_samples=n,
         n_failures=n_f,
         converged=converged,
-        target_cov=target_cov,
+        target_cov=opts.target_cov,
         method=method,
         design_point_u=design_point_u,
     )
@@ -181,14 +158,15 @@ def _run(
 def estimate_probability(
     indicator_batch_fn: IndicatorBatchFn,
     *,
-    rng: RngLike,
-    target_cov: float = 0.05,
-    max_samples: int = 10**6,
-    batch_size: int = 10**4,
-    confidence: float = 0.95,
-    min_failures: int = 10,
-    ci_method: str = "auto",
-    progress: bool = False,
+    rng: RngLike | None = None,
+    options: SamplingOptions | None = None,
+    target_cov: float | None = None,
+    max_samples: int | None = None,
+    batch_size: int | None = None,
+    confidence: float | None = None,
+    min_failures: int | None = None,
+    ci_method: str | None = None,
+    progress: bool | None = None,
     method: str = "monte carlo",
 ) -> SamplingResult:
     """Crude Monte Carlo estimate of ``P(failure)`` from a user batch sampler.
@@ -199,7 +177,11 @@ def estimate_probability(
 
     Args:
         indicator_batch_fn: ``(n, rng) -> bool array (n,)``.
-        rng: Generator or seed (see :func:`~reliability.as_generator`).
+        rng: Generator or seed (see :func:`~reliability.as_generator`); or give
+            ``options.seed``.
+        options: The sampling options (:class:`~reliability.SamplingOptions`; its design must
+            be ``"mc"``: the sampler is the caller's). Or give them as the keywords below
+            (defaults: those of :class:`~reliability.SamplingOptions`), not both.
         target_cov: Stop when the estimator's coefficient of variation is at most this.
         max_samples: Sample budget; stop when reached (``converged=False`` then).
         batch_size: Samples per call of ``indicator_batch_fn`` (the last batch may be smaller).
@@ -215,7 +197,23 @@ def estimate_probability(
     Raises:
         InputError: On invalid options or if ``indicator_batch_fn`` returns a wrong array.
     """
+    opts = SamplingOptions.merged(
+        options,
+        "estimate_probability",
+        target_cov=target_cov,
+        max_samples=max_samples,
+        batch_size=batch_size,
+        confidence=confidence,
+        min_failures=min_failures,
+        ci_method=ci_method,
+        progress=progress,
+    )
+    return _estimate_crude(indicator_batch_fn, opts, opts.random_source(rng), method)
 
+
+def _estimate_crude(
+    indicator_batch_fn: IndicatorBatchFn, opts: SamplingOptions, rng: RngLike, method: str
+) -> SamplingResult:
     def batch(m: int, gen: np.random.Generator) -> tuple[NDArray[np.float64], int]:
         out = np.asarray(indicator_batch_fn(m, gen))
         if out.shape != (m,):
@@ -231,42 +229,37 @@ def estimate_probability(
             out = out.astype(bool)
         return out.astype(float), int(out.sum())
 
-    return _run(
-        batch,
-        weighted=False,
-        rng=rng,
-        target_cov=target_cov,
-        max_samples=max_samples,
-        batch_size=batch_size,
-        confidence=confidence,
-        min_failures=min_failures,
-        ci_method=ci_method,
-        progress=progress,
-        method=method,
-    )
+    return _run(batch, weighted=False, opts=opts, rng=rng, method=method)
 
 
 def monte_carlo(
-    limit_state: LimitStateLike,
+    event: EventLike,
     variables: RandomVector,
     *,
-    rng: RngLike,
-    target_cov: float = 0.05,
-    max_samples: int = 10**6,
-    batch_size: int = 10**4,
-    confidence: float = 0.95,
-    min_failures: int = 10,
-    ci_method: str = "auto",
-    progress: bool = False,
-    design: str = "mc",
-    replicates: int = 16,
+    rng: RngLike | None = None,
+    options: SamplingOptions | None = None,
+    target_cov: float | None = None,
+    max_samples: int | None = None,
+    batch_size: int | None = None,
+    confidence: float | None = None,
+    min_failures: int | None = None,
+    ci_method: str | None = None,
+    progress: bool | None = None,
+    design: str | None = None,
+    replicates: int | None = None,
 ) -> SamplingResult:
-    """Monte Carlo estimate of ``P(g(X) <= 0)``, vectorized through ``g_batch``.
+    """Monte Carlo estimate of the probability of an event, vectorized through ``g_batch``.
+
+    A two-sided :class:`~reliability.IntervalEvent` is counted exactly on the same samples,
+    ``Y <= lower or Y >= upper``.
 
     Args:
-        limit_state: ``g(x)`` as a :class:`~reliability.LimitState` (give ``g_batch`` for speed).
+        event: An :class:`~reliability.IntervalEvent`, or a limit state ``g`` (failure
+            ``g <= 0``; give it a ``g_batch`` for speed).
         variables: The random variables (independent, or with a copula / random blocks).
-        rng: Generator or seed.
+        rng: Generator or seed; or give ``options.seed``.
+        options: The sampling options (:class:`~reliability.SamplingOptions`), or the same as
+            keywords (not both).
         target_cov, max_samples, batch_size, confidence, min_failures, ci_method, progress:
             As in :func:`estimate_probability`.
         design: ``"mc"`` (crude, sequential with the ``target_cov`` stop), or ``"lhs"`` /
@@ -275,14 +268,10 @@ def monte_carlo(
             each (rounded down to a power of 2 for Sobol') and a Student interval over them.
         replicates: Number of randomizations of an ``"lhs"``/``"sobol"`` design.
     """
-    ls = as_limit_state(limit_state)
-    return _estimate(
-        lambda X: ls.batch(X) <= 0.0,
-        variables,
-        design=design,
-        replicates=replicates,
-        method="monte carlo",
-        rng=rng,
+    ev = as_event(event)
+    opts = SamplingOptions.merged(
+        options,
+        "monte_carlo",
         target_cov=target_cov,
         max_samples=max_samples,
         batch_size=batch_size,
@@ -290,52 +279,52 @@ def monte_carlo(
         min_failures=min_failures,
         ci_method=ci_method,
         progress=progress,
+        design=design,
+        replicates=replicates,
     )
+    label = "monte carlo (two-sided)" if ev.is_two_sided else "monte carlo"
+    return _estimate(ev.failure_batch, variables, opts, opts.random_source(rng), label)
 
 
 def monte_carlo_system(
-    limit_states: Sequence[LimitStateLike],
+    events: Sequence[EventLike],
     variables: RandomVector,
     *,
-    rng: RngLike,
+    rng: RngLike | None = None,
     kind: str = "series",
-    target_cov: float = 0.05,
-    max_samples: int = 10**6,
-    batch_size: int = 10**4,
-    confidence: float = 0.95,
-    min_failures: int = 10,
-    ci_method: str = "auto",
-    progress: bool = False,
-    design: str = "mc",
-    replicates: int = 16,
+    options: SamplingOptions | None = None,
+    target_cov: float | None = None,
+    max_samples: int | None = None,
+    batch_size: int | None = None,
+    confidence: float | None = None,
+    min_failures: int | None = None,
+    ci_method: str | None = None,
+    progress: bool | None = None,
+    design: str | None = None,
+    replicates: int | None = None,
 ) -> SamplingResult:
-    """Monte Carlo for a system of limit states evaluated on the same samples.
+    """Monte Carlo for a system of events evaluated on the same samples.
 
     Args:
-        limit_states: The component limit states ``g_k``.
+        events: The components: limit states ``g_k`` (failure ``g_k <= 0``) or
+            :class:`~reliability.IntervalEvent` s.
         variables: The random variables (independent, or with a copula / random blocks).
-        rng: Generator or seed.
-        kind: ``"series"`` (failure if any ``g_k <= 0``) or ``"parallel"`` (if all).
+        rng: Generator or seed; or give ``options.seed``.
+        kind: ``"series"`` (failure if any component fails) or ``"parallel"`` (if all do).
+        options: The sampling options, or the same as keywords (not both).
         target_cov, max_samples, batch_size, confidence, min_failures, ci_method, progress:
             As in :func:`estimate_probability`.
         design, replicates: As in :func:`monte_carlo`.
     """
     if kind not in ("series", "parallel"):
         raise InputError(f"monte_carlo_system: kind must be 'series' or 'parallel', got {kind!r}")
-    if len(limit_states) == 0:
-        raise InputError("monte_carlo_system: needs at least one limit state, got none")
-    comps = [as_limit_state(g, name=f"g{k + 1}") for k, g in enumerate(limit_states)]
+    if len(events) == 0:
+        raise InputError("monte_carlo_system: needs at least one limit state or event, got none")
+    comps = [as_event(e, name=f"g{k + 1}") for k, e in enumerate(events)]
     reduce = np.any if kind == "series" else np.all
-
-    def indicator(X: NDArray[np.float64]) -> NDArray[np.bool_]:
-        return reduce(np.stack([c.batch(X) <= 0.0 for c in comps]), axis=0)
-
-    return _estimate(
-        indicator,
-        variables,
-        design=design,
-        replicates=replicates,
-        rng=rng,
+    opts = SamplingOptions.merged(
+        options,
+        "monte_carlo_system",
         target_cov=target_cov,
         max_samples=max_samples,
         batch_size=batch_size,
@@ -343,99 +332,31 @@ def monte_carlo_system(
         min_failures=min_failures,
         ci_method=ci_method,
         progress=progress,
-        method=f"monte carlo ({kind} system)",
-    )
-
-
-def monte_carlo_two_sided(
-    response: LimitStateLike,
-    variables: RandomVector,
-    *,
-    lower: float,
-    upper: float,
-    rng: RngLike,
-    target_cov: float = 0.05,
-    max_samples: int = 10**6,
-    batch_size: int = 10**4,
-    confidence: float = 0.95,
-    min_failures: int = 10,
-    ci_method: str = "auto",
-    progress: bool = False,
-    design: str = "mc",
-    replicates: int = 16,
-) -> SamplingResult:
-    """Monte Carlo of ``P(Y <= lower or Y >= upper)`` (exact counting of both tails).
-
-    Args:
-        response: ``Y(x)`` as a :class:`~reliability.LimitState` or callable.
-        variables: The random variables (independent, or with a copula / random blocks).
-        lower: Lower bound (``-inf`` for none).
-        upper: Upper bound (``+inf`` for none).
-        rng: Generator or seed.
-        target_cov, max_samples, batch_size, confidence, min_failures, ci_method, progress:
-            As in :func:`estimate_probability`.
-        design, replicates: As in :func:`monte_carlo`.
-    """
-    lower, upper = float(lower), float(upper)
-    if math.isnan(lower) or math.isnan(upper) or lower >= upper:
-        raise InputError(f"monte_carlo_two_sided: need lower < upper, got {lower}, {upper}")
-    ls = as_limit_state(response, name="Y")
-
-    def indicator(X: NDArray[np.float64]) -> NDArray[np.bool_]:
-        y = ls.batch(X)
-        return (y <= lower) | (y >= upper)
-
-    return _estimate(
-        indicator,
-        variables,
         design=design,
         replicates=replicates,
-        rng=rng,
-        target_cov=target_cov,
-        max_samples=max_samples,
-        batch_size=batch_size,
-        confidence=confidence,
-        min_failures=min_failures,
-        ci_method=ci_method,
-        progress=progress,
-        method="monte carlo (two-sided)",
     )
+
+    def indicator(X: NDArray[np.float64]) -> NDArray[np.bool_]:
+        return reduce(np.stack([c.failure_batch(X) for c in comps]), axis=0)
+
+    rng = opts.random_source(rng)
+    return _estimate(indicator, variables, opts, rng, f"monte carlo ({kind} system)")
 
 
 def _estimate(
     indicator_x: Callable[[NDArray[np.float64]], ArrayLike],
     variables: RandomVector,
-    *,
-    design: str,
-    replicates: int,
-    method: str,
+    opts: SamplingOptions,
     rng: RngLike,
-    target_cov: float,
-    max_samples: int,
-    batch_size: int,
-    confidence: float,
-    min_failures: int,
-    ci_method: str,
-    progress: bool,
+    method: str,
 ) -> SamplingResult:
     """Failure probability of ``indicator_x(X)`` by crude MC or a replicated design."""
-    check_design(design)
-    if design == "mc":
-        return estimate_probability(
-            lambda n, gen: indicator_x(variables.sample(n, gen)),
-            rng=rng,
-            target_cov=target_cov,
-            max_samples=max_samples,
-            batch_size=batch_size,
-            confidence=confidence,
-            min_failures=min_failures,
-            ci_method=ci_method,
-            progress=progress,
-            method=method,
+    if opts.design == "mc":
+        return _estimate_crude(
+            lambda n, gen: indicator_x(variables.sample(n, gen)), opts, rng, method
         )
-    _check_options(target_cov, max_samples, batch_size, confidence, min_failures, ci_method)
-    if isinstance(replicates, bool) or not isinstance(replicates, (int, np.integer)):
-        raise InputError(f"replicates must be an integer >= 2, got replicates={replicates!r}")
+    design, replicates, max_samples = opts.design, opts.replicates, opts.max_samples
+    confidence, min_failures = opts.confidence, opts.min_failures
     n = int(max_samples) // max(int(replicates), 1)
     if design == "sobol" and n >= 1:
         n = 1 << (n.bit_length() - 1)
@@ -456,7 +377,7 @@ def _estimate(
         design=design,
         rng=rng,
         confidence=confidence,
-        batch_size=batch_size,
+        batch_size=opts.batch_size,
     )
     n_total = est.n_samples
     n_f = int(round(float(est.replicates.sum()) * n))
@@ -480,61 +401,105 @@ def _estimate(
         ci_method=used,
         n_samples=n_total,
         n_failures=n_f,
-        converged=bool(n_f >= min_failures and cov <= target_cov),
-        target_cov=target_cov,
+        converged=bool(n_f >= min_failures and cov <= opts.target_cov),
+        target_cov=opts.target_cov,
         method=f"{method} ({design}, {replicates} replicates of {n})",
     )
 
 
 def importance_sampling(
-    limit_state: LimitStateLike,
+    event: EventLike,
     variables: RandomVector,
     *,
-    rng: RngLike,
+    rng: RngLike | None = None,
     design_point_u: ArrayLike | None = None,
     form_options: Mapping[str, Any] | None = None,
-    target_cov: float = 0.05,
-    max_samples: int = 10**6,
-    batch_size: int = 10**4,
-    confidence: float = 0.95,
-    min_failures: int = 10,
-    progress: bool = False,
+    options: SamplingOptions | None = None,
+    target_cov: float | None = None,
+    max_samples: int | None = None,
+    batch_size: int | None = None,
+    confidence: float | None = None,
+    min_failures: int | None = None,
+    progress: bool | None = None,
 ) -> SamplingResult:
     """Importance sampling with the density ``N(u*, I)`` centred at the design point.
 
+    A two-sided :class:`~reliability.IntervalEvent` is sampled tail by tail, each tail around
+    its own design point with the full options (budget ``max_samples`` and ``target_cov`` per
+    tail), one after the other from the same generator; the tails are disjoint, so the
+    estimate is ``pf_lower + pf_upper`` with the variance ``se_lower^2 + se_upper^2`` of
+    independent runs and a normal interval (``design_point_u`` of the result: the more
+    probable tail's centre).
+
     Args:
-        limit_state: ``g(x)`` as a :class:`~reliability.LimitState` or callable.
+        event: An :class:`~reliability.IntervalEvent`, or a limit state ``g`` (failure
+            ``g <= 0``) as a :class:`~reliability.LimitState` or callable.
         variables: The random variables (independent, or with a copula / random blocks).
-        rng: Generator or seed.
-        design_point_u: Centre ``u*`` in standard space; if None, :func:`~reliability.form` is
-            run (with ``form_options``). The estimate is unbiased for any centre; a good one
-            only lowers the variance.
+        rng: Generator or seed; or give ``options.seed``.
+        design_point_u: Centre ``u*`` in standard space, shape ``(d,)``; for a two-sided event
+            shape ``(2, d)``, the lower tail's first. If None, :func:`~reliability.form` is run
+            (with ``form_options``). The estimate is unbiased for any centre; a good one only
+            lowers the variance.
         form_options: Options for :func:`~reliability.form` when it is run.
+        options: The sampling options (:class:`~reliability.SamplingOptions`; design ``"mc"``
+            and the normal interval), or the same as keywords (not both).
         target_cov: Stop when the estimator's coefficient of variation is at most this.
-        max_samples: Sample budget.
+        max_samples: Sample budget (per tail).
         batch_size: Samples per batch.
         confidence: Level of the (normal) confidence interval.
         min_failures: Failures (hits) required before stopping on ``target_cov``.
         progress: Show a tqdm progress bar.
 
     Returns:
-        :class:`~reliability.SamplingResult` with ``method="importance sampling"``.
+        :class:`~reliability.SamplingResult` with ``method="importance sampling"`` (``"...
+        (two-sided)"`` for two tails).
     """
-    ls = as_limit_state(limit_state)
-    d = variables.dim
+    ev = as_event(event)
+    opts = SamplingOptions.merged(
+        options,
+        "importance_sampling",
+        target_cov=target_cov,
+        max_samples=max_samples,
+        batch_size=batch_size,
+        confidence=confidence,
+        min_failures=min_failures,
+        progress=progress,
+    )
+    rng = opts.random_source(rng)
+    d, k = variables.dim, len(ev.sides)
     if design_point_u is None:
-        centre = np.array(form(ls, variables, **(form_options or {})).u_star)
+        fr = form(ev, variables, **(form_options or {}))
+        centres = np.array([np.array(fr.tail(side).u_star) for side in ev.sides])  # type: ignore[union-attr]
     else:
-        centre = np.array(design_point_u, dtype=float)
-    if centre.shape != (d,) or not np.all(np.isfinite(centre)):
+        centres = np.array(design_point_u, dtype=float)
+        if k == 1 and centres.shape == (d,):
+            centres = centres[None, :]
+    if centres.shape != (k, d) or not np.all(np.isfinite(centres)):
+        expected = f"({d},)" if k == 1 else f"({k}, {d})"
         raise InputError(
-            f"importance_sampling: design_point_u must be finite of shape ({d},), "
+            f"importance_sampling: design_point_u must be finite of shape {expected}, "
             f"got {design_point_u!r}"
         )
+    gen = as_generator(rng)
+    tails = [
+        _importance_tail(ls, variables, c, opts, gen)
+        for ls, c in zip(ev.limit_states(), centres, strict=True)
+    ]
+    return tails[0] if k == 1 else _sum_tails(tails, opts)
+
+
+def _importance_tail(
+    ls: LimitState,
+    variables: RandomVector,
+    centre: NDArray[np.float64],
+    opts: SamplingOptions,
+    gen: np.random.Generator,
+) -> SamplingResult:
+    d = variables.dim
     half_sq = 0.5 * float(centre @ centre)
 
-    def batch(m: int, gen: np.random.Generator) -> tuple[NDArray[np.float64], int]:
-        U = centre + gen.standard_normal((m, d))
+    def batch(m: int, g: np.random.Generator) -> tuple[NDArray[np.float64], int]:
+        U = centre + g.standard_normal((m, d))
         fail = ls.batch(variables.to_x(U)) <= 0.0
         weights = np.exp(half_sq - U @ centre)
         return np.where(fail, weights, 0.0), int(fail.sum())
@@ -542,14 +507,31 @@ def importance_sampling(
     return _run(
         batch,
         weighted=True,
-        rng=rng,
-        target_cov=target_cov,
-        max_samples=max_samples,
-        batch_size=batch_size,
-        confidence=confidence,
-        min_failures=min_failures,
-        ci_method="normal",
-        progress=progress,
+        opts=opts,
+        rng=gen,
         method="importance sampling",
         design_point_u=centre,
+    )
+
+
+def _sum_tails(tails: Sequence[SamplingResult], opts: SamplingOptions) -> SamplingResult:
+    """Estimate of a union of disjoint events from independent estimates of each."""
+    pf = sum(t.pf for t in tails)
+    se = math.sqrt(sum(t.std_error**2 for t in tails))
+    z = float(ndtri(0.5 + opts.confidence / 2.0))
+    dom = max(tails, key=lambda t: t.pf)
+    return SamplingResult(
+        pf=pf,
+        cov=se / pf if pf > 0 else math.inf,
+        std_error=se,
+        ci_low=max(0.0, pf - z * se),
+        ci_high=pf + z * se,
+        confidence=opts.confidence,
+        ci_method="normal",
+        n_samples=sum(t.n_samples for t in tails),
+        n_failures=sum(t.n_failures for t in tails),
+        converged=all(t.converged for t in tails),
+        target_cov=opts.target_cov,
+        method=f"{dom.method} (two-sided)",
+        design_point_u=dom.design_point_u,
     )

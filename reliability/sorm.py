@@ -29,9 +29,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.special import ndtr, ndtri
 
+from .events import EventLike, as_event
 from .exceptions import ConvergenceError, InputError
 from .form import form, ustar_gradient
-from .limit_state import LimitState, LimitStateLike, as_limit_state
+from .limit_state import LimitState
 from .random_vector import RandomVector
 from .results import FORMResult, SORMResult
 
@@ -136,19 +137,26 @@ def _gen_beta(pf: float) -> float:
 
 
 def sorm(
-    limit_state: LimitStateLike,
+    event: EventLike,
     variables: RandomVector,
     *,
     form_result: FORMResult | None = None,
     hessian_step: float = 1e-4,
     form_options: Mapping[str, Any] | None = None,
 ) -> SORMResult:
-    """SORM (Breitung, Hohenbichler-Rackwitz, Tvedt) at the FORM design point.
+    """SORM (Breitung, Hohenbichler-Rackwitz, Tvedt) at the FORM design point(s).
+
+    A two-sided :class:`~reliability.IntervalEvent` is handled tail by tail, as
+    :func:`~reliability.form` does: its two disjoint tails' probabilities are added, and the
+    result holds both tail results in ``tails``.
 
     Args:
-        limit_state: ``g(x)`` as a :class:`~reliability.LimitState` or callable.
+        event: An :class:`~reliability.IntervalEvent`, or a limit state ``g`` (failure
+            ``g <= 0``) as a :class:`~reliability.LimitState` or callable.
         variables: The random variables (independent, or with a copula / random blocks).
-        form_result: A converged FORM result for this limit state; computed if None.
+        form_result: A converged FORM result of this event: a one-tail result for a
+            one-sided event, the ``side="interval"`` result of :func:`~reliability.form` for a
+            two-sided one; computed if None.
         hessian_step: u-space step of the finite-difference Hessian (no analytic Hessian).
         form_options: Keyword options of :func:`~reliability.form`, used when ``form_result`` is
             None.
@@ -158,12 +166,47 @@ def sorm(
 
     Raises:
         ConvergenceError: If the FORM result did not converge.
-        InputError: If ``hessian_step <= 0``.
+        InputError: If ``hessian_step <= 0`` or ``form_result`` has other tails than the event.
     """
     if not (math.isfinite(hessian_step) and hessian_step > 0):
         raise InputError(f"sorm: hessian_step must be > 0, got hessian_step={hessian_step!r}")
-    ls = as_limit_state(limit_state)
-    fr = form(ls, variables, **(form_options or {})) if form_result is None else form_result
+    ev = as_event(event)
+    fr = form(ev, variables, **(form_options or {})) if form_result is None else form_result
+    # one tail: any one-tail result (a limit state's own FORM is side "lower" whatever it
+    # came from); two tails: the interval result with both
+    tails = (fr,) if len(ev.sides) == 1 else tuple(fr.tail(side) for side in ev.sides)
+    if any(t is None or t.side == "interval" for t in tails):
+        have = (fr.side,) if fr.side != "interval" else tuple(t.side for t in fr.tails)
+        raise InputError(f"sorm: form_result has the tails {have}, the event has {ev.sides}")
+    results = tuple(
+        _sorm_tail(ev.limit_state(side), variables, t, hessian_step)  # type: ignore[arg-type]
+        for side, t in zip(ev.sides, tails, strict=True)
+    )
+    if len(results) == 1:
+        return results[0]
+    pf_b, pf_hr, pf_t = (sum(getattr(r, k) for r in results) for k in _PF_KEYS)
+    dom = max(results, key=lambda r: r.form.pf)
+    return SORMResult(
+        beta_breitung=_gen_beta(pf_b),
+        pf_breitung=pf_b,
+        beta_hr=_gen_beta(pf_hr),
+        pf_hr=pf_hr,
+        beta_tvedt=_gen_beta(pf_t),
+        pf_tvedt=pf_t,
+        curvatures=dom.curvatures,
+        form=fr,
+        n_calls=sum(r.n_calls for r in results),
+        tails=results,
+    )
+
+
+_PF_KEYS = ("pf_breitung", "pf_hr", "pf_tvedt")
+
+
+def _sorm_tail(
+    ls: LimitState, variables: RandomVector, fr: FORMResult, hessian_step: float
+) -> SORMResult:
+    """SORM of one limit state at its FORM result."""
     if not fr.converged:
         raise ConvergenceError(
             "SORM needs a converged FORM design point, got converged=False "

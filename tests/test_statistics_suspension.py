@@ -133,7 +133,7 @@ def test_group_of_identical_gradients_doubles_std():
     grad = np.array([[1.0, 1.0]])
     for rho in (0.0, 0.5, 0.999):
         cop = rel.GaussianCopula.from_groups(["a", "b"], {"g": (["a", "b"], rho)})
-        r = rel.mvfo_two_sided_from_gradient(
+        r = rel.mvfo_from_gradient(
             np.zeros(1), grad, np.ones(2), lower=-1.0, upper=1.0, correlation=cop.correlation
         )
         assert r.std[0] == pytest.approx(math.sqrt(2 * (1 + rho)), rel=1e-12)

@@ -17,7 +17,7 @@ from reliability import (
     allocate_min_cost,
     allocate_target_matching,
     ks_min,
-    mvfo_two_sided_from_gradient,
+    mvfo_from_gradient,
     target_deviation_index,
     verify_allocation,
 )
@@ -69,7 +69,7 @@ def test_reliability_matches_two_sided_mvfo(problem) -> None:
     std = problem.component_std(t)
     np.testing.assert_allclose(std, t[CV] * FACTOR[CV] / 3.0, rtol=1e-15)
     for r in range(3):
-        ref = mvfo_two_sided_from_gradient(
+        ref = mvfo_from_gradient(
             problem.mean[r], problem.gradients[r], std, lower=problem.lower[r],
             upper=problem.upper[r],
         )  # fmt: skip

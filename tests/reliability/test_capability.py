@@ -10,6 +10,7 @@ from scipy import stats
 
 from reliability import (
     InputError,
+    IntervalEvent,
     LimitState,
     Normal,
     RandomVector,
@@ -17,8 +18,8 @@ from reliability import (
     capability_from_samples,
     cp,
     cpk,
-    monte_carlo_two_sided,
-    mvfo_two_sided,
+    monte_carlo,
+    mvfo,
     ppm,
     ppm_interval,
     ppm_normal,
@@ -75,12 +76,13 @@ def test_capability_from_samples_and_reliability_chain() -> None:
     rv = RandomVector((Normal(0.2, 0.5, "a"), Normal(0.0, 0.4, "b")))
     y = LimitState(lambda x: x[0] + x[1], lambda x: np.ones(2), g_batch=lambda X: X.sum(axis=1))
     lower, upper = -1.5, 1.5
-    first = mvfo_two_sided(y, rv, lower=lower, upper=upper)
+    event = IntervalEvent(y, lower=lower, upper=upper)
+    first = mvfo(event, rv)
     cap = capability_from_moments(first.mean, first.std, lower, upper)
     std = math.sqrt(0.25 + 0.16)
     assert cap.cp == pytest.approx(3.0 / (6 * std)) and cap.cpk == pytest.approx(1.3 / (3 * std))
     assert cap.ppm_normal == pytest.approx(1e6 * first.pf, rel=1e-12)
-    mc = monte_carlo_two_sided(y, rv, lower=lower, upper=upper, rng=3, target_cov=0.02)
+    mc = monte_carlo(event, rv, rng=3, target_cov=0.02)
     p, lo, hi = ppm_of_sampling(mc)
     assert lo < p < hi and p == pytest.approx(1e6 * mc.pf)
     assert abs(p - cap.ppm_normal) < 3e6 * mc.std_error  # 99.7 % band of the estimator

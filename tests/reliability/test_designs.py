@@ -11,11 +11,11 @@ from scipy.special import ndtr
 from reliability import (
     GaussianCopula,
     InputError,
+    IntervalEvent,
     LimitState,
     Normal,
     RandomVector,
     monte_carlo,
-    monte_carlo_two_sided,
     replicated_mean,
     standard_normal_design,
 )
@@ -45,11 +45,9 @@ def test_design_ci_covers_closed_form(design: str) -> None:
         res.n_samples == 2**18 and res.method == f"monte carlo ({design}, 16 replicates of 16384)"
     )
     assert res.ci_method == "student-t over replicates"
-    two = monte_carlo_two_sided(
-        LimitState(None, g_batch=lambda X: X @ COEF),
+    two = monte_carlo(
+        IntervalEvent(LimitState(None, g_batch=lambda X: X @ COEF), upper=LIMIT),
         RV,
-        lower=-np.inf,
-        upper=LIMIT,
         rng=11,
         design=design,
         max_samples=2**18,

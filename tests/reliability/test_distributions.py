@@ -293,7 +293,7 @@ def test_correlated_lognormal_sum_against_quadrature() -> None:
     assert is_.ci_low <= pf <= is_.ci_high
     # MVFO uses the Nataf covariance: first-order std of R + S
     cov = LOGNORMALS.covariance
-    assert mvfo(ls, LOGNORMALS).std_g == pytest.approx(math.sqrt(cov.sum()), rel=1e-12)
+    assert mvfo(ls, LOGNORMALS).std == pytest.approx(math.sqrt(cov.sum()), rel=1e-12)
 
 
 def test_clearance_ball_through_form_and_sampling() -> None:
@@ -317,11 +317,11 @@ def test_clearance_ball_through_form_and_sampling() -> None:
     assert sr.pf_tvedt == pytest.approx(exact, rel=0.02)
     is_ = importance_sampling(ls, rv, rng=10, design_point_u=fr.u_star, target_cov=0.01)
     assert is_.ci_low <= exact <= is_.ci_high
-    assert mvfo(ls, rv).std_g == pytest.approx(radius / 2.0)  # sqrt(r^2 / (d + 2))
+    assert mvfo(ls, rv).std == pytest.approx(radius / 2.0)  # sqrt(r^2 / (d + 2))
 
 
 def test_mvfo_arrays_with_correlation() -> None:
-    from reliability import mvfo_from_gradient, mvfo_two_sided
+    from reliability import IntervalEvent, mvfo_from_gradient
 
     cov = CORRELATED_NORMAL.covariance
     R, std = CORRELATED_NORMAL.correlation, CORRELATED_NORMAL.std
@@ -331,11 +331,11 @@ def test_mvfo_arrays_with_correlation() -> None:
     for k in range(3):
         single = mvfo_from_gradient(means[k], grads[k], std, correlation=R)
         assert res.beta[k] == pytest.approx(single.beta, rel=1e-14)
-        assert res.std_g[k] == pytest.approx(math.sqrt(grads[k] @ cov @ grads[k]), rel=1e-12)
+        assert res.std[k] == pytest.approx(math.sqrt(grads[k] @ cov @ grads[k]), rel=1e-12)
         np.testing.assert_allclose(np.sum(res.importance[k]), 1.0)
         assert np.linalg.norm(res.alpha[k]) == pytest.approx(1.0)
     y = LimitState(lambda x: float(COEF @ x), lambda x: COEF.copy())
-    two = mvfo_two_sided(y, CORRELATED_NORMAL, lower=-2.0, upper=3.0)
+    two = mvfo(IntervalEvent(y, lower=-2.0, upper=3.0), CORRELATED_NORMAL)
     s = math.sqrt(COEF @ cov @ COEF)
     m = float(COEF @ CORRELATED_NORMAL.mean)
     assert two.pf == pytest.approx(float(ndtr((-2.0 - m) / s) + ndtr((m - 3.0) / s)), rel=1e-12)

@@ -1,4 +1,5 @@
-"""FORM by iHL-RF: reference problems, design point, non-convergence, two-sided and systems."""
+"""FORM by iHL-RF: reference problems, design point, non-convergence, interval events and
+systems."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from reliability import (
     ConvergenceError,
     ConvergenceWarning,
     InputError,
+    IntervalEvent,
     LimitState,
     LogNormal,
     Normal,
@@ -20,7 +22,6 @@ from reliability import (
     Uniform,
     form,
     form_series_bounds,
-    form_two_sided,
 )
 from reliability import usecases as uc
 
@@ -148,15 +149,47 @@ def test_converged_result_emits_no_warning(rp22) -> None:
 
 def test_two_sided_linear_gaussian(r_minus_s) -> None:
     ls, rv, _ = r_minus_s
-    res = form_two_sided(ls, rv, lower=3.0, upper=8.0)
+    res = form(IntervalEvent(ls, lower=3.0, upper=8.0), rv)
     y = stats.norm(5.0, math.sqrt(2.0))
     assert res.converged
     assert res.lower.pf == pytest.approx(y.cdf(3.0), rel=1e-9)
     assert res.upper.pf == pytest.approx(y.sf(8.0), rel=1e-9)
     assert res.pf == pytest.approx(y.cdf(3.0) + y.sf(8.0), rel=1e-9)
     assert res.reliability == pytest.approx(1.0 - res.pf)
-    up_only = form_two_sided(ls, rv, lower=-math.inf, upper=8.0)
+    up_only = form(IntervalEvent(ls, lower=-math.inf, upper=8.0), rv)
     assert up_only.lower is None and up_only.pf == pytest.approx(y.sf(8.0), rel=1e-9)
+    assert up_only.side == "upper" and up_only.upper is up_only and up_only.tails == ()
+
+
+def test_interval_event_is_the_sum_of_its_disjoint_tails(rp22) -> None:
+    # RP22 with the published tail g <= 0 (FORM beta = 2.5) and a far upper bound g >= 8:
+    # the interval result is the sum of the two one-sided FORM runs of the old path (g itself
+    # and the limit state 8 - g), bit for bit
+    ls, rv, ref = rp22
+    res = form(IntervalEvent(ls, lower=0.0, upper=8.0), rv)
+    lower = form(ls, rv)
+    upper = form(ls.affine(8.0, -1.0), rv)
+    assert res.side == "interval" and res.tails == (res.lower, res.upper) and res.converged
+    assert res.lower.beta == lower.beta == pytest.approx(ref["beta_form"], abs=1e-6)
+    assert res.lower.pf == pytest.approx(ref["pf_form"], rel=1e-6)
+    assert res.upper.beta == upper.beta and res.upper.side == "upper"
+    np.testing.assert_array_equal(res.upper.u_star, upper.u_star)
+    assert res.pf == lower.pf + upper.pf and res.reliability == 1.0 - res.pf
+    assert res.beta == pytest.approx(-stats.norm.ppf(res.pf), rel=1e-12)
+    np.testing.assert_array_equal(res.u_star, lower.u_star)  # the more probable tail
+    assert res.n_calls == lower.n_calls + upper.n_calls
+    assert res.iterations == lower.iterations + upper.iterations
+
+
+def test_series_bounds_count_both_tails_of_an_interval(r_minus_s) -> None:
+    ls, rv, _ = r_minus_s
+    y = stats.norm(5.0, math.sqrt(2.0))
+    res = form_series_bounds([IntervalEvent(ls, lower=3.0, upper=8.0)], rv)
+    assert len(res.components) == 2 and res.correlation[0, 1] == pytest.approx(-1.0)
+    # disjoint tails: the series bounds close on the sum
+    exact = y.cdf(3.0) + y.sf(8.0)
+    assert res.pf_lower_ditlevsen == pytest.approx(exact, rel=1e-9)
+    assert res.pf_upper_ditlevsen == pytest.approx(exact, rel=1e-9)
 
 
 def test_series_bounds_contain_exact_linear_system() -> None:
@@ -193,13 +226,6 @@ def test_series_bounds_contain_exact_linear_system() -> None:
 def test_form_input_errors(r_minus_s, kwargs, match: str) -> None:
     with pytest.raises(InputError, match=match):
         form(r_minus_s.limit_state, r_minus_s.variables, **kwargs)
-
-
-def test_two_sided_input_errors(r_minus_s) -> None:
-    with pytest.raises(InputError, match=r"need lower < upper, got lower=2\.0, upper=1\.0"):
-        form_two_sided(r_minus_s.limit_state, r_minus_s.variables, lower=2.0, upper=1.0)
-    with pytest.raises(InputError, match=r"at least one bound must be finite"):
-        form_two_sided(r_minus_s.limit_state, r_minus_s.variables, lower=-math.inf, upper=math.inf)
 
 
 def test_line_search_converges_where_plain_hlrf_cycles() -> None:

@@ -10,6 +10,7 @@ import pytest
 from reliability import (
     GaussianCopula,
     InputError,
+    IntervalEvent,
     LimitState,
     LogNormal,
     Normal,
@@ -18,7 +19,9 @@ from reliability import (
     Uniform,
     UniformBall,
     form,
+    mvfo,
 )
+from reliability import usecases as uc
 
 ot = pytest.importorskip("openturns")
 interop = pytest.importorskip("reliability.openturns_interop")
@@ -91,6 +94,38 @@ def test_openturns_form_equals_ours() -> None:
     )
     assert theirs.getEventProbability() == pytest.approx(ours.pf, rel=1e-5)
     assert math.isfinite(ours.beta) and ours.beta > 1.0
+
+
+def test_interval_events_for_openturns() -> None:
+    # an upper-tail event: OpenTURNS' FORM on the exported threshold event equals ours; a
+    # two-sided one is a UnionEvent whose OpenTURNS Monte Carlo covers our exact MVFO value
+    # (R - S linear and Gaussian)
+    ls = _limit_state()
+    upper = float(ls(RV.mean)) + 3.0
+    ev = IntervalEvent(ls, upper=upper)
+    ours = form(ev, RV, on_failure="raise")
+    solver = ot.AbdoRackwitz()
+    solver.setStartingPoint([0.0] * RV.dim)
+    try:
+        algo = ot.FORM(solver, interop.to_openturns_event(ev, RV))
+    except TypeError:  # OpenTURNS < 1.24 wants a physical starting point
+        algo = ot.FORM(solver, interop.to_openturns_event(ev, RV), RV.to_x(np.zeros(RV.dim)))
+    algo.run()
+    assert algo.getResult().getHasoferReliabilityIndex() == pytest.approx(ours.beta, rel=1e-5)
+    rs, rv2, _ = uc.r_minus_s()
+    two = IntervalEvent(rs, lower=3.0, upper=8.0)
+    union = interop.to_openturns_event(two, rv2)
+    assert isinstance(union, ot.UnionEvent)
+    ot.RandomGenerator.SetSeed(1)
+    mc = ot.ProbabilitySimulationAlgorithm(union, ot.MonteCarloExperiment())
+    mc.setMaximumOuterSampling(20000)
+    mc.setBlockSize(10)
+    mc.setMaximumCoefficientOfVariation(0.02)
+    mc.run()
+    res = mc.getResult()
+    exact = mvfo(two, rv2).pf
+    p, half = res.getProbabilityEstimate(), 0.5 * res.getConfidenceLength(0.999)
+    assert p - half <= exact <= p + half and half < 0.1 * exact
 
 
 def test_blocks_are_refused() -> None:

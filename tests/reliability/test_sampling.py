@@ -10,6 +10,7 @@ from scipy import stats
 
 from reliability import (
     InputError,
+    IntervalEvent,
     LimitState,
     Normal,
     RandomVector,
@@ -18,7 +19,6 @@ from reliability import (
     importance_sampling,
     monte_carlo,
     monte_carlo_system,
-    monte_carlo_two_sided,
 )
 from reliability import usecases as uc
 
@@ -175,8 +175,51 @@ def test_binomial_intervals_match_scipy(k: int, n: int) -> None:
 def test_two_sided_monte_carlo_exact_counting() -> None:
     ls, rv, _ = uc.r_minus_s()
     y = stats.norm(5.0, math.sqrt(2.0))
-    res = monte_carlo_two_sided(ls, rv, lower=3.0, upper=8.0, rng=5, target_cov=0.02)
+    res = monte_carlo(IntervalEvent(ls, lower=3.0, upper=8.0), rv, rng=5, target_cov=0.02)
     _within(res, y.cdf(3.0) + y.sf(8.0))
+    assert res.method == "monte carlo (two-sided)"
+
+
+@pytest.mark.parametrize("design", ["mc", "lhs", "sobol"])
+def test_interval_counts_are_the_sums_of_the_tails(design: str) -> None:
+    # the same samples (same seed, the whole budget spent): the failures of the interval are
+    # those of its two disjoint one-sided events, P(Y <= l or Y >= u) = P(Y <= l) + P(Y >= u)
+    ls, rv, _ = uc.r_minus_s()
+    kw = {"rng": 4, "max_samples": 2**16, "target_cov": 1e-9, "design": design}
+    both = monte_carlo(IntervalEvent(ls, lower=3.0, upper=8.0), rv, **kw)
+    low = monte_carlo(IntervalEvent(ls, lower=3.0), rv, **kw)
+    up = monte_carlo(IntervalEvent(ls, upper=8.0), rv, **kw)
+    assert both.n_samples == low.n_samples == up.n_samples == 2**16
+    assert both.n_failures == low.n_failures + up.n_failures > 0
+    assert both.pf == pytest.approx(low.pf + up.pf, rel=1e-14)
+    # the limit state g is the event g <= 0 (the old path), bit for bit
+    plain, event = monte_carlo(ls, rv, **kw), monte_carlo(IntervalEvent(ls, lower=0.0), rv, **kw)
+    assert (plain.pf, plain.ci_low, plain.ci_high) == (event.pf, event.ci_low, event.ci_high)
+
+
+def test_two_sided_importance_sampling() -> None:
+    # each tail around its own design point, one after the other from the same generator:
+    # the sum of the two one-sided runs, within 3 CoV of the exact two-sided probability
+    ls, rv, _ = uc.r_minus_s()
+    y = stats.norm(5.0, math.sqrt(2.0))
+    event = IntervalEvent(ls, lower=3.0, upper=8.0)
+    res = importance_sampling(event, rv, rng=6, target_cov=0.02)
+    _within(res, y.cdf(3.0) + y.sf(8.0))
+    gen = np.random.default_rng(6)
+    tails = [
+        importance_sampling(event.limit_state(side), rv, rng=gen, target_cov=0.02)
+        for side in ("lower", "upper")
+    ]
+    assert res.pf == tails[0].pf + tails[1].pf
+    assert res.std_error == pytest.approx(math.hypot(*(t.std_error for t in tails)), rel=1e-14)
+    assert res.n_samples == sum(t.n_samples for t in tails)
+    assert res.method == "importance sampling (two-sided)"
+    np.testing.assert_array_equal(res.design_point_u, tails[0].design_point_u)  # dominant
+    centres = np.array([t.design_point_u for t in tails])
+    given = importance_sampling(event, rv, rng=6, target_cov=0.02, design_point_u=centres)
+    assert given.pf == res.pf
+    with pytest.raises(InputError, match=r"design_point_u must be finite of shape \(2, 2\)"):
+        importance_sampling(event, rv, rng=6, design_point_u=centres[0])
 
 
 def test_progress_bar(capsys) -> None:
@@ -223,14 +266,14 @@ def test_sampling_option_errors(options, match: str) -> None:
         ),
         (
             lambda: monte_carlo_system([], uc.rp22().variables, rng=1),
-            r"needs at least one limit state",
+            r"needs at least one limit state or event",
         ),
         (
             lambda: monte_carlo_system(*uc.four_branch_system()[:2], rng=1, kind="mixed"),
             r"kind must be 'series' or 'parallel', got 'mixed'",
         ),
         (
-            lambda: monte_carlo_two_sided(*uc.rp22()[:2], lower=1.0, upper=1.0, rng=1),
+            lambda: monte_carlo(IntervalEvent(uc.rp22()[0], lower=1.0, upper=1.0), uc.rp22()[1]),
             r"need lower < upper, got 1\.0, 1\.0",
         ),
         (lambda: binomial_interval(5, 3), r"need 0 <= n_failures <= n_samples, got 5/3"),

@@ -11,6 +11,7 @@ from scipy import integrate, stats
 from reliability import (
     ConvergenceError,
     InputError,
+    IntervalEvent,
     LimitState,
     LogNormal,
     Normal,
@@ -133,6 +134,41 @@ def test_sorm_requires_converged_form(rp22) -> None:
         bad = form(ls, rv, u0=np.array([3.0, -2.0]), max_iter=1)
     with pytest.raises(ConvergenceError, match=r"SORM needs a converged FORM design point"):
         sorm(ls, rv, form_result=bad)
+
+
+def test_interval_event_sums_the_tails(rp22, rp22_sorm) -> None:
+    # RP22's published tail g <= 0 with an upper bound g >= 3.5 (FORM beta 1, curvature
+    # -0.4: 1 + (beta + 1) kappa = 0.2 > 0, all three formulas hold): the interval SORM is
+    # the sum of the one-sided SORM of g (the old path, published pf 4.2073e-3) and of
+    # 3.5 - g, bit for bit
+    ls, rv, ref = rp22
+    event = IntervalEvent(ls, lower=0.0, upper=3.5)
+    res = sorm(event, rv)
+    upper = sorm(ls.affine(3.5, -1.0), rv)
+    assert res.tail("lower").pf_tvedt == rp22_sorm.pf_tvedt
+    assert rp22_sorm.pf_tvedt == pytest.approx(ref["pf"], rel=0.01)
+    assert res.tail("upper").pf_tvedt == upper.pf_tvedt
+    np.testing.assert_allclose(upper.curvatures, [-0.4], rtol=1e-6)
+    for key in ("pf_breitung", "pf_hr", "pf_tvedt"):
+        assert getattr(res, key) == getattr(rp22_sorm, key) + getattr(upper, key), key
+    assert res.beta_tvedt == pytest.approx(-stats.norm.ppf(res.pf_tvedt), rel=1e-12)
+    assert res.form.side == "interval" and len(res.tails) == 2
+    dominant = max((rp22_sorm, upper), key=lambda r: r.form.pf)
+    np.testing.assert_array_equal(res.curvatures, dominant.curvatures)
+    # the FORM result of the interval is accepted, a one-tail one is not
+    again = sorm(event, rv, form_result=form(event, rv))
+    assert again.pf_tvedt == res.pf_tvedt
+    with pytest.raises(InputError, match=r"form_result has the tails \('lower',\), the event"):
+        sorm(event, rv, form_result=rp22_sorm.form)
+
+
+def test_linear_interval_is_exact() -> None:
+    # R - S in (0, 10): both tails at the published beta = 5/sqrt(2), pf = 2 x 2.0348e-4
+    ls, rv, ref = uc.r_minus_s()
+    res = sorm(IntervalEvent(ls, lower=0.0, upper=10.0), rv)
+    assert res.pf_tvedt == pytest.approx(2.0 * ref["pf"], rel=1e-9)
+    assert res.pf_tvedt == pytest.approx(2 * 2.0348e-4, rel=1e-4)
+    assert res.pf_breitung == pytest.approx(res.form.pf, rel=1e-9)
 
 
 def test_sorm_input_errors(rp22) -> None:
