@@ -17,8 +17,10 @@ coefficient of variation of the estimator reaches ``target_cov`` (with at least
   (:mod:`~reliability.designs`), widened to the Clopper-Pearson interval of the pooled counts
   when there are fewer than ``min_failures`` failures.
 
-Randomness comes only from the ``rng`` argument, consumed batch after batch, so a seed and a
-``batch_size`` determine the result.
+Every estimator takes an event (:class:`~reliability.IntervalEvent`, or a limit state ``g``
+as the event ``g <= 0``) and its options as one :class:`~reliability.SamplingOptions` or as the
+same keywords. Randomness comes only from the ``rng`` argument (or ``SamplingOptions.seed``),
+consumed batch after batch, so a seed and a ``batch_size`` determine the result.
 """
 
 from __future__ import annotations
