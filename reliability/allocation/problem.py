@@ -238,7 +238,7 @@ class AllocationProblem:
         return self._s
 
     def describe(self, r: int, p: int) -> str:
-        """``"response 'toe' (index 0) at position 3"``, for messages."""
+        """``"response 'stress' (index 0) at position 3"``, for messages."""
         return f"response {self.response_names[r]!r} (index {r}) at position {p}"
 
     # -- evaluation ----------------------------------------------------------------------------
