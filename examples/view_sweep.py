@@ -16,7 +16,7 @@ import dataclasses
 from pathlib import Path
 
 import macpherson as mp
-from macpherson.viewer.viewer import export_html, serve
+from macpherson.viewer import export_html, serve
 
 
 def scaled_bushings(spec: mp.SuspensionSpec, factor: float) -> mp.SuspensionSpec:

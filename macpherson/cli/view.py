@@ -86,7 +86,7 @@ def add_view_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    from macpherson.viewer import viewer  # meshcat is only needed here
+    from macpherson import viewer  # meshcat is only needed here
 
     sm = _cli._load_model(args)
     res = sweep(sm, args.travel)

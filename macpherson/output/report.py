@@ -823,7 +823,7 @@ def _write_viewer(r: StudyResult, path: Path) -> Path:
     +-3 sigma of toe and camber (their MVFO most probable designs), deviations x10."""
     from macpherson.sensitivity.direct import build_sensitivity_model
     from macpherson.sensitivity.perturbed import design_sweep, envelope_designs
-    from macpherson.viewer.viewer import export_html
+    from macpherson.viewer import export_html
 
     sm = build_sensitivity_model(r.spec, r.tolerances, mode="compliant")
     travel = r.sensitivity.travel

@@ -330,7 +330,7 @@ def _check_views(cases, procs, servers, results) -> None:
 
 @pytest.fixture(scope="module")
 def live(strut_spec):
-    from macpherson.viewer import viewer as v
+    from macpherson import viewer as v
 
     sm = mp.build_model(strut_spec, mode="kinematic")
     with v.LiveViewer(sm, mp.sweep(sm, mp.travel_grid("-80:90:40"))) as viewer:

@@ -26,10 +26,10 @@ import umsgpack
 from meshcat.servers.tree import find_node
 
 import macpherson as mp
+from macpherson import viewer as v
 from macpherson.cli.view import add_view_parser
 from macpherson.cli.view import main as view_main
 from macpherson.exceptions import ViewerError
-from macpherson.viewer import viewer as v
 
 from ..browser import (
     ARTIFACTS,
@@ -49,7 +49,7 @@ from ..procs import child_pids
 needs_browser = pytest.mark.skipif(not have_browser() and not in_ci(), reason=SKIP_REASON)
 REPO = Path(__file__).resolve().parents[2]
 #: The viewer's background, as 8-bit RGB.
-BACKGROUND = np.round(np.array(v._BACKGROUND) * 255)
+BACKGROUND = np.round(np.array(v.BACKGROUND) * 255)
 
 
 # ----------------------------------------------------------------------------- fixtures
@@ -331,6 +331,28 @@ def test_bad_arguments_raise_model_errors(strut, coarse, envelope, tmp_path, str
 def _embedded(text: str) -> dict:
     m = re.search(r'<script type="application/json" id="sus-data">(.*?)</script>', text, re.S)
     return json.loads(m.group(1))
+
+
+def test_package_exports_load_lazily_and_the_template_is_package_data():
+    """``macpherson.viewer`` exports its public names from its four modules, importing meshcat
+    only when one is used (so ``python -m macpherson.viewer.server`` is not imported twice);
+    the page template is a file declared as package data."""
+    code = (
+        "import sys, macpherson.viewer as v\n"
+        "assert 'meshcat' not in sys.modules and 'macpherson.viewer.server' not in sys.modules\n"
+        "assert v.serve.__module__ == 'macpherson.viewer.server'\n"
+        "assert all(getattr(v, n) is not None for n in v.__all__)\n"
+        "v.no_such_name\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO)
+    assert run.returncode == 1
+    assert "AttributeError: module 'macpherson.viewer' has no attribute 'no_such_name'" in (
+        run.stderr
+    )
+    page = REPO / "macpherson" / "viewer" / "template.html"
+    assert "${meshcat_js}" in page.read_text() and "${data}" in page.read_text()
+    pyproject = (REPO / "pyproject.toml").read_text()
+    assert '"macpherson.viewer" = ["template.html"]' in pyproject
 
 
 def test_static_html_is_self_contained_and_holds_the_animation(strut, fine, tmp_path):

@@ -1,0 +1,450 @@
+"""What to draw of a suspension, and where: the meshcat scene of its description.
+
+The scene is built from the description itself (the links' URDF visuals, the hardpoints, the
+bushings, the ball joints and closures, the spring, the steer and spin axes and the ground).
+Every node lives under ``suspension/`` of the visualizer it is drawn into (meshcat's default
+root is ``/meshcat``), see :func:`node_paths`::
+
+    suspension/links/<link>            link frame        (children <i>: its visuals)
+    suspension/hardpoints/<name>       hardpoint         (translation only; child label)
+    suspension/bushings/<name>         bushing frame A   (sleeve along its z axis)
+    suspension/ball_joints/<name>      spherical tree joint (translation only)
+    suspension/closures/<name>         ball closure, point on body A (translation only)
+    suspension/springs/<name>          seat A, z towards seat B, z scaled by the seat distance
+    suspension/steer_axis              lower point extended to the ground, z scaled by length
+    suspension/spin_axis               wheel centre - 0.15 m along the spin axis, length 0.4 m
+    suspension/ground                  contact patch (translation only)
+    suspension/ghosts/<name>           tolerance-envelope wheel (wheel link frame; drawn by
+                                       :mod:`macpherson.viewer.animation`)
+
+The per-element drawing (what each kind of element looks like, :func:`build_scene`, and where
+it is, :func:`frame_transforms`) is kept together here. Vehicle axes: x rearward, y outboard,
+z up; meshcat is z-up too, so no change of axes.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import meshcat
+import meshcat.geometry as mg
+import numpy as np
+import pinocchio as pin
+
+from macpherson import conventions as cv
+from macpherson.exceptions import ViewerError
+from macpherson.model.model import Attachment, SuspensionModel
+
+__all__ = [
+    "ROOT",
+    "BACKGROUND",
+    "VIEW_OFFSET",
+    "safe_name",
+    "node_path",
+    "node_paths",
+    "frame_transforms",
+    "build_scene",
+    "display",
+]
+
+#: Root of every node drawn, relative to the visualizer's own path.
+ROOT = "suspension"
+#: Background colour of the scene (RGB in 0..1): uniform and light, so that blank frames are
+#: easy to recognise.
+BACKGROUND = [0.95, 0.95, 0.96]
+#: Camera position from the scene centre [m]: front, inboard, up.
+VIEW_OFFSET = np.array([-0.95, -0.6, 0.38])
+
+_STEER_EXT_UP = 0.10  # [m] steer axis drawn past the upper point
+_SPIN_BEFORE, _SPIN_LENGTH = 0.15, 0.40  # [m] spin axis: from 0.15 m inboard, 0.4 m long
+_HARDPOINT_RADIUS = 0.009
+_BUSHING_RADIUS, _BUSHING_LENGTH = 0.026, 0.055
+_JOINT_RADIUS = 0.02
+_GROUND_SIZE, _GROUND_THICKNESS = 1.2, 0.004
+_HELIX_TURNS, _HELIX_RADIUS, _HELIX_POINTS_PER_TURN = 7, 0.055, 32
+_LABEL_SIZE = 0.13  # [m] side of a label's square plane
+VIEW_OFFSET = np.array([-0.95, -0.6, 0.38])  # camera from the scene centre: front, inboard, up
+BACKGROUND = [0.95, 0.95, 0.96]  # uniform, light: blank frames are easy to recognise
+
+_COLOURS = {
+    "hardpoint": 0xF2B705,
+    "bushing": 0xF57C00,
+    "ball_joint": 0xC62828,
+    "closure": 0x6A1B9A,
+    "spring": 0xB71C1C,
+    "steer_axis": 0x7B1FA2,
+    "spin_axis": 0x00838F,
+    "ground": 0xC9C9C2,
+}
+
+
+# ----------------------------------------------------------------------------- geometry
+
+
+class _TextTexture(mg.Texture):
+    """meshcat's ``_text`` texture (text drawn on a 256 x 256 canvas by the viewer's JS),
+    which meshcat-python 0.3.2 does not wrap."""
+
+    def __init__(self, text: str, font_size: int = 110, font_face: str = "sans-serif"):
+        super().__init__()
+        self.text, self.font_size, self.font_face = text, font_size, font_face
+
+    def lower(self, object_data):
+        return {
+            "uuid": self.uuid,
+            "type": "_text",
+            "text": self.text,
+            "font_size": self.font_size,
+            "font_face": self.font_face,
+        }
+
+
+class _Plane(mg.Geometry):
+    """three.js PlaneGeometry (in its local x-y plane, normal +z)."""
+
+    def __init__(self, width: float, height: float):
+        super().__init__()
+        self.width, self.height = width, height
+
+    def lower(self, object_data):
+        return {
+            "uuid": self.uuid,
+            "type": "PlaneGeometry",
+            "width": self.width,
+            "height": self.height,
+            "widthSegments": 1,
+            "heightSegments": 1,
+        }
+
+
+def _rgb(rgba) -> int:
+    r, g, b = (min(max(int(round(float(c) * 255)), 0), 255) for c in rgba[:3])
+    return (r << 16) | (g << 8) | b
+
+
+def _lambert(colour: int, opacity: float = 1.0) -> mg.MeshLambertMaterial:
+    return mg.MeshLambertMaterial(color=colour, opacity=float(opacity))
+
+
+def _se3_matrix(xyz, rpy) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, :3] = pin.rpy.rpyToMatrix(*map(float, rpy))
+    m[:3, 3] = np.asarray(xyz, float)
+    return m
+
+
+#: three.js cylinders run along their local y; URDF's along z: turn y onto z.
+_Y_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
+
+
+def _visual_object(visual):
+    """(geometry, material, transform in the link frame) of one URDF visual."""
+    t = _se3_matrix(visual.xyz, visual.rpy)
+    if visual.kind == "cylinder":
+        radius, length = visual.size
+        geom = mg.Cylinder(float(length), float(radius))
+        t = t @ _Y_TO_Z
+    elif visual.kind == "sphere":
+        geom = mg.Sphere(float(visual.size[0]))
+    elif visual.kind == "box":
+        geom = mg.Box([float(s) for s in visual.size])
+    else:  # pragma: no cover - the parser only produces the three kinds
+        raise ViewerError(f"visual kind '{visual.kind}' cannot be drawn")
+    return geom, _lambert(_rgb(visual.rgba), visual.rgba[3]), t
+
+
+def _helix() -> mg.Line:
+    """Unit-length coil along local z from 0 to 1 (scaled along z to the seat distance)."""
+    n = _HELIX_TURNS * _HELIX_POINTS_PER_TURN + 1
+    s = np.linspace(0.0, 1.0, n)
+    phi = 2.0 * np.pi * _HELIX_TURNS * s
+    pts = np.stack([_HELIX_RADIUS * np.cos(phi), _HELIX_RADIUS * np.sin(phi), s])
+    return mg.Line(
+        mg.PointsGeometry(pts.astype(np.float32)),
+        mg.LineBasicMaterial(color=_COLOURS["spring"]),
+    )
+
+
+def _unit_segment(colour: int) -> mg.Line:
+    pts = np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 1.0]], dtype=np.float32)
+    return mg.Line(mg.PointsGeometry(pts), mg.LineBasicMaterial(color=colour))
+
+
+def _label(text: str) -> mg.Mesh:
+    mat = mg.MeshBasicMaterial(
+        map=_TextTexture(text), transparent=True, alphaTest=0.3, depthWrite=False
+    )
+    return mg.Mesh(_Plane(_LABEL_SIZE, _LABEL_SIZE), mat)
+
+
+def _facing(direction: np.ndarray) -> np.ndarray:
+    """Rotation whose z is ``direction`` and whose y is as close to world z as possible."""
+    z = direction / np.linalg.norm(direction)
+    y = np.array([0.0, 0.0, 1.0]) - z[2] * z
+    y /= np.linalg.norm(y)
+    return np.column_stack([np.cross(y, z), y, z])
+
+
+def safe_name(name: str) -> str:
+    """A meshcat path element made of ``name`` ('/' separates elements; every character other
+    than letters, digits and ``_.+-`` becomes ``_``).
+
+    Args:
+        name: Any element name.
+
+    Returns:
+        The path element (never empty).
+    """
+    return re.sub(r"[^A-Za-z0-9_.+-]", "_", str(name)) or "_"
+
+
+# ----------------------------------------------------------------------------- nodes
+
+
+def node_path(*parts: str) -> str:
+    """Path of a node relative to the visualizer, under :data:`ROOT`.
+
+    Args:
+        *parts: Path elements (already made safe with :func:`safe_name`).
+
+    Returns:
+        E.g. ``node_path("links", "knuckle") == "suspension/links/knuckle"``.
+    """
+    return "/".join((ROOT, *parts))
+
+
+@dataclass(frozen=True)
+class _Elements:
+    """What is drawn and where it is attached, in the order of :func:`node_paths`."""
+
+    links: tuple[tuple[str, Attachment], ...]
+    hardpoints: tuple[tuple[str, Attachment], ...]
+    bushings: tuple[tuple[str, Attachment], ...]
+    ball_joints: tuple[tuple[str, Attachment], ...]
+    closures: tuple[tuple[str, Attachment], ...]
+    springs: tuple[tuple[str, Attachment, Attachment], ...]
+
+
+def _elements(model: SuspensionModel) -> _Elements:
+    spec = model.spec
+    links = tuple((lk.name, model.attachment(lk.name)) for lk in spec.links)
+    hps = tuple((h.name, model.attachment(h.link, h.xyz)) for h in spec.hardpoints)
+    bushings = []
+    for b in spec.bushings:
+        fa = spec.frame(b.frame_a)
+        bushings.append((b.name, model.attachment(fa.link, fa.xyz, fa.rpy)))
+    balls = tuple(
+        (j.name, model.attachment(j.parent, j.xyz, j.rpy))
+        for j in spec.joints
+        if j.type == "spherical"
+    )
+    closures = tuple((c.name, c.a) for c in model.closures)
+    springs = tuple((s.name, s.a, s.b) for s in model.springs)
+    return _Elements(links, hps, tuple(bushings), balls, closures, springs)
+
+
+def node_paths(model: SuspensionModel, ghosts=()) -> list[str]:
+    """Paths of the nodes whose transforms :func:`frame_transforms` gives (relative to the
+    visualizer, e.g. ``"suspension/links/knuckle"``), in drawing order.
+
+    Args:
+        model: The suspension.
+        ghosts: Names of ghost wheels (their nodes are added at the end).
+    """
+    e = _elements(model)
+    out = [node_path("links", safe_name(n)) for n, _ in e.links]
+    out += [node_path("hardpoints", safe_name(n)) for n, _ in e.hardpoints]
+    out += [node_path("bushings", safe_name(n)) for n, _ in e.bushings]
+    out += [node_path("ball_joints", safe_name(n)) for n, _ in e.ball_joints]
+    out += [node_path("closures", safe_name(n)) for n, _ in e.closures]
+    out += [node_path("springs", safe_name(n)) for n, _, _ in e.springs]
+    out += [node_path("steer_axis"), node_path("spin_axis"), node_path("ground")]
+    out += [node_path("ghosts", safe_name(g)) for g in ghosts]
+    return out
+
+
+# ----------------------------------------------------------------------------- transforms
+
+
+def _rotation_z_to(u: np.ndarray) -> np.ndarray:
+    """Smallest rotation taking +z onto the unit vector ``u``."""
+    c = float(u[2])
+    if c < -1.0 + 1e-12:
+        return np.diag([1.0, -1.0, -1.0])
+    v = np.array([-u[1], u[0], 0.0])  # z x u
+    k = pin.skew(v)
+    return np.eye(3) + k + k @ k / (1.0 + c)
+
+
+def _segment(start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """Transform of a unit segment along local z placed from ``start`` to ``end`` (local z
+    scaled by the length)."""
+    d = end - start
+    length = float(np.linalg.norm(d))
+    m = np.eye(4)
+    if length > 0.0:
+        m[:3, :3] = _rotation_z_to(d / length) @ np.diag([1.0, 1.0, length])
+    else:
+        m[:3, :3] = np.diag([1.0, 1.0, 0.0])
+    m[:3, 3] = start
+    return m
+
+
+def _translation(p: np.ndarray) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = p
+    return m
+
+
+def _pin_data(model: SuspensionModel, data):
+    data = getattr(data, "data", data)  # a SuspensionData holds its pin.Data
+    return model.model.createData() if data is None else data
+
+
+def frame_transforms(model: SuspensionModel, data, q: np.ndarray) -> dict[str, np.ndarray]:
+    """World transform (4 x 4) of every node of :func:`node_paths` at configuration ``q``.
+
+    Runs ``pin.forwardKinematics``; a link node is ``data.oMi[joint] * link_frame``; hardpoints,
+    ball joints, closures and the ground carry a translation only; the spring and axis nodes
+    carry a rotation taking local z onto their direction, times a scale of local z by their
+    length (so ``np.linalg.norm(T[:3, 2])`` is the seat-to-seat distance of a spring).
+
+    Args:
+        model: The suspension.
+        data: ``pin.Data`` of ``model.model`` (or a :class:`~macpherson.model.model.SuspensionData`,
+            or ``None`` for a fresh one); overwritten.
+        q: Configuration (nq,).
+    """
+    q = np.asarray(q, float)
+    if q.shape != (model.model.nq,):
+        raise ViewerError(f"q has shape {q.shape}, the model needs ({model.model.nq},)")
+    data = _pin_data(model, data)
+    pin.forwardKinematics(model.model, data, q)
+    omi = data.oMi
+
+    def world(a: Attachment) -> pin.SE3:
+        return omi[a.joint] * a.placement
+
+    def point(a: Attachment) -> np.ndarray:
+        return omi[a.joint].act(a.placement.translation)
+
+    e = _elements(model)
+    out: dict[str, np.ndarray] = {}
+    for n, a in e.links:
+        out[node_path("links", safe_name(n))] = world(a).homogeneous
+    for n, a in e.hardpoints:
+        out[node_path("hardpoints", safe_name(n))] = _translation(point(a))
+    for n, a in e.bushings:
+        out[node_path("bushings", safe_name(n))] = world(a).homogeneous
+    for n, a in e.ball_joints:
+        out[node_path("ball_joints", safe_name(n))] = _translation(point(a))
+    for n, a in e.closures:
+        out[node_path("closures", safe_name(n))] = _translation(point(a))
+    for n, a, b in e.springs:
+        out[node_path("springs", safe_name(n))] = _segment(point(a), point(b))
+
+    centre = point(model.wheel_centre)
+    spin = omi[model.wheel_centre.joint].rotation @ model.spin_axis
+    contact = cv.contact_point(centre, spin, model.tyre_radius)
+    lower, upper = point(model.steer_lower), point(model.steer_upper)
+    k = upper - lower
+    u = k / np.linalg.norm(k)
+    below = (lower[2] - contact[2]) / u[2] if u[2] > 1e-6 else 0.1  # down to the ground
+    out[node_path("steer_axis")] = _segment(lower - below * u, upper + _STEER_EXT_UP * u)
+    start = centre - _SPIN_BEFORE * spin
+    out[node_path("spin_axis")] = _segment(start, start + _SPIN_LENGTH * spin)
+    out[node_path("ground")] = _translation(contact)
+    return out
+
+
+# ----------------------------------------------------------------------------- scene
+
+
+def _camera(vis, centre: np.ndarray) -> None:
+    """Frame the scene: meshcat's orbit camera turns about the world origin, so the
+    suspension's root node is shifted by ``-centre``; the camera sits at :data:`VIEW_OFFSET`."""
+    vis[ROOT].set_transform(_translation(-centre))
+    x, y, z = VIEW_OFFSET  # the camera sits in a y-up frame: world (x, y, z) -> (x, z, -y)
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])
+
+
+def build_scene(vis: meshcat.Visualizer, model: SuspensionModel, *, labels: bool = True) -> None:
+    """Draw the suspension's geometry into ``vis`` at the design configuration.
+
+    Links get their URDF visuals (cylinders turned from meshcat's y axis to URDF's z axis);
+    hardpoints small yellow spheres with a text label each; bushings orange sleeves along their
+    z axis; ball joints red and closures purple spheres; the spring a coil; the steer axis
+    (purple) and the spin axis (teal) lines; the ground a thin grey slab under the contact
+    patch. meshcat's grid and axes are hidden, the background is a light uniform grey and the
+    camera looks at the suspension from the front, inboard and above.
+
+    Args:
+        vis: Any meshcat visualizer (live, or a :class:`SceneRecorder` window).
+        model: The suspension.
+        labels: Draw the hardpoint names.
+    """
+    e = _elements(model)
+    root = vis[ROOT]
+    for name, _ in e.links:
+        link = root["links"][safe_name(name)]
+        for i, visual in enumerate(model.spec.link(name).visuals):
+            geom, mat, t = _visual_object(visual)
+            link[str(i)].set_object(geom, mat)
+            link[str(i)].set_transform(t)
+    face = _facing(VIEW_OFFSET)
+    label_t = np.eye(4)
+    label_t[:3, :3] = face
+    label_t[:3, 3] = [0.0, 0.0, 0.035]
+    for name, _ in e.hardpoints:
+        hp = root["hardpoints"][safe_name(name)]
+        hp["point"].set_object(mg.Sphere(_HARDPOINT_RADIUS), _lambert(_COLOURS["hardpoint"]))
+        if labels:
+            hp["label"].set_object(_label(name))
+            hp["label"].set_transform(label_t)
+    for name, _ in e.bushings:
+        b = root["bushings"][safe_name(name)]["sleeve"]
+        b.set_object(mg.Cylinder(_BUSHING_LENGTH, _BUSHING_RADIUS), _lambert(_COLOURS["bushing"]))
+        b.set_transform(_Y_TO_Z)
+    for name, _ in e.ball_joints:
+        root["ball_joints"][safe_name(name)].set_object(
+            mg.Sphere(_JOINT_RADIUS), _lambert(_COLOURS["ball_joint"])
+        )
+    for name, _ in e.closures:
+        root["closures"][safe_name(name)].set_object(
+            mg.Sphere(_JOINT_RADIUS), _lambert(_COLOURS["closure"])
+        )
+    for name, _, _ in e.springs:
+        root["springs"][safe_name(name)].set_object(_helix())
+    root["steer_axis"].set_object(_unit_segment(_COLOURS["steer_axis"]))
+    root["spin_axis"].set_object(_unit_segment(_COLOURS["spin_axis"]))
+    slab = root["ground"]["slab"]
+    slab.set_object(
+        mg.Box([_GROUND_SIZE, _GROUND_SIZE, _GROUND_THICKNESS]), _lambert(_COLOURS["ground"])
+    )
+    slab.set_transform(_translation(np.array([0.0, 0.0, -_GROUND_THICKNESS / 2])))
+
+    vis["/Grid"].set_property("visible", False)
+    vis["/Axes"].set_property("visible", False)
+    vis["/Background"].set_property("top_color", BACKGROUND)
+    vis["/Background"].set_property("bottom_color", BACKGROUND)
+    t0 = frame_transforms(model, None, model.q0)
+    ground = t0[node_path("ground")]
+    pts = [t[:3, 3] for p, t in t0.items() if "/hardpoints/" in p] or [ground[:3, 3]]
+    centre = np.mean(pts, axis=0)
+    centre[2] = 0.5 * (centre[2] + ground[2, 3])  # include the ground
+    _camera(vis, centre)
+    display(vis, model, model.q0)
+
+
+def display(vis: meshcat.Visualizer, model: SuspensionModel, q: np.ndarray, data=None) -> None:
+    """Place every node at configuration ``q`` (after :func:`build_scene`).
+
+    Args:
+        vis: The visualizer the scene was built in.
+        model: The suspension.
+        q: Configuration (nq,).
+        data: Optional ``pin.Data`` workspace.
+    """
+    for path, t in frame_transforms(model, data, q).items():
+        vis[path].set_transform(t)
