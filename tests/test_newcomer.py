@@ -267,7 +267,7 @@ def test_ranges_without_equals_sign_on_the_command_line(tmp_path):
 
 
 def test_compound_units_are_parenthesized(tmp_path):
-    from macpherson.cli.main import per
+    from macpherson.cli.tables import per
 
     assert per("deg", "N/mm") == "deg/(N/mm)"
     assert per("deg", "N mm/deg") == "deg/(N mm/deg)"

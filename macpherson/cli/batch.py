@@ -14,8 +14,17 @@ import argparse
 import time
 
 from macpherson.analysis.batch import BatchOptions, format_batch_table, run_batch, write_batch_csv
-from macpherson.cli import main as _cli
-from macpherson.exceptions import ModelError
+from macpherson.cli.args import (
+    add_output,
+    add_quiet_arg,
+    add_seed_arg,
+    add_target_arg,
+    add_template_arg,
+    add_tolerance_arg,
+    add_travel_args,
+    add_workers_args,
+    positive_int,
+)
 from macpherson.output.paper import TARGET
 
 __all__ = ["add_batch_parser", "SOME_FAILED"]
@@ -43,29 +52,12 @@ def add_batch_parser(sub) -> argparse.ArgumentParser:
         help="base suspension of a CSV table: a URDF, a hardpoint table (*.toml) or a bundled "
         "name (default: the bundled MacPherson strut)",
     )
-    p.add_argument(
-        "--template",
-        metavar="NAME",
-        default=None,
-        help="template of a hardpoint-table base that names none (macpherson templates)",
+    add_template_arg(p)
+    add_tolerance_arg(
+        p, help="tolerance file of the base (default: <URDF stem>.tolerances.toml beside it)"
     )
-    p.add_argument(
-        "--tolerances",
-        metavar="FILE",
-        default=None,
-        help="tolerance file of the base (default: <URDF stem>.tolerances.toml beside it)",
-    )
-    p.add_argument(
-        "--travel",
-        type=_cli._travel,
-        default=_cli.travel_grid("-80:90:1"),
-        metavar="FROM:TO:STEP",
-        help="wheel travel in mm (default -80:90:1)",
-    )
-    p.add_argument(
-        "--kinematic", action="store_true", help="kinematic mode: bushings replaced by ideal joints"
-    )
-    _cli.add_output(
+    add_travel_args(p)
+    add_output(
         p,
         "--out",
         default="batch.csv",
@@ -78,14 +70,14 @@ def add_batch_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--samples",
-        type=_cli.positive_int,
+        type=positive_int,
         default=2000,
         metavar="N",
         help="nonlinear Monte Carlo samples per variant (with --nonlinear; default 2000)",
     )
     p.add_argument(
         "--chunk",
-        type=_cli.positive_int,
+        type=positive_int,
         default=250,
         metavar="N",
         help="Monte Carlo samples per task (default 250)",
@@ -95,38 +87,20 @@ def add_batch_parser(sub) -> argparse.ArgumentParser:
         action="store_true",
         help="also the minimum-cost tolerance allocation of each variant (its cost)",
     )
-    p.add_argument(
-        "--target",
-        type=float,
-        default=None,
-        help=f"target reliability of --optimize (default {TARGET}, the paper's)",
-    )
-    p.add_argument("--seed", type=_cli.seed, default=0, help="random seed, >= 0 (default 0)")
-    p.add_argument(
-        "--workers",
-        type=_cli.positive_int,
-        default=None,
-        help="local processes, or LocalCluster workers with --dask (default: all cores)",
-    )
-    p.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        default=None,
-        help="run on the Dask scheduler at tcp://HOST:PORT (workers need the package)",
-    )
+    add_target_arg(p, default=TARGET)
+    add_seed_arg(p)
+    add_workers_args(p, what="the variants (LocalCluster workers with --dask)")
     p.add_argument(
         "--dask",
         action="store_true",
         help="run on a Dask LocalCluster of --workers workers started for the run",
     )
-    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_quiet_arg(p)
     p.set_defaults(func=_cmd_batch)
     return p
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:
-    if args.target is not None and not 0.5 < args.target < 1.0:
-        raise ModelError(f"--target = {args.target} must be between 0.5 and 1")
     opts = BatchOptions(
         travel=args.travel,
         mode="kinematic" if args.kinematic else "compliant",
@@ -139,7 +113,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         workers=args.workers,
         scheduler=args.scheduler,
         executor="dask" if args.dask else "auto",
-        progress=not args.no_progress,
+        progress=not args.quiet,
     )
     t0 = time.perf_counter()
     from macpherson.description.load import resolve

@@ -20,7 +20,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from macpherson.cli import main as _cli
+from macpherson.cli.args import add_output
 from macpherson.description.sanity import HardpointWarning
 
 __all__ = ["add_description_parsers"]
@@ -36,8 +36,8 @@ def add_description_parsers(subparsers) -> None:
     )
     p.add_argument("template", help="template name (macpherson templates)")
     p.add_argument("hardpoints", help="hardpoint table (TOML)")
-    _cli.add_output(p, "-o", "--output", required=True, metavar="OUT.urdf", help="URDF to write")
-    _cli.add_output(
+    add_output(p, "-o", "--output", required=True, metavar="OUT.urdf", help="URDF to write")
+    add_output(
         p,
         "--tolerances-out",
         metavar="FILE",
@@ -64,7 +64,7 @@ def add_description_parsers(subparsers) -> None:
         "(x forward, y left, z up, m); --side right (default) mirrors it.",
     )
     p.add_argument("json", help="Chrono suspension file (JSON)")
-    _cli.add_output(p, "-o", "--output", required=True, metavar="OUT.urdf", help="URDF to write")
+    add_output(p, "-o", "--output", required=True, metavar="OUT.urdf", help="URDF to write")
     p.add_argument("--side", choices=("right", "left"), default="right", help="default: right")
     p.add_argument(
         "--tyre-radius",
@@ -73,7 +73,7 @@ def add_description_parsers(subparsers) -> None:
         metavar="MM",
         help="loaded tyre radius in mm (Chrono suspension files carry none; default 300)",
     )
-    _cli.add_output(
+    add_output(
         p,
         "--hardpoints-out",
         metavar="FILE",

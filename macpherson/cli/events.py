@@ -11,10 +11,17 @@ import argparse
 import numpy as np
 
 from macpherson.characteristics.features import CHARACTERISTICS
-from macpherson.cli import main as _cli
+from macpherson.cli.args import (
+    add_output,
+    add_suspension_arg,
+    finite_float,
+    load_model,
+    print_warnings,
+)
+from macpherson.cli.tables import per
 from macpherson.events import kc as ev
 from macpherson.output.io import write_csv, write_json
-from macpherson.solve.sweep import sweep
+from macpherson.solve.sweep import sweep, travel_grid
 
 __all__ = ["add_events_parser"]
 
@@ -24,23 +31,23 @@ _STEER_COLUMNS = ("toe", "camber", "caster", "kpi", "scrub_radius", "trail")
 
 def _range(text: str) -> np.ndarray:
     try:
-        return _cli.travel_grid(text) * 1e3  # FROM:TO:STEP in the option's own unit
+        return travel_grid(text) * 1e3  # FROM:TO:STEP in the option's own unit
     except ValueError as exc:
         raise argparse.ArgumentTypeError(str(exc).replace(" in mm", "")) from None
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    _cli.add_suspension_arg(p)
+    add_suspension_arg(p)
     p.add_argument("--kinematic", action="store_true", help="kinematic mode")
     p.add_argument(
         "--at",
-        type=_cli.finite_float,
+        type=finite_float,
         default=0.0,
         metavar="MM",
         help="wheel travel at which the wheel-centre height is held [mm]",
     )
-    _cli.add_output(p, "--json", help="write the results as JSON")
-    _cli.add_output(p, "--csv", help="write the table as CSV")
+    add_output(p, "--json", help="write the results as JSON")
+    add_output(p, "--csv", help="write the table as CSV")
 
 
 def add_events_parser(sub) -> None:
@@ -97,12 +104,12 @@ def add_events_parser(sub) -> None:
 
 
 def _model(args):
-    sm = _cli._load_model(args)
+    sm = load_model(args)
     # the held travel itself: what no real suspension reaches (joint limits, spring solid,
     # lift-off, snap-through), checked along a sweep from the design to it, on stderr
     at = args.at * 1e-3
     grid = np.linspace(0.0, at, max(2, int(np.ceil(abs(at) / 0.01)) + 1)) if at else [0.0]
-    _cli.print_warnings(args.command, sweep(sm, grid).warnings)
+    print_warnings(args.command, sweep(sm, grid).warnings)
     return sm
 
 
@@ -158,10 +165,10 @@ def _cmd_load(args: argparse.Namespace) -> int:
         f"held); ISO signs"
     )
     print(
-        f"# toe {ls.slopes['toe'] * _DEG * 1e3:+.4f} {_cli.per('deg', unit)}, camber "
-        f"{ls.slopes['camber'] * _DEG * 1e3:+.4f} {_cli.per('deg', unit)}, wheel centre x "
+        f"# toe {ls.slopes['toe'] * _DEG * 1e3:+.4f} {per('deg', unit)}, camber "
+        f"{ls.slopes['camber'] * _DEG * 1e3:+.4f} {per('deg', unit)}, wheel centre x "
         f"{ls.slopes['centre_x'] * 1e6:+.4f} y {ls.slopes['centre_y'] * 1e6:+.4f} "
-        f"{_cli.per('mm', unit)} (vehicle axes)"
+        f"{per('mm', unit)} (vehicle axes)"
     )
     heads = [
         f"load_{unit.replace(' ', '')}",

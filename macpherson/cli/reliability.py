@@ -18,9 +18,20 @@ from macpherson.analysis import reliability as ra
 from macpherson.analysis.global_sensitivity import sobol_at
 from macpherson.analysis.quality import sampled_capability, write_samples
 from macpherson.characteristics.features import CHARACTERISTICS
-from macpherson.cli import main as _cli
+from macpherson.cli.args import (
+    add_model_args,
+    add_output,
+    add_quiet_arg,
+    add_seed_arg,
+    add_strict_arg,
+    add_tolerance_arg,
+    add_workers_args,
+    load_suspension_args,
+    positive_int,
+)
+from macpherson.cli.tables import print_table
 from macpherson.description.tolerances import ToleranceSpec, nearest
-from macpherson.exceptions import ToleranceFileError
+from macpherson.exceptions import ModelError, ToleranceFileError
 from macpherson.output.io import write_json
 from macpherson.sensitivity.direct import sensitivity_sweep
 from macpherson.sensitivity.perturbed import PositionModel
@@ -92,7 +103,7 @@ def load_reliability_model(args: argparse.Namespace):
     from macpherson.description.load import load_suspension_tolerances
     from macpherson.sensitivity.direct import build_sensitivity_model
 
-    susp = _cli.load_suspension_args(args)
+    susp = load_suspension_args(args)
     tol = select_variables(
         load_suspension_tolerances(susp, args.tolerances),
         only=getattr(args, "only", None),
@@ -115,10 +126,10 @@ def check_positions(positions: list[float] | None, travel: np.ndarray) -> list[i
     span = f"the travel grid {lo * 1e3:+g}..{hi * 1e3:+g} mm{step}"
     for p in positions or []:
         if not lo - 1e-9 <= p <= hi + 1e-9:
-            raise _cli.ModelError(f"--positions {p * 1e3:g} mm is outside {span}")
+            raise ModelError(f"--positions {p * 1e3:g} mm is outside {span}")
         i = int(np.argmin(np.abs(travel - p)))
         if abs(travel[i] - p) > 1e-9:
-            raise _cli.ModelError(
+            raise ModelError(
                 f"--positions {p * 1e3:g} mm is not on {span} (nearest: "
                 f"{travel[i] * 1e3:+g} mm): choose a grid position or change --travel"
             )
@@ -128,8 +139,8 @@ def check_positions(positions: list[float] | None, travel: np.ndarray) -> list[i
 
 def add_reliability_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser("reliability", help="reliability of toe/camber/caster over the travel")
-    _cli._add_model_args(p)
-    _cli._add_tolerance_arg(p)
+    add_model_args(p)
+    add_tolerance_arg(p)
     sel = p.add_mutually_exclusive_group()
     sel.add_argument(
         "--only",
@@ -154,31 +165,20 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--samples",
-        type=_cli.positive_int,
+        type=positive_int,
         default=2000,
         metavar="N",
         help="Monte Carlo / importance samples per position, Sobol base samples (default 2000)",
     )
     p.add_argument(
         "--whole-samples",
-        type=_cli.positive_int,
+        type=positive_int,
         default=400,
         metavar="N",
         help="nonlinear whole-travel Monte Carlo sweeps (with mc/all; default 400)",
     )
-    p.add_argument("--seed", type=_cli.seed, default=0, help="random seed, >= 0 (default 0)")
-    p.add_argument(
-        "--workers",
-        type=_cli.positive_int,
-        default=None,
-        help="local processes for Monte Carlo (default: all cores)",
-    )
-    p.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        default=None,
-        help="run Monte Carlo on the Dask scheduler at tcp://HOST:PORT",
-    )
+    add_seed_arg(p)
+    add_workers_args(p)
     p.add_argument(
         "--positions",
         type=_positions,
@@ -192,27 +192,17 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
         help="bands about the curve relative to the design position (as after a "
         "wheel alignment); default: absolute angles, as the paper",
     )
-    _cli.add_output(p, "--json", help="write the results as JSON (per method and position)")
-    _cli.add_output(
+    add_output(p, "--json", help="write the results as JSON (per method and position)")
+    add_output(
         p,
         "--samples-out",
         help="write the Monte Carlo samples (inputs and characteristics, file units) as "
         "FILE.csv or FILE.parquet (pyarrow); with --method mc or all",
     )
-    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_quiet_arg(p)
     add_strict_arg(p)
     p.set_defaults(func=_cmd_reliability)
     return p
-
-
-def add_strict_arg(p: argparse.ArgumentParser) -> None:
-    """``--strict``: a Monte Carlo sample that does not assemble stops the run."""
-    p.add_argument(
-        "--strict",
-        action="store_true",
-        help="stop at a Monte Carlo sample whose equilibrium fails (default: retry it by "
-        "continuation, else count it as outside the specification and report the count)",
-    )
 
 
 def _num(v: float) -> float | None:
@@ -258,13 +248,13 @@ def check_samples_out(args: argparse.Namespace) -> None:
     if path is None:
         return
     if args.method not in ("mc", "all"):
-        raise _cli.ModelError(
+        raise ModelError(
             f"--samples-out {path}: the samples are Monte Carlo's; use --method mc or all "
             f"(not {args.method})"
         )
     suffix = Path(path).suffix.lower()
     if suffix not in (".csv", ".parquet", ".pq"):
-        raise _cli.ModelError(
+        raise ModelError(
             f"--samples-out {path}: the file name must end in .csv or .parquet "
             f"(not '{suffix or 'no suffix'}')"
         )
@@ -272,7 +262,7 @@ def check_samples_out(args: argparse.Namespace) -> None:
         try:
             import pyarrow  # noqa: F401
         except ImportError:
-            raise _cli.ModelError(
+            raise ModelError(
                 f"--samples-out {path}: Parquet needs pyarrow (pip install pyarrow); "
                 "or write a .csv"
             ) from None
@@ -341,13 +331,13 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
         idx = [int(np.argmin(np.abs(travel - p))) for p in pos]
         pos = [float(travel[i]) for i in idx]
         if args.relative:
-            raise _cli.ModelError("the nonlinear methods use absolute bands; drop --relative")
+            raise ModelError("the nonlinear methods use absolute bands; drop --relative")
         limits = {
             n: (tr[n].nominal[idx] - tr[n].band, tr[n].nominal[idx] + tr[n].band)
             for n in ra.nonlinear_names(tr)
         }
         out["nonlinear_positions_mm"] = [p * 1e3 for p in pos]
-        progress = not args.no_progress
+        progress = not args.quiet
         if methods & {"form", "sorm", "is"}:
             pms = [
                 PositionModel(sm, tol, p, q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i])
@@ -460,7 +450,7 @@ def _sampled_capability(samples) -> dict:
     assembled."""
     try:
         return sampled_capability(samples)
-    except _cli.ModelError:
+    except ModelError:
         return {}
 
 
@@ -506,7 +496,7 @@ def print_sobol_table(out: dict, *, top: int = 8) -> None:
             f"{ci['confidence']:.0%} intervals) beside the MVFO variance shares"
         )
         keys = sorted(total, key=lambda k: -total[k])[:top]
-        _cli.print_table(
+        print_table(
             ["variable", "MVFO share", "Sobol first", "first CI", "Sobol total", "total CI"],
             [
                 [
@@ -567,9 +557,7 @@ def print_quality_table(out: dict) -> None:
                 ]
             )
     print("# ppm outside the band at each method's worst position")
-    _cli.print_table(
-        ["characteristic", "method", "travel [mm]", "R", "ppm", "ppm 95% CI", "Cpk"], rows
-    )
+    print_table(["characteristic", "method", "travel [mm]", "R", "ppm", "ppm 95% CI", "Cpk"], rows)
 
 
 def _cmd_reliability(args: argparse.Namespace) -> int:

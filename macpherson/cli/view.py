@@ -5,8 +5,7 @@
     macpherson view [SUSPENSION] [--travel FROM:TO:STEP] [--kinematic] [--html FILE]
                     [--no-browser] [--fps N] [--port N]
 
-:func:`add_view_parser` adds the subcommand to the main parser of :mod:`macpherson.cli.main`; until
-it is wired there, ``python -m macpherson.cli.view view ...`` runs it on its own.
+:func:`add_view_parser` adds the subcommand to the parser of :mod:`macpherson.cli.main`.
 """
 
 from __future__ import annotations
@@ -15,16 +14,13 @@ import argparse
 import contextlib
 import math
 import signal
-import sys
 import threading
 import time
-from collections.abc import Sequence
 
-# the module, not its names: macpherson.cli.main may import this module while it is initialised
-from macpherson.cli import main as _cli
+from macpherson.cli.args import add_model_args, add_output, load_model
 from macpherson.solve.sweep import sweep
 
-__all__ = ["add_view_parser", "main"]
+__all__ = ["add_view_parser"]
 
 
 def _fps(text: str) -> float:
@@ -62,8 +58,8 @@ def add_view_parser(subparsers) -> argparse.ArgumentParser:
         "self-contained HTML file that replays the sweep offline. One animation frame per "
         "travel position.",
     )
-    _cli._add_model_args(p)
-    _cli.add_output(p, "--html", help="write a self-contained HTML file and exit (no server)")
+    add_model_args(p)
+    add_output(p, "--html", help="write a self-contained HTML file and exit (no server)")
     p.add_argument(
         "--no-browser", action="store_true", help="serve without opening a browser window"
     )
@@ -88,7 +84,7 @@ def add_view_parser(subparsers) -> argparse.ArgumentParser:
 def _cmd_view(args: argparse.Namespace) -> int:
     from macpherson import viewer  # meshcat is only needed here
 
-    sm = _cli._load_model(args)
+    sm = load_model(args)
     res = sweep(sm, args.travel)
     if args.html is not None:
         t0 = time.perf_counter()
@@ -126,15 +122,3 @@ def _ctrl_c_noted():
         yield noted
     finally:
         signal.signal(signal.SIGINT, previous)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Stand-alone ``view`` command (``python -m macpherson.cli.view view ...``)."""
-    parser = _cli.ArgumentParser(prog="macpherson")
-    add_view_parser(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(argv)
-    return _cli.run(args)  # the error contract of the main command line
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -99,9 +99,9 @@ def no_work(monkeypatch):
 
     import macpherson.analysis.study
     import macpherson.cli.batch
-    import macpherson.cli.main
+    import macpherson.description.load
 
-    monkeypatch.setattr(macpherson.cli.main, "load_suspension_args", boom)
+    monkeypatch.setattr(macpherson.description.load, "load_suspension", boom)
     monkeypatch.setattr(macpherson.analysis.study, "run_study", boom)
     monkeypatch.setattr(macpherson.cli.batch, "run_batch", boom)
 
@@ -395,12 +395,12 @@ def test_infinite_number_in_json_is_one_line(tmp_path, capsys):
 
 
 def test_internal_error_is_exit_1_with_traceback(monkeypatch, capsys):
-    import macpherson.cli.main
+    import macpherson.cli.sweep
 
     def bug(*a, **k):
         raise ZeroDivisionError("a bug")
 
-    monkeypatch.setattr(macpherson.cli.main, "sweep", bug)
+    monkeypatch.setattr(macpherson.cli.sweep, "sweep", bug)
     code, err = _run(["sweep", FAST], capsys)
     assert code == 1
     assert "Traceback" in err and "ZeroDivisionError: a bug" in err
@@ -422,12 +422,12 @@ def test_internal_error_is_exit_1_with_traceback(monkeypatch, capsys):
     ],
 )
 def test_input_errors_are_exit_2_one_line(exc, regex, monkeypatch, capsys):
-    import macpherson.cli.main
+    import macpherson.description.load
 
     def fail(*a, **k):
         raise exc
 
-    monkeypatch.setattr(macpherson.cli.main, "load_suspension_args", fail)
+    monkeypatch.setattr(macpherson.description.load, "load_suspension", fail)
     code, err = _run(["sweep", FAST], capsys)
     assert code == 2 and re.search(regex, _one_line(err)), err
 

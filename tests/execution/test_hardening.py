@@ -261,7 +261,7 @@ def _alive(pid: int) -> bool:
 def _start_view(port: int) -> subprocess.Popen:
     """``macpherson view --no-browser --port PORT`` (:func:`_serving` waits for it)."""
     return subprocess.Popen(
-        [sys.executable, "-m", "macpherson.cli.view", "view", "--no-browser"]
+        [sys.executable, "-m", "macpherson", "view", "--no-browser"]
         + ["--port", str(port), "--kinematic", "--travel=-80:90:40"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,

@@ -27,8 +27,8 @@ from meshcat.servers.tree import find_node
 
 import macpherson as mp
 from macpherson import viewer as v
+from macpherson.cli.main import main as view_main
 from macpherson.cli.view import add_view_parser
-from macpherson.cli.view import main as view_main
 from macpherson.exceptions import ViewerError
 
 from ..browser import (
@@ -663,7 +663,7 @@ def test_live_viewer_reports_a_busy_port(strut, coarse):
 @pytest.mark.slow
 def test_serve_stops_on_ctrl_c_and_leaves_no_server(tmp_path):
     proc = subprocess.Popen(
-        [sys.executable, "-m", "macpherson.cli.view", "view", "--no-browser"]
+        [sys.executable, "-m", "macpherson", "view", "--no-browser"]
         + ["--travel=-80:90:20", "--kinematic"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
