@@ -82,7 +82,8 @@ def add_study_parser(sub) -> argparse.ArgumentParser:
 
 def _cmd_study(args: argparse.Namespace) -> int:
     from macpherson.analysis.study import StudyOptions, run_study
-    from macpherson.output.report import t4_head, t5_head, table4, table5, table_title, write_report
+    from macpherson.output.report import write_report
+    from macpherson.output.tables import t4_head, t5_head, table4, table5, table_title
 
     if args.kinematic:
         raise ModelError("the study runs both modes itself; drop --kinematic")

@@ -8,7 +8,7 @@ import pytest
 
 from macpherson.analysis.study import StudyOptions, run_study
 from macpherson.output.report import ARTEFACTS
-from macpherson.output.report import _warnings as report_warnings
+from macpherson.output.summary import report_warnings
 
 from ..conftest import URDF_DIR
 

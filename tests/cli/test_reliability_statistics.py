@@ -15,7 +15,7 @@ from macpherson.analysis import reliability as ra
 from macpherson.analysis.global_sensitivity import sobol_at
 from macpherson.cli.main import main
 from macpherson.description.tolerances import load_tolerances
-from macpherson.output import report
+from macpherson.output import figures, report
 from macpherson.sensitivity.direct import build_sensitivity_model
 from macpherson.sensitivity.perturbed import PositionModel
 
@@ -366,8 +366,8 @@ def small_study(tmp_path_factory):
 def test_reliability_figure_is_ppm_on_a_log_axis_with_the_target(small_study, monkeypatch):
     res, _ = small_study
     figs = []
-    monkeypatch.setattr(report, "_png", lambda fig: figs.append(fig) or b"")
-    report._fig_reliability(res)
+    monkeypatch.setattr(figures, "png_bytes", lambda fig: figs.append(fig) or b"")
+    figures.fig_reliability(res)
     axes = figs[0].axes
     assert [ax.get_yscale() for ax in axes] == ["log"] * len(res.initial)
     for ax, name in zip(axes, res.initial, strict=True):
@@ -377,7 +377,7 @@ def test_reliability_figure_is_ppm_on_a_log_axis_with_the_target(small_study, mo
         initial = lines["initial (MVFO)"].get_ydata()
         np.testing.assert_allclose(
             initial,
-            np.maximum(1e6 * (1 - res.initial[name].reliability), report.PPM_FLOOR),
+            np.maximum(1e6 * (1 - res.initial[name].reliability), figures.PPM_FLOOR),
             rtol=1e-6,
         )
 

@@ -475,7 +475,8 @@ def test_study_strict_reaches_every_monte_carlo_run(monkeypatch, capsys):
 def test_report_lists_warnings_and_failed_samples():
     from types import SimpleNamespace
 
-    from macpherson.output.report import _findings, _warnings
+    from macpherson.output.summary import findings as _findings
+    from macpherson.output.summary import report_warnings as _warnings
 
     sw = SimpleNamespace(warnings=("wheel load -1.0 N below zero from travel -200.0 mm",))
     e = ra.PointEstimate("toe", "mc", -0.08, 0.9, (0.8, 0.95), 100, failed_samples=3)
