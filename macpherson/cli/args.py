@@ -39,6 +39,7 @@ __all__ = [
     "non_negative_int",
     "seed",
     "finite_float",
+    "positive_float",
     "travel_arg",
     "reliability_target",
     "DEFAULT_TRAVEL",
@@ -109,6 +110,14 @@ def finite_float(text: str) -> float:
         v = math.nan
     if not math.isfinite(v):
         raise argparse.ArgumentTypeError(f"'{text}' is not a finite number")
+    return v
+
+
+def positive_float(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    v = finite_float(text)
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"'{text}' must be a positive number, > 0")
     return v
 
 

@@ -2,7 +2,8 @@
 
 ``macpherson batch FOLDER`` runs every ``*.urdf`` of the folder (each with its
 ``<stem>.tolerances.toml``); ``macpherson batch TABLE.csv [--base URDF]`` runs the variants of a
-table of hardpoint overrides (:mod:`macpherson.analysis.batch`). Prints the table and writes it as
+table of hardpoint overrides (:mod:`macpherson.analysis.batch`,
+:mod:`macpherson.analysis.variants`). Prints the table and writes it as
 CSV.
 Exit status 0 when every variant ran, 3 when some failed (their error is in the table's
 ``error`` column), 2 on bad input.
@@ -14,6 +15,7 @@ import argparse
 import time
 
 from macpherson.analysis.batch import BatchOptions, format_batch_table, run_batch, write_batch_csv
+from macpherson.analysis.variants import MAX_MOVE
 from macpherson.cli.args import (
     add_output,
     add_quiet_arg,
@@ -23,7 +25,9 @@ from macpherson.cli.args import (
     add_tolerance_arg,
     add_travel_args,
     add_workers_args,
+    positive_float,
     positive_int,
+    print_warnings,
 )
 from macpherson.output.paper import TARGET
 
@@ -95,6 +99,14 @@ def add_batch_parser(sub) -> argparse.ArgumentParser:
         action="store_true",
         help="run on a Dask LocalCluster of --workers workers started for the run",
     )
+    p.add_argument(
+        "--max-move",
+        type=positive_float,
+        default=MAX_MOVE * 1e3,
+        metavar="MM",
+        help="warn (row and stderr) when a CSV hardpoint override moves its point further "
+        f"than this from the base (default {MAX_MOVE * 1e3:g} mm: a link-frame value?)",
+    )
     add_quiet_arg(p)
     p.set_defaults(func=_cmd_batch)
     return p
@@ -114,6 +126,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         executor="dask" if args.dask else "auto",
         progress=not args.quiet,
+        max_move=args.max_move * 1e-3,
     )
     t0 = time.perf_counter()
     from macpherson.description.load import resolve
@@ -125,6 +138,8 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         source, opts, base=args.base, tolerances=args.tolerances, template=args.template
     )
     write_batch_csv(res, args.out)  # files first
+    for v in res.variants:
+        print_warnings("batch", [f"variant '{v.name}': {w}" for w in v.warnings])
     print(
         f"# {len(res.variants)} variants, {args.travel.size} positions, {opts.mode} mode; "
         "R_min: minimum MVFO reliability over the travel and its position"
