@@ -1,10 +1,12 @@
-"""Plain-text tables of the commands (engineering units in the headers)."""
+"""Plain-text tables of the commands (engineering units in the headers), and the tables of
+``macpherson reliability``'s results (its JSON-ready dictionary: ppm and Cpk per method, Sobol
+indices beside the MVFO variance shares)."""
 
 from __future__ import annotations
 
 import sys
 
-__all__ = ["per", "print_table"]
+__all__ = ["per", "print_table", "ppm_text", "print_quality_table", "print_sobol_table"]
 
 
 def per(unit: str, denominator: str) -> str:
@@ -28,3 +30,81 @@ def print_table(head: list[str], rows: list[list[str]], *, file=None) -> None:
     print("  ".join(h.ljust(w) for h, w in zip(head, widths, strict=True)), file=file)
     for r in rows:
         print("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)), file=file)
+
+
+def print_sobol_table(out: dict, *, top: int = 8) -> None:
+    """Sobol indices beside the MVFO variance shares at each characteristic's worst position
+    (the ``top`` variables by total index)."""
+    for name in ("toe", "camber", "caster"):
+        d = out.get(name, {})
+        if "sobol_first" not in d:
+            continue
+        first, total, ci = d["sobol_first"], d["sobol_total"], d["sobol_ci"]
+        print(
+            f"# {name}: Sobol indices at {d['sobol']['travel_mm']:+.0f} mm "
+            f"({d['sobol']['base_samples']} base samples, {d['sobol']['evaluations']} solves; "
+            f"{ci['confidence']:.0%} intervals) beside the MVFO variance shares"
+        )
+        keys = sorted(total, key=lambda k: -total[k])[:top]
+        print_table(
+            ["variable", "MVFO share", "Sobol first", "first CI", "Sobol total", "total CI"],
+            [
+                [
+                    k,
+                    f"{d['importance_mvfo'][k]:.3f}",
+                    f"{first[k]:.3f}",
+                    f"{ci['first'][k][0]:.3f} .. {ci['first'][k][1]:.3f}",
+                    f"{total[k]:.3f}",
+                    f"{ci['total'][k][0]:.3f} .. {ci['total'][k][1]:.3f}",
+                ]
+                for k in keys
+            ],
+        )
+
+
+def ppm_text(v: float | None) -> str:
+    """ppm as a quality engineer reads it: whole ppm, significant digits below 10."""
+    if v is None:
+        return "n/a"
+    return f"{v:.0f}" if v >= 10 else f"{v:.3g}"
+
+
+def print_quality_table(out: dict) -> None:
+    """ppm outside the band (and Cpk) at each method's worst position, one row per
+    characteristic and method."""
+    rows = []
+    for name in ("toe", "camber", "caster"):
+        if name not in out:
+            continue
+        d = out[name]
+        m = d["min_mvfo"]
+        rows.append(
+            [
+                name,
+                "MVFO",
+                f"{m['travel_mm']:+.0f}",
+                f"{m['value']:.4f}",
+                ppm_text(m["ppm"]),
+                "",
+                f"{m['cpk']:.3f}",
+            ]
+        )
+        for key in ("form", "sorm", "is", "mc"):
+            if f"min_{key}" not in d:
+                continue
+            m = d[f"min_{key}"]
+            ci = m.get("ppm_ci")
+            val = "n/a" if m["value"] is None else f"{m['value']:.4f}"
+            rows.append(
+                [
+                    name,
+                    key.upper(),
+                    f"{m['travel_mm']:+.0f}",
+                    val,
+                    ppm_text(m["ppm"]),
+                    f"{ppm_text(ci[0])} .. {ppm_text(ci[1])}" if ci else "",
+                    f"{m['cpk']:.3f}" if "cpk" in m else "",
+                ]
+            )
+    print("# ppm outside the band at each method's worst position")
+    print_table(["characteristic", "method", "travel [mm]", "R", "ppm", "ppm 95% CI", "Cpk"], rows)

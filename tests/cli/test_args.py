@@ -175,4 +175,4 @@ def test_no_private_name_is_imported_across_modules(package):
 def test_modules_stay_small(package):
     for path in sorted((CLI.parent / package).glob("*.py")):
         n = len(path.read_text().splitlines())
-        assert n <= 650, f"{path.name}: {n} lines"
+        assert n <= 600, f"{path.name}: {n} lines"
