@@ -85,7 +85,8 @@ class Bushing:
     frame ``frame_c``. Stiffness along/about the frame axes x, y, z (z = bushing axis):
     ``force_stiffness`` [N/m], ``torque_stiffness`` [N m/rad]. ``kinematic_joint`` is the
     ideal joint that replaces it in kinematic mode; ``kinematic_axis`` is the revolute axis
-    in ``frame_a``."""
+    in ``frame_a``; ``rotation`` the rotational deflection measure (``"skew"``, ``"vector"``
+    or ``"rpy"``, :mod:`macpherson.elements.bushing_rotation`)."""
 
     name: str
     frame_a: str
@@ -94,6 +95,7 @@ class Bushing:
     torque_stiffness: Vec3
     kinematic_joint: str = "none"
     kinematic_axis: Vec3 = (0.0, 0.0, 1.0)
+    rotation: str = "skew"
 
 
 @dataclass(frozen=True)
@@ -174,6 +176,9 @@ class SuspensionSpec:
     hardpoints: tuple[Hardpoint, ...] = ()
     kinematic_locks: tuple[str, ...] = ()
     rack: str | None = None
+    #: Entries of the registered element kinds that read their own ``sus:`` tag (each with a
+    #: ``kind`` attribute, e.g. :class:`macpherson.elements.bump_stop.BumpStopSpec`).
+    elements: tuple = ()
     extras: dict = field(default_factory=dict, compare=False, hash=False)
 
     @cached_property

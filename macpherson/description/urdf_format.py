@@ -30,9 +30,20 @@ from macpherson.description.spec import (
     Wheel,
 )
 from macpherson.description.spec import Spring as SpringSpec
+from macpherson.elements import kinds_with_tags
+from macpherson.elements.bushing_rotation import MEASURES
 from macpherson.exceptions import FormatError
 
-__all__ = ["NAMESPACE", "MAX_ANGLE", "MAX_COORDINATE", "MIN_STEER_AXIS", "load_spec", "parse_spec"]
+__all__ = [
+    "NAMESPACE",
+    "MAX_ANGLE",
+    "MAX_COORDINATE",
+    "MIN_STEER_AXIS",
+    "Reader",
+    "ReadContext",
+    "load_spec",
+    "parse_spec",
+]
 
 NAMESPACE = "urn:rbdo-suspension:urdf:1"
 _NS = "{" + NAMESPACE + "}"
@@ -50,7 +61,7 @@ _KNOWN_EXT = {
 #: Attributes of every ``sus:`` element, and the ``sus:`` children it may have (each once).
 _ATTRIBUTES = {
     "frame": ("name", "link", "xyz", "rpy"),
-    "linear_bushing": ("name",),
+    "linear_bushing": ("name", "rotation"),
     "bushing_frameA": ("name",),
     "bushing_frameC": ("name",),
     "bushing_force_stiffness": ("value",),
@@ -90,6 +101,11 @@ _CHILDREN = {
     "coil_spring": ("seat_A", "seat_B"),
     "steer_axis": ("lower", "upper"),
 }
+# the registered element kinds that read their own sus: element (macpherson.elements)
+for _kind in kinds_with_tags():
+    _KNOWN_EXT.add(_kind.tag)
+    _ATTRIBUTES.update(_kind.attributes)
+    _CHILDREN.update(_kind.children)
 #: Largest static toe / camber angle accepted on ``sus:wheel`` [rad] (10 deg).
 MAX_ANGLE = math.radians(10.0)
 #: Largest coordinate of a point or origin accepted [m]: a suspension is a few metres across
@@ -128,7 +144,10 @@ def _mat_mat(a, b) -> list[list[float]]:
     return [[sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
 
 
-class _Reader:
+class Reader:
+    """Checked reading of one file's values: every failure is a :class:`FormatError` naming
+    the file, the element and the value (the element kinds' readers use it too)."""
+
     def __init__(self, path: str):
         self.path = path
 
@@ -257,14 +276,14 @@ class _Reader:
         return xyz, rpy
 
 
-def _unit(v: tuple[float, ...], rd: _Reader, what: str, element: str) -> tuple[float, ...]:
+def _unit(v: tuple[float, ...], rd: Reader, what: str, element: str) -> tuple[float, ...]:
     n = math.sqrt(sum(x * x for x in v))
     if n < 1e-12:
         raise rd.fail(f"{what} = {v} has zero length", element)
     return tuple(x / n for x in v)
 
 
-def _visuals(rd: _Reader, link_el: ET.Element, element: str) -> tuple[Visual, ...]:
+def _visuals(rd: Reader, link_el: ET.Element, element: str) -> tuple[Visual, ...]:
     out = []
     for vis in link_el.findall("visual"):
         xyz, rpy = rd.origin(vis, element + " visual")
@@ -293,14 +312,14 @@ def _visuals(rd: _Reader, link_el: ET.Element, element: str) -> tuple[Visual, ..
     return tuple(out)
 
 
-def _no_duplicates(rd: _Reader, kind: str, names: list[str]) -> None:
+def _no_duplicates(rd: Reader, kind: str, names: list[str]) -> None:
     """Refuse repeated names (linear time)."""
     dup = sorted(n for n, k in Counter(names).items() if k > 1)
     if dup:
         raise rd.fail(f"duplicate {kind} name(s) {dup[:20]}")
 
 
-def _check_extension_elements(rd: _Reader, root: ET.Element) -> None:
+def _check_extension_elements(rd: Reader, root: ET.Element) -> None:
     """Every ``sus:`` element in its place, with known attributes and children only."""
     for parent in root.iter():
         if not isinstance(parent.tag, str) or parent.tag.startswith(_NS):
@@ -356,11 +375,22 @@ class _LinkPoses:
         return tuple(pos[i] + d[i] for i in range(3))
 
 
+class ReadContext:
+    """What an element kind's reader (``cls.read(rd, el, ctx)``) may look up: ``ns`` (the
+    ``sus:`` namespace prefix of tags), ``need_link(name, element)`` (a link name checked),
+    ``point(link, xyz)`` (a link-local point's position at the design configuration [m])."""
+
+    def __init__(self, ns: str, need_link, poses: _LinkPoses) -> None:
+        self.ns = ns
+        self.need_link = need_link
+        self.point = poses.point
+
+
 def _distance(a, b) -> float:
     return math.sqrt(sum((x - y) ** 2 for x, y in zip(a, b, strict=True)))
 
 
-def _check_encoding(data: bytes, rd: _Reader) -> None:
+def _check_encoding(data: bytes, rd: Reader) -> None:
     """Refuse bytes that the XML parser would misread: no declared encoding (or UTF-8
     declared) but not UTF-8; UTF-32 (the parser reads UTF-8, UTF-16 with its byte-order mark
     and the encodings an ``<?xml ... encoding=...?>`` declaration names)."""
@@ -399,7 +429,7 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
             names, non-positive stiffness, NaN, values outside their range, a link with two
             parents, a steer axis of zero length, no wheel, ...
     """
-    rd = _Reader(path)
+    rd = Reader(path)
     if isinstance(text, bytes):
         _check_encoding(text, rd)
     try:
@@ -564,7 +594,14 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
                 kaxis = _unit(
                     rd.floats(kin.get("axis", "0 0 1"), 3, "axis", element), rd, "axis", element
                 )
-        bushings.append(Bushing(bname, fa, fc, kt, kr, ktype, kaxis))
+        rotation = el.get("rotation", "skew")
+        if rotation not in MEASURES:
+            raise rd.fail(
+                f"rotation = '{rotation}'{_nearest(rotation, MEASURES)} (valid: "
+                f"{', '.join(MEASURES)})",
+                element,
+            )
+        bushings.append(Bushing(bname, fa, fc, kt, kr, ktype, kaxis, rotation))
 
     closures: list[BallConstraint] = []
     for el in root.findall(_NS + "ball_constraint"):
@@ -715,6 +752,13 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
         if next(j for j in joints if j.name == rack).type != "prismatic":
             raise rd.fail(f"joint '{rack}' must be prismatic (the rack slides)", "sus:rack")
 
+    ctx = ReadContext(_NS, need_link, pose)
+    elements = []
+    for cls in kinds_with_tags():
+        items = [cls.read(rd, el, ctx) for el in root.findall(_NS + cls.tag)]
+        _no_duplicates(rd, f"sus:{cls.tag}", [it.name for it in items])
+        elements += items
+
     for kind, items in (
         ("frame", frames),
         ("linear_bushing", bushings),
@@ -739,6 +783,7 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
         hardpoints=tuple(hardpoints),
         kinematic_locks=tuple(locks),
         rack=rack,
+        elements=tuple(elements),
     )
 
 

@@ -29,12 +29,19 @@ the derivatives with respect to the configuration.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
+from types import MappingProxyType
 
 import numpy as np
 import pinocchio as pin
 
 from macpherson.description.spec import SuspensionSpec
+from macpherson.elements import KINDS
+from macpherson.elements.ball_closure import ClosureModel
+from macpherson.elements.base import Attachment, BuildContext
+from macpherson.elements.bushing import BushingModel
+from macpherson.elements.spring import SpringModel
 from macpherson.exceptions import AssemblyError, ModelError
 
 __all__ = [
@@ -54,19 +61,6 @@ CLOSURE_TOLERANCE = 1e-6
 #: Relative tolerance on the singular values of the constraint Jacobian (to its largest one)
 #: under which a constraint row counts as dependent on the others.
 RANK_TOLERANCE = 1e-9
-
-
-@dataclass(frozen=True)
-class Attachment:
-    """A point or frame fixed on a body: Pinocchio joint index and placement in that joint's
-    frame."""
-
-    joint: int
-    placement: pin.SE3
-
-    @property
-    def point(self) -> np.ndarray:
-        return self.placement.translation
 
 
 @dataclass(frozen=True)
@@ -102,31 +96,6 @@ class ParameterSite:
     frame: str = "local"
 
 
-@dataclass(frozen=True)
-class _Closure:
-    name: str
-    a: Attachment
-    b: Attachment
-
-
-@dataclass(frozen=True)
-class _Bushing:
-    name: str
-    a: Attachment  # frame A (deflections measured in it)
-    c: Attachment  # frame C
-    kt: np.ndarray  # (3,) N/m
-    kr: np.ndarray  # (3,) N m/rad
-
-
-@dataclass(frozen=True)
-class _Spring:
-    name: str
-    a: Attachment
-    b: Attachment
-    stiffness: float
-    free_length: float
-
-
 def _se3(xyz, rpy) -> pin.SE3:
     return pin.SE3(pin.rpy.rpyToMatrix(*map(float, rpy)), np.asarray(xyz, float))
 
@@ -153,7 +122,10 @@ class SuspensionModel:
         q0: Configuration at the design geometry (every joint at zero).
         active: Tangent indices of the free coordinates (neither parameter nor locked).
         parameters: Tangent index of each parameter joint, in ``parameter_sites`` order.
-        closures, bushings, springs: Force elements and loop closures.
+        elements: Per-instance models of every registered element kind present
+            (:data:`macpherson.elements.KINDS` order), read-only mapping kind -> tuple;
+            ``closures``, ``bushings``, ``springs`` are its ball-closure, bushing and spring
+            entries.
         wheel_centre: Wheel-centre frame (its origin is the wheel centre).
         spin_axis: Outboard spin axis in the wheel-centre joint frame (unit).
         steer_lower, steer_upper: Steer-axis points.
@@ -170,9 +142,7 @@ class SuspensionModel:
     active: np.ndarray
     parameters: np.ndarray
     parameter_sites: tuple[ParameterSite, ...]
-    closures: tuple[_Closure, ...]
-    bushings: tuple[_Bushing, ...]
-    springs: tuple[_Spring, ...]
+    elements: Mapping[str, tuple]
     wheel_centre: Attachment
     spin_axis: np.ndarray
     steer_lower: Attachment
@@ -187,6 +157,21 @@ class SuspensionModel:
         from macpherson.solve.assembly import Kernel
 
         object.__setattr__(self, "kernel", Kernel(self))
+
+    @property
+    def closures(self) -> tuple[ClosureModel, ...]:
+        """Ball loop closures (the file's, then the kinematic joints of bushings)."""
+        return self.elements.get("ball_closure", ())
+
+    @property
+    def bushings(self) -> tuple[BushingModel, ...]:
+        """Bushings (none in kinematic mode)."""
+        return self.elements.get("bushing", ())
+
+    @property
+    def springs(self) -> tuple[SpringModel, ...]:
+        """Coil springs."""
+        return self.elements.get("spring", ())
 
     @property
     def nv(self) -> int:
@@ -417,15 +402,13 @@ def _build(
             raise ModelError(f"parameter site '{s.name}': kind '{s.kind}' unknown")
         sites_by_target.setdefault(s.target, []).append(s)
     joint_names = {j.name for j in spec.joints}
-    closure_names = {c.name for c in spec.closures}
-    spring_names = {s.name for s in spec.springs}
+    element_targets = set().union(*(cls.targets(spec) for cls in KINDS.values()))
     frame_names = {f.name for f in spec.frames}
     for t in sites_by_target:
         kind, _, rest = t.partition(":")
         ok = (
             (kind in ("joint", "child") and rest in joint_names)
-            or (kind == "closure" and rest[:-2] in closure_names and rest[-2:] in (":A", ":B"))
-            or (kind == "spring" and rest[:-2] in spring_names and rest[-2:] in (":A", ":B"))
+            or t in element_targets
             or (kind == "frame" and rest in frame_names)
             or (kind == "steer" and rest in ("lower", "upper"))
             or t == "wheel"
@@ -470,6 +453,9 @@ def _build(
         return parent, placement
 
     locked_joint_ids: list[int] = []
+    locked = frozenset().union(
+        *(cls.locked_joints(spec, mode) for cls in KINDS.values() if cls.role == "builder")
+    )
     pending = list(spec.joints)
     while pending:
         progressed = False
@@ -545,7 +531,7 @@ def _build(
                     add_params(jid, pin.SE3.Identity(), after)[0],
                     child_in_joint,
                 )
-            if (mode == "kinematic" and j.name in spec.kinematic_locks) or j.name == spec.rack:
+            if j.name in locked or j.name == spec.rack:
                 locked_joint_ids.append(jid)
         if not progressed:  # pragma: no cover - the parser checks the tree
             raise ModelError(f"{where}: joints {[j.name for j in pending]} are not connected")
@@ -558,47 +544,16 @@ def _build(
             return Attachment(jid, _se3((0.0, 0.0, 0.0), rpy))
         return Attachment(jid, m * _se3(xyz, rpy))
 
-    closures = []
-    for c in spec.closures:
-        ends = []
-        for side, link, p in (("A", c.body_a, c.p_ap), ("B", c.body_b, c.p_bq)):
-            ends.append(att(link, p, target=f"closure:{c.name}:{side}"))
-        closures.append(_Closure(c.name, ends[0], ends[1]))
-    for name, fa_name, fc_name in kin_closures:
-        fa, fc = spec.frame(fa_name), spec.frame(fc_name)
-        closures.append(
-            _Closure(
-                "kinematic:" + name,
-                att(fa.link, fa.xyz, target="frame:" + fa_name),
-                att(fc.link, fc.xyz, target="frame:" + fc_name),
-            )
-        )
-
-    bushings = []
-    if mode == "compliant":
-        for b in spec.bushings:
-            fa, fc = spec.frame(b.frame_a), spec.frame(b.frame_c)
-            bushings.append(
-                _Bushing(
-                    b.name,
-                    att(fa.link, fa.xyz, fa.rpy, target="frame:" + fa.name),
-                    att(fc.link, fc.xyz, fc.rpy, target="frame:" + fc.name),
-                    np.array(b.force_stiffness),
-                    np.array(b.torque_stiffness),
-                )
-            )
-    springs = tuple(
-        _Spring(
-            s.name,
-            att(s.link_a, s.point_a, target=f"spring:{s.name}:A"),
-            att(s.link_b, s.point_b, target=f"spring:{s.name}:B"),
-            s.stiffness,
-            s.free_length,
-        )
-        for s in spec.springs
-    )
     w = spec.wheel
     wheel = att(w.link, target="wheel")
+    ctx = BuildContext(spec, mode, att, tuple(kin_closures), wheel)
+    elements = {}
+    for kind, cls in KINDS.items():  # every registered kind builds its instances
+        if cls.role != "builder":
+            built = cls.build(ctx)
+            if built:
+                elements[kind] = built
+    closures = elements.get("ball_closure", ())
     sa = spec.steer_axis
     steer_lower = att(sa.lower_link, sa.lower_xyz, target="steer:lower")
     steer_upper = att(sa.upper_link, sa.upper_xyz, target="steer:upper")
@@ -650,9 +605,7 @@ def _build(
         active=active,
         parameters=np.array(param_idx, dtype=int),
         parameter_sites=tuple(parameter_sites),
-        closures=tuple(closures),
-        bushings=tuple(bushings),
-        springs=springs,
+        elements=MappingProxyType(elements),
         wheel_centre=wheel,
         spin_axis=spin / np.linalg.norm(spin),
         steer_lower=steer_lower,

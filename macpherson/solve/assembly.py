@@ -12,15 +12,15 @@ Exact tangent of ``R = Phi_q^T lam - Q`` (``lam`` fixed):
   is an ancestor of (or the same as) ``k``'s, so with ``W_k`` the sum of the wrenches on the
   bodies ``k`` supports, ``d(S_k . W_k)/dv_i = w_i . (v_k x f + w_k x m) + v_i . (w_k x f)``;
 * the motion of the points where point forces act (their moment arm);
-* the elements' own stiffness: the spring's axial and geometric stiffness, the bushings'
-  energy Hessian in relative-motion coordinates transported to the world, and the rotation of
-  the bushing wrench with frame C.
+* the elements' own stiffness, from each registered element kind
+  (:mod:`macpherson.elements`: the spring's and the stops' axial and geometric stiffness, the
+  bushings' energy Hessian transported to the world and the rotation of their wrench with
+  frame C).
 
-Bushing model (energy-based, hence a symmetric tangent at equilibrium): frame C relative to
-frame A, ``M = oMa^-1 oMc = (R, p)``; deflections ``p`` (translation, in A) and
-``theta = vee(R - R^T)/2`` (axial vector of the skew part of R: the rotation vector to third
-order, exact at zero and free of the log map's small-angle singularity); energy
-``E = (p^T Kt p + theta^T Kr theta)/2``.
+The force elements and constraints are the registered kinds of :mod:`macpherson.elements`:
+the assembly calls each kind present once per batch (every instance, every configuration):
+point-force kinds add their forces at the points, wrench kinds their generalized forces,
+constraint kinds their rows of the incidence matrix (built once in :class:`Kernel`).
 
 The kinematic inputs (WORLD Jacobians and the placements of the few joints the elements use)
 come from :func:`gather`; :func:`assemble` is then a fixed sequence of numpy calls on stacked
@@ -35,6 +35,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from macpherson.elements import KINDS
+from macpherson.elements.base import SMALL, Workspace, cross, skew_batch
+from macpherson.elements.bushing import rate_derivatives
+
 __all__ = [
     "Kernel",
     "Assembly",
@@ -46,33 +50,9 @@ __all__ = [
     "skew_batch",
 ]
 
-_EPS = np.zeros((3, 3, 3))
-_EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
-_EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
-_I3 = np.eye(3)
 _EYE4 = np.eye(4)
-
-_SKEW = (-_EPS).transpose(2, 0, 1).reshape(3, 9)  # v @ _SKEW = vec(skew(v))
-_TH_P, _TH_M = np.array([7, 2, 3]), np.array([5, 6, 1])  # vee(R - R^T) from the flat R
-
-
-def skew_batch(v: np.ndarray) -> np.ndarray:
-    """Cross-product matrices over the last axis: (..., 3) -> (..., 3, 3)."""
-    return (v @ _SKEW).reshape(v.shape[:-1] + (3, 3))
-
-
-#: Below this many elements a cross product is one product with the Levi-Civita tensor
-#: (fewest numpy calls); above, elementwise (no per-vector matrix product).
-_SMALL = 96
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product over the last axis (any leading shapes that broadcast)."""
-    if a.size <= _SMALL and b.size <= _SMALL:
-        return (skew_batch(a) @ b[..., None])[..., 0]
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+_SMALL = SMALL
+_cross = cross
 
 
 def _cross_cols(a: np.ndarray, m: np.ndarray) -> np.ndarray:
@@ -82,24 +62,6 @@ def _cross_cols(a: np.ndarray, m: np.ndarray) -> np.ndarray:
     a0, a1, a2 = a[..., 0, None], a[..., 1, None], a[..., 2, None]
     m0, m1, m2 = m[..., 0, :], m[..., 1, :], m[..., 2, :]
     return np.stack([a1 * m2 - a2 * m1, a2 * m0 - a0 * m2, a0 * m1 - a1 * m0], axis=-2)
-
-
-def _mv(m: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Batched matrix-vector product (..., 3, 3) x (..., 3) -> (..., 3)."""
-    return (m @ v[..., None])[..., 0]
-
-
-def _mtv(m: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Batched transposed matrix-vector product m^T v."""
-    return (v[..., None, :] @ m)[..., 0, :]
-
-
-def _sandwich(a: np.ndarray, m: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """sum_n a[..., n]^T m[..., n] b[..., n] for a (..., n, r, k), m (..., n, r, s),
-    b (..., n, s, l) -> (..., k, l)."""
-    lead, (n, r, k) = a.shape[:-3], a.shape[-3:]
-    mb = m @ b
-    return a.reshape(lead + (n * r, k)).swapaxes(-1, -2) @ mb.reshape(lead + (n * r, -1))
 
 
 class Kernel:
@@ -143,13 +105,21 @@ class Kernel:
             points.append((att.joint, np.array(att.point, float)))
             return len(points) - 1
 
-        self.spring_a = np.array([point(s.a) for s in sm.springs], dtype=int)
-        self.spring_b = np.array([point(s.b) for s in sm.springs], dtype=int)
-        self.spring_k = np.array([s.stiffness for s in sm.springs])
-        self.spring_l0 = np.array([s.free_length for s in sm.springs])
-        self.closure_a = np.array([point(c.a) for c in sm.closures], dtype=int)
-        self.closure_b = np.array([point(c.b) for c in sm.closures], dtype=int)
-        self.wheel = point(sm.wheel_centre)
+        # every registered kind present, batched over its instances (KINDS order)
+        kinds = {
+            kind: cls(sm.elements[kind], self, point)
+            for kind, cls in KINDS.items()
+            if kind in sm.elements
+        }
+        self.kinds = kinds
+        self.point_kinds = tuple(e for e in kinds.values() if e.role == "point_force")
+        self.wrench_kinds = tuple(e for e in kinds.values() if e.role == "wrench")
+        constraints = [e for e in kinds.values() if e.role == "constraint" and e.kind != "drive"]
+        constraints.append(kinds["drive"])  # the driving constraint is the last row
+        springs = kinds.get("spring")
+        self.spring_a = springs.a if springs else np.zeros(0, dtype=int)
+        self.spring_b = springs.b if springs else np.zeros(0, dtype=int)
+        self.wheel = kinds["drive"].index
         self.steer_lower = point(sm.steer_lower)
         self.steer_upper = point(sm.steer_upper)
         self.contact = point(sm.contact_patch)
@@ -158,59 +128,35 @@ class Kernel:
         self.pt_local = np.array([p for _, p in points]).reshape(-1, 3)
         self.pt_mask = self.desc[:, self.pt_joint].T.copy()  # (Np, nv)
 
-        b = sm.bushings
-        self.nb = len(b)
-        self.b_ja = np.array([x.a.joint for x in b], dtype=int)
-        self.b_jc = np.array([x.c.joint for x in b], dtype=int)
-        self.b_ra = np.array([x.a.placement.rotation for x in b]).reshape(-1, 3, 3)
-        self.b_ta = np.array([x.a.placement.translation for x in b]).reshape(-1, 3)
-        self.b_rc = np.array([x.c.placement.rotation for x in b]).reshape(-1, 3, 3)
-        self.b_tc = np.array([x.c.placement.translation for x in b]).reshape(-1, 3)
-        self.b_kt = np.array([x.kt for x in b]).reshape(-1, 3)
-        self.b_kr = np.array([x.kr for x in b]).reshape(-1, 3)
-        self.b_mask_a = self.desc[:, self.b_ja].T.copy()
-        self.b_mask_c = self.desc[:, self.b_jc].T.copy()
+        bushings = kinds.get("bushing")
+        self.nb = bushings.n if bushings else 0
+        self.b_kt = bushings.kt if bushings else np.zeros((0, 3))
+        self.b_kr = bushings.kr if bushings else np.zeros((0, 3))
 
         # joints whose placements are needed, and each user's slot in that list
-        used = sorted(
-            set(self.pt_joint.tolist())
-            | set(self.b_ja.tolist())
-            | set(self.b_jc.tolist())
-            | {sm.wheel_centre.joint}
-        )
+        b_joints = set(bushings.ja.tolist()) | set(bushings.jc.tolist()) if bushings else set()
+        used = sorted(set(self.pt_joint.tolist()) | b_joints | {sm.wheel_centre.joint})
         slot = {j: i for i, j in enumerate(used)}
         self.used = used
         self.moving_slots = tuple((i, j) for i, j in enumerate(used) if j > 0)
         self.root_slot = used.index(0) if 0 in used else None
         self.pt_slot = np.array([slot[j] for j in self.pt_joint], dtype=int)
-        self.b_slot_a = np.array([slot[j] for j in self.b_ja], dtype=int)
-        self.b_slot_c = np.array([slot[j] for j in self.b_jc], dtype=int)
+        if bushings:
+            bushings.set_slots(slot)
         self.wheel_slot = slot[sm.wheel_centre.joint]
         self.spin_local = np.asarray(sm.spin_axis, float)
         self.wheel_mask = self.desc[:, sm.wheel_centre.joint].copy()
-        self.m = 3 * self.n_closures + 1
         # Constraint incidence: phi = M^T p_flat (- target), phi_q = M^T J_p_flat, and the
         # constraint forces on the points are M lam (closures +-lam, drive lam e_z).
         npts = len(points)
-        inc = np.zeros((3 * npts, self.m))
-        for c in range(self.n_closures):
-            for ax in range(3):
-                inc[3 * self.closure_a[c] + ax, 3 * c + ax] = 1.0
-                inc[3 * self.closure_b[c] + ax, 3 * c + ax] = -1.0
-        inc[3 * self.wheel + 2, self.m - 1] = 1.0
+        inc = np.hstack([e.incidence(npts) for e in constraints])
+        self.m = inc.shape[1]
         self.incidence = inc
         self.incidence_t = inc.T.copy()
-        # bushings whose frame A is on the fixed root: its placement is constant
-        self.b_root = bool(self.nb) and bool(np.all(self.b_ja == 0))
         # constant arrays in the shapes the assembly uses
         self.pt_col = self.pt_local[:, :, None]
         self.pt_mask3 = self.pt_mask[:, None, :]
         self.pt_mask_t = self.pt_mask.T.copy()
-        self.b_mask_c3 = self.b_mask_c[:, None, :]
-        self.b_mask_a3 = self.b_mask_a[:, None, :]
-        self.b_mask_dt = (self.b_mask_c - self.b_mask_a).T.copy()
-        self.b_tc_col = self.b_tc[:, :, None]
-        self.b_ta_col = self.b_ta[:, :, None]
         self.wheel_mask_col = self.wheel_mask[:, None]
 
 
@@ -340,15 +286,8 @@ def assemble(
     phi[..., -1] -= z_target
     phi_q = K.incidence_t @ jp_flat  # (..., m, nv)
     he = np.zeros(p.shape, p.dtype)  # element and external point forces (for Q)
-    sa, sb = K.spring_a, K.spring_b
-    if sa.size:  # springs: force F n on seat b, -F n on seat a
-        d = p.take(sb, axis=-2) - p.take(sa, axis=-2)
-        length = np.sqrt((d * d).sum(axis=-1))  # (..., ns)
-        n = d / length[..., None]
-        force = K.spring_k * (K.spring_l0 - length)
-        fb = force[..., None] * n
-        he[..., sb, :] += fb
-        he[..., sa, :] -= fb
+    ws = Workspace(lead, nv, p, jp, jw, rot, tr, he, {} if rates is None else {"bushing": rates})
+    point_data = [(e, e.calc(ws)) for e in K.point_kinds]  # forces into he
     couple = None
     if loads is not None:
         he[..., K.contact, :] += loads[..., 0, :3]
@@ -358,48 +297,14 @@ def assemble(
     if couple is not None:
         q_forces = q_forces + (couple[..., None, :] @ jo)[..., 0, :] * K.wheel_mask
     residual = (lam[..., None, :] @ phi_q)[..., 0, :] - q_forces
-    nb = K.nb
     aux = {"points": p, "point_jacobians": jp}
-    if nb:
-        kt, kr = (K.b_kt, K.b_kr) if rates is None else rates
-        rc_j = rot.take(K.b_slot_c, axis=-3)
-        if K.b_root:
-            o_ra, o_ta = K.b_ra, K.b_ta
-        else:
-            ra_j = rot.take(K.b_slot_a, axis=-3)
-            o_ra = ra_j @ K.b_ra
-            o_ta = (ra_j @ K.b_ta_col)[..., 0] + tr.take(K.b_slot_a, axis=-2)
-        o_rc = rc_j @ K.b_rc
-        o_tc = (rc_j @ K.b_tc_col)[..., 0] + tr.take(K.b_slot_c, axis=-2)
-        o_ra_t = o_ra.swapaxes(-1, -2)
-        r_rel = o_ra_t @ o_rc
-        p_rel = (o_ra_t @ (o_tc - o_ta)[..., None])[..., 0]
-        rr = r_rel.reshape(lead + (nb, 9))
-        theta = 0.5 * (rr.take(_TH_P, axis=-1) - rr.take(_TH_M, axis=-1))
-        r_t = r_rel.swapaxes(-1, -2)
-        f_c = (r_t @ (kt * p_rel)[..., None])[..., 0]
-        y = kr * theta
-        tr_r = rr[..., 0] + rr[..., 4] + rr[..., 8]
-        tau_c = 0.5 * (tr_r[..., None] * y - (r_rel @ y[..., None])[..., 0])  # G^T y
-        f_w = (o_rc @ f_c[..., None])[..., 0]
-        m_w = (o_rc @ tau_c[..., None])[..., 0] + _cross(o_tc, f_w)
-        wb = np.concatenate([f_w, m_w], axis=-1)  # (..., nb, 6) world wrench
-        jw1 = jw[..., None, :, :]
-        jc6 = jw1 * K.b_mask_c3
-        jrel = jc6 if K.b_root else jc6 - jw1 * K.b_mask_a3
-        rb = (wb.reshape(lead + (1, 6 * nb)) @ jrel.reshape(lead + (6 * nb, nv)))[..., 0, :]
-        residual += rb
-        q_forces -= rb
-        g = 0.5 * (tr_r[..., None, None] * _I3 - r_t)
-        aux.update(
-            bushing_jrel=jrel,
-            bushing_r_rel=r_rel,
-            bushing_p_rel=p_rel,
-            bushing_theta=theta,
-            bushing_g=g,
-            bushing_o_rc=o_rc,
-            bushing_o_tc=o_tc,
-        )
+    wrench_data = []
+    for e in K.wrench_kinds:  # body wrenches: their generalized forces directly
+        d = e.calc(ws)
+        residual += d.generalized
+        q_forces -= d.generalized
+        aux.update(d.aux)
+        wrench_data.append((e, d))
     if not tangent:
         return Assembly(residual, q_forces, phi, phi_q, None, aux)
 
@@ -410,8 +315,8 @@ def assemble(
     wsub = K.pt_mask_t @ np.concatenate([h, _cross(p, h)], axis=-1)  # (..., nv, 6)
     if couple is not None:
         wsub[..., 3:] -= K.wheel_mask_col * couple[..., None, :]
-    if nb:
-        wsub += K.b_mask_dt @ wb
+    for e, d in wrench_data:
+        wsub += e.mask_dt @ d.wrench
     jw_t = jw.swapaxes(-1, -2)  # (..., nv, 6)
     fk, mk = wsub[..., :3], wsub[..., 3:]
     # rows [yv, x] against [J_v; J_w]: x = v_k x f + w_k x m, yv = w_k x f
@@ -422,54 +327,15 @@ def assemble(
     om_p = jw[..., None, 3:, :] * K.pt_mask3
     hj = _cross_cols(h, jp).reshape(lead + (3 * npt, nv))
     k -= om_p.reshape(lead + (3 * npt, nv)).swapaxes(-1, -2) @ hj
-    if sa.size:
-        nn = n[..., :, None] * n[..., None, :]
-        ks = -K.spring_k[:, None, None] * nn + (force / length)[..., None, None] * (_I3 - nn)
-        dj = jp.take(sb, axis=-3) - jp.take(sa, axis=-3)
-        k -= _sandwich(dj, ks, dj)
-    if nb:
-        dt_ = np.result_type(p, kt, kr)  # complex when differentiated by the complex step
-        # K_rel: d(w in C)/d(relative motion in C)
-        krel = np.zeros(lead + (nb, 6, 6), dtype=dt_)
-        krel[..., :3, :3] = r_t @ (kt[..., :, None] * r_rel)
-        krel[..., :3, 3:] = skew_batch(f_c)
-        krel[..., 3:, 3:] = g.swapaxes(-1, -2) @ (kr[..., :, None] * g) + 0.5 * (
-            r_rel @ skew_batch(y) - 2.0 * y[..., :, None] * theta[..., None, :]
-        )
-        # world: K_w = Ad*(oMc) K_rel Ad(oMc)^-1, Ad(M)^-1 = Ad*(M)^T
-        adf = np.zeros(lead + (nb, 6, 6), dtype=dt_)
-        adf[..., :3, :3] = o_rc
-        adf[..., 3:, 3:] = o_rc
-        adf[..., 3:, :3] = skew_batch(o_tc) @ o_rc
-        kw = adf @ krel @ adf.swapaxes(-1, -2)
-        # rotation of the wrench with frame C: A(W) J_c, A(W) nu = nu x* W
-        sf, sm_w = skew_batch(f_w), skew_batch(m_w)
-        if K.b_root:  # J_c = J_rel: one sandwich with K_w + A(W)
-            kw[..., :3, 3:] -= sf
-            kw[..., 3:, :3] -= sf
-            kw[..., 3:, 3:] -= sm_w
-            k += _sandwich(jrel, kw, jrel)
-        else:
-            aw = np.zeros(lead + (nb, 6, 6), dtype=dt_)
-            aw[..., :3, 3:] = -sf
-            aw[..., 3:, :3] = -sf
-            aw[..., 3:, 3:] = -sm_w
-            k += _sandwich(jrel, kw, jrel) + _sandwich(jrel, aw, jc6)
+    for e, d in point_data:  # the elements' own stiffness
+        e.calc_diff(ws, d, k)
+    for e, d in wrench_data:
+        e.calc_diff(ws, d, k)
     return Assembly(residual, q_forces, phi, phi_q, k, aux)
 
 
 def stiffness_rhs_batch(aux: dict) -> np.ndarray:
     """dR/dk (..., nb, 6, nv) for each bushing's six rates (along x, y, z, then about x, y, z
     of frame A), from the intermediates of :func:`assemble` (leading axis B) or of a
-    slice of it: ``R = J_rel^T W`` with ``W = Ad*(oMc) w`` and ``w`` linear in
-    the rates."""
-    r_rel, p_rel = aux["bushing_r_rel"], aux["bushing_p_rel"]
-    o_rc, o_tc = aux["bushing_o_rc"], aux["bushing_o_tc"]
-    o_rc_t = np.swapaxes(o_rc, -1, -2)
-    df = (r_rel * p_rel[..., None]) @ o_rc_t
-    dt = (aux["bushing_g"] * aux["bushing_theta"][..., None]) @ o_rc_t
-    dw = np.zeros(r_rel.shape[:-2] + (6, 6))
-    dw[..., :3, :3] = df
-    dw[..., :3, 3:] = _cross(o_tc[..., None, :], df)
-    dw[..., 3:, 3:] = dt
-    return dw @ aux["bushing_jrel"]
+    slice of it (:func:`macpherson.elements.bushing.rate_derivatives`)."""
+    return rate_derivatives(aux)
