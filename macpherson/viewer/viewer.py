@@ -256,6 +256,7 @@ class _Elements:
     ball_joints: tuple[tuple[str, Attachment], ...]
     closures: tuple[tuple[str, Attachment], ...]
     springs: tuple[tuple[str, Attachment, Attachment], ...]
+    segments: tuple[tuple[str, str, Attachment, Attachment], ...] = ()  # (group, name, A, B)
 
 
 def _elements(model: SuspensionModel) -> _Elements:
@@ -271,9 +272,12 @@ def _elements(model: SuspensionModel) -> _Elements:
         for j in spec.joints
         if j.type == "spherical"
     )
-    closures = tuple((c.name, c.a) for c in model.closures)
-    springs = tuple((s.name, s.a, s.b) for s in model.springs)
-    return _Elements(links, hps, tuple(bushings), balls, closures, springs)
+    # the force elements and constraints say what they draw (macpherson.elements)
+    prims = [p for kind in model.kernel.kinds.values() for p in kind.primitives()]
+    closures = tuple((p.name, *p.attachments) for p in prims if p.shape == "sphere")
+    springs = tuple((p.name, *p.attachments) for p in prims if p.shape == "coil")
+    segments = tuple((p.group, p.name, *p.attachments) for p in prims if p.shape == "segment")
+    return _Elements(links, hps, tuple(bushings), balls, closures, springs, segments)
 
 
 def node_paths(model: SuspensionModel, ghosts=()) -> list[str]:
@@ -291,6 +295,7 @@ def node_paths(model: SuspensionModel, ghosts=()) -> list[str]:
     out += [_node("ball_joints", _safe(n)) for n, _ in e.ball_joints]
     out += [_node("closures", _safe(n)) for n, _ in e.closures]
     out += [_node("springs", _safe(n)) for n, _, _ in e.springs]
+    out += [_node(g, _safe(n)) for g, n, _, _ in e.segments]
     out += [_node("steer_axis"), _node("spin_axis"), _node("ground")]
     out += [_node("ghosts", _safe(g)) for g in ghosts]
     return out
@@ -375,6 +380,8 @@ def frame_transforms(model: SuspensionModel, data, q: np.ndarray) -> dict[str, n
         out[_node("closures", _safe(n))] = _translation(point(a))
     for n, a, b in e.springs:
         out[_node("springs", _safe(n))] = _segment(point(a), point(b))
+    for g, n, a, b in e.segments:
+        out[_node(g, _safe(n))] = _segment(point(a), point(b))
 
     centre = point(model.wheel_centre)
     spin = omi[model.wheel_centre.joint].rotation @ model.spin_axis
@@ -492,6 +499,8 @@ def build_scene(vis: meshcat.Visualizer, model: SuspensionModel, *, labels: bool
         )
     for name, _, _ in e.springs:
         root["springs"][_safe(name)].set_object(_helix())
+    for group, name, _, _ in e.segments:
+        root[group][_safe(name)].set_object(_unit_segment(_COLOURS["closure"]))
     root["steer_axis"].set_object(_unit_segment(_COLOURS["steer_axis"]))
     root["spin_axis"].set_object(_unit_segment(_COLOURS["spin_axis"]))
     slab = root["ground"]["slab"]

@@ -186,3 +186,23 @@ def test_reader_errors(xml, match):
     text = BUNDLED.replace("</robot>", xml + "</robot>")
     with pytest.raises(FormatError, match=match):
         mp.parse_spec(text, path="stops.urdf")
+
+
+def test_viewer_draws_the_stop_from_its_primitives():
+    """The scene asks each element for its primitives: the stop is a segment between its ends
+    (its node's local z scaled by the ends' distance)."""
+    from macpherson.viewer.viewer import frame_transforms, node_paths
+
+    sm = mp.build_model(strut_with(stop_xml()))
+    paths = node_paths(sm)
+    node = "suspension/bump_stops/jounce"
+    assert node in paths and "suspension/springs/spring" in paths
+    (st,) = sm.elements["bump_stop"]
+    t = frame_transforms(sm, None, sm.q0)[node]
+    sd = sm.create_data()
+    pin.forwardKinematics(sm.model, sd.data, sm.q0)
+    o = sd.data.oMi
+    pa, pb = o[st.a.joint].act(st.a.point), o[st.b.joint].act(st.b.point)
+    assert np.allclose(t[:3, 3], pa) and np.linalg.norm(t[:3, 2]) == pytest.approx(
+        np.linalg.norm(pb - pa), rel=1e-12
+    )
