@@ -17,9 +17,6 @@ from pathlib import Path
 
 from macpherson.description.spec import (
     JOINT_TYPES,
-    KINEMATIC_JOINT_TYPES,
-    BallConstraint,
-    Bushing,
     Frame,
     Hardpoint,
     Joint,
@@ -29,9 +26,7 @@ from macpherson.description.spec import (
     Visual,
     Wheel,
 )
-from macpherson.description.spec import Spring as SpringSpec
 from macpherson.elements import kinds_with_tags
-from macpherson.elements.bushing_rotation import MEASURES
 from macpherson.exceptions import FormatError
 
 __all__ = [
@@ -47,60 +42,19 @@ __all__ = [
 
 NAMESPACE = "urn:rbdo-suspension:urdf:1"
 _NS = "{" + NAMESPACE + "}"
-_KNOWN_EXT = {
-    "frame",
-    "linear_bushing",
-    "ball_constraint",
-    "coil_spring",
-    "wheel",
-    "steer_axis",
-    "hardpoint",
-    "kinematic_lock",
-    "rack",
-}
+_KNOWN_EXT = {"frame", "wheel", "steer_axis", "hardpoint", "rack"}
 #: Attributes of every ``sus:`` element, and the ``sus:`` children it may have (each once).
 _ATTRIBUTES = {
     "frame": ("name", "link", "xyz", "rpy"),
-    "linear_bushing": ("name", "rotation"),
-    "bushing_frameA": ("name",),
-    "bushing_frameC": ("name",),
-    "bushing_force_stiffness": ("value",),
-    "bushing_torque_stiffness": ("value",),
-    "kinematic_joint": ("type", "axis"),
-    "ball_constraint": ("name",),
-    "ball_constraint_body_A": ("name",),
-    "ball_constraint_body_B": ("name",),
-    "ball_constraint_p_AP": ("value",),
-    "ball_constraint_p_BQ": ("value",),
-    "coil_spring": ("name", "stiffness", "free_length", "solid_length"),
-    "seat_A": ("link", "xyz"),
-    "seat_B": ("link", "xyz"),
     "wheel": ("link", "spin_axis", "tyre_radius", "side", "static_toe", "static_camber"),
     "steer_axis": (),
     "lower": ("link", "xyz"),
     "upper": ("link", "xyz"),
     "hardpoint": ("name", "link", "xyz"),
-    "kinematic_lock": ("joint",),
     "rack": ("joint",),
     "joint_type": ("value",),
 }
-_CHILDREN = {
-    "linear_bushing": (
-        "bushing_frameA",
-        "bushing_frameC",
-        "bushing_force_stiffness",
-        "bushing_torque_stiffness",
-        "kinematic_joint",
-    ),
-    "ball_constraint": (
-        "ball_constraint_body_A",
-        "ball_constraint_body_B",
-        "ball_constraint_p_AP",
-        "ball_constraint_p_BQ",
-    ),
-    "coil_spring": ("seat_A", "seat_B"),
-    "steer_axis": ("lower", "upper"),
-}
+_CHILDREN = {"steer_axis": ("lower", "upper")}
 # the registered element kinds that read their own sus: element (macpherson.elements)
 for _kind in kinds_with_tags():
     _KNOWN_EXT.add(_kind.tag)
@@ -189,6 +143,14 @@ class Reader:
     def rpy(self, text: str | None, what: str, element: str) -> tuple[float, ...]:
         """Roll-pitch-yaw [rad], each within +-2 pi."""
         return self.bounded(text, 3, what, element, -_RPY_MAX, _RPY_MAX, "rad (|angle| <= 2 pi)")
+
+    def unit(self, v: tuple[float, ...], what: str, element: str) -> tuple[float, ...]:
+        """``v`` normalized (refused when of zero length)."""
+        return _unit(v, self, what, element)
+
+    def suggest(self, word: str, valid) -> str:
+        """``" (did you mean 'x'?)"`` for the nearest valid word, or ``""``."""
+        return _nearest(word, valid)
 
     def check_ext(self, el: ET.Element, tag: str, element: str) -> None:
         """Refuse unknown, misplaced or repeated attributes and children of a ``sus:``
@@ -376,14 +338,27 @@ class _LinkPoses:
 
 
 class ReadContext:
-    """What an element kind's reader (``cls.read(rd, el, ctx)``) may look up: ``ns`` (the
-    ``sus:`` namespace prefix of tags), ``need_link(name, element)`` (a link name checked),
-    ``point(link, xyz)`` (a link-local point's position at the design configuration [m])."""
+    """What an element kind's reader (``cls.read(rd, el, ctx)``) may look up.
 
-    def __init__(self, ns: str, need_link, poses: _LinkPoses) -> None:
+    Attributes:
+        ns: The ``sus:`` namespace prefix of tags (``"{urn:...}"``).
+        need_link: ``need_link(name, element)``: a link name, checked.
+        need_frame: ``need_frame(name, element)``: a ``sus:frame`` name, checked.
+        frames: ``sus:frame`` by name.
+        joint_names: Names of the tree joints.
+        point: ``point(link, xyz)``: a link-local point's position at the design
+            configuration [m].
+        min_length: Shortest line of action between two points at design [m].
+    """
+
+    def __init__(self, ns, need_link, need_frame, frames, joint_names, poses) -> None:
         self.ns = ns
         self.need_link = need_link
+        self.need_frame = need_frame
+        self.frames = frames
+        self.joint_names = joint_names
         self.point = poses.point
+        self.min_length = MIN_STEER_AXIS
 
 
 def _distance(a, b) -> float:
@@ -550,123 +525,14 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
             )
         return fname
 
-    def stiffness(el: ET.Element, tag: str, element: str) -> tuple[float, float, float]:
-        vals = rd.floats(
-            rd.attr(rd.child(el, _NS + tag, element), "value", element), 3, f"sus:{tag}", element
-        )
-        if not all(v > 0.0 for v in vals):
-            raise rd.fail(
-                f"sus:{tag} = {vals} must be positive in every axis (valid: > 0 "
-                f"{'N/m' if 'force' in tag else 'N m/rad'})",
-                element,
-            )
-        return vals
-
-    bushings: list[Bushing] = []
-    for el in root.findall(_NS + "linear_bushing"):
-        bname = rd.attr(el, "name", "<sus:linear_bushing>")
-        element = f"sus:linear_bushing '{bname}'"
-        fa = need_frame(
-            rd.attr(rd.child(el, _NS + "bushing_frameA", element), "name", element), element
-        )
-        fc = need_frame(
-            rd.attr(rd.child(el, _NS + "bushing_frameC", element), "name", element), element
-        )
-        if frames_by_name[fa].link == frames_by_name[fc].link:
-            raise rd.fail(
-                f"frames '{fa}' and '{fc}' are both on link '{frames_by_name[fa].link}': a "
-                "bushing joins "
-                "two different links",
-                element,
-            )
-        kt = stiffness(el, "bushing_force_stiffness", element)
-        kr = stiffness(el, "bushing_torque_stiffness", element)
-        kin = el.find(_NS + "kinematic_joint")
-        ktype, kaxis = "none", (0.0, 0.0, 1.0)
-        if kin is not None:
-            ktype = rd.attr(kin, "type", element + " sus:kinematic_joint")
-            if ktype not in KINEMATIC_JOINT_TYPES:
-                raise rd.fail(
-                    f"sus:kinematic_joint type = '{ktype}' (use one of {KINEMATIC_JOINT_TYPES})",
-                    element,
-                )
-            if ktype == "revolute":
-                kaxis = _unit(
-                    rd.floats(kin.get("axis", "0 0 1"), 3, "axis", element), rd, "axis", element
-                )
-        rotation = el.get("rotation", "skew")
-        if rotation not in MEASURES:
-            raise rd.fail(
-                f"rotation = '{rotation}'{_nearest(rotation, MEASURES)} (valid: "
-                f"{', '.join(MEASURES)})",
-                element,
-            )
-        bushings.append(Bushing(bname, fa, fc, kt, kr, ktype, kaxis, rotation))
-
-    closures: list[BallConstraint] = []
-    for el in root.findall(_NS + "ball_constraint"):
-        cname = rd.attr(el, "name", "<sus:ball_constraint>")
-        element = f"sus:ball_constraint '{cname}'"
-        body_a = need_link(
-            rd.attr(rd.child(el, _NS + "ball_constraint_body_A", element), "name", element), element
-        )
-        body_b = need_link(
-            rd.attr(rd.child(el, _NS + "ball_constraint_body_B", element), "name", element), element
-        )
-        if body_a == body_b:
-            raise rd.fail(
-                f"body_A and body_B are both link '{body_a}': a loop closure joins two "
-                "different links",
-                element,
-            )
-        p_ap = rd.point(
-            rd.attr(rd.child(el, _NS + "ball_constraint_p_AP", element), "value", element),
-            "p_AP",
-            element,
-        )
-        p_bq = rd.point(
-            rd.attr(rd.child(el, _NS + "ball_constraint_p_BQ", element), "value", element),
-            "p_BQ",
-            element,
-        )
-        closures.append(BallConstraint(cname, body_a, body_b, p_ap, p_bq))
-
-    springs: list[SpringSpec] = []
-    for el in root.findall(_NS + "coil_spring"):
-        sname = rd.attr(el, "name", "<sus:coil_spring>")
-        element = f"sus:coil_spring '{sname}'"
-        seats = []
-        for tag in ("seat_A", "seat_B"):
-            seat = rd.child(el, _NS + tag, element)
-            seats.append(
-                (
-                    need_link(rd.attr(seat, "link", element), element),
-                    rd.point(seat.get("xyz", "0 0 0"), f"sus:{tag} xyz", element),
-                )
-            )
-        if seats[0][0] == seats[1][0]:
-            raise rd.fail(
-                f"both seats are on link '{seats[0][0]}': a spring joins two different links",
-                element,
-            )
-        free = rd.number(el, "free_length", element, positive=True, unit="m")
-        solid = rd.number(el, "solid_length", element, default=0.0, unit="m")
-        if not 0.0 <= solid < free:
-            raise rd.fail(
-                f"solid_length = {solid!r} must be in [0, free_length = {free!r}) m", element
-            )
-        springs.append(
-            SpringSpec(
-                sname,
-                rd.number(el, "stiffness", element, positive=True, unit="N/m"),
-                free,
-                seats[0][0],
-                seats[0][1],
-                seats[1][0],
-                seats[1][1],
-                solid,
-            )
-        )
+    pose = _LinkPoses(joints, roots[0])
+    ctx = ReadContext(_NS, need_link, need_frame, frames_by_name, jnames, pose)
+    fields: dict[str, list] = {}  # the registered element kinds read their own elements
+    for cls in kinds_with_tags():
+        items = [cls.read(rd, el, ctx) for el in root.findall(_NS + cls.tag)]
+        if cls.named:
+            _no_duplicates(rd, f"sus:{cls.tag}", [it.name for it in items])
+        fields.setdefault(cls.spec_field, []).extend(items)
 
     wheel_els = root.findall(_NS + "wheel")
     if len(wheel_els) != 1:
@@ -703,7 +569,6 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
         need_link(rd.attr(up, "link", element), element),
         rd.point(up.get("xyz", "0 0 0"), "upper xyz", element),
     )
-    pose = _LinkPoses(joints, roots[0])
     length = _distance(
         pose.point(steer.lower_link, steer.lower_xyz), pose.point(steer.upper_link, steer.upper_xyz)
     )
@@ -713,15 +578,6 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
             f"position: a steer axis needs them at least {MIN_STEER_AXIS * 1e3:g} mm apart",
             element,
         )
-    for sp in springs:
-        length = _distance(pose.point(sp.link_a, sp.point_a), pose.point(sp.link_b, sp.point_b))
-        if not length >= MIN_STEER_AXIS:
-            raise rd.fail(
-                f"the seats are {round(length * 1e3, 4):g} mm apart at the design position: a "
-                f"spring needs them at least {MIN_STEER_AXIS * 1e3:g} mm apart (line of action)",
-                f"sus:coil_spring '{sp.name}'",
-            )
-
     hardpoints = []
     for el in root.findall(_NS + "hardpoint"):
         hname = rd.attr(el, "name", "<sus:hardpoint>")
@@ -734,13 +590,6 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
             )
         )
 
-    locks = []
-    for el in root.findall(_NS + "kinematic_lock"):
-        jn = rd.attr(el, "joint", "sus:kinematic_lock")
-        if jn not in jname_set:
-            raise rd.fail(f"unknown joint '{jn}'{_nearest(jn, jnames)}", "sus:kinematic_lock")
-        locks.append(jn)
-
     racks = root.findall(_NS + "rack")
     if len(racks) > 1:
         raise rd.fail(f"at most one <sus:rack>, found {len(racks)}")
@@ -752,20 +601,7 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
         if next(j for j in joints if j.name == rack).type != "prismatic":
             raise rd.fail(f"joint '{rack}' must be prismatic (the rack slides)", "sus:rack")
 
-    ctx = ReadContext(_NS, need_link, pose)
-    elements = []
-    for cls in kinds_with_tags():
-        items = [cls.read(rd, el, ctx) for el in root.findall(_NS + cls.tag)]
-        _no_duplicates(rd, f"sus:{cls.tag}", [it.name for it in items])
-        elements += items
-
-    for kind, items in (
-        ("frame", frames),
-        ("linear_bushing", bushings),
-        ("ball_constraint", closures),
-        ("coil_spring", springs),
-        ("hardpoint", hardpoints),
-    ):
+    for kind, items in (("frame", frames), ("hardpoint", hardpoints)):
         _no_duplicates(rd, f"sus:{kind}", [it.name for it in items])
 
     return SuspensionSpec(
@@ -775,15 +611,11 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
         links=tuple(links),
         joints=tuple(joints),
         frames=tuple(frames),
-        bushings=tuple(bushings),
-        closures=tuple(closures),
-        springs=tuple(springs),
         wheel=wheel,
         steer_axis=steer,
         hardpoints=tuple(hardpoints),
-        kinematic_locks=tuple(locks),
         rack=rack,
-        elements=tuple(elements),
+        **{field: tuple(items) for field, items in fields.items()},
     )
 
 

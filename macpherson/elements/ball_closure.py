@@ -28,6 +28,23 @@ class BallClosures(ElementKind):
 
     kind = "ball_closure"
     role = "constraint"
+    tag = "ball_constraint"
+    spec_field = "closures"
+    attributes = {
+        "ball_constraint": ("name",),
+        "ball_constraint_body_A": ("name",),
+        "ball_constraint_body_B": ("name",),
+        "ball_constraint_p_AP": ("value",),
+        "ball_constraint_p_BQ": ("value",),
+    }
+    children = {
+        "ball_constraint": (
+            "ball_constraint_body_A",
+            "ball_constraint_body_B",
+            "ball_constraint_p_AP",
+            "ball_constraint_p_BQ",
+        )
+    }
 
     def __init__(self, instances: tuple, kernel, point) -> None:
         super().__init__(instances, kernel, point)
@@ -75,3 +92,32 @@ class BallClosures(ElementKind):
 
     def primitives(self) -> tuple[Primitive, ...]:
         return tuple(Primitive("closures", c.name, "sphere", (c.a,)) for c in self.instances)
+
+    @classmethod
+    def read(cls, rd, el, ctx):
+        """A ``<sus:ball_constraint>`` as a
+        :class:`macpherson.description.spec.BallConstraint`.
+
+        Raises:
+            FormatError: unknown links, both bodies one link, a point out of range.
+        """
+        from macpherson.description.spec import BallConstraint
+
+        ns = ctx.ns
+        cname = rd.attr(el, "name", "<sus:ball_constraint>")
+        element = f"sus:ball_constraint '{cname}'"
+
+        def value(tag: str, attr: str) -> str:
+            return rd.attr(rd.child(el, ns + tag, element), attr, element)
+
+        body_a = ctx.need_link(value("ball_constraint_body_A", "name"), element)
+        body_b = ctx.need_link(value("ball_constraint_body_B", "name"), element)
+        if body_a == body_b:
+            raise rd.fail(
+                f"body_A and body_B are both link '{body_a}': a loop closure joins two "
+                "different links",
+                element,
+            )
+        p_ap = rd.point(value("ball_constraint_p_AP", "value"), "p_AP", element)
+        p_bq = rd.point(value("ball_constraint_p_BQ", "value"), "p_BQ", element)
+        return BallConstraint(cname, body_a, body_b, p_ap, p_bq)

@@ -171,6 +171,14 @@ class ElementKind:
     kind: ClassVar[str] = ""
     role: ClassVar[str] = "point_force"
     tag: ClassVar[str | None] = None
+    #: The description field the reader's entries go to (``SuspensionSpec.<spec_field>``).
+    spec_field: ClassVar[str] = "elements"
+    #: Entries have a ``name`` (refused twice).
+    named: ClassVar[bool] = True
+    #: Attributes of the ``sus:`` elements the kind reads (tag -> names) and their ``sus:``
+    #: children (tag -> tags), checked by the description reader before :meth:`read`.
+    attributes: ClassVar[dict[str, tuple[str, ...]]] = {}
+    children: ClassVar[dict[str, tuple[str, ...]]] = {}
 
     def __init__(self, instances: tuple, kernel: Any, point: PointRegistrar) -> None:
         self.instances = tuple(instances)
@@ -181,6 +189,15 @@ class ElementKind:
     def specs(cls, spec) -> tuple:
         """This kind's entries of a description (default: ``spec.elements`` of this kind)."""
         return tuple(e for e in getattr(spec, "elements", ()) if e.kind == cls.kind)
+
+    @classmethod
+    def read(cls, rd, el, ctx) -> Any:
+        """One ``sus:<tag>`` element as a description entry (kinds with a :attr:`tag`):
+        ``rd`` is the format's :class:`~macpherson.description.urdf_format.Reader` (checked
+        values, one-line errors), ``ctx`` its
+        :class:`~macpherson.description.urdf_format.ReadContext` (links, frames, joints, design
+        positions)."""
+        raise NotImplementedError
 
     @classmethod
     def targets(cls, spec) -> set[str]:

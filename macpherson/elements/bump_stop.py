@@ -189,8 +189,8 @@ class BumpStops(LineElementKind):
         Raises:
             FormatError: unknown type, negative clearance, a curve that does not start at
                 (0, 0), deflections not increasing, forces decreasing or all zero, ends on one
-                link, ends less than 1 mm apart, a bump stop whose clearance is not shorter
-                than the ends' distance.
+                link, ends less than ``ctx.min_length`` apart, a bump stop whose clearance is
+                not shorter than the ends' distance.
         """
         name = rd.attr(el, "name", "<sus:bump_stop>")
         element = f"sus:bump_stop '{name}'"
@@ -233,10 +233,10 @@ class BumpStops(LineElementKind):
                 element,
             )
         length = math.dist(ctx.point(*ends[0]), ctx.point(*ends[1]))
-        if not length >= 1e-3:
+        if not length >= ctx.min_length:
             raise rd.fail(
                 f"the ends are {length * 1e3:.4g} mm apart at the design position: a stop needs "
-                "them at least 1 mm apart (line of action)",
+                f"them at least {ctx.min_length * 1e3:g} mm apart (line of action)",
                 element,
             )
         if stop == "bump" and not clearance < length:

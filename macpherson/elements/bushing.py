@@ -28,7 +28,7 @@ from macpherson.elements.base import (
     sandwich,
     skew_batch,
 )
-from macpherson.elements.bushing_rotation import DEFAULT_MEASURE, rotation_measure
+from macpherson.elements.bushing_rotation import DEFAULT_MEASURE, MEASURES, rotation_measure
 
 __all__ = ["BushingModel", "BushingData", "Bushings", "rate_derivatives"]
 
@@ -62,6 +62,25 @@ class Bushings(ElementKind):
 
     kind = "bushing"
     role = "wrench"
+    tag = "linear_bushing"
+    spec_field = "bushings"
+    attributes = {
+        "linear_bushing": ("name", "rotation"),
+        "bushing_frameA": ("name",),
+        "bushing_frameC": ("name",),
+        "bushing_force_stiffness": ("value",),
+        "bushing_torque_stiffness": ("value",),
+        "kinematic_joint": ("type", "axis"),
+    }
+    children = {
+        "linear_bushing": (
+            "bushing_frameA",
+            "bushing_frameC",
+            "bushing_force_stiffness",
+            "bushing_torque_stiffness",
+            "kinematic_joint",
+        )
+    }
 
     def __init__(self, instances: tuple, kernel, point) -> None:
         super().__init__(instances, kernel, point)
@@ -215,6 +234,72 @@ class Bushings(ElementKind):
             aw[..., 3:, :3] = -sf
             aw[..., 3:, 3:] = -sm_w
             k += sandwich(jrel, kw, jrel) + sandwich(jrel, aw, jc6)
+
+    @classmethod
+    def read(cls, rd, el, ctx):
+        """A ``<sus:linear_bushing>`` as a :class:`macpherson.description.spec.Bushing`.
+
+        Raises:
+            FormatError: unknown frames, both frames on one link, a non-positive rate, an
+                unknown kinematic joint type or rotation measure, a zero revolute axis.
+        """
+        from macpherson.description.spec import KINEMATIC_JOINT_TYPES, Bushing
+
+        ns = ctx.ns
+        bname = rd.attr(el, "name", "<sus:linear_bushing>")
+        element = f"sus:linear_bushing '{bname}'"
+        fa = ctx.need_frame(
+            rd.attr(rd.child(el, ns + "bushing_frameA", element), "name", element), element
+        )
+        fc = ctx.need_frame(
+            rd.attr(rd.child(el, ns + "bushing_frameC", element), "name", element), element
+        )
+        link_a = ctx.frames[fa].link
+        if link_a == ctx.frames[fc].link:
+            raise rd.fail(
+                f"frames '{fa}' and '{fc}' are both on link '{link_a}': a bushing joins two "
+                "different links",
+                element,
+            )
+
+        def stiffness(tag: str) -> tuple[float, float, float]:
+            vals = rd.floats(
+                rd.attr(rd.child(el, ns + tag, element), "value", element),
+                3,
+                f"sus:{tag}",
+                element,
+            )
+            if not all(v > 0.0 for v in vals):
+                raise rd.fail(
+                    f"sus:{tag} = {vals} must be positive in every axis (valid: > 0 "
+                    f"{'N/m' if 'force' in tag else 'N m/rad'})",
+                    element,
+                )
+            return vals
+
+        kt = stiffness("bushing_force_stiffness")
+        kr = stiffness("bushing_torque_stiffness")
+        kin = el.find(ns + "kinematic_joint")
+        ktype, kaxis = "none", (0.0, 0.0, 1.0)
+        if kin is not None:
+            ktype = rd.attr(kin, "type", element + " sus:kinematic_joint")
+            if ktype not in KINEMATIC_JOINT_TYPES:
+                raise rd.fail(
+                    f"sus:kinematic_joint type = '{ktype}' (use one of {KINEMATIC_JOINT_TYPES})",
+                    element,
+                )
+            if ktype == "revolute":
+                kaxis = rd.unit(
+                    rd.floats(kin.get("axis", "0 0 1"), 3, "axis", element), "axis", element
+                )
+        rotation = el.get("rotation", DEFAULT_MEASURE)
+        if rotation not in MEASURES:
+            raise rd.fail(
+                f"rotation = '{rotation}'{rd.suggest(rotation, MEASURES)} (valid: "
+                f"{', '.join(MEASURES)})",
+                element,
+            )
+        return Bushing(bname, fa, fc, kt, kr, ktype, kaxis, rotation)
 
     def primitives(self) -> tuple[Primitive, ...]:
         return tuple(Primitive("bushings", b.name, "sleeve", (b.a,)) for b in self.instances)

@@ -13,6 +13,11 @@ class KinematicLocks(ElementKind):
 
     kind = "kinematic_lock"
     role = "builder"
+    tag = "kinematic_lock"
+    spec_field = "kinematic_locks"
+    named = False
+    attributes = {"kinematic_lock": ("joint",)}
+    children: dict = {}
 
     @classmethod
     def specs(cls, spec) -> tuple:
@@ -22,3 +27,17 @@ class KinematicLocks(ElementKind):
     def locked_joints(cls, spec, mode: str) -> frozenset[str]:
         """Names of the joints this kind holds in ``mode``."""
         return frozenset(spec.kinematic_locks) if mode == "kinematic" else frozenset()
+
+    @classmethod
+    def read(cls, rd, el, ctx) -> str:
+        """A ``<sus:kinematic_lock joint=...>``: the joint's name.
+
+        Raises:
+            FormatError: an unknown joint (with the nearest name).
+        """
+        jn = rd.attr(el, "joint", "sus:kinematic_lock")
+        if jn not in ctx.joint_names:
+            raise rd.fail(
+                f"unknown joint '{jn}'{rd.suggest(jn, ctx.joint_names)}", "sus:kinematic_lock"
+            )
+        return jn

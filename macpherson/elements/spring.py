@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,6 +31,14 @@ class Springs(LineElementKind):
     kind = "spring"
     shape = "coil"
     group = "springs"
+    tag = "coil_spring"
+    spec_field = "springs"
+    attributes = {
+        "coil_spring": ("name", "stiffness", "free_length", "solid_length"),
+        "seat_A": ("link", "xyz"),
+        "seat_B": ("link", "xyz"),
+    }
+    children = {"coil_spring": ("seat_A", "seat_B")}
 
     def __init__(self, instances: tuple, kernel, point) -> None:
         super().__init__(instances, kernel, point)
@@ -61,3 +70,55 @@ class Springs(LineElementKind):
 
     def axial(self, length: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return self.k * (self.l0 - length), self._minus_k
+
+    @classmethod
+    def read(cls, rd, el, ctx):
+        """A ``<sus:coil_spring>`` as a :class:`macpherson.description.spec.Spring`.
+
+        Raises:
+            FormatError: both seats on one link, a non-positive rate or free length, a solid
+                length outside [0, free length), seats less than ``ctx.min_length`` apart at
+                the design position.
+        """
+        from macpherson.description.spec import Spring
+
+        sname = rd.attr(el, "name", "<sus:coil_spring>")
+        element = f"sus:coil_spring '{sname}'"
+        seats = []
+        for tag in ("seat_A", "seat_B"):
+            seat = rd.child(el, ctx.ns + tag, element)
+            seats.append(
+                (
+                    ctx.need_link(rd.attr(seat, "link", element), element),
+                    rd.point(seat.get("xyz", "0 0 0"), f"sus:{tag} xyz", element),
+                )
+            )
+        if seats[0][0] == seats[1][0]:
+            raise rd.fail(
+                f"both seats are on link '{seats[0][0]}': a spring joins two different links",
+                element,
+            )
+        free = rd.number(el, "free_length", element, positive=True, unit="m")
+        solid = rd.number(el, "solid_length", element, default=0.0, unit="m")
+        if not 0.0 <= solid < free:
+            raise rd.fail(
+                f"solid_length = {solid!r} must be in [0, free_length = {free!r}) m", element
+            )
+        spring = Spring(
+            sname,
+            rd.number(el, "stiffness", element, positive=True, unit="N/m"),
+            free,
+            seats[0][0],
+            seats[0][1],
+            seats[1][0],
+            seats[1][1],
+            solid,
+        )
+        length = math.dist(ctx.point(*seats[0]), ctx.point(*seats[1]))
+        if not length >= ctx.min_length:
+            raise rd.fail(
+                f"the seats are {round(length * 1e3, 4):g} mm apart at the design position: a "
+                f"spring needs them at least {ctx.min_length * 1e3:g} mm apart (line of action)",
+                element,
+            )
+        return spring

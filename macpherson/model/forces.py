@@ -1,12 +1,13 @@
-"""The bushing's deflection measure and elastic energy (the reference the assembly is tested
-against).
+"""The bushing's default deflection measure and elastic energy, written plainly for one
+bushing: the reference :mod:`macpherson.elements.bushing` (batched, every measure of
+:mod:`macpherson.elements.bushing_rotation`) is tested against.
 
 Bushing model (energy-based, hence a symmetric tangent at equilibrium): frame C relative to
 frame A, ``M = oMa^-1 oMc = (R, p)``; deflections ``p`` (translation, in A) and
 ``theta = vee(R - R^T)/2`` (axial vector of the skew part of R: the rotation vector to third
 order, exact at zero and free of the log map's small-angle singularity); energy
 ``E = (p^T Kt p + theta^T Kr theta)/2``. Its wrench and stiffness are assembled, batched, by
-:func:`macpherson.solve.assembly.assemble`.
+:class:`macpherson.elements.bushing.Bushings` inside :func:`macpherson.solve.assembly.assemble`.
 """
 
 from __future__ import annotations
