@@ -41,6 +41,17 @@ class LineElementKind(ElementKind):
         super().__init__(instances, kernel, point)
         self.a = np.array([point(s.a) for s in self.instances], dtype=int)
         self.b = np.array([point(s.b) for s in self.instances], dtype=int)
+        self._incidence = None
+
+    def _signed(self, n_points: int) -> np.ndarray:
+        """(n_points, n): +1 at each instance's point B, -1 at its point A (built on first
+        use, when every point is registered)."""
+        if self._incidence is None or self._incidence.shape[0] != n_points:
+            inc = np.zeros((n_points, self.n))
+            inc[self.b, np.arange(self.n)] = 1.0
+            inc[self.a, np.arange(self.n)] = -1.0
+            self._incidence = inc
+        return self._incidence
 
     def axial(self, length: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Axial force [N] (positive pushes apart) and its derivative d f/d L [N/m] at
@@ -54,8 +65,12 @@ class LineElementKind(ElementKind):
         n = d / length[..., None]
         force, slope = self.axial(length)
         fb = force[..., None] * n
-        ws.he[..., sb, :] += fb
-        ws.he[..., sa, :] -= fb
+        he = ws.he
+        if he.ndim == 2:  # one configuration: one product (exact: +-1 and zeros)
+            he += self._signed(he.shape[0]) @ fb
+        else:  # a batch: two scatters are cheaper than the product
+            he[..., sb, :] += fb
+            he[..., sa, :] -= fb
         return LineData(n, length, force, slope)
 
     def calc_diff(self, ws: Workspace, data: LineData, k: np.ndarray) -> None:
