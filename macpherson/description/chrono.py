@@ -30,9 +30,11 @@ Which point is which joint follows Chrono's C++ templates
   spring acts from the chassis to the arm. -> template ``semi_trailing_arm`` (PO, PI, A).
 
 Chrono's ideal joints become stiff bushings (:data:`IDEAL_BUSHING`), so the compliant mode is
-close to the kinematic one. What a quasi-static kinematic model has no use for (masses,
-inertias, radii, the damper, the axle inertia, bushing damping) is listed in the import's
-notes, never dropped silently; anything else unknown is refused.
+close to the kinematic one; an arm's ``Bushing Data`` (Chrono's bushing-type revolute joint)
+becomes the rates of the arm's two chassis bushings (:data:`ARM_BUSHINGS`). What a
+quasi-static kinematic model has no use for (masses, inertias, radii, the damper, the axle
+inertia, bushing damping) is listed in the import's notes, never dropped silently; anything
+else unknown is refused.
 """
 
 from __future__ import annotations
@@ -55,7 +57,7 @@ from macpherson.description.hardpoints import (
 )
 from macpherson.exceptions import FormatError
 
-__all__ = ["ChronoImport", "IDEAL_BUSHING", "TEMPLATE_OF", "load_chrono"]
+__all__ = ["ARM_BUSHINGS", "ChronoImport", "IDEAL_BUSHING", "TEMPLATE_OF", "load_chrono"]
 
 #: Chrono template -> this project's template.
 TEMPLATE_OF = {
@@ -209,6 +211,65 @@ def _spring(js: _Json, lower_key: str) -> SpringTable:
     return SpringTable(rate=rate, upper=upper, lower=lower, free_length=free_length)
 
 
+#: Which pair of this project's bushings stands for the chassis joint of each Chrono arm.
+ARM_BUSHINGS = {
+    "MacPhersonStrut": {"Control Arm": ("A", "G")},
+    "DoubleWishbone": {"Lower Control Arm": ("LF", "LR"), "Upper Control Arm": ("UF", "UR")},
+    "SemiTrailingArm": {"Trailing Arm": ("PO", "PI")},
+}
+
+
+def _bushing_value(js: _Json, sec: str, data: dict, key: str, *, dof: bool = False) -> float:
+    where = f'"{sec}"."Bushing Data".' + ('"DOF".' if dof else "") + f'"{key}"'
+    v = data.get(key)
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        raise js.fail(where, f"{v!r} is not a finite number (Chrono bushing data)")
+    if not (v >= 0.0 if dof else v > 0.0):
+        raise js.fail(where, f"{v!r} must be {'>= 0' if dof else '> 0'} (N/m or N m/rad)")
+    return float(v)
+
+
+def _arm_bushings(js: _Json, sec: str, front: np.ndarray, back: np.ndarray) -> Bushing | None:
+    """Rates of each of the two bushings (at the arm's front and back chassis points, z along
+    the arm axis) that stand for Chrono's one revolute bushing at their midpoint
+    (``ChVehicleJoint`` REVOLUTE with ``ChVehicleBushingData``: ``Stiffness Linear`` in every
+    direction, ``Stiffness Rotational`` about the axes across the arm axis, the ``DOF``
+    rotational stiffness about it), or None when the section has no ``Bushing Data``.
+
+    The pair matches Chrono's translational stiffness exactly (half each) and its torsional
+    one (half each, at least the ideal joint's 10 N mm/deg); across the axis the pair's own
+    lever arm gives ``K_lin d^2 / 4`` (d: the points' distance), so each bushing takes
+    ``(K_rot - K_lin d^2/4)/2`` when that is positive, else the ideal joint's rate, and the
+    notes say how much stiffer than Chrono's the pair is there."""
+    data = js.section(sec).get("Bushing Data")
+    if data is None:
+        return None
+    if not isinstance(data, dict) or not isinstance(data.get("DOF", {}), dict):
+        raise js.fail(f'"{sec}"."Bushing Data"', "must be an object (Chrono bushing data)")
+    k_lin = _bushing_value(js, sec, data, "Stiffness Linear")
+    k_rot = _bushing_value(js, sec, data, "Stiffness Rotational")
+    dof = data.get("DOF", {})
+    k_dof = _bushing_value(js, sec, dof, "Stiffness Rotational", dof=True) if dof else 0.0
+    known = {"Stiffness Linear", "Damping Linear", "Stiffness Rotational", "Damping Rotational"}
+    for key in set(data) - known - {"DOF"}:
+        raise js.fail(f'"{sec}"."Bushing Data"."{key}"', "not understood by the importer")
+    for key in set(dof) - known:
+        raise js.fail(f'"{sec}"."Bushing Data"."DOF"."{key}"', "not understood by the importer")
+    js.used.add((sec, "Bushing Data"))
+    tiny = IDEAL_BUSHING[1][0]
+    lever = k_lin * float(np.sum((front - back) ** 2)) / 4.0
+    conical = max((k_rot - lever) / 2.0, tiny)
+    torsional = max(k_dof / 2.0, tiny)
+    pair = 2.0 * conical + lever
+    js.notes.append(
+        f"{sec}: Chrono bushing data as two bushings of {k_lin / 2e3:.6g} N/mm (each, all "
+        f"directions) and {torsional * 1e3 * _DEG:.6g} N mm/deg torsional; across the arm "
+        f"axis the pair gives {pair * 1e3 * _DEG:.6g} N mm/deg against Chrono's "
+        f"{k_rot * 1e3 * _DEG:.6g} (its lever arm); damping not used (quasi-static)"
+    )
+    return Bushing((k_lin / 2.0,) * 3, (conical, conical, torsional))
+
+
 def load_chrono(
     path: str | Path, *, side: str = "right", tyre_radius: float | None = None
 ) -> ChronoImport:
@@ -319,15 +380,22 @@ def load_chrono(
             "upper A-arm as two rods meeting at its ball joint; no rack: the tie rod's inner "
             "point is on the body (a rear corner)"
         )
+    rates = {k: Bushing(*IDEAL_BUSHING) for k in bushings}
+    for sec, (front, back) in ARM_BUSHINGS.get(kind, {}).items():
+        pair = _arm_bushings(js, sec, pts[front], pts[back])
+        if pair is not None:
+            rates[front] = rates[back] = pair
     js.unused_report()
     if tyre_radius is None:
         tyre_radius = 0.3
         js.notes.append(
             "tyre radius 300 mm assumed (Chrono suspension files carry none; set --tyre-radius)"
         )
-    if bushings:
+    ideal = [k for k in bushings if rates[k] == Bushing(*IDEAL_BUSHING)]
+    if ideal:
         js.notes.append(
-            "ideal joints as stiff bushings: 1e5 N/mm, 10 N mm/deg (compliant mode ~ kinematic)"
+            f"ideal joints as stiff bushings ({', '.join(ideal)}): 1e5 N/mm, 10 N mm/deg "
+            "(compliant mode ~ kinematic)"
         )
     rel = str(p)
     table = HardpointTable(
@@ -339,7 +407,7 @@ def load_chrono(
             spin_axis=to_project(spin_iso, "iso8855"),
         ),
         spring=spring,
-        bushings=MappingProxyType({k: Bushing(*IDEAL_BUSHING) for k in bushings}),
+        bushings=MappingProxyType(rates),
         rack=None
         if kind in ("MultiLink", "SemiTrailingArm")
         else Rack(axis=np.array([0.0, -1.0, 0.0])),  # mirrored: +y for the right corner

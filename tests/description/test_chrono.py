@@ -228,4 +228,41 @@ def test_nonlinear_spring_curve_is_replaced_by_its_tangent():
     f_d = -52791.592 + (d + 0.1) / 0.02 * (52791.592 - 31840.681)
     assert s.rate * (s.free_length - length) == pytest.approx(-f_d, rel=1e-9)
     assert any("tangent at the design length" in n for n in imp.notes)
-    assert any("Bushing Data" in n for n in imp.notes)
+    assert any("Chrono bushing data" in n for n in imp.notes)
+
+
+def test_arm_bushing_data_become_the_arm_bushings_rates(tmp_path):
+    """Chrono's one revolute bushing per arm (7e7 N/m, 1e5 N m/rad, free about the arm axis)
+    as the arm's two chassis bushings: half the linear rate each (the same translational
+    stiffness), the ideal joint's torsion; written into the URDF; bad data refused."""
+    from macpherson.description.chrono import IDEAL_BUSHING
+
+    imp = load_chrono(DATA / "HMMWV_DoubleWishboneFront_bushings.json")
+    tiny = IDEAL_BUSHING[1][0]
+    for name in ("LF", "LR", "UF", "UR"):
+        b = imp.table.bushings[name]
+        assert b.force == pytest.approx((3.5e7, 3.5e7, 3.5e7))
+        assert b.torque == pytest.approx((tiny, tiny, tiny))  # the pair's lever arm wins
+    assert not any(n.startswith("ideal joints") for n in imp.notes)
+    lower = next(n for n in imp.notes if n.startswith("Lower Control Arm"))
+    # across the axis: the pair's lever arm 7e7 * d^2 / 4, d = |LF - LR| = 0.446 m
+    assert "6.07555e+07 N mm/deg against Chrono's 1.74533e+06" in lower
+    spec = mp.parse_spec(build_urdf(imp.table))
+    rates = {b.name: b.force_stiffness for b in spec.bushings}
+    assert rates["LF"] == pytest.approx((3.5e7,) * 3)
+    res = mp.sweep(mp.build_model(spec), mp.travel_grid("-40:40:20"))
+    assert np.all(np.isfinite(res.values["toe"]))
+    # the generic file without bushing data keeps the ideal joints
+    plain = load_chrono(DATA / "DoubleWishbone.json")
+    assert plain.table.bushings["LF"].force == IDEAL_BUSHING[0]
+    d = json.loads((DATA / "HMMWV_DoubleWishboneFront_bushings.json").read_text())
+    d["Lower Control Arm"]["Bushing Data"]["Stiffness Linear"] = -1.0
+    f = tmp_path / "bad.json"
+    f.write_text(json.dumps(d))
+    with pytest.raises(FormatError, match=r'"Stiffness Linear": -1.0 must be > 0'):
+        load_chrono(f)
+    d["Lower Control Arm"]["Bushing Data"]["Stiffness Linear"] = 7e7
+    d["Lower Control Arm"]["Bushing Data"]["Preload"] = 1.0
+    f.write_text(json.dumps(d))
+    with pytest.raises(FormatError, match=r'"Preload": not understood by the importer'):
+        load_chrono(f)
