@@ -56,10 +56,19 @@ _ATTRIBUTES = {
 }
 _CHILDREN = {"steer_axis": ("lower", "upper")}
 # the registered element kinds that read their own sus: element (macpherson.elements)
-for _kind in kinds_with_tags():
-    _KNOWN_EXT.add(_kind.tag)
-    _ATTRIBUTES.update(_kind.attributes)
-    _CHILDREN.update(_kind.children)
+
+
+def _vocabulary() -> tuple[set[str], dict, dict]:
+    """The known top-level ``sus:`` tags, attributes and children: the format's own plus those
+    of the registered element kinds (:data:`macpherson.elements.KINDS`, read at each parse)."""
+    known, attributes, children = set(_KNOWN_EXT), dict(_ATTRIBUTES), dict(_CHILDREN)
+    for kind in kinds_with_tags():
+        known.add(kind.tag)
+        attributes.update(kind.attributes)
+        children.update(kind.children)
+    return known, attributes, children
+
+
 #: Largest static toe / camber angle accepted on ``sus:wheel`` [rad] (10 deg).
 MAX_ANGLE = math.radians(10.0)
 #: Largest coordinate of a point or origin accepted [m]: a suspension is a few metres across
@@ -104,6 +113,7 @@ class Reader:
 
     def __init__(self, path: str):
         self.path = path
+        self.known, self.attributes, self.children = _vocabulary()
 
     def fail(self, msg: str, element: str | None = None) -> FormatError:
         return FormatError(msg, path=self.path, element=element)
@@ -155,7 +165,7 @@ class Reader:
     def check_ext(self, el: ET.Element, tag: str, element: str) -> None:
         """Refuse unknown, misplaced or repeated attributes and children of a ``sus:``
         element (recursively), suggesting the nearest valid name."""
-        valid = _ATTRIBUTES[tag]
+        valid = self.attributes[tag]
         for key in el.attrib:
             if key not in valid:
                 shown = key.replace(_NS, "sus:")
@@ -164,7 +174,7 @@ class Reader:
                     f"(valid: {', '.join(valid) or 'none'})",
                     element,
                 )
-        kids = _CHILDREN.get(tag, ())
+        kids = self.children.get(tag, ())
         seen: set[str] = set()
         for ch in el:
             if not isinstance(ch.tag, str):
@@ -290,7 +300,7 @@ def _check_extension_elements(rd: Reader, root: ET.Element) -> None:
             if not isinstance(el.tag, str) or not el.tag.startswith(_NS):
                 continue
             tag = el.tag[len(_NS) :]
-            if parent is root and tag in _KNOWN_EXT:
+            if parent is root and tag in rd.known:
                 name = el.get("name")
                 rd.check_ext(el, tag, f"sus:{tag}" + (f" '{name}'" if name else ""))
             elif parent.tag == "joint" and tag == "joint_type":
@@ -298,8 +308,8 @@ def _check_extension_elements(rd: Reader, root: ET.Element) -> None:
             elif parent is root:
                 raise rd.fail(
                     f"unknown extension element <sus:{tag}>"
-                    f"{_nearest(tag, _KNOWN_EXT).replace(chr(39), chr(39) + 'sus:', 1)} "
-                    f"(known: {', '.join(sorted(_KNOWN_EXT))})"
+                    f"{_nearest(tag, rd.known).replace(chr(39), chr(39) + 'sus:', 1)} "
+                    f"(known: {', '.join(sorted(rd.known))})"
                 )
             else:
                 raise rd.fail(

@@ -1,19 +1,18 @@
 """Force elements and constraints, one kind per module, registered by kind.
 
 Each kind (:class:`~macpherson.elements.base.ElementKind`) reads its instances from the
-description, builds their frozen models, contributes its residual and exact tangent to the one
-batched assembly (:func:`macpherson.solve.assembly.assemble`), reports its design derivatives
-and tells the viewer what to draw. Adding an element is one new module plus one line in
-:data:`KINDS` (its ``sus:`` tag, if it has one, is then read by
-:mod:`macpherson.description.urdf_format`).
+description (its ``sus:`` element), builds their frozen models, contributes its residual and
+exact tangent to the one batched assembly (:func:`macpherson.solve.assembly.assemble`),
+reports its design derivatives and tells the viewer what to draw.
 
-Order matters only for the constraint rows (closures, then the driving constraint last) and
-for the order in which forces are summed.
+How to add an element: write one module here with its description entry, its per-instance
+model and its kind (``calc``, ``calc_diff``, ``primitives``, ``read``, ``build``; a two-point
+axial element only needs ``axial``, see :mod:`macpherson.elements.bump_stop`), then add one
+``register(...)`` line below. Order matters only for the constraint rows (closures, then the
+driving constraint last) and the order in which forces are summed.
 """
 
 from __future__ import annotations
-
-from types import MappingProxyType
 
 from macpherson.elements.ball_closure import BallClosures
 from macpherson.elements.base import Attachment, BuildContext, ElementKind, Primitive
@@ -21,26 +20,23 @@ from macpherson.elements.bump_stop import BumpStops
 from macpherson.elements.bushing import Bushings
 from macpherson.elements.drive import Drive
 from macpherson.elements.kinematic_lock import KinematicLocks
+from macpherson.elements.registry import KINDS, kinds_with_tags, register, unregister
 from macpherson.elements.spring import Springs
 
-__all__ = ["KINDS", "Attachment", "BuildContext", "ElementKind", "Primitive", "kinds_with_tags"]
+__all__ = [
+    "KINDS",
+    "Attachment",
+    "BuildContext",
+    "ElementKind",
+    "Primitive",
+    "kinds_with_tags",
+    "register",
+    "unregister",
+]
 
-#: kind -> class, in assembly order (the registration: one line per kind).
-KINDS: MappingProxyType[str, type[ElementKind]] = MappingProxyType(
-    {
-        cls.kind: cls
-        for cls in (
-            Springs,
-            BumpStops,
-            BallClosures,
-            Drive,
-            Bushings,
-            KinematicLocks,
-        )
-    }
-)
-
-
-def kinds_with_tags() -> tuple[type[ElementKind], ...]:
-    """The registered kinds that read their own ``sus:`` element."""
-    return tuple(cls for cls in KINDS.values() if cls.tag)
+register(Springs)
+register(BumpStops)
+register(BallClosures)
+register(Drive)
+register(Bushings)
+register(KinematicLocks)
