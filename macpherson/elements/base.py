@@ -205,6 +205,11 @@ class ElementKind:
         return set()
 
     @classmethod
+    def locked_joints(cls, spec, mode: str) -> frozenset[str]:
+        """Builder kinds: names of the tree joints held in ``mode`` (default: none)."""
+        return frozenset()
+
+    @classmethod
     def build(cls, ctx: BuildContext) -> tuple:
         """The per-instance models of this kind (empty when the description has none)."""
         return ()

@@ -79,8 +79,9 @@ class ParameterSite:
             ``"frame:<name>"`` (a ``sus:frame``'s point on its link; in kinematic mode the
             frame A of a bushing that becomes a tree joint moves that joint, its frame C the
             child link's geometry against it), ``"spring:<name>:A"`` / ``":B"`` (a spring
-            seat), ``"steer:lower"`` / ``"steer:upper"`` (a steer-axis point), ``"wheel"``
-            (the wheel centre on its link).
+            seat), ``"bump_stop:<name>:A"`` / ``":B"`` (an end of a stop; any registered
+            element kind's ``targets``), ``"steer:lower"`` / ``"steer:upper"`` (a steer-axis
+            point), ``"wheel"`` (the wheel centre on its link).
         kind: ``"prismatic"`` (translation along ``axis``) or ``"revolute"`` (rotation about
             ``axis`` through the site).
         axis: Unit axis in the frame described above (``frame="local"``), or in vehicle axes
