@@ -17,9 +17,6 @@ from pathlib import Path
 
 from macpherson.description.spec import (
     JOINT_TYPES,
-    KINEMATIC_JOINT_TYPES,
-    BallConstraint,
-    Bushing,
     Frame,
     Hardpoint,
     Joint,
@@ -29,67 +26,49 @@ from macpherson.description.spec import (
     Visual,
     Wheel,
 )
-from macpherson.description.spec import Spring as SpringSpec
+from macpherson.elements import kinds_with_tags
 from macpherson.exceptions import FormatError
 
-__all__ = ["NAMESPACE", "MAX_ANGLE", "MAX_COORDINATE", "MIN_STEER_AXIS", "load_spec", "parse_spec"]
+__all__ = [
+    "NAMESPACE",
+    "MAX_ANGLE",
+    "MAX_COORDINATE",
+    "MIN_STEER_AXIS",
+    "Reader",
+    "ReadContext",
+    "load_spec",
+    "parse_spec",
+]
 
 NAMESPACE = "urn:rbdo-suspension:urdf:1"
 _NS = "{" + NAMESPACE + "}"
-_KNOWN_EXT = {
-    "frame",
-    "linear_bushing",
-    "ball_constraint",
-    "coil_spring",
-    "wheel",
-    "steer_axis",
-    "hardpoint",
-    "kinematic_lock",
-    "rack",
-}
+_KNOWN_EXT = {"frame", "wheel", "steer_axis", "hardpoint", "rack"}
 #: Attributes of every ``sus:`` element, and the ``sus:`` children it may have (each once).
 _ATTRIBUTES = {
     "frame": ("name", "link", "xyz", "rpy"),
-    "linear_bushing": ("name",),
-    "bushing_frameA": ("name",),
-    "bushing_frameC": ("name",),
-    "bushing_force_stiffness": ("value",),
-    "bushing_torque_stiffness": ("value",),
-    "kinematic_joint": ("type", "axis"),
-    "ball_constraint": ("name",),
-    "ball_constraint_body_A": ("name",),
-    "ball_constraint_body_B": ("name",),
-    "ball_constraint_p_AP": ("value",),
-    "ball_constraint_p_BQ": ("value",),
-    "coil_spring": ("name", "stiffness", "free_length", "solid_length"),
-    "seat_A": ("link", "xyz"),
-    "seat_B": ("link", "xyz"),
     "wheel": ("link", "spin_axis", "tyre_radius", "side", "static_toe", "static_camber"),
     "steer_axis": (),
     "lower": ("link", "xyz"),
     "upper": ("link", "xyz"),
     "hardpoint": ("name", "link", "xyz"),
-    "kinematic_lock": ("joint",),
     "rack": ("joint",),
     "joint_type": ("value",),
 }
-_CHILDREN = {
-    "linear_bushing": (
-        "bushing_frameA",
-        "bushing_frameC",
-        "bushing_force_stiffness",
-        "bushing_torque_stiffness",
-        "kinematic_joint",
-    ),
-    "ball_constraint": (
-        "ball_constraint_body_A",
-        "ball_constraint_body_B",
-        "ball_constraint_p_AP",
-        "ball_constraint_p_BQ",
-    ),
-    "coil_spring": ("seat_A", "seat_B"),
-    "steer_axis": ("lower", "upper"),
-}
+_CHILDREN = {"steer_axis": ("lower", "upper")}
+# the registered element kinds that read their own sus: element (macpherson.elements)
+
+
+def _vocabulary() -> tuple[set[str], dict, dict]:
+    """The known top-level ``sus:`` tags, attributes and children: the format's own plus those
+    of the registered element kinds (:data:`macpherson.elements.KINDS`, read at each parse)."""
+    known, attributes, children = set(_KNOWN_EXT), dict(_ATTRIBUTES), dict(_CHILDREN)
+    for kind in kinds_with_tags():
+        known.add(kind.tag)
+        attributes.update(kind.attributes)
+        children.update(kind.children)
+    return known, attributes, children
+
+
 #: Largest static toe / camber angle accepted on ``sus:wheel`` [rad] (10 deg).
 MAX_ANGLE = math.radians(10.0)
 #: Largest coordinate of a point or origin accepted [m]: a suspension is a few metres across
@@ -128,9 +107,13 @@ def _mat_mat(a, b) -> list[list[float]]:
     return [[sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
 
 
-class _Reader:
+class Reader:
+    """Checked reading of one file's values: every failure is a :class:`FormatError` naming
+    the file, the element and the value (the element kinds' readers use it too)."""
+
     def __init__(self, path: str):
         self.path = path
+        self.known, self.attributes, self.children = _vocabulary()
 
     def fail(self, msg: str, element: str | None = None) -> FormatError:
         return FormatError(msg, path=self.path, element=element)
@@ -171,10 +154,18 @@ class _Reader:
         """Roll-pitch-yaw [rad], each within +-2 pi."""
         return self.bounded(text, 3, what, element, -_RPY_MAX, _RPY_MAX, "rad (|angle| <= 2 pi)")
 
+    def unit(self, v: tuple[float, ...], what: str, element: str) -> tuple[float, ...]:
+        """``v`` normalized (refused when of zero length)."""
+        return _unit(v, self, what, element)
+
+    def suggest(self, word: str, valid) -> str:
+        """``" (did you mean 'x'?)"`` for the nearest valid word, or ``""``."""
+        return _nearest(word, valid)
+
     def check_ext(self, el: ET.Element, tag: str, element: str) -> None:
         """Refuse unknown, misplaced or repeated attributes and children of a ``sus:``
         element (recursively), suggesting the nearest valid name."""
-        valid = _ATTRIBUTES[tag]
+        valid = self.attributes[tag]
         for key in el.attrib:
             if key not in valid:
                 shown = key.replace(_NS, "sus:")
@@ -183,7 +174,7 @@ class _Reader:
                     f"(valid: {', '.join(valid) or 'none'})",
                     element,
                 )
-        kids = _CHILDREN.get(tag, ())
+        kids = self.children.get(tag, ())
         seen: set[str] = set()
         for ch in el:
             if not isinstance(ch.tag, str):
@@ -257,14 +248,14 @@ class _Reader:
         return xyz, rpy
 
 
-def _unit(v: tuple[float, ...], rd: _Reader, what: str, element: str) -> tuple[float, ...]:
+def _unit(v: tuple[float, ...], rd: Reader, what: str, element: str) -> tuple[float, ...]:
     n = math.sqrt(sum(x * x for x in v))
     if n < 1e-12:
         raise rd.fail(f"{what} = {v} has zero length", element)
     return tuple(x / n for x in v)
 
 
-def _visuals(rd: _Reader, link_el: ET.Element, element: str) -> tuple[Visual, ...]:
+def _visuals(rd: Reader, link_el: ET.Element, element: str) -> tuple[Visual, ...]:
     out = []
     for vis in link_el.findall("visual"):
         xyz, rpy = rd.origin(vis, element + " visual")
@@ -293,14 +284,14 @@ def _visuals(rd: _Reader, link_el: ET.Element, element: str) -> tuple[Visual, ..
     return tuple(out)
 
 
-def _no_duplicates(rd: _Reader, kind: str, names: list[str]) -> None:
+def _no_duplicates(rd: Reader, kind: str, names: list[str]) -> None:
     """Refuse repeated names (linear time)."""
     dup = sorted(n for n, k in Counter(names).items() if k > 1)
     if dup:
         raise rd.fail(f"duplicate {kind} name(s) {dup[:20]}")
 
 
-def _check_extension_elements(rd: _Reader, root: ET.Element) -> None:
+def _check_extension_elements(rd: Reader, root: ET.Element) -> None:
     """Every ``sus:`` element in its place, with known attributes and children only."""
     for parent in root.iter():
         if not isinstance(parent.tag, str) or parent.tag.startswith(_NS):
@@ -309,7 +300,7 @@ def _check_extension_elements(rd: _Reader, root: ET.Element) -> None:
             if not isinstance(el.tag, str) or not el.tag.startswith(_NS):
                 continue
             tag = el.tag[len(_NS) :]
-            if parent is root and tag in _KNOWN_EXT:
+            if parent is root and tag in rd.known:
                 name = el.get("name")
                 rd.check_ext(el, tag, f"sus:{tag}" + (f" '{name}'" if name else ""))
             elif parent.tag == "joint" and tag == "joint_type":
@@ -317,8 +308,8 @@ def _check_extension_elements(rd: _Reader, root: ET.Element) -> None:
             elif parent is root:
                 raise rd.fail(
                     f"unknown extension element <sus:{tag}>"
-                    f"{_nearest(tag, _KNOWN_EXT).replace(chr(39), chr(39) + 'sus:', 1)} "
-                    f"(known: {', '.join(sorted(_KNOWN_EXT))})"
+                    f"{_nearest(tag, rd.known).replace(chr(39), chr(39) + 'sus:', 1)} "
+                    f"(known: {', '.join(sorted(rd.known))})"
                 )
             else:
                 raise rd.fail(
@@ -356,11 +347,35 @@ class _LinkPoses:
         return tuple(pos[i] + d[i] for i in range(3))
 
 
+class ReadContext:
+    """What an element kind's reader (``cls.read(rd, el, ctx)``) may look up.
+
+    Attributes:
+        ns: The ``sus:`` namespace prefix of tags (``"{urn:...}"``).
+        need_link: ``need_link(name, element)``: a link name, checked.
+        need_frame: ``need_frame(name, element)``: a ``sus:frame`` name, checked.
+        frames: ``sus:frame`` by name.
+        joint_names: Names of the tree joints.
+        point: ``point(link, xyz)``: a link-local point's position at the design
+            configuration [m].
+        min_length: Shortest line of action between two points at design [m].
+    """
+
+    def __init__(self, ns, need_link, need_frame, frames, joint_names, poses) -> None:
+        self.ns = ns
+        self.need_link = need_link
+        self.need_frame = need_frame
+        self.frames = frames
+        self.joint_names = joint_names
+        self.point = poses.point
+        self.min_length = MIN_STEER_AXIS
+
+
 def _distance(a, b) -> float:
     return math.sqrt(sum((x - y) ** 2 for x, y in zip(a, b, strict=True)))
 
 
-def _check_encoding(data: bytes, rd: _Reader) -> None:
+def _check_encoding(data: bytes, rd: Reader) -> None:
     """Refuse bytes that the XML parser would misread: no declared encoding (or UTF-8
     declared) but not UTF-8; UTF-32 (the parser reads UTF-8, UTF-16 with its byte-order mark
     and the encodings an ``<?xml ... encoding=...?>`` declaration names)."""
@@ -399,7 +414,7 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
             names, non-positive stiffness, NaN, values outside their range, a link with two
             parents, a steer axis of zero length, no wheel, ...
     """
-    rd = _Reader(path)
+    rd = Reader(path)
     if isinstance(text, bytes):
         _check_encoding(text, rd)
     try:
@@ -520,116 +535,14 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
             )
         return fname
 
-    def stiffness(el: ET.Element, tag: str, element: str) -> tuple[float, float, float]:
-        vals = rd.floats(
-            rd.attr(rd.child(el, _NS + tag, element), "value", element), 3, f"sus:{tag}", element
-        )
-        if not all(v > 0.0 for v in vals):
-            raise rd.fail(
-                f"sus:{tag} = {vals} must be positive in every axis (valid: > 0 "
-                f"{'N/m' if 'force' in tag else 'N m/rad'})",
-                element,
-            )
-        return vals
-
-    bushings: list[Bushing] = []
-    for el in root.findall(_NS + "linear_bushing"):
-        bname = rd.attr(el, "name", "<sus:linear_bushing>")
-        element = f"sus:linear_bushing '{bname}'"
-        fa = need_frame(
-            rd.attr(rd.child(el, _NS + "bushing_frameA", element), "name", element), element
-        )
-        fc = need_frame(
-            rd.attr(rd.child(el, _NS + "bushing_frameC", element), "name", element), element
-        )
-        if frames_by_name[fa].link == frames_by_name[fc].link:
-            raise rd.fail(
-                f"frames '{fa}' and '{fc}' are both on link '{frames_by_name[fa].link}': a "
-                "bushing joins "
-                "two different links",
-                element,
-            )
-        kt = stiffness(el, "bushing_force_stiffness", element)
-        kr = stiffness(el, "bushing_torque_stiffness", element)
-        kin = el.find(_NS + "kinematic_joint")
-        ktype, kaxis = "none", (0.0, 0.0, 1.0)
-        if kin is not None:
-            ktype = rd.attr(kin, "type", element + " sus:kinematic_joint")
-            if ktype not in KINEMATIC_JOINT_TYPES:
-                raise rd.fail(
-                    f"sus:kinematic_joint type = '{ktype}' (use one of {KINEMATIC_JOINT_TYPES})",
-                    element,
-                )
-            if ktype == "revolute":
-                kaxis = _unit(
-                    rd.floats(kin.get("axis", "0 0 1"), 3, "axis", element), rd, "axis", element
-                )
-        bushings.append(Bushing(bname, fa, fc, kt, kr, ktype, kaxis))
-
-    closures: list[BallConstraint] = []
-    for el in root.findall(_NS + "ball_constraint"):
-        cname = rd.attr(el, "name", "<sus:ball_constraint>")
-        element = f"sus:ball_constraint '{cname}'"
-        body_a = need_link(
-            rd.attr(rd.child(el, _NS + "ball_constraint_body_A", element), "name", element), element
-        )
-        body_b = need_link(
-            rd.attr(rd.child(el, _NS + "ball_constraint_body_B", element), "name", element), element
-        )
-        if body_a == body_b:
-            raise rd.fail(
-                f"body_A and body_B are both link '{body_a}': a loop closure joins two "
-                "different links",
-                element,
-            )
-        p_ap = rd.point(
-            rd.attr(rd.child(el, _NS + "ball_constraint_p_AP", element), "value", element),
-            "p_AP",
-            element,
-        )
-        p_bq = rd.point(
-            rd.attr(rd.child(el, _NS + "ball_constraint_p_BQ", element), "value", element),
-            "p_BQ",
-            element,
-        )
-        closures.append(BallConstraint(cname, body_a, body_b, p_ap, p_bq))
-
-    springs: list[SpringSpec] = []
-    for el in root.findall(_NS + "coil_spring"):
-        sname = rd.attr(el, "name", "<sus:coil_spring>")
-        element = f"sus:coil_spring '{sname}'"
-        seats = []
-        for tag in ("seat_A", "seat_B"):
-            seat = rd.child(el, _NS + tag, element)
-            seats.append(
-                (
-                    need_link(rd.attr(seat, "link", element), element),
-                    rd.point(seat.get("xyz", "0 0 0"), f"sus:{tag} xyz", element),
-                )
-            )
-        if seats[0][0] == seats[1][0]:
-            raise rd.fail(
-                f"both seats are on link '{seats[0][0]}': a spring joins two different links",
-                element,
-            )
-        free = rd.number(el, "free_length", element, positive=True, unit="m")
-        solid = rd.number(el, "solid_length", element, default=0.0, unit="m")
-        if not 0.0 <= solid < free:
-            raise rd.fail(
-                f"solid_length = {solid!r} must be in [0, free_length = {free!r}) m", element
-            )
-        springs.append(
-            SpringSpec(
-                sname,
-                rd.number(el, "stiffness", element, positive=True, unit="N/m"),
-                free,
-                seats[0][0],
-                seats[0][1],
-                seats[1][0],
-                seats[1][1],
-                solid,
-            )
-        )
+    pose = _LinkPoses(joints, roots[0])
+    ctx = ReadContext(_NS, need_link, need_frame, frames_by_name, jnames, pose)
+    fields: dict[str, list] = {}  # the registered element kinds read their own elements
+    for cls in kinds_with_tags():
+        items = [cls.read(rd, el, ctx) for el in root.findall(_NS + cls.tag)]
+        if cls.named:
+            _no_duplicates(rd, f"sus:{cls.tag}", [it.name for it in items])
+        fields.setdefault(cls.spec_field, []).extend(items)
 
     wheel_els = root.findall(_NS + "wheel")
     if len(wheel_els) != 1:
@@ -666,7 +579,6 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
         need_link(rd.attr(up, "link", element), element),
         rd.point(up.get("xyz", "0 0 0"), "upper xyz", element),
     )
-    pose = _LinkPoses(joints, roots[0])
     length = _distance(
         pose.point(steer.lower_link, steer.lower_xyz), pose.point(steer.upper_link, steer.upper_xyz)
     )
@@ -676,15 +588,6 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
             f"position: a steer axis needs them at least {MIN_STEER_AXIS * 1e3:g} mm apart",
             element,
         )
-    for sp in springs:
-        length = _distance(pose.point(sp.link_a, sp.point_a), pose.point(sp.link_b, sp.point_b))
-        if not length >= MIN_STEER_AXIS:
-            raise rd.fail(
-                f"the seats are {round(length * 1e3, 4):g} mm apart at the design position: a "
-                f"spring needs them at least {MIN_STEER_AXIS * 1e3:g} mm apart (line of action)",
-                f"sus:coil_spring '{sp.name}'",
-            )
-
     hardpoints = []
     for el in root.findall(_NS + "hardpoint"):
         hname = rd.attr(el, "name", "<sus:hardpoint>")
@@ -697,13 +600,6 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
             )
         )
 
-    locks = []
-    for el in root.findall(_NS + "kinematic_lock"):
-        jn = rd.attr(el, "joint", "sus:kinematic_lock")
-        if jn not in jname_set:
-            raise rd.fail(f"unknown joint '{jn}'{_nearest(jn, jnames)}", "sus:kinematic_lock")
-        locks.append(jn)
-
     racks = root.findall(_NS + "rack")
     if len(racks) > 1:
         raise rd.fail(f"at most one <sus:rack>, found {len(racks)}")
@@ -715,13 +611,7 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
         if next(j for j in joints if j.name == rack).type != "prismatic":
             raise rd.fail(f"joint '{rack}' must be prismatic (the rack slides)", "sus:rack")
 
-    for kind, items in (
-        ("frame", frames),
-        ("linear_bushing", bushings),
-        ("ball_constraint", closures),
-        ("coil_spring", springs),
-        ("hardpoint", hardpoints),
-    ):
+    for kind, items in (("frame", frames), ("hardpoint", hardpoints)):
         _no_duplicates(rd, f"sus:{kind}", [it.name for it in items])
 
     return SuspensionSpec(
@@ -731,14 +621,11 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
         links=tuple(links),
         joints=tuple(joints),
         frames=tuple(frames),
-        bushings=tuple(bushings),
-        closures=tuple(closures),
-        springs=tuple(springs),
         wheel=wheel,
         steer_axis=steer,
         hardpoints=tuple(hardpoints),
-        kinematic_locks=tuple(locks),
         rack=rack,
+        **{field: tuple(items) for field, items in fields.items()},
     )
 
 

@@ -224,6 +224,7 @@ class _Elements:
     ball_joints: tuple[tuple[str, Attachment], ...]
     closures: tuple[tuple[str, Attachment], ...]
     springs: tuple[tuple[str, Attachment, Attachment], ...]
+    segments: tuple[tuple[str, str, Attachment, Attachment], ...] = ()  # (group, name, A, B)
 
 
 def _elements(model: SuspensionModel) -> _Elements:
@@ -239,9 +240,12 @@ def _elements(model: SuspensionModel) -> _Elements:
         for j in spec.joints
         if j.type == "spherical"
     )
-    closures = tuple((c.name, c.a) for c in model.closures)
-    springs = tuple((s.name, s.a, s.b) for s in model.springs)
-    return _Elements(links, hps, tuple(bushings), balls, closures, springs)
+    # the force elements and constraints say what they draw (macpherson.elements)
+    prims = [p for kind in model.kernel.kinds.values() for p in kind.primitives()]
+    closures = tuple((p.name, *p.attachments) for p in prims if p.shape == "sphere")
+    springs = tuple((p.name, *p.attachments) for p in prims if p.shape == "coil")
+    segments = tuple((p.group, p.name, *p.attachments) for p in prims if p.shape == "segment")
+    return _Elements(links, hps, tuple(bushings), balls, closures, springs, segments)
 
 
 def node_paths(model: SuspensionModel, ghosts=()) -> list[str]:
@@ -259,6 +263,7 @@ def node_paths(model: SuspensionModel, ghosts=()) -> list[str]:
     out += [node_path("ball_joints", safe_name(n)) for n, _ in e.ball_joints]
     out += [node_path("closures", safe_name(n)) for n, _ in e.closures]
     out += [node_path("springs", safe_name(n)) for n, _, _ in e.springs]
+    out += [node_path(g, safe_name(n)) for g, n, _, _ in e.segments]
     out += [node_path("steer_axis"), node_path("spin_axis"), node_path("ground")]
     out += [node_path("ghosts", safe_name(g)) for g in ghosts]
     return out
@@ -343,6 +348,8 @@ def frame_transforms(model: SuspensionModel, data, q: np.ndarray) -> dict[str, n
         out[node_path("closures", safe_name(n))] = _translation(point(a))
     for n, a, b in e.springs:
         out[node_path("springs", safe_name(n))] = _segment(point(a), point(b))
+    for g, n, a, b in e.segments:
+        out[node_path(g, safe_name(n))] = _segment(point(a), point(b))
 
     centre = point(model.wheel_centre)
     spin = omi[model.wheel_centre.joint].rotation @ model.spin_axis
@@ -416,6 +423,8 @@ def build_scene(vis: meshcat.Visualizer, model: SuspensionModel, *, labels: bool
         )
     for name, _, _ in e.springs:
         root["springs"][safe_name(name)].set_object(_helix())
+    for group, name, _, _ in e.segments:
+        root[group][safe_name(name)].set_object(_unit_segment(_COLOURS["closure"]))
     root["steer_axis"].set_object(_unit_segment(_COLOURS["steer_axis"]))
     root["spin_axis"].set_object(_unit_segment(_COLOURS["spin_axis"]))
     slab = root["ground"]["slab"]
