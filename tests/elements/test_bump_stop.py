@@ -191,7 +191,7 @@ def test_reader_errors(xml, match):
 def test_viewer_draws_the_stop_from_its_primitives():
     """The scene asks each element for its primitives: the stop is a segment between its ends
     (its node's local z scaled by the ends' distance)."""
-    from macpherson.viewer.viewer import frame_transforms, node_paths
+    from macpherson.viewer.scene import frame_transforms, node_paths
 
     sm = mp.build_model(strut_with(stop_xml()))
     paths = node_paths(sm)

@@ -132,7 +132,7 @@ def test_a_new_kind_is_one_class_and_one_registration():
         spec = mp.parse_spec(BUNDLED.replace("</robot>", xml + "</robot>"))
         sm = mp.build_model(spec)
         assert "extra_spring" in sm.kernel.kinds
-        from macpherson.viewer.viewer import node_paths
+        from macpherson.viewer.scene import node_paths
 
         assert "suspension/elements/helper" in node_paths(sm)
         grid = mp.travel_grid("-80:90:10")
