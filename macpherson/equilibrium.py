@@ -227,6 +227,7 @@ def solve_equilibrium(
         options=options,
         rates=rates,
         loads=loads,
+        columns="all",  # the evaluation returned is the full one
     )
     sd.lu, sd.piv = res.factors.lu[0], res.factors.piv[0]
     return Equilibrium(

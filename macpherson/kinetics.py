@@ -30,6 +30,7 @@ once per batch, not once per configuration (docs/architecture.md, numerical core
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -76,12 +77,9 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _cross_cols(a: np.ndarray, m: np.ndarray) -> np.ndarray:
-    """``a x`` every column of ``m``: a (..., 3), m (..., 3, k) -> (..., 3, k)."""
-    if m.size <= 4 * _SMALL:
-        return skew_batch(a) @ m
-    a0, a1, a2 = a[..., 0, None], a[..., 1, None], a[..., 2, None]
-    m0, m1, m2 = m[..., 0, :], m[..., 1, :], m[..., 2, :]
-    return np.stack([a1 * m2 - a2 * m1, a2 * m0 - a0 * m2, a0 * m1 - a1 * m0], axis=-2)
+    """``a x`` every column of ``m``: a (..., 3), m (..., 3, k) -> (..., 3, k) (one stacked
+    3 x 3 product: 2-3x faster than elementwise products on strided slices at any batch)."""
+    return skew_batch(a) @ m
 
 
 def _mv(m: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -212,6 +210,33 @@ class Kernel:
         self.b_tc_col = self.b_tc[:, :, None]
         self.b_ta_col = self.b_ta[:, :, None]
         self.wheel_mask_col = self.wheel_mask[:, None]
+        #: Tangent coordinates the assembly runs over (None: all nv; see :meth:`restricted`).
+        self.columns: np.ndarray | None = None
+
+    def restricted(self, columns: np.ndarray) -> Kernel:
+        """The same kernel over the tangent coordinates ``columns`` only: :func:`gather`
+        then returns those Jacobian columns and :func:`assemble` the residual, constraint
+        Jacobian and tangent over them (the sub-blocks of the full ones; every term of the
+        assembly is per coordinate or per pair of coordinates). The Newton needs no more
+        than its active coordinates: a model with many parameter joints pays for them only
+        where they are differentiated."""
+        cols = np.asarray(columns, dtype=int)
+        k = copy.copy(self)
+        k.columns = cols
+        k.nv = cols.size
+        k.desc = self.desc[cols]
+        k.anc_t = self.anc_t[np.ix_(cols, cols)]
+        k.pt_mask = self.pt_mask[:, cols]
+        k.b_mask_a = self.b_mask_a[:, cols]
+        k.b_mask_c = self.b_mask_c[:, cols]
+        k.wheel_mask = self.wheel_mask[cols]
+        k.pt_mask3 = k.pt_mask[:, None, :]
+        k.pt_mask_t = k.pt_mask.T.copy()
+        k.b_mask_c3 = k.b_mask_c[:, None, :]
+        k.b_mask_a3 = k.b_mask_a[:, None, :]
+        k.b_mask_dt = (k.b_mask_c - k.b_mask_a).T.copy()
+        k.wheel_mask_col = k.wheel_mask[:, None]
+        return k
 
 
 def gather(kernel: Kernel, model: pin.Model, data: pin.Data, q: np.ndarray):
@@ -229,30 +254,53 @@ def placements(kernel: Kernel, model: pin.Model, data: pin.Data, q: np.ndarray):
     return _kinematics(kernel, model, data, q, False)[1:]
 
 
+def _placement_proxies(kernel: Kernel, data: pin.Data) -> list:
+    """Pinocchio's ``data.oMi[j]`` of the kernel's moving used joints, fetched once per
+    workspace (each fetch builds a proxy, which then follows every later computation)."""
+    cache = getattr(data, "_kernel_proxies", None)
+    key = tuple(j for _, j in kernel.moving_slots)
+    if cache is None or cache[0] != key:
+        omi = data.oMi
+        cache = (key, [omi[j] for j in key])
+        data._kernel_proxies = cache
+    return cache[1]
+
+
 def _kinematics(kernel: Kernel, model: pin.Model, data: pin.Data, q: np.ndarray, jac: bool):
     q = q.reshape(-1, q.shape[-1])
-    n, nv = q.shape[0], model.nv
-    jw = np.empty((n, 6, nv)) if jac else None
-    hom = np.empty((n, len(kernel.used), 4, 4))
-    if kernel.root_slot is not None:  # the root is fixed
-        hom[:, kernel.root_slot] = _EYE4
-    omi = data.oMi
-    moving = kernel.moving_slots
+    n, nv, nu = q.shape[0], model.nv, len(kernel.used)
+    prox = _placement_proxies(kernel, data)
+    jws: list = []
+    homs: list = []
     for b in range(n):
-        if jac:  # pin gives (6,) for a single coordinate
-            jw[b] = np.reshape(pin.computeJointJacobians(model, data, q[b]), (6, nv))
+        if jac:
+            jws.append(pin.computeJointJacobians(model, data, q[b]))
         else:
             pin.forwardKinematics(model, data, q[b])
-        hb = hom[b]
-        for i, j in moving:
-            hb[i] = omi[j].homogeneous
+        homs += [x.homogeneous for x in prox]
+    moving = np.array(homs).reshape(n, len(prox), 4, 4)
+    if len(prox) == nu:
+        hom = moving
+    else:  # the fixed root among the used joints
+        hom = np.empty((n, nu, 4, 4))
+        hom[:, [i for i, _ in kernel.moving_slots]] = moving
+        hom[:, kernel.root_slot] = _EYE4
+    jw = np.array(jws).reshape(n, 6, nv) if jac else None  # pin gives (6,) for one coordinate
+    if jac and kernel.columns is not None:
+        jw = jw[..., kernel.columns]
     return jw, hom[:, :, :3, :3], hom[:, :, :3, 3]
 
 
 def _points(K: Kernel, jw, rot, tr):
     s = K.pt_slot
     p = (rot.take(s, axis=-3) @ K.pt_col)[..., 0] + tr.take(s, axis=-2)  # (..., Np, 3)
-    jp = (jw[..., None, :3, :] - _cross_cols(p, jw[..., None, 3:, :])) * K.pt_mask3
+    # v_k + w_k x p = v_k - p x w_k: every point's [p]x against the shared J_w at once
+    lead, npt = p.shape[:-2], p.shape[-2]
+    pxw = (skew_batch(p).reshape(lead + (3 * npt, 3)) @ jw[..., 3:, :]).reshape(
+        lead + (npt, 3, jw.shape[-1])
+    )
+    jp = np.subtract(jw[..., None, :3, :], pxw, out=pxw)
+    jp *= K.pt_mask3
     return p, jp  # (..., Np, 3), (..., Np, 3, nv)
 
 

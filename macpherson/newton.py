@@ -11,6 +11,8 @@ step-acceptance rules applied per configuration (:class:`NewtonOptions`).
 
 from __future__ import annotations
 
+import weakref
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,6 +26,8 @@ __all__ = [
     "NewtonOptions",
     "NewtonResult",
     "LUFactors",
+    "active_kernel",
+    "det_signs",
     "kkt_matrix",
     "lu_factor",
     "is_singular",
@@ -99,15 +103,44 @@ class LUFactors:
 def kkt_matrix(sm, tangent: np.ndarray, phi_q: np.ndarray) -> np.ndarray:
     """Newton (KKT) matrices ``[[R_q, Phi_q^T], [Phi_q, 0]]`` over the active coordinates,
     (B, na + m, na + m), from a batch of tangents (B, nv, nv) and constraint Jacobians
-    (B, m, nv) (real or complex)."""
+    (B, m, nv) (real or complex), or of ones already over the active coordinates only
+    ((B, na, na) and (B, m, na), from :func:`active_kernel`)."""
     a = sm.active
     na, m = a.size, sm.n_constraints
     out = np.zeros((tangent.shape[0], na + m, na + m), dtype=tangent.dtype)
-    out[:, :na, :na] = tangent[:, a][:, :, a]
-    pq = phi_q[:, :, a]
+    if tangent.shape[-1] == na:  # already over the active coordinates
+        out[:, :na, :na] = tangent
+        pq = phi_q
+    else:
+        out[:, :na, :na] = tangent[:, a][:, :, a]
+        pq = phi_q[:, :, a]
     out[:, :na, na:] = np.swapaxes(pq, 1, 2)
     out[:, na:, :na] = pq
     return out
+
+
+_ACTIVE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def active_kernel(sm):
+    """The model's kernel over its active coordinates only
+    (:meth:`~macpherson.kinetics.Kernel.restricted`, built once per model): what the Newton
+    assembles (the parameter joints of a sensitivity model double the cost of a full one)."""
+    k = _ACTIVE.get(sm.kernel)
+    if k is None:
+        k = _ACTIVE[sm.kernel] = sm.kernel.restricted(sm.active)
+    return k
+
+
+def det_signs(lus: Sequence[np.ndarray], pivs: Sequence[np.ndarray]) -> np.ndarray:
+    """Signs of the determinants (B,) of matrices from their LAPACK ``dgetrf`` factors: the
+    signs of U's diagonal times the parity of the row interchanges."""
+    if not len(lus):
+        return np.zeros(0)
+    d = np.diagonal(np.array(lus), axis1=1, axis2=2)
+    piv = np.array(pivs)
+    swaps = np.count_nonzero(piv != np.arange(piv.shape[1]), axis=1)
+    return np.prod(np.sign(d), axis=1) * np.where(swaps % 2 == 0, 1.0, -1.0)
 
 
 def singular_error(travel: float, res: float, it: int) -> SingularConfigurationError:
@@ -176,10 +209,13 @@ class NewtonResult:
             last evaluated iterate (B,).
         factors: LU factors of each configuration's Newton matrix factorized last (at the
             solution's last evaluated iterate, or earlier with chord steps).
+        det_sign: Sign of the determinant of each of those matrices (B,) (from ``factors``:
+            a change from the design's marks a dead point or a loss of stability).
         jw, rot, tr: Kinematic inputs (:func:`~macpherson.kinetics.gather`) at each
-            configuration's last evaluated iterate.
+            configuration's last evaluated iterate (``jw`` over the assembled columns).
         assembly: The last iteration's assembly (over the configurations still iterating
-            then; for a batch of one, the evaluation at its last iterate).
+            then; for a batch of one, the evaluation at its last iterate), over every
+            coordinate (``columns="all"``) or the active ones only (``columns="active"``).
     """
 
     q: np.ndarray
@@ -187,10 +223,21 @@ class NewtonResult:
     iterations: np.ndarray
     residual: np.ndarray
     factors: LUFactors
+    det_sign: np.ndarray
     jw: np.ndarray
     rot: np.ndarray
     tr: np.ndarray
     assembly: Assembly
+
+
+def _apply(sm, q: np.ndarray, lam: np.ndarray, idx: np.ndarray, step: np.ndarray) -> None:
+    """``q[idx], lam[idx]`` moved by the (small) steps ``step`` (len(idx), na + m)."""
+    na = sm.n_active
+    full = np.zeros((idx.size, sm.model.nv))
+    full[:, sm.active] = step[:, :na]
+    for j, b in enumerate(idx):
+        q[b] = pin.integrate(sm.model, q[b], full[j])
+    lam[idx] += step[:, na:]
 
 
 def _take(x, idx: np.ndarray, batched: bool):
@@ -208,6 +255,7 @@ def newton(
     options: NewtonOptions | None = None,
     rates: tuple[np.ndarray, np.ndarray] | None = None,
     loads: np.ndarray | None = None,
+    columns: str = "active",
 ) -> NewtonResult:
     """Newton on B configurations at once, each with its own convergence tests.
 
@@ -221,6 +269,9 @@ def newton(
         rates: Bushing rates, (nb, 3) each shared or (B, nb, 3) each (perturbed designs).
         loads: External wheel loads, (2, 6) shared or (B, 2, 6) each (see
             :func:`~macpherson.kinetics.assemble`).
+        columns: ``"active"``: assemble over the active coordinates only (the Newton needs
+            no more); ``"all"``: over every coordinate (the returned ``assembly`` is then the
+            full evaluation, e.g. with the parameter joints' columns).
 
     Raises:
         ConvergenceError: a configuration does not converge within ``max_iter`` (the first
@@ -228,9 +279,12 @@ def newton(
         SingularConfigurationError: a singular Newton matrix.
     """
     opt = NewtonOptions() if options is None else options
-    model, kern = sm.model, sm.kernel
-    a = sm.active
-    na, m = a.size, sm.n_constraints
+    if columns not in ("active", "all"):
+        raise ValueError(f"newton: columns = {columns!r} must be 'active' or 'all'")
+    model = sm.model
+    kern = sm.kernel if columns == "all" else active_kernel(sm)
+    a = sm.active if columns == "all" else slice(None)
+    na, m = sm.n_active, sm.n_constraints
     q = np.array(q, float, ndmin=2)
     lam = np.array(lam, float, ndmin=2)
     target = np.asarray(target, float).reshape(-1)
@@ -247,7 +301,7 @@ def newton(
     pivs: list = [None] * nbat
     kkt_last: list = [None] * nbat
     nu = len(kern.used)
-    jw_last = np.empty((nbat, 6, model.nv))
+    jw_last = np.empty((nbat, 6, kern.nv))
     rot_last = np.empty((nbat, nu, 3, 3))
     tr_last = np.empty((nbat, nu, 3))
     asm = None
@@ -314,15 +368,22 @@ def newton(
                     raise singular_error(float(travel[b]), float(res[i]), it)
                 lus[b], pivs[b], kkt_last[b] = lu, piv, kkt[j]
         conv = (rf <= opt.tol_force) & (rp <= opt.tol_position)
+        # one back-substitution per configuration on the factorization at hand: the Newton
+        # (or chord) step, and for the converged ones a last step for free (no evaluation),
+        # which leaves them as accurate as those accepted on step size
+        allstep = np.empty((todo.size, na + m))
+        for i, b in enumerate(todo):
+            x, _ = lapack.dgetrs(lus[b], pivs[b], r[i])
+            allstep[i] = -x
+        cv = np.flatnonzero(conv)
+        if cv.size:
+            _apply(sm, q, lam, todo[cv], allstep[cv])
         done[todo[conv]] = True
         if conv.all() or it == opt.max_iter:
             break
         live = np.flatnonzero(~conv)
         lb = todo[live]  # their batch indices
-        step = np.empty((live.size, na + m))
-        for j, (i, b) in enumerate(zip(live, lb, strict=True)):
-            x, _ = lapack.dgetrs(lus[b], pivs[b], r[i])
-            step[j] = -x
+        step = allstep[live]
         dv = step[:, :na]
         size = np.max(np.abs(dv), axis=1) if na else np.zeros(live.size)
         # roundoff-limited: very stiff elements turn 1e-16 m into more than tol_force
@@ -332,7 +393,7 @@ def newton(
         nrm = np.sqrt(np.sum(dv * dv, axis=1))
         scale = np.where(nrm <= opt.max_step, 1.0, opt.max_step / np.maximum(nrm, 1e-300))
         full = np.zeros((live.size, model.nv))
-        full[:, a] = scale[:, None] * dv
+        full[:, sm.active] = scale[:, None] * dv
         for j in np.flatnonzero(go):
             b = lb[j]
             q[b] = pin.integrate(model, q[b], full[j])
@@ -357,5 +418,14 @@ def newton(
             iterations=opt.max_iter,
         )
     return NewtonResult(
-        q, lam, iters, resn, LUFactors(tuple(lus), tuple(pivs)), jw_last, rot_last, tr_last, asm
+        q,
+        lam,
+        iters,
+        resn,
+        LUFactors(tuple(lus), tuple(pivs)),
+        det_signs(lus, pivs),
+        jw_last,
+        rot_last,
+        tr_last,
+        asm,
     )

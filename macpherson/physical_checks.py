@@ -24,10 +24,10 @@ outside its limit at travel 0) is a file error and refused.
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
 from .equilibrium import wheel_centre_height
 from .exceptions import ModelError
+from .kinetics import placements
 from .model import SuspensionData, SuspensionModel
 
 __all__ = ["check_sweep"]
@@ -51,12 +51,16 @@ def _at(travel: float) -> str:
 
 
 def _seat_vectors(sm: SuspensionModel, sd: SuspensionData, q: np.ndarray) -> np.ndarray:
-    """Seat A -> seat B of every spring (n_springs, 3) [m] at configuration ``q``."""
-    pin.forwardKinematics(sm.model, sd.data, q)
-    o = sd.data.oMi
-    return np.array(
-        [o[s.b.joint].act(s.b.point) - o[s.a.joint].act(s.a.point) for s in sm.springs]
-    ).reshape(len(sm.springs), 3)
+    """Seat A -> seat B of every spring (n, n_springs, 3) [m] at configurations ``q`` (n, nq)
+    (one batched forward kinematics over the kernel's spring seats)."""
+    k = sm.kernel
+    rot, tr = placements(k, sm.model, sd.data, q)
+
+    def world(pt: np.ndarray) -> np.ndarray:
+        s = k.pt_slot[pt]
+        return (rot[:, s] @ k.pt_local[pt][:, :, None])[..., 0] + tr[:, s]
+
+    return world(k.spring_b) - world(k.spring_a)
 
 
 def _limited_joints(sm: SuspensionModel) -> list[tuple[str, int, float, float, str, float]]:
@@ -100,6 +104,7 @@ def check_sweep(
     design_rate: float,
     rates: tuple[np.ndarray, np.ndarray] | None = None,
     data: SuspensionData | None = None,
+    kkt_signs: tuple[float, np.ndarray] | None = None,
 ) -> tuple[str, ...]:
     """Physically impossible positions of a solved sweep (see the module docstring).
 
@@ -111,6 +116,9 @@ def check_sweep(
             [N/m] (the reference of every sign).
         rates: Bushing rates of a perturbed design (as for the sweep).
         data: Workspace to reuse.
+        kkt_signs: Signs of det of the equilibrium matrix at the design and at each
+            position ``(float, (n,))``, when the solver has them (its LU factors:
+            :attr:`macpherson.newton.NewtonResult.det_sign`); default: assembled here.
 
     Returns:
         One warning per quantity and side naming the first bad position and the value there
@@ -126,11 +134,11 @@ def check_sweep(
     out: list[str] = []
 
     # springs: length along the design seat axis (negative once the seats have passed)
-    v0 = _seat_vectors(sm, sd, design_q)
+    v = _seat_vectors(sm, sd, np.vstack([np.asarray(design_q, float)[None], q]))
+    v0 = v[0]
     d0 = np.linalg.norm(v0, axis=1)
     axes = v0 / np.maximum(d0, 1e-300)[:, None]
-    lengths = np.array([np.sum(_seat_vectors(sm, sd, qi) * axes, axis=1) for qi in q])
-    lengths = lengths.reshape(travel.size, len(sm.springs))
+    lengths = np.sum(v[1:] * axes, axis=-1).reshape(travel.size, len(sm.springs))
     for k, (s, spec) in enumerate(zip(sm.springs, sm.spec.springs, strict=True)):
         solid = spec.solid_length
         what = (
@@ -181,16 +189,19 @@ def check_sweep(
             )
 
     # dead point / loss of stability: the sign of det(KKT) relative to the design
-    z0 = wheel_centre_height(sm, sd, sm.q0)
-    signs = _kkt_signs(
-        sm,
-        sd,
-        np.vstack([design_q[None, :], q]),
-        np.vstack([design_lam[None, :], lam]),
-        z0 + np.concatenate([[0.0], travel]),
-        rates,
-    )
-    ref, signs = signs[0], signs[1:]
+    if kkt_signs is not None:
+        ref, signs = kkt_signs[0], np.asarray(kkt_signs[1])
+    else:
+        z0 = wheel_centre_height(sm, sd, sm.q0)
+        signs = _kkt_signs(
+            sm,
+            sd,
+            np.vstack([design_q[None, :], q]),
+            np.vstack([design_lam[None, :], lam]),
+            z0 + np.concatenate([[0.0], travel]),
+            rates,
+        )
+        ref, signs = signs[0], signs[1:]
     for i in _first_bad(travel, signs != ref):
         out.append(
             "the equilibrium matrix's determinant changes sign from the design's (the "

@@ -28,7 +28,7 @@ from .events import knuckle_twist, screw_arrays
 from .exceptions import AssemblyError
 from .kinetics import placements
 from .model import SuspensionData, SuspensionModel
-from .newton import NewtonOptions, newton
+from .newton import NewtonOptions, det_signs, newton
 
 __all__ = ["SweepResult", "sweep", "travel_grid"]
 
@@ -136,7 +136,8 @@ ANCHOR_SPACING = 0.02
 
 def _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e):
     """Newton on the positions ``travel[idx]`` at once from ``starts``: ``(index,
-    equilibrium, (dsol_dtravel, world_jacobian))`` per position, in the order of ``idx``."""
+    equilibrium, (dsol_dtravel, world_jacobian, sign of det KKT))`` per position, in the
+    order of ``idx``."""
     sol = newton(
         sm,
         sd.data,
@@ -148,6 +149,8 @@ def _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e):
         rates=rates,
     )
     dsol = sol.factors.solve(np.broadcast_to(e, (idx.size, e.size)))
+    jw = np.zeros((idx.size, 6, sm.nv))
+    jw[:, :, sm.active] = sol.jw  # the Newton's Jacobians are over the active columns
     out = []
     for b, i in enumerate(idx):
         eq = Equilibrium(
@@ -159,7 +162,7 @@ def _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e):
             float(sol.residual[b]),
             None,
         )
-        out.append((i, eq, (dsol[b], sol.jw[b])))
+        out.append((i, eq, (dsol[b], jw[b], sol.det_sign[b])))
     return out
 
 
@@ -171,6 +174,35 @@ def _predict(
     dv = np.zeros(sm.nv)
     dv[sm.active] = d[:na] * dtravel
     return pin.integrate(sm.model, eq.q, dv), eq.lam + d[na:] * dtravel
+
+
+def _hermite(sm: SuspensionModel, lo, hi):
+    """Cubic Hermite interpolation of the solution between two solved positions ``lo`` and
+    ``hi`` (each ``(equilibrium, dsol_dtravel)``), in the tangent space at ``lo``: the
+    predictor of every position between them (fourth-order accurate in the spacing, where
+    the tangent predictor from the nearest one is second-order). Returns ``predict(s)``."""
+    (ea, da), (eb, db) = lo, hi
+    h = eb.travel - ea.travel
+    if h == 0.0:
+        return lambda s: _predict(sm, ea, da, s - ea.travel)
+    na, a = sm.n_active, sm.active
+    delta = pin.difference(sm.model, ea.q, eb.q)
+    dvb = np.zeros(sm.nv)
+    dvb[a] = db[:na]
+    # hi's travel derivative carried into lo's tangent space
+    dvb = pin.dDifference(sm.model, ea.q, eb.q, pin.ArgumentPosition.ARG1) @ dvb
+    dva = np.zeros(sm.nv)
+    dva[a] = da[:na]
+
+    def predict(s: float) -> tuple[np.ndarray, np.ndarray]:
+        t = (s - ea.travel) / h
+        h00, h10 = (1.0 + 2.0 * t) * (1.0 - t) ** 2, t * (1.0 - t) ** 2
+        h01, h11 = t * t * (3.0 - 2.0 * t), t * t * (t - 1.0)
+        v = h10 * h * dva + h01 * delta + h11 * h * dvb
+        lam = h00 * ea.lam + h10 * h * da[na:] + h01 * eb.lam + h11 * h * db[na:]
+        return pin.integrate(sm.model, ea.q, v), lam
+
+    return predict
 
 
 def sweep(
@@ -225,18 +257,20 @@ def sweep(
     lam_out = np.zeros((n, nc))
     d_out = np.zeros((n, na + nc))
     jw_out = np.zeros((n, 6, sm.nv))
+    sign_out = np.zeros(n)  # sign of det KKT, from the Newton's last factorization
     iters = np.zeros(n, dtype=int)
     res = np.zeros(n)
 
-    def record(i: int, eq: Equilibrium, d: np.ndarray, jw: np.ndarray) -> None:
+    def record(i: int, eq: Equilibrium, d: np.ndarray, jw: np.ndarray, sign: float) -> None:
         # jw: the Jacobians of the last Newton iterate (within the final step of eq.q)
         q_out[i], lam_out[i], d_out[i], jw_out[i] = eq.q, eq.lam, d, jw
-        iters[i], res[i] = eq.iterations, eq.residual_norm
+        iters[i], res[i], sign_out[i] = eq.iterations, eq.residual_norm, sign
         if visitor is not None:
             visitor(i, eq, d, sd)
 
     opt = NewtonOptions() if options is None else options
     eq0 = solve_equilibrium(sm, sd, 0.0, q=q_start, z_design=z0, rates=rates, options=opt)
+    sign0 = float(det_signs([sd.lu], [sd.piv])[0])
     opt_c = replace(opt, check_singular=False)
     d0 = _derivative(sm, sd)
     x0 = features(sm, sd, eq0.q)
@@ -265,7 +299,8 @@ def sweep(
                     sm, sd, s, q=q_pred, lam=lam_pred, z_design=z0, rates=rates, options=opt_c
                 )
                 d = _derivative(sm, sd)
-                record(int(i), eq, d, np.reshape(sd.data.J, (6, sm.nv)))
+                sign = float(det_signs([sd.lu], [sd.piv])[0])
+                record(int(i), eq, d, np.reshape(sd.data.J, (6, sm.nv)), sign)
                 s_prev = s
     else:
         # anchors every ANCHOR_SPACING along both branches, the two branches in one batch,
@@ -279,31 +314,46 @@ def sweep(
                     s_prev = float(travel[i])
             lists.append(kept)
         known = [(eq0, d0)]
-        state = [(eq0, d0), (eq0, d0)]
+        state: list[list] = [[(eq0, d0)], [(eq0, d0)]]  # each branch's anchors so far
         solved = np.zeros(n, dtype=bool)
         for k in range(max(len(x) for x in lists)):
             members = [(b, x[k]) for b, x in enumerate(lists) if k < len(x)]
-            starts = [
-                _predict(sm, state[b][0], state[b][1], float(travel[i]) - state[b][0].travel)
-                for b, i in members
-            ]
+            tangent, starts = [], []
+            for b, i in members:
+                last = state[b][-1]
+                tangent.append(_predict(sm, last[0], last[1], travel[i] - last[0].travel))
+                # Hermite extrapolation from the branch's last two anchors
+                starts.append(
+                    _hermite(sm, state[b][-2], last)(float(travel[i]))
+                    if len(state[b]) > 1
+                    else tangent[-1]
+                )
             idx = np.array([i for _, i in members])
-            batch = _solve_batch(sm, sd, travel, idx, starts, z0, opt_c, rates, e)
+            try:
+                batch = _solve_batch(sm, sd, travel, idx, starts, z0, opt_c, rates, e)
+            except AssemblyError:  # far out, the extrapolation can mislead: tangent only
+                batch = _solve_batch(sm, sd, travel, idx, tangent, z0, opt_c, rates, e)
             for (b, _), (i, eq, d) in zip(members, batch, strict=True):
-                record(int(i), eq, d[0], d[1])
-                state[b] = (eq, d[0])
+                record(int(i), eq, *d)
+                state[b].append((eq, d[0]))
                 known.append((eq, d[0]))
                 solved[i] = True
         rest = np.flatnonzero(~solved)
         if rest.size:
+            # every other position lies between two solved ones of its branch (the design
+            # and each branch's last position are solved): Hermite predictor between them
+            known.sort(key=lambda k: k[0].travel)
             svals = np.array([eq.travel for eq, _ in known])
+            cell = np.clip(np.searchsorted(svals, travel[rest]), 1, len(known) - 1)
+            cells: dict[int, Callable] = {}
             starts = []
-            for i in rest:
-                eq, d = known[int(np.argmin(np.abs(svals - travel[i])))]
-                starts.append(_predict(sm, eq, d, float(travel[i]) - eq.travel))
+            for i, c in zip(rest, cell.tolist(), strict=True):
+                if c not in cells:
+                    cells[c] = _hermite(sm, known[c - 1], known[c])
+                starts.append(cells[c](float(travel[i])))
             batch = _solve_batch(sm, sd, travel, rest, starts, z0, opt_c, rates, e)
             for i, eq, d in batch:
-                record(int(i), eq, d[0], d[1])
+                record(int(i), eq, *d)
 
     # characteristics of all positions at once, at the converged configurations
     rot, tr = placements(sm.kernel, sm.model, sd.data, q_out)
@@ -331,6 +381,7 @@ def sweep(
             design_rate=design["wheel_rate"],
             rates=rates,
             data=sd,
+            kkt_signs=(sign0, sign_out),
         )
         from .hardpoint_binding import label_warnings
 
