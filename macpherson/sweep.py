@@ -131,7 +131,7 @@ def _derivative(sm: SuspensionModel, sd: SuspensionData) -> np.ndarray:
 #: Below this many positions a sweep is solved position by position.
 BATCH_MIN = 12
 #: Spacing [m] of the anchor positions solved one by one before the rest are solved at once.
-ANCHOR_SPACING = 0.02
+ANCHOR_SPACING = 0.03
 
 
 def _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e):
@@ -269,8 +269,22 @@ def sweep(
             visitor(i, eq, d, sd)
 
     opt = NewtonOptions() if options is None else options
-    eq0 = solve_equilibrium(sm, sd, 0.0, q=q_start, z_design=z0, rates=rates, options=opt)
-    sign0 = float(det_signs([sd.lu], [sd.piv])[0])
+    q0 = sm.q0 if q_start is None else np.asarray(q_start, float)
+    sol0 = newton(
+        sm,
+        sd.data,
+        q0[None],
+        np.zeros((1, nc)),
+        np.array([z0]),
+        np.zeros(1),
+        options=opt,
+        rates=rates,
+    )
+    sd.lu, sd.piv = sol0.factors.lu[0], sol0.factors.piv[0]
+    sign0 = float(sol0.det_sign[0])
+    eq0 = Equilibrium(
+        sol0.q[0], sol0.lam[0], 0.0, True, int(sol0.iterations[0]), float(sol0.residual[0]), None
+    )
     opt_c = replace(opt, check_singular=False)
     d0 = _derivative(sm, sd)
     x0 = features(sm, sd, eq0.q)
