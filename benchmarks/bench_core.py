@@ -39,19 +39,26 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_sweep import prototype_sweep  # noqa: E402  (the one-by-one baseline)
 
 
-def _once(fn) -> float:
-    t = time.perf_counter()
+def _once(fn) -> tuple[float, float]:
+    t, c = time.perf_counter(), time.process_time()
     fn()
-    return time.perf_counter() - t
+    return time.perf_counter() - t, time.process_time() - c
+
+
+#: CPU-time medians of the last :func:`interleaved` call (less sensitive than wall time to
+#: other processes on a shared machine).
+CPU: list[float] = []
 
 
 def interleaved(fns, repeat: int) -> list[float]:
-    """Median wall time of each function, the runs interleaved (shared noise)."""
-    runs: list[list[float]] = [[] for _ in fns]
+    """Median wall time of each function, the runs interleaved (shared noise); the CPU-time
+    medians go to :data:`CPU`."""
+    runs: list[list[tuple[float, float]]] = [[] for _ in fns]
     for _ in range(repeat):
         for k, fn in enumerate(fns):
             runs[k].append(_once(fn))
-    return [statistics.median(r) for r in runs]
+    CPU[:] = [statistics.median(c for _, c in r) for r in runs]
+    return [statistics.median(w for w, _ in r) for r in runs]
 
 
 def main() -> None:
@@ -82,6 +89,7 @@ def main() -> None:
         ],
         args.repeat,
     )
+    c_sweep, c_proto, c_sens = CPU
     print(f"{travel.size} positions, compliant strut, medians of {args.repeat} interleaved runs")
     print(
         f"  1. sweep                          {t_sweep * 1e3:7.1f} ms   "
@@ -92,6 +100,10 @@ def main() -> None:
         f"  2. sweep + 21 sensitivities       {t_sens * 1e3:7.1f} ms   "
         f"ratio to the prototype {t_sens / t_proto:4.2f}, to the sweep {t_sens / t_sweep:4.2f} "
         "(target <= 40 ms)"
+    )
+    print(
+        f"     CPU time: sweep {c_sweep * 1e3:.1f} ms, prototype {c_proto * 1e3:.1f} ms (ratio "
+        f"{c_sweep / c_proto:4.2f}), sweep + sensitivities {c_sens * 1e3:.1f} ms"
     )
 
     # Monte Carlo at the command's positions, its chunks on a context built beforehand
@@ -120,12 +132,14 @@ def main() -> None:
     batched()
     t_mc, t_one = interleaved([batched, one_by_one], max(3, args.repeat // 3))
     rate, rate_one = n_solves / t_mc, x1.shape[0] * len(pms) / t_one
+    rate_cpu = n_solves / CPU[0]
     print(
         f"  3. Monte Carlo ({args.samples} samples x {len(pos)} positions, one core, start-up "
         f"excluded) {rate:7.0f} solves/s   one by one {rate_one:6.0f} solves/s   ratio "
         f"{rate / rate_one:4.1f}x   per solve / prototype per position "
         f"{(1.0 / rate) / (t_proto / travel.size):4.2f} (target >= 10,000/s)"
     )
+    print(f"     CPU time: {rate_cpu:7.0f} solves/s")
 
 
 if __name__ == "__main__":

@@ -50,11 +50,11 @@ def _at(travel: float) -> str:
     return f"from travel {travel * _MM:+.1f} mm"
 
 
-def _seat_vectors(sm: SuspensionModel, sd: SuspensionData, q: np.ndarray) -> np.ndarray:
+def _seat_vectors(sm: SuspensionModel, sd: SuspensionData, q: np.ndarray, kin=None) -> np.ndarray:
     """Seat A -> seat B of every spring (n, n_springs, 3) [m] at configurations ``q`` (n, nq)
-    (one batched forward kinematics over the kernel's spring seats)."""
+    (one batched forward kinematics over the kernel's spring seats, or its result ``kin``)."""
     k = sm.kernel
-    rot, tr = placements(k, sm.model, sd.data, q)
+    rot, tr = placements(k, sm.model, sd.data, q) if kin is None else kin
 
     def world(pt: np.ndarray) -> np.ndarray:
         s = k.pt_slot[pt]
@@ -105,6 +105,7 @@ def check_sweep(
     rates: tuple[np.ndarray, np.ndarray] | None = None,
     data: SuspensionData | None = None,
     kkt_signs: tuple[float, np.ndarray] | None = None,
+    kinematics: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[str, ...]:
     """Physically impossible positions of a solved sweep (see the module docstring).
 
@@ -119,6 +120,8 @@ def check_sweep(
         kkt_signs: Signs of det of the equilibrium matrix at the design and at each
             position ``(float, (n,))``, when the solver has them (its LU factors:
             :attr:`macpherson.newton.NewtonResult.det_sign`); default: assembled here.
+        kinematics: The placements of the kernel's used joints at ``q``
+            (:func:`macpherson.kinetics.placements`), when the caller has them.
 
     Returns:
         One warning per quantity and side naming the first bad position and the value there
@@ -134,11 +137,11 @@ def check_sweep(
     out: list[str] = []
 
     # springs: length along the design seat axis (negative once the seats have passed)
-    v = _seat_vectors(sm, sd, np.vstack([np.asarray(design_q, float)[None], q]))
-    v0 = v[0]
+    v0 = _seat_vectors(sm, sd, np.asarray(design_q, float)[None])[0]
+    v = _seat_vectors(sm, sd, q, kinematics)
     d0 = np.linalg.norm(v0, axis=1)
     axes = v0 / np.maximum(d0, 1e-300)[:, None]
-    lengths = np.sum(v[1:] * axes, axis=-1).reshape(travel.size, len(sm.springs))
+    lengths = np.sum(v * axes, axis=-1).reshape(travel.size, len(sm.springs))
     for k, (s, spec) in enumerate(zip(sm.springs, sm.spec.springs, strict=True)):
         solid = spec.solid_length
         what = (

@@ -180,12 +180,13 @@ def _hermite(sm: SuspensionModel, lo, hi):
     """Cubic Hermite interpolation of the solution between two solved positions ``lo`` and
     ``hi`` (each ``(equilibrium, dsol_dtravel)``), in the tangent space at ``lo``: the
     predictor of every position between them (fourth-order accurate in the spacing, where
-    the tangent predictor from the nearest one is second-order). Returns ``predict(s)``."""
+    the tangent predictor from the nearest one is second-order). Returns ``predict(s)``:
+    travel (k,) [m] -> q (k, nq), lam (k, m)."""
     (ea, da), (eb, db) = lo, hi
     h = eb.travel - ea.travel
-    if h == 0.0:
-        return lambda s: _predict(sm, ea, da, s - ea.travel)
     na, a = sm.n_active, sm.active
+    if h == 0.0:
+        eb, db, h = ea, np.zeros_like(da), 1.0  # one position: its own solution
     delta = pin.difference(sm.model, ea.q, eb.q)
     dvb = np.zeros(sm.nv)
     dvb[a] = db[:na]
@@ -194,13 +195,13 @@ def _hermite(sm: SuspensionModel, lo, hi):
     dva = np.zeros(sm.nv)
     dva[a] = da[:na]
 
-    def predict(s: float) -> tuple[np.ndarray, np.ndarray]:
-        t = (s - ea.travel) / h
+    def predict(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        t = ((np.atleast_1d(np.asarray(s, float)) - ea.travel) / h)[:, None]
         h00, h10 = (1.0 + 2.0 * t) * (1.0 - t) ** 2, t * (1.0 - t) ** 2
         h01, h11 = t * t * (3.0 - 2.0 * t), t * t * (t - 1.0)
-        v = h10 * h * dva + h01 * delta + h11 * h * dvb
-        lam = h00 * ea.lam + h10 * h * da[na:] + h01 * eb.lam + h11 * h * db[na:]
-        return pin.integrate(sm.model, ea.q, v), lam
+        v = (h10 * h) * dva + h01 * delta + (h11 * h) * dvb
+        lam = h00 * ea.lam + (h10 * h) * da[na:] + h01 * eb.lam + (h11 * h) * db[na:]
+        return np.array([pin.integrate(sm.model, ea.q, vi) for vi in v]), lam
 
     return predict
 
@@ -337,11 +338,11 @@ def sweep(
                 last = state[b][-1]
                 tangent.append(_predict(sm, last[0], last[1], travel[i] - last[0].travel))
                 # Hermite extrapolation from the branch's last two anchors
-                starts.append(
-                    _hermite(sm, state[b][-2], last)(float(travel[i]))
-                    if len(state[b]) > 1
-                    else tangent[-1]
-                )
+                if len(state[b]) > 1:
+                    qh, lh = _hermite(sm, state[b][-2], last)(travel[i])
+                    starts.append((qh[0], lh[0]))
+                else:
+                    starts.append(tangent[-1])
             idx = np.array([i for _, i in members])
             try:
                 batch = _solve_batch(sm, sd, travel, idx, starts, z0, opt_c, rates, e)
@@ -359,12 +360,11 @@ def sweep(
             known.sort(key=lambda k: k[0].travel)
             svals = np.array([eq.travel for eq, _ in known])
             cell = np.clip(np.searchsorted(svals, travel[rest]), 1, len(known) - 1)
-            cells: dict[int, Callable] = {}
-            starts = []
-            for i, c in zip(rest, cell.tolist(), strict=True):
-                if c not in cells:
-                    cells[c] = _hermite(sm, known[c - 1], known[c])
-                starts.append(cells[c](float(travel[i])))
+            q_st, lam_st = np.empty((rest.size, sm.model.nq)), np.empty((rest.size, nc))
+            for c in np.unique(cell):
+                sel = np.flatnonzero(cell == c)
+                q_st[sel], lam_st[sel] = _hermite(sm, known[c - 1], known[c])(travel[rest[sel]])
+            starts = list(zip(q_st, lam_st, strict=True))
             batch = _solve_batch(sm, sd, travel, rest, starts, z0, opt_c, rates, e)
             for i, eq, d in batch:
                 record(int(i), eq, *d)
@@ -396,6 +396,7 @@ def sweep(
             rates=rates,
             data=sd,
             kkt_signs=(sign0, sign_out),
+            kinematics=(rot, tr),
         )
         from .hardpoint_binding import label_warnings
 
