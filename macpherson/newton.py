@@ -359,22 +359,24 @@ def newton(
         if need.any():
             sel = np.flatnonzero(need)
             kkt = kkt_matrix(sm, asm.tangent[sel], asm.phi_q[sel])
-            for j, i in enumerate(sel):
-                b = todo[i]
-                if it == 0 and opt.check_singular and is_singular(kkt[j]):
+            check = it == 0 and opt.check_singular
+            dgetrf = lapack.dgetrf
+            for j, (i, b) in enumerate(zip(sel.tolist(), todo[sel].tolist(), strict=True)):
+                kj = kkt[j]
+                if check and is_singular(kj):
                     raise singular_error(float(travel[b]), float(res[i]), it)
-                lu, piv, info = lapack.dgetrf(kkt[j])
+                lu, piv, info = dgetrf(kj)
                 if info != 0:
                     raise singular_error(float(travel[b]), float(res[i]), it)
-                lus[b], pivs[b], kkt_last[b] = lu, piv, kkt[j]
+                lus[b], pivs[b], kkt_last[b] = lu, piv, kj
         conv = (rf <= opt.tol_force) & (rp <= opt.tol_position)
         # one back-substitution per configuration on the factorization at hand: the Newton
         # (or chord) step, and for the converged ones a last step for free (no evaluation),
         # which leaves them as accurate as those accepted on step size
-        allstep = np.empty((todo.size, na + m))
-        for i, b in enumerate(todo):
-            x, _ = lapack.dgetrs(lus[b], pivs[b], r[i])
-            allstep[i] = -x
+        dgetrs = lapack.dgetrs
+        allstep = -np.array(
+            [dgetrs(lus[b], pivs[b], ri)[0] for b, ri in zip(todo.tolist(), r, strict=True)]
+        ).reshape(todo.size, na + m)
         cv = np.flatnonzero(conv)
         if cv.size:
             _apply(sm, q, lam, todo[cv], allstep[cv])
@@ -394,9 +396,10 @@ def newton(
         scale = np.where(nrm <= opt.max_step, 1.0, opt.max_step / np.maximum(nrm, 1e-300))
         full = np.zeros((live.size, model.nv))
         full[:, sm.active] = scale[:, None] * dv
-        for j in np.flatnonzero(go):
+        integrate = pin.integrate
+        for j in np.flatnonzero(go).tolist():
             b = lb[j]
-            q[b] = pin.integrate(model, q[b], full[j])
+            q[b] = integrate(model, q[b], full[j])
         bg = lb[go]
         lam[bg] = lam[bg] + scale[go, None] * step[go, na:]
         # contracting fast enough that the remaining error is below tol_position / 10
