@@ -73,19 +73,22 @@ def camber(spin: np.ndarray, side: int) -> np.ndarray:
 
 
 def toe_gradient(spin: np.ndarray, side: int) -> np.ndarray:
-    """d(toe)/d(spin) (3,) (toe's own formula differentiated)."""
-    sx, sy, _ = spin
+    """d(toe)/d(spin) (..., 3) of spin axes (..., 3) (toe's own formula differentiated)."""
+    spin = np.asarray(spin)
+    sx, sy = spin[..., 0], spin[..., 1]
     den = sx * sx + sy * sy
-    return side * np.array([-sy, sx, 0.0]) / den
+    return side * np.stack([-sy, sx, np.zeros_like(sx)], axis=-1) / den[..., None]
 
 
 def camber_gradient(spin: np.ndarray) -> np.ndarray:
-    """d(camber)/d(spin) (3,) for a unit spin axis (camber's own formula differentiated)."""
-    sx, sy, sz = spin
+    """d(camber)/d(spin) (..., 3) for unit spin axes (..., 3) (camber's own formula
+    differentiated)."""
+    spin = np.asarray(spin)
+    sx, sy, sz = spin[..., 0], spin[..., 1], spin[..., 2]
     rho2 = sx * sx + sy * sy
     rho = np.sqrt(rho2)
     den = rho2 + sz * sz
-    return np.array([sz * sx / rho, sz * sy / rho, -rho]) / den
+    return np.stack([sz * sx / rho, sz * sy / rho, -rho], axis=-1) / den[..., None]
 
 
 def caster(lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
