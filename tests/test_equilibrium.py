@@ -11,6 +11,7 @@ import macpherson as mp
 from macpherson.equilibrium import evaluate
 from macpherson.newton import NewtonOptions
 
+from .conftest import URDF_DIR
 from .fd import rel_err, tangent_fd
 
 
@@ -215,6 +216,37 @@ def test_batched_assembly_equals_single(model, rng):
         assert rel_err(tan[i], ref[i].tangent) < 1e-13
         assert np.allclose(phi[i], ref[i].phi, atol=1e-15)
         assert np.allclose(phi_q[i], ref[i].phi_q, atol=1e-14)
+
+
+@pytest.mark.parametrize("mode", ["compliant", "kinematic"])
+def test_restricted_assembly_is_the_sub_block_of_the_full_one(strut_spec, mode):
+    """The Newton's assembly over the active coordinates only (a sensitivity model: 13 of 31)
+    equals the active rows and columns of the full assembly, residual, constraint Jacobian
+    and tangent; an unknown ``columns`` is refused."""
+    from macpherson.kinetics import assemble, gather
+    from macpherson.newton import active_kernel, newton
+    from macpherson.sensitivity import build_sensitivity_model
+    from macpherson.tolerances import load_tolerances
+
+    tol = load_tolerances(URDF_DIR / "macpherson.tolerances.toml", strut_spec)
+    sm = build_sensitivity_model(strut_spec, tol, mode=mode)
+    sd = sm.create_data()
+    rng = np.random.default_rng(3)
+    q = np.array([pin.integrate(sm.model, sm.q0, 0.02 * rng.standard_normal(sm.nv))])
+    q = np.repeat(q, 3, axis=0)
+    lam = 100.0 * rng.standard_normal((3, sm.n_constraints))
+    a = sm.active
+    assert a.size < sm.nv
+    full = assemble(sm.kernel, *gather(sm.kernel, sm.model, sd.data, q), lam, np.zeros(3))
+    k = active_kernel(sm)
+    part = assemble(k, *gather(k, sm.model, sd.data, q), lam, np.zeros(3))
+    assert part.tangent.shape == (3, a.size, a.size)
+    assert rel_err(part.residual, full.residual[:, a]) < 1e-14
+    assert rel_err(part.phi_q, full.phi_q[:, :, a]) < 1e-14
+    assert rel_err(part.tangent, full.tangent[:, a][:, :, a]) < 1e-13
+    assert np.array_equal(part.phi, full.phi)
+    with pytest.raises(ValueError, match="columns = 'some' must be 'active' or 'all'"):
+        newton(sm, sd.data, q, lam, np.zeros(3), np.zeros(3), columns="some")
 
 
 def _sweep_pair(model, grid, **kw):

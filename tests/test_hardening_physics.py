@@ -242,6 +242,31 @@ def test_kkt_signs_equal_the_one_by_one_determinants(strut_spec, mode):
     assert got.tolist() == want and set(want) == {want[0]}
 
 
+@pytest.mark.parametrize("mode", ["compliant", "kinematic"])
+def test_newton_det_signs_equal_the_assembled_ones(strut_spec, mode):
+    """The signs of det KKT the sweep's dead-point check takes from the Newton's LU factors
+    (``NewtonResult.det_sign``: U's diagonal and the row interchanges) equal numpy's at the
+    same matrices (:func:`macpherson.physical_checks._kkt_signs`), also for a matrix whose
+    sign is flipped by swapping two of its rows."""
+    from scipy.linalg import lapack
+
+    import macpherson.physical_checks as pc
+    from macpherson.equilibrium import wheel_centre_height
+    from macpherson.newton import det_signs, newton
+
+    sm = mp.build_model(strut_spec, mode=mode)
+    res = mp.sweep(sm, mp.travel_grid("-80:90:17"))
+    sd = sm.create_data()
+    z = wheel_centre_height(sm, sd, sm.q0) + res.travel
+    sol = newton(sm, sd.data, res.q, res.lam, z, res.travel)  # converged: factorized there
+    want = pc._kkt_signs(sm, sd, res.q, res.lam, z, None)
+    assert sol.det_sign.tolist() == want.tolist()
+    m = np.random.default_rng(0).standard_normal((6, 6))
+    f = [lapack.dgetrf(x)[:2] for x in (m, m[[1, 0, 2, 3, 4, 5]])]
+    got = det_signs([x[0] for x in f], [x[1] for x in f])
+    assert got.tolist() == [np.sign(np.linalg.det(m)), -np.sign(np.linalg.det(m))]
+
+
 # ---------------------------------------------------------------------------------------
 # item 8: Monte Carlo samples that do not assemble
 
