@@ -31,9 +31,9 @@ from pathlib import Path
 import numpy as np
 
 import macpherson as mp
-from macpherson import reliability_analysis as ra
-from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
+from macpherson.analysis import reliability as ra
 from macpherson.description.tolerances import load_tolerances
+from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_sweep import prototype_sweep  # noqa: E402  (the one-by-one baseline)

@@ -228,6 +228,12 @@ class ElementKind:
         """Constraint kinds: columns (3 n_points, rows) of ``M`` with ``phi = M^T p``."""
         raise NotImplementedError
 
+    def restricted(self, columns: np.ndarray) -> ElementKind:
+        """This kind over the tangent coordinates ``columns`` only (see
+        :meth:`macpherson.solve.assembly.Kernel.restricted`): a kind that keeps arrays indexed
+        by coordinate returns a copy with them restricted; the default has none."""
+        return self
+
     # --- viewer ---------------------------------------------------------------------------
     def primitives(self) -> tuple[Primitive, ...]:
         """What the viewer draws for each instance (default: nothing)."""

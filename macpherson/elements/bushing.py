@@ -15,6 +15,7 @@ builder replaces each by its ``sus:kinematic_joint``).
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -94,12 +95,7 @@ class Bushings(ElementKind):
         self.tc = np.array([x.c.placement.translation for x in b]).reshape(-1, 3)
         self.kt = np.array([x.kt for x in b], dtype=float).reshape(-1, 3)
         self.kr = np.array([x.kr for x in b], dtype=float).reshape(-1, 3)
-        mask_a = desc[:, self.ja].T.copy()
-        mask_c = desc[:, self.jc].T.copy()
-        self.mask_a3 = mask_a[:, None, :]
-        self.mask_c3 = mask_c[:, None, :]
-        #: (nv, nb): coordinate k carries C's wrench minus A's
-        self.mask_dt = (mask_c - mask_a).T.copy()
+        self._set_masks(desc[:, self.ja].T.copy(), desc[:, self.jc].T.copy())
         self.tc_col = self.tc[:, :, None]
         self.ta_col = self.ta[:, :, None]
         # frame A on the fixed root: its placement is constant
@@ -164,6 +160,20 @@ class Bushings(ElementKind):
             return out
 
         return theta, g, torque, hessian
+
+    def _set_masks(self, mask_a: np.ndarray, mask_c: np.ndarray) -> None:
+        """(nb, nv) masks: coordinate k moves frame A's (C's) joint."""
+        self.mask_a, self.mask_c = mask_a, mask_c
+        self.mask_a3 = mask_a[:, None, :]
+        self.mask_c3 = mask_c[:, None, :]
+        #: (nv, nb): coordinate k carries C's wrench minus A's
+        self.mask_dt = (mask_c - mask_a).T.copy()
+
+    def restricted(self, columns: np.ndarray) -> Bushings:
+        """The bushings over the tangent coordinates ``columns`` (their masks restricted)."""
+        k = copy.copy(self)
+        k._set_masks(self.mask_a[:, columns], self.mask_c[:, columns])
+        return k
 
     def calc(self, ws) -> BushingData:
         lead, nb, rot, tr, jw = ws.lead, self.n, ws.rot, ws.tr, ws.jw

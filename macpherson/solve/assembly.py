@@ -173,15 +173,14 @@ class Kernel:
         k.desc = self.desc[cols]
         k.anc_t = self.anc_t[np.ix_(cols, cols)]
         k.pt_mask = self.pt_mask[:, cols]
-        k.b_mask_a = self.b_mask_a[:, cols]
-        k.b_mask_c = self.b_mask_c[:, cols]
         k.wheel_mask = self.wheel_mask[cols]
         k.pt_mask3 = k.pt_mask[:, None, :]
         k.pt_mask_t = k.pt_mask.T.copy()
-        k.b_mask_c3 = k.b_mask_c[:, None, :]
-        k.b_mask_a3 = k.b_mask_a[:, None, :]
-        k.b_mask_dt = (k.b_mask_c - k.b_mask_a).T.copy()
         k.wheel_mask_col = k.wheel_mask[:, None]
+        # kinds with arrays indexed by coordinate restrict them (ElementKind.restricted)
+        k.kinds = {name: e.restricted(cols) for name, e in self.kinds.items()}
+        k.point_kinds = tuple(e for e in k.kinds.values() if e.role == "point_force")
+        k.wrench_kinds = tuple(e for e in k.kinds.values() if e.role == "wrench")
         return k
 
 

@@ -27,8 +27,8 @@ import numpy as np
 
 from macpherson.exceptions import ModelError
 from macpherson.model.model import SuspensionData, SuspensionModel
-from macpherson.solve.equilibrium import wheel_centre_height
 from macpherson.solve.assembly import placements
+from macpherson.solve.equilibrium import wheel_centre_height
 
 __all__ = ["check_sweep"]
 

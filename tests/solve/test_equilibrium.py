@@ -223,10 +223,10 @@ def test_restricted_assembly_is_the_sub_block_of_the_full_one(strut_spec, mode):
     """The Newton's assembly over the active coordinates only (a sensitivity model: 13 of 31)
     equals the active rows and columns of the full assembly, residual, constraint Jacobian
     and tangent; an unknown ``columns`` is refused."""
+    from macpherson.description.tolerances import load_tolerances
+    from macpherson.sensitivity.direct import build_sensitivity_model
     from macpherson.solve.assembly import assemble, gather
     from macpherson.solve.newton import active_kernel, newton
-    from macpherson.sensitivity.direct import build_sensitivity_model
-    from macpherson.description.tolerances import load_tolerances
 
     tol = load_tolerances(URDF_DIR / "macpherson.tolerances.toml", strut_spec)
     sm = build_sensitivity_model(strut_spec, tol, mode=mode)
