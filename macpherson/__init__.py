@@ -20,7 +20,7 @@ try:
         mvfo_over_travel,
     )
     from macpherson.analysis.study import StudyOptions, StudyResult, run_study
-    from macpherson.characteristics.features import CHARACTERISTICS, Characteristic
+    from macpherson.characteristics.registry import CHARACTERISTICS, Characteristic
     from macpherson.description.spec import SuspensionSpec
     from macpherson.description.tolerances import ToleranceSpec, load_tolerances
     from macpherson.description.urdf_format import load_spec, parse_spec

@@ -1,6 +1,8 @@
 """Vehicle axes, sign conventions and the formulas of the wheel-alignment characteristics.
 
-The one place where signs are decided. Everything else calls these functions.
+The one place where the formulas and their signs are decided; each characteristic's sign
+phrase, unit and standard are in its registry record
+(:mod:`macpherson.characteristics.registry`). Everything else calls these functions.
 
 Axes (the paper's data): **x rearward, y outboard for a right wheel, z up**; a left wheel has
 ``side = -1`` (outboard = -y). Angles in rad, lengths in m inside the code.
@@ -32,7 +34,6 @@ import numpy as np
 
 __all__ = [
     "AXES",
-    "SIGNS",
     "toe",
     "camber",
     "camber_gradient",
@@ -46,19 +47,6 @@ __all__ = [
 ]
 
 AXES = "x rearward, y outboard (right wheel), z up"
-SIGNS = {
-    "toe": "toe-in positive",
-    "camber": "top outward positive",
-    "caster": "top rearward positive",
-    "kpi": "top inboard positive",
-    "scrub_radius": "contact patch outboard of the steer axis' ground point positive",
-    "trail": "steer axis' ground point ahead of the contact patch positive",
-    "wheel_load": "ground pushing the wheel up positive",
-    "half_track_change": "contact patch moving outboard positive",
-    "wheel_centre_dx": "rearward positive",
-    "wheel_centre_dy": "outboard positive (right wheel: +y)",
-    "spring_force": "compression positive",
-}
 
 
 def toe(spin: np.ndarray, side: int) -> np.ndarray:

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 import reliability as rel
-from macpherson.characteristics.features import CHARACTERISTICS
+from macpherson.characteristics.registry import CHARACTERISTICS
 from macpherson.exceptions import ModelError
 from macpherson.output.io import write_csv, write_text_atomic
 

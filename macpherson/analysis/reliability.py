@@ -36,7 +36,7 @@ import numpy as np
 from scipy.special import ndtr
 
 import reliability as rel
-from macpherson.characteristics.features import CHARACTERISTICS
+from macpherson.characteristics.registry import CHARACTERISTICS
 from macpherson.description.spec import SuspensionSpec
 from macpherson.description.tolerances import ToleranceSpec, load_tolerances
 from macpherson.description.urdf_format import load_spec

@@ -428,7 +428,8 @@ def _study(
 
     t = time.perf_counter()
     _say(options, "[6/7] K&C summary: loads, steering, compliance, instant-screw geometry")
-    from macpherson.events.kc import kc_summary, load_vehicle
+    from macpherson.description.vehicle import load_vehicle
+    from macpherson.events.summary import kc_summary
 
     veh = load_vehicle(vehicle if vehicle is not None else vehicle_beside(susp.path))
     kc_sweep = sweep(models["compliant"], [0.0], vehicle=veh)

@@ -1,14 +1,12 @@
-"""Kinematic and compliance characteristics of the wheel at each position.
+"""Features of a configuration: the few world quantities every characteristic is read from.
 
-Each characteristic is a function of a few *features* of the configuration, the world
-positions of the wheel centre, the steer-axis points and the spring seats and the direction of
-the spin axis, evaluated by the formulas of :mod:`macpherson.conventions`. Their gradients with
-respect to the features are taken by the complex-step method (exact to rounding: there is no
-subtraction, so no truncation-versus-cancellation trade-off), and chained with the exact
-feature Jacobians from Pinocchio to give d(characteristic)/dq.
-
-Units inside are SI; :data:`CHARACTERISTICS` gives the engineering unit and factor used at the
-interfaces (deg, mm, N, N/mm).
+A feature vector (18,) holds the world positions of the wheel centre, the steer-axis points
+and the spring seats and the direction of the outboard spin axis (slots :data:`CENTRE`,
+:data:`SPIN`, :data:`STEER_LOWER`, :data:`STEER_UPPER`, :data:`SEAT_A`, :data:`SEAT_B`). The
+characteristics of source ``"features"`` (:mod:`~macpherson.characteristics.registry`) are
+functions of it; their gradients with respect to the features are taken by the complex-step
+method (exact to rounding: no subtraction, so no truncation-versus-cancellation trade-off),
+and chained with the exact feature Jacobians from Pinocchio to give d(characteristic)/dq.
 """
 
 from __future__ import annotations
@@ -19,13 +17,20 @@ import numpy as np
 import pinocchio as pin
 
 from macpherson import conventions as cv
+from macpherson.characteristics.registry import CHARACTERISTICS, names
 from macpherson.model.model import SuspensionData, SuspensionModel
 
 __all__ = [
-    "CHARACTERISTICS",
-    "GEOMETRIC",
-    "Characteristic",
+    "CENTRE",
+    "COMPLEX_STEP",
+    "N_FEATURES",
+    "SEAT_A",
+    "SEAT_B",
+    "SPIN",
+    "STEER_LOWER",
+    "STEER_UPPER",
     "FeatureContext",
+    "feature_names",
     "feature_context",
     "features",
     "feature_jacobian",
@@ -35,81 +40,14 @@ __all__ = [
     "geometric_gradients",
 ]
 
-_DEG = 180.0 / np.pi
-
-
-@dataclass(frozen=True)
-class Characteristic:
-    """Name, engineering unit, factor from SI to that unit, and sign convention."""
-
-    name: str
-    unit: str
-    factor: float
-    sign: str
-
-    @property
-    def key(self) -> str:
-        """Column/JSON name with its unit, e.g. ``toe_deg``, ``wheel_rate_N_per_mm``."""
-        unit = self.unit.replace(" ", "_").replace("/", "_per_").replace("%", "percent")
-        return f"{self.name}_{unit}"
-
-
-def _c(name: str, unit: str, factor: float, sign: str = "") -> Characteristic:
-    return Characteristic(name, unit, factor, sign or cv.SIGNS.get(name, ""))
-
-
-#: Every characteristic reported by a sweep, in report order.
-CHARACTERISTICS: dict[str, Characteristic] = {
-    c.name: c
-    for c in (
-        _c("toe", "deg", _DEG),
-        _c("camber", "deg", _DEG),
-        _c("caster", "deg", _DEG),
-        _c("kpi", "deg", _DEG),
-        _c("scrub_radius", "mm", 1e3),
-        _c("trail", "mm", 1e3),
-        _c("wheel_centre_dx", "mm", 1e3),
-        _c("wheel_centre_dy", "mm", 1e3),
-        _c("half_track_change", "mm", 1e3),
-        _c("spring_length", "mm", 1e3, "seat-to-seat distance"),
-        _c("spring_force", "N", 1.0),
-        _c("wheel_load", "N", 1.0),
-        _c("wheel_rate", "N/mm", 1e-3, "d(wheel load)/d(travel)"),
-        _c("bump_steer", "deg/m", _DEG, "d(toe)/d(travel), toe-in in bump positive"),
-        _c("camber_gain", "deg/m", _DEG, "d(camber)/d(travel)"),
-        _c("roll_centre_height", "mm", 1e3, "above the ground, symmetric axle"),
-        _c("fv_ic_y", "mm", 1e3, "front-view instant centre, vehicle y"),
-        _c("fv_ic_z", "mm", 1e3, "front-view instant centre, vehicle z"),
-        _c("sv_ic_x", "mm", 1e3, "side-view instant centre, vehicle x"),
-        _c("sv_ic_z", "mm", 1e3, "side-view instant centre, vehicle z"),
-        _c("fvsa_length", "mm", 1e3, "front-view swing arm, IC inboard of the patch positive"),
-        _c("svsa_length", "mm", 1e3, "side-view swing arm, IC behind the patch positive"),
-        _c("roll_camber", "deg/deg", 1.0, "+1: the wheel leans with the body"),
-        _c("anti_dive", "%", 1.0, "front axle, braking"),
-        _c("anti_lift", "%", 1.0, "front: traction; rear: braking"),
-        _c("anti_squat", "%", 1.0, "rear axle, traction"),
-        _c("ride_rate", "N/mm", 1e-3, "wheel rate in series with the tyre"),
-    )
-}
-#: Characteristics that are functions of the configuration only (differentiable by
-#: :func:`geometric_gradients`).
-GEOMETRIC = (
-    "toe",
-    "camber",
-    "caster",
-    "kpi",
-    "scrub_radius",
-    "trail",
-    "wheel_centre_dx",
-    "wheel_centre_dy",
-    "half_track_change",
-    "spring_length",
-    "spring_force",
-)
-
-# Feature layout: centre(0:3) spin(3:6) steer_lower(6:9) steer_upper(9:12) seat_a(12:15)
-# seat_b(15:18).
+#: Length of a feature vector and its slots: wheel centre, outboard unit spin axis, steer-axis
+#: lower and upper points, spring seats a and b (world coordinates, SI).
 N_FEATURES = 18
+#: Complex-step size of every complex-step derivative (exact to rounding: no subtraction).
+COMPLEX_STEP = 1e-30
+CENTRE, SPIN = slice(0, 3), slice(3, 6)
+STEER_LOWER, STEER_UPPER = slice(6, 9), slice(9, 12)
+SEAT_A, SEAT_B = slice(12, 15), slice(15, 18)
 
 
 @dataclass(frozen=True)
@@ -223,39 +161,28 @@ def feature_jacobian(sm: SuspensionModel, sd: SuspensionData) -> np.ndarray:
     return feature_jacobian_batch(k, jw, rot, point_jacobians(k, jw, rot, tr))[0]
 
 
+def feature_names() -> tuple[str, ...]:
+    """The registered characteristics computed from the features (source ``"features"``)."""
+    return names(source="features")
+
+
 def geometric_values(x: np.ndarray, ctx: FeatureContext) -> dict[str, np.ndarray]:
-    """Configuration-only characteristics from features ``x`` (..., 18), SI units."""
-    centre, spin = x[..., 0:3], x[..., 3:6]
-    lower, upper = x[..., 6:9], x[..., 9:12]
-    contact = cv.contact_point(centre, spin, ctx.tyre_radius)
-    ground = cv.steer_axis_ground_point(lower, upper, contact[..., 2])
-    d = x[..., 15:18] - x[..., 12:15]
-    length = np.sqrt(np.sum(d * d, axis=-1))
-    return {
-        "toe": cv.toe(spin, ctx.side),
-        "camber": cv.camber(spin, ctx.side),
-        "caster": cv.caster(lower, upper),
-        "kpi": cv.kpi(lower, upper, ctx.side),
-        "scrub_radius": cv.scrub_radius(contact, ground, ctx.side),
-        "trail": cv.trail(contact, ground),
-        "wheel_centre_dx": centre[..., 0] - ctx.centre0[0],
-        "wheel_centre_dy": ctx.side * (centre[..., 1] - ctx.centre0[1]),
-        "half_track_change": ctx.side * (contact[..., 1] - ctx.contact0_y),
-        "spring_length": length,
-        "spring_force": ctx.spring_rate * (ctx.spring_free_length - length),
-    }
+    """Configuration-only characteristics (:func:`feature_names`) from features ``x``
+    (..., 18), SI units: each registered characteristic's own ``value(x, ctx)``."""
+    return {name: CHARACTERISTICS[name].value(x, ctx) for name in feature_names()}
 
 
 def geometric_gradients(x: np.ndarray, ctx: FeatureContext) -> dict[str, np.ndarray]:
     """d(characteristic)/d(features), (..., 18) each, by the complex step (exact to
     rounding)."""
-    h = 1e-30
+    h = COMPLEX_STEP
     x = np.asarray(x, float)
-    out = {name: np.zeros(x.shape) for name in GEOMETRIC}
+    chosen = feature_names()
+    out = {name: np.zeros(x.shape) for name in chosen}
     for k in range(N_FEATURES):
         xc = x.astype(complex)
         xc[..., k] += 1j * h
         vals = geometric_values(xc, ctx)
-        for name in GEOMETRIC:
+        for name in chosen:
             out[name][..., k] = np.imag(vals[name]) / h
     return out

@@ -1,7 +1,7 @@
 """``macpherson steer``, ``macpherson load`` and ``macpherson compliance``: K&C rig events.
 
 Units at this interface: mm, deg, N, kN, kN m; ISO 8855 load and steer signs (x forward,
-y left, z up; steer positive to the left). See :mod:`macpherson.events.kc`.
+y left, z up; steer positive to the left). See :mod:`macpherson.events`.
 """
 
 from __future__ import annotations
@@ -10,16 +10,19 @@ import argparse
 
 import numpy as np
 
-from macpherson.characteristics.features import CHARACTERISTICS
+from macpherson.characteristics.registry import CHARACTERISTICS, column_key, names
 from macpherson.cli import main as _cli
-from macpherson.events import kc as ev
+from macpherson.description.vehicle import Vehicle, load_vehicle
+from macpherson.events.compliance import compliance_matrix
+from macpherson.events.loads import LOAD_KINDS, load_sweep
+from macpherson.events.steering import steering_sweep
 from macpherson.output.io import write_csv, write_json
 from macpherson.solve.sweep import sweep
 
 __all__ = ["add_events_parser"]
 
 _DEG = 180.0 / np.pi
-_STEER_COLUMNS = ("toe", "camber", "caster", "kpi", "scrub_radius", "trail")
+_STEER_COLUMNS = names(view="steer")  # registry views
 
 
 def _range(text: str) -> np.ndarray:
@@ -108,15 +111,15 @@ def _model(args):
 
 def _cmd_steer(args: argparse.Namespace) -> int:
     sm = _model(args)
-    vehicle = ev.load_vehicle(args.vehicle) if args.vehicle else ev.Vehicle()
-    st = ev.steering_sweep(sm, args.rack * 1e-3, travel=args.at * 1e-3, vehicle=vehicle)
+    vehicle = load_vehicle(args.vehicle) if args.vehicle else Vehicle()
+    st = steering_sweep(sm, args.rack * 1e-3, travel=args.at * 1e-3, vehicle=vehicle)
     print(
         f"# {sm.spec.name}: steering at {args.at:+.1f} mm travel; steer positive to the "
         f"left (ISO); steering ratio {st.ratio * 1e3 / _DEG:.4f} mm of rack per deg"
     )
     heads = (
         ["rack_mm", "steer_deg"]
-        + [CHARACTERISTICS[c].key for c in _STEER_COLUMNS]
+        + [column_key(c) for c in _STEER_COLUMNS]
         + ["inner_deg", "ideal_inner_deg", "ackermann_error_deg", "ackermann_percent"]
     )
     rows = []
@@ -147,10 +150,10 @@ def _cmd_steer(args: argparse.Namespace) -> int:
 
 
 def _cmd_load(args: argparse.Namespace) -> int:
-    kind = next(k for k in ev.LOAD_KINDS if getattr(args, k) is not None)
+    kind = next(k for k in LOAD_KINDS if getattr(args, k) is not None)
     levels = getattr(args, kind) * 1e3  # kN -> N, kN m -> N m
     sm = _model(args)
-    ls = ev.load_sweep(sm, kind, levels, travel=args.at * 1e-3)
+    ls = load_sweep(sm, kind, levels, travel=args.at * 1e-3)
     unit = "kN m" if kind == "aligning" else "kN"
     slope_unit = "kNm" if kind == "aligning" else "kN"
     print(
@@ -216,7 +219,7 @@ def compliance_engineering(c: np.ndarray) -> np.ndarray:
 def _cmd_compliance(args: argparse.Namespace) -> int:
     sm = _model(args)
     c = compliance_engineering(
-        ev.compliance_matrix(sm, travel=args.at * 1e-3, hold_height=args.hold_height)
+        compliance_matrix(sm, travel=args.at * 1e-3, hold_height=args.hold_height)
     )
     print(
         f"# {sm.spec.name}: wheel-centre compliance at {args.at:+.1f} mm travel, vehicle axes "

@@ -22,7 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from macpherson import __version__
-from macpherson.characteristics.features import CHARACTERISTICS
+from macpherson.characteristics.registry import CHARACTERISTICS, column_key, names
 from macpherson.exceptions import ModelError, OutputPathError, SuspensionError
 from macpherson.model.model import build_model
 from macpherson.output.io import check_output_dir, check_output_path, write_csv, write_json
@@ -45,21 +45,7 @@ __all__ = [
     "join_negative_values",
 ]
 
-_SWEEP_COLUMNS = (
-    "toe",
-    "camber",
-    "caster",
-    "kpi",
-    "scrub_radius",
-    "trail",
-    "wheel_centre_dx",
-    "wheel_centre_dy",
-    "spring_force",
-    "wheel_load",
-    "wheel_rate",
-    "roll_centre_height",
-    "roll_camber",
-)
+_SWEEP_COLUMNS = names(view="table")  # the console table (registry views)
 
 
 def _integer(text: str, minimum: int, what: str) -> int:
@@ -402,10 +388,6 @@ def per(unit: str, denominator: str) -> str:
     return f"{unit}/{denominator}"
 
 
-def _key(name: str) -> str:
-    return CHARACTERISTICS[name].key
-
-
 def print_sweep_table(res: SweepResult, every: int = 1, file=None) -> None:
     file = sys.stdout if file is None else file
     heads = ["travel"] + [n for n in _SWEEP_COLUMNS]
@@ -430,7 +412,7 @@ def print_warnings(command: str, warnings: Sequence[str]) -> None:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from macpherson.events.kc import load_vehicle
+    from macpherson.description.vehicle import load_vehicle
 
     sm = _load_model(args)
     vehicle = load_vehicle(args.vehicle) if args.vehicle else None
@@ -446,7 +428,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             + [float(res.values[n][i] * CHARACTERISTICS[n].factor) for n in names]
             for i in range(res.travel.size)
         )
-        wrote.append(write_csv(args.csv, ["travel_mm"] + [_key(n) for n in names], rows))
+        wrote.append(write_csv(args.csv, ["travel_mm"] + [column_key(n) for n in names], rows))
     print(f"# {sm.spec.name} ({sm.spec.path}), {res.mode} mode, {res.travel.size} positions")
     print(
         "# axes: x rearward, y outboard, z up; toe-in, camber top-out, caster top-rearward, "
@@ -466,7 +448,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 #: Characteristics reported by ``macpherson sensitivity``.
-SENSITIVITY_REPORT = ("toe", "camber", "caster", "kpi", "wheel_load")
+SENSITIVITY_REPORT = names(view="report")
 
 
 def _cmd_sensitivity(args: argparse.Namespace) -> int:
@@ -485,11 +467,10 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         }
         for name in SENSITIVITY_REPORT:
             ch = CHARACTERISTICS[name]
-            unit = ch.unit.replace("/", "_per_")
-            out[f"{name}_{unit}"] = (res.sweep.values[name] * ch.factor).tolist()
+            out[column_key(name)] = (res.sweep.values[name] * ch.factor).tolist()
             out[f"d_{name}"] = res.variable_gradient(name).tolist()
             out[f"d_{name}_components"] = res.gradient_file_units(name).tolist()
-            out[f"std_{name}_{unit}"] = (res.std(name) * ch.factor).tolist()
+            out[column_key(name, prefix="std_")] = (res.std(name) * ch.factor).tolist()
         write_json(args.json, out)
     print(
         f"# {sm.spec.name}: {len(tol.variables)} design variables ({len(tol.components)} "

@@ -17,7 +17,7 @@ import numpy as np
 from macpherson.analysis import reliability as ra
 from macpherson.analysis.global_sensitivity import sobol_at
 from macpherson.analysis.quality import sampled_capability, write_samples
-from macpherson.characteristics.features import CHARACTERISTICS
+from macpherson.characteristics.registry import CHARACTERISTICS, unit_key
 from macpherson.cli import main as _cli
 from macpherson.description.tolerances import ToleranceSpec, nearest
 from macpherson.exceptions import ToleranceFileError
@@ -313,7 +313,7 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
             for i in range(len(tol.variables))
         }
         out[name] = {
-            "band_" + ch.unit: t.band * ch.factor,
+            "band_" + unit_key(ch.unit): t.band * ch.factor,
             "reliability_mvfo": t.reliability.tolist(),
             "ppm_mvfo": t.ppm.tolist(),
             "cpk_mvfo": t.cpk.tolist(),
@@ -323,7 +323,7 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
                 "cpk": float(t.cpk[t.min_index]),
                 "travel_mm": t.min_travel * 1e3,
             },
-            "std_mvfo_" + ch.unit: (t.std * ch.factor).tolist(),
+            "std_mvfo_" + unit_key(ch.unit): (t.std * ch.factor).tolist(),
             "importance_mvfo": imp,
         }
         selected = getattr(args, "only", None) or getattr(args, "exclude", None)
@@ -589,7 +589,7 @@ def _cmd_reliability(args: argparse.Namespace) -> int:
         d = out[name]
         unit = CHARACTERISTICS[name].unit
         line = (
-            f"{name:>7}: band +-{d['band_' + unit]:.3g} {unit}; MVFO min "
+            f"{name:>7}: band +-{d['band_' + unit_key(unit)]:.3g} {unit}; MVFO min "
             f"{d['min_mvfo']['value']:.4f} at {d['min_mvfo']['travel_mm']:+.0f} mm"
         )
         for key in ("form", "sorm", "is", "mc"):

@@ -229,7 +229,7 @@ class Limit:
         Raises:
             ToleranceFileError: unknown characteristic, band not finite and > 0, wrong unit.
         """
-        from macpherson.characteristics.features import CHARACTERISTICS
+        from macpherson.characteristics.registry import CHARACTERISTICS
 
         if characteristic not in CHARACTERISTICS:
             raise ToleranceFileError(
@@ -249,7 +249,7 @@ class Limit:
     @property
     def band_file(self) -> float:
         """The band in :attr:`unit` (the file's unit)."""
-        from macpherson.characteristics.features import CHARACTERISTICS
+        from macpherson.characteristics.registry import CHARACTERISTICS
 
         return self.band * CHARACTERISTICS[self.characteristic].factor
 
@@ -742,7 +742,7 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
     raw_limits = data.get("limits", {})
     if not isinstance(raw_limits, dict):
         raise fail("[limits] must be a table")
-    from macpherson.characteristics.features import CHARACTERISTICS
+    from macpherson.characteristics.registry import CHARACTERISTICS
 
     for cname, lim in raw_limits.items():
         if cname not in CHARACTERISTICS:

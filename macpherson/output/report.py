@@ -23,7 +23,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from macpherson.analysis.study import StudyResult, allocation_warnings  # noqa: E402
-from macpherson.characteristics.features import CHARACTERISTICS  # noqa: E402
+from macpherson.characteristics.registry import CHARACTERISTICS, column_key  # noqa: E402
 from macpherson.exceptions import ModelError, OutputPathError  # noqa: E402
 from macpherson.output import paper  # noqa: E402
 from macpherson.output.io import (  # noqa: E402
@@ -770,8 +770,8 @@ def _write_set(r: StudyResult, out: Path, *, viewer: bool) -> list[Path]:
         write_csv(
             out / "sweep.csv",
             ["travel_mm"]
-            + [f"{c}_{CHARACTERISTICS[c].unit.replace('/', '_per_')}" for c in cols]
-            + [f"kinematic_{c}_{CHARACTERISTICS[c].unit.replace('/', '_per_')}" for c in cols],
+            + [column_key(c) for c in cols]
+            + [column_key(c, prefix="kinematic_") for c in cols],
             (
                 [float(sw.travel[i] * 1e3)]
                 + [float(sw.values[c][i] * CHARACTERISTICS[c].factor) for c in cols]

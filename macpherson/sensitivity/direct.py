@@ -22,13 +22,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from macpherson.characteristics.features import (
-    CHARACTERISTICS,
-    GEOMETRIC,
+    COMPLEX_STEP,
     feature_context,
     feature_jacobian_batch,
+    feature_names,
     features,
     geometric_gradients,
 )
+from macpherson.characteristics.registry import CHARACTERISTICS, names
+from macpherson.characteristics.screw import knuckle_twist, screw_arrays
 from macpherson.description.spec import SuspensionSpec
 from macpherson.description.tolerances import ToleranceSpec
 from macpherson.exceptions import ModelError
@@ -48,25 +50,20 @@ __all__ = [
     "sensitivity_sweep",
     "equilibrium_sensitivities",
     "solution_sensitivities",
+    "check_sites",
+    "design_assembly",
+    "design_inputs",
+    "feature_derivatives",
+    "feature_sensitivities",
 ]
 
-#: Characteristics whose design sensitivities are computed.
-SENSITIVITY_CHARACTERISTICS = GEOMETRIC + ("wheel_load",)
+#: Characteristics whose design sensitivities are computed (those of the features and the
+#: wheel load, at import: :func:`~macpherson.characteristics.features.feature_names`).
+SENSITIVITY_CHARACTERISTICS = feature_names() + ("wheel_load",)
 #: Quantities built on the travel derivative, differentiated on request
-#: (``sensitivity_sweep(..., travel_derivatives=True)``).
-DERIVED = (
-    "wheel_rate",
-    "bump_steer",
-    "camber_gain",
-    "fv_ic_y",
-    "fv_ic_z",
-    "sv_ic_x",
-    "sv_ic_z",
-    "roll_centre_height",
-    "fvsa_length",
-    "svsa_length",
-    "roll_camber",
-)
+#: (``sensitivity_sweep(..., travel_derivatives=True)``): the wheel rate and the instant-screw
+#: characteristics without vehicle data (registry source ``"screw"``).
+DERIVED = ("wheel_rate",) + names(source="screw", vehicle=False)
 
 
 def build_sensitivity_model(
@@ -176,7 +173,8 @@ def _chain_features(
     return dx
 
 
-def _check_sites(sm: SuspensionModel, tol: ToleranceSpec) -> None:
+def check_sites(sm: SuspensionModel, tol: ToleranceSpec) -> None:
+    """Refuse a model not built with ``tol``'s parameter sites (:class:`ModelError`)."""
     if len(sm.parameter_sites) != len(tol.parameter_sites) or any(
         a.name != b.name for a, b in zip(sm.parameter_sites, tol.parameter_sites, strict=True)
     ):
@@ -210,7 +208,7 @@ def _single_design(sm, sd, eq, tol, rates, loads):
     return (jw, rot, aux), sol
 
 
-def _feature_sensitivities(
+def feature_sensitivities(
     sm: SuspensionModel,
     sd: SuspensionData,
     eq: Equilibrium,
@@ -221,7 +219,7 @@ def _feature_sensitivities(
     """Features x (18,), their design derivatives dx/db (18, n_components) and the wheel
     load's (n_components,) at one equilibrium."""
     (jw, rot, aux), sol = _single_design(sm, sd, eq, tol, rates, loads)
-    dx = _feature_derivatives(sm, jw, rot, aux, sol, tol)[0]
+    dx = feature_derivatives(sm, jw, rot, aux, sol, tol)[0]
     return features(sm, sd), dx, -sol[0, -1]  # kinematics of eq.q are in sd (gather above)
 
 
@@ -243,11 +241,11 @@ def equilibrium_sensitivities(
     Raises:
         ModelError: the model was not built with this tolerance file's parameter sites.
     """
-    _check_sites(sm, tol)
+    check_sites(sm, tol)
     ctx = feature_context(sm, sd) if ctx is None else ctx
-    x, dx, dload = _feature_sensitivities(sm, sd, eq, tol, rates, loads)
+    x, dx, dload = feature_sensitivities(sm, sd, eq, tol, rates, loads)
     grads = geometric_gradients(x, ctx)
-    out = {name: grads[name] @ dx for name in GEOMETRIC}
+    out = {name: grads[name] @ dx for name in grads}
     out["wheel_load"] = dload
     return out
 
@@ -279,7 +277,7 @@ def sensitivity_sweep(
         vehicle: Vehicle parameters (anti-geometry and ride rate).
         options: Newton's tolerances (:class:`~macpherson.solve.newton.NewtonOptions`).
     """
-    _check_sites(sm, tol)
+    check_sites(sm, tol)
     sd = sm.create_data()
     ctx = feature_context(sm, sd)
     n = np.asarray(travel).size
@@ -293,11 +291,11 @@ def sensitivity_sweep(
     else:
 
         def visit(i: int, eq: Equilibrium, _d: np.ndarray, data: SuspensionData) -> None:
-            _, dx[i], dload[i] = _feature_sensitivities(sm, data, eq, tol)
+            _, dx[i], dload[i] = feature_sensitivities(sm, data, eq, tol)
 
         res = sweep(sm, travel, data=sd, visitor=visit, options=options)
     grads = geometric_gradients(res.features, ctx)  # all positions at once
-    out = {name: np.einsum("nf,nfc->nc", grads[name], dx) for name in GEOMETRIC}
+    out = {name: np.einsum("nf,nfc->nc", grads[name], dx) for name in grads}
     out["wheel_load"] = dload
     if travel_derivatives:
         out.update(travel_derivative_sensitivities(sm, sd, res.q, res.lam, tol, ctx, vehicle))
@@ -315,7 +313,7 @@ def batched_feature_sensitivities(
         (n, n_components), the wheel load's.
     """
     jw, rot, _, _, aux, sol, _ = design_assembly(sm, sd, q, lam, tol)
-    return _feature_derivatives(sm, jw, rot, aux, sol, tol), -sol[:, -1]
+    return feature_derivatives(sm, jw, rot, aux, sol, tol), -sol[:, -1]
 
 
 def design_assembly(
@@ -351,7 +349,9 @@ def design_assembly(
     return jw, rot, tr, kkt, asm.aux, sol, fac
 
 
-_H = 1e-30  # complex-step size (exact to rounding: no subtraction)
+
+
+_H = COMPLEX_STEP  # complex-step size (exact to rounding: no subtraction)
 
 
 def _input_directions(
@@ -392,7 +392,7 @@ def travel_derivative_sensitivities(
 ) -> dict[str, np.ndarray]:
     """Exact design sensitivities (n, n_components) of the quantities built on the travel
     derivative of the solution: the wheel rate and the instant-screw geometry
-    (:data:`macpherson.events.kc.SCREW_KEYS`, plus the vehicle ones with a vehicle).
+    (:func:`macpherson.characteristics.screw.screw_keys`, plus the vehicle ones with a vehicle).
 
     The travel derivative ``t`` solves ``KKT t = e``; its design derivative
     ``dt/db = -KKT^-1 (dKKT/db) t`` needs the derivative of the exact tangent along the
@@ -401,13 +401,11 @@ def travel_derivative_sensitivities(
     (Jacobian columns, placements) are moved along that direction analytically
     (``dS_k = S_i x S_k``, :func:`design_inputs`); exact to rounding, no finite differences.
     """
-    from macpherson.events.kc import knuckle_twist, screw_arrays
-
     model, kern = sm.model, sm.kernel
     n = q.shape[0]
     # the solution's design derivatives (eq. 15) and the features'
     jw, rot, tr, kkt, aux, sol, fac = design_assembly(sm, sd, q, lam, tol)
-    dx = _feature_derivatives(sm, jw, rot, aux, sol, tol)
+    dx = feature_derivatives(sm, jw, rot, aux, sol, tol)
     a = sm.active
     na, m = a.size, sm.n_constraints
     e = np.zeros((n, na + m, 1))
@@ -475,7 +473,7 @@ def design_inputs(sm: SuspensionModel, tol: ToleranceSpec, jw, rot, tr, lam, sol
     )
 
 
-def _feature_derivatives(sm, jw, rot, aux, sol, tol) -> np.ndarray:
+def feature_derivatives(sm, jw, rot, aux, sol, tol) -> np.ndarray:
     """dx/db (n, 18, n_components) from the solution's design derivatives."""
     jx = feature_jacobian_batch(sm.kernel, jw, rot, aux["point_jacobians"])
     return _chain_features(sm, jx, sol, tol)

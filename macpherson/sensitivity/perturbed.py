@@ -28,8 +28,8 @@ from macpherson.characteristics.features import (
 from macpherson.description.tolerances import ToleranceSpec
 from macpherson.model.model import SuspensionModel
 from macpherson.sensitivity.direct import (
-    _check_sites,
-    _feature_sensitivities,
+    check_sites,
+    feature_sensitivities,
     solution_sensitivities,
 )
 from macpherson.solve.assembly import placements
@@ -56,7 +56,7 @@ class DesignMap:
 
     @classmethod
     def build(cls, sm: SuspensionModel, tol: ToleranceSpec) -> DesignMap:
-        _check_sites(sm, tol)
+        check_sites(sm, tol)
         kin_cols, kin_idx, st_cols, st_b, st_r = [], [], [], [], []
         nominal = np.zeros(len(tol.components))
         names = [b.name for b in sm.spec.bushings]
@@ -244,7 +244,7 @@ class PositionModel:
     def values_and_gradients(self, x: np.ndarray) -> tuple[dict[str, float], dict[str, np.ndarray]]:
         """Characteristics and their exact gradients (n_components,) at design ``x``."""
         eq, rates = self.solve(x)
-        xf, dx, dload = _feature_sensitivities(self.sm, self.sd, eq, self.tol, rates)
+        xf, dx, dload = feature_sensitivities(self.sm, self.sd, eq, self.tol, rates)
         vals = {k: float(v) for k, v in geometric_values(xf, self.ctx).items()}
         vals["wheel_load"] = eq.wheel_load
         g = geometric_gradients(xf, self.ctx)

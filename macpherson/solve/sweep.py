@@ -15,13 +15,13 @@ import numpy as np
 import pinocchio as pin
 
 from macpherson.characteristics.features import (
-    CHARACTERISTICS,
     feature_context,
     features,
     features_batch,
     geometric_values,
 )
-from macpherson.events.kc import knuckle_twist, screw_arrays
+from macpherson.characteristics.registry import CHARACTERISTICS
+from macpherson.characteristics.screw import knuckle_twist, screw_arrays
 from macpherson.exceptions import AssemblyError
 from macpherson.model.model import SuspensionData, SuspensionModel
 from macpherson.solve.assembly import placements
@@ -198,8 +198,8 @@ def sweep(
         visitor: Called as ``visitor(index, equilibrium, dsol_dtravel, data)`` at each
             converged position, while ``data`` holds the Newton matrix factorized at the
             solution's last iterate.
-        vehicle: :class:`~macpherson.events.kc.Vehicle` parameters: adds anti-dive/lift/squat
-            and ride rate to the instant-screw geometry (which is always computed).
+        vehicle: :class:`~macpherson.description.vehicle.Vehicle` parameters: adds
+            anti-dive/lift/squat and ride rate to the instant-screw geometry (always computed).
         q_start: Configuration to start from (default ``sm.q0``). Its parameter-joint
             coordinates are held: they are the values of the kinematic design variables (a
             perturbed design). Travel stays measured from the *nominal* design wheel-centre

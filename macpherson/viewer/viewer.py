@@ -60,7 +60,7 @@ from meshcat.animation import Animation
 from meshcat.servers.tree import SceneTree, find_node, walk
 
 from macpherson import conventions as cv
-from macpherson.characteristics.features import CHARACTERISTICS
+from macpherson.characteristics.registry import CHARACTERISTICS
 from macpherson.exceptions import OutputPathError, ViewerError
 from macpherson.model.model import Attachment, SuspensionModel
 from macpherson.output.io import write_text_atomic

@@ -8,9 +8,9 @@ import pytest
 
 from macpherson import conventions as cv
 from macpherson.characteristics.features import (
-    GEOMETRIC,
     feature_context,
     feature_jacobian,
+    feature_names,
     features,
     geometric_gradients,
     geometric_values,
@@ -59,7 +59,7 @@ def test_gradients_vs_fd(model, rng):
     assert rel_err(jx, jx_fd) < 1e-7
     g = geometric_gradients(x, ctx)
     h = 1e-7
-    for name in GEOMETRIC:
+    for name in feature_names():
         fd = np.array(
             [
                 (geometric_values(x + h * e, ctx)[name] - geometric_values(x - h * e, ctx)[name])

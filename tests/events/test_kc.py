@@ -9,7 +9,15 @@ import numpy as np
 import pytest
 
 import macpherson as mp
-from macpherson.events import kc as ev
+from macpherson.characteristics.screw import screw_geometry
+from macpherson.description.vehicle import load_vehicle
+from macpherson.events.compliance import compliance_matrix, compliance_sensitivities
+from macpherson.events.loads import load_sensitivities, load_sweep
+from macpherson.events.steering import (
+    steering_ratio_sensitivities,
+    steering_sensitivities,
+    steering_sweep,
+)
 from macpherson.solve.equilibrium import solve_equilibrium, wheel_centre_height
 from macpherson.solve.newton import NewtonOptions
 
@@ -22,18 +30,18 @@ def strut(strut_spec):
 
 
 def test_free_vertical_compliance_is_inverse_wheel_rate(strut):
-    c = ev.compliance_matrix(strut, travel=0.02)
+    c = compliance_matrix(strut, travel=0.02)
     rate = mp.sweep(strut, [0.02]).values["wheel_rate"][0]
     assert c[2, 2] == pytest.approx(1.0 / rate, rel=1e-6)
     # holding the height conditions the free compliance on dz = 0 (Schur complement)
-    held = ev.compliance_matrix(strut, travel=0.02, hold_height=True)
+    held = compliance_matrix(strut, travel=0.02, hold_height=True)
     cond = c - np.outer(c[:, 2], c[2, :]) / c[2, 2]
     assert np.allclose(held, cond, rtol=1e-6, atol=1e-12 * np.abs(c).max())
     assert np.allclose(c, c.T, rtol=1e-6, atol=1e-12 * np.abs(c).max())  # reciprocity
 
 
 def test_held_compliance_vs_finite_difference_loading(strut):
-    held = ev.compliance_matrix(strut, hold_height=True)
+    held = compliance_matrix(strut, hold_height=True)
     sd = strut.create_data()
     z0 = wheel_centre_height(strut, sd, strut.q0)
     eq0 = solve_equilibrium(strut, sd, 0.0)
@@ -68,8 +76,8 @@ def test_held_compliance_vs_finite_difference_loading(strut):
 def test_lateral_load_sweep_matches_compliance(strut):
     """Small loads: the wheel-centre deflection slope of a contact-patch lateral force equals
     the held compliance applied to the equivalent wheel-centre wrench."""
-    ls = ev.load_sweep(strut, "lateral", np.linspace(-100.0, 100.0, 5))
-    held = ev.compliance_matrix(strut, hold_height=True)
+    ls = load_sweep(strut, "lateral", np.linspace(-100.0, 100.0, 5))
+    held = compliance_matrix(strut, hold_height=True)
     sd = strut.create_data()
     eq = solve_equilibrium(strut, sd, 0.0)
     import pinocchio as pin
@@ -86,18 +94,18 @@ def test_lateral_load_sweep_matches_compliance(strut):
 
 
 def test_load_kinds_and_errors(strut):
-    al = ev.load_sweep(strut, "aligning", [-20.0, 0.0, 20.0])
+    al = load_sweep(strut, "aligning", [-20.0, 0.0, 20.0])
     assert np.all(np.isfinite(al.values["toe"]))
     assert al.slopes["centre_z"] == pytest.approx(0.0, abs=1e-12)  # height held
     with pytest.raises(mp.ModelError, match="load kind 'side' is not one of"):
-        ev.load_sweep(strut, "side", [0.0, 1.0])
+        load_sweep(strut, "side", [0.0, 1.0])
     with pytest.raises(mp.ModelError, match="at least two finite levels"):
-        ev.load_sweep(strut, "lateral", [1.0])
+        load_sweep(strut, "lateral", [1.0])
 
 
 def test_steering_ratio_vs_finite_differences_and_geometry(strut):
     h = 1e-4
-    st = ev.steering_sweep(strut, np.array([-h, 0.0, h]))
+    st = steering_sweep(strut, np.array([-h, 0.0, h]))
     fd = (2 * h) / (st.steer[2] - st.steer[0])
     assert st.ratio == pytest.approx(fd, rel=1e-5)
     # geometry: rack motion / steering-arm rotation ~ the perpendicular lever arm of the tie
@@ -114,7 +122,7 @@ def test_steering_ratio_vs_finite_differences_and_geometry(strut):
 
 
 def test_ackermann_needs_symmetric_rack(strut):
-    st = ev.steering_sweep(strut, np.array([-0.02, 0.0, 0.02]))
+    st = steering_sweep(strut, np.array([-0.02, 0.0, 0.02]))
     outer = st.steer > 0
     assert np.all(np.isfinite(st.ackermann_error[outer]))
     assert np.all(np.isnan(st.ackermann_error[~outer]))
@@ -123,14 +131,14 @@ def test_ackermann_needs_symmetric_rack(strut):
 def test_no_rack_raises():
     spec = planar_double_wishbone()
     with pytest.raises(mp.ModelError, match="no <sus:rack>"):
-        ev.steering_sweep(mp.build_model(spec), np.array([0.0]))
+        steering_sweep(mp.build_model(spec), np.array([0.0]))
 
 
 def test_instant_centre_is_arm_line_intersection():
     spec = planar_double_wishbone()
     sm = mp.build_model(spec, mode="kinematic")
     res = mp.sweep(sm, [0.0])
-    g = ev.screw_geometry(sm, res)
+    g = screw_geometry(sm, res)
 
     def line_intersection(a1, b1, a2, b2):
         m = np.array([b1 - a1, a2 - b2]).T
@@ -150,10 +158,10 @@ def test_vehicle_file_errors(tmp_path):
     bad = tmp_path / "v.toml"
     bad.write_text("wheelbase_mm = -5\n")
     with pytest.raises(mp.ModelError, match=r"v\.toml: wheelbase_mm = -5 must be positive"):
-        ev.load_vehicle(bad)
+        load_vehicle(bad)
     bad.write_text('axle = "middle"\n')
     with pytest.raises(mp.ModelError, match="axle = 'middle' must be 'front' or 'rear'"):
-        ev.load_vehicle(bad)
+        load_vehicle(bad)
 
 
 def _perturbed_start(sm, tol, k, h):
@@ -189,13 +197,13 @@ def test_compliance_steer_sensitivity_vs_fd(strut_spec, name):
     tol = load_tolerances(URDF_DIR / "macpherson.tolerances.toml", strut_spec)
     sm = build_sensitivity_model(strut_spec, tol)
     loads = np.linspace(-3000.0, 3000.0, 5)
-    _, slopes = ev.load_sensitivities(sm, tol, ev.load_sweep(sm, "lateral", loads))
+    _, slopes = load_sensitivities(sm, tol, load_sweep(sm, "lateral", loads))
     v = tol.variables[tol.names.index(name)]
     k = v.components[0]
     h = 1e-6 if tol.components[k].site is not None else 1e-5 * v.nominal * v.factor
     (qp, rp), (qm, rm) = _perturbed_start(sm, tol, k, h), _perturbed_start(sm, tol, k, -h)
-    sp = ev.load_sweep(sm, "lateral", loads, q_start=qp, rates=rp, **TIGHT)
-    sn = ev.load_sweep(sm, "lateral", loads, q_start=qm, rates=rm, **TIGHT)
+    sp = load_sweep(sm, "lateral", loads, q_start=qp, rates=rp, **TIGHT)
+    sn = load_sweep(sm, "lateral", loads, q_start=qm, rates=rm, **TIGHT)
     for key in ("toe", "camber", "centre_y"):
         fd = (sp.slopes[key] - sn.slopes[key]) / (2 * h)
         assert slopes[key][k] == pytest.approx(fd, rel=1e-5), key
@@ -210,14 +218,14 @@ def test_steer_angle_sensitivity_vs_fd(strut_spec):
     tol = load_tolerances(URDF_DIR / "macpherson.tolerances.toml", strut_spec)
     sm = build_sensitivity_model(strut_spec, tol)
     rack = np.array([-0.02, 0.0, 0.02])
-    sens = ev.steering_sensitivities(sm, tol, ev.steering_sweep(sm, rack))
+    sens = steering_sensitivities(sm, tol, steering_sweep(sm, rack))
     for name in ("tie_rod_length", "lower_arm_Fx"):
         k = tol.variables[tol.names.index(name)].components[0]
         h = 1e-6
         (qp, _), (qm, _) = _perturbed_start(sm, tol, k, h), _perturbed_start(sm, tol, k, -h)
         fd = (
-            ev.steering_sweep(sm, rack, q_start=qp, **TIGHT).steer
-            - ev.steering_sweep(sm, rack, q_start=qm, **TIGHT).steer
+            steering_sweep(sm, rack, q_start=qp, **TIGHT).steer
+            - steering_sweep(sm, rack, q_start=qm, **TIGHT).steer
         ) / (2 * h)
         assert np.allclose(sens["steer"][:, k], fd, rtol=1e-5, atol=1e-8)
 
@@ -264,15 +272,15 @@ def test_compliance_sensitivities_vs_fd(strut_spec):
 
     tol = load_tolerances(URDF_DIR / "macpherson.tolerances.toml", strut_spec)
     sm = build_sensitivity_model(strut_spec, tol)
-    dc = ev.compliance_sensitivities(sm, tol, travel=0.02)
+    dc = compliance_sensitivities(sm, tol, travel=0.02)
     for name in ("tie_rod_length", "lower_arm_Fy", "bush_C_radial", "bush_G_axial"):
         v = tol.variables[tol.names.index(name)]
         k = v.components[0]
         h = 1e-6 if tol.components[k].site is not None else 1e-5 * v.nominal * v.factor
         (qp, rp), (qm, rm) = _perturbed_start(sm, tol, k, h), _perturbed_start(sm, tol, k, -h)
         fd = (
-            ev.compliance_matrix(sm, travel=0.02, q_start=qp, rates=rp)
-            - ev.compliance_matrix(sm, travel=0.02, q_start=qm, rates=rm)
+            compliance_matrix(sm, travel=0.02, q_start=qp, rates=rp)
+            - compliance_matrix(sm, travel=0.02, q_start=qm, rates=rm)
         ) / (2 * h)
         assert np.max(np.abs(dc[k] - fd)) < 1e-5 * np.max(np.abs(fd)), name
 
@@ -289,8 +297,8 @@ def test_compliance_steer_enters_the_optimization(strut_spec):
 
     tol = load_tolerances(URDF_DIR / "macpherson.tolerances.toml", strut_spec)
     sm = build_sensitivity_model(strut_spec, tol)
-    ls = ev.load_sweep(sm, "lateral", np.linspace(-1000.0, 1000.0, 5))
-    _, slopes = ev.load_sensitivities(sm, tol, ls)
+    ls = load_sweep(sm, "lateral", np.linspace(-1000.0, 1000.0, 5))
+    _, slopes = load_sensitivities(sm, tol, ls)
     mean = np.array([[ls.slopes["toe"]]])
     band = 0.2 * abs(ls.slopes["toe"])
     t0 = np.array([v.tolerance for v in tol.variables])
@@ -321,15 +329,15 @@ def test_steering_ratio_and_ackermann_sensitivities_vs_fd(strut_spec):
     tol = load_tolerances(URDF_DIR / "macpherson.tolerances.toml", strut_spec)
     sm = build_sensitivity_model(strut_spec, tol)
     rack = np.array([-0.02, 0.0, 0.02])
-    ratio = ev.steering_ratio_sensitivities(sm, tol)
-    ack = ev.steering_sensitivities(sm, tol, ev.steering_sweep(sm, rack))["ackermann_error"]
+    ratio = steering_ratio_sensitivities(sm, tol)
+    ack = steering_sensitivities(sm, tol, steering_sweep(sm, rack))["ackermann_error"]
     for name in ("tie_rod_length", "lower_arm_Fx", "ball_T_clearance", "bush_C_radial"):
         v = tol.variables[tol.names.index(name)]
         k = v.components[0]
         h = 1e-6 if tol.components[k].site is not None else 1e-5 * v.nominal * v.factor
         (qp, rp), (qm, rm) = _perturbed_start(sm, tol, k, h), _perturbed_start(sm, tol, k, -h)
-        sp = ev.steering_sweep(sm, rack, q_start=qp, rates=rp, **TIGHT)
-        sn = ev.steering_sweep(sm, rack, q_start=qm, rates=rm, **TIGHT)
+        sp = steering_sweep(sm, rack, q_start=qp, rates=rp, **TIGHT)
+        sn = steering_sweep(sm, rack, q_start=qm, rates=rm, **TIGHT)
         fd = (sp.ratio - sn.ratio) / (2 * h)
         assert ratio[k] == pytest.approx(fd, rel=1e-5, abs=1e-9 * abs(sp.ratio)), name
         fd_ack = (sp.ackermann_error[2] - sn.ackermann_error[2]) / (2 * h)

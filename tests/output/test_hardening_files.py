@@ -14,7 +14,7 @@ import pytest
 
 import macpherson as mp
 from macpherson.description.tolerances import load_tolerances
-from macpherson.events.kc import load_vehicle
+from macpherson.description.vehicle import load_vehicle
 from macpherson.exceptions import FormatError, ModelError, ToleranceFileError
 from macpherson.model.model import build_model
 
