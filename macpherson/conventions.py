@@ -36,6 +36,7 @@ __all__ = [
     "AXES",
     "toe",
     "camber",
+    "camber_projected",
     "camber_gradient",
     "toe_gradient",
     "caster",
@@ -44,6 +45,8 @@ __all__ = [
     "steer_axis_ground_point",
     "scrub_radius",
     "trail",
+    "scrub_radius_iso",
+    "trail_iso",
 ]
 
 AXES = "x rearward, y outboard (right wheel), z up"
@@ -58,6 +61,13 @@ def camber(spin: np.ndarray, side: int) -> np.ndarray:
     """Camber angle [rad] from the outboard spin axis (top outward positive on both sides)."""
     del side  # the outboard end dips for a top-outward wheel on either side
     return np.arctan(-spin[..., 2] / np.sqrt(spin[..., 0] ** 2 + spin[..., 1] ** 2))
+
+
+def camber_projected(spin: np.ndarray, side: int) -> np.ndarray:
+    """Front-view projected camber [rad]: the angle of the spin axis' projection on the
+    vehicle's y-z plane, ``atan(-s_z / (side s_y))`` (top outward positive);
+    ``tan(projected) = tan(camber) / cos(toe)``."""
+    return np.arctan(-spin[..., 2] / (side * spin[..., 1]))
 
 
 def toe_gradient(spin: np.ndarray, side: int) -> np.ndarray:
@@ -110,3 +120,32 @@ def scrub_radius(contact: np.ndarray, axis_ground: np.ndarray, side: int) -> np.
 def trail(contact: np.ndarray, axis_ground: np.ndarray) -> np.ndarray:
     """Mechanical trail [m] (axis point ahead of the contact patch positive; x rearward)."""
     return contact[..., 0] - axis_ground[..., 0]
+
+
+def _ground_axes(spin: np.ndarray, side: int):
+    """The steered wheel's ISO 8855 ground axes in vehicle axes: heading (forward along the
+    wheel plane's ground line) and lateral (outboard, horizontal), x-y components each."""
+    rho = np.sqrt(spin[..., 0] ** 2 + spin[..., 1] ** 2)
+    lateral = (spin[..., 0] / rho, spin[..., 1] / rho)
+    heading = (-side * spin[..., 1] / rho, side * spin[..., 0] / rho)
+    return heading, lateral
+
+
+def scrub_radius_iso(
+    contact: np.ndarray, axis_ground: np.ndarray, spin: np.ndarray, side: int
+) -> np.ndarray:
+    """Scrub radius [m] resolved in the steered wheel's ISO 8855 axes: the ground-plane offset
+    from the axis point to the contact patch along the wheel's lateral (outboard) axis
+    (contact patch outboard positive; equals :func:`scrub_radius` at zero toe)."""
+    d = contact - axis_ground
+    _, lat = _ground_axes(spin, side)
+    return d[..., 0] * lat[0] + d[..., 1] * lat[1]
+
+
+def trail_iso(contact: np.ndarray, axis_ground: np.ndarray, spin: np.ndarray, side: int):
+    """Mechanical trail [m] resolved in the steered wheel's ISO 8855 axes: the ground-plane
+    offset from the contact patch to the axis point along the wheel's heading (axis point
+    ahead positive; equals :func:`trail` at zero toe)."""
+    d = axis_ground - contact
+    head, _ = _ground_axes(spin, side)
+    return d[..., 0] * head[0] + d[..., 1] * head[1]

@@ -481,4 +481,4 @@ def test_a_tables_build_warnings_are_one_line_each_on_stderr(tmp_path):
     assert proc.returncode == 0, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert lines and all(ln.startswith("macpherson sweep: warning: s.toml") for ln in lines)
-    assert any("placeholder" in ln for ln in lines)
+    assert not any("placeholder" in ln for ln in lines)  # no steer axis needed (issue 14)

@@ -52,7 +52,9 @@ SEAT_A, SEAT_B = slice(12, 15), slice(15, 18)
 
 @dataclass(frozen=True)
 class FeatureContext:
-    """Constants the formulas need: side, tyre radius, design references, spring data."""
+    """Constants the formulas need: side, tyre radius, design references, spring data, and
+    the steer axis' mode (:attr:`~macpherson.model.model.SuspensionModel.steer_mode`: the
+    steer-axis characteristics are read off the features only for a ``"fixed"`` axis)."""
 
     side: int
     tyre_radius: float
@@ -60,6 +62,7 @@ class FeatureContext:
     contact0_y: float
     spring_rate: float
     spring_free_length: float
+    steer_mode: str | None = "fixed"
 
 
 def _raw_features(sm: SuspensionModel, sd: SuspensionData) -> np.ndarray:
@@ -97,6 +100,7 @@ def feature_context(sm: SuspensionModel, sd: SuspensionData) -> FeatureContext:
         float(p0[1]),
         ctx.spring_rate,
         ctx.spring_free_length,
+        sm.steer_mode,
     )
 
 
@@ -161,15 +165,21 @@ def feature_jacobian(sm: SuspensionModel, sd: SuspensionData) -> np.ndarray:
     return feature_jacobian_batch(k, jw, rot, point_jacobians(k, jw, rot, tr))[0]
 
 
-def feature_names() -> tuple[str, ...]:
-    """The registered characteristics computed from the features (source ``"features"``)."""
-    return names(source="features")
+def feature_names(ctx: FeatureContext | None = None) -> tuple[str, ...]:
+    """The registered characteristics computed from the features (source ``"features"``); with
+    ``ctx``, those its model has: the steer-axis ones only for a fixed steer axis (for an
+    instantaneous one see :func:`~macpherson.characteristics.steer_axis.instantaneous_values`;
+    without steering there are none)."""
+    out = names(source="features")
+    if ctx is not None and ctx.steer_mode != "fixed":
+        out = tuple(n for n in out if CHARACTERISTICS[n].kind != "steer_axis")
+    return out
 
 
 def geometric_values(x: np.ndarray, ctx: FeatureContext) -> dict[str, np.ndarray]:
-    """Configuration-only characteristics (:func:`feature_names`) from features ``x``
-    (..., 18), SI units: each registered characteristic's own ``value(x, ctx)``."""
-    return {name: CHARACTERISTICS[name].value(x, ctx) for name in feature_names()}
+    """Configuration-only characteristics (:func:`feature_names` of ``ctx``) from features
+    ``x`` (..., 18), SI units: each registered characteristic's own ``value(x, ctx)``."""
+    return {name: CHARACTERISTICS[name].value(x, ctx) for name in feature_names(ctx)}
 
 
 def geometric_gradients(x: np.ndarray, ctx: FeatureContext) -> dict[str, np.ndarray]:
@@ -177,7 +187,7 @@ def geometric_gradients(x: np.ndarray, ctx: FeatureContext) -> dict[str, np.ndar
     rounding)."""
     h = COMPLEX_STEP
     x = np.asarray(x, float)
-    chosen = feature_names()
+    chosen = feature_names(ctx)
     out = {name: np.zeros(x.shape) for name in chosen}
     for k in range(N_FEATURES):
         xc = x.astype(complex)

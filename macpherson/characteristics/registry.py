@@ -62,6 +62,7 @@ VIEWS = {
     "steer": "the steering event's table and CSV (`macpherson steer`)",
     "report": "the console and JSON report of `macpherson sensitivity`",
     "summary": "the K&C summary at the design position (kc_summary, study report)",
+    "viewer": "the value overlay of the viewer's animation",
 }
 
 

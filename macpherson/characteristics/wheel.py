@@ -61,7 +61,7 @@ _feature(
     lambda x, ctx: cv.toe(x[..., SPIN], ctx.side),
     10,
     "ISO 8855 toe angle (toe-in positive)",
-    views="table steer report summary",
+    views="table steer report summary viewer",
 )
 _feature(
     "camber",
@@ -72,8 +72,19 @@ _feature(
     "true inclination of the wheel plane: asin(-s_z) = atan(-s_z / sqrt(s_x^2 + s_y^2))",
     lambda x, ctx: cv.camber(x[..., SPIN], ctx.side),
     20,
-    "ISO 8855 camber angle (inclination of the wheel plane to the vertical)",
-    views="table steer report summary",
+    "ISO 8855 camber angle (inclination of the wheel plane to the vertical): the default",
+    views="table steer report summary viewer",
+)
+_feature(
+    "camber_projected",
+    "deg",
+    _DEG,
+    "top outward positive",
+    "wheel",
+    "front-view projection: atan(-s_z / (side s_y)); tan = tan(camber) / cos(toe)",
+    lambda x, ctx: cv.camber_projected(x[..., SPIN], ctx.side),
+    25,
+    "front-view projection (vehicle y-z plane), as tools that report camber in front view",
 )
 _feature(
     "wheel_centre_dx",
@@ -116,6 +127,7 @@ _feature(
     "|seat b - seat a| of the first spring",
     spring_length,
     100,
+    views="viewer",
 )
 _feature(
     "spring_force",
@@ -139,7 +151,7 @@ register(
         "minus the driving constraint's multiplier",
         "eq. 15: minus the multiplier's design derivative (exact)",
         order=120,
-        views=frozenset(["table", "report", "summary"]),
+        views=frozenset(["table", "report", "summary", "viewer"]),
     )
 )
 register(

@@ -390,8 +390,9 @@ def per(unit: str, denominator: str) -> str:
 
 def print_sweep_table(res: SweepResult, every: int = 1, file=None) -> None:
     file = sys.stdout if file is None else file
-    heads = ["travel"] + [n for n in _SWEEP_COLUMNS]
-    units = ["mm"] + [CHARACTERISTICS[n].unit for n in _SWEEP_COLUMNS]
+    cols = [n for n in _SWEEP_COLUMNS if n in res.values]  # no steer axis: none of its own
+    heads = ["travel"] + cols
+    units = ["mm"] + [CHARACTERISTICS[n].unit for n in cols]
     widths = [max(len(h), len(u) + 2, 8) for h, u in zip(heads, units, strict=True)]
     print(" ".join(h.rjust(w) for h, w in zip(heads, widths, strict=True)), file=file)
     print(" ".join(f"[{u}]".rjust(w) for u, w in zip(units, widths, strict=True)), file=file)
@@ -399,9 +400,7 @@ def print_sweep_table(res: SweepResult, every: int = 1, file=None) -> None:
     if idx[-1] != res.travel.size - 1:
         idx.append(res.travel.size - 1)
     for i in idx:
-        vals = [res.travel[i] * 1e3] + [
-            res.values[n][i] * CHARACTERISTICS[n].factor for n in _SWEEP_COLUMNS
-        ]
+        vals = [res.travel[i] * 1e3] + [res.values[n][i] * CHARACTERISTICS[n].factor for n in cols]
         print(" ".join(f"{v:{w}.3f}" for v, w in zip(vals, widths, strict=True)), file=file)
 
 
@@ -437,10 +436,11 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     every = args.every or (1 if res.travel.size <= 25 else 10)
     print_sweep_table(res, every)
     d = res.design
+    shown = [("toe", "toe"), ("camber", "camber"), ("caster", "caster"), ("kpi", "KPI")]
+    angles = ", ".join(f"{t} {np.degrees(d[n]):.4f} deg" for n, t in shown if n in d)
     print(
-        f"# design: toe {np.degrees(d['toe']):.4f} deg, camber {np.degrees(d['camber']):.4f} "
-        f"deg, caster {np.degrees(d['caster']):.4f} deg, KPI {np.degrees(d['kpi']):.4f} deg, "
-        f"wheel load {d['wheel_load']:.1f} N, wheel rate {d['wheel_rate'] * 1e-3:.3f} N/mm"
+        f"# design: {angles}, wheel load {d['wheel_load']:.1f} N, wheel rate "
+        f"{d['wheel_rate'] * 1e-3:.3f} N/mm"
     )
     for path in wrote:
         print(f"# wrote {path}")
@@ -457,6 +457,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     sm, tol = _load_sensitivity_model(args)
     res = sensitivity_sweep(sm, tol, args.travel)
     travel_mm = res.travel * 1e3
+    report = [n for n in SENSITIVITY_REPORT if n in res.gradient]  # no steer axis: none
     if args.json is not None:  # files first
         out: dict = {
             "mode": res.sweep.mode,
@@ -465,7 +466,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
             "variable_units": [v.unit for v in tol.variables],
             "components": [c.name for c in tol.components],
         }
-        for name in SENSITIVITY_REPORT:
+        for name in report:
             ch = CHARACTERISTICS[name]
             out[column_key(name)] = (res.sweep.values[name] * ch.factor).tolist()
             out[f"d_{name}"] = res.variable_gradient(name).tolist()
@@ -477,7 +478,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
         f"random components) from {tol.path}; {res.sweep.mode} mode; sigma = T/"
         f"{tol.sigma_rule:g}"
     )
-    for name in SENSITIVITY_REPORT:
+    for name in report:
         ch = CHARACTERISTICS[name]
         contrib = res.contributions(name)
         total = contrib.sum(axis=1)

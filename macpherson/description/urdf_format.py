@@ -65,7 +65,7 @@ _ATTRIBUTES = {
     "seat_A": ("link", "xyz"),
     "seat_B": ("link", "xyz"),
     "wheel": ("link", "spin_axis", "tyre_radius", "side", "static_toe", "static_camber"),
-    "steer_axis": (),
+    "steer_axis": ("mode",),
     "lower": ("link", "xyz"),
     "upper": ("link", "xyz"),
     "hardpoint": ("name", "link", "xyz"),
@@ -654,28 +654,44 @@ def parse_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
     )
 
     steer_els = root.findall(_NS + "steer_axis")
-    if len(steer_els) != 1:
-        raise rd.fail(f"exactly one <sus:steer_axis> is needed, found {len(steer_els)}")
-    el = steer_els[0]
-    element = "sus:steer_axis"
-    lo = rd.child(el, _NS + "lower", element)
-    up = rd.child(el, _NS + "upper", element)
-    steer = SteerAxis(
-        need_link(rd.attr(lo, "link", element), element),
-        rd.point(lo.get("xyz", "0 0 0"), "lower xyz", element),
-        need_link(rd.attr(up, "link", element), element),
-        rd.point(up.get("xyz", "0 0 0"), "upper xyz", element),
-    )
+    if len(steer_els) > 1:
+        raise rd.fail(f"at most one <sus:steer_axis>, found {len(steer_els)}")
+    steer = None  # none, or mode="instantaneous": the instantaneous screw axis (with a rack)
     pose = _LinkPoses(joints, roots[0])
-    length = _distance(
-        pose.point(steer.lower_link, steer.lower_xyz), pose.point(steer.upper_link, steer.upper_xyz)
-    )
-    if not length >= MIN_STEER_AXIS:
-        raise rd.fail(
-            f"the lower and upper points are {round(length * 1e3, 4):g} mm apart at the design "
-            f"position: a steer axis needs them at least {MIN_STEER_AXIS * 1e3:g} mm apart",
-            element,
+    if steer_els:
+        el = steer_els[0]
+        element = "sus:steer_axis"
+        mode = el.get("mode", "fixed")
+        if mode not in ("fixed", "instantaneous"):
+            raise rd.fail(f"mode = '{mode}' must be 'fixed' or 'instantaneous'", element)
+        if mode == "instantaneous" and len(el):
+            raise rd.fail(
+                "mode = 'instantaneous' takes no lower/upper points (the axis is the upright's "
+                "instantaneous screw axis under rack motion): remove them or use mode='fixed'",
+                element,
+            )
+        if mode == "instantaneous" and not root.findall(_NS + "rack"):
+            raise rd.fail("mode = 'instantaneous' needs a <sus:rack> to steer with", element)
+    if steer_els and steer_els[0].get("mode", "fixed") == "fixed":
+        lo = rd.child(el, _NS + "lower", element)
+        up = rd.child(el, _NS + "upper", element)
+        steer = SteerAxis(
+            need_link(rd.attr(lo, "link", element), element),
+            rd.point(lo.get("xyz", "0 0 0"), "lower xyz", element),
+            need_link(rd.attr(up, "link", element), element),
+            rd.point(up.get("xyz", "0 0 0"), "upper xyz", element),
         )
+        length = _distance(
+            pose.point(steer.lower_link, steer.lower_xyz),
+            pose.point(steer.upper_link, steer.upper_xyz),
+        )
+        if not length >= MIN_STEER_AXIS:
+            raise rd.fail(
+                f"the lower and upper points are {round(length * 1e3, 4):g} mm apart at the "
+                f"design position: a steer axis needs them at least {MIN_STEER_AXIS * 1e3:g} mm "
+                "apart",
+                element,
+            )
     for sp in springs:
         length = _distance(pose.point(sp.link_a, sp.point_a), pose.point(sp.link_b, sp.point_b))
         if not length >= MIN_STEER_AXIS:

@@ -21,6 +21,7 @@ from macpherson.characteristics.features import (
     geometric_gradients,
     geometric_values,
 )
+from macpherson.characteristics.steer_axis import instantaneous_values
 from macpherson.events.rig import reference_equilibrium
 from macpherson.exceptions import ModelError
 from macpherson.model.model import SuspensionModel
@@ -159,6 +160,14 @@ def load_sweep(
         rot[i] = pin.log3(sd.data.oMi[sm.wheel_centre.joint].rotation @ r0.T)
         wl[i] = eq.wheel_load
     values = geometric_values(xs, ctx)
+    if sm.steer_mode == "instantaneous":  # the kingpin at each loaded equilibrium
+        inst = [
+            instantaneous_values(
+                sm, sd, e.q, e.lam, xs[i], ctx, rates=rates, loads=load_array(kind, loads[i])
+            )
+            for i, e in enumerate(eqs)
+        ]
+        values.update({k: np.array([v[k] for v in inst]) for k in inst[0]})
     values["wheel_load"] = wl
     centre = xs[:, 0:3]
     slopes = {

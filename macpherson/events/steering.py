@@ -20,6 +20,7 @@ from macpherson.characteristics.features import (
     geometric_gradients,
     geometric_values,
 )
+from macpherson.characteristics.steer_axis import instantaneous_values
 from macpherson.description.vehicle import Vehicle
 from macpherson.events.rig import design_batch, reference_equilibrium
 from macpherson.exceptions import ModelError
@@ -160,6 +161,10 @@ def steering_sweep(
             xs[i] = features(sm, sd, eq.q)
             r_prev = rack[i]
     values = geometric_values(xs, ctx)
+    if sm.steer_mode == "instantaneous":  # the kingpin at each steered equilibrium
+        q_all = np.array([e.q for e in eqs])
+        lam_all = np.array([e.lam for e in eqs])
+        values.update(instantaneous_values(sm, sd, q_all, lam_all, xs, ctx, rates=rates))
     toe0 = float(geometric_values(x0, ctx)["toe"])
     steer = sm.side * (values["toe"] - toe0)
     dsteer = sm.side * float(geometric_gradients(x0, ctx)["toe"] @ dx0)

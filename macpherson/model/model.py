@@ -156,11 +156,16 @@ class SuspensionModel:
         closures, bushings, springs: Force elements and loop closures.
         wheel_centre: Wheel-centre frame (its origin is the wheel centre).
         spin_axis: Outboard spin axis in the wheel-centre joint frame (unit).
-        steer_lower, steer_upper: Steer-axis points.
+        steer_lower, steer_upper: Steer-axis points (the wheel centre, twice, without a fixed
+            axis).
         contact_patch: The contact patch centre at the design configuration, as a point
             fixed in the wheel (where static load events apply their forces).
         link_frames: Every link's attachment (joint and link frame in the joint frame).
         tyre_radius: [m]; side: +1 right wheel, -1 left.
+        steer_mode: ``"fixed"``: the steer axis of ``sus:steer_axis`` (two points fixed in
+            bodies); ``"instantaneous"``: the upright's instantaneous screw axis under rack
+            motion (no fixed axis, a rack); ``None``: no steering (no axis, no rack): no
+            steer-axis characteristics.
     """
 
     spec: SuspensionSpec
@@ -181,6 +186,7 @@ class SuspensionModel:
     link_frames: dict = field(repr=False)
     tyre_radius: float = 0.3
     side: int = 1
+    steer_mode: str | None = "fixed"
     kernel: object = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
@@ -600,8 +606,13 @@ def _build(
     w = spec.wheel
     wheel = att(w.link, target="wheel")
     sa = spec.steer_axis
-    steer_lower = att(sa.lower_link, sa.lower_xyz, target="steer:lower")
-    steer_upper = att(sa.upper_link, sa.upper_xyz, target="steer:upper")
+    if sa is not None:
+        steer_lower = att(sa.lower_link, sa.lower_xyz, target="steer:lower")
+        steer_upper = att(sa.upper_link, sa.upper_xyz, target="steer:upper")
+        steer_mode = "fixed"
+    else:  # the feature slots hold the wheel centre (no axis): see steer_mode
+        steer_lower = steer_upper = wheel
+        steer_mode = "instantaneous" if spec.rack is not None else None
     # a site whose entity this mode does not use (a bushing frame in kinematic mode): a
     # parameter joint that moves nothing (its derivatives are zero)
     for s in parameter_sites:
@@ -661,4 +672,5 @@ def _build(
         link_frames=link_frames,
         tyre_radius=w.tyre_radius,
         side=w.side,
+        steer_mode=steer_mode,
     )

@@ -27,10 +27,12 @@ from macpherson.characteristics.features import (
     feature_jacobian_batch,
     feature_names,
     features,
+    features_batch,
     geometric_gradients,
 )
 from macpherson.characteristics.registry import CHARACTERISTICS, names
 from macpherson.characteristics.screw import knuckle_twist, screw_arrays
+from macpherson.characteristics.steer_axis import axis_values, instantaneous_features, rack_twist
 from macpherson.description.spec import SuspensionSpec
 from macpherson.description.tolerances import ToleranceSpec
 from macpherson.exceptions import ModelError
@@ -50,6 +52,7 @@ __all__ = [
     "sensitivity_sweep",
     "equilibrium_sensitivities",
     "solution_sensitivities",
+    "instantaneous_axis_sensitivities",
     "check_sites",
     "design_assembly",
     "design_inputs",
@@ -297,6 +300,8 @@ def sensitivity_sweep(
     grads = geometric_gradients(res.features, ctx)  # all positions at once
     out = {name: np.einsum("nf,nfc->nc", grads[name], dx) for name in grads}
     out["wheel_load"] = dload
+    if ctx.steer_mode == "instantaneous":
+        out.update(instantaneous_axis_sensitivities(sm, sd, res.q, res.lam, tol, ctx))
     if travel_derivatives:
         out.update(travel_derivative_sensitivities(sm, sd, res.q, res.lam, tol, ctx, vehicle))
     return SensitivityResult(res, tol, out)
@@ -347,8 +352,6 @@ def design_assembly(
     fac = lu_factor(kkt, travel=travel)
     sol = -fac.solve(_design_rhs(sm, asm.tangent, asm.phi_q, asm.aux, tol))
     return jw, rot, tr, kkt, asm.aux, sol, fac
-
-
 
 
 _H = COMPLEX_STEP  # complex-step size (exact to rounding: no subtraction)
@@ -441,12 +444,47 @@ def travel_derivative_sensitivities(
     return out
 
 
-def design_inputs(sm: SuspensionModel, tol: ToleranceSpec, jw, rot, tr, lam, sol, c: int):
+def instantaneous_axis_sensitivities(
+    sm: SuspensionModel,
+    sd: SuspensionData,
+    q: np.ndarray,
+    lam: np.ndarray,
+    tol: ToleranceSpec,
+    ctx,
+    *,
+    rates=None,
+) -> dict[str, np.ndarray]:
+    """Exact design sensitivities (n, n_components) of the steer-axis characteristics of an
+    instantaneous steer axis (:mod:`macpherson.characteristics.steer_axis`) at n equilibria
+    (of a design with bushing ``rates``, default nominal): the rack twist
+    (``KKT t = -[R_r; Phi_r]``) and the features carried through the complex step along the
+    solution's own design derivative (:func:`design_inputs`, as
+    :func:`travel_derivative_sensitivities`); exact to rounding."""
+    jw, rot, tr, _, aux, sol, _ = design_assembly(sm, sd, q, lam, tol, rates=rates)
+    dx = feature_derivatives(sm, jw, rot, aux, sol, tol)
+    x = features_batch(sm.kernel, rot, tr)
+    out: dict[str, np.ndarray] = {}
+    for c in range(len(tol.components)):
+        jwc, rotc, trc, lamc, rc = design_inputs(sm, tol, jw, rot, tr, lam, sol, c, rates)
+        tw = rack_twist(sm, jwc, rotc, trc, lamc, rates=rc)
+        vals = axis_values(instantaneous_features(x + 1j * _H * dx[:, :, c], tw), ctx)
+        for key, val in vals.items():
+            out.setdefault(key, np.zeros((q.shape[0], len(tol.components))))[:, c] = (
+                np.imag(val) / _H
+            )
+    return out
+
+
+def design_inputs(
+    sm: SuspensionModel, tol: ToleranceSpec, jw, rot, tr, lam, sol, c: int, rates=None
+):
     """Complex-step inputs of the batched assembly for design component ``c``: Jacobians,
     placements and multipliers moved by ``i h`` along the solution's design derivative
-    ``sol[:, :, c]`` (eq. 15), and the bushing rates with ``i h`` on that component's rate.
+    ``sol[:, :, c]`` (eq. 15), and the bushing rates (the nominal ones, or the design's
+    ``rates`` (n, n_bushings, 3) each or (n_bushings, 3)) with ``i h`` on that component's rate.
 
-    Returns ``(jw, rot, tr, lam, rates)``, complex (``rates`` is None for a kinematic one)."""
+    Returns ``(jw, rot, tr, lam, rates)``, complex (``rates`` is the design's ``rates`` for a
+    kinematic component, None at nominal)."""
     kern = sm.kernel
     a = sm.active
     n = jw.shape[0]
@@ -456,11 +494,11 @@ def design_inputs(sm: SuspensionModel, tol: ToleranceSpec, jw, rot, tr, lam, sol
     if comp.site is not None:
         u[:, sm.parameters] += tol.site_matrix()[:, c]
     djw, drot, dtr = _input_directions(sm, jw, rot, tr, u)
-    rates = None
     index = {b.name: i for i, b in enumerate(sm.bushings)}
     if comp.bushing is not None and comp.bushing in index:
-        kt = np.broadcast_to(kern.b_kt, (n,) + kern.b_kt.shape).astype(complex)
-        kr = np.broadcast_to(kern.b_kr, (n,) + kern.b_kr.shape).astype(complex)
+        kt0, kr0 = (kern.b_kt, kern.b_kr) if rates is None else rates
+        kt = np.broadcast_to(kt0, (n,) + kern.b_kt.shape).astype(complex)
+        kr = np.broadcast_to(kr0, (n,) + kern.b_kr.shape).astype(complex)
         for ax in comp.axes:
             (kt if comp.translational else kr)[:, index[comp.bushing], ax] += 1j * _H
         rates = (kt, kr)

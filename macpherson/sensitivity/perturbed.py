@@ -25,11 +25,13 @@ from macpherson.characteristics.features import (
     geometric_gradients,
     geometric_values,
 )
+from macpherson.characteristics.steer_axis import instantaneous_values
 from macpherson.description.tolerances import ToleranceSpec
 from macpherson.model.model import SuspensionModel
 from macpherson.sensitivity.direct import (
     check_sites,
     feature_sensitivities,
+    instantaneous_axis_sensitivities,
     solution_sensitivities,
 )
 from macpherson.solve.assembly import placements
@@ -227,7 +229,10 @@ class PositionModel:
         )
         self.n_solves += n
         rot, tr = placements(sm.kernel, sm.model, self.sd.data, sol.q)
-        out = geometric_values(features_batch(sm.kernel, rot, tr), self.ctx)
+        xf = features_batch(sm.kernel, rot, tr)
+        out = geometric_values(xf, self.ctx)
+        if sm.steer_mode == "instantaneous":  # the kingpin of each design
+            out.update(instantaneous_values(sm, self.sd, sol.q, sol.lam, xf, self.ctx, rates=rates))
         out["wheel_load"] = -sol.lam[:, -1]
         return out
 
@@ -235,8 +240,13 @@ class PositionModel:
         self, x: np.ndarray, *, start: tuple[np.ndarray, Equilibrium] | None = None
     ) -> dict[str, float]:
         """Characteristics (SI) of design ``x`` (``start`` as for :meth:`solve`)."""
-        eq, _ = self.solve(x, start=start)
-        vals = geometric_values(features(self.sm, self.sd, eq.q), self.ctx)
+        eq, rates = self.solve(x, start=start)
+        xf = features(self.sm, self.sd, eq.q)
+        vals = geometric_values(xf, self.ctx)
+        if self.sm.steer_mode == "instantaneous":
+            vals.update(
+                instantaneous_values(self.sm, self.sd, eq.q, eq.lam, xf, self.ctx, rates=rates)
+            )
         out = {k: float(v) for k, v in vals.items()}
         out["wheel_load"] = eq.wheel_load
         return out
@@ -249,6 +259,14 @@ class PositionModel:
         vals["wheel_load"] = eq.wheel_load
         g = geometric_gradients(xf, self.ctx)
         grads = {k: g[k] @ dx for k in g}
+        if self.sm.steer_mode == "instantaneous":
+            sm, q, lam = self.sm, eq.q[None], eq.lam[None]
+            inst = instantaneous_values(sm, self.sd, eq.q, eq.lam, xf, self.ctx, rates=rates)
+            vals.update({k: float(v) for k, v in inst.items()})
+            g1 = instantaneous_axis_sensitivities(
+                sm, self.sd, q, lam, self.tol, self.ctx, rates=rates
+            )
+            grads.update({k: v[0] for k, v in g1.items()})
         grads["wheel_load"] = dload
         return vals, grads
 

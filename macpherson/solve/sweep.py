@@ -22,6 +22,7 @@ from macpherson.characteristics.features import (
 )
 from macpherson.characteristics.registry import CHARACTERISTICS
 from macpherson.characteristics.screw import knuckle_twist, screw_arrays
+from macpherson.characteristics.steer_axis import instantaneous_values
 from macpherson.exceptions import AssemblyError
 from macpherson.model.model import SuspensionData, SuspensionModel
 from macpherson.solve.assembly import placements
@@ -253,6 +254,9 @@ def sweep(
     jw0 = np.reshape(sd.data.J, (6, sm.nv))
     geo0 = screw_arrays(sm, x0, knuckle_twist(sm, jw0, dv0), [design["wheel_rate"]], vehicle)
     design.update({k: float(v[0]) for k, v in geo0.items()})
+    if sm.steer_mode == "instantaneous":  # the kingpin: the upright's screw axis under rack
+        inst0 = instantaneous_values(sm, sd, eq0.q, eq0.lam, x0, ctx, rates=rates)
+        design.update({k: float(v) for k, v in inst0.items()})
 
     order = np.argsort(travel)
     branches = (order[travel[order] >= 0.0], order[travel[order] < 0.0][::-1])
@@ -320,6 +324,8 @@ def sweep(
     values["wheel_load"] = -lam_out[:, -1]
     values["wheel_rate"] = rate
     values.update(screw_arrays(sm, x_out, twists, rate, vehicle))
+    if sm.steer_mode == "instantaneous":
+        values.update(instantaneous_values(sm, sd, q_out, lam_out, x_out, ctx, rates=rates))
     warnings = ()
     if checks:
         from macpherson.solve.physical_checks import check_sweep

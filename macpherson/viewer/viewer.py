@@ -60,7 +60,7 @@ from meshcat.animation import Animation
 from meshcat.servers.tree import SceneTree, find_node, walk
 
 from macpherson import conventions as cv
-from macpherson.characteristics.registry import CHARACTERISTICS
+from macpherson.characteristics.registry import CHARACTERISTICS, names
 from macpherson.exceptions import OutputPathError, ViewerError
 from macpherson.model.model import Attachment, SuspensionModel
 from macpherson.output.io import write_text_atomic
@@ -124,7 +124,7 @@ _COLOURS = {
 }
 _GHOST_COLOURS = (0xE53935, 0x1E88E5, 0x43A047, 0xFB8C00, 0x8E24AA, 0x00897B)
 #: Characteristics shown in the static HTML's overlay, in that order.
-_OVERLAY = ("toe", "camber", "caster", "kpi", "spring_length", "wheel_load")
+_OVERLAY = names(view="viewer")  # the registry's viewer overlay
 
 
 # ----------------------------------------------------------------------------- geometry
@@ -379,11 +379,14 @@ def frame_transforms(model: SuspensionModel, data, q: np.ndarray) -> dict[str, n
     centre = point(model.wheel_centre)
     spin = omi[model.wheel_centre.joint].rotation @ model.spin_axis
     contact = cv.contact_point(centre, spin, model.tyre_radius)
-    lower, upper = point(model.steer_lower), point(model.steer_upper)
-    k = upper - lower
-    u = k / np.linalg.norm(k)
-    below = (lower[2] - contact[2]) / u[2] if u[2] > 1e-6 else 0.1  # down to the ground
-    out[_node("steer_axis")] = _segment(lower - below * u, upper + _STEER_EXT_UP * u)
+    if model.steer_mode == "fixed":
+        lower, upper = point(model.steer_lower), point(model.steer_upper)
+        k = upper - lower
+        u = k / np.linalg.norm(k)
+        below = (lower[2] - contact[2]) / u[2] if u[2] > 1e-6 else 0.1  # down to the ground
+        out[_node("steer_axis")] = _segment(lower - below * u, upper + _STEER_EXT_UP * u)
+    else:  # no axis fixed in a body to draw (instantaneous, or no steering)
+        out[_node("steer_axis")] = _segment(contact, contact)
     start = centre - _SPIN_BEFORE * spin
     out[_node("spin_axis")] = _segment(start, start + _SPIN_LENGTH * spin)
     out[_node("ground")] = _translation(contact)

@@ -49,7 +49,7 @@ def _wheel_centre_dz() -> Characteristic:
 
 
 def test_every_characteristic_is_complete():
-    assert list(CHARACTERISTICS)[:6] == ["toe", "camber", "caster", "kpi", "scrub_radius", "trail"]
+    assert list(CHARACTERISTICS)[:2] == ["toe", "camber"]  # report order
     for name, ch in CHARACTERISTICS.items():
         assert ch.name == name and ch.kind in KINDS and ch.source in SOURCES, name
         assert ch.unit and ch.factor > 0 and ch.sign and ch.formula and ch.gradient, name
@@ -117,3 +117,13 @@ def test_a_registered_characteristic_appears_everywhere(tmp_path):
     # not left registered
     assert name not in CHARACTERISTICS
     assert name not in mp.sweep(sm, [0.0]).values
+
+
+def test_every_characteristic_is_in_the_conventions_doc():
+    """docs/conventions.md's table lists every registered characteristic with its unit and
+    sign (names, signs and standards are stated there and in the registry)."""
+    text = (URDF_DIR.parent / "docs" / "conventions.md").read_text()
+    for name, ch in CHARACTERISTICS.items():
+        row = [ln for ln in text.splitlines() if ln.startswith(f"| `{name}` |")]
+        assert row, name
+        assert f"| {ch.unit} |" in row[0] and ch.sign in row[0], name

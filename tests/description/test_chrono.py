@@ -150,8 +150,7 @@ def test_semi_trailing_arm_import(tmp_path):
     rotation about the pivot axis; the kinematic sweep is compared exactly once the one-DOF
     kinetics bug (issue 14, item 5) is fixed."""
     d = json.loads((DATA / "SemiTrailingArm.json").read_text())
-    with pytest.warns(HardpointWarning, match=r"sus:steer_axis is a placeholder"):
-        text = build_urdf(load_chrono(DATA / "SemiTrailingArm.json").table)
+    text = build_urdf(load_chrono(DATA / "SemiTrailingArm.json").table)
     out = tmp_path / "sta.urdf"
     out.write_text(text)
     spec = mp.load_spec(out)

@@ -192,6 +192,6 @@ def test_semi_trailing_arm_table_refuses_a_rack():
     with pytest.raises(FormatError, match=r"rack: template 'semi_trailing_arm' has no steering"):
         build_urdf(parse_hardpoints(d, path="sta.toml"))
     del d["rack"]
-    with pytest.warns(mp.description.HardpointWarning, match=r"placeholder"):
-        spec = mp.parse_spec(build_urdf(parse_hardpoints(d, path="sta.toml")))
+    spec = mp.parse_spec(build_urdf(parse_hardpoints(d, path="sta.toml")))
+    assert spec.steer_axis is None  # no steering: no steer axis (issue 14 item 5)
     assert [b.name for b in spec.bushings] == ["PO", "PI"]

@@ -3,20 +3,15 @@ and PI (inner) on the body; the wheel's motion is a rotation about the pivot axi
 (a pure trailing arm when the axis is parallel to y). One degree of freedom, no steering;
 coil spring S0 (body) - S1 (arm).
 
-Kinematic mode: a revolute about PO-PI at PO, PI adds nothing. This format still requires a
-``sus:steer_axis``; a trailing arm has none, so the file carries a placeholder (vertical
-through the wheel centre) and the build warns that steer-axis characteristics of this file
-are not meaningful (issue 14, item 5 makes the element optional).
+Kinematic mode: a revolute about PO-PI at PO, PI adds nothing. No ``sus:steer_axis`` and no
+rack: the file has no steer-axis characteristics (caster, KPI, scrub, trail are absent).
 """
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 
 from macpherson.description.hardpoints import HardpointTable
-from macpherson.description.sanity import HardpointWarning
 from macpherson.description.templates.base import (
     Point,
     Template,
@@ -55,13 +50,6 @@ def build(table: HardpointTable) -> str:
     """URDF text of a semi-trailing arm from ``table`` (project frame, SI)."""
     PO, PI, A = (table.point(k) for k in ("PO", "PI", "A"))
     E, S0, S1 = table.wheel.centre, table.spring.upper, table.spring.lower
-    warnings.warn(
-        f"{table.path}: semi_trailing_arm has no steer axis; the file's sus:steer_axis is a "
-        "placeholder (vertical through the wheel centre): its caster, KPI, scrub and trail "
-        "are not meaningful",
-        HardpointWarning,
-        stacklevel=3,
-    )
     side = "right" if table.side > 0 else "left"
     out: list[str] = []
     w = out.append
@@ -124,12 +112,7 @@ def build(table: HardpointTable) -> str:
     w("  </sus:coil_spring>\n\n")
     w("  <!-- Wheel: centre = origin of link wheel, spin axis in that link, tyre radius. -->\n")
     w(wheel_element(table))
-    w("  <!-- Placeholder: a trailing arm has no steer axis, this format still needs one.\n")
-    w("       Vertical through the wheel centre; its characteristics are not meaningful. -->\n")
-    w("  <sus:steer_axis>\n")
-    w(f'    <sus:lower link="arm" xyz="{fmt(E - PO - [0, 0, 0.1])}"/>\n')
-    w(f'    <sus:upper link="arm" xyz="{fmt(E - PO + [0, 0, 0.1])}"/>\n')
-    w("  </sus:steer_axis>\n\n")
+    w("  <!-- No sus:steer_axis and no rack: a trailing arm does not steer. -->\n\n")
     w("  <!-- Hardpoints (for reports and the viewer). -->\n")
     w(
         hardpoint_lines(
