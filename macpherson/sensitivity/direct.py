@@ -177,7 +177,16 @@ def _chain_features(
 
 
 def check_sites(sm: SuspensionModel, tol: ToleranceSpec) -> None:
-    """Refuse a model not built with ``tol``'s parameter sites (:class:`ModelError`)."""
+    """Refuse a model not built with ``tol``'s parameter sites, or limits on steer-axis
+    characteristics of a corner that does not steer (:class:`ModelError`)."""
+    if sm.steer_mode is None:
+        steer = [lim.characteristic for lim in tol.limits]
+        steer = [n for n in steer if CHARACTERISTICS[n].kind == "steer_axis"]
+        if steer:
+            raise ModelError(
+                f"{tol.path}: [limits] {', '.join(steer)}: {sm.spec.path} has no steer axis "
+                "and no rack (the corner does not steer): remove these limits"
+            )
     if len(sm.parameter_sites) != len(tol.parameter_sites) or any(
         a.name != b.name for a, b in zip(sm.parameter_sites, tol.parameter_sites, strict=True)
     ):

@@ -23,9 +23,10 @@ from macpherson.characteristics.steer_axis import (
     steer_axis_names,
 )
 from macpherson.description import build_urdf, load_hardpoints, parse_hardpoints
+from macpherson.description.tolerances import parse_tolerances
 from macpherson.description.urdf_format import parse_spec
 from macpherson.events.steering import steering_sweep
-from macpherson.exceptions import FormatError
+from macpherson.exceptions import FormatError, ModelError
 from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
 from macpherson.solve.newton import NewtonOptions
 
@@ -270,6 +271,19 @@ def test_no_rack_no_steering_characteristics():
         assert f"{k}_mm" not in res.to_dict() and f"{k}_deg" not in res.to_dict()
     assert {"toe", "camber", "camber_projected", "bump_steer"} <= res.values.keys()
     assert np.all(np.isfinite(res.values["toe"]))
+    bush = {"kind": "bushing_radial", "element": "PO", "unit": "N/mm"}
+    data = {
+        "sigma_rule": 3.0,
+        "limits": {"toe": {"band": 0.2, "unit": "deg"}},
+        "variable": [{"name": "po_radial", **bush, "nominal": 1e4, "tolerance": 1e3}],
+    }
+    tol = parse_tolerances(data, spec, path="sta.tolerances.toml")
+    sens = sensitivity_sweep(build_sensitivity_model(spec, tol), tol, [-0.02, 0.0, 0.02])
+    assert "toe" in sens.gradient and not set(steer_axis_names()) & sens.gradient.keys()
+    data["limits"]["caster"] = {"band": 0.1, "unit": "deg"}
+    tol = parse_tolerances(data, spec, path="sta.tolerances.toml")
+    with pytest.raises(ModelError, match=r"\[limits\] caster: <semi_trailing_arm> has no steer"):
+        sensitivity_sweep(build_sensitivity_model(spec, tol), tol, [0.0])
 
 
 def test_steer_axis_element_errors():
