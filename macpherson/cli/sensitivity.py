@@ -7,7 +7,7 @@ import argparse
 
 import numpy as np
 
-from macpherson.characteristics.features import CHARACTERISTICS
+from macpherson.characteristics.registry import CHARACTERISTICS, column_key, names
 from macpherson.cli.args import (
     add_model_args,
     add_output,
@@ -21,7 +21,7 @@ from macpherson.output.io import write_json
 __all__ = ["add_sensitivity_parser", "SENSITIVITY_REPORT"]
 
 #: Characteristics reported by ``macpherson sensitivity``.
-SENSITIVITY_REPORT = ("toe", "camber", "caster", "kpi", "wheel_load")
+SENSITIVITY_REPORT = names(view="report")
 
 
 def add_sensitivity_parser(sub) -> argparse.ArgumentParser:
@@ -47,6 +47,7 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
     sm, tol = load_sensitivity_model(args)
     res = sensitivity_sweep(sm, tol, args.travel)
     travel_mm = res.travel * 1e3
+    report = [n for n in SENSITIVITY_REPORT if n in res.gradient]  # no steer axis: none
     if args.json is not None:  # files first
         out: dict = {
             "mode": res.sweep.mode,
@@ -55,20 +56,19 @@ def _cmd_sensitivity(args: argparse.Namespace) -> int:
             "variable_units": [v.unit for v in tol.variables],
             "components": [c.name for c in tol.components],
         }
-        for name in SENSITIVITY_REPORT:
+        for name in report:
             ch = CHARACTERISTICS[name]
-            unit = ch.unit.replace("/", "_per_")
-            out[f"{name}_{unit}"] = (res.sweep.values[name] * ch.factor).tolist()
+            out[column_key(name)] = (res.sweep.values[name] * ch.factor).tolist()
             out[f"d_{name}"] = res.variable_gradient(name).tolist()
             out[f"d_{name}_components"] = res.gradient_file_units(name).tolist()
-            out[f"std_{name}_{unit}"] = (res.std(name) * ch.factor).tolist()
+            out[column_key(name, prefix="std_")] = (res.std(name) * ch.factor).tolist()
         write_json(args.json, out)
     print(
         f"# {sm.spec.name}: {len(tol.variables)} design variables ({len(tol.components)} "
         f"random components) from {tol.path}; {res.sweep.mode} mode; sigma = T/"
         f"{tol.sigma_rule:g}"
     )
-    for name in SENSITIVITY_REPORT:
+    for name in report:
         ch = CHARACTERISTICS[name]
         contrib = res.contributions(name)
         total = contrib.sum(axis=1)

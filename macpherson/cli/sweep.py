@@ -11,7 +11,7 @@ import sys
 
 import numpy as np
 
-from macpherson.characteristics.features import CHARACTERISTICS
+from macpherson.characteristics.registry import CHARACTERISTICS, column_key, names
 from macpherson.cli.args import (
     add_model_args,
     add_output,
@@ -25,22 +25,8 @@ from macpherson.solve.sweep import SweepResult, sweep
 
 __all__ = ["add_sweep_parser", "print_sweep_table", "SWEEP_COLUMNS"]
 
-#: Characteristics in the terminal table, in that order.
-SWEEP_COLUMNS = (
-    "toe",
-    "camber",
-    "caster",
-    "kpi",
-    "scrub_radius",
-    "trail",
-    "wheel_centre_dx",
-    "wheel_centre_dy",
-    "spring_force",
-    "wheel_load",
-    "wheel_rate",
-    "roll_centre_height",
-    "roll_camber",
-)
+#: Characteristics in the terminal table, in that order (the registry's "table" view).
+SWEEP_COLUMNS = names(view="table")
 
 
 def add_sweep_parser(sub) -> argparse.ArgumentParser:
@@ -66,8 +52,9 @@ def print_sweep_table(res: SweepResult, *, every: int = 1, file=None) -> None:
     """Print the :data:`SWEEP_COLUMNS` of a sweep in engineering units, every ``every``-th
     position and always the last one."""
     file = sys.stdout if file is None else file
-    heads = ["travel"] + [n for n in SWEEP_COLUMNS]
-    units = ["mm"] + [CHARACTERISTICS[n].unit for n in SWEEP_COLUMNS]
+    cols = [n for n in SWEEP_COLUMNS if n in res.values]  # no steer axis: none of its own
+    heads = ["travel"] + cols
+    units = ["mm"] + [CHARACTERISTICS[n].unit for n in cols]
     widths = [max(len(h), len(u) + 2, 8) for h, u in zip(heads, units, strict=True)]
     print(" ".join(h.rjust(w) for h, w in zip(heads, widths, strict=True)), file=file)
     print(" ".join(f"[{u}]".rjust(w) for u, w in zip(units, widths, strict=True)), file=file)
@@ -75,14 +62,12 @@ def print_sweep_table(res: SweepResult, *, every: int = 1, file=None) -> None:
     if idx[-1] != res.travel.size - 1:
         idx.append(res.travel.size - 1)
     for i in idx:
-        vals = [res.travel[i] * 1e3] + [
-            res.values[n][i] * CHARACTERISTICS[n].factor for n in SWEEP_COLUMNS
-        ]
+        vals = [res.travel[i] * 1e3] + [res.values[n][i] * CHARACTERISTICS[n].factor for n in cols]
         print(" ".join(f"{v:{w}.3f}" for v, w in zip(vals, widths, strict=True)), file=file)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from macpherson.events.kc import load_vehicle
+    from macpherson.description.vehicle import load_vehicle
 
     sm = load_model(args)
     vehicle = load_vehicle(args.vehicle) if args.vehicle else None
@@ -98,7 +83,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             + [float(res.values[n][i] * CHARACTERISTICS[n].factor) for n in names]
             for i in range(res.travel.size)
         )
-        keys = [CHARACTERISTICS[n].key for n in names]
+        keys = [column_key(n) for n in names]
         wrote.append(write_csv(args.csv, ["travel_mm"] + keys, rows))
     print(f"# {sm.spec.name} ({sm.spec.path}), {res.mode} mode, {res.travel.size} positions")
     print(
@@ -108,10 +93,11 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     every = args.every or (1 if res.travel.size <= 25 else 10)
     print_sweep_table(res, every=every)
     d = res.design
+    shown = [("toe", "toe"), ("camber", "camber"), ("caster", "caster"), ("kpi", "KPI")]
+    angles = ", ".join(f"{t} {np.degrees(d[n]):.4f} deg" for n, t in shown if n in d)
     print(
-        f"# design: toe {np.degrees(d['toe']):.4f} deg, camber {np.degrees(d['camber']):.4f} "
-        f"deg, caster {np.degrees(d['caster']):.4f} deg, KPI {np.degrees(d['kpi']):.4f} deg, "
-        f"wheel load {d['wheel_load']:.1f} N, wheel rate {d['wheel_rate'] * 1e-3:.3f} N/mm"
+        f"# design: {angles}, wheel load {d['wheel_load']:.1f} N, wheel rate "
+        f"{d['wheel_rate'] * 1e-3:.3f} N/mm"
     )
     for path in wrote:
         print(f"# wrote {path}")

@@ -15,13 +15,14 @@ import numpy as np
 import pinocchio as pin
 
 from macpherson.characteristics.features import (
-    CHARACTERISTICS,
     feature_context,
     features,
     features_batch,
     geometric_values,
 )
-from macpherson.events.kc import knuckle_twist, screw_arrays
+from macpherson.characteristics.registry import CHARACTERISTICS
+from macpherson.characteristics.screw import knuckle_twist, screw_arrays
+from macpherson.characteristics.steer_axis import instantaneous_values
 from macpherson.exceptions import AssemblyError
 from macpherson.model.model import SuspensionData, SuspensionModel
 from macpherson.solve.assembly import placements
@@ -231,8 +232,8 @@ def sweep(
         visitor: Called as ``visitor(index, equilibrium, dsol_dtravel, data)`` at each
             converged position, while ``data`` holds the Newton matrix factorized at the
             solution's last iterate.
-        vehicle: :class:`~macpherson.events.kc.Vehicle` parameters: adds anti-dive/lift/squat
-            and ride rate to the instant-screw geometry (which is always computed).
+        vehicle: :class:`~macpherson.description.vehicle.Vehicle` parameters: adds
+            anti-dive/lift/squat and ride rate to the instant-screw geometry (always computed).
         q_start: Configuration to start from (default ``sm.q0``). Its parameter-joint
             coordinates are held: they are the values of the kinematic design variables (a
             perturbed design). Travel stays measured from the *nominal* design wheel-centre
@@ -302,6 +303,9 @@ def sweep(
     jw0 = np.reshape(sd.data.J, (6, sm.nv))
     geo0 = screw_arrays(sm, x0, knuckle_twist(sm, jw0, dv0), [design["wheel_rate"]], vehicle)
     design.update({k: float(v[0]) for k, v in geo0.items()})
+    if sm.steer_mode == "instantaneous":  # the kingpin: the upright's screw axis under rack
+        inst0 = instantaneous_values(sm, sd, eq0.q, eq0.lam, x0, ctx, rates=rates)
+        design.update({k: float(v) for k, v in inst0.items()})
 
     order = np.argsort(travel)
     branches = (order[travel[order] >= 0.0], order[travel[order] < 0.0][::-1])
@@ -384,6 +388,8 @@ def sweep(
     values["wheel_load"] = -lam_out[:, -1]
     values["wheel_rate"] = rate
     values.update(screw_arrays(sm, x_out, twists, rate, vehicle))
+    if sm.steer_mode == "instantaneous":
+        values.update(instantaneous_values(sm, sd, q_out, lam_out, x_out, ctx, rates=rates))
     warnings = ()
     if checks:
         from macpherson.solve.physical_checks import check_sweep

@@ -22,7 +22,7 @@ import numpy as np
 import umsgpack
 from meshcat.servers.tree import SceneTree, find_node, walk
 
-from macpherson.characteristics.features import CHARACTERISTICS
+from macpherson.characteristics.registry import CHARACTERISTICS, names
 from macpherson.exceptions import OutputPathError, ViewerError
 from macpherson.model.model import SuspensionModel
 from macpherson.output.io import write_text_atomic
@@ -32,7 +32,7 @@ from macpherson.viewer.animation import GHOST_COLOURS, GhostInput, show_sweep
 __all__ = ["OVERLAY", "SceneRecorder", "static_html", "export_html"]
 
 #: Characteristics shown in the static HTML's overlay, in that order.
-OVERLAY = ("toe", "camber", "caster", "kpi", "spring_length", "wheel_load")
+OVERLAY = names(view="viewer")  # the registry's viewer overlay
 
 
 class SceneRecorder:
