@@ -353,6 +353,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_view_parser(sub)
     add_batch_parser(sub)
     __import__("macpherson.cli.describe", fromlist=["_"]).add_description_parsers(sub)
+    __import__("macpherson.cli.design", fromlist=["_"]).add_design_parser(sub)
+    __import__("macpherson.cli.doe", fromlist=["_"]).add_doe_parser(sub)
     return parser
 
 

@@ -1,0 +1,519 @@
+"""The geometry design problem file (TOML; mm, deg, vehicle frame): what ``macpherson design``
+and ``macpherson doe`` optimize or explore (docs/geometry-design.md).
+
+::
+
+    suspension = "macpherson"            # bundled name, URDF or hardpoint table (relative to
+    tolerances = "macpherson.tolerances.toml"   # this file); tolerances: optional
+    mode = "compliant"                   # or "kinematic"
+    [travel]                             # positions of the curves and reliability constraints
+    from_mm = -50.0
+    to_mm = 50.0
+    step_mm = 10.0
+    [[variable]]                         # design variables: hardpoint moves, vehicle frame
+    hardpoint = "T"
+    components = ["x", "y", "z"]         # default: all three
+    min_mm = -15.0                       # bounds of the move [mm]
+    max_mm = 15.0
+    [[link]]                             # optional: a coordinate that follows a variable
+    hardpoint = "S1"                     # (move = factor * the leader's move)
+    component = "z"
+    follows = "S0.z"
+    factor = 1.0
+    [[target]]
+    characteristic = "toe"
+    change = true                        # relative to the value at 0 mm travel
+    value = 0.0                          # or curve = [[mm, value], ...] or band = [lo, hi]
+    over_mm = [-50.0, 50.0]              # or at_mm = 0.0
+    weight = 1.0
+    [reliability]                        # constraints: R >= target at every position
+    target = 0.997
+    characteristics = ["toe", "camber", "caster"]   # default: the tolerance file's [limits]
+    [tolerances_optimization]            # optional co-optimization of the tolerances
+    optimize = true
+    cost_cap = "min_cost"                # or a number (eq. 34's cost, sum w / T)
+    [[packaging.box]]
+    hardpoint = "T"
+    min_mm = [-1e9, 300.0, -1e9]
+    max_mm = [1e9, 400.0, 1e9]
+    [[packaging.min_length]]
+    from = "T"
+    to = "H"
+    min_mm = 300.0
+
+Every refusal is one line naming the file, the key, the value and the valid range
+(:class:`~macpherson.exceptions.FormatError`, exit 2 in the CLI).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from macpherson.characteristics.features import CHARACTERISTICS
+from macpherson.description.tolerances import is_number, nearest, not_utf8_message
+from macpherson.exceptions import FormatError
+from reliability.results import freeze_fields
+
+__all__ = [
+    "AXES",
+    "TARGET_CHARACTERISTICS",
+    "Coordinate",
+    "Target",
+    "Box",
+    "MinLength",
+    "DesignProblem",
+    "read_design_problem",
+    "parse_design_problem",
+]
+
+AXES = ("x", "y", "z")
+_TOP = (
+    "suspension",
+    "tolerances",
+    "mode",
+    "travel",
+    "variable",
+    "link",
+    "target",
+    "reliability",
+    "tolerances_optimization",
+    "packaging",
+)
+_VAR = ("hardpoint", "components", "min_mm", "max_mm")
+_LINK = ("hardpoint", "component", "follows", "factor")
+_TARGET = ("characteristic", "change", "value", "curve", "band", "over_mm", "at_mm", "weight")
+_REL = ("target", "characteristics")
+_TOL = ("optimize", "cost_cap")
+_PACK = ("box", "min_length")
+
+
+def _target_characteristics() -> tuple[str, ...]:
+    from macpherson.sensitivity.direct import DERIVED, SENSITIVITY_CHARACTERISTICS
+
+    return tuple(SENSITIVITY_CHARACTERISTICS) + tuple(DERIVED)
+
+
+#: Characteristics a target may name (those with exact design sensitivities).
+TARGET_CHARACTERISTICS = _target_characteristics()
+
+
+@dataclass(frozen=True)
+class Coordinate:
+    """One moved hardpoint coordinate: ``variable`` index of the design variable that drives
+    it and its ``factor`` (1 for the variable itself, a link's factor for a follower)."""
+
+    hardpoint: str
+    axis: str
+    variable: int
+    factor: float = 1.0
+
+    @property
+    def key(self) -> str:
+        return f"{self.hardpoint}.{self.axis}"
+
+
+@dataclass(frozen=True)
+class Target:
+    """A target on a characteristic over travel positions (values in its engineering unit).
+
+    Attributes:
+        characteristic: Name (:data:`TARGET_CHARACTERISTICS`).
+        kind: ``"value"``, ``"curve"`` or ``"band"``.
+        data: The value (1,), the curve (n, 2) [mm, unit] or the band (lo, hi).
+        travel_mm: Positions where it is evaluated [mm].
+        change: Relative to the characteristic's value at 0 mm travel.
+        weight: Weight in the objective.
+    """
+
+    characteristic: str
+    kind: str
+    data: np.ndarray
+    travel_mm: np.ndarray
+    change: bool
+    weight: float
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)
+
+    @property
+    def unit(self) -> str:
+        return CHARACTERISTICS[self.characteristic].unit
+
+    def reference(self) -> np.ndarray:
+        """Target value at each position (the band's centre for a band) [unit]."""
+        if self.kind == "curve":
+            return np.interp(self.travel_mm, self.data[:, 0], self.data[:, 1])
+        if self.kind == "band":
+            return np.full(self.travel_mm.shape, 0.5 * (self.data[0] + self.data[1]))
+        return np.full(self.travel_mm.shape, float(self.data[0]))
+
+
+@dataclass(frozen=True)
+class Box:
+    """A packaging box of a hardpoint [mm, vehicle frame]."""
+
+    hardpoint: str
+    min_mm: tuple[float, float, float]
+    max_mm: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class MinLength:
+    """A minimum distance between two hardpoints [mm]."""
+
+    a: str
+    b: str
+    min_mm: float
+
+
+@dataclass(frozen=True)
+class DesignProblem:
+    """A validated design problem file (see the module docstring).
+
+    Attributes:
+        path: The file.
+        suspension: Suspension source (path or bundled name); tolerances: tolerance file or None.
+        mode: Model mode.
+        travel_mm: Reliability/curve positions [mm].
+        variables: Design variables as ``"<hardpoint>.<axis>"``; lower_mm/upper_mm their
+            bounds on the move [mm].
+        coordinates: Every moved coordinate (variables first, then links).
+        targets, boxes, min_lengths: Objective and packaging.
+        reliability_target: Target reliability; reliability_names: constrained
+            characteristics (empty: the tolerance file's limits).
+        optimize_tolerances: Co-optimize the tolerances; cost_cap: ``"min_cost"`` or a number.
+    """
+
+    path: str
+    suspension: str
+    tolerances: str | None
+    mode: str
+    travel_mm: np.ndarray
+    variables: tuple[str, ...]
+    lower_mm: np.ndarray
+    upper_mm: np.ndarray
+    coordinates: tuple[Coordinate, ...]
+    targets: tuple[Target, ...]
+    boxes: tuple[Box, ...] = ()
+    min_lengths: tuple[MinLength, ...] = ()
+    reliability_target: float = 0.997
+    reliability_names: tuple[str, ...] = ()
+    optimize_tolerances: bool = False
+    cost_cap: str | float = "min_cost"
+    hardpoints: tuple[str, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)
+
+    def link_matrix(self) -> np.ndarray:
+        """(n_coordinates, n_variables): coordinate moves = matrix @ variable moves."""
+        m = np.zeros((len(self.coordinates), len(self.variables)))
+        for i, c in enumerate(self.coordinates):
+            m[i, c.variable] = c.factor
+        return m
+
+
+def read_design_problem(path: str | Path) -> DesignProblem:
+    """Read and validate a design problem file (paths in it are relative to it).
+
+    Raises:
+        FormatError: unreadable, not TOML, or any invalid entry (one line: file, key, value,
+            valid range).
+    """
+    p = Path(path)
+    try:
+        raw = p.read_bytes()
+    except OSError as exc:
+        msg = f"cannot read the design problem file ({exc.strerror})"
+        raise FormatError(msg, path=str(p)) from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise FormatError(not_utf8_message(exc), path=str(p)) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise FormatError(f"not valid TOML ({exc})", path=str(p)) from None
+    return parse_design_problem(data, path=str(p), base=p.parent)
+
+
+def parse_design_problem(
+    data: dict, *, path: str = "<dict>", base: Path | None = None
+) -> DesignProblem:
+    """Validate decoded design-problem data (:func:`read_design_problem`); file names are
+    resolved against ``base`` when they exist there."""
+    base = Path(".") if base is None else base
+
+    def fail(key: str, msg: str) -> FormatError:
+        return FormatError(msg, path=path, element=key)
+
+    def keys(table, valid, where: str) -> None:
+        if not isinstance(table, dict):
+            raise fail(where, f"must be a table, got {table!r}")
+        for k in table:
+            if k not in valid:
+                raise fail(
+                    where, f"unknown key '{k}'{nearest(k, valid)} (valid: {', '.join(valid)})"
+                )
+
+    def number(table, key, where, *, default=None, positive=False) -> float:
+        if key not in table:
+            if default is None:
+                raise fail(where, f"missing '{key}'")
+            return default
+        v = table[key]
+        if not is_number(v) or (positive and v <= 0):
+            rng = "a finite number > 0" if positive else "a finite number"
+            raise fail(f"{where} '{key}'", f"{key} = {v!r} (valid: {rng})")
+        return float(v)
+
+    def file_ref(v, key: str) -> str:
+        if not isinstance(v, str) or not v:
+            raise fail(key, f"{key} = {v!r} must be a file name or bundled name")
+        cand = base / v
+        return str(cand) if cand.exists() else v
+
+    keys(data, _TOP, "top level")
+    if "suspension" not in data:
+        raise fail("top level", "missing 'suspension' (a URDF, hardpoint table or bundled name)")
+    suspension = file_ref(data["suspension"], "suspension")
+    tolerances = file_ref(data["tolerances"], "tolerances") if "tolerances" in data else None
+    mode = data.get("mode", "compliant")
+    if mode not in ("compliant", "kinematic"):
+        raise fail("mode", f"mode = {mode!r} (valid: 'compliant' or 'kinematic')")
+
+    tr = data.get("travel", {})
+    keys(tr, ("from_mm", "to_mm", "step_mm"), "[travel]")
+    lo = number(tr, "from_mm", "[travel]", default=-50.0)
+    hi = number(tr, "to_mm", "[travel]", default=50.0)
+    step = number(tr, "step_mm", "[travel]", default=10.0, positive=True)
+    if not lo <= 0.0 <= hi or lo == hi:
+        raise fail(
+            "[travel]", f"from_mm = {lo}, to_mm = {hi}: need from_mm <= 0 <= to_mm, from < to"
+        )
+    n = int(round((hi - lo) / step))
+    if abs(lo + n * step - hi) > 1e-9 * max(1.0, abs(hi)) or n > 400:
+        raise fail(
+            "[travel] 'step_mm'", f"step_mm = {step} must divide to_mm - from_mm into <= 400 steps"
+        )
+    grid = np.union1d(np.linspace(lo, hi, n + 1), [0.0])
+
+    hps: list[str] = []
+    variables: list[str] = []
+    lower, upper = [], []
+    coords: list[Coordinate] = []
+    rows = data.get("variable", [])
+    if not isinstance(rows, list) or not rows:
+        raise fail("[[variable]]", "no design variables (at least one [[variable]] table)")
+    for k, row in enumerate(rows):
+        where = f"[[variable]] #{k + 1}"
+        keys(row, _VAR, where)
+        hp = row.get("hardpoint")
+        if not isinstance(hp, str) or not hp:
+            raise fail(where, f"hardpoint = {hp!r} must be a hardpoint name")
+        comps = row.get("components", list(AXES))
+        if not isinstance(comps, list) or not comps or any(c not in AXES for c in comps):
+            raise fail(
+                f"{where} 'components'", f"components = {comps!r} (valid: a list of 'x', 'y', 'z')"
+            )
+        lo_m = number(row, "min_mm", where)
+        hi_m = number(row, "max_mm", where)
+        if not lo_m <= 0.0 <= hi_m or lo_m == hi_m:
+            raise fail(
+                where,
+                f"min_mm = {lo_m}, max_mm = {hi_m}: need min_mm <= 0 <= max_mm, min < max "
+                "(moves from the file's geometry)",
+            )
+        for c in comps:
+            key = f"{hp}.{c}"
+            if key in variables:
+                raise fail(where, f"{key} is a design variable twice")
+            coords.append(Coordinate(hp, c, len(variables)))
+            variables.append(key)
+            lower.append(lo_m)
+            upper.append(hi_m)
+        hps.append(hp)
+    for k, row in enumerate(data.get("link", [])):
+        where = f"[[link]] #{k + 1}"
+        keys(row, _LINK, where)
+        hp, c, lead = row.get("hardpoint"), row.get("component"), row.get("follows")
+        if not isinstance(hp, str) or c not in AXES:
+            raise fail(
+                where, f"hardpoint = {hp!r}, component = {c!r} (valid: a name and 'x'/'y'/'z')"
+            )
+        if lead not in variables:
+            raise fail(f"{where} 'follows'", f"follows = {lead!r} (valid: {', '.join(variables)})")
+        key = f"{hp}.{c}"
+        if key in variables or any(x.key == key for x in coords):
+            raise fail(where, f"{key} is already moved by a variable or another link")
+        coords.append(
+            Coordinate(hp, c, variables.index(lead), number(row, "factor", where, default=1.0))
+        )
+        hps.append(hp)
+
+    targets = []
+    rows = data.get("target", [])
+    if not isinstance(rows, list):
+        raise fail("[[target]]", "must be an array of tables")
+    for k, row in enumerate(rows):
+        targets.append(_target(row, f"[[target]] #{k + 1}", grid, fail, keys, number))
+
+    rel = data.get("reliability", {})
+    keys(rel, _REL, "[reliability]")
+    r_target = number(rel, "target", "[reliability]", default=0.997)
+    if not 0.0 < r_target < 1.0:
+        raise fail("[reliability] 'target'", f"target = {r_target} (valid: 0 < target < 1)")
+    names = rel.get("characteristics", [])
+    if not isinstance(names, list) or any(n not in CHARACTERISTICS for n in names):
+        raise fail(
+            "[reliability] 'characteristics'",
+            f"characteristics = {names!r} (valid: names of limited characteristics, e.g. 'toe')",
+        )
+    if not targets and not data.get("tolerances_optimization", {}).get("optimize", False):
+        raise fail("[[target]]", "no targets and no tolerance co-optimization: nothing to optimize")
+
+    topt = data.get("tolerances_optimization", {})
+    keys(topt, _TOL, "[tolerances_optimization]")
+    optimize = topt.get("optimize", False)
+    if not isinstance(optimize, bool):
+        raise fail(
+            "[tolerances_optimization] 'optimize'",
+            f"optimize = {optimize!r} (valid: true or false)",
+        )
+    cap = topt.get("cost_cap", "min_cost")
+    if cap != "min_cost" and not (is_number(cap) and cap > 0):
+        raise fail(
+            "[tolerances_optimization] 'cost_cap'",
+            f"cost_cap = {cap!r} (valid: 'min_cost' or a number > 0)",
+        )
+
+    pack = data.get("packaging", {})
+    keys(pack, _PACK, "[packaging]")
+    boxes, lengths = [], []
+    for k, row in enumerate(pack.get("box", [])):
+        where = f"[[packaging.box]] #{k + 1}"
+        keys(row, ("hardpoint", "min_mm", "max_mm"), where)
+        lo_b, hi_b = row.get("min_mm"), row.get("max_mm")
+        ok = all(
+            isinstance(v, list) and len(v) == 3 and all(is_number(x) for x in v)
+            for v in (lo_b, hi_b)
+        )
+        if (
+            not ok
+            or not isinstance(row.get("hardpoint"), str)
+            or any(a >= b for a, b in zip(lo_b, hi_b, strict=True))
+        ):
+            raise fail(
+                where,
+                f"hardpoint = {row.get('hardpoint')!r}, min_mm = {lo_b!r}, max_mm = {hi_b!r} "
+                "(valid: a name and two [x, y, z] lists in mm with min < max)",
+            )
+        boxes.append(Box(row["hardpoint"], tuple(map(float, lo_b)), tuple(map(float, hi_b))))
+        hps.append(row["hardpoint"])
+    for k, row in enumerate(pack.get("min_length", [])):
+        where = f"[[packaging.min_length]] #{k + 1}"
+        keys(row, ("from", "to", "min_mm"), where)
+        a, b = row.get("from"), row.get("to")
+        if not isinstance(a, str) or not isinstance(b, str) or a == b:
+            raise fail(where, f"from = {a!r}, to = {b!r} (valid: two different hardpoint names)")
+        lengths.append(MinLength(a, b, number(row, "min_mm", where, positive=True)))
+        hps += [a, b]
+    return DesignProblem(
+        path=path,
+        suspension=suspension,
+        tolerances=tolerances,
+        mode=mode,
+        travel_mm=grid,
+        variables=tuple(variables),
+        lower_mm=np.array(lower),
+        upper_mm=np.array(upper),
+        coordinates=tuple(coords),
+        targets=tuple(targets),
+        boxes=tuple(boxes),
+        min_lengths=tuple(lengths),
+        reliability_target=r_target,
+        reliability_names=tuple(names),
+        optimize_tolerances=optimize,
+        cost_cap=cap if cap == "min_cost" else float(cap),
+        hardpoints=tuple(dict.fromkeys(hps)),
+    )
+
+
+def _target(row, where, grid, fail, keys, number) -> Target:
+    keys(row, _TARGET, where)
+    name = row.get("characteristic")
+    if name not in TARGET_CHARACTERISTICS:
+        raise fail(
+            f"{where} 'characteristic'",
+            f"characteristic = {name!r}{nearest(str(name), TARGET_CHARACTERISTICS)} (valid: "
+            f"{', '.join(TARGET_CHARACTERISTICS)})",
+        )
+    given = [k for k in ("value", "curve", "band") if k in row]
+    if len(given) != 1:
+        raise fail(where, f"give exactly one of value, curve, band (got {given or 'none'})")
+    kind = given[0]
+    v = row[kind]
+    if kind == "value":
+        data = np.array([number(row, "value", where)])
+    elif kind == "band":
+        if not (
+            isinstance(v, list) and len(v) == 2 and all(is_number(x) for x in v) and v[0] < v[1]
+        ):
+            raise fail(f"{where} 'band'", f"band = {v!r} (valid: [low, high] with low < high)")
+        data = np.array(v, float)
+    else:
+        ok = (
+            isinstance(v, list)
+            and len(v) >= 2
+            and all(isinstance(r, list) and len(r) == 2 and all(is_number(x) for x in r) for r in v)
+        )
+        if not ok or np.any(np.diff([r[0] for r in v]) <= 0):
+            raise fail(
+                f"{where} 'curve'",
+                f"curve = {v!r} (valid: [[mm, value], ...] with increasing mm, >= 2 points)",
+            )
+        data = np.array(v, float)
+    if ("over_mm" in row) == ("at_mm" in row):
+        raise fail(where, "give exactly one of over_mm = [from, to] or at_mm")
+    if "at_mm" in row:
+        at = number(row, "at_mm", where)
+        hit = grid[np.isclose(grid, at, atol=1e-9)]
+        if hit.size != 1:
+            raise fail(
+                f"{where} 'at_mm'",
+                f"at_mm = {at} is not a [travel] position (valid: {grid[0]:g} .. "
+                f"{grid[-1]:g} by the step, or 0)",
+            )
+        travel = hit
+    else:
+        o = row["over_mm"]
+        if not (
+            isinstance(o, list) and len(o) == 2 and all(is_number(x) for x in o) and o[0] < o[1]
+        ):
+            raise fail(
+                f"{where} 'over_mm'", f"over_mm = {o!r} (valid: [from, to] mm with from < to)"
+            )
+        if o[0] < grid[0] - 1e-9 or o[1] > grid[-1] + 1e-9:
+            raise fail(
+                f"{where} 'over_mm'",
+                f"over_mm = {o!r} is outside [travel] ({grid[0]:g} .. {grid[-1]:g} mm)",
+            )
+        travel = grid[(grid >= o[0] - 1e-9) & (grid <= o[1] + 1e-9)]
+    if kind == "curve" and (travel[0] < data[0, 0] - 1e-9 or travel[-1] > data[-1, 0] + 1e-9):
+        raise fail(
+            f"{where} 'curve'",
+            f"the curve covers {data[0, 0]:g} .. {data[-1, 0]:g} mm, the target positions "
+            f"{travel[0]:g} .. {travel[-1]:g} mm",
+        )
+    change = row.get("change", False)
+    if not isinstance(change, bool):
+        raise fail(f"{where} 'change'", f"change = {change!r} (valid: true or false)")
+    weight = number(row, "weight", where, default=1.0, positive=True)
+    if not math.isfinite(weight):  # pragma: no cover - number() checks
+        raise fail(where, "weight")
+    return Target(name, kind, data, travel, change, weight)
