@@ -1,0 +1,266 @@
+"""Geometry design (``macpherson design``): gradients against central differences of the full
+nonlinear computation, the optimum re-solved from scratch, the infeasible problem's message."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from macpherson.analysis import reliability as ra
+from macpherson.analysis.batch import apply_overrides
+from macpherson.analysis.design import DesignOptions, DesignSetup, run_design
+from macpherson.cli.main import main
+from macpherson.description.design_problem import parse_design_problem, read_design_problem
+from macpherson.description.load import load_suspension, suspension_tolerance_data
+from macpherson.description.tolerances import parse_tolerances
+from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
+from macpherson.solve.sweep import sweep
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+_DEG = 180.0 / np.pi
+
+
+def strut_problem(**extra) -> dict:
+    """A small strut problem: the tie-rod points in two coordinates, toe change target,
+    tolerance co-optimization, three positions, a packaging box and a minimum length."""
+    data = {
+        "suspension": "macpherson",
+        "travel": {"from_mm": -40.0, "to_mm": 40.0, "step_mm": 40.0},
+        "variable": [
+            {"hardpoint": "T", "components": ["z"], "min_mm": -15.0, "max_mm": 15.0},
+            {"hardpoint": "H", "components": ["x", "z"], "min_mm": -15.0, "max_mm": 15.0},
+        ],
+        "target": [{"characteristic": "toe", "change": True, "value": 0.0, "over_mm": [-40, 40]}],
+        "reliability": {"target": 0.997, "characteristics": ["toe", "camber", "caster"]},
+        "tolerances_optimization": {"optimize": True, "cost_cap": "min_cost"},
+        "packaging": {
+            "box": [{"hardpoint": "H", "min_mm": [1090, 600, 140], "max_mm": [1120, 700, 170]}],
+            "min_length": [{"from": "T", "to": "H", "min_mm": 330.0}],
+        },
+    }
+    data.update(extra)
+    return data
+
+
+def dw_problem(**extra) -> dict:
+    """The double wishbone: the upper arm's inner axis moved in z (UR linked to UF), camber
+    gain target at 0, camber and caster reliability with the file's tolerances."""
+    data = {
+        "suspension": "double_wishbone",
+        "travel": {"from_mm": -50.0, "to_mm": 50.0, "step_mm": 25.0},
+        "variable": [{"hardpoint": "UF", "components": ["z"], "min_mm": -15.0, "max_mm": 15.0}],
+        "link": [{"hardpoint": "UR", "component": "z", "follows": "UF.z"}],
+        "target": [{"characteristic": "camber_gain", "value": -18.0, "at_mm": 0.0}],
+        "reliability": {"target": 0.997, "characteristics": ["camber", "caster"]},
+    }
+    data.update(extra)
+    return data
+
+
+@pytest.fixture(scope="module")
+def strut_setup() -> DesignSetup:
+    return DesignSetup(parse_design_problem(strut_problem(), path="strut.toml"))
+
+
+def test_gradients_match_central_differences_of_the_full_computation(strut_setup):
+    """Objective gradient (exact, eq. 15) and constraint Jacobian (reliability with second
+    order by central differences of exact sensitivities, cost, box, length) against central
+    differences of the full nonlinear computation: every side rebuilds the suspension with the
+    points moved, re-solves it and recomputes its exact first-order sensitivities."""
+    s = strut_setup
+    z = s.z0()
+    z[:3] = [2.0, -3.0, 1.5]
+    z[3:] = 0.1 * np.cos(np.arange(z.size - 3))
+    f, grad, _ = s.objective(z)
+    g, jac = s.constraints(z)
+    assert jac.shape == (g.size, z.size)
+    for j in range(z.size):
+        h = 0.02 if j < 3 else 1e-4  # mm for the hardpoints, log(T) for the tolerances
+        e = np.zeros(z.size)
+        e[j] = h
+        fd_f = (s.objective(z + e)[0] - s.objective(z - e)[0]) / (2 * h)
+        fd_g = (s.constraints(z + e, jacobian=False) - s.constraints(z - e, jacobian=False)) / (
+            2 * h
+        )
+        assert grad[j] == pytest.approx(fd_f, rel=1e-5, abs=1e-9 * abs(f))
+        scale = max(np.max(np.abs(jac[:, j])), 1e-12)
+        assert np.max(np.abs(jac[:, j] - fd_g)) <= 1e-5 * scale, j
+    assert np.max(np.abs(jac[:, :3])) > 0.01  # the hardpoint columns are not trivially zero
+
+
+def test_second_order_step_independence(strut_setup):
+    """The central-difference second order does not depend on its step (0.02 to 0.2 mm)."""
+    s = strut_setup
+    h = np.array([1.0, 2.0, -1.0])
+    p = s.problem
+    coarse = DesignSetup(p, step_mm=0.2).second_order(h)
+    fine = DesignSetup(p, step_mm=0.02).second_order(h)
+    assert np.max(np.abs(coarse - fine)) <= 1e-4 * np.max(np.abs(fine))
+
+
+def test_reliability_is_the_projects_mvfo(strut_setup):
+    """The constraint's reliability at a moved geometry equals mvfo_over_travel on that
+    geometry rebuilt from the files (tolerance nominals following the move)."""
+    s = strut_setup
+    h = np.array([3.0, -2.0, 4.0])
+    r = s.reliability(h, s.T0)
+    susp = load_suspension("macpherson")
+    data, label = suspension_tolerance_data(susp)
+    spec, data = apply_overrides(susp.spec, data, {"T.z+=": 3.0, "H.x+=": -2.0, "H.z+=": 4.0})
+    tol = parse_tolerances(data, spec, path=label)
+    sens = sensitivity_sweep(build_sensitivity_model(spec, tol), tol, s.travel)
+    tr = ra.mvfo_over_travel(sens)
+    for i, n in enumerate(s.names):
+        np.testing.assert_allclose(r[i], tr[n].reliability, rtol=1e-9, atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def dw_run(tmp_path_factory):
+    """The double-wishbone problem solved through the CLI (report folder and JSON)."""
+    d = tmp_path_factory.mktemp("dw")
+    problem = d / "dw.toml"
+    problem.write_text(_toml(dw_problem()), encoding="utf-8")
+    status = main(
+        [
+            "design",
+            str(problem),
+            "--out",
+            str(d / "report"),
+            "--json",
+            str(d / "dw.json"),
+            "--quiet",
+        ]
+    )
+    return status, json.loads((d / "dw.json").read_text()), d
+
+
+def test_optimum_resolved_from_scratch(dw_run):
+    """The reported optimal hardpoints, rebuilt from the bundled files and re-solved with a
+    plain sweep and the project's MVFO, give the reported objective and reliabilities."""
+    status, out, _ = dw_run
+    assert status == 0 and out["status"] == "optimal"
+    opt, ini = out["optimal"], out["initial"]
+    assert opt["objective"] < 1e-6 * ini["objective"]  # -18 deg/m reached
+    susp = load_suspension("double_wishbone")
+    data, label = suspension_tolerance_data(susp)
+    over = {
+        f"{hp}.{ax}": opt["hardpoints_mm"][hp][k]
+        for hp in ("UF", "UR")
+        for k, ax in enumerate("xyz")
+    }
+    spec, data = apply_overrides(susp.spec, data, over)
+    tol = parse_tolerances(data, spec, path=label)
+    sm = build_sensitivity_model(spec, tol)
+    travel = np.array(out["travel_mm"]) * 1e-3
+    gain = sweep(sm, [0.0]).values["camber_gain"][0] * _DEG
+    assert (gain + 18.0) ** 2 == pytest.approx(opt["objective"], abs=1e-9)
+    tr = ra.mvfo_over_travel(sensitivity_sweep(sm, tol, travel))
+    for n in ("camber", "caster"):
+        assert tr[n].min_value == pytest.approx(opt["min_reliability"][n]["value"], rel=1e-9)
+        assert tr[n].min_value >= 0.997 - 1e-9
+        assert tr[n].min_travel * 1e3 == pytest.approx(opt["min_reliability"][n]["travel_mm"])
+    # the follower moved with its leader; x untouched
+    d_uf = np.subtract(opt["hardpoints_mm"]["UF"], ini["hardpoints_mm"]["UF"])
+    d_ur = np.subtract(opt["hardpoints_mm"]["UR"], ini["hardpoints_mm"]["UR"])
+    np.testing.assert_allclose(d_uf, d_ur, atol=1e-9)
+    assert d_uf[0] == 0.0 and d_uf[1] == 0.0 and abs(d_uf[2]) > 1.0
+
+
+def test_output_json_and_report(dw_run):
+    _, out, d = dw_run
+    for key in ("initial", "optimal"):
+        assert set(out[key]) >= {"objective", "min_reliability", "hardpoints_mm"}
+        assert "tolerances" not in out[key]  # not co-optimized
+        assert set(out[key]["min_reliability"]["camber"]) == {"value", "travel_mm"}
+    assert out["history"][0]["iteration"] == 0 and len(out["history"]) >= 2
+    assert out["history"][-1]["objective"] == pytest.approx(out["optimal"]["objective"])
+    assert sorted(p.name for p in (d / "report").iterdir()) == sorted(
+        ["report.md", "design.json", "fig_curves.png", "fig_reliability.png", "fig_history.png"]
+    )
+    assert "| UF |" in (d / "report" / "report.md").read_text()
+
+
+def test_infeasible_names_the_binding_constraint(tmp_path, capsys):
+    """With the file's tolerances the double wishbone's toe reaches 0.953 at -50 mm and the
+    upper arm's axis cannot fix it: exit 3, one line naming the toe constraint."""
+    problem = tmp_path / "dw.toml"
+    data = dw_problem(reliability={"target": 0.997, "characteristics": ["toe", "camber"]})
+    problem.write_text(_toml(data), encoding="utf-8")
+    status = main(["design", str(problem), "--json", str(tmp_path / "o.json"), "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 3
+    assert len(err) == 1
+    assert err[0].startswith("macpherson design: infeasible: reliability of 'toe' at -50 mm")
+    assert json.loads((tmp_path / "o.json").read_text())["status"] == "infeasible"
+
+
+def test_strut_example_reads():
+    p = read_design_problem(EXAMPLES / "geometry_rbdo.toml")
+    assert p.variables == ("T.x", "T.y", "T.z", "H.x", "H.y", "H.z")
+    assert p.optimize_tolerances and p.cost_cap == "min_cost"
+    assert p.reliability_names == ("toe", "camber", "caster")
+    q = read_design_problem(EXAMPLES / "geometry_rbdo_double_wishbone.toml")
+    assert [c.key for c in q.coordinates] == ["UF.y", "UF.z", "UR.y", "UR.z"]
+
+
+def test_run_design_strut_improves_bump_steer():
+    """The small strut problem (tolerances co-optimized under the min-cost cap): bump steer
+    reduced (the box holds H.z >= 140 mm: it ends on that face), every reliability at target,
+    the cost within the cap, the box and length kept."""
+    p = parse_design_problem(strut_problem(), path="strut.toml")
+    r = run_design(p, options=DesignOptions(max_iter=40))
+    assert r.status in ("optimal", "not_converged")
+    assert r.optimal.objective < 0.8 * r.initial.objective
+    assert all(v >= 0.997 - 1e-6 for v, _ in r.optimal.min_reliability.values())
+    assert r.optimal.cost <= r.cost_cap * (1 + 1e-6)
+    h = r.optimal.hardpoints_mm["H"]
+    assert 1090 - 1e-6 <= h[0] <= 1120 + 1e-6 and 140 - 1e-6 <= h[2] <= 170 + 1e-6
+    assert h[2] == pytest.approx(140.0, abs=1e-3)  # the binding face
+    t = np.array(r.optimal.hardpoints_mm["T"])
+    assert np.linalg.norm(np.array(h) - t) >= 330 - 1e-6
+
+
+def _toml(data: dict) -> str:
+    """A tiny TOML writer for the test problems (tables, arrays of tables, scalars, lists)."""
+
+    def val(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, str):
+            return json.dumps(v)
+        if isinstance(v, list):
+            return "[" + ", ".join(val(x) for x in v) + "]"
+        return repr(float(v)) if isinstance(v, float) else str(v)
+
+    lines, tables = [], []
+    for k, v in data.items():
+        if isinstance(v, dict):
+            tables.append((k, v))
+        elif isinstance(v, list) and v and isinstance(v[0], dict):
+            tables.append((k, v))
+        else:
+            lines.append(f"{k} = {val(v)}")
+
+    def emit(prefix, v):
+        if isinstance(v, dict):
+            scal = {a: b for a, b in v.items() if not _nested(b)}
+            lines.append(f"[{prefix}]")
+            lines.extend(f"{a} = {val(b)}" for a, b in scal.items())
+            for a, b in v.items():
+                if _nested(b):
+                    emit(f"{prefix}.{a}", b)
+        else:
+            for row in v:
+                lines.append(f"[[{prefix}]]")
+                lines.extend(f"{a} = {val(b)}" for a, b in row.items())
+
+    for k, v in tables:
+        emit(k, v)
+    return "\n".join(lines) + "\n"
+
+
+def _nested(v) -> bool:
+    return isinstance(v, dict) or (isinstance(v, list) and bool(v) and isinstance(v[0], dict))
