@@ -41,6 +41,9 @@ def point_summary(p: DesignPoint, *, variables, tolerances: bool) -> dict:
         "moves_mm": {k: float(m) for k, m in zip(variables, p.moves_mm, strict=True)},
         "hardpoints_mm": {k: list(v) for k, v in p.hardpoints_mm.items()},
         "cost": p.cost,
+        "curves": {
+            CHARACTERISTICS[n].key: [float(v) for v in vals] for n, vals in p.curves.items()
+        },
     }
     if tolerances:
         out["tolerances"] = dict(p.tolerances)
