@@ -2,8 +2,8 @@
 
 ::
 
-    macpherson design PROBLEM.toml [--out DIR] [--json FILE] [--max-iter N] [--step-mm H]
-                      [--quiet]
+    macpherson design PROBLEM.toml [--out DIR] [--json FILE] [--max-iter N]
+                      [--second-order exact|central] [--step-mm H] [--quiet]
 
 Exit status: 0 an optimal design (or a feasible one where SLSQP stopped early: a warning on
 stderr), 3 no feasible design (one line naming the binding constraint; the outputs are
@@ -51,11 +51,18 @@ def add_design_parser(subparsers) -> None:
         help="SLSQP iterations (default 60)",
     )
     p.add_argument(
+        "--second-order",
+        choices=("exact", "central"),
+        default="exact",
+        help="second-order design sensitivities: direct differentiation of eq. 15 (default) "
+        "or central differences of the exact first-order ones",
+    )
+    p.add_argument(
         "--step-mm",
         type=_positive_float,
         default=None,
         metavar="H",
-        help="central-difference step of the second-order sensitivities [mm] (default 0.05)",
+        help="step of --second-order central [mm] (default 0.05)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_cmd_design)
@@ -70,6 +77,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
     problem = read_design_problem(args.source)
     options = DesignOptions(
+        second_order=args.second_order,
         step_mm=DEFAULT_STEP_MM if args.step_mm is None else args.step_mm,
         max_iter=args.max_iter,
         progress=not args.quiet,

@@ -62,7 +62,8 @@ def design_summary(r: DesignResult) -> dict:
         "variables": list(pr.variables),
         "reliability_target": pr.reliability_target,
         "cost_cap": r.cost_cap,
-        "second_order": "central differences of the exact first-order sensitivities",
+        "second_order": r.second_order,
+        "notes": list(r.notes),
         "travel_mm": [float(x) for x in pr.travel_mm],
         "initial": point_summary(r.initial, **kw),
         "optimal": point_summary(r.optimal, **kw),
@@ -207,10 +208,15 @@ def _markdown(r: DesignResult) -> str:
             _md_table(["variable", "initial", "optimal"], tol_rows),
             "",
         ]
+    how = (
+        "second-order design sensitivities by direct differentiation of eq. 15"
+        if r.second_order == "exact"
+        else "central differences of the exact first-order sensitivities"
+    )
     parts += [
-        "Reliability-constraint gradients with respect to the hardpoints use central "
-        "differences of the exact first-order sensitivities (docs/geometry-design.md); the "
-        "objective gradients are exact (eq. 15).",
+        f"Gradients: objective exact (eq. 15); reliability constraints with respect to the "
+        f"hardpoints from {how} (docs/geometry-design.md)."
+        + "".join(f" Note: {n}." for n in r.notes),
         "",
         "![curves](fig_curves.png)",
         "",

@@ -48,6 +48,8 @@ __all__ = [
     "sensitivity_sweep",
     "equilibrium_sensitivities",
     "solution_sensitivities",
+    "design_rhs",
+    "feature_derivatives",
 ]
 
 #: Characteristics whose design sensitivities are computed.
@@ -149,7 +151,9 @@ def _design_rhs(
     ones (zero in kinematic mode, where bushings carry no force)."""
     a = sm.active
     na = a.size
-    rhs = np.zeros(tangent.shape[:-2] + (na + sm.n_constraints, len(tol.components)))
+    rhs = np.zeros(
+        tangent.shape[:-2] + (na + sm.n_constraints, len(tol.components)), dtype=tangent.dtype
+    )
     rhs[..., :na, :] = _parameter_columns(sm, tangent[..., a, :], tol)
     rhs[..., na:, :] = _parameter_columns(sm, phi_q, tol)
     if sm.bushings:
@@ -479,3 +483,19 @@ def _feature_derivatives(sm, jw, rot, aux, sol, tol) -> np.ndarray:
     """dx/db (n, 18, n_components) from the solution's design derivatives."""
     jx = feature_jacobian_batch(sm.kernel, jw, rot, aux["point_jacobians"])
     return _chain_features(sm, jx, sol, tol)
+
+
+def design_rhs(
+    sm: SuspensionModel, tangent: np.ndarray, phi_q: np.ndarray, aux: dict, tol: ToleranceSpec
+) -> np.ndarray:
+    """``[R_b; Phi_b]`` (..., n_active + m, n_components), the right-hand sides of eq. 15, from
+    one assembly or a batch of them (real or complex: the second-order sensitivities of
+    :mod:`macpherson.sensitivity.second_order` differentiate them by the complex step)."""
+    return _design_rhs(sm, tangent, phi_q, aux, tol)
+
+
+def feature_derivatives(sm: SuspensionModel, jw, rot, aux, sol, tol: ToleranceSpec) -> np.ndarray:
+    """dx/db (n, 18, n_components): the features' design derivatives from the solution's
+    ``sol`` (n, n_active + m, n_components) and the kinematic inputs of the assembly (real or
+    complex)."""
+    return _feature_derivatives(sm, jw, rot, aux, sol, tol)

@@ -468,7 +468,7 @@ def stiffness_rhs_batch(aux: dict) -> np.ndarray:
     o_rc_t = np.swapaxes(o_rc, -1, -2)
     df = (r_rel * p_rel[..., None]) @ o_rc_t
     dt = (aux["bushing_g"] * aux["bushing_theta"][..., None]) @ o_rc_t
-    dw = np.zeros(r_rel.shape[:-2] + (6, 6))
+    dw = np.zeros(r_rel.shape[:-2] + (6, 6), dtype=np.result_type(df, dt))  # complex step
     dw[..., :3, :3] = df
     dw[..., :3, 3:] = _cross(o_tc[..., None, :], df)
     dw[..., 3:, 3:] = dt

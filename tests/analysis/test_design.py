@@ -91,13 +91,44 @@ def test_gradients_match_central_differences_of_the_full_computation(strut_setup
     assert np.max(np.abs(jac[:, :3])) > 0.01  # the hardpoint columns are not trivially zero
 
 
+def test_exact_second_order_matches_central_differences(strut_setup):
+    """Direct differentiation of eq. 15 (the default) against central differences of the
+    exact first-order sensitivities of rebuilt, re-solved designs: T and H move the tie rod's
+    length direction too (its correction term is checked here)."""
+    s = strut_setup
+    h = np.array([1.0, 2.0, -1.0])
+    exact = s.second_order(h)
+    central = DesignSetup(s.problem, method="central", step_mm=0.02).second_order(h)
+    assert s.method == "exact"
+    scale = np.max(np.abs(central), axis=(0, 1, 2))
+    err = np.max(np.abs(exact - central), axis=(0, 1, 2))
+    big = scale > 1e-9 * scale.max()
+    assert np.all(err[big] <= 1e-6 * scale[big])
+    assert np.max(np.abs(exact[..., 0])) > 1e-3  # the tie-rod length's column is not empty
+
+
+def test_length_direction_correction_is_its_own_term(strut_setup):
+    """The tie rod's length sensitivity is its closure point's along the rod, and the point's
+    motion across the rod does nothing (a two-ball-joint rod): the correction term vanishes
+    here, so the exact second order is the fixed-site one."""
+    s = strut_setup
+    ev = s.evaluate(np.zeros(3))
+    spec, _, tol, _, _, helpers, full = ev.model
+    c = next(x for x in spec.closures if x.name == "H")
+    u = np.asarray(c.p_bq) / np.linalg.norm(c.p_bq)
+    for n in s.names:
+        a_e = full[n][:, helpers[0]]
+        np.testing.assert_allclose(full[n][:, 0], a_e @ u, atol=1e-12 * np.abs(a_e).max())
+        np.testing.assert_allclose(a_e, np.outer(a_e @ u, u), atol=1e-12 * np.abs(a_e).max())
+
+
 def test_second_order_step_independence(strut_setup):
     """The central-difference second order does not depend on its step (0.02 to 0.2 mm)."""
     s = strut_setup
     h = np.array([1.0, 2.0, -1.0])
     p = s.problem
-    coarse = DesignSetup(p, step_mm=0.2).second_order(h)
-    fine = DesignSetup(p, step_mm=0.02).second_order(h)
+    coarse = DesignSetup(p, step_mm=0.2, method="central").second_order(h)
+    fine = DesignSetup(p, step_mm=0.02, method="central").second_order(h)
     assert np.max(np.abs(coarse - fine)) <= 1e-4 * np.max(np.abs(fine))
 
 
@@ -264,3 +295,15 @@ def _toml(data: dict) -> str:
 
 def _nested(v) -> bool:
     return isinstance(v, dict) or (isinstance(v, list) and bool(v) and isinstance(v[0], dict))
+
+
+def test_rotation_tolerance_at_a_moved_point_falls_back_to_central():
+    """D carries the strut's conical clearance (a rotation about an axis through D): moving D
+    uses central differences, with a note saying why."""
+    data = strut_problem(
+        variable=[{"hardpoint": "D", "components": ["x"], "min_mm": -5.0, "max_mm": 5.0}],
+        packaging={},
+    )
+    s = DesignSetup(parse_design_problem(data, path="d.toml"))
+    assert s.method == "central"
+    assert len(s.notes) == 1 and s.notes[0].startswith("D.x moves joint:D_slide")

@@ -1,0 +1,524 @@
+"""The evaluation side of the geometry design (:mod:`macpherson.analysis.design`): the
+design problem read once, every design point rebuilt and re-solved, its objective, its
+constraints and their gradients (exact first order by eq. 15, second order by direct
+differentiation of eq. 15 or central differences, :mod:`macpherson.sensitivity.second_order`).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy.special import ndtr, ndtri
+
+import reliability as rel
+from macpherson.analysis.batch import apply_overrides
+from macpherson.analysis.study import StudyOptions, allocation_problem
+from macpherson.characteristics.features import CHARACTERISTICS
+from macpherson.description.design_problem import DesignProblem
+from macpherson.description.hardpoint_binding import (
+    bind_hardpoint,
+    design_placements,
+    hardpoint_position,
+)
+from macpherson.description.load import load_suspension, suspension_tolerance_data
+from macpherson.description.tolerances import parse_tolerances
+from macpherson.exceptions import ModelError
+from macpherson.sensitivity.direct import (
+    DERIVED,
+    SensitivityResult,
+    build_sensitivity_model,
+    sensitivity_sweep,
+)
+from macpherson.sensitivity.second_order import (
+    DEFAULT_STEP_MM,
+    central_second_order,
+    exact_second_order,
+)
+from reliability.results import freeze_fields
+
+__all__ = ["SECOND_ORDER", "DesignPoint", "DesignSetup"]
+
+_MM = 1e-3
+#: Second-order methods: direct differentiation of eq. 15, central differences of it.
+SECOND_ORDER = ("exact", "central")
+
+
+@dataclass(frozen=True)
+class DesignPoint:
+    """One evaluated design.
+
+    Attributes:
+        moves_mm: Design-variable moves (n_variables,) [mm].
+        tolerances: Tolerances (file units) by variable name.
+        objective: ``f`` (module docstring) [unit^2].
+        targets: Per target: RMS deviation [unit] (key ``"<characteristic> #k"``).
+        min_reliability: Characteristic -> (MVFO minimum over the positions, travel [mm]).
+        cost: Eq. 34's cost of the tolerances.
+        hardpoints_mm: Hardpoint -> vehicle-frame position [mm].
+        curves: Characteristic -> values at the problem's positions [unit].
+        reliability: Characteristic -> MVFO reliability at the positions.
+    """
+
+    moves_mm: np.ndarray
+    tolerances: dict[str, float]
+    objective: float
+    targets: dict[str, float]
+    min_reliability: dict[str, tuple[float, float]]
+    cost: float
+    hardpoints_mm: dict[str, tuple[float, float, float]]
+    curves: dict[str, np.ndarray] = field(repr=False)
+    reliability: dict[str, np.ndarray] = field(repr=False)
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)
+
+
+@dataclass
+class _Eval:
+    values: dict[str, np.ndarray]  # SI over the positions
+    a: dict[str, np.ndarray]  # (n_p, n_tc) SI per SI, tolerance components
+    g: dict[str, np.ndarray]  # (n_p, n_var) SI per mm of the design variables
+    #: design evaluations: (spec, sm, tol, sweep, coordinate columns, length helpers, gradients)
+    model: tuple = ()
+
+
+class DesignSetup:
+    """The design problem read and checked once: suspension, tolerance data, the limited
+    characteristics, the tolerance bounds and cost model, the link matrix. Evaluations are
+    cached by design point."""
+
+    def __init__(
+        self, problem: DesignProblem, *, step_mm: float = DEFAULT_STEP_MM, method: str = "exact"
+    ) -> None:
+        self.problem = problem
+        self.step_mm = float(step_mm)
+        self.method = method
+        susp = load_suspension(problem.suspension)
+        self.spec = susp.spec
+        self.data, self.label = suspension_tolerance_data(susp, problem.tolerances)
+        self.tol0 = parse_tolerances(copy.deepcopy(self.data), self.spec, path=self.label)
+        have = [lim.characteristic for lim in self.tol0.limits]
+        names = problem.reliability_names or tuple(have)
+        missing = [n for n in names if n not in have]
+        if missing or not names:
+            raise ModelError(
+                f"{problem.path}: [reliability] characteristics {missing or '(none)'} have no "
+                f"band in {self.label} [limits] (limited: {', '.join(have) or 'none'})"
+            )
+        if any(n in DERIVED for n in names):
+            raise ModelError(
+                f"{problem.path}: reliability of {[n for n in names if n in DERIVED]}: the "
+                "design constraints take characteristics of the configuration (toe, camber...)"
+            )
+        self.names = tuple(names)
+        tol = self.tol0
+        if (
+            not tol.is_independent
+            or any(
+                v.distribution != "normal" or v.cpk is not None or v.sigma_rule is not None
+                for v in tol.variables
+            )
+            or tol.cpk != 1.0
+        ):
+            raise ModelError(
+                f"{self.label}: the design constraints use independent normal tolerances "
+                "(sigma = T / sigma_rule); this file declares correlations, distributions or "
+                "capabilities (use a plain copy of it for the design)"
+            )
+        for c in problem.coordinates:
+            try:
+                bind_hardpoint(self.spec, c.hardpoint)
+            except ModelError as exc:
+                raise ModelError(f"{problem.path}: {c.key}: {exc}") from None
+        for hp in problem.hardpoints:
+            hardpoint_position(self.spec, hp)  # ModelError naming the hardpoints
+        if method not in SECOND_ORDER:
+            raise ModelError(f"second_order = {method!r} (valid: {', '.join(SECOND_ORDER)})")
+        self.notes: list[str] = []
+        revolute = {x.target for x in tol.parameter_sites if x.kind == "revolute"}
+        for c in problem.coordinates:
+            hit = revolute & {t for t, _ in bind_hardpoint(self.spec, c.hardpoint).targets}
+            if method == "exact" and hit:
+                self.method = "central"
+                self.notes.append(
+                    f"{c.key} moves {sorted(hit)[0]}, where a tolerance is a rotation about an "
+                    "axis through the moved point: second order by central differences"
+                )
+        self.L = problem.link_matrix()
+        self.travel = problem.travel_mm * _MM
+        self.target_names = tuple(dict.fromkeys(t.characteristic for t in problem.targets))
+        self.derived = any(n in DERIVED for n in self.target_names)
+        self.n_tc = len(tol.components)
+        self.T0 = np.array([v.tolerance for v in tol.variables])
+        self.weights = np.array([v.cost_weight for v in tol.variables])
+        self.cm = tol.component_matrix()
+        f_c = np.array([tol.variables[c.variable].factor for c in tol.components])
+        self.comp_factor = f_c / tol.sigma_rule  # sigma_c = T_v(c) * comp_factor
+        self.comp_var = np.array([c.variable for c in tol.components])
+        self.band = np.array([tol.limit(n).band for n in self.names])
+        self.sigma_star = self.band / ndtri(0.5 * (1.0 + problem.reliability_target))
+        self._cache: dict[bytes, _Eval] = {}
+        self._cache2: dict[bytes, np.ndarray] = {}
+        ap = self.allocation(np.zeros(len(problem.variables)))
+        self.t_min, self.t_max = np.asarray(ap.t_min), np.asarray(ap.t_max)
+        self.cost_cap: float | None = None
+        if problem.optimize_tolerances:
+            if problem.cost_cap == "min_cost":
+                res = rel.allocate_min_cost(ap, target=problem.reliability_target)
+                self.cost_cap = float(res.cost_optimal)
+            else:
+                self.cost_cap = float(problem.cost_cap)
+
+    # -- geometry and first-order sensitivities ----------------------------------------------
+
+    def geometry(self, h: np.ndarray):
+        """The suspension and tolerance data with the design variables moved by ``h`` [mm]."""
+        moves = self.L @ np.asarray(h, float)
+        over = {
+            f"{c.hardpoint}.{c.axis}+=": float(m)
+            for c, m in zip(self.problem.coordinates, moves, strict=True)
+            if m != 0.0
+        }
+        return apply_overrides(self.spec, self.data, over, where=self.problem.path)
+
+    def _solve(self, h: np.ndarray, design: bool) -> _Eval:
+        spec, data = self.geometry(h)
+        data = copy.deepcopy(data)
+        cols = []
+        if design:
+            have = {
+                (v.get("element"), v.get("component")): i
+                for i, v in enumerate(data["variable"])
+                if v.get("kind") == "position"
+            }
+            for c in self.problem.coordinates:
+                key = (f"hardpoint:{c.hardpoint}", c.axis)
+                if key in have:
+                    cols.append(("var", have[key]))
+                    continue
+                p = hardpoint_position(spec, c.hardpoint)["xyz".index(c.axis)] / _MM
+                data["variable"].append(
+                    dict(
+                        name=f"design:{c.key}",
+                        kind="position",
+                        element=key[0],
+                        component=c.axis,
+                        unit="mm",
+                        nominal=float(p),
+                        tolerance=1.0,
+                    )
+                )
+                cols.append(("new", len(data["variable"]) - 1))
+            aux = self._length_helpers(data)
+        tol = parse_tolerances(data, spec, path=self.label)
+        sm = build_sensitivity_model(spec, tol, mode=self.problem.mode)
+        sens = sensitivity_sweep(sm, tol, self.travel, travel_derivatives=design and self.derived)
+        names = set(self.names) | (set(self.target_names) if design else set())
+        ev = _Eval({}, {}, {})
+        idx = [tol.variables[i].components[0] for _, i in cols]
+        for n in names:
+            ev.values[n] = np.asarray(sens.sweep.values[n])
+            grad = sens.gradient[n]
+            ev.a[n] = grad[:, : self.n_tc]
+            if design:
+                ev.g[n] = grad[:, idx] * _MM @ self.L
+        if design:
+            helpers = {k: list(tol.variables[v[0]].components) for k, v in aux.items()}
+            full = {n: sens.gradient[n] for n in self.names}
+            ev.model = (spec, sm, tol, sens.sweep, np.array(idx, int), helpers, full)
+        return ev
+
+    def _length_helpers(self, data: dict) -> dict[int, list[int]]:
+        """For every ``length`` variable, the index of a ``ball_clearance`` variable on the
+        same closure side (the file's, else one added to ``data``): its components are the
+        sensitivities to the closure point's motion along its link's axes, which carry the
+        change of the length's direction when the point moves in its link
+        (:meth:`_exact_second_order`)."""
+        out: dict[int, list[int]] = {}
+        rows = data["variable"]
+        for i, v in enumerate(rows[: len(self.tol0.variables)]):
+            if v.get("kind") != "length":
+                continue
+            el = v.get("element")
+            hit = [
+                k
+                for k, w in enumerate(rows)
+                if w.get("kind") == "ball_clearance" and w.get("element") == el
+            ]
+            if not hit:
+                rows.append(
+                    dict(
+                        name=f"design-helper:{v['name']}",
+                        kind="ball_clearance",
+                        element=el,
+                        unit="mm",
+                        nominal=0.0,
+                        tolerance=1.0,
+                    )
+                )
+                hit = [len(rows) - 1]
+            out[i] = hit
+        return out
+
+    def clear_cache(self) -> None:
+        """Forget the cached evaluations."""
+        self._cache.clear()
+        self._cache2.clear()
+
+    def evaluate(self, h: np.ndarray) -> _Eval:
+        """Values and exact first-order sensitivities at ``h`` (cached)."""
+        key = np.asarray(h, float).tobytes()
+        if key not in self._cache:
+            self._cache[key] = self._solve(np.asarray(h, float), True)
+        return self._cache[key]
+
+    def second_order(self, h: np.ndarray) -> np.ndarray:
+        """``da[r, p, c] / dh_j`` (n_var, n_r, n_p, n_tc) per mm: by direct differentiation
+        (``method = "exact"``, :func:`~macpherson.sensitivity.second_order.exact_second_order`)
+        or central differences of the exact first-order sensitivities (``"central"``)."""
+        key = np.asarray(h, float).tobytes()
+        if key not in self._cache2 and self.method == "exact":
+            self._cache2[key] = self._exact_second_order(np.asarray(h, float))
+        if key not in self._cache2:
+            d = central_second_order(
+                lambda x: {n: a for n, a in self._solve(x, False).a.items()},
+                np.asarray(h, float),
+                np.eye(len(h)),
+                step=self.step_mm,
+            )
+            self._cache2[key] = np.stack([d[n] for n in self.names], axis=1)
+        return self._cache2[key]
+
+    def _exact_second_order(self, h: np.ndarray) -> np.ndarray:
+        from macpherson.characteristics.features import feature_context
+
+        ev = self.evaluate(h)
+        spec, sm, tol, sw, cols, helpers, full = ev.model
+        sd = sm.create_data()
+        ctx = feature_context(sm, sd)
+        d = exact_second_order(
+            sm, sd, sw.q, sw.lam, tol, ctx, self.names, np.arange(self.n_tc), cols
+        )  # (n_coordinates, n_r, n_p, n_tc) per m, at fixed tolerance-site definitions
+        # a length moves its closure point along u = p / |p| in its link: a_len = u . a_e with
+        # a_e the sensitivities along the link's axes there; a design move of the point in its
+        # link turns u: d a_len += (du/dh) . a_e, du = (I - u u^T) dp / |p|
+        world = design_placements(spec)
+        for vi, hv in helpers.items():
+            var = tol.variables[vi]
+            cname, _, side = var.element.partition(":")
+            c = next(x for x in spec.closures if x.name == cname)
+            link, p = (c.body_a, c.p_ap) if side == "A" else (c.body_b, c.p_bq)
+            p = np.asarray(p, float)
+            u = p / np.linalg.norm(p)
+            rt = world[link].rotation.T
+            for k, co in enumerate(self.problem.coordinates):
+                e = np.zeros(3)
+                e["xyz".index(co.axis)] = 1.0
+                dp = np.zeros(3)
+                for t, _ in bind_hardpoint(spec, co.hardpoint).targets:
+                    if t == f"closure:{cname}:{side}":
+                        dp += rt @ e
+                    elif t.startswith("child:") and spec.joint(t[6:]).child == link:
+                        dp -= rt @ e
+                if not dp.any():
+                    continue
+                du = (dp - u * (u @ dp)) / np.linalg.norm(p)
+                for r, n in enumerate(self.names):
+                    d[k, r, :, var.components[0]] += full[n][:, hv] @ du
+        return np.einsum("krpc,kj->jrpc", d, self.L) * _MM
+
+    def allocation(self, h: np.ndarray) -> rel.AllocationProblem:
+        """The tolerance-allocation problem (the study's) of the geometry ``h``."""
+        ev = self.evaluate(h)
+        tol = replace(self.tol0, limits=tuple(self.tol0.limit(n) for n in self.names))
+        sw = _FakeSweep(self.travel, {n: ev.values[n] for n in self.names})
+        sens = SensitivityResult(sw, tol, {n: ev.a[n] for n in self.names})
+        return allocation_problem(sens, StudyOptions(target=self.problem.reliability_target))
+
+    # -- the optimization problem in z = [h, x] -----------------------------------------------
+
+    @property
+    def n_var(self) -> int:
+        return len(self.problem.variables)
+
+    def split(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        z = np.asarray(z, float)
+        h = z[: self.n_var]
+        if not self.problem.optimize_tolerances:
+            return h, self.T0.copy()
+        return h, self.T0 * np.exp(z[self.n_var :])
+
+    def z0(self) -> np.ndarray:
+        n = self.n_var + (len(self.T0) if self.problem.optimize_tolerances else 0)
+        return np.zeros(n)
+
+    def bounds(self) -> list[tuple[float, float]]:
+        b = list(zip(self.problem.lower_mm, self.problem.upper_mm, strict=True))
+        if self.problem.optimize_tolerances:
+            b += list(zip(np.log(self.t_min / self.T0), np.log(self.t_max / self.T0), strict=True))
+        return [(float(lo), float(hi)) for lo, hi in b]
+
+    def objective(self, z: np.ndarray) -> tuple[float, np.ndarray, dict[str, float]]:
+        """``f(z)``, its exact gradient and the RMS deviation of each target."""
+        h, T = self.split(z)
+        ev = self.evaluate(h)
+        grid = self.problem.travel_mm
+        f, grad, rms = 0.0, np.zeros(z.size), {}
+        zero = int(np.argmin(np.abs(grid)))
+        for k, t in enumerate(self.problem.targets):
+            fac = CHARACTERISTICS[t.characteristic].factor
+            idx = np.searchsorted(grid, t.travel_mm - 1e-9)
+            c = ev.values[t.characteristic] * fac
+            g = ev.g[t.characteristic] * fac
+            cv, gv = c[idx], g[idx]
+            if t.change:
+                cv, gv = cv - c[zero], gv - g[zero][None, :]
+            if t.kind == "band":
+                d = np.maximum(cv - t.data[1], 0.0) + np.minimum(cv - t.data[0], 0.0)
+            else:
+                d = cv - t.reference()
+            f += t.weight * float(np.mean(d * d))
+            grad[: self.n_var] += t.weight * 2.0 * np.mean(d[:, None] * gv, axis=0)
+            rms[f"{t.characteristic} #{k + 1}"] = float(np.sqrt(np.mean(d * d)))
+        if not self.problem.targets:  # tolerance cost only
+            cost = float(np.sum(self.weights / T))
+            f = cost
+            if self.problem.optimize_tolerances:
+                grad[self.n_var :] = -self.weights / T
+        return f, grad, rms
+
+    def variance(self, h: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``sigma^2[r, p]`` [SI^2] and the squared component terms ``(a sigma_c)^2``."""
+        ev = self.evaluate(h)
+        sc = T[self.comp_var] * self.comp_factor
+        a = np.stack([ev.a[n] for n in self.names])  # (n_r, n_p, n_c)
+        terms = (a * sc) ** 2
+        return terms.sum(axis=-1), terms
+
+    def reliability(self, h: np.ndarray, T: np.ndarray) -> np.ndarray:
+        """MVFO ``R[r, p] = 1 - 2 Phi(-b / sigma)`` (band about the nominal curve)."""
+        var, _ = self.variance(h, T)
+        return 1.0 - 2.0 * ndtr(-self.band[:, None] / np.sqrt(var))
+
+    def constraint_names(self) -> list[str]:
+        out = [
+            f"reliability of '{n}' at {x:+g} mm" for n in self.names for x in self.problem.travel_mm
+        ]
+        if self.problem.optimize_tolerances:
+            out.append("tolerance cost cap")
+        for b in self.problem.boxes:
+            for i, ax in enumerate("xyz"):
+                out += [
+                    f"box of {b.hardpoint}.{ax} >= {b.min_mm[i]:g} mm",
+                    f"box of {b.hardpoint}.{ax} <= {b.max_mm[i]:g} mm",
+                ]
+        out += [f"distance {m.a}-{m.b} >= {m.min_mm:g} mm" for m in self.problem.min_lengths]
+        return out
+
+    def constraints(self, z: np.ndarray, *, jacobian: bool = True):
+        """Constraint values ``g(z) >= 0`` (:meth:`constraint_names` order) and their
+        Jacobian (n_constraints, n_z)."""
+        h, T = self.split(z)
+        var, terms = self.variance(h, T)
+        nr, npos = var.shape
+        g = [(2.0 * np.log(self.sigma_star)[:, None] - np.log(var)).ravel()]
+        jac = []
+        if jacobian:
+            da = self.second_order(h)  # (n_var, n_r, n_p, n_c)
+            ev = self.evaluate(h)
+            a = np.stack([ev.a[n] for n in self.names])
+            sc2 = (T[self.comp_var] * self.comp_factor) ** 2
+            dvar = 2.0 * np.einsum("rpc,c,jrpc->rpj", a, sc2, da)
+            j_rel = np.zeros((nr * npos, z.size))
+            j_rel[:, : self.n_var] = -(dvar / var[..., None]).reshape(nr * npos, -1)
+            if self.problem.optimize_tolerances:
+                share = terms @ self.cm.T  # (n_r, n_p, n_v)
+                j_rel[:, self.n_var :] = -2.0 * (share / var[..., None]).reshape(nr * npos, -1)
+            jac.append(j_rel)
+        if self.problem.optimize_tolerances:
+            cost = float(np.sum(self.weights / T))
+            g.append(np.array([math.log(self.cost_cap) - math.log(cost)]))
+            if jacobian:
+                row = np.zeros((1, z.size))
+                row[0, self.n_var :] = self.weights / T / cost
+                jac.append(row)
+        pos = self.positions(h)
+        dpos = self.position_jacobian()
+        for b in self.problem.boxes:
+            for i in range(3):
+                p, dp = pos[b.hardpoint][i], dpos[b.hardpoint][i]
+                g.append(np.array([p - b.min_mm[i], b.max_mm[i] - p]))
+                if jacobian:
+                    rows = np.zeros((2, z.size))
+                    rows[0, : self.n_var], rows[1, : self.n_var] = dp, -dp
+                    jac.append(rows)
+        for m in self.problem.min_lengths:
+            d = pos[m.a] - pos[m.b]
+            dist = float(np.linalg.norm(d))
+            g.append(np.array([dist - m.min_mm]))
+            if jacobian:
+                row = np.zeros((1, z.size))
+                row[0, : self.n_var] = (d / dist) @ (dpos[m.a] - dpos[m.b])
+                jac.append(row)
+        g = np.concatenate(g)
+        return (g, np.vstack(jac)) if jacobian else g
+
+    def positions(self, h: np.ndarray) -> dict[str, np.ndarray]:
+        """Vehicle-frame positions [mm] of the problem's hardpoints at ``h`` (the moves are
+        vehicle-frame translations: base position + move)."""
+        moves = self.L @ np.asarray(h, float)
+        out = {hp: hardpoint_position(self.spec, hp) / _MM for hp in self.problem.hardpoints}
+        for c, m in zip(self.problem.coordinates, moves, strict=True):
+            out.setdefault(c.hardpoint, hardpoint_position(self.spec, c.hardpoint) / _MM)
+            out[c.hardpoint] = out[c.hardpoint].copy()
+            out[c.hardpoint]["xyz".index(c.axis)] += m
+        return out
+
+    def position_jacobian(self) -> dict[str, np.ndarray]:
+        """d position [mm] / d h [mm]: (3, n_var) per hardpoint."""
+        out = {hp: np.zeros((3, self.n_var)) for hp in self.problem.hardpoints}
+        for i, c in enumerate(self.problem.coordinates):
+            out.setdefault(c.hardpoint, np.zeros((3, self.n_var)))
+            out[c.hardpoint]["xyz".index(c.axis)] += self.L[i]
+        return out
+
+    def point(self, z: np.ndarray) -> DesignPoint:
+        """The evaluated design at ``z``."""
+        h, T = self.split(z)
+        f, _, rms = self.objective(np.asarray(z, float))
+        r = self.reliability(h, T)
+        grid = self.problem.travel_mm
+        spec, _ = self.geometry(h)
+        ev = self.evaluate(h)
+        curves = {
+            n: ev.values[n] * CHARACTERISTICS[n].factor
+            for n in dict.fromkeys(self.names + self.target_names)
+        }
+        return DesignPoint(
+            moves_mm=h.copy(),
+            tolerances=dict(zip(self.tol0.names, map(float, T), strict=True)),
+            objective=float(f),
+            targets=rms,
+            min_reliability={
+                n: (float(r[i].min()), float(grid[int(np.argmin(r[i]))]))
+                for i, n in enumerate(self.names)
+            },
+            cost=float(np.sum(self.weights / T)),
+            hardpoints_mm={
+                hp.name: tuple(float(x) for x in hardpoint_position(spec, hp.name) / _MM)
+                for hp in spec.hardpoints
+            },
+            curves=curves,
+            reliability={n: r[i] for i, n in enumerate(self.names)},
+        )
+
+
+@dataclass(frozen=True)
+class _FakeSweep:
+    """What :func:`~macpherson.analysis.study.allocation_problem` reads of a sweep."""
+
+    travel: np.ndarray
+    values: dict
