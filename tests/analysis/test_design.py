@@ -307,3 +307,33 @@ def test_rotation_tolerance_at_a_moved_point_falls_back_to_central():
     s = DesignSetup(parse_design_problem(data, path="d.toml"))
     assert s.method == "central"
     assert len(s.notes) == 1 and s.notes[0].startswith("D.x moves joint:D_slide")
+
+
+def test_length_direction_term_where_it_matters(tmp_path):
+    """A length tolerance on the knuckle's side of H (from the knuckle origin B: the knuckle
+    cannot turn it away) makes the direction term non-zero when H moves: the exact second
+    order with it agrees with central differences of rebuilt designs, without it it does not."""
+    text = (Path(__file__).resolve().parents[2] / "urdf" / "macpherson.tolerances.toml").read_text()
+    assert 'element = "H:B"            # ball closure H' in text
+    text = text.replace('element = "H:B"            # ball closure H', 'element = "H:A"  # H', 1)
+    text = text.replace("nominal = 346.75", "nominal = 223.4169", 1)
+    tol = tmp_path / "ha.tolerances.toml"
+    tol.write_text(text, encoding="utf-8")
+    data = strut_problem(
+        tolerances=str(tol),
+        variable=[{"hardpoint": "H", "components": ["x", "z"], "min_mm": -5.0, "max_mm": 5.0}],
+        packaging={},
+    )
+    p = parse_design_problem(data, path="ha.toml")
+    exact = DesignSetup(p)
+    h = np.array([1.0, -1.0])
+    d_exact = exact.second_order(h)
+    d_central = DesignSetup(p, method="central", step_mm=0.02).second_order(h)
+    ev = exact.evaluate(h)
+    spec, _, _, _, _, helpers, full = ev.model
+    c = next(x for x in spec.closures if x.name == "H")
+    u = np.asarray(c.p_ap) / np.linalg.norm(c.p_ap)
+    a_e = full["toe"][:, helpers[0]]
+    assert np.max(np.abs(a_e - np.outer(a_e @ u, u))) > 1e-3 * np.abs(a_e).max()  # not a rod
+    scale = np.max(np.abs(d_central[..., 0]))
+    assert np.max(np.abs(d_exact[..., 0] - d_central[..., 0])) <= 1e-6 * scale
