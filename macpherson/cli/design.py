@@ -38,7 +38,7 @@ def add_design_parser(subparsers) -> None:
         description="Move hardpoints (vehicle frame, mm) within bounds so that characteristics "
         "hit their targets, subject to MVFO reliability >= target at every position under the "
         "tolerance file, packaging, and optionally co-optimized tolerances under a cost cap "
-        "(docs/geometry-design.md). Exit 3: no feasible design.",
+        "(the geometry-design guide of the documentation). Exit 3: no feasible design.",
     )
     p.add_argument("source", metavar="PROBLEM.toml", help="design problem file (TOML)")
     _cli.add_output(p, "--out", kind="dir", default=None, help="report folder")
