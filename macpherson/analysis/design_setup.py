@@ -25,7 +25,7 @@ from macpherson.description.hardpoint_binding import (
 )
 from macpherson.description.load import load_suspension, suspension_tolerance_data
 from macpherson.description.tolerances import parse_tolerances
-from macpherson.exceptions import ModelError
+from macpherson.exceptions import AssemblyError, ModelError
 from macpherson.sensitivity.direct import (
     DERIVED,
     SensitivityResult,
@@ -185,6 +185,17 @@ class DesignSetup:
         return apply_overrides(self.spec, self.data, over, where=self.problem.path)
 
     def _solve(self, h: np.ndarray, design: bool) -> _Eval:
+        try:
+            return self._solve_at(h, design)
+        except AssemblyError as exc:  # say which design did not assemble
+            moves = ", ".join(
+                f"{v} {m:+.4g}" for v, m in zip(self.problem.variables, h, strict=True)
+            )
+            raise type(exc)(
+                f"{self.problem.path}: the design with moves ({moves}) mm: {exc}"
+            ) from None
+
+    def _solve_at(self, h: np.ndarray, design: bool) -> _Eval:
         spec, data = self.geometry(h)
         data = copy.deepcopy(data)
         cols = []

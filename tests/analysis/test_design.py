@@ -337,3 +337,16 @@ def test_length_direction_term_where_it_matters(tmp_path):
     assert np.max(np.abs(a_e - np.outer(a_e @ u, u))) > 1e-3 * np.abs(a_e).max()  # not a rod
     scale = np.max(np.abs(d_central[..., 0]))
     assert np.max(np.abs(d_exact[..., 0] - d_central[..., 0])) <= 1e-6 * scale
+
+
+def test_a_design_that_does_not_assemble_is_named():
+    """A move that puts the steering arm 400 mm up: the sweep fails, and the error says which
+    design."""
+    from macpherson.exceptions import AssemblyError
+
+    s = DesignSetup(parse_design_problem(strut_problem(packaging={}), path="s.toml"))
+    with pytest.raises(
+        AssemblyError,
+        match=r"s\.toml: the design with moves \(T\.z \+0, H\.x -200, H\.z \+400\) mm",
+    ):
+        s.evaluate(np.array([0.0, -200.0, 400.0]))
