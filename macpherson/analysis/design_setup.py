@@ -14,8 +14,8 @@ import numpy as np
 from scipy.special import ndtr, ndtri
 
 import reliability as rel
-from macpherson.analysis.batch import apply_overrides
 from macpherson.analysis.study import StudyOptions, allocation_problem
+from macpherson.analysis.variants import apply_overrides
 from macpherson.characteristics.features import CHARACTERISTICS
 from macpherson.description.design_problem import DesignProblem
 from macpherson.description.hardpoint_binding import (

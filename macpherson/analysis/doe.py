@@ -147,9 +147,11 @@ def run_doe(
     samples: int = 32,
     seed: int = 0,
     workers: int | None = 1,
+    scheduler: str | None = None,
     executor: str = "auto",
 ) -> DoeResult:
-    """Run the DOE (module docstring)."""
+    """Run the DOE (module docstring); ``workers``, ``scheduler``, ``executor`` as
+    :func:`~macpherson.execution.parallel.run_chunks` (the results do not depend on them)."""
     if method not in METHODS:
         raise ModelError(f"method = {method!r} (valid: {', '.join(METHODS)})")
     setup = DesignSetup(problem)
@@ -167,6 +169,7 @@ def run_doe(
         initializer=_context,
         initargs=(problem,),
         workers=workers,
+        scheduler=scheduler,
         executor=executor,
     )
     flat = [v for part in parts for v in part]

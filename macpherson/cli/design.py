@@ -15,19 +15,12 @@ from __future__ import annotations
 import argparse
 import sys
 
-from macpherson.cli import main as _cli
+from macpherson.cli.args import add_output, add_quiet_arg, positive_float, positive_int
 
 __all__ = ["INFEASIBLE_STATUS", "add_design_parser"]
 
 #: Exit status of a design problem with no feasible design.
 INFEASIBLE_STATUS = 3
-
-
-def _positive_float(text: str) -> float:
-    v = _cli.finite_float(text)
-    if v <= 0:
-        raise argparse.ArgumentTypeError(f"'{text}' must be > 0")
-    return v
 
 
 def add_design_parser(subparsers) -> None:
@@ -41,11 +34,11 @@ def add_design_parser(subparsers) -> None:
         "(the geometry-design guide of the documentation). Exit 3: no feasible design.",
     )
     p.add_argument("source", metavar="PROBLEM.toml", help="design problem file (TOML)")
-    _cli.add_output(p, "--out", kind="dir", default=None, help="report folder")
-    _cli.add_output(p, "--json", default=None, help="result JSON (initial, optimal, history)")
+    add_output(p, "--out", kind="dir", default=None, help="report folder")
+    add_output(p, "--json", default=None, help="result JSON (initial, optimal, history)")
     p.add_argument(
         "--max-iter",
-        type=_cli.positive_int,
+        type=positive_int,
         default=60,
         metavar="N",
         help="SLSQP iterations (default 60)",
@@ -59,12 +52,12 @@ def add_design_parser(subparsers) -> None:
     )
     p.add_argument(
         "--step-mm",
-        type=_positive_float,
+        type=positive_float,
         default=None,
         metavar="H",
         help="step of --second-order central [mm] (default 0.05)",
     )
-    p.add_argument("--quiet", action="store_true", help="no progress output")
+    add_quiet_arg(p)
     p.set_defaults(func=_cmd_design)
 
 

@@ -3,7 +3,7 @@
 ::
 
     macpherson doe PROBLEM.toml [--method lhs|factorial|gradient] [--samples N] [--seed S]
-                   [--workers W] [--json FILE] [--csv FILE]
+                   [--workers W] [--scheduler ADDRESS] [--json FILE] [--csv FILE]
 
 Prints the main-effects table (the response change from each variable's lower to its upper
 bound, its share, the fit's R^2) and the ranking on the objective
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import argparse
 
-from macpherson.cli import main as _cli
+from macpherson.cli.args import add_output, add_seed_arg, add_workers_args, positive_int
 
 __all__ = ["add_doe_parser"]
 
@@ -32,17 +32,15 @@ def add_doe_parser(subparsers) -> None:
     p.add_argument("--method", choices=("lhs", "factorial", "gradient"), default="lhs")
     p.add_argument(
         "--samples",
-        type=_cli.positive_int,
+        type=positive_int,
         default=32,
         metavar="N",
         help="runs (lhs) or levels per variable (factorial); default 32",
     )
-    p.add_argument("--seed", type=_cli.seed, default=0, help="random seed, >= 0 (default 0)")
-    p.add_argument(
-        "--workers", type=_cli.positive_int, default=1, help="local processes (default 1)"
-    )
-    _cli.add_output(p, "--json", default=None, help="runs, effects and ranking (JSON)")
-    _cli.add_output(p, "--csv", default=None, help="the runs and their responses (CSV)")
+    add_seed_arg(p)
+    add_workers_args(p, what="the DOE runs")
+    add_output(p, "--json", default=None, help="runs, effects and ranking (JSON)")
+    add_output(p, "--csv", default=None, help="the runs and their responses (CSV)")
     p.set_defaults(func=_cmd_doe)
 
 
@@ -55,7 +53,12 @@ def _cmd_doe(args: argparse.Namespace) -> int:
 
     problem = read_design_problem(args.source)
     r = run_doe(
-        problem, method=args.method, samples=args.samples, seed=args.seed, workers=args.workers
+        problem,
+        method=args.method,
+        samples=args.samples,
+        seed=args.seed,
+        workers=args.workers,
+        scheduler=args.scheduler,
     )
 
     def num(v):

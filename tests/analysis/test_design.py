@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from macpherson.analysis import reliability as ra
-from macpherson.analysis.batch import apply_overrides
 from macpherson.analysis.design import DesignOptions, DesignSetup, run_design
+from macpherson.analysis.variants import apply_overrides
 from macpherson.cli.main import main
 from macpherson.description.design_problem import parse_design_problem, read_design_problem
 from macpherson.description.load import load_suspension, suspension_tolerance_data
