@@ -43,6 +43,8 @@ COMMANDS = (
     ("macpherson.cli.view", "add_view_parser"),
     ("macpherson.cli.batch", "add_batch_parser"),
     ("macpherson.cli.describe", "add_description_parsers"),
+    ("macpherson.cli.design", "add_design_parser"),
+    ("macpherson.cli.doe", "add_doe_parser"),
 )
 
 
