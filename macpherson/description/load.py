@@ -80,7 +80,9 @@ def bundled_suspensions() -> list[str]:
 def _bundled_files() -> list[str]:
     from macpherson.resources import bundled_dir
 
-    return sorted(p.name for p in bundled_dir().iterdir() if p.is_file() and not p.name.startswith("_"))
+    return sorted(
+        p.name for p in bundled_dir().iterdir() if p.is_file() and not p.name.startswith("_")
+    )
 
 
 def resolve(
