@@ -168,3 +168,12 @@ def test_the_cycle_check_can_fail():
     finally:
         GRAPH.clear()
         GRAPH.update(saved)
+
+
+def test_the_architecture_document_lists_every_module():
+    """docs/architecture.md's tree is the source's (``python tools/architecture_tree.py``)."""
+    import subprocess
+    import sys
+
+    tool = ROOT / "tools" / "architecture_tree.py"
+    assert subprocess.run([sys.executable, str(tool), "--check"]).returncode == 0
