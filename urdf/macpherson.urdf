@@ -144,6 +144,19 @@
     <sus:seat_B link="knuckle" xyz="0.0173 -0.0883 0.444"/>
   </sus:coil_spring>
 
+  <!-- Bump stop jounce_bumper: body to the knuckle (C - D), 93 mm of clearance. -->
+  <sus:bump_stop name="jounce_bumper" type="bump" clearance="0.093">
+    <sus:end_A link="chassis" xyz="1 0.551 0.605"/>
+    <sus:end_B link="knuckle" xyz="0.0148 -0.1177 0.3785"/>
+    <sus:curve deflection_mm="0 5 10 15 20 25 30" force_N="0 150 400 800 1500 2800 5000"/>
+  </sus:bump_stop>
+  <!-- Rebound stop rebound_stop: body to the knuckle (C - D), 78 mm of clearance. -->
+  <sus:bump_stop name="rebound_stop" type="rebound" clearance="0.078">
+    <sus:end_A link="chassis" xyz="1 0.551 0.605"/>
+    <sus:end_B link="knuckle" xyz="0.0148 -0.1177 0.3785"/>
+    <sus:curve deflection_mm="0 2 4 6" force_N="0 600 2000 5000"/>
+  </sus:bump_stop>
+
   <!-- Wheel: centre = origin of link wheel, spin axis in that link, tyre radius. -->
   <sus:wheel link="wheel" spin_axis="0 1 0" tyre_radius="0.3" side="right" static_toe="0" static_camber="0"/>
 

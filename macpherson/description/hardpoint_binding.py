@@ -21,6 +21,10 @@ ball closure point          that side's point on its body (``closure:<name>:A|B`
 ``sus:frame`` of a bushing  the frame's point on its link (``frame:<name>``): a bushing
                             point moves its frames on both sides
 spring seat                 ``spring:<name>:A|B``
+end of a two-point element  ``<kind>:<name>:A|B`` (a bump or rebound stop:
+                            ``bump_stop:<name>:A|B``); the stop's contact length stays,
+                            so its clearance changes with the ends' distance (as a
+                            spring's free length stays and its preload changes)
 steer-axis point            ``steer:lower|upper``
 wheel centre                ``wheel``
 ==========================  ===========================================================
@@ -54,6 +58,7 @@ __all__ = [
     "hardpoint_position",
     "bind_hardpoint",
     "unbound_hardpoints",
+    "two_point_elements",
     "label_warnings",
     "move_hardpoint",
 ]
@@ -99,6 +104,17 @@ def hardpoint_position(spec: SuspensionSpec, name: str) -> np.ndarray:
     return design_placements(spec)[h.link].act(np.asarray(h.xyz, float))
 
 
+def two_point_elements(spec: SuspensionSpec) -> tuple:
+    """The registered elements of ``spec.elements`` between two link-local points
+    (``link_a``/``point_a``, ``link_b``/``point_b``: bump and rebound stops), whose ends a
+    hardpoint binds as ``<kind>:<name>:A|B``."""
+    return tuple(
+        e
+        for e in spec.elements
+        if all(hasattr(e, k) for k in ("kind", "name", "link_a", "point_a", "link_b", "point_b"))
+    )
+
+
 def _entities(spec: SuspensionSpec):
     """Every point entity: (target, link of its coordinates, link-local point, sign)."""
     bushing_frames = {f for b in spec.bushings for f in (b.frame_a, b.frame_c)}
@@ -117,6 +133,9 @@ def _entities(spec: SuspensionSpec):
     for s in spec.springs:
         yield f"spring:{s.name}:A", s.link_a, s.point_a, 1.0
         yield f"spring:{s.name}:B", s.link_b, s.point_b, 1.0
+    for e in two_point_elements(spec):
+        yield f"{e.kind}:{e.name}:A", e.link_a, e.point_a, 1.0
+        yield f"{e.kind}:{e.name}:B", e.link_b, e.point_b, 1.0
     if spec.steer_axis is not None:
         sa = spec.steer_axis
         yield "steer:lower", sa.lower_link, sa.lower_xyz, 1.0
@@ -190,6 +209,7 @@ def bind_hardpoint(spec: SuspensionSpec, name: str) -> HardpointBinding:
         raise ModelError(
             f"{spec.path}: sus:hardpoint '{name}' (link '{h.link}', at ({mm}) mm in vehicle "
             "axes) coincides with no joint origin, closure point, bushing frame, spring seat, "
+            "stop end, "
             f"steer-axis point or wheel centre within {BIND_TOLERANCE * 1e3:g} mm: it is a label "
             "only and cannot be moved"
         )
@@ -225,8 +245,9 @@ def move_hardpoint(spec: SuspensionSpec, name: str, delta) -> SuspensionSpec:
     """The suspension with hardpoint ``name`` moved by ``delta`` [m, vehicle axes] on every
     entity it binds: the file's coordinates edited as a designer would edit the URDF
     (joint origins in their parent, the child link's own coordinates compensated, closure
-    points, bushing frames, spring seats, steer-axis points, the hardpoints and the child
-    link's visuals), so every loop stays closed at the design position.
+    points, bushing frames, spring seats, the ends of two-point elements (bump stops, their
+    contact length kept), steer-axis points, the hardpoints and the child link's visuals), so
+    every loop stays closed at the design position.
 
     Raises:
         ModelError: as :func:`bind_hardpoint`; a wheel centre bound without its link's joint.
@@ -244,6 +265,8 @@ def move_hardpoint(spec: SuspensionSpec, name: str, delta) -> SuspensionSpec:
         shift[key] = shift.get(key, np.zeros(3)) + v
 
     compensated = {spec.joint(t[6:]).child for t, _ in b.targets if t.startswith("child:")}
+    two_point = two_point_elements(spec)
+    by_key = {(e.kind, e.name): e for e in two_point}
     for t, _ in b.targets:
         kind, _, rest = t.partition(":")
         if kind == "joint":
@@ -260,6 +283,10 @@ def move_hardpoint(spec: SuspensionSpec, name: str, delta) -> SuspensionSpec:
             sname, side = rest[:-2], rest[-1]
             s = next(s for s in spec.springs if s.name == sname)
             add(("spring", sname, side), local(s.link_a if side == "A" else s.link_b, 1.0))
+        elif (kind, rest[:-2]) in by_key:
+            ename, side = rest[:-2], rest[-1]
+            e = by_key[kind, ename]
+            add((kind, ename, side), local(e.link_a if side == "A" else e.link_b, 1.0))
         elif kind == "steer":
             sa = spec.steer_axis
             add(("steer", rest), local(sa.lower_link if rest == "lower" else sa.upper_link, 1.0))
@@ -288,6 +315,10 @@ def move_hardpoint(spec: SuspensionSpec, name: str, delta) -> SuspensionSpec:
             for side, lk in (("A", s.link_a), ("B", s.link_b)):
                 if lk == link:
                     add(("spring", s.name, side), v)
+        for e in two_point:
+            for side, lk in (("A", e.link_a), ("B", e.link_b)):
+                if lk == link:
+                    add((e.kind, e.name, side), v)
         if spec.steer_axis is not None:
             if spec.steer_axis.lower_link == link:
                 add(("steer", "lower"), v)
@@ -323,6 +354,16 @@ def move_hardpoint(spec: SuspensionSpec, name: str, delta) -> SuspensionSpec:
                 point_b=moved(s.point_b, ("spring", s.name, "B")),
             )
             for s in spec.springs
+        ),
+        elements=tuple(
+            replace(
+                e,
+                point_a=moved(e.point_a, (e.kind, e.name, "A")),
+                point_b=moved(e.point_b, (e.kind, e.name, "B")),
+            )
+            if e in two_point
+            else e
+            for e in spec.elements
         ),
         steer_axis=None
         if sa is None

@@ -31,6 +31,7 @@ __all__ = [
     "Bushing",
     "Rack",
     "SpringTable",
+    "StopTable",
     "WheelTable",
     "HardpointTable",
     "load_hardpoints",
@@ -62,6 +63,7 @@ _TOP_KEYS = (
     "bushings",
     "rack",
     "universal",
+    "bump_stops",
     "tolerances",
 )
 _WHEEL_KEYS = ("centre", "tyre_radius", "width", "spin_axis", "static_toe", "static_camber")
@@ -69,6 +71,8 @@ _SPRING_KEYS = ("rate", "free_length", "preload", "upper", "lower", "on")
 _BUSHING_KEYS = ("radial", "axial", "conical", "torsional", "axis")
 _RACK_KEYS = ("axis", "travel")
 _UNIVERSAL_KEYS = ("chassis", "link")
+_STOP_KEYS = ("type", "upper", "lower", "on", "clearance", "deflection_mm", "force_N")
+_STOP_TYPES = ("bump", "rebound")
 
 
 def suggest(key: str, valid: tuple[str, ...] | list[str]) -> str:
@@ -139,6 +143,32 @@ class Bushing:
 
 
 @dataclass(frozen=True)
+class StopTable:
+    """A bump or rebound stop (``sus:bump_stop``) from the body to the suspension.
+
+    Attributes:
+        stop: ``"bump"`` (touches when the ends close by ``clearance``) or ``"rebound"``
+            (when they part by it).
+        upper: End on the body: a point name (:meth:`HardpointTable.point`) or a position
+            [m], project frame.
+        lower: End on the suspension (link ``on``): a point name or a position [m].
+        clearance: Change of the ends' distance from the design position to contact [m].
+        deflection_mm: Curve deflections [mm] (from 0, strictly increasing).
+        force_N: Curve forces [N] (from 0, never decreasing, the last above 0).
+        on: The link carrying the lower end (the template's spring links), or ``None`` for
+            the template's default.
+    """
+
+    stop: str
+    upper: str | np.ndarray
+    lower: str | np.ndarray
+    clearance: float
+    deflection_mm: tuple[float, ...]
+    force_N: tuple[float, ...]
+    on: str | None = None
+
+
+@dataclass(frozen=True)
 class Rack:
     """Steering rack: slide axis (unit, project frame) and travel limit [m] either way."""
 
@@ -183,6 +213,15 @@ class HardpointTable:
     source_frame: str = "project"
     unit: str = "mm"
     universals: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
+    #: Stop name -> :class:`StopTable` (read-only mapping).
+    stops: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
+
+    def stop_ends(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """Body end and suspension end [m] of stop ``name`` (point names resolved)."""
+        s = self.stops[name]
+        return tuple(
+            self.point(e) if isinstance(e, str) else np.array(e, float) for e in (s.upper, s.lower)
+        )
 
     def point(self, name: str) -> np.ndarray:
         """Hardpoint ``name`` [m] (a copy); ``"wheel.centre"``, ``"spring.upper"`` and
@@ -214,6 +253,20 @@ class HardpointTable:
             rack=None if self.rack is None else replace(self.rack, axis=mir(self.rack.axis)),
             universals=MappingProxyType(
                 {k: (mir(a), mir(b)) for k, (a, b) in self.universals.items()}
+            ),
+            stops=MappingProxyType(
+                {
+                    k: replace(
+                        st,
+                        **{
+                            e: getattr(st, e)
+                            if isinstance(getattr(st, e), str)
+                            else mir(getattr(st, e))
+                            for e in ("upper", "lower")
+                        },
+                    )
+                    for k, st in self.stops.items()
+                }
             ),
             side=-self.side,
             title=None if self.title is None else _swap_side(self.title),
@@ -258,6 +311,32 @@ class _Reader:
             raise self.fail(key, f"{key} = {raw!r} must be a table [{key}]")
         self.known(raw, key, valid)
         return raw
+
+    def named_tables(
+        self, data: dict, key: str, item: str, valid: tuple[str, ...]
+    ) -> dict[str, tuple[str, dict]]:
+        """The ``[key.NAME]`` tables of ``data``: name -> (``"key.NAME"``, table), each
+        checked for unknown keys (``item`` names NAME in the message)."""
+        raw = data.get(key, {})
+        if not isinstance(raw, dict):
+            raise self.fail(key, f"{key} must be a table of [{key}.{item}] tables")
+        out = {}
+        for name, t in raw.items():
+            where = f"{key}.{name}"
+            if not isinstance(t, dict):
+                raise self.fail(where, f"{where} = {t!r} must be a table")
+            self.known(t, where, valid)
+            out[name] = (where, t)
+        return out
+
+    def numbers(self, raw: dict, key: str, where: str) -> tuple[float, ...]:
+        """A list of finite numbers (at least one)."""
+        v = raw.get(key)
+        ok = isinstance(v, list) and len(v) > 0
+        ok = ok and all(isinstance(x, int | float) and not isinstance(x, bool) for x in v)
+        if not ok or not all(math.isfinite(x) for x in v):
+            raise self.fail(f"{where}.{key}", f"{key} = {v!r} must be a list of numbers")
+        return tuple(float(x) for x in v)
 
     def known(self, raw: dict, where: str, valid: tuple[str, ...]) -> None:
         for k in raw:
@@ -373,14 +452,7 @@ def parse_hardpoints(data: dict, *, path: str = "<string>") -> HardpointTable:
         )
 
     bushings = {}
-    raw_b = data.get("bushings", {})
-    if not isinstance(raw_b, dict):
-        raise rd.fail("bushings", "bushings must be a table of [bushings.NAME] tables")
-    for name, b in raw_b.items():
-        where = f"bushings.{name}"
-        if not isinstance(b, dict):
-            raise rd.fail(where, f"{where} = {b!r} must be a table")
-        rd.known(b, where, _BUSHING_KEYS)
+    for name, (where, b) in rd.named_tables(data, "bushings", "NAME", _BUSHING_KEYS).items():
         radial = rd.number(b, "radial", where, lo=0.0) * 1e3  # N/mm -> N/m
         axial = rd.number(b, "axial", where, lo=0.0) * 1e3
         conical = rd.number(b, "conical", where, lo=0.0) * 1e-3 / _DEG  # N mm/deg -> N m/rad
@@ -401,14 +473,7 @@ def parse_hardpoints(data: dict, *, path: str = "<string>") -> HardpointTable:
             ),
         )
     universals = {}
-    raw_u = data.get("universal", {})
-    if not isinstance(raw_u, dict):
-        raise rd.fail("universal", "universal must be a table of [universal.ROD] tables")
-    for name, u in raw_u.items():
-        where = f"universal.{name}"
-        if not isinstance(u, dict):
-            raise rd.fail(where, f"{where} = {u!r} must be a table")
-        rd.known(u, where, _UNIVERSAL_KEYS)
+    for name, (where, u) in rd.named_tables(data, "universal", "ROD", _UNIVERSAL_KEYS).items():
         for k in _UNIVERSAL_KEYS:
             if k not in u:
                 raise rd.fail(f"{where}.{k}", f"missing key '{k}' (axis [x, y, z])")
@@ -421,6 +486,13 @@ def parse_hardpoints(data: dict, *, path: str = "<string>") -> HardpointTable:
                 where, f"the two axes {u['chassis']} and {u['link']} are (nearly) parallel"
             )
         universals[name] = (a, b)
+    points_of = {**points, "wheel.centre": wheel.centre}
+    if spring is not None:
+        points_of.update({"spring.upper": spring.upper, "spring.lower": spring.lower})
+    stops = {
+        name: _stop(rd, where, st, points_of)
+        for name, (where, st) in rd.named_tables(data, "bump_stops", "NAME", _STOP_KEYS).items()
+    }
     tol = data.get("tolerances")
     if tol is not None and not isinstance(tol, dict):
         raise rd.fail("tolerances", "tolerances must be a table [tolerances]")
@@ -440,7 +512,57 @@ def parse_hardpoints(data: dict, *, path: str = "<string>") -> HardpointTable:
         source_frame=frame,
         unit=unit,
         universals=MappingProxyType(universals),
+        stops=MappingProxyType(stops),
     )
+
+
+def _stop(rd: _Reader, where: str, st: dict, points: dict) -> StopTable:
+    """One ``[bump_stops.NAME]`` table (``points``: the table's named points [m])."""
+    kind = st.get("type", "bump")
+    if kind not in _STOP_TYPES:
+        raise rd.fail(f"{where}.type", f"type = {kind!r} must be 'bump' or 'rebound'")
+    ends = {}
+    for key in ("upper", "lower"):
+        v = st.get(key)
+        if v is None:
+            raise rd.fail(f"{where}.{key}", f"missing key '{key}' (a hardpoint name or [x, y, z])")
+        if isinstance(v, str):
+            if v not in points:
+                raise rd.fail(
+                    f"{where}.{key}",
+                    f"{key} = {v!r} is not a point of this table{suggest(v, list(points))}",
+                )
+            ends[key] = (v, points[v])
+        else:
+            p = rd.point(v, f"{where}.{key}")
+            ends[key] = (p, p)
+    on = st.get("on")
+    if on is not None and not isinstance(on, str):
+        raise rd.fail(f"{where}.on", f"on = {on!r} must be a link name")
+    clearance = rd.number(st, "clearance", where)
+    if clearance < 0.0:
+        raise rd.fail(
+            f"{where}.clearance", f"clearance = {clearance!r} is out of range (must be >= 0)"
+        )
+    clearance = rd.length(clearance)
+    d_mm = rd.numbers(st, "deflection_mm", where)
+    f_n = rd.numbers(st, "force_N", where)
+    if len(d_mm) < 2 or d_mm[0] != 0.0 or len(f_n) != len(d_mm) or f_n[0] != 0.0:
+        raise rd.fail(
+            where,
+            f"deflection_mm = {list(d_mm)} and force_N = {list(f_n)} must be two lists of the "
+            "same length (at least 2) starting at 0 mm, 0 N",
+        )
+    if not all(b > a for a, b in zip(d_mm, d_mm[1:], strict=False)):
+        raise rd.fail(
+            f"{where}.deflection_mm", f"deflection_mm = {list(d_mm)} must increase strictly"
+        )
+    if not all(b >= a for a, b in zip(f_n, f_n[1:], strict=False)) or not f_n[-1] > 0.0:
+        raise rd.fail(
+            f"{where}.force_N",
+            f"force_N = {list(f_n)} must not decrease and must end above 0 N",
+        )
+    return StopTable(kind, ends["upper"][0], ends["lower"][0], clearance, d_mm, f_n, on)
 
 
 def load_hardpoints(path: str | Path) -> HardpointTable:

@@ -83,7 +83,20 @@ def test_binding_of_the_bundled_strut(strut):
     targets = {h.name: dict(bind_hardpoint(strut, h.name).targets) for h in strut.hardpoints}
     assert targets["A"] == {"frame:A_chassis": 1.0, "frame:A_arm": 1.0}  # bushing: both sides
     assert targets["B"] == {"joint:B": 1.0, "child:B": -1.0, "steer:lower": 1.0}
-    assert targets["C"] == {"frame:C_chassis": 1.0, "frame:C_strut": 1.0, "steer:upper": 1.0}
+    stops = ("jounce_bumper", "rebound_stop")  # the strut's stops, top mount C to D
+    assert targets["C"] == {
+        "frame:C_chassis": 1.0,
+        "frame:C_strut": 1.0,
+        "steer:upper": 1.0,
+        **{f"bump_stop:{s}:A": 1.0 for s in stops},
+    }
+    assert targets["D"] == {
+        "joint:D_slide": 1.0,
+        "child:D_slide": -1.0,
+        "joint:D_spin": 1.0,
+        "child:D_spin": -1.0,
+        **{f"bump_stop:{s}:B": 1.0 for s in stops},
+    }
     assert targets["H"] == {"closure:H:A": 1.0, "closure:H:B": 1.0}
     assert targets["E"] == {"joint:wheel_mount": 1.0}  # fixed joint: the wheel moves with it
     assert targets["S0"] == {"spring:spring:A": 1.0}

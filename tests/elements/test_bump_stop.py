@@ -4,6 +4,8 @@ changed when disengaged, and the reader's errors."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -16,7 +18,13 @@ from macpherson.solve.equilibrium import evaluate
 from ..conftest import URDF_DIR
 from ..fd import rel_err, tangent_fd
 
-BUNDLED = (URDF_DIR / "macpherson.urdf").read_text()
+#: The bundled strut without its own stops (beyond its travel; these tests add their own).
+BUNDLED = re.sub(
+    r"<sus:bump_stop .*?</sus:bump_stop>",
+    "",
+    (URDF_DIR / "macpherson.urdf").read_text(),
+    flags=re.S,
+)
 #: The bundled strut's spring seats: the damper's compression (seat distance 145.3 mm at
 #: design, 59.0 mm at +90 mm and 219.9 mm at -80 mm of wheel travel).
 ENDS = (

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from types import MappingProxyType
 
+import numpy as np
+
 from macpherson.description.hardpoints import HardpointTable, suggest
 from macpherson.description.sanity import check_table
 from macpherson.description.templates import (
@@ -98,6 +100,44 @@ def _check_against(table: HardpointTable, t: Template) -> None:
         raise fail("rack", f"template '{t.name}' has no steering: remove [rack]")
 
 
+def _check_stops(table: HardpointTable, t: Template) -> None:
+    """A stop's ``on`` is one of the template's spring links; a named body end is a body
+    point of the template, a named suspension end is not; the ends are at least 1 mm apart
+    and a bump stop's clearance is below their distance."""
+
+    def fail(key: str, msg: str) -> FormatError:
+        return FormatError(msg, path=table.path, element=key)
+
+    body = {p.name: p.body for p in t.points}
+    for name, st in table.stops.items():
+        where = f"bump_stops.{name}"
+        if st.on is not None and st.on not in t.spring_on:
+            raise fail(
+                f"{where}.on",
+                f"on = '{st.on}' is not a link a stop can act on in template '{t.name}' "
+                f"(valid: {', '.join(t.spring_on)})",
+            )
+        for key, end in (("upper", st.upper), ("lower", st.lower)):
+            if isinstance(end, str) and (body.get(end) == "chassis") != (key == "upper"):
+                on = "the body" if key == "upper" else f"the {st.on or t.spring_on[0]}"
+                raise fail(
+                    f"{where}.{key}",
+                    f"{key} = '{end}' is {'not ' if key == 'upper' else ''}a body point of "
+                    f"template '{t.name}': the {key} end is on {on}",
+                )
+        length = float(np.linalg.norm(np.subtract(*table.stop_ends(name))))
+        if length < 1e-3:
+            raise fail(where, f"the ends are {length * 1e3:.4g} mm apart: a stop needs >= 1 mm")
+        if st.stop == "bump" and not st.clearance < length:
+            mm = 1e-3 if table.unit == "mm" else 1.0
+            u = table.unit
+            raise fail(
+                f"{where}.clearance",
+                f"clearance = {st.clearance / mm:.6g} {u} is out of range (a bump stop's must "
+                f"be in [0, {length / mm:.6g}) {u}: below the ends' design distance)",
+            )
+
+
 def build_urdf(table: HardpointTable, template: str | None = None) -> str:
     """URDF text of ``table`` built with ``template`` (default: the table's ``template``).
 
@@ -123,6 +163,7 @@ def build_urdf(table: HardpointTable, template: str | None = None) -> str:
     t = get_template(name)
     _check_against(table, t)
     check_table(table, t)
+    _check_stops(table, t)
     text = t.build(table)
     parse_spec(text, path=f"<{t.name} from {table.path}>")
     return text

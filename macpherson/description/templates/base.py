@@ -21,6 +21,7 @@ from macpherson.description.templates.xml import (
     TINY,
     fmt,
     frame_z_to_rpy,
+    num,
     universal_axes,
 )
 
@@ -32,6 +33,7 @@ __all__ = [
     "frames_block",
     "bushing_block",
     "ball_block",
+    "bump_stop_blocks",
     "rack_and_tie_rod",
     "wheel_element",
     "hardpoint_lines",
@@ -153,6 +155,29 @@ def ball_block(name: str, body_a: str, body_b: str, p_ap: np.ndarray, p_bq: np.n
         f'    <sus:ball_constraint_p_BQ value="{fmt(p_bq)}"/>\n'
         "  </sus:ball_constraint>\n"
     )
+
+
+def bump_stop_blocks(table: HardpointTable, origins: dict[str, np.ndarray], default_on: str) -> str:
+    """The table's ``[bump_stops.NAME]`` as ``<sus:bump_stop>`` elements (nothing without
+    any): end A on the chassis, end B on the stop's ``on`` link (default ``default_on``),
+    whose design-position origin [m] ``origins`` gives (link frames parallel to the vehicle
+    axes)."""
+    out = []
+    for name, st in table.stops.items():
+        on = st.on or default_on
+        upper, lower = table.stop_ends(name)
+        ends = " - ".join(e if isinstance(e, str) else "a point" for e in (st.upper, st.lower))
+        out.append(
+            f"  <!-- {st.stop.capitalize()} stop {name}: body to the {on.replace('_', ' ')} "
+            f"({ends}), {st.clearance * 1e3:g} mm of clearance. -->\n"
+            f'  <sus:bump_stop name="{name}" type="{st.stop}" clearance="{num(st.clearance)}">\n'
+            f'    <sus:end_A link="chassis" xyz="{fmt(upper)}"/>\n'
+            f'    <sus:end_B link="{on}" xyz="{fmt(lower - origins[on])}"/>\n'
+            f'    <sus:curve deflection_mm="{" ".join(num(x) for x in st.deflection_mm)}" '
+            f'force_N="{" ".join(num(x) for x in st.force_N)}"/>\n'
+            "  </sus:bump_stop>\n"
+        )
+    return "".join(out) + ("\n" if out else "")
 
 
 def rack_and_tie_rod(table: HardpointTable, upright: str, rack_visual: str, rod_visual) -> str:

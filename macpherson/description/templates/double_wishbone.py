@@ -15,6 +15,7 @@ from macpherson.description.templates.base import (
     Point,
     Template,
     ball_block,
+    bump_stop_blocks,
     bushing_block,
     bushing_rpy,
     frames_block,
@@ -192,6 +193,7 @@ def build(table: HardpointTable) -> str:
     w(f'    <sus:seat_A link="chassis" xyz="{fmt(S0)}"/>\n')
     w(f'    <sus:seat_B link="{on}" xyz="{fmt(S1 - origin_on)}"/>\n')
     w("  </sus:coil_spring>\n\n")
+    w(bump_stop_blocks(table, {"lower_arm": LF, "upper_arm": UF}, "lower_arm"))
     w("  <!-- Wheel: centre = origin of link wheel, spin axis in that link, tyre radius. -->\n")
     w(wheel_element(table))
     w("  <!-- Steer (kingpin) axis: lower ball joint BL to upper ball joint BU, both on the")

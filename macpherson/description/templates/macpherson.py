@@ -15,6 +15,7 @@ from macpherson.description.templates.base import (
     Point,
     Template,
     ball_block,
+    bump_stop_blocks,
     bushing_block,
     bushing_rpy,
     frames_block,
@@ -172,6 +173,7 @@ def build(table: HardpointTable) -> str:
     w(f'    <sus:seat_A link="chassis" xyz="{fmt(S0)}"/>\n')
     w(f'    <sus:seat_B link="knuckle" xyz="{fmt(S1 - B)}"/>\n')
     w("  </sus:coil_spring>\n\n")
+    w(bump_stop_blocks(table, {"knuckle": B}, "knuckle"))
     w("  <!-- Wheel: centre = origin of link wheel, spin axis in that link, tyre radius. -->\n")
     w(wheel_element(table))
     w("  <!-- Steer (kingpin) axis: lower ball joint B to the top-mount centre C. -->\n")

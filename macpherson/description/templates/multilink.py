@@ -20,6 +20,7 @@ from macpherson.description.templates.base import (
     Point,
     Template,
     ball_block,
+    bump_stop_blocks,
     hardpoint_lines,
     header,
     spring_free_length,
@@ -203,6 +204,7 @@ def build(table: HardpointTable) -> str:
     on = table.spring.on or "upright"
     w(f'    <sus:seat_B link="{on}" xyz="{fmt(S1 - (B if on == "upright" else P[f"{on}C"]))}"/>\n')
     w("  </sus:coil_spring>\n\n")
+    w(bump_stop_blocks(table, {"upright": B, **{r: P[f"{r}C"] for r in RODS}}, "upright"))
     w("  <!-- Wheel: centre = origin of link wheel, spin axis in that link, tyre radius. -->\n")
     w(wheel_element(table))
     w("  <!-- Steer axis: the design virtual kingpin, from the lower rods' closest-approach")

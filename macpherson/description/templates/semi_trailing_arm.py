@@ -20,6 +20,7 @@ from macpherson.description.sanity import HardpointWarning
 from macpherson.description.templates.base import (
     Point,
     Template,
+    bump_stop_blocks,
     bushing_block,
     bushing_rpy,
     frames_block,
@@ -122,6 +123,7 @@ def build(table: HardpointTable) -> str:
     w(f'    <sus:seat_A link="chassis" xyz="{fmt(S0)}"/>\n')
     w(f'    <sus:seat_B link="arm" xyz="{fmt(S1 - PO)}"/>\n')
     w("  </sus:coil_spring>\n\n")
+    w(bump_stop_blocks(table, {"arm": PO}, "arm"))
     w("  <!-- Wheel: centre = origin of link wheel, spin axis in that link, tyre radius. -->\n")
     w(wheel_element(table))
     w("  <!-- Placeholder: a trailing arm has no steer axis, this format still needs one.\n")
