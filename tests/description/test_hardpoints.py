@@ -135,3 +135,86 @@ def test_tyre_radius_checks():
     d["wheel"]["tyre_radius"] = 130.0
     with pytest.warns(HardpointWarning, match=r"130 mm is outside the usual 150-600 mm"):
         build_urdf(parse_hardpoints(d, path="t.toml"))
+
+
+# ---------------------------------------------------------------------------------------
+# [bump_stops.NAME]
+
+
+def _stop(**changes) -> dict:
+    d = strut_data()
+    d["bump_stops"]["jounce_bumper"].update(changes)
+    return d
+
+
+def test_stops_read_in_si_and_mirrored():
+    t = load_hardpoints(STRUT)
+    st = t.stops["jounce_bumper"]
+    assert (st.stop, st.upper, st.lower, st.on) == ("bump", "C", "D", None)
+    assert st.clearance == 0.093 and st.force_N[-1] == 5000.0 and st.deflection_mm[-1] == 30.0
+    upper, lower = t.stop_ends("jounce_bumper")
+    np.testing.assert_allclose(upper, t.point("C")) and np.testing.assert_allclose(
+        lower, t.point("D")
+    )
+    d = _stop(upper=[1000.0, 551.0, 605.0], lower=[990.2, 575.6, 352.5])
+    d["frame"] = "iso8855"
+    for sec, keys in (("hardpoints", None), ("wheel", ("centre",)), ("spring", ("upper", "lower"))):
+        for k in keys or list(d[sec]):
+            x, y, z = d[sec][k]
+            d[sec][k] = [-x, -y, z]
+    st = d["bump_stops"]["jounce_bumper"]
+    st["upper"], st["lower"] = ([-x, -y, z] for x, y, z in (st["upper"], st["lower"]))
+    d["rack"]["axis"] = [0, -1, 0]
+    iso = parse_hardpoints(d, path="iso.toml")
+    for a, b in zip(iso.stop_ends("jounce_bumper"), t.stop_ends("jounce_bumper"), strict=True):
+        np.testing.assert_allclose(a, b, atol=1e-15)  # coordinates: the frame's half turn
+    left = iso.mirrored()
+    for a, b in zip(left.stop_ends("jounce_bumper"), t.stop_ends("jounce_bumper"), strict=True):
+        np.testing.assert_allclose(a, b * [1, -1, 1], atol=1e-15)
+    for a, b in zip(
+        t.mirrored().stop_ends("rebound_stop"), t.stop_ends("rebound_stop"), strict=True
+    ):
+        np.testing.assert_allclose(a, b * [1, -1, 1], atol=1e-15)  # names: mirrored points
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"type": "jounce"}, r"bump_stops\.jounce_bumper\.type: type = 'jounce' must be 'bump'"),
+        ({"upper": "Cx"}, r"jounce_bumper\.upper: upper = 'Cx' is not a point .*'C'"),
+        ({"lower": [1, 2]}, r"jounce_bumper\.lower: lower = \[1, 2\] must be \[x, y, z\]"),
+        ({"clearance": -1.0}, r"jounce_bumper\.clearance: clearance = -1.0 is out of range"),
+        ({"clearance": "5"}, r"clearance = '5' is not a finite number"),
+        ({"colour": 1}, r"jounce_bumper\.colour: unknown key 'colour'"),
+        ({"force_N": [0, 1]}, r"jounce_bumper: deflection_mm = .* same length .*0 mm, 0 N"),
+        ({"deflection_mm": [0, 5, 5, 6, 7, 8, 9]}, r"deflection_mm = \[.*\] must increase"),
+        ({"force_N": [0, 150, 100, 800, 1500, 2800, 5000]}, r"force_N = .* must not decrease"),
+        ({"force_N": [0, 0, 0, 0, 0, 0, 0]}, r"must end above 0 N"),
+        ({"deflection_mm": "0 5"}, r"deflection_mm = '0 5' must be a list of numbers"),
+    ],
+)
+def test_stop_errors_are_one_line(changes, match):
+    with pytest.raises(FormatError, match=match) as exc:
+        parse_hardpoints(_stop(**changes), path="t.toml")
+    assert str(exc.value).startswith("t.toml, bump_stops.jounce_bumper") and "\n" not in str(
+        exc.value
+    )
+    d = strut_data()
+    d["bump_stops"] = {"x": 3}
+    with pytest.raises(FormatError, match=r"bump_stops\.x: bump_stops\.x = 3 must be a table"):
+        parse_hardpoints(d, path="t.toml")
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"on": "lower_arm"}, r"\.on: on = 'lower_arm' is not a link a stop can act on .*knuckle"),
+        ({"upper": "B"}, r"\.upper: upper = 'B' is not a body point of template 'macpherson'"),
+        ({"lower": "A"}, r"\.lower: lower = 'A' is a body point .*on the knuckle"),
+        ({"clearance": 300.0}, r"clearance = 300 mm is out of range .*\[0, 253\.88"),
+        ({"upper": [990.2, 575.6, 352.5]}, r"jounce_bumper: the ends are 0 mm apart"),
+    ],
+)
+def test_stop_errors_against_the_template(changes, match):
+    with pytest.raises(FormatError, match=match):
+        build_urdf(parse_hardpoints(_stop(**changes), path="t.toml"))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import tomllib
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -195,3 +196,64 @@ def test_semi_trailing_arm_table_refuses_a_rack():
     with pytest.warns(mp.description.HardpointWarning, match=r"placeholder"):
         spec = mp.parse_spec(build_urdf(parse_hardpoints(d, path="sta.toml")))
     assert [b.name for b in spec.bushings] == ["PO", "PI"]
+
+
+def _sta_table() -> dict:
+    return {
+        "template": "semi_trailing_arm",
+        "frame": "project",
+        "hardpoints": {"PO": [-500, 900, 0], "PI": [-420, 600, -50], "A": [0, 900, 0]},
+        "wheel": {"centre": [0, 1100, 0], "tyre_radius": 300},
+        "spring": {
+            "rate": 35,
+            "free_length": 420,
+            "upper": [-300, 800, 400],
+            "lower": [-300, 800, 0],
+        },
+        "bushings": {
+            k: {"radial": 1e4, "axial": 1e4, "conical": 100, "torsional": 10} for k in ("PO", "PI")
+        },
+    }
+
+
+STOP = {"type": "bump", "clearance": 40.0, "deflection_mm": [0, 10, 20], "force_N": [0, 500, 3000]}
+
+
+@pytest.mark.parametrize(
+    ("data", "on", "upper", "lower"),
+    [
+        ("macpherson", None, "C", "D"),
+        ("double_wishbone", None, "spring.upper", "spring.lower"),
+        ("double_wishbone", "upper_arm", [1000.0, 520.0, 420.0], [1000.0, 560.0, 222.0]),
+        ("five_link", "L2", "spring.upper", [1100.0, 600.0, 0.0]),
+        ("five_link", None, "spring.upper", "spring.lower"),
+        ("semi_trailing_arm", None, "spring.upper", "spring.lower"),
+    ],
+)
+@pytest.mark.parametrize("mirror", [False, True], ids=["right", "left"])
+def test_every_template_writes_the_stops(data, on, upper, lower, mirror):
+    """Each template writes ``[bump_stops]`` as ``sus:bump_stop`` elements: end A on the
+    chassis, end B on the stop's link, both at the table's points at the design position."""
+    from macpherson.description.hardpoint_binding import design_placements
+
+    if data == "semi_trailing_arm":
+        d = _sta_table()
+    else:
+        d = tomllib.loads((URDF_DIR / f"{data}.hardpoints.toml").read_text())
+    d["bump_stops"] = {"s": {**STOP, "upper": upper, "lower": lower}}
+    if on is not None:
+        d["bump_stops"]["s"]["on"] = on
+    table = parse_hardpoints(d, path="t.toml")
+    if mirror:
+        table = table.mirrored()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", mp.description.HardpointWarning)
+        spec = mp.parse_spec(build_urdf(table))
+    (st,) = spec.elements
+    world = design_placements(spec)
+    a, b = table.stop_ends("s")
+    assert st.link_a == "chassis" and st.link_b == (on or TEMPLATES[table.template].spring_on[0])
+    np.testing.assert_allclose(world[st.link_a].act(np.array(st.point_a)), a, atol=1e-12)
+    np.testing.assert_allclose(world[st.link_b].act(np.array(st.point_b)), b, atol=1e-12)
+    assert st.contact_length == pytest.approx(np.linalg.norm(a - b) - 0.040, abs=1e-12)
+    assert st.deflection == (0.0, 0.01, 0.02) and st.force == (0.0, 500.0, 3000.0)
