@@ -187,6 +187,7 @@ class HardpointTable:
         bushings: Bushing name -> rates (read-only mapping).
         universals: Rod name -> (axis fixed to the body, axis fixed to the rod) of its
             universal joint (unit, project frame), where the table gives them.
+        stops: Stop name -> :class:`StopTable` of ``[bump_stops.NAME]`` (read-only mapping).
         side: ``+1`` right corner, ``-1`` left corner.
         template: Template named by the table, or ``None``.
         name: URDF robot name, or ``None`` for the template's.
@@ -239,6 +240,9 @@ class HardpointTable:
         def mir(v):
             return None if v is None else m * np.asarray(v, float)
 
+        def mir_end(e):  # a stop end: a point name follows its (mirrored) point
+            return e if isinstance(e, str) else mir(e)
+
         w = self.wheel
         return replace(
             self,
@@ -256,15 +260,7 @@ class HardpointTable:
             ),
             stops=MappingProxyType(
                 {
-                    k: replace(
-                        st,
-                        **{
-                            e: getattr(st, e)
-                            if isinstance(getattr(st, e), str)
-                            else mir(getattr(st, e))
-                            for e in ("upper", "lower")
-                        },
-                    )
+                    k: replace(st, upper=mir_end(st.upper), lower=mir_end(st.lower))
                     for k, st in self.stops.items()
                 }
             ),
@@ -486,11 +482,9 @@ def parse_hardpoints(data: dict, *, path: str = "<string>") -> HardpointTable:
                 where, f"the two axes {u['chassis']} and {u['link']} are (nearly) parallel"
             )
         universals[name] = (a, b)
-    points_of = {**points, "wheel.centre": wheel.centre}
-    if spring is not None:
-        points_of.update({"spring.upper": spring.upper, "spring.lower": spring.lower})
+    names = (*points, "wheel.centre") + (("spring.upper", "spring.lower") if spring else ())
     stops = {
-        name: _stop(rd, where, st, points_of)
+        name: _stop(rd, where, st, names)
         for name, (where, st) in rd.named_tables(data, "bump_stops", "NAME", _STOP_KEYS).items()
     }
     tol = data.get("tolerances")
@@ -516,8 +510,8 @@ def parse_hardpoints(data: dict, *, path: str = "<string>") -> HardpointTable:
     )
 
 
-def _stop(rd: _Reader, where: str, st: dict, points: dict) -> StopTable:
-    """One ``[bump_stops.NAME]`` table (``points``: the table's named points [m])."""
+def _stop(rd: _Reader, where: str, st: dict, names: tuple[str, ...]) -> StopTable:
+    """One ``[bump_stops.NAME]`` table (``names``: the table's named points)."""
     kind = st.get("type", "bump")
     if kind not in _STOP_TYPES:
         raise rd.fail(f"{where}.type", f"type = {kind!r} must be 'bump' or 'rebound'")
@@ -526,16 +520,11 @@ def _stop(rd: _Reader, where: str, st: dict, points: dict) -> StopTable:
         v = st.get(key)
         if v is None:
             raise rd.fail(f"{where}.{key}", f"missing key '{key}' (a hardpoint name or [x, y, z])")
-        if isinstance(v, str):
-            if v not in points:
-                raise rd.fail(
-                    f"{where}.{key}",
-                    f"{key} = {v!r} is not a point of this table{suggest(v, list(points))}",
-                )
-            ends[key] = (v, points[v])
-        else:
-            p = rd.point(v, f"{where}.{key}")
-            ends[key] = (p, p)
+        if isinstance(v, str) and v not in names:
+            raise rd.fail(
+                f"{where}.{key}", f"{key} = {v!r} is not a point of this table{suggest(v, names)}"
+            )
+        ends[key] = v if isinstance(v, str) else rd.point(v, f"{where}.{key}")
     on = st.get("on")
     if on is not None and not isinstance(on, str):
         raise rd.fail(f"{where}.on", f"on = {on!r} must be a link name")
@@ -562,7 +551,7 @@ def _stop(rd: _Reader, where: str, st: dict, points: dict) -> StopTable:
             f"{where}.force_N",
             f"force_N = {list(f_n)} must not decrease and must end above 0 N",
         )
-    return StopTable(kind, ends["upper"][0], ends["lower"][0], clearance, d_mm, f_n, on)
+    return StopTable(kind, ends["upper"], ends["lower"], clearance, d_mm, f_n, on)
 
 
 def load_hardpoints(path: str | Path) -> HardpointTable:

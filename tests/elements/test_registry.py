@@ -30,8 +30,9 @@ def test_registered_kinds_and_the_kernel():
     ]
     sm = mp.build_model(mp.parse_spec(BUNDLED))
     k = sm.kernel
-    assert set(k.kinds) == {"spring", "ball_closure", "drive", "bushing"}  # the kinds present
-    assert [e.kind for e in k.point_kinds] == ["spring"]
+    # the kinds present (the strut's stops: urdf/macpherson.hardpoints.toml)
+    assert set(k.kinds) == {"spring", "bump_stop", "ball_closure", "drive", "bushing"}
+    assert [e.kind for e in k.point_kinds] == ["spring", "bump_stop"]
     assert [e.kind for e in k.wrench_kinds] == ["bushing"]
     assert k.m == 3 * len(sm.closures) + 1 and k.incidence[3 * k.wheel + 2, -1] == 1.0
     kin = mp.build_model(mp.parse_spec(BUNDLED), mode="kinematic")

@@ -68,7 +68,8 @@ class Template:
         points: The hardpoints of ``[hardpoints]`` it needs, then the points of other
             sections it uses.
         bushings: Names of the ``[bushings.NAME]`` tables it needs.
-        spring_on: Links the spring's lower seat may be on (first: default).
+        spring_on: Links the spring's lower seat, and a stop's lower end, may be on (first:
+            default).
         kingpin: Hardpoint names of the design steer axis (lower, upper), or ``None``.
         steering: ``True``: needs a ``[rack]``; ``False``: has none; ``None``: optional.
         build: ``build(table) -> URDF text``.
