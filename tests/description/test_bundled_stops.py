@@ -219,3 +219,15 @@ def test_hardpoint_sensitivity_through_an_engaged_stop():
         for key in ("toe", "camber", "wheel_load"):
             fd = (vals[0][key] - vals[1][key]) / (2 * h)
             assert np.allclose(sens.gradient[key][:, col], fd, rtol=1e-5, atol=1e-7), (n, key)
+
+
+def test_far_beyond_the_travel_the_solid_bumper_is_refused(capsys):
+    """Swept to +250 mm the jounce bumper would be 157 mm into a 30 mm curve (the ends 4 mm
+    apart): out of the strut's reach, refused in one line (without the stops the same sweep
+    runs, with its beyond-reach warnings: tests/solve/test_hardening_physics.py)."""
+    from macpherson.cli.main import main
+
+    assert main(["sweep", str(URDF_DIR / "macpherson.urdf"), "--travel=0:250:50"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Newton did not converge" in err and "+250" in err
+    assert main(["sweep", str(URDF_DIR / "macpherson.urdf"), "--travel=0:200:50"]) == 0

@@ -103,7 +103,12 @@ def test_batch_variant_objects_with_control_characters_are_refused(strut_spec):
 
 def test_sweep_beyond_reach_warns_at_first_bad_position(tmp_path, capsys):
     out = tmp_path / "s.json"
-    assert main(["sweep", "--travel=-350:350:50", "--json", str(out)]) == 0
+    # the strut without its bump and rebound stops (with them, +250 mm is out of reach: the
+    # jounce bumper is solid and Newton refuses, tests/description/test_bundled_stops.py)
+    bare = tmp_path / "bare.urdf"
+    text = re.sub(r"<sus:bump_stop .*?</sus:bump_stop>", "", URDF.read_text(), flags=re.S)
+    bare.write_text(text)
+    assert main(["sweep", str(bare), "--travel=-350:350:50", "--json", str(out)]) == 0
     w = json.loads(out.read_text())["warnings"]
     err = capsys.readouterr().err
     assert w and all(f"macpherson sweep: warning: {x}" in err for x in w)
