@@ -141,7 +141,7 @@ class Limit:
         Raises:
             ToleranceFileError: unknown characteristic, band not finite and > 0, wrong unit.
         """
-        from macpherson.characteristics.features import CHARACTERISTICS
+        from macpherson.characteristics.registry import CHARACTERISTICS
 
         if characteristic not in CHARACTERISTICS:
             raise ToleranceFileError(
@@ -161,7 +161,7 @@ class Limit:
     @property
     def band_file(self) -> float:
         """The band in :attr:`unit` (the file's unit)."""
-        from macpherson.characteristics.features import CHARACTERISTICS
+        from macpherson.characteristics.registry import CHARACTERISTICS
 
         return self.band * CHARACTERISTICS[self.characteristic].factor
 

@@ -245,7 +245,7 @@ def parse_tolerances(data: dict, spec: SuspensionSpec, *, path: str = "<dict>") 
     raw_limits = data.get("limits", {})
     if not isinstance(raw_limits, dict):
         raise fail("[limits] must be a table")
-    from macpherson.characteristics.features import CHARACTERISTICS
+    from macpherson.characteristics.registry import CHARACTERISTICS
 
     for cname, lim in raw_limits.items():
         if cname not in CHARACTERISTICS:

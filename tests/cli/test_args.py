@@ -17,9 +17,15 @@ from macpherson.cli.main import COMMANDS, build_parser, main
 CLI = Path(cli_args.__file__).parent
 
 #: Commands that show progress (bars or stage lines).
-PROGRESS_COMMANDS = ("study", "reliability", "batch")
+PROGRESS_COMMANDS = ("study", "reliability", "batch", "design")
 #: Positional arguments a command needs to parse.
-POSITIONAL = {"batch": ["v.csv"], "build": ["macpherson", "t.toml"], "import-chrono": ["c.json"]}
+POSITIONAL = {
+    "batch": ["v.csv"],
+    "build": ["macpherson", "t.toml"],
+    "import-chrono": ["c.json"],
+    "design": ["p.toml"],
+    "doe": ["p.toml"],
+}
 
 
 def _subparsers(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
@@ -119,8 +125,8 @@ def test_shared_options_refuse_bad_values_in_every_command(flag, value, message,
 
 
 def test_workers_and_target_in_the_commands_that_run_in_parallel():
-    assert _commands_with("--workers") == ["batch", "reliability", "study"]
-    assert _commands_with("--scheduler") == ["batch", "reliability", "study"]
+    assert _commands_with("--workers") == ["batch", "doe", "reliability", "study"]
+    assert _commands_with("--scheduler") == ["batch", "doe", "reliability", "study"]
     assert _commands_with("--target") == ["batch", "study"]
     assert _commands_with("--strict") == ["reliability", "study"]
 
