@@ -114,12 +114,14 @@ def test_table4_reliabilities_unchanged(sensitivities):
 
 @pytest.mark.parametrize("mode", ["compliant", "kinematic"])
 def test_stops_engage_beyond_the_travel(pair, mode):
-    """Swept to -100..+110 mm (no range check refuses it): the same equilibria up to about
-    +93 mm (bump) and -83 mm (rebound), then the stops carry load."""
+    """Swept to -100..+110 mm (no range check refuses it): the same equilibria (to solver
+    precision) up to about +93 mm (bump) and -83 mm (rebound), then the stops carry load."""
     grid = np.arange(-100, 111, 1) * 1e-3
     with_stops, without = (mp.sweep(mp.build_model(s, mode=mode), grid) for s in pair)
     extra = with_stops.values["wheel_load"] - without.values["wheel_load"]
-    touched = np.abs(extra) > 1e-9 * np.abs(without.values["wheel_load"]).max()
+    # in contact: more than 0.01 N (the positions of one batch share Newton's iterations, so
+    # those beyond contact move the others' results at solver precision: < 1e-3 N, 1e-13 rad)
+    touched = np.abs(extra) > 0.01
     bump, rebound = grid[touched & (grid > 0)], grid[touched & (grid < 0)]
     assert 0.091 <= bump.min() <= 0.096 and -0.086 <= rebound.max() <= -0.081
     assert np.all(touched[(grid >= bump.min()) | (grid <= rebound.max())])
@@ -129,7 +131,8 @@ def test_stops_engage_beyond_the_travel(pair, mode):
     assert np.all(extra[grid <= rebound.max()] < 0.0)  # the rebound stop holds the wheel up
     assert extra[0] < -5000.0  # stiff: about 17 kN at -100 mm
     for key in ("toe", "camber"):
-        _same(with_stops.values[key][~touched], without.values[key][~touched], key)
+        a, b = with_stops.values[key][~touched], without.values[key][~touched]
+        assert np.allclose(a, b, rtol=1e-9, atol=1e-12), key
         # compliant: the stop's load deflects the bushings; kinematic: the geometry is the
         # mechanism's alone
         moved = not np.allclose(with_stops.values[key][touched], without.values[key][touched])
