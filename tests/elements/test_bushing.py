@@ -15,9 +15,9 @@ import macpherson as mp
 from macpherson.elements.bushing import rate_derivatives
 from macpherson.elements.bushing_rotation import MEASURES, SMALL_ANGLE, rotation_measure
 from macpherson.exceptions import FormatError
-from macpherson.model.forces import vee_skew
 from macpherson.solve.assembly import assemble, gather
 from macpherson.solve.equilibrium import evaluate
+from tests.elements.bushing_reference import vee_skew
 
 from ..conftest import URDF_DIR
 from ..fd import rel_err, tangent_fd

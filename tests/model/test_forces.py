@@ -8,8 +8,8 @@ import pinocchio as pin
 import pytest
 
 import macpherson as mp
-from macpherson.model.forces import bushing_energy, skew, vee_skew
 from macpherson.solve.equilibrium import evaluate
+from tests.elements.bushing_reference import bushing_energy, skew, vee_skew
 
 from ..fd import rel_err, tangent_fd
 

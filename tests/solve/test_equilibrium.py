@@ -42,7 +42,7 @@ def test_tangent_and_jacobian_vs_fd(model, rng):
 
 def test_element_forces_vs_energy(model, rng):
     """Q is minus the gradient of the elastic energy (springs and bushings)."""
-    from macpherson.model.forces import vee_skew
+    from tests.elements.bushing_reference import vee_skew
 
     sd = model.create_data()
 

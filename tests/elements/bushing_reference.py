@@ -1,5 +1,6 @@
-"""The bushing's default deflection measure and elastic energy, written plainly for one
-bushing: the reference :mod:`macpherson.elements.bushing` (batched, every measure of
+"""Test reference (not part of the package): the bushing's default deflection measure and
+elastic energy, written plainly for one bushing: the reference that
+:mod:`macpherson.elements.bushing` (batched, every measure of
 :mod:`macpherson.elements.bushing_rotation`) is tested against.
 
 Bushing model (energy-based, hence a symmetric tangent at equilibrium): frame C relative to
