@@ -43,6 +43,7 @@ from .designs import (
     DESIGNS,
     ReplicatedEstimate,
     as_seed_sequence,
+    replicated_estimate,
     replicated_mean,
     standard_normal_design,
 )
@@ -147,6 +148,7 @@ __all__ = [
     "ppm_interval",
     "ppm_normal",
     "ppm_of_sampling",
+    "replicated_estimate",
     "replicated_mean",
     "sigma_from_tolerance",
     "sigma_rule",

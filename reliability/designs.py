@@ -44,6 +44,7 @@ __all__ = [
     "as_seed_sequence",
     "check_design",
     "evaluate_in_chunks",
+    "replicated_estimate",
     "replicated_mean",
     "standard_normal_design",
 ]
@@ -211,16 +212,36 @@ def replicated_mean(
         if values.shape != (int(n),):
             raise InputError(f"h(X) must return shape ({n},), got shape {values.shape}")
         estimates[r] = float(values.mean())
-    mean = float(estimates.mean())
-    se = float(estimates.std(ddof=1) / math.sqrt(replicates))
-    half = float(stats.t.ppf(0.5 + confidence / 2.0, replicates - 1)) * se
+    return replicated_estimate(
+        estimates, n_per_replicate=int(n), design=design, confidence=confidence
+    )
+
+
+def replicated_estimate(
+    estimates: ArrayLike, *, n_per_replicate: int, design: str, confidence: float = 0.95
+) -> ReplicatedEstimate:
+    """The mean of ``R`` independent replicate estimates ``m_r`` with its Student interval
+    ``mean +- t_{R-1, 1-a/2} s / sqrt(R)`` (the replicates' sample standard deviation ``s``),
+    e.g. of replicates evaluated elsewhere (in chunks on workers).
+
+    Raises:
+        InputError: fewer than 2 finite estimates, or ``confidence`` outside (0, 1).
+    """
+    m = np.array(estimates, dtype=float).ravel()
+    if m.size < 2 or not np.all(np.isfinite(m)):
+        raise InputError(f"need at least 2 finite replicate estimates, got {m.tolist()!r}")
+    if not (isinstance(confidence, (int, float)) and 0.0 < confidence < 1.0):
+        raise InputError(f"confidence must be in (0, 1), got confidence={confidence!r}")
+    mean = float(m.mean())
+    se = float(m.std(ddof=1) / math.sqrt(m.size))
+    half = float(stats.t.ppf(0.5 + confidence / 2.0, m.size - 1)) * se
     return ReplicatedEstimate(
         mean=mean,
         std_error=se,
         ci_low=mean - half,
         ci_high=mean + half,
         confidence=float(confidence),
-        replicates=estimates,
-        n_per_replicate=int(n),
+        replicates=m,
+        n_per_replicate=int(n_per_replicate),
         design=design,
     )

@@ -62,6 +62,7 @@ import numpy as np
 
 import reliability as rel
 from macpherson.analysis import reliability as ra
+from macpherson.analysis.sampling import binomial_reliability_interval
 from macpherson.description.hardpoint_binding import (
     bind_hardpoint,
     hardpoint_position,
@@ -800,7 +801,7 @@ def _nonlinear(variants, jobs, options: BatchOptions, where: dict) -> dict:
                 "mc",
                 chk["positions"][p],
                 n_in / n,
-                ra._interval(n_in, n, 0.95),
+                binomial_reliability_interval(n_in, n, 0.95),
                 n,
                 details={"std": ra._std(x)},
                 failed_samples=int(np.isnan(x).sum()),

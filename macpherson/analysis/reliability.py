@@ -36,12 +36,20 @@ import numpy as np
 from scipy.special import ndtr
 
 import reliability as rel
+from macpherson.analysis.sampling import (
+    DesignChunk,
+    SamplingOptions,
+    SamplingPlan,
+    binomial_reliability_interval,
+    draw,
+    sampling_options,
+)
 from macpherson.characteristics.features import CHARACTERISTICS
 from macpherson.description.spec import SuspensionSpec
 from macpherson.description.tolerances import ToleranceSpec, load_tolerances
 from macpherson.description.urdf_format import load_spec
 from macpherson.exceptions import AssemblyError, ExecutionError, ModelError
-from macpherson.execution.parallel import chunk_seeds, run_chunks
+from macpherson.execution.parallel import run_chunks
 from macpherson.output.paper import MIN_RELIABILITY
 from macpherson.sensitivity.direct import (
     SensitivityResult,
@@ -354,19 +362,23 @@ def _failure(
     rv: rel.RandomVector,
     x: np.ndarray,
     row: int,
-    seed: np.random.SeedSequence,
+    seed: np.random.SeedSequence | DesignChunk,
     travel: float,
     exc: Exception,
 ) -> FailedSample:
     """The record of row ``row`` of the chunk drawn from ``seed``: every chunk before the
     k-th is full (:func:`~macpherson.execution.parallel.chunk_seeds`), so it starts at
-    ``k chunk``."""
+    ``k chunk``; a design's chunk knows its first sample."""
     u = rv.to_u(x[None, :])[0]
     order = np.argsort(-np.abs(u))[:_N_LARGEST]
     key = tuple(int(k) for k in seed.spawn_key)
-    k = key[-1] if key else 0
+    if isinstance(seed, DesignChunk):  # row ``start + row`` of its replicate's design
+        k, index = seed.index, seed.first + row
+    else:
+        k = key[-1] if key else 0
+        index = k * int(ctx.get("chunk", 0)) + row
     return FailedSample(
-        k * int(ctx.get("chunk", 0)) + row,
+        index,
         k,
         int(seed.entropy),
         key,
@@ -432,7 +444,7 @@ def _mc_chunk(
     even by continuation gets NaN there (``ctx["strict"]``: raises instead)."""
     pms = ctx["pms"]
     rv = ctx["tol"].random_vector(tolerances, nominal=pms[0].map.nominal)
-    x = rv.sample(n, np.random.default_rng(seed))
+    x = draw(rv, seed, n)
     out = np.empty((n, len(pms), len(names)))
     failures = []
     for j, pm in enumerate(pms):  # every sample of the chunk at once (batched Newton)
@@ -471,7 +483,7 @@ def _sweep_chunk(
     sm, tol = ctx["sm"], ctx["tol"]
     dmap = DesignMap.build(sm, tol)
     rv = tol.random_vector(tolerances, nominal=dmap.nominal)
-    x = rv.sample(n, np.random.default_rng(seed))
+    x = draw(rv, seed, n)
     out = np.empty((n, travel.size, len(names)))
     failures = []
     for i in range(n):
@@ -514,17 +526,19 @@ def _std(x: np.ndarray) -> float:
     return float(np.std(ok)) if ok.size else float("nan")
 
 
-def _interval(n_inside: int, n: int, confidence: float) -> tuple[float, float]:
-    """Clopper-Pearson interval of the reliability from ``n_inside`` of ``n`` samples."""
-    lo, hi = rel.binomial_interval(n - n_inside, n, confidence=confidence, method="clopper-pearson")
-    return 1.0 - float(hi), 1.0 - float(lo)
+def _mean(plan: SamplingPlan, values: np.ndarray, replicate: np.ndarray | None) -> dict:
+    """``{"mean": ..., "mean_ci": (low, high)}`` of a sampled characteristic [SI]
+    (:meth:`~macpherson.analysis.sampling.SamplingPlan.mean_estimate`)."""
+    m, ci = plan.mean_estimate(values, replicate)
+    return {"mean": m, "mean_ci": ci}
 
 
-def _completed(parts, seeds) -> tuple[np.ndarray, int, dict, np.ndarray]:
-    """The samples of the completed chunks, their exact count, and the partial-run details
-    (``{}`` for a complete run); an interrupted run with no completed chunk re-raises. Each
-    failed sample is logged once."""
-    n = sum(seeds[i][1] for i in parts.indices)
+def _completed(parts, plan: SamplingPlan) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
+    """The samples that count of the completed chunks (all of them, or for a design those of
+    its complete replicates), their inputs, their replicate indices, and the partial-run
+    details (``{}`` for a complete run); an interrupted run with no completed chunk re-raises.
+    Each failed sample is logged once."""
+    n = sum(plan.chunks[i][1] for i in parts.indices)
     if not parts:
         raise KeyboardInterrupt
     for p in parts:
@@ -534,9 +548,36 @@ def _completed(parts, seeds) -> tuple[np.ndarray, int, dict, np.ndarray]:
     inputs = np.concatenate([p.inputs for p in parts], axis=0)
     if vals.shape[0] != n:
         raise ExecutionError(f"{vals.shape[0]} samples returned for {n} asked")
+    keep = plan.rows_kept(parts.indices)
+    replicate = plan.replicate_of_rows(parts.indices)[keep] if plan.per_replicate else None
     if not parts.interrupted:
-        return vals, n, {}, inputs
-    return vals, n, {"partial": True, "chunks": (len(parts), parts.n_chunks)}, inputs
+        return vals, inputs, replicate, {}
+    partial = {"partial": True, "chunks": (len(parts), parts.n_chunks)}
+    return vals[keep], inputs[keep], replicate, partial
+
+
+def _point_estimate(
+    plan: SamplingPlan,
+    name: str,
+    method: str,
+    travel: float,
+    inside: np.ndarray,
+    replicate: np.ndarray | None,
+    failed: int,
+    details: dict,
+) -> PointEstimate:
+    """The estimate of P(inside) from the kept samples' flags, with the design's interval."""
+    r, ci, how = plan.estimate(inside, replicate)
+    return PointEstimate(
+        name,
+        method,
+        travel,
+        r,
+        ci,
+        int(inside.size),
+        details={**details, **how},
+        failed_samples=failed,
+    )
 
 
 def monte_carlo_at(
@@ -545,20 +586,12 @@ def monte_carlo_at(
     positions: Sequence[float],
     limits: dict[str, tuple[np.ndarray, np.ndarray]],
     *,
+    options: SamplingOptions | None = None,
     mode: str = "compliant",
-    n_samples: int = 2000,
-    seed: int = 0,
-    workers: int | None = None,
-    chunk: int = 250,
     tolerances: np.ndarray | None = None,
-    confidence: float = 0.95,
-    progress: bool = False,
     guesses: Sequence | None = None,
-    scheduler: str | None = None,
-    executor: str | object = "auto",
-    on_interrupt: str = "raise",
-    strict: bool = False,
     return_samples: bool = False,
+    **sampling,
 ) -> dict[str, list[PointEstimate]] | tuple[dict[str, list[PointEstimate]], MonteCarloSamples]:
     """Monte Carlo on the full nonlinear model at given positions.
 
@@ -568,26 +601,33 @@ def monte_carlo_at(
             :class:`~macpherson.description.tolerances.ToleranceSpec` (sent to the workers).
         positions: Travel positions [m].
         limits: name -> (lower, upper) arrays over ``positions`` [SI] (absolute bands).
-        n_samples: Samples (each re-solves the equilibrium at every position).
-        seed: Seed of the ``SeedSequence``; results do not depend on ``workers``.
-        chunk: Samples per task.
+        options: :class:`~macpherson.analysis.sampling.SamplingOptions` (default: 2000
+            samples, chunks of 250, design ``"random"``, seed 0).
+        **sampling: Any :class:`~macpherson.analysis.sampling.SamplingOptions` field as a
+            keyword, overriding ``options``: ``n_samples`` (each re-solves the equilibrium at
+            every position), ``seed`` (results do not depend on the workers or the executor),
+            ``design`` (``"random"``, ``"lhs"``, ``"sobol"``) and ``replicates``, ``chunk``
+            (samples per task), ``confidence``, ``workers``, ``scheduler`` and ``executor``
+            (:func:`macpherson.execution.parallel.run_chunks`), ``on_interrupt``
+            (``"partial"``: a ``KeyboardInterrupt`` returns the estimates of the chunks
+            completed by then, ``details["partial"]`` True), ``progress``, ``strict`` (stop at
+            the first sample that does not assemble, ``AssemblyError`` naming it, instead of
+            counting it as outside the specification).
+        tolerances: Tolerances in file units (default: the file's).
         guesses: Optional nominal (q, lam) per position (e.g. from a sweep).
-        scheduler, executor: Where the chunks run
-        (:func:`macpherson.execution.parallel.run_chunks`).
-        on_interrupt: ``"partial"``: a ``KeyboardInterrupt`` returns the estimates of the
-            chunks completed by then (``n_samples`` counts them; ``details["partial"]`` is
-            True) instead of raising.
-        strict: Stop at the first sample that does not assemble (``AssemblyError`` naming
-            the sample) instead of counting it as outside the specification.
         return_samples: Also return the samples (:class:`MonteCarloSamples`: the inputs and
             the characteristics of every sample), as ``(estimates, samples)``.
+
+    Raises:
+        ModelError: an unknown or invalid sampling option (one line).
     """
+    opts = sampling_options(options, **sampling).resolved(n_samples=2000, chunk=250)
+    plan = SamplingPlan.build(opts)
     names = tuple(limits)
-    seeds = chunk_seeds(seed, n_samples, chunk)
     g = tuple(guesses) if guesses is not None else None
     parts = run_chunks(
         _mc_chunk,
-        [(s, n, names, tolerances) for s, n in seeds],
+        [(s, n, names, tolerances) for s, n in plan.chunks],
         initializer=_context,
         initargs=(
             _source(urdf),
@@ -595,38 +635,32 @@ def monte_carlo_at(
             mode,
             tuple(map(float, positions)),
             g,
-            chunk,
-            strict,
+            opts.chunk,
+            opts.strict,
         ),
-        workers=workers,
-        scheduler=scheduler,
-        executor=executor,
-        progress=progress,
+        **opts.where,
+        progress=opts.progress,
         desc="Monte Carlo",
-        on_interrupt=on_interrupt,
+        on_interrupt=opts.on_interrupt,
     )
-    vals, n_samples, partial, inputs = _completed(parts, seeds)
+    vals, inputs, replicate, partial = _completed(parts, plan)
     out: dict[str, list[PointEstimate]] = {}
     for k, name in enumerate(names):
         lo, up = limits[name]
         inside = (vals[:, :, k] > lo[None, :]) & (vals[:, :, k] < up[None, :])
-        ests = []
-        for j, s in enumerate(positions):
-            n_in = int(inside[:, j].sum())
-            failed = int(np.isnan(vals[:, j, k]).sum())
-            ests.append(
-                PointEstimate(
-                    name,
-                    "mc",
-                    float(s),
-                    n_in / n_samples,
-                    _interval(n_in, n_samples, confidence),
-                    n_samples,
-                    details={"std": _std(vals[:, j, k]), **partial},
-                    failed_samples=failed,
-                )
+        out[name] = [
+            _point_estimate(
+                plan,
+                name,
+                "mc",
+                float(s),
+                inside[:, j],
+                replicate,
+                int(np.isnan(vals[:, j, k]).sum()),
+                {"std": _std(vals[:, j, k]), **_mean(plan, vals[:, j, k], replicate), **partial},
             )
-        out[name] = ests
+            for j, s in enumerate(positions)
+        ]
     if not return_samples:
         return out
     tol = (
@@ -645,13 +679,9 @@ def monte_carlo_at(
         inputs,
         vals,
         {n: (np.asarray(limits[n][0], float), np.asarray(limits[n][1], float)) for n in names},
-        int(seed),
+        int(opts.seed),
+        opts.design,
     )
-
-
-def _source(x):
-    """A file path as a string (workers reopen it), an in-memory spec as itself."""
-    return x if isinstance(x, (SuspensionSpec, ToleranceSpec)) else str(x)
 
 
 @dataclass(frozen=True)
@@ -668,6 +698,8 @@ class MonteCarloSamples:
             did not assemble.
         limits: name -> (lower, upper) over the positions [SI].
         seed: The run's seed.
+        design: The run's sampling design (``"random"``: independent samples; ``"lhs"``,
+            ``"sobol"``: replicated designs, whose samples are not independent).
     """
 
     positions: tuple[float, ...]
@@ -678,6 +710,7 @@ class MonteCarloSamples:
     outputs: np.ndarray = field(repr=False)
     limits: dict = field(repr=False)
     seed: int = 0
+    design: str = "random"
 
     def __post_init__(self) -> None:
         for a in (self.inputs, self.outputs, *(v for lu in self.limits.values() for v in lu)):
@@ -705,53 +738,41 @@ def whole_travel_monte_carlo(
     travel: np.ndarray,
     limits: dict[str, tuple[np.ndarray, np.ndarray]],
     *,
+    options: SamplingOptions | None = None,
     mode: str = "compliant",
-    n_samples: int = 500,
-    seed: int = 0,
-    workers: int | None = None,
-    chunk: int = 25,
     tolerances: np.ndarray | None = None,
-    confidence: float = 0.95,
-    progress: bool = False,
-    scheduler: str | None = None,
-    executor: str | object = "auto",
-    on_interrupt: str = "raise",
-    strict: bool = False,
+    **sampling,
 ) -> dict[str, PointEstimate]:
     """P(every position of ``travel`` inside its band), each sample a whole nonlinear sweep.
 
-    ``scheduler``, ``executor``, ``on_interrupt`` and ``strict`` as for
-    :func:`monte_carlo_at` (a sample whose sweep fails anywhere counts as outside)."""
+    ``options`` and ``**sampling`` as for :func:`monte_carlo_at` (default: 500 sweeps, chunks
+    of 25); a sample whose sweep fails anywhere counts as outside.
+
+    Raises:
+        ModelError: an unknown or invalid sampling option (one line).
+    """
+    opts = sampling_options(options, **sampling).resolved(n_samples=500, chunk=25)
+    plan = SamplingPlan.build(opts)
     names = tuple(limits)
-    seeds = chunk_seeds(seed, n_samples, chunk)
     tr = np.asarray(travel)
     parts = run_chunks(
         _sweep_chunk,
-        [(s, n, names, tolerances, tr) for s, n in seeds],
+        [(s, n, names, tolerances, tr) for s, n in plan.chunks],
         initializer=_context,
-        initargs=(_source(urdf), _source(tolerances_path), mode, (), None, chunk, strict),
-        workers=workers,
-        scheduler=scheduler,
-        executor=executor,
-        progress=progress,
+        initargs=(_source(urdf), _source(tolerances_path), mode, (), None, opts.chunk, opts.strict),
+        **opts.where,
+        progress=opts.progress,
         desc="whole-travel Monte Carlo",
-        on_interrupt=on_interrupt,
+        on_interrupt=opts.on_interrupt,
     )
-    vals, n_samples, partial, _ = _completed(parts, seeds)
+    vals, _, replicate, partial = _completed(parts, plan)
     out = {}
     for k, name in enumerate(names):
         lo, up = limits[name]
         ok = np.all((vals[:, :, k] > lo[None, :]) & (vals[:, :, k] < up[None, :]), axis=1)
-        n_in = int(ok.sum())
-        out[name] = PointEstimate(
-            name,
-            "mc-whole-travel",
-            float("nan"),
-            n_in / n_samples,
-            _interval(n_in, n_samples, confidence),
-            n_samples,
-            details=dict(partial),
-            failed_samples=int(np.any(np.isnan(vals[:, :, k]), axis=1).sum()),
+        failed = int(np.any(np.isnan(vals[:, :, k]), axis=1).sum())
+        out[name] = _point_estimate(
+            plan, name, "mc-whole-travel", float("nan"), ok, replicate, failed, dict(partial)
         )
     return out
 
@@ -793,7 +814,7 @@ def whole_travel_linear(
             "linear-whole-travel",
             float("nan"),
             n_in / n_samples,
-            _interval(n_in, n_samples, confidence),
+            binomial_reliability_interval(n_in, n_samples, confidence),
             n_samples,
         )
     return out
