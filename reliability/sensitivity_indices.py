@@ -31,6 +31,7 @@ on the assembled arrays, so the result does not depend on the chunk size or the 
 
 from __future__ import annotations
 
+import functools
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -193,6 +194,15 @@ def _estimate(fa: NDArray, fb: NDArray, fab: NDArray) -> tuple[NDArray, NDArray,
     return first.T, total.T, mean, variance
 
 
+def _model_on_u(
+    f: Callable[[NDArray[np.float64]], ArrayLike],
+    variables: RandomVector,
+    chunk: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """``f`` at the physical points of standard points ``chunk``, as an ``(m, k)`` array."""
+    return _as_outputs(f(variables.to_x(chunk)), chunk.shape[0])
+
+
 def sobol_indices(
     f: Callable[[NDArray[np.float64]], ArrayLike],
     variables: RandomVector,
@@ -257,9 +267,9 @@ def sobol_indices(
         stacked.append(ab)
     points = np.concatenate(stacked)
 
-    def run(chunk: NDArray[np.float64]) -> NDArray[np.float64]:
-        return _as_outputs(f(variables.to_x(chunk)), chunk.shape[0])
-
+    # a partial of module-level functions: picklable when f is, so map_fn may ship it to
+    # worker processes
+    run = functools.partial(_model_on_u, f, variables)
     values = evaluate_in_chunks(run, points, batch_size, map_fn=map_fn)
     k = values.shape[1]
     names_out = tuple(outputs) if outputs is not None else tuple(f"y{i + 1}" for i in range(k))

@@ -30,9 +30,10 @@ import numpy as np
 
 import reliability as rel
 from macpherson.exceptions import AssemblyError, ModelError
+from macpherson.execution.parallel import run_chunks
 from macpherson.sensitivity.perturbed import PositionModel
 
-__all__ = ["SobolAtPosition", "sobol_at"]
+__all__ = ["SobolAtPosition", "sobol_at", "PositionCharacteristics", "chunk_map"]
 
 
 @dataclass(frozen=True)
@@ -78,18 +79,46 @@ class SobolAtPosition:
         )
 
 
-def _solver(pm: PositionModel, names: tuple[str, ...], offset: np.ndarray):
-    """Batched characteristics of designs minus ``offset`` (the nominal values: the
-    Saltelli first-order estimator's variance grows with the output's squared mean, the
-    indices do not change); a chunk with a sample that does not assemble is
-    redone one by one (continuation from nominal); a sample that still fails stops the
-    estimate (a Sobol index cannot count it as outside)."""
-    from macpherson.analysis.reliability import _continued_values
+class PositionCharacteristics:
+    """Batched characteristics ``names`` of designs at one position minus ``offset`` (the
+    nominal values: the Saltelli first-order estimator's variance grows with the output's
+    squared mean, the indices do not change), as ``f(x) -> (m, len(names))`` [SI].
 
-    def f(x: np.ndarray) -> np.ndarray:
+    A chunk with a sample that does not assemble is redone one by one (continuation from
+    nominal, :func:`macpherson.analysis.reliability.continued_values`); a sample that still
+    fails stops the estimate (a Sobol index cannot count it as outside).
+
+    Picklable: a copy sent to a worker process carries the model's sources (parsed spec and
+    tolerances, mode, position and nominal solution) and rebuilds its position model there
+    once (:func:`macpherson.analysis.reliability.model_context`).
+    """
+
+    def __init__(self, pm: PositionModel, names: tuple[str, ...], offset: np.ndarray):
+        self.pm, self.names, self.offset = pm, tuple(names), np.asarray(offset, float)
+        nom = pm.nominal
+        self.source = (
+            pm.sm.spec,
+            pm.tol,
+            pm.sm.mode,
+            (pm.travel,),
+            ((np.array(nom.q), np.array(nom.lam)),),
+        )
+
+    def __getstate__(self) -> dict:
+        return {"names": self.names, "offset": self.offset, "source": self.source, "pm": None}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        from macpherson.analysis.reliability import continued_values, model_context
+
+        if self.pm is None:
+            self.pm = model_context(*self.source)["pms"][0]
+        pm, names = self.pm, self.names
         try:
             v = pm.values_batch(x)
-            return np.stack([v[k] for k in names], axis=1) - offset
+            return np.stack([v[k] for k in names], axis=1) - self.offset
         except AssemblyError:
             pass
         out = np.empty((x.shape[0], len(names)))
@@ -98,7 +127,7 @@ def _solver(pm: PositionModel, names: tuple[str, ...], offset: np.ndarray):
                 try:
                     vi = pm.values(xi)
                 except AssemblyError:
-                    vi = _continued_values(pm, xi)
+                    vi = continued_values(pm, xi)
             except AssemblyError as exc:
                 raise AssemblyError(
                     f"a Sobol sample does not assemble at travel {pm.travel * 1e3:+.1f} mm "
@@ -106,9 +135,39 @@ def _solver(pm: PositionModel, names: tuple[str, ...], offset: np.ndarray):
                     "Monte Carlo, which counts it as outside"
                 ) from None
             out[i] = [vi[k] for k in names]
-        return out - offset
+        return out - self.offset
 
-    return f
+
+def _own_function(fn):
+    """A worker's context: the function it evaluates (shipped once per worker)."""
+    return fn
+
+
+def _apply(fn, chunk: np.ndarray) -> np.ndarray:
+    """One chunk of points on a worker."""
+    return fn(chunk)
+
+
+def chunk_map(*, workers: int | None, scheduler: str | None = None, executor="auto"):
+    """A ``map``-like callable for :func:`reliability.sobol_indices` that evaluates the chunks
+    with :func:`macpherson.execution.parallel.run_chunks` (local processes or Dask, results
+    in chunk order); the evaluated function is sent once to each worker, not per chunk."""
+
+    def map_fn(fn, chunks):
+        return list(
+            run_chunks(
+                _apply,
+                [(c,) for c in chunks],
+                initializer=_own_function,
+                initargs=(fn,),
+                workers=workers,
+                scheduler=scheduler,
+                executor=executor,
+                desc="Sobol indices",
+            )
+        )
+
+    return map_fn
 
 
 def sobol_at(
@@ -124,6 +183,9 @@ def sobol_at(
     confidence: float = 0.95,
     batch_size: int = 256,
     tolerances: np.ndarray | None = None,
+    workers: int | None = 1,
+    scheduler: str | None = None,
+    executor: str | object = "auto",
     map_fn=None,
 ) -> dict[str, SobolAtPosition]:
     """First-order and total Sobol indices of characteristics at ``pm``'s position.
@@ -142,8 +204,12 @@ def sobol_at(
         n_bootstrap, confidence: Bootstrap percentile intervals.
         batch_size: Designs per batched solve.
         tolerances: Tolerances in file units (default: the file's).
-        map_fn: Optional ``map``-like callable for the chunks (e.g. an executor's ``map``
-            with a picklable model).
+        workers, scheduler, executor: Where the chunks of ``batch_size`` designs are solved
+            (:func:`macpherson.execution.parallel.run_chunks`; default one worker, this
+            process; ``workers=None``: every local core). The indices do not depend on them
+            (bit-identical for the same ``batch_size``).
+        map_fn: Instead, any ``map``-like callable for the chunks (e.g. an executor's
+            ``map``; the model is picklable).
 
     Returns:
         name -> :class:`SobolAtPosition`.
@@ -169,7 +235,7 @@ def sobol_at(
             raise ModelError(f"per = {per!r} must be 'variable' or 'component'")
     rv = tol.random_vector(tolerances, nominal=pm.map.nominal)
     res = rel.sobol_indices(
-        _solver(pm, names, np.array([nominal[k] for k in names])),
+        PositionCharacteristics(pm, names, np.array([nominal[k] for k in names])),
         rv,
         n=n,
         rng=np.random.SeedSequence(seed),
@@ -178,7 +244,9 @@ def sobol_at(
         n_bootstrap=n_bootstrap,
         confidence=confidence,
         batch_size=batch_size,
-        map_fn=map_fn,
+        map_fn=map_fn
+        if map_fn is not None
+        else chunk_map(workers=workers, scheduler=scheduler, executor=executor),
         outputs=names,
     )
     out = {}

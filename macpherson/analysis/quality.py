@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -83,6 +83,10 @@ def sampled_capability(samples, *, confidence: float = 0.95) -> dict[str, list[S
     """ppm and Cp/Cpk with intervals of every characteristic at every position of a Monte
     Carlo run (``monte_carlo_at(..., return_samples=True)``).
 
+    The intervals (Clopper-Pearson, chi-square, Bissell) assume independent samples: for a
+    run with an LHS or Sobol' design they are NaN (the estimate's replicated interval,
+    ``PointEstimate.ci``, is the honest one for the ppm); the point values stay.
+
     Raises:
         ModelError: fewer than two samples assembled at a position.
     """
@@ -101,6 +105,11 @@ def sampled_capability(samples, *, confidence: float = 0.95) -> dict[str, list[S
             cap = rel.capability_from_samples(y[ok], lo[j], up[j], confidence=confidence)
             outside = int(np.count_nonzero(~((y > lo[j]) & (y < up[j]))))
             p, p_lo, p_hi = rel.ppm_interval(outside, y.size, confidence=confidence)
+            if getattr(samples, "design", "random") != "random":  # not independent samples
+                nan = math.nan
+                cap = replace(cap, ppm_low=nan, ppm_high=nan, cp_low=nan, cp_high=nan)
+                cap = replace(cap, cpk_low=nan, cpk_high=nan)
+                p_lo = p_hi = nan
             rows.append(
                 SampledQuality(
                     name, float(s), cap, p, p_lo, p_hi, int(y.size), int(np.count_nonzero(~ok))

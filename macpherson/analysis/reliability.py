@@ -75,6 +75,9 @@ __all__ = [
     "limit_state_at",
     "whole_travel_linear",
     "whole_travel_monte_carlo",
+    "model_source",
+    "model_context",
+    "continued_values",
 ]
 
 #: The paper's minimum reliabilities (see :mod:`macpherson.output.paper`).
@@ -395,9 +398,13 @@ def _strict_error(f: FailedSample) -> AssemblyError:
     )
 
 
-def _continued_values(pm: PositionModel, x: np.ndarray) -> dict[str, float]:
-    """Characteristics of design ``x`` by continuation from the nominal one
-    (:data:`CONTINUATION`)."""
+def continued_values(pm: PositionModel, x: np.ndarray) -> dict[str, float]:
+    """Characteristics [SI] of design ``x`` (components [SI]) at ``pm``'s position by
+    continuation from the nominal design (:data:`CONTINUATION`), for a design whose Newton
+    from the nominal solution fails.
+
+    Raises:
+        AssemblyError: it fails even so."""
     x0 = pm.x0
     start = None
     for t in CONTINUATION[:-1]:
@@ -411,13 +418,16 @@ def _continued_values(pm: PositionModel, x: np.ndarray) -> dict[str, float]:
 # Worker context (one per process): model + position models, built once.
 
 
-def _source(x):
-    """A worker's model source: a parsed spec or tolerance set as it is (a suspension built
-    from a hardpoint table has no file), a path as text."""
+def model_source(
+    x: str | Path | SuspensionSpec | ToleranceSpec,
+) -> str | SuspensionSpec | ToleranceSpec:
+    """A worker's model source (an ``initargs`` item of :func:`model_context`): a parsed spec
+    or tolerance set as it is (a suspension built from a hardpoint table has no file), a path
+    as text."""
     return x if isinstance(x, SuspensionSpec | ToleranceSpec) else str(x)
 
 
-def _context(
+def model_context(
     urdf: str | SuspensionSpec,
     tolerances: str | ToleranceSpec,
     mode: str,
@@ -425,8 +435,15 @@ def _context(
     guesses: tuple | None,
     chunk: int = 0,
     strict: bool = False,
-):
-    """The worker's model, position models, and the run's chunk size and ``strict``."""
+) -> dict:
+    """A worker's context (:func:`~macpherson.execution.parallel.run_chunks` initializer):
+    the sensitivity model ``"sm"``, the tolerances ``"tol"``, a
+    :class:`~macpherson.sensitivity.perturbed.PositionModel` per position (``"pms"``,
+    started from ``guesses``, nominal ``(q, lam)`` per position, if given), and the run's
+    ``"chunk"`` size and ``"strict"`` flag.
+
+    Args:
+        urdf, tolerances: :func:`model_source` items; positions: [m]."""
     spec = urdf if isinstance(urdf, SuspensionSpec) else load_spec(urdf)
     tol = tolerances if isinstance(tolerances, ToleranceSpec) else load_tolerances(tolerances, spec)
     sm = build_sensitivity_model(spec, tol, mode=mode)
@@ -459,7 +476,7 @@ def _mc_chunk(
                 try:
                     vi = pm.values(x[i])
                 except AssemblyError:
-                    vi = _continued_values(pm, x[i])
+                    vi = continued_values(pm, x[i])
                 out[i, j] = [vi[k] for k in names]
             except AssemblyError as exc:
                 f = _failure(ctx, rv, x[i], i, seed, pm.travel, exc)
@@ -628,10 +645,10 @@ def monte_carlo_at(
     parts = run_chunks(
         _mc_chunk,
         [(s, n, names, tolerances) for s, n in plan.chunks],
-        initializer=_context,
+        initializer=model_context,
         initargs=(
-            _source(urdf),
-            _source(tolerances_path),
+            model_source(urdf),
+            model_source(tolerances_path),
             mode,
             tuple(map(float, positions)),
             g,
@@ -666,7 +683,7 @@ def monte_carlo_at(
     tol = (
         tolerances_path
         if isinstance(tolerances_path, ToleranceSpec)
-        else _context(_source(urdf), _source(tolerances_path), mode, (), None)["tol"]
+        else model_context(model_source(urdf), model_source(tolerances_path), mode, (), None)["tol"]
     )
     return out, MonteCarloSamples(
         tuple(map(float, positions)),
@@ -758,8 +775,16 @@ def whole_travel_monte_carlo(
     parts = run_chunks(
         _sweep_chunk,
         [(s, n, names, tolerances, tr) for s, n in plan.chunks],
-        initializer=_context,
-        initargs=(_source(urdf), _source(tolerances_path), mode, (), None, opts.chunk, opts.strict),
+        initializer=model_context,
+        initargs=(
+            model_source(urdf),
+            model_source(tolerances_path),
+            mode,
+            (),
+            None,
+            opts.chunk,
+            opts.strict,
+        ),
         **opts.where,
         progress=opts.progress,
         desc="whole-travel Monte Carlo",

@@ -17,6 +17,7 @@ import numpy as np
 from macpherson.analysis import reliability as ra
 from macpherson.analysis.global_sensitivity import sobol_at
 from macpherson.analysis.quality import sampled_capability, write_samples
+from macpherson.analysis.sampling import DESIGNS, SamplingOptions
 from macpherson.characteristics.features import CHARACTERISTICS
 from macpherson.cli import main as _cli
 from macpherson.description.tolerances import ToleranceSpec, nearest
@@ -32,6 +33,8 @@ __all__ = [
     "select_variables",
     "load_reliability_model",
     "METHODS",
+    "add_design_args",
+    "sampling_from_args",
 ]
 
 METHODS = ("mvfo", "form", "sorm", "mc", "is", "sobol", "all")
@@ -167,17 +170,18 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
         help="nonlinear whole-travel Monte Carlo sweeps (with mc/all; default 400)",
     )
     p.add_argument("--seed", type=_cli.seed, default=0, help="random seed, >= 0 (default 0)")
+    add_design_args(p)
     p.add_argument(
         "--workers",
         type=_cli.positive_int,
         default=None,
-        help="local processes for Monte Carlo (default: all cores)",
+        help="local processes for Monte Carlo and Sobol indices (default: all cores)",
     )
     p.add_argument(
         "--scheduler",
         metavar="ADDRESS",
         default=None,
-        help="run Monte Carlo on the Dask scheduler at tcp://HOST:PORT",
+        help="run Monte Carlo and Sobol indices on the Dask scheduler at tcp://HOST:PORT",
     )
     p.add_argument(
         "--positions",
@@ -203,6 +207,55 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
     add_strict_arg(p)
     p.set_defaults(func=_cmd_reliability)
     return p
+
+
+def add_design_args(p: argparse.ArgumentParser) -> None:
+    """``--design random|lhs|sobol`` and ``--replicates R`` of the Monte Carlo runs
+    (:mod:`macpherson.analysis.sampling`)."""
+    p.add_argument(
+        "--design",
+        choices=DESIGNS,
+        default="random",
+        help="Monte Carlo sampling design: random (default; independent samples, exact "
+        "binomial interval), lhs (Latin hypercube) or sobol (scrambled Sobol'); lhs and sobol "
+        "split the samples into --replicates independent randomizations and give the "
+        "Student interval over them (sobol: a power of 2 per replicate, rounded down)",
+    )
+    p.add_argument(
+        "--replicates",
+        type=_cli.positive_int,
+        default=16,
+        metavar="R",
+        help="independent randomizations of an lhs/sobol design, >= 2 (default 16)",
+    )
+
+
+def sampling_from_args(args: argparse.Namespace, *, n_samples: int, seed: int) -> SamplingOptions:
+    """The command's :class:`~macpherson.analysis.sampling.SamplingOptions` for one run.
+
+    Raises:
+        ModelError: an invalid combination (one line naming the option), e.g.
+            ``--replicates 1`` or fewer samples than replicates.
+    """
+    design = getattr(args, "design", "random")
+    replicates = getattr(args, "replicates", 16)
+    if design != "random" and replicates < 2:
+        raise _cli.ModelError(f"--replicates {replicates}: an {design} design needs at least 2")
+    if design != "random" and n_samples < replicates:
+        raise _cli.ModelError(
+            f"--design {design}: {n_samples} samples for --replicates {replicates}: needs "
+            "at least one sample per replicate"
+        )
+    return SamplingOptions(
+        n_samples=n_samples,
+        seed=seed,
+        design=design,
+        replicates=max(2, replicates),
+        workers=args.workers,
+        scheduler=getattr(args, "scheduler", None),
+        progress=not getattr(args, "no_progress", False),
+        strict=getattr(args, "strict", False),
+    )
 
 
 def add_strict_arg(p: argparse.ArgumentParser) -> None:
@@ -347,7 +400,6 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
             for n in ra.nonlinear_names(tr)
         }
         out["nonlinear_positions_mm"] = [p * 1e3 for p in pos]
-        progress = not args.no_progress
         if methods & {"form", "sorm", "is"}:
             pms = [
                 PositionModel(sm, tol, p, q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i])
@@ -384,14 +436,9 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
                 tol,
                 pos,
                 limits,
+                options=sampling_from_args(args, n_samples=args.samples, seed=args.seed),
                 mode=sm.mode,
-                n_samples=args.samples,
-                seed=args.seed,
-                workers=args.workers,
-                scheduler=getattr(args, "scheduler", None),
-                progress=progress,
                 guesses=[(sens.sweep.q[i], sens.sweep.lam[i]) for i in idx],
-                strict=getattr(args, "strict", False),
                 return_samples=True,
             )
             dt = time.perf_counter() - t0
@@ -399,6 +446,12 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
             cap = _sampled_capability(samples)
             for name, ests in mc.items():
                 d, m = _entry(ests)
+                d.update(_design_entry(ests[0]))
+                ch = CHARACTERISTICS[name]
+                d["mean_" + ch.unit] = [_num(e.details["mean"] * ch.factor) for e in ests]
+                d["mean_ci_" + ch.unit] = [
+                    [_num(v * ch.factor) for v in e.details["mean_ci"]] for e in ests
+                ]
                 out[name]["reliability_mc"] = d
                 out[name]["min_mc"] = m
                 if name in cap:
@@ -418,13 +471,8 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
                 tol,
                 grid,
                 wl,
+                options=sampling_from_args(args, n_samples=args.whole_samples, seed=args.seed + 1),
                 mode=sm.mode,
-                n_samples=args.whole_samples,
-                seed=args.seed + 1,
-                workers=args.workers,
-                scheduler=getattr(args, "scheduler", None),
-                progress=progress,
-                strict=getattr(args, "strict", False),
             )
             for name, e in whole.items():
                 out[name]["whole_travel_mc"] = {
@@ -435,6 +483,7 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
                     "samples": e.n_samples,
                     "failed_samples": e.failed_samples,
                     "grid_mm": (grid * 1e3).tolist(),
+                    **_design_entry(e),
                 }
     if "sobol" in methods:
         _sobol(out, tr, sm, tol, sens, args)
@@ -448,6 +497,18 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
                 "samples": e.n_samples,
             }
     return out, samples
+
+
+def _design_entry(e: ra.PointEstimate) -> dict:
+    """The sampling design of a Monte Carlo estimate and how its interval was made."""
+    if "design" not in e.details:
+        return {"design": "random", "ci_method": "clopper-pearson"}
+    return {
+        "design": e.details["design"],
+        "replicates": e.details["replicates"],
+        "per_replicate": e.details["per_replicate"],
+        "ci_method": e.details["ci_method"],
+    }
 
 
 def ests_min(ests: list[ra.PointEstimate]) -> ra.PointEstimate:
@@ -474,7 +535,14 @@ def _sobol(out: dict, tr: dict, sm, tol: ToleranceSpec, sens, args: argparse.Nam
         pm = PositionModel(
             sm, tol, float(args.travel[i]), q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i]
         )
-        res = sobol_at(pm, names, n=args.samples, seed=args.seed)
+        res = sobol_at(
+            pm,
+            names,
+            n=args.samples,
+            seed=args.seed,
+            workers=args.workers,
+            scheduler=getattr(args, "scheduler", None),
+        )
         for name, r in res.items():
             out[name]["sobol_first"] = dict(r.first)
             out[name]["sobol_total"] = dict(r.total)

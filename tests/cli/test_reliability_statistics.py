@@ -230,6 +230,70 @@ def test_sobol_matches_the_mvfo_shares_on_the_nearly_linear_strut(tmp_path, caps
             assert d[name]["sobol_total"][k] == pytest.approx(share, abs=0.06)  # Jansen
 
 
+@pytest.mark.parametrize("executor", ["processes", "dask"])
+def test_sobol_honours_workers_and_does_not_depend_on_them(tmp_path, executor, monkeypatch):
+    """``--method sobol --workers 2`` runs its chunks on two local processes (or, with
+    MACPHERSON's executor forced to dask, a LocalCluster) and gives the indices of one
+    worker to 1e-12 (the same chunks)."""
+    from macpherson.analysis import global_sensitivity as gs
+
+    argv = ("--method", "sobol", "--samples", "32", "--only", ",".join(ARM))
+    one = _run(tmp_path, *argv)
+    used = []
+    real = gs.run_chunks
+
+    def spy(*a, **kw):
+        used.append(kw["workers"])
+        return real(*a, **{**kw, "executor": executor})
+
+    monkeypatch.setattr(gs, "run_chunks", spy)
+    js = tmp_path / "two.json"
+    args = ["reliability", TRAVEL, "--no-progress", "--workers", "2", "--json", str(js), *argv]
+    assert main(args) == 0
+    two = json.loads(js.read_text())
+    assert used and set(used) == {2}
+    for name in ("toe", "camber", "caster"):
+        for key in ("sobol_first", "sobol_total"):
+            for k in ARM:
+                assert two[name][key][k] == pytest.approx(one[name][key][k], rel=1e-12, abs=1e-14)
+
+
+@pytest.mark.parametrize("design", ["lhs", "sobol"])
+def test_mc_design_on_the_command_line_is_the_python_api(tmp_path, strut, design):
+    """``--design lhs|sobol --replicates R``: the JSON names the design and the interval
+    (Student over the replicates) and equals monte_carlo_at with the same options."""
+    spec, tol = strut
+    d = _run(
+        tmp_path,
+        *("--method", "mc", "--samples", "64", "--whole-samples", "16"),
+        *("--design", design, "--replicates", "4", "--seed", "5"),
+    )
+    m = d["toe"]["reliability_mc"]
+    assert m["design"] == design and m["replicates"] == 4 and m["per_replicate"] == 16
+    assert m["ci_method"].startswith("student-t over replicates")
+    assert d["toe"]["whole_travel_mc"]["design"] == design
+    tr = ra.travel_reliability(spec, tol, GRID)
+    pos = [p * 1e-3 for p in d["nonlinear_positions_mm"]]
+    lim = ra.band_limits({"toe": tr["toe"]}, pos)
+    ref = ra.monte_carlo_at(
+        spec, tol, pos, lim, n_samples=64, seed=5, design=design, replicates=4, workers=1
+    )["toe"]
+    assert m["value"] == pytest.approx([e.reliability for e in ref], abs=1e-12)
+    np.testing.assert_allclose(m["ci"], [list(e.ci) for e in ref], atol=1e-12)
+    assert np.isfinite(m["mean_deg"]).all()
+    # the Bissell interval assumes independent samples: none for a design
+    assert all(c == [None, None] for c in d["toe"]["cpk_mc_ci"])
+
+
+def test_mc_design_errors_are_one_line(capsys):
+    err = _error(capsys, "--method", "mc", "--design", "lhs", "--replicates", "1")
+    assert "--replicates 1: an lhs design needs at least 2" in err
+    err = _error(capsys, "--method", "mc", "--design", "sobol", "--samples", "8")
+    assert "--design sobol: 8 samples for --replicates 16: needs at least one sample" in err
+    err = _error(capsys, "--method", "mc", "--design", "halton")
+    assert "invalid choice: 'halton'" in err
+
+
 def test_sobol_is_not_part_of_all(all_methods, capsys):
     assert "sobol" not in all_methods["methods"]
     assert "sobol_first" not in all_methods["toe"]
