@@ -18,6 +18,7 @@ import numpy as np
 
 import reliability as rel
 from macpherson.analysis import reliability as ra
+from macpherson.analysis.sampling import SamplingOptions
 from macpherson.description.load import Suspension
 from macpherson.description.spec import SuspensionSpec
 from macpherson.description.tolerances import ToleranceSpec, parse_tolerances
@@ -61,6 +62,9 @@ class StudyOptions:
             worst position (:func:`macpherson.analysis.global_sensitivity.sobol_at`,
             ``(variables + 2)
             x sobol_samples`` solves per position); 0 (default): not computed.
+        mc_design, mc_replicates: Sampling design of the Monte Carlo checks (``"random"``,
+            ``"lhs"``, ``"sobol"``) and its replicates
+            (:class:`~macpherson.analysis.sampling.SamplingOptions`).
     """
 
     travel: np.ndarray = field(default_factory=lambda: np.arange(-80, 91, 1) * 1e-3)
@@ -75,6 +79,21 @@ class StudyOptions:
     progress: bool = True
     strict: bool = False
     sobol_samples: int = 0
+    mc_design: str = "random"
+    mc_replicates: int = 16
+
+    def sampling(self, *, n_samples: int, seed: int, where: dict) -> SamplingOptions:
+        """The :class:`~macpherson.analysis.sampling.SamplingOptions` of one Monte Carlo
+        check (``where``: the executor keywords of the study's session)."""
+        return SamplingOptions(
+            n_samples=n_samples,
+            seed=seed,
+            design=self.mc_design,
+            replicates=self.mc_replicates,
+            progress=self.progress,
+            strict=self.strict,
+            **where,
+        )
 
 
 @dataclass(frozen=True)
@@ -215,19 +234,15 @@ def _check(
         tol_path,
         [float(travel[i]) for i in idx],
         limits,
+        options=options.sampling(n_samples=options.mc_samples, seed=seed, where=where),
         mode=sens.sweep.mode,
-        n_samples=options.mc_samples,
-        seed=seed,
         tolerances=tolerances,
-        progress=options.progress,
         guesses=[(sens.sweep.q[i], sens.sweep.lam[i]) for i in idx],
-        strict=options.strict,
         return_samples=return_samples,
-        **where,
     )
 
 
-def _sobol(sm, tol, sens: SensitivityResult, tr: dict, options: StudyOptions) -> dict:
+def _sobol(sm, tol, sens: SensitivityResult, tr: dict, options: StudyOptions, where: dict) -> dict:
     """Sobol indices of each limited characteristic at its worst MVFO position (those sharing
     a position share the samples), seeded by ``options.seed``."""
     from macpherson.analysis.global_sensitivity import sobol_at
@@ -240,7 +255,7 @@ def _sobol(sm, tol, sens: SensitivityResult, tr: dict, options: StudyOptions) ->
         pm = PositionModel(
             sm, tol, float(sens.travel[i]), q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i]
         )
-        out.update(sobol_at(pm, names, n=int(options.sobol_samples), seed=options.seed))
+        out.update(sobol_at(pm, names, n=int(options.sobol_samples), seed=options.seed, **where))
     return {n: out[n] for n in tr if n in out}
 
 
@@ -288,6 +303,7 @@ def run_study(
             f"sobol_samples = {options.sobol_samples!r}: must be a whole number >= 0 "
             "(0: no Sobol indices)"
         )
+    options.sampling(n_samples=options.mc_samples, seed=options.seed, where={})  # checked now
     susp = (
         suspension
         if isinstance(suspension, Suspension)
@@ -378,18 +394,16 @@ def _study(
             tol,
             grid,
             limits,
-            n_samples=options.whole_samples,
-            seed=options.seed + 1,
-            progress=options.progress,
-            strict=options.strict,
-            **where,
+            options=options.sampling(
+                n_samples=options.whole_samples, seed=options.seed + 1, where=where
+            ),
         )
     timings["reliability"] = time.perf_counter() - t
     sobol = {}
     if options.sobol_samples:
         t = time.perf_counter()
         _say(options, f"      Sobol indices ({options.sobol_samples} base samples)")
-        sobol = _sobol(sm, tol, sens, initial, options)
+        sobol = _sobol(sm, tol, sens, initial, options, where)
         timings["sobol"] = time.perf_counter() - t
 
     t = time.perf_counter()

@@ -187,3 +187,43 @@ def test_sobol_refused_at_once_for_a_correlated_file(tmp_path):
             tol,
             options=StudyOptions(sobol_samples=8, progress=False),
         )
+
+
+def test_study_monte_carlo_checks_use_the_design(monkeypatch):
+    """StudyOptions(mc_design, mc_replicates) reach every Monte Carlo check as one
+    SamplingOptions (with the study's seed, samples and executor); a bad design is refused
+    before anything is computed."""
+    from macpherson.analysis import reliability as ra
+    from macpherson.exceptions import ModelError
+
+    seen = []
+    real = ra.monte_carlo_at
+
+    def spy(*a, options=None, **kw):
+        seen.append(options)
+        return real(*a, options=options, **kw)
+
+    monkeypatch.setattr(ra, "monte_carlo_at", spy)
+    opts = StudyOptions(
+        travel=np.arange(-80, 91, 85) * 1e-3,
+        mc_samples=32,
+        whole_samples=0,
+        workers=1,
+        progress=False,
+        mc_design="lhs",
+        mc_replicates=4,
+    )
+    res = run_study(
+        URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", options=opts
+    )
+    assert len(seen) == 3  # the initial design and both optima
+    assert all(o.design == "lhs" and o.replicates == 4 and o.n_samples == 32 for o in seen)
+    assert [o.seed for o in seen] == [0, 10, 11]
+    e = res.initial_mc["toe"][0]
+    assert e.details["design"] == "lhs" and e.details["per_replicate"] == 8
+    with pytest.raises(ModelError, match="design = 'halton': must be one of random, lhs, sobol"):
+        run_study(
+            URDF_DIR / "macpherson.urdf",
+            URDF_DIR / "macpherson.tolerances.toml",
+            options=StudyOptions(mc_design="halton", progress=False),
+        )
