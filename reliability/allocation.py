@@ -69,6 +69,12 @@ from scipy.optimize import minimize
 from scipy.special import log_ndtr, ndtr, ndtri
 
 from .exceptions import ConvergenceError, ConvergenceWarning, InputError
+from .linear_variance import (
+    check_correlation,
+    quadratic_variance,
+    quadratic_variance_half_gradient,
+    variance_matrices,
+)
 from .results import _Frozen
 
 __all__ = [
@@ -242,6 +248,12 @@ class AllocationProblem:
         sigma_rule: ``k`` in ``sigma = T f / k`` (``T = k sigma``), ``> 0``; default 3.
         variable_names: Names of the variables; default ``("v0", "v1", ...)``.
         response_names: Names of the responses; default ``("r0", "r1", ...)``.
+        correlation: Linear correlation ``R`` of the components, shape ``(n_c, n_c)``;
+            ``None`` (default): independent. With it the response variance is
+            ``T^T Q T`` (:mod:`reliability.linear_variance`: ``Sigma = D R D`` with
+            ``D = diag(T_v(c) f_v(c) / k)``), its gradient ``2 Q T`` exact. A negative
+            entry of ``Q`` makes the min-cost problem non-convex in ``log T`` (its KKT point
+            is then a local optimum) and ``R`` no longer decreasing in every tolerance.
     """
 
     gradients: NDArray[np.float64]
@@ -257,7 +269,9 @@ class AllocationProblem:
     sigma_rule: float = 3.0
     variable_names: tuple[str, ...] | None = None
     response_names: tuple[str, ...] | None = None
+    correlation: NDArray[np.float64] | None = None
     _s: NDArray[np.float64] = field(init=False, repr=False)
+    _q: NDArray[np.float64] | None = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         a = _float_array("gradients", self.gradients)
@@ -363,6 +377,15 @@ class AllocationProblem:
         onehot = np.zeros((n_c, n_v))
         onehot[np.arange(n_c), cv] = 1.0
         s = ((a * (factor[cv] / float(k))) ** 2) @ onehot
+        corr, q = None, None
+        if self.correlation is not None:
+            corr = check_correlation(self.correlation, n_c)
+            if not np.array_equal(corr, np.eye(n_c)):  # independent: the diagonal form
+                q = variance_matrices(a * (factor[cv] / float(k)), cv, n_v, corr)
+                q.setflags(write=False)
+                s = np.einsum("...vv->...v", q).copy()
+            else:
+                corr = None
 
         for name, arr in (
             ("gradients", a),
@@ -379,6 +402,8 @@ class AllocationProblem:
         ):
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
+        object.__setattr__(self, "correlation", corr)
+        object.__setattr__(self, "_q", q)
         object.__setattr__(self, "sigma_rule", float(k))
         object.__setattr__(self, "variable_names", vnames)
         object.__setattr__(self, "response_names", rnames)
@@ -407,8 +432,28 @@ class AllocationProblem:
 
     @property
     def variance_coefficients(self) -> NDArray[np.float64]:
-        """``s[r, p, v] = sum_{c in v} (a[r,p,c] f_v / k)^2``: ``sigma_Y^2 = s @ T^2``."""
+        """``s[r, p, v] = sum_{c in v} (a[r,p,c] f_v / k)^2``: ``sigma_Y^2 = s @ T^2``
+        (independent components; with a correlation, the diagonal of ``Q``)."""
         return self._s
+
+    @property
+    def variance_matrices(self) -> NDArray[np.float64] | None:
+        """``Q[r, p]`` of ``sigma_Y^2 = T^T Q T`` with a correlation, else ``None``."""
+        return self._q
+
+    def response_variance(self, T: ArrayLike) -> NDArray[np.float64]:
+        """``sigma_Y^2[r, p]``: ``s @ T^2``, or ``T^T Q T`` with a correlation."""
+        return self._variance(self.check_tolerances(T))
+
+    def response_variance_half_gradient(self, T: ArrayLike) -> NDArray[np.float64]:
+        """``(1/2) d sigma_Y^2 / d T_v``: ``s T``, or ``Q T``; shape ``(n_r, n_p, n_v)``."""
+        return self._half_dvar(self.check_tolerances(T))
+
+    def _variance(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self._s @ (t * t) if self._q is None else quadratic_variance(self._q, t)
+
+    def _half_dvar(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self._s * t if self._q is None else quadratic_variance_half_gradient(self._q, t)
 
     def describe(self, r: int, p: int) -> str:
         """``"response 'toe' (index 0) at position 3"``, for messages."""
@@ -436,10 +481,10 @@ class AllocationProblem:
     def response_std(self, T: ArrayLike) -> NDArray[np.float64]:
         """``sigma_Y[r, p] = sqrt(sum_c (a[r,p,c] sigma_c)^2)``, shape ``(n_r, n_p)``."""
         t = self.check_tolerances(T)
-        return np.sqrt(self._s @ (t * t))
+        return np.sqrt(self._variance(t))
 
     def _betas(self, t: NDArray[np.float64]) -> tuple[NDArray, NDArray, NDArray]:
-        sigma = np.sqrt(self._s @ (t * t))
+        sigma = np.sqrt(self._variance(t))
         with np.errstate(divide="ignore"):
             beta_u = (self.upper - self.mean) / sigma
             beta_l = (self.mean - self.lower) / sigma
@@ -470,7 +515,7 @@ class AllocationProblem:
         sigma, beta_u, beta_l = self._betas(t)
         var = sigma * sigma
         scale = np.where(var > 0.0, -(_bphi(beta_u) + _bphi(beta_l)) / np.where(var > 0, var, 1), 0)
-        return scale[..., None] * self._s * t
+        return scale[..., None] * self._half_dvar(t)
 
     def min_reliability(self, T: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
         """``Rmin_r = min_p R[r, p]`` and the position where it is reached.
@@ -527,7 +572,7 @@ class AllocationProblem:
 
         var = np.where(finite, sigma * sigma, 1.0)
         scale = np.where(finite, (term(beta_u) + term(beta_l)) / var, 0.0)
-        return log_pf, scale[..., None] * self._s * t
+        return log_pf, scale[..., None] * self._half_dvar(t)
 
     def cost(self, T: ArrayLike) -> float:
         """``Cost(T) = sum_v w_v / T_v`` (eq. 34)."""
@@ -935,7 +980,6 @@ def allocate_min_cost(
     s = problem.variance_coefficients
     s_adm = problem.admissible_std(target)
     keep = np.isfinite(s_adm) & np.any(s > 0.0, axis=-1)  # others hold for any T
-    s_k = s[keep]  # (m, n_v)
     log_adm2 = 2.0 * np.log(s_adm[keep])
     c0 = problem.cost(t0)
     sc = _LogScale(problem, t0)
@@ -950,12 +994,14 @@ def allocate_min_cost(
     if constraint == "variance":
 
         def cfun(x: NDArray[np.float64]) -> NDArray[np.float64]:
-            t = sc.raw(x)
-            return log_adm2 - np.log(s_k @ (t * t))
+            return log_adm2 - np.log(problem.response_variance(sc.raw(x))[keep])
 
         def cjac(x: NDArray[np.float64]) -> NDArray[np.float64]:
             t = sc.raw(x)
-            return sc.grad(-2.0 * (s_k * t) / (s_k @ (t * t))[:, None], t)
+            var = problem.response_variance(t)[keep]
+            return sc.grad(
+                -2.0 * problem.response_variance_half_gradient(t)[keep] / var[:, None], t
+            )
 
     else:
 
@@ -974,7 +1020,7 @@ def allocate_min_cost(
 
     t = sc.clipped(sc.clip_x(res.x))
     if np.any(keep):
-        q = float(np.max(np.sqrt(s_k @ (t * t)) / s_adm[keep]))
+        q = float(np.max(np.sqrt(problem.response_variance(t)[keep]) / s_adm[keep]))
         if 1.0 < q <= 1.0 + _RESTORE_TOL:
             t = np.maximum(t / q, problem.t_min)
     check = verify_allocation(problem, t, target=target, tol=feasibility_tol)

@@ -148,7 +148,9 @@ class StudyResult:
 def allocation_problem(sens: SensitivityResult, options: StudyOptions) -> rel.AllocationProblem:
     """The tolerance-allocation problem of a sensitivity sweep: responses = the limited
     characteristics, positions = the travel, gradients per component, bands about the
-    nominal curves, tolerances in the file's units."""
+    nominal curves, tolerances in the file's units, and the components' linear correlation
+    of a ``[correlation]`` (:func:`~macpherson.analysis.reliability.first_order_moments`; the
+    allocation scales the standard deviations, the correlation stays)."""
     tol = sens.tolerances
     names = tuple(lim.characteristic for lim in tol.limits)
     if not names:
@@ -187,20 +189,15 @@ def allocation_problem(sens: SensitivityResult, options: StudyOptions) -> rel.Al
         sigma_rule=tol.sigma_rule,
         variable_names=tuple(tol.names),
         response_names=names,
+        correlation=ra.first_order_moments(tol)[1],
     )
 
 
 def allocation_warnings(tol: ToleranceSpec) -> list[str]:
-    """What the tolerance optimization cannot honour in the tolerance file: its allocation
-    problem (eq. 32-34 and the minimum-cost one) treats the variables as independent."""
-    if tol.is_independent:
-        return []
-    return [
-        f"{tol.path} declares [correlation]: the tolerance optimization treats the variables "
-        "as independent, while MVFO and Monte Carlo of the initial design and of the optima "
-        "use the correlation (an optimum's reliability is the correlated one, its allocation "
-        "was not chosen with it)"
-    ]
+    """What the tolerance optimization cannot honour in the tolerance file. A
+    ``[correlation]`` is honoured (the allocation's variance is ``g^T D R D g`` with the
+    components' linear correlation ``R``, :func:`allocation_problem`): nothing to warn of."""
+    return []
 
 
 def _say(options: StudyOptions, msg: str) -> None:

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import macpherson as mp
 from macpherson.analysis.study import StudyOptions, run_study
 from macpherson.output.report import ARTEFACTS
-from macpherson.output.report import _warnings as report_warnings
 
 from ..conftest import URDF_DIR
 
@@ -141,35 +141,39 @@ def test_study_sobol_beside_mvfo_shares(tmp_path):
         assert lo <= so["total"][top] <= hi
 
 
-@pytest.mark.slow
-def test_correlated_file_warns_that_the_allocation_assumes_independence(tmp_path, capsys):
-    from macpherson.output.report import write_report
+def test_correlated_allocation_uses_the_correlation(tmp_path, capsys):
+    """A correlated file: the allocation problem's first-order std at the file's tolerances
+    is the MVFO one with the correlation (a^T D R D a) at every position, not the
+    independent one; the study no longer warns that the optimization ignores it."""
+    from macpherson.analysis import reliability as ra
+    from macpherson.analysis.study import allocation_problem, allocation_warnings
+    from macpherson.description.tolerances import load_tolerances
+    from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
 
     text = (URDF_DIR / "macpherson.tolerances.toml").read_text()
-    tol = tmp_path / "correlated.tolerances.toml"
-    tol.write_text(
+    path = tmp_path / "correlated.tolerances.toml"
+    path.write_text(
         text + '\n[[correlation.group]]\nname = "same fixture"\n'
-        'variables = ["lower_arm_Fx", "lower_arm_Fy"]\nrho = 0.5\n'
+        'variables = ["lower_arm_Fx", "lower_arm_Fy", "tie_rod_length"]\nrho = 0.6\n'
+        '\n[[correlation.pair]]\nvariables = ["lower_arm_Fz", "tie_rod_length"]\nrho = -0.4\n'
     )
-    opts = StudyOptions(
-        travel=np.arange(-80, 91, 85) * 1e-3,
-        mc_samples=40,
-        whole_samples=0,
-        workers=1,
-        progress=False,
-    )
-    res = run_study(URDF_DIR / "macpherson.urdf", tol, options=opts)
-    err = capsys.readouterr().err
-    assert "declares [correlation]: the tolerance optimization treats the variables as " in err
-    write_report(res, tmp_path / "out", viewer=False)
-    md = (tmp_path / "out" / "report.md").read_text()
-    assert "- Warning: " in md and "use the correlation" in md
-    # the independent file says nothing of the kind
-    res0 = run_study(
-        URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", options=opts
-    )
-    assert "[correlation]" not in capsys.readouterr().err
-    assert not any("[correlation]" in w for w in report_warnings(res0))
+    spec = mp.load_spec(URDF_DIR / "macpherson.urdf")
+    tol = load_tolerances(path, spec)
+    travel = np.arange(-80, 91, 34) * 1e-3
+    sens = sensitivity_sweep(build_sensitivity_model(spec, tol), tol, travel)
+    opts = StudyOptions(travel=travel, progress=False)
+    problem = allocation_problem(sens, opts)
+    assert problem.correlation is not None
+    mvfo = ra.mvfo_over_travel(sens)
+    t0 = problem.tolerances
+    for r, name in enumerate(problem.response_names):
+        np.testing.assert_allclose(problem.response_std(t0)[r], mvfo[name].std, rtol=1e-10)
+        np.testing.assert_allclose(
+            problem.reliability(t0)[r], mvfo[name].reliability, rtol=1e-10, atol=1e-14
+        )
+    independent = np.sqrt(problem.variance_coefficients @ t0**2)  # the diagonal of Q only
+    assert np.max(np.abs(independent / problem.response_std(t0) - 1)) > 0.05
+    assert allocation_warnings(tol) == []
 
 
 def test_sobol_refused_at_once_for_a_correlated_file(tmp_path):
