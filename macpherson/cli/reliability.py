@@ -442,7 +442,8 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
                 return_samples=True,
             )
             dt = time.perf_counter() - t0
-            out["mc_solves_per_second"] = args.samples * len(pos) / dt
+            used = next(iter(mc.values()))[0].n_samples if mc else args.samples
+            out["mc_solves_per_second"] = used * len(pos) / dt
             cap = _sampled_capability(samples)
             for name, ests in mc.items():
                 d, m = _entry(ests)
@@ -509,6 +510,13 @@ def _design_entry(e: ra.PointEstimate) -> dict:
         "per_replicate": e.details["per_replicate"],
         "ci_method": e.details["ci_method"],
     }
+
+
+def _design_label(entry: dict) -> str:
+    """`` (lhs, 16 x 125)`` for a Monte Carlo entry with a design, else empty."""
+    if entry.get("design", "random") == "random":
+        return ""
+    return f" ({entry['design']}, {entry['replicates']} x {entry['per_replicate']})"
 
 
 def ests_min(ests: list[ra.PointEstimate]) -> ra.PointEstimate:
@@ -668,7 +676,8 @@ def _cmd_reliability(args: argparse.Namespace) -> int:
                 flag = "" if m.get("converged", True) else " (NOT converged)"
                 if m.get("failed_samples"):
                     flag += f" ({m['failed_samples']} samples did not assemble: outside)"
-                line += f"; {key.upper()} {val}{ci}{flag} at {m['travel_mm']:+.0f} mm"
+                how = _design_label(d.get(f"reliability_{key}", {}))
+                line += f"; {key.upper()}{how} {val}{ci}{flag} at {m['travel_mm']:+.0f} mm"
         if "paper_min" in d:
             line += (
                 f"   (paper: {d['paper_min']['value']:.3f} at "
@@ -678,7 +687,7 @@ def _cmd_reliability(args: argparse.Namespace) -> int:
         if "whole_travel_mc" in d:
             w = d["whole_travel_mc"]
             print(
-                f"         whole travel (nonlinear MC, {w['samples']} sweeps): "
+                f"         whole travel (nonlinear MC{_design_label(w)}, {w['samples']} sweeps): "
                 f"{w['value']:.4f} [{w['ci'][0]:.4f}, {w['ci'][1]:.4f}]"
                 + (
                     f" ({w['failed_samples']} sweeps did not assemble: outside)"

@@ -146,3 +146,22 @@ def test_unknown_sampling_keyword_is_one_line(toe_case):
         sampling_options({"n_samples": 3})
     with pytest.raises(TypeError):
         SamplingOptions(100)  # keyword-only
+
+
+def test_an_interrupted_design_run_keeps_its_complete_replicates():
+    """Chunks 0-2 are replicate 0, 3-5 replicate 1, 6-8 replicate 2: with chunk 4 lost, the
+    rows of replicate 1 do not count (a partial replicate would bias its estimate); with
+    fewer than two complete replicates there is nothing honest to report."""
+    opts = SamplingOptions(n_samples=30, design="lhs", replicates=3, chunk=4)
+    plan = SamplingPlan.build(opts.resolved(n_samples=0, chunk=0))
+    assert [n for _, n in plan.chunks] == [4, 4, 2] * 3
+    done = [0, 1, 2, 3, 5, 6, 7, 8]
+    keep = plan.rows_kept(done)
+    rep = plan.replicate_of_rows(done)
+    assert keep.size == 26 and not keep[rep == 1].any() and keep[rep != 1].all()
+    inside = np.ones(int(keep.sum()), bool)
+    inside[:3] = False
+    r, ci, how = plan.estimate(inside, rep[keep])
+    assert how["replicates"] == 2 and r == pytest.approx((0.7 + 1.0) / 2)
+    with pytest.raises(KeyboardInterrupt):
+        plan.estimate(np.ones(10, bool), np.zeros(10, int))

@@ -462,8 +462,8 @@ def test_study_strict_reaches_every_monte_carlo_run(monkeypatch, capsys):
     first run: the rest of the study is not needed here)."""
     seen = []
 
-    def mc(*args, strict=False, **kw):
-        seen.append(strict)
+    def mc(*args, options=None, **kw):
+        seen.append(options.strict)
         raise _Stop
 
     monkeypatch.setattr(ra, "monte_carlo_at", mc)
