@@ -1,1 +1,2 @@
-"""Output: files written whole or not at all, tables, figures and the study report."""
+"""Output: files written whole or not at all, tables, figures and the study report.
+"""

@@ -1,1 +1,2 @@
-"""Viewer: Meshcat scene of a suspension, sweep animation, static HTML export and live server."""
+"""Viewer: Meshcat scene of a suspension, sweep animation, static HTML export and live server.
+"""
