@@ -62,6 +62,7 @@ import numpy as np
 
 import reliability as rel
 from macpherson.analysis import reliability as ra
+from macpherson.analysis.monte_carlo import ChunkValues, monte_carlo_chunk, sampled_std
 from macpherson.analysis.sampling import binomial_reliability_interval
 from macpherson.description.hardpoint_binding import (
     bind_hardpoint,
@@ -631,7 +632,7 @@ def _mc_context(jobs: tuple, chunk: int = 0) -> dict:
     return {"jobs": jobs, "models": OrderedDict(), "chunk": chunk}
 
 
-def _variant_mc(ctx: dict, job: int, seed: np.random.SeedSequence, n: int) -> ra._Chunk | str:
+def _variant_mc(ctx: dict, job: int, seed: np.random.SeedSequence, n: int) -> ChunkValues | str:
     """(n, n_positions, n_names) characteristic values of one variant's samples (NaN for a
     sample that does not assemble, :func:`macpherson.analysis.reliability.monte_carlo_at`),
     or the error."""
@@ -649,7 +650,7 @@ def _variant_mc(ctx: dict, job: int, seed: np.random.SeedSequence, n: int) -> ra
             while len(models) > _MODEL_CACHE:
                 models.popitem(last=False)
         models.move_to_end(job)
-        return ra._mc_chunk(models[job], seed, n, names, None)
+        return monte_carlo_chunk(models[job], seed, n, names, None)
     except SuspensionError as exc:
         return f"{type(exc).__name__}: {exc}"
 
@@ -803,7 +804,7 @@ def _nonlinear(variants, jobs, options: BatchOptions, where: dict) -> dict:
                 n_in / n,
                 binomial_reliability_interval(n_in, n, 0.95),
                 n,
-                details={"std": ra._std(x)},
+                details={"std": sampled_std(x)},
                 failed_samples=int(np.isnan(x).sum()),
             )
         out[i] = ests

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 import reliability as rel
+from macpherson.analysis.sample_solve import continued_values, model_context
 from macpherson.exceptions import AssemblyError, ModelError
 from macpherson.execution.parallel import run_chunks
 from macpherson.sensitivity.perturbed import PositionModel
@@ -85,12 +86,12 @@ class PositionCharacteristics:
     squared mean, the indices do not change), as ``f(x) -> (m, len(names))`` [SI].
 
     A chunk with a sample that does not assemble is redone one by one (continuation from
-    nominal, :func:`macpherson.analysis.reliability.continued_values`); a sample that still
+    nominal, :func:`macpherson.analysis.sample_solve.continued_values`); a sample that still
     fails stops the estimate (a Sobol index cannot count it as outside).
 
     Picklable: a copy sent to a worker process carries the model's sources (parsed spec and
     tolerances, mode, position and nominal solution) and rebuilds its position model there
-    once (:func:`macpherson.analysis.reliability.model_context`).
+    once (:func:`macpherson.analysis.sample_solve.model_context`).
     """
 
     def __init__(self, pm: PositionModel, names: tuple[str, ...], offset: np.ndarray):
@@ -111,8 +112,6 @@ class PositionCharacteristics:
         self.__dict__.update(state)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        from macpherson.analysis.reliability import continued_values, model_context
-
         if self.pm is None:
             self.pm = model_context(*self.source)["pms"][0]
         pm, names = self.pm, self.names

@@ -26,6 +26,7 @@ import numpy as np
 import pytest
 
 import macpherson as mp
+from macpherson.analysis import monte_carlo as mcm
 from macpherson.analysis import reliability as ra
 from macpherson.exceptions import ExecutionError
 from macpherson.execution import parallel as par
@@ -54,11 +55,11 @@ LOSE_EVERY_WORKER = textwrap.dedent(
 
     from macpherson.cli import main as cli
     from macpherson.execution import parallel
-    from macpherson.analysis import reliability as ra
+    from macpherson.analysis import monte_carlo as mcm
 
     parallel.NO_WORKER_TIMEOUT = 1.0
     marker = pathlib.Path(sys.argv[1])
-    real = ra._mc_chunk
+    real = mcm._mc_chunk
 
 
     def chunk(ctx, seed, n, *rest):
@@ -75,7 +76,7 @@ LOSE_EVERY_WORKER = textwrap.dedent(
 
 
     if __name__ == "__main__":
-        ra._mc_chunk = chunk
+        mcm._mc_chunk = chunk
         cluster, client = parallel.local_cluster(1)
         client.close()
         threading.Thread(target=close_every_worker, args=(cluster,), daemon=True).start()
@@ -199,7 +200,7 @@ def test_spawn_monte_carlo_bit_identical_to_fork_and_serial(mc_problem, monkeypa
         runs.append(par.run_chunks(*args, **kw))
         return runs[-1]
 
-    monkeypatch.setattr(ra, "run_chunks", spy)
+    monkeypatch.setattr(mcm, "run_chunks", spy)
     serial = _estimates(_monte_carlo(mc_problem, workers=1))
     monkeypatch.setenv(par.START_METHOD_ENV, "fork")
     forked = _estimates(_monte_carlo(mc_problem, workers=2, executor="processes"))

@@ -22,6 +22,7 @@ import pytest
 
 import macpherson as mp
 from macpherson.analysis import batch
+from macpherson.analysis import monte_carlo as mcm
 from macpherson.analysis import reliability as ra
 from macpherson.cli.main import main
 from macpherson.description.tolerances import load_tolerances, read_tolerance_data
@@ -35,7 +36,7 @@ URDF = URDF_DIR / "macpherson.urdf"
 TOL = URDF_DIR / "macpherson.tolerances.toml"
 GRID = mp.travel_grid("-80:90:34")
 MC = dict(n_samples=96, chunk=24, seed=5)  # 4 chunks
-_REAL_MC_CHUNK = ra._mc_chunk
+_REAL_MC_CHUNK = mcm._mc_chunk
 
 
 @pytest.fixture(scope="module")
@@ -93,7 +94,7 @@ def _square(_ctx, i: int) -> int:
 
 
 def _killer(ctx, seed, n, names, tolerances, *, marker: str, kill: int):
-    """``ra._mc_chunk``, but the first attempt of chunk ``kill`` kills its own worker."""
+    """``monte_carlo._mc_chunk``, but the first attempt of chunk ``kill`` kills its own worker."""
     if seed.spawn_key == (kill,):
         if not os.path.exists(marker):
             Path(marker).write_text(str(os.getpid()))
@@ -163,7 +164,7 @@ def test_killed_local_worker_costs_only_its_chunks(problem, tmp_path, monkeypatc
     unfinished chunks resubmitted; the sample count and the estimate are exact."""
     ref = _mc(problem, workers=1)
     marker = str(tmp_path / "killed")
-    monkeypatch.setattr(ra, "_mc_chunk", functools.partial(_killer, marker=marker, kill=2))
+    monkeypatch.setattr(mcm, "_mc_chunk", functools.partial(_killer, marker=marker, kill=2))
     got = _mc(problem, workers=2, executor="processes")
     assert os.path.exists(marker) and os.path.exists(marker + ".rerun")
     _same(ref, got)
@@ -192,7 +193,7 @@ def test_interrupted_serial_monte_carlo_reports_completed_chunks(problem, monkey
             raise KeyboardInterrupt
         return _REAL_MC_CHUNK(ctx, seed, n, names, tolerances)
 
-    monkeypatch.setattr(ra, "_mc_chunk", stop_at_third)
+    monkeypatch.setattr(mcm, "_mc_chunk", stop_at_third)
     with pytest.raises(KeyboardInterrupt):
         _mc(problem, workers=1)
     part = _mc(problem, workers=1, on_interrupt="partial")
@@ -402,7 +403,7 @@ def test_context_built_once_per_dask_worker(dask_client):
 def test_killed_dask_worker_costs_only_its_chunks(problem, tmp_path, monkeypatch, dask_client):
     ref = _mc(problem, workers=1)
     marker = str(tmp_path / "killed")
-    monkeypatch.setattr(ra, "_mc_chunk", functools.partial(_killer, marker=marker, kill=1))
+    monkeypatch.setattr(mcm, "_mc_chunk", functools.partial(_killer, marker=marker, kill=1))
     got = _mc(problem, executor=dask_client)
     assert os.path.exists(marker) and os.path.exists(marker + ".rerun")
     assert Path(marker).read_text() != Path(marker + ".rerun").read_text()  # another process

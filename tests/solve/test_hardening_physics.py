@@ -16,6 +16,7 @@ import pytest
 
 import macpherson as mp
 from macpherson.analysis import batch
+from macpherson.analysis import monte_carlo as mcm
 from macpherson.analysis import reliability as ra
 from macpherson.cli.main import main
 from macpherson.description.tolerances import load_tolerances, read_tolerance_data
@@ -412,7 +413,7 @@ def test_whole_travel_failures_are_counted(monkeypatch, mc_problem, caplog):
     bad = np.abs(u[:, 0]) > 1.0
     assert 1 <= bad.sum() <= 10
     rv = random_vector(tol, None, DesignMap.build(sm, tol))
-    real_sweep = ra.sweep
+    real_sweep = mcm.sweep
 
     def sweep(sm_, travel, *, q_start=None, rates=None, **kw):
         x_kin = q_start[DesignMap.build(sm_, tol).kin_idx_q]
@@ -420,7 +421,7 @@ def test_whole_travel_failures_are_counted(monkeypatch, mc_problem, caplog):
             raise ConvergenceError("Newton did not converge", travel=0.03, iterations=30)
         return real_sweep(sm_, travel, q_start=q_start, rates=rates, **kw)
 
-    monkeypatch.setattr(ra, "sweep", sweep)
+    monkeypatch.setattr(mcm, "sweep", sweep)
     with caplog.at_level(logging.WARNING, logger="macpherson"):
         got = ra.whole_travel_monte_carlo(
             URDF, TOL, grid, limits, n_samples=12, chunk=4, seed=7, workers=1
