@@ -9,10 +9,9 @@ components together: its index is that of the vector, ``Var(E[c | X_clearance]) 
 which for an additive model is the sum over its components), or per component with
 ``per="component"``. All points are drawn before being solved in chunks, each point's solve
 does not depend on the others in its chunk, so the indices do not depend on ``batch_size`` or
-the executor; the seed fixes them. The nominal values are subtracted before estimating
-(a constant shift leaves the indices unchanged, but the Saltelli first-order estimator's
-variance grows with the output's squared mean: without it, a toe angle of tenths of a degree
-spread by hundredths gives first-order errors of order 1 at 1,000 rows). Sobol indices need
+the executor; the seed fixes them (:func:`reliability.sobol_indices` centres the outputs, so
+a toe angle of tenths of a degree spread by hundredths is estimated as well as its spread
+alone). Sobol indices need
 independent groups: a tolerance file whose ``[correlation]`` couples two variables is
 refused unless they are put in one group (``groups=``).
 
@@ -81,9 +80,8 @@ class SobolAtPosition:
 
 
 class PositionCharacteristics:
-    """Batched characteristics ``names`` of designs at one position minus ``offset`` (the
-    nominal values: the Saltelli first-order estimator's variance grows with the output's
-    squared mean, the indices do not change), as ``f(x) -> (m, len(names))`` [SI].
+    """Batched characteristics ``names`` of designs at one position, as
+    ``f(x) -> (m, len(names))`` [SI] (:func:`reliability.sobol_indices` centres them).
 
     A chunk with a sample that does not assemble is redone one by one (continuation from
     nominal, :func:`macpherson.analysis.sample_solve.continued_values`); a sample that still
@@ -94,8 +92,8 @@ class PositionCharacteristics:
     once (:func:`macpherson.analysis.sample_solve.model_context`).
     """
 
-    def __init__(self, pm: PositionModel, names: tuple[str, ...], offset: np.ndarray):
-        self.pm, self.names, self.offset = pm, tuple(names), np.asarray(offset, float)
+    def __init__(self, pm: PositionModel, names: tuple[str, ...]):
+        self.pm, self.names = pm, tuple(names)
         nom = pm.nominal
         self.source = (
             pm.sm.spec,
@@ -106,7 +104,7 @@ class PositionCharacteristics:
         )
 
     def __getstate__(self) -> dict:
-        return {"names": self.names, "offset": self.offset, "source": self.source, "pm": None}
+        return {"names": self.names, "source": self.source, "pm": None}
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
@@ -117,7 +115,7 @@ class PositionCharacteristics:
         pm, names = self.pm, self.names
         try:
             v = pm.values_batch(x)
-            return np.stack([v[k] for k in names], axis=1) - self.offset
+            return np.stack([v[k] for k in names], axis=1)
         except AssemblyError:
             pass
         out = np.empty((x.shape[0], len(names)))
@@ -134,7 +132,7 @@ class PositionCharacteristics:
                     "Monte Carlo, which counts it as outside"
                 ) from None
             out[i] = [vi[k] for k in names]
-        return out - self.offset
+        return out
 
 
 def _own_function(fn):
@@ -234,7 +232,7 @@ def sobol_at(
             raise ModelError(f"per = {per!r} must be 'variable' or 'component'")
     rv = tol.random_vector(tolerances, nominal=pm.map.nominal)
     res = rel.sobol_indices(
-        PositionCharacteristics(pm, names, np.array([nominal[k] for k in names])),
+        PositionCharacteristics(pm, names),
         rv,
         n=n,
         rng=np.random.SeedSequence(seed),
@@ -264,7 +262,7 @@ def sobol_at(
                 k: (float(a), float(b))
                 for k, a, b in zip(g, res.total_low[r], res.total_high[r], strict=True)
             },
-            float(res.mean[r] + nominal[name]),
+            float(res.mean[r]),
             float(res.variance[r]),
             res.n_base,
             res.n_evaluations,

@@ -185,7 +185,7 @@ def mvfo_over_travel(
             sens, lim.characteristic, design_sensitivity if relative else None
         )
         mu = mean if shift is None else mean + grad @ shift
-        r = rel.mvfo_two_sided_from_gradient(
+        r = rel.mvfo_from_gradient(
             mu, grad, sig, lower=mean - lim.band, upper=mean + lim.band, correlation=corr
         )
         c = grad * sig[None, :]

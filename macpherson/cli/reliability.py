@@ -19,9 +19,20 @@ from macpherson.analysis.global_sensitivity import sobol_at
 from macpherson.analysis.quality import sampled_capability, write_samples
 from macpherson.analysis.sampling import DESIGNS, SamplingOptions
 from macpherson.characteristics.features import CHARACTERISTICS
-from macpherson.cli import main as _cli
+from macpherson.cli.args import (
+    add_model_args,
+    add_output,
+    add_quiet_arg,
+    add_seed_arg,
+    add_strict_arg,
+    add_tolerance_arg,
+    add_workers_args,
+    load_suspension_args,
+    positive_int,
+)
+from macpherson.cli.tables import print_quality_table, print_sobol_table
 from macpherson.description.tolerances import ToleranceSpec, nearest
-from macpherson.exceptions import ToleranceFileError
+from macpherson.exceptions import ModelError, ToleranceFileError
 from macpherson.output.io import write_json
 from macpherson.sensitivity.direct import sensitivity_sweep
 from macpherson.sensitivity.perturbed import PositionModel
@@ -95,7 +106,7 @@ def load_reliability_model(args: argparse.Namespace):
     from macpherson.description.load import load_suspension_tolerances
     from macpherson.sensitivity.direct import build_sensitivity_model
 
-    susp = _cli.load_suspension_args(args)
+    susp = load_suspension_args(args)
     tol = select_variables(
         load_suspension_tolerances(susp, args.tolerances),
         only=getattr(args, "only", None),
@@ -118,10 +129,10 @@ def check_positions(positions: list[float] | None, travel: np.ndarray) -> list[i
     span = f"the travel grid {lo * 1e3:+g}..{hi * 1e3:+g} mm{step}"
     for p in positions or []:
         if not lo - 1e-9 <= p <= hi + 1e-9:
-            raise _cli.ModelError(f"--positions {p * 1e3:g} mm is outside {span}")
+            raise ModelError(f"--positions {p * 1e3:g} mm is outside {span}")
         i = int(np.argmin(np.abs(travel - p)))
         if abs(travel[i] - p) > 1e-9:
-            raise _cli.ModelError(
+            raise ModelError(
                 f"--positions {p * 1e3:g} mm is not on {span} (nearest: "
                 f"{travel[i] * 1e3:+g} mm): choose a grid position or change --travel"
             )
@@ -131,8 +142,8 @@ def check_positions(positions: list[float] | None, travel: np.ndarray) -> list[i
 
 def add_reliability_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser("reliability", help="reliability of toe/camber/caster over the travel")
-    _cli._add_model_args(p)
-    _cli._add_tolerance_arg(p)
+    add_model_args(p)
+    add_tolerance_arg(p)
     sel = p.add_mutually_exclusive_group()
     sel.add_argument(
         "--only",
@@ -157,32 +168,21 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--samples",
-        type=_cli.positive_int,
+        type=positive_int,
         default=2000,
         metavar="N",
         help="Monte Carlo / importance samples per position, Sobol base samples (default 2000)",
     )
     p.add_argument(
         "--whole-samples",
-        type=_cli.positive_int,
+        type=positive_int,
         default=400,
         metavar="N",
         help="nonlinear whole-travel Monte Carlo sweeps (with mc/all; default 400)",
     )
-    p.add_argument("--seed", type=_cli.seed, default=0, help="random seed, >= 0 (default 0)")
+    add_seed_arg(p)
     add_design_args(p)
-    p.add_argument(
-        "--workers",
-        type=_cli.positive_int,
-        default=None,
-        help="local processes for Monte Carlo and Sobol indices (default: all cores)",
-    )
-    p.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        default=None,
-        help="run Monte Carlo and Sobol indices on the Dask scheduler at tcp://HOST:PORT",
-    )
+    add_workers_args(p, what="Monte Carlo and Sobol indices")
     p.add_argument(
         "--positions",
         type=_positions,
@@ -196,14 +196,14 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
         help="bands about the curve relative to the design position (as after a "
         "wheel alignment); default: absolute angles, as the paper",
     )
-    _cli.add_output(p, "--json", help="write the results as JSON (per method and position)")
-    _cli.add_output(
+    add_output(p, "--json", help="write the results as JSON (per method and position)")
+    add_output(
         p,
         "--samples-out",
         help="write the Monte Carlo samples (inputs and characteristics, file units) as "
         "FILE.csv or FILE.parquet (pyarrow); with --method mc or all",
     )
-    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_quiet_arg(p)
     add_strict_arg(p)
     p.set_defaults(func=_cmd_reliability)
     return p
@@ -223,7 +223,7 @@ def add_design_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--replicates",
-        type=_cli.positive_int,
+        type=positive_int,
         default=16,
         metavar="R",
         help="independent randomizations of an lhs/sobol design, >= 2 (default 16)",
@@ -240,9 +240,9 @@ def sampling_from_args(args: argparse.Namespace, *, n_samples: int, seed: int) -
     design = getattr(args, "design", "random")
     replicates = getattr(args, "replicates", 16)
     if design != "random" and replicates < 2:
-        raise _cli.ModelError(f"--replicates {replicates}: an {design} design needs at least 2")
+        raise ModelError(f"--replicates {replicates}: an {design} design needs at least 2")
     if design != "random" and n_samples < replicates:
-        raise _cli.ModelError(
+        raise ModelError(
             f"--design {design}: {n_samples} samples for --replicates {replicates}: needs "
             "at least one sample per replicate"
         )
@@ -253,18 +253,8 @@ def sampling_from_args(args: argparse.Namespace, *, n_samples: int, seed: int) -
         replicates=max(2, replicates),
         workers=args.workers,
         scheduler=getattr(args, "scheduler", None),
-        progress=not getattr(args, "no_progress", False),
+        progress=not getattr(args, "quiet", False),
         strict=getattr(args, "strict", False),
-    )
-
-
-def add_strict_arg(p: argparse.ArgumentParser) -> None:
-    """``--strict``: a Monte Carlo sample that does not assemble stops the run."""
-    p.add_argument(
-        "--strict",
-        action="store_true",
-        help="stop at a Monte Carlo sample whose equilibrium fails (default: retry it by "
-        "continuation, else count it as outside the specification and report the count)",
     )
 
 
@@ -311,13 +301,13 @@ def check_samples_out(args: argparse.Namespace) -> None:
     if path is None:
         return
     if args.method not in ("mc", "all"):
-        raise _cli.ModelError(
+        raise ModelError(
             f"--samples-out {path}: the samples are Monte Carlo's; use --method mc or all "
             f"(not {args.method})"
         )
     suffix = Path(path).suffix.lower()
     if suffix not in (".csv", ".parquet", ".pq"):
-        raise _cli.ModelError(
+        raise ModelError(
             f"--samples-out {path}: the file name must end in .csv or .parquet "
             f"(not '{suffix or 'no suffix'}')"
         )
@@ -325,7 +315,7 @@ def check_samples_out(args: argparse.Namespace) -> None:
         try:
             import pyarrow  # noqa: F401
         except ImportError:
-            raise _cli.ModelError(
+            raise ModelError(
                 f"--samples-out {path}: Parquet needs pyarrow (pip install pyarrow); "
                 "or write a .csv"
             ) from None
@@ -394,7 +384,7 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
         idx = [int(np.argmin(np.abs(travel - p))) for p in pos]
         pos = [float(travel[i]) for i in idx]
         if args.relative:
-            raise _cli.ModelError("the nonlinear methods use absolute bands; drop --relative")
+            raise ModelError("the nonlinear methods use absolute bands; drop --relative")
         limits = {
             n: (tr[n].nominal[idx] - tr[n].band, tr[n].nominal[idx] + tr[n].band)
             for n in ra.nonlinear_names(tr)
@@ -529,7 +519,7 @@ def _sampled_capability(samples) -> dict:
     assembled."""
     try:
         return sampled_capability(samples)
-    except _cli.ModelError:
+    except ModelError:
         return {}
 
 
@@ -566,86 +556,6 @@ def _sobol(out: dict, tr: dict, sm, tol: ToleranceSpec, sens, args: argparse.Nam
                 "design": r.design,
                 "seed": args.seed,
             }
-
-
-def print_sobol_table(out: dict, *, top: int = 8) -> None:
-    """Sobol indices beside the MVFO variance shares at each characteristic's worst position
-    (the ``top`` variables by total index)."""
-    for name in ("toe", "camber", "caster"):
-        d = out.get(name, {})
-        if "sobol_first" not in d:
-            continue
-        first, total, ci = d["sobol_first"], d["sobol_total"], d["sobol_ci"]
-        print(
-            f"# {name}: Sobol indices at {d['sobol']['travel_mm']:+.0f} mm "
-            f"({d['sobol']['base_samples']} base samples, {d['sobol']['evaluations']} solves; "
-            f"{ci['confidence']:.0%} intervals) beside the MVFO variance shares"
-        )
-        keys = sorted(total, key=lambda k: -total[k])[:top]
-        _cli.print_table(
-            ["variable", "MVFO share", "Sobol first", "first CI", "Sobol total", "total CI"],
-            [
-                [
-                    k,
-                    f"{d['importance_mvfo'][k]:.3f}",
-                    f"{first[k]:.3f}",
-                    f"{ci['first'][k][0]:.3f} .. {ci['first'][k][1]:.3f}",
-                    f"{total[k]:.3f}",
-                    f"{ci['total'][k][0]:.3f} .. {ci['total'][k][1]:.3f}",
-                ]
-                for k in keys
-            ],
-        )
-
-
-def _ppm(v: float | None) -> str:
-    """ppm as a quality engineer reads it: whole ppm, significant digits below 10."""
-    if v is None:
-        return "n/a"
-    return f"{v:.0f}" if v >= 10 else f"{v:.3g}"
-
-
-def print_quality_table(out: dict) -> None:
-    """ppm outside the band (and Cpk) at each method's worst position, one row per
-    characteristic and method."""
-    rows = []
-    for name in ("toe", "camber", "caster"):
-        if name not in out:
-            continue
-        d = out[name]
-        m = d["min_mvfo"]
-        rows.append(
-            [
-                name,
-                "MVFO",
-                f"{m['travel_mm']:+.0f}",
-                f"{m['value']:.4f}",
-                _ppm(m["ppm"]),
-                "",
-                f"{m['cpk']:.3f}",
-            ]
-        )
-        for key in ("form", "sorm", "is", "mc"):
-            if f"min_{key}" not in d:
-                continue
-            m = d[f"min_{key}"]
-            ci = m.get("ppm_ci")
-            val = "n/a" if m["value"] is None else f"{m['value']:.4f}"
-            rows.append(
-                [
-                    name,
-                    key.upper(),
-                    f"{m['travel_mm']:+.0f}",
-                    val,
-                    _ppm(m["ppm"]),
-                    f"{_ppm(ci[0])} .. {_ppm(ci[1])}" if ci else "",
-                    f"{m['cpk']:.3f}" if "cpk" in m else "",
-                ]
-            )
-    print("# ppm outside the band at each method's worst position")
-    _cli.print_table(
-        ["characteristic", "method", "travel [mm]", "R", "ppm", "ppm 95% CI", "Cpk"], rows
-    )
 
 
 def _cmd_reliability(args: argparse.Namespace) -> int:
