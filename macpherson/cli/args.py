@@ -28,7 +28,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from macpherson.exceptions import OutputPathError
+from macpherson.analysis.sampling import DESIGNS, SamplingOptions
+from macpherson.exceptions import ModelError, OutputPathError
 from macpherson.model.model import SuspensionModel, build_model
 from macpherson.output.io import check_output_dir, check_output_path
 from macpherson.solve.sweep import travel_grid
@@ -56,6 +57,8 @@ __all__ = [
     "add_target_arg",
     "add_strict_arg",
     "add_workers_args",
+    "add_design_args",
+    "sampling_from_args",
     "add_quiet_arg",
     "add_output",
     "check_outputs",
@@ -388,3 +391,52 @@ def load_sensitivity_model(args: argparse.Namespace):
     tol = load_suspension_tolerances(susp, args.tolerances)
     mode = "kinematic" if args.kinematic else "compliant"
     return build_sensitivity_model(susp.spec, tol, mode=mode), tol
+
+
+def add_design_args(p: argparse.ArgumentParser) -> None:
+    """``--design random|lhs|sobol`` and ``--replicates R`` of the Monte Carlo runs
+    (:mod:`macpherson.analysis.sampling`)."""
+    p.add_argument(
+        "--design",
+        choices=DESIGNS,
+        default="random",
+        help="Monte Carlo sampling design: random (default; independent samples, exact "
+        "binomial interval), lhs (Latin hypercube) or sobol (scrambled Sobol'); lhs and sobol "
+        "split the samples into --replicates independent randomizations and give the "
+        "Student interval over them (sobol: a power of 2 per replicate, rounded down)",
+    )
+    p.add_argument(
+        "--replicates",
+        type=positive_int,
+        default=16,
+        metavar="R",
+        help="independent randomizations of an lhs/sobol design, >= 2 (default 16)",
+    )
+
+
+def sampling_from_args(args: argparse.Namespace, *, n_samples: int, seed: int) -> SamplingOptions:
+    """The command's :class:`~macpherson.analysis.sampling.SamplingOptions` for one run.
+
+    Raises:
+        ModelError: an invalid combination (one line naming the option), e.g.
+            ``--replicates 1`` or fewer samples than replicates.
+    """
+    design = getattr(args, "design", "random")
+    replicates = getattr(args, "replicates", 16)
+    if design != "random" and replicates < 2:
+        raise ModelError(f"--replicates {replicates}: an {design} design needs at least 2")
+    if design != "random" and n_samples < replicates:
+        raise ModelError(
+            f"--design {design}: {n_samples} samples for --replicates {replicates}: needs "
+            "at least one sample per replicate"
+        )
+    return SamplingOptions(
+        n_samples=n_samples,
+        seed=seed,
+        design=design,
+        replicates=max(2, replicates),
+        workers=args.workers,
+        scheduler=getattr(args, "scheduler", None),
+        progress=not getattr(args, "quiet", False),
+        strict=getattr(args, "strict", False),
+    )

@@ -17,9 +17,9 @@ import numpy as np
 from macpherson.analysis import reliability as ra
 from macpherson.analysis.global_sensitivity import sobol_at
 from macpherson.analysis.quality import sampled_capability, write_samples
-from macpherson.analysis.sampling import DESIGNS, SamplingOptions
 from macpherson.characteristics.features import CHARACTERISTICS
 from macpherson.cli.args import (
+    add_design_args,
     add_model_args,
     add_output,
     add_quiet_arg,
@@ -29,6 +29,7 @@ from macpherson.cli.args import (
     add_workers_args,
     load_suspension_args,
     positive_int,
+    sampling_from_args,
 )
 from macpherson.cli.tables import print_quality_table, print_sobol_table
 from macpherson.description.tolerances import ToleranceSpec, nearest
@@ -44,8 +45,6 @@ __all__ = [
     "select_variables",
     "load_reliability_model",
     "METHODS",
-    "add_design_args",
-    "sampling_from_args",
 ]
 
 METHODS = ("mvfo", "form", "sorm", "mc", "is", "sobol", "all")
@@ -207,55 +206,6 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
     add_strict_arg(p)
     p.set_defaults(func=_cmd_reliability)
     return p
-
-
-def add_design_args(p: argparse.ArgumentParser) -> None:
-    """``--design random|lhs|sobol`` and ``--replicates R`` of the Monte Carlo runs
-    (:mod:`macpherson.analysis.sampling`)."""
-    p.add_argument(
-        "--design",
-        choices=DESIGNS,
-        default="random",
-        help="Monte Carlo sampling design: random (default; independent samples, exact "
-        "binomial interval), lhs (Latin hypercube) or sobol (scrambled Sobol'); lhs and sobol "
-        "split the samples into --replicates independent randomizations and give the "
-        "Student interval over them (sobol: a power of 2 per replicate, rounded down)",
-    )
-    p.add_argument(
-        "--replicates",
-        type=positive_int,
-        default=16,
-        metavar="R",
-        help="independent randomizations of an lhs/sobol design, >= 2 (default 16)",
-    )
-
-
-def sampling_from_args(args: argparse.Namespace, *, n_samples: int, seed: int) -> SamplingOptions:
-    """The command's :class:`~macpherson.analysis.sampling.SamplingOptions` for one run.
-
-    Raises:
-        ModelError: an invalid combination (one line naming the option), e.g.
-            ``--replicates 1`` or fewer samples than replicates.
-    """
-    design = getattr(args, "design", "random")
-    replicates = getattr(args, "replicates", 16)
-    if design != "random" and replicates < 2:
-        raise ModelError(f"--replicates {replicates}: an {design} design needs at least 2")
-    if design != "random" and n_samples < replicates:
-        raise ModelError(
-            f"--design {design}: {n_samples} samples for --replicates {replicates}: needs "
-            "at least one sample per replicate"
-        )
-    return SamplingOptions(
-        n_samples=n_samples,
-        seed=seed,
-        design=design,
-        replicates=max(2, replicates),
-        workers=args.workers,
-        scheduler=getattr(args, "scheduler", None),
-        progress=not getattr(args, "quiet", False),
-        strict=getattr(args, "strict", False),
-    )
 
 
 def _num(v: float) -> float | None:
