@@ -52,7 +52,7 @@ from macpherson.analysis.travel_reliability import (
     travel_reliability,
     whole_travel_linear,
 )
-from macpherson.characteristics.features import CHARACTERISTICS
+from macpherson.characteristics.registry import CHARACTERISTICS
 from macpherson.sensitivity.direct import sensitivity_sweep
 
 __all__ = [

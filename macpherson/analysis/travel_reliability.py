@@ -20,7 +20,7 @@ from scipy.special import ndtr
 import reliability as rel
 from macpherson.analysis.estimates import PointEstimate
 from macpherson.analysis.sampling import binomial_reliability_interval
-from macpherson.characteristics.features import CHARACTERISTICS
+from macpherson.characteristics.registry import CHARACTERISTICS
 from macpherson.description.spec import SuspensionSpec
 from macpherson.description.tolerances import ToleranceSpec
 from macpherson.exceptions import ModelError

@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from macpherson.analysis.study import StudyResult  # noqa: E402
-from macpherson.characteristics.features import CHARACTERISTICS  # noqa: E402
+from macpherson.characteristics.registry import CHARACTERISTICS  # noqa: E402
 from macpherson.output import paper  # noqa: E402
 from macpherson.output.tables import LIMITED, formulation, paper_ref, ppm_text  # noqa: E402
 

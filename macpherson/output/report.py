@@ -17,7 +17,7 @@ import tempfile
 from pathlib import Path
 
 from macpherson.analysis.study import StudyResult
-from macpherson.characteristics.features import CHARACTERISTICS
+from macpherson.characteristics.registry import CHARACTERISTICS, column_key
 from macpherson.exceptions import OutputPathError
 from macpherson.output.figures import figures
 from macpherson.output.io import (
@@ -190,8 +190,8 @@ def _write_set(r: StudyResult, out: Path, *, viewer: bool) -> list[Path]:
         write_csv(
             out / "sweep.csv",
             ["travel_mm"]
-            + [f"{c}_{CHARACTERISTICS[c].unit.replace('/', '_per_')}" for c in cols]
-            + [f"kinematic_{c}_{CHARACTERISTICS[c].unit.replace('/', '_per_')}" for c in cols],
+            + [column_key(c) for c in cols]
+            + [column_key(c, prefix="kinematic_") for c in cols],
             (
                 [float(sw.travel[i] * 1e3)]
                 + [float(sw.values[c][i] * CHARACTERISTICS[c].factor) for c in cols]

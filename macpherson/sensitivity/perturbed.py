@@ -25,11 +25,13 @@ from macpherson.characteristics.features import (
     geometric_gradients,
     geometric_values,
 )
+from macpherson.characteristics.steer_axis import instantaneous_values
 from macpherson.description.tolerances import ToleranceSpec
 from macpherson.model.model import SuspensionModel
 from macpherson.sensitivity.direct import (
-    _check_sites,
-    _feature_sensitivities,
+    check_sites,
+    feature_sensitivities,
+    instantaneous_axis_sensitivities,
     solution_sensitivities,
 )
 from macpherson.solve.assembly import placements
@@ -56,7 +58,7 @@ class DesignMap:
 
     @classmethod
     def build(cls, sm: SuspensionModel, tol: ToleranceSpec) -> DesignMap:
-        _check_sites(sm, tol)
+        check_sites(sm, tol)
         kin_cols, kin_idx, st_cols, st_b, st_r = [], [], [], [], []
         nominal = np.zeros(len(tol.components))
         names = [b.name for b in sm.spec.bushings]
@@ -227,7 +229,10 @@ class PositionModel:
         )
         self.n_solves += n
         rot, tr = placements(sm.kernel, sm.model, self.sd.data, sol.q)
-        out = geometric_values(features_batch(sm.kernel, rot, tr), self.ctx)
+        xf = features_batch(sm.kernel, rot, tr)
+        out = geometric_values(xf, self.ctx)
+        if sm.steer_mode == "instantaneous":  # the kingpin of each design
+            out.update(instantaneous_values(sm, self.sd, sol.q, sol.lam, xf, self.ctx, rates=rates))
         out["wheel_load"] = -sol.lam[:, -1]
         return out
 
@@ -235,8 +240,13 @@ class PositionModel:
         self, x: np.ndarray, *, start: tuple[np.ndarray, Equilibrium] | None = None
     ) -> dict[str, float]:
         """Characteristics (SI) of design ``x`` (``start`` as for :meth:`solve`)."""
-        eq, _ = self.solve(x, start=start)
-        vals = geometric_values(features(self.sm, self.sd, eq.q), self.ctx)
+        eq, rates = self.solve(x, start=start)
+        xf = features(self.sm, self.sd, eq.q)
+        vals = geometric_values(xf, self.ctx)
+        if self.sm.steer_mode == "instantaneous":
+            vals.update(
+                instantaneous_values(self.sm, self.sd, eq.q, eq.lam, xf, self.ctx, rates=rates)
+            )
         out = {k: float(v) for k, v in vals.items()}
         out["wheel_load"] = eq.wheel_load
         return out
@@ -244,11 +254,19 @@ class PositionModel:
     def values_and_gradients(self, x: np.ndarray) -> tuple[dict[str, float], dict[str, np.ndarray]]:
         """Characteristics and their exact gradients (n_components,) at design ``x``."""
         eq, rates = self.solve(x)
-        xf, dx, dload = _feature_sensitivities(self.sm, self.sd, eq, self.tol, rates)
+        xf, dx, dload = feature_sensitivities(self.sm, self.sd, eq, self.tol, rates)
         vals = {k: float(v) for k, v in geometric_values(xf, self.ctx).items()}
         vals["wheel_load"] = eq.wheel_load
         g = geometric_gradients(xf, self.ctx)
         grads = {k: g[k] @ dx for k in g}
+        if self.sm.steer_mode == "instantaneous":
+            sm, q, lam = self.sm, eq.q[None], eq.lam[None]
+            inst = instantaneous_values(sm, self.sd, eq.q, eq.lam, xf, self.ctx, rates=rates)
+            vals.update({k: float(v) for k, v in inst.items()})
+            g1 = instantaneous_axis_sensitivities(
+                sm, self.sd, q, lam, self.tol, self.ctx, rates=rates
+            )
+            grads.update({k: v[0] for k, v in g1.items()})
         grads["wheel_load"] = dload
         return vals, grads
 

@@ -15,13 +15,14 @@ import numpy as np
 import pinocchio as pin
 
 from macpherson.characteristics.features import (
-    CHARACTERISTICS,
     feature_context,
     features,
     features_batch,
     geometric_values,
 )
-from macpherson.events.kc import knuckle_twist, screw_arrays
+from macpherson.characteristics.registry import CHARACTERISTICS
+from macpherson.characteristics.screw import knuckle_twist, screw_arrays
+from macpherson.characteristics.steer_axis import instantaneous_values
 from macpherson.exceptions import AssemblyError
 from macpherson.model.model import SuspensionData, SuspensionModel
 from macpherson.solve.assembly import placements
@@ -31,7 +32,7 @@ from macpherson.solve.equilibrium import (
     solve_equilibrium,
     wheel_centre_height,
 )
-from macpherson.solve.newton import NewtonOptions, newton
+from macpherson.solve.newton import NewtonOptions, det_signs, newton
 from reliability.results import freeze_fields
 
 __all__ = ["SweepResult", "sweep", "travel_grid"]
@@ -135,12 +136,13 @@ def _derivative(sm: SuspensionModel, sd: SuspensionData) -> np.ndarray:
 #: Below this many positions a sweep is solved position by position.
 BATCH_MIN = 12
 #: Spacing [m] of the anchor positions solved one by one before the rest are solved at once.
-ANCHOR_SPACING = 0.02
+ANCHOR_SPACING = 0.03
 
 
 def _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e):
     """Newton on the positions ``travel[idx]`` at once from ``starts``: ``(index,
-    equilibrium, (dsol_dtravel, world_jacobian))`` per position, in the order of ``idx``."""
+    equilibrium, (dsol_dtravel, world_jacobian, sign of det KKT))`` per position, in the
+    order of ``idx``."""
     sol = newton(
         sm,
         sd.data,
@@ -152,6 +154,8 @@ def _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e):
         rates=rates,
     )
     dsol = sol.factors.solve(np.broadcast_to(e, (idx.size, e.size)))
+    jw = np.zeros((idx.size, 6, sm.nv))
+    jw[:, :, sm.active] = sol.jw  # the Newton's Jacobians are over the active columns
     out = []
     for b, i in enumerate(idx):
         eq = Equilibrium(
@@ -163,7 +167,7 @@ def _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e):
             float(sol.residual[b]),
             None,
         )
-        out.append((i, eq, (dsol[b], sol.jw[b])))
+        out.append((i, eq, (dsol[b], jw[b], sol.det_sign[b])))
     return out
 
 
@@ -175,6 +179,36 @@ def _predict(
     dv = np.zeros(sm.nv)
     dv[sm.active] = d[:na] * dtravel
     return pin.integrate(sm.model, eq.q, dv), eq.lam + d[na:] * dtravel
+
+
+def _hermite(sm: SuspensionModel, lo, hi):
+    """Cubic Hermite interpolation of the solution between two solved positions ``lo`` and
+    ``hi`` (each ``(equilibrium, dsol_dtravel)``), in the tangent space at ``lo``: the
+    predictor of every position between them (fourth-order accurate in the spacing, where
+    the tangent predictor from the nearest one is second-order). Returns ``predict(s)``:
+    travel (k,) [m] -> q (k, nq), lam (k, m)."""
+    (ea, da), (eb, db) = lo, hi
+    h = eb.travel - ea.travel
+    na, a = sm.n_active, sm.active
+    if h == 0.0:
+        eb, db, h = ea, np.zeros_like(da), 1.0  # one position: its own solution
+    delta = pin.difference(sm.model, ea.q, eb.q)
+    dvb = np.zeros(sm.nv)
+    dvb[a] = db[:na]
+    # hi's travel derivative carried into lo's tangent space
+    dvb = pin.dDifference(sm.model, ea.q, eb.q, pin.ArgumentPosition.ARG1) @ dvb
+    dva = np.zeros(sm.nv)
+    dva[a] = da[:na]
+
+    def predict(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        t = ((np.atleast_1d(np.asarray(s, float)) - ea.travel) / h)[:, None]
+        h00, h10 = (1.0 + 2.0 * t) * (1.0 - t) ** 2, t * (1.0 - t) ** 2
+        h01, h11 = t * t * (3.0 - 2.0 * t), t * t * (t - 1.0)
+        v = (h10 * h) * dva + h01 * delta + (h11 * h) * dvb
+        lam = h00 * ea.lam + (h10 * h) * da[na:] + h01 * eb.lam + (h11 * h) * db[na:]
+        return np.array([pin.integrate(sm.model, ea.q, vi) for vi in v]), lam
+
+    return predict
 
 
 def sweep(
@@ -198,8 +232,8 @@ def sweep(
         visitor: Called as ``visitor(index, equilibrium, dsol_dtravel, data)`` at each
             converged position, while ``data`` holds the Newton matrix factorized at the
             solution's last iterate.
-        vehicle: :class:`~macpherson.events.kc.Vehicle` parameters: adds anti-dive/lift/squat
-            and ride rate to the instant-screw geometry (which is always computed).
+        vehicle: :class:`~macpherson.description.vehicle.Vehicle` parameters: adds
+            anti-dive/lift/squat and ride rate to the instant-screw geometry (always computed).
         q_start: Configuration to start from (default ``sm.q0``). Its parameter-joint
             coordinates are held: they are the values of the kinematic design variables (a
             perturbed design). Travel stays measured from the *nominal* design wheel-centre
@@ -229,18 +263,34 @@ def sweep(
     lam_out = np.zeros((n, nc))
     d_out = np.zeros((n, na + nc))
     jw_out = np.zeros((n, 6, sm.nv))
+    sign_out = np.zeros(n)  # sign of det KKT, from the Newton's last factorization
     iters = np.zeros(n, dtype=int)
     res = np.zeros(n)
 
-    def record(i: int, eq: Equilibrium, d: np.ndarray, jw: np.ndarray) -> None:
+    def record(i: int, eq: Equilibrium, d: np.ndarray, jw: np.ndarray, sign: float) -> None:
         # jw: the Jacobians of the last Newton iterate (within the final step of eq.q)
         q_out[i], lam_out[i], d_out[i], jw_out[i] = eq.q, eq.lam, d, jw
-        iters[i], res[i] = eq.iterations, eq.residual_norm
+        iters[i], res[i], sign_out[i] = eq.iterations, eq.residual_norm, sign
         if visitor is not None:
             visitor(i, eq, d, sd)
 
     opt = NewtonOptions() if options is None else options
-    eq0 = solve_equilibrium(sm, sd, 0.0, q=q_start, z_design=z0, rates=rates, options=opt)
+    q0 = sm.q0 if q_start is None else np.asarray(q_start, float)
+    sol0 = newton(
+        sm,
+        sd.data,
+        q0[None],
+        np.zeros((1, nc)),
+        np.array([z0]),
+        np.zeros(1),
+        options=opt,
+        rates=rates,
+    )
+    sd.lu, sd.piv = sol0.factors.lu[0], sol0.factors.piv[0]
+    sign0 = float(sol0.det_sign[0])
+    eq0 = Equilibrium(
+        sol0.q[0], sol0.lam[0], 0.0, True, int(sol0.iterations[0]), float(sol0.residual[0]), None
+    )
     opt_c = replace(opt, check_singular=False)
     d0 = _derivative(sm, sd)
     x0 = features(sm, sd, eq0.q)
@@ -253,6 +303,9 @@ def sweep(
     jw0 = np.reshape(sd.data.J, (6, sm.nv))
     geo0 = screw_arrays(sm, x0, knuckle_twist(sm, jw0, dv0), [design["wheel_rate"]], vehicle)
     design.update({k: float(v[0]) for k, v in geo0.items()})
+    if sm.steer_mode == "instantaneous":  # the kingpin: the upright's screw axis under rack
+        inst0 = instantaneous_values(sm, sd, eq0.q, eq0.lam, x0, ctx, rates=rates)
+        design.update({k: float(v) for k, v in inst0.items()})
 
     order = np.argsort(travel)
     branches = (order[travel[order] >= 0.0], order[travel[order] < 0.0][::-1])
@@ -269,7 +322,8 @@ def sweep(
                     sm, sd, s, q=q_pred, lam=lam_pred, z_design=z0, rates=rates, options=opt_c
                 )
                 d = _derivative(sm, sd)
-                record(int(i), eq, d, np.reshape(sd.data.J, (6, sm.nv)))
+                sign = float(det_signs([sd.lu], [sd.piv])[0])
+                record(int(i), eq, d, np.reshape(sd.data.J, (6, sm.nv)), sign)
                 s_prev = s
     else:
         # anchors every ANCHOR_SPACING along both branches, the two branches in one batch,
@@ -283,31 +337,45 @@ def sweep(
                     s_prev = float(travel[i])
             lists.append(kept)
         known = [(eq0, d0)]
-        state = [(eq0, d0), (eq0, d0)]
+        state: list[list] = [[(eq0, d0)], [(eq0, d0)]]  # each branch's anchors so far
         solved = np.zeros(n, dtype=bool)
         for k in range(max(len(x) for x in lists)):
             members = [(b, x[k]) for b, x in enumerate(lists) if k < len(x)]
-            starts = [
-                _predict(sm, state[b][0], state[b][1], float(travel[i]) - state[b][0].travel)
-                for b, i in members
-            ]
+            tangent, starts = [], []
+            for b, i in members:
+                last = state[b][-1]
+                tangent.append(_predict(sm, last[0], last[1], travel[i] - last[0].travel))
+                # Hermite extrapolation from the branch's last two anchors
+                if len(state[b]) > 1:
+                    qh, lh = _hermite(sm, state[b][-2], last)(travel[i])
+                    starts.append((qh[0], lh[0]))
+                else:
+                    starts.append(tangent[-1])
             idx = np.array([i for _, i in members])
-            batch = _solve_batch(sm, sd, travel, idx, starts, z0, opt_c, rates, e)
+            try:
+                batch = _solve_batch(sm, sd, travel, idx, starts, z0, opt_c, rates, e)
+            except AssemblyError:  # far out, the extrapolation can mislead: tangent only
+                batch = _solve_batch(sm, sd, travel, idx, tangent, z0, opt_c, rates, e)
             for (b, _), (i, eq, d) in zip(members, batch, strict=True):
-                record(int(i), eq, d[0], d[1])
-                state[b] = (eq, d[0])
+                record(int(i), eq, *d)
+                state[b].append((eq, d[0]))
                 known.append((eq, d[0]))
                 solved[i] = True
         rest = np.flatnonzero(~solved)
         if rest.size:
+            # every other position lies between two solved ones of its branch (the design
+            # and each branch's last position are solved): Hermite predictor between them
+            known.sort(key=lambda k: k[0].travel)
             svals = np.array([eq.travel for eq, _ in known])
-            starts = []
-            for i in rest:
-                eq, d = known[int(np.argmin(np.abs(svals - travel[i])))]
-                starts.append(_predict(sm, eq, d, float(travel[i]) - eq.travel))
+            cell = np.clip(np.searchsorted(svals, travel[rest]), 1, len(known) - 1)
+            q_st, lam_st = np.empty((rest.size, sm.model.nq)), np.empty((rest.size, nc))
+            for c in np.unique(cell):
+                sel = np.flatnonzero(cell == c)
+                q_st[sel], lam_st[sel] = _hermite(sm, known[c - 1], known[c])(travel[rest[sel]])
+            starts = list(zip(q_st, lam_st, strict=True))
             batch = _solve_batch(sm, sd, travel, rest, starts, z0, opt_c, rates, e)
             for i, eq, d in batch:
-                record(int(i), eq, d[0], d[1])
+                record(int(i), eq, *d)
 
     # characteristics of all positions at once, at the converged configurations
     rot, tr = placements(sm.kernel, sm.model, sd.data, q_out)
@@ -320,6 +388,8 @@ def sweep(
     values["wheel_load"] = -lam_out[:, -1]
     values["wheel_rate"] = rate
     values.update(screw_arrays(sm, x_out, twists, rate, vehicle))
+    if sm.steer_mode == "instantaneous":
+        values.update(instantaneous_values(sm, sd, q_out, lam_out, x_out, ctx, rates=rates))
     warnings = ()
     if checks:
         from macpherson.solve.physical_checks import check_sweep
@@ -335,6 +405,8 @@ def sweep(
             design_rate=design["wheel_rate"],
             rates=rates,
             data=sd,
+            kkt_signs=(sign0, sign_out),
+            kinematics=(rot, tr),
         )
         from macpherson.description.hardpoint_binding import label_warnings
 

@@ -354,11 +354,14 @@ def frame_transforms(model: SuspensionModel, data, q: np.ndarray) -> dict[str, n
     centre = point(model.wheel_centre)
     spin = omi[model.wheel_centre.joint].rotation @ model.spin_axis
     contact = cv.contact_point(centre, spin, model.tyre_radius)
-    lower, upper = point(model.steer_lower), point(model.steer_upper)
-    k = upper - lower
-    u = k / np.linalg.norm(k)
-    below = (lower[2] - contact[2]) / u[2] if u[2] > 1e-6 else 0.1  # down to the ground
-    out[node_path("steer_axis")] = _segment(lower - below * u, upper + _STEER_EXT_UP * u)
+    if model.steer_mode == "fixed":
+        lower, upper = point(model.steer_lower), point(model.steer_upper)
+        k = upper - lower
+        u = k / np.linalg.norm(k)
+        below = (lower[2] - contact[2]) / u[2] if u[2] > 1e-6 else 0.1  # down to the ground
+        out[node_path("steer_axis")] = _segment(lower - below * u, upper + _STEER_EXT_UP * u)
+    else:  # no axis fixed in a body to draw (instantaneous, or no steering)
+        out[node_path("steer_axis")] = _segment(contact, contact)
     start = centre - _SPIN_BEFORE * spin
     out[node_path("spin_axis")] = _segment(start, start + _SPIN_LENGTH * spin)
     out[node_path("ground")] = _translation(contact)

@@ -234,7 +234,7 @@ def test_sobol_matches_the_mvfo_shares_on_the_nearly_linear_strut(tmp_path, caps
 def test_sobol_honours_workers_and_does_not_depend_on_them(tmp_path, executor, monkeypatch):
     """``--method sobol --workers 2`` runs its chunks on two local processes (or, with
     MACPHERSON's executor forced to dask, a LocalCluster) and gives the indices of one
-    worker to 1e-12 (the same chunks)."""
+    worker to 1e-12 absolute (the same chunks)."""
     from macpherson.analysis import global_sensitivity as gs
 
     argv = ("--method", "sobol", "--samples", "32", "--only", ",".join(ARM))
@@ -255,7 +255,9 @@ def test_sobol_honours_workers_and_does_not_depend_on_them(tmp_path, executor, m
     for name in ("toe", "camber", "caster"):
         for key in ("sobol_first", "sobol_total"):
             for k in ARM:
-                assert two[name][key][k] == pytest.approx(one[name][key][k], rel=1e-12, abs=1e-14)
+                # indices in [0, 1]: 1e-12 absolute (a Dask worker re-solves the nominal
+                # equilibrium from the sweep's: ~1e-13 apart; local processes: identical)
+                assert two[name][key][k] == pytest.approx(one[name][key][k], rel=0, abs=1e-12)
 
 
 @pytest.mark.parametrize("design", ["lhs", "sobol"])
