@@ -19,6 +19,7 @@ from macpherson.analysis.global_sensitivity import sobol_at
 from macpherson.analysis.quality import sampled_capability, write_samples
 from macpherson.characteristics.registry import CHARACTERISTICS, unit_key
 from macpherson.cli.args import (
+    add_design_args,
     add_model_args,
     add_output,
     add_quiet_arg,
@@ -28,6 +29,7 @@ from macpherson.cli.args import (
     add_workers_args,
     load_suspension_args,
     positive_int,
+    sampling_from_args,
 )
 from macpherson.cli.tables import print_quality_table, print_sobol_table
 from macpherson.description.tolerances import ToleranceSpec, nearest
@@ -178,7 +180,8 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
         help="nonlinear whole-travel Monte Carlo sweeps (with mc/all; default 400)",
     )
     add_seed_arg(p)
-    add_workers_args(p)
+    add_design_args(p)
+    add_workers_args(p, what="Monte Carlo and Sobol indices")
     p.add_argument(
         "--positions",
         type=_positions,
@@ -337,7 +340,6 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
             for n in ra.nonlinear_names(tr)
         }
         out["nonlinear_positions_mm"] = [p * 1e3 for p in pos]
-        progress = not args.quiet
         if methods & {"form", "sorm", "is"}:
             pms = [
                 PositionModel(sm, tol, p, q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i])
@@ -374,21 +376,23 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
                 tol,
                 pos,
                 limits,
+                options=sampling_from_args(args, n_samples=args.samples, seed=args.seed),
                 mode=sm.mode,
-                n_samples=args.samples,
-                seed=args.seed,
-                workers=args.workers,
-                scheduler=getattr(args, "scheduler", None),
-                progress=progress,
                 guesses=[(sens.sweep.q[i], sens.sweep.lam[i]) for i in idx],
-                strict=getattr(args, "strict", False),
                 return_samples=True,
             )
             dt = time.perf_counter() - t0
-            out["mc_solves_per_second"] = args.samples * len(pos) / dt
+            used = next(iter(mc.values()))[0].n_samples if mc else args.samples
+            out["mc_solves_per_second"] = used * len(pos) / dt
             cap = _sampled_capability(samples)
             for name, ests in mc.items():
                 d, m = _entry(ests)
+                d.update(_design_entry(ests[0]))
+                ch = CHARACTERISTICS[name]
+                d["mean_" + ch.unit] = [_num(e.details["mean"] * ch.factor) for e in ests]
+                d["mean_ci_" + ch.unit] = [
+                    [_num(v * ch.factor) for v in e.details["mean_ci"]] for e in ests
+                ]
                 out[name]["reliability_mc"] = d
                 out[name]["min_mc"] = m
                 if name in cap:
@@ -408,13 +412,8 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
                 tol,
                 grid,
                 wl,
+                options=sampling_from_args(args, n_samples=args.whole_samples, seed=args.seed + 1),
                 mode=sm.mode,
-                n_samples=args.whole_samples,
-                seed=args.seed + 1,
-                workers=args.workers,
-                scheduler=getattr(args, "scheduler", None),
-                progress=progress,
-                strict=getattr(args, "strict", False),
             )
             for name, e in whole.items():
                 out[name]["whole_travel_mc"] = {
@@ -425,6 +424,7 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
                     "samples": e.n_samples,
                     "failed_samples": e.failed_samples,
                     "grid_mm": (grid * 1e3).tolist(),
+                    **_design_entry(e),
                 }
     if "sobol" in methods:
         _sobol(out, tr, sm, tol, sens, args)
@@ -438,6 +438,25 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
                 "samples": e.n_samples,
             }
     return out, samples
+
+
+def _design_entry(e: ra.PointEstimate) -> dict:
+    """The sampling design of a Monte Carlo estimate and how its interval was made."""
+    if "design" not in e.details:
+        return {"design": "random", "ci_method": "clopper-pearson"}
+    return {
+        "design": e.details["design"],
+        "replicates": e.details["replicates"],
+        "per_replicate": e.details["per_replicate"],
+        "ci_method": e.details["ci_method"],
+    }
+
+
+def _design_label(entry: dict) -> str:
+    """`` (lhs, 16 x 125)`` for a Monte Carlo entry with a design, else empty."""
+    if entry.get("design", "random") == "random":
+        return ""
+    return f" ({entry['design']}, {entry['replicates']} x {entry['per_replicate']})"
 
 
 def ests_min(ests: list[ra.PointEstimate]) -> ra.PointEstimate:
@@ -464,7 +483,14 @@ def _sobol(out: dict, tr: dict, sm, tol: ToleranceSpec, sens, args: argparse.Nam
         pm = PositionModel(
             sm, tol, float(args.travel[i]), q_guess=sens.sweep.q[i], lam_guess=sens.sweep.lam[i]
         )
-        res = sobol_at(pm, names, n=args.samples, seed=args.seed)
+        res = sobol_at(
+            pm,
+            names,
+            n=args.samples,
+            seed=args.seed,
+            workers=args.workers,
+            scheduler=getattr(args, "scheduler", None),
+        )
         for name, r in res.items():
             out[name]["sobol_first"] = dict(r.first)
             out[name]["sobol_total"] = dict(r.total)
@@ -510,7 +536,8 @@ def _cmd_reliability(args: argparse.Namespace) -> int:
                 flag = "" if m.get("converged", True) else " (NOT converged)"
                 if m.get("failed_samples"):
                     flag += f" ({m['failed_samples']} samples did not assemble: outside)"
-                line += f"; {key.upper()} {val}{ci}{flag} at {m['travel_mm']:+.0f} mm"
+                how = _design_label(d.get(f"reliability_{key}", {}))
+                line += f"; {key.upper()}{how} {val}{ci}{flag} at {m['travel_mm']:+.0f} mm"
         if "paper_min" in d:
             line += (
                 f"   (paper: {d['paper_min']['value']:.3f} at "
@@ -520,7 +547,7 @@ def _cmd_reliability(args: argparse.Namespace) -> int:
         if "whole_travel_mc" in d:
             w = d["whole_travel_mc"]
             print(
-                f"         whole travel (nonlinear MC, {w['samples']} sweeps): "
+                f"         whole travel (nonlinear MC{_design_label(w)}, {w['samples']} sweeps): "
                 f"{w['value']:.4f} [{w['ci'][0]:.4f}, {w['ci'][1]:.4f}]"
                 + (
                     f" ({w['failed_samples']} sweeps did not assemble: outside)"

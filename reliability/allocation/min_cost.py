@@ -107,7 +107,6 @@ def allocate_min_cost(
     s = problem.variance_coefficients
     s_adm = problem.admissible_std(target)
     keep = np.isfinite(s_adm) & np.any(s > 0.0, axis=-1)  # others hold for any T
-    s_k = s[keep]  # (m, n_v)
     log_adm2 = 2.0 * np.log(s_adm[keep])
     c0 = problem.cost(t0)
     sc = LogScale(problem, t0)
@@ -122,12 +121,13 @@ def allocate_min_cost(
     if constraint == "variance":
 
         def cfun(x: NDArray[np.float64]) -> NDArray[np.float64]:
-            t = sc.raw(x)
-            return log_adm2 - np.log(s_k @ (t * t))
+            return log_adm2 - np.log(problem.response_variance(sc.raw(x))[keep])
 
         def cjac(x: NDArray[np.float64]) -> NDArray[np.float64]:
             t = sc.raw(x)
-            return sc.grad(-2.0 * (s_k * t) / (s_k @ (t * t))[:, None], t)
+            var = problem.response_variance(t)[keep]
+            half = problem.response_variance_half_gradient(t)[keep]
+            return sc.grad(-2.0 * half / var[:, None], t)
 
     else:
 
@@ -146,7 +146,7 @@ def allocate_min_cost(
 
     t = sc.clipped(sc.clip_x(res.x))
     if np.any(keep):
-        q = float(np.max(np.sqrt(s_k @ (t * t)) / s_adm[keep]))
+        q = float(np.max(np.sqrt(problem.response_variance(t)[keep]) / s_adm[keep]))
         if 1.0 < q <= 1.0 + RESTORE_TOL:
             t = np.maximum(t / q, problem.t_min)
     check = verify_allocation(problem, t, target=target, tol=feasibility_tol)
