@@ -32,7 +32,10 @@ import numpy as np
 
 import macpherson as mp
 from macpherson.analysis import reliability as ra
+from macpherson.analysis.monte_carlo import monte_carlo_chunk
+from macpherson.analysis.sample_solve import model_context
 from macpherson.description.tolerances import load_tolerances
+from macpherson.execution.chunks import chunk_seeds
 from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -114,15 +117,15 @@ def main() -> None:
     guesses = tuple((sens.sweep.q[i], sens.sweep.lam[i]) for i in idx)
     names = tuple(tr)
     chunk = 250
-    ctx = ra._context(spec, tol, "compliant", tuple(pos), guesses, chunk)
-    seeds = ra.chunk_seeds(0, args.samples, chunk)
+    ctx = model_context(spec, tol, "compliant", tuple(pos), guesses, chunk)
+    seeds = chunk_seeds(0, args.samples, chunk)
     n_solves = args.samples * len(pos)
     pms = ctx["pms"]
     x1 = tol.random_vector(None, nominal=pms[0].map.nominal).sample(100, np.random.default_rng(1))
 
     def batched():
         for s, n in seeds:
-            ra._mc_chunk(ctx, s, n, names, None)
+            monte_carlo_chunk(ctx, s, n, names, None)
 
     def one_by_one():
         for pm in pms:
