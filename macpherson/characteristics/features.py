@@ -187,12 +187,7 @@ def geometric_gradients(x: np.ndarray, ctx: FeatureContext) -> dict[str, np.ndar
     rounding)."""
     h = COMPLEX_STEP
     x = np.asarray(x, float)
-    chosen = feature_names(ctx)
-    out = {name: np.zeros(x.shape) for name in chosen}
-    for k in range(N_FEATURES):
-        xc = x.astype(complex)
-        xc[..., k] += 1j * h
-        vals = geometric_values(xc, ctx)
-        for name in chosen:
-            out[name][..., k] = np.imag(vals[name]) / h
-    return out
+    # every feature's step at once: a leading axis of N_FEATURES perturbed copies
+    steps = np.eye(N_FEATURES).reshape((N_FEATURES,) + (1,) * (x.ndim - 1) + (N_FEATURES,))
+    vals = geometric_values(x[None] + 1j * h * steps, ctx)
+    return {name: np.moveaxis(np.imag(v) / h, 0, -1) for name, v in vals.items()}

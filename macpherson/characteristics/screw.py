@@ -115,8 +115,8 @@ def screw_state(
         tan_p = (sz - p[:, 2]) / (sx - p[:, 0])
         tan_e = (sz - e[:, 2]) / (sx - e[:, 0])
     dspin = np.cross(w, spin)  # d(spin)/d(travel) = omega x spin
-    dcamber = np.array([cv.camber_gradient(s) @ d for s, d in zip(spin, dspin, strict=True)])
-    dtoe = np.array([cv.toe_gradient(s, sm.side) @ d for s, d in zip(spin, dspin, strict=True)])
+    dcamber = np.sum(cv.camber_gradient(spin) * dspin, axis=-1)  # all positions at once
+    dtoe = np.sum(cv.toe_gradient(spin, sm.side) * dspin, axis=-1)
     return ScrewState(
         sm.side,
         p,
