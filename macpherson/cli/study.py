@@ -7,6 +7,7 @@ import argparse
 import time
 
 from macpherson.cli.args import (
+    add_design_args,
     add_model_args,
     add_output,
     add_quiet_arg,
@@ -20,6 +21,7 @@ from macpherson.cli.args import (
     non_negative_int,
     positive_int,
     print_warnings,
+    sampling_from_args,
 )
 from macpherson.cli.tables import print_table
 from macpherson.exceptions import ModelError
@@ -66,6 +68,7 @@ def add_study_parser(sub) -> argparse.ArgumentParser:
         "((variables + 2) x N solves per position; default 0: none)",
     )
     add_seed_arg(p)
+    add_design_args(p)
     add_workers_args(p, what="the Monte Carlo checks")
     add_target_arg(p, default=TARGET)
     p.add_argument("--no-viewer", action="store_true", help="skip the 3-D viewer file")
@@ -93,6 +96,8 @@ def _cmd_study(args: argparse.Namespace) -> int:
         mc_samples=args.samples,
         whole_samples=args.whole_samples,
         sobol_samples=args.sobol_samples,
+        mc_design=args.design,
+        mc_replicates=args.replicates,
         seed=args.seed,
         workers=args.workers,
         scheduler=args.scheduler,
@@ -100,6 +105,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
         strict=args.strict,
         **({} if args.target is None else {"target": args.target}),
     )
+    sampling_from_args(args, n_samples=args.samples, seed=args.seed)  # a bad design: now
     t0 = time.perf_counter()
     res = run_study(susp, args.tolerances, options=opts, vehicle=args.vehicle)
     for mode, sw in res.sweeps.items():

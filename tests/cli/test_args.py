@@ -182,3 +182,19 @@ def test_modules_stay_small(package):
     for path in sorted((CLI.parent / package).glob("*.py")):
         n = len(path.read_text().splitlines())
         assert n <= 600, f"{path.name}: {n} lines"
+
+
+def test_study_takes_the_monte_carlo_design_and_checks_it_first(capsys, monkeypatch):
+    """``study --design/--replicates`` reach StudyOptions; a bad combination is one line and
+    exit 2 before anything is computed (the study itself would raise if reached)."""
+    import macpherson.analysis.study as study_mod
+
+    def unreachable(*a, **k):
+        raise AssertionError("the study ran")
+
+    monkeypatch.setattr(study_mod, "run_study", unreachable)
+    code, err = _run(["study", "--design", "lhs", "--replicates", "1"], capsys)
+    assert code == 2 and "--replicates 1: an lhs design needs at least 2" in err
+    assert len(err.strip().splitlines()) == 1
+    args = build_parser().parse_args(["study", "--design", "sobol", "--replicates", "8"])
+    assert (args.design, args.replicates) == ("sobol", 8)
