@@ -307,6 +307,35 @@ _screw(
     220,
     views="summary",
 )
+
+
+def _signed_distance(horizontal: np.ndarray, other: np.ndarray) -> np.ndarray:
+    """sqrt(h^2 + v^2) with the sign of ``horizontal`` (complex-step safe)."""
+    return np.sign(np.real(horizontal)) * np.sqrt(horizontal * horizontal + other * other)
+
+
+_screw(
+    "fvsa_length_inclined",
+    "mm",
+    1e3,
+    "front-view swing arm as the distance from the patch to the IC, IC inboard positive",
+    "sign(fvsa_length) sqrt((patch y - IC y)^2 + (patch z - IC z)^2), in the front view",
+    lambda st: _signed_distance(
+        st.side * (st.contact[:, 1] - st.fv_ic[:, 0]), st.fv_ic[:, 1] - st.contact[:, 2]
+    ),
+    211,
+)
+_screw(
+    "svsa_length_inclined",
+    "mm",
+    1e3,
+    "side-view swing arm as the distance from the patch to the IC, IC behind positive",
+    "sign(svsa_length) sqrt((IC x - patch x)^2 + (IC z - patch z)^2), in the side view",
+    lambda st: _signed_distance(
+        st.sv_ic[:, 0] - st.contact[:, 0], st.sv_ic[:, 1] - st.contact[:, 2]
+    ),
+    221,
+)
 _screw(
     "roll_camber",
     "deg/deg",

@@ -152,6 +152,12 @@ def test_instant_centre_is_arm_line_intersection():
     p = np.array([P["E"][1], P["E"][2] - 0.3])
     rc = p[1] + (ic[1] - p[1]) * (0.0 - p[0]) / (ic[0] - p[0]) - p[1]
     assert g["roll_centre_height"][0] == pytest.approx(rc, abs=1e-9)
+    # swing arms: horizontal (default) and the straight patch-to-IC distance, IC inboard positive
+    side = sm.side
+    assert g["fvsa_length"][0] == pytest.approx(side * (p[0] - ic[0]), abs=1e-9)
+    inclined = np.sign(side * (p[0] - ic[0])) * np.hypot(*(ic - p))
+    assert g["fvsa_length_inclined"][0] == pytest.approx(inclined, abs=1e-9)
+    assert abs(g["fvsa_length_inclined"][0]) > abs(g["fvsa_length"][0])
 
 
 def test_vehicle_file_errors(tmp_path):
