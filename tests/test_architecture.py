@@ -177,3 +177,19 @@ def test_the_architecture_document_lists_every_module():
 
     tool = ROOT / "tools" / "architecture_tree.py"
     assert subprocess.run([sys.executable, str(tool), "--check"]).returncode == 0
+
+
+def test_every_package_is_installed():
+    """A non-editable install (``pip install .``, the README's first command) ships only the
+    packages pyproject.toml lists: every folder with an ``__init__.py`` must be there."""
+    import tomllib
+
+    listed = set(
+        tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+    )
+    folders = {
+        ".".join(p.parent.relative_to(ROOT).parts)
+        for pkg in PACKAGES
+        for p in (ROOT / pkg).rglob("__init__.py")
+    }
+    assert folders - listed == set()
