@@ -476,10 +476,12 @@ def test_closed_stdout_is_quiet_and_files_are_written(tmp_path):
 @pytest.mark.parametrize(
     ("argv", "started"),
     [
-        (["sweep", "--travel=-80:90:0.01"], None),
+        # the whole study (about 10 s on a quiet machine; a 17,001-position sweep now ends in
+        # under the 4 s wait): interrupted during its computation, it writes nothing
+        (["study", "--no-viewer", "--workers", "1", "--out", "report"], None),
         (["reliability", "--method", "mc", "--samples", "20000", "--workers", "2"], 2),
     ],
-    ids=["sweep", "monte-carlo-pool"],
+    ids=["study", "monte-carlo-pool"],
 )
 def test_sigint_is_one_line_exit_130(argv, started, tmp_path):
     err_file = tmp_path / "err"
@@ -503,6 +505,7 @@ def test_sigint_is_one_line_exit_130(argv, started, tmp_path):
     assert "Traceback" not in text and "KeyboardInterrupt" not in text
     last = [ln for ln in re.split(r"[\r\n]", text) if ln.strip()][-1]
     assert re.fullmatch(rf"macpherson( {argv[0]})?: interrupted", last), text
+    assert not (tmp_path / "report").exists()  # nothing half-written
 
 
 def test_sigint_deferred_over_a_block():
