@@ -182,12 +182,22 @@ def _call(fn: Callable[..., Any], args: tuple) -> Any:
 def _terminate(pool: cf.ProcessPoolExecutor) -> None:
     """Stop a pool now: queued chunks cancelled, running ones killed."""
     procs = list((getattr(pool, "_processes", None) or {}).values())
+    results = getattr(pool, "_result_queue", None)  # shutdown() forgets it
     pool.shutdown(wait=False, cancel_futures=True)
     for p in procs:
         if p.is_alive():
             p.terminate()
     for p in procs:
         p.join(timeout=5)
+    # A worker killed while sending a large result leaves part of a message in the result
+    # pipe; the pool's manager thread then waits in recv() for the rest, and the interpreter's
+    # exit joins that thread for ever. The workers were the other writers: closing this
+    # process's own writer end turns the wait into EOF, which the manager treats as a broken
+    # pool and ends.
+    writer = getattr(results, "_writer", None)
+    if writer is not None and all(not p.is_alive() for p in procs):
+        with contextlib.suppress(OSError):
+            writer.close()
 
 
 def _run_processes(

@@ -479,7 +479,7 @@ def test_closed_stdout_is_quiet_and_files_are_written(tmp_path):
         # the whole study (about 10 s on a quiet machine; a 17,001-position sweep now ends in
         # under the 4 s wait): interrupted during its computation, it writes nothing
         (["study", "--no-viewer", "--workers", "1", "--out", "report"], None),
-        (["reliability", "--method", "mc", "--samples", "50000", "--workers", "2"], 2),
+        (["reliability", "--method", "mc", "--samples", "200000", "--workers", "2"], 2),
     ],
     ids=["study", "monte-carlo-pool"],
 )

@@ -205,6 +205,44 @@ def test_interrupted_serial_monte_carlo_reports_completed_chunks(problem, monkey
             assert p.ci[0] <= p.reliability <= p.ci[1]
 
 
+_LARGE_RESULTS = """
+import os, signal, sys
+import numpy as np
+from macpherson.execution import parallel as par
+
+def init():
+    return None
+
+def chunk(_ctx, i, pid):
+    if i == 6:
+        os.kill(pid, signal.SIGINT)
+    return np.full(4_000_000, float(i))  # 32 MB: sent in many pipe writes
+
+try:
+    par.run_chunks(chunk, [(i, os.getpid()) for i in range(400)], initializer=init,
+                   workers=2, executor="processes", start_method="fork")
+except KeyboardInterrupt:
+    print("interrupted", file=sys.stderr)
+    sys.exit(130)
+"""
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="fork start method")
+def test_interrupt_while_workers_send_large_results_exits():
+    """Workers killed in the middle of sending a result leave part of a message in the result
+    pipe: the process still exits (it used to hang in the interpreter's exit, joining the
+    pool's manager thread that waited for the rest of the message)."""
+    import subprocess
+    import sys
+
+    for _ in range(3):
+        p = subprocess.run(
+            [sys.executable, "-c", _LARGE_RESULTS], capture_output=True, text=True, timeout=120
+        )
+        assert p.returncode == 130, p.stderr
+        assert p.stderr.strip().splitlines()[-1] == "interrupted", p.stderr
+
+
 def test_interrupted_local_processes_return_completed_chunks_in_order():
     chunks = [(i, 5, os.getpid()) for i in range(12)]
     res = par.run_chunks(
