@@ -10,7 +10,6 @@ in the user's next command.
 
 from __future__ import annotations
 
-import json
 import math
 import tomllib
 
@@ -19,6 +18,7 @@ import numpy as np
 from macpherson.description.hardpoints import HardpointTable, suggest
 from macpherson.description.spec import SuspensionSpec
 from macpherson.description.tolerances import BUSHING_AXES, KINDS, UNITS, parse_tolerances
+from macpherson.description.writer import toml_value
 from macpherson.exceptions import FormatError, ToleranceFileError
 
 __all__ = ["tolerance_text", "nominal"]
@@ -59,18 +59,6 @@ def nominal(spec: SuspensionSpec, kind: str, element: str, component: str | None
     return 0.0  # clearances: zero at nominal
 
 
-def _value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int | float):
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{k} = {_value(x)}" for k, x in v.items()) + " }"
-    raise TypeError(v)
-
-
 def tolerance_text(table: HardpointTable, spec: SuspensionSpec, urdf_name: str) -> str:
     """The tolerance file (TOML text) of ``spec`` built from ``table``.
 
@@ -96,16 +84,16 @@ def tolerance_text(table: HardpointTable, spec: SuspensionSpec, urdf_name: str) 
         f"# {table.path}: the nominals are those of the built geometry.",
         "# Layout and kinds: docs/tolerances.md.",
         "",
-        f"suspension = {_value(urdf_name)}",
-        f"sigma_rule = {_value(raw.get('sigma_rule', 3.0))}",
+        f"suspension = {toml_value(urdf_name)}",
+        f"sigma_rule = {toml_value(raw.get('sigma_rule', 3.0))}",
     ]
     if "compare_with_paper" in raw:
-        lines.append(f"compare_with_paper = {_value(raw['compare_with_paper'])}")
+        lines.append(f"compare_with_paper = {toml_value(raw['compare_with_paper'])}")
     limits = raw.get("limits", {})
     if limits:
         if not isinstance(limits, dict):
             raise fail("tolerances.limits", "limits must be a table")
-        lines += ["", "[limits]"] + [f"{k} = {_value(v)}" for k, v in limits.items()]
+        lines += ["", "[limits]"] + [f"{k} = {toml_value(v)}" for k, v in limits.items()]
     for i, v in enumerate(variables):
         where = f"tolerances.variable[{i}]"
         if not isinstance(v, dict):
@@ -130,7 +118,9 @@ def tolerance_text(table: HardpointTable, spec: SuspensionSpec, urdf_name: str) 
         entry.setdefault("unit", KINDS[kind][0])
         entry["nominal"] = round(nom, 6) if math.isfinite(nom) else nom
         order = [k for k in _VAR if k in entry and k != "tolerance"] + ["nominal", "tolerance"]
-        lines += ["", "[[variable]]"] + [f"{k} = {_value(entry[k])}" for k in order if k in entry]
+        lines += ["", "[[variable]]"] + [
+            f"{k} = {toml_value(entry[k])}" for k in order if k in entry
+        ]
     text = "\n".join(lines) + "\n"
     try:
         parse_tolerances(tomllib.loads(text), spec, path=f"<tolerances of {table.path}>")
