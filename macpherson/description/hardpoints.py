@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from macpherson.elements.bump_stop import check_curve, check_stop_type
 from macpherson.exceptions import FormatError
 
 __all__ = [
@@ -72,7 +73,6 @@ _BUSHING_KEYS = ("radial", "axial", "conical", "torsional", "axis")
 _RACK_KEYS = ("axis", "travel")
 _UNIVERSAL_KEYS = ("chassis", "link")
 _STOP_KEYS = ("type", "upper", "lower", "on", "clearance", "deflection_mm", "force_N")
-_STOP_TYPES = ("bump", "rebound")
 
 
 def suggest(key: str, valid: tuple[str, ...] | list[str]) -> str:
@@ -513,8 +513,7 @@ def parse_hardpoints(data: dict, *, path: str = "<string>") -> HardpointTable:
 def _stop(rd: _Reader, where: str, st: dict, names: tuple[str, ...]) -> StopTable:
     """One ``[bump_stops.NAME]`` table (``names``: the table's named points)."""
     kind = st.get("type", "bump")
-    if kind not in _STOP_TYPES:
-        raise rd.fail(f"{where}.type", f"type = {kind!r} must be 'bump' or 'rebound'")
+    check_stop_type(kind, path=rd.path, element=f"{where}.type")
     ends = {}
     for key in ("upper", "lower"):
         v = st.get(key)
@@ -536,21 +535,7 @@ def _stop(rd: _Reader, where: str, st: dict, names: tuple[str, ...]) -> StopTabl
     clearance = rd.length(clearance)
     d_mm = rd.numbers(st, "deflection_mm", where)
     f_n = rd.numbers(st, "force_N", where)
-    if len(d_mm) < 2 or d_mm[0] != 0.0 or len(f_n) != len(d_mm) or f_n[0] != 0.0:
-        raise rd.fail(
-            where,
-            f"deflection_mm = {list(d_mm)} and force_N = {list(f_n)} must be two lists of the "
-            "same length (at least 2) starting at 0 mm, 0 N",
-        )
-    if not all(b > a for a, b in zip(d_mm, d_mm[1:], strict=False)):
-        raise rd.fail(
-            f"{where}.deflection_mm", f"deflection_mm = {list(d_mm)} must increase strictly"
-        )
-    if not all(b >= a for a, b in zip(f_n, f_n[1:], strict=False)) or not f_n[-1] > 0.0:
-        raise rd.fail(
-            f"{where}.force_N",
-            f"force_N = {list(f_n)} must not decrease and must end above 0 N",
-        )
+    check_curve(d_mm, f_n, path=rd.path, element=where)
     return StopTable(kind, ends["upper"], ends["lower"], clearance, d_mm, f_n, on)
 
 

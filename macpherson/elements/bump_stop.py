@@ -30,11 +30,79 @@ import numpy as np
 
 from macpherson.elements.base import Attachment, BuildContext
 from macpherson.elements.line import LineElementKind
+from macpherson.exceptions import FormatError
 
-__all__ = ["BumpStopSpec", "BumpStopModel", "BumpStops", "STOP_TYPES", "curve_table", "curve"]
+__all__ = [
+    "BumpStopSpec",
+    "BumpStopModel",
+    "BumpStops",
+    "STOP_TYPES",
+    "check_stop_type",
+    "check_curve",
+    "curve_table",
+    "curve",
+]
 
 STOP_TYPES = ("bump", "rebound")
 _MM = 1e-3
+
+
+def check_stop_type(stop: object, *, path: str, element: str) -> None:
+    """Check a stop's ``type`` (one of :data:`STOP_TYPES`), as every reader of stops does.
+
+    Args:
+        stop: The type as written.
+        path: File (for the message).
+        element: The stop as the file names it (e.g. ``"sus:bump_stop 'jounce'"``).
+
+    Raises:
+        FormatError: one line naming the file, the stop, the value and the valid types.
+    """
+    if stop not in STOP_TYPES:
+        raise FormatError(
+            f"type = {stop!r} (valid: {', '.join(STOP_TYPES)})", path=path, element=element
+        )
+
+
+def _numbers(v) -> str:
+    return "[" + ", ".join(f"{float(x):.12g}" for x in v) + "]"
+
+
+def check_curve(deflection_mm, force_n, *, path: str, element: str) -> None:
+    """Check a stop's force-deflection curve, as every reader of stops does: at least two
+    points, from (0 mm, 0 N), deflections strictly increasing, forces never decreasing and
+    the last above 0 N.
+
+    Args:
+        deflection_mm: Curve deflections [mm].
+        force_n: Curve forces [N].
+        path: File (for the message).
+        element: The stop as the file names it (e.g. ``"bump_stops.jounce"``).
+
+    Raises:
+        FormatError: one line naming the file, the stop, the values and what is valid.
+    """
+    d, f = tuple(float(x) for x in deflection_mm), tuple(float(x) for x in force_n)
+    curve_txt = f"deflection_mm = {_numbers(d)} and force_N = {_numbers(f)}"
+    if len(d) < 2 or len(f) != len(d) or d[0] != 0.0 or f[0] != 0.0:
+        raise FormatError(
+            f"{curve_txt} must be two lists of the same length (at least 2) starting at 0 mm, 0 N",
+            path=path,
+            element=element,
+        )
+    if not all(b > a for a, b in zip(d, d[1:], strict=False)):
+        raise FormatError(
+            f"deflection_mm = {_numbers(d)} must increase strictly (valid: 0 < d1 < d2 < ... mm)",
+            path=path,
+            element=element,
+        )
+    if not all(b >= a for a, b in zip(f, f[1:], strict=False)) or not f[-1] > 0.0:
+        raise FormatError(
+            f"force_N = {_numbers(f)} must not decrease and must end above 0 N "
+            "(valid: 0 <= f1 <= f2 <= ... N, the last > 0 N)",
+            path=path,
+            element=element,
+        )
 
 
 @dataclass(frozen=True)
@@ -195,8 +263,7 @@ class BumpStops(LineElementKind):
         name = rd.attr(el, "name", "<sus:bump_stop>")
         element = f"sus:bump_stop '{name}'"
         stop = el.get("type", "bump")
-        if stop not in STOP_TYPES:
-            raise rd.fail(f"type = '{stop}' (valid: {', '.join(STOP_TYPES)})", element)
+        check_stop_type(stop, path=rd.path, element=element)
         clearance = rd.number(el, "clearance", element, unit="m")
         if not clearance >= 0.0:
             raise rd.fail(f"clearance = {clearance!r} m must be >= 0 m", element)
@@ -219,19 +286,7 @@ class BumpStops(LineElementKind):
         n = len(raw_d.split())
         d_mm = rd.floats(raw_d, n, "sus:curve deflection_mm", element)
         f_n = rd.floats(raw_f, n, "sus:curve force_N", element)
-        if n < 2 or d_mm[0] != 0.0 or f_n[0] != 0.0:
-            raise rd.fail(
-                f"sus:curve needs at least 2 points starting at deflection 0 mm, force 0 N "
-                f"(got deflection_mm = {raw_d!r}, force_N = {raw_f!r})",
-                element,
-            )
-        if not all(b > a for a, b in zip(d_mm, d_mm[1:], strict=False)):
-            raise rd.fail(f"sus:curve deflection_mm = {raw_d!r} must increase strictly", element)
-        if not all(b >= a for a, b in zip(f_n, f_n[1:], strict=False)) or not f_n[-1] > 0.0:
-            raise rd.fail(
-                f"sus:curve force_N = {raw_f!r} must not decrease and must end above 0 N",
-                element,
-            )
+        check_curve(d_mm, f_n, path=rd.path, element=element)
         length = math.dist(ctx.point(*ends[0]), ctx.point(*ends[1]))
         if not length >= ctx.min_length:
             raise rd.fail(

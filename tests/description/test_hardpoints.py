@@ -180,7 +180,10 @@ def test_stops_read_in_si_and_mirrored():
 @pytest.mark.parametrize(
     ("changes", "match"),
     [
-        ({"type": "jounce"}, r"bump_stops\.jounce_bumper\.type: type = 'jounce' must be 'bump'"),
+        (
+            {"type": "jounce"},
+            r"bump_stops\.jounce_bumper\.type: type = 'jounce' \(valid: bump, rebound\)",
+        ),
         ({"upper": "Cx"}, r"jounce_bumper\.upper: upper = 'Cx' is not a point .*'C'"),
         ({"lower": [1, 2]}, r"jounce_bumper\.lower: lower = \[1, 2\] must be \[x, y, z\]"),
         ({"clearance": -1.0}, r"jounce_bumper\.clearance: clearance = -1.0 is out of range"),

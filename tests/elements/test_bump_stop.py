@@ -5,13 +5,15 @@ changed when disengaged, and the reader's errors."""
 from __future__ import annotations
 
 import re
+import tomllib
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import macpherson as mp
-from macpherson.elements.bump_stop import curve
+from macpherson.description.hardpoints import parse_hardpoints
+from macpherson.elements.bump_stop import check_curve, curve
 from macpherson.exceptions import FormatError
 from macpherson.solve.equilibrium import evaluate
 
@@ -168,15 +170,16 @@ def test_stops_beyond_the_travel_change_nothing(mode):
         (stop_xml(clearance="0.2"), r"clearance = 0.2 m must be below the ends' design"),
         (
             stop_xml(curve_xml='<sus:curve deflection_mm="1 5" force_N="0 250"/>'),
-            r"at least 2 points starting at deflection 0 mm, force 0 N",
+            r"deflection_mm = \[1, 5\] and force_N = \[0, 250\] must be two lists of the same "
+            r"length \(at least 2\) starting at 0 mm, 0 N",
         ),
         (
             stop_xml(curve_xml='<sus:curve deflection_mm="0 5 5" force_N="0 250 300"/>'),
-            r"deflection_mm = '0 5 5' must increase strictly",
+            r"deflection_mm = \[0, 5, 5\] must increase strictly \(valid: 0 < d1 < d2",
         ),
         (
             stop_xml(curve_xml='<sus:curve deflection_mm="0 5 9" force_N="0 250 200"/>'),
-            r"force_N = '0 250 200' must not decrease",
+            r"force_N = \[0, 250, 200\] must not decrease .*\(valid: 0 <= f1 <= f2",
         ),
         (
             stop_xml(curve_xml='<sus:curve deflection_mm="0 5 9" force_N="0 250"/>'),
@@ -194,6 +197,46 @@ def test_reader_errors(xml, match):
     text = BUNDLED.replace("</robot>", xml + "</robot>")
     with pytest.raises(FormatError, match=match):
         mp.parse_spec(text, path="stops.urdf")
+
+
+@pytest.mark.parametrize(
+    ("d_mm", "f_n", "match"),
+    [
+        ([1, 5], [0, 250], r"same length \(at least 2\) starting at 0 mm, 0 N"),
+        ([0], [0], r"same length \(at least 2\) starting at 0 mm, 0 N"),
+        ([0, 5, 5], [0, 250, 300], r"deflection_mm = \[0, 5, 5\] must increase strictly"),
+        ([0, 5, 9], [0, 250, 200], r"force_N = \[0, 250, 200\] must not decrease"),
+        ([0, 5, 9], [0, 0, 0], r"force_N = \[0, 0, 0\] must not decrease and must end above"),
+    ],
+)
+def test_both_readers_check_the_curve_with_the_same_message(d_mm, f_n, match):
+    """The URDF reader and the hardpoint-table reader refuse a bad curve with the same
+    one-line message (:func:`check_curve`), naming the file and each its own element."""
+    fmt = " ".join(f"{x:g}" for x in d_mm), " ".join(f"{x:g}" for x in f_n)
+    xml = stop_xml(curve_xml=f'<sus:curve deflection_mm="{fmt[0]}" force_N="{fmt[1]}"/>')
+    with pytest.raises(FormatError, match=match) as urdf:
+        mp.parse_spec(BUNDLED.replace("</robot>", xml + "</robot>"), path="stops.urdf")
+    table = tomllib.loads((URDF_DIR / "macpherson.hardpoints.toml").read_text())
+    table["bump_stops"]["jounce_bumper"].update(deflection_mm=d_mm, force_N=f_n)
+    with pytest.raises(FormatError, match=match) as toml:
+        parse_hardpoints(table, path="t.toml")
+    head_u, head_t = "stops.urdf, sus:bump_stop 'jounce': ", "t.toml, bump_stops.jounce_bumper: "
+    assert str(urdf.value).startswith(head_u) and str(toml.value).startswith(head_t)
+    assert str(urdf.value)[len(head_u) :] == str(toml.value)[len(head_t) :]
+    assert "\n" not in str(urdf.value)
+    with pytest.raises(FormatError, match=match) as direct:
+        check_curve(d_mm, f_n, path="stops.urdf", element="sus:bump_stop 'jounce'")
+    assert str(direct.value) == str(urdf.value)
+
+
+def test_both_readers_check_the_type_with_the_same_message():
+    with pytest.raises(FormatError, match=r"type = 'bumper' \(valid: bump, rebound\)") as urdf:
+        mp.parse_spec(BUNDLED.replace("</robot>", stop_xml(stop="bumper") + "</robot>"))
+    table = tomllib.loads((URDF_DIR / "macpherson.hardpoints.toml").read_text())
+    table["bump_stops"]["jounce_bumper"]["type"] = "bumper"
+    with pytest.raises(FormatError, match=r"jounce_bumper\.type: type = 'bumper'") as toml:
+        parse_hardpoints(table, path="t.toml")
+    assert str(urdf.value).partition(": ")[2] == str(toml.value).partition(": ")[2]
 
 
 def test_viewer_draws_the_stop_from_its_primitives():
