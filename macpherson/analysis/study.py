@@ -34,7 +34,14 @@ from macpherson.sensitivity.perturbed import PositionModel
 from macpherson.solve.sweep import SweepResult, sweep
 from reliability.results import freeze_fields
 
-__all__ = ["StudyOptions", "StudyResult", "Optimum", "run_study", "allocation_problem"]
+__all__ = [
+    "StudyOptions",
+    "StudyResult",
+    "Optimum",
+    "run_study",
+    "allocation_problem",
+    "allocation_sigma_rules",
+]
 
 
 @dataclass(frozen=True)
@@ -186,18 +193,46 @@ def allocation_problem(sens: SensitivityResult, options: StudyOptions) -> rel.Al
         t_max=t_max,
         factor=np.array([v.factor for v in tol.variables]),
         weights=np.array([v.cost_weight for v in tol.variables]),
-        sigma_rule=tol.sigma_rule,
+        sigma_rule=allocation_sigma_rules(tol),
         variable_names=tuple(tol.names),
         response_names=names,
         correlation=ra.first_order_moments(tol)[1],
     )
 
 
+def allocation_sigma_rules(tol: ToleranceSpec) -> float | np.ndarray:
+    """``k_v = T_v f_v / sigma_v`` of every variable for the allocation (``sigma = T f / k``),
+    with ``sigma_v`` the standard deviation of the variable's components as the MVFO of the
+    travel takes it (:func:`~macpherson.analysis.reliability.first_order_moments`): the
+    variable's own ``sigma_rule`` and ``cpk`` (else the file's) and its distribution (a
+    truncated normal's std is below its parent's sigma, a uniform ball's is ``T / sqrt(5)``
+    per axis). The allocation scales each ``sigma_v`` with ``T_v`` at this ratio, taken at
+    the file's tolerances (exact where the distribution scales with ``T``; a truncated
+    normal's explicit ``low``/``high`` do not). The file's ``sigma_rule`` (a float) when
+    every ``k_v`` is it (to 1e-12)."""
+    std = ra.first_order_moments(tol)[0]
+    first = [v.components[0] for v in tol.variables]
+    k = np.array([v.tolerance * v.factor for v in tol.variables]) / std[first]
+    if np.allclose(k, tol.sigma_rule, rtol=1e-12, atol=0.0):
+        return tol.sigma_rule
+    return k
+
+
 def allocation_warnings(tol: ToleranceSpec) -> list[str]:
     """What the tolerance optimization cannot honour in the tolerance file. A
     ``[correlation]`` is honoured (the allocation's variance is ``g^T D R D g`` with the
-    components' linear correlation ``R``, :func:`allocation_problem`): nothing to warn of."""
-    return []
+    components' linear correlation ``R``, :func:`allocation_problem`), and so are each
+    variable's sigma rule, capability and distribution (:func:`allocation_sigma_rules`),
+    except a truncated normal's explicit ``low``/``high``: they do not move with the
+    tolerance, so the std's ratio to it holds at the file's tolerance only, and bounds off
+    the centre shift the mean, which the allocation does not."""
+    return [
+        f"{tol.path}: variable '{v.name}': truncated_normal with its own low/high: the "
+        "allocation scales its std with the tolerance at the file's ratio and keeps its mean "
+        "at the nominal"
+        for v in tol.variables
+        if v.distribution == "truncated_normal" and (v.low is not None or v.high is not None)
+    ]
 
 
 def _say(options: StudyOptions, msg: str) -> None:

@@ -6,18 +6,18 @@ components of a clearance), all with the standard deviation
 
 .. math::
 
-    \\sigma_c = T_{v(c)} f_{v(c)} / k,
+    \\sigma_c = T_{v(c)} f_{v(c)} / k_{v(c)},
 
-where ``f_v`` converts the caller's unit to the unit of the gradients and ``k`` is the sigma rule
-(``T = 3 sigma`` by default). ``n_r`` responses are each evaluated at ``n_p`` positions, with
-first-order gradients ``a[r, p, c]`` at the mean design, mean values ``mu[r, p]`` and two-sided
-limits ``lower[r, p] < Y < upper[r, p]``. The MVFO reliability of response ``r`` at position
-``p`` is
+where ``f_v`` converts the caller's unit to the unit of the gradients and ``k_v`` is the sigma
+rule (``T = 3 sigma`` by default; one for all variables, or one per variable). ``n_r``
+responses are each evaluated at ``n_p`` positions, with first-order gradients ``a[r, p, c]``
+at the mean design, mean values ``mu[r, p]`` and two-sided limits
+``lower[r, p] < Y < upper[r, p]``. The MVFO reliability of response ``r`` at position ``p`` is
 
 .. math::
 
     \\sigma_Y^2 = \\sum_c (a_{rpc} \\sigma_c)^2 = \\sum_v s_{rpv} T_v^2, \\quad
-    s_{rpv} = \\sum_{c \\in v} (a_{rpc} f_v / k)^2,
+    s_{rpv} = \\sum_{c \\in v} (a_{rpc} f_v / k_v)^2,
 
     R_{rp} = \\Phi(\\beta_u) + \\Phi(\\beta_l) - 1, \\quad
     \\beta_u = (\\text{upper} - \\mu) / \\sigma_Y, \\quad

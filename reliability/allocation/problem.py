@@ -72,7 +72,10 @@ class AllocationProblem:
             ``t_max == t_min`` fixes the variable (it is left out of the optimization).
         factor: Unit factor ``f_v`` (caller's unit -> gradient unit), ``> 0``; default 1.
         weights: Cost weights ``w_v > 0`` of ``Cost = sum w_v / T_v``; default 1.
-        sigma_rule: ``k`` in ``sigma = T f / k`` (``T = k sigma``), ``> 0``; default 3.
+        sigma_rule: ``k`` in ``sigma = T f / k`` (``T = k sigma``), ``> 0``; default 3. One
+            number for every variable, or one per variable, shape ``(n_v,)`` (a variable's own
+            rule, capability or distribution: ``k_v = T_v f_v / sigma_v``); stored as a
+            ``float`` or a read-only array.
         variable_names: Names of the variables; default ``("v0", "v1", ...)``.
         response_names: Names of the responses; default ``("r0", "r1", ...)``.
         correlation: Linear correlation ``R`` of the components, shape ``(n_c, n_c)``;
@@ -93,11 +96,12 @@ class AllocationProblem:
     t_max: NDArray[np.float64]
     factor: NDArray[np.float64] | None = None
     weights: NDArray[np.float64] | None = None
-    sigma_rule: float = 3.0
+    sigma_rule: float | NDArray[np.float64] = 3.0
     variable_names: tuple[str, ...] | None = None
     response_names: tuple[str, ...] | None = None
     correlation: NDArray[np.float64] | None = None
     _s: NDArray[np.float64] = field(init=False, repr=False)
+    _k: NDArray[np.float64] = field(init=False, repr=False)
     _q: NDArray[np.float64] | None = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -197,18 +201,24 @@ class AllocationProblem:
                 f"[{t_min[v]}, {t_max[v]}] (variable {vnames[v]!r})"
             )
         k = self.sigma_rule
-        if not (isinstance(k, int | float | np.floating) and math.isfinite(k) and k > 0):
-            raise InputError(f"sigma_rule must be a finite number > 0, got sigma_rule={k!r}")
+        if np.ndim(k) == 0:
+            if not (isinstance(k, int | float | np.floating) and math.isfinite(k) and k > 0):
+                raise InputError(f"sigma_rule must be a finite number > 0, got sigma_rule={k!r}")
+            k = float(k)
+            k_c = np.full(n_c, k)
+        else:  # one rule per variable
+            k = per_variable("sigma_rule", k, None)
+            k_c = k[cv]
 
-        # s[r, p, v] = sum_{c in v} (a[r, p, c] f_v / k)^2, so sigma_Y^2 = s @ T^2.
+        # s[r, p, v] = sum_{c in v} (a[r, p, c] f_v / k_v)^2, so sigma_Y^2 = s @ T^2.
         onehot = np.zeros((n_c, n_v))
         onehot[np.arange(n_c), cv] = 1.0
-        s = ((a * (factor[cv] / float(k))) ** 2) @ onehot
+        s = ((a * (factor[cv] / k_c)) ** 2) @ onehot
         corr, q = None, None
         if self.correlation is not None:
             corr = check_correlation(self.correlation, n_c)
             if not np.array_equal(corr, np.eye(n_c)):  # independent: the diagonal form
-                q = variance_matrices(a * (factor[cv] / float(k)), cv, n_v, corr)
+                q = variance_matrices(a * (factor[cv] / k_c), cv, n_v, corr)
                 q.setflags(write=False)
                 s = np.einsum("...vv->...v", q).copy()
             else:
@@ -226,12 +236,15 @@ class AllocationProblem:
             ("factor", factor),
             ("weights", weights),
             ("_s", s),
+            ("_k", k_c),
         ):
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
         object.__setattr__(self, "correlation", corr)
         object.__setattr__(self, "_q", q)
-        object.__setattr__(self, "sigma_rule", float(k))
+        if isinstance(k, np.ndarray):
+            k.setflags(write=False)
+        object.__setattr__(self, "sigma_rule", k)
         object.__setattr__(self, "variable_names", vnames)
         object.__setattr__(self, "response_names", rnames)
 
@@ -259,7 +272,7 @@ class AllocationProblem:
 
     @property
     def variance_coefficients(self) -> NDArray[np.float64]:
-        """``s[r, p, v] = sum_{c in v} (a[r,p,c] f_v / k)^2``: ``sigma_Y^2 = s @ T^2``
+        """``s[r, p, v] = sum_{c in v} (a[r,p,c] f_v / k_v)^2``: ``sigma_Y^2 = s @ T^2``
         (independent components; with a correlation, the diagonal of ``Q``)."""
         return self._s
 
@@ -300,10 +313,10 @@ class AllocationProblem:
         return t
 
     def component_std(self, T: ArrayLike) -> NDArray[np.float64]:
-        """``sigma_c = T_{v(c)} f_{v(c)} / k``, shape ``(n_c,)``."""
+        """``sigma_c = T_{v(c)} f_{v(c)} / k_{v(c)}``, shape ``(n_c,)``."""
         t = self.check_tolerances(T)
         cv = self.component_variable
-        return t[cv] * self.factor[cv] / self.sigma_rule
+        return t[cv] * self.factor[cv] / self._k
 
     def response_std(self, T: ArrayLike) -> NDArray[np.float64]:
         """``sigma_Y[r, p] = sqrt(sum_c (a[r,p,c] sigma_c)^2)``, shape ``(n_r, n_p)``."""

@@ -231,3 +231,56 @@ def test_study_monte_carlo_checks_use_the_design(monkeypatch):
             URDF_DIR / "macpherson.tolerances.toml",
             options=StudyOptions(mc_design="halton", progress=False),
         )
+
+
+def test_allocation_honours_each_variables_own_sigma(tmp_path):
+    """A variable with its own ``cpk`` and one truncated normal: the allocation problem's MVFO
+    reliability, at the file's tolerances and at half of them, is the one computed by hand
+    from the gradients (sigma = T / (3 cpk); a normal truncated at +-3 sigma has
+    ``truncnorm(-3, 3).std()`` sigma) and the travel's MVFO (it used 3 for every variable)."""
+    from scipy.special import ndtr
+    from scipy.stats import truncnorm
+
+    from macpherson.analysis import reliability as ra
+    from macpherson.analysis.study import allocation_problem, allocation_warnings
+    from macpherson.description.tolerances import load_tolerances
+    from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
+
+    text = (URDF_DIR / "macpherson.tolerances.toml").read_text()
+    tie = (
+        'element = "H:B"            # ball closure H, the tie-rod side: moves H along the rod T->H'
+    )
+    assert tie in text and "nominal = 342.3\ntolerance = 0.5\n" in text
+    text = text.replace(tie, tie + "\ncpk = 1.5").replace(
+        "nominal = 342.3\ntolerance = 0.5\n",
+        'nominal = 342.3\ntolerance = 0.5\ndistribution = "truncated_normal"\n',
+    )
+    path = tmp_path / "own_cpk.tolerances.toml"
+    path.write_text(text)
+    spec = mp.load_spec(URDF_DIR / "macpherson.urdf")
+    tol = load_tolerances(path, spec)
+    assert tol.variable("tie_rod_length").cpk == 1.5
+    travel = np.arange(-80, 91, 34) * 1e-3
+    sens = sensitivity_sweep(build_sensitivity_model(spec, tol), tol, travel)
+    problem = allocation_problem(sens, StudyOptions(travel=travel, progress=False))
+    shrink = {"tie_rod_length": 1.0 / (3.0 * 1.5), "lower_arm_Fy": truncnorm(-3, 3).std() / 3}
+    per_var = np.array([shrink.get(v.name, 1.0 / 3.0) * v.factor for v in tol.variables])
+    comp_var = [c.variable for c in tol.components]
+    for scale in (1.0, 0.5):
+        t = scale * problem.tolerances
+        std_c = (t * per_var)[comp_var]  # sigma of every component [SI], by hand
+        mvfo = ra.mvfo_over_travel(sens, tolerances=t)
+        for r, name in enumerate(problem.response_names):
+            sigma_y = np.sqrt(((sens.gradient[name] * std_c) ** 2).sum(axis=-1))
+            band = tol.limit(name).band
+            by_hand = 1.0 - 2.0 * ndtr(-band / sigma_y)
+            np.testing.assert_allclose(problem.response_std(t)[r], sigma_y, rtol=1e-12)
+            np.testing.assert_allclose(problem.reliability(t)[r], by_hand, rtol=1e-12, atol=1e-15)
+            np.testing.assert_allclose(
+                problem.reliability(t)[r], mvfo[name].reliability, rtol=1e-12, atol=1e-15
+            )
+    assert allocation_warnings(tol) == []
+    bounded = tmp_path / "bounded.tolerances.toml"
+    bounded.write_text(text.replace('"truncated_normal"\n', '"truncated_normal"\nlow = 341.9\n'))
+    (warning,) = allocation_warnings(load_tolerances(bounded, spec))
+    assert "'lower_arm_Fy': truncated_normal with its own low/high" in warning

@@ -44,6 +44,38 @@ def test_reliability_matches_two_sided_mvfo(problem) -> None:
     np.testing.assert_array_equal(pos, rel.argmin(axis=1))
 
 
+def test_per_variable_sigma_rules() -> None:
+    """One sigma rule per variable: ``sigma_c = T f / k_v(c)``, the reliability the MVFO of
+    those stds (also with a correlation), the reliability gradient the central differences;
+    one rule repeated is the scalar rule."""
+    k = np.array([3.0, 4.5, 3.0, 1.7320508075688772, 6.0])
+    corr = np.eye(CV.size)
+    corr[0, 5] = corr[5, 0] = 0.4
+    t = np.array([0.2, 0.4, 0.1, 0.3, 0.25])
+    for problem in (make_problem(sigma_rule=k), make_problem(sigma_rule=k, correlation=corr)):
+        std = problem.component_std(t)
+        np.testing.assert_allclose(std, t[CV] * FACTOR[CV] / k[CV], rtol=1e-15)
+        cov = np.outer(std, std) * (np.eye(CV.size) if problem.correlation is None else corr)
+        for r in range(3):
+            sigma = np.sqrt(
+                np.einsum("pc,cd,pd->p", problem.gradients[r], cov, problem.gradients[r])
+            )
+            np.testing.assert_allclose(problem.response_std(t)[r], sigma, rtol=1e-13)
+        grad = problem.reliability_gradient(t)
+        fd = np.empty_like(grad)
+        for v in range(5):
+            h = 1e-6 * t[v]
+            tp, tm = t.copy(), t.copy()
+            tp[v] += h
+            tm[v] -= h
+            fd[..., v] = (problem.reliability(tp) - problem.reliability(tm)) / (2 * h)
+        assert np.max(np.abs(grad - fd)) / np.max(np.abs(grad)) < 1e-7
+    assert isinstance(make_problem().sigma_rule, float)
+    per_var = make_problem(sigma_rule=[3.0] * 5)
+    assert not per_var.sigma_rule.flags.writeable
+    np.testing.assert_array_equal(per_var.reliability(t), make_problem().reliability(t))
+
+
 @pytest.mark.parametrize("seed", [1, 2, 3, 4])
 def test_reliability_gradient_matches_central_differences(problem, seed) -> None:
     rng = np.random.default_rng(seed)
@@ -164,6 +196,8 @@ def test_verify_allocation(problem) -> None:
         ({"factor": [1.0, 1.0, -1.0, 1.0, 1.0]}, r"factor must be > 0, got factor\[2\]=-1.0"),
         ({"weights": [1.0, np.inf, 1.0, 1.0, 1.0]}, r"weights must be finite, got weights\[1\]"),
         ({"sigma_rule": 0.0}, r"sigma_rule must be a finite number > 0, got sigma_rule=0.0"),
+        ({"sigma_rule": [3.0, 3.0, 0.0, 3.0, 3.0]}, r"sigma_rule must be > 0, got sigma_rule\[2\]"),
+        ({"sigma_rule": [3.0] * 4}, r"sigma_rule must have shape \(n_v,\) = \(5,\)"),
         ({"response_names": ("a", "b")}, r"response_names must be 3 strings"),
         ({"variable_names": ("a",) * 5}, r"variable_names must be unique"),
     ],
