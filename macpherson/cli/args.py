@@ -7,7 +7,8 @@ validates the same in every command:
   :func:`add_tolerance_arg`, :func:`add_vehicle_arg`; travel: :func:`add_travel_args`
   (``--travel``, ``--kinematic``), :func:`add_model_args` (both);
 * sampling and tolerances: :func:`add_seed_arg`, :func:`add_target_arg`, :func:`add_strict_arg`;
-* execution: :func:`add_workers_args` (``--workers``, ``--scheduler``);
+* execution: :func:`add_workers_args` (``--workers``, ``--scheduler``), and
+  :func:`check_workers_args` (``MACPHERSON_START_METHOD``, checked before any computation);
 * output: :func:`add_output` (every option naming a file or folder the command writes, checked
   before any computation by :func:`check_outputs`), :func:`add_quiet_arg` (``--quiet``;
   ``--no-progress`` is its hidden alias).
@@ -57,6 +58,7 @@ __all__ = [
     "add_target_arg",
     "add_strict_arg",
     "add_workers_args",
+    "check_workers_args",
     "add_design_args",
     "sampling_from_args",
     "add_quiet_arg",
@@ -265,6 +267,25 @@ def add_workers_args(p: argparse.ArgumentParser, *, what: str = "Monte Carlo") -
         default=None,
         help=f"run {what} on the Dask scheduler at tcp://HOST:PORT (workers need the package)",
     )
+
+
+def check_workers_args(args: argparse.Namespace) -> None:
+    """Check, before any computation, what starting local worker processes will need: for a
+    command with :func:`add_workers_args` run without a Dask scheduler (``--scheduler``,
+    ``--dask``), the environment variable ``MACPHERSON_START_METHOD``
+    (:func:`macpherson.execution.parallel.pick_start_method`), which would otherwise be
+    refused only when the pool starts, after the command's first stages.
+
+    Raises:
+        ExecutionError: one line naming the variable, its value and the valid methods.
+    """
+    from macpherson.execution.parallel import pick_start_method
+
+    if not hasattr(args, "workers"):
+        return
+    if getattr(args, "scheduler", None) is not None or getattr(args, "dask", False):
+        return
+    pick_start_method()
 
 
 # ----------------------------------------------------------------------------- output

@@ -25,7 +25,7 @@ import traceback
 from collections.abc import Sequence
 
 from macpherson import __version__
-from macpherson.cli.args import ArgumentParser, check_outputs
+from macpherson.cli.args import ArgumentParser, check_outputs, check_workers_args
 from macpherson.exceptions import SuspensionError
 from reliability import ReliabilityError
 
@@ -146,7 +146,7 @@ def _error(command: str, message: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the parsed command under the error contract (docs/cli.md, "Exit status and
-    errors"): check every output path first, then dispatch.
+    errors"): check every output path and the workers' environment first, then dispatch.
 
     Returns:
         0 done; 2 bad input (one line on stderr); 130 interrupted (one line); 141 standard
@@ -157,6 +157,7 @@ def run(args: argparse.Namespace) -> int:
     saved, sys.stdout = sys.stdout, guard
     try:
         check_outputs(args)
+        check_workers_args(args)
         status = int(args.func(args) or 0)
         guard.flush()
         return 141 if guard.broken and status == 0 else status

@@ -124,6 +124,43 @@ def test_bad_output_file_refused_before_work(argv, option, kind, tmp_path, capsy
 
 
 @pytest.mark.parametrize(
+    "argv",
+    [["reliability", FAST], ["study", FAST, "--no-viewer"], ["doe", "p.toml"], ["batch", "v"]],
+    ids=lambda a: a[0],
+)
+def test_bad_start_method_refused_before_work(argv, capsys, monkeypatch, no_work):
+    """``MACPHERSON_START_METHOD`` is checked with the other inputs (it was refused only when
+    the pool started, after the MVFO stage): exit 2, one line naming the variable, the value
+    and the valid methods, nothing computed."""
+    import multiprocessing
+
+    monkeypatch.setenv("MACPHERSON_START_METHOD", "thread")
+    code, err = _run(argv, capsys)
+    assert code == 2, err
+    valid = ", ".join(multiprocessing.get_all_start_methods())
+    assert _one_line(err) == (
+        f"macpherson {argv[0]}: error: MACPHERSON_START_METHOD = 'thread' is not a start "
+        f"method of this platform ({valid})"
+    )
+
+
+def test_start_method_checked_only_where_local_workers_start(monkeypatch):
+    import argparse
+
+    from macpherson.cli.args import check_workers_args
+    from macpherson.exceptions import ExecutionError
+
+    monkeypatch.setenv("MACPHERSON_START_METHOD", "thread")
+    with pytest.raises(ExecutionError, match=r"^MACPHERSON_START_METHOD = 'thread' is not"):
+        check_workers_args(argparse.Namespace(workers=None, scheduler=None))
+    check_workers_args(argparse.Namespace(workers=2, scheduler="tcp://127.0.0.1:9"))
+    check_workers_args(argparse.Namespace(workers=2, scheduler=None, dask=True))
+    check_workers_args(argparse.Namespace(travel=None))  # a command without workers
+    monkeypatch.setenv("MACPHERSON_START_METHOD", "spawn")
+    check_workers_args(argparse.Namespace(workers=None, scheduler=None))
+
+
+@pytest.mark.parametrize(
     ("argv", "regex"),
     [
         (["--out", "{file}"], r"--out .*file: is a file, not a folder"),
