@@ -11,46 +11,52 @@ from __future__ import annotations
 import numpy as np
 
 from macpherson.description.hardpoints import HardpointTable
-from macpherson.description.templates.base import (
-    Point,
-    Template,
-    ball_block,
-    bump_stop_blocks,
-    bushing_block,
-    bushing_rpy,
-    frames_block,
-    hardpoint_lines,
-    header,
-    rack_and_tie_rod,
-    spring_free_length,
-    wheel_element,
-)
-from macpherson.description.templates.xml import (
-    COLOURS,
-    INERTIAL,
-    TINY,
-    bar,
-    cylinder,
-    fmt,
-    num,
-    sphere,
-)
+from macpherson.description.templates import base, xml
 
 __all__ = ["TEMPLATE", "build"]
 
 POINTS = (
-    Point("LF", "chassis", "lower arm, front bush (revolute axis LF-LR in kinematic mode)"),
-    Point("LR", "chassis", "lower arm, rear bush"),
-    Point("UF", "chassis", "upper arm, front bush (revolute axis UF-UR in kinematic mode)"),
-    Point("UR", "chassis", "upper arm, rear bush"),
-    Point("T", "chassis", "tie rod inner joint (rack end)"),
-    Point("BL", "upright", "lower ball joint (upright on the lower arm)"),
-    Point("BU", "upright", "upper ball joint (upright on the upper arm)"),
-    Point("H", "upright", "tie rod outer ball joint"),
-    Point("wheel.centre", "upright", "wheel centre E"),
-    Point("spring.upper", "chassis", "coil-over top mount S0"),
-    Point("spring.lower", "arm", "coil-over lower eye S1 (on the arm named by spring.on)"),
+    base.Point("LF", "chassis", "lower arm, front bush (revolute axis LF-LR in kinematic mode)"),
+    base.Point("LR", "chassis", "lower arm, rear bush"),
+    base.Point("UF", "chassis", "upper arm, front bush (revolute axis UF-UR in kinematic mode)"),
+    base.Point("UR", "chassis", "upper arm, rear bush"),
+    base.Point("T", "chassis", "tie rod inner joint (rack end)"),
+    base.Point("BL", "upright", "lower ball joint (upright on the lower arm)"),
+    base.Point("BU", "upright", "upper ball joint (upright on the upper arm)"),
+    base.Point("H", "upright", "tie rod outer ball joint"),
+    *base.section_points(
+        "upright",
+        "arm",
+        upper="coil-over top mount S0",
+        lower="coil-over lower eye S1 (on the arm named by spring.on)",
+    ),
 )
+
+
+def _a_arm(
+    which: str,
+    front: np.ndarray,
+    rear: np.ndarray,
+    ball: np.ndarray,
+    radii: tuple[float, float],
+    rgba: str,
+    extra: str = "",
+) -> str:
+    """The ``which`` (lower/upper) A-arm link, its origin at the front bush, on a floating
+    joint to the chassis (held by its two bushings); ``radii``: of the bars to the ball joint
+    and between the bushes [m]."""
+    f, r = ("LF", "LR") if which == "lower" else ("UF", "UR")
+    return (
+        f"  <!-- {which.capitalize()} A-arm: hangs from the chassis on bushings {f} and {r}. -->\n"
+        f'  <link name="{which}_arm">\n'
+        + xml.INERTIAL
+        + xml.bar(front, ball, front, radii[0], rgba)
+        + xml.bar(rear, ball, front, radii[0], rgba)
+        + xml.bar(front, rear, front, radii[1], rgba)
+        + extra
+        + "  </link>\n"
+        + base.floating_joint(f"{which}_arm_mount", "chassis", f"{which}_arm", front)
+    )
 
 
 def build(table: HardpointTable) -> str:
@@ -61,91 +67,58 @@ def build(table: HardpointTable) -> str:
     E, S0, S1 = table.wheel.centre, table.spring.upper, table.spring.lower
     on = table.spring.on or "lower_arm"
     origin_on = LF if on == "lower_arm" else UF
-    grey, blue, cyan, red, dark = (COLOURS[k] for k in ("grey", "blue", "cyan", "red", "dark"))
-    side = "right" if table.side > 0 else "left"
-    out: list[str] = []
-    w = out.append
-    w(
-        header(
+    grey, blue, cyan, red, dark = (xml.COLOURS[k] for k in ("grey", "blue", "cyan", "red", "dark"))
+    out = [
+        base.header(
             table,
-            f"Double wishbone suspension, {side} wheel.",
+            "Double wishbone suspension",
             "How to write such a file: docs/writing-a-suspension-urdf.md.",
         )
-    )
+    ]
+    w = out.append
     w(f'<robot name="{table.name or "double_wishbone"}" xmlns:sus="urn:rbdo-suspension:urdf:1">\n')
     w('  <link name="chassis">\n')
     for pt, r in ((LF, 0.012), (LR, 0.012), (UF, 0.011), (UR, 0.011), (S0, 0.02)):
-        w(sphere(r, dark, pt))
+        w(xml.sphere(r, dark, pt))
     w("  </link>\n\n")
-    w("  <!-- Lower A-arm: hangs from the chassis on bushings LF and LR. -->\n")
-    w('  <link name="lower_arm">\n' + INERTIAL)
-    w(bar(LF, BL, LF, 0.013, blue) + bar(LR, BL, LF, 0.013, blue) + bar(LF, LR, LF, 0.010, blue))
-    w("  </link>\n")
-    w('  <joint name="lower_arm_mount" type="floating">\n')
-    w(
-        f'    <parent link="chassis"/><child link="lower_arm"/><origin xyz="{fmt(LF)}" '
-        'rpy="0 0 0"/>\n'
-    )
-    w("  </joint>\n\n")
-    w("  <!-- Upper A-arm: hangs from the chassis on bushings UF and UR. -->\n")
-    w('  <link name="upper_arm">\n' + INERTIAL)
-    w(bar(UF, BU, UF, 0.011, cyan) + bar(UR, BU, UF, 0.011, cyan) + bar(UF, UR, UF, 0.009, cyan))
-    w(sphere(0.014, red, BU - UF))
-    w("  </link>\n")
-    w('  <joint name="upper_arm_mount" type="floating">\n')
-    w(
-        f'    <parent link="chassis"/><child link="upper_arm"/><origin xyz="{fmt(UF)}" '
-        'rpy="0 0 0"/>\n'
-    )
-    w("  </joint>\n\n")
+    w(_a_arm("lower", LF, LR, BL, (0.013, 0.010), blue))
+    w(_a_arm("upper", UF, UR, BU, (0.011, 0.009), cyan, xml.sphere(0.014, red, BU - UF)))
     w("  <!-- Upright (knuckle with the hub and the wheel): ball joint BL on the lower arm. -->\n")
-    w('  <link name="upright">\n' + INERTIAL)
-    w(bar(BL, BU, BL, 0.022, grey) + bar(BL, H, BL, 0.011, grey) + bar(BL, E, BL, 0.016, grey))
-    w(sphere(0.016, red, np.zeros(3)))
-    w("  </link>\n")
-    w('  <joint name="BL" type="floating">\n')
+    w('  <link name="upright">\n' + xml.INERTIAL)
     w(
-        f'    <parent link="lower_arm"/><child link="upright"/><origin xyz="{fmt(BL - LF)}" '
-        'rpy="0 0 0"/>\n'
+        xml.bar(BL, BU, BL, 0.022, grey)
+        + xml.bar(BL, H, BL, 0.011, grey)
+        + xml.bar(BL, E, BL, 0.016, grey)
     )
-    w('    <sus:joint_type value="spherical"/>\n')
-    w("  </joint>\n\n")
-    w("  <!-- Wheel: fixed to the upright at the wheel centre E; spin axis along the link's")
-    w(" y. -->\n")
-    w('  <link name="wheel">\n' + TINY)
-    w(cylinder(table.wheel.tyre_radius, table.wheel.width, COLOURS["tyre"], rpy=(np.pi / 2, 0, 0)))
+    w(xml.sphere(0.016, red, np.zeros(3)))
     w("  </link>\n")
-    w('  <joint name="wheel_mount" type="fixed">\n')
+    w(base.floating_joint("BL", "lower_arm", "upright", BL - LF, spherical=True))
+    w(base.wheel_link(table, "upright", BL))
     w(
-        f'    <parent link="upright"/><child link="wheel"/><origin xyz="{fmt(E - BL)}" '
-        'rpy="0 0 0"/>\n'
-    )
-    w("  </joint>\n\n")
-    w(
-        rack_and_tie_rod(
+        base.rack_and_tie_rod(
             table,
             "upright",
-            sphere(0.012, dark, np.zeros(3)),
-            lambda t, h: bar(t, h, t, 0.009, red),
+            xml.sphere(0.012, dark, np.zeros(3)),
+            lambda t, h: xml.bar(t, h, t, 0.009, red),
         )
     )
     w("  <!-- ===== Extension elements (docs/writing-a-suspension-urdf.md) ===== -->\n")
     w("  <!-- Frames: a named placement on a link (link-local xyz/rpy). Bushing frames have z")
     w(" along\n       the bushing axis: front -> rear bush of each arm. -->\n")
-    rpy = {k: bushing_rpy(table, k, LR - LF) for k in ("LF", "LR")}
-    rpy |= {k: bushing_rpy(table, k, UR - UF) for k in ("UF", "UR")}
+    rpy = {k: base.bushing_rpy(table, k, LR - LF) for k in ("LF", "LR")}
+    rpy |= {k: base.bushing_rpy(table, k, UR - UF) for k in ("UF", "UR")}
     w(
-        frames_block(
-            [
-                ("LF_chassis", "chassis", LF, rpy["LF"]),
-                ("LF_arm", "lower_arm", LF - LF, rpy["LF"]),
-                ("LR_chassis", "chassis", LR, rpy["LR"]),
-                ("LR_arm", "lower_arm", LR - LF, rpy["LR"]),
-                ("UF_chassis", "chassis", UF, rpy["UF"]),
-                ("UF_arm", "upper_arm", UF - UF, rpy["UF"]),
-                ("UR_chassis", "chassis", UR, rpy["UR"]),
-                ("UR_arm", "upper_arm", UR - UF, rpy["UR"]),
-            ]
+        base.frames_block(
+            base.bushing_frames(
+                table,
+                rpy,
+                {
+                    "LF": ("lower_arm", LF, "LF_arm"),
+                    "LR": ("lower_arm", LF, "LR_arm"),
+                    "UF": ("upper_arm", UF, "UF_arm"),
+                    "UR": ("upper_arm", UF, "UR_arm"),
+                },
+            )
         )
     )
     w("\n")
@@ -154,7 +127,7 @@ def build(table: HardpointTable) -> str:
     for name in ("LF", "LR", "UF", "UR"):
         front = name.endswith("F")
         w(
-            bushing_block(
+            base.bushing_block(
                 table,
                 name,
                 f"{name}_chassis",
@@ -165,8 +138,8 @@ def build(table: HardpointTable) -> str:
         )
     w("\n  <!-- Loop closures: upper ball joint BU (housing in the upper arm) and tie-rod outer\n")
     w("       ball joint H (housing in the tie-rod end). -->\n")
-    w(ball_block("BU", "upright", "upper_arm", BU - BL, BU - UF))
-    w(ball_block("H", "upright", "tie_rod", H - BL, H - T))
+    w(base.ball_block("BU", "upright", "upper_arm", BU - BL, BU - UF))
+    w(base.ball_block("H", "upright", "tie_rod", H - BL, H - T))
     w("\n  <!-- No sus:kinematic_lock needed: the universal joint T already removes the tie")
     w(" rod's\n       spin about its own axis, and nothing else can move idly. -->\n\n")
     w("  <!-- The steering input: held at its value in every mode; steering events set it. -->\n")
@@ -174,7 +147,7 @@ def build(table: HardpointTable) -> str:
     arm = on.replace("_", " ")
     w(f"  <!-- Coil-over: top mount S0 on the body (seat A), lower eye S1 on the {arm} (seat")
     w(" B).\n")
-    free = spring_free_length(table)
+    free = base.spring_free_length(table)
     if table.spring.preload is not None:
         w(
             f"       free_length gives {table.spring.preload:g} N of preload at the design seat "
@@ -187,24 +160,24 @@ def build(table: HardpointTable) -> str:
             "design seat distance. -->\n"
         )
     w(
-        f'  <sus:coil_spring name="spring" stiffness="{num(table.spring.rate)}" '
-        f'free_length="{num(free)}">\n'
+        f'  <sus:coil_spring name="spring" stiffness="{xml.num(table.spring.rate)}" '
+        f'free_length="{xml.num(free)}">\n'
     )
-    w(f'    <sus:seat_A link="chassis" xyz="{fmt(S0)}"/>\n')
-    w(f'    <sus:seat_B link="{on}" xyz="{fmt(S1 - origin_on)}"/>\n')
+    w(f'    <sus:seat_A link="chassis" xyz="{xml.fmt(S0)}"/>\n')
+    w(f'    <sus:seat_B link="{on}" xyz="{xml.fmt(S1 - origin_on)}"/>\n')
     w("  </sus:coil_spring>\n\n")
-    w(bump_stop_blocks(table, {"lower_arm": LF, "upper_arm": UF}, "lower_arm"))
+    w(base.bump_stop_blocks(table, {"lower_arm": LF, "upper_arm": UF}, "lower_arm"))
     w("  <!-- Wheel: centre = origin of link wheel, spin axis in that link, tyre radius. -->\n")
-    w(wheel_element(table))
+    w(base.wheel_element(table))
     w("  <!-- Steer (kingpin) axis: lower ball joint BL to upper ball joint BU, both on the")
     w(" upright. -->\n")
     w("  <sus:steer_axis>\n")
     w('    <sus:lower link="upright" xyz="0 0 0"/>\n')
-    w(f'    <sus:upper link="upright" xyz="{fmt(BU - BL)}"/>\n')
+    w(f'    <sus:upper link="upright" xyz="{xml.fmt(BU - BL)}"/>\n')
     w("  </sus:steer_axis>\n\n")
     w("  <!-- Hardpoints (for reports and the viewer). -->\n")
     w(
-        hardpoint_lines(
+        base.hardpoint_lines(
             [
                 ("LF", "chassis", LF),
                 ("LR", "chassis", LR),
@@ -224,7 +197,7 @@ def build(table: HardpointTable) -> str:
     return "".join(out)
 
 
-TEMPLATE = Template(
+TEMPLATE = base.Template(
     name="double_wishbone",
     summary="double wishbone (two A-arms on two bushes each, coil-over on the lower or upper "
     "arm, tie rod on a rack)",

@@ -11,46 +11,19 @@ from __future__ import annotations
 import numpy as np
 
 from macpherson.description.hardpoints import HardpointTable
-from macpherson.description.templates.base import (
-    Point,
-    Template,
-    ball_block,
-    bump_stop_blocks,
-    bushing_block,
-    bushing_rpy,
-    frames_block,
-    hardpoint_lines,
-    header,
-    rack_and_tie_rod,
-    spring_free_length,
-    wheel_element,
-)
-from macpherson.description.templates.xml import (
-    BIG,
-    COLOURS,
-    INERTIAL,
-    TINY,
-    bar,
-    cylinder,
-    fmt,
-    num,
-    sphere,
-    unit,
-)
+from macpherson.description.templates import base, xml
 
 __all__ = ["TEMPLATE", "build"]
 
 POINTS = (
-    Point("A", "chassis", "lower arm, front bush (revolute axis A-G in kinematic mode)"),
-    Point("G", "chassis", "lower arm, rear bush"),
-    Point("C", "chassis", "strut top mount (bushing; spherical in kinematic mode)"),
-    Point("T", "chassis", "tie rod inner joint (rack end)"),
-    Point("B", "knuckle", "lower ball joint (knuckle on the lower arm)"),
-    Point("D", "knuckle", "strut cylindrical joint on the knuckle (strut axis D->C)"),
-    Point("H", "knuckle", "tie rod outer ball joint"),
-    Point("wheel.centre", "knuckle", "wheel centre E"),
-    Point("spring.upper", "chassis", "spring upper seat S0"),
-    Point("spring.lower", "knuckle", "spring lower seat S1 (on the strut tube)"),
+    base.Point("A", "chassis", "lower arm, front bush (revolute axis A-G in kinematic mode)"),
+    base.Point("G", "chassis", "lower arm, rear bush"),
+    base.Point("C", "chassis", "strut top mount (bushing; spherical in kinematic mode)"),
+    base.Point("T", "chassis", "tie rod inner joint (rack end)"),
+    base.Point("B", "knuckle", "lower ball joint (knuckle on the lower arm)"),
+    base.Point("D", "knuckle", "strut cylindrical joint on the knuckle (strut axis D->C)"),
+    base.Point("H", "knuckle", "tie rod outer ball joint"),
+    *base.section_points("knuckle", "knuckle", lower="spring lower seat S1 (on the strut tube)"),
 )
 
 
@@ -58,105 +31,85 @@ def build(table: HardpointTable) -> str:
     """URDF text of a MacPherson strut from ``table`` (project frame, SI)."""
     A, B, G, C, D, T, H = (table.point(k) for k in ("A", "B", "G", "C", "D", "T", "H"))
     E, S0, S1 = table.wheel.centre, table.spring.upper, table.spring.lower
-    grey, blue, red, green, dark = (COLOURS[k] for k in ("grey", "blue", "red", "green", "dark"))
-    strut = unit(C - D)  # strut axis, pointing up (D -> C)
-    side = "right" if table.side > 0 else "left"
-    out: list[str] = []
-    w = out.append
-    w(
-        header(
+    grey, blue, red, green, dark = (
+        xml.COLOURS[k] for k in ("grey", "blue", "red", "green", "dark")
+    )
+    strut = xml.unit(C - D)  # strut axis, pointing up (D -> C)
+    out = [
+        base.header(
             table,
-            f"MacPherson strut suspension, {side} wheel.",
+            "MacPherson strut suspension",
             "Extension elements (namespace sus) are described in docs/urdf-format.md.",
         )
-    )
+    ]
+    w = out.append
     w(f'<robot name="{table.name or "macpherson_strut"}" xmlns:sus="urn:rbdo-suspension:urdf:1">\n')
     w('  <link name="chassis">\n')
-    w(sphere(0.012, dark, A) + sphere(0.012, dark, G) + sphere(0.015, dark, C))
-    w(sphere(0.012, dark, T))
+    w(xml.sphere(0.012, dark, A) + xml.sphere(0.012, dark, G) + xml.sphere(0.015, dark, C))
+    w(xml.sphere(0.012, dark, T))
     w("  </link>\n\n")
     w("  <!-- Lower control arm: hangs from the chassis on bushings A and G. -->\n")
-    w('  <link name="lower_arm">\n' + INERTIAL)
-    w(bar(A, B, A, 0.012, blue) + bar(G, B, A, 0.012, blue) + bar(A, G, A, 0.010, blue))
+    w('  <link name="lower_arm">\n' + xml.INERTIAL)
+    w(xml.bar(A, B, A, 0.012, blue) + xml.bar(G, B, A, 0.012, blue) + xml.bar(A, G, A, 0.010, blue))
     w("  </link>\n")
-    w('  <joint name="lower_arm_mount" type="floating">\n')
-    w(
-        f'    <parent link="chassis"/><child link="lower_arm"/><origin xyz="{fmt(A)}" '
-        'rpy="0 0 0"/>\n'
-    )
-    w("  </joint>\n\n")
+    w(base.floating_joint("lower_arm_mount", "chassis", "lower_arm", A))
     w("  <!-- Knuckle (with the strut tube and the wheel): ball joint B on the lower arm. -->\n")
-    w('  <link name="knuckle">\n' + INERTIAL)
-    w(bar(B, D, B, 0.030, grey) + bar(B, H, B, 0.010, grey) + bar(B, E, B, 0.012, grey))
-    w(sphere(0.015, red, np.zeros(3)))
+    w('  <link name="knuckle">\n' + xml.INERTIAL)
+    w(xml.bar(B, D, B, 0.030, grey) + xml.bar(B, H, B, 0.010, grey) + xml.bar(B, E, B, 0.012, grey))
+    w(xml.sphere(0.015, red, np.zeros(3)))
     w("  </link>\n")
-    w('  <joint name="B" type="floating">\n')
-    w(
-        f'    <parent link="lower_arm"/><child link="knuckle"/><origin xyz="{fmt(B - A)}" '
-        'rpy="0 0 0"/>\n'
-    )
-    w('    <sus:joint_type value="spherical"/>\n')
-    w("  </joint>\n\n")
-    w(
-        "  <!-- Wheel: fixed to the knuckle at the wheel centre E; spin axis along the link's"
-        " y. -->\n"
-    )
-    w('  <link name="wheel">\n' + TINY)
-    w(cylinder(table.wheel.tyre_radius, table.wheel.width, COLOURS["tyre"], rpy=(np.pi / 2, 0, 0)))
-    w("  </link>\n")
-    w('  <joint name="wheel_mount" type="fixed">\n')
-    w(
-        f'    <parent link="knuckle"/><child link="wheel"/><origin xyz="{fmt(E - B)}" '
-        'rpy="0 0 0"/>\n'
-    )
-    w("  </joint>\n\n")
+    w(base.floating_joint("B", "lower_arm", "knuckle", B - A, spherical=True))
+    w(base.wheel_link(table, "knuckle", B))
     w("  <!-- Strut: cylindrical joint D between the strut tube (knuckle) and the damper rod\n")
     w("       (strut_upper), as a slide along the strut axis D->C and a spin about it. -->\n")
-    w('  <link name="strut_slider">\n' + TINY + "  </link>\n")
+    w('  <link name="strut_slider">\n' + xml.TINY + "  </link>\n")
     w('  <joint name="D_slide" type="prismatic">\n')
     w(
-        f'    <parent link="knuckle"/><child link="strut_slider"/><origin xyz="{fmt(D - B)}" '
+        f'    <parent link="knuckle"/><child link="strut_slider"/><origin xyz="{xml.fmt(D - B)}" '
         'rpy="0 0 0"/>\n'
     )
     w(
-        f'    <axis xyz="{fmt(strut)}"/><limit lower="-0.2" upper="0.2" effort="{BIG:g}" '
+        f'    <axis xyz="{xml.fmt(strut)}"/><limit lower="-0.2" upper="0.2" effort="{xml.BIG:g}" '
         'velocity="1"/>\n'
     )
     w("  </joint>\n")
-    w('  <link name="strut_upper">\n' + INERTIAL)
-    w(bar(D, C, D, 0.011, green) + sphere(0.03, green, C - D))
+    w('  <link name="strut_upper">\n' + xml.INERTIAL)
+    w(xml.bar(D, C, D, 0.011, green) + xml.sphere(0.03, green, C - D))
     w("  </link>\n")
     w('  <joint name="D_spin" type="continuous">\n')
     w(
         '    <parent link="strut_slider"/><child link="strut_upper"/><origin xyz="0 0 0" '
         'rpy="0 0 0"/>\n'
     )
-    w(f'    <axis xyz="{fmt(strut)}"/>\n')
+    w(f'    <axis xyz="{xml.fmt(strut)}"/>\n')
     w("  </joint>\n\n")
-    w(rack_and_tie_rod(table, "knuckle", "", lambda t, h: bar(t, h, t, 0.009, red)))
+    w(base.rack_and_tie_rod(table, "knuckle", "", lambda t, h: xml.bar(t, h, t, 0.009, red)))
     w("  <!-- ===== Extension elements (docs/urdf-format.md) ===== -->\n")
     w("  <!-- Frames: a named placement on a link (link-local xyz/rpy). Bushing frames have z")
     w(" along\n       the bushing axis: A-G for the lower-arm bushes, the strut axis for the top")
     w(" mount. -->\n")
-    rpy = {k: bushing_rpy(table, k, ax) for k, ax in (("A", G - A), ("G", G - A), ("C", strut))}
+    rpy = {
+        k: base.bushing_rpy(table, k, ax) for k, ax in (("A", G - A), ("G", G - A), ("C", strut))
+    }
     w(
-        frames_block(
-            [
-                ("A_chassis", "chassis", A, rpy["A"]),
-                ("A_arm", "lower_arm", A - A, rpy["A"]),
-                ("G_chassis", "chassis", G, rpy["G"]),
-                ("G_arm", "lower_arm", G - A, rpy["G"]),
-                ("C_chassis", "chassis", C, rpy["C"]),
-                ("C_strut", "strut_upper", C - D, rpy["C"]),
-            ]
+        base.frames_block(
+            base.bushing_frames(
+                table,
+                rpy,
+                {
+                    "A": ("lower_arm", A, "A_arm"),
+                    "G": ("lower_arm", A, "G_arm"),
+                    "C": ("strut_upper", D, "C_strut"),
+                },
+            )
         )
     )
     w("\n")
-    w(bushing_block(table, "A", "A_chassis", "A_arm", "revolute", ' axis="0 0 1"'))
-    w(bushing_block(table, "G", "G_chassis", "G_arm", "none"))
-    w(bushing_block(table, "C", "C_chassis", "C_strut", "spherical"))
+    w(base.bushing_block(table, "A", "A_chassis", "A_arm", "revolute", ' axis="0 0 1"'))
+    w(base.bushing_block(table, "G", "G_chassis", "G_arm", "none"))
+    w(base.bushing_block(table, "C", "C_chassis", "C_strut", "spherical"))
     w("\n  <!-- Loop closure: tie-rod outer ball joint H. -->\n")
-    w(ball_block("H", "knuckle", "tie_rod", H - B, H - T))
+    w(base.ball_block("H", "knuckle", "tie_rod", H - B, H - T))
     w("\n")
     w("  <!-- Kinematic mode: a spherical top mount over a cylindrical joint leaves the damper")
     w(" rod\n       free to spin about its own axis without moving anything; lock that idle")
@@ -167,23 +120,23 @@ def build(table: HardpointTable) -> str:
     w("  <!-- Coil spring: upper seat S0 on the body (dual-path top mount: the spring does not\n")
     w("       load bushing C), lower seat S1 on the strut tube (knuckle). -->\n")
     w(
-        f'  <sus:coil_spring name="spring" stiffness="{num(table.spring.rate)}" '
-        f'free_length="{num(spring_free_length(table))}">\n'
+        f'  <sus:coil_spring name="spring" stiffness="{xml.num(table.spring.rate)}" '
+        f'free_length="{xml.num(base.spring_free_length(table))}">\n'
     )
-    w(f'    <sus:seat_A link="chassis" xyz="{fmt(S0)}"/>\n')
-    w(f'    <sus:seat_B link="knuckle" xyz="{fmt(S1 - B)}"/>\n')
+    w(f'    <sus:seat_A link="chassis" xyz="{xml.fmt(S0)}"/>\n')
+    w(f'    <sus:seat_B link="knuckle" xyz="{xml.fmt(S1 - B)}"/>\n')
     w("  </sus:coil_spring>\n\n")
-    w(bump_stop_blocks(table, {"knuckle": B}, "knuckle"))
+    w(base.bump_stop_blocks(table, {"knuckle": B}, "knuckle"))
     w("  <!-- Wheel: centre = origin of link wheel, spin axis in that link, tyre radius. -->\n")
-    w(wheel_element(table))
+    w(base.wheel_element(table))
     w("  <!-- Steer (kingpin) axis: lower ball joint B to the top-mount centre C. -->\n")
     w("  <sus:steer_axis>\n")
     w('    <sus:lower link="knuckle" xyz="0 0 0"/>\n')
-    w(f'    <sus:upper link="strut_upper" xyz="{fmt(C - D)}"/>\n')
+    w(f'    <sus:upper link="strut_upper" xyz="{xml.fmt(C - D)}"/>\n')
     w("  </sus:steer_axis>\n\n")
     w("  <!-- Hardpoints (for reports and the viewer). -->\n")
     w(
-        hardpoint_lines(
+        base.hardpoint_lines(
             [
                 ("A", "chassis", A),
                 ("G", "chassis", G),
@@ -202,7 +155,7 @@ def build(table: HardpointTable) -> str:
     return "".join(out)
 
 
-TEMPLATE = Template(
+TEMPLATE = base.Template(
     name="macpherson",
     summary="MacPherson strut (offset strut, lower A-arm on two bushes, tie rod on a rack)",
     points=POINTS,

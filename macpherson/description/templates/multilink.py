@@ -16,28 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from macpherson.description.hardpoints import HardpointTable
-from macpherson.description.templates.base import (
-    Point,
-    Template,
-    ball_block,
-    bump_stop_blocks,
-    hardpoint_lines,
-    header,
-    spring_free_length,
-    wheel_element,
-)
-from macpherson.description.templates.xml import (
-    BIG,
-    COLOURS,
-    INERTIAL,
-    TINY,
-    bar,
-    cylinder,
-    fmt,
-    num,
-    sphere,
-    universal_axes,
-)
+from macpherson.description.templates import base, xml
 from macpherson.exceptions import FormatError
 
 __all__ = ["TEMPLATE", "build", "virtual_point"]
@@ -45,17 +24,15 @@ __all__ = ["TEMPLATE", "build", "virtual_point"]
 RODS = ("L1", "L2", "U1", "U2")
 
 POINTS = (
-    *(Point(f"{r}C", "chassis", f"rod {r}, body end (universal joint)") for r in RODS),
-    Point("T", "chassis", "toe / tie rod, body end (universal joint; on the rack if [rack])"),
-    Point("L1U", "upright", "rod L1, upright end: the upright's ball joint"),
-    *(Point(f"{r}U", "upright", f"rod {r}, upright end (ball joint)") for r in RODS[1:]),
-    Point("H", "upright", "toe / tie rod, upright end (ball joint)"),
-    Point("wheel.centre", "upright", "wheel centre E"),
-    Point("spring.upper", "chassis", "spring upper seat S0"),
-    Point(
-        "spring.lower",
+    *(base.Point(f"{r}C", "chassis", f"rod {r}, body end (universal joint)") for r in RODS),
+    base.Point("T", "chassis", "toe / tie rod, body end (universal joint; on the rack if [rack])"),
+    base.Point("L1U", "upright", "rod L1, upright end: the upright's ball joint"),
+    *(base.Point(f"{r}U", "upright", f"rod {r}, upright end (ball joint)") for r in RODS[1:]),
+    base.Point("H", "upright", "toe / tie rod, upright end (ball joint)"),
+    *base.section_points(
         "upright",
-        "spring lower seat S1 (on the upright or the rod named by spring.on)",
+        "upright",
+        lower="spring lower seat S1 (on the upright or the rod named by spring.on)",
     ),
 )
 
@@ -96,23 +73,23 @@ def _rod(table: HardpointTable, name: str, parent: str, c, u, origin) -> str:
                 element=f"universal.{name}",
             )
     else:
-        u1, u2 = universal_axes(c, u)
+        u1, u2 = xml.universal_axes(c, u)
     return (
-        f'  <link name="{name}_cross">\n' + TINY + "  </link>\n"
+        f'  <link name="{name}_cross">\n' + xml.TINY + "  </link>\n"
         f'  <joint name="{name}_1" type="revolute">\n'
-        f'    <parent link="{parent}"/><child link="{name}_cross"/><origin xyz="{fmt(c - origin)}" '
-        'rpy="0 0 0"/>\n'
-        f'    <axis xyz="{fmt(u1)}"/><limit lower="-1.5" upper="1.5" effort="{BIG:g}" '
+        f'    <parent link="{parent}"/><child link="{name}_cross"/>'
+        f'<origin xyz="{xml.fmt(c - origin)}" rpy="0 0 0"/>\n'
+        f'    <axis xyz="{xml.fmt(u1)}"/><limit lower="-1.5" upper="1.5" effort="{xml.BIG:g}" '
         'velocity="1"/>\n'
         "  </joint>\n"
         f'  <link name="{name}">\n'
-        + INERTIAL
-        + bar(c, u, c, 0.010, COLOURS["blue"])
+        + xml.INERTIAL
+        + xml.bar(c, u, c, 0.010, xml.COLOURS["blue"])
         + "  </link>\n"
         f'  <joint name="{name}_2" type="revolute">\n'
         f'    <parent link="{name}_cross"/><child link="{name}"/><origin xyz="0 0 0" '
         'rpy="0 0 0"/>\n'
-        f'    <axis xyz="{fmt(u2)}"/><limit lower="-1.5" upper="1.5" effort="{BIG:g}" '
+        f'    <axis xyz="{xml.fmt(u2)}"/><limit lower="-1.5" upper="1.5" effort="{xml.BIG:g}" '
         'velocity="1"/>\n'
         "  </joint>\n"
     )
@@ -125,59 +102,47 @@ def build(table: HardpointTable) -> str:
     T, H, B = P["T"], P["H"], P["L1U"]  # B: the upright's origin
     lower = virtual_point(P["L1C"], P["L1U"], P["L2C"], P["L2U"], path=table.path, what="L1, L2")
     upper = virtual_point(P["U1C"], P["U1U"], P["U2C"], P["U2U"], path=table.path, what="U1, U2")
-    side = "right" if table.side > 0 else "left"
-    out: list[str] = []
-    w = out.append
-    w(
-        header(
+    out = [
+        base.header(
             table,
-            f"Five-link suspension, {side} wheel.",
+            "Five-link suspension",
             "Extension elements (namespace sus) are described in docs/urdf-format.md.",
         )
-    )
+    ]
+    w = out.append
     w(f'<robot name="{table.name or "five_link"}" xmlns:sus="urn:rbdo-suspension:urdf:1">\n')
     w('  <link name="chassis">\n')
     for r in RODS:
-        w(sphere(0.012, COLOURS["dark"], P[f"{r}C"]))
+        w(xml.sphere(0.012, xml.COLOURS["dark"], P[f"{r}C"]))
     w("  </link>\n\n")
     w("  <!-- Rods: a universal joint on the body (no spin about the rod), a ball joint on the\n")
     w("       upright. The upright hangs from rod L1 on its ball joint L1U. -->\n")
     for r in RODS:
         w(_rod(table, r, "chassis", P[f"{r}C"], P[f"{r}U"], np.zeros(3)))
     w("\n  <!-- Upright (with the hub and the wheel): ball joint L1U on rod L1. -->\n")
-    w('  <link name="upright">\n' + INERTIAL)
+    w('  <link name="upright">\n' + xml.INERTIAL)
     for k in ("L2U", "U1U", "U2U", "H"):
-        w(bar(B, P[k], B, 0.016, COLOURS["grey"]))
-    w(bar(B, E, B, 0.016, COLOURS["grey"]) + sphere(0.016, COLOURS["red"], np.zeros(3)))
-    w("  </link>\n")
-    w('  <joint name="L1U" type="floating">\n')
+        w(xml.bar(B, P[k], B, 0.016, xml.COLOURS["grey"]))
     w(
-        f'    <parent link="L1"/><child link="upright"/><origin xyz="{fmt(B - P["L1C"])}" '
-        'rpy="0 0 0"/>\n'
+        xml.bar(B, E, B, 0.016, xml.COLOURS["grey"])
+        + xml.sphere(0.016, xml.COLOURS["red"], np.zeros(3))
     )
-    w('    <sus:joint_type value="spherical"/>\n')
-    w("  </joint>\n\n")
-    w("  <!-- Wheel: fixed to the upright at the wheel centre E; spin axis along the link's")
-    w(" y. -->\n")
-    w('  <link name="wheel">\n' + TINY)
-    w(cylinder(table.wheel.tyre_radius, table.wheel.width, COLOURS["tyre"], rpy=(np.pi / 2, 0, 0)))
     w("  </link>\n")
-    w('  <joint name="wheel_mount" type="fixed">\n')
-    w(
-        f'    <parent link="upright"/><child link="wheel"/><origin xyz="{fmt(E - B)}" '
-        'rpy="0 0 0"/>\n'
-    )
-    w("  </joint>\n\n")
+    w(base.floating_joint("L1U", "L1", "upright", B - P["L1C"], spherical=True))
+    w(base.wheel_link(table, "upright", B))
     rack = table.rack
     if rack is not None:
         w("  <!-- Steering rack: a slide of the tie-rod inner point T, locked (declared by\n")
         w("       sus:rack) unless a steering event drives it. -->\n")
-        w('  <link name="rack">\n' + TINY + "  </link>\n")
+        w('  <link name="rack">\n' + xml.TINY + "  </link>\n")
         w('  <joint name="rack" type="prismatic">\n')
-        w(f'    <parent link="chassis"/><child link="rack"/><origin xyz="{fmt(T)}" rpy="0 0 0"/>\n')
         w(
-            f'    <axis xyz="{fmt(rack.axis)}"/><limit lower="{-rack.travel:g}" '
-            f'upper="{rack.travel:g}" effort="{BIG:g}" velocity="1"/>\n'
+            f'    <parent link="chassis"/><child link="rack"/><origin xyz="{xml.fmt(T)}" '
+            'rpy="0 0 0"/>\n'
+        )
+        w(
+            f'    <axis xyz="{xml.fmt(rack.axis)}"/><limit lower="{-rack.travel:g}" '
+            f'upper="{rack.travel:g}" effort="{xml.BIG:g}" velocity="1"/>\n'
         )
         w("  </joint>\n")
         w(_rod(table, "T", "rack", T, H, T))
@@ -187,8 +152,8 @@ def build(table: HardpointTable) -> str:
     w("\n  <!-- ===== Extension elements (docs/urdf-format.md) ===== -->\n")
     w("  <!-- Loop closures: the upright ends of rods L2, U1, U2 and of the toe rod. -->\n")
     for r in ("L2", "U1", "U2"):
-        w(ball_block(f"{r}U", "upright", r, P[f"{r}U"] - B, P[f"{r}U"] - P[f"{r}C"]))
-    w(ball_block("H", "upright", "T", H - B, H - T))
+        w(base.ball_block(f"{r}U", "upright", r, P[f"{r}U"] - B, P[f"{r}U"] - P[f"{r}C"]))
+    w(base.ball_block("H", "upright", "T", H - B, H - T))
     if rack is not None:
         w("\n  <!-- The steering input: held at its value in every mode. -->\n")
         w('  <sus:rack joint="rack"/>\n')
@@ -197,21 +162,22 @@ def build(table: HardpointTable) -> str:
         " rod. -->\n"
     )
     w(
-        f'  <sus:coil_spring name="spring" stiffness="{num(table.spring.rate)}" '
-        f'free_length="{num(spring_free_length(table))}">\n'
+        f'  <sus:coil_spring name="spring" stiffness="{xml.num(table.spring.rate)}" '
+        f'free_length="{xml.num(base.spring_free_length(table))}">\n'
     )
-    w(f'    <sus:seat_A link="chassis" xyz="{fmt(S0)}"/>\n')
+    w(f'    <sus:seat_A link="chassis" xyz="{xml.fmt(S0)}"/>\n')
     on = table.spring.on or "upright"
-    w(f'    <sus:seat_B link="{on}" xyz="{fmt(S1 - (B if on == "upright" else P[f"{on}C"]))}"/>\n')
+    seat_origin = B if on == "upright" else P[f"{on}C"]
+    w(f'    <sus:seat_B link="{on}" xyz="{xml.fmt(S1 - seat_origin)}"/>\n')
     w("  </sus:coil_spring>\n\n")
-    w(bump_stop_blocks(table, {"upright": B, **{r: P[f"{r}C"] for r in RODS}}, "upright"))
+    w(base.bump_stop_blocks(table, {"upright": B, **{r: P[f"{r}C"] for r in RODS}}, "upright"))
     w("  <!-- Wheel: centre = origin of link wheel, spin axis in that link, tyre radius. -->\n")
-    w(wheel_element(table))
+    w(base.wheel_element(table))
     w("  <!-- Steer axis: the design virtual kingpin, from the lower rods' closest-approach")
     w(" point\n       to the upper rods', fixed in the upright. -->\n")
     w("  <sus:steer_axis>\n")
-    w(f'    <sus:lower link="upright" xyz="{fmt(lower - B)}"/>\n')
-    w(f'    <sus:upper link="upright" xyz="{fmt(upper - B)}"/>\n')
+    w(f'    <sus:lower link="upright" xyz="{xml.fmt(lower - B)}"/>\n')
+    w(f'    <sus:upper link="upright" xyz="{xml.fmt(upper - B)}"/>\n')
     w("  </sus:steer_axis>\n\n")
     w("  <!-- Hardpoints (for reports and the viewer). -->\n")
     hp = [(f"{r}C", "chassis", P[f"{r}C"]) for r in RODS]
@@ -220,12 +186,12 @@ def build(table: HardpointTable) -> str:
     hp += [(k, "upright", P[k] - B) for k in ("L1U", "L2U", "U1U", "U2U", "H")]
     on = table.spring.on or "upright"
     hp += [("E", "upright", E - B), ("S1", on, S1 - (B if on == "upright" else P[f"{on}C"]))]
-    w(hardpoint_lines(hp))
+    w(base.hardpoint_lines(hp))
     w("</robot>\n")
     return "".join(out)
 
 
-TEMPLATE = Template(
+TEMPLATE = base.Template(
     name="multilink",
     summary="five-link (four rods and a toe / tie rod, ideal joints; [rack] optional)",
     points=POINTS,

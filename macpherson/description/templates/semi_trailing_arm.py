@@ -9,41 +9,16 @@ rack: the file has no steer-axis characteristics (caster, KPI, scrub, trail are 
 
 from __future__ import annotations
 
-import numpy as np
-
 from macpherson.description.hardpoints import HardpointTable
-from macpherson.description.templates.base import (
-    Point,
-    Template,
-    bump_stop_blocks,
-    bushing_block,
-    bushing_rpy,
-    frames_block,
-    hardpoint_lines,
-    header,
-    spring_free_length,
-    wheel_element,
-)
-from macpherson.description.templates.xml import (
-    COLOURS,
-    INERTIAL,
-    TINY,
-    bar,
-    cylinder,
-    fmt,
-    num,
-    sphere,
-)
+from macpherson.description.templates import base, xml
 
 __all__ = ["TEMPLATE", "build"]
 
 POINTS = (
-    Point("PO", "chassis", "arm pivot, outer bush (revolute axis PO-PI in kinematic mode)"),
-    Point("PI", "chassis", "arm pivot, inner bush"),
-    Point("A", "arm", "spindle mount on the arm (visual, reports)"),
-    Point("wheel.centre", "arm", "wheel centre E"),
-    Point("spring.upper", "chassis", "spring upper seat S0"),
-    Point("spring.lower", "arm", "spring lower seat S1"),
+    base.Point("PO", "chassis", "arm pivot, outer bush (revolute axis PO-PI in kinematic mode)"),
+    base.Point("PI", "chassis", "arm pivot, inner bush"),
+    base.Point("A", "arm", "spindle mount on the arm (visual, reports)"),
+    *base.section_points("arm", "arm"),
 )
 
 
@@ -51,73 +26,63 @@ def build(table: HardpointTable) -> str:
     """URDF text of a semi-trailing arm from ``table`` (project frame, SI)."""
     PO, PI, A = (table.point(k) for k in ("PO", "PI", "A"))
     E, S0, S1 = table.wheel.centre, table.spring.upper, table.spring.lower
-    side = "right" if table.side > 0 else "left"
-    out: list[str] = []
-    w = out.append
-    w(
-        header(
+    out = [
+        base.header(
             table,
-            f"Semi-trailing arm suspension, {side} wheel.",
+            "Semi-trailing arm suspension",
             "Extension elements (namespace sus) are described in docs/urdf-format.md.",
         )
-    )
+    ]
+    w = out.append
     w(
         f'<robot name="{table.name or "semi_trailing_arm"}" '
         'xmlns:sus="urn:rbdo-suspension:urdf:1">\n'
     )
     w('  <link name="chassis">\n')
-    w(sphere(0.014, COLOURS["dark"], PO) + sphere(0.014, COLOURS["dark"], PI))
-    w(sphere(0.02, COLOURS["dark"], S0))
+    w(xml.sphere(0.014, xml.COLOURS["dark"], PO) + xml.sphere(0.014, xml.COLOURS["dark"], PI))
+    w(xml.sphere(0.02, xml.COLOURS["dark"], S0))
     w("  </link>\n\n")
     w(
         "  <!-- Arm (with the hub and the wheel): hangs from the chassis on bushings PO and"
         " PI. -->\n"
     )
-    w('  <link name="arm">\n' + INERTIAL)
-    w(bar(PO, A, PO, 0.018, COLOURS["blue"]) + bar(PI, A, PO, 0.018, COLOURS["blue"]))
-    w(bar(A, E, PO, 0.016, COLOURS["grey"]))
+    w('  <link name="arm">\n' + xml.INERTIAL)
+    w(
+        xml.bar(PO, A, PO, 0.018, xml.COLOURS["blue"])
+        + xml.bar(PI, A, PO, 0.018, xml.COLOURS["blue"])
+    )
+    w(xml.bar(A, E, PO, 0.016, xml.COLOURS["grey"]))
     w("  </link>\n")
-    w('  <joint name="arm_mount" type="floating">\n')
-    w(f'    <parent link="chassis"/><child link="arm"/><origin xyz="{fmt(PO)}" rpy="0 0 0"/>\n')
-    w("  </joint>\n\n")
-    w("  <!-- Wheel: fixed to the arm at the wheel centre E; spin axis along the link's y. -->\n")
-    w('  <link name="wheel">\n' + TINY)
-    w(cylinder(table.wheel.tyre_radius, table.wheel.width, COLOURS["tyre"], rpy=(np.pi / 2, 0, 0)))
-    w("  </link>\n")
-    w('  <joint name="wheel_mount" type="fixed">\n')
-    w(f'    <parent link="arm"/><child link="wheel"/><origin xyz="{fmt(E - PO)}" rpy="0 0 0"/>\n')
-    w("  </joint>\n\n")
+    w(base.floating_joint("arm_mount", "chassis", "arm", PO))
+    w(base.wheel_link(table, "arm", PO))
     w("  <!-- ===== Extension elements (docs/urdf-format.md) ===== -->\n")
     w("  <!-- Bushing frames: z along the pivot axis PO -> PI. -->\n")
-    rpy = {k: bushing_rpy(table, k, PI - PO) for k in ("PO", "PI")}
+    rpy = {k: base.bushing_rpy(table, k, PI - PO) for k in ("PO", "PI")}
     w(
-        frames_block(
-            [
-                ("PO_chassis", "chassis", PO, rpy["PO"]),
-                ("PO_arm", "arm", PO - PO, rpy["PO"]),
-                ("PI_chassis", "chassis", PI, rpy["PI"]),
-                ("PI_arm", "arm", PI - PO, rpy["PI"]),
-            ]
+        base.frames_block(
+            base.bushing_frames(
+                table, rpy, {"PO": ("arm", PO, "PO_arm"), "PI": ("arm", PO, "PI_arm")}
+            )
         )
     )
     w("\n  <!-- Kinematic mode: the arm turns about the pivot axis (revolute at PO). -->\n")
-    w(bushing_block(table, "PO", "PO_chassis", "PO_arm", "revolute", ' axis="0 0 1"'))
-    w(bushing_block(table, "PI", "PI_chassis", "PI_arm", "none"))
+    w(base.bushing_block(table, "PO", "PO_chassis", "PO_arm", "revolute", ' axis="0 0 1"'))
+    w(base.bushing_block(table, "PI", "PI_chassis", "PI_arm", "none"))
     w("\n  <!-- Coil spring: upper seat S0 on the body, lower seat S1 on the arm. -->\n")
     w(
-        f'  <sus:coil_spring name="spring" stiffness="{num(table.spring.rate)}" '
-        f'free_length="{num(spring_free_length(table))}">\n'
+        f'  <sus:coil_spring name="spring" stiffness="{xml.num(table.spring.rate)}" '
+        f'free_length="{xml.num(base.spring_free_length(table))}">\n'
     )
-    w(f'    <sus:seat_A link="chassis" xyz="{fmt(S0)}"/>\n')
-    w(f'    <sus:seat_B link="arm" xyz="{fmt(S1 - PO)}"/>\n')
+    w(f'    <sus:seat_A link="chassis" xyz="{xml.fmt(S0)}"/>\n')
+    w(f'    <sus:seat_B link="arm" xyz="{xml.fmt(S1 - PO)}"/>\n')
     w("  </sus:coil_spring>\n\n")
-    w(bump_stop_blocks(table, {"arm": PO}, "arm"))
+    w(base.bump_stop_blocks(table, {"arm": PO}, "arm"))
     w("  <!-- Wheel: centre = origin of link wheel, spin axis in that link, tyre radius. -->\n")
-    w(wheel_element(table))
+    w(base.wheel_element(table))
     w("  <!-- No sus:steer_axis and no rack: a trailing arm does not steer. -->\n\n")
     w("  <!-- Hardpoints (for reports and the viewer). -->\n")
     w(
-        hardpoint_lines(
+        base.hardpoint_lines(
             [
                 ("PO", "chassis", PO),
                 ("PI", "chassis", PI),
@@ -132,7 +97,7 @@ def build(table: HardpointTable) -> str:
     return "".join(out)
 
 
-TEMPLATE = Template(
+TEMPLATE = base.Template(
     name="semi_trailing_arm",
     summary="semi-trailing / trailing arm (one arm on two bushes, one DOF, no steering)",
     points=POINTS,
