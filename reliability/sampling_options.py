@@ -6,12 +6,19 @@
 stopping rule, the confidence interval, the design and the chunk size. Each function takes it as
 ``options=`` or, equivalently, the same names as keywords (not both at once, so that no option
 is silently overridden).
+
+:data:`OPTION_RULES` says what each option accepts, once: this class and every front end of
+these options (the suspension's :class:`macpherson.analysis.sampling.SamplingOptions`, which
+takes the same ``seed``, ``replicates``, ``confidence`` and ``progress`` with these rules and
+defaults, its sample count and chunk with those of ``max_samples`` and ``batch_size``)
+validate with them; each words its errors its own way.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -20,7 +27,7 @@ from .designs import check_design
 from .exceptions import InputError
 from .variables import RngLike
 
-__all__ = ["CI_METHODS", "SamplingOptions"]
+__all__ = ["CI_METHODS", "OPTION_KINDS", "OptionRule", "OPTION_RULES", "SamplingOptions"]
 
 CI_METHODS = ("auto", "normal", "wilson", "clopper-pearson")
 """Confidence-interval methods of a crude Monte Carlo estimate."""
@@ -28,6 +35,48 @@ CI_METHODS = ("auto", "normal", "wilson", "clopper-pearson")
 
 def _is_int(value: Any) -> bool:
     return isinstance(value, int | np.integer) and not isinstance(value, bool)
+
+
+#: Kinds of :class:`OptionRule`.
+OPTION_KINDS = ("whole", "level", "flag")
+
+
+@dataclass(frozen=True)
+class OptionRule:
+    """What one sampling option accepts.
+
+    Attributes:
+        kind: ``"whole"``: an integer (not a bool) ``>= low``; ``"level"``: a number (not a
+            bool) in (0, 1); ``"flag"``: ``True`` or ``False``.
+        low: The least whole number (``"whole"``).
+    """
+
+    kind: str
+    low: int = 0
+
+    def accepts(self, value: Any) -> bool:
+        """Whether ``value`` is valid for the option."""
+        if self.kind == "whole":
+            return _is_int(value) and value >= self.low
+        if self.kind == "level":
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+            return ok and 0.0 < value < 1.0
+        return isinstance(value, bool)
+
+
+#: Option name -> what it accepts (``seed``: its integer form; None and a SeedSequence are
+#: the generic options' own alternatives to it).
+OPTION_RULES: MappingProxyType = MappingProxyType(
+    {
+        "seed": OptionRule("whole", 0),
+        "max_samples": OptionRule("whole", 1),
+        "batch_size": OptionRule("whole", 1),
+        "min_failures": OptionRule("whole", 0),
+        "replicates": OptionRule("whole", 2),
+        "confidence": OptionRule("level"),
+        "progress": OptionRule("flag"),
+    }
+)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -69,9 +118,10 @@ class SamplingOptions:
     progress: bool = False
 
     def __post_init__(self) -> None:
+        rule = OPTION_RULES
         seed = self.seed
         if seed is not None and not (
-            isinstance(seed, np.random.SeedSequence) or (_is_int(seed) and seed >= 0)
+            isinstance(seed, np.random.SeedSequence) or rule["seed"].accepts(seed)
         ):
             raise InputError(
                 f"seed must be a non-negative integer or a SeedSequence, got seed={seed!r}"
@@ -83,23 +133,23 @@ class SamplingOptions:
             raise InputError(f"target_cov must be > 0, got target_cov={tc!r}")
         for key in ("max_samples", "batch_size"):
             value = getattr(self, key)
-            if not _is_int(value) or value < 1:
+            if not rule[key].accepts(value):
                 raise InputError(f"{key} must be an integer >= 1, got {key}={value!r}")
         c = self.confidence
-        if not (isinstance(c, int | float) and not isinstance(c, bool) and 0.0 < c < 1.0):
+        if not rule["confidence"].accepts(c):
             raise InputError(f"confidence must be in (0, 1), got confidence={c!r}")
-        if not _is_int(self.min_failures) or self.min_failures < 0:
+        if not rule["min_failures"].accepts(self.min_failures):
             raise InputError(f"min_failures must be an integer >= 0, got {self.min_failures!r}")
         if self.ci_method not in CI_METHODS:
             raise InputError(
                 f"ci_method must be one of {CI_METHODS}, got ci_method={self.ci_method!r}"
             )
         check_design(self.design)
-        if not _is_int(self.replicates) or self.replicates < 2:
+        if not rule["replicates"].accepts(self.replicates):
             raise InputError(
                 f"replicates must be an integer >= 2, got replicates={self.replicates!r}"
             )
-        if not isinstance(self.progress, bool):
+        if not rule["progress"].accepts(self.progress):
             raise InputError(f"progress must be True or False, got progress={self.progress!r}")
 
     @classmethod

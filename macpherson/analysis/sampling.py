@@ -43,6 +43,7 @@ import numpy as np
 import reliability as rel
 from macpherson.exceptions import ModelError
 from macpherson.execution.parallel import chunk_seeds
+from reliability.sampling_options import OPTION_RULES
 
 __all__ = [
     "DESIGNS",
@@ -55,20 +56,40 @@ __all__ = [
     "binomial_reliability_interval",
 ]
 
+#: Generic options (:class:`reliability.SamplingOptions`) by name: the defaults of the options
+#: these share with them.
+_GENERIC = {f.name: f for f in dataclasses.fields(rel.SamplingOptions)}
+#: ``design`` name -> :mod:`reliability.designs` name: the generic designs, crude Monte Carlo
+#: (``"mc"``) called ``"random"`` here (independent draws, seeded per chunk).
+_RELIABILITY_DESIGN = {("random" if d == "mc" else d): d for d in rel.DESIGNS}
 #: Sampling designs of the suspension's Monte Carlo runs.
-DESIGNS = ("random", "lhs", "sobol")
+DESIGNS = tuple(_RELIABILITY_DESIGN)
 #: Below this many samples outside the band (pooled over the replicates), the replicated
 #: interval of an LHS or Sobol' run is widened to the Clopper-Pearson one of the pooled counts.
 MIN_FAILURES = 10
-#: ``design`` name -> :mod:`reliability.designs` name.
-_RELIABILITY_DESIGN = {"lhs": "lhs", "sobol": "sobol"}
+#: Option -> its rule (:data:`reliability.sampling_options.OPTION_RULES`): the shared options
+#: by their names, the sample count and chunk as the generic budget and batch size, ``strict``
+#: a flag like ``progress``.
+_RULES = {
+    **{k: OPTION_RULES[k] for k in ("seed", "replicates", "confidence", "progress")},
+    "n_samples": OPTION_RULES["max_samples"],
+    "chunk": OPTION_RULES["batch_size"],
+    "strict": OPTION_RULES["progress"],
+}
 
 
-def _whole(name: str, value, low: int, *, none: bool = False) -> None:
-    if value is None and none:
+def _check(name: str, value) -> None:
+    """Refuse ``value`` of option ``name`` unless its rule accepts it (``None`` is the
+    function's default for ``n_samples`` and ``chunk``)."""
+    rule = _RULES[name]
+    if (value is None and name in ("n_samples", "chunk")) or rule.accepts(value):
         return
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:
-        raise ModelError(f"{name} = {value!r}: must be a whole number >= {low}")
+    valid = {
+        "whole": f"a whole number >= {rule.low}",
+        "level": "a number in (0, 1)",
+        "flag": "True or False",
+    }[rule.kind]
+    raise ModelError(f"{name} = {value!r}: must be {valid}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -96,9 +117,14 @@ class SamplingOptions:
         strict: Stop at the first sample that does not assemble instead of counting it as
             outside the specification.
 
-    The sampling options are checked here; ``workers``, ``scheduler``, ``executor`` and
-    ``on_interrupt`` by :func:`~macpherson.execution.parallel.run_chunks` before any chunk
-    runs (its :class:`~macpherson.exceptions.ExecutionError`).
+    ``seed``, ``design``, ``replicates``, ``confidence`` and ``progress`` are the generic
+    options' (:class:`reliability.SamplingOptions`): their rules
+    (:data:`reliability.sampling_options.OPTION_RULES`) and defaults, but for ``seed``
+    (required here: 0, not None) and the crude design's name (``"random"`` for ``"mc"``);
+    ``n_samples`` and ``chunk`` follow the rules of the generic ``max_samples`` and
+    ``batch_size``. The sampling options are checked here; ``workers``, ``scheduler``,
+    ``executor`` and ``on_interrupt`` by :func:`~macpherson.execution.parallel.run_chunks`
+    before any chunk runs (its :class:`~macpherson.exceptions.ExecutionError`).
 
     Raises:
         ModelError: one line naming the option, its value and what is valid.
@@ -106,30 +132,24 @@ class SamplingOptions:
 
     n_samples: int | None = None
     seed: int = 0
-    design: str = "random"
-    replicates: int = 16
+    design: str = DESIGNS[rel.DESIGNS.index(_GENERIC["design"].default)]
+    replicates: int = _GENERIC["replicates"].default
     chunk: int | None = None
-    confidence: float = 0.95
+    confidence: float = _GENERIC["confidence"].default
     workers: int | None = None
     scheduler: str | None = None
     executor: str | object = "auto"
     on_interrupt: str = "raise"
-    progress: bool = False
+    progress: bool = _GENERIC["progress"].default
     strict: bool = False
 
     def __post_init__(self) -> None:
-        _whole("n_samples", self.n_samples, 1, none=True)
-        _whole("seed", self.seed, 0)
-        _whole("replicates", self.replicates, 2)
-        _whole("chunk", self.chunk, 1, none=True)
+        for name in ("n_samples", "seed", "replicates", "chunk"):
+            _check(name, getattr(self, name))
         if self.design not in DESIGNS:
             raise ModelError(f"design = {self.design!r}: must be one of {', '.join(DESIGNS)}")
-        c = self.confidence
-        if isinstance(c, bool) or not isinstance(c, int | float) or not 0.0 < c < 1.0:
-            raise ModelError(f"confidence = {c!r}: must be a number in (0, 1)")
-        for k in ("progress", "strict"):
-            if not isinstance(getattr(self, k), bool):
-                raise ModelError(f"{k} = {getattr(self, k)!r}: must be True or False")
+        for name in ("confidence", "progress", "strict"):
+            _check(name, getattr(self, name))
         if self.design == "sobol" and self.n_samples is not None:
             if self.n_samples < self.replicates:
                 raise ModelError(

@@ -9,7 +9,7 @@ import pytest
 
 import macpherson as mp
 from macpherson.analysis import reliability as ra
-from macpherson.analysis.sampling import SamplingOptions, SamplingPlan, sampling_options
+from macpherson.analysis.sampling import DESIGNS, SamplingOptions, SamplingPlan, sampling_options
 from macpherson.description.tolerances import load_tolerances
 from macpherson.exceptions import ModelError
 
@@ -165,3 +165,44 @@ def test_an_interrupted_design_run_keeps_its_complete_replicates():
     assert how["replicates"] == 2 and r == pytest.approx((0.7 + 1.0) / 2)
     with pytest.raises(KeyboardInterrupt):
         plan.estimate(np.ones(10, bool), np.zeros(10, int))
+
+
+def test_shared_options_are_the_generic_ones():
+    """The options this class shares with :class:`reliability.SamplingOptions` have its
+    defaults and its rules (one definition: a value valid for one is valid for the other)."""
+    import dataclasses
+
+    import reliability as rel
+    from reliability.sampling_options import OPTION_RULES
+
+    generic = {f.name: f.default for f in dataclasses.fields(rel.SamplingOptions)}
+    ours = {f.name: f.default for f in dataclasses.fields(SamplingOptions)}
+    for name in ("replicates", "confidence", "progress"):
+        assert ours[name] == generic[name], name
+    assert ours["design"] == "random" and generic["design"] == "mc"
+    assert [d for d in DESIGNS if d != "random"] == [d for d in rel.DESIGNS if d != "mc"]
+    values = [-1, 0, 1, 2, 3, 0.5, 1.0, 2.5, True, False, None, "2", float("nan")]
+    for name, generic_name in (
+        ("seed", "seed"),
+        ("replicates", "replicates"),
+        ("confidence", "confidence"),
+        ("progress", "progress"),
+        ("strict", "progress"),
+        ("n_samples", "max_samples"),
+        ("chunk", "batch_size"),
+    ):
+        for v in values:
+            if v is None and name in ("n_samples", "chunk"):
+                continue  # here: the function's default
+            try:
+                SamplingOptions(**{name: v})
+                ok = True
+            except ModelError:
+                ok = False
+            assert ok == OPTION_RULES[generic_name].accepts(v), (name, v)
+            if name in ("replicates", "confidence", "progress"):
+                try:
+                    rel.SamplingOptions(**{name: v})
+                    assert ok, (name, v)
+                except rel.InputError:
+                    assert not ok, (name, v)
