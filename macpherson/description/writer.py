@@ -9,13 +9,14 @@ from __future__ import annotations
 import json
 import math
 import re
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from macpherson.description.hardpoints import HardpointTable
 
-__all__ = ["table_toml", "toml_value"]
+__all__ = ["table_toml", "toml_value", "toml_key"]
 
 _DEG = math.pi / 180.0
 _BARE = re.compile(r"[A-Za-z0-9_-]+")
@@ -29,8 +30,8 @@ def _s(text: str) -> str:
     return json.dumps(text)
 
 
-def _key(k: str) -> str:
-    """A TOML key: bare where TOML allows, else quoted."""
+def toml_key(k: str) -> str:
+    """A TOML key: bare where TOML allows (``A-Za-z0-9_-``), else quoted."""
     return k if _BARE.fullmatch(k) else json.dumps(k)
 
 
@@ -47,13 +48,13 @@ def toml_value(v: Any) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, int | float):
-        return repr(v)
+        return repr(float(v)) if isinstance(v, float) else repr(v)  # numpy floats too
     if isinstance(v, str):
         return json.dumps(v)
     if isinstance(v, list | tuple):
         return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{_key(k)} = {toml_value(x)}" for k, x in v.items()) + " }"
+    if isinstance(v, Mapping):
+        return "{ " + ", ".join(f"{toml_key(k)} = {toml_value(x)}" for k, x in v.items()) + " }"
     raise TypeError(f"no TOML value for {v!r}")
 
 
@@ -63,16 +64,16 @@ def _section(name: str, raw: dict) -> list[str]:
     out = ["", f"[{name}]"]
     nested = []
     for k, v in raw.items():
-        if isinstance(v, dict):
-            nested += ["", f"[{name}.{_key(k)}]"] + [
-                f"{_key(a)} = {toml_value(x)}" for a, x in v.items()
+        if isinstance(v, Mapping):
+            nested += ["", f"[{name}.{toml_key(k)}]"] + [
+                f"{toml_key(a)} = {toml_value(x)}" for a, x in v.items()
             ]
-        elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
+        elif isinstance(v, list) and v and all(isinstance(x, Mapping) for x in v):
             for item in v:
-                nested += ["", f"[[{name}.{_key(k)}]]"]
-                nested += [f"{_key(a)} = {toml_value(x)}" for a, x in item.items()]
+                nested += ["", f"[[{name}.{toml_key(k)}]]"]
+                nested += [f"{toml_key(a)} = {toml_value(x)}" for a, x in item.items()]
         else:
-            out.append(f"{_key(k)} = {toml_value(v)}")
+            out.append(f"{toml_key(k)} = {toml_value(v)}")
     return out + nested
 
 
@@ -99,7 +100,7 @@ def table_toml(table: HardpointTable) -> str:
         "",
         "[hardpoints]",
     ]
-    out += [f"{_key(k)} = {_mm(v)}" for k, v in table.points.items()]
+    out += [f"{toml_key(k)} = {_mm(v)}" for k, v in table.points.items()]
     out += ["", "[wheel]", f"centre = {_mm(w.centre)}"]
     out += [
         f"tyre_radius = {round(w.tyre_radius * 1e3, 9)!r}",
@@ -123,7 +124,7 @@ def table_toml(table: HardpointTable) -> str:
     for name, b in table.bushings.items():
         out += [
             "",
-            f"[bushings.{_key(name)}]           # N/mm, N mm/deg",
+            f"[bushings.{toml_key(name)}]           # N/mm, N mm/deg",
             f"radial = {b.force[0] * 1e-3!r}",
             f"axial = {b.force[2] * 1e-3!r}",
             f"conical = {b.torque[0] * 1e3 * _DEG!r}",
@@ -134,7 +135,7 @@ def table_toml(table: HardpointTable) -> str:
     for name, (a, b) in table.universals.items():
         out += [
             "",
-            f"[universal.{_key(name)}]",
+            f"[universal.{toml_key(name)}]",
             f"chassis = {_vec(a)}",
             f"link = {_vec(b)}",
         ]
@@ -148,7 +149,7 @@ def table_toml(table: HardpointTable) -> str:
     for name, st in table.stops.items():
         out += [
             "",
-            f"[bump_stops.{_key(name)}]",
+            f"[bump_stops.{toml_key(name)}]",
             f"type = {_s(st.stop)}",
             f"upper = {_end(st.upper)}",
             f"lower = {_end(st.lower)}",

@@ -3,10 +3,10 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 
 from macpherson.analysis.study import StudyResult
+from macpherson.description.writer import toml_key, toml_value
 from macpherson.exceptions import ModelError
 from macpherson.output.tables import formulation
 
@@ -17,24 +17,6 @@ TOLERANCE_FILES = {
     "min_cost": "optimal_min_cost.tolerances.toml",
     "paper": "optimal_paper.tolerances.toml",
 }
-
-
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int | float):
-        return repr(float(v)) if isinstance(v, float) else repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, list | tuple):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, Mapping):
-        return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(x)}" for k, x in v.items()) + " }"
-    raise TypeError(f"cannot write {v!r} as TOML")  # pragma: no cover - tomllib gives no other
-
-
-def _toml_key(k: str) -> str:
-    return k if k.replace("_", "").replace("-", "").isalnum() else json.dumps(k)
 
 
 def optimal_tolerance_text(r: StudyResult, key: str) -> str:
@@ -56,16 +38,16 @@ def optimal_tolerance_text(r: StudyResult, key: str) -> str:
     ]
     tables = {k: v for k, v in data.items() if isinstance(v, Mapping)}
     lines += [
-        f"{_toml_key(k)} = {_toml_value(v)}"
+        f"{toml_key(k)} = {toml_value(v)}"
         for k, v in data.items()
         if k != "variable" and k not in tables
     ]
     for name, table in tables.items():
-        lines += ["", f"[{_toml_key(name)}]"]
-        lines += [f"{_toml_key(k)} = {_toml_value(v)}" for k, v in table.items()]
+        lines += ["", f"[{toml_key(name)}]"]
+        lines += [f"{toml_key(k)} = {toml_value(v)}" for k, v in table.items()]
     for v, t in zip(variables, t_opt, strict=True):
         entry = dict(v)
         entry["tolerance"] = float(t)
         lines += ["", "[[variable]]"]
-        lines += [f"{_toml_key(k)} = {_toml_value(x)}" for k, x in entry.items()]
+        lines += [f"{toml_key(k)} = {toml_value(x)}" for k, x in entry.items()]
     return "\n".join(lines) + "\n"

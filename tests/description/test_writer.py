@@ -12,7 +12,7 @@ import pytest
 
 from macpherson.description.chrono import load_chrono
 from macpherson.description.hardpoints import HardpointTable, load_hardpoints, parse_hardpoints
-from macpherson.description.writer import table_toml, toml_value
+from macpherson.description.writer import table_toml, toml_key, toml_value
 
 ROOT = Path(__file__).resolve().parents[2]
 BUNDLED = sorted((ROOT / "urdf").glob("*.hardpoints.toml"))
@@ -134,5 +134,6 @@ def test_mirrored_table_round_trips():
 def test_toml_value_writes_what_tomllib_reads():
     value = {"a": [1, 2.5, "x"], "b": {"c": True, "d": [{"e": -0.0}]}, "f": 'q"\\'}
     assert tomllib.loads(f"v = {toml_value(value)}")["v"] == value
+    assert toml_value(np.float64(1.5)) == "1.5" and toml_key("a b") == '"a b"'
     with pytest.raises(TypeError):
         toml_value(object())

@@ -44,6 +44,18 @@ def test_reliability_matches_two_sided_mvfo(problem) -> None:
     np.testing.assert_array_equal(pos, rel.argmin(axis=1))
 
 
+def fd_reliability_gradient(problem: AllocationProblem, t: np.ndarray) -> np.ndarray:
+    """Central differences of ``problem.reliability`` in each tolerance (step 1e-6 T_v)."""
+    fd = np.empty((*problem.mean.shape, t.size))
+    for v in range(t.size):
+        h = 1e-6 * t[v]
+        tp, tm = t.copy(), t.copy()
+        tp[v] += h
+        tm[v] -= h
+        fd[..., v] = (problem.reliability(tp) - problem.reliability(tm)) / (2 * h)
+    return fd
+
+
 def test_per_variable_sigma_rules() -> None:
     """One sigma rule per variable: ``sigma_c = T f / k_v(c)``, the reliability the MVFO of
     those stds (also with a correlation), the reliability gradient the central differences;
@@ -62,14 +74,9 @@ def test_per_variable_sigma_rules() -> None:
             )
             np.testing.assert_allclose(problem.response_std(t)[r], sigma, rtol=1e-13)
         grad = problem.reliability_gradient(t)
-        fd = np.empty_like(grad)
-        for v in range(5):
-            h = 1e-6 * t[v]
-            tp, tm = t.copy(), t.copy()
-            tp[v] += h
-            tm[v] -= h
-            fd[..., v] = (problem.reliability(tp) - problem.reliability(tm)) / (2 * h)
-        assert np.max(np.abs(grad - fd)) / np.max(np.abs(grad)) < 1e-7
+        assert (
+            np.max(np.abs(grad - fd_reliability_gradient(problem, t))) / np.max(np.abs(grad)) < 1e-7
+        )
     assert isinstance(make_problem().sigma_rule, float)
     per_var = make_problem(sigma_rule=[3.0] * 5)
     assert not per_var.sigma_rule.flags.writeable
@@ -83,14 +90,7 @@ def test_reliability_gradient_matches_central_differences(problem, seed) -> None
     grad = problem.reliability_gradient(t)
     assert grad.shape == (3, 5, 5)
     assert np.all(grad <= 0.0)
-    fd = np.empty_like(grad)
-    for v in range(5):
-        h = 1e-6 * t[v]
-        tp, tm = t.copy(), t.copy()
-        tp[v] += h
-        tm[v] -= h
-        fd[..., v] = (problem.reliability(tp) - problem.reliability(tm)) / (2 * h)
-    err = np.max(np.abs(grad - fd)) / np.max(np.abs(grad))
+    err = np.max(np.abs(grad - fd_reliability_gradient(problem, t))) / np.max(np.abs(grad))
     assert err < 1e-7
 
     cost_fd = np.array(
