@@ -42,6 +42,7 @@ __all__ = [
     "finite_float",
     "positive_float",
     "travel_arg",
+    "name_list",
     "reliability_target",
     "DEFAULT_TRAVEL",
     "SUSPENSION_HELP",
@@ -131,6 +132,14 @@ def travel_arg(text: str) -> np.ndarray:
         return travel_grid(text)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def name_list(text: str) -> tuple[str, ...]:
+    """``NAME,NAME,...``: a comma list of names (``--only``), none of them empty."""
+    out = tuple(t.strip() for t in text.split(","))
+    if not all(out):
+        raise argparse.ArgumentTypeError(f"'{text}' is not a comma list of names")
+    return out
 
 
 def reliability_target(text: str) -> float:
@@ -281,7 +290,7 @@ def add_quiet_arg(p: argparse.ArgumentParser) -> None:
 INPUT_ARGS = ("urdf", "tolerances", "vehicle", "base", "source")
 
 #: Kinds of output argument -> what :func:`check_outputs` checks.
-OUTPUT_KINDS = ("file", "dir", "report")
+OUTPUT_KINDS = ("file", "dir", "report", "compare")
 
 
 def add_output(p: argparse.ArgumentParser, *flags: str, kind: str = "file", **kw) -> None:
@@ -292,9 +301,11 @@ def add_output(p: argparse.ArgumentParser, *flags: str, kind: str = "file", **kw
     Args:
         p: The subcommand's parser.
         *flags: The option and its aliases, e.g. ``"--json"`` or ``"-o", "--output"``.
-        kind: ``"file"`` (a file replaced atomically), ``"dir"`` (a folder) or ``"report"``
+        kind: ``"file"`` (a file replaced atomically), ``"dir"`` (a folder), ``"report"``
             (a study report folder, replaced whole:
-            :func:`macpherson.output.report.check_report_dir`).
+            :func:`macpherson.output.report.check_report_dir`) or ``"compare"`` (a
+            comparison folder, replaced whole:
+            :func:`macpherson.output.compare.check_compare_dir`).
         **kw: Passed to ``add_argument`` (``metavar`` defaults to ``FILE``/``DIR``).
     """
     if kind not in OUTPUT_KINDS:
@@ -327,6 +338,10 @@ def check_outputs(args: argparse.Namespace) -> None:
                 target = check_output_path(value)
             elif kind == "dir":
                 target = check_output_dir(value)
+            elif kind == "compare":
+                from macpherson.output.compare import check_compare_dir
+
+                target = check_compare_dir(value)
             else:
                 from macpherson.output.report import check_report_dir
 

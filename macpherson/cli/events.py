@@ -21,7 +21,7 @@ from macpherson.cli.args import (
 from macpherson.cli.tables import per
 from macpherson.description.vehicle import Vehicle, load_vehicle
 from macpherson.events.compliance import compliance_matrix
-from macpherson.events.loads import LOAD_KINDS, load_sweep
+from macpherson.events.loads import LOAD_KINDS, LOAD_SIGNS, load_sweep
 from macpherson.events.steering import steering_sweep
 from macpherson.output.io import write_csv, write_json
 from macpherson.solve.sweep import sweep, travel_grid
@@ -73,26 +73,25 @@ def add_events_parser(sub) -> None:
         "--lateral",
         type=_range,
         metavar="FROM:TO:STEP",
-        help="lateral force [kN], ISO sign (+ to the left)",
+        help=f"lateral force [kN] ({LOAD_SIGNS['lateral']})",
     )
     g.add_argument(
         "--longitudinal",
         type=_range,
         metavar="FROM:TO:STEP",
-        help="longitudinal force [kN]: + traction at the wheel centre, - braking at "
-        "the contact patch",
+        help=f"longitudinal force [kN] ({LOAD_SIGNS['longitudinal']})",
     )
     g.add_argument(
         "--aligning",
         type=_range,
         metavar="FROM:TO:STEP",
-        help="aligning torque [kN m], ISO sign (+ turns the wheel left)",
+        help=f"aligning torque [kN m] ({LOAD_SIGNS['aligning']})",
     )
     g.add_argument(
         "--vertical",
         type=_range,
         metavar="FROM:TO:STEP",
-        help="vertical force [kN] at the contact patch",
+        help=f"vertical force [kN] ({LOAD_SIGNS['vertical']})",
     )
     p.set_defaults(func=_cmd_load)
 
@@ -144,15 +143,7 @@ def _cmd_steer(args: argparse.Namespace) -> int:
         f"# track {st.track * 1e3:.1f} mm (contact patches), wheelbase "
         f"{st.wheelbase * 1e3:.0f} mm ({vehicle.path})"
     )
-    out = {
-        "rack_mm": [r[0] for r in rows],
-        "steering_ratio_mm_per_deg": st.ratio * 1e3 / _DEG,
-        "track_mm": st.track * 1e3,
-        "wheelbase_mm": st.wheelbase * 1e3,
-    }
-    for k, h in enumerate(heads[1:], 1):
-        out[h] = [_num(r[k]) for r in rows]
-    _files(args, heads, rows, out, note)
+    _files(args, heads, rows, st.to_dict(), note)
     return 0
 
 
@@ -246,10 +237,6 @@ def _cmd_compliance(args: argparse.Namespace) -> int:
     }
     _files(args, heads, rows, out)
     return 0
-
-
-def _num(v: float) -> float | None:
-    return float(v) if np.isfinite(v) else None
 
 
 def _table(heads: list[str], rows: list[list]) -> None:

@@ -41,6 +41,8 @@ COMMANDS = (
     ("macpherson.cli.reliability", "add_reliability_parser"),
     ("macpherson.cli.events", "add_events_parser"),
     ("macpherson.cli.view", "add_view_parser"),
+    ("macpherson.cli.plot", "add_plot_parser"),
+    ("macpherson.cli.compare", "add_compare_parser"),
     ("macpherson.cli.batch", "add_batch_parser"),
     ("macpherson.cli.describe", "add_description_parsers"),
     ("macpherson.cli.design", "add_design_parser"),

@@ -32,6 +32,8 @@ from reliability.results import freeze_fields
 
 __all__ = [
     "LOAD_KINDS",
+    "LOAD_QUANTITIES",
+    "LOAD_SIGNS",
     "LoadSweep",
     "least_squares_slope",
     "load_array",
@@ -48,6 +50,22 @@ LOAD_KINDS = {
     "longitudinal": ("force", _ISO_X),
     "aligning": ("couple", _ISO_Z),
     "vertical": ("force", _ISO_Z),
+}
+
+
+#: kind -> its sign at this interface (ISO 8855), one phrase (help texts and plot labels).
+LOAD_SIGNS = {
+    "lateral": "ISO: + to the left",
+    "longitudinal": "+ traction at the wheel centre, - braking at the contact patch",
+    "aligning": "ISO: + turns the wheel left",
+    "vertical": "at the contact patch, + up",
+}
+#: The load event's own quantities (not registered characteristics): name -> (unit, sign or
+#: definition); their JSON keys are ``name + "_" + unit`` (``centre_dx_mm``).
+LOAD_QUANTITIES = {
+    "centre_dx": ("mm", "wheel-centre x from the zero load, rearward positive"),
+    "centre_dy": ("mm", "wheel-centre y from the zero load, outboard positive"),
+    "centre_dz": ("mm", "wheel-centre z from the zero load, upward positive"),
 }
 
 

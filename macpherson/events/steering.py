@@ -20,6 +20,7 @@ from macpherson.characteristics.features import (
     geometric_gradients,
     geometric_values,
 )
+from macpherson.characteristics.registry import CHARACTERISTICS, names
 from macpherson.characteristics.steer_axis import instantaneous_values
 from macpherson.description.vehicle import Vehicle
 from macpherson.events.rig import design_batch, reference_equilibrium
@@ -43,6 +44,7 @@ from macpherson.solve.newton import NewtonOptions, kkt_matrix
 from reliability.results import freeze_fields
 
 __all__ = [
+    "STEERING_QUANTITIES",
     "SteeringSweep",
     "column_derivative",
     "rack_index",
@@ -50,6 +52,19 @@ __all__ = [
     "steering_sensitivities",
     "steering_sweep",
 ]
+
+
+#: The steering event's own quantities (not registered characteristics): name -> (unit, sign
+#: or definition). Their JSON keys are ``name + "_" + unit_key(unit)`` (``steer_deg``,
+#: ``ackermann_percent``); plots take their axis labels from here.
+STEERING_QUANTITIES = {
+    "rack": ("mm", "rack travel along the rack joint's axis"),
+    "steer": ("deg", "road-wheel steer angle, positive to the left (ISO 8855)"),
+    "inner": ("deg", "mirrored inner-wheel steer angle"),
+    "ideal_inner": ("deg", "ideal Ackermann inner angle for the outer angle"),
+    "ackermann_error": ("deg", "inner minus ideal inner angle"),
+    "ackermann": ("%", "(inner - outer) / (ideal inner - outer)"),
+}
 
 
 @dataclass(frozen=True)
@@ -82,6 +97,33 @@ class SteeringSweep:
 
     def __post_init__(self) -> None:
         freeze_fields(self)  # deeply frozen: read-only arrays and mappings
+
+    def to_dict(self) -> dict:
+        """Engineering-unit dictionary (the ``macpherson steer --json`` layout, docs/cli.md):
+        ``rack_mm``, ``steering_ratio_mm_per_deg``, ``track_mm``, ``wheelbase_mm``,
+        ``steer_deg``, the registry's "steer" view characteristics (``toe_deg``, ...) and the
+        Ackermann keys; undefined values (NaN) are ``None``."""
+        deg = 180.0 / math.pi
+        out: dict = {
+            "rack_mm": [float(v) for v in self.rack * 1e3],
+            "steering_ratio_mm_per_deg": self.ratio * 1e3 / deg,
+            "track_mm": self.track * 1e3,
+            "wheelbase_mm": self.wheelbase * 1e3,
+            "steer_deg": _numbers(self.steer * deg),
+        }
+        for name in names(view="steer"):
+            ch = CHARACTERISTICS[name]
+            out[ch.key] = _numbers(self.values[name] * ch.factor)
+        out["inner_deg"] = _numbers(self.inner * deg)
+        out["ideal_inner_deg"] = _numbers(self.ideal_inner * deg)
+        out["ackermann_error_deg"] = _numbers(self.ackermann_error * deg)
+        out["ackermann_percent"] = _numbers(self.ackermann_percent)
+        return out
+
+
+def _numbers(values: np.ndarray) -> list[float | None]:
+    """JSON has no NaN: undefined values are ``None``."""
+    return [float(v) if np.isfinite(v) else None for v in values]
 
 
 def rack_index(sm: SuspensionModel) -> tuple[int, int]:

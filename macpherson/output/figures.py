@@ -5,8 +5,6 @@ file name."""
 
 from __future__ import annotations
 
-import io
-
 import matplotlib
 
 matplotlib.use("Agg")
@@ -16,6 +14,13 @@ import numpy as np  # noqa: E402
 from macpherson.analysis.study import StudyResult  # noqa: E402
 from macpherson.characteristics.registry import CHARACTERISTICS  # noqa: E402
 from macpherson.output import paper  # noqa: E402
+from macpherson.output.plots import (  # noqa: E402
+    PANEL_SIZE,
+    PPM_FLOOR,
+    TRAVEL_LABEL,
+    characteristic_label,
+    figure_bytes,
+)
 from macpherson.output.tables import LIMITED, formulation, paper_ref, ppm_text  # noqa: E402
 
 __all__ = [
@@ -30,19 +35,22 @@ __all__ = [
 ]
 
 
+_WIDTH = PANEL_SIZE[0]  # [inch] a panel
+
+
 def png_bytes(fig) -> bytes:
-    """The PNG bytes of a matplotlib figure (110 dpi, tight), which is then closed."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    """The PNG bytes of a matplotlib figure (:func:`~macpherson.output.plots.figure_bytes`),
+    which is then closed."""
+    data = figure_bytes(fig, "png")
     plt.close(fig)
-    return buf.getvalue()
+    return data
 
 
 def fig_characteristics(r: StudyResult) -> bytes:
     """The limited characteristics over the travel with their limit bands, the kinematic
     curves and the nominal +-3 sigma (MVFO) lines."""
     names = [n for n in LIMITED if any(lim.characteristic == n for lim in r.tolerances.limits)]
-    fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 3.6), squeeze=False)
+    fig, axes = plt.subplots(1, len(names), figsize=(_WIDTH * len(names), 3.6), squeeze=False)
     mm = r.sensitivity.travel * 1e3
     for ax, name in zip(axes[0], names, strict=True):
         ch = CHARACTERISTICS[name]
@@ -67,8 +75,8 @@ def fig_characteristics(r: StudyResult) -> bytes:
         sd = r.initial[name].std * ch.factor
         ax.plot(mm, y + 3 * sd, ":", color="tab:red", lw=1, label="nominal +-3 sigma (MVFO)")
         ax.plot(mm, y - 3 * sd, ":", color="tab:red", lw=1)
-        ax.set_xlabel("wheel travel [mm]")
-        ax.set_ylabel(f"{name} [{ch.unit}] ({ch.sign})")
+        ax.set_xlabel(TRAVEL_LABEL)
+        ax.set_ylabel(characteristic_label(name))
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=7)
     fig.suptitle(
@@ -78,17 +86,12 @@ def fig_characteristics(r: StudyResult) -> bytes:
     return png_bytes(fig)
 
 
-#: ppm below which the reliability figure draws a value on its floor (log axis; 0 ppm, a
-#: Monte Carlo run without a sample outside, has no place on it).
-PPM_FLOOR = 1e-3
-
-
 def fig_reliability(r: StudyResult) -> bytes:
     """ppm outside the band, ``1e6 (1 - R)``, over the travel on a log axis, with the
     target's ``1e6 (1 - target)`` line (paper Figs. 7-12 drawn as a quality engineer reads
     them: whether an optimum clears the target is the distance below the line)."""
     names = list(r.initial)
-    fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 3.6), squeeze=False)
+    fig, axes = plt.subplots(1, len(names), figsize=(_WIDTH * len(names), 3.6), squeeze=False)
     mm = r.sensitivity.travel * 1e3
     styles = {
         "initial": ("tab:red", "initial"),
@@ -127,7 +130,7 @@ def fig_reliability(r: StudyResult) -> bytes:
             label=f"target ({1e6 * (1 - r.options.target):.4g} ppm)",
         )
         ax.set_yscale("log")
-        ax.set_xlabel("wheel travel [mm]")
+        ax.set_xlabel(TRAVEL_LABEL)
         ax.set_ylabel(f"ppm {name} outside its band")
         ax.grid(alpha=0.3, which="both")
     axes[0][0].legend(fontsize=7, loc="best")
@@ -186,7 +189,7 @@ def fig_histograms(r: StudyResult) -> bytes:
     s = r.initial_samples
     names = [n for n in r.initial if s is not None and n in s.names]
     fig, axes = plt.subplots(
-        1, max(1, len(names)), figsize=(4.2 * max(1, len(names)), 3.4), squeeze=False
+        1, max(1, len(names)), figsize=(_WIDTH * max(1, len(names)), 3.4), squeeze=False
     )
     if not names:
         axes[0][0].text(0.5, 0.5, "no Monte Carlo samples", ha="center", va="center")

@@ -16,11 +16,13 @@ import io
 import json
 import math
 import os
+import secrets
+import shutil
 import signal
 import stat
 import tempfile
 import threading
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 
 from macpherson.exceptions import OutputPathError, OutputValueError
@@ -28,6 +30,8 @@ from macpherson.exceptions import OutputPathError, OutputValueError
 __all__ = [
     "check_output_path",
     "check_output_dir",
+    "check_replaced_dir",
+    "write_dir_whole",
     "write_text_atomic",
     "write_json",
     "write_csv",
@@ -318,3 +322,107 @@ def write_csv(path: str | Path, header: list[str], rows) -> Path:
     for row in rows:
         w.writerow([f"{v:.10g}" if isinstance(v, float) else v for v in row])
     return write_text_atomic(path, buf.getvalue())
+
+
+def check_replaced_dir(out_dir: str | Path, owns: Callable[[str], bool], *, what: str) -> Path:
+    """Check, without touching anything, that ``out_dir`` can be replaced whole by a set of
+    files (a report folder): a new folder, or an existing one holding only files the set
+    writes (``owns(name)``). Also refused: the current folder or one that contains it (it
+    would be swapped away under the shell), and everything :func:`check_output_dir` refuses.
+
+    Args:
+        out_dir: The folder as given.
+        owns: Whether a file name is one the set writes.
+        what: What the set is, for the messages (``"report"``, ``"comparison"``).
+
+    Returns:
+        The folder that will be replaced, every symbolic link resolved.
+
+    Raises:
+        OutputPathError: the folder cannot take the set; the message says why.
+    """
+    target = check_output_dir(out_dir)
+    if target.is_dir():
+        cwd = Path.cwd().resolve()
+        if cwd == target or target in cwd.parents:
+            raise OutputPathError(
+                f"is the current folder or contains it; the {what} replaces its folder "
+                "whole: name a folder beside it, e.g. --out ../study",
+                path=str(out_dir),
+            )
+        foreign = sorted(p.name for p in target.iterdir() if not owns(p.name))
+        if foreign:
+            shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
+            raise OutputPathError(
+                f"holds {len(foreign)} file(s) the {what} does not write ({shown}); the "
+                f"{what} replaces its folder whole: choose another folder or empty this one",
+                path=str(out_dir),
+            )
+    return target
+
+
+def _swap_in(new: Path, target: Path) -> None:
+    """Put the folder ``new`` in the place of ``target`` (renamed away, then removed)."""
+    with sigint_deferred():  # not cut between the two renames
+        if not target.exists():
+            os.rename(new, target)
+            return
+        old = target.with_name(f".{target.name}.old-{secrets.token_hex(4)}")
+        os.rename(target, old)
+        try:
+            os.rename(new, target)
+        except BaseException:
+            os.rename(old, target)
+            raise
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def write_dir_whole(
+    out_dir: str | Path,
+    write: Callable[[Path], list[Path]],
+    owns: Callable[[str], bool],
+    *,
+    what: str,
+) -> list[Path]:
+    """Write a set of files into ``out_dir``, replacing the folder whole.
+
+    ``write(folder)`` writes the set into a new temporary folder beside ``out_dir``
+    (``.<name>.*.new``) and returns the paths it wrote; that folder then takes the place of
+    ``out_dir`` (the previous one is renamed away and removed). An interruption (an
+    exception, ``KeyboardInterrupt``) leaves the previous folder as it was and no temporary
+    folder. A symbolic link ``out_dir`` is kept: its target folder is replaced.
+
+    Args:
+        out_dir: The folder (made, or replaced; :func:`check_replaced_dir` with ``owns``).
+        write: Writes the set into the folder it is given; returns the paths written.
+        owns: Whether a file name is one the set writes.
+        what: What the set is, for the messages.
+
+    Returns:
+        The paths written, under ``out_dir`` as given.
+
+    Raises:
+        OutputPathError: ``out_dir`` cannot take the set, or a file cannot be written.
+    """
+    target = check_replaced_dir(out_dir, owns, what=what)
+    umask = os.umask(0)
+    os.umask(umask)
+    try:
+        mode = target.stat().st_mode & 0o7777
+    except FileNotFoundError:
+        mode = 0o777 & ~umask
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".new", dir=target.parent))
+    except OSError as exc:
+        raise OutputPathError(
+            f"cannot make a folder beside it ({exc.strerror or exc})", path=str(out_dir)
+        ) from None
+    try:
+        written = write(tmp)
+        os.chmod(tmp, mode)  # mkdtemp makes 0700
+        _swap_in(tmp, target)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return [Path(out_dir) / p.name for p in written]

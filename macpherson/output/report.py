@@ -10,20 +10,15 @@ from __future__ import annotations
 
 import base64
 import html
-import os
-import secrets
-import shutil
-import tempfile
 from pathlib import Path
 
 from macpherson.analysis.study import StudyResult
 from macpherson.characteristics.registry import CHARACTERISTICS, column_key
-from macpherson.exceptions import OutputPathError
 from macpherson.output.figures import figures
 from macpherson.output.io import (
-    check_output_dir,
-    sigint_deferred,
+    check_replaced_dir,
     write_csv,
+    write_dir_whole,
     write_json,
     write_text_atomic,
 )
@@ -86,9 +81,7 @@ ARTEFACTS = (
 def check_report_dir(out_dir: str | Path) -> Path:
     """Check, without touching anything, that ``out_dir`` can take a report: a new folder, or
     an existing one that holds nothing but report files (:data:`ARTEFACTS`), since the folder
-    is replaced whole. Also refused: the current folder or one that contains it (it would be
-    swapped away under the shell), and everything :func:`macpherson.output.io.check_output_dir`
-    refuses.
+    is replaced whole (:func:`macpherson.output.io.check_replaced_dir`).
 
     Returns:
         The folder that will be replaced, every symbolic link resolved.
@@ -96,50 +89,16 @@ def check_report_dir(out_dir: str | Path) -> Path:
     Raises:
         OutputPathError: the folder cannot take the report; the message says why.
     """
-    target = check_output_dir(out_dir)
-    if target.is_dir():
-        cwd = Path.cwd().resolve()
-        if cwd == target or target in cwd.parents:
-            raise OutputPathError(
-                "is the current folder or contains it; the report replaces its folder "
-                "whole: name a folder beside it, e.g. --out ../study",
-                path=str(out_dir),
-            )
-        foreign = sorted(p.name for p in target.iterdir() if p.name not in ARTEFACTS)
-        if foreign:
-            shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
-            raise OutputPathError(
-                f"holds {len(foreign)} file(s) the report does not write ({shown}); the "
-                "report replaces its folder whole: choose another folder or empty this one",
-                path=str(out_dir),
-            )
-    return target
-
-
-def _swap_in(new: Path, target: Path) -> None:
-    """Put the folder ``new`` in the place of ``target`` (renamed away, then removed)."""
-    with sigint_deferred():  # not cut between the two renames
-        if not target.exists():
-            os.rename(new, target)
-            return
-        old = target.with_name(f".{target.name}.old-{secrets.token_hex(4)}")
-        os.rename(target, old)
-        try:
-            os.rename(new, target)
-        except BaseException:
-            os.rename(old, target)
-            raise
-        shutil.rmtree(old, ignore_errors=True)
+    return check_replaced_dir(out_dir, ARTEFACTS.__contains__, what="report")
 
 
 def write_report(r: StudyResult, out_dir: str | Path, *, viewer: bool = True) -> list[Path]:
     """Write every artefact of the study into ``out_dir``, replacing the folder whole.
 
     The files are written into a temporary folder beside ``out_dir`` (``.<name>.*.new``), which
-    then takes its place: the previous folder is renamed away and removed. An interruption
-    (an exception, ``KeyboardInterrupt``) leaves the previous folder as it was and no
-    temporary folder. A symbolic link ``out_dir`` is kept: its target folder is replaced.
-    Nothing outside ``out_dir`` is left behind.
+    then takes its place (:func:`macpherson.output.io.write_dir_whole`): an interruption leaves
+    the previous folder as it was and no temporary folder; a symbolic link ``out_dir`` is
+    kept. Nothing outside ``out_dir`` is left behind.
 
     Args:
         r: The study.
@@ -153,28 +112,12 @@ def write_report(r: StudyResult, out_dir: str | Path, *, viewer: bool = True) ->
         OutputPathError: ``out_dir`` cannot take the report (:func:`check_report_dir`), or a
             file cannot be written.
     """
-    target = check_report_dir(out_dir)
-    umask = os.umask(0)
-    os.umask(umask)
-    try:
-        mode = target.stat().st_mode & 0o7777
-    except FileNotFoundError:
-        mode = 0o777 & ~umask
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".new", dir=target.parent))
-    except OSError as exc:
-        raise OutputPathError(
-            f"cannot make a folder beside it ({exc.strerror or exc})", path=str(out_dir)
-        ) from None
-    try:
-        written = _write_set(r, tmp, viewer=viewer)
-        os.chmod(tmp, mode)  # mkdtemp makes 0700
-        _swap_in(tmp, target)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return [Path(out_dir) / p.name for p in written]
+    return write_dir_whole(
+        out_dir,
+        lambda tmp: _write_set(r, tmp, viewer=viewer),
+        ARTEFACTS.__contains__,
+        what="report",
+    )
 
 
 def _write_set(r: StudyResult, out: Path, *, viewer: bool) -> list[Path]:

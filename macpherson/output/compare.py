@@ -1,0 +1,300 @@
+"""Design comparison: the same analysis of several designs, overlaid, and their values at the
+design position side by side with their differences to the first design.
+
+The inputs are result dictionaries of one kind (``sweep`` or ``steer``: the ``--json``
+layouts, :mod:`macpherson.output.plots`), by design name. The comparison folder holds one
+overlay PNG per characteristic (``<json key>.png``, e.g. ``toe_deg.png``), the table as
+``compare.csv`` (full precision) and ``compare.html``, an offline page (the figures inlined as
+data URIs) with the table. The folder is replaced whole, as the study's report folder
+(:func:`macpherson.output.io.write_dir_whole`).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from macpherson.exceptions import FormatError
+from macpherson.output.io import (
+    check_replaced_dir,
+    write_csv,
+    write_dir_whole,
+    write_text_atomic,
+)
+from macpherson.output.plots import (
+    figure_bytes,
+    plot_results,
+    result_kind,
+    result_plot,
+    select_panels,
+)
+from macpherson.output.tables import html_table
+
+__all__ = [
+    "COMPARED_KINDS",
+    "COMPARE_CSV",
+    "COMPARE_HTML",
+    "Comparison",
+    "check_compare_dir",
+    "compare_results",
+    "comparison_table",
+    "design_names",
+    "design_values",
+    "owns",
+    "write_comparison",
+]
+
+#: Result kinds a comparison takes (their design position: travel 0, rack 0).
+COMPARED_KINDS = ("sweep", "steer")
+#: The comparison folder's page and table.
+COMPARE_HTML = "compare.html"
+COMPARE_CSV = "compare.csv"
+#: Suffixes stripped from a file name to name its design.
+_STEM_SUFFIXES = (".hardpoints.toml", ".toml", ".urdf", ".json")
+
+
+def owns(name: str) -> bool:
+    """Whether a file name is one a comparison folder holds (its page, table, figures)."""
+    return name in (COMPARE_HTML, COMPARE_CSV) or name.endswith(".png")
+
+
+def check_compare_dir(out_dir: str | Path) -> Path:
+    """Check that ``out_dir`` can take a comparison (replaced whole; only comparison files
+    in it: :func:`macpherson.output.io.check_replaced_dir`), without touching anything."""
+    return check_replaced_dir(out_dir, owns, what="comparison")
+
+
+def design_names(sources: Sequence[str | Path]) -> list[str]:
+    """The designs' names: their file stems (``my.hardpoints.toml`` -> ``my``, a bundled name
+    as it is), deduplicated in order by ``-2``, ``-3``, ... (``a/x.urdf``, ``b/x.urdf`` ->
+    ``x``, ``x-2``)."""
+    out: list[str] = []
+    for src in sources:
+        stem = Path(str(src)).name
+        for suffix in _STEM_SUFFIXES:
+            if stem.lower().endswith(suffix) and len(stem) > len(suffix):
+                stem = stem[: -len(suffix)]
+                break
+        name, k = stem, 1
+        while name in out:
+            k += 1
+            name = f"{stem}-{k}"
+        out.append(name)
+    return out
+
+
+def design_values(data: Mapping, *, path: str = "<data>") -> dict[str, float | None]:
+    """The values at the design position, by JSON key: a sweep's ``design`` (travel 0), a
+    steering result's row at rack 0 (``None``: undefined there).
+
+    Raises:
+        FormatError: not a sweep or steering result, or a steering result without rack 0.
+    """
+    kind = result_kind(data, path=path)
+    if kind == "sweep":
+        return {k: (None if v is None else float(v)) for k, v in data["design"].items()}
+    if kind != "steer":
+        raise FormatError(
+            f"is a {kind} result; a comparison takes {' or '.join(COMPARED_KINDS)} results",
+            path=path,
+        )
+    rack = [float(r) for r in data["rack_mm"]]
+    if 0.0 not in rack:
+        raise FormatError(
+            "has no rack 0 position (the design position of the comparison table): "
+            "steer over a range that includes 0, e.g. --rack=-40:40:5",
+            path=path,
+        )
+    i = rack.index(0.0)
+    return {
+        k: (None if v[i] is None else float(v[i]))
+        for k, v in data.items()
+        if isinstance(v, list) and len(v) == len(rack) and k != "rack_mm"
+    }
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Designs compared: their names (the first is the reference), the kind, the JSON keys
+    compared with their labels, each design's values at the design position and the
+    overlays' data.
+
+    Attributes:
+        names: Design names, in order (the first is the reference of the differences).
+        kind: ``"sweep"`` or ``"steer"``.
+        keys: JSON keys compared (``toe_deg``, ...), in order.
+        labels: JSON key -> (name, unit, sign or definition) for the table's columns.
+        values: Design name -> JSON key -> value at the design position (``None``: none).
+        results: Design name -> its result dictionary.
+    """
+
+    names: tuple[str, ...]
+    kind: str
+    keys: tuple[str, ...]
+    labels: Mapping[str, tuple[str, str, str]]
+    values: Mapping[str, Mapping[str, float | None]]
+    results: Mapping[str, Mapping]
+
+
+def _split_label(label: str) -> tuple[str, str, str]:
+    """``toe [deg] (toe-in positive)`` -> ``("toe", "deg", "toe-in positive")``."""
+    name, _, rest = label.partition(" [")
+    unit, _, sign = rest.partition("]")
+    sign = sign.strip()
+    return name, unit, sign[1:-1] if sign.startswith("(") and sign.endswith(")") else sign
+
+
+def compare_results(
+    results: Mapping[str, Mapping], *, only: Sequence[str] | None = None
+) -> Comparison:
+    """The comparison of results of one kind (:data:`COMPARED_KINDS`).
+
+    Args:
+        results: Design name -> result dictionary, in order (the first is the reference).
+        only: Characteristic names or JSON keys (default: the plots' default selection).
+
+    Raises:
+        FormatError: fewer than two results, a kind that is not compared, results of
+            different kinds, a steering result without rack 0, or an unknown name in ``only``.
+    """
+    if len(results) < 2:
+        raise FormatError(
+            f"a comparison needs at least two designs, got {len(results)}",
+            path=", ".join(results) or "<results>",
+        )
+    kinds = {name: result_kind(d, path=name) for name, d in results.items()}
+    first = next(iter(results))
+    for name, kind in kinds.items():
+        if kind not in COMPARED_KINDS:
+            raise FormatError(
+                f"is a {kind} result; a comparison takes {' or '.join(COMPARED_KINDS)} results",
+                path=name,
+            )
+        if kind != kinds[first]:
+            raise FormatError(
+                f"is a {kind} result, {first} a {kinds[first]} one: compare results of one kind",
+                path=name,
+            )
+    rp = result_plot(results[first], path=first)
+    panels = select_panels(rp, only)
+    return Comparison(
+        names=tuple(results),
+        kind=kinds[first],
+        keys=tuple(p.key for p in panels),
+        labels={p.key: _split_label(p.ylabel) for p in panels},
+        values={name: design_values(d, path=name) for name, d in results.items()},
+        results=dict(results),
+    )
+
+
+def _number(v: float | None) -> str:
+    return "n/a" if v is None or not math.isfinite(v) else f"{v:.6g}"
+
+
+def comparison_table(c: Comparison, *, text: bool = True) -> tuple[list[str], list[list]]:
+    """The table of design-position values: one row per characteristic (name, unit, each
+    design's value and, after the first, its difference to the first), the sign last.
+
+    Args:
+        c: The comparison.
+        text: Cells as strings (6 significant digits, ``n/a`` where undefined) for the page;
+            else floats (``""`` where undefined) for the CSV.
+    """
+    ref = c.names[0]
+    head = ["characteristic", "unit", ref]
+    for n in c.names[1:]:
+        head += [n, f"{n} - {ref}"]
+    head.append("sign")
+    rows = []
+    for key in c.keys:
+        name, unit, sign = c.labels[key]
+        r = c.values[ref].get(key)
+        cells: list[float | None] = [r]
+        for n in c.names[1:]:
+            v = c.values[n].get(key)
+            cells += [v, None if v is None or r is None else v - r]
+        if text:
+            shown = [_number(v) for v in cells]
+        else:
+            shown = ["" if v is None or not math.isfinite(v) else float(v) for v in cells]
+        rows.append([name, unit, *shown, sign])
+    return head, rows
+
+
+def write_comparison(
+    c: Comparison,
+    out_dir: str | Path,
+    *,
+    sources: Mapping[str, str] | None = None,
+    note: str = "",
+) -> list[Path]:
+    """Write the comparison folder (module docstring), replacing ``out_dir`` whole.
+
+    Args:
+        c: The comparison (:func:`compare_results`).
+        out_dir: The folder (:func:`check_compare_dir`).
+        sources: Design name -> where it came from (file or bundled name), for the page.
+        note: One line on the analysis (travel, mode), for the page.
+
+    Returns:
+        The paths written, under ``out_dir`` as given.
+
+    Raises:
+        OutputPathError: the folder cannot take the comparison, or a file cannot be written.
+    """
+    figs = {
+        f"{key}.png": figure_bytes(fig)
+        for key, fig in plot_results(c.results, only=list(c.keys)).items()
+    }
+
+    def write(tmp: Path) -> list[Path]:
+        written = [write_text_atomic(tmp / name, data) for name, data in figs.items()]
+        written.append(write_csv(tmp / COMPARE_CSV, *comparison_table(c, text=False)))
+        written.append(write_text_atomic(tmp / COMPARE_HTML, _page(c, figs, sources, note)))
+        return written
+
+    return write_dir_whole(out_dir, write, owns, what="comparison")
+
+
+def _page(c: Comparison, figs: Mapping[str, bytes], sources, note: str) -> str:
+    head, rows = comparison_table(c)
+    where = "".join(
+        f"<li><b>{html.escape(n)}</b>: <code>{html.escape(str((sources or {}).get(n, n)))}"
+        f"</code>{_mode(c.results[n])}</li>"
+        for n in c.names
+    )
+    imgs = "".join(
+        f'<figure><img alt="{html.escape(name)}" src="data:image/png;base64,'
+        f'{base64.b64encode(data).decode()}"/><figcaption>{html.escape(name)}</figcaption>'
+        "</figure>"
+        for name, data in figs.items()
+    )
+    position = "wheel travel 0 mm" if c.kind == "sweep" else "rack travel 0 mm"
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<title>Design comparison: {html.escape(", ".join(c.names))}</title>
+<style>
+body {{ font-family: sans-serif; margin: 2em; max-width: 1400px; }}
+table {{ border-collapse: collapse; margin: 1em 0; font-size: 0.9em; }}
+th, td {{ border: 1px solid #bbb; padding: 3px 8px; text-align: right; }}
+th {{ background: #eee; }} td:first-child, td:last-child {{ text-align: left; }}
+figure {{ display: inline-block; margin: 0.5em; }} img {{ max-width: 100%; }}
+</style></head><body>
+<h1>Design comparison ({c.kind})</h1>
+<p>{html.escape(note)} Vehicle axes: x rearward, y outboard, z up; each characteristic's sign
+convention is in the table's last column.</p>
+<ul>{where}</ul>
+<h2>At the design position ({position}); differences to {html.escape(c.names[0])}</h2>
+{html_table(head, rows)}
+<h2>Overlays</h2>{imgs}
+</body></html>
+"""
+
+
+def _mode(data: Mapping) -> str:
+    mode = data.get("mode")
+    return f" ({html.escape(str(mode))} mode)" if mode else ""
