@@ -36,6 +36,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+from matplotlib import rc_context
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
@@ -513,6 +514,8 @@ def plot_sweeps(
 def figure_bytes(fig: Figure, fmt: str = "png") -> bytes:
     """The bytes of a figure as ``"png"`` (110 dpi) or ``"svg"``, tight bounding box."""
     buf = io.BytesIO()
-    meta = {"Date": None} if fmt == "svg" else {}  # the same figure gives the same file
-    fig.savefig(buf, format=fmt, dpi=_DPI, bbox_inches="tight", metadata=meta)
+    # the same figure gives the same file: no date, fixed SVG element ids
+    meta = {"Date": None} if fmt == "svg" else {}
+    with rc_context({"svg.hashsalt": "macpherson"}):
+        fig.savefig(buf, format=fmt, dpi=_DPI, bbox_inches="tight", metadata=meta)
     return buf.getvalue()
