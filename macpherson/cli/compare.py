@@ -141,7 +141,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     results = {}
     for name, source in zip(names, args.designs, strict=True):
         results[name] = files[source] if source in files else _analyse(source, event, args)
-    comparison = compare_results(results, only=args.only)
+    sources = dict(zip(names, args.designs, strict=True))
+    comparison = compare_results(results, only=args.only, sources=sources)
     if comparison.kind != event:
         raise ModelError(
             f"--event {event}: the result files are {comparison.kind} results; give "
@@ -155,9 +156,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         r = args.rack * 1e3
         note = f"Steering sweep, rack {r[0]:+g} to {r[-1]:+g} mm at {args.at:+g} mm travel, {mode}"
     note += " (result files: as written)." if files else "."
-    written = write_comparison(
-        comparison, args.out, sources=dict(zip(names, args.designs, strict=True)), note=note
-    )
+    written = write_comparison(comparison, args.out, note=note)
     head, rows = comparison_table(comparison)
     print(f"# {len(names)} designs, {comparison.kind}; differences to {names[0]}")
     print_table(head[:-1], [row[:-1] for row in rows])

@@ -130,6 +130,7 @@ class Comparison:
         labels: JSON key -> (name, unit, sign or definition) for the table's columns.
         values: Design name -> JSON key -> value at the design position (``None``: none).
         results: Design name -> its result dictionary.
+        sources: Design name -> where it came from (a file, a bundled name).
     """
 
     names: tuple[str, ...]
@@ -138,6 +139,7 @@ class Comparison:
     labels: Mapping[str, tuple[str, str, str]]
     values: Mapping[str, Mapping[str, float | None]]
     results: Mapping[str, Mapping]
+    sources: Mapping[str, str]
 
 
 def _split_label(label: str) -> tuple[str, str, str]:
@@ -149,13 +151,18 @@ def _split_label(label: str) -> tuple[str, str, str]:
 
 
 def compare_results(
-    results: Mapping[str, Mapping], *, only: Sequence[str] | None = None
+    results: Mapping[str, Mapping],
+    *,
+    only: Sequence[str] | None = None,
+    sources: Mapping[str, str] | None = None,
 ) -> Comparison:
     """The comparison of results of one kind (:data:`COMPARED_KINDS`).
 
     Args:
         results: Design name -> result dictionary, in order (the first is the reference).
         only: Characteristic names or JSON keys (default: the plots' default selection).
+        sources: Design name -> where it came from (a file, a bundled name): named in the
+            errors and on the page (default: the names).
 
     Raises:
         FormatError: fewer than two results, a kind that is not compared, results of
@@ -166,28 +173,31 @@ def compare_results(
             f"a comparison needs at least two designs, got {len(results)}",
             path=", ".join(results) or "<results>",
         )
-    kinds = {name: result_kind(d, path=name) for name, d in results.items()}
+    src = {name: str((sources or {}).get(name, name)) for name in results}
+    kinds = {name: result_kind(d, path=src[name]) for name, d in results.items()}
     first = next(iter(results))
     for name, kind in kinds.items():
         if kind not in COMPARED_KINDS:
             raise FormatError(
                 f"is a {kind} result; a comparison takes {' or '.join(COMPARED_KINDS)} results",
-                path=name,
+                path=src[name],
             )
         if kind != kinds[first]:
             raise FormatError(
-                f"is a {kind} result, {first} a {kinds[first]} one: compare results of one kind",
-                path=name,
+                f"is a {kind} result, {src[first]} a {kinds[first]} one: compare results of "
+                "one kind",
+                path=src[name],
             )
-    rp = result_plot(results[first], path=first)
+    rp = result_plot(results[first], path=src[first])
     panels = select_panels(rp, only)
     return Comparison(
         names=tuple(results),
         kind=kinds[first],
         keys=tuple(p.key for p in panels),
         labels={p.key: _split_label(p.ylabel) for p in panels},
-        values={name: design_values(d, path=name) for name, d in results.items()},
+        values={name: design_values(d, path=src[name]) for name, d in results.items()},
         results=dict(results),
+        sources=src,
     )
 
 
@@ -225,19 +235,12 @@ def comparison_table(c: Comparison, *, text: bool = True) -> tuple[list[str], li
     return head, rows
 
 
-def write_comparison(
-    c: Comparison,
-    out_dir: str | Path,
-    *,
-    sources: Mapping[str, str] | None = None,
-    note: str = "",
-) -> list[Path]:
+def write_comparison(c: Comparison, out_dir: str | Path, *, note: str = "") -> list[Path]:
     """Write the comparison folder (module docstring), replacing ``out_dir`` whole.
 
     Args:
         c: The comparison (:func:`compare_results`).
         out_dir: The folder (:func:`check_compare_dir`).
-        sources: Design name -> where it came from (file or bundled name), for the page.
         note: One line on the analysis (travel, mode), for the page.
 
     Returns:
@@ -254,16 +257,16 @@ def write_comparison(
     def write(tmp: Path) -> list[Path]:
         written = [write_text_atomic(tmp / name, data) for name, data in figs.items()]
         written.append(write_csv(tmp / COMPARE_CSV, *comparison_table(c, text=False)))
-        written.append(write_text_atomic(tmp / COMPARE_HTML, _page(c, figs, sources, note)))
+        written.append(write_text_atomic(tmp / COMPARE_HTML, _page(c, figs, note)))
         return written
 
     return write_dir_whole(out_dir, write, owns, what="comparison")
 
 
-def _page(c: Comparison, figs: Mapping[str, bytes], sources, note: str) -> str:
+def _page(c: Comparison, figs: Mapping[str, bytes], note: str) -> str:
     head, rows = comparison_table(c)
     where = "".join(
-        f"<li><b>{html.escape(n)}</b>: <code>{html.escape(str((sources or {}).get(n, n)))}"
+        f"<li><b>{html.escape(n)}</b>: <code>{html.escape(c.sources[n])}"
         f"</code>{_mode(c.results[n])}</li>"
         for n in c.names
     )

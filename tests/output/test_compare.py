@@ -4,6 +4,7 @@ and one-line errors."""
 from __future__ import annotations
 
 import csv
+import html
 import re
 
 import numpy as np
@@ -74,7 +75,8 @@ def test_comparison_errors_in_one_line(results):
 
 def _html_rows(text: str) -> list[list[str]]:
     body = text.split("<tbody>")[1].split("</tbody>")[0]
-    return [re.findall(r">([^<]*)</td>", tr) for tr in body.split("</tr>") if "<td" in tr]
+    rows = [re.findall(r">([^<]*)</td>", tr) for tr in body.split("</tr>") if "<td" in tr]
+    return [[html.unescape(c) for c in row] for row in rows]
 
 
 def test_folder_holds_the_figures_table_and_page(results, tmp_path):
