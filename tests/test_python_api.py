@@ -95,3 +95,18 @@ def test_to_dataframe_without_pandas_is_one_line(doc_namespace, monkeypatch):
     monkeypatch.setitem(sys.modules, "pandas", None)
     with pytest.raises(ImportError, match=r"^to_dataframe\(\) needs pandas: pip install pandas$"):
         doc_namespace["toe"].to_dataframe()
+
+
+def test_plot_helpers_of_the_doc(doc_namespace):
+    ns = doc_namespace
+    from macpherson.characteristics.registry import CHARACTERISTICS, names
+
+    assert [ax.get_ylabel() for ax in ns["fig"].axes if ax.axison] == [
+        f"toe [deg] ({CHARACTERISTICS['toe'].sign})",
+        f"camber [deg] ({CHARACTERISTICS['camber'].sign})",
+    ]
+    assert list(ns["figs"]) == [CHARACTERISTICS[n].key for n in names(view="table")]
+    lines = ns["figs"]["toe_deg"].axes[0].get_lines()
+    assert [ln.get_label() for ln in lines] == ["compliant", "kinematic"]
+    np.testing.assert_allclose(lines[1].get_ydata(), np.degrees(ns["kinematic"].values["toe"]))
+    assert ns["png"].startswith(b"\x89PNG")

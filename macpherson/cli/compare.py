@@ -87,7 +87,7 @@ def _is_json(source: str) -> bool:
 
 def _event(args: argparse.Namespace, files: dict[str, dict]) -> str:
     """``--event``, else the kind of the result files when they agree, else a sweep."""
-    from macpherson.output.plots import result_kind
+    from macpherson.output.result_panels import result_kind
 
     if args.event is not None:
         return args.event
@@ -124,7 +124,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         design_names,
         write_comparison,
     )
-    from macpherson.output.plots import read_result
+    from macpherson.output.result_panels import read_result
 
     if len(args.designs) < 2:
         raise ModelError(

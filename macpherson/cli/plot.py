@@ -2,7 +2,7 @@
 reliability, axle ``--json``) as one PNG or SVG figure, a grid of panels.
 
 The kind of result is recognized by its keys, the axis labels carry units and sign conventions
-(:mod:`macpherson.output.plots`); ``--only`` chooses the characteristics.
+(:mod:`macpherson.output.result_panels`); ``--only`` chooses the characteristics.
 """
 
 from __future__ import annotations
@@ -13,7 +13,8 @@ from pathlib import Path
 from macpherson.cli.args import add_output, name_list
 from macpherson.exceptions import OutputPathError
 from macpherson.output.io import write_text_atomic
-from macpherson.output.plots import figure_bytes, plot_result, read_result, result_plot
+from macpherson.output.plots import figure_bytes, plot_result
+from macpherson.output.result_panels import read_result, result_plot
 
 __all__ = ["add_plot_parser", "FIGURE_FORMATS"]
 

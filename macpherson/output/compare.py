@@ -2,7 +2,7 @@
 design position side by side with their differences to the first design.
 
 The inputs are result dictionaries of one kind (``sweep`` or ``steer``: the ``--json``
-layouts, :mod:`macpherson.output.plots`), by design name. The comparison folder holds one
+layouts, :mod:`macpherson.output.result_panels`), by design name. The comparison folder holds one
 overlay PNG per characteristic (``<json key>.png``, e.g. ``toe_deg.png``), the table as
 ``compare.csv`` (full precision) and ``compare.html``, an offline page (the figures inlined as
 data URIs) with the table. The folder is replaced whole, as the study's report folder
@@ -25,13 +25,8 @@ from macpherson.output.io import (
     write_dir_whole,
     write_text_atomic,
 )
-from macpherson.output.plots import (
-    figure_bytes,
-    plot_results,
-    result_kind,
-    result_plot,
-    select_panels,
-)
+from macpherson.output.plots import figure_bytes, plot_results
+from macpherson.output.result_panels import result_kind, result_plot, select_panels
 from macpherson.output.tables import html_table
 
 __all__ = [

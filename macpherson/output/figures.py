@@ -14,12 +14,11 @@ import numpy as np  # noqa: E402
 from macpherson.analysis.study import StudyResult  # noqa: E402
 from macpherson.characteristics.registry import CHARACTERISTICS  # noqa: E402
 from macpherson.output import paper  # noqa: E402
-from macpherson.output.plots import (  # noqa: E402
-    PANEL_SIZE,
+from macpherson.output.plots import PANEL_SIZE, figure_bytes  # noqa: E402
+from macpherson.output.result_panels import (  # noqa: E402
     PPM_FLOOR,
     TRAVEL_LABEL,
     characteristic_label,
-    figure_bytes,
 )
 from macpherson.output.tables import LIMITED, formulation, paper_ref, ppm_text  # noqa: E402
 

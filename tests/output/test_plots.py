@@ -1,5 +1,6 @@
-"""The plotting helper: every result kind recognized by its keys, labels from the registry and
-the event modules, overlays, and one-line errors for what is not a result."""
+"""The result panels and the plotting helper: every result kind recognized by its keys,
+labels from the registry and the event modules, overlays, and one-line errors for what is not
+a result."""
 
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ from macpherson.characteristics.registry import (
 )
 from macpherson.events.steering import STEERING_QUANTITIES, steering_sweep
 from macpherson.exceptions import FormatError
-from macpherson.output import plots
+from macpherson.output import plots, result_panels
 
 TABLE = names(view="table")
 
@@ -85,7 +86,7 @@ def _load() -> dict:
 
 def test_every_kind_is_recognized_by_its_keys(sweeps, steer_dict):
     found = [
-        plots.result_kind(d)
+        result_panels.result_kind(d)
         for d in (sweeps["compliant"].to_dict(), steer_dict, _load(), _reliability(), _axle())
     ]
     assert found == ["sweep", "steer", "load", "reliability", "axle"]
@@ -102,12 +103,12 @@ def test_every_kind_is_recognized_by_its_keys(sweeps, steer_dict):
 )
 def test_unknown_data_is_refused_in_one_line(data, match):
     with pytest.raises(FormatError, match=match):
-        plots.result_kind(data)
+        result_panels.result_kind(data)
 
 
 def test_sweep_panels_carry_the_registry_unit_and_sign(sweeps):
     d = sweeps["compliant"].to_dict()
-    rp = plots.result_plot(d)
+    rp = result_panels.result_plot(d)
     assert rp.default == TABLE and rp.xlabel == "wheel travel [mm]"
     toe = next(p for p in rp.panels if p.name == "toe")
     assert toe.ylabel == f"toe [deg] ({CHARACTERISTICS['toe'].sign})"
@@ -121,24 +122,24 @@ def test_labels_are_read_from_the_registry_not_retyped():
         "zz_probe", "N/mm", 1e-3, "a sign phrase only here", "wheel", "equilibrium", "f", "g"
     )
     with registered(ch):
-        assert plots.key_label("zz_probe_N_per_mm") == (
+        assert result_panels.key_label("zz_probe_N_per_mm") == (
             "zz_probe",
             "zz_probe [N/mm] (a sign phrase only here)",
         )
-        assert plots.key_label("cross_zz_probe_N_per_mm")[1] == (
+        assert result_panels.key_label("cross_zz_probe_N_per_mm")[1] == (
             "cross zz_probe [N/mm] (a sign phrase only here; left - right)"
         )
     unit, sign = STEERING_QUANTITIES["steer"]
-    assert plots.key_label("steer_deg") == ("steer", f"steer [{unit}] ({sign})")
-    assert plots.key_label("roll_stiffness_Nm_per_deg") == (
+    assert result_panels.key_label("steer_deg") == ("steer", f"steer [{unit}] ({sign})")
+    assert result_panels.key_label("roll_stiffness_Nm_per_deg") == (
         "roll_stiffness",
         "roll_stiffness [Nm/deg]",
     )
-    assert plots.key_label("ackermann_percent")[1].startswith("ackermann [%] (")
+    assert result_panels.key_label("ackermann_percent")[1].startswith("ackermann [%] (")
 
 
 def test_steer_plot_against_rack_travel(steer_dict):
-    rp = plots.result_plot(steer_dict)
+    rp = result_panels.result_plot(steer_dict)
     assert rp.xlabel.startswith("rack [mm]")
     assert [p.key for p in rp.panels][:2] == ["steer_deg", "toe_deg"]
     fig = plots.plot_result(steer_dict, only=["steer", "toe_deg"])
@@ -147,7 +148,7 @@ def test_steer_plot_against_rack_travel(steer_dict):
 
 
 def test_load_plot_against_the_load_with_its_iso_sign():
-    rp = plots.result_plot(_load())
+    rp = result_panels.result_plot(_load())
     assert rp.xlabel == "lateral load [kN] (ISO: + to the left)"
     assert [p.name for p in rp.panels] == ["toe", "centre_dy"]
     assert "outboard positive" in rp.panels[1].ylabel
@@ -158,13 +159,13 @@ def test_reliability_plot_is_ppm_on_a_log_axis_with_the_nonlinear_points():
     (ax,) = [a for a in fig.axes if a.axison]
     assert ax.get_yscale() == "log" and "+-0.2 deg" in ax.get_ylabel()
     mvfo, form = ax.get_lines()
-    np.testing.assert_allclose(mvfo.get_ydata(), [1e5, 1e4, plots.PPM_FLOOR])
+    np.testing.assert_allclose(mvfo.get_ydata(), [1e5, 1e4, result_panels.PPM_FLOOR])
     assert form.get_linestyle() == "None" and form.get_xdata()[0] == -40.0
 
 
 def test_axle_left_and_right_on_one_panel_axle_keys_in_their_own():
     data = _axle()
-    rp = plots.result_plot(data)
+    rp = result_panels.result_plot(data)
     assert rp.xlabel == "body roll angle [deg]"
     assert rp.default == ("toe", "camber", "total_toe", "cross_camber", "roll_stiffness")
     fig = plots.plot_result(data)
@@ -179,7 +180,7 @@ def test_axle_left_and_right_on_one_panel_axle_keys_in_their_own():
 def test_axle_with_an_unknown_abscissa_is_refused():
     data = _axle() | {"abscissa": "speed_kph"}
     with pytest.raises(FormatError, match=r"abscissa 'speed_kph' is not one of travel_mm"):
-        plots.result_plot(data)
+        result_panels.result_plot(data)
 
 
 def test_a_series_of_the_wrong_length_is_refused():
@@ -187,11 +188,11 @@ def test_a_series_of_the_wrong_length_is_refused():
     data["left"]["toe_deg"] = [0.0, 1.0, 2.0, 3.0, 4.0]
     data["right"]["toe_deg"] = [0.0, 1.0]
     with pytest.raises(FormatError, match=r"'right.toe_deg' has 2 values, its abscissa 5"):
-        plots.result_plot(data)
+        result_panels.result_plot(data)
     bad = _reliability()
     bad["toe"]["ppm_mvfo"] = [1.0]
     with pytest.raises(FormatError, match=r"'toe.ppm_mvfo' has 1 values, its abscissa 3"):
-        plots.result_plot(bad)
+        result_panels.result_plot(bad)
 
 
 def test_only_unknown_name_suggests_the_nearest(sweeps):
@@ -201,15 +202,15 @@ def test_only_unknown_name_suggests_the_nearest(sweeps):
 
 def test_read_result_errors_name_the_file(tmp_path):
     with pytest.raises(FormatError, match=r"missing.json: cannot be read"):
-        plots.read_result(tmp_path / "missing.json")
+        result_panels.read_result(tmp_path / "missing.json")
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
     with pytest.raises(FormatError, match=r"bad.json: is not JSON \(.*line 1"):
-        plots.read_result(bad)
+        result_panels.read_result(bad)
     other = tmp_path / "other.json"
     other.write_text(json.dumps({"hello": [1]}))
     with pytest.raises(FormatError, match=r"other.json: is not a result of macpherson"):
-        plots.read_result(other)
+        result_panels.read_result(other)
 
 
 def test_plot_sweeps_overlays_one_figure_per_characteristic(sweeps):
