@@ -61,6 +61,8 @@ getting started (no files needed: bundled suspensions by name):
   macpherson import-chrono chrono_strut.json -o my.urdf  a Chrono::Vehicle suspension
   macpherson study macpherson --out study               the whole study and its report
   macpherson batch macpherson.variants.csv              the bundled example design variants
+  macpherson sweep --json s.json && macpherson plot s.json -o s.png   plots of any --json result
+  macpherson compare macpherson double_wishbone --out cmp   overlays, HTML table of differences
 
 suspension argument: a URDF, a hardpoint table (*.toml; --template NAME if the table
 names none) or a bundled name (double_wishbone, five_link, macpherson). Its tolerance
