@@ -28,6 +28,7 @@ from macpherson.output.io import (
 from macpherson.output.plots import figure_bytes, plot_results
 from macpherson.output.result_panels import result_kind, result_plot, select_panels
 from macpherson.output.tables import html_table
+from reliability.results import freeze_fields
 
 __all__ = [
     "COMPARED_KINDS",
@@ -108,7 +109,7 @@ def design_values(data: Mapping, *, path: str = "<data>") -> dict[str, float | N
     return {
         k: (None if v[i] is None else float(v[i]))
         for k, v in data.items()
-        if isinstance(v, list) and len(v) == len(rack) and k != "rack_mm"
+        if isinstance(v, list | tuple) and len(v) == len(rack) and k != "rack_mm"
     }
 
 
@@ -135,6 +136,9 @@ class Comparison:
     values: Mapping[str, Mapping[str, float | None]]
     results: Mapping[str, Mapping]
     sources: Mapping[str, str]
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # deeply: read-only mappings, tuples
 
 
 def _split_label(label: str) -> tuple[str, str, str]:

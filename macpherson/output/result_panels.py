@@ -39,6 +39,7 @@ from macpherson.description.keys import nearest
 from macpherson.events.loads import LOAD_KINDS, LOAD_QUANTITIES, LOAD_SIGNS
 from macpherson.events.steering import STEERING_QUANTITIES
 from macpherson.exceptions import FormatError
+from reliability.results import freeze_fields
 
 __all__ = [
     "AXLE_ABSCISSAE",
@@ -83,6 +84,9 @@ class Curve:
     y: np.ndarray
     points: bool = False
 
+    def __post_init__(self) -> None:
+        freeze_fields(self)  # read-only arrays
+
 
 @dataclass(frozen=True)
 class Panel:
@@ -93,6 +97,9 @@ class Panel:
     ylabel: str
     curves: tuple[Curve, ...]
     log: bool = False
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)
 
 
 @dataclass(frozen=True)
@@ -105,6 +112,9 @@ class ResultPlot:
     panels: tuple[Panel, ...]
     default: tuple[str, ...]
     path: str = "<data>"
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)
 
 
 def characteristic_label(name: str) -> str:
@@ -222,7 +232,7 @@ def _array(data: Mapping, key: str, n: int | None, path: str, where: str = "") -
 
 def _is_series(value: object, n: int) -> bool:
     return (
-        isinstance(value, list)
+        isinstance(value, list | tuple)
         and len(value) == n
         and all(
             v is None or (isinstance(v, int | float) and v is not True and v is not False)

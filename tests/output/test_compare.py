@@ -39,6 +39,8 @@ def test_design_names_are_stems_deduplicated():
 def test_values_and_differences_are_the_sweeps_design_values(results):
     c = compare.compare_results(results)
     assert c.keys == tuple(CHARACTERISTICS[n].key for n in TABLE)
+    with pytest.raises(TypeError):
+        c.values["strut"]["toe_deg"] = 0.0  # frozen deeply
     head, rows = compare.comparison_table(c, text=False)
     assert head == ["characteristic", "unit", "strut", "dw", "dw - strut", "sign"]
     for row, key in zip(rows, c.keys, strict=True):
