@@ -41,6 +41,8 @@ COMMANDS = (
     ("macpherson.cli.reliability", "add_reliability_parser"),
     ("macpherson.cli.events", "add_events_parser"),
     ("macpherson.cli.view", "add_view_parser"),
+    ("macpherson.cli.plot", "add_plot_parser"),
+    ("macpherson.cli.compare", "add_compare_parser"),
     ("macpherson.cli.batch", "add_batch_parser"),
     ("macpherson.cli.describe", "add_description_parsers"),
     ("macpherson.cli.design", "add_design_parser"),
@@ -59,6 +61,8 @@ getting started (no files needed: bundled suspensions by name):
   macpherson import-chrono chrono_strut.json -o my.urdf  a Chrono::Vehicle suspension
   macpherson study macpherson --out study               the whole study and its report
   macpherson batch macpherson.variants.csv              the bundled example design variants
+  macpherson sweep --json s.json && macpherson plot s.json -o s.png   plots of any --json result
+  macpherson compare macpherson double_wishbone --out cmp   overlays, HTML table of differences
 
 suspension argument: a URDF, a hardpoint table (*.toml; --template NAME if the table
 names none) or a bundled name (double_wishbone, five_link, macpherson). Its tolerance
