@@ -78,6 +78,7 @@ def rack_twist(
     *,
     rates=None,
     loads=None,
+    overrides=None,
 ) -> np.ndarray:
     """World twist (B, 6) ``[v at the world origin, omega]`` of the wheel's body per unit rack
     travel at B equilibria, the wheel-centre height held: the rack column of the equilibrium
@@ -89,7 +90,9 @@ def rack_twist(
     a = sm.active
     na = a.size
     n = jw.shape[0]
-    asm = assemble(sm.kernel, jw, rot, tr, lam, np.zeros(n), rates=rates, loads=loads)
+    asm = assemble(
+        sm.kernel, jw, rot, tr, lam, np.zeros(n), rates=rates, loads=loads, overrides=overrides
+    )
     kkt = kkt_matrix(sm, asm.tangent, asm.phi_q)
     rhs = np.concatenate([asm.tangent[:, a, col], asm.phi_q[:, :, col]], axis=1)
     t = -np.linalg.solve(kkt, rhs[:, :, None])[:, :, 0]
@@ -137,14 +140,17 @@ def instantaneous_values(
     *,
     rates=None,
     loads=None,
+    overrides=None,
 ) -> dict[str, np.ndarray]:
     """The steer-axis characteristics (n,) of n equilibria ``(q, lam)`` (n, nq), (n, m) with
     features ``x`` (n, 18) from the instantaneous steer axis (:func:`rack_twist`; bushing
-    ``rates`` and wheel ``loads`` of the equilibria as for
+    ``rates``, wheel ``loads`` and element ``overrides`` of the equilibria as for
     :func:`~macpherson.solve.assembly.assemble`), SI; one equilibrium (``x`` of shape (18,))
     gives 0-d values."""
     jw, rot, tr = gather(sm.kernel, sm.model, sd.data, np.atleast_2d(q))
-    tw = rack_twist(sm, jw, rot, tr, np.atleast_2d(lam), rates=rates, loads=loads)
+    tw = rack_twist(
+        sm, jw, rot, tr, np.atleast_2d(lam), rates=rates, loads=loads, overrides=overrides
+    )
     out = axis_values(instantaneous_features(np.atleast_2d(x), tw), ctx)
     return {k: v[0] for k, v in out.items()} if np.ndim(x) == 1 else out
 

@@ -40,6 +40,7 @@ COMMANDS = (
     ("macpherson.cli.study", "add_study_parser"),
     ("macpherson.cli.reliability", "add_reliability_parser"),
     ("macpherson.cli.events", "add_events_parser"),
+    ("macpherson.cli.axle", "add_axle_parser"),
     ("macpherson.cli.view", "add_view_parser"),
     ("macpherson.cli.batch", "add_batch_parser"),
     ("macpherson.cli.describe", "add_description_parsers"),

@@ -14,6 +14,7 @@ driving constraint last) and the order in which forces are summed.
 
 from __future__ import annotations
 
+from macpherson.elements.anti_roll_bar import ArbLinks
 from macpherson.elements.ball_closure import BallClosures
 from macpherson.elements.base import Attachment, BuildContext, ElementKind, Primitive
 from macpherson.elements.bump_stop import BumpStops
@@ -40,3 +41,4 @@ register(BallClosures)
 register(Drive)
 register(Bushings)
 register(KinematicLocks)
+register(ArbLinks)

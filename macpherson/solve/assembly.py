@@ -301,6 +301,7 @@ def assemble(
     tangent: bool = True,
     rates: tuple[np.ndarray, np.ndarray] | None = None,
     loads: np.ndarray | None = None,
+    overrides: dict | None = None,
 ) -> Assembly:
     """Residual, element forces, constraint residual and Jacobian, exact tangent of a batch
     of configurations (real, or complex for the complex-step sensitivities).
@@ -320,6 +321,9 @@ def assemble(
         loads: Optional external wheel loads, (2, 6) shared or (..., 2, 6) each, world
             ``[force; couple]``: row 0 at the contact patch (a point fixed in the wheel at
             its design position), row 1 at the wheel centre [N, N m].
+        overrides: Optional per-kind inputs of the element kinds (kind -> value, e.g.
+            ``{"arb_link": torques}``, :mod:`macpherson.elements.anti_roll_bar`), shared by
+            the batch.
     """
     K = kernel
     lead = jw.shape[:-2]
@@ -333,7 +337,10 @@ def assemble(
     phi[..., -1] -= z_target
     phi_q = K.incidence_t @ jp_flat  # (..., m, nv)
     he = np.zeros(p.shape, p.dtype)  # element and external point forces (for Q)
-    ws = Workspace(lead, nv, p, jp, jw, rot, tr, he, {} if rates is None else {"bushing": rates})
+    extra = {} if overrides is None else dict(overrides)
+    if rates is not None:
+        extra["bushing"] = rates
+    ws = Workspace(lead, nv, p, jp, jw, rot, tr, he, extra)
     point_data = [(e, e.calc(ws)) for e in K.point_kinds]  # forces into he
     couple = None
     if loads is not None:

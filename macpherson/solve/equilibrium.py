@@ -110,6 +110,7 @@ def evaluate(
     tangent: bool = True,
     rates: tuple[np.ndarray, np.ndarray] | None = None,
     loads: np.ndarray | None = None,
+    overrides: dict | None = None,
 ) -> Evaluation:
     """Residuals of the equilibrium equations and their exact derivatives at one
     configuration (the batched :func:`~macpherson.solve.assembly.assemble` with a batch of one;
@@ -125,6 +126,7 @@ def evaluate(
             model's bushing rates (a sample of the stiffness design variables).
         loads: Optional (2, 6) external wheel loads (see
             :func:`~macpherson.solve.assembly.assemble`).
+        overrides: Per-kind element inputs (see :func:`~macpherson.solve.assembly.assemble`).
     """
     jw, rot, tr = gather(sm.kernel, sm.model, sd.data, q)
     a = assemble(
@@ -137,6 +139,7 @@ def evaluate(
         tangent=tangent,
         rates=rates,
         loads=loads,
+        overrides=overrides,
     )
     return Evaluation(a.residual, a.phi, a.phi_q, a.tangent, a.q_forces, a.aux)
 
@@ -187,6 +190,7 @@ def solve_equilibrium(
     z_design: float | None = None,
     rates: tuple[np.ndarray, np.ndarray] | None = None,
     loads: np.ndarray | None = None,
+    overrides: dict | None = None,
     options: NewtonOptions | None = None,
 ) -> Equilibrium:
     """Newton solve of the static equilibrium at one wheel travel (:func:`~macpherson.solve.newton.
@@ -200,6 +204,7 @@ def solve_equilibrium(
         z_design: Design wheel-centre height [m] (default: computed from ``sm.q0``).
         rates: Bushing rates replacing the model's (see :func:`evaluate`).
         loads: External wheel loads (see :func:`evaluate`).
+        overrides: Per-kind element inputs (see :func:`evaluate`).
         options: Tolerances, iteration limit, damping, chord steps
             (:class:`~macpherson.solve.newton.NewtonOptions`).
 
@@ -227,6 +232,7 @@ def solve_equilibrium(
         options=options,
         rates=rates,
         loads=loads,
+        overrides=overrides,
         columns="all",  # the evaluation returned is the full one
     )
     sd.lu, sd.piv = res.factors.lu[0], res.factors.piv[0]

@@ -256,6 +256,7 @@ def newton(
     options: NewtonOptions | None = None,
     rates: tuple[np.ndarray, np.ndarray] | None = None,
     loads: np.ndarray | None = None,
+    overrides: dict | None = None,
     columns: str = "active",
 ) -> NewtonResult:
     """Newton on B configurations at once, each with its own convergence tests.
@@ -269,6 +270,8 @@ def newton(
         options: Convergence rules (default :class:`NewtonOptions`).
         rates: Bushing rates, (nb, 3) each shared or (B, nb, 3) each (perturbed designs).
         loads: External wheel loads, (2, 6) shared or (B, 2, 6) each (see
+            :func:`~macpherson.solve.assembly.assemble`).
+        overrides: Per-kind element inputs shared by the batch (see
             :func:`~macpherson.solve.assembly.assemble`).
         columns: ``"active"``: assemble over the active coordinates only (the Newton needs
             no more); ``"all"``: over every coordinate (the returned ``assembly`` is then the
@@ -328,6 +331,7 @@ def newton(
                     if rates is None
                     else (_take(rates[0], b0, rates_b), _take(rates[1], b0, rates_b)),
                     loads=None if loads is None else _take(loads, b0, loads_b),
+                    overrides=overrides,
                 )
             )
         else:
@@ -343,6 +347,7 @@ def newton(
                 if rates is None
                 else (_take(rates[0], todo, rates_b), _take(rates[1], todo, rates_b)),
                 loads=None if loads is None else _take(loads, todo, loads_b),
+                overrides=overrides,
             )
         r = np.concatenate([asm.residual[:, a], asm.phi], axis=1)
         finite = np.all(np.isfinite(r), axis=1)

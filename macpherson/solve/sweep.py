@@ -35,7 +35,7 @@ from macpherson.solve.equilibrium import (
 from macpherson.solve.newton import NewtonOptions, det_signs, newton
 from reliability.results import freeze_fields
 
-__all__ = ["SweepResult", "sweep", "travel_grid"]
+__all__ = ["SweepResult", "json_number", "position_values", "sweep", "travel_grid"]
 
 Visitor = Callable[[int, Equilibrium, np.ndarray, SuspensionData], None]
 
@@ -83,13 +83,13 @@ class SweepResult:
             if name not in self.values:
                 continue
             key = ch.key
-            out[key] = [_json_number(v * ch.factor) for v in self.values[name]]
+            out[key] = [json_number(v * ch.factor) for v in self.values[name]]
             if name in self.design:
-                out["design"][key] = _json_number(self.design[name] * ch.factor)
+                out["design"][key] = json_number(self.design[name] * ch.factor)
         return out
 
 
-def _json_number(v: float) -> float | None:
+def json_number(v: float) -> float | None:
     """JSON has no NaN: undefined values (e.g. an instant centre at infinity) are null."""
     return float(v) if np.isfinite(v) else None
 
@@ -209,6 +209,52 @@ def _hermite(sm: SuspensionModel, lo, hi):
         return np.array([pin.integrate(sm.model, ea.q, vi) for vi in v]), lam
 
     return predict
+
+
+def position_values(
+    sm: SuspensionModel,
+    sd: SuspensionData,
+    q: np.ndarray,
+    lam: np.ndarray,
+    dsol: np.ndarray,
+    jw: np.ndarray,
+    *,
+    vehicle=None,
+    rates: tuple[np.ndarray, np.ndarray] | None = None,
+    overrides: dict | None = None,
+) -> tuple[dict[str, np.ndarray], np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """Every characteristic (n,) of n solved positions, SI (what a sweep reports).
+
+    Args:
+        sm, sd: Model and workspace.
+        q, lam: Converged configurations (n, nq) and multipliers (n, m).
+        dsol: Derivatives of the solution (free coordinates, multipliers) with respect to
+            the imposed travel (n, n_active + m) (KKT solve with ``e``, last row).
+        jw: WORLD Jacobians (n, 6, nv) at the positions.
+        vehicle: Vehicle parameters of the instant-screw characteristics.
+        rates, overrides: Bushing rates and element inputs of the equilibria (see
+            :func:`~macpherson.solve.assembly.assemble`).
+
+    Returns:
+        The values, the feature vectors (n, 18) and the used joints' placements ``(rot, tr)``.
+    """
+    n = q.shape[0]
+    rot, tr = placements(sm.kernel, sm.model, sd.data, q)
+    x = features_batch(sm.kernel, rot, tr)
+    ctx = feature_context(sm, sd)
+    dv = np.zeros((n, sm.nv))
+    dv[:, sm.active] = dsol[:, : sm.n_active]
+    twists = ((jw * sm.kernel.wheel_mask) @ dv[:, :, None])[:, :, 0]  # knuckle_twist
+    rate = -dsol[:, -1]
+    values = geometric_values(x, ctx)
+    values["wheel_load"] = -lam[:, -1]
+    values["wheel_rate"] = rate
+    values.update(screw_arrays(sm, x, twists, rate, vehicle))
+    if sm.steer_mode == "instantaneous":
+        values.update(
+            instantaneous_values(sm, sd, q, lam, x, ctx, rates=rates, overrides=overrides)
+        )
+    return values, x, (rot, tr)
 
 
 def sweep(
@@ -378,18 +424,10 @@ def sweep(
                 record(int(i), eq, *d)
 
     # characteristics of all positions at once, at the converged configurations
-    rot, tr = placements(sm.kernel, sm.model, sd.data, q_out)
-    x_out = features_batch(sm.kernel, rot, tr)
-    dv = np.zeros((n, sm.nv))
-    dv[:, sm.active] = d_out[:, :na]
-    twists = ((jw_out * sm.kernel.wheel_mask) @ dv[:, :, None])[:, :, 0]  # knuckle_twist
-    rate = -d_out[:, -1]
-    values = geometric_values(x_out, ctx)
-    values["wheel_load"] = -lam_out[:, -1]
-    values["wheel_rate"] = rate
-    values.update(screw_arrays(sm, x_out, twists, rate, vehicle))
-    if sm.steer_mode == "instantaneous":
-        values.update(instantaneous_values(sm, sd, q_out, lam_out, x_out, ctx, rates=rates))
+    values, x_out, (rot, tr) = position_values(
+        sm, sd, q_out, lam_out, d_out, jw_out, vehicle=vehicle, rates=rates
+    )
+    rate = values["wheel_rate"]
     warnings = ()
     if checks:
         from macpherson.solve.physical_checks import check_sweep

@@ -1,0 +1,264 @@
+"""The axle file (TOML, mm, vehicle axes): two corners, the body fixed, an anti-roll bar.
+
+```toml
+name = "macpherson_axle"
+corner = "macpherson.hardpoints.toml"   # one corner (hardpoint table), mirrored about y = 0
+# or two separate descriptions (URDF or hardpoint tables):
+# left = "left.urdf"
+# right = "right.urdf"
+vehicle = "macpherson.vehicle.toml"     # optional: wheelbase, centre line (description/vehicle.py)
+
+[anti_roll_bar]                         # optional; the right side's points, the left mirrored
+note = "example bar, not from the paper"
+link = "lower_arm"                      # the corner's link carrying the drop link's lower end
+attachment = [1080.0, 560.0, -10.0]     # drop link's lower end on that link (design)
+arm_end = [1180.0, 540.0, 120.0]        # drop link's upper end = the bar arm's end (design)
+pivot = [1180.0, 400.0, 10.0]           # a point of the bar axis (its bushing); axis along y
+torsion_rate_Nm_per_deg = 20.0          # or: diameter_mm, shear_modulus_GPa, active_length_mm
+```
+
+Paths are relative to the axle file, or bundled names. The bar is a U-bar: its axis is the
+line through ``pivot`` and its mirror image (parallel to y), each arm turns about it with the
+arm end on a circle, the drop link is rigid. Its torsion rate is given, or computed as
+``G J / l`` with ``J = pi d^4 / 32`` (``shear_modulus_GPa`` default 79.3, steel;
+``active_length_mm`` default the distance between the two arms' planes).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from macpherson.description.hardpoints import HardpointTable, load_hardpoints
+from macpherson.description.keys import is_number, refuse_unknown_keys
+from macpherson.description.load import Suspension, is_table, load_suspension, resolve
+from macpherson.description.spec import SuspensionSpec
+from macpherson.description.templates import build_urdf
+from macpherson.description.tolerances import not_utf8_message, read_toml_text
+from macpherson.description.urdf_format import parse_spec
+from macpherson.description.vehicle import Vehicle, load_vehicle
+from macpherson.exceptions import FormatError
+from macpherson.resources import bundled
+
+__all__ = ["AXLE_FILE", "AntiRollBar", "AxleSpec", "load_axle", "steel_rate"]
+
+#: The bundled axle file.
+AXLE_FILE = "macpherson.axle.toml"
+_TOP = ("name", "title", "corner", "left", "right", "vehicle", "anti_roll_bar")
+_BAR = (
+    "note",
+    "link",
+    "attachment",
+    "arm_end",
+    "pivot",
+    "torsion_rate_Nm_per_deg",
+    "diameter_mm",
+    "shear_modulus_GPa",
+    "active_length_mm",
+)
+#: Shear modulus of steel [Pa], the default of ``shear_modulus_GPa``.
+STEEL_G = 79.3e9
+
+
+@dataclass(frozen=True)
+class AntiRollBar:
+    """A U-bar (SI, vehicle axes; the right side's points, the left side mirrored).
+
+    Attributes:
+        link: The corner link carrying the drop link's lower end.
+        attachment: Drop link's lower end at design [m].
+        arm_end: Drop link's upper end (the arm's end) at design [m].
+        pivot: A point of the bar axis [m]; the axis is parallel to y.
+        rate: Torsion rate of the bar [N m/rad] (twist = left arm angle - right arm angle).
+        note: Where the bar comes from (printed nowhere, kept for the file's reader).
+    """
+
+    link: str
+    attachment: np.ndarray
+    arm_end: np.ndarray
+    pivot: np.ndarray
+    rate: float
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class AxleSpec:
+    """An axle as its file gives it.
+
+    Attributes:
+        name, path: Name and file.
+        left, right: Corner descriptions (the left one ``side = -1``).
+        bar: The anti-roll bar, or None.
+        vehicle: Vehicle parameters (defaults when the file names none).
+    """
+
+    name: str
+    path: str
+    left: SuspensionSpec
+    right: SuspensionSpec
+    bar: AntiRollBar | None
+    vehicle: Vehicle
+
+
+def steel_rate(diameter: float, length: float, shear_modulus: float = STEEL_G) -> float:
+    """Torsion rate ``G pi d^4 / (32 l)`` [N m/rad] of a solid round bar of ``diameter`` [m]
+    and active ``length`` [m]."""
+    return shear_modulus * math.pi * diameter**4 / (32.0 * length)
+
+
+def _spec_of_table(table: HardpointTable, path: str) -> SuspensionSpec:
+    return parse_spec(build_urdf(table), path=path)
+
+
+def load_axle(path: str | Path | None = None) -> AxleSpec:
+    """Read an axle file (see the module docstring); ``None``: the bundled one.
+
+    Raises:
+        FormatError: one line naming the file and key: unreadable or not TOML, an unknown key,
+            no corners or both ``corner`` and ``left``/``right``, a URDF as ``corner`` (only a
+            hardpoint table can be mirrored), corners on the wrong sides, a bar point or rate
+            of the wrong type or outside its range, a bar link the corners do not have.
+    """
+    p = bundled(AXLE_FILE) if path is None else resolve(path, what="axle", suffixes=(".toml",))
+    where = str(p)
+
+    def fail(msg: str) -> FormatError:
+        return FormatError(msg, path=where)
+
+    try:
+        d = tomllib.loads(read_toml_text(p))
+    except UnicodeDecodeError as exc:
+        raise fail(not_utf8_message(exc)) from None
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise fail(f"cannot read the axle file ({exc})") from None
+    refuse_unknown_keys(d, _TOP, "the axle file", fail)
+
+    def source(key: str) -> Path:
+        val = d[key]
+        if not isinstance(val, str) or not val:
+            raise fail(f"{key} = {val!r} must be a file name (a path or a bundled name)")
+        cand = p.parent / val
+        return resolve(cand if cand.is_file() else val)
+
+    if "corner" in d:
+        if "left" in d or "right" in d:
+            raise fail("give either 'corner' (mirrored) or 'left' and 'right', not both")
+        src = source("corner")
+        if not is_table(src):
+            raise fail(
+                f"corner = {d['corner']!r} is a URDF: only a hardpoint table (*.toml) can be "
+                "mirrored; give 'left' and 'right' descriptions instead"
+            )
+        table = load_hardpoints(src)
+        right_t = table if table.side == 1 else table.mirrored()
+        right = _spec_of_table(right_t, str(src))
+        left = _spec_of_table(right_t.mirrored(), str(src))
+    elif "left" in d and "right" in d:
+        left = _load_corner(source("left"))
+        right = _load_corner(source("right"))
+    else:
+        raise fail("no corners: give 'corner' (a hardpoint table, mirrored) or 'left' and 'right'")
+    for key, spec, side in (("left", left, -1), ("right", right, 1)):
+        if spec.wheel is None or spec.wheel.side != side:
+            want = 'left (side = "left")' if side < 0 else 'right (side = "right")'
+            raise fail(f"the {key} corner ({spec.path}) is not a {want} corner")
+    vehicle = Vehicle()
+    if "vehicle" in d:
+        vehicle = load_vehicle(source_path(p, d["vehicle"], fail))
+    bar = _read_bar(d["anti_roll_bar"], fail, right) if "anti_roll_bar" in d else None
+    name = d.get("name", p.stem)
+    if not isinstance(name, str):
+        raise fail(f"name = {name!r} must be a string")
+    return AxleSpec(name, where, left, right, bar, vehicle)
+
+
+def source_path(axle: Path, val, fail) -> Path:
+    """A file named in the axle file: relative to it, else a bundled name."""
+    if not isinstance(val, str) or not val:
+        raise fail(f"{val!r} must be a file name (a path or a bundled name)")
+    cand = axle.parent / val
+    return cand if cand.is_file() else resolve(val, what="vehicle file", suffixes=(".toml",))
+
+
+def _load_corner(path: Path) -> SuspensionSpec:
+    susp: Suspension = load_suspension(path)
+    return susp.spec
+
+
+def _point(t: dict, key: str, fail) -> np.ndarray:
+    val = t.get(key)
+    if val is None:
+        raise fail(f"[anti_roll_bar] needs {key} = [x, y, z] (mm)")
+    if not (isinstance(val, list) and len(val) == 3 and all(is_number(v) for v in val)):
+        raise fail(f"[anti_roll_bar] {key} = {val!r} must be three numbers [x, y, z] (mm)")
+    return np.array(val, float) * 1e-3
+
+
+def _positive(t: dict, key: str, fail) -> float:
+    val = t[key]
+    if not is_number(val) or val <= 0:
+        raise fail(f"[anti_roll_bar] {key} = {val!r} must be a positive number")
+    return float(val)
+
+
+def _read_bar(t, fail, right: SuspensionSpec) -> AntiRollBar:
+    if not isinstance(t, dict):
+        raise fail("anti_roll_bar must be a table [anti_roll_bar]")
+    refuse_unknown_keys(t, _BAR, "[anti_roll_bar]", fail)
+    link = t.get("link")
+    links = [lk.name for lk in right.links if lk.name != right.root]
+    if link not in links:
+        raise fail(
+            f"[anti_roll_bar] link = {link!r} is not a moving link of the corner "
+            f"(valid: {', '.join(links)})"
+        )
+    att, end, piv = (_point(t, k, fail) for k in ("attachment", "arm_end", "pivot"))
+    if not piv[1] > 0 or not end[1] > 0 or not att[1] > 0:
+        raise fail("[anti_roll_bar] give the right side's points (y > 0); the left is mirrored")
+    radius = math.hypot(end[0] - piv[0], end[2] - piv[2])
+    if radius < 0.01:
+        raise fail(
+            f"[anti_roll_bar] arm_end is {radius * 1e3:.3g} mm from the bar axis: an arm "
+            "needs at least 10 mm"
+        )
+    link_len = float(np.linalg.norm(end - att))
+    if link_len < 0.01:
+        raise fail(
+            f"[anti_roll_bar] attachment and arm_end are {link_len * 1e3:.3g} mm apart: a "
+            "drop link needs at least 10 mm"
+        )
+    arm = np.array([end[0] - piv[0], 0.0, end[2] - piv[2]]) / radius
+    u = (end - att) / link_len
+    if abs(float(np.cross(arm, u)[1])) < math.sin(math.radians(5.0)):
+        raise fail(
+            "[anti_roll_bar] the drop link is within 5 deg of the arm's line (a dead point): "
+            "the arm angle is not defined by the link"
+        )
+    given = [k for k in ("torsion_rate_Nm_per_deg", "diameter_mm") if k in t]
+    if len(given) != 1:
+        raise fail(
+            "[anti_roll_bar] give exactly one of torsion_rate_Nm_per_deg or diameter_mm "
+            f"(got {', '.join(given) or 'neither'})"
+        )
+    if given[0] == "torsion_rate_Nm_per_deg":
+        for k in ("shear_modulus_GPa", "active_length_mm"):
+            if k in t:
+                raise fail(f"[anti_roll_bar] {k} applies with diameter_mm, not with a given rate")
+        rate = _positive(t, "torsion_rate_Nm_per_deg", fail) * 180.0 / math.pi
+    else:
+        dia = _positive(t, "diameter_mm", fail) * 1e-3
+        g = _positive(t, "shear_modulus_GPa", fail) * 1e9 if "shear_modulus_GPa" in t else STEEL_G
+        length = (
+            _positive(t, "active_length_mm", fail) * 1e-3
+            if "active_length_mm" in t
+            else 2.0 * float(end[1])
+        )
+        rate = steel_rate(dia, length, g)
+    note = t.get("note", "")
+    if not isinstance(note, str):
+        raise fail(f"[anti_roll_bar] note = {note!r} must be a string")
+    return AntiRollBar(link, att, end, piv, rate, note)

@@ -1,0 +1,141 @@
+"""The axle's model: two corner models (each a :class:`SuspensionModel`, the left one the
+mirrored description) and the anti-roll bar joining them through forces only.
+
+Each corner carries one drop link of the bar (:mod:`macpherson.elements.anti_roll_bar`,
+the arm geometry of its side: the right side's points of the axle file, the left side's
+their mirror image about ``y = 0``). The bar's torque is an input of each corner's
+equilibrium; :mod:`macpherson.axle.solve` finds it. The arm angles ``phi_L`` and ``phi_R``
+are both measured in their side's mirrored frame (``e1``, ``e2`` mirrored), so that a
+symmetric position has ``phi_L = phi_R`` and the bar twist is ``phi_L - phi_R``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pinocchio as pin
+
+from macpherson.axle.description import AxleSpec
+from macpherson.elements.anti_roll_bar import ArbLinkSpec, arm_angle
+from macpherson.exceptions import ModelError
+from macpherson.model.model import SuspensionModel, build_model
+
+__all__ = ["AxleModel", "BarSide", "bar_sides", "build_axle"]
+
+_MIRROR = np.array([1.0, -1.0, 1.0])
+
+
+@dataclass(frozen=True)
+class BarSide:
+    """One side's arm geometry (vehicle axes, SI): arm circle centre, plane vectors, arm
+    length, drop-link length and the circle-sphere root (see
+    :mod:`macpherson.elements.anti_roll_bar`), and the drop link's lower end at design."""
+
+    centre: np.ndarray
+    e1: np.ndarray
+    e2: np.ndarray
+    radius: float
+    length: float
+    branch: float
+    attachment: np.ndarray
+
+
+@dataclass(frozen=True)
+class AxleModel:
+    """Two corner models and the bar.
+
+    Attributes:
+        spec: The axle description.
+        mode: ``"compliant"`` or ``"kinematic"``.
+        left, right: The corners' models (with the bar's drop link when there is a bar).
+        bar_rate: Torsion rate of the bar [N m/rad] (0 without a bar).
+        sides: ``(left, right)`` arm geometry, or None without a bar.
+    """
+
+    spec: AxleSpec
+    mode: str
+    left: SuspensionModel
+    right: SuspensionModel
+    bar_rate: float
+    sides: tuple[BarSide, BarSide] | None
+
+    @property
+    def corners(self) -> tuple[SuspensionModel, SuspensionModel]:
+        """``(left, right)``."""
+        return self.left, self.right
+
+    @property
+    def has_bar(self) -> bool:
+        """Whether the axle has an anti-roll bar."""
+        return self.sides is not None
+
+
+def bar_sides(spec: AxleSpec) -> tuple[BarSide, BarSide]:
+    """The arm geometry of both sides of the axle's bar (the left mirrored).
+
+    Raises:
+        ModelError: the axle has no bar.
+    """
+    bar = spec.bar
+    if bar is None:
+        raise ModelError(f"{spec.path}: the axle has no [anti_roll_bar]")
+    centre = np.array([bar.pivot[0], bar.arm_end[1], bar.pivot[2]])
+    radius = float(np.linalg.norm(bar.arm_end - centre))
+    e1 = (bar.arm_end - centre) / radius
+    e2 = np.cross(np.array([0.0, 1.0, 0.0]), e1)
+    length = float(np.linalg.norm(bar.arm_end - bar.attachment))
+    branch = 0.0
+    for b in (1.0, -1.0):
+        if abs(float(arm_angle(bar.attachment, centre, e1, e2, radius, length, b))) < 1e-9:
+            branch = b
+    right = BarSide(centre, e1, e2, radius, length, branch, bar.attachment.copy())
+    left = BarSide(
+        centre * _MIRROR,
+        e1 * _MIRROR,
+        e2 * _MIRROR,
+        radius,
+        length,
+        branch,
+        bar.attachment * _MIRROR,
+    )
+    return left, right
+
+
+def _with_link(sm0: SuspensionModel, link: str, side: BarSide) -> ArbLinkSpec:
+    """The drop-link entry of a corner: its lower end in the link's frame."""
+    att = sm0.attachment(link)
+    data = sm0.model.createData()
+    pin.forwardKinematics(sm0.model, data, sm0.q0)
+    world = data.oMi[att.joint] * att.placement
+    local = world.actInv(side.attachment)
+    return ArbLinkSpec(
+        "arb",
+        link,
+        tuple(float(v) for v in local),
+        tuple(float(v) for v in side.centre),
+        tuple(float(v) for v in side.e1),
+        tuple(float(v) for v in side.e2),
+        side.radius,
+        side.length,
+        side.branch,
+    )
+
+
+def build_axle(spec: AxleSpec, *, mode: str = "compliant", bar: bool = True) -> AxleModel:
+    """Build both corner models of an axle (``bar=False``: without its anti-roll bar).
+
+    Raises:
+        ModelError: as :func:`~macpherson.model.model.build_model`, for either corner.
+    """
+    sides = bar_sides(spec) if bar and spec.bar is not None else None
+    models = []
+    for k, cs in enumerate((spec.left, spec.right)):
+        if sides is None:
+            models.append(build_model(cs, mode=mode))
+            continue
+        sm0 = build_model(cs, mode=mode)
+        entry = _with_link(sm0, spec.bar.link, sides[k])
+        models.append(build_model(replace(cs, elements=(*cs.elements, entry)), mode=mode))
+    rate = spec.bar.rate if sides is not None else 0.0
+    return AxleModel(spec, mode, models[0], models[1], rate, sides)

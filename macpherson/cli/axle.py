@@ -1,0 +1,106 @@
+"""``macpherson axle``: axle-level K&C events (both corners, the anti-roll bar, body fixed).
+
+Events (docs/kc-events.md): ``parallel``, ``opposite`` (left +s, right -s), ``single``
+(``--side``), over ``--travel`` [mm]; ``roll`` over ``--roll`` [deg] at constant axle load.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from macpherson.cli.args import add_output, add_travel_args, print_warnings
+from macpherson.cli.tables import print_table
+from macpherson.output.io import write_csv, write_json
+from macpherson.solve.sweep import travel_grid
+
+__all__ = ["add_axle_parser"]
+
+#: Axle keys in the terminal table.
+_SHOWN = (
+    "roll_deg",
+    "total_toe_deg",
+    "cross_camber_deg",
+    "track_change_mm",
+    "roll_moment_Nm",
+    "roll_stiffness_Nm_per_deg",
+    "roll_centre_height_mm",
+    "roll_centre_lateral_mm",
+    "bar_torque_Nm",
+)
+
+
+def _degrees(text: str) -> np.ndarray:
+    """argparse type: ``FROM:TO:STEP`` in deg, returned in [rad]."""
+    try:
+        return np.radians(travel_grid(text) * 1e3)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).replace(" in mm", " in deg")) from None
+
+
+def add_axle_parser(sub) -> argparse.ArgumentParser:
+    """Add the ``axle`` subcommand to the subparsers ``sub``."""
+    from macpherson.axle.events import EVENTS
+
+    p = sub.add_parser("axle", help="axle K&C events: parallel, opposite, single, roll")
+    p.add_argument(
+        "axle",
+        nargs="?",
+        default=None,
+        metavar="AXLE",
+        help="axle file (TOML; default: the bundled macpherson.axle.toml)",
+    )
+    p.add_argument("--event", required=True, choices=tuple(EVENTS), help="the event")
+    add_travel_args(p)
+    p.add_argument(
+        "--roll",
+        type=_degrees,
+        default=_degrees("-3:3:0.5"),
+        metavar="FROM:TO:STEP",
+        help="roll angles [deg] of the roll event (default -3:3:0.5)",
+    )
+    p.add_argument(
+        "--side",
+        choices=("left", "right"),
+        default="left",
+        help="the moving wheel of the single event (default left)",
+    )
+    p.add_argument("--no-arb", action="store_true", help="remove the anti-roll bar")
+    add_output(p, "--json", help="write the event as JSON (docs/kc-events.md)")
+    add_output(p, "--csv", help="write the event as CSV (left_/right_ columns, axle keys)")
+    p.set_defaults(func=_cmd_axle)
+    return p
+
+
+def _cmd_axle(args: argparse.Namespace) -> int:
+    from macpherson.axle.description import load_axle
+    from macpherson.axle.events import axle_event
+    from macpherson.axle.model import build_axle
+
+    spec = load_axle(args.axle)
+    mode = "kinematic" if args.kinematic else "compliant"
+    am = build_axle(spec, mode=mode, bar=not args.no_arb)
+    values = args.roll if args.event == "roll" else args.travel
+    ev = axle_event(am, args.event, values, side=args.side)
+    print_warnings("axle", ev.warnings)
+    wrote = []
+    if args.json is not None:
+        wrote.append(write_json(args.json, ev.to_dict()))
+    if args.csv is not None:
+        head, rows = ev.csv_table()
+        wrote.append(write_csv(args.csv, head, rows))
+    bar = "no bar" if not am.has_bar else f"bar {am.bar_rate * np.pi / 180.0:.4g} N m/deg"
+    print(f"# {spec.name} ({spec.path}), {args.event}, {mode} mode, {bar}")
+    print(
+        "# roll positive: body rolls right side down; toe-in, camber top-out positive each "
+        "side; cross = left - right"
+    )
+    d = ev.to_dict()
+    key = ev.abscissa
+    cols = [key] + [k for k in _SHOWN if k != key]
+    rows = [["-" if d[k][i] is None else f"{d[k][i]:.3f}" for k in cols] for i in range(ev.x.size)]
+    print_table(cols, rows)
+    for path in wrote:
+        print(f"# wrote {path}")
+    return 0
