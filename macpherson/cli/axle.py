@@ -36,7 +36,8 @@ def _degrees(text: str) -> np.ndarray:
     try:
         return np.radians(travel_grid(text) * 1e3)
     except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc).replace(" in mm", " in deg")) from None
+        msg = str(exc).replace(" in mm", " in deg").replace("travel '", "roll angles '", 1)
+        raise argparse.ArgumentTypeError(msg) from None
 
 
 def add_axle_parser(sub) -> argparse.ArgumentParser:

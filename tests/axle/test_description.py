@@ -1,0 +1,135 @@
+"""The axle file: its error paths (one line naming the file and key) and its options."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from macpherson.axle.description import load_axle, steel_rate
+from macpherson.axle.model import build_axle
+from macpherson.exceptions import FormatError
+
+BAR = """
+[anti_roll_bar]
+link = "lower_arm"
+attachment = [1040.0, 600.0, -18.0]
+arm_end = [1040.0, 590.0, 150.0]
+pivot = [1250.0, 420.0, 150.0]
+"""
+
+
+def _file(tmp_path, text: str):
+    p = tmp_path / "a.axle.toml"
+    p.write_text(text)
+    return p
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ('corner = "macpherson.hardpoints.toml"\nfoo = 1\n', r"a\.axle\.toml: unknown key 'foo'"),
+        ("name = 'x'\n", r"no corners: give 'corner'"),
+        ('corner = "macpherson.urdf"\n', r"corner = 'macpherson.urdf' is a URDF: only a hardpoint"),
+        (
+            'corner = "macpherson.hardpoints.toml"\nleft = "macpherson.urdf"\n',
+            r"either 'corner' \(mirrored\) or 'left' and 'right'",
+        ),
+        (
+            'left = "macpherson.urdf"\nright = "macpherson.urdf"\n',
+            r"the left corner \(.*macpherson.urdf\) is not a left",
+        ),
+        ('corner = "nothing.toml"\n', r"no such file"),
+        (
+            'corner = "macpherson.hardpoints.toml"\n' + BAR,
+            r"exactly one of torsion_rate_Nm_per_deg or diameter_mm \(got neither\)",
+        ),
+        (
+            'corner = "macpherson.hardpoints.toml"\n' + BAR + "torsion_rate_Nm_per_deg = -3\n",
+            r"torsion_rate_Nm_per_deg = -3 must be a positive number",
+        ),
+        (
+            'corner = "macpherson.hardpoints.toml"\n'
+            + BAR.replace('"lower_arm"', '"lower_arn"')
+            + "torsion_rate_Nm_per_deg = 3\n",
+            r"link = 'lower_arn' is not a moving link of the corner \(valid: .*lower_arm",
+        ),
+        (
+            'corner = "macpherson.hardpoints.toml"\n'
+            + BAR.replace("[1250.0, 420.0, 150.0]", "[1250.0, 420.0]")
+            + "torsion_rate_Nm_per_deg = 3\n",
+            r"pivot = \[1250.0, 420.0\] must be three numbers",
+        ),
+        (
+            'corner = "macpherson.hardpoints.toml"\n'
+            + BAR.replace("[1040.0, 590.0, 150.0]", "[1040.0, 590.0, -18.0]")
+            .replace("[1040.0, 600.0, -18.0]", "[1040.0, 600.0, -118.0]")
+            .replace("[1250.0, 420.0, 150.0]", "[1250.0, 420.0, -18.0]")
+            + "torsion_rate_Nm_per_deg = 3\n",
+            r"",
+        ),
+        (
+            'corner = "macpherson.hardpoints.toml"\n'
+            + BAR.replace("[1040.0, 600.0, -18.0]", "[1300.0, 600.0, 150.0]")
+            + "torsion_rate_Nm_per_deg = 3\n",
+            r"within 5 deg of the arm's line \(a dead point\)",
+        ),
+        (
+            'corner = "macpherson.hardpoints.toml"\n'
+            + BAR.replace("[1040.0, 600.0, -18.0]", "[1040.0, -600.0, -18.0]")
+            + "torsion_rate_Nm_per_deg = 3\n",
+            r"give the right side's points \(y > 0\)",
+        ),
+        (
+            'corner = "macpherson.hardpoints.toml"\n'
+            + BAR
+            + "torsion_rate_Nm_per_deg = 3\nactive_length_mm = 900\n",
+            r"active_length_mm applies with diameter_mm",
+        ),
+        ("corner = [\n", r"cannot read the axle file"),
+    ],
+)
+def test_axle_file_errors(tmp_path, text, match):
+    if match == "":  # a valid geometry (link vertical, arm horizontal at z = -18): loads
+        assert load_axle(_file(tmp_path, text)).bar is not None
+        return
+    with pytest.raises(FormatError, match=match):
+        load_axle(_file(tmp_path, text))
+
+
+def test_rate_from_the_bar_and_defaults(tmp_path):
+    ax = load_axle(
+        _file(tmp_path, 'corner = "macpherson.hardpoints.toml"\n' + BAR + "diameter_mm = 22\n")
+    )
+    # active length default: the distance between the arms' planes, 2 x 590 mm; steel
+    assert ax.bar.rate == pytest.approx(steel_rate(0.022, 1.18))
+    assert ax.bar.rate == pytest.approx(79.3e9 * math.pi * 0.022**4 / 32 / 1.18)
+    assert load_axle(_file(tmp_path, 'corner = "macpherson.hardpoints.toml"\n')).bar is None
+
+
+def test_left_and_right_descriptions(tmp_path):
+    from macpherson.description.hardpoints import load_hardpoints
+    from macpherson.description.templates import build_urdf
+    from macpherson.description.writer import table_toml
+    from macpherson.resources import bundled
+
+    right = load_hardpoints(bundled("macpherson.hardpoints.toml"))
+    # a left corner table as `corner`: mirrored to the right one
+    (tmp_path / "l.hardpoints.toml").write_text(table_toml(right.mirrored()))
+    ax = load_axle(_file(tmp_path, 'corner = "l.hardpoints.toml"\n'))
+    assert ax.left.wheel.side == -1 and ax.right.wheel.side == 1
+    # two separate descriptions, URDF for the left one
+    (tmp_path / "l.urdf").write_text(build_urdf(right.mirrored()))
+    ax2 = load_axle(
+        _file(
+            tmp_path,
+            'left = "l.urdf"\nright = "macpherson.urdf"\n' + BAR + "torsion_rate_Nm_per_deg = 20\n",
+        )
+    )
+    am = build_axle(ax2, mode="kinematic")
+    assert am.left.side == -1 and am.right.side == 1 and am.has_bar
+    st = __import__("macpherson.axle.solve", fromlist=["AxleSolver"]).AxleSolver(am).solve(0.0, 0.0)
+    assert st.tau == pytest.approx(0.0, abs=1e-9) and st.left.phi == pytest.approx(0.0, abs=1e-9)
+    swapped = 'left = "macpherson.urdf"\nright = "l.urdf"\n'
+    with pytest.raises(FormatError, match=r"the left corner .* is not a left"):
+        load_axle(_file(tmp_path, swapped))
