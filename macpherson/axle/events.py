@@ -34,6 +34,7 @@ from macpherson.characteristics.features import (
 )
 from macpherson.characteristics.registry import CHARACTERISTICS
 from macpherson.elements.anti_roll_bar import arm_angle_derivatives
+from macpherson.events.loads import LOAD_KINDS, load_array
 from macpherson.exceptions import ConvergenceError, ModelError
 from macpherson.solve.sweep import json_number, position_values
 from reliability.results import freeze_fields
@@ -41,7 +42,9 @@ from reliability.results import freeze_fields
 __all__ = [
     "AXLE_KEYS",
     "EVENTS",
+    "STEER_KEYS",
     "AxleEvent",
+    "ackermann",
     "axle_event",
     "axle_values",
     "design_half_tracks",
@@ -54,7 +57,25 @@ EVENTS = {
     "opposite": "travel_mm",
     "single": "travel_mm",
     "roll": "roll_deg",
+    "steer": "rack_travel_mm",
+    "load": "load_N",
 }
+#: Factor from SI to each abscissa key's unit.
+_ABSCISSA = {
+    "travel_mm": 1e3,
+    "rack_travel_mm": 1e3,
+    "roll_deg": 180.0 / math.pi,
+    "load_N": 1.0,
+    "load_Nm": 1.0,
+}
+#: Keys of the steer event only (units in the names).
+STEER_KEYS = (
+    "steer_left_deg",
+    "steer_right_deg",
+    "ackermann_ideal_inner_deg",
+    "ackermann_error_deg",
+    "ackermann_percent",
+)
 _DEG = 180.0 / math.pi
 #: Axle keys: name -> factor from SI to the unit in the name.
 AXLE_KEYS = {
@@ -118,7 +139,7 @@ class AxleEvent:
 
     def to_dict(self) -> dict:
         """The JSON layout (docs/kc-events.md)."""
-        factor = 1e3 if self.abscissa == "travel_mm" else _DEG
+        factor = _ABSCISSA[self.abscissa]
         out: dict = {
             "kind": "axle",
             "event": self.event,
@@ -221,6 +242,7 @@ def axle_values(
             cs.d_travel[None],
             cs.jw[None],
             vehicle=am.spec.vehicle,
+            loads=st.loads,
             overrides=ov,
         )
         vals.append({n: float(a[0]) for n, a in v.items()})
@@ -333,6 +355,8 @@ def axle_event(
     values: np.ndarray,
     *,
     side: str = "left",
+    travel: float = 0.0,
+    load: str = "lateral",
     options=None,
 ) -> AxleEvent:
     """Run an axle event (see the module docstring).
@@ -342,8 +366,13 @@ def axle_event(
         event: One of :data:`EVENTS`.
         values: The abscissa, SI: wheel travel [m] (``parallel``: both; ``opposite``: the
             left wheel's, the right one at minus it; ``single``: the moving wheel's) or the
-            roll angle [rad] (``roll``).
+            roll angle [rad] (``roll``) or the rack travel [m] (``steer``: along the right
+            corner's rack axis, +y for the bundled axles: to the right).
         side: ``single``: the moving wheel (``left`` or ``right``).
+            ``load``: the load on each wheel [N or N m], ISO signs
+            (:mod:`macpherson.events.loads`), the same on both.
+        travel: ``steer``, ``load``: both wheels' travel, held [m].
+        load: ``load``: one of :data:`~macpherson.events.loads.LOAD_KINDS`.
         options: Newton's rules for the corners (:class:`~macpherson.solve.newton.NewtonOptions`).
 
     Raises:
@@ -352,6 +381,8 @@ def axle_event(
     """
     if event not in EVENTS:
         raise ModelError(f"event '{event}' is not one of {', '.join(EVENTS)}")
+    if event == "load" and load not in LOAD_KINDS:
+        raise ModelError(f"load kind '{load}' is not one of {', '.join(LOAD_KINDS)}")
     if side not in ("left", "right"):
         raise ModelError(f"side '{side}' must be 'left' or 'right'")
     values = np.asarray(values, float)
@@ -368,6 +399,10 @@ def axle_event(
         for i in branch:
             if event == "roll":
                 states[i], h = _roll_state(solver, float(values[i]), h, half, load0)
+            elif event == "steer":
+                states[i] = solver.solve(travel, travel, rack=float(values[i]))
+            elif event == "load":
+                states[i] = solver.solve(travel, travel, loads=load_array(load, float(values[i])))
             else:
                 states[i] = solver.solve(*_travels(event, float(values[i]), side))
     rows = [axle_values(am, st, half) for st in states]
@@ -375,5 +410,44 @@ def axle_event(
     axle = {k: np.array([r[0][k] for r in rows]) for k in keys}
     left = {n: np.array([r[1][0][n] for r in rows]) for n in rows[0][1][0]}
     right = {n: np.array([r[1][1][n] for r in rows]) for n in rows[0][1][1]}
-    travel = np.array([st.travel for st in states])
-    return AxleEvent(event, am.mode, EVENTS[event], values, travel, left, right, axle)
+    if event == "steer":
+        ref = solver.solve(travel, travel, restart=True) if travel != 0.0 else st0
+        ref_l, ref_r = axle_values(am, ref, half)[1]
+        steer_l = -(left["toe"] - ref_l["toe"])  # steer positive to the left (ISO 8855)
+        steer_r = right["toe"] - ref_r["toe"]
+        ideal, err, pct = ackermann(steer_l, steer_r, sum(half), am.spec.vehicle.wheelbase)
+        axle.update(
+            {
+                "steer_left_deg": steer_l * _DEG,
+                "steer_right_deg": steer_r * _DEG,
+                "ackermann_ideal_inner_deg": ideal * _DEG,
+                "ackermann_error_deg": err * _DEG,
+                "ackermann_percent": pct,
+            }
+        )
+    tr = np.array([st.travel for st in states])
+    key = "load_Nm" if event == "load" and load == "aligning" else EVENTS[event]
+    return AxleEvent(event, am.mode, key, values, tr, left, right, axle)
+
+
+def ackermann(
+    steer_left: np.ndarray, steer_right: np.ndarray, track: float, wheelbase: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """True Ackermann from both wheels' steer angles [rad] (positive to the left): the
+    ideal inner angle for the outer wheel's angle (``cot(outer) - cot(inner) = track /
+    wheelbase``), the inner wheel's error from it and the Ackermann percentage
+    ``(inner - outer) / (ideal - outer) x 100``, all as magnitudes of the turn (the inner
+    wheel is the left one in a left turn); NaN without steer.
+
+    Args:
+        steer_left, steer_right: Road-wheel steer angles (n,) [rad].
+        track: Contact-patch track [m]; wheelbase: [m].
+    """
+    left_turn = steer_left + steer_right > 0.0
+    inner = np.where(left_turn, steer_left, -steer_right)
+    outer = np.where(left_turn, steer_right, -steer_left)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ideal = np.arctan(wheelbase / (wheelbase / np.tan(outer) - track))
+        ideal = np.where(outer > 1e-9, ideal, np.nan)
+        pct = (inner - outer) / (ideal - outer) * 100.0
+    return ideal, inner - ideal, pct

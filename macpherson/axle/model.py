@@ -21,7 +21,7 @@ from macpherson.elements.anti_roll_bar import ArbLinkSpec, arm_angle
 from macpherson.exceptions import ModelError
 from macpherson.model.model import SuspensionModel, build_model
 
-__all__ = ["AxleModel", "BarSide", "bar_sides", "build_axle"]
+__all__ = ["AxleModel", "BarSide", "bar_sides", "build_axle", "shared_rack"]
 
 _MIRROR = np.array([1.0, -1.0, 1.0])
 
@@ -51,6 +51,9 @@ class AxleModel:
         left, right: The corners' models (with the bar's drop link when there is a bar).
         bar_rate: Torsion rate of the bar [N m/rad] (0 without a bar).
         sides: ``(left, right)`` arm geometry, or None without a bar.
+        rack: The shared rack: ``((q index, factor) left, (q index, factor) right)``, each
+            corner's rack coordinate per unit of rack travel (along the right corner's rack
+            axis), or None when the corners have no rack.
     """
 
     spec: AxleSpec
@@ -59,6 +62,7 @@ class AxleModel:
     right: SuspensionModel
     bar_rate: float
     sides: tuple[BarSide, BarSide] | None
+    rack: tuple[tuple[int, float], tuple[int, float]] | None = None
 
     @property
     def corners(self) -> tuple[SuspensionModel, SuspensionModel]:
@@ -138,4 +142,39 @@ def build_axle(spec: AxleSpec, *, mode: str = "compliant", bar: bool = True) -> 
         entry = _with_link(sm0, spec.bar.link, sides[k])
         models.append(build_model(replace(cs, elements=(*cs.elements, entry)), mode=mode))
     rate = spec.bar.rate if sides is not None else 0.0
-    return AxleModel(spec, mode, models[0], models[1], rate, sides)
+    return AxleModel(spec, mode, models[0], models[1], rate, sides, shared_rack(spec, *models))
+
+
+def _rack_axis(sm: SuspensionModel) -> tuple[int, np.ndarray]:
+    jm = sm.model.joints[sm.model.getJointId(sm.spec.rack)]
+    data = sm.model.createData()
+    jac = pin.computeJointJacobians(sm.model, data, sm.q0)
+    axis = np.reshape(jac, (6, sm.nv))[:3, jm.idx_v]
+    return jm.idx_q, axis / np.linalg.norm(axis)
+
+
+def shared_rack(
+    spec: AxleSpec, left: SuspensionModel, right: SuspensionModel
+) -> tuple[tuple[int, float], tuple[int, float]] | None:
+    """One rack for both corners: each corner's rack coordinate per unit of rack travel
+    along the right corner's rack axis (None when neither corner has a rack).
+
+    Raises:
+        ModelError: one corner has a rack and the other not, or the racks are not parallel
+            (one rigid rack cannot drive both).
+    """
+    has = (left.spec.rack is not None, right.spec.rack is not None)
+    if not any(has):
+        return None
+    if not all(has):
+        which = "left" if has[0] else "right"
+        raise ModelError(f"{spec.path}: only the {which} corner has a <sus:rack>")
+    (iq_l, u_l), (iq_r, u_r) = _rack_axis(left), _rack_axis(right)
+    dot = float(u_l @ u_r)
+    if abs(dot) < 1.0 - 1e-9:
+        raise ModelError(
+            f"{spec.path}: the corners' racks are not parallel (angle "
+            f"{np.degrees(np.arccos(np.clip(abs(dot), -1, 1))):.3g} deg): one rack cannot "
+            "drive both"
+        )
+    return (iq_l, float(np.sign(dot))), (iq_r, 1.0)

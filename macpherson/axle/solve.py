@@ -32,7 +32,7 @@ import pinocchio as pin
 
 from macpherson.axle.model import AxleModel
 from macpherson.characteristics.features import feature_jacobian
-from macpherson.exceptions import ConvergenceError
+from macpherson.exceptions import ConvergenceError, ModelError
 from macpherson.model.model import SuspensionData, SuspensionModel
 from macpherson.solve.equilibrium import (
     Equilibrium,
@@ -102,17 +102,27 @@ def solve_corner(
     tau: float,
     *,
     start: tuple[np.ndarray, np.ndarray] | None = None,
+    rack: tuple[int, float] | None = None,
+    loads: np.ndarray | None = None,
     options: NewtonOptions | None = None,
 ) -> CornerState:
-    """Solve one corner at ``travel`` [m] under bar torque ``tau`` [N m] and differentiate.
+    """Solve one corner at ``travel`` [m] under bar torque ``tau`` [N m] and differentiate
+    (``start``: the starting ``(q, lam)``; ``rack``: ``(q index, value)`` of the held rack
+    coordinate; ``loads``: external wheel loads, as for
+    :func:`~macpherson.solve.assembly.assemble`).
 
     Raises:
         AssemblyError: as :func:`~macpherson.solve.equilibrium.solve_equilibrium`.
     """
     ov = _overrides(sm, tau)
-    q, lam = (None, None) if start is None else start
-    eq = solve_equilibrium(sm, sd, travel, q=q, lam=lam, z_design=z0, overrides=ov, options=options)
-    ev = evaluate(sm, sd, eq.q, eq.lam, z0 + travel, overrides=ov)
+    q, lam = (sm.q0.copy(), None) if start is None else start
+    if rack is not None:  # the held rack coordinate
+        q = np.array(q, float)
+        q[rack[0]] = rack[1]
+    eq = solve_equilibrium(
+        sm, sd, travel, q=q, lam=lam, z_design=z0, loads=loads, overrides=ov, options=options
+    )
+    ev = evaluate(sm, sd, eq.q, eq.lam, z0 + travel, loads=loads, overrides=ov)
     factorize(sm, sd, ev, travel=travel)
     na, m = sm.n_active, sm.n_constraints
     e_rhs = np.zeros(na + m)
@@ -131,6 +141,7 @@ def solve_corner(
             eq.lam,
             z0 + travel,
             tangent=False,
+            loads=loads,
             overrides={"arb_link": np.array([tau + 1.0])},
         ).residual
         grad = (r1 - ev.residual)[sm.active]  # dR/dtau = d phi/dq (linear in tau)
@@ -169,18 +180,22 @@ class AxleState:
 
     Attributes:
         travel: ``(s_L, s_R)`` [m].
+        rack: Rack travel [m] (along the right corner's rack axis; 0 without a rack).
         tau: Bar torque [N m] (``k_t (phi_L - phi_R)``; 0 without a bar).
         left, right: The corners' states.
         iterations: Outer Newton iterations on the bar torque.
         residual: ``|g(tau)|`` at the solution [N m].
+        loads: The external wheel loads on both wheels (2, 6), or None.
     """
 
     travel: tuple[float, float]
+    rack: float
     tau: float
     left: CornerState
     right: CornerState
     iterations: int
     residual: float
+    loads: np.ndarray | None = None
 
     @property
     def corners(self) -> tuple[CornerState, CornerState]:
@@ -222,16 +237,32 @@ class AxleSolver:
         self.options = replace(opt, check_singular=False)
         self.last: AxleState | None = None
 
-    def _corners(self, s, tau, starts):
+    def _corners(self, s, tau, starts, rack, loads):
+        racks = (None, None)
+        if self.am.rack is not None:
+            racks = tuple((iq, f * rack) for iq, f in self.am.rack)
         return tuple(
-            solve_corner(sm, sd, z0, float(si), ti, start=st, options=self.options)
-            for sm, sd, z0, si, ti, st in zip(
-                self.am.corners, self.data, self.z0, s, (tau, -tau), starts, strict=True
+            solve_corner(
+                sm, sd, z0, float(si), ti, start=st, rack=rk, loads=loads, options=self.options
+            )
+            for sm, sd, z0, si, ti, st, rk in zip(
+                self.am.corners, self.data, self.z0, s, (tau, -tau), starts, racks, strict=True
             )
         )
 
-    def solve(self, s_left: float, s_right: float, *, restart: bool = False) -> AxleState:
-        """The axle's equilibrium at wheel travels ``s_left``, ``s_right`` [m].
+    def solve(
+        self,
+        s_left: float,
+        s_right: float,
+        *,
+        rack: float = 0.0,
+        loads: np.ndarray | None = None,
+        restart: bool = False,
+    ) -> AxleState:
+        """The axle's equilibrium at wheel travels ``s_left``, ``s_right`` [m] and rack
+        travel ``rack`` [m] (held; along the right corner's rack axis), with the same
+        external ``loads`` (2, 6) on both wheels (world: the same direction on both, see
+        :func:`~macpherson.events.loads.load_array`).
 
         Raises:
             AssemblyError: a corner cannot reach its position; ConvergenceError: the bar
@@ -253,7 +284,9 @@ class AxleSolver:
                     self.am.corners, last.corners, ds, (1.0, -1.0), strict=True
                 )
             )
-        cl, cr = self._corners(s, tau, starts)
+        if rack != 0.0 and self.am.rack is None:
+            raise ModelError(f"{self.am.spec.path}: the corners have no rack to steer")
+        cl, cr = self._corners(s, tau, starts, rack, loads)
         it, g = 0, 0.0
         if self.am.has_bar:
             for it in range(1, MAX_OUTER + 1):  # noqa: B007 - the count is reported
@@ -266,13 +299,13 @@ class AxleSolver:
                     _predict(self.am.left, cl, 0.0, step),
                     _predict(self.am.right, cr, 0.0, -step),
                 )
-                cl, cr = self._corners(s, tau, starts)
+                cl, cr = self._corners(s, tau, starts, rack, loads)
             else:
                 raise ConvergenceError(
                     f"bar torque did not converge (|g| = {abs(g):.3g} N m)",
                     travel=s[0],
                     iterations=it,
                 )
-        st = AxleState(s, float(tau), cl, cr, it, float(abs(g)))
+        st = AxleState(s, float(rack), float(tau), cl, cr, it, float(abs(g)), loads)
         self.last = st
         return st

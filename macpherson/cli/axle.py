@@ -1,7 +1,9 @@
 """``macpherson axle``: axle-level K&C events (both corners, the anti-roll bar, body fixed).
 
 Events (docs/kc-events.md): ``parallel``, ``opposite`` (left +s, right -s), ``single``
-(``--side``), over ``--travel`` [mm]; ``roll`` over ``--roll`` [deg] at constant axle load.
+(``--side``), over ``--travel`` [mm]; ``roll`` over ``--roll`` [deg] at constant axle load;
+``steer`` over ``--rack`` [mm]; ``load`` (one of ``--lateral``, ``--longitudinal``,
+``--aligning``, ``--vertical`` [kN, kN m], ISO signs, the same load on both wheels).
 """
 
 from __future__ import annotations
@@ -10,8 +12,9 @@ import argparse
 
 import numpy as np
 
-from macpherson.cli.args import add_output, add_travel_args, print_warnings
+from macpherson.cli.args import add_output, add_travel_args, finite_float, print_warnings
 from macpherson.cli.tables import print_table
+from macpherson.exceptions import ModelError
 from macpherson.output.io import write_csv, write_json
 from macpherson.solve.sweep import travel_grid
 
@@ -40,11 +43,30 @@ def _degrees(text: str) -> np.ndarray:
         raise argparse.ArgumentTypeError(msg) from None
 
 
+def _grid(text: str) -> np.ndarray:
+    """argparse type: ``FROM:TO:STEP`` in the option's own unit (returned as given)."""
+    try:
+        return travel_grid(text) * 1e3
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).replace(" in mm", "")) from None
+
+
+#: The load options of the load event: (option, load kind, factor to SI, unit).
+_LOADS = (
+    ("--lateral", "lateral", 1e3, "kN, ISO: + to the left"),
+    ("--longitudinal", "longitudinal", 1e3, "kN, ISO: + forward (traction), - braking"),
+    ("--aligning", "aligning", 1e3, "kN m, ISO: + turns the wheels to the left"),
+    ("--vertical", "vertical", 1e3, "kN, + upward"),
+)
+
+
 def add_axle_parser(sub) -> argparse.ArgumentParser:
     """Add the ``axle`` subcommand to the subparsers ``sub``."""
     from macpherson.axle.events import EVENTS
 
-    p = sub.add_parser("axle", help="axle K&C events: parallel, opposite, single, roll")
+    p = sub.add_parser(
+        "axle", help="axle K&C events: parallel, opposite, single, roll, steer, load"
+    )
     p.add_argument(
         "axle",
         nargs="?",
@@ -67,6 +89,29 @@ def add_axle_parser(sub) -> argparse.ArgumentParser:
         default="left",
         help="the moving wheel of the single event (default left)",
     )
+    p.add_argument(
+        "--rack",
+        type=_grid,
+        default=_grid("-40:40:5"),
+        metavar="FROM:TO:STEP",
+        help="rack travel [mm] of the steer event, along the right corner's rack axis "
+        "(default -40:40:5)",
+    )
+    p.add_argument(
+        "--at",
+        type=finite_float,
+        default=0.0,
+        metavar="MM",
+        help="steer and load events: both wheels' travel, held [mm] (default 0)",
+    )
+    for flag, _, _, unit in _LOADS:
+        p.add_argument(
+            flag,
+            type=_grid,
+            default=None,
+            metavar="FROM:TO:STEP",
+            help=f"load event: this load on both wheels [{unit}]",
+        )
     p.add_argument("--no-arb", action="store_true", help="remove the anti-roll bar")
     add_output(p, "--json", help="write the event as JSON (docs/kc-events.md)")
     add_output(p, "--csv", help="write the event as CSV (left_/right_ columns, axle keys)")
@@ -82,8 +127,23 @@ def _cmd_axle(args: argparse.Namespace) -> int:
     spec = load_axle(args.axle)
     mode = "kinematic" if args.kinematic else "compliant"
     am = build_axle(spec, mode=mode, bar=not args.no_arb)
-    values = args.roll if args.event == "roll" else args.travel
-    ev = axle_event(am, args.event, values, side=args.side)
+    kind = "lateral"
+    if args.event == "roll":
+        values = args.roll
+    elif args.event == "steer":
+        values = args.rack * 1e-3
+    elif args.event == "load":
+        given = [(k, f) for flag, k, f, _ in _LOADS if getattr(args, flag[2:]) is not None]
+        if len(given) != 1:
+            raise ModelError(
+                "the load event needs exactly one of --lateral, --longitudinal, --aligning, "
+                f"--vertical (got {len(given)})"
+            )
+        kind, factor = given[0]
+        values = getattr(args, kind) * factor
+    else:
+        values = args.travel
+    ev = axle_event(am, args.event, values, side=args.side, travel=args.at * 1e-3, load=kind)
     print_warnings("axle", ev.warnings)
     wrote = []
     if args.json is not None:
@@ -99,7 +159,12 @@ def _cmd_axle(args: argparse.Namespace) -> int:
     )
     d = ev.to_dict()
     key = ev.abscissa
-    cols = [key] + [k for k in _SHOWN if k != key]
+    shown = _SHOWN + (
+        ("steer_left_deg", "steer_right_deg", "ackermann_error_deg")
+        if args.event == "steer"
+        else ()
+    )
+    cols = [key] + [k for k in shown if k != key]
     rows = [["-" if d[k][i] is None else f"{d[k][i]:.3f}" for k in cols] for i in range(ev.x.size)]
     print_table(cols, rows)
     for path in wrote:

@@ -221,6 +221,7 @@ def position_values(
     *,
     vehicle=None,
     rates: tuple[np.ndarray, np.ndarray] | None = None,
+    loads: np.ndarray | None = None,
     overrides: dict | None = None,
 ) -> tuple[dict[str, np.ndarray], np.ndarray, tuple[np.ndarray, np.ndarray]]:
     """Every characteristic (n,) of n solved positions, SI (what a sweep reports).
@@ -232,8 +233,8 @@ def position_values(
             the imposed travel (n, n_active + m) (KKT solve with ``e``, last row).
         jw: WORLD Jacobians (n, 6, nv) at the positions.
         vehicle: Vehicle parameters of the instant-screw characteristics.
-        rates, overrides: Bushing rates and element inputs of the equilibria (see
-            :func:`~macpherson.solve.assembly.assemble`).
+        rates, loads, overrides: Bushing rates, external wheel loads and element inputs of
+            the equilibria (see :func:`~macpherson.solve.assembly.assemble`).
 
     Returns:
         The values, the feature vectors (n, 18) and the used joints' placements ``(rot, tr)``.
@@ -252,7 +253,9 @@ def position_values(
     values.update(screw_arrays(sm, x, twists, rate, vehicle))
     if sm.steer_mode == "instantaneous":
         values.update(
-            instantaneous_values(sm, sd, q, lam, x, ctx, rates=rates, overrides=overrides)
+            instantaneous_values(
+                sm, sd, q, lam, x, ctx, rates=rates, loads=loads, overrides=overrides
+            )
         )
     return values, x, (rot, tr)
 

@@ -238,3 +238,57 @@ def test_json_layout(axle):
     )
     r = axle_event(am, "roll", np.radians([0.0, 1.0])).to_dict()
     assert r["abscissa"] == "roll_deg" and r["roll_deg"] == pytest.approx([0.0, 1.0])
+
+
+def test_steer_ackermann_from_both_wheels(axle):
+    from macpherson.events.steering import steering_sweep
+
+    am = build_axle(axle, mode="kinematic")
+    rack = np.array([-0.03, 0.0, 0.015, 0.03])
+    ev = axle_event(am, "steer", rack)
+    ref = steering_sweep(am.right, np.array([-0.03, 0.0, 0.03]), vehicle=axle.vehicle)
+    # the right wheel's steer angle is the single corner's; the left wheel's, mirrored
+    assert ev.axle["steer_right_deg"][[0, 1, 3]] == pytest.approx(np.degrees(ref.steer), abs=1e-9)
+    assert ev.axle["steer_left_deg"][0] == pytest.approx(-np.degrees(ref.steer[2]), abs=1e-9)
+    # true Ackermann from both wheels against the single corner's mirrored inner wheel
+    assert ev.axle["ackermann_error_deg"][3] == pytest.approx(
+        np.degrees(ref.ackermann_error[2]), abs=1e-9
+    )
+    assert ev.axle["ackermann_percent"][3] == pytest.approx(ref.ackermann_percent[2], rel=1e-9)
+    assert ev.axle["ackermann_error_deg"][0] == pytest.approx(
+        ev.axle["ackermann_error_deg"][3], abs=1e-9
+    )
+    assert np.isnan(ev.axle["ackermann_error_deg"][1])
+    d = ev.to_dict()
+    assert d["abscissa"] == "rack_travel_mm" and d["rack_travel_mm"] == pytest.approx(rack * 1e3)
+
+
+def test_static_loads_on_both_patches(axle):
+    from macpherson.events.loads import load_sweep
+
+    f = np.array([-2000.0, 0.0, 2000.0])
+    bare = build_axle(axle, mode="compliant", bar=False)
+    ev = axle_event(bare, "load", f, load="lateral")
+    for sm, vals in ((bare.right, ev.right), (bare.left, ev.left)):
+        ref = load_sweep(sm, "lateral", f)
+        assert np.allclose(vals["toe"], ref.values["toe"], atol=1e-12)
+        assert np.allclose(vals["wheel_load"], ref.values["wheel_load"], rtol=1e-9)
+    am = build_axle(axle, mode="compliant")
+    ev2 = axle_event(am, "load", f, load="aligning")
+    assert ev2.to_dict()["abscissa"] == "load_Nm"
+    ev3 = axle_event(am, "load", f, load="lateral")
+    assert abs(ev3.axle["bar_torque_Nm"][2]) > 0.1  # the loaded arms twist the bar
+
+
+def test_event_errors(axle):
+    from macpherson.exceptions import ModelError
+
+    am = build_axle(axle, mode="kinematic", bar=False)
+    with pytest.raises(ModelError, match=r"event 'bounce' is not one of parallel, opposite"):
+        axle_event(am, "bounce", S)
+    with pytest.raises(ModelError, match=r"side 'middle' must be 'left' or 'right'"):
+        axle_event(am, "single", S, side="middle")
+    with pytest.raises(ModelError, match=r"load kind 'twist' is not one of lateral"):
+        axle_event(am, "load", S, load="twist")
+    with pytest.raises(ModelError, match=r"must be finite numbers"):
+        axle_event(am, "parallel", np.array([np.nan]))

@@ -60,3 +60,22 @@ def test_axle_bad_input_is_one_line_exit_2(tmp_path, capsys):
         assert exc.value.code == 2
     err = capsys.readouterr().err
     assert "argument --roll: roll angles 'a:b:c' is not FROM:TO:STEP in deg" in err
+
+
+def test_axle_steer_and_load_events(tmp_path):
+    js = tmp_path / "s.json"
+    assert (
+        main(["axle", "--event", "steer", "--kinematic", "--rack", "-10:10:10", "--json", str(js)])
+        == 0
+    )
+    d = json.loads(js.read_text())
+    assert d["abscissa"] == "rack_travel_mm" and d["ackermann_error_deg"][1] is None
+    assert main(["axle", "--event", "load", "--lateral", "-1:1:1", "--json", str(js)]) == 0
+    d = json.loads(js.read_text())
+    assert d["abscissa"] == "load_N" and d["load_N"] == [-1000.0, 0.0, 1000.0]
+
+
+def test_axle_load_needs_one_load(capsys):
+    assert main(["axle", "--event", "load"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "exactly one of --lateral" in err[0]
