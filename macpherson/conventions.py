@@ -23,6 +23,20 @@ trail         mechanical (caster) trail: ground-plane longitudinal distance from
 The contact patch centre is the lowest point of the wheel's mid-plane circle of radius
 ``tyre_radius`` about the wheel centre; the ground is the horizontal plane through it.
 
+Axle keys (:mod:`macpherson.axle`; both wheels, each with its own side's signs above, so a
+mirrored axle has equal left and right toe and camber in parallel travel):
+
+================  ===========================================================================
+total_toe         left toe + right toe (toe-in positive each side).
+cross_camber      left camber - right camber (``cross_caster`` likewise).
+roll angle        ``atan((s_R - s_L) / (t_L + t_R))``, ``s`` the wheel travels, ``t`` the
+                  design half tracks: **positive when the body rolls right side down** (the
+                  right wheel in bump relative to the body, as in a left-hand turn).
+roll moment       ``t_R F_R - t_L F_L`` of the wheel loads at the design pad positions:
+                  positive resisting a positive roll.
+road-wheel steer  ``side (toe - toe at rack 0)``: **positive to the left** (ISO 8855).
+================  ===========================================================================
+
 The formulas work on arrays (a leading axis over positions) and on complex numbers, so
 that their derivatives can be taken exactly by the complex-step method
 (:mod:`macpherson.characteristics.features`).
@@ -47,6 +61,11 @@ __all__ = [
     "trail",
     "scrub_radius_iso",
     "trail_iso",
+    "total_toe",
+    "cross",
+    "roll_angle",
+    "roll_moment",
+    "road_wheel_steer",
 ]
 
 AXES = "x rearward, y outboard (right wheel), z up"
@@ -152,3 +171,31 @@ def trail_iso(contact: np.ndarray, axis_ground: np.ndarray, spin: np.ndarray, si
     d = axis_ground - contact
     head, _ = _ground_axes(spin, side)
     return d[..., 0] * head[0] + d[..., 1] * head[1]
+
+
+def total_toe(toe_left, toe_right):
+    """Total toe of an axle [rad]: the sum of both wheels' toe (toe-in positive each side)."""
+    return toe_left + toe_right
+
+
+def cross(left, right):
+    """Cross value of an axle (cross camber, cross caster): left minus right."""
+    return left - right
+
+
+def roll_angle(s_left, s_right, t_left, t_right):
+    """Body roll angle [rad] of wheel travels ``s`` [m] with half tracks ``t`` [m]: positive
+    when the body rolls right side down (the right wheel in bump relative to the body)."""
+    return np.arctan2(s_right - s_left, t_left + t_right)
+
+
+def roll_moment(f_left, f_right, t_left, t_right):
+    """Roll moment [N m] of the wheel loads ``f`` [N] about the centre line at the half
+    tracks ``t`` [m]: positive resisting a positive roll angle."""
+    return t_right * f_right - t_left * f_left
+
+
+def road_wheel_steer(toe, toe0, side: int):
+    """Road-wheel steer angle [rad] from the toe and its value at rack 0: positive to the
+    left (ISO 8855), for either side."""
+    return side * (toe - toe0)

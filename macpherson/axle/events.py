@@ -250,7 +250,7 @@ def axle_values(
         grads.append(geometric_gradients(x[0], feature_context(sm, sd)))
     lv, rv = vals
     s_l, s_r = st.travel
-    theta = math.atan2(s_r - s_l, t_l + t_r)
+    theta = float(cv.roll_angle(s_l, s_r, t_l, t_r))
     sec2 = 1.0 / math.cos(theta) ** 2
     dtau, jac = coupled_jacobian(st, k)
     col = jac.sum(axis=0)
@@ -258,7 +258,7 @@ def axle_values(
     ds = np.array([dh - t_l * sec2, dh + t_r * sec2])  # d(s_L, s_R)/d theta on the roll path
     d_tau = float(dtau @ ds)
     d_f = jac @ ds
-    stiff = t_r * d_f[1] - t_l * d_f[0]
+    stiff = cv.roll_moment(d_f[0], d_f[1], t_l, t_r)  # d(roll moment)/d(theta)
     lf, rt = st.left, st.right
     bar_share = t_r * (-rt.b * d_tau) - t_l * (lf.b * d_tau)
     springs = 0.0
@@ -293,7 +293,7 @@ def axle_values(
         "roll_deg": theta,
         "heave_mm": (s_l * t_r + s_r * t_l) / (t_l + t_r),
         "total_wheel_load_N": lf.load + rt.load,
-        "roll_moment_Nm": t_r * rt.load - t_l * lf.load,
+        "roll_moment_Nm": cv.roll_moment(lf.load, rt.load, t_l, t_r),
         "roll_stiffness_Nm_per_deg": stiff,
         "roll_stiffness_springs_Nm_per_deg": springs,
         "roll_stiffness_bar_Nm_per_deg": bar_share,
@@ -303,9 +303,9 @@ def axle_values(
         "roll_centre_height_mm": rc_z - ground,
         "roll_centre_lateral_mm": rc_y - yc,
         "track_change_mm": lv["half_track_change"] + rv["half_track_change"],
-        "total_toe_deg": lv["toe"] + rv["toe"],
-        "cross_camber_deg": lv["camber"] - rv["camber"],
-        "cross_caster_deg": lv.get("caster", float("nan")) - rv.get("caster", float("nan")),
+        "total_toe_deg": cv.total_toe(lv["toe"], rv["toe"]),
+        "cross_camber_deg": cv.cross(lv["camber"], rv["camber"]),
+        "cross_caster_deg": cv.cross(lv.get("caster", math.nan), rv.get("caster", math.nan)),
         "bar_torque_Nm": st.tau,
         "bar_twist_deg": lf.phi - rt.phi,
         "bar_angle_left_deg": lf.phi,
@@ -413,8 +413,8 @@ def axle_event(
     if event == "steer":
         ref = solver.solve(travel, travel, restart=True) if travel != 0.0 else st0
         ref_l, ref_r = axle_values(am, ref, half)[1]
-        steer_l = -(left["toe"] - ref_l["toe"])  # steer positive to the left (ISO 8855)
-        steer_r = right["toe"] - ref_r["toe"]
+        steer_l = cv.road_wheel_steer(left["toe"], ref_l["toe"], am.left.side)
+        steer_r = cv.road_wheel_steer(right["toe"], ref_r["toe"], am.right.side)
         ideal, err, pct = ackermann(steer_l, steer_r, sum(half), am.spec.vehicle.wheelbase)
         axle.update(
             {
