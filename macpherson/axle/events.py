@@ -36,6 +36,7 @@ from macpherson.characteristics.registry import CHARACTERISTICS
 from macpherson.elements.anti_roll_bar import arm_angle_derivatives
 from macpherson.events.loads import LOAD_KINDS, load_array
 from macpherson.exceptions import ConvergenceError, ModelError
+from macpherson.solve.physical_checks import check_sweep
 from macpherson.solve.sweep import json_number, position_values
 from reliability.results import freeze_fields
 
@@ -427,7 +428,21 @@ def axle_event(
         )
     tr = np.array([st.travel for st in states])
     key = "load_Nm" if event == "load" and load == "aligning" else EVENTS[event]
-    return AxleEvent(event, am.mode, key, values, tr, left, right, axle)
+    warnings = []
+    for i, (name, sm, vals) in enumerate((("left", am.left, left), ("right", am.right, right))):
+        c0 = st0.corners[i]
+        found = check_sweep(
+            sm,
+            tr[:, i],
+            np.array([st.corners[i].eq.q for st in states]),
+            np.array([st.corners[i].eq.lam for st in states]),
+            vals["wheel_rate"],
+            design_q=c0.eq.q,
+            design_lam=c0.eq.lam,
+            design_rate=c0.a,
+        )
+        warnings += [f"{name} wheel: {w}" for w in found]
+    return AxleEvent(event, am.mode, key, values, tr, left, right, axle, tuple(warnings))
 
 
 def ackermann(

@@ -292,3 +292,15 @@ def test_event_errors(axle):
         axle_event(am, "load", S, load="twist")
     with pytest.raises(ModelError, match=r"must be finite numbers"):
         axle_event(am, "parallel", np.array([np.nan]))
+
+
+def test_impossible_positions_are_warned_as_the_sweep_does(axle):
+    am = build_axle(axle, mode="kinematic", bar=False)
+    travel = np.array([-0.1, 0.0, 0.15])
+    ev = axle_event(am, "parallel", travel)
+    ref = sweep(am.right, travel).warnings
+    assert ref and [w for w in ev.warnings if w.startswith("right wheel: ")] == [
+        f"right wheel: {w}" for w in ref
+    ]
+    assert len(ev.warnings) == 2 * len(ref)
+    assert ev.to_dict()["warnings"] == list(ev.warnings)
