@@ -27,6 +27,7 @@ def test_registered_kinds_and_the_kernel():
         "drive",
         "bushing",
         "kinematic_lock",
+        "arb_link",
     ]
     sm = mp.build_model(mp.parse_spec(BUNDLED))
     k = sm.kernel
