@@ -262,11 +262,12 @@ def axle_values(
     stiff = cv.roll_moment(d_f[0], d_f[1], t_l, t_r)  # d(roll moment)/d(theta)
     lf, rt = st.left, st.right
     bar_share = t_r * (-rt.b * d_tau) - t_l * (lf.b * d_tau)
-    springs = 0.0
+    spring_df = [0.0, 0.0]  # the springs' k_s (dL/ds)^2 part of each wheel's load change
     for i, (sm, cs) in enumerate(zip(am.corners, st.corners, strict=True)):
         if sm.springs and "spring_length" in grads[i]:
             mr = float(grads[i]["spring_length"] @ cs.dx_travel)
-            springs += (t_r if i else t_l) * sm.springs[0].stiffness * mr**2 * abs(ds[i])
+            spring_df[i] = sm.springs[0].stiffness * mr**2 * ds[i]
+    springs = cv.roll_moment(spring_df[0], spring_df[1], t_l, t_r)
     corner_share = stiff - bar_share
 
     def rate_of(name: str) -> tuple[float, float]:  # d(left), d(right) along the roll path

@@ -113,7 +113,11 @@ def add_axle_parser(sub) -> argparse.ArgumentParser:
             help=f"load event: this load on both wheels [{unit}]",
         )
     p.add_argument("--no-arb", action="store_true", help="remove the anti-roll bar")
-    add_output(p, "--json", help="write the event as JSON (docs/kc-events.md)")
+    add_output(
+        p,
+        "--json",
+        help="write the event as JSON (units in the keys; left/right wheels and axle keys)",
+    )
     add_output(p, "--csv", help="write the event as CSV (left_/right_ columns, axle keys)")
     p.set_defaults(func=_cmd_axle)
     return p
