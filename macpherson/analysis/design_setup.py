@@ -14,7 +14,9 @@ import numpy as np
 from scipy.special import ndtr, ndtri
 
 import reliability as rel
+from macpherson.analysis.design_form import FormConstraints
 from macpherson.analysis.study import StudyOptions, allocation_problem
+from macpherson.analysis.travel_reliability import first_order_moments
 from macpherson.analysis.variants import apply_overrides
 from macpherson.characteristics.features import CHARACTERISTICS
 from macpherson.description.design_problem import DesignProblem
@@ -115,19 +117,19 @@ class DesignSetup:
             )
         self.names = tuple(names)
         tol = self.tol0
-        if (
-            not tol.is_independent
-            or any(
-                v.distribution != "normal" or v.cpk is not None or v.sigma_rule is not None
-                for v in tol.variables
-            )
-            or tol.cpk != 1.0
-        ):
+        # MVFO's second moments of the components: standard deviations (each variable's
+        # distribution, sigma rule and capability) and linear correlation (the copula's);
+        # a mean offset (a truncation off-centre) would move the band's centre: refused
+        std, self.corr, shift = first_order_moments(tol)
+        if shift is not None:
+            i = int(np.argmax(np.abs(shift)))
             raise ModelError(
-                f"{self.label}: the design constraints use independent normal tolerances "
-                "(sigma = T / sigma_rule); this file declares correlations, distributions or "
-                "capabilities (use a plain copy of it for the design)"
+                f"{self.label}: {tol.variables[tol.components[i].variable].name}'s mean is "
+                "off its nominal (a truncation off-centre): the design constraints take "
+                "tolerances centred on the nominal"
             )
+        self._std0 = std
+        self.non_normal = tuple(v.name for v in tol.variables if v.distribution != "normal")
         for c in problem.coordinates:
             try:
                 bind_hardpoint(self.spec, c.hardpoint)
@@ -155,9 +157,8 @@ class DesignSetup:
         self.T0 = np.array([v.tolerance for v in tol.variables])
         self.weights = np.array([v.cost_weight for v in tol.variables])
         self.cm = tol.component_matrix()
-        f_c = np.array([tol.variables[c.variable].factor for c in tol.components])
-        self.comp_factor = f_c / tol.sigma_rule  # sigma_c = T_v(c) * comp_factor
         self.comp_var = np.array([c.variable for c in tol.components])
+        self.comp_factor = self._std0 / self.T0[self.comp_var]  # std_c = T_v(c) * comp_factor
         self.band = np.array([tol.limit(n).band for n in self.names])
         self.sigma_star = self.band / ndtri(0.5 * (1.0 + problem.reliability_target))
         self._cache: dict[bytes, _Eval] = {}
@@ -171,6 +172,21 @@ class DesignSetup:
                 self.cost_cap = float(res.cost_optimal)
             else:
                 self.cost_cap = float(problem.cost_cap)
+        self.form_rows = [i for i, n in enumerate(self.names) if problem.method_of(n) == "form"]
+        unknown = [n for n, _ in problem.reliability_method_of if n not in self.names]
+        if unknown:
+            raise ModelError(
+                f"{problem.path}: [reliability] method.{unknown[0]}: not a constrained "
+                f"characteristic (constrained: {', '.join(self.names)})"
+            )
+        mvfo_rows = [i for i in range(len(self.names)) if i not in self.form_rows]
+        if self.non_normal and mvfo_rows:
+            self.notes.append(
+                f"{self.label}: {', '.join(self.non_normal)} not normal: the MVFO constraints "
+                "take their standard deviations (a second-moment method: the response is "
+                'taken as normal; method = "form" uses the distributions)'
+            )
+        self.form = FormConstraints(self, self.form_rows) if self.form_rows else None
 
     # -- geometry and first-order sensitivities ----------------------------------------------
 
@@ -278,6 +294,8 @@ class DesignSetup:
         """Forget the cached evaluations."""
         self._cache.clear()
         self._cache2.clear()
+        if self.form is not None:
+            self.form.clear_cache()
 
     def evaluate(self, h: np.ndarray) -> _Eval:
         """Values and exact first-order sensitivities at ``h`` (cached)."""
@@ -313,10 +331,26 @@ class DesignSetup:
         d = exact_second_order(
             sm, sd, sw.q, sw.lam, tol, ctx, self.names, np.arange(self.n_tc), cols
         )  # (n_coordinates, n_r, n_p, n_tc) per m, at fixed tolerance-site definitions
-        # a length moves its closure point along u = p / |p| in its link: a_len = u . a_e with
-        # a_e the sensitivities along the link's axes there; a design move of the point in its
-        # link turns u: d a_len += (du/dh) . a_e, du = (I - u u^T) dp / |p|
+        for ci, hv, du in self.length_turns(ev):
+            for k in np.flatnonzero(np.any(du, axis=1)):
+                for r, n in enumerate(self.names):
+                    d[k, r, :, ci] += full[n][:, hv] @ du[k]
+        return np.einsum("krpc,kj->jrpc", d, self.L) * _MM
+
+    def length_turns(self, ev: _Eval) -> list[tuple[int, list[int], np.ndarray]]:
+        """The turn of every length tolerance's direction under the design moves: a length
+        moves its closure point along ``u = p / |p|`` in its link, ``a_len = u . a_e`` with
+        ``a_e`` the sensitivities along the link's axes there (the ``ball_clearance`` helper
+        components); a design move of the point in its link turns ``u``:
+        ``du = (I - u u^T) dp / |p|``.
+
+        Returns:
+            Per length: (its component index, the helper's component indices, ``du``
+            (n_coordinates, 3) [1/m per m of each moved coordinate]).
+        """
+        spec, _, tol, _, _, helpers, _ = ev.model
         world = design_placements(spec)
+        out = []
         for vi, hv in helpers.items():
             var = tol.variables[vi]
             cname, _, side = var.element.partition(":")
@@ -325,6 +359,7 @@ class DesignSetup:
             p = np.asarray(p, float)
             u = p / np.linalg.norm(p)
             rt = world[link].rotation.T
+            du = np.zeros((len(self.problem.coordinates), 3))
             for k, co in enumerate(self.problem.coordinates):
                 e = np.zeros(3)
                 e["xyz".index(co.axis)] = 1.0
@@ -334,12 +369,9 @@ class DesignSetup:
                         dp += rt @ e
                     elif t.startswith("child:") and spec.joint(t[6:]).child == link:
                         dp -= rt @ e
-                if not dp.any():
-                    continue
-                du = (dp - u * (u @ dp)) / np.linalg.norm(p)
-                for r, n in enumerate(self.names):
-                    d[k, r, :, var.components[0]] += full[n][:, hv] @ du
-        return np.einsum("krpc,kj->jrpc", d, self.L) * _MM
+                du[k] = (dp - u * (u @ dp)) / np.linalg.norm(p)
+            out.append((var.components[0], hv, du))
+        return out
 
     def allocation(self, h: np.ndarray) -> rel.AllocationProblem:
         """The tolerance-allocation problem (the study's) of the geometry ``h``."""
@@ -402,17 +434,23 @@ class DesignSetup:
         return f, grad, rms
 
     def variance(self, h: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``sigma^2[r, p]`` [SI^2] and the squared component terms ``(a sigma_c)^2``."""
+        """MVFO ``sigma^2[r, p] = b^T R b`` [SI^2] (``b_c = a_c std_c``, ``R`` the
+        components' linear correlation, identity if independent) and each component's
+        contribution ``b_c (R b)_c`` (n_r, n_p, n_c), which sum to it."""
         ev = self.evaluate(h)
-        sc = T[self.comp_var] * self.comp_factor
-        a = np.stack([ev.a[n] for n in self.names])  # (n_r, n_p, n_c)
-        terms = (a * sc) ** 2
+        b = np.stack([ev.a[n] for n in self.names]) * (T[self.comp_var] * self.comp_factor)
+        rb = b if self.corr is None else b @ self.corr
+        terms = b * rb
         return terms.sum(axis=-1), terms
 
     def reliability(self, h: np.ndarray, T: np.ndarray) -> np.ndarray:
-        """MVFO ``R[r, p] = 1 - 2 Phi(-b / sigma)`` (band about the nominal curve)."""
+        """``R[r, p]``: MVFO ``1 - 2 Phi(-b / sigma)`` (band about the nominal curve), FORM
+        (both tails on the full model) for the characteristics with ``method = "form"``."""
         var, _ = self.variance(h, T)
-        return 1.0 - 2.0 * ndtr(-self.band[:, None] / np.sqrt(var))
+        r = 1.0 - 2.0 * ndtr(-self.band[:, None] / np.sqrt(var))
+        if self.form is not None:
+            r[self.form_rows] = self.form.reliability(h, T)
+        return r
 
     def constraint_names(self) -> list[str]:
         out = [
@@ -440,14 +478,24 @@ class DesignSetup:
         if jacobian:
             da = self.second_order(h)  # (n_var, n_r, n_p, n_c)
             ev = self.evaluate(h)
-            a = np.stack([ev.a[n] for n in self.names])
-            sc2 = (T[self.comp_var] * self.comp_factor) ** 2
-            dvar = 2.0 * np.einsum("rpc,c,jrpc->rpj", a, sc2, da)
+            sc = T[self.comp_var] * self.comp_factor
+            b = np.stack([ev.a[n] for n in self.names]) * sc
+            rb = b if self.corr is None else b @ self.corr
+            dvar = 2.0 * np.einsum("rpc,jrpc->rpj", rb * sc, da)
             j_rel = np.zeros((nr * npos, z.size))
             j_rel[:, : self.n_var] = -(dvar / var[..., None]).reshape(nr * npos, -1)
             if self.problem.optimize_tolerances:
                 share = terms @ self.cm.T  # (n_r, n_p, n_v)
                 j_rel[:, self.n_var :] = -2.0 * (share / var[..., None]).reshape(nr * npos, -1)
+        if self.form is not None:  # the FORM rows replace the MVFO ones
+            rows = (np.array(self.form_rows)[:, None] * npos + np.arange(npos)).ravel()
+            out = self.form.constraints(h, T, jacobian=jacobian)
+            g[0][rows] = out[0] if jacobian else out
+            if jacobian:
+                j_rel[rows, : self.n_var] = out[1]
+                if self.problem.optimize_tolerances:
+                    j_rel[rows, self.n_var :] = out[2]
+        if jacobian:
             jac.append(j_rel)
         if self.problem.optimize_tolerances:
             cost = float(np.sum(self.weights / T))

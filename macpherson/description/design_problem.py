@@ -29,6 +29,7 @@ and ``macpherson doe`` optimize or explore (docs/geometry-design.md).
     [reliability]                        # constraints: R >= target at every position
     target = 0.997
     characteristics = ["toe", "camber", "caster"]   # default: the tolerance file's [limits]
+    method = "mvfo"                      # or "form", or per characteristic {toe = "form"}
     [tolerances_optimization]            # optional co-optimization of the tolerances
     optimize = true
     cost_cap = "min_cost"                # or a number (eq. 34's cost, sum w / T)
@@ -62,6 +63,7 @@ from reliability.results import freeze_fields
 __all__ = [
     "AXES",
     "TARGET_CHARACTERISTICS",
+    "RELIABILITY_METHODS",
     "Coordinate",
     "Target",
     "Box",
@@ -87,7 +89,10 @@ _TOP = (
 _VAR = ("hardpoint", "components", "min_mm", "max_mm")
 _LINK = ("hardpoint", "component", "follows", "factor")
 _TARGET = ("characteristic", "change", "value", "curve", "band", "over_mm", "at_mm", "weight")
-_REL = ("target", "characteristics")
+_REL = ("target", "characteristics", "method")
+#: Reliability methods of the constraints (MVFO: the variance form; FORM: the full nonlinear
+#: model at every position, :mod:`macpherson.analysis.design_form`).
+RELIABILITY_METHODS = ("mvfo", "form")
 _TOL = ("optimize", "cost_cap")
 _PACK = ("box", "min_length")
 
@@ -186,6 +191,8 @@ class DesignProblem:
         targets, boxes, min_lengths: Objective and packaging.
         reliability_target: Target reliability; reliability_names: constrained
             characteristics (empty: the tolerance file's limits).
+        reliability_method: Method of the constraints (:data:`RELIABILITY_METHODS`);
+            reliability_method_of: per-characteristic overrides ``(name, method)``.
         optimize_tolerances: Co-optimize the tolerances; cost_cap: ``"min_cost"`` or a number.
     """
 
@@ -203,12 +210,18 @@ class DesignProblem:
     min_lengths: tuple[MinLength, ...] = ()
     reliability_target: float = 0.997
     reliability_names: tuple[str, ...] = ()
+    reliability_method: str = "mvfo"
+    reliability_method_of: tuple[tuple[str, str], ...] = ()
     optimize_tolerances: bool = False
     cost_cap: str | float = "min_cost"
     hardpoints: tuple[str, ...] = field(default=())
 
     def __post_init__(self) -> None:
         freeze_fields(self)
+
+    def method_of(self, name: str) -> str:
+        """The reliability method of ``name``'s constraints."""
+        return dict(self.reliability_method_of).get(name, self.reliability_method)
 
     def link_matrix(self) -> np.ndarray:
         """(n_coordinates, n_variables): coordinate moves = matrix @ variable moves."""
@@ -374,6 +387,7 @@ def parse_design_problem(
             "[reliability] 'characteristics'",
             f"characteristics = {names!r} (valid: names of limited characteristics, e.g. 'toe')",
         )
+    method, method_of = _methods(rel.get("method", "mvfo"), fail)
     if not targets and not data.get("tolerances_optimization", {}).get("optimize", False):
         raise fail("[[target]]", "no targets and no tolerance co-optimization: nothing to optimize")
 
@@ -438,10 +452,33 @@ def parse_design_problem(
         min_lengths=tuple(lengths),
         reliability_target=r_target,
         reliability_names=tuple(names),
+        reliability_method=method,
+        reliability_method_of=method_of,
         optimize_tolerances=optimize,
         cost_cap=cap if cap == "min_cost" else float(cap),
         hardpoints=tuple(dict.fromkeys(hps)),
     )
+
+
+def _methods(v, fail) -> tuple[str, tuple[tuple[str, str], ...]]:
+    """``method = "mvfo" | "form"`` or ``{name = method, ...}`` (the others MVFO)."""
+    valid = ", ".join(repr(m) for m in RELIABILITY_METHODS)
+    if isinstance(v, str):
+        if v not in RELIABILITY_METHODS:
+            raise fail("[reliability] 'method'", f"method = {v!r} (valid: {valid})")
+        return v, ()
+    if not isinstance(v, dict) or not v:
+        raise fail(
+            "[reliability] 'method'",
+            f"method = {v!r} (valid: {valid} or a table characteristic = method)",
+        )
+    for k, m in v.items():
+        if k not in CHARACTERISTICS or m not in RELIABILITY_METHODS:
+            raise fail(
+                f"[reliability] 'method.{k}'",
+                f"method.{k} = {m!r} (valid: a characteristic name = {valid})",
+            )
+    return "mvfo", tuple((k, m) for k, m in v.items())
 
 
 def _target(row, where, grid, fail, keys, number) -> Target:

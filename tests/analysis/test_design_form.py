@@ -1,0 +1,154 @@
+"""FORM reliability constraints of the geometry design: the parametric sensitivities against
+central differences of FORM re-solved on rebuilt geometries, FORM against MVFO where the limit
+state is nearly linear, FORM against the project's position FORM, the file's refusals."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from macpherson.analysis.design import DesignSetup
+from macpherson.analysis.position_reliability import form_at
+from macpherson.analysis.variants import apply_overrides
+from macpherson.description.design_problem import parse_design_problem
+from macpherson.description.load import load_suspension, suspension_tolerance_data
+from macpherson.description.tolerances import parse_tolerances
+from macpherson.exceptions import FormatError, ModelError
+from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
+from macpherson.sensitivity.perturbed import PositionModel
+
+
+def form_problem(**extra) -> dict:
+    """The strut's tie-rod points (T.z, H.x, H.z), toe reliability by FORM, two positions,
+    tolerances co-optimized."""
+    data = {
+        "suspension": "macpherson",
+        "travel": {"from_mm": -40.0, "to_mm": 0.0, "step_mm": 40.0},
+        "variable": [
+            {"hardpoint": "T", "components": ["z"], "min_mm": -15.0, "max_mm": 15.0},
+            {"hardpoint": "H", "components": ["x", "z"], "min_mm": -15.0, "max_mm": 15.0},
+        ],
+        "target": [{"characteristic": "toe", "change": True, "value": 0.0, "over_mm": [-40, 0]}],
+        "reliability": {
+            "target": 0.997,
+            "characteristics": ["toe", "camber"],
+            "method": {"toe": "form"},
+        },
+        "tolerances_optimization": {"optimize": True, "cost_cap": 1e9},
+    }
+    data.update(extra)
+    return data
+
+
+@pytest.fixture(scope="module")
+def form_setup() -> DesignSetup:
+    return DesignSetup(parse_design_problem(form_problem(), path="form.toml"))
+
+
+def test_form_gradient_matches_central_differences_of_refitted_form(form_setup):
+    """d(2 log beta_eq)/dz by FORM's parametric sensitivity (exact design sensitivities at
+    the design point) against central differences of FORM re-solved on the rebuilt, re-solved
+    geometries (hardpoints) and on the rescaled random vector (tolerances)."""
+    s = form_setup
+    npos = s.travel.size
+    z = s.z0()
+    z[:3] = [2.0, -3.0, 1.5]
+    z[3:] = 0.1 * np.cos(np.arange(z.size - 3))
+    g, jac = s.constraints(z)
+    rows = np.arange(npos)  # toe is the first characteristic: the FORM rows
+    assert s.form_rows == [0]
+    for j in range(z.size):
+        h = 0.02 if j < 3 else 1e-4
+        e = np.zeros(z.size)
+        e[j] = h
+        fd = (
+            s.constraints(z + e, jacobian=False)[rows] - s.constraints(z - e, jacobian=False)[rows]
+        ) / (2 * h)
+        scale = max(np.max(np.abs(jac[rows, j])), 1e-3 * np.max(np.abs(jac[rows])))
+        assert np.max(np.abs(jac[rows, j] - fd)) <= 2e-4 * scale, (j, jac[rows, j], fd)
+    assert np.max(np.abs(jac[rows, :3])) > 1e-3  # the hardpoint columns are not empty
+
+
+def test_form_is_the_projects_position_form(form_setup):
+    """The constraint's FORM reliability at a moved geometry equals the project's nonlinear
+    position FORM (macpherson.analysis.position_reliability.form_at) on that geometry rebuilt
+    from the files."""
+    s = form_setup
+    h = np.array([3.0, -2.0, 4.0])
+    r = s.reliability(h, s.T0)
+    susp = load_suspension("macpherson")
+    data, label = suspension_tolerance_data(susp)
+    spec, data = apply_overrides(susp.spec, data, {"T.z+=": 3.0, "H.x+=": -2.0, "H.z+=": 4.0})
+    tol = parse_tolerances(data, spec, path=label)
+    sm = build_sensitivity_model(spec, tol)
+    sw = sensitivity_sweep(sm, tol, s.travel).sweep
+    band = tol.limit("toe").band
+    for p, x in enumerate(s.travel):
+        pm = PositionModel(sm, tol, float(x), q_guess=sw.q[p], lam_guess=sw.lam[p])
+        c0 = sw.values["toe"][p]
+        est = form_at(pm, "toe", c0 - band, c0 + band, form_tol=1e-8)[0]
+        assert r[0, p] == pytest.approx(est.reliability, rel=1e-7)
+
+
+def test_form_agrees_with_mvfo_where_nearly_linear(form_setup):
+    """Tolerances at a tenth of the file's: the limit state is nearly linear over the design
+    point's reach, and the FORM constraint and its gradient equal the MVFO ones (which the
+    same setup gives for toe with method = "mvfo") to the nonlinearity's order."""
+    s = form_setup
+    mvfo = DesignSetup(
+        parse_design_problem(
+            form_problem(reliability={"target": 0.997, "characteristics": ["toe", "camber"]}),
+            path="mvfo.toml",
+        )
+    )
+    npos = s.travel.size
+    for scale, tol in ((0.1, 2e-3), (1.0, 3e-2)):
+        z = s.z0()
+        z[:3] = [1.0, -1.0, 2.0]
+        z[3:] = np.log(scale)
+        gf, jf = s.constraints(z)
+        gm, jm = mvfo.constraints(z)
+        rows = np.arange(npos)
+        np.testing.assert_allclose(gf[npos:], gm[npos:], rtol=1e-12)  # camber: MVFO in both
+        assert np.max(np.abs(gf[rows] - gm[rows])) <= tol * np.max(np.abs(gm[rows])) + tol
+        big = np.abs(jm[rows]).max()
+        assert np.max(np.abs(jf[rows] - jm[rows])) <= 10 * tol * big
+    # and they differ at the file's tolerances by more than round-off: FORM is not MVFO
+    z = s.z0()
+    assert (
+        np.max(
+            np.abs(
+                s.constraints(z, jacobian=False)[rows] - mvfo.constraints(z, jacobian=False)[rows]
+            )
+        )
+        > 1e-6
+    )
+
+
+def test_method_refusals(tmp_path):
+    with pytest.raises(FormatError, match=r"method = 'sorm' \(valid: 'mvfo', 'form'"):
+        parse_design_problem(form_problem(reliability={"method": "sorm"}), path="m.toml")
+    with pytest.raises(FormatError, match=r"method\.toe = 'monte-carlo' \(valid"):
+        parse_design_problem(
+            form_problem(reliability={"method": {"toe": "monte-carlo"}}), path="m.toml"
+        )
+    with pytest.raises(ModelError, match=r"method\.caster: not a constrained characteristic"):
+        DesignSetup(
+            parse_design_problem(
+                form_problem(
+                    reliability={"characteristics": ["toe"], "method": {"caster": "form"}}
+                ),
+                path="m.toml",
+            )
+        )
+    with pytest.raises(ModelError, match=r"FORM reliability constraints need the exact second"):
+        DesignSetup(
+            parse_design_problem(
+                form_problem(
+                    variable=[
+                        {"hardpoint": "D", "components": ["x"], "min_mm": -5.0, "max_mm": 5.0}
+                    ]
+                ),
+                path="d.toml",
+            )
+        )
