@@ -128,7 +128,7 @@ class DesignSetup:
                 "off its nominal (a truncation off-centre): the design constraints take "
                 "tolerances centred on the nominal"
             )
-        self._std0 = std
+        self.std0 = std
         self.non_normal = tuple(v.name for v in tol.variables if v.distribution != "normal")
         for c in problem.coordinates:
             try:
@@ -158,7 +158,7 @@ class DesignSetup:
         self.weights = np.array([v.cost_weight for v in tol.variables])
         self.cm = tol.component_matrix()
         self.comp_var = np.array([c.variable for c in tol.components])
-        self.comp_factor = self._std0 / self.T0[self.comp_var]  # std_c = T_v(c) * comp_factor
+        self.comp_factor = self.std0 / self.T0[self.comp_var]  # std_c = T_v(c) * comp_factor
         self.band = np.array([tol.limit(n).band for n in self.names])
         self.sigma_star = self.band / ndtri(0.5 * (1.0 + problem.reliability_target))
         self._cache: dict[bytes, _Eval] = {}

@@ -1,0 +1,112 @@
+"""Correlated and non-normal tolerance files in the geometry design's MVFO constraints: the
+variance against Monte Carlo of the linearized responses and against the project's MVFO,
+the gradients against central differences, the second-moment note, the off-centre refusal."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from macpherson.analysis import reliability as ra
+from macpherson.analysis.design import DesignSetup
+from macpherson.analysis.variants import apply_overrides
+from macpherson.description.design_problem import parse_design_problem
+from macpherson.description.load import load_suspension, suspension_tolerance_data
+from macpherson.description.tolerances import parse_tolerances
+from macpherson.exceptions import ModelError
+from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
+from tests.analysis.test_design import strut_problem
+
+URDF = __import__("pathlib").Path(__file__).resolve().parents[2] / "urdf"
+CORRELATION = (  # the lower arm and the tie rod from one fixture: toe's variance -25 %
+    '\n[[correlation.group]]\nname = "same fixture"\nvariables = ["lower_arm_Fx", '
+    '"lower_arm_Fy", "lower_arm_Fz", "tie_rod_length"]\nrho = 0.6\n'
+)
+
+
+def _tolerances(tmp_path, *, extra: str = CORRELATION, uniform: bool = True) -> str:
+    text = (URDF / "macpherson.tolerances.toml").read_text()
+    if uniform:  # the tie rod's length uniform (same sigma)
+        text = text.replace(
+            "nominal = 346.75\ntolerance = 0.5\n",
+            'nominal = 346.75\ntolerance = 0.5\ndistribution = "uniform"\n',
+            1,
+        )
+        assert 'distribution = "uniform"' in text
+    path = tmp_path / "stat.tolerances.toml"
+    path.write_text(text + extra, encoding="utf-8")
+    return str(path)
+
+
+@pytest.fixture(scope="module")
+def stat_setup(tmp_path_factory) -> DesignSetup:
+    tol = _tolerances(tmp_path_factory.mktemp("stat"))
+    return DesignSetup(parse_design_problem(strut_problem(tolerances=tol), path="stat.toml"))
+
+
+def test_variance_is_the_correlated_one_against_monte_carlo(stat_setup):
+    """sigma^2 = b^T R b at a moved geometry: the variance of a . (X - x0) over 400,000
+    seeded samples of the file's random vector (uniform marginal, Gaussian copula) agrees
+    to the sampling error, and the independent variance does not."""
+    s = stat_setup
+    h = np.array([2.0, -1.0, 3.0])
+    var, terms = s.variance(h, s.T0)
+    np.testing.assert_allclose(terms.sum(axis=-1), var, rtol=1e-12)
+    ev = s.evaluate(h)
+    x = s.tol0.random_vector().sample(400_000, np.random.default_rng(7))
+    x -= s.tol0.nominal_values()
+    indep = np.stack([(ev.a[n] * s.std0) ** 2 for n in s.names]).sum(axis=-1)
+    for i, n in enumerate(s.names):
+        y = x @ ev.a[n].T  # (n_samples, n_p)
+        mc = y.var(axis=0)
+        np.testing.assert_allclose(var[i], mc, rtol=0.012)  # 3 sigma of a variance: 0.7 %
+        if n == "toe":  # the correlation matters here
+            assert np.min(np.abs(indep[i] / mc - 1)) > 0.2
+
+
+def test_variance_is_the_projects_mvfo(stat_setup):
+    """The constraint's reliability equals mvfo_over_travel (correlation and the uniform's
+    std) on the moved geometry rebuilt from the files."""
+    s = stat_setup
+    h = np.array([3.0, -2.0, 4.0])
+    r = s.reliability(h, s.T0)
+    susp = load_suspension("macpherson")
+    data, label = suspension_tolerance_data(susp, s.problem.tolerances)
+    spec, data = apply_overrides(susp.spec, data, {"T.z+=": 3.0, "H.x+=": -2.0, "H.z+=": 4.0})
+    tol = parse_tolerances(data, spec, path=label)
+    tr = ra.mvfo_over_travel(sensitivity_sweep(build_sensitivity_model(spec, tol), tol, s.travel))
+    for i, n in enumerate(s.names):
+        np.testing.assert_allclose(r[i], tr[n].reliability, rtol=1e-9, atol=1e-12)
+
+
+def test_correlated_gradients_match_central_differences(stat_setup):
+    s = stat_setup
+    z = s.z0()
+    z[:3] = [2.0, -3.0, 1.5]
+    z[3:] = 0.1 * np.cos(np.arange(z.size - 3))
+    g, jac = s.constraints(z)
+    nrel = len(s.names) * s.travel.size
+    for j in (0, 2, 3, 4, 6):  # T.z, H.z, tie rod (correlated, uniform), lower arm Fx, Fz
+        h = 0.02 if j < 3 else 1e-4
+        e = np.zeros(z.size)
+        e[j] = h
+        fd = (s.constraints(z + e, jacobian=False) - s.constraints(z - e, jacobian=False)) / (2 * h)
+        scale = max(np.max(np.abs(jac[:nrel, j])), 1e-12)
+        assert np.max(np.abs(jac[:nrel, j] - fd[:nrel])) <= 1e-5 * scale, j
+
+
+def test_non_normal_note_and_off_centre_refusal(stat_setup, tmp_path):
+    assert any("tie_rod_length not normal" in n and "second-moment" in n for n in stat_setup.notes)
+    off = _tolerances(tmp_path, extra="", uniform=False)
+    text = (
+        open(off)
+        .read()
+        .replace(
+            "nominal = 346.75\ntolerance = 0.5\n",
+            'nominal = 346.75\ntolerance = 0.5\ndistribution = "truncated_normal"\nlow = 346.6\n',
+            1,
+        )
+    )
+    open(off, "w").write(text)
+    with pytest.raises(ModelError, match=r"tie_rod_length's mean is off its nominal"):
+        DesignSetup(parse_design_problem(strut_problem(tolerances=off), path="o.toml"))
