@@ -47,6 +47,7 @@ __all__ = [
     "DesignResult",
     "DesignSetup",
     "run_design",
+    "design_spec",
 ]
 
 
@@ -189,3 +190,23 @@ def _describe(setup: DesignSetup, name: str, z: np.ndarray) -> str:
     if name == "tolerance cost cap":
         return f"tolerance cost {np.sum(setup.weights / T):.6g} > cap {setup.cost_cap:.6g}"
     return f"{name} violated"
+
+
+def design_spec(problem: DesignProblem, point: DesignPoint):
+    """The suspension of a design point rebuilt from the problem's files: its moved
+    coordinates set to the point's vehicle-frame hardpoint positions [mm]
+    (:func:`~macpherson.analysis.variants.apply_overrides`, the tolerance nominals following).
+
+    Returns:
+        ``(spec, tolerance data)``.
+    """
+    from macpherson.analysis.variants import apply_overrides
+    from macpherson.description.load import load_suspension, suspension_tolerance_data
+
+    susp = load_suspension(problem.suspension)
+    data, _ = suspension_tolerance_data(susp, problem.tolerances)
+    over = {
+        f"{c.hardpoint}.{c.axis}": float(point.hardpoints_mm[c.hardpoint]["xyz".index(c.axis)])
+        for c in problem.coordinates
+    }
+    return apply_overrides(susp.spec, data, over, where=problem.path)

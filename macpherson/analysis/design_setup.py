@@ -15,6 +15,7 @@ from scipy.special import ndtr, ndtri
 
 import reliability as rel
 from macpherson.analysis.design_form import FormConstraints
+from macpherson.analysis.design_targets import rack_sweeps, target_curve
 from macpherson.analysis.study import StudyOptions, allocation_problem
 from macpherson.analysis.travel_reliability import first_order_moments
 from macpherson.analysis.variants import apply_overrides
@@ -61,7 +62,9 @@ class DesignPoint:
         cost: Eq. 34's cost of the tolerances.
         hardpoints_mm: Hardpoint -> vehicle-frame position [mm].
         curves: Characteristic -> values at the problem's positions [unit].
-        reliability: Characteristic -> MVFO reliability at the positions.
+        reliability: Characteristic -> reliability at the positions (MVFO, or FORM).
+        rack_curves: Steer-range target ``"<characteristic> #k"`` -> its values at the
+            target's rack positions [unit] (the change from rack 0 if the target's).
     """
 
     moves_mm: np.ndarray
@@ -73,6 +76,7 @@ class DesignPoint:
     hardpoints_mm: dict[str, tuple[float, float, float]]
     curves: dict[str, np.ndarray] = field(repr=False)
     reliability: dict[str, np.ndarray] = field(repr=False)
+    rack_curves: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         freeze_fields(self)
@@ -85,6 +89,8 @@ class _Eval:
     g: dict[str, np.ndarray]  # (n_p, n_var) SI per mm of the design variables
     #: design evaluations: (spec, sm, tol, sweep, coordinate columns, length helpers, gradients)
     model: tuple = ()
+    #: steer-range targets: target index -> (values over its rack positions, gradients)
+    rack: dict = field(default_factory=dict)
 
 
 class DesignSetup:
@@ -151,7 +157,9 @@ class DesignSetup:
                 )
         self.L = problem.link_matrix()
         self.travel = problem.travel_mm * _MM
-        self.target_names = tuple(dict.fromkeys(t.characteristic for t in problem.targets))
+        self.target_names = tuple(
+            dict.fromkeys(t.characteristic for t in problem.targets if t.axis == "travel")
+        )
         self.derived = any(n in DERIVED for n in self.target_names)
         self.n_tc = len(tol.components)
         self.T0 = np.array([v.tolerance for v in tol.variables])
@@ -256,6 +264,9 @@ class DesignSetup:
             helpers = {k: list(tol.variables[v[0]].components) for k, v in aux.items()}
             full = {n: sens.gradient[n] for n in self.names}
             ev.model = (spec, sm, tol, sens.sweep, np.array(idx, int), helpers, full)
+            ev.rack = rack_sweeps(
+                sm, tol, self.problem.targets, np.array(idx, int), self.L, where=self.problem.path
+            )
         return ev
 
     def _length_helpers(self, data: dict) -> dict[int, list[int]]:
@@ -408,17 +419,9 @@ class DesignSetup:
         """``f(z)``, its exact gradient and the RMS deviation of each target."""
         h, T = self.split(z)
         ev = self.evaluate(h)
-        grid = self.problem.travel_mm
         f, grad, rms = 0.0, np.zeros(z.size), {}
-        zero = int(np.argmin(np.abs(grid)))
         for k, t in enumerate(self.problem.targets):
-            fac = CHARACTERISTICS[t.characteristic].factor
-            idx = np.searchsorted(grid, t.travel_mm - 1e-9)
-            c = ev.values[t.characteristic] * fac
-            g = ev.g[t.characteristic] * fac
-            cv, gv = c[idx], g[idx]
-            if t.change:
-                cv, gv = cv - c[zero], gv - g[zero][None, :]
+            cv, gv = self.target_curve(ev, k)
             if t.kind == "band":
                 d = np.maximum(cv - t.data[1], 0.0) + np.minimum(cv - t.data[0], 0.0)
             else:
@@ -432,6 +435,16 @@ class DesignSetup:
             if self.problem.optimize_tolerances:
                 grad[self.n_var :] = -self.weights / T
         return f, grad, rms
+
+    def target_curve(self, ev: _Eval, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Target ``k``'s characteristic at its positions [unit] and its gradient [per mm]
+        (:func:`~macpherson.analysis.design_targets.target_curve`)."""
+        t = self.problem.targets[k]
+        if t.axis == "rack":
+            v, g = ev.rack[k]
+        else:
+            v, g = ev.values[t.characteristic], ev.g[t.characteristic]
+        return target_curve(t, v, g, self.problem.travel_mm)
 
     def variance(self, h: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """MVFO ``sigma^2[r, p] = b^T R b`` [SI^2] (``b_c = a_c std_c``, ``R`` the
@@ -572,6 +585,11 @@ class DesignSetup:
             },
             curves=curves,
             reliability={n: r[i] for i, n in enumerate(self.names)},
+            rack_curves={
+                f"{t.characteristic} #{k + 1}": self.target_curve(ev, k)[0]
+                for k, t in enumerate(self.problem.targets)
+                if t.axis == "rack"
+            },
         )
 
 

@@ -30,6 +30,7 @@ import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.special import ndtri
 from scipy.stats import qmc
 
 from macpherson.analysis.design import DesignSetup
@@ -231,29 +232,22 @@ def _gradient(setup: DesignSetup, names, half: np.ndarray, seed: int) -> DoeResu
     h = z[: setup.n_var]
     ev = setup.evaluate(h)
     grid = setup.problem.travel_mm
-    zero = int(np.argmin(np.abs(grid)))
-    for t in setup.problem.targets:
-        from macpherson.characteristics.features import CHARACTERISTICS
-
-        fac = CHARACTERISTICS[t.characteristic].factor
-        idx = np.searchsorted(grid, t.travel_mm - 1e-9)
-        c, g = ev.values[t.characteristic] * fac, ev.g[t.characteristic] * fac
-        cv, gv = c[idx], g[idx]
-        if t.change:
-            cv, gv = cv - c[zero], gv - g[zero][None, :]
+    for k, t in enumerate(setup.problem.targets):
+        cv, gv = setup.target_curve(ev, k)
         d = cv - t.reference()
         if t.kind == "band":
             d = np.maximum(cv - t.data[1], 0.0) + np.minimum(cv - t.data[0], 0.0)
         rms = np.sqrt(np.mean(d * d))
         grads.append(np.mean(d[:, None] * gv, axis=0) / max(rms, 1e-300))
     g_all, jac = setup.constraints(z)
-    var, _ = setup.variance(h, setup.T0)
+    r_all = setup.reliability(h, setup.T0)
     for i, _n in enumerate(setup.names):
-        pidx = int(np.argmax(var[i]))  # the band is fixed: the minimum R is at the largest sigma
+        pidx = int(np.argmin(r_all[i]))
         row = i * grid.size + pidx
-        beta = setup.band[i] / np.sqrt(var[i, pidx])
-        # R = 1 - 2 Phi(-beta), beta = b / sigma: dR = 2 phi(beta) beta (-d log sigma)
-        #   = phi(beta) beta * d g  (g = log sigma*^2 - log sigma^2)
+        # R = 1 - 2 Phi(-beta) with beta the (equivalent) index, b / sigma for MVFO; the
+        # constraint is g = 2 log(beta / beta_t) (MVFO: log sigma*^2 - log sigma^2), so
+        # dR = 2 phi(beta) d beta = phi(beta) beta * d g
+        beta = -float(ndtri(0.5 * (1.0 - r_all[i, pidx])))
         phi = np.exp(-0.5 * beta * beta) / np.sqrt(2 * np.pi)
         grads.append(phi * beta * jac[row, : setup.n_var])
     grad = np.array(grads).T  # (n_var, n_responses)

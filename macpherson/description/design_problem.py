@@ -20,6 +20,12 @@ and ``macpherson doe`` optimize or explore (docs/geometry-design.md).
     component = "z"
     follows = "S0.z"
     factor = 1.0
+    [[target]]                           # a steer-range target: over rack travel at a
+    characteristic = "steer"             # wheel travel (steering event), rack 0 included
+    curve = [[-40.0, 4.5], [40.0, -4.5]] # [rack mm, deg]
+    over_rack_mm = [-40.0, 40.0]
+    rack_step_mm = 10.0                  # default 10
+    travel_mm = 0.0                      # wheel travel of the steering event, default 0
     [[target]]
     characteristic = "toe"
     change = true                        # relative to the value at 0 mm travel
@@ -64,6 +70,7 @@ __all__ = [
     "AXES",
     "TARGET_CHARACTERISTICS",
     "RELIABILITY_METHODS",
+    "RACK_TARGETS",
     "Coordinate",
     "Target",
     "Box",
@@ -88,7 +95,34 @@ _TOP = (
 )
 _VAR = ("hardpoint", "components", "min_mm", "max_mm")
 _LINK = ("hardpoint", "component", "follows", "factor")
-_TARGET = ("characteristic", "change", "value", "curve", "band", "over_mm", "at_mm", "weight")
+_TARGET = (
+    "characteristic",
+    "change",
+    "value",
+    "curve",
+    "band",
+    "over_mm",
+    "at_mm",
+    "weight",
+    "over_rack_mm",
+    "rack_step_mm",
+    "travel_mm",
+)
+_DEG = 180.0 / math.pi
+#: Steer-range targets: characteristic -> (unit, factor SI -> unit) of those the steering
+#: event has besides the configuration's (:mod:`macpherson.events.steering`).
+RACK_ONLY = {"steer": ("deg", _DEG), "ackermann_error": ("deg", _DEG)}
+#: Characteristics a steer-range target (``over_rack_mm``) may name.
+RACK_TARGETS = (
+    "steer",
+    "ackermann_error",
+    "toe",
+    "camber",
+    "caster",
+    "kpi",
+    "scrub_radius",
+    "trail",
+)
 _REL = ("target", "characteristics", "method")
 #: Reliability methods of the constraints (MVFO: the variance form; FORM: the full nonlinear
 #: model at every position, :mod:`macpherson.analysis.design_form`).
@@ -130,9 +164,13 @@ class Target:
         characteristic: Name (:data:`TARGET_CHARACTERISTICS`).
         kind: ``"value"``, ``"curve"`` or ``"band"``.
         data: The value (1,), the curve (n, 2) [mm, unit] or the band (lo, hi).
-        travel_mm: Positions where it is evaluated [mm].
-        change: Relative to the characteristic's value at 0 mm travel.
+        travel_mm: Positions where it is evaluated [mm]: wheel travel, or rack travel for
+            a steer-range target (``axis = "rack"``).
+        change: Relative to the characteristic's value at 0 mm (travel or rack).
         weight: Weight in the objective.
+        axis: ``"travel"`` or ``"rack"`` (the steering event at ``wheel_travel_mm``).
+        rack_mm: The steering event's rack positions [mm] (the target's, mirrored, and 0).
+        wheel_travel_mm: Wheel travel of the steering event [mm].
     """
 
     characteristic: str
@@ -141,13 +179,25 @@ class Target:
     travel_mm: np.ndarray
     change: bool
     weight: float
+    axis: str = "travel"
+    rack_mm: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    wheel_travel_mm: float = 0.0
 
     def __post_init__(self) -> None:
         freeze_fields(self)
 
     @property
     def unit(self) -> str:
+        if self.characteristic in RACK_ONLY:
+            return RACK_ONLY[self.characteristic][0]
         return CHARACTERISTICS[self.characteristic].unit
+
+    @property
+    def factor(self) -> float:
+        """SI -> the target's unit."""
+        if self.characteristic in RACK_ONLY:
+            return RACK_ONLY[self.characteristic][1]
+        return CHARACTERISTICS[self.characteristic].factor
 
     def reference(self) -> np.ndarray:
         """Target value at each position (the band's centre for a band) [unit]."""
@@ -481,40 +531,99 @@ def _methods(v, fail) -> tuple[str, tuple[tuple[str, str], ...]]:
     return "mvfo", tuple((k, m) for k, m in v.items())
 
 
-def _target(row, where, grid, fail, keys, number) -> Target:
-    keys(row, _TARGET, where)
-    name = row.get("characteristic")
-    if name not in TARGET_CHARACTERISTICS:
-        raise fail(
-            f"{where} 'characteristic'",
-            f"characteristic = {name!r}{nearest(str(name), TARGET_CHARACTERISTICS)} (valid: "
-            f"{', '.join(TARGET_CHARACTERISTICS)})",
-        )
+def _target_data(row, where, fail, number) -> tuple[str, np.ndarray]:
+    """The target's kind and data (value, band or curve)."""
     given = [k for k in ("value", "curve", "band") if k in row]
     if len(given) != 1:
         raise fail(where, f"give exactly one of value, curve, band (got {given or 'none'})")
     kind = given[0]
     v = row[kind]
     if kind == "value":
-        data = np.array([number(row, "value", where)])
-    elif kind == "band":
+        return kind, np.array([number(row, "value", where)])
+    if kind == "band":
         if not (
             isinstance(v, list) and len(v) == 2 and all(is_number(x) for x in v) and v[0] < v[1]
         ):
             raise fail(f"{where} 'band'", f"band = {v!r} (valid: [low, high] with low < high)")
-        data = np.array(v, float)
-    else:
-        ok = (
-            isinstance(v, list)
-            and len(v) >= 2
-            and all(isinstance(r, list) and len(r) == 2 and all(is_number(x) for x in r) for r in v)
+        return kind, np.array(v, float)
+    ok = (
+        isinstance(v, list)
+        and len(v) >= 2
+        and all(isinstance(r, list) and len(r) == 2 and all(is_number(x) for x in r) for r in v)
+    )
+    if not ok or np.any(np.diff([r[0] for r in v]) <= 0):
+        raise fail(
+            f"{where} 'curve'",
+            f"curve = {v!r} (valid: [[mm, value], ...] with increasing mm, >= 2 points)",
         )
-        if not ok or np.any(np.diff([r[0] for r in v]) <= 0):
-            raise fail(
-                f"{where} 'curve'",
-                f"curve = {v!r} (valid: [[mm, value], ...] with increasing mm, >= 2 points)",
-            )
-        data = np.array(v, float)
+    return kind, np.array(v, float)
+
+
+def _rack_target(row, where, fail, number) -> Target:
+    """A steer-range target: ``over_rack_mm = [from, to]`` by ``rack_step_mm`` at the wheel
+    travel ``travel_mm`` (the steering event)."""
+    name = row.get("characteristic")
+    if name not in RACK_TARGETS:
+        raise fail(
+            f"{where} 'characteristic'",
+            f"characteristic = {name!r}{nearest(str(name), RACK_TARGETS)} over rack travel "
+            f"(valid: {', '.join(RACK_TARGETS)})",
+        )
+    for k in ("over_mm", "at_mm"):
+        if k in row:
+            raise fail(f"{where} '{k}'", f"{k} with over_rack_mm: give one axis (wheel or rack)")
+    o = row["over_rack_mm"]
+    if not (isinstance(o, list) and len(o) == 2 and all(is_number(x) for x in o) and o[0] < o[1]):
+        raise fail(
+            f"{where} 'over_rack_mm'", f"over_rack_mm = {o!r} (valid: [from, to] mm, from < to)"
+        )
+    step = number(row, "rack_step_mm", where, default=10.0, positive=True)
+    n = int(round((o[1] - o[0]) / step))
+    if abs(o[0] + n * step - o[1]) > 1e-9 * max(1.0, abs(o[1])) or n > 200:
+        raise fail(
+            f"{where} 'rack_step_mm'",
+            f"rack_step_mm = {step} must divide the rack range into <= 200 steps",
+        )
+    pos = np.linspace(o[0], o[1], n + 1)
+    kind, data = _target_data(row, where, fail, number)
+    change = row.get("change", False)
+    if not isinstance(change, bool):
+        raise fail(f"{where} 'change'", f"change = {change!r} (valid: true or false)")
+    if kind == "curve" and (pos[0] < data[0, 0] - 1e-9 or pos[-1] > data[-1, 0] + 1e-9):
+        raise fail(
+            f"{where} 'curve'",
+            f"the curve covers {data[0, 0]:g} .. {data[-1, 0]:g} mm of rack, the target "
+            f"{pos[0]:g} .. {pos[-1]:g} mm",
+        )
+    rack = np.union1d(np.union1d(pos, -pos), [0.0])  # mirrored (Ackermann) and rack 0
+    return Target(
+        name,
+        kind,
+        data,
+        pos,
+        change,
+        number(row, "weight", where, default=1.0, positive=True),
+        axis="rack",
+        rack_mm=rack,
+        wheel_travel_mm=number(row, "travel_mm", where, default=0.0),
+    )
+
+
+def _target(row, where, grid, fail, keys, number) -> Target:
+    keys(row, _TARGET, where)
+    name = row.get("characteristic")
+    if "over_rack_mm" in row:
+        return _rack_target(row, where, fail, number)
+    for k in ("rack_step_mm", "travel_mm"):
+        if k in row:
+            raise fail(f"{where} '{k}'", f"{k} belongs to a steer-range target (over_rack_mm)")
+    if name not in TARGET_CHARACTERISTICS:
+        raise fail(
+            f"{where} 'characteristic'",
+            f"characteristic = {name!r}{nearest(str(name), TARGET_CHARACTERISTICS)} (valid: "
+            f"{', '.join(TARGET_CHARACTERISTICS)})",
+        )
+    kind, data = _target_data(row, where, fail, number)
     if ("over_mm" in row) == ("at_mm" in row):
         raise fail(where, "give exactly one of over_mm = [from, to] or at_mm")
     if "at_mm" in row:

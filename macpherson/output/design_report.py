@@ -1,7 +1,9 @@
 """Outputs of ``macpherson design``: the result as JSON-ready data, and the report folder
 (``report.md``, ``design.json``, ``fig_curves.png``, ``fig_reliability.png``,
-``fig_history.png``): curves before/after with the target bands, reliability before/after,
-the hardpoint moves and the tolerances."""
+``fig_history.png``, ``viewer.html``): curves before/after with the target bands, reliability
+before/after, the hardpoint moves and the tolerances, and the optimal design in the offline
+3-D viewer with the initial geometry as a translucent ghost (node
+``suspension/geometry_ghosts/initial``)."""
 
 from __future__ import annotations
 
@@ -18,7 +20,14 @@ from macpherson.analysis.design import DesignPoint, DesignResult  # noqa: E402
 from macpherson.characteristics.features import CHARACTERISTICS  # noqa: E402
 from macpherson.output.io import write_json, write_text_atomic  # noqa: E402
 
-__all__ = ["DESIGN_ARTEFACTS", "design_summary", "point_summary", "write_design_report"]
+__all__ = [
+    "DESIGN_ARTEFACTS",
+    "INITIAL_GHOST",
+    "design_summary",
+    "point_summary",
+    "write_design_report",
+    "write_design_viewer",
+]
 
 #: Files of a design report folder.
 DESIGN_ARTEFACTS = (
@@ -27,7 +36,10 @@ DESIGN_ARTEFACTS = (
     "fig_curves.png",
     "fig_reliability.png",
     "fig_history.png",
+    "viewer.html",
 )
+#: Name of the initial geometry's ghost in ``viewer.html``.
+INITIAL_GHOST = "initial"
 
 
 def point_summary(p: DesignPoint, *, variables, tolerances: bool) -> dict:
@@ -45,6 +57,8 @@ def point_summary(p: DesignPoint, *, variables, tolerances: bool) -> dict:
             CHARACTERISTICS[n].key: [float(v) for v in vals] for n, vals in p.curves.items()
         },
     }
+    if p.rack_curves:  # steer-range targets, at their rack positions
+        out["rack_curves"] = {k: [float(v) for v in vals] for k, vals in p.rack_curves.items()}
     if tolerances:
         out["tolerances"] = dict(p.tolerances)
     return out
@@ -81,12 +95,26 @@ def _png(fig) -> bytes:
 
 def _fig_curves(r: DesignResult) -> bytes:
     pr = r.problem
-    targets = pr.targets or ()
+    targets = tuple(t for t in pr.targets if t.axis == "travel")
+    rack = [(k, t) for k, t in enumerate(pr.targets) if t.axis == "rack"]
     names = list(dict.fromkeys([t.characteristic for t in targets] + list(r.initial.curves)))
-    fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 3.6), squeeze=False)
+    n = len(names) + len(rack)
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.6), squeeze=False)
     x = pr.travel_mm
     zero = int(np.argmin(np.abs(x)))
-    for ax, name in zip(axes[0], names, strict=True):
+    for ax, (k, t) in zip(axes[0][len(names) :], rack, strict=True):  # steer-range targets
+        key = f"{t.characteristic} #{k + 1}"
+        for p, style, label in ((r.initial, "--", "initial"), (r.optimal, "-", "optimal")):
+            ax.plot(t.travel_mm, p.rack_curves[key], style, label=label)
+        if t.kind == "band":
+            ax.fill_between(t.travel_mm, t.data[0], t.data[1], alpha=0.15, color="tab:green")
+        else:
+            ax.plot(t.travel_mm, t.reference(), ":", color="tab:green", label="target")
+        ax.set_xlabel(f"rack travel [mm] (wheel travel {t.wheel_travel_mm:+g} mm)")
+        ax.set_ylabel(f"{t.characteristic}{' change' if t.change else ''} [{t.unit}]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    for ax, name in zip(axes[0][: len(names)], names, strict=True):
         ch = CHARACTERISTICS[name]
         rel = any(t.change for t in targets if t.characteristic == name)
         for p, style, label in ((r.initial, "--", "initial"), (r.optimal, "-", "optimal")):
@@ -187,7 +215,9 @@ def _markdown(r: DesignResult) -> str:
         "",
         _md_table(["target", "initial", "optimal"], tgt_rows) if tgt_rows else "(none)",
         "",
-        f"## Minimum MVFO reliability over the travel (target {pr.reliability_target})",
+        f"## Minimum reliability over the travel (target {pr.reliability_target}; "
+        + ", ".join(f"{n}: {pr.method_of(n).upper()}" for n in r.initial.min_reliability)
+        + ")",
         "",
         _md_table(["characteristic", "initial", "optimal"], rel_rows),
         "",
@@ -224,6 +254,9 @@ def _markdown(r: DesignResult) -> str:
         "",
         "![history](fig_history.png)",
         "",
+        "3-D view: [viewer.html](viewer.html) (offline): the optimal design over the travel, "
+        "the initial geometry as a translucent ghost.",
+        "",
     ]
     return "\n".join(parts)
 
@@ -240,5 +273,32 @@ def write_design_report(r: DesignResult, out_dir: str | Path) -> list[Path]:
     text = _markdown(r)
     written = [write_json(out / "design.json", design_summary(r))]
     written += [write_text_atomic(out / k, v) for k, v in figs.items()]
+    written.append(write_design_viewer(r, out / "viewer.html"))
     written.append(write_text_atomic(out / "report.md", text))
     return written
+
+
+def write_design_viewer(r: DesignResult, path: str | Path) -> Path:
+    """The offline 3-D viewer page of the optimal design swept over the problem's travel
+    (its mode), with the initial geometry as a translucent ghost moving over the same
+    travel (:mod:`macpherson.viewer.geometry_ghost`); written whole or not at all."""
+    from macpherson.analysis.design import design_spec
+    from macpherson.model.model import build_model
+    from macpherson.solve.sweep import sweep
+    from macpherson.viewer import export_html
+
+    travel = np.asarray(r.problem.travel_mm) * 1e-3
+    models = {}
+    for key, p in (("initial", r.initial), ("optimal", r.optimal)):
+        spec, _ = design_spec(r.problem, p)
+        sm = build_model(spec, mode=r.problem.mode)
+        models[key] = (sm, sweep(sm, travel))
+    sm, res = models["optimal"]
+    return export_html(
+        path,
+        sm,
+        res,
+        geometry_ghosts={INITIAL_GHOST: models["initial"]},
+        title=f"{sm.spec.name}: optimal design ({r.status}) with the initial geometry as a "
+        "translucent ghost",
+    )

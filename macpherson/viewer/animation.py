@@ -20,6 +20,11 @@ from meshcat.animation import Animation
 from macpherson.exceptions import ViewerError
 from macpherson.model.model import SuspensionModel
 from macpherson.solve.sweep import SweepResult
+from macpherson.viewer.geometry_ghost import (
+    GeometryGhost,
+    build_geometry_ghosts,
+    geometry_ghost_transforms,
+)
 from macpherson.viewer.scene import ROOT, build_scene, frame_transforms, node_path, safe_name
 
 __all__ = [
@@ -218,6 +223,7 @@ def animate_sweep(
     fps: float = 30.0,
     ghosts: Mapping[str, GhostInput] | None = None,
     ghost_scale: float = 1.0,
+    geometry_ghosts: Mapping[str, GeometryGhost] | None = None,
 ) -> Animation:
     """Animate the scene of :func:`build_scene` over a sweep: frame ``i`` is travel position
     ``i`` (time ``i / fps``), for every node that moves.
@@ -236,6 +242,9 @@ def animate_sweep(
             each drawn as a coloured, semi-transparent tyre outline moving with the wheel.
         ghost_scale: Magnification of the ghosts' deviations from the nominal wheel (see
             :func:`ghost_transforms`); 1 is true to size.
+        geometry_ghosts: Other geometries drawn translucent, name -> (model, sweep over the
+            same travel positions) (:mod:`macpherson.viewer.geometry_ghost`), e.g. the
+            initial design beside the optimal one.
 
     Returns:
         The meshcat animation that was sent.
@@ -251,6 +260,9 @@ def animate_sweep(
         ghost_mats = ghost_transforms(model, result, ghosts, scale=ghost_scale)
         _build_ghosts(vis, model, list(ghosts))
         moving.update(ghost_mats)
+    if geometry_ghosts:
+        moving.update(geometry_ghost_transforms(result, geometry_ghosts))
+        build_geometry_ghosts(vis, geometry_ghosts)
     anim = Animation(default_framerate=fps)
     for path, mats in moving.items():
         vis[path].set_transform(mats[0])
@@ -281,10 +293,20 @@ def show_sweep(
     ghosts: Mapping[str, GhostInput] | None = None,
     ghost_scale: float = 1.0,
     labels: bool = True,
+    geometry_ghosts: Mapping[str, GeometryGhost] | None = None,
 ) -> Animation:
     """:func:`build_scene` then :func:`animate_sweep` (arguments as there)."""
     fps = check_fps(fps)
     check_sweep(model, result)
     ghost_transforms(model, result, ghosts or {}, scale=ghost_scale)  # fail before drawing
+    geometry_ghost_transforms(result, geometry_ghosts or {})
     build_scene(vis, model, labels=labels)
-    return animate_sweep(vis, model, result, fps=fps, ghosts=ghosts, ghost_scale=ghost_scale)
+    return animate_sweep(
+        vis,
+        model,
+        result,
+        fps=fps,
+        ghosts=ghosts,
+        ghost_scale=ghost_scale,
+        geometry_ghosts=geometry_ghosts,
+    )

@@ -43,6 +43,8 @@ __all__ = [
     "safe_name",
     "node_path",
     "node_paths",
+    "visual_object",
+    "hardpoint_sphere",
     "frame_transforms",
     "build_scene",
     "display",
@@ -152,6 +154,20 @@ def _visual_object(visual):
     else:  # pragma: no cover - the parser only produces the three kinds
         raise ViewerError(f"visual kind '{visual.kind}' cannot be drawn")
     return geom, _lambert(_rgb(visual.rgba), visual.rgba[3]), t
+
+
+def visual_object(visual, *, opacity: float | None = None):
+    """(geometry, material, transform in the link frame) of one URDF visual, as
+    :func:`build_scene` draws it; ``opacity`` (0..1) overrides the visual's (a ghost)."""
+    geom, mat, t = _visual_object(visual)
+    if opacity is not None:
+        mat = _lambert(_rgb(visual.rgba), opacity)
+    return geom, mat, t
+
+
+def hardpoint_sphere(*, opacity: float = 1.0) -> tuple[mg.Sphere, mg.MeshLambertMaterial]:
+    """The sphere and material of a hardpoint (``opacity`` < 1: translucent)."""
+    return mg.Sphere(_HARDPOINT_RADIUS), _lambert(_COLOURS["hardpoint"], opacity)
 
 
 def _helix() -> mg.Line:

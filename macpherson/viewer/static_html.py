@@ -28,6 +28,7 @@ from macpherson.model.model import SuspensionModel
 from macpherson.output.io import write_text_atomic
 from macpherson.solve.sweep import SweepResult
 from macpherson.viewer.animation import GHOST_COLOURS, GhostInput, show_sweep
+from macpherson.viewer.geometry_ghost import GeometryGhost
 
 __all__ = ["OVERLAY", "SceneRecorder", "static_html", "export_html"]
 
@@ -126,11 +127,20 @@ def static_html(
     ghosts: Mapping[str, GhostInput] | None = None,
     ghost_scale: float = 1.0,
     title: str | None = None,
+    geometry_ghosts: Mapping[str, GeometryGhost] | None = None,
 ) -> str:
     """Self-contained HTML page replaying the sweep (see :func:`export_html`)."""
     rec = SceneRecorder()
     vis = meshcat.Visualizer(window=rec)
-    show_sweep(vis, model, result, fps=fps, ghosts=ghosts, ghost_scale=ghost_scale)
+    show_sweep(
+        vis,
+        model,
+        result,
+        fps=fps,
+        ghosts=ghosts,
+        ghost_scale=ghost_scale,
+        geometry_ghosts=geometry_ghosts,
+    )
     n = int(result.travel.size)
     title = title or (
         f"{model.spec.name}: {result.mode} sweep, {result.travel[0] * 1e3:+.0f} to "
@@ -150,6 +160,10 @@ def static_html(
     )
     if legend and ghost_scale != 1.0:
         legend += f" (deviations &times;{ghost_scale:g})"
+    if geometry_ghosts:
+        legend += (" " if legend else "") + " ".join(
+            f"{html.escape(str(name))} (translucent)" for name in geometry_ghosts
+        )
     # JSON inside a <script> element: no "</" may appear in it
     text = json.dumps(data, separators=(",", ":"), allow_nan=False).replace("<", "\\u003c")
     return _template().substitute(
@@ -172,6 +186,7 @@ def export_html(
     ghosts: Mapping[str, GhostInput] | None = None,
     ghost_scale: float = 1.0,
     title: str | None = None,
+    geometry_ghosts: Mapping[str, GeometryGhost] | None = None,
 ) -> Path:
     """Write one HTML file that replays the sweep in a browser, offline.
 
@@ -184,6 +199,7 @@ def export_html(
         path: Output file.
         model, result, fps, ghosts, ghost_scale: As :func:`animate_sweep`.
         title: Page title (default: model name, mode and travel range).
+        geometry_ghosts: Other geometries drawn translucent (see :func:`animate_sweep`).
 
     Returns:
         The path written.
@@ -195,7 +211,15 @@ def export_html(
     path = Path(path)
     if path.is_dir():
         raise ViewerError(f"cannot write the viewer page to {path}: it is a directory")
-    text = static_html(model, result, fps=fps, ghosts=ghosts, ghost_scale=ghost_scale, title=title)
+    text = static_html(
+        model,
+        result,
+        fps=fps,
+        ghosts=ghosts,
+        ghost_scale=ghost_scale,
+        title=title,
+        geometry_ghosts=geometry_ghosts,
+    )
     try:
         return write_text_atomic(path, text)
     except (OSError, OutputPathError) as exc:

@@ -209,7 +209,14 @@ def test_output_json_and_report(dw_run):
     assert out["history"][0]["iteration"] == 0 and len(out["history"]) >= 2
     assert out["history"][-1]["objective"] == pytest.approx(out["optimal"]["objective"])
     assert sorted(p.name for p in (d / "report").iterdir()) == sorted(
-        ["report.md", "design.json", "fig_curves.png", "fig_reliability.png", "fig_history.png"]
+        [
+            "report.md",
+            "design.json",
+            "fig_curves.png",
+            "fig_reliability.png",
+            "fig_history.png",
+            "viewer.html",
+        ]
     )
     assert "| UF |" in (d / "report" / "report.md").read_text()
 
