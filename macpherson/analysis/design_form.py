@@ -38,13 +38,13 @@ from macpherson.exceptions import ModelError
 from macpherson.sensitivity.perturbed import PositionModel
 from reliability.results import freeze_fields
 
-__all__ = ["FORM_TOL", "FORM_TOL_LOOSE", "FormState", "FormConstraints"]
+__all__ = ["FORM_TOL", "FormState", "FormConstraints"]
 
 _MM = 1e-3
-#: iHL-RF tolerance of the design constraints (the model converges to ~1e-12 relative)...
-FORM_TOL = 1e-8
-#: ... and where that stalls at the model's noise floor (far tails), the position FORM's.
-FORM_TOL_LOOSE = 1e-6
+#: iHL-RF tolerance of the design constraints, the position FORM's (the model converges to
+#: ~1e-12 relative; 1e-8 stalls at that noise floor in the far tails, beta ~ 7). beta is
+#: stationary at the design point: its error is second order in the point's.
+FORM_TOL = 1e-6
 _LOG2 = math.log(2.0)
 
 
@@ -213,11 +213,7 @@ class FormConstraints:
                     # from the origin: a warm start close to the surface makes iHL-RF's
                     # |G| criterion relative to a tiny |G(u0)| and it stalls at the noise
                     try:
-                        r = rel.form(tail, rv, tol=FORM_TOL, on_failure="raise", max_iter=20)
-                    except rel.ConvergenceError:  # at the model's noise floor: FORM_TOL_LOOSE
-                        r = None
-                    try:
-                        r = r or rel.form(tail, rv, tol=FORM_TOL_LOOSE, on_failure="raise")
+                        r = rel.form(tail, rv, tol=FORM_TOL, on_failure="raise")
                     except rel.ConvergenceError as exc:
                         raise ModelError(
                             f"{s.problem.path}: FORM of '{name}' ({side} tail) at "
