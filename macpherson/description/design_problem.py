@@ -20,6 +20,12 @@ and ``macpherson doe`` optimize or explore (docs/geometry-design.md).
     component = "z"
     follows = "S0.z"
     factor = 1.0
+    [[target]]                           # a steer-range target: over rack travel at a
+    characteristic = "steer"             # wheel travel (steering event), rack 0 included
+    curve = [[-40.0, 4.5], [40.0, -4.5]] # [rack mm, deg]
+    over_rack_mm = [-40.0, 40.0]
+    rack_step_mm = 10.0                  # default 10
+    travel_mm = 0.0                      # wheel travel of the steering event, default 0
     [[target]]
     characteristic = "toe"
     change = true                        # relative to the value at 0 mm travel
@@ -29,6 +35,7 @@ and ``macpherson doe`` optimize or explore (docs/geometry-design.md).
     [reliability]                        # constraints: R >= target at every position
     target = 0.997
     characteristics = ["toe", "camber", "caster"]   # default: the tolerance file's [limits]
+    method = "mvfo"                      # or "form", or per characteristic {toe = "form"}
     [tolerances_optimization]            # optional co-optimization of the tolerances
     optimize = true
     cost_cap = "min_cost"                # or a number (eq. 34's cost, sum w / T)
@@ -47,7 +54,6 @@ Every refusal is one line naming the file, the key, the value and the valid rang
 
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -55,6 +61,12 @@ from pathlib import Path
 import numpy as np
 
 from macpherson.characteristics.features import CHARACTERISTICS
+from macpherson.description.design_targets import (
+    RACK_TARGETS,
+    TARGET_CHARACTERISTICS,
+    Target,
+    parse_target,
+)
 from macpherson.description.tolerances import is_number, nearest, not_utf8_message
 from macpherson.exceptions import FormatError
 from reliability.results import freeze_fields
@@ -62,6 +74,8 @@ from reliability.results import freeze_fields
 __all__ = [
     "AXES",
     "TARGET_CHARACTERISTICS",
+    "RELIABILITY_METHODS",
+    "RACK_TARGETS",
     "Coordinate",
     "Target",
     "Box",
@@ -86,20 +100,12 @@ _TOP = (
 )
 _VAR = ("hardpoint", "components", "min_mm", "max_mm")
 _LINK = ("hardpoint", "component", "follows", "factor")
-_TARGET = ("characteristic", "change", "value", "curve", "band", "over_mm", "at_mm", "weight")
-_REL = ("target", "characteristics")
+_REL = ("target", "characteristics", "method")
+#: Reliability methods of the constraints (MVFO: the variance form; FORM: the full nonlinear
+#: model at every position, :mod:`macpherson.analysis.design_form`).
+RELIABILITY_METHODS = ("mvfo", "form")
 _TOL = ("optimize", "cost_cap")
 _PACK = ("box", "min_length")
-
-
-def _target_characteristics() -> tuple[str, ...]:
-    from macpherson.sensitivity.direct import DERIVED, SENSITIVITY_CHARACTERISTICS
-
-    return tuple(SENSITIVITY_CHARACTERISTICS) + tuple(DERIVED)
-
-
-#: Characteristics a target may name (those with exact design sensitivities).
-TARGET_CHARACTERISTICS = _target_characteristics()
 
 
 @dataclass(frozen=True)
@@ -115,42 +121,6 @@ class Coordinate:
     @property
     def key(self) -> str:
         return f"{self.hardpoint}.{self.axis}"
-
-
-@dataclass(frozen=True)
-class Target:
-    """A target on a characteristic over travel positions (values in its engineering unit).
-
-    Attributes:
-        characteristic: Name (:data:`TARGET_CHARACTERISTICS`).
-        kind: ``"value"``, ``"curve"`` or ``"band"``.
-        data: The value (1,), the curve (n, 2) [mm, unit] or the band (lo, hi).
-        travel_mm: Positions where it is evaluated [mm].
-        change: Relative to the characteristic's value at 0 mm travel.
-        weight: Weight in the objective.
-    """
-
-    characteristic: str
-    kind: str
-    data: np.ndarray
-    travel_mm: np.ndarray
-    change: bool
-    weight: float
-
-    def __post_init__(self) -> None:
-        freeze_fields(self)
-
-    @property
-    def unit(self) -> str:
-        return CHARACTERISTICS[self.characteristic].unit
-
-    def reference(self) -> np.ndarray:
-        """Target value at each position (the band's centre for a band) [unit]."""
-        if self.kind == "curve":
-            return np.interp(self.travel_mm, self.data[:, 0], self.data[:, 1])
-        if self.kind == "band":
-            return np.full(self.travel_mm.shape, 0.5 * (self.data[0] + self.data[1]))
-        return np.full(self.travel_mm.shape, float(self.data[0]))
 
 
 @dataclass(frozen=True)
@@ -186,6 +156,8 @@ class DesignProblem:
         targets, boxes, min_lengths: Objective and packaging.
         reliability_target: Target reliability; reliability_names: constrained
             characteristics (empty: the tolerance file's limits).
+        reliability_method: Method of the constraints (:data:`RELIABILITY_METHODS`);
+            reliability_method_of: per-characteristic overrides ``(name, method)``.
         optimize_tolerances: Co-optimize the tolerances; cost_cap: ``"min_cost"`` or a number.
     """
 
@@ -203,12 +175,18 @@ class DesignProblem:
     min_lengths: tuple[MinLength, ...] = ()
     reliability_target: float = 0.997
     reliability_names: tuple[str, ...] = ()
+    reliability_method: str = "mvfo"
+    reliability_method_of: tuple[tuple[str, str], ...] = ()
     optimize_tolerances: bool = False
     cost_cap: str | float = "min_cost"
     hardpoints: tuple[str, ...] = field(default=())
 
     def __post_init__(self) -> None:
         freeze_fields(self)
+
+    def method_of(self, name: str) -> str:
+        """The reliability method of ``name``'s constraints."""
+        return dict(self.reliability_method_of).get(name, self.reliability_method)
 
     def link_matrix(self) -> np.ndarray:
         """(n_coordinates, n_variables): coordinate moves = matrix @ variable moves."""
@@ -361,7 +339,7 @@ def parse_design_problem(
     if not isinstance(rows, list):
         raise fail("[[target]]", "must be an array of tables")
     for k, row in enumerate(rows):
-        targets.append(_target(row, f"[[target]] #{k + 1}", grid, fail, keys, number))
+        targets.append(parse_target(row, f"[[target]] #{k + 1}", grid, fail, keys, number))
 
     rel = data.get("reliability", {})
     keys(rel, _REL, "[reliability]")
@@ -374,6 +352,7 @@ def parse_design_problem(
             "[reliability] 'characteristics'",
             f"characteristics = {names!r} (valid: names of limited characteristics, e.g. 'toe')",
         )
+    method, method_of = _methods(rel.get("method", "mvfo"), fail)
     if not targets and not data.get("tolerances_optimization", {}).get("optimize", False):
         raise fail("[[target]]", "no targets and no tolerance co-optimization: nothing to optimize")
 
@@ -438,82 +417,30 @@ def parse_design_problem(
         min_lengths=tuple(lengths),
         reliability_target=r_target,
         reliability_names=tuple(names),
+        reliability_method=method,
+        reliability_method_of=method_of,
         optimize_tolerances=optimize,
         cost_cap=cap if cap == "min_cost" else float(cap),
         hardpoints=tuple(dict.fromkeys(hps)),
     )
 
 
-def _target(row, where, grid, fail, keys, number) -> Target:
-    keys(row, _TARGET, where)
-    name = row.get("characteristic")
-    if name not in TARGET_CHARACTERISTICS:
+def _methods(v, fail) -> tuple[str, tuple[tuple[str, str], ...]]:
+    """``method = "mvfo" | "form"`` or ``{name = method, ...}`` (the others MVFO)."""
+    valid = ", ".join(repr(m) for m in RELIABILITY_METHODS)
+    if isinstance(v, str):
+        if v not in RELIABILITY_METHODS:
+            raise fail("[reliability] 'method'", f"method = {v!r} (valid: {valid})")
+        return v, ()
+    if not isinstance(v, dict) or not v:
         raise fail(
-            f"{where} 'characteristic'",
-            f"characteristic = {name!r}{nearest(str(name), TARGET_CHARACTERISTICS)} (valid: "
-            f"{', '.join(TARGET_CHARACTERISTICS)})",
+            "[reliability] 'method'",
+            f"method = {v!r} (valid: {valid} or a table characteristic = method)",
         )
-    given = [k for k in ("value", "curve", "band") if k in row]
-    if len(given) != 1:
-        raise fail(where, f"give exactly one of value, curve, band (got {given or 'none'})")
-    kind = given[0]
-    v = row[kind]
-    if kind == "value":
-        data = np.array([number(row, "value", where)])
-    elif kind == "band":
-        if not (
-            isinstance(v, list) and len(v) == 2 and all(is_number(x) for x in v) and v[0] < v[1]
-        ):
-            raise fail(f"{where} 'band'", f"band = {v!r} (valid: [low, high] with low < high)")
-        data = np.array(v, float)
-    else:
-        ok = (
-            isinstance(v, list)
-            and len(v) >= 2
-            and all(isinstance(r, list) and len(r) == 2 and all(is_number(x) for x in r) for r in v)
-        )
-        if not ok or np.any(np.diff([r[0] for r in v]) <= 0):
+    for k, m in v.items():
+        if k not in CHARACTERISTICS or m not in RELIABILITY_METHODS:
             raise fail(
-                f"{where} 'curve'",
-                f"curve = {v!r} (valid: [[mm, value], ...] with increasing mm, >= 2 points)",
+                f"[reliability] 'method.{k}'",
+                f"method.{k} = {m!r} (valid: a characteristic name = {valid})",
             )
-        data = np.array(v, float)
-    if ("over_mm" in row) == ("at_mm" in row):
-        raise fail(where, "give exactly one of over_mm = [from, to] or at_mm")
-    if "at_mm" in row:
-        at = number(row, "at_mm", where)
-        hit = grid[np.isclose(grid, at, atol=1e-9)]
-        if hit.size != 1:
-            raise fail(
-                f"{where} 'at_mm'",
-                f"at_mm = {at} is not a [travel] position (valid: {grid[0]:g} .. "
-                f"{grid[-1]:g} by the step, or 0)",
-            )
-        travel = hit
-    else:
-        o = row["over_mm"]
-        if not (
-            isinstance(o, list) and len(o) == 2 and all(is_number(x) for x in o) and o[0] < o[1]
-        ):
-            raise fail(
-                f"{where} 'over_mm'", f"over_mm = {o!r} (valid: [from, to] mm with from < to)"
-            )
-        if o[0] < grid[0] - 1e-9 or o[1] > grid[-1] + 1e-9:
-            raise fail(
-                f"{where} 'over_mm'",
-                f"over_mm = {o!r} is outside [travel] ({grid[0]:g} .. {grid[-1]:g} mm)",
-            )
-        travel = grid[(grid >= o[0] - 1e-9) & (grid <= o[1] + 1e-9)]
-    if kind == "curve" and (travel[0] < data[0, 0] - 1e-9 or travel[-1] > data[-1, 0] + 1e-9):
-        raise fail(
-            f"{where} 'curve'",
-            f"the curve covers {data[0, 0]:g} .. {data[-1, 0]:g} mm, the target positions "
-            f"{travel[0]:g} .. {travel[-1]:g} mm",
-        )
-    change = row.get("change", False)
-    if not isinstance(change, bool):
-        raise fail(f"{where} 'change'", f"change = {change!r} (valid: true or false)")
-    weight = number(row, "weight", where, default=1.0, positive=True)
-    if not math.isfinite(weight):  # pragma: no cover - number() checks
-        raise fail(where, "weight")
-    return Target(name, kind, data, travel, change, weight)
+    return "mvfo", tuple((k, m) for k, m in v.items())
