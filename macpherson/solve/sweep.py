@@ -211,6 +211,59 @@ def _hermite(sm: SuspensionModel, lo, hi):
     return predict
 
 
+#: An anchor solved from the design's tangent predictor is kept when the solution lies
+#: within this fraction of the predicted motion from the predictor (else: marching).
+ANCHOR_PREDICTOR_TRUST = 0.5
+
+
+def _anchors_at_once(sm, sd, travel, members, eq0, d0, z0, options, rates, e):
+    """Every anchor ``members`` ((branch, index) pairs) in one batch from the design's
+    tangent predictor: :func:`_solve_batch`'s output, or None when the batch fails or a
+    solution lies farther from its predictor than :data:`ANCHOR_PREDICTOR_TRUST` times the
+    predicted motion (a jump to another branch of the mechanism)."""
+    idx = np.array([i for _, i in members])
+    starts = [_predict(sm, eq0, d0, float(travel[i])) for i in idx]
+    try:
+        batch = _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e)
+    except AssemblyError:
+        return None
+    moved = np.abs(d0[: sm.n_active])
+    for (i, eq, _), (q_pred, _) in zip(batch, starts, strict=True):
+        err = pin.difference(sm.model, q_pred, eq.q)[sm.active]
+        bound = ANCHOR_PREDICTOR_TRUST * np.max(moved) * abs(travel[i]) + 1e-9
+        if np.max(np.abs(err)) > bound:
+            return None
+    return batch
+
+
+def _march_anchors(sm, sd, travel, lists, eq0, d0, z0, options, rates, e, record, known):
+    """The anchors of each branch ``lists`` solved outwards in turn (both branches in one
+    batch per step), each from the Hermite extrapolation of its branch's last two (the
+    first from the design's tangent), retried from the tangent predictor on failure."""
+    state: list[list] = [[(eq0, d0)], [(eq0, d0)]]  # each branch's anchors so far
+    for k in range(max(len(x) for x in lists)):
+        members = [(b, x[k]) for b, x in enumerate(lists) if k < len(x)]
+        tangent, starts = [], []
+        for b, i in members:
+            last = state[b][-1]
+            tangent.append(_predict(sm, last[0], last[1], travel[i] - last[0].travel))
+            # Hermite extrapolation from the branch's last two anchors
+            if len(state[b]) > 1:
+                qh, lh = _hermite(sm, state[b][-2], last)(travel[i])
+                starts.append((qh[0], lh[0]))
+            else:
+                starts.append(tangent[-1])
+        idx = np.array([i for _, i in members])
+        try:
+            batch = _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e)
+        except AssemblyError:  # far out, the extrapolation can mislead: tangent only
+            batch = _solve_batch(sm, sd, travel, idx, tangent, z0, options, rates, e)
+        for (b, _), (i, eq, d) in zip(members, batch, strict=True):
+            record(int(i), eq, *d)
+            state[b].append((eq, d[0]))
+            known.append((eq, d[0]))
+
+
 def sweep(
     sm: SuspensionModel,
     travel: Sequence[float] | np.ndarray,
@@ -337,30 +390,20 @@ def sweep(
                     s_prev = float(travel[i])
             lists.append(kept)
         known = [(eq0, d0)]
-        state: list[list] = [[(eq0, d0)], [(eq0, d0)]]  # each branch's anchors so far
         solved = np.zeros(n, dtype=bool)
-        for k in range(max(len(x) for x in lists)):
-            members = [(b, x[k]) for b, x in enumerate(lists) if k < len(x)]
-            tangent, starts = [], []
-            for b, i in members:
-                last = state[b][-1]
-                tangent.append(_predict(sm, last[0], last[1], travel[i] - last[0].travel))
-                # Hermite extrapolation from the branch's last two anchors
-                if len(state[b]) > 1:
-                    qh, lh = _hermite(sm, state[b][-2], last)(travel[i])
-                    starts.append((qh[0], lh[0]))
-                else:
-                    starts.append(tangent[-1])
-            idx = np.array([i for _, i in members])
-            try:
-                batch = _solve_batch(sm, sd, travel, idx, starts, z0, opt_c, rates, e)
-            except AssemblyError:  # far out, the extrapolation can mislead: tangent only
-                batch = _solve_batch(sm, sd, travel, idx, tangent, z0, opt_c, rates, e)
-            for (b, _), (i, eq, d) in zip(members, batch, strict=True):
+        # every anchor at once from the design's tangent predictor (the Newton's fixed cost
+        # of a small batch is paid once, not once per 30 mm); a failure, or a solution that
+        # strays from its predictor (another branch), falls back to the marching below
+        members = [(b, i) for b, x in enumerate(lists) for i in x]
+        batch = _anchors_at_once(sm, sd, travel, members, eq0, d0, z0, opt_c, rates, e)
+        if batch is not None:
+            for i, eq, d in batch:
                 record(int(i), eq, *d)
-                state[b].append((eq, d[0]))
                 known.append((eq, d[0]))
                 solved[i] = True
+        else:
+            _march_anchors(sm, sd, travel, lists, eq0, d0, z0, opt_c, rates, e, record, known)
+            solved[[i for x in lists for i in x]] = True
         rest = np.flatnonzero(~solved)
         if rest.size:
             # every other position lies between two solved ones of its branch (the design
