@@ -65,9 +65,13 @@ def skew_batch(v: np.ndarray) -> np.ndarray:
     return (v @ _SKEW).reshape(v.shape[:-1] + (3, 3))
 
 
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product over the last axis (any leading shapes that broadcast)."""
-    if a.size <= SMALL and b.size <= SMALL:
+def cross(a: np.ndarray, b: np.ndarray, *, small: bool | None = None) -> np.ndarray:
+    """Cross product over the last axis (any leading shapes that broadcast); ``small``
+    forces the Levi-Civita product (True) or the elementwise one (False), default by size
+    (:data:`SMALL`)."""
+    if small is None:
+        small = a.size <= SMALL and b.size <= SMALL
+    if small:
         return (skew_batch(a) @ b[..., None])[..., 0]
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]

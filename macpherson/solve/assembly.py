@@ -359,7 +359,10 @@ def assemble(
     # all point forces entering R (constraint forces minus element forces)
     h = (lam @ K.incidence_t).reshape(lead + (npt, 3)) - he
     # wrenches per joint (world, about the origin) for the motion of the twists
-    wsub = K.pt_mask_t @ np.concatenate([h, _cross(p, h)], axis=-1)  # (..., nv, 6)
+    # the product's kind by the number of configurations, not by the number of points (the
+    # same arithmetic whatever points a model adds, e.g. stops that never engage)
+    small = int(np.prod(lead)) <= 2
+    wsub = K.pt_mask_t @ np.concatenate([h, _cross(p, h, small=small)], axis=-1)  # (..., nv, 6)
     if couple is not None:
         wsub[..., 3:] -= K.wheel_mask_col * couple[..., None, :]
     for e, d in wrench_data:
@@ -370,10 +373,14 @@ def assemble(
     vf_wf = _cross(jw_t.reshape(lead + (nv, 2, 3)), fk[..., None, :])  # (..., nv, 2, 3)
     x = vf_wf[..., 0, :] + _cross(jw_t[..., 3:], mk)
     k = (np.concatenate([vf_wf[..., 1, :], x], axis=-1) @ jw) * K.anc_t
-    # moment arm of point forces: -w_i^T [h]x J_p
-    om_p = jw[..., None, 3:, :] * K.pt_mask3
-    hj = _cross_cols(h, jp).reshape(lead + (3 * npt, nv))
-    k -= om_p.reshape(lead + (3 * npt, nv)).swapaxes(-1, -2) @ hj
+    # moment arm of point forces: -w_i^T [h]x J_p over the points coordinate i supports:
+    # the masked sum over the points first (one product with the constant mask), then the
+    # three components of w_i
+    hj = _cross_cols(h, jp).reshape(lead + (npt, 3 * nv))
+    g = (K.pt_mask_t @ hj).reshape(lead + (nv, 3, nv))  # (..., i, c, j)
+    w_t = jo[..., :, :, None]  # (..., c, i, 1)
+    k -= w_t[..., 0, :, :] * g[..., 0, :] + w_t[..., 1, :, :] * g[..., 1, :]
+    k -= w_t[..., 2, :, :] * g[..., 2, :]
     for e, d in point_data:  # the elements' own stiffness
         e.calc_diff(ws, d, k)
     for e, d in wrench_data:
