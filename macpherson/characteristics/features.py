@@ -11,6 +11,9 @@ and chained with the exact feature Jacobians from Pinocchio to give d(characteri
 
 from __future__ import annotations
 
+import functools
+import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,6 +41,7 @@ __all__ = [
     "features_batch",
     "geometric_values",
     "geometric_gradients",
+    "shared_intermediate",
 ]
 
 #: Length of a feature vector and its slots: wheel centre, outboard unit spin axis, steer-axis
@@ -176,10 +180,41 @@ def feature_names(ctx: FeatureContext | None = None) -> tuple[str, ...]:
     return out
 
 
+_SCOPE = threading.local()  # the intermediates shared within one geometric_values call
+
+
+def shared_intermediate(fn: Callable[[np.ndarray, FeatureContext], np.ndarray]):
+    """Decorator for a function ``fn(x, ctx)`` of the features that several characteristics
+    use (e.g. the contact patch centre): within one :func:`geometric_values` call it is
+    evaluated once per features array and the result (read-only) shared; elsewhere it is
+    the plain function."""
+
+    @functools.wraps(fn)
+    def wrapper(x: np.ndarray, ctx: FeatureContext) -> np.ndarray:
+        memo = getattr(_SCOPE, "memo", None)
+        if memo is None:
+            return fn(x, ctx)
+        key = (wrapper, id(x), id(ctx))
+        hit = memo.get(key)
+        if hit is None or hit[0] is not x or hit[1] is not ctx:
+            out = np.asarray(fn(x, ctx))
+            out.setflags(write=False)  # shared: no characteristic may change it
+            hit = memo[key] = (x, ctx, out)  # x and ctx kept alive: their ids stay theirs
+        return hit[2]
+
+    return wrapper
+
+
 def geometric_values(x: np.ndarray, ctx: FeatureContext) -> dict[str, np.ndarray]:
     """Configuration-only characteristics (:func:`feature_names` of ``ctx``) from features
-    ``x`` (..., 18), SI units: each registered characteristic's own ``value(x, ctx)``."""
-    return {name: CHARACTERISTICS[name].value(x, ctx) for name in feature_names(ctx)}
+    ``x`` (..., 18), SI units: each registered characteristic's own ``value(x, ctx)`` (the
+    intermediates marked :func:`shared_intermediate` computed once for all of them)."""
+    outer = getattr(_SCOPE, "memo", None)
+    _SCOPE.memo = {} if outer is None else outer
+    try:
+        return {name: CHARACTERISTICS[name].value(x, ctx) for name in feature_names(ctx)}
+    finally:
+        _SCOPE.memo = outer
 
 
 def geometric_gradients(x: np.ndarray, ctx: FeatureContext) -> dict[str, np.ndarray]:

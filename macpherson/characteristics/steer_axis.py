@@ -24,6 +24,7 @@ from macpherson.characteristics.features import (
     STEER_LOWER,
     STEER_UPPER,
     FeatureContext,
+    shared_intermediate,
 )
 from macpherson.characteristics.registry import CHARACTERISTICS, Characteristic, names, register
 from macpherson.characteristics.wheel import FEATURE_GRADIENT, contact
@@ -46,6 +47,7 @@ __all__ = [
 _DEG = 180.0 / np.pi
 
 
+@shared_intermediate
 def axis_ground_point(x: np.ndarray, ctx: FeatureContext) -> np.ndarray:
     """Where the steer axis meets the ground plane (through the contact patch centre) [m]."""
     return cv.steer_axis_ground_point(

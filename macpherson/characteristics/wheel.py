@@ -10,7 +10,14 @@ from __future__ import annotations
 import numpy as np
 
 from macpherson import conventions as cv
-from macpherson.characteristics.features import CENTRE, SEAT_A, SEAT_B, SPIN, FeatureContext
+from macpherson.characteristics.features import (
+    CENTRE,
+    SEAT_A,
+    SEAT_B,
+    SPIN,
+    FeatureContext,
+    shared_intermediate,
+)
 from macpherson.characteristics.registry import Characteristic, register
 
 __all__ = ["FEATURE_GRADIENT", "contact", "spring_length"]
@@ -20,6 +27,7 @@ _DEG = 180.0 / np.pi
 FEATURE_GRADIENT = "complex step on the features, chained with eq. 15 (exact)"
 
 
+@shared_intermediate
 def contact(x: np.ndarray, ctx: FeatureContext) -> np.ndarray:
     """Contact patch centre (..., 3) [m] of features ``x``."""
     return cv.contact_point(x[..., CENTRE], x[..., SPIN], ctx.tyre_radius)
