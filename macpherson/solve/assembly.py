@@ -153,6 +153,7 @@ class Kernel:
         self.incidence_t = inc.T.copy()
         # constant arrays in the shapes the assembly uses
         self.pt_col = self.pt_local[:, :, None]
+        self.pt_local_cols = tuple(self.pt_local[:, None, c].copy() for c in range(3))
         self.pt_mask3 = self.pt_mask[:, None, :]
         self.pt_mask_t = self.pt_mask.T.copy()
         self.wheel_mask_col = self.wheel_mask[:, None]
@@ -238,7 +239,12 @@ def _kinematics(kernel: Kernel, model: pin.Model, data: pin.Data, q: np.ndarray,
 
 def _points(K: Kernel, jw, rot, tr):
     s = K.pt_slot
-    p = (rot.take(s, axis=-3) @ K.pt_col)[..., 0] + tr.take(s, axis=-2)  # (..., Np, 3)
+    r = rot.take(s, axis=-3)
+    if r.ndim > 3:  # a batch: three products, cheaper than one 3 x 3 product per point
+        lc = K.pt_local_cols
+        p = r[..., 0] * lc[0] + r[..., 1] * lc[1] + r[..., 2] * lc[2] + tr.take(s, axis=-2)
+    else:
+        p = (r @ K.pt_col)[..., 0] + tr.take(s, axis=-2)  # (..., Np, 3)
     # v_k + w_k x p = v_k - p x w_k: every point's [p]x against the shared J_w at once
     lead, npt = p.shape[:-2], p.shape[-2]
     pxw = (skew_batch(p).reshape(lead + (3 * npt, 3)) @ jw[..., 3:, :]).reshape(
@@ -373,14 +379,10 @@ def assemble(
     vf_wf = _cross(jw_t.reshape(lead + (nv, 2, 3)), fk[..., None, :])  # (..., nv, 2, 3)
     x = vf_wf[..., 0, :] + _cross(jw_t[..., 3:], mk)
     k = (np.concatenate([vf_wf[..., 1, :], x], axis=-1) @ jw) * K.anc_t
-    # moment arm of point forces: -w_i^T [h]x J_p over the points coordinate i supports:
-    # the masked sum over the points first (one product with the constant mask), then the
-    # three components of w_i
-    hj = _cross_cols(h, jp).reshape(lead + (npt, 3 * nv))
-    g = (K.pt_mask_t @ hj).reshape(lead + (nv, 3, nv))  # (..., i, c, j)
-    w_t = jo[..., :, :, None]  # (..., c, i, 1)
-    k -= w_t[..., 0, :, :] * g[..., 0, :] + w_t[..., 1, :, :] * g[..., 1, :]
-    k -= w_t[..., 2, :, :] * g[..., 2, :]
+    # moment arm of point forces: -w_i^T [h]x J_p
+    om_p = jw[..., None, 3:, :] * K.pt_mask3
+    hj = _cross_cols(h, jp).reshape(lead + (3 * npt, nv))
+    k -= om_p.reshape(lead + (3 * npt, nv)).swapaxes(-1, -2) @ hj
     for e, d in point_data:  # the elements' own stiffness
         e.calc_diff(ws, d, k)
     for e, d in wrench_data:
