@@ -153,6 +153,7 @@ class Kernel:
         self.incidence_t = inc.T.copy()
         # constant arrays in the shapes the assembly uses
         self.pt_col = self.pt_local[:, :, None]
+        self.pt_local_cols = tuple(self.pt_local[:, None, c].copy() for c in range(3))
         self.pt_mask3 = self.pt_mask[:, None, :]
         self.pt_mask_t = self.pt_mask.T.copy()
         self.wheel_mask_col = self.wheel_mask[:, None]
@@ -238,7 +239,12 @@ def _kinematics(kernel: Kernel, model: pin.Model, data: pin.Data, q: np.ndarray,
 
 def _points(K: Kernel, jw, rot, tr):
     s = K.pt_slot
-    p = (rot.take(s, axis=-3) @ K.pt_col)[..., 0] + tr.take(s, axis=-2)  # (..., Np, 3)
+    r = rot.take(s, axis=-3)
+    if r.ndim > 3:  # a batch: three products, cheaper than one 3 x 3 product per point
+        lc = K.pt_local_cols
+        p = r[..., 0] * lc[0] + r[..., 1] * lc[1] + r[..., 2] * lc[2] + tr.take(s, axis=-2)
+    else:
+        p = (r @ K.pt_col)[..., 0] + tr.take(s, axis=-2)  # (..., Np, 3)
     # v_k + w_k x p = v_k - p x w_k: every point's [p]x against the shared J_w at once
     lead, npt = p.shape[:-2], p.shape[-2]
     pxw = (skew_batch(p).reshape(lead + (3 * npt, 3)) @ jw[..., 3:, :]).reshape(
@@ -366,7 +372,10 @@ def assemble(
     # all point forces entering R (constraint forces minus element forces)
     h = (lam @ K.incidence_t).reshape(lead + (npt, 3)) - he
     # wrenches per joint (world, about the origin) for the motion of the twists
-    wsub = K.pt_mask_t @ np.concatenate([h, _cross(p, h)], axis=-1)  # (..., nv, 6)
+    # the product's kind by the number of configurations, not by the number of points (the
+    # same arithmetic whatever points a model adds, e.g. stops that never engage)
+    small = int(np.prod(lead)) <= 2
+    wsub = K.pt_mask_t @ np.concatenate([h, _cross(p, h, small=small)], axis=-1)  # (..., nv, 6)
     if couple is not None:
         wsub[..., 3:] -= K.wheel_mask_col * couple[..., None, :]
     for e, d in wrench_data:
