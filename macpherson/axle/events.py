@@ -42,6 +42,7 @@ from reliability.results import freeze_fields
 
 __all__ = [
     "AXLE_KEYS",
+    "AXLE_SIGNS",
     "EVENTS",
     "STEER_KEYS",
     "AxleEvent",
@@ -104,6 +105,30 @@ AXLE_KEYS = {
     "bar_link_force_right_N": 1.0,
     "bar_motion_ratio_left_deg_per_mm": _DEG * 1e-3,
     "bar_motion_ratio_right_deg_per_mm": _DEG * 1e-3,
+}
+#: Axle keys' sign or definition, for labels (``total_``/``cross_`` keys and the keys of a
+#: registered characteristic, ``roll_camber``, ``roll_centre_height``, take the
+#: characteristic's; docs/kc-events.md has the full definitions).
+AXLE_SIGNS = {
+    "roll_deg": "body roll, right side down positive",
+    "heave_mm": "common heave, bump positive",
+    "total_wheel_load_N": "left + right",
+    "roll_moment_Nm": "wheel loads about the centre line, resisting a positive roll positive",
+    "roll_stiffness_Nm_per_deg": "d(roll moment)/d(roll) at constant axle load",
+    "roll_stiffness_springs_Nm_per_deg": "the springs' share",
+    "roll_stiffness_bar_Nm_per_deg": "the bar's share",
+    "roll_stiffness_bushings_Nm_per_deg": "the rest: bushings, stops, geometric terms",
+    "roll_steer_deg_per_deg": "d(mean steer)/d(roll), steer to the left positive",
+    "roll_centre_lateral_mm": "from the centre line, to the right positive",
+    "track_change_mm": "sum of the half-track changes, outboard positive",
+    "bar_torque_Nm": "k_t (phi_L - phi_R)",
+    "bar_twist_deg": "phi_L - phi_R",
+    "bar_angle_left_deg": "left arm from design, own side's mirrored frame",
+    "bar_angle_right_deg": "right arm from design, own side's mirrored frame",
+    "bar_link_force_left_N": "drop link, tension positive",
+    "bar_link_force_right_N": "drop link, tension positive",
+    "bar_motion_ratio_left_deg_per_mm": "d(phi_L)/d(s_L)",
+    "bar_motion_ratio_right_deg_per_mm": "d(phi_R)/d(s_R)",
 }
 #: Newton on the common heave of the roll event: tolerance on the axle load (relative).
 TOL_LOAD = 1e-10

@@ -20,8 +20,9 @@ Axis labels carry the unit and the sign convention: a characteristic's from the 
 (:data:`~macpherson.characteristics.registry.CHARACTERISTICS`), an event quantity's from its
 event module (:data:`~macpherson.events.steering.STEERING_QUANTITIES`,
 :data:`~macpherson.events.loads.LOAD_QUANTITIES`), ``total_<characteristic>`` and
-``cross_<characteristic>`` from the characteristic (left + right, left - right); any other key
-gets the unit its name ends with. Drawing them is :mod:`macpherson.output.plots`.
+``cross_<characteristic>`` from the characteristic (left + right, left - right), the other
+axle keys' from :data:`~macpherson.axle.events.AXLE_SIGNS`; any other key gets the unit its
+name ends with. Drawing them is :mod:`macpherson.output.plots`.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from macpherson.axle.events import AXLE_SIGNS
 from macpherson.characteristics.registry import CHARACTERISTICS, names, unit_key
 from macpherson.description.keys import nearest
 from macpherson.events.loads import LOAD_KINDS, LOAD_QUANTITIES, LOAD_SIGNS
@@ -163,6 +165,8 @@ def key_label(key: str) -> tuple[str, str]:
             f"{prefix} {ch.name} [{ch.unit}] ({ch.sign}; {_AXLE_PREFIXES[prefix]})",
         )
     name, unit = _unit_suffix(key)
+    if key in AXLE_SIGNS:
+        return name, f"{name} [{unit}] ({AXLE_SIGNS[key]})"
     return name, (f"{name} [{unit}]" if unit else name)
 
 

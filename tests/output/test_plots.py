@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import macpherson as mp
+from macpherson.axle.events import AXLE_KEYS, AXLE_SIGNS
 from macpherson.characteristics.registry import (
     CHARACTERISTICS,
     Characteristic,
@@ -133,8 +134,25 @@ def test_labels_are_read_from_the_registry_not_retyped():
     assert result_panels.key_label("steer_deg") == ("steer", f"steer [{unit}] ({sign})")
     assert result_panels.key_label("roll_stiffness_Nm_per_deg") == (
         "roll_stiffness",
-        "roll_stiffness [Nm/deg]",
+        f"roll_stiffness [Nm/deg] ({AXLE_SIGNS['roll_stiffness_Nm_per_deg']})",
     )
+    assert result_panels.key_label("zz_unknown_mm") == ("zz_unknown", "zz_unknown [mm]")
+
+
+def test_every_axle_key_has_a_sign_in_its_label():
+    """Every axle key gets its sign: a registered characteristic's key and total_/cross_
+    from the characteristic, the others from the axle module's AXLE_SIGNS (none left with
+    a unit only)."""
+    registered = {ch.key: ch for ch in CHARACTERISTICS.values()}
+    for key in AXLE_KEYS:
+        if key in registered:
+            assert result_panels.key_label(key)[1].endswith(f"({registered[key].sign})"), key
+        elif key.startswith(("total_", "cross_")):
+            assert "; left " in result_panels.key_label(key)[1], key
+        else:
+            assert key in AXLE_SIGNS, key
+            assert result_panels.key_label(key)[1].endswith(f"({AXLE_SIGNS[key]})"), key
+    assert set(AXLE_SIGNS) <= set(AXLE_KEYS)
     assert result_panels.key_label("ackermann_percent")[1].startswith("ackermann [%] (")
 
 
