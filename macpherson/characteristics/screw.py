@@ -60,9 +60,10 @@ def _abs(z: np.ndarray) -> np.ndarray:
 
 
 def knuckle_twist(sm: SuspensionModel, jw: np.ndarray, dv: np.ndarray) -> np.ndarray:
-    """World spatial twist (6,) of the wheel's body per unit travel (``jw``: WORLD Jacobian at
-    the solution, ``dv``: exact travel derivative of the coordinates)."""
-    return (jw * sm.kernel.wheel_mask[None, :]) @ dv
+    """World spatial twist (..., 6) of the wheel's body per unit travel (``jw`` (..., 6, nv):
+    WORLD Jacobian at the solution, ``dv`` (..., nv): exact travel derivative of the
+    coordinates); one configuration or a batch."""
+    return ((jw * sm.kernel.wheel_mask) @ dv[..., None])[..., 0]
 
 
 @dataclass(frozen=True)

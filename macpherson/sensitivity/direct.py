@@ -426,10 +426,10 @@ def travel_derivative_sensitivities(
     e = np.zeros((n, na + m, 1))
     e[:, -1, 0] = 1.0
     t = fac.solve(e)[:, :, 0]  # travel derivative (n, na + m)
-    x = np.array([features(sm, sd, qq) for qq in q])
+    x = features_batch(kern, rot, tr)  # at q, from the placements gathered above
     dv_t = np.zeros((n, model.nv))
     dv_t[:, a] = t[:, :na]
-    twist = np.array([knuckle_twist(sm, jw[b], dv_t[b]) for b in range(n)])
+    twist = knuckle_twist(sm, jw, dv_t)
     rate = -t[:, -1]
     out: dict[str, np.ndarray] = {}
     for c in range(len(tol.components)):
@@ -440,12 +440,7 @@ def travel_derivative_sensitivities(
         ddv = np.zeros((n, model.nv))
         ddv[:, a] = dt[:, :na]
         djw = jwc.imag / _H
-        dtwist = np.array(
-            [
-                knuckle_twist(sm, djw[b], dv_t[b]) + knuckle_twist(sm, jw[b], ddv[b])
-                for b in range(n)
-            ]
-        )
+        dtwist = knuckle_twist(sm, djw, dv_t) + knuckle_twist(sm, jw, ddv)
         drate = -dt[:, -1]
         geo = screw_arrays(
             sm, x + 1j * _H * dx[:, :, c], twist + 1j * _H * dtwist, rate + 1j * _H * drate, vehicle

@@ -245,7 +245,7 @@ def position_values(
     ctx = feature_context(sm, sd)
     dv = np.zeros((n, sm.nv))
     dv[:, sm.active] = dsol[:, : sm.n_active]
-    twists = ((jw * sm.kernel.wheel_mask) @ dv[:, :, None])[:, :, 0]  # knuckle_twist
+    twists = knuckle_twist(sm, jw, dv)
     rate = -dsol[:, -1]
     values = geometric_values(x, ctx)
     values["wheel_load"] = -lam[:, -1]
