@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from macpherson.elements.base import Attachment, BuildContext
-from macpherson.elements.line import LineElementKind
+from macpherson.elements.line import LineElementKind, read_ends
 from macpherson.exceptions import FormatError
 
 __all__ = [
@@ -267,19 +267,7 @@ class BumpStops(LineElementKind):
         clearance = rd.number(el, "clearance", element, unit="m")
         if not clearance >= 0.0:
             raise rd.fail(f"clearance = {clearance!r} m must be >= 0 m", element)
-        ends = []
-        for tag in ("end_A", "end_B"):
-            e = rd.child(el, ctx.ns + tag, element)
-            ends.append(
-                (
-                    ctx.need_link(rd.attr(e, "link", element), element),
-                    rd.point(e.get("xyz", "0 0 0"), f"sus:{tag} xyz", element),
-                )
-            )
-        if ends[0][0] == ends[1][0]:
-            raise rd.fail(
-                f"both ends are on link '{ends[0][0]}': a stop joins two different links", element
-            )
+        ends = read_ends(rd, ctx, el, element, ("end_A", "end_B"), "ends", "stop")
         c = rd.child(el, ctx.ns + "curve", element)
         raw_d = rd.attr(c, "deflection_mm", element)
         raw_f = rd.attr(c, "force_N", element)

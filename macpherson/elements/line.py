@@ -14,7 +14,7 @@ import numpy as np
 
 from macpherson.elements.base import I3, ElementKind, Primitive, Workspace, sandwich
 
-__all__ = ["LineData", "LineElementKind"]
+__all__ = ["LineData", "LineElementKind", "read_ends"]
 
 
 class LineData:
@@ -85,3 +85,33 @@ class LineElementKind(ElementKind):
 
     def primitives(self) -> tuple[Primitive, ...]:
         return tuple(Primitive(self.group, s.name, self.shape, (s.a, s.b)) for s in self.instances)
+
+
+def read_ends(rd, ctx, el, element: str, tags: tuple[str, str], word: str, kind: str) -> list:
+    """The two ends ``[(link, point [m]), (link, point)]`` of a two-point element's URDF tag
+    ``el``: its children ``tags`` (each ``link`` and ``xyz``), on two different links.
+
+    Args:
+        rd, ctx: The URDF reader and the build context of ``read``.
+        el: The element's tag; ``element`` names it in messages.
+        tags: The two children's names (``("seat_A", "seat_B")``).
+        word, kind: How messages call the ends and the element (``"seats"``, ``"spring"``).
+
+    Raises:
+        FormatError: a missing child or attribute, an unknown link, both ends on one link.
+    """
+    ends = []
+    for tag in tags:
+        e = rd.child(el, ctx.ns + tag, element)
+        ends.append(
+            (
+                ctx.need_link(rd.attr(e, "link", element), element),
+                rd.point(e.get("xyz", "0 0 0"), f"sus:{tag} xyz", element),
+            )
+        )
+    if ends[0][0] == ends[1][0]:
+        raise rd.fail(
+            f"both {word} are on link '{ends[0][0]}': a {kind} joins two different links",
+            element,
+        )
+    return ends

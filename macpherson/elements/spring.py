@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from macpherson.elements.base import Attachment, BuildContext
-from macpherson.elements.line import LineElementKind
+from macpherson.elements.line import LineElementKind, read_ends
 
 __all__ = ["SpringModel", "Springs"]
 
@@ -84,20 +84,7 @@ class Springs(LineElementKind):
 
         sname = rd.attr(el, "name", "<sus:coil_spring>")
         element = f"sus:coil_spring '{sname}'"
-        seats = []
-        for tag in ("seat_A", "seat_B"):
-            seat = rd.child(el, ctx.ns + tag, element)
-            seats.append(
-                (
-                    ctx.need_link(rd.attr(seat, "link", element), element),
-                    rd.point(seat.get("xyz", "0 0 0"), f"sus:{tag} xyz", element),
-                )
-            )
-        if seats[0][0] == seats[1][0]:
-            raise rd.fail(
-                f"both seats are on link '{seats[0][0]}': a spring joins two different links",
-                element,
-            )
+        seats = read_ends(rd, ctx, el, element, ("seat_A", "seat_B"), "seats", "spring")
         free = rd.number(el, "free_length", element, positive=True, unit="m")
         solid = rd.number(el, "solid_length", element, default=0.0, unit="m")
         if not 0.0 <= solid < free:
