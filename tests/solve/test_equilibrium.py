@@ -263,15 +263,19 @@ def _sweep_pair(model, grid, **kw):
     return batched, seq
 
 
-@pytest.mark.parametrize("perturbed", [False, True])
-def test_batched_sweep_equals_sequential(model, perturbed):
+@pytest.mark.parametrize(
+    "mode, perturbed",
+    [("compliant", False), ("kinematic", False), ("compliant", True)],
+    ids=["compliant", "kinematic", "compliant-perturbed-rates"],
+)
+def test_batched_sweep_equals_sequential(spec, mode, perturbed):
     """Sweeps of 12 positions or more solve most positions in one batched Newton; the results
     equal the position-by-position continuation to solver precision (also for a perturbed
-    design's bushing rates)."""
+    design's bushing rates: compliant mode only, kinematic mode has none)."""
+    model = mp.build_model(spec, mode=mode)
     kw = {}
     if perturbed:
-        if not model.bushings:
-            pytest.skip("kinematic mode has no bushing rates")
+        assert model.bushings
         kw["rates"] = (
             np.array([b.kt for b in model.bushings]) * 1.1,
             np.array([b.kr for b in model.bushings]) * 0.9,
