@@ -44,7 +44,7 @@ from macpherson.description.vehicle import Vehicle, load_vehicle
 from macpherson.exceptions import FormatError
 from macpherson.resources import bundled
 
-__all__ = ["AXLE_FILE", "AntiRollBar", "AxleSpec", "load_axle", "steel_rate"]
+__all__ = ["AXLE_FILE", "AntiRollBar", "AxleSpec", "is_axle_file", "load_axle", "steel_rate"]
 
 #: The bundled axle file.
 AXLE_FILE = "macpherson.axle.toml"
@@ -112,6 +112,22 @@ def steel_rate(diameter: float, length: float, shear_modulus: float = STEEL_G) -
 
 def _spec_of_table(table: HardpointTable, path: str) -> SuspensionSpec:
     return parse_spec(build_urdf(table), path=path)
+
+
+def is_axle_file(source: str | Path) -> bool:
+    """Whether ``source`` (a path or a bundled name) names an axle file: ``*.axle.toml``, or
+    a TOML file with ``corner`` or ``left`` and ``right`` at its top (a hardpoint table has
+    neither). An unreadable file is not one: its own reader says why."""
+    name = str(source).lower()
+    if name.endswith(".axle.toml"):
+        return True
+    if not name.endswith(".toml"):
+        return False
+    try:
+        d = tomllib.loads(read_toml_text(resolve(source, what="axle", suffixes=(".toml",))))
+    except (FormatError, OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return False
+    return "corner" in d or ("left" in d and "right" in d)
 
 
 def load_axle(path: str | Path | None = None) -> AxleSpec:

@@ -18,7 +18,7 @@ from macpherson.exceptions import ModelError
 from macpherson.output.io import write_csv, write_json
 from macpherson.solve.sweep import travel_grid
 
-__all__ = ["add_axle_parser"]
+__all__ = ["add_axle_event_args", "add_axle_parser", "run_axle_event"]
 
 #: Axle keys in the terminal table.
 _SHOWN = (
@@ -60,6 +60,60 @@ _LOADS = (
 )
 
 
+def add_axle_event_args(
+    p: argparse.ArgumentParser, *, steer: bool = True, loads: bool = True
+) -> None:
+    """Add the options of the axle events but ``--event`` and the travel: ``--roll``,
+    ``--side``, ``--no-arb``, with ``steer`` also ``--rack`` [mm] and ``--at`` [mm], with
+    ``loads`` the load options (``macpherson axle``; ``macpherson compare`` has its own
+    ``--rack`` and ``--at`` and no load event)."""
+    p.add_argument(
+        "--roll",
+        type=_degrees,
+        default=_degrees("-3:3:0.5"),
+        metavar="FROM:TO:STEP",
+        help="roll angles [deg] of the roll event (default -3:3:0.5)",
+    )
+    p.add_argument(
+        "--side",
+        choices=("left", "right"),
+        default="left",
+        help="the moving wheel of the single event (default left)",
+    )
+    if not steer:
+        _add_loads_and_bar(p, loads)
+        return
+    p.add_argument(
+        "--rack",
+        type=_grid,
+        default=_grid("-40:40:5"),
+        metavar="FROM:TO:STEP",
+        help="rack travel [mm] of the steer event, along the right corner's rack axis "
+        "(default -40:40:5)",
+    )
+    p.add_argument(
+        "--at",
+        type=finite_float,
+        default=0.0,
+        metavar="MM",
+        help="steer and load events: both wheels' travel, held [mm] (default 0)",
+    )
+    _add_loads_and_bar(p, loads)
+
+
+def _add_loads_and_bar(p: argparse.ArgumentParser, loads: bool) -> None:
+    if loads:
+        for flag, _, _, unit in _LOADS:
+            p.add_argument(
+                flag,
+                type=_grid,
+                default=None,
+                metavar="FROM:TO:STEP",
+                help=f"load event: this load on both wheels [{unit}]",
+            )
+    p.add_argument("--no-arb", action="store_true", help="remove the anti-roll bar")
+
+
 def add_axle_parser(sub) -> argparse.ArgumentParser:
     """Add the ``axle`` subcommand to the subparsers ``sub``."""
     from macpherson.axle.events import EVENTS
@@ -76,43 +130,7 @@ def add_axle_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument("--event", required=True, choices=tuple(EVENTS), help="the event")
     add_travel_args(p)
-    p.add_argument(
-        "--roll",
-        type=_degrees,
-        default=_degrees("-3:3:0.5"),
-        metavar="FROM:TO:STEP",
-        help="roll angles [deg] of the roll event (default -3:3:0.5)",
-    )
-    p.add_argument(
-        "--side",
-        choices=("left", "right"),
-        default="left",
-        help="the moving wheel of the single event (default left)",
-    )
-    p.add_argument(
-        "--rack",
-        type=_grid,
-        default=_grid("-40:40:5"),
-        metavar="FROM:TO:STEP",
-        help="rack travel [mm] of the steer event, along the right corner's rack axis "
-        "(default -40:40:5)",
-    )
-    p.add_argument(
-        "--at",
-        type=finite_float,
-        default=0.0,
-        metavar="MM",
-        help="steer and load events: both wheels' travel, held [mm] (default 0)",
-    )
-    for flag, _, _, unit in _LOADS:
-        p.add_argument(
-            flag,
-            type=_grid,
-            default=None,
-            metavar="FROM:TO:STEP",
-            help=f"load event: this load on both wheels [{unit}]",
-        )
-    p.add_argument("--no-arb", action="store_true", help="remove the anti-roll bar")
+    add_axle_event_args(p)
     add_output(
         p,
         "--json",
@@ -123,12 +141,24 @@ def add_axle_parser(sub) -> argparse.ArgumentParser:
     return p
 
 
-def _cmd_axle(args: argparse.Namespace) -> int:
+def run_axle_event(args: argparse.Namespace, source: str | None = None):
+    """The axle event the options ask for (:func:`add_axle_event_args`, ``--event``,
+    ``--travel``, ``--kinematic``) on the axle file ``source`` (default ``args.axle``).
+
+    Returns:
+        ``(spec, axle model, event)``: the :class:`~macpherson.axle.description.AxleSpec`,
+        the :class:`~macpherson.axle.model.AxleModel` and the
+        :class:`~macpherson.axle.events.AxleEvent`.
+
+    Raises:
+        ModelError: the load event without exactly one load option.
+        FormatError: a bad axle file.
+    """
     from macpherson.axle.description import load_axle
     from macpherson.axle.events import axle_event
     from macpherson.axle.model import build_axle
 
-    spec = load_axle(args.axle)
+    spec = load_axle(args.axle if source is None else source)
     mode = "kinematic" if args.kinematic else "compliant"
     am = build_axle(spec, mode=mode, bar=not args.no_arb)
     kind = "lateral"
@@ -148,6 +178,12 @@ def _cmd_axle(args: argparse.Namespace) -> int:
     else:
         values = args.travel
     ev = axle_event(am, args.event, values, side=args.side, travel=args.at * 1e-3, load=kind)
+    return spec, am, ev
+
+
+def _cmd_axle(args: argparse.Namespace) -> int:
+    spec, am, ev = run_axle_event(args)
+    mode = ev.mode
     print_warnings("axle", ev.warnings)
     wrote = []
     if args.json is not None:

@@ -1,6 +1,8 @@
-"""``macpherson compare``: the same analysis of several designs (suspensions or result JSON
-files), overlaid: one PNG per characteristic and an offline HTML page with the values at the
-design position and their differences to the first design (:mod:`macpherson.output.compare`).
+"""``macpherson compare``: the same analysis of several designs (suspensions, axle files or
+result JSON files), overlaid: one PNG per characteristic and an offline HTML page with the
+values at the design position and their differences to the first design
+(:mod:`macpherson.output.compare`). Corners take ``--event sweep|steer``, axles (axle files
+or ``macpherson axle --json`` results) ``--event parallel|opposite|single|roll|steer``.
 """
 
 from __future__ import annotations
@@ -16,14 +18,18 @@ from macpherson.cli.args import (
     print_warnings,
     travel_arg,
 )
+from macpherson.cli.axle import add_axle_event_args
 from macpherson.cli.tables import print_table
 from macpherson.exceptions import ModelError
 from macpherson.solve.sweep import travel_grid
 
-__all__ = ["add_compare_parser", "EVENTS"]
+__all__ = ["add_compare_parser", "AXLE_EVENTS", "EVENTS"]
 
 #: The analyses ``compare`` runs on a suspension.
 EVENTS = ("sweep", "steer")
+#: The analyses ``compare`` runs on an axle (:data:`macpherson.axle.events.EVENTS` but the
+#: load event).
+AXLE_EVENTS = ("parallel", "opposite", "single", "roll", "steer")
 
 
 def add_compare_parser(sub) -> argparse.ArgumentParser:
@@ -36,24 +42,26 @@ def add_compare_parser(sub) -> argparse.ArgumentParser:
         "designs",
         nargs="+",
         metavar="DESIGN",
-        help="two or more designs: suspensions (URDF, hardpoint table, bundled name) or "
-        "result files of sweep/steer --json (*.json)",
+        help="two or more designs: suspensions (URDF, hardpoint table, bundled name), axle "
+        "files (*.axle.toml) or result files of sweep/steer/axle --json (*.json); all corners "
+        "or all axles",
     )
     add_template_arg(p)
     add_travel_args(p)
     p.add_argument(
         "--event",
-        choices=EVENTS,
+        choices=tuple(dict.fromkeys(EVENTS + AXLE_EVENTS)),
         default=None,
-        help="the analysis: a wheel-travel sweep (default) or a steering sweep (rack travel); "
-        "default with result files: their kind",
+        help="the analysis: corners a wheel-travel sweep (default) or a steering sweep (rack "
+        "travel); axles an axle event (default parallel); default with result files: theirs",
     )
     p.add_argument(
         "--rack",
         type=travel_arg,
         default=travel_grid("-40:40:5"),
         metavar="FROM:TO:STEP",
-        help="rack travel [mm] of --event steer (default -40:40:5; must include 0)",
+        help="rack travel [mm] of --event steer (default -40:40:5; must include 0); axles: "
+        "along the right corner's rack axis",
     )
     p.add_argument(
         "--at",
@@ -62,6 +70,7 @@ def add_compare_parser(sub) -> argparse.ArgumentParser:
         metavar="MM",
         help="wheel travel at which --event steer holds the wheel-centre height [mm]",
     )
+    add_axle_event_args(p, steer=False, loads=False)
     p.add_argument(
         "--only",
         type=name_list,
@@ -85,14 +94,51 @@ def _is_json(source: str) -> bool:
     return source.lower().endswith(".json")
 
 
-def _event(args: argparse.Namespace, files: dict[str, dict]) -> str:
-    """``--event``, else the kind of the result files when they agree, else a sweep."""
+def _axles(args: argparse.Namespace, files: dict[str, dict]) -> bool:
+    """Whether the designs are axles (axle files, axle results); refused when mixed."""
+    from macpherson.axle.description import is_axle_file
     from macpherson.output.result_panels import result_kind
 
+    axle = {
+        s: result_kind(files[s], path=s) == "axle" if s in files else is_axle_file(s)
+        for s in args.designs
+    }
+    if len(set(axle.values())) > 1:
+        a = next(s for s, v in axle.items() if v)
+        c = next(s for s, v in axle.items() if not v)
+        raise ModelError(f"compare designs of one kind: {a} is an axle, {c} a corner")
+    return next(iter(axle.values()))
+
+
+def _event(args: argparse.Namespace, files: dict[str, dict], axle: bool) -> str:
+    """``--event``, else the kind (axles: the event) of the result files when they agree,
+    else a sweep (axles: parallel travel); an event of the other kind of design refused."""
+    from macpherson.output.result_panels import result_kind
+
+    valid, default = (AXLE_EVENTS, "parallel") if axle else (EVENTS, "sweep")
     if args.event is not None:
+        if args.event not in valid:
+            what = "axles" if axle else "corners (suspensions)"
+            raise ModelError(
+                f"--event {args.event}: {what} take --event {', '.join(valid)}"
+                + (" (parallel is the axle's wheel-travel sweep)" if axle else "")
+            )
         return args.event
-    kinds = {result_kind(d, path=s) for s, d in files.items()}
-    return kinds.pop() if len(kinds) == 1 and kinds <= set(EVENTS) else "sweep"
+    if axle:
+        kinds = {d.get("event") for d in files.values()}
+    else:
+        kinds = {result_kind(d, path=s) for s, d in files.items()}
+    return kinds.pop() if len(kinds) == 1 and kinds <= set(valid) else default
+
+
+def _analyse_axle(source: str, event: str, args: argparse.Namespace) -> dict:
+    """The result dictionary of one axle file's event."""
+    from macpherson.cli.axle import run_axle_event
+
+    opts = argparse.Namespace(**{**vars(args), "event": event, "rack": args.rack * 1e3})
+    _, _, ev = run_axle_event(opts, source)
+    print_warnings("compare", [f"{source}: {w}" for w in ev.warnings])
+    return ev.to_dict()
 
 
 def _analyse(source: str, event: str, args: argparse.Namespace) -> dict:
@@ -131,7 +177,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             f"compare needs at least two designs, got {len(args.designs)} ({args.designs[0]})"
         )
     files = {s: read_result(s) for s in args.designs if _is_json(s)}  # bad files: first
-    event = _event(args, files)
+    axle = _axles(args, files)
+    event = _event(args, files, axle)
     if event == "steer" and 0.0 not in {round(float(r) * 1e3, 9) for r in args.rack}:
         raise ModelError(
             "--rack must include 0 (the design position of the comparison table), e.g. "
@@ -140,16 +187,22 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     names = design_names(args.designs)
     results = {}
     for name, source in zip(names, args.designs, strict=True):
-        results[name] = files[source] if source in files else _analyse(source, event, args)
+        if source in files:
+            results[name] = files[source]
+        else:
+            results[name] = (_analyse_axle if axle else _analyse)(source, event, args)
     sources = dict(zip(names, args.designs, strict=True))
     comparison = compare_results(results, only=args.only, sources=sources)
-    if comparison.kind != event:
+    found = next(iter(results.values())).get("event") if axle else comparison.kind
+    if found != event:
         raise ModelError(
-            f"--event {event}: the result files are {comparison.kind} results; give "
-            f"--event {comparison.kind} or files of the event"
+            f"--event {event}: the result files are {found} results; give "
+            f"--event {found} or files of the event"
         )
     mode = "kinematic" if args.kinematic else "compliant"
-    if event == "sweep":
+    if axle:
+        note = f"Axle {event} event, {mode} mode" + (", no bar" if args.no_arb else "")
+    elif event == "sweep":
         t = args.travel * 1e3
         note = f"Wheel-travel sweep {t[0]:+g} to {t[-1]:+g} mm ({t.size} positions), {mode} mode"
     else:

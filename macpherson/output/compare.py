@@ -1,11 +1,13 @@
 """Design comparison: the same analysis of several designs, overlaid, and their values at the
 design position side by side with their differences to the first design.
 
-The inputs are result dictionaries of one kind (``sweep`` or ``steer``: the ``--json``
-layouts, :mod:`macpherson.output.result_panels`), by design name. The comparison folder holds one
-overlay PNG per characteristic (``<json key>.png``, e.g. ``toe_deg.png``), the table as
-``compare.csv`` (full precision) and ``compare.html``, an offline page (the figures inlined as
-data URIs) with the table. The folder is replaced whole, as the study's report folder
+The inputs are result dictionaries of one kind (``sweep``, ``steer`` or ``axle``: the ``--json``
+layouts, :mod:`macpherson.output.result_panels`; axle results of one event), by design name. An
+axle's table has a row per side (``left.toe_deg``, ``right.toe_deg``) and one per axle key
+(``total_toe_deg``, ...), at its event's zero (travel, roll angle or rack 0). The comparison
+folder holds one overlay PNG per characteristic (``<json key>.png``, e.g. ``toe_deg.png``), the
+table as ``compare.csv`` (full precision) and ``compare.html``, an offline page (the figures
+inlined as data URIs) with the table. The folder is replaced whole, as the study's report folder
 (:func:`macpherson.output.io.write_dir_whole`).
 """
 
@@ -44,8 +46,18 @@ __all__ = [
     "write_comparison",
 ]
 
-#: Result kinds a comparison takes (their design position: travel 0, rack 0).
-COMPARED_KINDS = ("sweep", "steer")
+#: Result kinds a comparison takes (their design position: travel 0, rack 0; an axle
+#: event's abscissa 0).
+COMPARED_KINDS = ("sweep", "steer", "axle")
+_KINDS_TEXT = ", ".join(COMPARED_KINDS[:-1]) + " or " + COMPARED_KINDS[-1]
+#: What the design position is, by result kind (an axle's: by its abscissa).
+_POSITION = {
+    "sweep": "wheel travel 0 mm",
+    "steer": "rack travel 0 mm",
+    "travel_mm": "wheel travel 0 mm",
+    "roll_deg": "body roll 0 deg",
+    "rack_travel_mm": "rack travel 0 mm",
+}
 #: The comparison folder's page and table.
 COMPARE_HTML = "compare.html"
 COMPARE_CSV = "compare.csv"
@@ -85,32 +97,45 @@ def design_names(sources: Sequence[str | Path]) -> list[str]:
 
 def design_values(data: Mapping, *, path: str = "<data>") -> dict[str, float | None]:
     """The values at the design position, by JSON key: a sweep's ``design`` (travel 0), a
-    steering result's row at rack 0 (``None``: undefined there).
+    steering result's row at rack 0, an axle event's row at its abscissa's 0 (each side's
+    keys as ``left.<key>``, ``right.<key>``); ``None``: undefined there.
 
     Raises:
-        FormatError: not a sweep or steering result, or a steering result without rack 0.
+        FormatError: not a compared kind, or a steering or axle result without its 0.
     """
     kind = result_kind(data, path=path)
     if kind == "sweep":
         return {k: (None if v is None else float(v)) for k, v in data["design"].items()}
-    if kind != "steer":
+    if kind not in COMPARED_KINDS:
         raise FormatError(
-            f"is a {kind} result; a comparison takes {' or '.join(COMPARED_KINDS)} results",
+            f"is a {kind} result; a comparison takes {_KINDS_TEXT} results",
             path=path,
         )
-    rack = [float(r) for r in data["rack_mm"]]
-    if 0.0 not in rack:
+    abscissa = "rack_mm" if kind == "steer" else data["abscissa"]
+    x = [float(r) for r in data[abscissa]]
+    if 0.0 not in x:
+        hint = (
+            "steer over a range that includes 0, e.g. --rack=-40:40:5"
+            if kind == "steer"
+            else "run the event over a range that includes 0"
+        )
         raise FormatError(
-            "has no rack 0 position (the design position of the comparison table): "
-            "steer over a range that includes 0, e.g. --rack=-40:40:5",
+            f"has no {'rack 0' if kind == 'steer' else abscissa + ' = 0'} position (the "
+            f"design position of the comparison table): {hint}",
             path=path,
         )
-    i = rack.index(0.0)
-    return {
-        k: (None if v[i] is None else float(v[i]))
-        for k, v in data.items()
-        if isinstance(v, list | tuple) and len(v) == len(rack) and k != "rack_mm"
-    }
+    i = x.index(0.0)
+
+    def row(d: Mapping, prefix: str = "") -> dict[str, float | None]:
+        return {
+            prefix + k: (None if v[i] is None else float(v[i]))
+            for k, v in d.items()
+            if isinstance(v, list | tuple) and len(v) == len(x) and k != abscissa
+        }
+
+    if kind == "steer":
+        return row(data)
+    return row(data["left"], "left.") | row(data["right"], "right.") | row(data)
 
 
 @dataclass(frozen=True)
@@ -121,9 +146,12 @@ class Comparison:
 
     Attributes:
         names: Design names, in order (the first is the reference of the differences).
-        kind: ``"sweep"`` or ``"steer"``.
-        keys: JSON keys compared (``toe_deg``, ...), in order.
-        labels: JSON key -> (name, unit, sign or definition) for the table's columns.
+        kind: ``"sweep"``, ``"steer"`` or ``"axle"``.
+        position: What the design position of the table is (``wheel travel 0 mm``, ...).
+        keys: JSON keys compared (``toe_deg``, ...), in order: one figure each.
+        rows: The table's rows, in order: the keys, an axle's side keys as ``left.<key>``
+            and ``right.<key>``.
+        labels: Row -> (name, unit, sign or definition) for the table's columns.
         values: Design name -> JSON key -> value at the design position (``None``: none).
         results: Design name -> its result dictionary.
         sources: Design name -> where it came from (a file, a bundled name).
@@ -131,7 +159,9 @@ class Comparison:
 
     names: tuple[str, ...]
     kind: str
+    position: str
     keys: tuple[str, ...]
+    rows: tuple[str, ...]
     labels: Mapping[str, tuple[str, str, str]]
     values: Mapping[str, Mapping[str, float | None]]
     results: Mapping[str, Mapping]
@@ -178,7 +208,7 @@ def compare_results(
     for name, kind in kinds.items():
         if kind not in COMPARED_KINDS:
             raise FormatError(
-                f"is a {kind} result; a comparison takes {' or '.join(COMPARED_KINDS)} results",
+                f"is a {kind} result; a comparison takes {_KINDS_TEXT} results",
                 path=src[name],
             )
         if kind != kinds[first]:
@@ -187,21 +217,49 @@ def compare_results(
                 "one kind",
                 path=src[name],
             )
+    kind = kinds[first]
+    position = _axle_position(results, src) if kind == "axle" else _POSITION[kind]
     rp = result_plot(results[first], path=src[first])
     panels = select_panels(rp, only)
+    rows, labels = [], {}
+    for p in panels:
+        label = _split_label(p.ylabel)
+        sides = [c.label for c in p.curves] if kind == "axle" and len(p.curves) == 2 else []
+        for side in sides:
+            rows.append(f"{side}.{p.key}")
+            labels[rows[-1]] = (f"{label[0]} ({side})", *label[1:])
+        if not sides:
+            rows.append(p.key)
+            labels[p.key] = label
     return Comparison(
         names=tuple(results),
-        kind=kinds[first],
+        kind=kind,
+        position=position,
         keys=tuple(p.key for p in panels),
-        labels={p.key: _split_label(p.ylabel) for p in panels},
+        rows=tuple(rows),
+        labels=labels,
         values={name: design_values(d, path=src[name]) for name, d in results.items()},
         results=dict(results),
         sources=src,
     )
 
 
+def _axle_position(results: Mapping[str, Mapping], src: Mapping[str, str]) -> str:
+    """The design position of axle results, refused unless they are of one event."""
+    first = next(iter(results))
+    event = results[first].get("event")
+    for name, d in results.items():
+        if d.get("event") != event or d["abscissa"] != results[first]["abscissa"]:
+            raise FormatError(
+                f"is an axle {d.get('event')} event, {src[first]} a {event} one: compare "
+                "results of one event",
+                path=src[name],
+            )
+    return _POSITION.get(results[first]["abscissa"], f"{results[first]['abscissa']} 0")
+
+
 def _number(v: float | None) -> str:
-    return "n/a" if v is None or not math.isfinite(v) else f"{v:.6g}"
+    return "n/a" if v is None or not math.isfinite(v) else f"{v + 0.0:.6g}"  # no "-0"
 
 
 def comparison_table(c: Comparison, *, text: bool = True) -> tuple[list[str], list[list]]:
@@ -219,7 +277,7 @@ def comparison_table(c: Comparison, *, text: bool = True) -> tuple[list[str], li
         head += [n, f"{n} - {ref}"]
     head.append("sign")
     rows = []
-    for key in c.keys:
+    for key in c.rows:
         name, unit, sign = c.labels[key]
         r = c.values[ref].get(key)
         cells: list[float | None] = [r]
@@ -275,7 +333,6 @@ def _page(c: Comparison, figs: Mapping[str, bytes], note: str) -> str:
         "</figure>"
         for name, data in figs.items()
     )
-    position = "wheel travel 0 mm" if c.kind == "sweep" else "rack travel 0 mm"
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <title>Design comparison: {html.escape(", ".join(c.names))}</title>
@@ -290,7 +347,7 @@ figure {{ display: inline-block; margin: 0.5em; }} img {{ max-width: 100%; }}
 <p>{html.escape(note)} Vehicle axes: x rearward, y outboard, z up; each characteristic's sign
 convention is in the table's last column.</p>
 <ul>{where}</ul>
-<h2>At the design position ({position}); differences to {html.escape(c.names[0])}</h2>
+<h2>At the design position ({c.position}); differences to {html.escape(c.names[0])}</h2>
 {html_table(head, rows)}
 <h2>Overlays</h2>{imgs}
 </body></html>

@@ -219,3 +219,88 @@ def test_compare_refuses_a_folder_with_other_files(tmp_path, capsys):
     assert main(argv) == 2
     _one_line_error(capsys, "compare", r"--out .*cmp: holds 1 file\(s\) the comparison does not")
     assert [p.name for p in out.iterdir()] == ["notes.txt"]
+
+
+@pytest.fixture(scope="module")
+def axle_rolls(tmp_path_factory):
+    """``macpherson axle --event roll --json`` of both bundled axles (kinematic, 3 angles)."""
+    d = tmp_path_factory.mktemp("axles")
+    out = {}
+    for name in ("macpherson", "double_wishbone"):
+        out[name] = d / f"{name}_roll.json"
+        argv = ["axle", f"{name}.axle.toml", "--event", "roll", "--roll=-2:2:2", "--kinematic"]
+        assert main([*argv, "--json", str(out[name])]) == 0
+    return out
+
+
+def test_compare_axles_one_row_per_side_and_axle_key(axle_rolls, tmp_path, capsys):
+    """Axle files and an axle result: each side's characteristics and the axle keys at roll
+    0, equal to the events' own JSON (the bundled strut's axle against the double wishbone's,
+    run by compare, and the double wishbone's file)."""
+    out = tmp_path / "ax"
+    argv = ["compare", "macpherson.axle.toml", "double_wishbone.axle.toml"]
+    argv += [str(axle_rolls["double_wishbone"]), "--event", "roll", "--roll=-2:2:2"]
+    assert (
+        main([*argv, "--kinematic", "--only", "toe,total_toe,roll_steer", "--out", str(out)]) == 0
+    )
+    assert "3 designs, axle; differences to macpherson" in capsys.readouterr().out
+    assert {p.name for p in out.iterdir()} == {
+        "compare.html",
+        "compare.csv",
+        "toe_deg.png",
+        "total_toe_deg.png",
+        "roll_steer_deg_per_deg.png",
+    }
+    page = (out / "compare.html").read_text()
+    assert "At the design position (body roll 0 deg)" in page
+    rows = _html_rows(page)
+    assert [r[0] for r in rows] == ["toe (left)", "toe (right)", "total toe", "roll_steer"]
+    ref = json.loads(axle_rolls["macpherson"].read_text())
+    dw = json.loads(axle_rolls["double_wishbone"].read_text())
+    i = ref["roll_deg"].index(0.0)
+    want = [ref[s]["toe_deg"][i] for s in ("left", "right")]
+    want += [ref["total_toe_deg"][i], ref["roll_steer_deg_per_deg"][i]]
+    other = [dw[s]["toe_deg"][i] for s in ("left", "right")]
+    other += [dw["total_toe_deg"][i], dw["roll_steer_deg_per_deg"][i]]
+    for r, a, b in zip(rows, want, other, strict=True):
+        # head: characteristic, unit, macpherson, dw, diff, dw file, diff, sign
+        assert float(r[2]) == pytest.approx(a, rel=1e-5, abs=1e-9)
+        assert float(r[3]) == pytest.approx(b, rel=1e-5, abs=1e-9)
+        assert float(r[4]) == pytest.approx(b - a, rel=1e-4, abs=1e-8)
+        assert float(r[5]) == pytest.approx(b, rel=1e-5, abs=1e-9)
+    assert rows[2][1] == "deg" and "left + right" in rows[2][-1]
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["macpherson", "macpherson.axle.toml"], r"one kind: macpherson\.axle\.toml is an axle"),
+        (["macpherson.axle.toml", "{sweep}"], r"one kind: .*\.toml is an axle, .*sweep\.json a"),
+        (["macpherson.axle.toml", "macpherson.axle.toml", "--event", "sweep"], r"axles take"),
+        (["macpherson", "macpherson", "--event", "roll"], r"corners \(suspensions\) take"),
+        (["{mp}", "{dwp}"], r"is an axle parallel event, .* a roll one: compare results of one"),
+        (["{mp}", "{mp}", "--event", "parallel"], r"--event parallel: the result files are roll"),
+        (["{mp}", "{nozero}"], r"has no roll_deg = 0 position"),
+    ],
+)
+def test_compare_axle_errors_exit_2_one_line(results, axle_rolls, argv, match, tmp_path, capsys):
+    mp = json.loads(axle_rolls["macpherson"].read_text())
+    (tmp_path / "in").mkdir()
+    (tmp_path / "in" / "macpherson_roll.json").write_text(json.dumps(mp))
+    par = dict(mp, event="parallel", abscissa="travel_mm", travel_mm=mp["roll_deg"])
+    (tmp_path / "in" / "dwp.json").write_text(json.dumps(par))
+    nozero = dict(mp, roll_deg=[v + 1.0 for v in mp["roll_deg"]])
+    (tmp_path / "in" / "nozero.json").write_text(json.dumps(nozero))
+    argv = [
+        a.replace("{mp}", str(tmp_path / "in" / "macpherson_roll.json"))
+        .replace("{sweep}", str(results["sweep"]))
+        .replace("{dwp}", str(tmp_path / "in" / "dwp.json"))
+        .replace("{nozero}", str(tmp_path / "in" / "nozero.json"))
+        for a in argv
+    ]
+    status = main(
+        ["compare", *argv, "--kinematic", "--travel=0:20:20", "--out", str(tmp_path / "c")]
+    )
+    assert status == 2
+    _one_line_error(capsys, "compare", match)
+    assert [p.name for p in tmp_path.iterdir()] == ["in"]

@@ -66,7 +66,9 @@ def test_comparison_errors_in_one_line(results):
     with pytest.raises(FormatError, match=r"at least two designs, got 1"):
         compare.compare_results({"strut": results["strut"]})
     load = {"kind": "lateral", "slopes": {}, "load_kN": [0.0], "toe_deg": [0.0]}
-    with pytest.raises(FormatError, match=r"^l: is a load result; a comparison takes sweep or"):
+    with pytest.raises(
+        FormatError, match=r"^l: is a load result; a comparison takes sweep, steer or axle"
+    ):
         compare.compare_results({"strut": results["strut"], "l": load})
     steer = {"rack_mm": [0.0], "steer_deg": [0.0]}
     with pytest.raises(FormatError, match=r"^s: is a steer result, strut a sweep one"):
