@@ -40,9 +40,12 @@ __all__ = [
     "bump_stop_blocks",
     "rack_and_tie_rod",
     "wheel_element",
+    "coil_spring_element",
+    "steer_axis_element",
     "wheel_link",
     "floating_joint",
     "hardpoint_lines",
+    "hardpoints_footer",
     "spring_free_length",
     "bushing_rpy",
 ]
@@ -260,7 +263,7 @@ def rack_and_tie_rod(table: HardpointTable, upright: str, rack_visual: str, rod_
 
 
 def wheel_element(table: HardpointTable) -> str:
-    """The ``<sus:wheel>`` element (centre = origin of link ``wheel``)."""
+    """The ``<sus:wheel>`` element (centre = origin of link ``wheel``), after its comment."""
     w = table.wheel
     if w.spin_axis is None:
         spin = np.array([0.0, float(table.side), 0.0])
@@ -269,8 +272,42 @@ def wheel_element(table: HardpointTable) -> str:
         spin, toe, camber = w.spin_axis, 0.0, 0.0
     side = "right" if table.side > 0 else "left"
     return (
+        "  <!-- Wheel: centre = origin of link wheel, spin axis in that link, tyre radius. -->\n"
         f'  <sus:wheel link="wheel" spin_axis="{fmt(spin)}" tyre_radius="{w.tyre_radius:g}" '
         f'side="{side}" static_toe="{fmt([toe])}" static_camber="{fmt([camber])}"/>\n\n'
+    )
+
+
+def coil_spring_element(
+    table: HardpointTable, seat_a: np.ndarray, link_b: str, seat_b: np.ndarray
+) -> str:
+    """The ``<sus:coil_spring>`` element of the table's spring (rate, design free length).
+
+    Args:
+        table: The hardpoint table (its ``[spring]``).
+        seat_a: Seat A [m] on the chassis (project frame).
+        link_b: The link that carries seat B.
+        seat_b: Seat B [m] in ``link_b``'s frame.
+    """
+    return (
+        f'  <sus:coil_spring name="spring" stiffness="{num(table.spring.rate)}" '
+        f'free_length="{num(spring_free_length(table))}">\n'
+        f'    <sus:seat_A link="chassis" xyz="{fmt(seat_a)}"/>\n'
+        f'    <sus:seat_B link="{link_b}" xyz="{fmt(seat_b)}"/>\n'
+        "  </sus:coil_spring>\n\n"
+    )
+
+
+def steer_axis_element(
+    lower_link: str, lower_xyz: np.ndarray, upper_link: str, upper_xyz: np.ndarray
+) -> str:
+    """The ``<sus:steer_axis>`` element: its lower and upper points [m], each in its link's
+    frame."""
+    return (
+        "  <sus:steer_axis>\n"
+        f'    <sus:lower link="{lower_link}" xyz="{fmt(lower_xyz)}"/>\n'
+        f'    <sus:upper link="{upper_link}" xyz="{fmt(upper_xyz)}"/>\n'
+        "  </sus:steer_axis>\n\n"
     )
 
 
@@ -309,6 +346,16 @@ def hardpoint_lines(points: list[tuple[str, str, np.ndarray]]) -> str:
     """``<sus:hardpoint>`` lines from (name, link, link-local xyz)."""
     return "".join(
         f'  <sus:hardpoint name="{n}" link="{lk}" xyz="{fmt(xyz)}"/>\n' for n, lk, xyz in points
+    )
+
+
+def hardpoints_footer(points: list[tuple[str, str, np.ndarray]]) -> str:
+    """The URDF's end: the ``<sus:hardpoint>`` lines (:func:`hardpoint_lines`) under their
+    comment, and ``</robot>``."""
+    return (
+        "  <!-- Hardpoints (for reports and the viewer). -->\n"
+        + hardpoint_lines(points)
+        + "</robot>\n"
     )
 
 

@@ -159,25 +159,14 @@ def build(table: HardpointTable) -> str:
             f"       free_length: {table.spring.rate * (free - dist):.6g} N of preload at the "
             "design seat distance. -->\n"
         )
-    w(
-        f'  <sus:coil_spring name="spring" stiffness="{xml.num(table.spring.rate)}" '
-        f'free_length="{xml.num(free)}">\n'
-    )
-    w(f'    <sus:seat_A link="chassis" xyz="{xml.fmt(S0)}"/>\n')
-    w(f'    <sus:seat_B link="{on}" xyz="{xml.fmt(S1 - origin_on)}"/>\n')
-    w("  </sus:coil_spring>\n\n")
+    w(base.coil_spring_element(table, S0, on, S1 - origin_on))
     w(base.bump_stop_blocks(table, {"lower_arm": LF, "upper_arm": UF}, "lower_arm"))
-    w("  <!-- Wheel: centre = origin of link wheel, spin axis in that link, tyre radius. -->\n")
     w(base.wheel_element(table))
     w("  <!-- Steer (kingpin) axis: lower ball joint BL to upper ball joint BU, both on the")
     w(" upright. -->\n")
-    w("  <sus:steer_axis>\n")
-    w('    <sus:lower link="upright" xyz="0 0 0"/>\n')
-    w(f'    <sus:upper link="upright" xyz="{xml.fmt(BU - BL)}"/>\n')
-    w("  </sus:steer_axis>\n\n")
-    w("  <!-- Hardpoints (for reports and the viewer). -->\n")
+    w(base.steer_axis_element("upright", np.zeros(3), "upright", BU - BL))
     w(
-        base.hardpoint_lines(
+        base.hardpoints_footer(
             [
                 ("LF", "chassis", LF),
                 ("LR", "chassis", LR),
@@ -193,7 +182,6 @@ def build(table: HardpointTable) -> str:
             ]
         )
     )
-    w("</robot>\n")
     return "".join(out)
 
 

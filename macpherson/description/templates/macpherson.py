@@ -119,24 +119,13 @@ def build(table: HardpointTable) -> str:
     w('  <sus:rack joint="rack"/>\n\n')
     w("  <!-- Coil spring: upper seat S0 on the body (dual-path top mount: the spring does not\n")
     w("       load bushing C), lower seat S1 on the strut tube (knuckle). -->\n")
-    w(
-        f'  <sus:coil_spring name="spring" stiffness="{xml.num(table.spring.rate)}" '
-        f'free_length="{xml.num(base.spring_free_length(table))}">\n'
-    )
-    w(f'    <sus:seat_A link="chassis" xyz="{xml.fmt(S0)}"/>\n')
-    w(f'    <sus:seat_B link="knuckle" xyz="{xml.fmt(S1 - B)}"/>\n')
-    w("  </sus:coil_spring>\n\n")
+    w(base.coil_spring_element(table, S0, "knuckle", S1 - B))
     w(base.bump_stop_blocks(table, {"knuckle": B}, "knuckle"))
-    w("  <!-- Wheel: centre = origin of link wheel, spin axis in that link, tyre radius. -->\n")
     w(base.wheel_element(table))
     w("  <!-- Steer (kingpin) axis: lower ball joint B to the top-mount centre C. -->\n")
-    w("  <sus:steer_axis>\n")
-    w('    <sus:lower link="knuckle" xyz="0 0 0"/>\n')
-    w(f'    <sus:upper link="strut_upper" xyz="{xml.fmt(C - D)}"/>\n')
-    w("  </sus:steer_axis>\n\n")
-    w("  <!-- Hardpoints (for reports and the viewer). -->\n")
+    w(base.steer_axis_element("knuckle", np.zeros(3), "strut_upper", C - D))
     w(
-        base.hardpoint_lines(
+        base.hardpoints_footer(
             [
                 ("A", "chassis", A),
                 ("G", "chassis", G),
@@ -151,7 +140,6 @@ def build(table: HardpointTable) -> str:
             ]
         )
     )
-    w("</robot>\n")
     return "".join(out)
 
 

@@ -161,33 +161,20 @@ def build(table: HardpointTable) -> str:
         "\n  <!-- Coil spring: upper seat S0 on the body, lower seat S1 on the upright or a"
         " rod. -->\n"
     )
-    w(
-        f'  <sus:coil_spring name="spring" stiffness="{xml.num(table.spring.rate)}" '
-        f'free_length="{xml.num(base.spring_free_length(table))}">\n'
-    )
-    w(f'    <sus:seat_A link="chassis" xyz="{xml.fmt(S0)}"/>\n')
     on = table.spring.on or "upright"
     seat_origin = B if on == "upright" else P[f"{on}C"]
-    w(f'    <sus:seat_B link="{on}" xyz="{xml.fmt(S1 - seat_origin)}"/>\n')
-    w("  </sus:coil_spring>\n\n")
+    w(base.coil_spring_element(table, S0, on, S1 - seat_origin))
     w(base.bump_stop_blocks(table, {"upright": B, **{r: P[f"{r}C"] for r in RODS}}, "upright"))
-    w("  <!-- Wheel: centre = origin of link wheel, spin axis in that link, tyre radius. -->\n")
     w(base.wheel_element(table))
     w("  <!-- Steer axis: the design virtual kingpin, from the lower rods' closest-approach")
     w(" point\n       to the upper rods', fixed in the upright. -->\n")
-    w("  <sus:steer_axis>\n")
-    w(f'    <sus:lower link="upright" xyz="{xml.fmt(lower - B)}"/>\n')
-    w(f'    <sus:upper link="upright" xyz="{xml.fmt(upper - B)}"/>\n')
-    w("  </sus:steer_axis>\n\n")
-    w("  <!-- Hardpoints (for reports and the viewer). -->\n")
+    w(base.steer_axis_element("upright", lower - B, "upright", upper - B))
     hp = [(f"{r}C", "chassis", P[f"{r}C"]) for r in RODS]
     hp += [("T", "rack" if rack is not None else "chassis", np.zeros(3) if rack is not None else T)]
     hp += [("S0", "chassis", S0)]
     hp += [(k, "upright", P[k] - B) for k in ("L1U", "L2U", "U1U", "U2U", "H")]
-    on = table.spring.on or "upright"
-    hp += [("E", "upright", E - B), ("S1", on, S1 - (B if on == "upright" else P[f"{on}C"]))]
-    w(base.hardpoint_lines(hp))
-    w("</robot>\n")
+    hp += [("E", "upright", E - B), ("S1", on, S1 - seat_origin)]
+    w(base.hardpoints_footer(hp))
     return "".join(out)
 
 

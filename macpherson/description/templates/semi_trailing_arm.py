@@ -69,20 +69,12 @@ def build(table: HardpointTable) -> str:
     w(base.bushing_block(table, "PO", "PO_chassis", "PO_arm", "revolute", ' axis="0 0 1"'))
     w(base.bushing_block(table, "PI", "PI_chassis", "PI_arm", "none"))
     w("\n  <!-- Coil spring: upper seat S0 on the body, lower seat S1 on the arm. -->\n")
-    w(
-        f'  <sus:coil_spring name="spring" stiffness="{xml.num(table.spring.rate)}" '
-        f'free_length="{xml.num(base.spring_free_length(table))}">\n'
-    )
-    w(f'    <sus:seat_A link="chassis" xyz="{xml.fmt(S0)}"/>\n')
-    w(f'    <sus:seat_B link="arm" xyz="{xml.fmt(S1 - PO)}"/>\n')
-    w("  </sus:coil_spring>\n\n")
+    w(base.coil_spring_element(table, S0, "arm", S1 - PO))
     w(base.bump_stop_blocks(table, {"arm": PO}, "arm"))
-    w("  <!-- Wheel: centre = origin of link wheel, spin axis in that link, tyre radius. -->\n")
     w(base.wheel_element(table))
     w("  <!-- No sus:steer_axis and no rack: a trailing arm does not steer. -->\n\n")
-    w("  <!-- Hardpoints (for reports and the viewer). -->\n")
     w(
-        base.hardpoint_lines(
+        base.hardpoints_footer(
             [
                 ("PO", "chassis", PO),
                 ("PI", "chassis", PI),
@@ -93,7 +85,6 @@ def build(table: HardpointTable) -> str:
             ]
         )
     )
-    w("</robot>\n")
     return "".join(out)
 
 
