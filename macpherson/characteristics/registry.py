@@ -7,7 +7,7 @@ the computed ones, the function that evaluates it. Every list of characteristics
 sweep's values, the sensitivities' and the travel-derivative ones), every JSON/CSV key
 (:func:`column_key`), report column and viewer label is derived from :data:`CHARACTERISTICS`.
 
-Adding a characteristic is one :func:`register` call in the module of its kind
+Adding a characteristic is one :func:`define` call in the module of its kind
 (:mod:`~macpherson.characteristics.wheel`, :mod:`~macpherson.characteristics.steer_axis`,
 :mod:`~macpherson.characteristics.screw`); see docs/architecture.md.
 
@@ -37,6 +37,7 @@ __all__ = [
     "VIEWS",
     "Characteristic",
     "column_key",
+    "define",
     "names",
     "register",
     "registered",
@@ -153,6 +154,55 @@ def register(ch: Characteristic) -> Characteristic:
     CHARACTERISTICS.clear()
     CHARACTERISTICS.update((c.name, c) for c in items)
     return ch
+
+
+def define(
+    name: str,
+    unit: str,
+    factor: float,
+    sign: str,
+    kind: str,
+    formula: str,
+    value: Callable | None,
+    order: float,
+    *,
+    source: str,
+    gradient: str,
+    needs_vehicle: bool = False,
+    standard: str = "",
+    views: str = "",
+) -> Characteristic:
+    """Build a :class:`Characteristic` from its fields and :func:`register` it (each kind's
+    module binds its ``source`` and ``gradient`` once with :func:`functools.partial`).
+
+    Args:
+        name, unit, factor, sign, kind, formula, value, order, source, gradient,
+            needs_vehicle, standard: As in :class:`Characteristic`.
+        views: Where it is shown, as space-separated :data:`VIEWS` names (``"table report"``).
+
+    Returns:
+        The registered characteristic.
+
+    Raises:
+        ValueError: As :class:`Characteristic` and :func:`register`.
+    """
+    return register(
+        Characteristic(
+            name,
+            unit,
+            factor,
+            sign,
+            kind,
+            source,
+            formula,
+            gradient,
+            value,
+            order,
+            needs_vehicle=needs_vehicle,
+            standard=standard,
+            views=frozenset(views.split()),
+        )
+    )
 
 
 def unregister(name: str) -> None:

@@ -19,13 +19,14 @@ the travel derivative
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
 from macpherson import conventions as cv
 from macpherson.characteristics.features import CENTRE, SPIN, features
-from macpherson.characteristics.registry import CHARACTERISTICS, Characteristic, names, register
+from macpherson.characteristics.registry import CHARACTERISTICS, define, names
 from macpherson.description.vehicle import Vehicle
 from macpherson.model.model import SuspensionModel
 from macpherson.solve.equilibrium import evaluate, factorize, kkt_solve, wheel_centre_height
@@ -201,32 +202,14 @@ def _roll_centre(st: ScrewState) -> np.ndarray:
     return (fz - p[:, 2]) * (st.centreline_y - p[:, 1]) / (fy - p[:, 1])
 
 
-def _screw(
-    name, unit, factor, sign, formula, value, order, *, vehicle=False, kind="screw", views=""
-):
-    register(
-        Characteristic(
-            name,
-            unit,
-            factor,
-            sign,
-            kind,
-            "screw",
-            formula,
-            SCREW_GRADIENT,
-            value,
-            order,
-            needs_vehicle=vehicle,
-            views=frozenset(views.split()),
-        )
-    )
-
+_screw = functools.partial(define, source="screw", gradient=SCREW_GRADIENT)
 
 _screw(
     "bump_steer",
     "deg/m",
     _DEG,
     "d(toe)/d(travel), toe-in in bump positive",
+    "screw",
     "d(toe)/d(spin) . (omega x spin), omega the knuckle's angular velocity per unit travel",
     lambda st: st.dtoe,
     140,
@@ -237,6 +220,7 @@ _screw(
     "deg/m",
     _DEG,
     "d(camber)/d(travel)",
+    "screw",
     "d(camber)/d(spin) . (omega x spin)",
     lambda st: st.dcamber,
     150,
@@ -247,6 +231,7 @@ _screw(
     "mm",
     1e3,
     "above the ground, symmetric axle",
+    "screw",
     "line contact patch - front-view IC at the vehicle centre line, above the contact patch",
     _roll_centre,
     160,
@@ -257,6 +242,7 @@ _screw(
     "mm",
     1e3,
     "front-view instant centre, vehicle y",
+    "screw",
     "knuckle screw axis meets the plane x = wheel-centre x",
     lambda st: st.fv_ic[:, 0],
     170,
@@ -266,6 +252,7 @@ _screw(
     "mm",
     1e3,
     "front-view instant centre, vehicle z",
+    "screw",
     "as fv_ic_y",
     lambda st: st.fv_ic[:, 1],
     180,
@@ -275,6 +262,7 @@ _screw(
     "mm",
     1e3,
     "side-view instant centre, vehicle x",
+    "screw",
     "knuckle screw axis meets the plane y = wheel-centre y",
     lambda st: st.sv_ic[:, 0],
     190,
@@ -284,6 +272,7 @@ _screw(
     "mm",
     1e3,
     "side-view instant centre, vehicle z",
+    "screw",
     "as sv_ic_x",
     lambda st: st.sv_ic[:, 1],
     200,
@@ -293,6 +282,7 @@ _screw(
     "mm",
     1e3,
     "front-view swing arm, IC inboard of the patch positive",
+    "screw",
     "side (contact-patch y - front-view IC y)",
     lambda st: st.side * (st.contact[:, 1] - st.fv_ic[:, 0]),
     210,
@@ -303,6 +293,7 @@ _screw(
     "mm",
     1e3,
     "side-view swing arm, IC behind the patch positive",
+    "screw",
     "side-view IC x - contact-patch x",
     lambda st: st.sv_ic[:, 0] - st.contact[:, 0],
     220,
@@ -320,6 +311,7 @@ _screw(
     "mm",
     1e3,
     "front-view swing arm as the distance from the patch to the IC, IC inboard positive",
+    "screw",
     "sign(fvsa_length) sqrt((patch y - IC y)^2 + (patch z - IC z)^2), in the front view",
     lambda st: _signed_distance(
         st.side * (st.contact[:, 1] - st.fv_ic[:, 0]), st.fv_ic[:, 1] - st.contact[:, 2]
@@ -331,6 +323,7 @@ _screw(
     "mm",
     1e3,
     "side-view swing arm as the distance from the patch to the IC, IC behind positive",
+    "screw",
     "sign(svsa_length) sqrt((IC x - patch x)^2 + (IC z - patch z)^2), in the side view",
     lambda st: _signed_distance(
         st.sv_ic[:, 0] - st.contact[:, 0], st.sv_ic[:, 1] - st.contact[:, 2]
@@ -342,6 +335,7 @@ _screw(
     "deg/deg",
     1.0,
     "+1: the wheel leans with the body",
+    "screw",
     "camber gain x |contact-patch y - centre line| + 1",
     lambda st: st.dcamber * _abs(st.contact[:, 1] - st.centreline_y) + 1.0,
     230,
@@ -352,11 +346,11 @@ _screw(
     "%",
     1.0,
     "front axle, braking",
+    "vehicle",
     "tan(side-view angle, patch or centre to IC) x wheelbase / CG height x brake share",
     lambda st: _anti(st, "dive"),
     240,
-    vehicle=True,
-    kind="vehicle",
+    needs_vehicle=True,
     views="summary",
 )
 _screw(
@@ -364,11 +358,11 @@ _screw(
     "%",
     1.0,
     "front: traction; rear: braking",
+    "vehicle",
     "as anti_dive with the drive share (front) or rear brake share (rear)",
     lambda st: _anti(st, "lift"),
     250,
-    vehicle=True,
-    kind="vehicle",
+    needs_vehicle=True,
     views="summary",
 )
 _screw(
@@ -376,11 +370,11 @@ _screw(
     "%",
     1.0,
     "rear axle, traction",
+    "vehicle",
     "as anti_dive with the rear drive share, centre to IC",
     lambda st: _anti(st, "squat"),
     260,
-    vehicle=True,
-    kind="vehicle",
+    needs_vehicle=True,
     views="summary",
 )
 _screw(
@@ -388,10 +382,10 @@ _screw(
     "N/mm",
     1e-3,
     "wheel rate in series with the tyre",
+    "vehicle",
     "k_w k_t / (k_w + k_t)",
     _ride_rate,
     270,
-    vehicle=True,
-    kind="vehicle",
+    needs_vehicle=True,
     views="summary",
 )

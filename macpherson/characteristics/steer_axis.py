@@ -15,6 +15,8 @@ Formulas and signs are those of :mod:`macpherson.conventions` (docs/conventions.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from macpherson import conventions as cv
@@ -26,7 +28,7 @@ from macpherson.characteristics.features import (
     FeatureContext,
     shared_intermediate,
 )
-from macpherson.characteristics.registry import CHARACTERISTICS, Characteristic, names, register
+from macpherson.characteristics.registry import CHARACTERISTICS, define, names
 from macpherson.characteristics.wheel import FEATURE_GRADIENT, contact
 from macpherson.exceptions import ModelError
 from macpherson.model.model import SuspensionData, SuspensionModel
@@ -157,34 +159,18 @@ def instantaneous_values(
     return {k: v[0] for k, v in out.items()} if np.ndim(x) == 1 else out
 
 
-def _axis(name, unit, factor, sign, formula, value, order, standard="", views=""):
-    register(
-        Characteristic(
-            name,
-            unit,
-            factor,
-            sign,
-            "steer_axis",
-            "features",
-            formula,
-            FEATURE_GRADIENT,
-            value,
-            order,
-            standard=standard,
-            views=frozenset(views.split()),
-        )
-    )
-
+_axis = functools.partial(define, source="features", gradient=FEATURE_GRADIENT)
 
 _axis(
     "caster",
     "deg",
     _DEG,
     "top rearward positive",
+    "steer_axis",
     "atan(k_x / k_z), k the steer axis from its lower to its upper point",
     lambda x, ctx: cv.caster(x[..., STEER_LOWER], x[..., STEER_UPPER]),
     30,
-    "ISO 8855 caster angle (projection on the vehicle x-z plane)",
+    standard="ISO 8855 caster angle (projection on the vehicle x-z plane)",
     views="table steer report summary viewer",
 )
 _axis(
@@ -192,10 +178,11 @@ _axis(
     "deg",
     _DEG,
     "top inboard positive",
+    "steer_axis",
     "atan(-side k_y / k_z)",
     lambda x, ctx: cv.kpi(x[..., STEER_LOWER], x[..., STEER_UPPER], ctx.side),
     40,
-    "ISO 8855 kingpin inclination (projection on the vehicle y-z plane)",
+    standard="ISO 8855 kingpin inclination (projection on the vehicle y-z plane)",
     views="table steer report summary viewer",
 )
 _axis(
@@ -203,10 +190,11 @@ _axis(
     "mm",
     1e3,
     "contact patch outboard of the steer axis' ground point positive",
+    "steer_axis",
     "side (contact-patch y - axis ground-point y), vehicle axes",
     lambda x, ctx: cv.scrub_radius(contact(x, ctx), axis_ground_point(x, ctx), ctx.side),
     50,
-    "vehicle axes, front view (as Milliken & Milliken; equals scrub_iso at zero steer)",
+    standard="vehicle axes, front view (as Milliken & Milliken; equals scrub_iso at zero steer)",
     views="table steer summary",
 )
 _axis(
@@ -214,31 +202,34 @@ _axis(
     "mm",
     1e3,
     "contact patch outboard of the steer axis' ground point positive",
+    "steer_axis",
     "(contact patch - axis ground point) . wheel lateral axis (ISO 8855 steered-wheel axes)",
     lambda x, ctx: cv.scrub_radius_iso(
         contact(x, ctx), axis_ground_point(x, ctx), x[..., SPIN], ctx.side
     ),
     55,
-    "ISO 8855 wheel axis system (X_W along the steered wheel's heading on the ground)",
+    standard="ISO 8855 wheel axis system (X_W along the steered wheel's heading on the ground)",
 )
 _axis(
     "trail_iso",
     "mm",
     1e3,
     "steer axis' ground point ahead of the contact patch positive",
+    "steer_axis",
     "(axis ground point - contact patch) . wheel heading (ISO 8855 steered-wheel axes)",
     lambda x, ctx: cv.trail_iso(contact(x, ctx), axis_ground_point(x, ctx), x[..., SPIN], ctx.side),
     65,
-    "ISO 8855 wheel axis system (X_W along the steered wheel's heading on the ground)",
+    standard="ISO 8855 wheel axis system (X_W along the steered wheel's heading on the ground)",
 )
 _axis(
     "trail",
     "mm",
     1e3,
     "steer axis' ground point ahead of the contact patch positive",
+    "steer_axis",
     "contact-patch x - axis ground-point x, vehicle axes",
     lambda x, ctx: cv.trail(contact(x, ctx), axis_ground_point(x, ctx)),
     60,
-    "vehicle axes, side view (as Milliken & Milliken; equals trail_iso at zero steer)",
+    standard="vehicle axes, side view (as Milliken & Milliken; equals trail_iso at zero steer)",
     views="table steer summary",
 )

@@ -7,6 +7,8 @@ Formulas and signs are those of :mod:`macpherson.conventions` (docs/conventions.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from macpherson import conventions as cv
@@ -18,7 +20,7 @@ from macpherson.characteristics.features import (
     FeatureContext,
     shared_intermediate,
 )
-from macpherson.characteristics.registry import Characteristic, register
+from macpherson.characteristics.registry import define
 
 __all__ = ["FEATURE_GRADIENT", "contact", "spring_length"]
 
@@ -40,24 +42,8 @@ def spring_length(x: np.ndarray, ctx: FeatureContext) -> np.ndarray:
     return np.sqrt(np.sum(d * d, axis=-1))
 
 
-def _feature(name, unit, factor, sign, kind, formula, value, order, standard="", views=""):
-    register(
-        Characteristic(
-            name,
-            unit,
-            factor,
-            sign,
-            kind,
-            "features",
-            formula,
-            FEATURE_GRADIENT,
-            value,
-            order,
-            standard=standard,
-            views=frozenset(views.split()),
-        )
-    )
-
+#: Registers a characteristic of the features (``define`` with its source and gradient).
+_feature = functools.partial(define, source="features", gradient=FEATURE_GRADIENT)
 
 _feature(
     "toe",
@@ -68,7 +54,7 @@ _feature(
     "atan(-s_x / (side s_y)), s the outboard unit spin axis",
     lambda x, ctx: cv.toe(x[..., SPIN], ctx.side),
     10,
-    "ISO 8855 toe angle (toe-in positive)",
+    standard="ISO 8855 toe angle (toe-in positive)",
     views="table steer report summary viewer",
 )
 _feature(
@@ -80,7 +66,7 @@ _feature(
     "true inclination of the wheel plane: asin(-s_z) = atan(-s_z / sqrt(s_x^2 + s_y^2))",
     lambda x, ctx: cv.camber(x[..., SPIN], ctx.side),
     20,
-    "ISO 8855 camber angle (inclination of the wheel plane to the vertical): the default",
+    standard="ISO 8855 camber angle (inclination of the wheel plane to the vertical): the default",
     views="table steer report summary viewer",
 )
 _feature(
@@ -92,7 +78,7 @@ _feature(
     "front-view projection: atan(-s_z / (side s_y)); tan = tan(camber) / cos(toe)",
     lambda x, ctx: cv.camber_projected(x[..., SPIN], ctx.side),
     25,
-    "front-view projection (vehicle y-z plane), as tools that report camber in front view",
+    standard="front-view projection (vehicle y-z plane), as tools that report camber in front view",
 )
 _feature(
     "wheel_centre_dx",
@@ -148,31 +134,26 @@ _feature(
     110,
     views="table",
 )
-register(
-    Characteristic(
-        "wheel_load",
-        "N",
-        1.0,
-        "ground pushing the wheel up positive",
-        "load",
-        "equilibrium",
-        "minus the driving constraint's multiplier",
-        "eq. 15: minus the multiplier's design derivative (exact)",
-        order=120,
-        views=frozenset(["table", "report", "summary", "viewer"]),
-    )
+_load = functools.partial(define, source="equilibrium", value=None)
+_load(
+    "wheel_load",
+    "N",
+    1.0,
+    "ground pushing the wheel up positive",
+    "load",
+    "minus the driving constraint's multiplier",
+    order=120,
+    gradient="eq. 15: minus the multiplier's design derivative (exact)",
+    views="table report summary viewer",
 )
-register(
-    Characteristic(
-        "wheel_rate",
-        "N/mm",
-        1e-3,
-        "d(wheel load)/d(travel)",
-        "load",
-        "equilibrium",
-        "minus the multiplier's travel derivative (KKT t = e)",
-        "complex step through the travel derivative (exact)",
-        order=130,
-        views=frozenset(["table", "summary"]),
-    )
+_load(
+    "wheel_rate",
+    "N/mm",
+    1e-3,
+    "d(wheel load)/d(travel)",
+    "load",
+    "minus the multiplier's travel derivative (KKT t = e)",
+    order=130,
+    gradient="complex step through the travel derivative (exact)",
+    views="table summary",
 )
