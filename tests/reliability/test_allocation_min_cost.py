@@ -21,11 +21,6 @@ from reliability import (
 from .allocation_cases import TARGET, make_problem
 
 
-@pytest.fixture(scope="module")
-def problem() -> AllocationProblem:
-    return make_problem()
-
-
 def test_min_cost_analytic_optimum() -> None:
     """One response, one position, band +-b: closed form from the Lagrange conditions.
 

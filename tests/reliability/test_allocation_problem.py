@@ -21,11 +21,6 @@ from reliability import (
 from .allocation_cases import CV, FACTOR, TARGET, make_problem
 
 
-@pytest.fixture(scope="module")
-def problem() -> AllocationProblem:
-    return make_problem()
-
-
 def test_reliability_matches_two_sided_mvfo(problem) -> None:
     t = np.array([0.2, 0.4, 0.1, 0.3, 0.25])
     rel = problem.reliability(t)

@@ -20,11 +20,6 @@ from reliability import (
 from .allocation_cases import TARGET, make_problem
 
 
-@pytest.fixture(scope="module")
-def problem() -> AllocationProblem:
-    return make_problem()
-
-
 def witness_problem() -> tuple[AllocationProblem, np.ndarray]:
     """2 responses x 3 positions whose bands make ``Rmin_r(T*) = target`` exactly at ``T*``."""
     rng = np.random.default_rng(11)

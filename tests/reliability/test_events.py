@@ -18,12 +18,6 @@ from reliability import (
     mvfo,
     sorm,
 )
-from reliability import usecases as uc
-
-
-@pytest.fixture
-def r_minus_s():
-    return uc.r_minus_s()
 
 
 def test_tails_and_indicator(r_minus_s) -> None:

@@ -27,21 +27,6 @@ from reliability import usecases as uc
 
 
 @pytest.fixture(scope="session")
-def r_minus_s():
-    return uc.r_minus_s()
-
-
-@pytest.fixture(scope="session")
-def rp22():
-    return uc.rp22()
-
-
-@pytest.fixture(scope="session")
-def cubic():
-    return uc.cubic()
-
-
-@pytest.fixture(scope="session")
 def cubic_form(cubic):
     return form(cubic.limit_state, cubic.variables)
 

@@ -16,17 +16,6 @@ from reliability import (
     mvfo,
     mvfo_from_gradient,
 )
-from reliability import usecases as uc
-
-
-@pytest.fixture(scope="session")
-def r_minus_s():
-    return uc.r_minus_s()
-
-
-@pytest.fixture(scope="session")
-def cubic():
-    return uc.cubic()
 
 
 def test_r_minus_s_is_exact(r_minus_s) -> None:

@@ -26,11 +26,6 @@ from reliability import usecases as uc
 
 
 @pytest.fixture(scope="session")
-def rp22():
-    return uc.rp22()
-
-
-@pytest.fixture(scope="session")
 def rp22_sorm(rp22):
     return sorm(rp22.limit_state, rp22.variables)
 
