@@ -47,57 +47,83 @@ def test_not_a_robot():
     _bad("<model/>", r"root element is <model>")
 
 
-def test_unknown_link_in_joint():
-    text = STRUT.replace('<child link="knuckle"/>', '<child link="knukle"/>', 1)
-    _bad(text, r"joint 'B': unknown link 'knukle'")
-
-
-def test_bushing_on_unknown_frame():
-    text = STRUT.replace('<sus:bushing_frameC name="A_arm"/>', '<sus:bushing_frameC name="X"/>')
-    _bad(text, r"sus:linear_bushing 'A': unknown frame 'X'")
-
-
-def test_negative_stiffness():
-    text = STRUT.replace('value="2000000 2000000 200000"', 'value="2000000 -2000000 200000"')
-    _bad(text, r"sus:linear_bushing 'A': sus:bushing_force_stiffness = .* must be positive")
-
-
-def test_nan_value():
-    text = STRUT.replace('stiffness="21670"', 'stiffness="nan"')
-    _bad(text, r"sus:coil_spring 'spring': stiffness = 'nan' is not finite")
-
-
-def test_zero_free_length():
-    text = STRUT.replace('free_length="0.31"', 'free_length="0"')
-    _bad(text, r"free_length = 0.0 must be positive")
+@pytest.mark.parametrize(
+    ("old", "new", "count", "match"),
+    [
+        pytest.param(
+            '<child link="knuckle"/>',
+            '<child link="knukle"/>',
+            1,
+            r"joint 'B': unknown link 'knukle'",
+            id="unknown_link_in_joint",
+        ),
+        pytest.param(
+            '<sus:bushing_frameC name="A_arm"/>',
+            '<sus:bushing_frameC name="X"/>',
+            -1,
+            r"sus:linear_bushing 'A': unknown frame 'X'",
+            id="bushing_on_unknown_frame",
+        ),
+        pytest.param(
+            'value="2000000 2000000 200000"',
+            'value="2000000 -2000000 200000"',
+            -1,
+            r"sus:linear_bushing 'A': sus:bushing_force_stiffness = .* must be positive",
+            id="negative_stiffness",
+        ),
+        pytest.param(
+            'stiffness="21670"',
+            'stiffness="nan"',
+            -1,
+            r"sus:coil_spring 'spring': stiffness = 'nan' is not finite",
+            id="nan_value",
+        ),
+        pytest.param(
+            'free_length="0.31"',
+            'free_length="0"',
+            -1,
+            r"free_length = 0.0 must be positive",
+            id="zero_free_length",
+        ),
+        pytest.param(
+            '<sus:ball_constraint_p_BQ value="-0.034 0.345 -0.0075"/>',
+            "",
+            -1,
+            r"sus:ball_constraint 'H': missing child element <sus:ball_constraint_p_BQ>",
+            id="missing_child_element",
+        ),
+        pytest.param(
+            '<parent link="strut_slider"/><child link="strut_upper"/>',
+            '<parent link="strut_slider"/><child link="knuckle"/>',
+            -1,
+            r"link 'knuckle' is the child of two joints",
+            id="two_parents",
+        ),
+        pytest.param(
+            "<sus:kinematic_lock",
+            "<sus:kinematic_lok",
+            -1,
+            r"unknown extension element <sus:kinematic_lok>",
+            id="unknown_extension",
+        ),
+        pytest.param(
+            'spin_axis="0 1 0"',
+            'spin_axis="0 1"',
+            -1,
+            r"sus:wheel: spin_axis = '0 1' needs 3 numbers, has 2",
+            id="wrong_vector_length",
+        ),
+    ],
+)
+def test_edited_strut_names_its_error(old, new, count, match):
+    """The bundled strut with ``old`` replaced by ``new`` (``count`` times; -1: everywhere)
+    fails with a message naming the element and value."""
+    _bad(STRUT.replace(old, new, count), match)
 
 
 def test_missing_wheel():
     text = re.sub(r"<sus:wheel [^>]*/>", "", STRUT)
     _bad(text, r"exactly one <sus:wheel> is needed, found 0")
-
-
-def test_missing_child_element():
-    text = STRUT.replace('<sus:ball_constraint_p_BQ value="-0.034 0.345 -0.0075"/>', "")
-    _bad(text, r"sus:ball_constraint 'H': missing child element <sus:ball_constraint_p_BQ>")
-
-
-def test_two_parents():
-    text = STRUT.replace(
-        '<parent link="strut_slider"/><child link="strut_upper"/>',
-        '<parent link="strut_slider"/><child link="knuckle"/>',
-    )
-    _bad(text, r"link 'knuckle' is the child of two joints")
-
-
-def test_unknown_extension():
-    text = STRUT.replace("<sus:kinematic_lock", "<sus:kinematic_lok")
-    _bad(text, r"unknown extension element <sus:kinematic_lok>")
-
-
-def test_wrong_vector_length():
-    text = STRUT.replace('spin_axis="0 1 0"', 'spin_axis="0 1"')
-    _bad(text, r"sus:wheel: spin_axis = '0 1' needs 3 numbers, has 2")
 
 
 def test_missing_file(tmp_path):
