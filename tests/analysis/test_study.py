@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from macpherson.analysis.study import StudyOptions, allocation_problem, run_study
+from macpherson.analysis.study import allocation_problem
 from macpherson.cli.main import main
 from macpherson.output.report import ARTEFACTS
 
@@ -16,22 +16,8 @@ from ..conftest import URDF_DIR
 
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory):
-    from macpherson.output.report import write_report
-
-    opts = StudyOptions(
-        travel=np.arange(-80, 91, 34) * 1e-3,
-        mc_samples=200,
-        whole_samples=8,
-        workers=2,
-        progress=False,
-    )
-    res = run_study(
-        URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", options=opts
-    )
-    out = tmp_path_factory.mktemp("study")
-    write_report(res, out)
-    return res, out
+def study(small_study):
+    return small_study("study", mc_samples=200, whole_samples=8, workers=2)
 
 
 @pytest.mark.slow
@@ -78,21 +64,12 @@ def test_kinematic_pattern_matches_paper(study):
         assert t[name] > 0.5
 
 
-def test_infeasible_target_message(capsys, tmp_path):
-    """With the conical clearance of D held at 0.5 deg, camber cannot reach 0.997."""
-    text = (URDF_DIR / "macpherson.tolerances.toml").read_text()
-    text = text.replace(
-        'unit = "deg"\nnominal = 0.0\ntolerance = 0.5',
-        'unit = "deg"\nnominal = 0.0\ntolerance = 0.5\ntolerance_min = 0.5',
-    )
-    assert "tolerance_min = 0.5" in text
-    tol = tmp_path / "t.toml"
-    tol.write_text(text)
-    args = [
+def _quick_study(tmp_path, *extra: str) -> list[str]:
+    """``macpherson study`` arguments of a quick run (three positions, 20 samples, no whole-
+    assembly check, no viewer, quiet) into ``tmp_path / "s"``, with ``extra``."""
+    return [
         "study",
-        str(URDF_DIR / "macpherson.urdf"),
-        "--tolerances",
-        str(tol),
+        *extra,
         "--travel=-80:90:85",
         "--samples",
         "20",
@@ -103,6 +80,19 @@ def test_infeasible_target_message(capsys, tmp_path):
         "--out",
         str(tmp_path / "s"),
     ]
+
+
+def test_infeasible_target_message(capsys, tmp_path):
+    """With the conical clearance of D held at 0.5 deg, camber cannot reach 0.997."""
+    text = (URDF_DIR / "macpherson.tolerances.toml").read_text()
+    text = text.replace(
+        'unit = "deg"\nnominal = 0.0\ntolerance = 0.5',
+        'unit = "deg"\nnominal = 0.0\ntolerance = 0.5\ntolerance_min = 0.5',
+    )
+    assert "tolerance_min = 0.5" in text
+    tol = tmp_path / "t.toml"
+    tol.write_text(text)
+    args = _quick_study(tmp_path, str(URDF_DIR / "macpherson.urdf"), "--tolerances", str(tol))
     assert main(args) == 2
     err = capsys.readouterr().err
     assert "error" in err and "camber" in err and "cannot" in err
@@ -125,20 +115,7 @@ def test_study_bad_scheduler_message(capsys, tmp_path, monkeypatch):
 
     monkeypatch.setattr(study, "sweep", computed)
     monkeypatch.setattr(study, "_study", computed, raising=False)
-    args = [
-        "study",
-        "--travel=-80:90:85",
-        "--samples",
-        "20",
-        "--whole-samples",
-        "0",
-        "--no-viewer",
-        "--quiet",
-        "--scheduler",
-        "tcp://127.0.0.1:9",
-        "--out",
-        str(tmp_path / "s"),
-    ]
+    args = _quick_study(tmp_path, "--scheduler", "tcp://127.0.0.1:9")
     assert main(args) == 2
     err = capsys.readouterr().err
     assert "cannot reach a Dask scheduler at tcp://127.0.0.1:9 (Connection refused)" in err

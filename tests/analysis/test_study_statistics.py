@@ -14,22 +14,8 @@ from ..conftest import URDF_DIR
 
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory):
-    from macpherson.output.report import write_report
-
-    opts = StudyOptions(
-        travel=np.arange(-80, 91, 34) * 1e-3,
-        mc_samples=120,
-        whole_samples=0,
-        workers=1,
-        progress=False,
-    )
-    res = run_study(
-        URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", options=opts
-    )
-    out = tmp_path_factory.mktemp("study_stats")
-    write_report(res, out)
-    return res, out
+def study(small_study):
+    return small_study("study_stats", mc_samples=120, whole_samples=0, workers=1)
 
 
 @pytest.mark.slow

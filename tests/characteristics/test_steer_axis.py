@@ -31,6 +31,7 @@ from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_s
 from macpherson.solve.newton import NewtonOptions
 
 from ..conftest import URDF_DIR
+from ..tables import semi_trailing_arm_table
 
 TIGHT = NewtonOptions(tol_force=1e-10, tol_position=1e-14)
 DEG = 180.0 / np.pi
@@ -243,21 +244,7 @@ def test_instantaneous_axis_sensitivities_vs_finite_differences(name, mode):
 def test_no_rack_no_steering_characteristics():
     """A semi-trailing arm (one DOF, no rack, no sus:steer_axis): the steer-axis
     characteristics are absent from the sweep, its files and its sensitivities."""
-    table = {
-        "template": "semi_trailing_arm",
-        "frame": "project",
-        "hardpoints": {"PO": [-500, 900, 0], "PI": [-420, 600, -50], "A": [0, 900, 0]},
-        "wheel": {"centre": [0, 1100, 0], "tyre_radius": 300},
-        "spring": {
-            "rate": 35,
-            "free_length": 420,
-            "upper": [-300, 800, 400],
-            "lower": [-300, 800, 0],
-        },
-        "bushings": {
-            k: {"radial": 1e4, "axial": 1e4, "conical": 100, "torsional": 10} for k in ("PO", "PI")
-        },
-    }
+    table = semi_trailing_arm_table()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         text = build_urdf(parse_hardpoints(table, path="sta.toml"))

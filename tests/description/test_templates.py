@@ -15,6 +15,7 @@ import macpherson.description.tolerances
 from macpherson.description import TEMPLATES, build_urdf, load_hardpoints, parse_hardpoints
 from macpherson.exceptions import FormatError
 
+from ..tables import semi_trailing_arm_table
 from . import direct_solve
 
 URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
@@ -174,46 +175,13 @@ def test_five_link_steer_axis_is_the_virtual_kingpin():
 
 
 def test_semi_trailing_arm_table_refuses_a_rack():
-    d = {
-        "template": "semi_trailing_arm",
-        "frame": "project",
-        "hardpoints": {"PO": [-500, 900, 0], "PI": [-420, 600, -50], "A": [0, 900, 0]},
-        "wheel": {"centre": [0, 1100, 0], "tyre_radius": 300},
-        "spring": {
-            "rate": 35,
-            "free_length": 420,
-            "upper": [-300, 800, 400],
-            "lower": [-300, 800, 0],
-        },
-        "bushings": {
-            k: {"radial": 1e4, "axial": 1e4, "conical": 100, "torsional": 10} for k in ("PO", "PI")
-        },
-        "rack": {},
-    }
+    d = {**semi_trailing_arm_table(), "rack": {}}
     with pytest.raises(FormatError, match=r"rack: template 'semi_trailing_arm' has no steering"):
         build_urdf(parse_hardpoints(d, path="sta.toml"))
     del d["rack"]
     spec = mp.parse_spec(build_urdf(parse_hardpoints(d, path="sta.toml")))
     assert spec.steer_axis is None  # no steering: no steer axis (issue 14 item 5)
     assert [b.name for b in spec.bushings] == ["PO", "PI"]
-
-
-def _sta_table() -> dict:
-    return {
-        "template": "semi_trailing_arm",
-        "frame": "project",
-        "hardpoints": {"PO": [-500, 900, 0], "PI": [-420, 600, -50], "A": [0, 900, 0]},
-        "wheel": {"centre": [0, 1100, 0], "tyre_radius": 300},
-        "spring": {
-            "rate": 35,
-            "free_length": 420,
-            "upper": [-300, 800, 400],
-            "lower": [-300, 800, 0],
-        },
-        "bushings": {
-            k: {"radial": 1e4, "axial": 1e4, "conical": 100, "torsional": 10} for k in ("PO", "PI")
-        },
-    }
 
 
 STOP = {"type": "bump", "clearance": 40.0, "deflection_mm": [0, 10, 20], "force_N": [0, 500, 3000]}
@@ -237,7 +205,7 @@ def test_every_template_writes_the_stops(data, on, upper, lower, mirror):
     from macpherson.description.hardpoint_binding import design_placements
 
     if data == "semi_trailing_arm":
-        d = _sta_table()
+        d = semi_trailing_arm_table()
     else:
         d = tomllib.loads((URDF_DIR / f"{data}.hardpoints.toml").read_text())
     d["bump_stops"] = {"s": {**STOP, "upper": upper, "lower": lower}}
