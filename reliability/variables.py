@@ -84,6 +84,18 @@ def _check_finite(kind: str, name: str | None, **values: float) -> None:
             raise InputError(f"{var_label(kind, name)}: {key} must be finite, got {key}={value!r}")
 
 
+def _check_positive(kind: str, name: str | None, **values: float) -> None:
+    for key, value in values.items():
+        if value <= 0.0:
+            raise InputError(f"{var_label(kind, name)}: {key} must be > 0, got {key}={value}")
+
+
+def _set_reals(obj: RandomVariable, kind: str, *keys: str) -> None:
+    """Replace each field ``key`` of the frozen ``obj`` by its :func:`as_real` value."""
+    for key in keys:
+        object.__setattr__(obj, key, as_real(kind, obj.name, key, getattr(obj, key)))
+
+
 def as_real(kind: str, name: str | None, key: str, value: object) -> float:
     """``float(value)`` of a distribution parameter ``key``.
 
@@ -152,13 +164,9 @@ class Normal(RandomVariable):
     name: str | None = None
 
     def __post_init__(self) -> None:
-        for key in ("mean", "std"):
-            object.__setattr__(self, key, as_real("Normal", self.name, key, getattr(self, key)))
+        _set_reals(self, "Normal", "mean", "std")
         _check_finite("Normal", self.name, mean=self.mean, std=self.std)
-        if self.std <= 0.0:
-            raise InputError(
-                f"{var_label('Normal', self.name)}: std must be > 0, got std={self.std}"
-            )
+        _check_positive("Normal", self.name, std=self.std)
 
     def pdf(self, x: ArrayLike) -> NDArray[np.float64]:
         return phi((np.asarray(x, dtype=float) - self.mean) / self.std) / self.std
@@ -201,18 +209,9 @@ class LogNormal(RandomVariable):
     name: str | None = None
 
     def __post_init__(self) -> None:
-        for key in ("mean", "std"):
-            value = as_real("LogNormal", self.name, key, getattr(self, key))
-            object.__setattr__(self, key, value)
+        _set_reals(self, "LogNormal", "mean", "std")
         _check_finite("LogNormal", self.name, mean=self.mean, std=self.std)
-        if self.mean <= 0.0:
-            raise InputError(
-                f"{var_label('LogNormal', self.name)}: mean must be > 0, got mean={self.mean}"
-            )
-        if self.std <= 0.0:
-            raise InputError(
-                f"{var_label('LogNormal', self.name)}: std must be > 0, got std={self.std}"
-            )
+        _check_positive("LogNormal", self.name, mean=self.mean, std=self.std)
 
     @classmethod
     def from_log_params(cls, mu_log: float, sigma_log: float, name: str | None = None) -> LogNormal:
@@ -224,10 +223,7 @@ class LogNormal(RandomVariable):
         mu_log = as_real("LogNormal", name, "mu_log", mu_log)
         sigma_log = as_real("LogNormal", name, "sigma_log", sigma_log)
         _check_finite("LogNormal", name, mu_log=mu_log, sigma_log=sigma_log)
-        if sigma_log <= 0.0:
-            raise InputError(
-                f"{var_label('LogNormal', name)}: sigma_log must be > 0, got sigma_log={sigma_log}"
-            )
+        _check_positive("LogNormal", name, sigma_log=sigma_log)
         mean = math.exp(mu_log + 0.5 * sigma_log**2)
         std = mean * math.sqrt(math.expm1(sigma_log**2))
         return cls(mean, std, name)
@@ -287,8 +283,7 @@ class Uniform(RandomVariable):
     name: str | None = None
 
     def __post_init__(self) -> None:
-        for key in ("low", "high"):
-            object.__setattr__(self, key, as_real("Uniform", self.name, key, getattr(self, key)))
+        _set_reals(self, "Uniform", "low", "high")
         _check_finite("Uniform", self.name, low=self.low, high=self.high)
         if self.low >= self.high:
             raise InputError(
