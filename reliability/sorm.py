@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -184,20 +184,9 @@ def sorm(
     )
     if len(results) == 1:
         return results[0]
-    pf_b, pf_hr, pf_t = (sum(getattr(r, k) for r in results) for k in _PF_KEYS)
+    pfs = tuple(sum(getattr(r, k) for r in results) for k in _PF_KEYS)
     dom = max(results, key=lambda r: r.form.pf)
-    return SORMResult(
-        beta_breitung=_gen_beta(pf_b),
-        pf_breitung=pf_b,
-        beta_hr=_gen_beta(pf_hr),
-        pf_hr=pf_hr,
-        beta_tvedt=_gen_beta(pf_t),
-        pf_tvedt=pf_t,
-        curvatures=dom.curvatures,
-        form=fr,
-        n_calls=sum(r.n_calls for r in results),
-        tails=results,
-    )
+    return _result(pfs, dom.curvatures, fr, sum(r.n_calls for r in results), tails=results)
 
 
 _PF_KEYS = ("pf_breitung", "pf_hr", "pf_tvedt")
@@ -220,7 +209,20 @@ def _sorm_tail(
     hess = hessian_u(ls, variables, u, step=hessian_step)
     grad = ustar_gradient(ls, variables, u) if ls.has_hessian else np.array(fr.gradient_u)
     kappa = main_curvatures(hess, grad)
-    pf_b, pf_hr, pf_t = sorm_probabilities(fr.beta, kappa)
+    return _result(sorm_probabilities(fr.beta, kappa), kappa, fr, ls.n_calls - calls0)
+
+
+def _result(
+    pfs: Sequence[float],
+    curvatures: NDArray[np.float64],
+    fr: FORMResult,
+    n_calls: int,
+    *,
+    tails: Sequence[SORMResult] = (),
+) -> SORMResult:
+    """The result of the three probabilities ``pfs`` (Breitung, Hohenbichler-Rackwitz, Tvedt)
+    with their generalized indices."""
+    pf_b, pf_hr, pf_t = pfs
     return SORMResult(
         beta_breitung=_gen_beta(pf_b),
         pf_breitung=pf_b,
@@ -228,7 +230,8 @@ def _sorm_tail(
         pf_hr=pf_hr,
         beta_tvedt=_gen_beta(pf_t),
         pf_tvedt=pf_t,
-        curvatures=kappa,
+        curvatures=curvatures,
         form=fr,
-        n_calls=ls.n_calls - calls0,
+        n_calls=n_calls,
+        tails=tails,
     )
