@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..exceptions import InputError
 from .checks import check_solver_options, check_target
 from .problem import AllocationProblem
-from .results import AllocationResult, verify_allocation
+from .results import AllocationResult, allocation_result, verify_allocation
 from .solver import (
     RESTORE_TOL,
     IterationRecorder,
@@ -163,8 +163,9 @@ def allocate_min_cost(
         )
     iterations = int(getattr(res, "nit", len(recorder.records) - 1))
     report_failure(message, success, on_failure, iterations, -check.worst_margin)
-    rmin0, pos0 = problem.min_reliability(t0)
-    return AllocationResult(
+    return allocation_result(
+        problem,
+        check,
         success=success,
         message=message,
         formulation="min_cost",
@@ -173,17 +174,9 @@ def allocate_min_cost(
         T0=t0,
         T_opt=t,
         cost_initial=c0,
-        cost_optimal=check.cost,
-        min_reliability_initial=rmin0,
-        min_position_initial=pos0,
-        min_reliability_optimal=check.min_reliability,
-        min_position_optimal=check.min_position,
         objective_initial=c0,
         objective_optimal=check.cost,
-        worst_margin=check.worst_margin,
         iterations=iterations,
         n_evaluations=int(getattr(res, "nfev", 0)),
         history=tuple(recorder.records),
-        variable_names=problem.variable_names,
-        response_names=problem.response_names,
     )

@@ -12,7 +12,13 @@ from ..results import FrozenResult
 from .checks import check_target
 from .problem import AllocationProblem
 
-__all__ = ["AllocationCheck", "AllocationRecord", "AllocationResult", "verify_allocation"]
+__all__ = [
+    "AllocationCheck",
+    "AllocationRecord",
+    "AllocationResult",
+    "allocation_result",
+    "verify_allocation",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,4 +170,57 @@ def verify_allocation(
         feasible=within and worst >= -tol,
         target=target,
         tol=float(tol),
+    )
+
+
+def allocation_result(
+    problem: AllocationProblem,
+    check: AllocationCheck,
+    *,
+    success: bool,
+    message: str,
+    formulation: str,
+    method: str,
+    target: float,
+    T0: NDArray[np.float64],
+    T_opt: NDArray[np.float64],
+    cost_initial: float,
+    objective_initial: float,
+    objective_optimal: float,
+    iterations: int,
+    n_evaluations: int,
+    history: tuple[AllocationRecord, ...],
+    cost_cap: float | None = None,
+    rho: float | None = None,
+    ks_gap: float | None = None,
+) -> AllocationResult:
+    """The :class:`AllocationResult` of a formulation: the final point's cost, minima and worst
+    margin from its ``check`` (:func:`verify_allocation` at ``T_opt``), the minima at ``T0``
+    and the problem's names; the other fields as given (as in :class:`AllocationResult`)."""
+    rmin0, pos0 = problem.min_reliability(T0)
+    return AllocationResult(
+        success=success,
+        message=message,
+        formulation=formulation,
+        method=method,
+        target=target,
+        T0=T0,
+        T_opt=T_opt,
+        cost_initial=cost_initial,
+        cost_optimal=check.cost,
+        min_reliability_initial=rmin0,
+        min_position_initial=pos0,
+        min_reliability_optimal=check.min_reliability,
+        min_position_optimal=check.min_position,
+        objective_initial=objective_initial,
+        objective_optimal=objective_optimal,
+        worst_margin=check.worst_margin,
+        iterations=iterations,
+        n_evaluations=n_evaluations,
+        history=history,
+        cost_cap=cost_cap,
+        rho=rho,
+        ks_gap=ks_gap,
+        variable_names=problem.variable_names,
+        response_names=problem.response_names,
     )

@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..exceptions import InputError
 from .checks import check_solver_options, check_target
 from .problem import AllocationProblem
-from .results import AllocationResult, verify_allocation
+from .results import AllocationResult, allocation_result, verify_allocation
 from .softmin import ks_min
 from .solver import (
     RESTORE_TOL,
@@ -299,8 +299,9 @@ def allocate_target_matching(
             f"Rmin closer to the target, or use allocate_min_cost"
         )
     report_failure(message, success, on_failure, iterations, max(check.cost / cap - 1.0, 0.0))
-    rmin0, pos0 = problem.min_reliability(t0)
-    return AllocationResult(
+    return allocation_result(
+        problem,
+        check,
         success=success,
         message=message,
         formulation="target_matching",
@@ -309,20 +310,12 @@ def allocate_target_matching(
         T0=t0,
         T_opt=t,
         cost_initial=c0,
-        cost_optimal=check.cost,
-        min_reliability_initial=rmin0,
-        min_position_initial=pos0,
-        min_reliability_optimal=check.min_reliability,
-        min_position_optimal=check.min_position,
         objective_initial=objective(t0),
         objective_optimal=objective(t),
-        worst_margin=check.worst_margin,
         iterations=iterations,
         n_evaluations=evaluations,
         history=tuple(recorder.records),
         cost_cap=cap,
         rho=None if math.isinf(rho_final) else rho_final,
         ks_gap=None if math.isinf(rho_final) else math.log(n_p) / rho_final,
-        variable_names=problem.variable_names,
-        response_names=problem.response_names,
     )
