@@ -28,6 +28,8 @@ from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_s
 from macpherson.solve.equilibrium import wheel_centre_height
 from reliability import allocate_min_cost, allocate_target_matching
 
+from ..tables import add_hardpoint_variables
+
 URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
 TABLE = load_hardpoints(URDF_DIR / "macpherson.hardpoints.toml")
 TRAVEL = np.arange(-80, 91, 1) * 1e-3  # the study's grid
@@ -190,18 +192,7 @@ def test_hardpoint_sensitivity_through_an_engaged_stop():
     spec = _engaged_spec()
     data = tomllib.loads((URDF_DIR / "macpherson.tolerances.toml").read_text(encoding="utf-8"))
     points = [("D", "z"), ("C", "x")]
-    for n, c in points:
-        data["variable"].append(
-            {
-                "name": f"hp_{n}_{c}",
-                "kind": "position",
-                "element": f"hardpoint:{n}",
-                "component": c,
-                "unit": "mm",
-                "nominal": float(hardpoint_position(spec, n)["xyz".index(c)] * 1e3),
-                "tolerance": 0.5,
-            }
-        )
+    add_hardpoint_variables(data, spec, points)
     tol = parse_tolerances(data, spec)
     travel = np.array([0.07, 0.085])
     sm = build_sensitivity_model(spec, tol)

@@ -28,6 +28,8 @@ from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_s
 from macpherson.sensitivity.perturbed import PositionModel
 from macpherson.solve.equilibrium import wheel_centre_height
 
+from ..tables import add_hardpoint_variables
+
 ROOT = Path(__file__).resolve().parents[2] / "urdf"
 URDF = ROOT / "macpherson.urdf"
 TOL = ROOT / "macpherson.tolerances.toml"
@@ -56,21 +58,7 @@ def _data() -> dict:
 
 
 def _with_hardpoints(spec, points=POINTS) -> dict:
-    data = _data()
-    for n, c in points:
-        p = hardpoint_position(spec, n)
-        data["variable"].append(
-            {
-                "name": f"hp_{n}_{c}",
-                "kind": "position",
-                "element": f"hardpoint:{n}",
-                "component": c,
-                "unit": "mm",
-                "nominal": float(p["xyz".index(c)] * 1e3),
-                "tolerance": 0.5,
-            }
-        )
-    return data
+    return add_hardpoint_variables(_data(), spec, points)
 
 
 @pytest.fixture(scope="module")
@@ -174,18 +162,7 @@ def test_double_wishbone_hardpoint_sensitivities_match_rebuilt_designs(mode):
     (a loop closure, with the steer axis's upper point), the tie-rod end, a spring seat."""
     spec = mp.load_spec(ROOT / "double_wishbone.urdf")
     data = tomllib.loads((ROOT / "double_wishbone.tolerances.toml").read_text(encoding="utf-8"))
-    for n, c in DW_POINTS:
-        data["variable"].append(
-            {
-                "name": f"hp_{n}_{c}",
-                "kind": "position",
-                "element": f"hardpoint:{n}",
-                "component": c,
-                "unit": "mm",
-                "nominal": float(hardpoint_position(spec, n)["xyz".index(c)] * 1e3),
-                "tolerance": 0.5,
-            }
-        )
+    add_hardpoint_variables(data, spec, DW_POINTS)
     tol = parse_tolerances(data, spec)
     sm = build_sensitivity_model(spec, tol, mode=mode)
     sens = sensitivity_sweep(sm, tol, TRAVEL)
