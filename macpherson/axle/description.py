@@ -2,7 +2,7 @@
 
 ```toml
 name = "macpherson_axle"
-corner = "macpherson.hardpoints.toml"   # one corner (hardpoint table), mirrored about y = 0
+corner = "macpherson.hardpoints.toml"   # one corner (a table or a URDF), mirrored about y = 0
 # or two separate descriptions (URDF or hardpoint tables):
 # left = "left.urdf"
 # right = "right.urdf"
@@ -40,6 +40,7 @@ from macpherson.description.spec import SuspensionSpec
 from macpherson.description.templates import build_urdf
 from macpherson.description.tolerances import not_utf8_message, read_toml_text
 from macpherson.description.urdf_format import parse_spec
+from macpherson.description.urdf_mirror import load_mirrored
 from macpherson.description.vehicle import Vehicle, load_vehicle
 from macpherson.exceptions import FormatError
 from macpherson.resources import bundled
@@ -119,9 +120,10 @@ def load_axle(path: str | Path | None = None) -> AxleSpec:
 
     Raises:
         FormatError: one line naming the file and key: unreadable or not TOML, an unknown key,
-            no corners or both ``corner`` and ``left``/``right``, a URDF as ``corner`` (only a
-            hardpoint table can be mirrored), corners on the wrong sides, a bar point or rate
-            of the wrong type or outside its range, a bar link the corners do not have.
+            no corners or both ``corner`` and ``left``/``right``, a ``corner`` URDF that
+            cannot be mirrored (:func:`macpherson.description.urdf_mirror.mirror_urdf`),
+            corners on the wrong sides, a bar point or rate of the wrong type or outside its
+            range, a bar link the corners do not have.
     """
     p = bundled(AXLE_FILE) if path is None else resolve(path, what="axle", suffixes=(".toml",))
     where = str(p)
@@ -148,20 +150,19 @@ def load_axle(path: str | Path | None = None) -> AxleSpec:
         if "left" in d or "right" in d:
             raise fail("give either 'corner' (mirrored) or 'left' and 'right', not both")
         src = source("corner")
-        if not is_table(src):
-            raise fail(
-                f"corner = {d['corner']!r} is a URDF: only a hardpoint table (*.toml) can be "
-                "mirrored; give 'left' and 'right' descriptions instead"
-            )
-        table = load_hardpoints(src)
-        right_t = table if table.side == 1 else table.mirrored()
-        right = _spec_of_table(right_t, str(src))
-        left = _spec_of_table(right_t.mirrored(), str(src))
+        if is_table(src):
+            table = load_hardpoints(src)
+            right_t = table if table.side == 1 else table.mirrored()
+            right = _spec_of_table(right_t, str(src))
+            left = _spec_of_table(right_t.mirrored(), str(src))
+        else:
+            given, other = load_mirrored(src)
+            left, right = (other, given) if given.wheel.side > 0 else (given, other)
     elif "left" in d and "right" in d:
         left = _load_corner(source("left"))
         right = _load_corner(source("right"))
     else:
-        raise fail("no corners: give 'corner' (a hardpoint table, mirrored) or 'left' and 'right'")
+        raise fail("no corners: give 'corner' (one corner, mirrored) or 'left' and 'right'")
     for key, spec, side in (("left", left, -1), ("right", right, 1)):
         if spec.wheel is None or spec.wheel.side != side:
             want = 'left (side = "left")' if side < 0 else 'right (side = "right")'

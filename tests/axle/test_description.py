@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from macpherson.axle.description import load_axle, steel_rate
@@ -30,7 +31,6 @@ def _file(tmp_path, text: str):
     [
         ('corner = "macpherson.hardpoints.toml"\nfoo = 1\n', r"a\.axle\.toml: unknown key 'foo'"),
         ("name = 'x'\n", r"no corners: give 'corner'"),
-        ('corner = "macpherson.urdf"\n', r"corner = 'macpherson.urdf' is a URDF: only a hardpoint"),
         (
             'corner = "macpherson.hardpoints.toml"\nleft = "macpherson.urdf"\n',
             r"either 'corner' \(mirrored\) or 'left' and 'right'",
@@ -95,6 +95,50 @@ def test_axle_file_errors(tmp_path, text, match):
         return
     with pytest.raises(FormatError, match=match):
         load_axle(_file(tmp_path, text))
+
+
+def test_a_urdf_corner_is_mirrored(tmp_path):
+    """``corner = "x.urdf"``: the URDF mirrored (description.urdf_mirror) gives the axle the
+    hardpoint table gives (the bundled wishbone axle, same bar): its events agree."""
+    from dataclasses import replace
+
+    from macpherson.axle.events import axle_event
+    from macpherson.resources import bundled
+
+    text = bundled("double_wishbone.axle.toml").read_text()
+    assert 'corner = "double_wishbone.hardpoints.toml"' in text
+    urdf = tmp_path / "dw.axle.toml"
+    urdf.write_text(
+        text.replace("double_wishbone.hardpoints.toml", str(bundled("double_wishbone.urdf")))
+    )
+    by_urdf, by_table = load_axle(urdf), load_axle(bundled("double_wishbone.axle.toml"))
+    assert by_urdf.left.wheel.side == -1 and by_urdf.left.path == str(
+        bundled("double_wishbone.urdf")
+    )
+    assert by_urdf.right == replace(by_table.right, path=by_urdf.right.path)  # the same file
+    s = np.array([-0.05, 0.0, 0.04])
+    for mode, event in (
+        ("kinematic", "parallel"),
+        ("compliant", "parallel"),
+        ("compliant", "opposite"),
+    ):
+        ea = axle_event(build_axle(by_urdf, mode=mode), event, s)
+        eb = axle_event(build_axle(by_table, mode=mode), event, s)
+        for part in ("left", "right", "axle"):
+            a, b = getattr(ea, part), getattr(eb, part)
+            assert a.keys() == b.keys() and len(b) > 10
+            for key, vb in b.items():
+                np.testing.assert_allclose(a[key], vb, rtol=1e-9, atol=1e-9, err_msg=key)
+        assert ea.warnings == eb.warnings
+    assert np.ptp(eb.axle["bar_torque_Nm"]) > 1.0  # opposite travel twists the bar
+    # a URDF that is no corner of its side (declared left, wheel at y > 0) is refused
+    (tmp_path / "bad.urdf").write_text(
+        bundled("double_wishbone.urdf").read_text().replace('side="right"', 'side="left"')
+    )
+    with pytest.raises(
+        FormatError, match=r"bad\.urdf, sus:wheel: the wheel centre is at y = .* a left corner"
+    ):
+        load_axle(_file(tmp_path, 'corner = "bad.urdf"\n'))
 
 
 def test_rate_from_the_bar_and_defaults(tmp_path):
