@@ -101,8 +101,9 @@ _ROTATING = ("revolute", "continuous")
 
 
 def _num(v: float) -> str:
-    """A number written back exactly (``repr``), zeros as ``0``."""
-    return "0" if v == 0.0 else repr(v)
+    """A number written back exactly (``repr``), integers without ``.0``, zeros as ``0``."""
+    text = "0" if v == 0.0 else repr(v)
+    return text[:-2] if text.endswith(".0") else text
 
 
 def _vector(text: str, rule: str, where: str, path: str) -> str:
@@ -225,6 +226,7 @@ def mirror_urdf(text: str | bytes, *, path: str = "<string>") -> str:
         f" The {word} corner: {Path(path).name} mirrored about the vehicle centre plane y = 0 "
         "(macpherson.description.urdf_mirror). "
     )
+    note.tail = "\n  "
     root.insert(0, note)
     body = ET.tostring(root, encoding="unicode")
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + body + "\n"

@@ -218,17 +218,17 @@ def test_defaults_meshes_and_inertia_are_written_mirrored():
     vis = knuckle.find("visual")
     assert vis.find("origin").get("xyz") == "0.1 -0.2 0.3"
     assert vis.find("origin").get("rpy") == "-0.1 0.2 -0.3"
-    assert vis.find("geometry/mesh").get("scale") == "1.0 -2.0 3.0"
-    assert knuckle.find("collision/geometry/mesh").get("scale") == "1.0 -1.0 1.0"
+    assert vis.find("geometry/mesh").get("scale") == "1 -2 3"
+    assert knuckle.find("collision/geometry/mesh").get("scale") == "1 -1 1"
     inertia = knuckle.find("inertial/inertia").attrib
     assert (inertia["ixy"], inertia["ixz"], inertia["iyz"]) == ("-0.1", "0.2", "-0.3")
     wheel = _sus(root, "wheel")
-    assert wheel.get("side") == "left" and wheel.get("spin_axis") == "0 -1.0 0"
+    assert wheel.get("side") == "left" and wheel.get("spin_axis") == "0 -1 0"
     t2m = next(j for j in root.findall("joint") if j.get("name") == "T_2")
-    assert t2m.find("axis").get("xyz") == "-1.0 0 0"
+    assert t2m.find("axis").get("xyz") == "-1 0 0"
     kin = [el.find(SUS + "kinematic_joint") for el in root.findall(SUS + "linear_bushing")]
     revolute = [k for k in kin if k is not None and k.get("type") == "revolute"]
-    assert revolute and all(k.get("axis") == "0 0 -1.0" for k in revolute)
+    assert revolute and all(k.get("axis") == "0 0 -1" for k in revolute)
     spec = mp.parse_spec(mirror_urdf(text))
     assert spec.wheel.side == -1 and spec.wheel.spin_axis == (0.0, -1.0, 0.0)
     assert spec.joint("T_2").axis == (-1.0, 0.0, 0.0)
