@@ -49,11 +49,20 @@ def test_axle_roll_without_bar(tmp_path):
 
 
 def test_axle_bad_input_is_one_line_exit_2(tmp_path, capsys):
+    from macpherson.resources import bundled
+
     bad = tmp_path / "bad.axle.toml"
-    bad.write_text('corner = "macpherson.urdf"\n')
+    # a URDF corner that does not mirror into the other side (declared left, wheel at y > 0)
+    strut = bundled("macpherson.urdf").read_text()
+    (tmp_path / "bad.urdf").write_text(strut.replace('side="right"', 'side="left"'))
+    bad.write_text('corner = "bad.urdf"\n')
     assert main(["axle", str(bad), "--event", "parallel", "--travel", "0:10:10"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "bad.axle.toml" in err[0] and "only a hardpoint table" in err[0]
+    assert len(err) == 1 and "bad.urdf, sus:wheel: the wheel centre is at y" in err[0]
+    bad.write_text('corner = "macpherson.urdf"\nfoo = 1\n')
+    assert main(["axle", str(bad), "--event", "parallel", "--travel", "0:10:10"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "bad.axle.toml: unknown key 'foo'" in err[0]
     for argv in (["--event", "roll", "--roll", "a:b:c"], ["--event", "sideways"]):
         with pytest.raises(SystemExit) as exc:
             main(["axle", *argv])
