@@ -4,18 +4,25 @@ state is nearly linear, FORM against the project's position FORM, the file's ref
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from macpherson.analysis.design import DesignSetup
 from macpherson.analysis.position_reliability import form_at
 from macpherson.analysis.variants import apply_overrides
-from macpherson.description.design_problem import parse_design_problem
+from macpherson.cli.main import main
+from macpherson.description.design_problem import parse_design_problem, read_design_problem
 from macpherson.description.load import load_suspension, suspension_tolerance_data
 from macpherson.description.tolerances import parse_tolerances
 from macpherson.exceptions import FormatError, ModelError
 from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
 from macpherson.sensitivity.perturbed import PositionModel
+from macpherson.solve.sweep import sweep
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def form_problem(**extra) -> dict:
@@ -152,3 +159,78 @@ def test_method_refusals(tmp_path):
                 path="d.toml",
             )
         )
+
+
+def test_form_example_reads_and_is_the_mvfo_example_with_form():
+    """examples/geometry_rbdo_double_wishbone_form.toml is the MVFO double-wishbone example
+    with every reliability constraint by FORM."""
+    form = read_design_problem(EXAMPLES / "geometry_rbdo_double_wishbone_form.toml")
+    mvfo = read_design_problem(EXAMPLES / "geometry_rbdo_double_wishbone.toml")
+    assert form.reliability_method == "form" and mvfo.reliability_method == "mvfo"
+    assert [form.method_of(n) for n in form.reliability_names] == ["form"] * 3
+
+    def lines(name: str) -> list[str]:
+        text = (EXAMPLES / name).read_text(encoding="utf-8")
+        return [x.split("#")[0].strip() for x in text.splitlines() if x.split("#")[0].strip()]
+
+    assert [x for x in lines(Path(form.path).name) if x != 'method = "form"'] == lines(
+        Path(mvfo.path).name
+    )
+
+
+@pytest.fixture(scope="module")
+def dw_form_run(tmp_path_factory):
+    """The FORM double-wishbone example reduced to two positions (-50 mm, where every
+    minimum is, and 0), solved through the CLI."""
+    d = tmp_path_factory.mktemp("dwform")
+    text = (EXAMPLES / "geometry_rbdo_double_wishbone_form.toml").read_text(encoding="utf-8")
+    assert "step_mm = 10.0" in text and "to_mm = 50.0" in text
+    text = text.replace("step_mm = 10.0", "step_mm = 50.0").replace("to_mm = 50.0", "to_mm = 0.0")
+    problem = d / "dw_form.toml"
+    problem.write_text(text, encoding="utf-8")
+    status = main(["design", str(problem), "--json", str(d / "o.json"), "--quiet"])
+    return status, json.loads((d / "o.json").read_text())
+
+
+def test_form_optimum_resolved_from_scratch(dw_form_run):
+    """The reported optimal hardpoints and tolerances, rebuilt from the bundled files and
+    re-solved from scratch (a plain sweep for the objective; the project's position FORM,
+    both tails on the full nonlinear model, for the reliabilities) reproduce the reported
+    objective and FORM reliabilities; every constraint holds and the cost is at most the cap."""
+    status, out = dw_form_run
+    assert status == 0 and out["status"] == "optimal"
+    opt, ini = out["optimal"], out["initial"]
+    assert opt["objective"] < 1e-6 * ini["objective"]
+    assert ini["min_reliability"]["toe"]["value"] < 0.99  # the tolerances had to change
+    susp = load_suspension("double_wishbone")
+    data, label = suspension_tolerance_data(susp)
+    over = {
+        f"{hp}.{ax}": opt["hardpoints_mm"][hp][k]
+        for hp in ("UF", "UR")
+        for k, ax in enumerate("xyz")
+    }
+    spec, data = apply_overrides(susp.spec, data, over)
+    tol = parse_tolerances(data, spec, path=label)
+    sm = build_sensitivity_model(spec, tol)
+    sw = sweep(sm, [0.0])
+    gain = sw.values["camber_gain"][0] * 180.0 / np.pi
+    rc = sw.values["roll_centre_height"][0] * 1e3
+    rc_out = max(rc - 90.0, 0.0) + min(rc - 60.0, 0.0)
+    assert (gain + 20.0) ** 2 + 0.01 * rc_out**2 == pytest.approx(opt["objective"], abs=1e-9)
+    T = np.array([opt["tolerances"][n] for n in tol.names])
+    assert float(np.sum([v.cost_weight for v in tol.variables] / T)) <= out["cost_cap"] * (
+        1 + 1e-9
+    )
+    travel = np.array(out["travel_mm"]) * 1e-3
+    sens = sensitivity_sweep(sm, tol, travel).sweep
+    for n in ("toe", "camber", "caster"):
+        band = tol.limit(n).band
+        r = []
+        for p, x in enumerate(travel):
+            pm = PositionModel(sm, tol, float(x), q_guess=sens.q[p], lam_guess=sens.lam[p])
+            c0 = sens.values[n][p]
+            r.append(form_at(pm, n, c0 - band, c0 + band, tolerances=T)[0].reliability)
+        p = int(np.argmin(r))
+        assert r[p] == pytest.approx(opt["min_reliability"][n]["value"], rel=1e-7)
+        assert travel[p] * 1e3 == pytest.approx(opt["min_reliability"][n]["travel_mm"])
+        assert r[p] >= 0.997 - 1e-6
