@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import reliability as rel
 from macpherson.analysis import reliability as ra
 from macpherson.analysis.design import DesignSetup
 from macpherson.analysis.variants import apply_overrides
@@ -110,3 +111,35 @@ def test_non_normal_note_and_off_centre_refusal(stat_setup, tmp_path):
     open(off, "w").write(text)
     with pytest.raises(ModelError, match=r"tie_rod_length's mean is off its nominal"):
         DesignSetup(parse_design_problem(strut_problem(tolerances=off), path="o.toml"))
+
+
+def test_min_cost_cap_honours_each_variables_capability(tmp_path):
+    """``cost_cap = "min_cost"`` with a tolerance file where the tie rod's length has its own
+    ``cpk = 1.5`` (sigma = T / (3 * 1.5)): the cap is the cost of the minimum-cost allocation
+    whose tolerances put the design's own MVFO (built from the variables' moments) exactly at
+    the target on the binding constraint and nowhere below it; a cap taken with the file's
+    sigma rule for every variable would over-tighten the tie rod (R above the target there,
+    and a higher cost than the file without the cpk allows)."""
+    text = (URDF / "macpherson.tolerances.toml").read_text()
+    tie = "nominal = 346.75\ntolerance = 0.5\n"
+    assert text.count(tie) == 1
+    path = tmp_path / "cpk.tolerances.toml"
+    path.write_text(text.replace(tie, tie + "cpk = 1.5\n"), encoding="utf-8")
+    s = DesignSetup(parse_design_problem(strut_problem(tolerances=str(path)), path="cpk.toml"))
+    plain = DesignSetup(parse_design_problem(strut_problem(), path="plain.toml"))
+    v = s.tol0.variable("tie_rod_length")
+    assert v.cpk == 1.5
+    c = v.components[0]
+    assert s.std0[c] == pytest.approx(v.tolerance * v.factor / (3.0 * 1.5), rel=1e-12)
+    h0 = np.zeros(s.n_var)
+    res = rel.allocate_min_cost(s.allocation(h0), target=0.997)
+    assert res.success
+    assert s.cost_cap == pytest.approx(float(np.sum(s.weights / res.T_opt)), rel=1e-12)
+    r = s.reliability(h0, np.asarray(res.T_opt))  # the design's own MVFO, by the moments
+    assert r.min() == pytest.approx(0.997, abs=1e-6)
+    assert r.min() >= 0.997 - 1e-6
+    # the capability is used: the tie rod is allowed a wider tolerance, the cap is lower
+    ref = rel.allocate_min_cost(plain.allocation(h0), target=0.997)
+    i = s.tol0.names.index("tie_rod_length")
+    assert res.T_opt[i] > 1.05 * ref.T_opt[i]
+    assert s.cost_cap < plain.cost_cap
