@@ -101,6 +101,9 @@ _TOP = (
 _VAR = ("hardpoint", "components", "min_mm", "max_mm")
 _LINK = ("hardpoint", "component", "follows", "factor")
 _REL = ("target", "characteristics", "method")
+#: Keys of a steer-range target that a reliability table might carry: reliability constraints
+#: over rack travel are not built (refused by name, docs/geometry-design.md "Not done").
+_REL_RACK = ("over_rack_mm", "rack_step_mm", "travel_mm")
 #: Reliability methods of the constraints (MVFO: the variance form; FORM: the full nonlinear
 #: model at every position, :mod:`macpherson.analysis.design_form`).
 RELIABILITY_METHODS = ("mvfo", "form")
@@ -342,6 +345,13 @@ def parse_design_problem(
         targets.append(parse_target(row, f"[[target]] #{k + 1}", grid, fail, keys, number))
 
     rel = data.get("reliability", {})
+    rack = [k for k in _REL_RACK if isinstance(rel, dict) and k in rel]
+    if rack:
+        raise fail(
+            f"[reliability] '{rack[0]}'",
+            "reliability constraints over rack travel are not supported: they hold at the "
+            "[travel] wheel positions (steer-range targets take over_rack_mm in [[target]])",
+        )
     keys(rel, _REL, "[reliability]")
     r_target = number(rel, "target", "[reliability]", default=0.997)
     if not 0.0 < r_target < 1.0:

@@ -57,6 +57,15 @@ def bad(**changes):
             r"'weight': weight = -1 \(valid: a finite number > 0\)",
         ),
         (
+            bad(reliability={"target": 0.997, "over_rack_mm": [-40.0, 40.0]}),
+            r"p\.toml, \[reliability\] 'over_rack_mm': reliability constraints over rack travel "
+            r"are not supported: they hold at the \[travel\] wheel positions",
+        ),
+        (
+            bad(reliability={"rack_step_mm": 10.0}),
+            r"\[reliability\] 'rack_step_mm': reliability constraints over rack travel",
+        ),
+        (
             bad(reliability={"target": 1.5}),
             r"\[reliability\] 'target': target = 1.5 \(valid: 0 < target < 1\)",
         ),
