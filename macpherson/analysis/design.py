@@ -10,14 +10,15 @@ edited, the tolerance nominals following) and re-solves it over the travel.
   from the target value/curve (or outside the band) at the target's positions, of the value
   or of its change from 0 mm. Its gradient is exact: eq. 15 with the moved coordinates as
   hardpoint variables (:mod:`macpherson.description.hardpoint_binding`).
-* Reliability constraints, one per limited characteristic ``r`` and position ``p``, in the
-  variance form of the allocation (:mod:`reliability.allocation`):
-  ``g_rp = log(sigma*_r^2) - log(sigma_rp^2) >= 0`` with ``sigma_rp^2 = sum_c (a_rpc
-  sigma_c)^2`` (MVFO, independent normals ``sigma_c = T f / k``) and ``sigma*`` the largest
-  standard deviation with ``R >= target`` (the band is about the nominal curve). Gradient in
-  ``x``: exact; in ``h``: ``-sum_c 2 a sigma_c^2 (da/dh) / sigma^2`` with ``da/dh`` the
-  central difference of the exact first-order sensitivities
-  (:mod:`macpherson.sensitivity.second_order`: an approximation, documented there).
+* Reliability constraints, one per limited characteristic ``r`` and position ``p`` of the
+  wheel travel, in the variance form of the allocation (:mod:`reliability.allocation`):
+  ``g_rp = log(sigma*_r^2) - log(sigma_rp^2) >= 0`` with ``sigma_rp^2 = b^T R b``,
+  ``b_c = a_rpc std_c`` (MVFO: the components' standard deviations and linear correlation)
+  and ``sigma*`` the largest standard deviation with ``R >= target`` (the band is about the
+  nominal curve); or FORM on the full nonlinear model (:mod:`macpherson.analysis.design_form`).
+  Gradient in ``x``: exact; in ``h``: ``-2 (R b) . (da/dh std) / sigma^2`` with ``da/dh`` the
+  second-order design sensitivities (:mod:`macpherson.sensitivity.second_order`: exact by
+  direct differentiation of eq. 15, or central differences of the exact first order).
 * Cost cap (co-optimization): ``log(cap) - log(Cost(T)) >= 0``, eq. 34's cost; ``"min_cost"``
   is the cost of the minimum-cost allocation (the study's formulation) at the initial geometry
   over the problem's positions. Packaging: boxes (linear), minimum distances (exact).
@@ -56,9 +57,10 @@ class DesignOptions:
     """Options of :func:`run_design`.
 
     Attributes:
-        second_order: ``"exact"`` (direct differentiation of eq. 15; falls back to
-            ``"central"`` where a rotation tolerance sits at a moved point, with a note) or
-            ``"central"`` (central differences of the exact first-order sensitivities).
+        second_order: ``"exact"`` (direct differentiation of eq. 15, with the turn of a
+            length tolerance's direction and the move of a rotation tolerance's axis at a
+            moved point) or ``"central"`` (central differences of the exact first-order
+            sensitivities).
         step_mm: Central-difference step of the second-order sensitivities [mm].
         max_iter: SLSQP iterations.
         ftol: SLSQP's tolerance on the (normalized) objective.

@@ -31,6 +31,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 from scipy.special import log_ndtr, ndtri, ndtri_exp
 
 import reliability as rel
@@ -38,7 +39,7 @@ from macpherson.exceptions import ModelError
 from macpherson.sensitivity.perturbed import PositionModel
 from reliability.results import freeze_fields
 
-__all__ = ["FORM_TOL", "FormState", "FormConstraints"]
+__all__ = ["FORM_TOL", "FormState", "FormConstraints", "axis_move"]
 
 _MM = 1e-3
 #: iHL-RF tolerance of the design constraints, the position FORM's (the model converges to
@@ -93,6 +94,21 @@ class FormState:
         return np.einsum("fpt,fptn->fpn", w, d_beta)
 
 
+def axis_move(dx: np.ndarray, dirs: np.ndarray, revs: list) -> np.ndarray:
+    """``R_all^T (R_pre d - d)`` (n_coordinates, 3) of :meth:`~macpherson.analysis.
+    design_geometry.DesignGeometry.rotation_turns` at the component offsets ``dx`` [SI, rad]:
+    the translation after the rotations at a joint that the parameter model adds to the
+    rebuilt geometry per unit move of each coordinate (``R_pre`` the rotations before the
+    coordinate's site, ``R_all`` all of them, in chain order)."""
+    r_all = np.eye(3)
+    r_pre = np.broadcast_to(np.eye(3), (len(dirs), 3, 3)).copy()
+    for ci, omega, before in revs:
+        r = Rotation.from_rotvec(dx[ci] * omega).as_matrix()
+        r_all = r_all @ r
+        r_pre[before > 0] = r_pre[before > 0] @ r
+    return (np.einsum("kab,kb->ka", r_pre, dirs) - dirs) @ r_all
+
+
 class FormConstraints:
     """The FORM constraints of ``setup`` (a :class:`~macpherson.analysis.design_setup.
     DesignSetup`) for its characteristics ``rows`` (indices into ``setup.names``)."""
@@ -104,9 +120,10 @@ class FormConstraints:
         self._cache: dict[bytes, FormState] = {}
         self.beta_t = float(ndtri(0.5 * (1.0 + setup.problem.reliability_target)))
         if setup.method != "exact":
+            why = setup.notes[0] if setup.notes else "second_order = 'central'"
             raise ModelError(
-                f"{setup.problem.path}: FORM reliability constraints need the exact second "
-                f"order at the perturbed designs, and {'; '.join(setup.notes) or 'it is off'}"
+                f"{setup.problem.path}: FORM reliability constraints need the exact design "
+                f"sensitivities at the perturbed designs: {why}"
             )
         tol = setup.tol0
         if setup.problem.optimize_tolerances:
@@ -167,6 +184,7 @@ class FormConstraints:
         if len(tol.components) != n_tc:  # pragma: no cover - the file's variables come first
             raise ModelError("design: the tolerance components are not the file's first ones")
         turns = s.length_turns(ev)
+        rotations = s.rotation_turns(ev)
         cm = s.cm  # (n_v, n_c)
         n_f, n_p = len(self.rows), len(s.travel)
         beta = np.zeros((n_f, n_p, 2))
@@ -227,6 +245,8 @@ class FormConstraints:
                     dcoord = gc[cols].copy()
                     for ci, hv, du in turns:
                         dcoord += (xs[ci] - x0[ci]) * (du @ gc[hv])
+                    for hv, dirs, revs in rotations:
+                        dcoord -= axis_move(xs - x0, dirs, revs) @ gc[hv]
                     dc = dcoord * _MM @ s.L  # per mm of the design variables
                     norm = float(np.linalg.norm(r.gradient_u))
                     beta[f, p, t] = r.beta

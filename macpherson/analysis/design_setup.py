@@ -1,7 +1,9 @@
-"""The evaluation side of the geometry design (:mod:`macpherson.analysis.design`): the
-design problem read once, every design point rebuilt and re-solved, its objective, its
-constraints and their gradients (exact first order by eq. 15, second order by direct
-differentiation of eq. 15 or central differences, :mod:`macpherson.sensitivity.second_order`).
+"""The optimization problem of the geometry design (:mod:`macpherson.analysis.design`): the
+design problem read and checked once, and in the decision variables ``z = [h, x]`` its
+objective, its constraints (reliability: MVFO here, FORM in
+:mod:`macpherson.analysis.design_form`; cost cap; packaging) and their exact gradients. Every
+design point's geometry is rebuilt, re-solved and differentiated by
+:class:`~macpherson.analysis.design_geometry.DesignGeometry`.
 """
 
 from __future__ import annotations
@@ -15,31 +17,18 @@ from scipy.special import ndtr, ndtri
 
 import reliability as rel
 from macpherson.analysis.design_form import FormConstraints
-from macpherson.analysis.design_targets import rack_sweeps, target_curve
+from macpherson.analysis.design_geometry import DesignEvaluation, DesignGeometry
+from macpherson.analysis.design_targets import target_curve
 from macpherson.analysis.study import StudyOptions, allocation_problem
 from macpherson.analysis.travel_reliability import first_order_moments
-from macpherson.analysis.variants import apply_overrides
 from macpherson.characteristics.features import CHARACTERISTICS
 from macpherson.description.design_problem import DesignProblem
-from macpherson.description.hardpoint_binding import (
-    bind_hardpoint,
-    design_placements,
-    hardpoint_position,
-)
+from macpherson.description.hardpoint_binding import bind_hardpoint, hardpoint_position
 from macpherson.description.load import load_suspension, suspension_tolerance_data
 from macpherson.description.tolerances import parse_tolerances
-from macpherson.exceptions import AssemblyError, ModelError
-from macpherson.sensitivity.direct import (
-    DERIVED,
-    SensitivityResult,
-    build_sensitivity_model,
-    sensitivity_sweep,
-)
-from macpherson.sensitivity.second_order import (
-    DEFAULT_STEP_MM,
-    central_second_order,
-    exact_second_order,
-)
+from macpherson.exceptions import ModelError
+from macpherson.sensitivity.direct import DERIVED, SensitivityResult
+from macpherson.sensitivity.second_order import DEFAULT_STEP_MM
 from reliability.results import freeze_fields
 
 __all__ = ["SECOND_ORDER", "DesignPoint", "DesignSetup"]
@@ -82,18 +71,7 @@ class DesignPoint:
         freeze_fields(self)
 
 
-@dataclass
-class _Eval:
-    values: dict[str, np.ndarray]  # SI over the positions
-    a: dict[str, np.ndarray]  # (n_p, n_tc) SI per SI, tolerance components
-    g: dict[str, np.ndarray]  # (n_p, n_var) SI per mm of the design variables
-    #: design evaluations: (spec, sm, tol, sweep, coordinate columns, length helpers, gradients)
-    model: tuple = ()
-    #: steer-range targets: target index -> (values over its rack positions, gradients)
-    rack: dict = field(default_factory=dict)
-
-
-class DesignSetup:
+class DesignSetup(DesignGeometry):
     """The design problem read and checked once: suspension, tolerance data, the limited
     characteristics, the tolerance bounds and cost model, the link matrix. Evaluations are
     cached by design point."""
@@ -146,14 +124,20 @@ class DesignSetup:
         if method not in SECOND_ORDER:
             raise ModelError(f"second_order = {method!r} (valid: {', '.join(SECOND_ORDER)})")
         self.notes: list[str] = []
+        # rotation tolerances at a moved joint: the exact second order adds the move of their
+        # axis (DesignGeometry.rotation_turns); elsewhere (none of the file kinds) central
         revolute = {x.target for x in tol.parameter_sites if x.kind == "revolute"}
+        self.rotation_joints: tuple[str, ...] = ()
         for c in problem.coordinates:
             hit = revolute & {t for t, _ in bind_hardpoint(self.spec, c.hardpoint).targets}
-            if method == "exact" and hit:
+            joints = sorted(t[6:] for t in hit if t.startswith("joint:"))
+            self.rotation_joints += tuple(j for j in joints if j not in self.rotation_joints)
+            other = sorted(t for t in hit if not t.startswith("joint:"))
+            if method == "exact" and other:
                 self.method = "central"
                 self.notes.append(
-                    f"{c.key} moves {sorted(hit)[0]}, where a tolerance is a rotation about an "
-                    "axis through the moved point: second order by central differences"
+                    f"{c.key} moves {other[0]}, where a tolerance is a rotation about an axis "
+                    "through the moved point: second order by central differences"
                 )
         self.L = problem.link_matrix()
         self.travel = problem.travel_mm * _MM
@@ -169,7 +153,7 @@ class DesignSetup:
         self.comp_factor = self.std0 / self.T0[self.comp_var]  # std_c = T_v(c) * comp_factor
         self.band = np.array([tol.limit(n).band for n in self.names])
         self.sigma_star = self.band / ndtri(0.5 * (1.0 + problem.reliability_target))
-        self._cache: dict[bytes, _Eval] = {}
+        self._cache: dict[bytes, DesignEvaluation] = {}
         self._cache2: dict[bytes, np.ndarray] = {}
         ap = self.allocation(np.zeros(len(problem.variables)))
         self.t_min, self.t_max = np.asarray(ap.t_min), np.asarray(ap.t_max)
@@ -195,194 +179,6 @@ class DesignSetup:
                 'taken as normal; method = "form" uses the distributions)'
             )
         self.form = FormConstraints(self, self.form_rows) if self.form_rows else None
-
-    # -- geometry and first-order sensitivities ----------------------------------------------
-
-    def geometry(self, h: np.ndarray):
-        """The suspension and tolerance data with the design variables moved by ``h`` [mm]."""
-        moves = self.L @ np.asarray(h, float)
-        over = {
-            f"{c.hardpoint}.{c.axis}+=": float(m)
-            for c, m in zip(self.problem.coordinates, moves, strict=True)
-            if m != 0.0
-        }
-        return apply_overrides(self.spec, self.data, over, where=self.problem.path)
-
-    def _solve(self, h: np.ndarray, design: bool) -> _Eval:
-        try:
-            return self._solve_at(h, design)
-        except AssemblyError as exc:  # say which design did not assemble
-            moves = ", ".join(
-                f"{v} {m:+.4g}" for v, m in zip(self.problem.variables, h, strict=True)
-            )
-            raise type(exc)(
-                f"{self.problem.path}: the design with moves ({moves}) mm: {exc}"
-            ) from None
-
-    def _solve_at(self, h: np.ndarray, design: bool) -> _Eval:
-        spec, data = self.geometry(h)
-        data = copy.deepcopy(data)
-        cols = []
-        if design:
-            have = {
-                (v.get("element"), v.get("component")): i
-                for i, v in enumerate(data["variable"])
-                if v.get("kind") == "position"
-            }
-            for c in self.problem.coordinates:
-                key = (f"hardpoint:{c.hardpoint}", c.axis)
-                if key in have:
-                    cols.append(("var", have[key]))
-                    continue
-                p = hardpoint_position(spec, c.hardpoint)["xyz".index(c.axis)] / _MM
-                data["variable"].append(
-                    dict(
-                        name=f"design:{c.key}",
-                        kind="position",
-                        element=key[0],
-                        component=c.axis,
-                        unit="mm",
-                        nominal=float(p),
-                        tolerance=1.0,
-                    )
-                )
-                cols.append(("new", len(data["variable"]) - 1))
-            aux = self._length_helpers(data)
-        tol = parse_tolerances(data, spec, path=self.label)
-        sm = build_sensitivity_model(spec, tol, mode=self.problem.mode)
-        sens = sensitivity_sweep(sm, tol, self.travel, travel_derivatives=design and self.derived)
-        names = set(self.names) | (set(self.target_names) if design else set())
-        ev = _Eval({}, {}, {})
-        idx = [tol.variables[i].components[0] for _, i in cols]
-        for n in names:
-            ev.values[n] = np.asarray(sens.sweep.values[n])
-            grad = sens.gradient[n]
-            ev.a[n] = grad[:, : self.n_tc]
-            if design:
-                ev.g[n] = grad[:, idx] * _MM @ self.L
-        if design:
-            helpers = {k: list(tol.variables[v[0]].components) for k, v in aux.items()}
-            full = {n: sens.gradient[n] for n in self.names}
-            ev.model = (spec, sm, tol, sens.sweep, np.array(idx, int), helpers, full)
-            ev.rack = rack_sweeps(
-                sm, tol, self.problem.targets, np.array(idx, int), self.L, where=self.problem.path
-            )
-        return ev
-
-    def _length_helpers(self, data: dict) -> dict[int, list[int]]:
-        """For every ``length`` variable, the index of a ``ball_clearance`` variable on the
-        same closure side (the file's, else one added to ``data``): its components are the
-        sensitivities to the closure point's motion along its link's axes, which carry the
-        change of the length's direction when the point moves in its link
-        (:meth:`_exact_second_order`)."""
-        out: dict[int, list[int]] = {}
-        rows = data["variable"]
-        for i, v in enumerate(rows[: len(self.tol0.variables)]):
-            if v.get("kind") != "length":
-                continue
-            el = v.get("element")
-            hit = [
-                k
-                for k, w in enumerate(rows)
-                if w.get("kind") == "ball_clearance" and w.get("element") == el
-            ]
-            if not hit:
-                rows.append(
-                    dict(
-                        name=f"design-helper:{v['name']}",
-                        kind="ball_clearance",
-                        element=el,
-                        unit="mm",
-                        nominal=0.0,
-                        tolerance=1.0,
-                    )
-                )
-                hit = [len(rows) - 1]
-            out[i] = hit
-        return out
-
-    def clear_cache(self) -> None:
-        """Forget the cached evaluations."""
-        self._cache.clear()
-        self._cache2.clear()
-        if self.form is not None:
-            self.form.clear_cache()
-
-    def evaluate(self, h: np.ndarray) -> _Eval:
-        """Values and exact first-order sensitivities at ``h`` (cached)."""
-        key = np.asarray(h, float).tobytes()
-        if key not in self._cache:
-            self._cache[key] = self._solve(np.asarray(h, float), True)
-        return self._cache[key]
-
-    def second_order(self, h: np.ndarray) -> np.ndarray:
-        """``da[r, p, c] / dh_j`` (n_var, n_r, n_p, n_tc) per mm: by direct differentiation
-        (``method = "exact"``, :func:`~macpherson.sensitivity.second_order.exact_second_order`)
-        or central differences of the exact first-order sensitivities (``"central"``)."""
-        key = np.asarray(h, float).tobytes()
-        if key not in self._cache2 and self.method == "exact":
-            self._cache2[key] = self._exact_second_order(np.asarray(h, float))
-        if key not in self._cache2:
-            d = central_second_order(
-                lambda x: {n: a for n, a in self._solve(x, False).a.items()},
-                np.asarray(h, float),
-                np.eye(len(h)),
-                step=self.step_mm,
-            )
-            self._cache2[key] = np.stack([d[n] for n in self.names], axis=1)
-        return self._cache2[key]
-
-    def _exact_second_order(self, h: np.ndarray) -> np.ndarray:
-        from macpherson.characteristics.features import feature_context
-
-        ev = self.evaluate(h)
-        spec, sm, tol, sw, cols, helpers, full = ev.model
-        sd = sm.create_data()
-        ctx = feature_context(sm, sd)
-        d = exact_second_order(
-            sm, sd, sw.q, sw.lam, tol, ctx, self.names, np.arange(self.n_tc), cols
-        )  # (n_coordinates, n_r, n_p, n_tc) per m, at fixed tolerance-site definitions
-        for ci, hv, du in self.length_turns(ev):
-            for k in np.flatnonzero(np.any(du, axis=1)):
-                for r, n in enumerate(self.names):
-                    d[k, r, :, ci] += full[n][:, hv] @ du[k]
-        return np.einsum("krpc,kj->jrpc", d, self.L) * _MM
-
-    def length_turns(self, ev: _Eval) -> list[tuple[int, list[int], np.ndarray]]:
-        """The turn of every length tolerance's direction under the design moves: a length
-        moves its closure point along ``u = p / |p|`` in its link, ``a_len = u . a_e`` with
-        ``a_e`` the sensitivities along the link's axes there (the ``ball_clearance`` helper
-        components); a design move of the point in its link turns ``u``:
-        ``du = (I - u u^T) dp / |p|``.
-
-        Returns:
-            Per length: (its component index, the helper's component indices, ``du``
-            (n_coordinates, 3) [1/m per m of each moved coordinate]).
-        """
-        spec, _, tol, _, _, helpers, _ = ev.model
-        world = design_placements(spec)
-        out = []
-        for vi, hv in helpers.items():
-            var = tol.variables[vi]
-            cname, _, side = var.element.partition(":")
-            c = next(x for x in spec.closures if x.name == cname)
-            link, p = (c.body_a, c.p_ap) if side == "A" else (c.body_b, c.p_bq)
-            p = np.asarray(p, float)
-            u = p / np.linalg.norm(p)
-            rt = world[link].rotation.T
-            du = np.zeros((len(self.problem.coordinates), 3))
-            for k, co in enumerate(self.problem.coordinates):
-                e = np.zeros(3)
-                e["xyz".index(co.axis)] = 1.0
-                dp = np.zeros(3)
-                for t, _ in bind_hardpoint(spec, co.hardpoint).targets:
-                    if t == f"closure:{cname}:{side}":
-                        dp += rt @ e
-                    elif t.startswith("child:") and spec.joint(t[6:]).child == link:
-                        dp -= rt @ e
-                du[k] = (dp - u * (u @ dp)) / np.linalg.norm(p)
-            out.append((var.components[0], hv, du))
-        return out
 
     def allocation(self, h: np.ndarray) -> rel.AllocationProblem:
         """The tolerance-allocation problem (the study's) of the geometry ``h``."""
@@ -436,7 +232,7 @@ class DesignSetup:
                 grad[self.n_var :] = -self.weights / T
         return f, grad, rms
 
-    def target_curve(self, ev: _Eval, k: int) -> tuple[np.ndarray, np.ndarray]:
+    def target_curve(self, ev: DesignEvaluation, k: int) -> tuple[np.ndarray, np.ndarray]:
         """Target ``k``'s characteristic at its positions [unit] and its gradient [per mm]
         (:func:`~macpherson.analysis.design_targets.target_curve`)."""
         t = self.problem.targets[k]
@@ -537,25 +333,6 @@ class DesignSetup:
                 jac.append(row)
         g = np.concatenate(g)
         return (g, np.vstack(jac)) if jacobian else g
-
-    def positions(self, h: np.ndarray) -> dict[str, np.ndarray]:
-        """Vehicle-frame positions [mm] of the problem's hardpoints at ``h`` (the moves are
-        vehicle-frame translations: base position + move)."""
-        moves = self.L @ np.asarray(h, float)
-        out = {hp: hardpoint_position(self.spec, hp) / _MM for hp in self.problem.hardpoints}
-        for c, m in zip(self.problem.coordinates, moves, strict=True):
-            out.setdefault(c.hardpoint, hardpoint_position(self.spec, c.hardpoint) / _MM)
-            out[c.hardpoint] = out[c.hardpoint].copy()
-            out[c.hardpoint]["xyz".index(c.axis)] += m
-        return out
-
-    def position_jacobian(self) -> dict[str, np.ndarray]:
-        """d position [mm] / d h [mm]: (3, n_var) per hardpoint."""
-        out = {hp: np.zeros((3, self.n_var)) for hp in self.problem.hardpoints}
-        for i, c in enumerate(self.problem.coordinates):
-            out.setdefault(c.hardpoint, np.zeros((3, self.n_var)))
-            out[c.hardpoint]["xyz".index(c.axis)] += self.L[i]
-        return out
 
     def point(self, z: np.ndarray) -> DesignPoint:
         """The evaluated design at ``z``."""

@@ -8,9 +8,10 @@
   :mod:`macpherson.sensitivity.direct` do): exact to rounding. The one non-analytic piece is
   the curvature of the closed-form characteristic formulas in the 18 features, a central
   difference of their exact complex-step gradients (relative error ~1e-10). It holds the
-  tolerance sites fixed; :class:`macpherson.analysis.design_setup.DesignSetup` adds the turn of
-  a tie rod's length direction when its end moves, and falls back to the central differences
-  where a rotation tolerance sits at a moved point (its axis would not follow the point).
+  tolerance sites fixed; :class:`macpherson.analysis.design_geometry.DesignGeometry` adds the
+  turn of a tie rod's length direction when its end moves and the move of a rotation
+  tolerance's axis where it sits at a moved point (the parameter joint would turn the moved
+  point about the old axis: ``DesignGeometry.rotation_turns``).
 * :func:`central_second_order`: the central difference of the *exact* first-order
   sensitivities, each side an exact eq.-15 solve of the suspension rebuilt with the hardpoint
   moved and re-solved from scratch, ``d a / d h_j ~= (a(h + eps e_j) - a(h - eps e_j)) /

@@ -304,16 +304,56 @@ def _nested(v) -> bool:
     return isinstance(v, dict) or (isinstance(v, list) and bool(v) and isinstance(v[0], dict))
 
 
-def test_rotation_tolerance_at_a_moved_point_falls_back_to_central():
-    """D carries the strut's conical clearance (a rotation about an axis through D): moving D
-    uses central differences, with a note saying why."""
+@pytest.fixture(scope="module")
+def rotation_setup() -> DesignSetup:
+    """D (the strut's cylindrical joint, with its conical clearance: rotations about axes
+    through D) moved in x, y and z."""
     data = strut_problem(
-        variable=[{"hardpoint": "D", "components": ["x"], "min_mm": -5.0, "max_mm": 5.0}],
+        variable=[{"hardpoint": "D", "components": ["x", "y", "z"], "min_mm": -5.0, "max_mm": 5.0}],
         packaging={},
     )
-    s = DesignSetup(parse_design_problem(data, path="d.toml"))
-    assert s.method == "central"
-    assert len(s.notes) == 1 and s.notes[0].startswith("D.x moves joint:D_slide")
+    return DesignSetup(parse_design_problem(data, path="d.toml"))
+
+
+def test_rotation_tolerance_at_a_moved_point_exact_second_order(rotation_setup):
+    """Moving D moves the conical clearance's axes: the exact second order (with the axis
+    move, DesignGeometry.rotation_turns) agrees with central differences of the exact
+    first-order sensitivities of rebuilt, re-solved designs in every component; without the
+    axis-move term the conical clearance's columns are wrong by their own size."""
+    s = rotation_setup
+    assert s.method == "exact" and s.notes == [] and s.rotation_joints == ("D_slide",)
+    h = np.array([1.0, -0.5, 0.7])
+    d_exact = s.second_order(h)
+    d_central = DesignSetup(s.problem, method="central", step_mm=0.02).second_order(h)
+    conical = [i for i, c in enumerate(s.tol0.components) if c.name.startswith("cyl_D_conical")]
+    assert len(conical) == 2
+    for c in range(s.n_tc):
+        scale = np.max(np.abs(d_central[..., c]))
+        if scale > 1e-6:  # the kinematic columns (the rates' are ~1e-9 and below)
+            assert np.max(np.abs(d_exact[..., c] - d_central[..., c])) <= 1e-6 * scale, c
+    plain = DesignSetup(s.problem)
+    plain.rotation_turns = lambda ev: []
+    d_plain = plain.second_order(h)
+    for c in conical:
+        scale = np.max(np.abs(d_central[..., c]))
+        assert np.max(np.abs(d_plain[..., c] - d_central[..., c])) > 0.5 * scale
+
+
+def test_rotation_tolerance_constraint_jacobian_matches_central_differences(rotation_setup):
+    """The reliability constraints' D columns against central differences of the full
+    computation (each side rebuilt with D moved, re-solved, its sensitivities recomputed)."""
+    s = rotation_setup
+    z = s.z0()
+    z[:3] = [1.0, -0.5, 0.7]
+    z[3:] = 0.1 * np.cos(np.arange(z.size - 3))
+    _, jac = s.constraints(z)
+    n = len(s.names) * s.travel.size
+    for j in range(3):
+        e = np.zeros(z.size)
+        e[j] = 0.02
+        fd = s.constraints(z + e, jacobian=False)[:n] - s.constraints(z - e, jacobian=False)[:n]
+        fd /= 0.04
+        assert np.max(np.abs(jac[:n, j] - fd)) <= 1e-6 * np.max(np.abs(jac[:n, j])), j
 
 
 def test_length_direction_term_where_it_matters(tmp_path):

@@ -148,17 +148,41 @@ def test_method_refusals(tmp_path):
                 path="m.toml",
             )
         )
-    with pytest.raises(ModelError, match=r"FORM reliability constraints need the exact second"):
-        DesignSetup(
-            parse_design_problem(
-                form_problem(
-                    variable=[
-                        {"hardpoint": "D", "components": ["x"], "min_mm": -5.0, "max_mm": 5.0}
-                    ]
-                ),
-                path="d.toml",
-            )
-        )
+    with pytest.raises(
+        ModelError,
+        match=r"^m\.toml: FORM reliability constraints need the exact design sensitivities at "
+        r"the perturbed designs: second_order = 'central'$",
+    ):
+        DesignSetup(parse_design_problem(form_problem(), path="m.toml"), method="central")
+
+
+def test_form_gradient_with_a_rotation_tolerance_at_a_moved_point():
+    """D (with the conical clearance, rotations about axes through D) moved in x, y, z: the
+    FORM constraints' gradient (the axis move at the design point's finite rotation,
+    design_form.axis_move) against central differences of FORM re-solved on the rebuilt
+    geometries; without the axis-move term it is wrong (D.z by its own size)."""
+    data = form_problem(
+        variable=[{"hardpoint": "D", "components": ["x", "y", "z"], "min_mm": -5.0, "max_mm": 5.0}]
+    )
+    s = DesignSetup(parse_design_problem(data, path="d.toml"))
+    z = s.z0()
+    z[:3] = [1.0, -0.5, 0.7]
+    z[3:] = 0.1 * np.cos(np.arange(z.size - 3))
+    _, jac = s.constraints(z)
+    rows = np.arange(s.travel.size)
+    conical = [i for i, c in enumerate(s.tol0.components) if c.name.startswith("cyl_D_conical")]
+    assert np.min(np.abs(s.form.state(*s.split(z)).u_star[..., conical])) > 1e-3  # turned
+    for j in range(3):
+        e = np.zeros(z.size)
+        e[j] = 0.02
+        fd = (
+            s.constraints(z + e, jacobian=False)[rows] - s.constraints(z - e, jacobian=False)[rows]
+        ) / 0.04
+        assert np.max(np.abs(jac[rows, j] - fd)) <= 1e-6 * np.max(np.abs(jac[rows, j])), j
+    plain = DesignSetup(parse_design_problem(data, path="d.toml"))
+    plain.rotation_turns = lambda ev: []
+    _, jac_plain = plain.constraints(z)
+    assert np.max(np.abs(jac_plain[rows, 2] - jac[rows, 2])) > 0.5 * np.max(np.abs(jac[rows, 2]))
 
 
 def test_form_example_reads_and_is_the_mvfo_example_with_form():
@@ -218,9 +242,7 @@ def test_form_optimum_resolved_from_scratch(dw_form_run):
     rc_out = max(rc - 90.0, 0.0) + min(rc - 60.0, 0.0)
     assert (gain + 20.0) ** 2 + 0.01 * rc_out**2 == pytest.approx(opt["objective"], abs=1e-9)
     T = np.array([opt["tolerances"][n] for n in tol.names])
-    assert float(np.sum([v.cost_weight for v in tol.variables] / T)) <= out["cost_cap"] * (
-        1 + 1e-9
-    )
+    assert float(np.sum([v.cost_weight for v in tol.variables] / T)) <= out["cost_cap"] * (1 + 1e-9)
     travel = np.array(out["travel_mm"]) * 1e-3
     sens = sensitivity_sweep(sm, tol, travel).sweep
     for n in ("toe", "camber", "caster"):
