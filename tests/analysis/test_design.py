@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from macpherson.analysis import reliability as ra
-from macpherson.analysis.design import DesignOptions, DesignSetup, run_design
+from macpherson.analysis.design import DesignOptions, DesignSetup, design_spec, run_design
 from macpherson.analysis.variants import apply_overrides
 from macpherson.cli.main import main
 from macpherson.description.design_problem import parse_design_problem, read_design_problem
@@ -259,6 +259,20 @@ def test_run_design_strut_improves_bump_steer():
     assert h[2] == pytest.approx(140.0, abs=1e-3)  # the binding face
     t = np.array(r.optimal.hardpoints_mm["T"])
     assert np.linalg.norm(np.array(h) - t) >= 330 - 1e-6
+    # the optimum rebuilt from the bundled files (design_spec: the reported hardpoints) and
+    # re-solved from scratch: the reported bump steer and MVFO reliabilities at the optimal
+    # tolerances
+    spec, data = design_spec(p, r.optimal)
+    tol = parse_tolerances(data, spec, path="macpherson.tolerances.toml")
+    travel = p.travel_mm * 1e-3
+    sens = sensitivity_sweep(build_sensitivity_model(spec, tol), tol, travel)
+    toe = sens.sweep.values["toe"] * _DEG
+    change = toe - toe[list(p.travel_mm).index(0.0)]
+    assert np.mean(change**2) == pytest.approx(r.optimal.objective, rel=1e-9, abs=1e-12)
+    T = np.array([r.optimal.tolerances[n] for n in tol.names])
+    mvfo = ra.mvfo_over_travel(sens, tolerances=T)
+    for n in ("toe", "camber", "caster"):
+        assert mvfo[n].min_value == pytest.approx(r.optimal.min_reliability[n][0], rel=1e-9)
 
 
 def _toml(data: dict) -> str:
