@@ -181,6 +181,14 @@ def run_design(problem: DesignProblem, *, options: DesignOptions | None = None) 
 def _describe(setup: DesignSetup, name: str, z: np.ndarray) -> str:
     """The violated constraint with its value at ``z``."""
     h, T = setup.split(z)
+    if name.startswith("reliability of") and " at rack " in name:
+        r = setup.rack_reliability(h, T)
+        i = int(np.argmin(r))
+        _, n, x, t = setup.rack_rows[i]
+        return (
+            f"reliability of '{n}' at rack {x:+g} mm (wheel travel {t:+g} mm) is {r[i]:.6f} "
+            f"< target {setup.problem.reliability_target}"
+        )
     if name.startswith("reliability of"):
         r = setup.reliability(h, T)
         i = int(np.argmin(r.min(axis=1) - setup.problem.reliability_target))

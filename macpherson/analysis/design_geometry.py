@@ -26,7 +26,8 @@ from macpherson.description.hardpoint_binding import (
     hardpoint_position,
 )
 from macpherson.description.tolerances import parse_tolerances
-from macpherson.exceptions import AssemblyError
+from macpherson.events.steering import steering_sensitivities, steering_sweep
+from macpherson.exceptions import AssemblyError, ModelError
 from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
 from macpherson.sensitivity.second_order import central_second_order, exact_second_order
 
@@ -51,6 +52,12 @@ class DesignEvaluation:
     rack: dict = field(default_factory=dict)
     #: joint with a rotation tolerance at a moved point -> first of its 3 helper components
     rotation: dict = field(default_factory=dict)
+    #: reliability over rack travel, per [[rack_reliability]] table: (values by name
+    #: (n_rack,), sensitivities by name (n_rack, all components), steered q, lam)
+    rack_rel: list = field(default_factory=list)
+    #: their rows (table, name, rack position) stacked: values (n_rr,), a (n_rr, n_tc)
+    rack_values: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    rack_a: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
 
 class DesignGeometry:
@@ -128,7 +135,47 @@ class DesignGeometry:
             ev.rack = rack_sweeps(
                 sm, tol, self.problem.targets, np.array(idx, int), self.L, where=self.problem.path
             )
+        if self.problem.rack_reliability:
+            ev.rack_rel = self._rack_reliability_sweeps(sm, tol)
+            ev.rack_values = np.concatenate(
+                [
+                    vals[n]
+                    for (vals, _, _, _), (names, _, _) in zip(
+                        ev.rack_rel, self.rack_tables, strict=True
+                    )
+                    for n in names
+                ]
+            )
+            ev.rack_a = np.concatenate(
+                [
+                    sens[n][:, : self.n_tc]
+                    for (_, sens, _, _), (names, _, _) in zip(
+                        ev.rack_rel, self.rack_tables, strict=True
+                    )
+                    for n in names
+                ]
+            )
         return ev
+
+    def _rack_reliability_sweeps(self, sm, tol) -> list[tuple[dict, dict, np.ndarray, np.ndarray]]:
+        """The steering event of every ``[[rack_reliability]]`` table (``rack_tables``: names,
+        rack positions [m], wheel travel [m]) with its exact sensitivities (eq. 15 at every
+        steered equilibrium, :func:`~macpherson.events.steering.steering_sensitivities`)."""
+        out = []
+        for k, (names, rack, travel) in enumerate(self.rack_tables):
+            try:
+                st = steering_sweep(sm, rack, travel=travel)
+            except ModelError as exc:
+                raise ModelError(
+                    f"{self.problem.path}: [[rack_reliability]] #{k + 1}: {exc}"
+                ) from None
+            sens = steering_sensitivities(sm, tol, st)
+            q = np.array([e.q for e in st.equilibria])
+            lam = np.array([e.lam for e in st.equilibria])
+            out.append(
+                ({n: np.asarray(st.values[n]) for n in names}, {n: sens[n] for n in names}, q, lam)
+            )
+        return out
 
     def _length_helpers(self, data: dict) -> dict[int, list[int]]:
         """For every ``length`` variable, the index of a ``ball_clearance`` variable on the
@@ -182,7 +229,9 @@ class DesignGeometry:
         or central differences of the exact first-order sensitivities (``"central"``)."""
         key = np.asarray(h, float).tobytes()
         if key not in self._cache2 and self.method == "exact":
-            self._cache2[key] = self._exact_second_order(np.asarray(h, float))
+            ev = self.evaluate(np.asarray(h, float))
+            _, _, _, sw, _, _, full = ev.model
+            self._cache2[key] = self._exact_second_order(ev, sw.q, sw.lam, self.names, full)
         if key not in self._cache2:
             d = central_second_order(
                 lambda x: {n: a for n, a in self._solve(x, False).a.items()},
@@ -193,24 +242,55 @@ class DesignGeometry:
             self._cache2[key] = np.stack([d[n] for n in self.names], axis=1)
         return self._cache2[key]
 
-    def _exact_second_order(self, h: np.ndarray) -> np.ndarray:
+    def rack_second_order(self, h: np.ndarray) -> np.ndarray:
+        """``d rack_a[row, c] / dh_j`` (n_var, n_rr, n_tc) per mm of the reliability rows over
+        rack travel (:meth:`second_order` at the steered equilibria)."""
+        key = np.asarray(h, float).tobytes() + b"rack"
+        if key not in self._cache2 and self.method == "exact":
+            ev = self.evaluate(np.asarray(h, float))
+            parts = []
+            for (_, sens, q, lam), (names, _, _) in zip(ev.rack_rel, self.rack_tables, strict=True):
+                d = self._exact_second_order(ev, q, lam, names, sens)  # (n_var, n_r, n_rack, c)
+                parts.append(d.reshape(d.shape[0], -1, d.shape[-1]))
+            self._cache2[key] = np.concatenate(parts, axis=1)
+        if key not in self._cache2:
+            d = central_second_order(
+                lambda x: {"rack": self._solve(x, False).rack_a},
+                np.asarray(h, float),
+                np.eye(len(h)),
+                step=self.step_mm,
+            )
+            self._cache2[key] = d["rack"]
+        return self._cache2[key]
+
+    def _exact_second_order(
+        self,
+        ev: DesignEvaluation,
+        q: np.ndarray,
+        lam: np.ndarray,
+        names: tuple[str, ...],
+        full: dict[str, np.ndarray],
+    ) -> np.ndarray:
+        """Direct differentiation of eq. 15 at the equilibria ``q``, ``lam`` of the design
+        model of ``ev`` (its wheel-travel sweep or a steering event) with the length turns and
+        rotation-axis moves added, ``full`` the characteristics' sensitivities to every
+        component there. Returns (n_var, len(names), n, n_tc) per mm."""
         from macpherson.characteristics.features import feature_context
 
-        ev = self.evaluate(h)
-        spec, sm, tol, sw, cols, helpers, full = ev.model
+        _, sm, tol, _, cols, _, _ = ev.model
         sd = sm.create_data()
         ctx = feature_context(sm, sd)
         d = exact_second_order(
-            sm, sd, sw.q, sw.lam, tol, ctx, self.names, np.arange(self.n_tc), cols
+            sm, sd, q, lam, tol, ctx, names, np.arange(self.n_tc), cols
         )  # (n_coordinates, n_r, n_p, n_tc) per m, at fixed tolerance-site definitions
         for ci, hv, du in self.length_turns(ev):
             for k in np.flatnonzero(np.any(du, axis=1)):
-                for r, n in enumerate(self.names):
+                for r, n in enumerate(names):
                     d[k, r, :, ci] += full[n][:, hv] @ du[k]
         for hv, dirs, revs in self.rotation_turns(ev):
             for ci, omega, before in revs:
                 w = np.cross(omega, dirs) * before[:, None]  # (n_coordinates, 3)
-                for r, n in enumerate(self.names):
+                for r, n in enumerate(names):
                     d[:, r, :, ci] -= np.einsum("pa,ka->kp", full[n][:, hv], w)
         return np.einsum("krpc,kj->jrpc", d, self.L) * _MM
 

@@ -23,6 +23,7 @@ from macpherson.analysis.study import StudyOptions, allocation_problem
 from macpherson.analysis.travel_reliability import first_order_moments
 from macpherson.characteristics.features import CHARACTERISTICS
 from macpherson.description.design_problem import DesignProblem
+from macpherson.description.design_targets import RACK_ONLY, RACK_TARGETS
 from macpherson.description.hardpoint_binding import bind_hardpoint, hardpoint_position
 from macpherson.description.load import load_suspension, suspension_tolerance_data
 from macpherson.description.tolerances import parse_tolerances
@@ -54,6 +55,8 @@ class DesignPoint:
         reliability: Characteristic -> reliability at the positions (MVFO, or FORM).
         rack_curves: Steer-range target ``"<characteristic> #k"`` -> its values at the
             target's rack positions [unit] (the change from rack 0 if the target's).
+        rack_reliability: ``"<characteristic> #k"`` of the ``[[rack_reliability]]`` table k ->
+            (MVFO minimum over its rack positions, rack position [mm]).
     """
 
     moves_mm: np.ndarray
@@ -66,6 +69,7 @@ class DesignPoint:
     curves: dict[str, np.ndarray] = field(repr=False)
     reliability: dict[str, np.ndarray] = field(repr=False)
     rack_curves: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    rack_reliability: dict[str, tuple[float, float]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         freeze_fields(self)
@@ -153,6 +157,27 @@ class DesignSetup(DesignGeometry):
         self.comp_factor = self.std0 / self.T0[self.comp_var]  # std_c = T_v(c) * comp_factor
         self.band = np.array([tol.limit(n).band for n in self.names])
         self.sigma_star = self.band / ndtri(0.5 * (1.0 + problem.reliability_target))
+        # reliability over rack travel ([[rack_reliability]]): MVFO rows (table, name, rack)
+        self.rack_tables: tuple[tuple[tuple[str, ...], np.ndarray, float], ...] = ()
+        self.rack_rows: list[tuple[int, str, float, float]] = []
+        for k, rr in enumerate(problem.rack_reliability):
+            rn = rr.names or self.names
+            bad = [n for n in rn if n not in have or n not in RACK_TARGETS or n in RACK_ONLY]
+            if bad:
+                raise ModelError(
+                    f"{problem.path}: [[rack_reliability]] #{k + 1}: '{bad[0]}' has no band in "
+                    f"{self.label} [limits] or is not a characteristic of the steering event "
+                    f"(valid: {', '.join(n for n in have if n in RACK_TARGETS)})"
+                )
+            self.rack_tables += ((tuple(rn), rr.rack_mm * _MM, rr.travel_mm * _MM),)
+            self.rack_rows += [(k, n, float(x), rr.travel_mm) for n in rn for x in rr.rack_mm]
+        self.rack_band = np.array([tol.limit(n).band for _, n, _, _ in self.rack_rows])
+        self.rack_sigma_star = self.rack_band / ndtri(0.5 * (1.0 + problem.reliability_target))
+        if self.rack_rows and self.form_rows_requested(problem):
+            self.notes.append(
+                "[[rack_reliability]]: MVFO over rack travel (FORM constraints hold at the "
+                "[travel] positions)"
+            )
         self._cache: dict[bytes, DesignEvaluation] = {}
         self._cache2: dict[bytes, np.ndarray] = {}
         ap = self.allocation(np.zeros(len(problem.variables)))
@@ -252,6 +277,26 @@ class DesignSetup(DesignGeometry):
         terms = b * rb
         return terms.sum(axis=-1), terms
 
+    @staticmethod
+    def form_rows_requested(problem: DesignProblem) -> bool:
+        """Whether any characteristic's constraints are by FORM."""
+        return problem.reliability_method == "form" or any(
+            m == "form" for _, m in problem.reliability_method_of
+        )
+
+    def rack_variance(self, h: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`variance` of the rows over rack travel: (n_rr,), (n_rr, n_c)."""
+        ev = self.evaluate(h)
+        b = ev.rack_a * (T[self.comp_var] * self.comp_factor)
+        rb = b if self.corr is None else b @ self.corr
+        terms = b * rb
+        return terms.sum(axis=-1), terms
+
+    def rack_reliability(self, h: np.ndarray, T: np.ndarray) -> np.ndarray:
+        """MVFO reliability (n_rr,) of the rows over rack travel (``rack_rows`` order)."""
+        var, _ = self.rack_variance(h, T)
+        return 1.0 - 2.0 * ndtr(-self.rack_band / np.sqrt(var))
+
     def reliability(self, h: np.ndarray, T: np.ndarray) -> np.ndarray:
         """``R[r, p]``: MVFO ``1 - 2 Phi(-b / sigma)`` (band about the nominal curve), FORM
         (both tails on the full model) for the characteristics with ``method = "form"``."""
@@ -264,6 +309,10 @@ class DesignSetup(DesignGeometry):
     def constraint_names(self) -> list[str]:
         out = [
             f"reliability of '{n}' at {x:+g} mm" for n in self.names for x in self.problem.travel_mm
+        ]
+        out += [
+            f"reliability of '{n}' at rack {x:+g} mm (wheel travel {t:+g} mm)"
+            for _, n, x, t in self.rack_rows
         ]
         if self.problem.optimize_tolerances:
             out.append("tolerance cost cap")
@@ -306,6 +355,20 @@ class DesignSetup(DesignGeometry):
                     j_rel[rows, self.n_var :] = out[2]
         if jacobian:
             jac.append(j_rel)
+        if self.rack_rows:  # MVFO over rack travel, the same form
+            rvar, rterms = self.rack_variance(h, T)
+            g.append(2.0 * np.log(self.rack_sigma_star) - np.log(rvar))
+            if jacobian:
+                da = self.rack_second_order(h)  # (n_var, n_rr, n_c)
+                sc = T[self.comp_var] * self.comp_factor
+                b = self.evaluate(h).rack_a * sc
+                rb = b if self.corr is None else b @ self.corr
+                dvar = 2.0 * np.einsum("rc,jrc->rj", rb * sc, da)
+                j_rack = np.zeros((len(self.rack_rows), z.size))
+                j_rack[:, : self.n_var] = -dvar / rvar[:, None]
+                if self.problem.optimize_tolerances:
+                    j_rack[:, self.n_var :] = -2.0 * (rterms @ self.cm.T) / rvar[:, None]
+                jac.append(j_rack)
         if self.problem.optimize_tolerances:
             cost = float(np.sum(self.weights / T))
             g.append(np.array([math.log(self.cost_cap) - math.log(cost)]))
@@ -367,7 +430,21 @@ class DesignSetup(DesignGeometry):
                 for k, t in enumerate(self.problem.targets)
                 if t.axis == "rack"
             },
+            rack_reliability=self.rack_minima(h, T),
         )
+
+    def rack_minima(self, h: np.ndarray, T: np.ndarray) -> dict[str, tuple[float, float]]:
+        """``"<characteristic> #k"`` (k: the ``[[rack_reliability]]`` table) -> (the MVFO
+        minimum over its rack positions, its rack position [mm])."""
+        if not self.rack_rows:
+            return {}
+        r = self.rack_reliability(h, T)
+        out: dict[str, tuple[float, float]] = {}
+        for i, (k, n, x, _) in enumerate(self.rack_rows):
+            key = f"{n} #{k + 1}"
+            if key not in out or r[i] < out[key][0]:
+                out[key] = (float(r[i]), x)
+        return out
 
 
 @dataclass(frozen=True)

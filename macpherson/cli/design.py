@@ -82,6 +82,9 @@ def _cmd_design(args: argparse.Namespace) -> int:
         write_design_report(r, args.out)
     for p, label in ((r.initial, "initial"), (r.optimal, "optimal")):
         rel = ", ".join(f"{n} {v:.5f} at {x:+g} mm" for n, (v, x) in p.min_reliability.items())
+        rel += "".join(
+            f", {k} {v:.5f} at rack {x:+g} mm" for k, (v, x) in p.rack_reliability.items()
+        )
         print(f"{label}: objective {p.objective:.6g}; min reliability: {rel}; cost {p.cost:.4f}")
     print(f"status: {r.status}: {r.message}")
     if r.status == "infeasible":

@@ -36,6 +36,11 @@ and ``macpherson doe`` optimize or explore (docs/geometry-design.md).
     target = 0.997
     characteristics = ["toe", "camber", "caster"]   # default: the tolerance file's [limits]
     method = "mvfo"                      # or "form", or per characteristic {toe = "form"}
+    [[rack_reliability]]                 # optional: R >= target over rack travel (MVFO)
+    characteristics = ["toe"]            # default: the [reliability] characteristics
+    over_rack_mm = [-40.0, 40.0]         # the steering event's rack positions [mm]
+    rack_step_mm = 10.0                  # default 10
+    travel_mm = 0.0                      # its wheel travel [mm], default 0
     [tolerances_optimization]            # optional co-optimization of the tolerances
     optimize = true
     cost_cap = "min_cost"                # or a number (eq. 34's cost, sum w / T)
@@ -64,7 +69,9 @@ from macpherson.characteristics.features import CHARACTERISTICS
 from macpherson.description.design_targets import (
     RACK_TARGETS,
     TARGET_CHARACTERISTICS,
+    RackReliability,
     Target,
+    parse_rack_reliability,
     parse_target,
 )
 from macpherson.description.tolerances import is_number, nearest, not_utf8_message
@@ -95,14 +102,15 @@ _TOP = (
     "link",
     "target",
     "reliability",
+    "rack_reliability",
     "tolerances_optimization",
     "packaging",
 )
 _VAR = ("hardpoint", "components", "min_mm", "max_mm")
 _LINK = ("hardpoint", "component", "follows", "factor")
 _REL = ("target", "characteristics", "method")
-#: Keys of a steer-range target that a reliability table might carry: reliability constraints
-#: over rack travel are not built (refused by name, docs/geometry-design.md "Not done").
+#: Keys of a steer-range target that the ``[reliability]`` table might carry: reliability
+#: constraints over rack travel are ``[[rack_reliability]]`` tables (refused by name there).
 _REL_RACK = ("over_rack_mm", "rack_step_mm", "travel_mm")
 #: Reliability methods of the constraints (MVFO: the variance form; FORM: the full nonlinear
 #: model at every position, :mod:`macpherson.analysis.design_form`).
@@ -161,6 +169,7 @@ class DesignProblem:
             characteristics (empty: the tolerance file's limits).
         reliability_method: Method of the constraints (:data:`RELIABILITY_METHODS`);
             reliability_method_of: per-characteristic overrides ``(name, method)``.
+        rack_reliability: Reliability constraints over rack travel (MVFO, the steering event).
         optimize_tolerances: Co-optimize the tolerances; cost_cap: ``"min_cost"`` or a number.
     """
 
@@ -180,6 +189,7 @@ class DesignProblem:
     reliability_names: tuple[str, ...] = ()
     reliability_method: str = "mvfo"
     reliability_method_of: tuple[tuple[str, str], ...] = ()
+    rack_reliability: tuple[RackReliability, ...] = ()
     optimize_tolerances: bool = False
     cost_cap: str | float = "min_cost"
     hardpoints: tuple[str, ...] = field(default=())
@@ -349,8 +359,8 @@ def parse_design_problem(
     if rack:
         raise fail(
             f"[reliability] '{rack[0]}'",
-            "reliability constraints over rack travel are not supported: they hold at the "
-            "[travel] wheel positions (steer-range targets take over_rack_mm in [[target]])",
+            "[reliability] holds at the [travel] wheel positions: reliability constraints over "
+            "rack travel go in a [[rack_reliability]] table",
         )
     keys(rel, _REL, "[reliability]")
     r_target = number(rel, "target", "[reliability]", default=0.997)
@@ -363,6 +373,13 @@ def parse_design_problem(
             f"characteristics = {names!r} (valid: names of limited characteristics, e.g. 'toe')",
         )
     method, method_of = _methods(rel.get("method", "mvfo"), fail)
+    rows = data.get("rack_reliability", [])
+    if not isinstance(rows, list):
+        raise fail("[[rack_reliability]]", "must be an array of tables")
+    rack_rel = tuple(
+        parse_rack_reliability(row, f"[[rack_reliability]] #{k + 1}", fail, keys, number)
+        for k, row in enumerate(rows)
+    )
     if not targets and not data.get("tolerances_optimization", {}).get("optimize", False):
         raise fail("[[target]]", "no targets and no tolerance co-optimization: nothing to optimize")
 
@@ -429,6 +446,7 @@ def parse_design_problem(
         reliability_names=tuple(names),
         reliability_method=method,
         reliability_method_of=method_of,
+        rack_reliability=rack_rel,
         optimize_tolerances=optimize,
         cost_cap=cap if cap == "min_cost" else float(cap),
         hardpoints=tuple(dict.fromkeys(hps)),

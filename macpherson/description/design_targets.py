@@ -13,7 +13,16 @@ from macpherson.characteristics.features import CHARACTERISTICS
 from macpherson.description.tolerances import is_number, nearest
 from reliability.results import freeze_fields
 
-__all__ = ["TARGET_CHARACTERISTICS", "RACK_ONLY", "RACK_TARGETS", "Target", "parse_target"]
+__all__ = [
+    "TARGET_CHARACTERISTICS",
+    "RACK_ONLY",
+    "RACK_TARGETS",
+    "RackReliability",
+    "Target",
+    "parse_rack_reliability",
+    "parse_target",
+    "rack_range",
+]
 
 _TARGET = (
     "characteristic",
@@ -148,19 +157,7 @@ def _rack_target(row, where, fail, number) -> Target:
     for k in ("over_mm", "at_mm"):
         if k in row:
             raise fail(f"{where} '{k}'", f"{k} with over_rack_mm: give one axis (wheel or rack)")
-    o = row["over_rack_mm"]
-    if not (isinstance(o, list) and len(o) == 2 and all(is_number(x) for x in o) and o[0] < o[1]):
-        raise fail(
-            f"{where} 'over_rack_mm'", f"over_rack_mm = {o!r} (valid: [from, to] mm, from < to)"
-        )
-    step = number(row, "rack_step_mm", where, default=10.0, positive=True)
-    n = int(round((o[1] - o[0]) / step))
-    if abs(o[0] + n * step - o[1]) > 1e-9 * max(1.0, abs(o[1])) or n > 200:
-        raise fail(
-            f"{where} 'rack_step_mm'",
-            f"rack_step_mm = {step} must divide the rack range into <= 200 steps",
-        )
-    pos = np.linspace(o[0], o[1], n + 1)
+    pos = rack_range(row, where, fail, number)
     kind, data = _target_data(row, where, fail, number)
     change = row.get("change", False)
     if not isinstance(change, bool):
@@ -182,6 +179,60 @@ def _rack_target(row, where, fail, number) -> Target:
         axis="rack",
         rack_mm=rack,
         wheel_travel_mm=number(row, "travel_mm", where, default=0.0),
+    )
+
+
+def rack_range(row, where: str, fail, number) -> np.ndarray:
+    """The rack positions [mm] of ``over_rack_mm = [from, to]`` by ``rack_step_mm`` (default
+    10 mm) in a table ``row``."""
+    o = row.get("over_rack_mm")
+    if not (isinstance(o, list) and len(o) == 2 and all(is_number(x) for x in o) and o[0] < o[1]):
+        raise fail(
+            f"{where} 'over_rack_mm'", f"over_rack_mm = {o!r} (valid: [from, to] mm, from < to)"
+        )
+    step = number(row, "rack_step_mm", where, default=10.0, positive=True)
+    n = int(round((o[1] - o[0]) / step))
+    if abs(o[0] + n * step - o[1]) > 1e-9 * max(1.0, abs(o[1])) or n > 200:
+        raise fail(
+            f"{where} 'rack_step_mm'",
+            f"rack_step_mm = {step} must divide the rack range into <= 200 steps",
+        )
+    return np.linspace(o[0], o[1], n + 1)
+
+
+_RACK_REL = ("characteristics", "over_rack_mm", "rack_step_mm", "travel_mm")
+
+
+@dataclass(frozen=True)
+class RackReliability:
+    """Reliability constraints over rack travel (a ``[[rack_reliability]]`` table): ``R >=
+    [reliability] target`` of each of ``names`` (empty: the ``[reliability]``
+    characteristics) at every rack position ``rack_mm`` [mm] of the steering event at the
+    wheel travel ``travel_mm`` [mm]."""
+
+    names: tuple[str, ...]
+    rack_mm: np.ndarray
+    travel_mm: float = 0.0
+
+    def __post_init__(self) -> None:
+        freeze_fields(self)
+
+
+def parse_rack_reliability(row, where: str, fail, keys, number) -> RackReliability:
+    """One ``[[rack_reliability]]`` table (the reader's helpers as :func:`parse_target`)."""
+    keys(row, _RACK_REL, where)
+    names = row.get("characteristics", [])
+    if not isinstance(names, list) or any(n not in RACK_TARGETS or n in RACK_ONLY for n in names):
+        valid = ", ".join(n for n in RACK_TARGETS if n not in RACK_ONLY)
+        raise fail(
+            f"{where} 'characteristics'",
+            f"characteristics = {names!r} (valid: limited characteristics of the steering "
+            f"event: {valid})",
+        )
+    return RackReliability(
+        tuple(names),
+        rack_range(row, where, fail, number),
+        number(row, "travel_mm", where, default=0.0),
     )
 
 

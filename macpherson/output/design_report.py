@@ -57,6 +57,10 @@ def point_summary(p: DesignPoint, *, variables, tolerances: bool) -> dict:
             CHARACTERISTICS[n].key: [float(v) for v in vals] for n, vals in p.curves.items()
         },
     }
+    if p.rack_reliability:  # [[rack_reliability]] tables: MVFO minima over rack travel
+        out["min_rack_reliability"] = {
+            k: {"value": v, "rack_mm": x} for k, (v, x) in p.rack_reliability.items()
+        }
     if p.rack_curves:  # steer-range targets, at their rack positions
         out["rack_curves"] = {k: [float(v) for v in vals] for k, vals in p.rack_curves.items()}
     if tolerances:
@@ -193,6 +197,7 @@ def _markdown(r: DesignResult) -> str:
             + [f"{y - x:+.3f}" for x, y in zip(a, b, strict=True)]
         )
     moves = _md_table(["hardpoint", "x0", "y0", "z0", "x", "y", "z", "dx", "dy", "dz"], rows)
+    pts = (r.initial, r.optimal)
     rel_rows = [
         [
             n,
@@ -200,6 +205,10 @@ def _markdown(r: DesignResult) -> str:
             f"{r.optimal.min_reliability[n][0]:.6f} at {r.optimal.min_reliability[n][1]:+g} mm",
         ]
         for n in r.initial.min_reliability
+    ] + [
+        [f"{k} (rack, MVFO)"]
+        + [f"{v:.6f} at rack {x:+g} mm" for v, x in (p.rack_reliability[k] for p in pts)]
+        for k in r.initial.rack_reliability
     ]
     tgt_rows = [
         [k, f"{v:.6g}", f"{r.optimal.targets[k]:.6g}"] for k, v in r.initial.targets.items()

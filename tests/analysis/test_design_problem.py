@@ -58,12 +58,13 @@ def bad(**changes):
         ),
         (
             bad(reliability={"target": 0.997, "over_rack_mm": [-40.0, 40.0]}),
-            r"p\.toml, \[reliability\] 'over_rack_mm': reliability constraints over rack travel "
-            r"are not supported: they hold at the \[travel\] wheel positions",
+            r"p\.toml, \[reliability\] 'over_rack_mm': \[reliability\] holds at the \[travel\] "
+            r"wheel positions: reliability constraints over rack travel go in a "
+            r"\[\[rack_reliability\]\] table",
         ),
         (
             bad(reliability={"rack_step_mm": 10.0}),
-            r"\[reliability\] 'rack_step_mm': reliability constraints over rack travel",
+            r"\[reliability\] 'rack_step_mm': \[reliability\] holds at the \[travel\]",
         ),
         (
             bad(reliability={"target": 1.5}),
