@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from macpherson.analysis.design_rack import rack_reliability_sweeps
 from macpherson.analysis.design_targets import rack_sweeps
 from macpherson.analysis.variants import apply_overrides
 from macpherson.description.hardpoint_binding import (
@@ -26,8 +27,7 @@ from macpherson.description.hardpoint_binding import (
     hardpoint_position,
 )
 from macpherson.description.tolerances import parse_tolerances
-from macpherson.events.steering import steering_sensitivities, steering_sweep
-from macpherson.exceptions import AssemblyError, ModelError
+from macpherson.exceptions import AssemblyError
 from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
 from macpherson.sensitivity.second_order import central_second_order, exact_second_order
 
@@ -136,7 +136,9 @@ class DesignGeometry:
                 sm, tol, self.problem.targets, np.array(idx, int), self.L, where=self.problem.path
             )
         if self.problem.rack_reliability:
-            ev.rack_rel = self._rack_reliability_sweeps(sm, tol)
+            ev.rack_rel = rack_reliability_sweeps(
+                sm, tol, self.rack_tables, where=self.problem.path
+            )
             ev.rack_values = np.concatenate(
                 [
                     vals[n]
@@ -156,26 +158,6 @@ class DesignGeometry:
                 ]
             )
         return ev
-
-    def _rack_reliability_sweeps(self, sm, tol) -> list[tuple[dict, dict, np.ndarray, np.ndarray]]:
-        """The steering event of every ``[[rack_reliability]]`` table (``rack_tables``: names,
-        rack positions [m], wheel travel [m]) with its exact sensitivities (eq. 15 at every
-        steered equilibrium, :func:`~macpherson.events.steering.steering_sensitivities`)."""
-        out = []
-        for k, (names, rack, travel) in enumerate(self.rack_tables):
-            try:
-                st = steering_sweep(sm, rack, travel=travel)
-            except ModelError as exc:
-                raise ModelError(
-                    f"{self.problem.path}: [[rack_reliability]] #{k + 1}: {exc}"
-                ) from None
-            sens = steering_sensitivities(sm, tol, st)
-            q = np.array([e.q for e in st.equilibria])
-            lam = np.array([e.lam for e in st.equilibria])
-            out.append(
-                ({n: np.asarray(st.values[n]) for n in names}, {n: sens[n] for n in names}, q, lam)
-            )
-        return out
 
     def _length_helpers(self, data: dict) -> dict[int, list[int]]:
         """For every ``length`` variable, the index of a ``ball_clearance`` variable on the

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.special import ndtr, ndtri
@@ -18,61 +18,24 @@ from scipy.special import ndtr, ndtri
 import reliability as rel
 from macpherson.analysis.design_form import FormConstraints
 from macpherson.analysis.design_geometry import DesignEvaluation, DesignGeometry
+from macpherson.analysis.design_point import DesignPoint, design_point
+from macpherson.analysis.design_rack import rack_rows
 from macpherson.analysis.design_targets import target_curve
 from macpherson.analysis.study import StudyOptions, allocation_problem
 from macpherson.analysis.travel_reliability import first_order_moments
-from macpherson.characteristics.features import CHARACTERISTICS
 from macpherson.description.design_problem import DesignProblem
-from macpherson.description.design_targets import RACK_ONLY, RACK_TARGETS
 from macpherson.description.hardpoint_binding import bind_hardpoint, hardpoint_position
 from macpherson.description.load import load_suspension, suspension_tolerance_data
 from macpherson.description.tolerances import parse_tolerances
 from macpherson.exceptions import ModelError
 from macpherson.sensitivity.direct import DERIVED, SensitivityResult
 from macpherson.sensitivity.second_order import DEFAULT_STEP_MM
-from reliability.results import freeze_fields
 
 __all__ = ["SECOND_ORDER", "DesignPoint", "DesignSetup"]
 
 _MM = 1e-3
 #: Second-order methods: direct differentiation of eq. 15, central differences of it.
 SECOND_ORDER = ("exact", "central")
-
-
-@dataclass(frozen=True)
-class DesignPoint:
-    """One evaluated design.
-
-    Attributes:
-        moves_mm: Design-variable moves (n_variables,) [mm].
-        tolerances: Tolerances (file units) by variable name.
-        objective: ``f`` (module docstring) [unit^2].
-        targets: Per target: RMS deviation [unit] (key ``"<characteristic> #k"``).
-        min_reliability: Characteristic -> (MVFO minimum over the positions, travel [mm]).
-        cost: Eq. 34's cost of the tolerances.
-        hardpoints_mm: Hardpoint -> vehicle-frame position [mm].
-        curves: Characteristic -> values at the problem's positions [unit].
-        reliability: Characteristic -> reliability at the positions (MVFO, or FORM).
-        rack_curves: Steer-range target ``"<characteristic> #k"`` -> its values at the
-            target's rack positions [unit] (the change from rack 0 if the target's).
-        rack_reliability: ``"<characteristic> #k"`` of the ``[[rack_reliability]]`` table k ->
-            (MVFO minimum over its rack positions, rack position [mm]).
-    """
-
-    moves_mm: np.ndarray
-    tolerances: dict[str, float]
-    objective: float
-    targets: dict[str, float]
-    min_reliability: dict[str, tuple[float, float]]
-    cost: float
-    hardpoints_mm: dict[str, tuple[float, float, float]]
-    curves: dict[str, np.ndarray] = field(repr=False)
-    reliability: dict[str, np.ndarray] = field(repr=False)
-    rack_curves: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
-    rack_reliability: dict[str, tuple[float, float]] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        freeze_fields(self)
 
 
 class DesignSetup(DesignGeometry):
@@ -158,21 +121,9 @@ class DesignSetup(DesignGeometry):
         self.band = np.array([tol.limit(n).band for n in self.names])
         self.sigma_star = self.band / ndtri(0.5 * (1.0 + problem.reliability_target))
         # reliability over rack travel ([[rack_reliability]]): MVFO rows (table, name, rack)
-        self.rack_tables: tuple[tuple[tuple[str, ...], np.ndarray, float], ...] = ()
-        self.rack_rows: list[tuple[int, str, float, float]] = []
-        for k, rr in enumerate(problem.rack_reliability):
-            rn = rr.names or self.names
-            bad = [n for n in rn if n not in have or n not in RACK_TARGETS or n in RACK_ONLY]
-            if bad:
-                raise ModelError(
-                    f"{problem.path}: [[rack_reliability]] #{k + 1}: '{bad[0]}' has no band in "
-                    f"{self.label} [limits] or is not a characteristic of the steering event "
-                    f"(valid: {', '.join(n for n in have if n in RACK_TARGETS)})"
-                )
-            self.rack_tables += ((tuple(rn), rr.rack_mm * _MM, rr.travel_mm * _MM),)
-            self.rack_rows += [(k, n, float(x), rr.travel_mm) for n in rn for x in rr.rack_mm]
-        self.rack_band = np.array([tol.limit(n).band for _, n, _, _ in self.rack_rows])
-        self.rack_sigma_star = self.rack_band / ndtri(0.5 * (1.0 + problem.reliability_target))
+        self.rack = rack_rows(problem, self.names, tol, self.label)
+        self.rack_tables, self.rack_rows = self.rack.tables, self.rack.rows
+        self.rack_sigma_star = self.rack.band / ndtri(0.5 * (1.0 + problem.reliability_target))
         if self.rack_rows and self.form_rows_requested(problem):
             self.notes.append(
                 "[[rack_reliability]]: MVFO over rack travel (FORM constraints hold at the "
@@ -295,7 +246,7 @@ class DesignSetup(DesignGeometry):
     def rack_reliability(self, h: np.ndarray, T: np.ndarray) -> np.ndarray:
         """MVFO reliability (n_rr,) of the rows over rack travel (``rack_rows`` order)."""
         var, _ = self.rack_variance(h, T)
-        return 1.0 - 2.0 * ndtr(-self.rack_band / np.sqrt(var))
+        return 1.0 - 2.0 * ndtr(-self.rack.band / np.sqrt(var))
 
     def reliability(self, h: np.ndarray, T: np.ndarray) -> np.ndarray:
         """``R[r, p]``: MVFO ``1 - 2 Phi(-b / sigma)`` (band about the nominal curve), FORM
@@ -398,53 +349,14 @@ class DesignSetup(DesignGeometry):
         return (g, np.vstack(jac)) if jacobian else g
 
     def point(self, z: np.ndarray) -> DesignPoint:
-        """The evaluated design at ``z``."""
-        h, T = self.split(z)
-        f, _, rms = self.objective(np.asarray(z, float))
-        r = self.reliability(h, T)
-        grid = self.problem.travel_mm
-        spec, _ = self.geometry(h)
-        ev = self.evaluate(h)
-        curves = {
-            n: ev.values[n] * CHARACTERISTICS[n].factor
-            for n in dict.fromkeys(self.names + self.target_names)
-        }
-        return DesignPoint(
-            moves_mm=h.copy(),
-            tolerances=dict(zip(self.tol0.names, map(float, T), strict=True)),
-            objective=float(f),
-            targets=rms,
-            min_reliability={
-                n: (float(r[i].min()), float(grid[int(np.argmin(r[i]))]))
-                for i, n in enumerate(self.names)
-            },
-            cost=float(np.sum(self.weights / T)),
-            hardpoints_mm={
-                hp.name: tuple(float(x) for x in hardpoint_position(spec, hp.name) / _MM)
-                for hp in spec.hardpoints
-            },
-            curves=curves,
-            reliability={n: r[i] for i, n in enumerate(self.names)},
-            rack_curves={
-                f"{t.characteristic} #{k + 1}": self.target_curve(ev, k)[0]
-                for k, t in enumerate(self.problem.targets)
-                if t.axis == "rack"
-            },
-            rack_reliability=self.rack_minima(h, T),
-        )
+        """The evaluated design at ``z`` (:func:`~macpherson.analysis.design_point.
+        design_point`)."""
+        return design_point(self, z)
 
     def rack_minima(self, h: np.ndarray, T: np.ndarray) -> dict[str, tuple[float, float]]:
-        """``"<characteristic> #k"`` (k: the ``[[rack_reliability]]`` table) -> (the MVFO
-        minimum over its rack positions, its rack position [mm])."""
-        if not self.rack_rows:
-            return {}
-        r = self.rack_reliability(h, T)
-        out: dict[str, tuple[float, float]] = {}
-        for i, (k, n, x, _) in enumerate(self.rack_rows):
-            key = f"{n} #{k + 1}"
-            if key not in out or r[i] < out[key][0]:
-                out[key] = (float(r[i]), x)
-        return out
+        """:meth:`RackRows.minima <macpherson.analysis.design_rack.RackRows.minima>` of the
+        MVFO reliability over rack travel at ``(h, T)``."""
+        return self.rack.minima(self.rack_reliability(h, T)) if self.rack_rows else {}
 
 
 @dataclass(frozen=True)
