@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from macpherson.analysis import reliability as ra
-from macpherson.analysis.design import DesignOptions, DesignSetup, run_design
+from macpherson.analysis.design import DesignOptions, DesignSetup, design_spec, run_design
 from macpherson.analysis.variants import apply_overrides
 from macpherson.cli.main import main
 from macpherson.description.design_problem import parse_design_problem, read_design_problem
@@ -259,6 +259,20 @@ def test_run_design_strut_improves_bump_steer():
     assert h[2] == pytest.approx(140.0, abs=1e-3)  # the binding face
     t = np.array(r.optimal.hardpoints_mm["T"])
     assert np.linalg.norm(np.array(h) - t) >= 330 - 1e-6
+    # the optimum rebuilt from the bundled files (design_spec: the reported hardpoints) and
+    # re-solved from scratch: the reported bump steer and MVFO reliabilities at the optimal
+    # tolerances
+    spec, data = design_spec(p, r.optimal)
+    tol = parse_tolerances(data, spec, path="macpherson.tolerances.toml")
+    travel = p.travel_mm * 1e-3
+    sens = sensitivity_sweep(build_sensitivity_model(spec, tol), tol, travel)
+    toe = sens.sweep.values["toe"] * _DEG
+    change = toe - toe[list(p.travel_mm).index(0.0)]
+    assert np.mean(change**2) == pytest.approx(r.optimal.objective, rel=1e-9, abs=1e-12)
+    T = np.array([r.optimal.tolerances[n] for n in tol.names])
+    mvfo = ra.mvfo_over_travel(sens, tolerances=T)
+    for n in ("toe", "camber", "caster"):
+        assert mvfo[n].min_value == pytest.approx(r.optimal.min_reliability[n][0], rel=1e-9)
 
 
 def _toml(data: dict) -> str:
@@ -304,16 +318,56 @@ def _nested(v) -> bool:
     return isinstance(v, dict) or (isinstance(v, list) and bool(v) and isinstance(v[0], dict))
 
 
-def test_rotation_tolerance_at_a_moved_point_falls_back_to_central():
-    """D carries the strut's conical clearance (a rotation about an axis through D): moving D
-    uses central differences, with a note saying why."""
+@pytest.fixture(scope="module")
+def rotation_setup() -> DesignSetup:
+    """D (the strut's cylindrical joint, with its conical clearance: rotations about axes
+    through D) moved in x, y and z."""
     data = strut_problem(
-        variable=[{"hardpoint": "D", "components": ["x"], "min_mm": -5.0, "max_mm": 5.0}],
+        variable=[{"hardpoint": "D", "components": ["x", "y", "z"], "min_mm": -5.0, "max_mm": 5.0}],
         packaging={},
     )
-    s = DesignSetup(parse_design_problem(data, path="d.toml"))
-    assert s.method == "central"
-    assert len(s.notes) == 1 and s.notes[0].startswith("D.x moves joint:D_slide")
+    return DesignSetup(parse_design_problem(data, path="d.toml"))
+
+
+def test_rotation_tolerance_at_a_moved_point_exact_second_order(rotation_setup):
+    """Moving D moves the conical clearance's axes: the exact second order (with the axis
+    move, DesignGeometry.rotation_turns) agrees with central differences of the exact
+    first-order sensitivities of rebuilt, re-solved designs in every component; without the
+    axis-move term the conical clearance's columns are wrong by their own size."""
+    s = rotation_setup
+    assert s.method == "exact" and s.notes == [] and s.rotation_joints == ("D_slide",)
+    h = np.array([1.0, -0.5, 0.7])
+    d_exact = s.second_order(h)
+    d_central = DesignSetup(s.problem, method="central", step_mm=0.02).second_order(h)
+    conical = [i for i, c in enumerate(s.tol0.components) if c.name.startswith("cyl_D_conical")]
+    assert len(conical) == 2
+    for c in range(s.n_tc):
+        scale = np.max(np.abs(d_central[..., c]))
+        if scale > 1e-6:  # the kinematic columns (the rates' are ~1e-9 and below)
+            assert np.max(np.abs(d_exact[..., c] - d_central[..., c])) <= 1e-6 * scale, c
+    plain = DesignSetup(s.problem)
+    plain.rotation_turns = lambda ev: []
+    d_plain = plain.second_order(h)
+    for c in conical:
+        scale = np.max(np.abs(d_central[..., c]))
+        assert np.max(np.abs(d_plain[..., c] - d_central[..., c])) > 0.5 * scale
+
+
+def test_rotation_tolerance_constraint_jacobian_matches_central_differences(rotation_setup):
+    """The reliability constraints' D columns against central differences of the full
+    computation (each side rebuilt with D moved, re-solved, its sensitivities recomputed)."""
+    s = rotation_setup
+    z = s.z0()
+    z[:3] = [1.0, -0.5, 0.7]
+    z[3:] = 0.1 * np.cos(np.arange(z.size - 3))
+    _, jac = s.constraints(z)
+    n = len(s.names) * s.travel.size
+    for j in range(3):
+        e = np.zeros(z.size)
+        e[j] = 0.02
+        fd = s.constraints(z + e, jacobian=False)[:n] - s.constraints(z - e, jacobian=False)[:n]
+        fd /= 0.04
+        assert np.max(np.abs(jac[:n, j] - fd)) <= 1e-6 * np.max(np.abs(jac[:n, j])), j
 
 
 def test_length_direction_term_where_it_matters(tmp_path):

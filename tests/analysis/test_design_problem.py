@@ -57,6 +57,16 @@ def bad(**changes):
             r"'weight': weight = -1 \(valid: a finite number > 0\)",
         ),
         (
+            bad(reliability={"target": 0.997, "over_rack_mm": [-40.0, 40.0]}),
+            r"p\.toml, \[reliability\] 'over_rack_mm': \[reliability\] holds at the \[travel\] "
+            r"wheel positions: reliability constraints over rack travel go in a "
+            r"\[\[rack_reliability\]\] table",
+        ),
+        (
+            bad(reliability={"rack_step_mm": 10.0}),
+            r"\[reliability\] 'rack_step_mm': \[reliability\] holds at the \[travel\]",
+        ),
+        (
             bad(reliability={"target": 1.5}),
             r"\[reliability\] 'target': target = 1.5 \(valid: 0 < target < 1\)",
         ),
