@@ -212,33 +212,38 @@ class Bushings(ElementKind):
             "bushing_o_rc": o_rc,
             "bushing_o_tc": o_tc,
         }
-        parts = (kt, kr, r_rel, r_t, f_c, f_w, m_w, y, g, hessian, o_rc, o_tc)
+        parts = (kt, kr, r_rel, r_t, f_c, f_w, m_w, y, g, hessian, o_rc, o_tc, tau_c)
         return BushingData(wb, rb, aux, jrel, jc6, parts)
 
     def calc_diff(self, ws, data: BushingData, k: np.ndarray) -> None:
-        kt, kr, r_rel, r_t, f_c, f_w, m_w, y, g, hessian, o_rc, o_tc = data.krel_parts
+        kt, kr, r_rel, r_t, f_c, f_w, m_w, y, g, hessian, o_rc, o_tc, tau_c = data.krel_parts
         lead, nb = ws.lead, self.n
         jrel, jc6 = data.jrel, data.jc6
         dt_ = np.result_type(ws.p, kt, kr)  # complex when differentiated by the complex step
         # K_rel: d(w in C)/d(relative motion in C)
         krel = np.zeros(lead + (nb, 6, 6), dtype=dt_)
         krel[..., :3, :3] = r_t @ (kt[..., :, None] * r_rel)
-        krel[..., :3, 3:] = skew_batch(f_c)
-        krel[..., 3:, 3:] = g.swapaxes(-1, -2) @ (kr[..., :, None] * g) + hessian(y)
+        kr_rr = g.swapaxes(-1, -2) @ (kr[..., :, None] * g) + hessian(y)
         # world: K_w = Ad*(oMc) K_rel Ad(oMc)^-1, Ad(M)^-1 = Ad*(M)^T
         adf = np.zeros(lead + (nb, 6, 6), dtype=dt_)
         adf[..., :3, :3] = o_rc
         adf[..., 3:, 3:] = o_rc
         adf[..., 3:, :3] = skew_batch(o_tc) @ o_rc
-        kw = adf @ krel @ adf.swapaxes(-1, -2)
         # rotation of the wrench with frame C: A(W) J_c, A(W) nu = nu x* W
-        sf, sm_w = skew_batch(f_w), skew_batch(m_w)
-        if self.root:  # J_c = J_rel: one sandwich with K_w + A(W)
-            kw[..., :3, 3:] -= sf
-            kw[..., 3:, :3] -= sf
-            kw[..., 3:, 3:] -= sm_w
-            k += sandwich(jrel, kw, jrel)
+        if self.root:
+            # J_c = J_rel: one sandwich with K_w + A(W) = Ad* (K_rel + A(w_c)) Ad^-1
+            # (A(Ad* w) = Ad* A(w) Ad^-1, w_c = (f_c, tau_c) the wrench in C), taken between
+            # the relative Jacobian in C's axes, Ad^-1 J_rel = Ad*^T J_rel; the blocks of
+            # A(w_c) = [[0, -[f_c]], [-[f_c], -[tau_c]]] cancel K_rel's [f_c] block
+            krel[..., 3:, :3] = -skew_batch(f_c)
+            krel[..., 3:, 3:] = kr_rr - skew_batch(tau_c)
+            jc = adf.swapaxes(-1, -2) @ jrel
+            k += sandwich(jc, krel, jc)
         else:
+            krel[..., :3, 3:] = skew_batch(f_c)
+            krel[..., 3:, 3:] = kr_rr
+            kw = adf @ krel @ adf.swapaxes(-1, -2)
+            sf, sm_w = skew_batch(f_w), skew_batch(m_w)
             aw = np.zeros(lead + (nb, 6, 6), dtype=dt_)
             aw[..., :3, 3:] = -sf
             aw[..., 3:, :3] = -sf

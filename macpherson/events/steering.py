@@ -44,6 +44,7 @@ from macpherson.solve.newton import NewtonOptions, kkt_matrix
 from reliability.results import freeze_fields
 
 __all__ = [
+    "CENTRED_STEER",
     "STEERING_QUANTITIES",
     "SteeringSweep",
     "column_derivative",
@@ -53,6 +54,11 @@ __all__ = [
     "steering_sweep",
 ]
 
+
+#: A steer angle within this of zero [rad] is centred (rounding: the rack-centred position
+#: steers by +-1e-15 rad depending on the order of the assembly's sums): the wheel is then
+#: neither the outer nor the inner one, and no Ackermann error is reported there.
+CENTRED_STEER = 1e-9
 
 #: The steering event's own quantities (not registered characteristics): name -> (unit, sign
 #: or definition). Their JSON keys are ``name + "_" + unit_key(unit)`` (``steer_deg``,
@@ -217,7 +223,7 @@ def steering_sweep(
     ideal = np.full(rack.size, np.nan)
     for i, r in enumerate(rack):
         j = np.flatnonzero(np.isclose(rack, -r, atol=1e-12))
-        if steer[i] > 1e-9 and j.size:  # this (right-side) wheel is the outer one
+        if steer[i] > CENTRED_STEER and j.size:  # this (right-side) wheel is the outer one
             inner[i] = -steer[j[0]]
             ideal[i] = math.atan(
                 vehicle.wheelbase / (vehicle.wheelbase / math.tan(steer[i]) - track)

@@ -14,6 +14,7 @@ from macpherson.description.vehicle import load_vehicle
 from macpherson.events.compliance import compliance_matrix, compliance_sensitivities
 from macpherson.events.loads import load_sensitivities, load_sweep
 from macpherson.events.steering import (
+    CENTRED_STEER,
     steering_ratio_sensitivities,
     steering_sensitivities,
     steering_sweep,
@@ -123,7 +124,8 @@ def test_steering_ratio_vs_finite_differences_and_geometry(strut):
 
 def test_ackermann_needs_symmetric_rack(strut):
     st = steering_sweep(strut, np.array([-0.02, 0.0, 0.02]))
-    outer = st.steer > 0
+    outer = st.steer > CENTRED_STEER  # a steer within rounding of zero is centred
+    assert abs(st.steer[1]) <= CENTRED_STEER  # rack 0 steers by rounding only
     assert np.all(np.isfinite(st.ackermann_error[outer]))
     assert np.all(np.isnan(st.ackermann_error[~outer]))
 
