@@ -205,4 +205,4 @@ class ArbLinks(ElementKind):
         if data is None:
             return
         jp = ws.jp.take(self.p, axis=-3)  # (..., n, 3, nv)
-        k -= sandwich(jp, -data.tau[:, None, None] * data.h, jp)
+        k -= sandwich(ws.row_side(jp), -data.tau[:, None, None] * data.h, jp)

@@ -142,15 +142,22 @@ class Workspace:
     """The per-call inputs every kind reads in :meth:`ElementKind.calc` (leading batch axes
     ``lead``): world points ``p`` (..., Np, 3) and their Jacobians ``jp`` (..., Np, 3, nv),
     WORLD joint Jacobians ``jw`` (..., 6, nv), used-joint rotations ``rot`` and translations
-    ``tr``, the point forces ``he`` (..., Np, 3) that point-force kinds add to, and parameter
-    overrides per kind (``overrides[kind]``, e.g. the bushing rates of a complex step)."""
+    ``tr``, the point forces ``he`` (..., Np, 3) that point-force kinds add to, parameter
+    overrides per kind (``overrides[kind]``, e.g. the bushing rates of a complex step), and
+    the rows of the tangent assembled (``rows``: positions among the nv columns, None for
+    all; :meth:`row_side` restricts the left factor of a kind's stiffness to them)."""
 
-    __slots__ = ("lead", "nv", "p", "jp", "jw", "rot", "tr", "he", "overrides")
+    __slots__ = ("lead", "nv", "p", "jp", "jw", "rot", "tr", "he", "overrides", "rows")
 
-    def __init__(self, lead, nv, p, jp, jw, rot, tr, he, overrides) -> None:
+    def __init__(self, lead, nv, p, jp, jw, rot, tr, he, overrides, rows=None) -> None:
         self.lead, self.nv, self.p, self.jp = lead, nv, p, jp
         self.jw, self.rot, self.tr, self.he = jw, rot, tr, he
-        self.overrides = overrides
+        self.overrides, self.rows = overrides, rows
+
+    def row_side(self, a: np.ndarray) -> np.ndarray:
+        """A Jacobian-like array (..., nv) restricted to the tangent's rows: the left factor
+        ``a`` of a stiffness ``a^T K b`` added into the tangent (unchanged for all rows)."""
+        return a if self.rows is None else a[..., self.rows]
 
 
 def sandwich(a: np.ndarray, m: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -225,7 +232,8 @@ class ElementKind:
         raise NotImplementedError
 
     def calc_diff(self, ws: Workspace, data: Any, k: np.ndarray) -> None:
-        """Add this kind's own stiffness into the tangent ``k`` (..., nv, nv) in place."""
+        """Add this kind's own stiffness into the tangent ``k`` (..., n_rows, nv) in place
+        (its left factors through :meth:`Workspace.row_side`)."""
         raise NotImplementedError
 
     def incidence(self, n_points: int) -> np.ndarray:
@@ -236,6 +244,14 @@ class ElementKind:
         """This kind over the tangent coordinates ``columns`` only (see
         :meth:`macpherson.solve.assembly.Kernel.restricted`): a kind that keeps arrays indexed
         by coordinate returns a copy with them restricted; the default has none."""
+        return self
+
+    def with_tangent_rows(self, rows: np.ndarray) -> ElementKind:
+        """This kind for a tangent assembled over the rows ``rows`` only (see
+        :meth:`macpherson.solve.assembly.Kernel.with_tangent_rows`): a kind whose tangent
+        part uses arrays indexed by the row coordinate returns a copy with them restricted;
+        the default has none (its :meth:`calc_diff` takes its left factors through
+        :meth:`Workspace.row_side`)."""
         return self
 
     # --- viewer ---------------------------------------------------------------------------

@@ -175,6 +175,13 @@ class Bushings(ElementKind):
         k._set_masks(self.mask_a[:, columns], self.mask_c[:, columns])
         return k
 
+    def with_tangent_rows(self, rows: np.ndarray) -> Bushings:
+        """The bushings for a tangent over the rows ``rows``: the wrench each row coordinate
+        carries (``mask_dt``) restricted to them."""
+        k = copy.copy(self)
+        k.mask_dt = self.mask_dt[rows]
+        return k
+
     def calc(self, ws) -> BushingData:
         lead, nb, rot, tr, jw = ws.lead, self.n, ws.rot, ws.tr, ws.jw
         rates = ws.overrides.get("bushing")
@@ -238,7 +245,7 @@ class Bushings(ElementKind):
             krel[..., 3:, :3] = -skew_batch(f_c)
             krel[..., 3:, 3:] = kr_rr - skew_batch(tau_c)
             jc = adf.swapaxes(-1, -2) @ jrel
-            k += sandwich(jc, krel, jc)
+            k += sandwich(ws.row_side(jc), krel, jc)
         else:
             krel[..., :3, 3:] = skew_batch(f_c)
             krel[..., 3:, 3:] = kr_rr
@@ -248,7 +255,8 @@ class Bushings(ElementKind):
             aw[..., :3, 3:] = -sf
             aw[..., 3:, :3] = -sf
             aw[..., 3:, 3:] = -sm_w
-            k += sandwich(jrel, kw, jrel) + sandwich(jrel, aw, jc6)
+            jr = ws.row_side(jrel)
+            k += sandwich(jr, kw, jrel) + sandwich(jr, aw, jc6)
 
     @classmethod
     def read(cls, rd, el, ctx):

@@ -81,7 +81,7 @@ class LineElementKind(ElementKind):
         )
         jp = ws.jp
         dj = jp.take(self.b, axis=-3) - jp.take(self.a, axis=-3)
-        k -= sandwich(dj, ks, dj)
+        k -= sandwich(ws.row_side(dj), ks, dj)
 
     def primitives(self) -> tuple[Primitive, ...]:
         return tuple(Primitive(self.group, s.name, self.shape, (s.a, s.b)) for s in self.instances)

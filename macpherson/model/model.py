@@ -221,6 +221,24 @@ class SuspensionData:
         self.kkt = np.zeros((n, n), order="F")
         self.lu = None  # LU factors of the last KKT matrix (scipy lapack dgetrf output)
         self.piv = None
+        #: ``(q, jw, rot, tr)``: the kinematic inputs gathered at configurations ``q`` by the
+        #: last sweep asked to keep them (read-only; see :meth:`kinematics_at`), or None.
+        self.kinematics = None
+
+    def keep_kinematics(self, q, jw, rot, tr) -> None:
+        """Keep the kinematic inputs ``jw, rot, tr`` gathered at configurations ``q`` (read-
+        only copies of ``q``; the arrays themselves made read-only)."""
+        kept = (np.array(q), jw, rot, tr)
+        for a in kept:
+            a.flags.writeable = False
+        self.kinematics = kept
+
+    def kinematics_at(self, q):
+        """The kept ``(jw, rot, tr)`` when they were gathered at exactly ``q``, else None."""
+        kept = self.kinematics
+        if kept is None or kept[0].shape != np.shape(q) or not np.array_equal(kept[0], q):
+            return None
+        return kept[1:]
 
 
 def build_model(

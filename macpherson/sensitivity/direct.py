@@ -16,6 +16,7 @@ Jacobian of the bushing.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -39,7 +40,7 @@ from macpherson.exceptions import ModelError
 from macpherson.model.model import SuspensionData, SuspensionModel, build_model
 from macpherson.solve.assembly import assemble, gather, stiffness_rhs_batch
 from macpherson.solve.equilibrium import Equilibrium
-from macpherson.solve.newton import NewtonOptions, kkt_matrix, lu_factor
+from macpherson.solve.newton import NewtonOptions, active_kernel, kkt_matrix, lu_factor
 from macpherson.solve.sweep import SweepResult, sweep
 from reliability.results import freeze_fields
 
@@ -56,6 +57,7 @@ __all__ = [
     "check_sites",
     "design_assembly",
     "design_inputs",
+    "design_kernel",
     "feature_derivatives",
     "feature_sensitivities",
     "design_rhs",
@@ -147,13 +149,15 @@ def _design_rhs(
     """``[R_b; Phi_b]`` (..., n_active + m, n_components) of eq. 15 from one assembly or a
     batch of them (any leading axes): the parameter joints' columns of the exact tangent and
     constraint Jacobian for the kinematic components, ``nu^T dw/dk`` for the bushing-rate
-    ones (zero in kinematic mode, where bushings carry no force)."""
+    ones (zero in kinematic mode, where bushings carry no force). ``tangent`` is (..., nv,
+    nv), or (..., n_active, nv) over the active rows only (:func:`design_kernel`)."""
     a = sm.active
     na = a.size
     rhs = np.zeros(
         tangent.shape[:-2] + (na + sm.n_constraints, len(tol.components)), dtype=tangent.dtype
     )
-    rhs[..., :na, :] = _parameter_columns(sm, tangent[..., a, :], tol)
+    rows = tangent if tangent.shape[-2] == na and na != sm.nv else tangent[..., a, :]
+    rhs[..., :na, :] = _parameter_columns(sm, rows, tol)
     rhs[..., na:, :] = _parameter_columns(sm, phi_q, tol)
     if sm.bushings:
         per_rate = stiffness_rhs_batch(aux)  # (..., nb, 6, nv)
@@ -301,7 +305,7 @@ def sensitivity_sweep(
     dload = np.zeros((n, ncomp))
 
     if n >= BATCH_SENSITIVITIES:
-        res = sweep(sm, travel, data=sd, options=options)
+        res = sweep(sm, travel, data=sd, options=options, keep_kinematics=True)
         dx[:], dload[:] = batched_feature_sensitivities(sm, sd, res.q, res.lam, tol)
     else:
 
@@ -333,6 +337,21 @@ def batched_feature_sensitivities(
     return feature_derivatives(sm, jw, rot, aux, sol, tol), -sol[:, -1]
 
 
+_DESIGN: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def design_kernel(sm: SuspensionModel):
+    """The model's kernel with the tangent over the active rows only
+    (:meth:`~macpherson.solve.assembly.Kernel.with_tangent_rows`, built once per model): eq.
+    15 needs ``R_q`` over the active coordinates and ``R_b``, the active rows of the parameter
+    joints' columns; the parameter joints' own rows (more than half of a sensitivity model's
+    tangent) are never used."""
+    k = _DESIGN.get(sm.kernel)
+    if k is None:
+        k = _DESIGN[sm.kernel] = sm.kernel.with_tangent_rows(sm.active)
+    return k
+
+
 def design_assembly(
     sm: SuspensionModel,
     sd: SuspensionData,
@@ -358,8 +377,10 @@ def design_assembly(
         (:func:`~macpherson.solve.assembly.gather`), the Newton matrices (n, na + m, na + m), the
         assembly's intermediates, ``sol`` (n, na + m, n_components) and the LU factors.
     """
-    jw, rot, tr = gather(sm.kernel, sm.model, sd.data, q)
-    asm = assemble(sm.kernel, jw, rot, tr, lam, np.zeros(q.shape[0]), rates=rates, loads=loads)
+    kept = sd.kinematics_at(q)  # gathered by the sweep at these solutions
+    jw, rot, tr = gather(sm.kernel, sm.model, sd.data, q) if kept is None else kept
+    kern = design_kernel(sm)  # the tangent's active rows only: all eq. 15 needs
+    asm = assemble(kern, jw, rot, tr, lam, np.zeros(q.shape[0]), rates=rates, loads=loads)
     kkt = kkt_matrix(sm, asm.tangent, asm.phi_q)
     fac = lu_factor(kkt, travel=travel)
     sol = -fac.solve(_design_rhs(sm, asm.tangent, asm.phi_q, asm.aux, tol))
@@ -431,10 +452,12 @@ def travel_derivative_sensitivities(
     dv_t[:, a] = t[:, :na]
     twist = knuckle_twist(sm, jw, dv_t)
     rate = -t[:, -1]
+    akern = active_kernel(sm)
     out: dict[str, np.ndarray] = {}
     for c in range(len(tol.components)):
         jwc, rotc, trc, lamc, rates = design_inputs(sm, tol, jw, rot, tr, lam, sol, c)
-        asm_c = assemble(kern, jwc, rotc, trc, lamc, np.zeros(n), rates=rates)
+        # only the Newton matrix is differentiated: the assembly over the active columns
+        asm_c = assemble(akern, jwc[..., a], rotc, trc, lamc, np.zeros(n), rates=rates)
         dkkt = kkt_matrix(sm, asm_c.tangent, asm_c.phi_q).imag / _H
         dt = -fac.solve(dkkt @ t[:, :, None])[:, :, 0]
         ddv = np.zeros((n, model.nv))

@@ -31,6 +31,7 @@ once per batch, not once per configuration (docs/architecture.md, numerical core
 from __future__ import annotations
 
 import copy
+import operator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -159,6 +160,9 @@ class Kernel:
         self.wheel_mask_col = self.wheel_mask[:, None]
         #: Tangent coordinates the assembly runs over (None: all nv; see :meth:`restricted`).
         self.columns: np.ndarray | None = None
+        #: Rows of the tangent assembled, as positions among the columns (None: every
+        #: column's; see :meth:`with_tangent_rows`).
+        self.rows: np.ndarray | None = None
 
     def restricted(self, columns: np.ndarray) -> Kernel:
         """The same kernel over the tangent coordinates ``columns`` only: :func:`gather`
@@ -180,6 +184,26 @@ class Kernel:
         k.wheel_mask_col = k.wheel_mask[:, None]
         # kinds with arrays indexed by coordinate restrict them (ElementKind.restricted)
         k.kinds = {name: e.restricted(cols) for name, e in self.kinds.items()}
+        k.point_kinds = tuple(e for e in k.kinds.values() if e.role == "point_force")
+        k.wrench_kinds = tuple(e for e in k.kinds.values() if e.role == "wrench")
+        return k
+
+    def with_tangent_rows(self, rows: np.ndarray) -> Kernel:
+        """The same kernel with the exact tangent assembled over the rows ``rows`` only
+        (positions among the kernel's columns): :func:`assemble` then returns ``dR/dq``
+        (..., rows.size, nv), the rows ``rows`` of the square one (every term of the tangent
+        is a row coordinate's twist or wrench against a column coordinate's motion), the
+        residual, constraint Jacobian and intermediates over every column as before. The
+        design sensitivities need the active rows against every column (eq. 15's ``R_q``
+        and ``R_b``), not the parameter joints' rows."""
+        r = np.asarray(rows, dtype=int)
+        k = copy.copy(self)
+        k.rows = r
+        k.anc_t = self.anc_t[r]
+        k.pt_mask3_rows = self.pt_mask3[..., r]
+        k.pt_mask_t = self.pt_mask_t[r]
+        k.wheel_mask_col = self.wheel_mask_col[r]
+        k.kinds = {name: e.with_tangent_rows(r) for name, e in self.kinds.items()}
         k.point_kinds = tuple(e for e in k.kinds.values() if e.role == "point_force")
         k.wrench_kinds = tuple(e for e in k.kinds.values() if e.role == "wrench")
         return k
@@ -212,18 +236,22 @@ def _placement_proxies(kernel: Kernel, data: pin.Data) -> list:
     return cache[1]
 
 
+_HOMOGENEOUS = operator.attrgetter("homogeneous")
+
+
 def _kinematics(kernel: Kernel, model: pin.Model, data: pin.Data, q: np.ndarray, jac: bool):
     q = q.reshape(-1, q.shape[-1])
     n, nv, nu = q.shape[0], model.nv, len(kernel.used)
     prox = _placement_proxies(kernel, data)
     jws: list = []
     homs: list = []
-    for b in range(n):
+    extend, homogeneous = homs.extend, _HOMOGENEOUS  # no Python frame per configuration
+    for qb in q:
         if jac:
-            jws.append(pin.computeJointJacobians(model, data, q[b]))
+            jws.append(pin.computeJointJacobians(model, data, qb))
         else:
-            pin.forwardKinematics(model, data, q[b])
-        homs += [x.homogeneous for x in prox]
+            pin.forwardKinematics(model, data, qb)
+        extend(map(homogeneous, prox))
     moving = np.array(homs).reshape(n, len(prox), 4, 4)
     if len(prox) == nu:
         hom = moving
@@ -346,7 +374,7 @@ def assemble(
     extra = {} if overrides is None else dict(overrides)
     if rates is not None:
         extra["bushing"] = rates
-    ws = Workspace(lead, nv, p, jp, jw, rot, tr, he, extra)
+    ws = Workspace(lead, nv, p, jp, jw, rot, tr, he, extra, K.rows)
     point_data = [(e, e.calc(ws)) for e in K.point_kinds]  # forces into he
     couple = None
     if loads is not None:
@@ -380,16 +408,21 @@ def assemble(
         wsub[..., 3:] -= K.wheel_mask_col * couple[..., None, :]
     for e, d in wrench_data:
         wsub += e.mask_dt @ d.wrench
-    jw_t = jw.swapaxes(-1, -2)  # (..., nv, 6)
+    # the rows k of the tangent (every column's, or K.rows of them)
+    if K.rows is None:
+        jw_r, nr, mask3 = jw, nv, K.pt_mask3
+    else:
+        jw_r, nr, mask3 = jw[..., K.rows], K.rows.size, K.pt_mask3_rows
+    jw_t = jw_r.swapaxes(-1, -2)  # (..., nr, 6)
     fk, mk = wsub[..., :3], wsub[..., 3:]
     # rows [yv, x] against [J_v; J_w]: x = v_k x f + w_k x m, yv = w_k x f
-    vf_wf = _cross(jw_t.reshape(lead + (nv, 2, 3)), fk[..., None, :])  # (..., nv, 2, 3)
+    vf_wf = _cross(jw_t.reshape(lead + (nr, 2, 3)), fk[..., None, :])  # (..., nr, 2, 3)
     x = vf_wf[..., 0, :] + _cross(jw_t[..., 3:], mk)
     k = (np.concatenate([vf_wf[..., 1, :], x], axis=-1) @ jw) * K.anc_t
     # moment arm of point forces: -w_i^T [h]x J_p
-    om_p = jw[..., None, 3:, :] * K.pt_mask3
+    om_p = jw_r[..., None, 3:, :] * mask3
     hj = _cross_cols(h, jp).reshape(lead + (3 * npt, nv))
-    k -= om_p.reshape(lead + (3 * npt, nv)).swapaxes(-1, -2) @ hj
+    k -= om_p.reshape(lead + (3 * npt, nr)).swapaxes(-1, -2) @ hj
     for e, d in point_data:  # the elements' own stiffness
         e.calc_diff(ws, d, k)
     for e, d in wrench_data:

@@ -104,14 +104,18 @@ class LUFactors:
 def kkt_matrix(sm, tangent: np.ndarray, phi_q: np.ndarray) -> np.ndarray:
     """Newton (KKT) matrices ``[[R_q, Phi_q^T], [Phi_q, 0]]`` over the active coordinates,
     (B, na + m, na + m), from a batch of tangents (B, nv, nv) and constraint Jacobians
-    (B, m, nv) (real or complex), or of ones already over the active coordinates only
-    ((B, na, na) and (B, m, na), from :func:`active_kernel`)."""
+    (B, m, nv) (real or complex), of ones already over the active coordinates only
+    ((B, na, na) and (B, m, na), from :func:`active_kernel`), or of tangents over the active
+    rows only ((B, na, nv), from a kernel with ``with_tangent_rows(active)``)."""
     a = sm.active
     na, m = a.size, sm.n_constraints
     out = np.zeros((tangent.shape[0], na + m, na + m), dtype=tangent.dtype)
     if tangent.shape[-1] == na:  # already over the active coordinates
         out[:, :na, :na] = tangent
         pq = phi_q
+    elif tangent.shape[-2] == na:  # the active rows against every column
+        out[:, :na, :na] = tangent[:, :, a]
+        pq = phi_q[:, :, a]
     else:
         out[:, :na, :na] = tangent[:, a][:, :, a]
         pq = phi_q[:, :, a]

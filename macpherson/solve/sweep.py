@@ -25,7 +25,7 @@ from macpherson.characteristics.screw import knuckle_twist, screw_arrays
 from macpherson.characteristics.steer_axis import instantaneous_values
 from macpherson.exceptions import AssemblyError
 from macpherson.model.model import SuspensionData, SuspensionModel
-from macpherson.solve.assembly import placements
+from macpherson.solve.assembly import gather, placements
 from macpherson.solve.equilibrium import (
     Equilibrium,
     kkt_solve,
@@ -223,6 +223,7 @@ def position_values(
     rates: tuple[np.ndarray, np.ndarray] | None = None,
     loads: np.ndarray | None = None,
     overrides: dict | None = None,
+    kinematics: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[dict[str, np.ndarray], np.ndarray, tuple[np.ndarray, np.ndarray]]:
     """Every characteristic (n,) of n solved positions, SI (what a sweep reports).
 
@@ -235,12 +236,17 @@ def position_values(
         vehicle: Vehicle parameters of the instant-screw characteristics.
         rates, loads, overrides: Bushing rates, external wheel loads and element inputs of
             the equilibria (see :func:`~macpherson.solve.assembly.assemble`).
+        kinematics: The used joints' placements ``(rot, tr)`` at ``q`` when already computed
+            (default: forward kinematics here).
 
     Returns:
         The values, the feature vectors (n, 18) and the used joints' placements ``(rot, tr)``.
     """
     n = q.shape[0]
-    rot, tr = placements(sm.kernel, sm.model, sd.data, q)
+    if kinematics is None:
+        rot, tr = placements(sm.kernel, sm.model, sd.data, q)
+    else:
+        rot, tr = kinematics
     x = features_batch(sm.kernel, rot, tr)
     ctx = feature_context(sm, sd)
     dv = np.zeros((n, sm.nv))
@@ -324,6 +330,7 @@ def sweep(
     checks: bool = True,
     rates: tuple[np.ndarray, np.ndarray] | None = None,
     options: NewtonOptions | None = None,
+    keep_kinematics: bool = False,
 ) -> SweepResult:
     """Solve the equilibrium at every travel position and evaluate the characteristics.
 
@@ -345,6 +352,10 @@ def sweep(
             position that is already impossible raises ``ModelError``.
         rates: Bushing rates ``(kt, kr)`` (n_bushings, 3) of a perturbed design.
         options: Newton's tolerances and rules (:class:`~macpherson.solve.newton.NewtonOptions`).
+        keep_kinematics: Gather the WORLD Jacobians with the placements at the solutions
+            (one pass, instead of forward kinematics only) and keep them in
+            ``data.kinematics`` (:class:`~macpherson.model.model.SuspensionData`), for the
+            design sensitivities that follow at the same configurations.
 
     Raises:
         AssemblyError: a position cannot be reached (names the position).
@@ -470,8 +481,13 @@ def sweep(
                 record(int(i), eq, *d)
 
     # characteristics of all positions at once, at the converged configurations
+    kin = None
+    if keep_kinematics:  # one kinematics pass for the characteristics and what follows
+        jw_f, rot_f, tr_f = gather(sm.kernel, sm.model, sd.data, q_out)
+        sd.keep_kinematics(q_out, jw_f, rot_f, tr_f)
+        kin = (rot_f, tr_f)
     values, x_out, (rot, tr) = position_values(
-        sm, sd, q_out, lam_out, d_out, jw_out, vehicle=vehicle, rates=rates
+        sm, sd, q_out, lam_out, d_out, jw_out, vehicle=vehicle, rates=rates, kinematics=kin
     )
     rate = values["wheel_rate"]
     warnings = ()

@@ -249,6 +249,66 @@ def test_restricted_assembly_is_the_sub_block_of_the_full_one(strut_spec, mode):
         newton(sm, sd.data, q, lam, np.zeros(3), np.zeros(3), columns="some")
 
 
+@pytest.mark.parametrize("mode", ["compliant", "kinematic"])
+def test_tangent_rows_are_the_rows_of_the_full_tangent(strut_spec, mode):
+    """The assembly with the tangent over some rows only (the design sensitivities' active
+    rows against every column) gives those rows of the full tangent, real and complex (a
+    complex step on the inputs), with the residual, constraint Jacobian and intermediates of
+    the full assembly unchanged."""
+    from macpherson.description.tolerances import load_tolerances
+    from macpherson.sensitivity.direct import build_sensitivity_model, design_kernel
+    from macpherson.solve.assembly import assemble, gather
+
+    tol = load_tolerances(URDF_DIR / "macpherson.tolerances.toml", strut_spec)
+    sm = build_sensitivity_model(strut_spec, tol, mode=mode)
+    sd = sm.create_data()
+    rng = np.random.default_rng(4)
+    q = np.array([pin.integrate(sm.model, sm.q0, 0.02 * rng.standard_normal(sm.nv))])
+    q = np.repeat(q, 3, axis=0)
+    lam = 100.0 * rng.standard_normal((3, sm.n_constraints))
+    a = sm.active
+    jw, rot, tr = gather(sm.kernel, sm.model, sd.data, q)
+    k = design_kernel(sm)
+    for h in (0.0, 1e-20):  # real, then complex inputs
+        jwc = jw + 1j * h * rng.standard_normal(jw.shape) if h else jw
+        full = assemble(sm.kernel, jwc, rot, tr, lam, np.zeros(3))
+        part = assemble(k, jwc, rot, tr, lam, np.zeros(3))
+        assert part.tangent.shape == (3, a.size, sm.nv)
+        assert rel_err(part.tangent.real, full.tangent[:, a].real) < 1e-14
+        if h:
+            assert rel_err(part.tangent.imag, full.tangent[:, a].imag) < 1e-13
+        assert np.array_equal(part.residual, full.residual)
+        assert np.array_equal(part.phi_q, full.phi_q)
+        for key, val in full.aux.items():
+            assert np.array_equal(part.aux[key], val), key
+
+
+def test_kept_kinematics_are_a_fresh_gather(strut_spec):
+    """A sweep asked to keep its kinematics (``keep_kinematics=True``) leaves the Jacobians
+    and placements at its solutions in the workspace, equal to a fresh gather there and
+    read-only, with the same results as a sweep without; they are found only for exactly
+    those configurations."""
+    from macpherson.solve.assembly import gather
+
+    sm = mp.build_model(strut_spec)
+    sd = sm.create_data()
+    grid = np.linspace(-0.05, 0.05, 13)
+    ref = mp.sweep(sm, grid)
+    res = mp.sweep(sm, grid, data=sd, keep_kinematics=True)
+    assert np.array_equal(res.q, ref.q)
+    for key, val in ref.values.items():
+        assert np.array_equal(res.values[key], val, equal_nan=True), key
+    kept = sd.kinematics_at(res.q)
+    fresh = gather(sm.kernel, sm.model, sm.create_data().data, res.q)
+    for a, b in zip(kept, fresh, strict=True):
+        assert np.array_equal(a, b)
+        assert not a.flags.writeable
+    assert sd.kinematics_at(res.q[:-1]) is None
+    moved = np.array(res.q)
+    moved[3, 0] += 1e-12
+    assert sd.kinematics_at(moved) is None
+
+
 def _sweep_pair(model, grid, **kw):
     import sys
 
