@@ -148,6 +148,8 @@ class AxleEvent:
         left, right: Characteristic name -> (n,) SI, as a sweep's ``values``.
         axle: Axle key -> (n,) in the key's unit (:data:`AXLE_KEYS`).
         warnings: What the event found questionable (one line each).
+        q_left, q_right: Each corner's solved configurations (n, nq of its own model), row
+            ``i`` at position ``i`` (what the viewer draws, :mod:`macpherson.viewer.axle_scene`).
     """
 
     event: str
@@ -159,6 +161,8 @@ class AxleEvent:
     right: dict
     axle: dict
     warnings: tuple[str, ...] = ()
+    q_left: np.ndarray | None = None
+    q_right: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         freeze_fields(self)
@@ -468,7 +472,8 @@ def axle_event(
             design_rate=c0.a,
         )
         warnings += [f"{name} wheel: {w}" for w in found]
-    return AxleEvent(event, am.mode, key, values, tr, left, right, axle, tuple(warnings))
+    q_l, q_r = (np.array([st.corners[i].eq.q for st in states]) for i in (0, 1))
+    return AxleEvent(event, am.mode, key, values, tr, left, right, axle, tuple(warnings), q_l, q_r)
 
 
 def ackermann(

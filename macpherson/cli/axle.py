@@ -4,6 +4,8 @@ Events (docs/kc-events.md): ``parallel``, ``opposite`` (left +s, right -s), ``si
 (``--side``), over ``--travel`` [mm]; ``roll`` over ``--roll`` [deg] at constant axle load;
 ``steer`` over ``--rack`` [mm]; ``load`` (one of ``--lateral``, ``--longitudinal``,
 ``--aligning``, ``--vertical`` [kN, kN m], ISO signs, the same load on both wheels).
+``--view FILE.html`` writes the event as a self-contained offline 3-D page (both corners,
+the body, the shared rack and the bar; one animation frame per event step).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import numpy as np
 
 from macpherson.cli.args import add_output, add_travel_args, finite_float, print_warnings
 from macpherson.cli.tables import print_table
+from macpherson.cli.view import fps_type
 from macpherson.exceptions import ModelError
 from macpherson.output.io import write_csv, write_json
 from macpherson.solve.sweep import travel_grid
@@ -119,6 +122,19 @@ def add_axle_parser(sub) -> argparse.ArgumentParser:
         help="write the event as JSON (units in the keys; left/right wheels and axle keys)",
     )
     add_output(p, "--csv", help="write the event as CSV (left_/right_ columns, axle keys)")
+    add_output(
+        p,
+        "--view",
+        help="write the event as a self-contained offline 3-D page (HTML: both corners, "
+        "rack, bar; one animation frame per event step)",
+    )
+    p.add_argument(
+        "--fps",
+        type=fps_type,
+        default=5.0,
+        metavar="N",
+        help="--view: event steps per second of playback (default 5)",
+    )
     p.set_defaults(func=_cmd_axle)
     return p
 
@@ -155,6 +171,13 @@ def _cmd_axle(args: argparse.Namespace) -> int:
     if args.csv is not None:
         head, rows = ev.csv_table()
         wrote.append(write_csv(args.csv, head, rows))
+    if args.view is not None:
+        from macpherson.viewer.axle_page import export_axle_html  # meshcat only here
+
+        title = None
+        if args.event == "load":
+            title = f"{spec.name}: {kind} load event, {mode} mode ({ev.x.size} steps)"
+        wrote.append(export_axle_html(args.view, am, ev, fps=args.fps, title=title))
     bar = "no bar" if not am.has_bar else f"bar {am.bar_rate * np.pi / 180.0:.4g} N m/deg"
     print(f"# {spec.name} ({spec.path}), {args.event}, {mode} mode, {bar}")
     print(

@@ -20,10 +20,11 @@ import time
 from macpherson.cli.args import add_model_args, add_output, load_model
 from macpherson.solve.sweep import sweep
 
-__all__ = ["add_view_parser"]
+__all__ = ["add_view_parser", "fps_type"]
 
 
-def _fps(text: str) -> float:
+def fps_type(text: str) -> float:
+    """argparse type: a positive, finite playback rate [frames per second]."""
     try:
         value = float(text)
     except ValueError:
@@ -65,7 +66,7 @@ def add_view_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--fps",
-        type=_fps,
+        type=fps_type,
         default=30.0,
         metavar="N",
         help="travel positions per second of playback (default 30)",

@@ -10,6 +10,11 @@ Modules, one concept each:
 * :mod:`~macpherson.viewer.static_html`: one self-contained HTML file replaying the sweep offline
   (:func:`export_html`, :func:`static_html`, :class:`SceneRecorder`; the page is
   ``template.html``);
+* :mod:`~macpherson.viewer.axle_scene`: the whole axle (both corners, body, shared rack,
+  anti-roll bar) animated over an axle event (:func:`build_axle_scene`,
+  :func:`show_axle_event`, :func:`event_transforms`);
+* :mod:`~macpherson.viewer.axle_page`: its offline HTML page (:func:`export_axle_html`,
+  :func:`axle_html`);
 * :mod:`~macpherson.viewer.server`: meshcat's server on 127.0.0.1 in a subprocess
   (:func:`serve` until Ctrl-C, :class:`LiveViewer` as a context manager;
   ``python -m macpherson.viewer.server`` is the subprocess).
@@ -39,6 +44,11 @@ __all__ = [
     "SceneRecorder",
     "static_html",
     "export_html",
+    "build_axle_scene",
+    "event_transforms",
+    "show_axle_event",
+    "axle_html",
+    "export_axle_html",
     "LOOPBACK",
     "LiveViewer",
     "serve",
@@ -55,6 +65,8 @@ _MODULES = {
         "show_sweep",
     ),
     "static_html": ("SceneRecorder", "static_html", "export_html"),
+    "axle_scene": ("build_axle_scene", "event_transforms", "show_axle_event"),
+    "axle_page": ("axle_html", "export_axle_html"),
     "server": ("LOOPBACK", "LiveViewer", "serve"),
 }
 _EXPORTS = {name: module for module, names in _MODULES.items() for name in names}
@@ -67,6 +79,8 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
         show_sweep,
         sweep_transforms,
     )
+    from macpherson.viewer.axle_page import axle_html, export_axle_html
+    from macpherson.viewer.axle_scene import build_axle_scene, event_transforms, show_axle_event
     from macpherson.viewer.scene import (
         BACKGROUND,
         ROOT,

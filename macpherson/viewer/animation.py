@@ -33,7 +33,9 @@ __all__ = [
     "check_fps",
     "check_sweep",
     "ghost_transforms",
+    "configuration_transforms",
     "sweep_transforms",
+    "animate_transforms",
     "animate_sweep",
     "show_sweep",
 ]
@@ -207,12 +209,63 @@ def _decompose(m: np.ndarray) -> tuple[list, list, list]:
     return m[:3, 3].tolist(), [quat.x, quat.y, quat.z, quat.w], scale.tolist()
 
 
+def configuration_transforms(
+    model: SuspensionModel, qs: np.ndarray, *, root: str = ROOT
+) -> dict[str, np.ndarray]:
+    """:func:`frame_transforms` over configurations ``qs`` (n, nq): node path -> (n, 4, 4),
+    row ``i`` at ``qs[i]`` (nodes under ``root``)."""
+    data = model.model.createData()
+    frames = [frame_transforms(model, data, q, root=root) for q in qs]
+    return {p: np.stack([f[p] for f in frames]) for p in frames[0]}
+
+
 def sweep_transforms(model: SuspensionModel, result: SweepResult) -> dict[str, np.ndarray]:
     """:func:`frame_transforms` over a sweep: node path -> (n, 4, 4), row ``i`` at
     ``result.q[i]``."""
-    data = model.model.createData()
-    frames = [frame_transforms(model, data, q) for q in result.q]
-    return {p: np.stack([f[p] for f in frames]) for p in frames[0]}
+    return configuration_transforms(model, result.q)
+
+
+def animate_transforms(
+    vis: meshcat.Visualizer, moving: Mapping[str, np.ndarray], *, fps: float = 30.0
+) -> Animation:
+    """Animate nodes of a scene: node path -> transforms (n, 4, 4), frame ``i`` (time
+    ``i / fps``) showing row ``i`` of each.
+
+    Each moving node gets a position and a quaternion track (and a scale track where its length
+    changes: spring, axes); nodes that do not move are only placed. The animation is loaded
+    paused (``vis.set_animation(anim, play=False)``) and the scene shows frame 0.
+
+    Args:
+        vis: The visualizer the nodes were drawn in.
+        moving: Node path -> transforms (n, 4, 4), the same ``n`` for all.
+        fps: Frames per second of playback.
+
+    Returns:
+        The meshcat animation that was sent.
+
+    Raises:
+        ViewerError: a bad ``fps``.
+    """
+    fps = check_fps(fps)
+    anim = Animation(default_framerate=fps)
+    for path, mats in moving.items():
+        vis[path].set_transform(mats[0])
+        if np.allclose(mats, mats[0], rtol=0.0, atol=1e-12):
+            continue  # fixed to the chassis
+        decomposed = [_decompose(m) for m in mats]
+        scaled = any(not np.allclose(s, 1.0, rtol=0.0, atol=1e-12) for _, _, s in decomposed)
+        prev = None
+        for i, (pos, quat, scale) in enumerate(decomposed):
+            if prev is not None and np.dot(prev, quat) < 0.0:
+                quat = [-c for c in quat]  # keep the sign continuous for interpolation
+            prev = quat
+            frame = anim.at_frame(vis, i)[path]
+            frame.set_property("position", "vector3", pos)
+            frame.set_property("quaternion", "quaternion", quat)
+            if scaled:
+                frame.set_property("scale", "vector3", scale)
+    vis.set_animation(anim, play=False)
+    return anim
 
 
 def animate_sweep(
@@ -263,25 +316,7 @@ def animate_sweep(
     if geometry_ghosts:
         moving.update(geometry_ghost_transforms(result, geometry_ghosts))
         build_geometry_ghosts(vis, geometry_ghosts)
-    anim = Animation(default_framerate=fps)
-    for path, mats in moving.items():
-        vis[path].set_transform(mats[0])
-        if np.allclose(mats, mats[0], rtol=0.0, atol=1e-12):
-            continue  # fixed to the chassis
-        decomposed = [_decompose(m) for m in mats]
-        scaled = any(not np.allclose(s, 1.0, rtol=0.0, atol=1e-12) for _, _, s in decomposed)
-        prev = None
-        for i, (pos, quat, scale) in enumerate(decomposed):
-            if prev is not None and np.dot(prev, quat) < 0.0:
-                quat = [-c for c in quat]  # keep the sign continuous for interpolation
-            prev = quat
-            frame = anim.at_frame(vis, i)[path]
-            frame.set_property("position", "vector3", pos)
-            frame.set_property("quaternion", "quaternion", quat)
-            if scaled:
-                frame.set_property("scale", "vector3", scale)
-    vis.set_animation(anim, play=False)
-    return anim
+    return animate_transforms(vis, moving, fps=fps)
 
 
 def show_sweep(

@@ -40,12 +40,19 @@ __all__ = [
     "ROOT",
     "BACKGROUND",
     "VIEW_OFFSET",
+    "Y_TO_Z",
     "safe_name",
     "node_path",
     "node_paths",
+    "lambert",
     "visual_object",
     "hardpoint_sphere",
+    "segment_transform",
+    "translation",
     "frame_transforms",
+    "draw_corner",
+    "frame_view",
+    "scene_centre",
     "build_scene",
     "display",
 ]
@@ -66,8 +73,6 @@ _JOINT_RADIUS = 0.02
 _GROUND_SIZE, _GROUND_THICKNESS = 1.2, 0.004
 _HELIX_TURNS, _HELIX_RADIUS, _HELIX_POINTS_PER_TURN = 7, 0.055, 32
 _LABEL_SIZE = 0.13  # [m] side of a label's square plane
-VIEW_OFFSET = np.array([-0.95, -0.6, 0.38])  # camera from the scene centre: front, inboard, up
-BACKGROUND = [0.95, 0.95, 0.96]  # uniform, light: blank frames are easy to recognise
 
 _COLOURS = {
     "hardpoint": 0xF2B705,
@@ -125,7 +130,8 @@ def _rgb(rgba) -> int:
     return (r << 16) | (g << 8) | b
 
 
-def _lambert(colour: int, opacity: float = 1.0) -> mg.MeshLambertMaterial:
+def lambert(colour: int, opacity: float = 1.0) -> mg.MeshLambertMaterial:
+    """The scene's solid material: ``colour`` 0xRRGGBB, ``opacity`` 0..1."""
     return mg.MeshLambertMaterial(color=colour, opacity=float(opacity))
 
 
@@ -137,7 +143,7 @@ def _se3_matrix(xyz, rpy) -> np.ndarray:
 
 
 #: three.js cylinders run along their local y; URDF's along z: turn y onto z.
-_Y_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
+Y_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
 
 
 def _visual_object(visual):
@@ -146,14 +152,14 @@ def _visual_object(visual):
     if visual.kind == "cylinder":
         radius, length = visual.size
         geom = mg.Cylinder(float(length), float(radius))
-        t = t @ _Y_TO_Z
+        t = t @ Y_TO_Z
     elif visual.kind == "sphere":
         geom = mg.Sphere(float(visual.size[0]))
     elif visual.kind == "box":
         geom = mg.Box([float(s) for s in visual.size])
     else:  # pragma: no cover - the parser only produces the three kinds
         raise ViewerError(f"visual kind '{visual.kind}' cannot be drawn")
-    return geom, _lambert(_rgb(visual.rgba), visual.rgba[3]), t
+    return geom, lambert(_rgb(visual.rgba), visual.rgba[3]), t
 
 
 def visual_object(visual, *, opacity: float | None = None):
@@ -161,13 +167,13 @@ def visual_object(visual, *, opacity: float | None = None):
     :func:`build_scene` draws it; ``opacity`` (0..1) overrides the visual's (a ghost)."""
     geom, mat, t = _visual_object(visual)
     if opacity is not None:
-        mat = _lambert(_rgb(visual.rgba), opacity)
+        mat = lambert(_rgb(visual.rgba), opacity)
     return geom, mat, t
 
 
 def hardpoint_sphere(*, opacity: float = 1.0) -> tuple[mg.Sphere, mg.MeshLambertMaterial]:
     """The sphere and material of a hardpoint (``opacity`` < 1: translucent)."""
-    return mg.Sphere(_HARDPOINT_RADIUS), _lambert(_COLOURS["hardpoint"], opacity)
+    return mg.Sphere(_HARDPOINT_RADIUS), lambert(_COLOURS["hardpoint"], opacity)
 
 
 def _helix() -> mg.Line:
@@ -218,16 +224,18 @@ def safe_name(name: str) -> str:
 # ----------------------------------------------------------------------------- nodes
 
 
-def node_path(*parts: str) -> str:
-    """Path of a node relative to the visualizer, under :data:`ROOT`.
+def node_path(*parts: str, root: str = ROOT) -> str:
+    """Path of a node relative to the visualizer, under ``root``.
 
     Args:
         *parts: Path elements (already made safe with :func:`safe_name`).
+        root: The corner's root node (:data:`ROOT`; an axle draws each corner under its own,
+            :mod:`macpherson.viewer.axle_scene`).
 
     Returns:
         E.g. ``node_path("links", "knuckle") == "suspension/links/knuckle"``.
     """
-    return "/".join((ROOT, *parts))
+    return "/".join((root, *parts))
 
 
 @dataclass(frozen=True)
@@ -264,24 +272,29 @@ def _elements(model: SuspensionModel) -> _Elements:
     return _Elements(links, hps, tuple(bushings), balls, closures, springs, segments)
 
 
-def node_paths(model: SuspensionModel, ghosts=()) -> list[str]:
+def node_paths(model: SuspensionModel, ghosts=(), *, root: str = ROOT) -> list[str]:
     """Paths of the nodes whose transforms :func:`frame_transforms` gives (relative to the
     visualizer, e.g. ``"suspension/links/knuckle"``), in drawing order.
 
     Args:
         model: The suspension.
         ghosts: Names of ghost wheels (their nodes are added at the end).
+        root: The corner's root node (as :func:`node_path`).
     """
     e = _elements(model)
-    out = [node_path("links", safe_name(n)) for n, _ in e.links]
-    out += [node_path("hardpoints", safe_name(n)) for n, _ in e.hardpoints]
-    out += [node_path("bushings", safe_name(n)) for n, _ in e.bushings]
-    out += [node_path("ball_joints", safe_name(n)) for n, _ in e.ball_joints]
-    out += [node_path("closures", safe_name(n)) for n, _ in e.closures]
-    out += [node_path("springs", safe_name(n)) for n, _, _ in e.springs]
-    out += [node_path(g, safe_name(n)) for g, n, _, _ in e.segments]
-    out += [node_path("steer_axis"), node_path("spin_axis"), node_path("ground")]
-    out += [node_path("ghosts", safe_name(g)) for g in ghosts]
+
+    def at(*parts: str) -> str:
+        return node_path(*parts, root=root)
+
+    out = [at("links", safe_name(n)) for n, _ in e.links]
+    out += [at("hardpoints", safe_name(n)) for n, _ in e.hardpoints]
+    out += [at("bushings", safe_name(n)) for n, _ in e.bushings]
+    out += [at("ball_joints", safe_name(n)) for n, _ in e.ball_joints]
+    out += [at("closures", safe_name(n)) for n, _ in e.closures]
+    out += [at("springs", safe_name(n)) for n, _, _ in e.springs]
+    out += [at(g, safe_name(n)) for g, n, _, _ in e.segments]
+    out += [at("steer_axis"), at("spin_axis"), at("ground")]
+    out += [at("ghosts", safe_name(g)) for g in ghosts]
     return out
 
 
@@ -298,9 +311,9 @@ def _rotation_z_to(u: np.ndarray) -> np.ndarray:
     return np.eye(3) + k + k @ k / (1.0 + c)
 
 
-def _segment(start: np.ndarray, end: np.ndarray) -> np.ndarray:
-    """Transform of a unit segment along local z placed from ``start`` to ``end`` (local z
-    scaled by the length)."""
+def segment_transform(start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """Transform (4, 4) of a unit segment along local z placed from ``start`` to ``end``
+    [m] (local z scaled by the length; local x and y unscaled)."""
     d = end - start
     length = float(np.linalg.norm(d))
     m = np.eye(4)
@@ -312,7 +325,8 @@ def _segment(start: np.ndarray, end: np.ndarray) -> np.ndarray:
     return m
 
 
-def _translation(p: np.ndarray) -> np.ndarray:
+def translation(p: np.ndarray) -> np.ndarray:
+    """The transform (4, 4) translating by ``p`` [m]."""
     m = np.eye(4)
     m[:3, 3] = p
     return m
@@ -323,7 +337,9 @@ def _pin_data(model: SuspensionModel, data):
     return model.model.createData() if data is None else data
 
 
-def frame_transforms(model: SuspensionModel, data, q: np.ndarray) -> dict[str, np.ndarray]:
+def frame_transforms(
+    model: SuspensionModel, data, q: np.ndarray, *, root: str = ROOT
+) -> dict[str, np.ndarray]:
     """World transform (4 x 4) of every node of :func:`node_paths` at configuration ``q``.
 
     Runs ``pin.forwardKinematics``; a link node is ``data.oMi[joint] * link_frame``; hardpoints,
@@ -336,6 +352,7 @@ def frame_transforms(model: SuspensionModel, data, q: np.ndarray) -> dict[str, n
         data: ``pin.Data`` of ``model.model`` (or a :class:`~macpherson.model.model.SuspensionData`,
             or ``None`` for a fresh one); overwritten.
         q: Configuration (nq,).
+        root: The corner's root node (as :func:`node_path`).
     """
     q = np.asarray(q, float)
     if q.shape != (model.model.nq,):
@@ -350,22 +367,25 @@ def frame_transforms(model: SuspensionModel, data, q: np.ndarray) -> dict[str, n
     def point(a: Attachment) -> np.ndarray:
         return omi[a.joint].act(a.placement.translation)
 
+    def at(*parts: str) -> str:
+        return node_path(*parts, root=root)
+
     e = _elements(model)
     out: dict[str, np.ndarray] = {}
     for n, a in e.links:
-        out[node_path("links", safe_name(n))] = world(a).homogeneous
+        out[at("links", safe_name(n))] = world(a).homogeneous
     for n, a in e.hardpoints:
-        out[node_path("hardpoints", safe_name(n))] = _translation(point(a))
+        out[at("hardpoints", safe_name(n))] = translation(point(a))
     for n, a in e.bushings:
-        out[node_path("bushings", safe_name(n))] = world(a).homogeneous
+        out[at("bushings", safe_name(n))] = world(a).homogeneous
     for n, a in e.ball_joints:
-        out[node_path("ball_joints", safe_name(n))] = _translation(point(a))
+        out[at("ball_joints", safe_name(n))] = translation(point(a))
     for n, a in e.closures:
-        out[node_path("closures", safe_name(n))] = _translation(point(a))
+        out[at("closures", safe_name(n))] = translation(point(a))
     for n, a, b in e.springs:
-        out[node_path("springs", safe_name(n))] = _segment(point(a), point(b))
+        out[at("springs", safe_name(n))] = segment_transform(point(a), point(b))
     for g, n, a, b in e.segments:
-        out[node_path(g, safe_name(n))] = _segment(point(a), point(b))
+        out[at(g, safe_name(n))] = segment_transform(point(a), point(b))
 
     centre = point(model.wheel_centre)
     spin = omi[model.wheel_centre.joint].rotation @ model.spin_axis
@@ -375,24 +395,116 @@ def frame_transforms(model: SuspensionModel, data, q: np.ndarray) -> dict[str, n
         k = upper - lower
         u = k / np.linalg.norm(k)
         below = (lower[2] - contact[2]) / u[2] if u[2] > 1e-6 else 0.1  # down to the ground
-        out[node_path("steer_axis")] = _segment(lower - below * u, upper + _STEER_EXT_UP * u)
+        out[at("steer_axis")] = segment_transform(lower - below * u, upper + _STEER_EXT_UP * u)
     else:  # no axis fixed in a body to draw (instantaneous, or no steering)
-        out[node_path("steer_axis")] = _segment(contact, contact)
+        out[at("steer_axis")] = segment_transform(contact, contact)
     start = centre - _SPIN_BEFORE * spin
-    out[node_path("spin_axis")] = _segment(start, start + _SPIN_LENGTH * spin)
-    out[node_path("ground")] = _translation(contact)
+    out[at("spin_axis")] = segment_transform(start, start + _SPIN_LENGTH * spin)
+    out[at("ground")] = translation(contact)
     return out
 
 
 # ----------------------------------------------------------------------------- scene
 
 
-def _camera(vis, centre: np.ndarray) -> None:
-    """Frame the scene: meshcat's orbit camera turns about the world origin, so the
-    suspension's root node is shifted by ``-centre``; the camera sits at :data:`VIEW_OFFSET`."""
-    vis[ROOT].set_transform(_translation(-centre))
-    x, y, z = VIEW_OFFSET  # the camera sits in a y-up frame: world (x, y, z) -> (x, z, -y)
+def frame_view(
+    vis: meshcat.Visualizer,
+    centre: np.ndarray,
+    *,
+    root: str = ROOT,
+    offset: np.ndarray = VIEW_OFFSET,
+) -> None:
+    """Frame the scene: meshcat's grid and axes hidden, the light uniform background, the
+    scene's root node ``root`` shifted by ``-centre`` (meshcat's orbit camera turns about the
+    world origin) and the camera at ``offset`` [m] from it (vehicle axes).
+
+    Args:
+        vis: The visualizer.
+        centre: The point looked at [m] (vehicle axes).
+        root: The node everything is drawn under.
+        offset: Camera position from ``centre`` [m].
+    """
+    vis["/Grid"].set_property("visible", False)
+    vis["/Axes"].set_property("visible", False)
+    vis["/Background"].set_property("top_color", BACKGROUND)
+    vis["/Background"].set_property("bottom_color", BACKGROUND)
+    vis[root].set_transform(translation(-np.asarray(centre, float)))
+    x, y, z = offset  # the camera sits in a y-up frame: world (x, y, z) -> (x, z, -y)
     vis["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])
+
+
+def draw_corner(
+    vis: meshcat.Visualizer,
+    model: SuspensionModel,
+    *,
+    root: str = ROOT,
+    labels: bool = True,
+    offset: np.ndarray = VIEW_OFFSET,
+) -> None:
+    """Draw one corner's geometry under node ``root`` (no placement: :func:`display` or an
+    animation places the nodes).
+
+    Every link is drawn from its own model's URDF visuals in its own link frame (a left
+    corner built from a mirrored description has its own visuals, in its own frames: nothing
+    is drawn through a reflection, so no face is turned inside out).
+
+    Args:
+        vis: The visualizer.
+        model: The corner.
+        root: Its root node (as :func:`node_path`).
+        labels: Draw the hardpoint names.
+        offset: Camera offset the labels face (as :func:`frame_view`).
+    """
+    e = _elements(model)
+    node = vis[root]
+    for name, _ in e.links:
+        link = node["links"][safe_name(name)]
+        for i, visual in enumerate(model.spec.link(name).visuals):
+            geom, mat, t = _visual_object(visual)
+            link[str(i)].set_object(geom, mat)
+            link[str(i)].set_transform(t)
+    label_t = np.eye(4)
+    label_t[:3, :3] = _facing(np.asarray(offset, float))
+    label_t[:3, 3] = [0.0, 0.0, 0.035]
+    for name, _ in e.hardpoints:
+        hp = node["hardpoints"][safe_name(name)]
+        hp["point"].set_object(mg.Sphere(_HARDPOINT_RADIUS), lambert(_COLOURS["hardpoint"]))
+        if labels:
+            hp["label"].set_object(_label(name))
+            hp["label"].set_transform(label_t)
+    for name, _ in e.bushings:
+        b = node["bushings"][safe_name(name)]["sleeve"]
+        b.set_object(mg.Cylinder(_BUSHING_LENGTH, _BUSHING_RADIUS), lambert(_COLOURS["bushing"]))
+        b.set_transform(Y_TO_Z)
+    for name, _ in e.ball_joints:
+        node["ball_joints"][safe_name(name)].set_object(
+            mg.Sphere(_JOINT_RADIUS), lambert(_COLOURS["ball_joint"])
+        )
+    for name, _ in e.closures:
+        node["closures"][safe_name(name)].set_object(
+            mg.Sphere(_JOINT_RADIUS), lambert(_COLOURS["closure"])
+        )
+    for name, _, _ in e.springs:
+        node["springs"][safe_name(name)].set_object(_helix())
+    for group, name, _, _ in e.segments:
+        node[group][safe_name(name)].set_object(_unit_segment(_COLOURS["closure"]))
+    node["steer_axis"].set_object(_unit_segment(_COLOURS["steer_axis"]))
+    node["spin_axis"].set_object(_unit_segment(_COLOURS["spin_axis"]))
+    slab = node["ground"]["slab"]
+    slab.set_object(
+        mg.Box([_GROUND_SIZE, _GROUND_SIZE, _GROUND_THICKNESS]), lambert(_COLOURS["ground"])
+    )
+    slab.set_transform(translation(np.array([0.0, 0.0, -_GROUND_THICKNESS / 2])))
+
+
+def scene_centre(transforms: dict[str, np.ndarray]) -> np.ndarray:
+    """The point a scene is framed on [m]: the mean of the hardpoints, halfway down to the
+    ground (of the nodes of one or more :func:`frame_transforms`)."""
+    grounds = [t[:3, 3] for p, t in transforms.items() if p.endswith("/ground")]
+    pts = [t[:3, 3] for p, t in transforms.items() if "/hardpoints/" in p] or grounds
+    centre = np.mean(pts, axis=0)
+    centre[2] = 0.5 * (centre[2] + float(np.mean(grounds, axis=0)[2]))  # include the ground
+    return centre
 
 
 def build_scene(vis: meshcat.Visualizer, model: SuspensionModel, *, labels: bool = True) -> None:
@@ -402,70 +514,23 @@ def build_scene(vis: meshcat.Visualizer, model: SuspensionModel, *, labels: bool
     hardpoints small yellow spheres with a text label each; bushings orange sleeves along their
     z axis; ball joints red and closures purple spheres; the spring a coil; the steer axis
     (purple) and the spin axis (teal) lines; the ground a thin grey slab under the contact
-    patch. meshcat's grid and axes are hidden, the background is a light uniform grey and the
-    camera looks at the suspension from the front, inboard and above.
+    patch (:func:`draw_corner`). meshcat's grid and axes are hidden, the background is a light
+    uniform grey and the camera looks at the suspension from the front, inboard and above
+    (:func:`frame_view`).
 
     Args:
         vis: Any meshcat visualizer (live, or a :class:`SceneRecorder` window).
         model: The suspension.
         labels: Draw the hardpoint names.
     """
-    e = _elements(model)
-    root = vis[ROOT]
-    for name, _ in e.links:
-        link = root["links"][safe_name(name)]
-        for i, visual in enumerate(model.spec.link(name).visuals):
-            geom, mat, t = _visual_object(visual)
-            link[str(i)].set_object(geom, mat)
-            link[str(i)].set_transform(t)
-    face = _facing(VIEW_OFFSET)
-    label_t = np.eye(4)
-    label_t[:3, :3] = face
-    label_t[:3, 3] = [0.0, 0.0, 0.035]
-    for name, _ in e.hardpoints:
-        hp = root["hardpoints"][safe_name(name)]
-        hp["point"].set_object(mg.Sphere(_HARDPOINT_RADIUS), _lambert(_COLOURS["hardpoint"]))
-        if labels:
-            hp["label"].set_object(_label(name))
-            hp["label"].set_transform(label_t)
-    for name, _ in e.bushings:
-        b = root["bushings"][safe_name(name)]["sleeve"]
-        b.set_object(mg.Cylinder(_BUSHING_LENGTH, _BUSHING_RADIUS), _lambert(_COLOURS["bushing"]))
-        b.set_transform(_Y_TO_Z)
-    for name, _ in e.ball_joints:
-        root["ball_joints"][safe_name(name)].set_object(
-            mg.Sphere(_JOINT_RADIUS), _lambert(_COLOURS["ball_joint"])
-        )
-    for name, _ in e.closures:
-        root["closures"][safe_name(name)].set_object(
-            mg.Sphere(_JOINT_RADIUS), _lambert(_COLOURS["closure"])
-        )
-    for name, _, _ in e.springs:
-        root["springs"][safe_name(name)].set_object(_helix())
-    for group, name, _, _ in e.segments:
-        root[group][safe_name(name)].set_object(_unit_segment(_COLOURS["closure"]))
-    root["steer_axis"].set_object(_unit_segment(_COLOURS["steer_axis"]))
-    root["spin_axis"].set_object(_unit_segment(_COLOURS["spin_axis"]))
-    slab = root["ground"]["slab"]
-    slab.set_object(
-        mg.Box([_GROUND_SIZE, _GROUND_SIZE, _GROUND_THICKNESS]), _lambert(_COLOURS["ground"])
-    )
-    slab.set_transform(_translation(np.array([0.0, 0.0, -_GROUND_THICKNESS / 2])))
-
-    vis["/Grid"].set_property("visible", False)
-    vis["/Axes"].set_property("visible", False)
-    vis["/Background"].set_property("top_color", BACKGROUND)
-    vis["/Background"].set_property("bottom_color", BACKGROUND)
-    t0 = frame_transforms(model, None, model.q0)
-    ground = t0[node_path("ground")]
-    pts = [t[:3, 3] for p, t in t0.items() if "/hardpoints/" in p] or [ground[:3, 3]]
-    centre = np.mean(pts, axis=0)
-    centre[2] = 0.5 * (centre[2] + ground[2, 3])  # include the ground
-    _camera(vis, centre)
+    draw_corner(vis, model, labels=labels)
+    frame_view(vis, scene_centre(frame_transforms(model, None, model.q0)))
     display(vis, model, model.q0)
 
 
-def display(vis: meshcat.Visualizer, model: SuspensionModel, q: np.ndarray, data=None) -> None:
+def display(
+    vis: meshcat.Visualizer, model: SuspensionModel, q: np.ndarray, data=None, *, root: str = ROOT
+) -> None:
     """Place every node at configuration ``q`` (after :func:`build_scene`).
 
     Args:
@@ -473,6 +538,7 @@ def display(vis: meshcat.Visualizer, model: SuspensionModel, q: np.ndarray, data
         model: The suspension.
         q: Configuration (nq,).
         data: Optional ``pin.Data`` workspace.
+        root: The corner's root node (as :func:`node_path`).
     """
-    for path, t in frame_transforms(model, data, q).items():
+    for path, t in frame_transforms(model, data, q, root=root).items():
         vis[path].set_transform(t)

@@ -30,7 +30,7 @@ from macpherson.solve.sweep import SweepResult
 from macpherson.viewer.animation import GHOST_COLOURS, GhostInput, show_sweep
 from macpherson.viewer.geometry_ghost import GeometryGhost
 
-__all__ = ["OVERLAY", "SceneRecorder", "static_html", "export_html"]
+__all__ = ["OVERLAY", "SceneRecorder", "page_html", "write_page", "static_html", "export_html"]
 
 #: Characteristics shown in the static HTML's overlay, in that order.
 OVERLAY = names(view="viewer")  # the registry's viewer overlay
@@ -146,13 +146,7 @@ def static_html(
         f"{model.spec.name}: {result.mode} sweep, {result.travel[0] * 1e3:+.0f} to "
         f"{result.travel[-1] * 1e3:+.0f} mm ({n} positions)"
     )
-    data = {
-        "n_frames": n,
-        "fps": float(fps),
-        "travel_mm": [round(float(t) * 1e3, 6) for t in result.travel],
-        "values": _overlay_values(result),
-        "commands": [base64.b64encode(c).decode("ascii") for c in rec.commands()],
-    }
+    travel_mm = [round(float(t) * 1e3, 6) for t in result.travel]
     legend = " ".join(
         f'<span style="color:#{GHOST_COLOURS[k % len(GHOST_COLOURS)]:06x}">&#9679;</span>'
         f" {html.escape(str(name))}"
@@ -164,6 +158,51 @@ def static_html(
         legend += (" " if legend else "") + " ".join(
             f"{html.escape(str(name))} (translucent)" for name in geometry_ghosts
         )
+    return page_html(
+        rec,
+        fps=fps,
+        title=title,
+        abscissa=("travel", "mm", travel_mm, 2),
+        values=_overlay_values(result),
+        legend=("ghosts: " + legend) if legend else "",
+        extra={"travel_mm": travel_mm},
+    )
+
+
+def page_html(
+    rec: SceneRecorder,
+    *,
+    fps: float,
+    title: str,
+    abscissa: tuple[str, str, list[float], int],
+    values: list,
+    legend: str = "",
+    extra: Mapping[str, object] | None = None,
+) -> str:
+    """The self-contained page (``template.html``) of a recorded, animated scene.
+
+    Args:
+        rec: The recorder the scene and its animation were drawn into.
+        fps: Frames per second of playback.
+        title: Page title (plain text).
+        abscissa: The frame's label, unit, value per frame and digits shown (the overlay's
+            first row, e.g. ``("travel", "mm", [...], 2)``).
+        values: Further overlay rows ``[name, unit, values per frame, digits]``.
+        legend: HTML shown under the overlay's table (already escaped).
+        extra: More entries of the page's embedded data (JSON values).
+
+    Returns:
+        The page.
+    """
+    n = len(abscissa[2])
+    data = {
+        "n_frames": n,
+        "fps": float(fps),
+        "abscissa": list(abscissa),
+        "values": values,
+        **dict(extra or {}),
+        "commands": [base64.b64encode(c).decode("ascii") for c in rec.commands()],
+    }
     # JSON inside a <script> element: no "</" may appear in it
     text = json.dumps(data, separators=(",", ":"), allow_nan=False).replace("<", "\\u003c")
     return _template().substitute(
@@ -171,10 +210,25 @@ def static_html(
         title_html=html.escape(title),
         n=n,
         last=n - 1,
-        legend=("ghosts: " + legend) if legend else "",
+        legend=legend,
         meshcat_js=_meshcat_js(),
         data=text,
     )
+
+
+def write_page(path: str | os.PathLike, text: str) -> Path:
+    """Write a viewer page whole or not at all.
+
+    Raises:
+        ViewerError: the file cannot be written (a directory, a parent that is a file...).
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise ViewerError(f"cannot write the viewer page to {path}: it is a directory")
+    try:
+        return write_text_atomic(path, text)
+    except (OSError, OutputPathError) as exc:
+        raise ViewerError(f"cannot write the viewer page to {path}: {exc}") from None
 
 
 def export_html(
@@ -208,9 +262,6 @@ def export_html(
         ViewerError: bad arguments (see :func:`animate_sweep`), or the file cannot be written
             (a directory, a parent that is a file...).
     """
-    path = Path(path)
-    if path.is_dir():
-        raise ViewerError(f"cannot write the viewer page to {path}: it is a directory")
     text = static_html(
         model,
         result,
@@ -220,7 +271,4 @@ def export_html(
         title=title,
         geometry_ghosts=geometry_ghosts,
     )
-    try:
-        return write_text_atomic(path, text)
-    except (OSError, OutputPathError) as exc:
-        raise ViewerError(f"cannot write the viewer page to {path}: {exc}") from None
+    return write_page(path, text)
