@@ -2,6 +2,7 @@
 
 Modules, one concept each:
 
+* :mod:`~macpherson.viewer.shapes`: the meshcat shapes and placements scenes are made of;
 * :mod:`~macpherson.viewer.scene`: what to draw of a suspension and where (:func:`build_scene`,
   :func:`display`, :func:`frame_transforms`, :func:`node_paths`);
 * :mod:`~macpherson.viewer.animation`: the sweep animation and the tolerance-envelope ghosts

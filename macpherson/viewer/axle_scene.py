@@ -18,7 +18,7 @@ axes (the body fixed, as the axle events solve it)::
     axle/bar/link_left     drop link: arm end -> its lower end on the corner (and link_right)
 
 Rods (rack, tube, arms, drop links) are unit cylinders along local z scaled to their length
-(:func:`~macpherson.viewer.scene.segment_transform`). The arm angle of each side is the
+(:func:`~macpherson.viewer.shapes.segment_transform`). The arm angle of each side is the
 circle-sphere root of its drop link (:func:`~macpherson.elements.anti_roll_bar.arm_angle`) at
 the link's lower end placed by that corner's configuration: the arms follow the solved link
 ends.
@@ -42,16 +42,8 @@ from macpherson.viewer.animation import (
     check_fps,
     configuration_transforms,
 )
-from macpherson.viewer.scene import (
-    Y_TO_Z,
-    draw_corner,
-    frame_transforms,
-    frame_view,
-    lambert,
-    scene_centre,
-    segment_transform,
-    translation,
-)
+from macpherson.viewer.scene import draw_corner, frame_transforms, frame_view, scene_centre
+from macpherson.viewer.shapes import Y_TO_Z, lambert, segment_transform, translation
 
 __all__ = [
     "AXLE_ROOT",

@@ -19,14 +19,8 @@ import numpy as np
 from macpherson.exceptions import ViewerError
 from macpherson.model.model import SuspensionModel
 from macpherson.solve.sweep import SweepResult
-from macpherson.viewer.scene import (
-    ROOT,
-    frame_transforms,
-    hardpoint_sphere,
-    node_path,
-    safe_name,
-    visual_object,
-)
+from macpherson.viewer.scene import ROOT, frame_transforms, node_path, safe_name
+from macpherson.viewer.shapes import hardpoint_sphere, visual_object
 
 __all__ = [
     "GEOMETRY_GHOST_OPACITY",

@@ -17,8 +17,11 @@ root is ``/meshcat``), see :func:`node_paths`::
     suspension/ghosts/<name>           tolerance-envelope wheel (wheel link frame; drawn by
                                        :mod:`macpherson.viewer.animation`)
 
-The per-element drawing (what each kind of element looks like, :func:`build_scene`, and where
-it is, :func:`frame_transforms`) is kept together here. Vehicle axes: x rearward, y outboard,
+The per-element drawing (what each kind of element looks like, :func:`draw_corner`, and where
+it is, :func:`frame_transforms`) is kept together here, the shapes in
+:mod:`macpherson.viewer.shapes`. ``suspension`` is the default root (:data:`ROOT`); an axle
+draws each corner by the same two functions under its own root (``axle/left``,
+``axle/right``: :mod:`macpherson.viewer.axle_scene`). Vehicle axes: x rearward, y outboard,
 z up; meshcat is z-up too, so no change of axes.
 """
 
@@ -35,20 +38,27 @@ import pinocchio as pin
 from macpherson import conventions as cv
 from macpherson.exceptions import ViewerError
 from macpherson.model.model import Attachment, SuspensionModel
+from macpherson.viewer.shapes import (
+    COLOURS,
+    Y_TO_Z,
+    facing,
+    hardpoint_sphere,
+    helix,
+    label,
+    lambert,
+    segment_transform,
+    translation,
+    unit_segment,
+    visual_object,
+)
 
 __all__ = [
     "ROOT",
     "BACKGROUND",
     "VIEW_OFFSET",
-    "Y_TO_Z",
     "safe_name",
     "node_path",
     "node_paths",
-    "lambert",
-    "visual_object",
-    "hardpoint_sphere",
-    "segment_transform",
-    "translation",
     "frame_transforms",
     "draw_corner",
     "frame_view",
@@ -67,145 +77,9 @@ VIEW_OFFSET = np.array([-0.95, -0.6, 0.38])
 
 _STEER_EXT_UP = 0.10  # [m] steer axis drawn past the upper point
 _SPIN_BEFORE, _SPIN_LENGTH = 0.15, 0.40  # [m] spin axis: from 0.15 m inboard, 0.4 m long
-_HARDPOINT_RADIUS = 0.009
 _BUSHING_RADIUS, _BUSHING_LENGTH = 0.026, 0.055
 _JOINT_RADIUS = 0.02
 _GROUND_SIZE, _GROUND_THICKNESS = 1.2, 0.004
-_HELIX_TURNS, _HELIX_RADIUS, _HELIX_POINTS_PER_TURN = 7, 0.055, 32
-_LABEL_SIZE = 0.13  # [m] side of a label's square plane
-
-_COLOURS = {
-    "hardpoint": 0xF2B705,
-    "bushing": 0xF57C00,
-    "ball_joint": 0xC62828,
-    "closure": 0x6A1B9A,
-    "spring": 0xB71C1C,
-    "steer_axis": 0x7B1FA2,
-    "spin_axis": 0x00838F,
-    "ground": 0xC9C9C2,
-}
-
-
-# ----------------------------------------------------------------------------- geometry
-
-
-class _TextTexture(mg.Texture):
-    """meshcat's ``_text`` texture (text drawn on a 256 x 256 canvas by the viewer's JS),
-    which meshcat-python 0.3.2 does not wrap."""
-
-    def __init__(self, text: str, font_size: int = 110, font_face: str = "sans-serif"):
-        super().__init__()
-        self.text, self.font_size, self.font_face = text, font_size, font_face
-
-    def lower(self, object_data):
-        return {
-            "uuid": self.uuid,
-            "type": "_text",
-            "text": self.text,
-            "font_size": self.font_size,
-            "font_face": self.font_face,
-        }
-
-
-class _Plane(mg.Geometry):
-    """three.js PlaneGeometry (in its local x-y plane, normal +z)."""
-
-    def __init__(self, width: float, height: float):
-        super().__init__()
-        self.width, self.height = width, height
-
-    def lower(self, object_data):
-        return {
-            "uuid": self.uuid,
-            "type": "PlaneGeometry",
-            "width": self.width,
-            "height": self.height,
-            "widthSegments": 1,
-            "heightSegments": 1,
-        }
-
-
-def _rgb(rgba) -> int:
-    r, g, b = (min(max(int(round(float(c) * 255)), 0), 255) for c in rgba[:3])
-    return (r << 16) | (g << 8) | b
-
-
-def lambert(colour: int, opacity: float = 1.0) -> mg.MeshLambertMaterial:
-    """The scene's solid material: ``colour`` 0xRRGGBB, ``opacity`` 0..1."""
-    return mg.MeshLambertMaterial(color=colour, opacity=float(opacity))
-
-
-def _se3_matrix(xyz, rpy) -> np.ndarray:
-    m = np.eye(4)
-    m[:3, :3] = pin.rpy.rpyToMatrix(*map(float, rpy))
-    m[:3, 3] = np.asarray(xyz, float)
-    return m
-
-
-#: three.js cylinders run along their local y; URDF's along z: turn y onto z.
-Y_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
-
-
-def _visual_object(visual):
-    """(geometry, material, transform in the link frame) of one URDF visual."""
-    t = _se3_matrix(visual.xyz, visual.rpy)
-    if visual.kind == "cylinder":
-        radius, length = visual.size
-        geom = mg.Cylinder(float(length), float(radius))
-        t = t @ Y_TO_Z
-    elif visual.kind == "sphere":
-        geom = mg.Sphere(float(visual.size[0]))
-    elif visual.kind == "box":
-        geom = mg.Box([float(s) for s in visual.size])
-    else:  # pragma: no cover - the parser only produces the three kinds
-        raise ViewerError(f"visual kind '{visual.kind}' cannot be drawn")
-    return geom, lambert(_rgb(visual.rgba), visual.rgba[3]), t
-
-
-def visual_object(visual, *, opacity: float | None = None):
-    """(geometry, material, transform in the link frame) of one URDF visual, as
-    :func:`build_scene` draws it; ``opacity`` (0..1) overrides the visual's (a ghost)."""
-    geom, mat, t = _visual_object(visual)
-    if opacity is not None:
-        mat = lambert(_rgb(visual.rgba), opacity)
-    return geom, mat, t
-
-
-def hardpoint_sphere(*, opacity: float = 1.0) -> tuple[mg.Sphere, mg.MeshLambertMaterial]:
-    """The sphere and material of a hardpoint (``opacity`` < 1: translucent)."""
-    return mg.Sphere(_HARDPOINT_RADIUS), lambert(_COLOURS["hardpoint"], opacity)
-
-
-def _helix() -> mg.Line:
-    """Unit-length coil along local z from 0 to 1 (scaled along z to the seat distance)."""
-    n = _HELIX_TURNS * _HELIX_POINTS_PER_TURN + 1
-    s = np.linspace(0.0, 1.0, n)
-    phi = 2.0 * np.pi * _HELIX_TURNS * s
-    pts = np.stack([_HELIX_RADIUS * np.cos(phi), _HELIX_RADIUS * np.sin(phi), s])
-    return mg.Line(
-        mg.PointsGeometry(pts.astype(np.float32)),
-        mg.LineBasicMaterial(color=_COLOURS["spring"]),
-    )
-
-
-def _unit_segment(colour: int) -> mg.Line:
-    pts = np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 1.0]], dtype=np.float32)
-    return mg.Line(mg.PointsGeometry(pts), mg.LineBasicMaterial(color=colour))
-
-
-def _label(text: str) -> mg.Mesh:
-    mat = mg.MeshBasicMaterial(
-        map=_TextTexture(text), transparent=True, alphaTest=0.3, depthWrite=False
-    )
-    return mg.Mesh(_Plane(_LABEL_SIZE, _LABEL_SIZE), mat)
-
-
-def _facing(direction: np.ndarray) -> np.ndarray:
-    """Rotation whose z is ``direction`` and whose y is as close to world z as possible."""
-    z = direction / np.linalg.norm(direction)
-    y = np.array([0.0, 0.0, 1.0]) - z[2] * z
-    y /= np.linalg.norm(y)
-    return np.column_stack([np.cross(y, z), y, z])
 
 
 def safe_name(name: str) -> str:
@@ -299,37 +173,6 @@ def node_paths(model: SuspensionModel, ghosts=(), *, root: str = ROOT) -> list[s
 
 
 # ----------------------------------------------------------------------------- transforms
-
-
-def _rotation_z_to(u: np.ndarray) -> np.ndarray:
-    """Smallest rotation taking +z onto the unit vector ``u``."""
-    c = float(u[2])
-    if c < -1.0 + 1e-12:
-        return np.diag([1.0, -1.0, -1.0])
-    v = np.array([-u[1], u[0], 0.0])  # z x u
-    k = pin.skew(v)
-    return np.eye(3) + k + k @ k / (1.0 + c)
-
-
-def segment_transform(start: np.ndarray, end: np.ndarray) -> np.ndarray:
-    """Transform (4, 4) of a unit segment along local z placed from ``start`` to ``end``
-    [m] (local z scaled by the length; local x and y unscaled)."""
-    d = end - start
-    length = float(np.linalg.norm(d))
-    m = np.eye(4)
-    if length > 0.0:
-        m[:3, :3] = _rotation_z_to(d / length) @ np.diag([1.0, 1.0, length])
-    else:
-        m[:3, :3] = np.diag([1.0, 1.0, 0.0])
-    m[:3, 3] = start
-    return m
-
-
-def translation(p: np.ndarray) -> np.ndarray:
-    """The transform (4, 4) translating by ``p`` [m]."""
-    m = np.eye(4)
-    m[:3, 3] = p
-    return m
 
 
 def _pin_data(model: SuspensionModel, data):
@@ -460,39 +303,39 @@ def draw_corner(
     for name, _ in e.links:
         link = node["links"][safe_name(name)]
         for i, visual in enumerate(model.spec.link(name).visuals):
-            geom, mat, t = _visual_object(visual)
+            geom, mat, t = visual_object(visual)
             link[str(i)].set_object(geom, mat)
             link[str(i)].set_transform(t)
     label_t = np.eye(4)
-    label_t[:3, :3] = _facing(np.asarray(offset, float))
+    label_t[:3, :3] = facing(np.asarray(offset, float))
     label_t[:3, 3] = [0.0, 0.0, 0.035]
     for name, _ in e.hardpoints:
         hp = node["hardpoints"][safe_name(name)]
-        hp["point"].set_object(mg.Sphere(_HARDPOINT_RADIUS), lambert(_COLOURS["hardpoint"]))
+        hp["point"].set_object(*hardpoint_sphere())
         if labels:
-            hp["label"].set_object(_label(name))
+            hp["label"].set_object(label(name))
             hp["label"].set_transform(label_t)
     for name, _ in e.bushings:
         b = node["bushings"][safe_name(name)]["sleeve"]
-        b.set_object(mg.Cylinder(_BUSHING_LENGTH, _BUSHING_RADIUS), lambert(_COLOURS["bushing"]))
+        b.set_object(mg.Cylinder(_BUSHING_LENGTH, _BUSHING_RADIUS), lambert(COLOURS["bushing"]))
         b.set_transform(Y_TO_Z)
     for name, _ in e.ball_joints:
         node["ball_joints"][safe_name(name)].set_object(
-            mg.Sphere(_JOINT_RADIUS), lambert(_COLOURS["ball_joint"])
+            mg.Sphere(_JOINT_RADIUS), lambert(COLOURS["ball_joint"])
         )
     for name, _ in e.closures:
         node["closures"][safe_name(name)].set_object(
-            mg.Sphere(_JOINT_RADIUS), lambert(_COLOURS["closure"])
+            mg.Sphere(_JOINT_RADIUS), lambert(COLOURS["closure"])
         )
     for name, _, _ in e.springs:
-        node["springs"][safe_name(name)].set_object(_helix())
+        node["springs"][safe_name(name)].set_object(helix())
     for group, name, _, _ in e.segments:
-        node[group][safe_name(name)].set_object(_unit_segment(_COLOURS["closure"]))
-    node["steer_axis"].set_object(_unit_segment(_COLOURS["steer_axis"]))
-    node["spin_axis"].set_object(_unit_segment(_COLOURS["spin_axis"]))
+        node[group][safe_name(name)].set_object(unit_segment(COLOURS["closure"]))
+    node["steer_axis"].set_object(unit_segment(COLOURS["steer_axis"]))
+    node["spin_axis"].set_object(unit_segment(COLOURS["spin_axis"]))
     slab = node["ground"]["slab"]
     slab.set_object(
-        mg.Box([_GROUND_SIZE, _GROUND_SIZE, _GROUND_THICKNESS]), lambert(_COLOURS["ground"])
+        mg.Box([_GROUND_SIZE, _GROUND_SIZE, _GROUND_THICKNESS]), lambert(COLOURS["ground"])
     )
     slab.set_transform(translation(np.array([0.0, 0.0, -_GROUND_THICKNESS / 2])))
 
