@@ -66,6 +66,8 @@ __all__ = [
     "add_output",
     "check_outputs",
     "print_warnings",
+    "port_number",
+    "add_live_args",
     "load_suspension_args",
     "load_model",
     "load_sensitivity_model",
@@ -475,4 +477,30 @@ def sampling_from_args(args: argparse.Namespace, *, n_samples: int, seed: int) -
         scheduler=getattr(args, "scheduler", None),
         progress=not getattr(args, "quiet", False),
         strict=getattr(args, "strict", False),
+    )
+
+
+def port_number(text: str) -> int:
+    """argparse type: a TCP port, 1..65535."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"port '{text}' is not in 1..65535")
+    return value
+
+
+def add_live_args(p: argparse.ArgumentParser) -> None:
+    """The live viewer's options (``view``, ``axle --serve``): ``--no-browser`` and
+    ``--port N``."""
+    p.add_argument(
+        "--no-browser", action="store_true", help="serve without opening a browser window"
+    )
+    p.add_argument(
+        "--port",
+        type=port_number,
+        default=None,
+        metavar="N",
+        help="web port of the live viewer on 127.0.0.1 (default: first free from 7000)",
     )

@@ -5,18 +5,26 @@ Events (docs/kc-events.md): ``parallel``, ``opposite`` (left +s, right -s), ``si
 ``steer`` over ``--rack`` [mm]; ``load`` (one of ``--lateral``, ``--longitudinal``,
 ``--aligning``, ``--vertical`` [kN, kN m], ISO signs, the same load on both wheels).
 ``--view FILE.html`` writes the event as a self-contained offline 3-D page (both corners,
-the body, the shared rack and the bar; one animation frame per event step).
+the body, the shared rack and the bar; one animation frame per event step); ``--serve``
+shows it in the live viewer (as ``macpherson view``) until Ctrl-C.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 
-from macpherson.cli.args import add_output, add_travel_args, finite_float, print_warnings
+from macpherson.cli.args import (
+    add_live_args,
+    add_output,
+    add_travel_args,
+    finite_float,
+    positive_float,
+    print_warnings,
+)
 from macpherson.cli.tables import print_table
-from macpherson.cli.view import fps_type
 from macpherson.exceptions import ModelError
 from macpherson.output.io import write_csv, write_json
 from macpherson.solve.sweep import travel_grid
@@ -130,11 +138,17 @@ def add_axle_parser(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--fps",
-        type=fps_type,
+        type=positive_float,
         default=5.0,
         metavar="N",
-        help="--view: event steps per second of playback (default 5)",
+        help="--view, --serve: event steps per second of playback (default 5)",
     )
+    p.add_argument(
+        "--serve",
+        action="store_true",
+        help="after the event, show it in the live 3-D viewer on 127.0.0.1 until Ctrl-C",
+    )
+    add_live_args(p)
     p.set_defaults(func=_cmd_axle)
     return p
 
@@ -196,4 +210,21 @@ def _cmd_axle(args: argparse.Namespace) -> int:
     print_table(cols, rows)
     for path in wrote:
         print(f"# wrote {path}")
+    if args.serve:
+        from macpherson.viewer.axle_scene import event_transforms, show_axle_event
+        from macpherson.viewer.server import serve
+
+        event_transforms(am, ev)  # a scene that cannot be drawn fails before the server starts
+
+        def draw(vis):
+            return show_axle_event(vis, am, ev, fps=args.fps)
+
+        sys.stdout.flush()
+        serve(
+            port=args.port,
+            open_browser=not args.no_browser,
+            draw=draw,
+            name="macpherson axle",
+            interrupt=True,  # Ctrl-C: the server ended, then 130; SIGTERM/SIGHUP: 0
+        )
     return 0

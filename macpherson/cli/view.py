@@ -11,36 +11,22 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
-import signal
-import threading
 import time
 
-from macpherson.cli.args import add_model_args, add_output, load_model
+from macpherson.cli.args import add_live_args, add_model_args, add_output, load_model
 from macpherson.solve.sweep import sweep
 
-__all__ = ["add_view_parser", "fps_type"]
+__all__ = ["add_view_parser"]
 
 
-def fps_type(text: str) -> float:
-    """argparse type: a positive, finite playback rate [frames per second]."""
+def _fps(text: str) -> float:
     try:
         value = float(text)
     except ValueError:
         value = math.nan
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f"fps '{text}' is not a positive number")
-    return value
-
-
-def _port(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if not 1 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"port '{text}' is not in 1..65535")
     return value
 
 
@@ -61,22 +47,13 @@ def add_view_parser(subparsers) -> argparse.ArgumentParser:
     )
     add_model_args(p)
     add_output(p, "--html", help="write a self-contained HTML file and exit (no server)")
-    p.add_argument(
-        "--no-browser", action="store_true", help="serve without opening a browser window"
-    )
+    add_live_args(p)
     p.add_argument(
         "--fps",
-        type=fps_type,
+        type=_fps,
         default=30.0,
         metavar="N",
         help="travel positions per second of playback (default 30)",
-    )
-    p.add_argument(
-        "--port",
-        type=_port,
-        default=None,
-        metavar="N",
-        help="web port of the live viewer on 127.0.0.1 (default: first free from 7000)",
     )
     p.set_defaults(func=_cmd_view)
     return p
@@ -97,29 +74,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
         )
         return 0
     print(f"# {sm.spec.name} ({sm.spec.path}), {res.mode} mode, {res.travel.size} positions")
-    with _ctrl_c_noted() as ctrl_c:
-        viewer.serve(sm, res, port=args.port, fps=args.fps, open_browser=not args.no_browser)
-    if ctrl_c:  # serve stopped the server; Ctrl-C is an interrupt: 130 (SIGTERM/SIGHUP: 0)
-        raise KeyboardInterrupt
+    # Ctrl-C stops the server, then interrupts the command (130); SIGTERM/SIGHUP: 0
+    viewer.serve(
+        sm, res, port=args.port, fps=args.fps, open_browser=not args.no_browser, interrupt=True
+    )
     return 0
-
-
-@contextlib.contextmanager
-def _ctrl_c_noted():
-    """While it lives, Ctrl-C raises ``KeyboardInterrupt`` as usual and is noted in the list
-    it yields (``serve`` catches the interrupt to stop its server; the command still exits
-    130). Outside the main thread the list stays empty."""
-    noted: list[int] = []
-    if threading.current_thread() is not threading.main_thread():
-        yield noted
-        return
-
-    def on_sigint(signum, _frame):
-        noted.append(signum)
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGINT, on_sigint)
-    try:
-        yield noted
-    finally:
-        signal.signal(signal.SIGINT, previous)

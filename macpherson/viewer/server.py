@@ -18,11 +18,12 @@ import sys
 import threading
 import time
 import webbrowser
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import meshcat
 import zmq
+from meshcat.animation import Animation
 
 from macpherson.exceptions import ViewerError
 from macpherson.model.model import SuspensionModel
@@ -35,7 +36,11 @@ from macpherson.viewer.animation import (
     show_sweep,
 )
 
-__all__ = ["LOOPBACK", "LOOPBACK_NAMES", "STOP_SIGNALS", "LiveViewer", "serve"]
+__all__ = ["LOOPBACK", "LOOPBACK_NAMES", "STOP_SIGNALS", "Draw", "LiveViewer", "serve"]
+
+#: What draws a scene into the live visualizer and returns its animation (e.g. the axle's:
+#: ``lambda vis: show_axle_event(vis, axle_model, event)``); the default draws the sweep.
+Draw = Callable[[meshcat.Visualizer], Animation]
 
 #: The only address the live server listens on.
 LOOPBACK = "127.0.0.1"
@@ -184,6 +189,8 @@ class LiveViewer:
         model, result, fps, ghosts, ghost_scale: As :func:`animate_sweep`.
         port: Web port (default: the first free one from 7000).
         timeout: Seconds to wait for the server to start.
+        draw: Draws another scene instead of the sweep (:data:`Draw`; ``model`` and
+            ``result`` are then not used): check its arguments before.
 
     Raises:
         ViewerError: bad arguments, or the server did not start (port in use...).
@@ -191,18 +198,26 @@ class LiveViewer:
 
     def __init__(
         self,
-        model: SuspensionModel,
-        result: SweepResult,
+        model: SuspensionModel | None = None,
+        result: SweepResult | None = None,
         *,
         port: int | None = None,
         fps: float = 30.0,
         ghosts: Mapping[str, GhostInput] | None = None,
         ghost_scale: float = 1.0,
         timeout: float = 30.0,
+        draw: Draw | None = None,
     ):
-        fps = check_fps(fps)
-        check_sweep(model, result)
-        ghost_transforms(model, result, ghosts or {}, scale=ghost_scale)
+        if draw is None:
+            fps = check_fps(fps)
+            check_sweep(model, result)
+            ghost_transforms(model, result, ghosts or {}, scale=ghost_scale)
+
+            def draw(vis: meshcat.Visualizer) -> Animation:
+                return show_sweep(
+                    vis, model, result, fps=fps, ghosts=ghosts, ghost_scale=ghost_scale
+                )
+
         self.process: subprocess.Popen | None = None
         self.vis: meshcat.Visualizer | None = None
         args = [
@@ -253,9 +268,7 @@ class LiveViewer:
                 )
             window.zmq_socket.setsockopt(zmq.RCVTIMEO, int(timeout * 1000))
             self.vis = meshcat.Visualizer(window=window)
-            self.animation = show_sweep(
-                self.vis, model, result, fps=fps, ghosts=ghosts, ghost_scale=ghost_scale
-            )
+            self.animation = draw(self.vis)
         except BaseException:
             self.close()
             raise
@@ -324,10 +337,16 @@ def _raise_stopped(signum: int, _frame) -> None:
     raise _Stopped(signum)
 
 
+def _raise_interrupt(signum: int, _frame) -> None:
+    raise KeyboardInterrupt
+
+
 @contextlib.contextmanager
-def _stop_signals():
-    """While it lives, SIGTERM and SIGHUP raise :class:`_Stopped` (main thread only: a
-    library caller in another thread keeps its own handlers)."""
+def _stop_signals(*, sigint: bool = False):
+    """While it lives, SIGTERM and SIGHUP raise :class:`_Stopped`, and with ``sigint``
+    SIGINT raises ``KeyboardInterrupt`` even where it was ignored (a command started in the
+    background) (main thread only: a library caller in another thread keeps its own
+    handlers)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -337,6 +356,8 @@ def _stop_signals():
             if hasattr(signal, name):
                 sig = getattr(signal, name)
                 previous[sig] = signal.signal(sig, _raise_stopped)
+        if sigint:
+            previous[signal.SIGINT] = signal.signal(signal.SIGINT, _raise_interrupt)
         yield
     finally:
         for sig, handler in previous.items():
@@ -352,8 +373,8 @@ def _drain(stream) -> None:
 
 
 def serve(
-    model: SuspensionModel,
-    result: SweepResult,
+    model: SuspensionModel | None = None,
+    result: SweepResult | None = None,
     *,
     port: int | None = None,
     fps: float = 30.0,
@@ -361,6 +382,9 @@ def serve(
     ghost_scale: float = 1.0,
     open_browser: bool = False,
     file=None,
+    draw: Draw | None = None,
+    name: str = "macpherson view",
+    interrupt: bool = False,
 ) -> None:
     """Serve the animated sweep on http://127.0.0.1:PORT/static/ until Ctrl-C.
 
@@ -373,18 +397,22 @@ def serve(
         port: Web port (default: the first free one from 7000).
         open_browser: Open the page with :mod:`webbrowser`.
         file: Where to print (default ``sys.stdout``).
+        draw: Draws another scene instead of the sweep (as :class:`LiveViewer`).
+        name: The command named in the lines printed.
+        interrupt: After Ctrl-C has stopped the server, raise ``KeyboardInterrupt`` again (a
+            command then exits 130, interrupted); SIGTERM and SIGHUP still return.
 
     Raises:
         ViewerError: bad arguments; the server did not start or stopped by itself.
     """
     out = sys.stdout if file is None else file
     viewer = None
-    with _stop_signals():
+    with _stop_signals(sigint=interrupt):
         try:
             viewer = LiveViewer(
-                model, result, port=port, fps=fps, ghosts=ghosts, ghost_scale=ghost_scale
+                model, result, port=port, fps=fps, ghosts=ghosts, ghost_scale=ghost_scale, draw=draw
             )
-            print(f"macpherson view: serving {viewer.url}  (Ctrl-C to stop)", file=out, flush=True)
+            print(f"{name}: serving {viewer.url}  (Ctrl-C to stop)", file=out, flush=True)
             print(
                 "# the animation is loaded paused: Open Controls > Animations > default > play",
                 file=out,
@@ -398,9 +426,11 @@ def serve(
                 f"the meshcat server stopped (exit status {viewer.process.returncode})"
             )
         except KeyboardInterrupt:
-            print("macpherson view: stopped", file=out, flush=True)
+            print(f"{name}: stopped", file=out, flush=True)
+            if interrupt:
+                raise  # the finally clause has ended the server first
         except _Stopped as stop:
-            print(f"macpherson view: stopped ({stop})", file=out, flush=True)
+            print(f"{name}: stopped ({stop})", file=out, flush=True)
         finally:
             if viewer is not None:
                 viewer.close()

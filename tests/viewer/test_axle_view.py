@@ -1,12 +1,20 @@
 """The axle viewer: both corners, body, shared rack and anti-roll bar over any axle event,
 checked against the solved configurations (forward kinematics here, not the viewer's), the
-offline page, the command's ``--view`` and, in headless Chromium, the page itself."""
+offline page, the command's ``--view`` and ``--serve`` and, in headless Chromium, the page
+itself."""
 
 from __future__ import annotations
 
+import base64
 import dataclasses
 import json
+import os
 import re
+import signal
+import subprocess
+import sys
+import time
+import urllib.request
 
 import meshcat
 import numpy as np
@@ -14,6 +22,7 @@ import pinocchio as pin
 import pytest
 import umsgpack
 
+from macpherson import viewer as v
 from macpherson.axle.description import load_axle
 from macpherson.axle.events import axle_event
 from macpherson.axle.model import build_axle
@@ -24,6 +33,7 @@ from macpherson.viewer.axle_page import axle_html, export_axle_html
 from macpherson.viewer.static_html import SceneRecorder
 
 from ..browser import SKIP_REASON, chromium, have_browser, in_ci, require_browser
+from ..procs import child_pids
 
 needs_browser = pytest.mark.skipif(not have_browser() and not in_ci(), reason=SKIP_REASON)
 MIRROR = np.diag([1.0, -1.0, 1.0])
@@ -315,3 +325,63 @@ def test_axle_page_loads_offline_in_chromium(axle, events, tmp_path):
             "return document.getElementById('sus-values').rows[0].cells[1].textContent"
         )
         assert float(shown) == pytest.approx(3.0)  # the frame's roll angle [deg]
+
+
+# ----------------------------------------------------------------------------- live server
+
+
+@pytest.mark.slow
+def test_live_viewer_draws_the_axle_event(axle, events):
+    ev = events["roll"]
+    with v.LiveViewer(draw=lambda vis: ax.show_axle_event(vis, axle, ev, fps=2.0)) as live:
+        pid = live.pid
+        assert live.url.startswith("http://127.0.0.1:")
+        blobs = re.findall(
+            r'fetch\("data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"\)',
+            live.vis.static_html(),
+        )  # meshcat's own export of the scene the server holds
+        cmds = [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+        paths = {c["path"] for c in cmds if c["type"] == "set_object"}
+        for node in ("left/links/wheel/0", "right/links/wheel/0", "bar/arm_left/rod", "rack/rod"):
+            assert f"/meshcat/axle/{node}" in paths, node
+        anim = [c for c in cmds if c["type"] == "set_animation"]
+        assert anim and {
+            len(t["keys"]) for a in anim[0]["animations"] for t in a["clip"]["tracks"]
+        } == {ev.x.size}
+    assert not os.path.exists(f"/proc/{pid}")  # ended and reaped
+
+
+@pytest.mark.slow
+def test_axle_serve_stops_on_ctrl_c_and_leaves_no_server(tmp_path):
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "macpherson", "axle", "--event", "parallel", "--kinematic"]
+        + ["--travel=-20:20:20", "--serve", "--no-browser"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=tmp_path,
+    )
+    try:
+        url = None
+        deadline = time.monotonic() + 60
+        while url is None and time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            if not line:
+                break
+            m = re.search(r"macpherson axle: serving (http://127\.0\.0\.1:\d+/static/)", line)
+            url = m.group(1) if m else None
+        assert url, proc.stderr.read()
+        with urllib.request.urlopen(url, timeout=10) as page:
+            assert b"MeshCat" in page.read()
+        servers = child_pids(proc.pid)
+        assert len(servers) == 1
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert "macpherson axle: stopped" in out
+    assert "Traceback" not in err
+    assert not any(os.path.exists(f"/proc/{p}") for p in servers)
