@@ -10,11 +10,6 @@ import dataclasses
 import json
 import os
 import re
-import signal
-import subprocess
-import sys
-import time
-import urllib.request
 
 import meshcat
 import numpy as np
@@ -33,7 +28,7 @@ from macpherson.viewer.axle_page import axle_html, export_axle_html
 from macpherson.viewer.static_html import SceneRecorder
 
 from ..browser import SKIP_REASON, chromium, have_browser, in_ci, require_browser
-from ..procs import child_pids
+from ..procs import serve_until_ctrl_c
 
 needs_browser = pytest.mark.skipif(not have_browser() and not in_ci(), reason=SKIP_REASON)
 MIRROR = np.diag([1.0, -1.0, 1.0])
@@ -353,35 +348,12 @@ def test_live_viewer_draws_the_axle_event(axle, events):
 
 @pytest.mark.slow
 def test_axle_serve_stops_on_ctrl_c_and_leaves_no_server(tmp_path):
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "macpherson", "axle", "--event", "parallel", "--kinematic"]
-        + ["--travel=-20:20:20", "--serve", "--no-browser"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        cwd=tmp_path,
+    argv = ["axle", "--event", "parallel", "--kinematic", "--travel=-20:20:20", "--serve"]
+    code, out, err, servers = serve_until_ctrl_c(
+        [*argv, "--no-browser"], tmp_path, name="macpherson axle"
     )
-    try:
-        url = None
-        deadline = time.monotonic() + 60
-        while url is None and time.monotonic() < deadline:
-            line = proc.stdout.readline()
-            if not line:
-                break
-            m = re.search(r"macpherson axle: serving (http://127\.0\.0\.1:\d+/static/)", line)
-            url = m.group(1) if m else None
-        assert url, proc.stderr.read()
-        with urllib.request.urlopen(url, timeout=10) as page:
-            assert b"MeshCat" in page.read()
-        servers = child_pids(proc.pid)
-        assert len(servers) == 1
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=20)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == 130, err
+    assert code == 130, err
     assert "macpherson axle: stopped" in out
+    assert err.strip().splitlines()[-1] == "macpherson axle: interrupted", err
     assert "Traceback" not in err
     assert not any(os.path.exists(f"/proc/{p}") for p in servers)

@@ -9,11 +9,9 @@ import json
 import os
 import re
 import runpy
-import signal
 import subprocess
 import sys
 import time
-import urllib.request
 from pathlib import Path
 
 import meshcat
@@ -43,7 +41,7 @@ from ..browser import (
     pixel_stats,
     require_browser,
 )
-from ..procs import child_pids
+from ..procs import serve_until_ctrl_c
 
 #: Skipped without the browser, except in CI where the ``browser`` fixture fails instead.
 needs_browser = pytest.mark.skipif(not have_browser() and not in_ci(), reason=SKIP_REASON)
@@ -662,35 +660,12 @@ def test_live_viewer_reports_a_busy_port(strut, coarse):
 
 @pytest.mark.slow
 def test_serve_stops_on_ctrl_c_and_leaves_no_server(tmp_path):
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "macpherson", "view", "--no-browser"]
-        + ["--travel=-80:90:20", "--kinematic"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        cwd=tmp_path,
+    code, out, err, servers = serve_until_ctrl_c(
+        ["view", "--no-browser", "--travel=-80:90:20", "--kinematic"],
+        tmp_path,
+        name="macpherson view",
     )
-    try:
-        url = None
-        deadline = time.monotonic() + 30
-        while url is None and time.monotonic() < deadline:
-            line = proc.stdout.readline()
-            if not line:
-                break
-            m = re.search(r"serving (http://127\.0\.0\.1:\d+/static/)", line)
-            url = m.group(1) if m else None
-        assert url, proc.stderr.read()
-        with urllib.request.urlopen(url, timeout=10) as page:
-            assert b"MeshCat" in page.read()
-        servers = child_pids(proc.pid)
-        assert len(servers) == 1
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=20)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == 130, err  # Ctrl-C is an interrupt (SIGTERM/SIGHUP: 0, stopped)
+    assert code == 130, err  # Ctrl-C is an interrupt (SIGTERM/SIGHUP: 0, stopped)
     assert "stopped" in out
     assert err.strip().splitlines()[-1] == "macpherson view: interrupted", err
     assert "Traceback" not in err
