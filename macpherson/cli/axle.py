@@ -211,12 +211,15 @@ def _cmd_axle(args: argparse.Namespace) -> int:
     for path in wrote:
         print(f"# wrote {path}")
     if args.serve:
+        from meshcat import Visualizer
+        from meshcat.animation import Animation
+
         from macpherson.viewer.axle_scene import event_transforms, show_axle_event
         from macpherson.viewer.server import serve
 
         event_transforms(am, ev)  # a scene that cannot be drawn fails before the server starts
 
-        def draw(vis):
+        def draw(vis: Visualizer) -> Animation:
             return show_axle_event(vis, am, ev, fps=args.fps)
 
         sys.stdout.flush()

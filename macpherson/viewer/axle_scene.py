@@ -26,6 +26,8 @@ ends.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import meshcat
 import meshcat.geometry as mg
 import numpy as np
@@ -98,7 +100,9 @@ def _point(data: pin.Data, joint: int, local: np.ndarray) -> np.ndarray:
     return data.oMi[joint].act(np.asarray(local, float))
 
 
-def rack_ends(am: AxleModel, datas, qs) -> tuple[np.ndarray, np.ndarray]:
+def rack_ends(
+    am: AxleModel, datas: Sequence[pin.Data], qs: Sequence[np.ndarray]
+) -> tuple[np.ndarray, np.ndarray]:
     """The shared rack's ends [m]: each corner's rack link origin (the tie rod's inner
     joint) at its configuration (forward kinematics run on ``datas``, one ``pin.Data`` per
     corner)."""
@@ -110,7 +114,9 @@ def rack_ends(am: AxleModel, datas, qs) -> tuple[np.ndarray, np.ndarray]:
     return out[0], out[1]
 
 
-def bar_points(am: AxleModel, datas, qs) -> dict[str, np.ndarray]:
+def bar_points(
+    am: AxleModel, datas: Sequence[pin.Data], qs: Sequence[np.ndarray]
+) -> dict[str, np.ndarray]:
     """Both sides' bar points [m] at the corners' configurations: ``centre_<side>`` (arm
     circle centre on the bar axis), ``arm_end_<side>`` (the drop link's upper end, at the arm
     angle the drop link's lower end fixes) and ``link_end_<side>`` (the drop link's lower
@@ -178,7 +184,9 @@ def axle_transforms(am: AxleModel, q_left: np.ndarray, q_right: np.ndarray) -> d
     return out
 
 
-def _own_transforms(am: AxleModel, datas, qs) -> dict[str, np.ndarray]:
+def _own_transforms(
+    am: AxleModel, datas: Sequence[pin.Data], qs: Sequence[np.ndarray]
+) -> dict[str, np.ndarray]:
     out = {f"{AXLE_ROOT}/body": _body(am)}
     if am.rack is not None:
         out[f"{AXLE_ROOT}/rack"] = segment_transform(*rack_ends(am, datas, qs))
@@ -233,7 +241,7 @@ def event_transforms(am: AxleModel, ev: AxleEvent) -> dict[str, np.ndarray]:
     return out
 
 
-def _rod(node, radius: float, colour: int) -> None:
+def _rod(node: meshcat.Visualizer, radius: float, colour: int) -> None:
     """A unit cylinder along the node's local z from 0 to 1 (the node's scale makes it a
     rod of the segment's length)."""
     rod = node["rod"]
