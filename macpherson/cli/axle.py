@@ -4,15 +4,26 @@ Events (docs/kc-events.md): ``parallel``, ``opposite`` (left +s, right -s), ``si
 (``--side``), over ``--travel`` [mm]; ``roll`` over ``--roll`` [deg] at constant axle load;
 ``steer`` over ``--rack`` [mm]; ``load`` (one of ``--lateral``, ``--longitudinal``,
 ``--aligning``, ``--vertical`` [kN, kN m], ISO signs, the same load on both wheels).
+``--view FILE.html`` writes the event as a self-contained offline 3-D page (both corners,
+the body, the shared rack and the bar; one animation frame per event step); ``--serve``
+shows it in the live viewer (as ``macpherson view``) until Ctrl-C.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 
 import numpy as np
 
-from macpherson.cli.args import add_output, add_travel_args, finite_float, print_warnings
+from macpherson.cli.args import (
+    add_live_args,
+    add_output,
+    add_travel_args,
+    finite_float,
+    positive_float,
+    print_warnings,
+)
 from macpherson.cli.tables import print_table
 from macpherson.exceptions import ModelError
 from macpherson.output.io import write_csv, write_json
@@ -137,6 +148,25 @@ def add_axle_parser(sub) -> argparse.ArgumentParser:
         help="write the event as JSON (units in the keys; left/right wheels and axle keys)",
     )
     add_output(p, "--csv", help="write the event as CSV (left_/right_ columns, axle keys)")
+    add_output(
+        p,
+        "--view",
+        help="write the event as a self-contained offline 3-D page (HTML: both corners, "
+        "rack, bar; one animation frame per event step)",
+    )
+    p.add_argument(
+        "--fps",
+        type=positive_float,
+        default=5.0,
+        metavar="N",
+        help="--view, --serve: event steps per second of playback (default 5)",
+    )
+    p.add_argument(
+        "--serve",
+        action="store_true",
+        help="after the event, show it in the live 3-D viewer on 127.0.0.1 until Ctrl-C",
+    )
+    add_live_args(p)
     p.set_defaults(func=_cmd_axle)
     return p
 
@@ -191,6 +221,13 @@ def _cmd_axle(args: argparse.Namespace) -> int:
     if args.csv is not None:
         head, rows = ev.csv_table()
         wrote.append(write_csv(args.csv, head, rows))
+    if args.view is not None:
+        from macpherson.viewer.axle_page import export_axle_html  # meshcat only here
+
+        title = None
+        if args.event == "load":
+            title = f"{spec.name}: {kind} load event, {mode} mode ({ev.x.size} steps)"
+        wrote.append(export_axle_html(args.view, am, ev, fps=args.fps, title=title))
     bar = "no bar" if not am.has_bar else f"bar {am.bar_rate * np.pi / 180.0:.4g} N m/deg"
     print(f"# {spec.name} ({spec.path}), {args.event}, {mode} mode, {bar}")
     print(
@@ -209,4 +246,24 @@ def _cmd_axle(args: argparse.Namespace) -> int:
     print_table(cols, rows)
     for path in wrote:
         print(f"# wrote {path}")
+    if args.serve:
+        from meshcat import Visualizer
+        from meshcat.animation import Animation
+
+        from macpherson.viewer.axle_scene import event_transforms, show_axle_event
+        from macpherson.viewer.server import serve
+
+        event_transforms(am, ev)  # a scene that cannot be drawn fails before the server starts
+
+        def draw(vis: Visualizer) -> Animation:
+            return show_axle_event(vis, am, ev, fps=args.fps)
+
+        sys.stdout.flush()
+        serve(
+            port=args.port,
+            open_browser=not args.no_browser,
+            draw=draw,
+            name="macpherson axle",
+            interrupt=True,  # Ctrl-C: the server ended, then 130; SIGTERM/SIGHUP: 0
+        )
     return 0
