@@ -226,6 +226,7 @@ def _cmd_axle(args: argparse.Namespace) -> int:
 
         title = None
         if args.event == "load":
+            kind = next(k for flag, k, _, _ in _LOADS if getattr(args, flag[2:]) is not None)
             title = f"{spec.name}: {kind} load event, {mode} mode ({ev.x.size} steps)"
         wrote.append(export_axle_html(args.view, am, ev, fps=args.fps, title=title))
     bar = "no bar" if not am.has_bar else f"bar {am.bar_rate * np.pi / 180.0:.4g} N m/deg"
