@@ -38,6 +38,7 @@ __all__ = [
     "needs_travel_derivatives",
     "nonlinear_names",
     "mvfo_over_travel",
+    "mvfo_curves",
     "first_order_moments",
     "tolerance_importance",
     "travel_reliability",
@@ -171,9 +172,7 @@ def mvfo_over_travel(
     tol = sens.tolerances
     if relative and design_sensitivity is None:
         raise ModelError("relative=True needs design_sensitivity (a sensitivity sweep at travel 0)")
-    sig, corr, shift = first_order_moments(tol, tolerances)
-    cm = tol.component_matrix()
-    out = {}
+    curves = {}
     for lim in tol.limits:
         if lim.characteristic not in sens.gradient:
             raise ModelError(
@@ -184,18 +183,39 @@ def mvfo_over_travel(
         mean, grad = _relative_parts(
             sens, lim.characteristic, design_sensitivity if relative else None
         )
+        curves[lim.characteristic] = (lim.band, mean, grad)
+    return mvfo_curves(tol, curves, sens.travel, relative=relative, tolerances=tolerances)
+
+
+def mvfo_curves(
+    tol: ToleranceSpec,
+    curves: Mapping[str, tuple[float, np.ndarray, np.ndarray]],
+    travel: np.ndarray,
+    *,
+    relative: bool = False,
+    tolerances: np.ndarray | None = None,
+) -> dict[str, TravelReliability]:
+    """MVFO reliability of characteristics given as curves: ``name -> (band [SI], nominal
+    (n,) [SI], gradient (n, n_components))`` over ``travel`` (n,) [m], with the moments of
+    ``tol``'s random vector (:func:`first_order_moments`: its distributions and
+    correlation); the band is about the nominal curve. The common core of
+    :func:`mvfo_over_travel` and the axle's (:mod:`macpherson.axle.reliability`)."""
+    sig, corr, shift = first_order_moments(tol, tolerances)
+    cm = tol.component_matrix()
+    out = {}
+    for name, (band, mean, grad) in curves.items():
         mu = mean if shift is None else mean + grad @ shift
         r = rel.mvfo_from_gradient(
-            mu, grad, sig, lower=mean - lim.band, upper=mean + lim.band, correlation=corr
+            mu, grad, sig, lower=mean - band, upper=mean + band, correlation=corr
         )
         c = grad * sig[None, :]
         contrib = (c * (c if corr is None else c @ corr)) @ cm.T  # c_i (R c)_i per variable
         share = contrib / np.maximum(contrib.sum(axis=1, keepdims=True), 1e-300)
-        out[lim.characteristic] = TravelReliability(
-            lim.characteristic,
-            lim.band,
+        out[name] = TravelReliability(
+            name,
+            band,
             relative,
-            sens.travel,
+            np.asarray(travel),
             mean,
             np.asarray(r.std),
             np.asarray(r.reliability),

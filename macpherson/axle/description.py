@@ -7,6 +7,8 @@ corner = "macpherson.hardpoints.toml"   # one corner (hardpoint table), mirrored
 # left = "left.urdf"
 # right = "right.urdf"
 vehicle = "macpherson.vehicle.toml"     # optional: wheelbase, centre line (description/vehicle.py)
+tolerances = "macpherson.tolerances.toml"  # optional: the corner's tolerance file (both sides)
+side_correlation = 0.0                  # optional: left/right correlation of the tolerances, [0, 1)
 
 [anti_roll_bar]                         # optional; the right side's points, the left mirrored
 note = "example bar, not from the paper"
@@ -22,6 +24,11 @@ line through ``pivot`` and its mirror image (parallel to y), each arm turns abou
 arm end on a circle, the drop link is rigid. Its torsion rate is given, or computed as
 ``G J / l`` with ``J = pi d^4 / 32`` (``shear_modulus_GPa`` default 79.3, steel;
 ``active_length_mm`` default the distance between the two arms' planes).
+
+``tolerances`` names the corner's tolerance file, applied to each side
+(:mod:`macpherson.axle.tolerances`); ``side_correlation`` is the normal-score correlation of
+each tolerance component with its mirror image on the other side (parts from one batch;
+default 0: the sides independent).
 """
 
 from __future__ import annotations
@@ -48,7 +55,17 @@ __all__ = ["AXLE_FILE", "AntiRollBar", "AxleSpec", "load_axle", "steel_rate"]
 
 #: The bundled axle file.
 AXLE_FILE = "macpherson.axle.toml"
-_TOP = ("name", "title", "corner", "left", "right", "vehicle", "anti_roll_bar")
+_TOP = (
+    "name",
+    "title",
+    "corner",
+    "left",
+    "right",
+    "vehicle",
+    "anti_roll_bar",
+    "tolerances",
+    "side_correlation",
+)
 _BAR = (
     "note",
     "link",
@@ -94,6 +111,8 @@ class AxleSpec:
         left, right: Corner descriptions (the left one ``side = -1``).
         bar: The anti-roll bar, or None.
         vehicle: Vehicle parameters (defaults when the file names none).
+        tolerances: The corner tolerance file named by the axle file (resolved), or None.
+        side_correlation: Left/right correlation of the tolerances, in [0, 1).
     """
 
     name: str
@@ -102,6 +121,8 @@ class AxleSpec:
     right: SuspensionSpec
     bar: AntiRollBar | None
     vehicle: Vehicle
+    tolerances: str | None = None
+    side_correlation: float = 0.0
 
 
 def steel_rate(diameter: float, length: float, shear_modulus: float = STEEL_G) -> float:
@@ -173,15 +194,21 @@ def load_axle(path: str | Path | None = None) -> AxleSpec:
     name = d.get("name", p.stem)
     if not isinstance(name, str):
         raise fail(f"name = {name!r} must be a string")
-    return AxleSpec(name, where, left, right, bar, vehicle)
+    tols = None
+    if "tolerances" in d:
+        tols = str(source_path(p, d["tolerances"], fail, what="tolerance file"))
+    rho = d.get("side_correlation", 0.0)
+    if not is_number(rho) or not 0.0 <= rho < 1.0:
+        raise fail(f"side_correlation = {rho!r} must be a number in [0, 1)")
+    return AxleSpec(name, where, left, right, bar, vehicle, tols, float(rho))
 
 
-def source_path(axle: Path, val, fail) -> Path:
+def source_path(axle: Path, val, fail, *, what: str = "vehicle file") -> Path:
     """A file named in the axle file: relative to it, else a bundled name."""
     if not isinstance(val, str) or not val:
         raise fail(f"{val!r} must be a file name (a path or a bundled name)")
     cand = axle.parent / val
-    return cand if cand.is_file() else resolve(val, what="vehicle file", suffixes=(".toml",))
+    return cand if cand.is_file() else resolve(val, what=what, suffixes=(".toml",))
 
 
 def _load_corner(path: Path) -> SuspensionSpec:

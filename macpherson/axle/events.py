@@ -50,6 +50,7 @@ __all__ = [
     "axle_event",
     "axle_values",
     "design_half_tracks",
+    "event_states",
     "roll_centre",
 ]
 
@@ -416,22 +417,7 @@ def axle_event(
     if values.ndim != 1 or values.size == 0 or not np.all(np.isfinite(values)):
         raise ModelError(f"the event's positions must be finite numbers, got {values!r}")
     solver = AxleSolver(am, options=options)
-    st0 = solver.solve(0.0, 0.0)
-    half = design_half_tracks(am, st0)
-    load0 = st0.left.load + st0.right.load
-    states: list[AxleState | None] = [None] * values.size
-    order = np.argsort(values)
-    for branch in (order[values[order] >= 0], order[values[order] < 0][::-1]):
-        solver.last, h = st0, 0.0
-        for i in branch:
-            if event == "roll":
-                states[i], h = _roll_state(solver, float(values[i]), h, half, load0)
-            elif event == "steer":
-                states[i] = solver.solve(travel, travel, rack=float(values[i]))
-            elif event == "load":
-                states[i] = solver.solve(travel, travel, loads=load_array(load, float(values[i])))
-            else:
-                states[i] = solver.solve(*_travels(event, float(values[i]), side))
+    st0, half, states = event_states(solver, event, values, side=side, travel=travel, load=load)
     rows = [axle_values(am, st, half) for st in states]
     keys = list(AXLE_KEYS)
     axle = {k: np.array([r[0][k] for r in rows]) for k in keys}
@@ -469,6 +455,41 @@ def axle_event(
         )
         warnings += [f"{name} wheel: {w}" for w in found]
     return AxleEvent(event, am.mode, key, values, tr, left, right, axle, tuple(warnings))
+
+
+def event_states(
+    solver: AxleSolver,
+    event: str,
+    values: np.ndarray,
+    *,
+    side: str = "left",
+    travel: float = 0.0,
+    load: str = "lateral",
+) -> tuple[AxleState, tuple[float, float], list[AxleState]]:
+    """The axle's states over an event (arguments as :func:`axle_event`, checked there),
+    continued outwards from the design position on each side of zero.
+
+    Returns:
+        The design state, the design half tracks ``(t_L, t_R)`` [m] and the states at
+        ``values``.
+    """
+    st0 = solver.solve(0.0, 0.0, restart=True)
+    half = design_half_tracks(solver.am, st0)
+    load0 = st0.left.load + st0.right.load
+    states: list[AxleState | None] = [None] * values.size
+    order = np.argsort(values)
+    for branch in (order[values[order] >= 0], order[values[order] < 0][::-1]):
+        solver.last, h = st0, 0.0
+        for i in branch:
+            if event == "roll":
+                states[i], h = _roll_state(solver, float(values[i]), h, half, load0)
+            elif event == "steer":
+                states[i] = solver.solve(travel, travel, rack=float(values[i]))
+            elif event == "load":
+                states[i] = solver.solve(travel, travel, loads=load_array(load, float(values[i])))
+            else:
+                states[i] = solver.solve(*_travels(event, float(values[i]), side))
+    return st0, half, states
 
 
 def ackermann(

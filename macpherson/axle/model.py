@@ -126,8 +126,17 @@ def _with_link(sm0: SuspensionModel, link: str, side: BarSide) -> ArbLinkSpec:
     )
 
 
-def build_axle(spec: AxleSpec, *, mode: str = "compliant", bar: bool = True) -> AxleModel:
-    """Build both corner models of an axle (``bar=False``: without its anti-roll bar).
+def build_axle(
+    spec: AxleSpec,
+    *,
+    mode: str = "compliant",
+    bar: bool = True,
+    parameter_sites: tuple[tuple, tuple] = ((), ()),
+) -> AxleModel:
+    """Build both corner models of an axle (``bar=False``: without its anti-roll bar;
+    ``parameter_sites``: the left and right corners' design-variable sites, as
+    :func:`~macpherson.model.model.build_model` takes them, e.g. from
+    :func:`macpherson.axle.tolerances.load_axle_tolerances`).
 
     Raises:
         ModelError: as :func:`~macpherson.model.model.build_model`, for either corner.
@@ -135,12 +144,17 @@ def build_axle(spec: AxleSpec, *, mode: str = "compliant", bar: bool = True) -> 
     sides = bar_sides(spec) if bar and spec.bar is not None else None
     models = []
     for k, cs in enumerate((spec.left, spec.right)):
+        sites = parameter_sites[k]
         if sides is None:
-            models.append(build_model(cs, mode=mode))
+            models.append(build_model(cs, mode=mode, parameter_sites=sites))
             continue
         sm0 = build_model(cs, mode=mode)
         entry = _with_link(sm0, spec.bar.link, sides[k])
-        models.append(build_model(replace(cs, elements=(*cs.elements, entry)), mode=mode))
+        models.append(
+            build_model(
+                replace(cs, elements=(*cs.elements, entry)), mode=mode, parameter_sites=sites
+            )
+        )
     rate = spec.bar.rate if sides is not None else 0.0
     return AxleModel(spec, mode, models[0], models[1], rate, sides, shared_rack(spec, *models))
 

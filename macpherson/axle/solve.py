@@ -105,11 +105,12 @@ def solve_corner(
     rack: tuple[int, float] | None = None,
     loads: np.ndarray | None = None,
     options: NewtonOptions | None = None,
+    rates: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> CornerState:
     """Solve one corner at ``travel`` [m] under bar torque ``tau`` [N m] and differentiate
     (``start``: the starting ``(q, lam)``; ``rack``: ``(q index, value)`` of the held rack
-    coordinate; ``loads``: external wheel loads, as for
-    :func:`~macpherson.solve.assembly.assemble`).
+    coordinate; ``loads``: external wheel loads, ``rates``: bushing rates of a perturbed
+    design, as for :func:`~macpherson.solve.assembly.assemble`).
 
     Raises:
         AssemblyError: as :func:`~macpherson.solve.equilibrium.solve_equilibrium`.
@@ -120,9 +121,18 @@ def solve_corner(
         q = np.array(q, float)
         q[rack[0]] = rack[1]
     eq = solve_equilibrium(
-        sm, sd, travel, q=q, lam=lam, z_design=z0, loads=loads, overrides=ov, options=options
+        sm,
+        sd,
+        travel,
+        q=q,
+        lam=lam,
+        z_design=z0,
+        rates=rates,
+        loads=loads,
+        overrides=ov,
+        options=options,
     )
-    ev = evaluate(sm, sd, eq.q, eq.lam, z0 + travel, loads=loads, overrides=ov)
+    ev = evaluate(sm, sd, eq.q, eq.lam, z0 + travel, rates=rates, loads=loads, overrides=ov)
     factorize(sm, sd, ev, travel=travel)
     na, m = sm.n_active, sm.n_constraints
     e_rhs = np.zeros(na + m)
@@ -141,6 +151,7 @@ def solve_corner(
             eq.lam,
             z0 + travel,
             tangent=False,
+            rates=rates,
             loads=loads,
             overrides={"arb_link": np.array([tau + 1.0])},
         ).residual
@@ -225,10 +236,17 @@ class AxleSolver:
     Args:
         am: The axle model.
         options: Newton's rules for the corners.
+        designs: A perturbed design of each corner, ``((q, rates) left, (q, rates) right)``:
+            its configuration with the parameter coordinates set (the start) and its bushing
+            rates or None (:meth:`macpherson.sensitivity.perturbed.DesignMap.apply`); travel
+            stays measured from the nominal design heights.
     """
 
-    def __init__(self, am: AxleModel, *, options: NewtonOptions | None = None) -> None:
+    def __init__(
+        self, am: AxleModel, *, options: NewtonOptions | None = None, designs=None
+    ) -> None:
         self.am = am
+        self.designs = designs
         self.data = (am.left.create_data(), am.right.create_data())
         self.z0 = tuple(
             wheel_centre_height(sm, sd, sm.q0) for sm, sd in zip(am.corners, self.data, strict=True)
@@ -241,12 +259,30 @@ class AxleSolver:
         racks = (None, None)
         if self.am.rack is not None:
             racks = tuple((iq, f * rack) for iq, f in self.am.rack)
+        designs = self.designs or ((None, None), (None, None))
         return tuple(
             solve_corner(
-                sm, sd, z0, float(si), ti, start=st, rack=rk, loads=loads, options=self.options
+                sm,
+                sd,
+                z0,
+                float(si),
+                ti,
+                start=(dq, None) if st is None and dq is not None else st,
+                rack=rk,
+                loads=loads,
+                options=self.options,
+                rates=dr,
             )
-            for sm, sd, z0, si, ti, st, rk in zip(
-                self.am.corners, self.data, self.z0, s, (tau, -tau), starts, racks, strict=True
+            for sm, sd, z0, si, ti, st, rk, (dq, dr) in zip(
+                self.am.corners,
+                self.data,
+                self.z0,
+                s,
+                (tau, -tau),
+                starts,
+                racks,
+                designs,
+                strict=True,
             )
         )
 

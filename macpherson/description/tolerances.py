@@ -94,6 +94,7 @@ TOP_KEYS = (
     "limits",
     "correlation",
     "variable",
+    "axle_limits",  # read by macpherson.axle.tolerances (the axle's specifications)
 )
 VARIABLE_KEYS = (
     "name",

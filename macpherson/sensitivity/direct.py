@@ -343,13 +343,15 @@ def design_assembly(
     rates=None,
     loads=None,
     travel=None,
+    overrides=None,
 ):
     """The batched exact assembly at n converged equilibria ``(q, lam)`` (n, nq), (n, m) and
     the solution's design derivatives there (eq. 15), the common start of every sensitivity
     (one position is a batch of one).
 
     Args:
-        rates, loads: Bushing rates and external loads of the design (see
+        rates, loads, overrides: Bushing rates, external loads and element inputs (e.g. an
+            anti-roll bar's torque) of the design (see
             :func:`~macpherson.solve.assembly.assemble`).
         travel: The positions' travel (n,) [m], for the error of a singular matrix.
 
@@ -359,7 +361,17 @@ def design_assembly(
         assembly's intermediates, ``sol`` (n, na + m, n_components) and the LU factors.
     """
     jw, rot, tr = gather(sm.kernel, sm.model, sd.data, q)
-    asm = assemble(sm.kernel, jw, rot, tr, lam, np.zeros(q.shape[0]), rates=rates, loads=loads)
+    asm = assemble(
+        sm.kernel,
+        jw,
+        rot,
+        tr,
+        lam,
+        np.zeros(q.shape[0]),
+        rates=rates,
+        loads=loads,
+        overrides=overrides,
+    )
     kkt = kkt_matrix(sm, asm.tangent, asm.phi_q)
     fac = lu_factor(kkt, travel=travel)
     sol = -fac.solve(_design_rhs(sm, asm.tangent, asm.phi_q, asm.aux, tol))
