@@ -28,8 +28,14 @@ from macpherson.cli.args import (
     add_tolerance_arg,
     add_workers_args,
     load_suspension_args,
+    name_list,
     positive_int,
     sampling_from_args,
+)
+from macpherson.cli.axle_reliability import (
+    add_axle_reliability_args,
+    cmd_axle_reliability,
+    refuse_axle_options,
 )
 from macpherson.cli.tables import print_quality_table, print_sobol_table
 from macpherson.description.tolerances import ToleranceSpec, nearest
@@ -58,13 +64,6 @@ def _positions(text: str) -> list[float]:
     if not mm or not all(np.isfinite(mm)):
         raise argparse.ArgumentTypeError(f"positions '{text}' is not a comma list of mm")
     return [v * 1e-3 for v in mm]
-
-
-def _names(text: str) -> tuple[str, ...]:
-    names = tuple(t.strip() for t in text.split(","))
-    if not names or not all(names):
-        raise argparse.ArgumentTypeError(f"'{text}' is not a comma list of variable names")
-    return names
 
 
 def select_variables(
@@ -146,17 +145,18 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
     sel = p.add_mutually_exclusive_group()
     sel.add_argument(
         "--only",
-        type=_names,
+        type=name_list,
         default=None,
         metavar="NAME,NAME",
-        help="vary only these tolerance variables (the others stay at nominal)",
+        help="vary only these tolerance variables (the others stay at nominal; with --axle: "
+        "left.NAME, right.NAME, or NAME for both sides)",
     )
     sel.add_argument(
         "--exclude",
-        type=_names,
+        type=name_list,
         default=None,
         metavar="NAME,NAME",
-        help="hold these tolerance variables at nominal (vary all others)",
+        help="hold these tolerance variables at nominal (vary all others; names as --only)",
     )
     p.add_argument(
         "--method",
@@ -202,6 +202,7 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
         help="write the Monte Carlo samples (inputs and characteristics, file units) as "
         "FILE.csv or FILE.parquet (pyarrow); with --method mc or all",
     )
+    add_axle_reliability_args(p)
     add_quiet_arg(p)
     add_strict_arg(p)
     p.set_defaults(func=_cmd_reliability)
@@ -509,6 +510,9 @@ def _sobol(out: dict, tr: dict, sm, tol: ToleranceSpec, sens, args: argparse.Nam
 
 
 def _cmd_reliability(args: argparse.Namespace) -> int:
+    if args.axle is not None:
+        return cmd_axle_reliability(args)
+    refuse_axle_options(args)
     out, samples = _run(args)
     if getattr(args, "samples_out", None) is not None:  # files first
         write_samples(args.samples_out, samples)

@@ -1,0 +1,178 @@
+"""``macpherson reliability --axle [AXLE]``: reliability of the axle's alignment
+specifications (total toe, cross camber, cross caster) over parallel travel.
+
+MVFO at every position from the exact axle sensitivities (both corners and the anti-roll
+bar, :mod:`macpherson.axle.sensitivity`), both sides' tolerances one random vector
+(independent, or correlated by ``--side-correlation`` / the axle file's
+``side_correlation``), and the first-order model's whole-travel reliability; the JSON has
+the corner command's layout per characteristic.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from macpherson.exceptions import ModelError
+from macpherson.output.io import write_json
+
+__all__ = [
+    "add_axle_reliability_args",
+    "cmd_axle_reliability",
+    "refuse_axle_options",
+    "run_axle_reliability",
+]
+
+_DEG = 180.0 / math.pi
+
+
+def add_axle_reliability_args(p: argparse.ArgumentParser) -> None:
+    """The axle options of ``macpherson reliability``: ``--axle [AXLE]``, ``--no-arb``,
+    ``--side-correlation RHO``."""
+    from macpherson.cli.args import finite_float
+
+    g = p.add_argument_group("axle (with --axle)")
+    g.add_argument(
+        "--axle",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="AXLE",
+        help="reliability of the axle specifications (total toe, cross camber, cross caster; "
+        "[axle_limits] of the tolerance file) of an axle file (default: the bundled "
+        "macpherson.axle.toml); MVFO",
+    )
+    g.add_argument("--no-arb", action="store_true", help="with --axle: remove the anti-roll bar")
+    g.add_argument(
+        "--side-correlation",
+        type=finite_float,
+        default=None,
+        metavar="RHO",
+        help="with --axle: correlation of each tolerance with its mirror image on the other "
+        "side, in [0, 1) (default: the axle file's side_correlation, else 0: independent)",
+    )
+
+
+def _refuse_corner_options(args: argparse.Namespace) -> None:
+    if args.urdf is not None:
+        raise ModelError(
+            f"--axle and a suspension ({args.urdf}) exclude each other: the axle file names "
+            "its corners"
+        )
+    if args.method != "mvfo":
+        raise ModelError(
+            f"--axle: --method {args.method} is not available at axle level (valid: mvfo)"
+        )
+    for flag, val in (
+        ("--relative", args.relative),
+        ("--positions", args.positions),
+        ("--samples-out", getattr(args, "samples_out", None)),
+    ):
+        if val:
+            raise ModelError(f"--axle: {flag} applies to a corner only")
+
+
+def refuse_axle_options(args: argparse.Namespace) -> None:
+    """Refuse the axle-only options without ``--axle`` (:class:`ModelError`)."""
+    if args.no_arb or args.side_correlation is not None:
+        flag = "--no-arb" if args.no_arb else "--side-correlation"
+        raise ModelError(f"{flag} needs --axle")
+
+
+def run_axle_reliability(args: argparse.Namespace) -> dict:
+    """Run the axle reliability of ``args``; returns the JSON-ready dictionary.
+
+    Raises:
+        ModelError: an option that does not apply to an axle; ToleranceFileError,
+            FormatError: as the axle and tolerance files are read.
+    """
+    from macpherson.axle.description import load_axle
+    from macpherson.axle.reliability import axle_mvfo, axle_whole_travel_linear
+    from macpherson.axle.sensitivity import axle_sensitivity_sweep, build_axle_sensitivity_model
+    from macpherson.axle.tolerances import AXLE_LIMITS, load_axle_tolerances, select_axle_variables
+
+    _refuse_corner_options(args)
+    spec = load_axle(args.axle or None)
+    atol = load_axle_tolerances(spec, args.tolerances, side_correlation=args.side_correlation)
+    atol.require_axle_limits()
+    atol = select_axle_variables(atol, only=args.only, exclude=args.exclude)
+    mode = "kinematic" if args.kinematic else "compliant"
+    am = build_axle_sensitivity_model(spec, atol, mode=mode, bar=not args.no_arb)
+    sens = axle_sensitivity_sweep(am, atol, args.travel)
+    tr = axle_mvfo(sens)
+    out: dict = {
+        "kind": "axle",
+        "axle": spec.path,
+        "tolerances": atol.path,
+        "mode": mode,
+        "anti_roll_bar": am.has_bar,
+        "side_correlation": atol.side_correlation,
+        "relative": False,
+        "travel_mm": (args.travel * 1e3).tolist(),
+        "methods": ["mvfo"],
+        "variables": list(atol.names),
+    }
+    whole = axle_whole_travel_linear(sens, tr, seed=args.seed)
+    for name, t in tr.items():
+        unit, f, _ = AXLE_LIMITS[name]
+        imp = {
+            atol.variables[i].name: float(t.importance[t.min_index, i])
+            for i in range(len(atol.variables))
+        }
+        out[name] = {
+            f"band_{unit}": t.band * f,
+            f"nominal_{unit}": (t.nominal * f).tolist(),
+            "reliability_mvfo": t.reliability.tolist(),
+            "ppm_mvfo": t.ppm.tolist(),
+            "cpk_mvfo": t.cpk.tolist(),
+            "min_mvfo": {
+                "value": t.min_value,
+                "ppm": float(t.ppm[t.min_index]),
+                "cpk": float(t.cpk[t.min_index]),
+                "travel_mm": t.min_travel * 1e3,
+            },
+            f"std_mvfo_{unit}": (t.std * f).tolist(),
+            "importance_mvfo": imp,
+        }
+        e = whole[name]
+        out[name]["whole_travel_linear"] = {
+            "value": e.reliability,
+            "ci": list(e.ci),
+            "ppm": e.ppm,
+            "ppm_ci": list(e.ppm_ci),
+            "samples": e.n_samples,
+        }
+    return out
+
+
+def cmd_axle_reliability(args: argparse.Namespace) -> int:
+    """The command with ``--axle``: run, write ``--json``, print the summary."""
+    from macpherson.axle.tolerances import AXLE_LIMITS
+
+    out = run_axle_reliability(args)
+    if args.json is not None:
+        write_json(args.json, out)
+    print(
+        f"# axle reliability over {len(out['travel_mm'])} positions (parallel travel), "
+        f"{out['mode']} mode, {'with' if out['anti_roll_bar'] else 'without'} anti-roll bar, "
+        f"side correlation {out['side_correlation']:g}; method: mvfo"
+    )
+    for name, (unit, _, _) in AXLE_LIMITS.items():
+        if name not in out:
+            continue
+        d = out[name]
+        m = d["min_mvfo"]
+        w = d["whole_travel_linear"]
+        print(
+            f"{name:>13}: band +-{d['band_' + unit]:.3g} {unit}; MVFO min {m['value']:.4f} at "
+            f"{m['travel_mm']:+.0f} mm; whole travel (first-order model, {w['samples']} "
+            f"samples) {w['value']:.4f}"
+        )
+        top = sorted(d["importance_mvfo"].items(), key=lambda kv: -kv[1])[:3]
+        print(
+            "               top tolerances at the minimum: "
+            + ", ".join(f"{k} {v:.1%}" for k, v in top)
+        )
+    if args.json is not None:
+        print(f"# wrote {args.json}")
+    return 0
