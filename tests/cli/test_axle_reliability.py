@@ -1,0 +1,57 @@
+"""``macpherson reliability --axle``."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from macpherson.cli.main import main
+
+
+def test_reliability_axle_json(tmp_path, capsys):
+    out = tmp_path / "axle.json"
+    argv = ["reliability", "--axle", "--travel=-20:20:20", "--kinematic", "--json", str(out)]
+    assert main(argv) == 0
+    d = json.loads(out.read_text())
+    assert d["kind"] == "axle" and d["mode"] == "kinematic" and d["anti_roll_bar"] is True
+    assert d["travel_mm"] == [-20.0, 0.0, 20.0]
+    assert d["variables"][0].startswith("left.") and d["variables"][-1].startswith("right.")
+    for name in ("total_toe", "cross_camber", "cross_caster"):
+        e = d[name]
+        assert e["band_deg"] > 0
+        for key in ("reliability_mvfo", "ppm_mvfo", "cpk_mvfo", "std_mvfo_deg", "nominal_deg"):
+            assert len(e[key]) == 3
+        assert set(e["min_mvfo"]) == {"value", "ppm", "cpk", "travel_mm"}
+        assert sum(e["importance_mvfo"].values()) == pytest.approx(1.0)
+        assert 0.0 <= e["whole_travel_linear"]["value"] <= 1.0
+    text = capsys.readouterr().out
+    assert "total_toe: band +-0.3 deg; MVFO min" in text
+
+
+def test_reliability_axle_options(tmp_path):
+    out = tmp_path / "a.json"
+    argv = ["reliability", "--axle", "--travel=0:10:10", "--kinematic", "--no-arb"]
+    argv += ["--side-correlation", "0.5", "--only", "tie_rod_length", "--json", str(out)]
+    assert main(argv) == 0
+    d = json.loads(out.read_text())
+    assert d["anti_roll_bar"] is False and d["side_correlation"] == 0.5
+    assert d["variables"] == ["left.tie_rod_length", "right.tie_rod_length"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "msg"),
+    [
+        (["--axle", "--method", "form"], "--axle: --method form is not available at axle level"),
+        (["--axle", "--relative"], "--axle: --relative applies to a corner only"),
+        (["macpherson", "--axle"], "--axle and a suspension (macpherson) exclude each other"),
+        (["--no-arb"], "--no-arb needs --axle"),
+        (["--side-correlation", "0.2"], "--side-correlation needs --axle"),
+        (["--axle", "--side-correlation", "1"], r"side_correlation = 1.0 must be a number in"),
+        (["--axle", "--only", "nope"], "--only: no variable 'nope'"),
+    ],
+)
+def test_reliability_axle_errors(argv, msg, capsys):
+    assert main(["reliability", "--travel=0:10:10", *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and msg in err[0]
