@@ -59,10 +59,12 @@ __all__ = [
     "SIDE_CHARACTERISTICS",
     "AxleSensitivity",
     "CornerDesign",
+    "CoupledDesign",
     "axle_gradients",
     "axle_sensitivity_sweep",
     "build_axle_sensitivity_model",
     "corner_design",
+    "coupled_design",
 ]
 
 #: The axle characteristics differentiated over parallel travel (SI: rad).
@@ -86,16 +88,28 @@ def build_axle_sensitivity_model(
 
 @dataclass(frozen=True)
 class CornerDesign:
-    """One corner's design derivatives at fixed travel and bar torque.
+    """One corner's design derivatives at fixed travel and bar torque (its own components).
 
     Attributes:
         x: Features (18,) at the solution; dx: their derivatives (18, n_components).
         dphi: The bar arm angle's (n_components,) [rad per SI] (zero without a bar).
+        sol: The solution's (free coordinates, multipliers) (n_active + m, n_components).
+        grad: d phi / d q over the whole tangent space (nv,) (zero without a bar).
+        kinematics: ``(jw, rot, tr, factors)``: the assembly's kinematic inputs (a batch of
+            one) and the LU factors of its KKT matrix.
     """
 
     x: np.ndarray
     dx: np.ndarray
     dphi: np.ndarray
+    sol: np.ndarray
+    grad: np.ndarray
+    kinematics: tuple = field(repr=False)
+
+    @property
+    def dload(self) -> np.ndarray:
+        """The wheel load's derivatives (n_components,) [N per SI]."""
+        return -self.sol[-1]
 
 
 def corner_design(sm: SuspensionModel, cs: CornerState, tol: ToleranceSpec) -> CornerDesign:
@@ -110,12 +124,13 @@ def corner_design(sm: SuspensionModel, cs: CornerState, tol: ToleranceSpec) -> C
     has_bar = "arb_link" in sm.elements
     ov = {"arb_link": np.array([cs.tau])} if has_bar else None
     eq = cs.eq
-    jw, rot, _, _, aux, sol, _ = design_assembly(
+    jw, rot, tr, _, aux, sol, fac = design_assembly(
         sm, sd, eq.q[None], eq.lam[None], tol, overrides=ov, travel=[eq.travel]
     )
     dx = feature_derivatives(sm, jw, rot, aux, sol, tol)[0]
     x = features(sm, sd, eq.q)
     dphi = np.zeros(len(tol.components))
+    grad = np.zeros(sm.nv)
     if has_bar:
         r = [  # the residual does not depend on the imposed height
             evaluate(
@@ -126,26 +141,34 @@ def corner_design(sm: SuspensionModel, cs: CornerState, tol: ToleranceSpec) -> C
         grad = r[1] - r[0]  # d phi / d q over the whole tangent space (linear in tau)
         na = sm.n_active
         dphi = grad[sm.active] @ sol[0, :na] + grad[sm.parameters] @ tol.site_matrix()
-    return CornerDesign(x, dx, dphi)
+    return CornerDesign(x, dx, dphi, sol[0], grad, (jw, rot, tr, fac))
 
 
-def axle_gradients(
-    am: AxleModel, st: AxleState, atol: AxleToleranceSpec, designs=None
-) -> tuple[dict[str, float], dict[str, np.ndarray]]:
-    """Values [SI] and exact gradients (n_axle_components,) of the side and axle
-    characteristics at an axle state (see the module docstring).
+@dataclass(frozen=True)
+class CoupledDesign:
+    """Both corners' design derivatives at an axle state, coupled through the bar, over the
+    axle's component vector (n columns: the left corner's components, then the right's).
 
-    Args:
-        am: Axle built by :func:`build_axle_sensitivity_model` with ``atol``.
-        st: Its state.
-        atol: The axle tolerances.
-        designs: The corners' :func:`corner_design` at ``st`` (computed if not given).
+    Attributes:
+        corners: The corners' own :class:`CornerDesign`.
+        dtau: The bar torque's derivatives (n,) [N m per SI].
+        dx: Each side's feature derivatives, ``(left, right)``, (18, n) each.
+        dload: Each side's wheel-load derivatives, ``(left, right)``, (n,) each [N per SI].
     """
+
+    corners: tuple[CornerDesign, CornerDesign]
+    dtau: np.ndarray
+    dx: tuple[np.ndarray, np.ndarray]
+    dload: tuple[np.ndarray, np.ndarray]
+
+
+def coupled_design(am: AxleModel, st: AxleState, atol: AxleToleranceSpec) -> CoupledDesign:
+    """The corners' eq. 15 at an axle state and the bar's closure differentiated (the
+    module docstring): the coupled derivatives at fixed wheel travels."""
     tols = (atol.left, atol.right)
-    if designs is None:
-        designs = [
-            corner_design(sm, cs, t) for sm, cs, t in zip(am.corners, st.corners, tols, strict=True)
-        ]
+    designs = tuple(
+        corner_design(sm, cs, t) for sm, cs, t in zip(am.corners, st.corners, tols, strict=True)
+    )
     nl, n = atol.n_left, len(atol.components)
     k = am.bar_rate
     dtau = np.zeros(n)
@@ -153,31 +176,57 @@ def axle_gradients(
         den = 1.0 - k * (st.left.e + st.right.e)
         dtau[:nl] = k * designs[0].dphi / den
         dtau[nl:] = -k * designs[1].dphi / den
+    dxs, dloads = [], []
+    for i, (cs, d) in enumerate(zip(st.corners, designs, strict=True)):
+        cols = slice(0, nl) if i == 0 else slice(nl, n)
+        sgn = 1.0 if i == 0 else -1.0
+        dx = np.zeros((18, n))
+        dx[:, cols] = d.dx
+        dx += sgn * cs.dx_tau[:, None] * dtau[None, :]
+        dl = sgn * cs.b * dtau
+        dl[cols] += d.dload
+        dxs.append(dx)
+        dloads.append(dl)
+    return CoupledDesign(designs, dtau, (dxs[0], dxs[1]), (dloads[0], dloads[1]))
+
+
+def axle_gradients(
+    am: AxleModel, st: AxleState, atol: AxleToleranceSpec, design: CoupledDesign | None = None
+) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+    """Values [SI] and exact gradients (n_axle_components,) of the side and axle
+    characteristics at an axle state (see the module docstring), and of each side's
+    ``wheel_load`` [N] and the ``bar_torque`` [N m].
+
+    Args:
+        am: Axle built by :func:`build_axle_sensitivity_model` with ``atol``.
+        st: Its state.
+        atol: The axle tolerances.
+        design: :func:`coupled_design` at ``st`` (computed if not given).
+    """
+    cd = coupled_design(am, st, atol) if design is None else design
     values: dict[str, float] = {}
     grads: dict[str, np.ndarray] = {}
-    for i, (side, sm, cs, d) in enumerate(zip(SIDES, am.corners, st.corners, designs, strict=True)):
-        dx = np.zeros((18, n))
-        cols = slice(0, nl) if i == 0 else slice(nl, n)
-        dx[:, cols] = d.dx
-        sgn = 1.0 if i == 0 else -1.0
-        dx += sgn * cs.dx_tau[:, None] * dtau[None, :]
+    for i, (side, sm, cs) in enumerate(zip(SIDES, am.corners, st.corners, strict=True)):
+        x = cd.corners[i].x
         ctx = feature_context(sm, sm.create_data())
-        g = geometric_gradients(d.x, ctx)
-        v = geometric_values(d.x, ctx)
+        g = geometric_gradients(x, ctx)
+        v = geometric_values(x, ctx)
         for name in g:
             values[f"{side}.{name}"] = float(v[name])
-            grads[f"{side}.{name}"] = g[name] @ dx
-    for name, fun, a, b in (
-        ("total_toe", cv.total_toe, "toe", "toe"),
-        ("cross_camber", cv.cross, "camber", "camber"),
-        ("cross_caster", cv.cross, "caster", "caster"),
+            grads[f"{side}.{name}"] = g[name] @ cd.dx[i]
+        values[f"{side}.wheel_load"] = cs.load
+        grads[f"{side}.wheel_load"] = cd.dload[i]
+    for name, fun, a in (
+        ("total_toe", cv.total_toe, "toe"),
+        ("cross_camber", cv.cross, "camber"),
+        ("cross_caster", cv.cross, "caster"),
     ):
-        la, rb = f"left.{a}", f"right.{b}"
+        la, rb = f"left.{a}", f"right.{a}"
         if la in values and rb in values:
             values[name] = float(fun(values[la], values[rb]))
             grads[name] = fun(grads[la], grads[rb])
     values["bar_torque"] = st.tau
-    grads["bar_torque"] = dtau
+    grads["bar_torque"] = cd.dtau
     return values, grads
 
 

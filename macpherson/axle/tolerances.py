@@ -19,9 +19,9 @@ limit bands of the axle's alignment specifications.
   distributions (``uniform_ball``, ``rayleigh``) stay independent (a Gaussian copula does
   not couple them).
 * **Axle limits** ``[axle_limits]`` of the tolerance file: two-sided bands about the nominal
-  curve of ``total_toe``, ``cross_camber``, ``cross_caster`` (deg, over parallel travel)
-  (:data:`AXLE_LIMITS`); required for axle reliability (no default: the specification
-  belongs to the vehicle).
+  curve of ``total_toe``, ``cross_camber``, ``cross_caster`` (deg, over parallel travel) and
+  ``roll_steer`` (deg/deg, over the roll event) (:data:`AXLE_LIMITS`); required for axle
+  reliability (no default: the specification belongs to the vehicle).
 """
 
 from __future__ import annotations
@@ -65,14 +65,15 @@ AXLE_LIMITS = {
     "total_toe": ("deg", 1.0 / _DEG, "parallel"),
     "cross_camber": ("deg", 1.0 / _DEG, "parallel"),
     "cross_caster": ("deg", 1.0 / _DEG, "parallel"),
+    "roll_steer": ("deg/deg", 1.0, "roll"),
 }
 _VECTOR = ("uniform_ball", "rayleigh")
 
 
 @dataclass(frozen=True)
 class AxleLimit:
-    """Two-sided band ``+- band`` [rad] about the nominal curve of an axle characteristic
-    (:data:`AXLE_LIMITS`)."""
+    """Two-sided band ``+- band`` [SI: rad, rad/rad for roll steer] about the nominal curve
+    of an axle characteristic (:data:`AXLE_LIMITS`)."""
 
     characteristic: str
     band: float

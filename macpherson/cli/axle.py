@@ -18,7 +18,7 @@ from macpherson.exceptions import ModelError
 from macpherson.output.io import write_csv, write_json
 from macpherson.solve.sweep import travel_grid
 
-__all__ = ["add_axle_parser"]
+__all__ = ["add_axle_parser", "degree_grid"]
 
 #: Axle keys in the terminal table.
 _SHOWN = (
@@ -34,7 +34,7 @@ _SHOWN = (
 )
 
 
-def _degrees(text: str) -> np.ndarray:
+def degree_grid(text: str) -> np.ndarray:
     """argparse type: ``FROM:TO:STEP`` in deg, returned in [rad]."""
     try:
         return np.radians(travel_grid(text) * 1e3)
@@ -78,8 +78,8 @@ def add_axle_parser(sub) -> argparse.ArgumentParser:
     add_travel_args(p)
     p.add_argument(
         "--roll",
-        type=_degrees,
-        default=_degrees("-3:3:0.5"),
+        type=degree_grid,
+        default=degree_grid("-3:3:0.5"),
         metavar="FROM:TO:STEP",
         help="roll angles [deg] of the roll event (default -3:3:0.5)",
     )

@@ -1,8 +1,10 @@
 """``macpherson reliability --axle [AXLE]``: reliability of the axle's alignment
-specifications (total toe, cross camber, cross caster) over parallel travel.
+specifications: total toe, cross camber, cross caster over parallel travel (``--travel``),
+roll steer over the roll event (``--roll``).
 
 MVFO at every position from the exact axle sensitivities (both corners and the anti-roll
-bar, :mod:`macpherson.axle.sensitivity`), both sides' tolerances one random vector
+bar, :mod:`macpherson.axle.sensitivity`, :mod:`macpherson.axle.roll_sensitivity`), both
+sides' tolerances one random vector
 (independent, or correlated by ``--side-correlation`` / the axle file's
 ``side_correlation``), and the first-order model's whole-travel reliability; the JSON has
 the corner command's layout per characteristic.
@@ -30,6 +32,7 @@ def add_axle_reliability_args(p: argparse.ArgumentParser) -> None:
     """The axle options of ``macpherson reliability``: ``--axle [AXLE]``, ``--no-arb``,
     ``--side-correlation RHO``."""
     from macpherson.cli.args import finite_float
+    from macpherson.cli.axle import degree_grid
 
     g = p.add_argument_group("axle (with --axle)")
     g.add_argument(
@@ -43,6 +46,13 @@ def add_axle_reliability_args(p: argparse.ArgumentParser) -> None:
         "macpherson.axle.toml); MVFO",
     )
     g.add_argument("--no-arb", action="store_true", help="with --axle: remove the anti-roll bar")
+    g.add_argument(
+        "--roll",
+        type=degree_grid,
+        default=None,
+        metavar="FROM:TO:STEP",
+        help="with --axle: roll angles [deg] of the roll event for roll steer (default -3:3:0.5)",
+    )
     g.add_argument(
         "--side-correlation",
         type=finite_float,
@@ -74,9 +84,13 @@ def _refuse_corner_options(args: argparse.Namespace) -> None:
 
 def refuse_axle_options(args: argparse.Namespace) -> None:
     """Refuse the axle-only options without ``--axle`` (:class:`ModelError`)."""
-    if args.no_arb or args.side_correlation is not None:
-        flag = "--no-arb" if args.no_arb else "--side-correlation"
-        raise ModelError(f"{flag} needs --axle")
+    for flag, val in (
+        ("--no-arb", args.no_arb),
+        ("--side-correlation", args.side_correlation),
+        ("--roll", args.roll),
+    ):
+        if val is not None and val is not False:
+            raise ModelError(f"{flag} needs --axle")
 
 
 def run_axle_reliability(args: argparse.Namespace) -> dict:
@@ -86,10 +100,14 @@ def run_axle_reliability(args: argparse.Namespace) -> dict:
         ModelError: an option that does not apply to an axle; ToleranceFileError,
             FormatError: as the axle and tolerance files are read.
     """
+    import numpy as np
+
     from macpherson.axle.description import load_axle
     from macpherson.axle.reliability import axle_mvfo, axle_whole_travel_linear
+    from macpherson.axle.roll_sensitivity import roll_steer_sensitivity
     from macpherson.axle.sensitivity import axle_sensitivity_sweep, build_axle_sensitivity_model
     from macpherson.axle.tolerances import AXLE_LIMITS, load_axle_tolerances, select_axle_variables
+    from macpherson.characteristics.registry import unit_key
 
     _refuse_corner_options(args)
     spec = load_axle(args.axle or None)
@@ -98,8 +116,13 @@ def run_axle_reliability(args: argparse.Namespace) -> dict:
     atol = select_axle_variables(atol, only=args.only, exclude=args.exclude)
     mode = "kinematic" if args.kinematic else "compliant"
     am = build_axle_sensitivity_model(spec, atol, mode=mode, bar=not args.no_arb)
-    sens = axle_sensitivity_sweep(am, atol, args.travel)
-    tr = axle_mvfo(sens)
+    limited = {lim.characteristic for lim in atol.axle_limits}
+    sweeps = []
+    if limited - {"roll_steer"}:
+        sweeps.append(axle_sensitivity_sweep(am, atol, args.travel))
+    roll = np.radians(np.arange(-3.0, 3.0 + 1e-9, 0.5)) if args.roll is None else args.roll
+    if "roll_steer" in limited:
+        sweeps.append(roll_steer_sensitivity(am, atol, roll))
     out: dict = {
         "kind": "axle",
         "axle": spec.path,
@@ -109,51 +132,60 @@ def run_axle_reliability(args: argparse.Namespace) -> dict:
         "side_correlation": atol.side_correlation,
         "relative": False,
         "travel_mm": (args.travel * 1e3).tolist(),
+        "roll_deg": (roll * _DEG).tolist(),
         "methods": ["mvfo"],
         "variables": list(atol.names),
     }
-    whole = axle_whole_travel_linear(sens, tr, seed=args.seed)
-    for name, t in tr.items():
-        unit, f, _ = AXLE_LIMITS[name]
-        imp = {
-            atol.variables[i].name: float(t.importance[t.min_index, i])
-            for i in range(len(atol.variables))
-        }
-        out[name] = {
-            f"band_{unit}": t.band * f,
-            f"nominal_{unit}": (t.nominal * f).tolist(),
-            "reliability_mvfo": t.reliability.tolist(),
-            "ppm_mvfo": t.ppm.tolist(),
-            "cpk_mvfo": t.cpk.tolist(),
-            "min_mvfo": {
-                "value": t.min_value,
-                "ppm": float(t.ppm[t.min_index]),
-                "cpk": float(t.cpk[t.min_index]),
-                "travel_mm": t.min_travel * 1e3,
-            },
-            f"std_mvfo_{unit}": (t.std * f).tolist(),
-            "importance_mvfo": imp,
-        }
-        e = whole[name]
-        out[name]["whole_travel_linear"] = {
-            "value": e.reliability,
-            "ci": list(e.ci),
-            "ppm": e.ppm,
-            "ppm_ci": list(e.ppm_ci),
-            "samples": e.n_samples,
-        }
+    for sens in sweeps:
+        tr = axle_mvfo(sens)
+        whole = axle_whole_travel_linear(sens, tr, seed=args.seed)
+        at, af = ("roll_deg", _DEG) if sens.event == "roll" else ("travel_mm", 1e3)
+        for name, t in tr.items():
+            unit, f, _ = AXLE_LIMITS[name]
+            u = unit_key(unit)
+            imp = {
+                atol.variables[i].name: float(t.importance[t.min_index, i])
+                for i in range(len(atol.variables))
+            }
+            out[name] = {
+                "event": sens.event,
+                f"band_{u}": t.band * f,
+                at: (t.travel * af).tolist(),
+                f"nominal_{u}": (t.nominal * f).tolist(),
+                "reliability_mvfo": t.reliability.tolist(),
+                "ppm_mvfo": t.ppm.tolist(),
+                "cpk_mvfo": t.cpk.tolist(),
+                "min_mvfo": {
+                    "value": t.min_value,
+                    "ppm": float(t.ppm[t.min_index]),
+                    "cpk": float(t.cpk[t.min_index]),
+                    at: t.min_travel * af,
+                },
+                f"std_mvfo_{u}": (t.std * f).tolist(),
+                "importance_mvfo": imp,
+            }
+            e = whole[name]
+            out[name]["whole_travel_linear"] = {
+                "value": e.reliability,
+                "ci": list(e.ci),
+                "ppm": e.ppm,
+                "ppm_ci": list(e.ppm_ci),
+                "samples": e.n_samples,
+            }
     return out
 
 
 def cmd_axle_reliability(args: argparse.Namespace) -> int:
     """The command with ``--axle``: run, write ``--json``, print the summary."""
     from macpherson.axle.tolerances import AXLE_LIMITS
+    from macpherson.characteristics.registry import unit_key
 
     out = run_axle_reliability(args)
     if args.json is not None:
         write_json(args.json, out)
     print(
-        f"# axle reliability over {len(out['travel_mm'])} positions (parallel travel), "
+        f"# axle reliability over {len(out['travel_mm'])} positions (parallel travel) and "
+        f"{len(out['roll_deg'])} roll angles (roll steer), "
         f"{out['mode']} mode, {'with' if out['anti_roll_bar'] else 'without'} anti-roll bar, "
         f"side correlation {out['side_correlation']:g}; method: mvfo"
     )
@@ -163,9 +195,10 @@ def cmd_axle_reliability(args: argparse.Namespace) -> int:
         d = out[name]
         m = d["min_mvfo"]
         w = d["whole_travel_linear"]
+        where = f"{m['roll_deg']:+.1f} deg roll" if "roll_deg" in m else f"{m['travel_mm']:+.0f} mm"
         print(
-            f"{name:>13}: band +-{d['band_' + unit]:.3g} {unit}; MVFO min {m['value']:.4f} at "
-            f"{m['travel_mm']:+.0f} mm; whole travel (first-order model, {w['samples']} "
+            f"{name:>13}: band +-{d['band_' + unit_key(unit)]:.3g} {unit}; MVFO min "
+            f"{m['value']:.4f} at {where}; whole range (first-order model, {w['samples']} "
             f"samples) {w['value']:.4f}"
         )
         top = sorted(d["importance_mvfo"].items(), key=lambda kv: -kv[1])[:3]

@@ -84,14 +84,23 @@ class ArbLinkModel:
     branch: float
 
 
+def _atan2(y, x):
+    """``atan2`` that keeps the complex step's derivative (the angle's derivative
+    ``(x dy - y dx) / (x^2 + y^2)`` in the imaginary part; real inputs as ``np.arctan2``)."""
+    if not (np.iscomplexobj(y) or np.iscomplexobj(x)):
+        return np.arctan2(y, x)
+    xr, yr = np.real(x), np.real(y)
+    return np.arctan2(yr, xr) + 1j * (xr * np.imag(y) - yr * np.imag(x)) / (xr**2 + yr**2)
+
+
 def _geometry(p, centre, e1, e2, radius, length, branch):
     d = p - centre
     d1 = (d * e1).sum(axis=-1)
     d2 = (d * e2).sum(axis=-1)
     big_k = (radius**2 + (d * d).sum(axis=-1) - length**2) / (2.0 * radius)
-    rho = np.hypot(d1, d2)
+    rho = np.sqrt(d1 * d1 + d2 * d2)
     with np.errstate(invalid="ignore"):  # the link cannot reach the circle: NaN
-        phi = np.arctan2(d2, d1) + branch * np.arccos(big_k / rho)
+        phi = _atan2(d2, d1) + branch * np.arccos(big_k / rho)
     c, s = np.cos(phi)[..., None], np.sin(phi)[..., None]
     r = np.asarray(radius, float)[..., None]
     a = centre + r * (c * e1 + s * e2)
@@ -196,7 +205,8 @@ class ArbLinks(ElementKind):
         tau = ws.overrides.get(self.kind)
         if tau is None:
             return None
-        tau = np.asarray(tau, float).reshape(self.n)
+        tau = np.asarray(tau)  # real, or complex for the complex step
+        tau = tau.astype(complex if np.iscomplexobj(tau) else float).reshape(self.n)
         _, g, h = self.angles(ws.p)
         ws.he[..., self.p, :] -= tau[:, None] * g
         return ArbLinkData(tau, h)

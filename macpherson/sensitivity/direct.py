@@ -56,6 +56,7 @@ __all__ = [
     "check_sites",
     "design_assembly",
     "design_inputs",
+    "input_directions",
     "feature_derivatives",
     "feature_sensitivities",
     "design_rhs",
@@ -401,6 +402,17 @@ def _input_directions(
     drot = np.einsum("bjik,bjkl->bjil", -np.einsum("ijk,bnk->bnij", _EPS3, om), rot)
     dtr = v[..., :3] + np.cross(om, tr, axis=-1)
     return djw, drot, dtr
+
+
+def input_directions(
+    sm: SuspensionModel, jw: np.ndarray, rot: np.ndarray, tr: np.ndarray, u: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Directional derivatives ``(djw, drot, dtr)`` of the batched assembly's kinematic
+    inputs (:func:`~macpherson.solve.assembly.gather`, leading axis B) along tangent
+    directions ``u`` (B, nv) of the coordinates (every coordinate, parameter joints
+    included): for complex-step derivatives along any direction (e.g. the axle's roll
+    steer, :mod:`macpherson.axle.roll_sensitivity`)."""
+    return _input_directions(sm, jw, rot, tr, u)
 
 
 _EPS3 = np.zeros((3, 3, 3))

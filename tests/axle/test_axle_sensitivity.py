@@ -28,6 +28,9 @@ NAMES = (
     "total_toe",
     "cross_camber",
     "cross_caster",
+    "left.wheel_load",
+    "right.wheel_load",
+    "bar_torque",
 )
 #: Components checked: kinematic (a length, a lateral position, a clearance) and stiffness.
 CHECKED = ("tie_rod_length", "lower_arm_Fy", "ball_B_clearance[z]", "bush_A_radial")
@@ -79,7 +82,7 @@ def test_axle_sensitivities_against_central_differences(spec, atol, mode, bar):
     for col, fd in _fd_columns(am, atol).items():
         for n in NAMES:
             exact = sens.gradient[n][0, col]
-            scale = np.max(np.abs(sens.gradient[n][0]))
+            scale = max(np.max(np.abs(sens.gradient[n][0])), 1e-9)  # bar_torque: 0 without bar
             assert abs(exact - fd[n]) <= 1e-6 * scale, (mode, bar, n, col, exact, fd[n])
     # the other side's variables: zero without the bar's compliant coupling
     for side, other in (("left", slice(nl, None)), ("right", slice(0, nl))):

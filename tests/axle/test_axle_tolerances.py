@@ -38,7 +38,12 @@ def test_each_side_has_the_corner_file_prefixed(atol):
     assert atol.is_independent
     assert np.array_equal(atol.correlation_matrix(), np.eye(len(atol.components)))
     lim = {a.characteristic: a.band_file for a in atol.axle_limits}
-    assert lim == {"total_toe": 0.3, "cross_camber": 0.15, "cross_caster": 0.15}
+    assert lim == {
+        "total_toe": 0.3,
+        "cross_camber": 0.15,
+        "cross_caster": 0.15,
+        "roll_steer": 0.005,
+    }
     assert atol.axle_limit("total_toe").band == pytest.approx(math.radians(0.3))
 
 
@@ -82,6 +87,10 @@ def test_axle_limits_errors():
         ({"total_tow": {"band": 0.2}}, r"unknown axle characteristic 'total_tow'.*total_toe"),
         ({"total_toe": {"band": -1.0}}, r"total_toe: band = -1\.0 must be positive"),
         ({"total_toe": {"band": 0.2, "unit": "rad"}}, r"total_toe: unit = 'rad', expected 'deg'"),
+        (
+            {"roll_steer": {"band": 0.01, "unit": "deg"}},
+            r"roll_steer: unit = 'deg', expected 'deg/deg'",
+        ),
         ({"total_toe": 0.2}, r"total_toe needs \{ band = \.\.\."),
         ({"total_toe": {"band": 0.2, "width": 1}}, r"width"),
         ([1, 2], r"\[axle_limits\] must be a table"),

@@ -11,12 +11,17 @@ from macpherson.cli.main import main
 
 def test_reliability_axle_json(tmp_path, capsys):
     out = tmp_path / "axle.json"
-    argv = ["reliability", "--axle", "--travel=-20:20:20", "--kinematic", "--json", str(out)]
+    argv = ["reliability", "--axle", "--travel=-20:20:20", "--roll=0:2:2", "--kinematic"]
+    argv += ["--only", "tie_rod_length,lower_arm_Fy,cyl_D_conical_clearance", "--json", str(out)]
     assert main(argv) == 0
     d = json.loads(out.read_text())
     assert d["kind"] == "axle" and d["mode"] == "kinematic" and d["anti_roll_bar"] is True
     assert d["travel_mm"] == [-20.0, 0.0, 20.0]
     assert d["variables"][0].startswith("left.") and d["variables"][-1].startswith("right.")
+    assert d["roll_deg"] == [0.0, 2.0]
+    r = d["roll_steer"]
+    assert r["event"] == "roll" and r["roll_deg"] == [0.0, 2.0] and r["band_deg_per_deg"] == 0.005
+    assert len(r["std_mvfo_deg_per_deg"]) == 2 and "roll_deg" in r["min_mvfo"]
     for name in ("total_toe", "cross_camber", "cross_caster"):
         e = d[name]
         assert e["band_deg"] > 0
@@ -27,11 +32,12 @@ def test_reliability_axle_json(tmp_path, capsys):
         assert 0.0 <= e["whole_travel_linear"]["value"] <= 1.0
     text = capsys.readouterr().out
     assert "total_toe: band +-0.3 deg; MVFO min" in text
+    assert "roll_steer: band +-0.005 deg/deg; MVFO min" in text
 
 
 def test_reliability_axle_options(tmp_path):
     out = tmp_path / "a.json"
-    argv = ["reliability", "--axle", "--travel=0:10:10", "--kinematic", "--no-arb"]
+    argv = ["reliability", "--axle", "--travel=0:10:10", "--roll=0:1:1", "--kinematic", "--no-arb"]
     argv += ["--side-correlation", "0.5", "--only", "tie_rod_length", "--json", str(out)]
     assert main(argv) == 0
     d = json.loads(out.read_text())
@@ -47,6 +53,7 @@ def test_reliability_axle_options(tmp_path):
         (["macpherson", "--axle"], "--axle and a suspension (macpherson) exclude each other"),
         (["--no-arb"], "--no-arb needs --axle"),
         (["--side-correlation", "0.2"], "--side-correlation needs --axle"),
+        (["--roll=0:1:1"], "--roll needs --axle"),
         (["--axle", "--side-correlation", "1"], r"side_correlation = 1.0 must be a number in"),
         (["--axle", "--only", "nope"], "--only: no variable 'nope'"),
     ],
