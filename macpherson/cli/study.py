@@ -23,6 +23,7 @@ from macpherson.cli.args import (
     print_warnings,
     sampling_from_args,
 )
+from macpherson.cli.axle_reliability import add_axle_reliability_args, refuse_axle_options
 from macpherson.cli.tables import print_table
 from macpherson.exceptions import ModelError
 from macpherson.output.paper import TARGET
@@ -77,10 +78,26 @@ def add_study_parser(sub) -> argparse.ArgumentParser:
         help="vehicle parameters for the K&C summary (default: <stem>.vehicle.toml "
         "beside the suspension file, else generic values)",
     )
+    add_axle_reliability_args(p)
     add_quiet_arg(p)
     add_strict_arg(p)
     p.set_defaults(func=_cmd_study)
     return p
+
+
+def _axle_inputs(args: argparse.Namespace):
+    """With ``--axle``: the axle and both sides' tolerances (the axle file's tolerance file),
+    read and checked (``[axle_limits]`` required); without it, the axle options refused."""
+    if args.axle is None:
+        refuse_axle_options(args)
+        return None
+    from macpherson.axle.description import load_axle
+    from macpherson.axle.tolerances import load_axle_tolerances
+
+    spec = load_axle(args.axle or None)
+    atol = load_axle_tolerances(spec, side_correlation=args.side_correlation)
+    atol.require_axle_limits()
+    return spec, atol
 
 
 def _cmd_study(args: argparse.Namespace) -> int:
@@ -90,6 +107,7 @@ def _cmd_study(args: argparse.Namespace) -> int:
 
     if args.kinematic:
         raise ModelError("the study runs both modes itself; drop --kinematic")
+    axle = _axle_inputs(args)  # checked before the long run
     susp = load_suspension_args(args)
     opts = StudyOptions(
         travel=args.travel,
@@ -110,13 +128,26 @@ def _cmd_study(args: argparse.Namespace) -> int:
     res = run_study(susp, args.tolerances, options=opts, vehicle=args.vehicle)
     for mode, sw in res.sweeps.items():
         print_warnings("study", [f"{mode} sweep: {w}" for w in sw.warnings])
+    axle_study = None
+    if axle is not None:
+        from macpherson.axle.study import run_axle_study
+
+        if not args.quiet:
+            print("[axle] the axle specifications over travel and roll, both modes")
+        axle_study = run_axle_study(*axle, args.travel, roll=args.roll, bar=not args.no_arb)
     if not args.quiet:
         print(f"[7/7] writing the report to {args.out}/")
-    write_report(res, args.out, viewer=not args.no_viewer)
+    write_report(res, args.out, viewer=not args.no_viewer, axle=axle_study)
     beside = " (ours beside the paper's)" if res.tolerances.paper_reference else ""
     print(f"\n{table_title(res, 4)}{beside}:")
     print_table(t4_head(res), table4(res))
     print(f"\n{table_title(res, 5)}{beside}:")
     print_table(t5_head(res), table5(res))
+    if axle_study is not None:
+        from macpherson.axle.study import axle_table
+        from macpherson.output.axle_report import AXLE_TITLE
+
+        print(f"\n{AXLE_TITLE}:")
+        print_table(*axle_table(axle_study))
     print(f"\n# report: {args.out}/report.html ({time.perf_counter() - t0:.1f} s)")
     return 0

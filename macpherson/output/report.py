@@ -13,7 +13,15 @@ import html
 from pathlib import Path
 
 from macpherson.analysis.study import StudyResult
+from macpherson.axle.study import axle_summary
 from macpherson.characteristics.registry import CHARACTERISTICS, column_key
+from macpherson.output.axle_report import (
+    AXLE_FIGURE,
+    AXLE_JSON,
+    axle_html,
+    axle_markdown,
+    fig_axle,
+)
 from macpherson.output.figures import figures
 from macpherson.output.io import (
     check_replaced_dir,
@@ -48,6 +56,7 @@ __all__ = [
     "write_report",
     "check_report_dir",
     "ARTEFACTS",
+    "AXLE_ARTEFACTS",
     "GHOST_SCALE",
     # the tables and tolerance files the report is made of, by their usual names here
     "table4",
@@ -76,6 +85,8 @@ ARTEFACTS = (
     "viewer.html",
     *TOLERANCE_FILES.values(),
 )
+#: Files of the axle section (``write_report(..., axle=...)``).
+AXLE_ARTEFACTS = (AXLE_JSON, AXLE_FIGURE)
 
 
 def check_report_dir(out_dir: str | Path) -> Path:
@@ -92,7 +103,9 @@ def check_report_dir(out_dir: str | Path) -> Path:
     return check_replaced_dir(out_dir, ARTEFACTS.__contains__, what="report")
 
 
-def write_report(r: StudyResult, out_dir: str | Path, *, viewer: bool = True) -> list[Path]:
+def write_report(
+    r: StudyResult, out_dir: str | Path, *, viewer: bool = True, axle=None
+) -> list[Path]:
     """Write every artefact of the study into ``out_dir``, replacing the folder whole.
 
     The files are written into a temporary folder beside ``out_dir`` (``.<name>.*.new``), which
@@ -104,6 +117,8 @@ def write_report(r: StudyResult, out_dir: str | Path, *, viewer: bool = True) ->
         r: The study.
         out_dir: Report folder (made, or replaced; see :func:`check_report_dir`).
         viewer: Also write the static 3-D viewer ``viewer.html``.
+        axle: An :class:`~macpherson.axle.study.AxleStudy`: the report gets its axle section
+            (:mod:`macpherson.output.axle_report`: a table, ``fig_axle.png``, ``axle.json``).
 
     Returns:
         The paths written, under ``out_dir`` as given.
@@ -114,16 +129,21 @@ def write_report(r: StudyResult, out_dir: str | Path, *, viewer: bool = True) ->
     """
     return write_dir_whole(
         out_dir,
-        lambda tmp: _write_set(r, tmp, viewer=viewer),
-        ARTEFACTS.__contains__,
+        lambda tmp: _write_set(r, tmp, viewer=viewer, axle=axle),
+        (*ARTEFACTS, *AXLE_ARTEFACTS).__contains__,
         what="report",
     )
 
 
-def _write_set(r: StudyResult, out: Path, *, viewer: bool) -> list[Path]:
+def _write_set(r: StudyResult, out: Path, *, viewer: bool, axle=None) -> list[Path]:
     """Write every artefact of the study into the (new, empty) folder ``out``."""
     written = []
     figs = figures(r)
+    extra_md = extra_html = ""
+    if axle is not None:
+        figs[AXLE_FIGURE] = fig_axle(axle)
+        written.append(write_json(out / AXLE_JSON, axle_summary(axle)))
+        extra_md, extra_html = axle_markdown(axle), axle_html(axle)
     for name, data in figs.items():
         written.append(write_text_atomic(out / name, data))
     written.append(write_json(out / "study.json", study_summary(r)))
@@ -172,8 +192,13 @@ def _write_set(r: StudyResult, out: Path, *, viewer: bool) -> list[Path]:
         written.append(_write_viewer(r, out / "viewer.html"))
     t4, t5 = table4(r), table5(r)
     md = _markdown(r, t4, t5)
+    if extra_md:  # the axle section, before the figures
+        md = md.replace("## Figures\n", extra_md + "\n## Figures\n", 1)
     written.append(write_text_atomic(out / "report.md", md))
-    written.append(write_text_atomic(out / "report.html", _html(r, t4, t5, figs)))
+    page = _html(r, t4, t5, figs)
+    if extra_html:
+        page = page.replace("<h2>Figures</h2>", extra_html + "<h2>Figures</h2>", 1)
+    written.append(write_text_atomic(out / "report.html", page))
     return written
 
 

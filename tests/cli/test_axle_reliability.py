@@ -62,3 +62,18 @@ def test_reliability_axle_errors(argv, msg, capsys):
     assert main(["reliability", "--travel=0:10:10", *argv]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and msg in err[0]
+
+
+@pytest.mark.parametrize(
+    ("argv", "msg"),
+    [
+        (["--no-arb"], "--no-arb needs --axle"),
+        (["--axle", "--side-correlation", "2"], "side_correlation = 2.0 must be a number in"),
+    ],
+)
+def test_study_axle_options_are_checked_first(argv, msg, capsys, tmp_path):
+    out = tmp_path / "s"
+    assert main(["study", "--travel=0:10:10", "--out", str(out), *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and msg in err[0]
+    assert not out.exists()
