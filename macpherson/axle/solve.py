@@ -177,6 +177,15 @@ def solve_corner(
     )
 
 
+def _with_params(q: np.ndarray, design_q: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """``q`` with the parameter coordinates ``idx`` of ``design_q``."""
+    if not idx.size:
+        return q
+    q = np.array(q, float)
+    q[idx] = design_q[idx]
+    return q
+
+
 def _predict(sm: SuspensionModel, st: CornerState, ds: float, dtau: float):
     na = sm.n_active
     step = st.d_travel * ds + st.d_tau * dtau
@@ -239,7 +248,9 @@ class AxleSolver:
         designs: A perturbed design of each corner, ``((q, rates) left, (q, rates) right)``:
             its configuration with the parameter coordinates set (the start) and its bushing
             rates or None (:meth:`macpherson.sensitivity.perturbed.DesignMap.apply`); travel
-            stays measured from the nominal design heights.
+            stays measured from the nominal design heights. A start predicted from a state
+            (``last``, e.g. the nominal design's at that position) takes the design's
+            parameter coordinates.
     """
 
     def __init__(
@@ -247,6 +258,19 @@ class AxleSolver:
     ) -> None:
         self.am = am
         self.designs = designs
+        # the parameter coordinates of each corner: a design's values replace a predicted
+        # start's (a start predicted from another design's state, e.g. the nominal one)
+        self._params = tuple(
+            np.array(
+                [
+                    sm.model.joints[j].idx_q
+                    for j, name in enumerate(sm.model.names)
+                    if name.startswith("param:")
+                ],
+                int,
+            )
+            for sm in am.corners
+        )
         self.data = (am.left.create_data(), am.right.create_data())
         self.z0 = tuple(
             wheel_centre_height(sm, sd, sm.q0) for sm, sd in zip(am.corners, self.data, strict=True)
@@ -260,6 +284,10 @@ class AxleSolver:
         if self.am.rack is not None:
             racks = tuple((iq, f * rack) for iq, f in self.am.rack)
         designs = self.designs or ((None, None), (None, None))
+        starts = tuple(
+            st if st is None or dq is None else (_with_params(st[0], dq, ip), st[1])
+            for st, (dq, _), ip in zip(starts, designs, self._params, strict=True)
+        )
         return tuple(
             solve_corner(
                 sm,

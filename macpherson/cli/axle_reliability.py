@@ -69,9 +69,9 @@ def _refuse_corner_options(args: argparse.Namespace) -> None:
             f"--axle and a suspension ({args.urdf}) exclude each other: the axle file names "
             "its corners"
         )
-    if args.method != "mvfo":
+    if args.method not in ("mvfo", "mc"):
         raise ModelError(
-            f"--axle: --method {args.method} is not available at axle level (valid: mvfo)"
+            f"--axle: --method {args.method} is not available at axle level (valid: mvfo, mc)"
         )
     for flag, val in (
         ("--relative", args.relative),
@@ -136,6 +136,7 @@ def run_axle_reliability(args: argparse.Namespace) -> dict:
         "methods": ["mvfo"],
         "variables": list(atol.names),
     }
+    limits: dict = {}
     for sens in sweeps:
         tr = axle_mvfo(sens)
         whole = axle_whole_travel_linear(sens, tr, seed=args.seed)
@@ -172,7 +173,46 @@ def run_axle_reliability(args: argparse.Namespace) -> dict:
                 "ppm_ci": list(e.ppm_ci),
                 "samples": e.n_samples,
             }
+            limits[name] = t
+    if args.method == "mc":
+        out["methods"] = ["mc", "mvfo"]
+        _monte_carlo(out, args, spec, atol, mode, not args.no_arb, limits)
     return out
+
+
+def _monte_carlo(out: dict, args, spec, atol, mode: str, bar: bool, tr: dict) -> None:
+    """Monte Carlo on the full nonlinear axle at each characteristic's worst MVFO point."""
+    from macpherson.axle.monte_carlo import axle_monte_carlo_at
+    from macpherson.axle.tolerances import AXLE_LIMITS
+    from macpherson.cli.args import sampling_from_args
+
+    limits = {}
+    for name, t in tr.items():
+        i = t.min_index
+        limits[name] = ([float(t.travel[i])], t.nominal[[i]] - t.band, t.nominal[[i]] + t.band)
+    mc = axle_monte_carlo_at(
+        spec,
+        atol,
+        limits,
+        mode=mode,
+        bar=bar,
+        options=sampling_from_args(args, n_samples=args.samples, seed=args.seed),
+    )
+    for name, ests in mc.items():
+        at, af = ("roll_deg", _DEG) if AXLE_LIMITS[name][2] == "roll" else ("travel_mm", 1e3)
+        e = ests[0]
+        entry = {
+            at: e.travel * af,
+            "value": e.reliability,
+            "ppm": e.ppm,
+            "ci": list(e.ci),
+            "ppm_ci": list(e.ppm_ci),
+            "samples": e.n_samples,
+            "failed_samples": e.failed_samples,
+            "design": args.design,
+        }
+        out[name]["reliability_mc"] = entry
+        out[name]["min_mc"] = entry
 
 
 def cmd_axle_reliability(args: argparse.Namespace) -> int:
@@ -187,7 +227,7 @@ def cmd_axle_reliability(args: argparse.Namespace) -> int:
         f"# axle reliability over {len(out['travel_mm'])} positions (parallel travel) and "
         f"{len(out['roll_deg'])} roll angles (roll steer), "
         f"{out['mode']} mode, {'with' if out['anti_roll_bar'] else 'without'} anti-roll bar, "
-        f"side correlation {out['side_correlation']:g}; method: mvfo"
+        f"side correlation {out['side_correlation']:g}; methods: {', '.join(out['methods'])}"
     )
     for name, (unit, _, _) in AXLE_LIMITS.items():
         if name not in out:
@@ -201,6 +241,13 @@ def cmd_axle_reliability(args: argparse.Namespace) -> int:
             f"{m['value']:.4f} at {where}; whole range (first-order model, {w['samples']} "
             f"samples) {w['value']:.4f}"
         )
+        if "min_mc" in d:
+            c = d["min_mc"]
+            flag = f" ({c['failed_samples']} did not assemble)" if c["failed_samples"] else ""
+            print(
+                f"               nonlinear Monte Carlo ({c['samples']} samples) at the MVFO "
+                f"minimum: {c['value']:.4f} [{c['ci'][0]:.4f}, {c['ci'][1]:.4f}]{flag}"
+            )
         top = sorted(d["importance_mvfo"].items(), key=lambda kv: -kv[1])[:3]
         print(
             "               top tolerances at the minimum: "

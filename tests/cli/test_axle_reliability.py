@@ -45,6 +45,20 @@ def test_reliability_axle_options(tmp_path):
     assert d["variables"] == ["left.tie_rod_length", "right.tie_rod_length"]
 
 
+def test_reliability_axle_monte_carlo(tmp_path):
+    out = tmp_path / "mc.json"
+    argv = ["reliability", "--axle", "--travel=0:10:10", "--roll=0:1:1", "--kinematic"]
+    argv += ["--no-arb", "--only", "tie_rod_length", "--method", "mc", "--samples", "8"]
+    argv += ["--workers", "1", "--quiet", "--json", str(out)]
+    assert main(argv) == 0
+    d = json.loads(out.read_text())
+    assert d["methods"] == ["mc", "mvfo"]
+    e = d["total_toe"]["min_mc"]
+    assert e["travel_mm"] == d["total_toe"]["min_mvfo"]["travel_mm"] and e["samples"] == 8
+    assert 0.0 <= e["value"] <= 1.0 and len(e["ci"]) == 2
+    assert "roll_deg" in d["roll_steer"]["min_mc"]
+
+
 @pytest.mark.parametrize(
     ("argv", "msg"),
     [
