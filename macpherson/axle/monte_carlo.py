@@ -68,11 +68,11 @@ def axle_context(
     }
 
 
-def axle_state_values(ctx: dict, st: AxleState) -> dict[str, float]:
-    """Total toe, cross camber and cross caster [rad] at an axle state."""
-    am = ctx["am"]
+def axle_state_values(am, st: AxleState, contexts) -> dict[str, float]:
+    """Total toe, cross camber and cross caster [rad] at an axle state (``contexts``: each
+    corner's :func:`~macpherson.characteristics.features.feature_context`)."""
     side = []
-    for sm, cs, fc in zip(am.corners, st.corners, ctx["features"], strict=True):
+    for sm, cs, fc in zip(am.corners, st.corners, contexts, strict=True):
         v = geometric_values(features(sm, sm.create_data(), cs.eq.q), fc)
         side.append({k: float(v[k]) for k in ("toe", "camber", "caster") if k in v})
     lv, rv = side
@@ -104,7 +104,7 @@ def axle_mc_chunk(ctx: dict, seed, n: int, names: tuple[str, ...], tolerances) -
         for j, s in enumerate(pos):
             try:
                 solver.last = ctx["nominal"][j]  # start: the nominal state there
-                v = axle_state_values(ctx, solver.solve(s, s))
+                v = axle_state_values(am, solver.solve(s, s), ctx["features"])
             except (AssemblyError, ConvergenceError):
                 failed[i, j] = True
                 continue

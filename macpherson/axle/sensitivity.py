@@ -112,9 +112,12 @@ class CornerDesign:
         return -self.sol[-1]
 
 
-def corner_design(sm: SuspensionModel, cs: CornerState, tol: ToleranceSpec) -> CornerDesign:
+def corner_design(
+    sm: SuspensionModel, cs: CornerState, tol: ToleranceSpec, *, rates=None
+) -> CornerDesign:
     """Eq. 15 of one corner of the axle at its state ``cs`` (bar torque ``cs.tau`` as the
-    drop link's input): features and arm angle and their design derivatives.
+    drop link's input): features and arm angle and their design derivatives (``rates``:
+    the bushing rates of a perturbed design, as the state was solved with).
 
     Raises:
         ModelError: the corner was not built with ``tol``'s parameter sites.
@@ -125,7 +128,7 @@ def corner_design(sm: SuspensionModel, cs: CornerState, tol: ToleranceSpec) -> C
     ov = {"arb_link": np.array([cs.tau])} if has_bar else None
     eq = cs.eq
     jw, rot, tr, _, aux, sol, fac = design_assembly(
-        sm, sd, eq.q[None], eq.lam[None], tol, overrides=ov, travel=[eq.travel]
+        sm, sd, eq.q[None], eq.lam[None], tol, rates=rates, overrides=ov, travel=[eq.travel]
     )
     dx = feature_derivatives(sm, jw, rot, aux, sol, tol)[0]
     x = features(sm, sd, eq.q)
@@ -162,12 +165,16 @@ class CoupledDesign:
     dload: tuple[np.ndarray, np.ndarray]
 
 
-def coupled_design(am: AxleModel, st: AxleState, atol: AxleToleranceSpec) -> CoupledDesign:
+def coupled_design(
+    am: AxleModel, st: AxleState, atol: AxleToleranceSpec, *, rates=(None, None)
+) -> CoupledDesign:
     """The corners' eq. 15 at an axle state and the bar's closure differentiated (the
-    module docstring): the coupled derivatives at fixed wheel travels."""
+    module docstring): the coupled derivatives at fixed wheel travels (``rates``: each
+    corner's bushing rates of a perturbed design, or None)."""
     tols = (atol.left, atol.right)
     designs = tuple(
-        corner_design(sm, cs, t) for sm, cs, t in zip(am.corners, st.corners, tols, strict=True)
+        corner_design(sm, cs, t, rates=r)
+        for sm, cs, t, r in zip(am.corners, st.corners, tols, rates, strict=True)
     )
     nl, n = atol.n_left, len(atol.components)
     k = am.bar_rate

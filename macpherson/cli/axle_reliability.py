@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from macpherson.exceptions import ModelError
+from macpherson.exceptions import AssemblyError, ConvergenceError, ModelError
 from macpherson.output.io import write_json
 
 __all__ = [
@@ -26,6 +26,9 @@ __all__ = [
 ]
 
 _DEG = 180.0 / math.pi
+#: FORM is not run where MVFO's reliability index exceeds this (R = 1 to double precision;
+#: the design point would lie far outside any assembling design).
+_BETA_SKIP = 8.0
 
 
 def add_axle_reliability_args(p: argparse.ArgumentParser) -> None:
@@ -69,9 +72,9 @@ def _refuse_corner_options(args: argparse.Namespace) -> None:
             f"--axle and a suspension ({args.urdf}) exclude each other: the axle file names "
             "its corners"
         )
-    if args.method not in ("mvfo", "mc"):
+    if args.method not in ("mvfo", "form", "mc"):
         raise ModelError(
-            f"--axle: --method {args.method} is not available at axle level (valid: mvfo, mc)"
+            f"--axle: --method {args.method} is not available at axle level (valid: mvfo, form, mc)"
         )
     for flag, val in (
         ("--relative", args.relative),
@@ -177,7 +180,50 @@ def run_axle_reliability(args: argparse.Namespace) -> dict:
     if args.method == "mc":
         out["methods"] = ["mc", "mvfo"]
         _monte_carlo(out, args, spec, atol, mode, not args.no_arb, limits)
+    if args.method == "form":
+        out["methods"] = ["form", "mvfo"]
+        _form(out, am, atol, limits)
     return out
+
+
+def _form(out: dict, am, atol, tr: dict) -> None:
+    """FORM on the full nonlinear axle at each parallel-travel characteristic's worst MVFO
+    position (roll steer: not available)."""
+    from macpherson.analysis.position_reliability import form_at
+    from macpherson.axle.position_model import NAMES, AxlePositionModel
+
+    models: dict[float, AxlePositionModel] = {}
+    for name, t in tr.items():
+        if name not in NAMES:
+            continue
+        s = float(t.travel[t.min_index])
+        pm = models.setdefault(s, AxlePositionModel(am, atol, s))
+        nom = float(t.nominal[t.min_index])
+        beta = min(float(t.beta_lower[t.min_index]), float(t.beta_upper[t.min_index]))
+        if beta > _BETA_SKIP:  # the design point would be thousands of sigma out: no tail
+            entry = {"travel_mm": s * 1e3, "value": 1.0, "ppm": 0.0, "converged": True}
+            entry.update(calls=0, note=f"not run: MVFO beta {beta:.3g} > {_BETA_SKIP:g}")
+            out[name]["reliability_form"] = out[name]["min_form"] = entry
+            continue
+        try:
+            e = form_at(pm, name, nom - t.band, nom + t.band)[0]
+        except (AssemblyError, ConvergenceError) as exc:  # a design point out of reach
+            entry = {"travel_mm": s * 1e3, "value": None, "ppm": None, "converged": False}
+            entry["error"] = str(exc)
+            out[name]["reliability_form"] = out[name]["min_form"] = entry
+            continue
+        entry = {
+            "travel_mm": s * 1e3,
+            "value": e.reliability,
+            "ppm": e.ppm,
+            "converged": e.converged,
+            "calls": e.n_samples,
+        }
+        out[name]["reliability_form"] = entry
+        out[name]["min_form"] = entry
+        out[name]["importance_form"] = {
+            atol.variables[i].name: float(e.importance[i]) for i in range(len(atol.variables))
+        }
 
 
 def _monte_carlo(out: dict, args, spec, atol, mode: str, bar: bool, tr: dict) -> None:
@@ -241,6 +287,14 @@ def cmd_axle_reliability(args: argparse.Namespace) -> int:
             f"{m['value']:.4f} at {where}; whole range (first-order model, {w['samples']} "
             f"samples) {w['value']:.4f}"
         )
+        if "min_form" in d:
+            c = d["min_form"]
+            if c["value"] is None:
+                text = f"n/a ({c['error']})"
+            else:
+                flag = "" if c["converged"] else " (NOT converged)"
+                text = f"{c['value']:.4f}{flag} ({c['calls']} limit-state calls)"
+            print(f"               FORM on the nonlinear axle at the MVFO minimum: {text}")
         if "min_mc" in d:
             c = d["min_mc"]
             flag = f" ({c['failed_samples']} did not assemble)" if c["failed_samples"] else ""

@@ -45,6 +45,19 @@ def test_reliability_axle_options(tmp_path):
     assert d["variables"] == ["left.tie_rod_length", "right.tie_rod_length"]
 
 
+def test_reliability_axle_form(tmp_path):
+    out = tmp_path / "form.json"
+    argv = ["reliability", "--axle", "--travel=0:10:10", "--roll=0:1:1", "--kinematic"]
+    argv += ["--only", "tie_rod_length", "--method", "form", "--json", str(out)]
+    assert main(argv) == 0
+    d = json.loads(out.read_text())
+    assert d["methods"] == ["form", "mvfo"]
+    e = d["total_toe"]["min_form"]
+    assert e["converged"] and e["travel_mm"] == d["total_toe"]["min_mvfo"]["travel_mm"]
+    assert e["value"] == pytest.approx(d["total_toe"]["min_mvfo"]["value"], abs=2e-3)
+    assert "min_form" not in d["roll_steer"]
+
+
 def test_reliability_axle_monte_carlo(tmp_path):
     out = tmp_path / "mc.json"
     argv = ["reliability", "--axle", "--travel=0:10:10", "--roll=0:1:1", "--kinematic"]
@@ -62,7 +75,7 @@ def test_reliability_axle_monte_carlo(tmp_path):
 @pytest.mark.parametrize(
     ("argv", "msg"),
     [
-        (["--axle", "--method", "form"], "--axle: --method form is not available at axle level"),
+        (["--axle", "--method", "sorm"], "--axle: --method sorm is not available at axle level"),
         (["--axle", "--relative"], "--axle: --relative applies to a corner only"),
         (["macpherson", "--axle"], "--axle and a suspension (macpherson) exclude each other"),
         (["--no-arb"], "--no-arb needs --axle"),
