@@ -242,9 +242,10 @@ class AxleSensitivity:
     """The axle characteristics and their exact gradients over an event.
 
     Attributes:
-        event: ``parallel`` (or another travel event of :mod:`macpherson.axle.events`).
+        event: ``parallel`` (or another travel event of :mod:`macpherson.axle.events`), or
+            ``roll`` (:mod:`macpherson.axle.roll_sensitivity`).
         mode: ``compliant`` or ``kinematic``.
-        travel: The abscissa (n,) [m].
+        travel: The abscissa (n,): wheel travel [m], or roll angle [rad] for ``roll``.
         tolerances: The axle tolerances (component order of the gradients).
         values: Characteristic -> (n,) [SI].
         gradient: Characteristic -> (n, n_components), SI per SI.

@@ -373,8 +373,9 @@ def load_axle_tolerances(
     for side, cs, d in (("left", spec.left, _mirrored_data(data)), ("right", spec.right, data)):
         try:
             tols.append(parse_tolerances(d, cs, path=where))
-        except ToleranceFileError as exc:
-            raise ToleranceFileError(f"{side} corner: {exc.args[0]}") from None
+        except ToleranceFileError as exc:  # the same line, the side named after the file
+            detail = str(exc)[len(exc.path) + 2 :]
+            raise ToleranceFileError(f"{side} corner: {detail}", path=exc.path) from None
     rho = spec.side_correlation if side_correlation is None else side_correlation
     if not is_number(rho) or not 0.0 <= rho < 1.0:
         raise ToleranceFileError(

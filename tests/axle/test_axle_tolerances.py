@@ -118,7 +118,10 @@ def test_missing_tolerances_and_limits(spec, tmp_path):
         atol.axle_limit("total_toe")
     wrong = tmp_path / "wrong.tolerances.toml"
     wrong.write_text(text.replace("nominal = 346.75", "nominal = 340.0"))
-    with pytest.raises(ToleranceFileError, match=r"left corner: .*tie_rod_length"):
+    with pytest.raises(
+        ToleranceFileError,
+        match=r"^\S*wrong\.tolerances\.toml: left corner: variable 'tie_rod_length': nominal",
+    ):
         load_axle_tolerances(spec, wrong)
 
 
