@@ -12,13 +12,19 @@ import argparse
 
 import numpy as np
 
-from macpherson.cli.args import add_output, add_travel_args, finite_float, print_warnings
+from macpherson.cli.args import (
+    add_output,
+    add_travel_args,
+    degree_grid,
+    finite_float,
+    print_warnings,
+)
 from macpherson.cli.tables import print_table
 from macpherson.exceptions import ModelError
 from macpherson.output.io import write_csv, write_json
 from macpherson.solve.sweep import travel_grid
 
-__all__ = ["add_axle_parser", "degree_grid"]
+__all__ = ["add_axle_parser"]
 
 #: Axle keys in the terminal table.
 _SHOWN = (
@@ -32,15 +38,6 @@ _SHOWN = (
     "roll_centre_lateral_mm",
     "bar_torque_Nm",
 )
-
-
-def degree_grid(text: str) -> np.ndarray:
-    """argparse type: ``FROM:TO:STEP`` in deg, returned in [rad]."""
-    try:
-        return np.radians(travel_grid(text) * 1e3)
-    except ValueError as exc:
-        msg = str(exc).replace(" in mm", " in deg").replace("travel '", "roll angles '", 1)
-        raise argparse.ArgumentTypeError(msg) from None
 
 
 def _grid(text: str) -> np.ndarray:

@@ -19,6 +19,7 @@ from macpherson.analysis.global_sensitivity import sobol_at
 from macpherson.analysis.quality import sampled_capability, write_samples
 from macpherson.characteristics.registry import CHARACTERISTICS, unit_key
 from macpherson.cli.args import (
+    add_axle_reliability_args,
     add_design_args,
     add_model_args,
     add_output,
@@ -30,14 +31,11 @@ from macpherson.cli.args import (
     load_suspension_args,
     name_list,
     positive_int,
+    refuse_axle_options,
+    refuse_corner_options,
     sampling_from_args,
 )
-from macpherson.cli.axle_reliability import (
-    add_axle_reliability_args,
-    cmd_axle_reliability,
-    refuse_axle_options,
-)
-from macpherson.cli.tables import print_quality_table, print_sobol_table
+from macpherson.cli.tables import print_axle_reliability, print_quality_table, print_sobol_table
 from macpherson.description.tolerances import ToleranceSpec, nearest
 from macpherson.exceptions import ModelError, ToleranceFileError
 from macpherson.output.io import write_json
@@ -511,7 +509,7 @@ def _sobol(out: dict, tr: dict, sm, tol: ToleranceSpec, sens, args: argparse.Nam
 
 def _cmd_reliability(args: argparse.Namespace) -> int:
     if args.axle is not None:
-        return cmd_axle_reliability(args)
+        return _cmd_axle(args)
     refuse_axle_options(args)
     out, samples = _run(args)
     if getattr(args, "samples_out", None) is not None:  # files first
@@ -576,4 +574,27 @@ def _cmd_reliability(args: argparse.Namespace) -> int:
     for f in (getattr(args, "samples_out", None), args.json):
         if f is not None:
             print(f"# wrote {f}")
+    return 0
+
+
+def _cmd_axle(args: argparse.Namespace) -> int:
+    """``reliability --axle``: the axle specifications (:mod:`macpherson.axle.reliability`)."""
+    from macpherson.axle.description import load_axle
+    from macpherson.axle.reliability import axle_reliability_summary
+    from macpherson.axle.tolerances import load_axle_tolerances, select_axle_variables
+
+    refuse_corner_options(args)
+    spec = load_axle(args.axle or None)
+    atol = load_axle_tolerances(spec, args.tolerances, side_correlation=args.side_correlation)
+    atol = select_axle_variables(atol, only=args.only, exclude=args.exclude)
+    mc = args.method == "mc"
+    sampling = sampling_from_args(args, n_samples=args.samples, seed=args.seed) if mc else None
+    mode = "kinematic" if args.kinematic else "compliant"
+    kw = {"mode": mode, "bar": not args.no_arb, "roll": args.roll, "seed": args.seed}
+    out = axle_reliability_summary(
+        spec, atol, args.travel, method=args.method, sampling=sampling, **kw
+    )
+    if args.json is not None:
+        write_json(args.json, out)
+    print_axle_reliability(out, wrote=args.json)
     return 0

@@ -6,7 +6,14 @@ from __future__ import annotations
 
 import sys
 
-__all__ = ["per", "print_table", "ppm_text", "print_quality_table", "print_sobol_table"]
+__all__ = [
+    "per",
+    "print_table",
+    "ppm_text",
+    "print_quality_table",
+    "print_sobol_table",
+    "print_axle_reliability",
+]
 
 
 def per(unit: str, denominator: str) -> str:
@@ -108,3 +115,52 @@ def print_quality_table(out: dict) -> None:
             )
     print("# ppm outside the band at each method's worst position")
     print_table(["characteristic", "method", "travel [mm]", "R", "ppm", "ppm 95% CI", "Cpk"], rows)
+
+
+def print_axle_reliability(out: dict, *, wrote: str | None = None) -> None:
+    """The summary of ``macpherson reliability --axle``'s dictionary: per axle
+    characteristic its band, MVFO minimum, whole-range value, FORM and Monte Carlo at the
+    minimum, and the top tolerances (``wrote``: the JSON file written, named last)."""
+    from macpherson.axle.tolerances import AXLE_LIMITS
+    from macpherson.characteristics.registry import unit_key
+
+    print(
+        f"# axle reliability over {len(out['travel_mm'])} positions (parallel travel) and "
+        f"{len(out['roll_deg'])} roll angles (roll steer), "
+        f"{out['mode']} mode, {'with' if out['anti_roll_bar'] else 'without'} anti-roll bar, "
+        f"side correlation {out['side_correlation']:g}; methods: {', '.join(out['methods'])}"
+    )
+    for name, (unit, _, _) in AXLE_LIMITS.items():
+        if name not in out:
+            continue
+        d = out[name]
+        m = d["min_mvfo"]
+        w = d["whole_travel_linear"]
+        where = f"{m['roll_deg']:+.1f} deg roll" if "roll_deg" in m else f"{m['travel_mm']:+.0f} mm"
+        print(
+            f"{name:>13}: band +-{d['band_' + unit_key(unit)]:.3g} {unit}; MVFO min "
+            f"{m['value']:.4f} at {where}; whole range (first-order model, {w['samples']} "
+            f"samples) {w['value']:.4f}"
+        )
+        if "min_form" in d:
+            c = d["min_form"]
+            if c["value"] is None:
+                text = f"n/a ({c['error']})"
+            else:
+                flag = "" if c["converged"] else " (NOT converged)"
+                text = f"{c['value']:.4f}{flag} ({c['calls']} limit-state calls)"
+            print(f"               FORM on the nonlinear axle at the MVFO minimum: {text}")
+        if "min_mc" in d:
+            c = d["min_mc"]
+            flag = f" ({c['failed_samples']} did not assemble)" if c["failed_samples"] else ""
+            print(
+                f"               nonlinear Monte Carlo ({c['samples']} samples) at the MVFO "
+                f"minimum: {c['value']:.4f} [{c['ci'][0]:.4f}, {c['ci'][1]:.4f}]{flag}"
+            )
+        top = sorted(d["importance_mvfo"].items(), key=lambda kv: -kv[1])[:3]
+        print(
+            "               top tolerances at the minimum: "
+            + ", ".join(f"{k} {v:.1%}" for k, v in top)
+        )
+    if wrote is not None:
+        print(f"# wrote {wrote}")
