@@ -20,6 +20,7 @@ from macpherson.cli.args import (
     add_live_args,
     add_output,
     add_travel_args,
+    degree_grid,
     finite_float,
     positive_float,
     print_warnings,
@@ -43,15 +44,6 @@ _SHOWN = (
     "roll_centre_lateral_mm",
     "bar_torque_Nm",
 )
-
-
-def _degrees(text: str) -> np.ndarray:
-    """argparse type: ``FROM:TO:STEP`` in deg, returned in [rad]."""
-    try:
-        return np.radians(travel_grid(text) * 1e3)
-    except ValueError as exc:
-        msg = str(exc).replace(" in mm", " in deg").replace("travel '", "roll angles '", 1)
-        raise argparse.ArgumentTypeError(msg) from None
 
 
 def _grid(text: str) -> np.ndarray:
@@ -80,8 +72,8 @@ def add_axle_event_args(
     ``--rack`` and ``--at`` and no load event)."""
     p.add_argument(
         "--roll",
-        type=_degrees,
-        default=_degrees("-3:3:0.5"),
+        type=degree_grid,
+        default=degree_grid("-3:3:0.5"),
         metavar="FROM:TO:STEP",
         help="roll angles [deg] of the roll event (default -3:3:0.5)",
     )

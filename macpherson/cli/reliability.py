@@ -19,6 +19,7 @@ from macpherson.analysis.global_sensitivity import sobol_at
 from macpherson.analysis.quality import sampled_capability, write_samples
 from macpherson.characteristics.registry import CHARACTERISTICS, unit_key
 from macpherson.cli.args import (
+    add_axle_reliability_args,
     add_design_args,
     add_model_args,
     add_output,
@@ -28,10 +29,13 @@ from macpherson.cli.args import (
     add_tolerance_arg,
     add_workers_args,
     load_suspension_args,
+    name_list,
     positive_int,
+    refuse_axle_options,
+    refuse_corner_options,
     sampling_from_args,
 )
-from macpherson.cli.tables import print_quality_table, print_sobol_table
+from macpherson.cli.tables import print_axle_reliability, print_quality_table, print_sobol_table
 from macpherson.description.tolerances import ToleranceSpec, nearest
 from macpherson.exceptions import ModelError, ToleranceFileError
 from macpherson.output.io import write_json
@@ -58,13 +62,6 @@ def _positions(text: str) -> list[float]:
     if not mm or not all(np.isfinite(mm)):
         raise argparse.ArgumentTypeError(f"positions '{text}' is not a comma list of mm")
     return [v * 1e-3 for v in mm]
-
-
-def _names(text: str) -> tuple[str, ...]:
-    names = tuple(t.strip() for t in text.split(","))
-    if not names or not all(names):
-        raise argparse.ArgumentTypeError(f"'{text}' is not a comma list of variable names")
-    return names
 
 
 def select_variables(
@@ -146,17 +143,18 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
     sel = p.add_mutually_exclusive_group()
     sel.add_argument(
         "--only",
-        type=_names,
+        type=name_list,
         default=None,
         metavar="NAME,NAME",
-        help="vary only these tolerance variables (the others stay at nominal)",
+        help="vary only these tolerance variables (the others stay at nominal; with --axle: "
+        "left.NAME, right.NAME, or NAME for both sides)",
     )
     sel.add_argument(
         "--exclude",
-        type=_names,
+        type=name_list,
         default=None,
         metavar="NAME,NAME",
-        help="hold these tolerance variables at nominal (vary all others)",
+        help="hold these tolerance variables at nominal (vary all others; names as --only)",
     )
     p.add_argument(
         "--method",
@@ -202,6 +200,7 @@ def add_reliability_parser(sub) -> argparse.ArgumentParser:
         help="write the Monte Carlo samples (inputs and characteristics, file units) as "
         "FILE.csv or FILE.parquet (pyarrow); with --method mc or all",
     )
+    add_axle_reliability_args(p)
     add_quiet_arg(p)
     add_strict_arg(p)
     p.set_defaults(func=_cmd_reliability)
@@ -509,6 +508,9 @@ def _sobol(out: dict, tr: dict, sm, tol: ToleranceSpec, sens, args: argparse.Nam
 
 
 def _cmd_reliability(args: argparse.Namespace) -> int:
+    if args.axle is not None:
+        return _cmd_axle(args)
+    refuse_axle_options(args)
     out, samples = _run(args)
     if getattr(args, "samples_out", None) is not None:  # files first
         write_samples(args.samples_out, samples)
@@ -572,4 +574,27 @@ def _cmd_reliability(args: argparse.Namespace) -> int:
     for f in (getattr(args, "samples_out", None), args.json):
         if f is not None:
             print(f"# wrote {f}")
+    return 0
+
+
+def _cmd_axle(args: argparse.Namespace) -> int:
+    """``reliability --axle``: the axle specifications (:mod:`macpherson.axle.reliability`)."""
+    from macpherson.axle.description import load_axle
+    from macpherson.axle.reliability import axle_reliability_summary
+    from macpherson.axle.tolerances import load_axle_tolerances, select_axle_variables
+
+    refuse_corner_options(args)
+    spec = load_axle(args.axle or None)
+    atol = load_axle_tolerances(spec, args.tolerances, side_correlation=args.side_correlation)
+    atol = select_axle_variables(atol, only=args.only, exclude=args.exclude)
+    mc = args.method == "mc"
+    sampling = sampling_from_args(args, n_samples=args.samples, seed=args.seed) if mc else None
+    mode = "kinematic" if args.kinematic else "compliant"
+    kw = {"mode": mode, "bar": not args.no_arb, "roll": args.roll, "seed": args.seed}
+    out = axle_reliability_summary(
+        spec, atol, args.travel, method=args.method, sampling=sampling, **kw
+    )
+    if args.json is not None:
+        write_json(args.json, out)
+    print_axle_reliability(out, wrote=args.json)
     return 0

@@ -58,6 +58,7 @@ __all__ = [
     "design_assembly",
     "design_inputs",
     "design_kernel",
+    "input_directions",
     "feature_derivatives",
     "feature_sensitivities",
     "design_rhs",
@@ -362,13 +363,15 @@ def design_assembly(
     rates=None,
     loads=None,
     travel=None,
+    overrides=None,
 ):
     """The batched exact assembly at n converged equilibria ``(q, lam)`` (n, nq), (n, m) and
     the solution's design derivatives there (eq. 15), the common start of every sensitivity
     (one position is a batch of one).
 
     Args:
-        rates, loads: Bushing rates and external loads of the design (see
+        rates, loads, overrides: Bushing rates, external loads and element inputs (e.g. an
+            anti-roll bar's torque) of the design (see
             :func:`~macpherson.solve.assembly.assemble`).
         travel: The positions' travel (n,) [m], for the error of a singular matrix.
 
@@ -380,7 +383,17 @@ def design_assembly(
     kept = sd.kinematics_at(q)  # gathered by the sweep at these solutions
     jw, rot, tr = gather(sm.kernel, sm.model, sd.data, q) if kept is None else kept
     kern = design_kernel(sm)  # the tangent's active rows only: all eq. 15 needs
-    asm = assemble(kern, jw, rot, tr, lam, np.zeros(q.shape[0]), rates=rates, loads=loads)
+    asm = assemble(
+        kern,
+        jw,
+        rot,
+        tr,
+        lam,
+        np.zeros(q.shape[0]),
+        rates=rates,
+        loads=loads,
+        overrides=overrides,
+    )
     kkt = kkt_matrix(sm, asm.tangent, asm.phi_q)
     fac = lu_factor(kkt, travel=travel)
     sol = -fac.solve(_design_rhs(sm, asm.tangent, asm.phi_q, asm.aux, tol))
@@ -410,6 +423,17 @@ def _input_directions(
     drot = np.einsum("bjik,bjkl->bjil", -np.einsum("ijk,bnk->bnij", _EPS3, om), rot)
     dtr = v[..., :3] + np.cross(om, tr, axis=-1)
     return djw, drot, dtr
+
+
+def input_directions(
+    sm: SuspensionModel, jw: np.ndarray, rot: np.ndarray, tr: np.ndarray, u: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Directional derivatives ``(djw, drot, dtr)`` of the batched assembly's kinematic
+    inputs (:func:`~macpherson.solve.assembly.gather`, leading axis B) along tangent
+    directions ``u`` (B, nv) of the coordinates (every coordinate, parameter joints
+    included): for complex-step derivatives along any direction (e.g. the axle's roll
+    steer, :mod:`macpherson.axle.roll_sensitivity`)."""
+    return _input_directions(sm, jw, rot, tr, u)
 
 
 _EPS3 = np.zeros((3, 3, 3))
