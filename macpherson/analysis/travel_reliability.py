@@ -107,6 +107,40 @@ class TravelReliability:
         ``Cp`` unless a truncation off-centre shifts the first-order mean)."""
         return np.minimum(self.beta_lower, self.beta_upper) / 3.0
 
+    def mvfo_dict(
+        self,
+        variables: Sequence[str],
+        *,
+        factor: float,
+        unit: str,
+        at: str = "travel_mm",
+        at_factor: float = 1e3,
+    ) -> dict:
+        """The MVFO part of a ``reliability --json`` entry: the band, reliability, ppm and
+        Cpk per position, the minimum (value, ppm, Cpk, where), the first-order std and the
+        variance shares at the minimum by variable name.
+
+        Args:
+            variables: The variables' names, in the columns' order of ``importance``.
+            factor: SI -> the characteristic's unit (``unit``, a key suffix: ``deg``, ...).
+            at: Key of the position (``travel_mm``, ``roll_deg``); ``at_factor`` SI -> it.
+        """
+        i = self.min_index
+        return {
+            f"band_{unit}": self.band * factor,
+            "reliability_mvfo": self.reliability.tolist(),
+            "ppm_mvfo": self.ppm.tolist(),
+            "cpk_mvfo": self.cpk.tolist(),
+            "min_mvfo": {
+                "value": self.min_value,
+                "ppm": float(self.ppm[i]),
+                "cpk": float(self.cpk[i]),
+                at: self.min_travel * at_factor,
+            },
+            f"std_mvfo_{unit}": (self.std * factor).tolist(),
+            "importance_mvfo": {n: float(self.importance[i, k]) for k, n in enumerate(variables)},
+        }
+
     def to_dataframe(self):
         """A ``pandas.DataFrame``, one row per position (travel in mm, values and std in the
         characteristic's file unit, reliability, ppm, Cp, Cpk).

@@ -180,27 +180,12 @@ def axle_reliability_summary(
         for name, t in tr.items():
             unit, f, _ = AXLE_LIMITS[name]
             u = unit_key(unit)
-            imp = {
-                atol.variables[i].name: float(t.importance[t.min_index, i])
-                for i in range(len(atol.variables))
-            }
+            names = [v.name for v in atol.variables]
             out[name] = {
                 "event": sens.event,
-                f"band_{u}": t.band * f,
                 at: (t.travel * af).tolist(),
                 f"nominal_{u}": (t.nominal * f).tolist(),
-                "reliability_mvfo": t.reliability.tolist(),
-                "ppm_mvfo": t.ppm.tolist(),
-                "cpk_mvfo": t.cpk.tolist(),
-                "min_mvfo": {
-                    "value": t.min_value,
-                    "ppm": float(t.ppm[t.min_index]),
-                    "cpk": float(t.cpk[t.min_index]),
-                    at: t.min_travel * af,
-                },
-                f"std_mvfo_{u}": (t.std * f).tolist(),
-                "importance_mvfo": imp,
-            }
+            } | t.mvfo_dict(names, factor=f, unit=u, at=at, at_factor=af)
             e = whole[name]
             out[name]["whole_travel_linear"] = {
                 "value": e.reliability,

@@ -300,24 +300,8 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
     }
     for name, t in tr.items():
         ch = CHARACTERISTICS[name]
-        imp = {
-            tol.variables[i].name: float(t.importance[t.min_index, i])
-            for i in range(len(tol.variables))
-        }
-        out[name] = {
-            "band_" + unit_key(ch.unit): t.band * ch.factor,
-            "reliability_mvfo": t.reliability.tolist(),
-            "ppm_mvfo": t.ppm.tolist(),
-            "cpk_mvfo": t.cpk.tolist(),
-            "min_mvfo": {
-                "value": t.min_value,
-                "ppm": float(t.ppm[t.min_index]),
-                "cpk": float(t.cpk[t.min_index]),
-                "travel_mm": t.min_travel * 1e3,
-            },
-            "std_mvfo_" + unit_key(ch.unit): (t.std * ch.factor).tolist(),
-            "importance_mvfo": imp,
-        }
+        names = [v.name for v in tol.variables]
+        out[name] = t.mvfo_dict(names, factor=ch.factor, unit=unit_key(ch.unit))
         selected = getattr(args, "only", None) or getattr(args, "exclude", None)
         if (
             name in ra.PAPER_MIN_RELIABILITY
