@@ -119,16 +119,17 @@ def features_batch(kernel, rot: np.ndarray, tr: np.ndarray) -> np.ndarray:
     """Feature vectors (B, 18) from the used-joint placements of B configurations
     (:func:`~macpherson.solve.assembly.placements`)."""
     k = kernel
-    s = k.pt_slot
-    p = (rot[:, s] @ k.pt_col)[..., 0] + tr[:, s]  # (B, Np, 3)
-    x = np.zeros((rot.shape[0], N_FEATURES))
-    x[:, 0:3] = p[:, k.wheel]
-    x[:, 3:6] = rot[:, k.wheel_slot] @ k.spin_local
-    x[:, 6:9] = p[:, k.steer_lower]
-    x[:, 9:12] = p[:, k.steer_upper]
+    # only the points the features read: wheel centre, steer axis, first spring's seats
+    pts = [k.wheel, k.steer_lower, k.steer_upper]
     if k.spring_a.size:
-        x[:, 12:15] = p[:, k.spring_a[0]]
-        x[:, 15:18] = p[:, k.spring_b[0]]
+        pts += [k.spring_a[0], k.spring_b[0]]
+    s = k.pt_slot[pts]
+    p = (rot[:, s] @ k.pt_col[pts])[..., 0] + tr[:, s]  # (B, len(pts), 3)
+    x = np.zeros((rot.shape[0], N_FEATURES))
+    x[:, 3:6] = rot[:, k.wheel_slot] @ k.spin_local
+    x[:, 0:3], x[:, 6:9], x[:, 9:12] = p[:, 0], p[:, 1], p[:, 2]
+    if k.spring_a.size:
+        x[:, 12:15], x[:, 15:18] = p[:, 3], p[:, 4]
     return x
 
 

@@ -194,8 +194,9 @@ def is_singular(kkt: np.ndarray, *, rtol: float = 1e-12, zero: float = 1e-14) ->
         return True
     b = kkt.copy()
     for _ in range(8):
-        r = 1.0 / np.sqrt(np.abs(b).max(axis=1))
-        c = 1.0 / np.sqrt(np.abs(b).max(axis=0))
+        ab = np.abs(b)
+        r = 1.0 / np.sqrt(ab.max(axis=1))
+        c = 1.0 / np.sqrt(ab.max(axis=0))
         b = r[:, None] * b * c[None, :]
     lu, _, info = lapack.dgetrf(b)
     if info != 0:

@@ -106,6 +106,7 @@ def check_sweep(
     data: SuspensionData | None = None,
     kkt_signs: tuple[float, np.ndarray] | None = None,
     kinematics: tuple[np.ndarray, np.ndarray] | None = None,
+    design_kinematics: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[str, ...]:
     """Physically impossible positions of a solved sweep (see the module docstring).
 
@@ -122,6 +123,7 @@ def check_sweep(
             :attr:`macpherson.solve.newton.NewtonResult.det_sign`); default: assembled here.
         kinematics: The placements of the kernel's used joints at ``q``
             (:func:`macpherson.solve.assembly.placements`), when the caller has them.
+        design_kinematics: The same at ``design_q[None]`` ((1, n_used, 3, 3), (1, n_used, 3)).
 
     Returns:
         One warning per quantity and side naming the first bad position and the value there
@@ -137,7 +139,7 @@ def check_sweep(
     out: list[str] = []
 
     # springs: length along the design seat axis (negative once the seats have passed)
-    v0 = _seat_vectors(sm, sd, np.asarray(design_q, float)[None])[0]
+    v0 = _seat_vectors(sm, sd, np.asarray(design_q, float)[None], design_kinematics)[0]
     v = _seat_vectors(sm, sd, q, kinematics)
     d0 = np.linalg.norm(v0, axis=1)
     axes = v0 / np.maximum(d0, 1e-300)[:, None]

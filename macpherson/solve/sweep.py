@@ -16,7 +16,6 @@ import pinocchio as pin
 
 from macpherson.characteristics.features import (
     feature_context,
-    features,
     features_batch,
     geometric_values,
 )
@@ -139,23 +138,34 @@ BATCH_MIN = 12
 ANCHOR_SPACING = 0.03
 
 
+def _newton_batch(sm, sd, travel, idx, q, lam, z0, options, rates, e):
+    """Newton on the positions ``travel[idx]`` at once from ``q, lam`` (len(idx), nq),
+    (len(idx), m): the :class:`~macpherson.solve.newton.NewtonResult`, the derivatives of
+    the solutions with respect to the travel (len(idx), n_active + m) and the WORLD
+    Jacobians of the last iterates over every column (len(idx), 6, nv)."""
+    sol = newton(sm, sd.data, q, lam, z0 + travel[idx], travel[idx], options=options, rates=rates)
+    dsol = sol.factors.solve(np.broadcast_to(e, (idx.size, e.size)))
+    jw = np.zeros((idx.size, 6, sm.nv))
+    jw[:, :, sm.active] = sol.jw  # the Newton's Jacobians are over the active columns
+    return sol, dsol, jw
+
+
 def _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e):
     """Newton on the positions ``travel[idx]`` at once from ``starts``: ``(index,
     equilibrium, (dsol_dtravel, world_jacobian, sign of det KKT))`` per position, in the
     order of ``idx``."""
-    sol = newton(
+    sol, dsol, jw = _newton_batch(
         sm,
-        sd.data,
+        sd,
+        travel,
+        idx,
         np.array([st[0] for st in starts]),
         np.array([st[1] for st in starts]),
-        z0 + travel[idx],
-        travel[idx],
-        options=options,
-        rates=rates,
+        z0,
+        options,
+        rates,
+        e,
     )
-    dsol = sol.factors.solve(np.broadcast_to(e, (idx.size, e.size)))
-    jw = np.zeros((idx.size, 6, sm.nv))
-    jw[:, :, sm.active] = sol.jw  # the Newton's Jacobians are over the active columns
     out = []
     for b, i in enumerate(idx):
         eq = Equilibrium(
@@ -368,7 +378,6 @@ def sweep(
             f"travel must be a non-empty 1-D array of finite values, got {travel!r}"
         )
     sd = sm.create_data() if data is None else data
-    ctx = feature_context(sm, sd)
     z0 = wheel_centre_height(sm, sd, sm.q0)
     n = travel.size
     na, nc = sm.n_active, sm.n_constraints
@@ -406,19 +415,8 @@ def sweep(
     )
     opt_c = replace(opt, check_singular=False)
     d0 = _derivative(sm, sd)
-    x0 = features(sm, sd, eq0.q)
-    design = {k: float(v) for k, v in geometric_values(x0, ctx).items()}
-    design["wheel_load"] = eq0.wheel_load
-    design["wheel_rate"] = float(-d0[-1])
-    dv0 = np.zeros(sm.nv)
-    dv0[sm.active] = d0[:na]
     pin.computeJointJacobians(sm.model, sd.data, eq0.q)
-    jw0 = np.reshape(sd.data.J, (6, sm.nv))
-    geo0 = screw_arrays(sm, x0, knuckle_twist(sm, jw0, dv0), [design["wheel_rate"]], vehicle)
-    design.update({k: float(v[0]) for k, v in geo0.items()})
-    if sm.steer_mode == "instantaneous":  # the kingpin: the upright's screw axis under rack
-        inst0 = instantaneous_values(sm, sd, eq0.q, eq0.lam, x0, ctx, rates=rates)
-        design.update({k: float(v) for k, v in inst0.items()})
+    jw0 = np.reshape(sd.data.J, (6, sm.nv)).copy()
 
     order = np.argsort(travel)
     branches = (order[travel[order] >= 0.0], order[travel[order] < 0.0][::-1])
@@ -475,20 +473,32 @@ def sweep(
             for c in np.unique(cell):
                 sel = np.flatnonzero(cell == c)
                 q_st[sel], lam_st[sel] = _hermite(sm, known[c - 1], known[c])(travel[rest[sel]])
-            starts = list(zip(q_st, lam_st, strict=True))
-            batch = _solve_batch(sm, sd, travel, rest, starts, z0, opt_c, rates, e)
-            for i, eq, d in batch:
-                record(int(i), eq, *d)
+            sol, dsol, jw = _newton_batch(sm, sd, travel, rest, q_st, lam_st, z0, opt_c, rates, e)
+            q_out[rest], lam_out[rest], d_out[rest], jw_out[rest] = sol.q, sol.lam, dsol, jw
+            iters[rest], res[rest], sign_out[rest] = sol.iterations, sol.residual, sol.det_sign
 
-    # characteristics of all positions at once, at the converged configurations
+    # characteristics of all positions at once, the design position's first (row 0), at
+    # the converged configurations
+    q_all = np.concatenate([eq0.q[None], q_out])
     kin = None
     if keep_kinematics:  # one kinematics pass for the characteristics and what follows
-        jw_f, rot_f, tr_f = gather(sm.kernel, sm.model, sd.data, q_out)
-        sd.keep_kinematics(q_out, jw_f, rot_f, tr_f)
+        jw_f, rot_f, tr_f = gather(sm.kernel, sm.model, sd.data, q_all)
+        sd.keep_kinematics(q_out, jw_f[1:], rot_f[1:], tr_f[1:])
         kin = (rot_f, tr_f)
-    values, x_out, (rot, tr) = position_values(
-        sm, sd, q_out, lam_out, d_out, jw_out, vehicle=vehicle, rates=rates, kinematics=kin
+    values_all, x_all, (rot, tr) = position_values(
+        sm,
+        sd,
+        q_all,
+        np.concatenate([eq0.lam[None], lam_out]),
+        np.concatenate([d0[None], d_out]),
+        np.concatenate([jw0[None], jw_out]),
+        vehicle=vehicle,
+        rates=rates,
+        kinematics=kin,
     )
+    design = {k: float(v[0]) for k, v in values_all.items()}
+    values = {k: v[1:] for k, v in values_all.items()}
+    x_out, rot0, tr0, rot, tr = x_all[1:], rot[:1], tr[:1], rot[1:], tr[1:]
     rate = values["wheel_rate"]
     warnings = ()
     if checks:
@@ -507,6 +517,7 @@ def sweep(
             data=sd,
             kkt_signs=(sign0, sign_out),
             kinematics=(rot, tr),
+            design_kinematics=(rot0, tr0),
         )
         from macpherson.description.hardpoint_binding import label_warnings
 

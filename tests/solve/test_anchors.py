@@ -41,13 +41,13 @@ def _same(a: mp.SweepResult, b: mp.SweepResult) -> None:
 def test_anchors_in_one_batch(monkeypatch, strut):
     sm, ref = strut
     calls = []
-    real = sweep_module._solve_batch
+    real = sweep_module._newton_batch  # every batched Newton of a sweep
 
     def spy(sm_, sd, travel, idx, *args):
         calls.append(idx.size)
         return real(sm_, sd, travel, idx, *args)
 
-    monkeypatch.setattr(sweep_module, "_solve_batch", spy)
+    monkeypatch.setattr(sweep_module, "_newton_batch", spy)
     _same(mp.sweep(sm, GRID), ref)
     assert calls == [6, GRID.size - 6]  # the six anchors at once, then all other positions
 

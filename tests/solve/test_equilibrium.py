@@ -401,3 +401,42 @@ def test_one_coordinate_mechanism(tmp_path, grid):
     fd = (_trailing_arm_load(travel + h) - _trailing_arm_load(travel - h)) / (2 * h)
     assert np.allclose(res.values["wheel_rate"], fd, rtol=1e-6)
     assert np.all(np.isfinite(res.values["camber"]))
+
+
+@pytest.mark.parametrize("mode", ["compliant", "kinematic"])
+def test_design_values_are_the_one_position_characteristics(strut_spec, mode):
+    """The design values a sweep reports (computed in the batch of all positions, as its
+    row 0) equal the characteristics of the design equilibrium evaluated alone (features
+    from a fresh forward kinematics, its own twist); the checks given the design's
+    placements equal the ones that compute them."""
+    from macpherson.characteristics.features import feature_context, features, geometric_values
+    from macpherson.characteristics.screw import knuckle_twist, screw_arrays
+    from macpherson.solve.assembly import placements
+    from macpherson.solve.equilibrium import kkt_solve, solve_equilibrium
+    from macpherson.solve.physical_checks import check_sweep
+
+    sm = mp.build_model(strut_spec, mode=mode)
+    sd = sm.create_data()
+    grid = np.linspace(-0.06, 0.07, 27)
+    res = mp.sweep(sm, grid)
+    eq = solve_equilibrium(sm, sd, 0.0)
+    e = np.zeros(sm.n_active + sm.n_constraints)
+    e[-1] = 1.0
+    d = kkt_solve(sd, e)
+    x0 = features(sm, sd, eq.q)
+    ref = geometric_values(x0, feature_context(sm, sd))
+    ref["wheel_load"], ref["wheel_rate"] = eq.wheel_load, -d[-1]
+    dv = np.zeros(sm.nv)
+    dv[sm.active] = d[: sm.n_active]
+    jw = np.reshape(pin.computeJointJacobians(sm.model, sd.data, eq.q), (6, sm.nv))
+    ref.update(screw_arrays(sm, x0, knuckle_twist(sm, jw, dv), [-d[-1]], None))
+    assert set(res.design) == set(ref)
+    for key, val in ref.items():
+        v = float(np.ravel(val)[0])
+        assert res.design[key] == pytest.approx(v, rel=1e-12, abs=1e-15), key
+    kw = dict(design_q=eq.q, design_lam=eq.lam, design_rate=res.design["wheel_rate"])
+    args = (sm, res.travel, res.q, res.lam, res.values["wheel_rate"])
+    given = check_sweep(
+        *args, **kw, design_kinematics=placements(sm.kernel, sm.model, sd.data, eq.q[None])
+    )
+    assert given == check_sweep(*args, **kw)
