@@ -44,10 +44,6 @@ __all__ = [
     "positive_float",
     "travel_arg",
     "name_list",
-    "degree_grid",
-    "add_axle_reliability_args",
-    "refuse_axle_options",
-    "refuse_corner_options",
     "reliability_target",
     "DEFAULT_TRAVEL",
     "SUSPENSION_HELP",
@@ -508,78 +504,3 @@ def add_live_args(p: argparse.ArgumentParser) -> None:
         metavar="N",
         help="web port of the live viewer on 127.0.0.1 (default: first free from 7000)",
     )
-
-
-# ----------------------------------------------------------------------------- axle
-
-
-def degree_grid(text: str) -> np.ndarray:
-    """argparse type: ``FROM:TO:STEP`` in deg, returned in [rad]."""
-    try:
-        return np.radians(travel_grid(text) * 1e3)
-    except ValueError as exc:
-        msg = str(exc).replace(" in mm", " in deg").replace("travel '", "roll angles '", 1)
-        raise argparse.ArgumentTypeError(msg) from None
-
-
-def add_axle_reliability_args(p: argparse.ArgumentParser) -> None:
-    """The axle options of ``macpherson reliability``: ``--axle [AXLE]``, ``--no-arb``,
-    ``--side-correlation RHO``."""
-    g = p.add_argument_group("axle (with --axle)")
-    g.add_argument(
-        "--axle",
-        nargs="?",
-        const="",
-        default=None,
-        metavar="AXLE",
-        help="reliability of the axle specifications (total toe, cross camber, cross caster; "
-        "[axle_limits] of the tolerance file) of an axle file (default: the bundled "
-        "macpherson.axle.toml); MVFO",
-    )
-    g.add_argument("--no-arb", action="store_true", help="with --axle: remove the anti-roll bar")
-    g.add_argument(
-        "--roll",
-        type=degree_grid,
-        default=None,
-        metavar="FROM:TO:STEP",
-        help="with --axle: roll angles [deg] of the roll event for roll steer (default -3:3:0.5)",
-    )
-    g.add_argument(
-        "--side-correlation",
-        type=finite_float,
-        default=None,
-        metavar="RHO",
-        help="with --axle: correlation of each tolerance with its mirror image on the other "
-        "side, in [0, 1) (default: the axle file's side_correlation, else 0: independent)",
-    )
-
-
-def refuse_corner_options(args: argparse.Namespace) -> None:
-    """With ``--axle``: refuse the options of a corner only (:class:`ModelError`)."""
-    if args.urdf is not None:
-        raise ModelError(
-            f"--axle and a suspension ({args.urdf}) exclude each other: the axle file names "
-            "its corners"
-        )
-    if args.method not in ("mvfo", "form", "mc"):
-        raise ModelError(
-            f"--axle: --method {args.method} is not available at axle level (valid: mvfo, form, mc)"
-        )
-    for flag, val in (
-        ("--relative", args.relative),
-        ("--positions", args.positions),
-        ("--samples-out", getattr(args, "samples_out", None)),
-    ):
-        if val:
-            raise ModelError(f"--axle: {flag} applies to a corner only")
-
-
-def refuse_axle_options(args: argparse.Namespace) -> None:
-    """Refuse the axle-only options without ``--axle`` (:class:`ModelError`)."""
-    for flag, val in (
-        ("--no-arb", args.no_arb),
-        ("--side-correlation", args.side_correlation),
-        ("--roll", args.roll),
-    ):
-        if val is not None and val is not False:
-            raise ModelError(f"{flag} needs --axle")

@@ -20,17 +20,14 @@ from macpherson.cli.args import (
     add_live_args,
     add_output,
     add_travel_args,
-    degree_grid,
-    finite_float,
     positive_float,
     print_warnings,
 )
+from macpherson.cli.axle_options import add_axle_event_args, load_kind, run_axle_event
 from macpherson.cli.tables import print_table
-from macpherson.exceptions import ModelError
 from macpherson.output.io import write_csv, write_json
-from macpherson.solve.sweep import travel_grid
 
-__all__ = ["add_axle_event_args", "add_axle_parser", "run_axle_event"]
+__all__ = ["add_axle_parser"]
 
 #: Axle keys in the terminal table.
 _SHOWN = (
@@ -44,77 +41,6 @@ _SHOWN = (
     "roll_centre_lateral_mm",
     "bar_torque_Nm",
 )
-
-
-def _grid(text: str) -> np.ndarray:
-    """argparse type: ``FROM:TO:STEP`` in the option's own unit (returned as given)."""
-    try:
-        return travel_grid(text) * 1e3
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc).replace(" in mm", "")) from None
-
-
-#: The load options of the load event: (option, load kind, factor to SI, unit).
-_LOADS = (
-    ("--lateral", "lateral", 1e3, "kN, ISO: + to the left"),
-    ("--longitudinal", "longitudinal", 1e3, "kN, ISO: + forward (traction), - braking"),
-    ("--aligning", "aligning", 1e3, "kN m, ISO: + turns the wheels to the left"),
-    ("--vertical", "vertical", 1e3, "kN, + upward"),
-)
-
-
-def add_axle_event_args(
-    p: argparse.ArgumentParser, *, steer: bool = True, loads: bool = True
-) -> None:
-    """Add the options of the axle events but ``--event`` and the travel: ``--roll``,
-    ``--side``, ``--no-arb``, with ``steer`` also ``--rack`` [mm] and ``--at`` [mm], with
-    ``loads`` the load options (``macpherson axle``; ``macpherson compare`` has its own
-    ``--rack`` and ``--at`` and no load event)."""
-    p.add_argument(
-        "--roll",
-        type=degree_grid,
-        default=degree_grid("-3:3:0.5"),
-        metavar="FROM:TO:STEP",
-        help="roll angles [deg] of the roll event (default -3:3:0.5)",
-    )
-    p.add_argument(
-        "--side",
-        choices=("left", "right"),
-        default="left",
-        help="the moving wheel of the single event (default left)",
-    )
-    if not steer:
-        _add_loads_and_bar(p, loads)
-        return
-    p.add_argument(
-        "--rack",
-        type=_grid,
-        default=_grid("-40:40:5"),
-        metavar="FROM:TO:STEP",
-        help="rack travel [mm] of the steer event, along the right corner's rack axis "
-        "(default -40:40:5)",
-    )
-    p.add_argument(
-        "--at",
-        type=finite_float,
-        default=0.0,
-        metavar="MM",
-        help="steer and load events: both wheels' travel, held [mm] (default 0)",
-    )
-    _add_loads_and_bar(p, loads)
-
-
-def _add_loads_and_bar(p: argparse.ArgumentParser, loads: bool) -> None:
-    if loads:
-        for flag, _, _, unit in _LOADS:
-            p.add_argument(
-                flag,
-                type=_grid,
-                default=None,
-                metavar="FROM:TO:STEP",
-                help=f"load event: this load on both wheels [{unit}]",
-            )
-    p.add_argument("--no-arb", action="store_true", help="remove the anti-roll bar")
 
 
 def add_axle_parser(sub) -> argparse.ArgumentParser:
@@ -163,46 +89,6 @@ def add_axle_parser(sub) -> argparse.ArgumentParser:
     return p
 
 
-def run_axle_event(args: argparse.Namespace, source: str | None = None):
-    """The axle event the options ask for (:func:`add_axle_event_args`, ``--event``,
-    ``--travel``, ``--kinematic``) on the axle file ``source`` (default ``args.axle``).
-
-    Returns:
-        ``(spec, axle model, event)``: the :class:`~macpherson.axle.description.AxleSpec`,
-        the :class:`~macpherson.axle.model.AxleModel` and the
-        :class:`~macpherson.axle.events.AxleEvent`.
-
-    Raises:
-        ModelError: the load event without exactly one load option.
-        FormatError: a bad axle file.
-    """
-    from macpherson.axle.description import load_axle
-    from macpherson.axle.events import axle_event
-    from macpherson.axle.model import build_axle
-
-    spec = load_axle(args.axle if source is None else source)
-    mode = "kinematic" if args.kinematic else "compliant"
-    am = build_axle(spec, mode=mode, bar=not args.no_arb)
-    kind = "lateral"
-    if args.event == "roll":
-        values = args.roll
-    elif args.event == "steer":
-        values = args.rack * 1e-3
-    elif args.event == "load":
-        given = [(k, f) for flag, k, f, _ in _LOADS if getattr(args, flag[2:]) is not None]
-        if len(given) != 1:
-            raise ModelError(
-                "the load event needs exactly one of --lateral, --longitudinal, --aligning, "
-                f"--vertical (got {len(given)})"
-            )
-        kind, factor = given[0]
-        values = getattr(args, kind) * factor
-    else:
-        values = args.travel
-    ev = axle_event(am, args.event, values, side=args.side, travel=args.at * 1e-3, load=kind)
-    return spec, am, ev
-
-
 def _cmd_axle(args: argparse.Namespace) -> int:
     spec, am, ev = run_axle_event(args)
     mode = ev.mode
@@ -218,8 +104,7 @@ def _cmd_axle(args: argparse.Namespace) -> int:
 
         title = None
         if args.event == "load":
-            kind = next(k for flag, k, _, _ in _LOADS if getattr(args, flag[2:]) is not None)
-            title = f"{spec.name}: {kind} load event, {mode} mode ({ev.x.size} steps)"
+            title = f"{spec.name}: {load_kind(args)} load event, {mode} mode ({ev.x.size} steps)"
         wrote.append(export_axle_html(args.view, am, ev, fps=args.fps, title=title))
     bar = "no bar" if not am.has_bar else f"bar {am.bar_rate * np.pi / 180.0:.4g} N m/deg"
     print(f"# {spec.name} ({spec.path}), {args.event}, {mode} mode, {bar}")

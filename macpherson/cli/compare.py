@@ -18,7 +18,7 @@ from macpherson.cli.args import (
     print_warnings,
     travel_arg,
 )
-from macpherson.cli.axle import add_axle_event_args
+from macpherson.cli.axle_options import add_axle_event_args, run_axle_event
 from macpherson.cli.tables import print_table
 from macpherson.exceptions import ModelError
 from macpherson.solve.sweep import travel_grid
@@ -133,8 +133,6 @@ def _event(args: argparse.Namespace, files: dict[str, dict], axle: bool) -> str:
 
 def _analyse_axle(source: str, event: str, args: argparse.Namespace) -> dict:
     """The result dictionary of one axle file's event."""
-    from macpherson.cli.axle import run_axle_event
-
     opts = argparse.Namespace(**{**vars(args), "event": event, "rack": args.rack * 1e3})
     _, _, ev = run_axle_event(opts, source)
     print_warnings("compare", [f"{source}: {w}" for w in ev.warnings])

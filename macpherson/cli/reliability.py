@@ -19,7 +19,6 @@ from macpherson.analysis.global_sensitivity import sobol_at
 from macpherson.analysis.quality import sampled_capability, write_samples
 from macpherson.characteristics.registry import CHARACTERISTICS, unit_key
 from macpherson.cli.args import (
-    add_axle_reliability_args,
     add_design_args,
     add_model_args,
     add_output,
@@ -31,9 +30,12 @@ from macpherson.cli.args import (
     load_suspension_args,
     name_list,
     positive_int,
+    sampling_from_args,
+)
+from macpherson.cli.axle_options import (
+    add_axle_reliability_args,
     refuse_axle_options,
     refuse_corner_options,
-    sampling_from_args,
 )
 from macpherson.cli.tables import print_axle_reliability, print_quality_table, print_sobol_table
 from macpherson.description.tolerances import ToleranceSpec, nearest

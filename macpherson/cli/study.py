@@ -7,7 +7,6 @@ import argparse
 import time
 
 from macpherson.cli.args import (
-    add_axle_reliability_args,
     add_design_args,
     add_model_args,
     add_output,
@@ -22,9 +21,9 @@ from macpherson.cli.args import (
     non_negative_int,
     positive_int,
     print_warnings,
-    refuse_axle_options,
     sampling_from_args,
 )
+from macpherson.cli.axle_options import add_axle_reliability_args, refuse_axle_options
 from macpherson.cli.tables import print_table
 from macpherson.exceptions import ModelError
 from macpherson.output.paper import TARGET

@@ -183,6 +183,7 @@ def _terminate(pool: cf.ProcessPoolExecutor) -> None:
     """Stop a pool now: queued chunks cancelled, running ones killed."""
     procs = list((getattr(pool, "_processes", None) or {}).values())
     results = getattr(pool, "_result_queue", None)  # shutdown() forgets it
+    manager = getattr(pool, "_executor_manager_thread", None)  # and this
     pool.shutdown(wait=False, cancel_futures=True)
     for p in procs:
         if p.is_alive():
@@ -198,6 +199,12 @@ def _terminate(pool: cf.ProcessPoolExecutor) -> None:
     if writer is not None and all(not p.is_alive() for p in procs):
         with contextlib.suppress(OSError):
             writer.close()
+        # Let the manager thread end here: it closes its wake-up pipe as it ends, and the
+        # interpreter's exit hook (concurrent.futures.process._python_exit, which takes no
+        # lock in CPython 3.11) writes to that pipe unless it is closed: ending at the same
+        # moment, the two race and the write fails with EBADF (a traceback after exit 130).
+        if manager is not None:
+            manager.join(timeout=5)
 
 
 def _run_processes(

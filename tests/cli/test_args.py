@@ -140,10 +140,11 @@ def _imports(path: Path) -> list[ast.ImportFrom | ast.Import]:
 
 
 def test_commands_import_the_groups_and_main_imports_the_commands():
-    """Module-level imports inside ``macpherson.cli``: only :mod:`macpherson.cli.args` and
-    :mod:`macpherson.cli.tables` are imported by the commands, nothing imports main, and every
+    """Module-level imports inside ``macpherson.cli``: only :mod:`macpherson.cli.args`,
+    :mod:`macpherson.cli.axle_options` and :mod:`macpherson.cli.tables` are imported by the
+    commands, nothing imports main, and every
     command module is listed in :data:`COMMANDS`."""
-    shared = {"macpherson.cli.args", "macpherson.cli.tables"}
+    shared = {"macpherson.cli.args", "macpherson.cli.axle_options", "macpherson.cli.tables"}
     for path in sorted(CLI.glob("*.py")):
         for node in _imports(path):
             names = (
@@ -158,7 +159,7 @@ def test_commands_import_the_groups_and_main_imports_the_commands():
     commands = {
         f"macpherson.cli.{p.stem}"
         for p in CLI.glob("*.py")
-        if p.stem not in ("__init__", "main", "args", "tables")
+        if p.stem not in ("__init__", "main", "args", "axle_options", "tables")
     }
     assert modules == commands
 
