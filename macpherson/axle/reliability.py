@@ -40,6 +40,7 @@ from macpherson.characteristics.registry import unit_key
 from macpherson.exceptions import AssemblyError, ConvergenceError, ModelError
 
 __all__ = [
+    "FORM_NOT_AVAILABLE",
     "axle_mvfo",
     "axle_reliability_summary",
     "axle_travel_reliability",
@@ -236,13 +237,21 @@ def _monte_carlo(out: dict, spec, atol, mode: str, bar: bool, tr: dict, sampling
         out[name]["min_mc"] = entry
 
 
+#: Why roll steer has no FORM estimate (the JSON's ``form_note``, the summary's line).
+FORM_NOT_AVAILABLE = (
+    "not available for roll steer (FORM would need the roll event's sensitivities at a "
+    "perturbed design's bushing rates); its MVFO and --method mc are"
+)
+
+
 def _form(out: dict, am, atol, tr: dict) -> None:
     """FORM on the full nonlinear axle at each parallel-travel characteristic's worst MVFO
     position (roll steer: not available)."""
 
     models: dict[float, AxlePositionModel] = {}
     for name, t in tr.items():
-        if name not in NAMES:
+        if name not in NAMES:  # said, not left out silently
+            out[name]["form_note"] = FORM_NOT_AVAILABLE
             continue
         s = float(t.travel[t.min_index])
         pm = models.setdefault(s, AxlePositionModel(am, atol, s))

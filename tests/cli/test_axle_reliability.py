@@ -45,7 +45,7 @@ def test_reliability_axle_options(tmp_path):
     assert d["variables"] == ["left.tie_rod_length", "right.tie_rod_length"]
 
 
-def test_reliability_axle_form(tmp_path):
+def test_reliability_axle_form(tmp_path, capsys):
     out = tmp_path / "form.json"
     argv = ["reliability", "--axle", "--travel=0:10:10", "--roll=0:1:1", "--kinematic"]
     argv += ["--only", "tie_rod_length", "--method", "form", "--json", str(out)]
@@ -56,6 +56,8 @@ def test_reliability_axle_form(tmp_path):
     assert e["converged"] and e["travel_mm"] == d["total_toe"]["min_mvfo"]["travel_mm"]
     assert e["value"] == pytest.approx(d["total_toe"]["min_mvfo"]["value"], abs=2e-3)
     assert "min_form" not in d["roll_steer"]
+    assert d["roll_steer"]["form_note"].startswith("not available for roll steer")
+    assert "FORM: not available for roll steer" in capsys.readouterr().out
 
 
 def test_reliability_axle_monte_carlo(tmp_path):
