@@ -34,6 +34,24 @@ def strut_sweeps(strut_spec) -> dict[str, mp.SweepResult]:
     return {m: mp.sweep(mp.build_model(strut_spec, mode=m), grid) for m in mp.model.model.MODES}
 
 
+@pytest.fixture(scope="module")
+def coarse_strut_study() -> mp.StudyResult:
+    """The bundled strut's study at three travel positions (-80, 5, 90 mm), 20 Monte Carlo
+    samples, no whole-range estimate, one worker: a study result for the report's tests."""
+    from macpherson.analysis.study import StudyOptions, run_study
+
+    opts = StudyOptions(
+        travel=np.arange(-80, 91, 85) * 1e-3,
+        mc_samples=20,
+        whole_samples=0,
+        workers=1,
+        progress=False,
+    )
+    return run_study(
+        URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", options=opts
+    )
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20261213)

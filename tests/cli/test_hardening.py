@@ -14,7 +14,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from macpherson.cli.main import build_parser, main
@@ -300,22 +299,6 @@ def test_unwritable_folder_refused(fault, regex, tmp_path, monkeypatch, capsys, 
 # ------------------------------------------------------------------------- report folder swap
 
 
-@pytest.fixture(scope="module")
-def small_study():
-    from macpherson.analysis.study import StudyOptions, run_study
-
-    opts = StudyOptions(
-        travel=np.arange(-80, 91, 85) * 1e-3,
-        mc_samples=20,
-        whole_samples=0,
-        workers=1,
-        progress=False,
-    )
-    return run_study(
-        URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", options=opts
-    )
-
-
 def _old_set(out: Path) -> dict[str, str]:
     out.mkdir()
     files = {name: f"old {name}\n" for name in ("study.json", "report.html", "viewer.html")}
@@ -326,7 +309,7 @@ def _old_set(out: Path) -> dict[str, str]:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("fault", [KeyboardInterrupt, RuntimeError])
-def test_interrupted_report_keeps_previous_set(fault, small_study, tmp_path, monkeypatch):
+def test_interrupted_report_keeps_previous_set(fault, coarse_strut_study, tmp_path, monkeypatch):
     """Issue 12, item 3: an interrupted report left the new study.json beside the old
     report.html. The writer of report.html (the last file) fails here."""
     out = tmp_path / "study"
@@ -337,19 +320,19 @@ def test_interrupted_report_keeps_previous_set(fault, small_study, tmp_path, mon
 
     monkeypatch.setattr(report, "_html", interrupted)
     with pytest.raises(fault):
-        report.write_report(small_study, out, viewer=False)
+        report.write_report(coarse_strut_study, out, viewer=False)
     assert {p.name: p.read_text() for p in out.iterdir()} == old
     assert [p.name for p in tmp_path.iterdir()] == ["study"]  # no temporary folder left
 
 
 @pytest.mark.slow
-def test_report_replaced_whole(small_study, tmp_path):
+def test_report_replaced_whole(coarse_strut_study, tmp_path):
     out = tmp_path / "study"
     _old_set(out)
     out.chmod(0o750)
     link = tmp_path / "link"
     link.symlink_to("study")
-    written = report.write_report(small_study, link, viewer=False)
+    written = report.write_report(coarse_strut_study, link, viewer=False)
     assert link.is_symlink()
     names = {p.name for p in out.iterdir()}
     assert names == set(report.ARTEFACTS) - {"viewer.html"}  # the old viewer.html went too
@@ -359,12 +342,12 @@ def test_report_replaced_whole(small_study, tmp_path):
     assert stat.S_IMODE(out.stat().st_mode) == 0o750  # the folder keeps its mode
 
 
-def test_report_refuses_folder_with_other_files(small_study, tmp_path):
+def test_report_refuses_folder_with_other_files(coarse_strut_study, tmp_path):
     out = tmp_path / "study"
     out.mkdir()
     (out / "notes.txt").write_text("mine\n")
     with pytest.raises(OutputPathError, match=r"holds 1 file\(s\) the report does not write"):
-        report.write_report(small_study, out, viewer=False)
+        report.write_report(coarse_strut_study, out, viewer=False)
     assert [p.name for p in out.iterdir()] == ["notes.txt"]
     assert [p.name for p in tmp_path.iterdir()] == ["study"]
 

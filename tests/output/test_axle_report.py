@@ -17,24 +17,8 @@ from macpherson.output.report import ARTEFACTS, write_report
 URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
 
 
-@pytest.fixture(scope="module")
-def small_study():
-    from macpherson.analysis.study import StudyOptions, run_study
-
-    opts = StudyOptions(
-        travel=np.arange(-80, 91, 85) * 1e-3,
-        mc_samples=20,
-        whole_samples=0,
-        workers=1,
-        progress=False,
-    )
-    return run_study(
-        URDF_DIR / "macpherson.urdf", URDF_DIR / "macpherson.tolerances.toml", options=opts
-    )
-
-
 @pytest.mark.slow
-def test_report_with_and_without_the_axle_section(small_study, tmp_path, monkeypatch):
+def test_report_with_and_without_the_axle_section(coarse_strut_study, tmp_path, monkeypatch):
     from macpherson.output import report
 
     monkeypatch.setattr(report, "figures", lambda r: {})  # the corner's figures: not here
@@ -42,8 +26,8 @@ def test_report_with_and_without_the_axle_section(small_study, tmp_path, monkeyp
     atol = select_axle_variables(load_axle_tolerances(spec), only=("tie_rod_length",))
     axle = run_axle_study(spec, atol, np.array([-0.02, 0.0, 0.02]), roll=np.radians([0.0, 2.0]))
     plain, with_axle = tmp_path / "plain", tmp_path / "axle"
-    write_report(small_study, plain, viewer=False)
-    write_report(small_study, with_axle, viewer=False, axle=axle)
+    write_report(coarse_strut_study, plain, viewer=False)
+    write_report(coarse_strut_study, with_axle, viewer=False, axle=axle)
     names = {p.name for p in with_axle.iterdir()}
     assert names == {p.name for p in plain.iterdir()} | {AXLE_FIGURE, AXLE_JSON}
     assert {p.name for p in plain.iterdir()} <= set(ARTEFACTS)
