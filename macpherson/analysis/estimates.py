@@ -54,6 +54,23 @@ class PointEstimate:
             return None
         return 1e6 * (1.0 - self.ci[1]), 1e6 * (1.0 - self.ci[0])
 
+    def sampled_dict(self) -> dict:
+        """A sampling estimate's entry of a ``reliability --json`` file: ``value``, ``ci``,
+        ``ppm``, ``ppm_ci`` and ``samples``.
+
+        Raises:
+            ValueError: not a sampling estimate (no confidence interval).
+        """
+        if self.ci is None:
+            raise ValueError(f"{self.name}: a {self.method} estimate has no confidence interval")
+        return {
+            "value": self.reliability,
+            "ci": list(self.ci),
+            "ppm": self.ppm,
+            "ppm_ci": list(self.ppm_ci),
+            "samples": self.n_samples,
+        }
+
     def __post_init__(self) -> None:
         freeze_fields(self)  # deeply frozen: read-only arrays and mappings
 

@@ -187,14 +187,7 @@ def axle_reliability_summary(
                 at: (t.travel * af).tolist(),
                 f"nominal_{u}": (t.nominal * f).tolist(),
             } | t.mvfo_dict(names, factor=f, unit=u, at=at, at_factor=af)
-            e = whole[name]
-            out[name]["whole_travel_linear"] = {
-                "value": e.reliability,
-                "ci": list(e.ci),
-                "ppm": e.ppm,
-                "ppm_ci": list(e.ppm_ci),
-                "samples": e.n_samples,
-            }
+            out[name]["whole_travel_linear"] = whole[name].sampled_dict()
             limits[name] = t
     if method == "mc":
         out["methods"] = ["mc", "mvfo"]
@@ -225,11 +218,7 @@ def _monte_carlo(out: dict, spec, atol, mode: str, bar: bool, tr: dict, sampling
         e = ests[0]
         entry = {
             at: e.travel * af,
-            "value": e.reliability,
-            "ppm": e.ppm,
-            "ci": list(e.ci),
-            "ppm_ci": list(e.ppm_ci),
-            "samples": e.n_samples,
+            **e.sampled_dict(),
             "failed_samples": e.failed_samples,
             "design": "random" if sampling is None else sampling.design,
         }

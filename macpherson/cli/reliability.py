@@ -402,11 +402,7 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
             )
             for name, e in whole.items():
                 out[name]["whole_travel_mc"] = {
-                    "value": e.reliability,
-                    "ci": list(e.ci),
-                    "ppm": e.ppm,
-                    "ppm_ci": list(e.ppm_ci),
-                    "samples": e.n_samples,
+                    **e.sampled_dict(),
                     "failed_samples": e.failed_samples,
                     "grid_mm": (grid * 1e3).tolist(),
                     **_design_entry(e),
@@ -415,13 +411,7 @@ def _run(args: argparse.Namespace, *, sm=None, tol=None, sens=None):
         _sobol(out, tr, sm, tol, sens, args)
     if not args.relative:
         for name, e in ra.whole_travel_linear(sens, tr, seed=args.seed).items():
-            out[name]["whole_travel_linear"] = {
-                "value": e.reliability,
-                "ci": list(e.ci),
-                "ppm": e.ppm,
-                "ppm_ci": list(e.ppm_ci),
-                "samples": e.n_samples,
-            }
+            out[name]["whole_travel_linear"] = e.sampled_dict()
     return out, samples
 
 
