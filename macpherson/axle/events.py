@@ -141,16 +141,19 @@ class AxleEvent:
     """An axle event's result (SI inside; :meth:`to_dict` in engineering units).
 
     Attributes:
-        event: ``parallel``, ``opposite``, ``single`` or ``roll``.
+        event: One of :data:`EVENTS`.
         mode: ``compliant`` or ``kinematic``.
-        abscissa: The abscissa key (``travel_mm`` or ``roll_deg``).
-        x: The abscissa (SI: m or rad).
+        abscissa: The abscissa key (``travel_mm``, ``roll_deg``, ``rack_travel_mm``,
+            ``load_N`` or ``load_Nm``).
+        x: The abscissa (SI: m, rad, N or N m).
         travel: Wheel travels (n, 2) [m], columns left, right.
         left, right: Characteristic name -> (n,) SI, as a sweep's ``values``.
         axle: Axle key -> (n,) in the key's unit (:data:`AXLE_KEYS`).
         warnings: What the event found questionable (one line each).
         q_left, q_right: Each corner's solved configurations (n, nq of its own model), row
             ``i`` at position ``i`` (what the viewer draws, :mod:`macpherson.viewer.axle_scene`).
+        load: The load event's load kind (:data:`~macpherson.events.loads.LOAD_KINDS`),
+            else None.
     """
 
     event: str
@@ -164,6 +167,7 @@ class AxleEvent:
     warnings: tuple[str, ...] = ()
     q_left: np.ndarray | None = None
     q_right: np.ndarray | None = None
+    load: str | None = None
 
     def __post_init__(self) -> None:
         freeze_fields(self)
@@ -176,8 +180,10 @@ class AxleEvent:
             "event": self.event,
             "mode": self.mode,
             "abscissa": self.abscissa,
-            self.abscissa: [json_number(v * factor) for v in self.x],
         }
+        if self.load is not None:
+            out["load"] = self.load
+        out[self.abscissa] = [json_number(v * factor) for v in self.x]
         for side, vals in (("left", self.left), ("right", self.right)):
             out[side] = {
                 ch.key: [json_number(v * ch.factor) for v in vals[name]]
@@ -459,7 +465,20 @@ def axle_event(
         )
         warnings += [f"{name} wheel: {w}" for w in found]
     q_l, q_r = (np.array([st.corners[i].eq.q for st in states]) for i in (0, 1))
-    return AxleEvent(event, am.mode, key, values, tr, left, right, axle, tuple(warnings), q_l, q_r)
+    return AxleEvent(
+        event,
+        am.mode,
+        key,
+        values,
+        tr,
+        left,
+        right,
+        axle,
+        tuple(warnings),
+        q_l,
+        q_r,
+        load=load if event == "load" else None,
+    )
 
 
 def event_states(

@@ -2,7 +2,9 @@
 result JSON files), overlaid: one PNG per characteristic and an offline HTML page with the
 values at the design position and their differences to the first design
 (:mod:`macpherson.output.compare`). Corners take ``--event sweep|steer``, axles (axle files
-or ``macpherson axle --json`` results) ``--event parallel|opposite|single|roll|steer``.
+or ``macpherson axle --json`` results) ``--event parallel|opposite|single|roll|steer|load``
+(the load event with one of ``--lateral``, ``--longitudinal``, ``--aligning``, ``--vertical``
+as ``macpherson axle``; its table at every load level of the range but 0).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from macpherson.cli.args import (
     print_warnings,
     travel_arg,
 )
-from macpherson.cli.axle_options import add_axle_event_args, run_axle_event
+from macpherson.cli.axle_options import LOADS, add_axle_event_args, run_axle_event
 from macpherson.cli.tables import print_table
 from macpherson.exceptions import ModelError
 from macpherson.solve.sweep import travel_grid
@@ -27,9 +29,8 @@ __all__ = ["add_compare_parser", "AXLE_EVENTS", "EVENTS"]
 
 #: The analyses ``compare`` runs on a suspension.
 EVENTS = ("sweep", "steer")
-#: The analyses ``compare`` runs on an axle (:data:`macpherson.axle.events.EVENTS` but the
-#: load event).
-AXLE_EVENTS = ("parallel", "opposite", "single", "roll", "steer")
+#: The analyses ``compare`` runs on an axle (:data:`macpherson.axle.events.EVENTS`).
+AXLE_EVENTS = ("parallel", "opposite", "single", "roll", "steer", "load")
 
 
 def add_compare_parser(sub) -> argparse.ArgumentParser:
@@ -68,9 +69,10 @@ def add_compare_parser(sub) -> argparse.ArgumentParser:
         type=finite_float,
         default=0.0,
         metavar="MM",
-        help="wheel travel at which --event steer holds the wheel-centre height [mm]",
+        help="wheel travel at which --event steer (corners and axles) and the axles' --event "
+        "load hold the wheel-centre height [mm]",
     )
-    add_axle_event_args(p, steer=False, loads=False)
+    add_axle_event_args(p, steer=False, loads=True)
     p.add_argument(
         "--only",
         type=name_list,
@@ -131,6 +133,32 @@ def _event(args: argparse.Namespace, files: dict[str, dict], axle: bool) -> str:
     return kinds.pop() if len(kinds) == 1 and kinds <= set(valid) else default
 
 
+def _check_loads(args: argparse.Namespace, event: str, axle: bool, computed: bool) -> None:
+    """The load options: exactly one, with a level other than 0, with the axles' load event
+    when an axle file is analysed (``computed``); none with another event
+    (:class:`ModelError`)."""
+    given = [flag for flag, _, _, _ in LOADS if getattr(args, flag[2:]) is not None]
+    if event != "load" or not axle:
+        if given:
+            raise ModelError(
+                f"{given[0]} is an option of the axles' load event (--event load), not of "
+                f"--event {event}"
+            )
+        return
+    if not computed:
+        return
+    if len(given) != 1:
+        raise ModelError(
+            "--event load needs exactly one of --lateral, --longitudinal, --aligning, "
+            f"--vertical (got {len(given)})"
+        )
+    if not any(v != 0.0 for v in getattr(args, given[0][2:])):
+        raise ModelError(
+            f"{given[0]}: no load level other than 0 (the load cases of the comparison "
+            f"table), e.g. {given[0]}=0:2:1"
+        )
+
+
 def _analyse_axle(source: str, event: str, args: argparse.Namespace) -> dict:
     """The result dictionary of one axle file's event."""
     opts = argparse.Namespace(**{**vars(args), "event": event, "rack": args.rack * 1e3})
@@ -182,6 +210,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             "--rack must include 0 (the design position of the comparison table), e.g. "
             "--rack=-40:40:5"
         )
+    _check_loads(args, event, axle, computed=len(files) < len(args.designs))
     names = design_names(args.designs)
     results = {}
     for name, source in zip(names, args.designs, strict=True):
@@ -198,7 +227,13 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             f"--event {found} or files of the event"
         )
     mode = "kinematic" if args.kinematic else "compliant"
-    if axle:
+    if axle and event == "load":
+        load = next(iter(results.values())).get("load", "?")
+        held = "" if files else f", wheels held at {args.at:+g} mm travel"
+        note = f"Axle load event: {load} load on both wheels{held}, {mode} mode" + (
+            ", no bar" if args.no_arb else ""
+        )
+    elif axle:
         note = f"Axle {event} event, {mode} mode" + (", no bar" if args.no_arb else "")
     elif event == "sweep":
         t = args.travel * 1e3

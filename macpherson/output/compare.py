@@ -4,7 +4,8 @@ design position side by side with their differences to the first design.
 The inputs are result dictionaries of one kind (``sweep``, ``steer`` or ``axle``: the ``--json``
 layouts, :mod:`macpherson.output.result_panels`; axle results of one event), by design name. An
 axle's table has a row per side (``left.toe_deg``, ``right.toe_deg``) and one per axle key
-(``total_toe_deg``, ...), at its event's zero (travel, roll angle or rack 0). The comparison
+(``total_toe_deg``, ...), at its event's zero (travel, roll angle or rack 0; the load event's:
+at every load level but 0, ``left.toe_deg@1000``, as :func:`load_levels`). The comparison
 folder holds one overlay PNG per characteristic (``<json key>.png``, e.g. ``toe_deg.png``), the
 table as ``compare.csv`` (full precision) and ``compare.html``, an offline page (the figures
 inlined as data URIs) with the table. The folder is replaced whole, as the study's report folder
@@ -42,6 +43,7 @@ __all__ = [
     "comparison_table",
     "design_names",
     "design_values",
+    "load_levels",
     "owns",
     "write_comparison",
 ]
@@ -95,13 +97,38 @@ def design_names(sources: Sequence[str | Path]) -> list[str]:
     return out
 
 
+def load_levels(data: Mapping) -> tuple[float, ...] | None:
+    """The load cases of an axle load event's table: its load levels but 0 (in the
+    abscissa's unit, N or N m, in the result's order); None for another result."""
+    abscissa = data.get("abscissa", "") if data.get("kind") == "axle" else ""
+    if not str(abscissa).startswith("load_"):
+        return None
+    return tuple(float(v) for v in data[abscissa] if v is not None and float(v) != 0.0)
+
+
+def _no_load_level(path: str) -> FormatError:
+    return FormatError(
+        "has no load level other than 0 (the load cases of the comparison table): run the "
+        "load event over a range such as --lateral=0:2:1",
+        path=path,
+    )
+
+
+def _load_case(level: float, abscissa: str) -> str:
+    """A load level [N or N m] as the table names it (``+1 kN``, ``-0.5 kN m``)."""
+    return f"{level / 1e3:+g} {'kN m' if abscissa == 'load_Nm' else 'kN'}"
+
+
 def design_values(data: Mapping, *, path: str = "<data>") -> dict[str, float | None]:
     """The values at the design position, by JSON key: a sweep's ``design`` (travel 0), a
     steering result's row at rack 0, an axle event's row at its abscissa's 0 (each side's
-    keys as ``left.<key>``, ``right.<key>``); ``None``: undefined there.
+    keys as ``left.<key>``, ``right.<key>``); an axle load event's rows at each of its
+    :func:`load_levels` (the keys suffixed ``@<level>``, ``left.toe_deg@1000.0``); ``None``:
+    undefined there.
 
     Raises:
-        FormatError: not a compared kind, or a steering or axle result without its 0.
+        FormatError: not a compared kind, a steering or axle result without its 0, or a
+            load event without a load level other than 0.
     """
     kind = result_kind(data, path=path)
     if kind == "sweep":
@@ -113,7 +140,10 @@ def design_values(data: Mapping, *, path: str = "<data>") -> dict[str, float | N
         )
     abscissa = "rack_mm" if kind == "steer" else data["abscissa"]
     x = [float(r) for r in data[abscissa]]
-    if 0.0 not in x:
+    levels = load_levels(data)
+    if levels is not None and not levels:
+        raise _no_load_level(path)
+    if levels is None and 0.0 not in x:
         hint = (
             "steer over a range that includes 0, e.g. --rack=-40:40:5"
             if kind == "steer"
@@ -124,18 +154,22 @@ def design_values(data: Mapping, *, path: str = "<data>") -> dict[str, float | N
             f"design position of the comparison table): {hint}",
             path=path,
         )
-    i = x.index(0.0)
 
-    def row(d: Mapping, prefix: str = "") -> dict[str, float | None]:
+    def row(d: Mapping, i: int, prefix: str = "", suffix: str = "") -> dict[str, float | None]:
         return {
-            prefix + k: (None if v[i] is None else float(v[i]))
+            prefix + k + suffix: (None if v[i] is None else float(v[i]))
             for k, v in d.items()
             if isinstance(v, list | tuple) and len(v) == len(x) and k != abscissa
         }
 
     if kind == "steer":
-        return row(data)
-    return row(data["left"], "left.") | row(data["right"], "right.") | row(data)
+        return row(data, x.index(0.0))
+    out: dict[str, float | None] = {}
+    for level in levels if levels is not None else (None,):
+        i, suffix = (x.index(0.0), "") if level is None else (x.index(level), f"@{level!r}")
+        out |= row(data["left"], i, "left.", suffix) | row(data["right"], i, "right.", suffix)
+        out |= row(data, i, suffix=suffix)
+    return out
 
 
 @dataclass(frozen=True)
@@ -221,16 +255,21 @@ def compare_results(
     position = _axle_position(results, src) if kind == "axle" else _POSITION[kind]
     rp = result_plot(results[first], path=src[first])
     panels = select_panels(rp, only)
+    levels = load_levels(results[first])
+    cases = [(None, "")] if levels is None else [(v, f"@{v!r}") for v in levels]
+    abscissa = results[first].get("abscissa", "")
     rows, labels = [], {}
-    for p in panels:
-        label = _split_label(p.ylabel)
-        sides = [c.label for c in p.curves] if kind == "axle" and len(p.curves) == 2 else []
-        for side in sides:
-            rows.append(f"{side}.{p.key}")
-            labels[rows[-1]] = (f"{label[0]} ({side})", *label[1:])
-        if not sides:
-            rows.append(p.key)
-            labels[p.key] = label
+    for level, suffix in cases:
+        at = "" if level is None else f" at {_load_case(level, abscissa)}"
+        for p in panels:
+            label = _split_label(p.ylabel)
+            sides = [c.label for c in p.curves] if kind == "axle" and len(p.curves) == 2 else []
+            for side in sides:
+                rows.append(f"{side}.{p.key}{suffix}")
+                labels[rows[-1]] = (f"{label[0]} ({side}){at}", *label[1:])
+            if not sides:
+                rows.append(p.key + suffix)
+                labels[rows[-1]] = (f"{label[0]}{at}", *label[1:])
     return Comparison(
         names=tuple(results),
         kind=kind,
@@ -245,17 +284,38 @@ def compare_results(
 
 
 def _axle_position(results: Mapping[str, Mapping], src: Mapping[str, str]) -> str:
-    """The design position of axle results, refused unless they are of one event."""
+    """The design position of axle results, refused unless they are of one event (the
+    load event: of one load kind, over the same load levels)."""
     first = next(iter(results))
-    event = results[first].get("event")
+    ref = results[first]
+    event = ref.get("event")
     for name, d in results.items():
-        if d.get("event") != event or d["abscissa"] != results[first]["abscissa"]:
+        if d.get("event") != event or d["abscissa"] != ref["abscissa"]:
             raise FormatError(
                 f"is an axle {d.get('event')} event, {src[first]} a {event} one: compare "
                 "results of one event",
                 path=src[name],
             )
-    return _POSITION.get(results[first]["abscissa"], f"{results[first]['abscissa']} 0")
+        if d.get("load") != ref.get("load"):
+            raise FormatError(
+                f"is an axle {d.get('load')} load event, {src[first]} a {ref.get('load')} "
+                "one: compare results of one load kind",
+                path=src[name],
+            )
+        if load_levels(d) == ():
+            raise _no_load_level(src[name])
+        if load_levels(d) != load_levels(ref):
+            raise FormatError(
+                f"has the load levels {list(load_levels(d) or ())} {ref['abscissa'][5:]}, "
+                f"{src[first]} {list(load_levels(ref) or ())}: compare load events over the "
+                "same levels",
+                path=src[name],
+            )
+    levels = load_levels(ref)
+    if levels is not None:
+        cases = ", ".join(_load_case(v, ref["abscissa"]) for v in levels)
+        return f"{ref.get('load', '?')} load {cases} on each wheel"
+    return _POSITION.get(ref["abscissa"], f"{ref['abscissa']} 0")
 
 
 def _number(v: float | None) -> str:

@@ -13,7 +13,8 @@ Kinds (the ``--json`` layouts of docs/cli.md):
   ``travel_mm`` and per characteristic ``reliability_mvfo``; ppm outside the band against
   travel (log axis), the nonlinear methods' estimates as points;
 * ``axle`` (``macpherson axle --json``): ``kind: "axle"``, ``abscissa`` (``travel_mm``,
-  ``roll_deg`` or ``rack_travel_mm``), ``left`` and ``right`` (the sweep's characteristic
+  ``roll_deg``, ``rack_travel_mm``, or the load event's ``load_N`` / ``load_Nm`` with its
+  kind in ``load``), ``left`` and ``right`` (the sweep's characteristic
   keys: both sides on one panel) and the axle keys (``total_toe_deg``, ...: a panel each).
 
 Axis labels carry the unit and the sign convention: a characteristic's from the registry
@@ -66,6 +67,8 @@ AXLE_ABSCISSAE = {
     "travel_mm": "wheel travel [mm]",
     "roll_deg": "body roll angle [deg]",
     "rack_travel_mm": "rack travel [mm]",
+    "load_N": "load on each wheel [N]",
+    "load_Nm": "load on each wheel [N m]",
 }
 #: Axis label of the wheel travel (sweeps, reliability, the study's figures).
 TRAVEL_LABEL = AXLE_ABSCISSAE["travel_mm"]
@@ -366,11 +369,16 @@ def _axle_plot(data: Mapping, path: str) -> ResultPlot:
     axle = _series_panels(data, x, {abscissa}, path)
     panels += axle
     title = f"Axle: {data.get('event', '?')} ({data.get('mode', '?')} mode)"
+    xlabel = AXLE_ABSCISSAE[abscissa]
+    load = data.get("load")
+    if abscissa.startswith("load_") and load in LOAD_SIGNS:  # the load event: its kind
+        title = f"Axle: {load} load on both wheels ({data.get('mode', '?')} mode)"
+        xlabel = f"{load} {xlabel} ({LOAD_SIGNS[load]})"
     default = _present(names(view="table"), panels[: len(panels) - len(axle)])
     return ResultPlot(
         "axle",
         title,
-        AXLE_ABSCISSAE[abscissa],
+        xlabel,
         tuple(panels),
         default + tuple(p.name for p in axle),
         path,
