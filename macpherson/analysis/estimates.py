@@ -29,6 +29,9 @@ class PointEstimate:
         importance: alpha^2 per variable (FORM), else ``None``.
         failed_samples: Samples (of ``n_samples``) whose equilibrium failed even by
             continuation: counted as outside the specification (sampling methods).
+        retried_samples: Samples whose first solve failed and that were retried by
+            continuation from the nominal design (``failed_samples`` among them), where the
+            method counts them (the axle's Monte Carlo), else ``None``.
     """
 
     name: str
@@ -41,6 +44,7 @@ class PointEstimate:
     importance: np.ndarray | None = None
     details: dict = field(default_factory=dict, repr=False)
     failed_samples: int = 0
+    retried_samples: int | None = None
 
     @property
     def ppm(self) -> float:
@@ -56,20 +60,23 @@ class PointEstimate:
 
     def sampled_dict(self) -> dict:
         """A sampling estimate's entry of a ``reliability --json`` file: ``value``, ``ci``,
-        ``ppm``, ``ppm_ci`` and ``samples``.
+        ``ppm``, ``ppm_ci`` and ``samples`` (and ``retried_samples`` where counted).
 
         Raises:
             ValueError: not a sampling estimate (no confidence interval).
         """
         if self.ci is None:
             raise ValueError(f"{self.name}: a {self.method} estimate has no confidence interval")
-        return {
+        out = {
             "value": self.reliability,
             "ci": list(self.ci),
             "ppm": self.ppm,
             "ppm_ci": list(self.ppm_ci),
             "samples": self.n_samples,
         }
+        if self.retried_samples is not None:
+            out["retried_samples"] = self.retried_samples
+        return out
 
     def __post_init__(self) -> None:
         freeze_fields(self)  # deeply frozen: read-only arrays and mappings

@@ -28,7 +28,7 @@ import numpy as np
 import reliability as rel
 from macpherson.analysis.estimates import PointEstimate
 from macpherson.analysis.sample_solve import (
-    CONTINUATION,
+    continuation,
     continued_values,
     model_context,
     model_source,
@@ -217,17 +217,17 @@ def _sweep_chunk(
 
 def _continued_design(ctx, dmap: DesignMap, x: np.ndarray):
     """Design configuration (and bushing rates) of ``x`` at travel 0, by continuation from
-    the nominal design (:data:`CONTINUATION`)."""
+    the nominal design (:data:`~macpherson.analysis.sample_solve.CONTINUATION`)."""
     pm = ctx.get("pm0")
     if pm is None:
         pm = ctx["pm0"] = PositionModel(ctx["sm"], ctx["tol"], 0.0)
-    x0 = pm.x0
-    start = None
-    for t in CONTINUATION:
-        xt = x0 + t * (x - x0)
-        eq, rates = pm.solve(xt, start=start)
-        start = (xt, eq)
-    return start[1].q, rates
+
+    def step(xt: np.ndarray, start: tuple | None) -> tuple:
+        eq, rates = pm.solve(xt, start=None if start is None else start[:2])
+        return xt, eq, rates
+
+    _, eq, rates = continuation(pm.x0, x, step)
+    return eq.q, rates
 
 
 def sampled_std(x: np.ndarray) -> float:

@@ -11,7 +11,9 @@ from the previous one's solution with full Newton steps (:func:`continued_values
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 
@@ -21,10 +23,40 @@ from macpherson.description.urdf_format import load_spec
 from macpherson.sensitivity.direct import build_sensitivity_model
 from macpherson.sensitivity.perturbed import PositionModel
 
-__all__ = ["CONTINUATION", "continued_values", "model_source", "model_context"]
+__all__ = [
+    "CONTINUATION",
+    "continuation",
+    "continued_values",
+    "model_source",
+    "model_context",
+]
 
 #: Continuation steps ``t`` from the nominal design toward a sample that fails to assemble.
 CONTINUATION = (0.25, 0.5, 0.75, 1.0)
+
+_S = TypeVar("_S")
+
+
+def continuation(
+    x0: np.ndarray,
+    x: np.ndarray,
+    step: Callable[[np.ndarray, _S | None], _S],
+    *,
+    steps: tuple[float, ...] = CONTINUATION,
+) -> _S:
+    """The continuation from the nominal design ``x0`` to the design ``x`` (components
+    [SI]): ``step(x_t, previous)`` solves the design ``x_t = x0 + t (x - x0)`` for each ``t``
+    of ``steps`` in order, started from the previous step's solution (``None`` for the first:
+    the nominal solution); the last step's solution is returned (``steps`` ending at 1: the
+    design ``x``'s). Used by the corner's and the axle's Monte Carlo for a sample whose
+    Newton from the nominal solution fails.
+
+    Raises:
+        Whatever ``step`` raises (a step that fails: the design is not reached)."""
+    start = None
+    for t in steps:
+        start = step(x0 + t * (x - x0), start)
+    return start
 
 
 def continued_values(pm: PositionModel, x: np.ndarray) -> dict[str, float]:
@@ -34,13 +66,11 @@ def continued_values(pm: PositionModel, x: np.ndarray) -> dict[str, float]:
 
     Raises:
         AssemblyError: it fails even so."""
-    x0 = pm.x0
-    start = None
-    for t in CONTINUATION[:-1]:
-        xt = x0 + t * (x - x0)
-        eq, _ = pm.solve(xt, start=start)
-        start = (xt, eq)
-    return pm.values(x, start=start)
+
+    def step(xt: np.ndarray, start: tuple | None) -> tuple:
+        return xt, pm.solve(xt, start=start)[0]
+
+    return pm.values(x, start=continuation(pm.x0, x, step, steps=CONTINUATION[:-1]))
 
 
 def model_source(

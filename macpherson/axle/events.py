@@ -489,15 +489,21 @@ def event_states(
     side: str = "left",
     travel: float = 0.0,
     load: str = "lateral",
+    design: AxleState | None = None,
 ) -> tuple[AxleState, tuple[float, float], list[AxleState]]:
     """The axle's states over an event (arguments as :func:`axle_event`, checked there),
     continued outwards from the design position on each side of zero.
+
+    Args:
+        design: The design state (both wheels at travel 0) of the solver's design, if
+            already solved (e.g. by continuation from the nominal design); default: solved
+            from the design configuration.
 
     Returns:
         The design state, the design half tracks ``(t_L, t_R)`` [m] and the states at
         ``values``.
     """
-    st0 = solver.solve(0.0, 0.0, restart=True)
+    st0 = solver.solve(0.0, 0.0, restart=True) if design is None else design
     half = design_half_tracks(solver.am, st0)
     load0 = st0.left.load + st0.right.load
     states: list[AxleState | None] = [None] * values.size

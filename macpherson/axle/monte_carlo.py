@@ -11,8 +11,14 @@ samples, or replicated LHS / Sobol' designs with their intervals) and run by
 results depend on the seed and the chunk size, never on the workers. At a travel position
 each sample starts from the nominal axle state there with its own parameter coordinates
 (:class:`~macpherson.axle.solve.AxleSolver` with ``designs``). A sample whose axle does not
-assemble or whose bar torque does not converge counts as outside the specification
-(``failed_samples``).
+assemble or whose bar torque does not converge from there is retried by continuation from the
+nominal design, as the corner's (:func:`~macpherson.analysis.sample_solve.continuation`: the
+designs ``x0 + t (x - x0)``, ``t`` in
+:data:`~macpherson.analysis.sample_solve.CONTINUATION`, each axle solve started from the
+previous one's state; for the roll event the sample's design state is reached so and the
+roll event run from it). Each estimate counts the samples retried (``retried_samples``) and
+those that failed even so (``failed_samples``, among them): these count as outside the
+specification. Whether a sample is retried depends on the sample only, never on the workers.
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ import numpy as np
 
 from macpherson import conventions as cv
 from macpherson.analysis.estimates import PointEstimate
+from macpherson.analysis.sample_solve import continuation
 from macpherson.analysis.sampling import SamplingOptions, SamplingPlan, draw, sampling_options
 from macpherson.axle.description import AxleSpec
 from macpherson.axle.events import axle_values, event_states
@@ -48,7 +55,7 @@ def axle_context(
     roll: tuple[float, ...],
 ) -> dict:
     """A worker's context: the axle with the parameter sites, each side's design map and
-    the nominal states at the travel positions."""
+    the nominal states at the travel positions (and at travel 0 with roll angles)."""
     am = build_axle_sensitivity_model(spec, atol, mode=mode, bar=bar)
     maps = tuple(
         DesignMap.build(sm, t) for sm, t in zip(am.corners, (atol.left, atol.right), strict=True)
@@ -56,12 +63,14 @@ def axle_context(
     nominal = []
     if positions:
         _, _, nominal = event_states(AxleSolver(am), "parallel", np.array(positions))
+    nominal0 = AxleSolver(am).solve(0.0, 0.0) if roll else None  # the roll's retries' start
     ctxs = tuple(feature_context(sm, sm.create_data()) for sm in am.corners)
     return {
         "am": am,
         "atol": atol,
         "maps": maps,
         "nominal": nominal,
+        "nominal0": nominal0,
         "positions": positions,
         "roll": roll,
         "features": ctxs,
@@ -83,46 +92,92 @@ def axle_state_values(am, st: AxleState, contexts) -> dict[str, float]:
     }
 
 
+def _designs(ctx: dict, x: np.ndarray) -> tuple:
+    """Both corners' perturbed designs of the axle components ``x`` [SI]."""
+    am, maps, nl = ctx["am"], ctx["maps"], ctx["atol"].n_left
+    return maps[0].apply(am.left.q0, x[:nl]), maps[1].apply(am.right.q0, x[nl:])
+
+
+def _solve_at(ctx: dict, x: np.ndarray, x0: np.ndarray, s: float, nominal: AxleState):
+    """The sample ``x``'s axle state at parallel travel ``s`` [m]: from the nominal state
+    there, else by continuation from the nominal design (:func:`continuation`).
+
+    Returns:
+        ``(state, retried)``.
+
+    Raises:
+        AssemblyError, ConvergenceError: it fails even by continuation."""
+
+    def step(xt: np.ndarray, last: AxleState | None) -> AxleState:
+        solver = AxleSolver(ctx["am"], designs=_designs(ctx, xt))
+        solver.last = nominal if last is None else last
+        return solver.solve(s, s)
+
+    try:
+        return step(x, None), False
+    except (AssemblyError, ConvergenceError):
+        return continuation(x0, x, step), True
+
+
+def _roll_states(ctx: dict, x: np.ndarray, x0: np.ndarray, roll: np.ndarray):
+    """The sample ``x``'s roll event (:func:`~macpherson.axle.events.event_states`): from
+    its design configuration, else from its design state reached by continuation from the
+    nominal design.
+
+    Returns:
+        ``(half tracks, states, retried)``.
+
+    Raises:
+        AssemblyError, ConvergenceError: it fails even so."""
+    solver = AxleSolver(ctx["am"], designs=_designs(ctx, x))
+    try:
+        _, half, states = event_states(solver, "roll", roll)
+        return half, states, False
+    except (AssemblyError, ConvergenceError):
+        design, _ = _solve_at(ctx, x, x0, 0.0, ctx["nominal0"])
+        solver.last = design
+        _, half, states = event_states(solver, "roll", roll, design=design)
+        return half, states, True
+
+
 def axle_mc_chunk(ctx: dict, seed, n: int, names: tuple[str, ...], tolerances) -> tuple:
-    """One chunk: ``(inputs (n, d), values (n, n_points, n_names), failed (n, n_points))``
-    with the travel positions first, then the roll angles (NaN where a name does not
-    belong to the point's event or the sample failed)."""
+    """One chunk: ``(inputs (n, d), values (n, n_points, n_names), failed (n, n_points),
+    retried (n, n_points))`` with the travel positions first, then the roll angles (NaN
+    where a name does not belong to the point's event or the sample failed; ``retried``:
+    the first solve failed and continuation from the nominal design was tried, ``failed``:
+    that failed too)."""
     am, atol, maps = ctx["am"], ctx["atol"], ctx["maps"]
-    nominal = np.concatenate([m.nominal for m in maps])
-    rv = atol.random_vector(tolerances, nominal=nominal)
+    x0 = np.concatenate([m.nominal for m in maps])
+    rv = atol.random_vector(tolerances, nominal=x0)
     x = draw(rv, seed, n)
-    nl = atol.n_left
     pos, roll = ctx["positions"], ctx["roll"]
     vals = np.full((n, len(pos) + len(roll), len(names)), np.nan)
     failed = np.zeros((n, len(pos) + len(roll)), bool)
+    retried = np.zeros_like(failed)
     for i in range(n):
-        designs = (
-            maps[0].apply(am.left.q0, x[i, :nl]),
-            maps[1].apply(am.right.q0, x[i, nl:]),
-        )
-        solver = AxleSolver(am, designs=designs)
         for j, s in enumerate(pos):
             try:
-                solver.last = ctx["nominal"][j]  # start: the nominal state there
-                v = axle_state_values(am, solver.solve(s, s), ctx["features"])
+                st, retried[i, j] = _solve_at(ctx, x[i], x0, s, ctx["nominal"][j])
             except (AssemblyError, ConvergenceError):
-                failed[i, j] = True
+                failed[i, j] = retried[i, j] = True
                 continue
+            v = axle_state_values(am, st, ctx["features"])
             for k, name in enumerate(names):
                 if name in v:
                     vals[i, j, k] = v[name]
         if roll:
             k = names.index("roll_steer") if "roll_steer" in names else None
             try:
-                _, half, states = event_states(solver, "roll", np.array(roll))
-                for j, st in enumerate(states):
-                    if k is not None:
-                        vals[i, len(pos) + j, k] = axle_values(am, st, half)[0][
-                            "roll_steer_deg_per_deg"
-                        ]
+                half, states, retried[i, len(pos) :] = _roll_states(ctx, x[i], x0, np.array(roll))
             except (AssemblyError, ConvergenceError):
-                failed[i, len(pos) :] = True
-    return x, vals, failed
+                failed[i, len(pos) :] = retried[i, len(pos) :] = True
+                continue
+            for j, st in enumerate(states):
+                if k is not None:
+                    vals[i, len(pos) + j, k] = axle_values(am, st, half)[0][
+                        "roll_steer_deg_per_deg"
+                    ]
+    return x, vals, failed, retried
 
 
 def axle_monte_carlo_at(
@@ -150,7 +205,8 @@ def axle_monte_carlo_at(
 
     Returns:
         name -> one :class:`PointEstimate` per point (``travel``: the position [m] or the
-        roll angle [rad]; ``failed_samples``: samples that did not assemble, counted
+        roll angle [rad]; ``retried_samples``: samples retried by continuation from the
+        nominal design; ``failed_samples``: those that did not assemble even so, counted
         outside).
 
     Raises:
@@ -178,8 +234,9 @@ def axle_monte_carlo_at(
         raise KeyboardInterrupt
     vals = np.concatenate([p[1] for p in parts], axis=0)
     failed = np.concatenate([p[2] for p in parts], axis=0)
+    retried = np.concatenate([p[3] for p in parts], axis=0)
     keep = plan.rows_kept(parts.indices)
-    vals, failed = vals[keep], failed[keep]
+    vals, failed, retried = vals[keep], failed[keep], retried[keep]
     replicate = plan.replicate_of_rows(parts.indices)[keep] if plan.per_replicate else None
     out: dict[str, list[PointEstimate]] = {}
     for k, name in enumerate(names):
@@ -206,6 +263,7 @@ def axle_monte_carlo_at(
                         "std": float(ok.std()) if ok.size else float("nan"),
                     },
                     failed_samples=int(failed[:, j].sum()),
+                    retried_samples=int(retried[:, j].sum()),
                 )
             )
         out[name] = ests

@@ -154,7 +154,14 @@ def print_axle_reliability(out: dict, *, wrote: str | None = None) -> None:
             print(f"               FORM: {d['form_note']}")
         if "min_mc" in d:
             c = d["min_mc"]
-            flag = f" ({c['failed_samples']} did not assemble)" if c["failed_samples"] else ""
+            flag = ""
+            if c.get("retried_samples"):
+                flag = (
+                    f" ({c['retried_samples']} retried by continuation from the nominal design,"
+                    f" {c['failed_samples']} of them did not assemble even so: outside)"
+                )
+            elif c["failed_samples"]:
+                flag = f" ({c['failed_samples']} did not assemble)"
             print(
                 f"               nonlinear Monte Carlo ({c['samples']} samples) at the MVFO "
                 f"minimum: {c['value']:.4f} [{c['ci'][0]:.4f}, {c['ci'][1]:.4f}]{flag}"

@@ -71,7 +71,29 @@ def test_reliability_axle_monte_carlo(tmp_path):
     e = d["total_toe"]["min_mc"]
     assert e["travel_mm"] == d["total_toe"]["min_mvfo"]["travel_mm"] and e["samples"] == 8
     assert 0.0 <= e["value"] <= 1.0 and len(e["ci"]) == 2
+    assert (e["retried_samples"], e["failed_samples"]) == (0, 0)  # tolerance-sized: none
     assert "roll_deg" in d["roll_steer"]["min_mc"]
+
+
+def test_axle_summary_names_retried_and_failed_samples(capsys):
+    from macpherson.cli.tables import print_axle_reliability
+
+    mc = {"samples": 6, "value": 0.5, "ci": [0.1, 0.9], "failed_samples": 1}
+    entry = {
+        "band_deg": 0.3,
+        "min_mvfo": {"value": 0.8, "travel_mm": -80.0},
+        "whole_travel_linear": {"value": 0.8, "samples": 100},
+        "importance_mvfo": {"left.tie_rod_length": 1.0},
+    }
+    out = {"travel_mm": [-80.0], "roll_deg": [0.0], "mode": "compliant", "anti_roll_bar": True}
+    out |= {"side_correlation": 0.0, "methods": ["mc", "mvfo"]}
+    print_axle_reliability(out | {"total_toe": entry | {"min_mc": mc | {"retried_samples": 3}}})
+    assert (
+        "(3 retried by continuation from the nominal design, 1 of them did not assemble even "
+        "so: outside)" in capsys.readouterr().out
+    )
+    print_axle_reliability(out | {"total_toe": entry | {"min_mc": mc}})
+    assert "(1 did not assemble)" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(
