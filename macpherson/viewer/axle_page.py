@@ -4,11 +4,13 @@ The scene is :mod:`macpherson.viewer.axle_scene`'s, recorded by
 :class:`~macpherson.viewer.static_html.SceneRecorder` into the single-corner viewer's page
 (:func:`~macpherson.viewer.static_html.page_html`): one animation frame per event step, the
 overlay showing the step's event value with its unit, both wheels' travel, toe, camber and
-load and the axle keys, a slider and a play button. Nothing is fetched.
+load and the axle keys (a load event: the legend names its arrows' load and scale), a slider
+and a play button. Nothing is fetched.
 """
 
 from __future__ import annotations
 
+import html
 import math
 import os
 from pathlib import Path
@@ -17,6 +19,7 @@ import meshcat
 
 from macpherson.axle.events import AxleEvent
 from macpherson.axle.model import AxleModel
+from macpherson.viewer.axle_loads import load_label
 from macpherson.viewer.axle_scene import SIDES, show_axle_event
 from macpherson.viewer.static_html import SceneRecorder, page_html, write_page
 
@@ -100,7 +103,8 @@ def axle_html(
         abscissa=(label, unit, x, digits),
         values=_rows(ev, d, am.has_bar),
         legend="body fixed (K&amp;C rig); left = the mirrored corner; toe-in, camber "
-        "top-out positive each side; cross = left - right",
+        "top-out positive each side; cross = left - right"
+        + (f"; arrows: {html.escape(load_label(ev))}" if ev.event == "load" else ""),
         extra={"event": ev.event, "abscissa_key": ev.abscissa},
     )
 

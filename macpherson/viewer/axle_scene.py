@@ -12,10 +12,20 @@ axes (the body fixed, as the axle events solve it)::
     axle/right/...         the right corner's
     axle/body              body/subframe reference: a translucent plate over both corners'
                            body-fixed hardpoints, and the vehicle centre line
+    axle/ground            one ground slab for both wheels, through both contact patches
+                           (the corners draw none): centred between them, its plane holding
+                           the line through them (tilted in roll and opposite travel, as the
+                           rig's pads)
     axle/rack              shared rack: the left tie rod's inner joint to the right one's
     axle/bar/tube          the bar's torsion tube, along its axis between the arms' planes
     axle/bar/arm_left      arm: circle centre on the axis -> arm end (and arm_right)
     axle/bar/link_left     drop link: arm end -> its lower end on the corner (and link_right)
+    axle/bar/twist_<k>     the tube's twist: short fins on the tube at fractions k / 4 of its
+                           length from the left end, each turned about the axis by the
+                           rotation of the tube's cross-section there (linear between the
+                           ends' rotations, which the arms fix: a fan in roll, aligned in
+                           parallel travel)
+    axle/loads/...         the load event's applied loads (macpherson.viewer.axle_loads)
 
 Rods (rack, tube, arms, drop links) are unit cylinders along local z scaled to their length
 (:func:`~macpherson.viewer.shapes.segment_transform`). The arm angle of each side is the
@@ -44,8 +54,20 @@ from macpherson.viewer.animation import (
     check_fps,
     configuration_transforms,
 )
-from macpherson.viewer.scene import draw_corner, frame_transforms, frame_view, scene_centre
-from macpherson.viewer.shapes import Y_TO_Z, lambert, segment_transform, translation
+from macpherson.viewer.axle_loads import (
+    draw_load_arrows,
+    load_arrow_paths,
+    load_arrow_transforms,
+)
+from macpherson.viewer.scene import (
+    GROUND_SIZE,
+    GROUND_THICKNESS,
+    draw_corner,
+    frame_transforms,
+    frame_view,
+    scene_centre,
+)
+from macpherson.viewer.shapes import COLOURS, Y_TO_Z, lambert, segment_transform, translation
 
 __all__ = [
     "AXLE_ROOT",
@@ -55,6 +77,8 @@ __all__ = [
     "axle_node_paths",
     "rack_ends",
     "bar_points",
+    "twist_fins",
+    "ground_transform",
     "axle_transforms",
     "check_event",
     "event_transforms",
@@ -70,9 +94,19 @@ AXLE_VIEW_OFFSET = np.array([-1.75, -0.8, 0.85])
 SIDES = ("left", "right")
 
 _RADIUS = {"rack": 0.012, "tube": 0.011, "arm": 0.009, "link": 0.006}  # [m]
-_COLOURS = {"rack": 0x546E7A, "bar": 0x2E7D32, "link": 0x1565C0, "body": 0x90A4AE}
+_COLOURS = {
+    "rack": 0x546E7A,
+    "bar": 0x2E7D32,
+    "link": 0x1565C0,
+    "body": 0x90A4AE,
+    "twist": 0xFFB300,
+}
 _BODY_THICKNESS, _BODY_OPACITY = 0.004, 0.25
-_BAR_NODES = ("tube", "arm_left", "arm_right", "link_left", "link_right")
+#: Twist fins on the tube: count (at fractions 0, 1/4, ... 1 of its length) and length [m].
+_N_FINS, _FIN_LENGTH, _FIN_RADIUS = 5, 0.045, 0.004
+_BAR_NODES = ("tube", "arm_left", "arm_right", "link_left", "link_right") + tuple(
+    f"twist_{k}" for k in range(_N_FINS)
+)
 
 
 def corner_root(side: str) -> str:
@@ -81,9 +115,10 @@ def corner_root(side: str) -> str:
 
 
 def axle_node_paths(am: AxleModel) -> list[str]:
-    """Paths of the axle's own nodes (body, rack, bar) that :func:`axle_transforms` places
-    besides both corners' (relative to the visualizer)."""
-    out = [f"{AXLE_ROOT}/body"]
+    """Paths of the axle's own nodes (body, ground, rack, bar) that :func:`axle_transforms`
+    places besides both corners' (relative to the visualizer; a load event's arrows:
+    :func:`~macpherson.viewer.axle_loads.load_arrow_paths`)."""
+    out = [f"{AXLE_ROOT}/body", f"{AXLE_ROOT}/ground"]
     if am.rack is not None:
         out.append(f"{AXLE_ROOT}/rack")
     if am.has_bar:
@@ -147,6 +182,45 @@ def bar_points(
     return out
 
 
+def _end_rotation(link, arm: np.ndarray, axis: np.ndarray) -> float:
+    """Rotation [rad] of a bar end about ``axis`` from its design arm direction (``link.e1``,
+    perpendicular to the axis) to the arm end ``arm``."""
+    d = arm - link.centre
+    return float(np.arctan2(axis @ np.cross(link.e1, d), link.e1 @ d))
+
+
+def twist_fins(am: AxleModel, b: dict[str, np.ndarray]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The twist fins (start on the bar axis, end) [m] of the bar points ``b``
+    (:func:`bar_points`): at fraction ``f = k / 4`` of the tube from its left end, the
+    design arm direction turned about the axis by ``a_L + f (a_R - a_L)``, ``a_L``, ``a_R``
+    the ends' rotations (their arms'), so that the end fins lie along the arms and the
+    fins fan out by the bar's twist."""
+    c_l, c_r = b["centre_left"], b["centre_right"]
+    axis = (c_r - c_l) / np.linalg.norm(c_r - c_l)
+    links = [sm.elements["arb_link"][0] for sm in am.corners]
+    a_l, a_r = (
+        _end_rotation(lk, b[f"arm_end_{side}"], axis) for lk, side in zip(links, SIDES, strict=True)
+    )
+    e1 = links[1].e1
+    out = []
+    for k in range(_N_FINS):
+        f = k / (_N_FINS - 1)
+        d = pin.AngleAxis(a_l + f * (a_r - a_l), axis).toRotationMatrix() @ e1
+        start = c_l + f * (c_r - c_l)
+        out.append((start, start + _FIN_LENGTH * d))
+    return out
+
+
+def ground_transform(left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """The axle's ground slab node (4, 4): centred between the contact patches ``left`` and
+    ``right`` [m], turned about x so that its plane holds the line through them."""
+    d = right - left
+    m = np.eye(4)
+    m[:3, :3] = pin.AngleAxis(float(np.arctan2(d[2], d[1])), np.array([1.0, 0, 0])).matrix()
+    m[:3, 3] = 0.5 * (left + right)
+    return m
+
+
 def _body_box(am: AxleModel) -> tuple[np.ndarray, np.ndarray]:
     """Lowest and highest corner [m] of both corners' body-fixed hardpoints (the body
     plate spans them in x and y, at their lowest z)."""
@@ -181,7 +255,17 @@ def axle_transforms(am: AxleModel, q_left: np.ndarray, q_right: np.ndarray) -> d
     for side, sm, data, q in zip(SIDES, am.corners, datas, qs, strict=True):
         out |= frame_transforms(sm, data, q, root=corner_root(side))
     out |= _own_transforms(am, datas, qs)
+    out[f"{AXLE_ROOT}/ground"] = _ground(out)
     return out
+
+
+def _ground(t: dict[str, np.ndarray]) -> np.ndarray:
+    """:func:`ground_transform` of the corners' contact patches (their ``ground`` nodes, one
+    transform or a stack)."""
+    left, right = (t[f"{corner_root(side)}/ground"][..., :3, 3] for side in SIDES)
+    if left.ndim == 1:
+        return ground_transform(left, right)
+    return np.stack([ground_transform(a, b) for a, b in zip(left, right, strict=True)])
 
 
 def _own_transforms(
@@ -197,6 +281,8 @@ def _own_transforms(
             arm, end = b[f"arm_end_{side}"], b[f"link_end_{side}"]
             out[f"{AXLE_ROOT}/bar/arm_{side}"] = segment_transform(b[f"centre_{side}"], arm)
             out[f"{AXLE_ROOT}/bar/link_{side}"] = segment_transform(arm, end)
+        for k, (start, end) in enumerate(twist_fins(am, b)):
+            out[f"{AXLE_ROOT}/bar/twist_{k}"] = segment_transform(start, end)
     return out
 
 
@@ -237,7 +323,11 @@ def event_transforms(am: AxleModel, ev: AxleEvent) -> dict[str, np.ndarray]:
         out |= configuration_transforms(sm, q, root=corner_root(side))
     datas = tuple(sm.model.createData() for sm in am.corners)
     frames = [_own_transforms(am, datas, (qs[0][i], qs[1][i])) for i in range(n)]
+    if ev.event == "load":
+        for i, f in enumerate(frames):
+            f |= load_arrow_transforms(am, ev, datas, (qs[0][i], qs[1][i]), i)
     out |= {p: np.stack([f[p] for f in frames]) for p in frames[0]}
+    out[f"{AXLE_ROOT}/ground"] = _ground(out)
     return out
 
 
@@ -251,8 +341,9 @@ def _rod(node: meshcat.Visualizer, radius: float, colour: int) -> None:
 
 def build_axle_scene(vis: meshcat.Visualizer, am: AxleModel, *, labels: bool = True) -> None:
     """Draw the axle into ``vis`` at the design configuration: both corners
-    (:func:`~macpherson.viewer.scene.draw_corner`), the body plate and centre line (grey,
-    translucent), the shared rack (blue-grey), the bar's tube and arms (green) and drop links
+    (:func:`~macpherson.viewer.scene.draw_corner`, without their ground slabs), one ground
+    slab under both wheels, the body plate and centre line (grey, translucent), the shared
+    rack (blue-grey), the bar's tube and arms (green), its twist fins (amber) and drop links
     (blue), framed from the front, left and above.
 
     Args:
@@ -262,8 +353,18 @@ def build_axle_scene(vis: meshcat.Visualizer, am: AxleModel, *, labels: bool = T
         labels: Draw the hardpoint names.
     """
     for side, sm in zip(SIDES, am.corners, strict=True):
-        draw_corner(vis, sm, root=corner_root(side), labels=labels, offset=AXLE_VIEW_OFFSET)
+        draw_corner(
+            vis, sm, root=corner_root(side), labels=labels, offset=AXLE_VIEW_OFFSET, ground=False
+        )
     root = vis[AXLE_ROOT]
+    t0 = axle_transforms(am, am.left.q0, am.right.q0)
+    left, right = (t0[f"{corner_root(side)}/ground"][:3, 3] for side in SIDES)
+    track = float(np.linalg.norm(right - left))
+    slab = root["ground"]["slab"]
+    slab.set_object(
+        mg.Box([GROUND_SIZE, track + GROUND_SIZE, GROUND_THICKNESS]), lambert(COLOURS["ground"])
+    )
+    slab.set_transform(translation(np.array([0.0, 0.0, -GROUND_THICKNESS / 2])))
     root["body"]["plate"].set_object(
         mg.Box([1.0, 1.0, 1.0]), lambert(_COLOURS["body"], _BODY_OPACITY)
     )
@@ -276,7 +377,6 @@ def build_axle_scene(vis: meshcat.Visualizer, am: AxleModel, *, labels: bool = T
             mg.LineBasicMaterial(color=_COLOURS["rack"]),
         )
     )
-    t0 = axle_transforms(am, am.left.q0, am.right.q0)
     if am.rack is not None:
         _rod(root["rack"], _RADIUS["rack"], _COLOURS["rack"])
     if am.has_bar:
@@ -284,6 +384,8 @@ def build_axle_scene(vis: meshcat.Visualizer, am: AxleModel, *, labels: bool = T
         for side in SIDES:
             _rod(root["bar"][f"arm_{side}"], _RADIUS["arm"], _COLOURS["bar"])
             _rod(root["bar"][f"link_{side}"], _RADIUS["link"], _COLOURS["link"])
+        for k in range(_N_FINS):
+            _rod(root["bar"][f"twist_{k}"], _FIN_RADIUS, _COLOURS["twist"])
     frame_view(vis, scene_centre(t0), root=AXLE_ROOT, offset=AXLE_VIEW_OFFSET)
     for path, t in t0.items():
         vis[path].set_transform(t)
@@ -297,8 +399,10 @@ def show_axle_event(
     fps: float = 5.0,
     labels: bool = True,
 ) -> Animation:
-    """:func:`build_axle_scene`, then the event's animation: frame ``i`` (time ``i / fps``)
-    shows step ``i`` of ``ev`` (:func:`~macpherson.viewer.animation.animate_transforms`).
+    """:func:`build_axle_scene` (a load event: with its load arrows,
+    :func:`~macpherson.viewer.axle_loads.draw_load_arrows`), then the event's animation:
+    frame ``i`` (time ``i / fps``) shows step ``i`` of ``ev``
+    (:func:`~macpherson.viewer.animation.animate_transforms`).
 
     Args:
         vis: The visualizer.
@@ -316,4 +420,8 @@ def show_axle_event(
     fps = check_fps(fps)
     moving = event_transforms(am, ev)  # fails before anything is drawn
     build_axle_scene(vis, am, labels=labels)
+    if ev.event == "load":
+        draw_load_arrows(vis, ev, AXLE_VIEW_OFFSET)
+        for path in load_arrow_paths(am):
+            vis[path].set_transform(moving[path][0])
     return animate_transforms(vis, moving, fps=fps)

@@ -56,6 +56,8 @@ __all__ = [
     "ROOT",
     "BACKGROUND",
     "VIEW_OFFSET",
+    "GROUND_SIZE",
+    "GROUND_THICKNESS",
     "safe_name",
     "node_path",
     "node_paths",
@@ -79,7 +81,8 @@ _STEER_EXT_UP = 0.10  # [m] steer axis drawn past the upper point
 _SPIN_BEFORE, _SPIN_LENGTH = 0.15, 0.40  # [m] spin axis: from 0.15 m inboard, 0.4 m long
 _BUSHING_RADIUS, _BUSHING_LENGTH = 0.026, 0.055
 _JOINT_RADIUS = 0.02
-_GROUND_SIZE, _GROUND_THICKNESS = 1.2, 0.004
+#: The ground slab under a contact patch: side and thickness [m].
+GROUND_SIZE, GROUND_THICKNESS = 1.2, 0.004
 
 
 def safe_name(name: str) -> str:
@@ -283,6 +286,7 @@ def draw_corner(
     root: str = ROOT,
     labels: bool = True,
     offset: np.ndarray = VIEW_OFFSET,
+    ground: bool = True,
 ) -> None:
     """Draw one corner's geometry under node ``root`` (no placement: :func:`display` or an
     animation places the nodes).
@@ -297,6 +301,8 @@ def draw_corner(
         root: Its root node (as :func:`node_path`).
         labels: Draw the hardpoint names.
         offset: Camera offset the labels face (as :func:`frame_view`).
+        ground: Draw the ground slab under the contact patch (an axle draws one for both
+            corners instead).
     """
     e = _elements(model)
     node = vis[root]
@@ -333,11 +339,13 @@ def draw_corner(
         node[group][safe_name(name)].set_object(unit_segment(COLOURS["closure"]))
     node["steer_axis"].set_object(unit_segment(COLOURS["steer_axis"]))
     node["spin_axis"].set_object(unit_segment(COLOURS["spin_axis"]))
+    if not ground:
+        return
     slab = node["ground"]["slab"]
     slab.set_object(
-        mg.Box([_GROUND_SIZE, _GROUND_SIZE, _GROUND_THICKNESS]), lambert(COLOURS["ground"])
+        mg.Box([GROUND_SIZE, GROUND_SIZE, GROUND_THICKNESS]), lambert(COLOURS["ground"])
     )
-    slab.set_transform(translation(np.array([0.0, 0.0, -_GROUND_THICKNESS / 2])))
+    slab.set_transform(translation(np.array([0.0, 0.0, -GROUND_THICKNESS / 2])))
 
 
 def scene_centre(transforms: dict[str, np.ndarray]) -> np.ndarray:

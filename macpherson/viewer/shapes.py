@@ -147,10 +147,14 @@ def unit_segment(colour: int) -> mg.Line:
     return mg.Line(mg.PointsGeometry(pts), mg.LineBasicMaterial(color=colour))
 
 
-def label(text: str) -> mg.Mesh:
-    """``text`` on a square plane of side 0.13 m (meshcat's ``_text`` texture)."""
+def label(text: str, *, font_size: int = 110) -> mg.Mesh:
+    """``text`` on a square plane of side 0.13 m (meshcat's ``_text`` texture: a 256 x 256
+    pixel canvas, ``font_size`` in its pixels: about 450 / font_size characters fit)."""
     mat = mg.MeshBasicMaterial(
-        map=_TextTexture(text), transparent=True, alphaTest=0.3, depthWrite=False
+        map=_TextTexture(text, font_size=font_size),
+        transparent=True,
+        alphaTest=0.3,
+        depthWrite=False,
     )
     return mg.Mesh(_Plane(_LABEL_SIZE, _LABEL_SIZE), mat)
 

@@ -77,10 +77,14 @@ def test_scene_holds_both_corners_the_body_the_rack_and_the_bar(axle, events):
     rec, _ = _recorded(axle, events["parallel"])
     paths = set(rec.paths)
     for side in ax.SIDES:
-        for node in ("links/wheel/0", "links/knuckle/0", "springs/spring", "ground/slab"):
+        for node in ("links/wheel/0", "links/knuckle/0", "springs/spring"):
             assert f"/meshcat/axle/{side}/{node}" in paths, (side, node)
         hps = [p for p in paths if p.startswith(f"/meshcat/axle/{side}/hardpoints/")]
         assert len(hps) == 2 * len(axle.left.spec.hardpoints)  # point and label each
+    # one ground slab for the axle, none per corner
+    assert [p for p in paths if "ground" in p and p.endswith("slab")] == [
+        "/meshcat/axle/ground/slab"
+    ]
     for node in ("body/plate", "centre_line", "rack/rod", "bar/tube/rod"):
         assert f"/meshcat/axle/{node}" in paths, node
     for side in ax.SIDES:
@@ -88,9 +92,12 @@ def test_scene_holds_both_corners_the_body_the_rack_and_the_bar(axle, events):
         assert f"/meshcat/axle/bar/link_{side}/rod" in paths
     assert ax.axle_node_paths(axle) == [
         "axle/body",
+        "axle/ground",
         "axle/rack",
         *(f"axle/bar/{n}" for n in ("tube", "arm_left", "arm_right", "link_left", "link_right")),
+        *(f"axle/bar/twist_{k}" for k in range(5)),
     ]
+    assert not any("/loads/" in p for p in paths)  # arrows: the load event only
     # without the bar: no bar nodes, and asking for its points is an error
     bare = build_axle(axle.spec, bar=False)
     assert not any("/bar/" in p for p in ax.axle_node_paths(bare))
@@ -357,3 +364,103 @@ def test_axle_serve_stops_on_ctrl_c_and_leaves_no_server(tmp_path):
     assert err.strip().splitlines()[-1] == "macpherson axle: interrupted", err
     assert "Traceback" not in err
     assert not any(os.path.exists(f"/proc/{p}") for p in servers)
+
+
+# ------------------------------------------------------ ground, load arrows, bar twist
+
+
+@pytest.mark.parametrize("name", ["parallel", "opposite", "roll"])
+def test_one_ground_slab_through_both_contact_patches(axle, events, name):
+    """The axle's one ground is centred between both contact patches (each by forward
+    kinematics of its corner's own contact-patch point) and its plane holds both; in roll it
+    tilts with the rig's pads, by about the roll angle (the body is fixed)."""
+    ev = events[name]
+    g = ax.event_transforms(axle, ev)["axle/ground"]
+    patches = [
+        np.array([_fk(sm, q).oMi[sm.contact_patch.joint].act(sm.contact_patch.point) for q in qs])
+        for sm, qs in zip(axle.corners, (ev.q_left, ev.q_right), strict=True)
+    ]
+    for i in range(ev.x.size):
+        for p in patches:  # the contact patch (fixed in the wheel) is on the slab's plane
+            assert abs(float((p[i] - g[i, :3, 3]) @ g[i, :3, 2])) < 2e-3
+        np.testing.assert_allclose(g[i, :3, :3] @ g[i, :3, :3].T, np.eye(3), atol=1e-12)
+    tilt = np.degrees(np.arctan2(g[:, 2, 1], g[:, 1, 1]))  # local y about world x
+    if name == "roll":  # the pads tilt relative to the fixed body: right side up
+        np.testing.assert_allclose(tilt, np.degrees(ev.x), atol=0.1)
+    if name == "parallel":
+        np.testing.assert_allclose(tilt, 0.0, atol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def load_events(axle, events):
+    out = {"lateral": events["load"]}
+    for kind in ("longitudinal", "aligning"):
+        out[kind] = axle_event(axle, "load", np.array([-1000.0, 0.0, 1000.0]), load=kind)
+    return out
+
+
+#: Per load kind: the load's direction per unit positive load (vehicle axes: x rearward,
+#: y right, z up; ISO: lateral + to the left, longitudinal + forward, aligning + about z).
+_DIRECTIONS = {"lateral": [0.0, -1.0, 0.0], "longitudinal": [-1.0, 0.0, 0.0]}
+_DIRECTIONS["aligning"] = [0.0, 0.0, 1.0]
+
+
+@pytest.mark.parametrize("kind", ["lateral", "longitudinal", "aligning"])
+def test_load_arrows_point_along_the_applied_load_on_both_wheels(axle, load_events, kind):
+    """Each wheel's arrow starts where the load acts (contact patch; traction: the wheel
+    centre), points along the load's sign (ISO signs in vehicle axes) and is as long as
+    the load times the scale (the largest load 0.3 m); the label names the scale's unit."""
+    from macpherson.viewer import axle_loads as al
+
+    ev = load_events[kind]
+    frames = ax.event_transforms(axle, ev)
+    scale = al.arrow_scale(ev)
+    assert scale * float(np.max(np.abs(ev.x))) == pytest.approx(al.ARROW_LENGTH)
+    unit = "kN m" if kind == "aligning" else "kN"
+    assert al.scale_text(ev) == f"{scale * 1e6:.3g} mm/{unit}"
+    for side, sm, qs in zip(ax.SIDES, axle.corners, (ev.q_left, ev.q_right), strict=True):
+        start, end = _ends(frames[f"axle/loads/{side}/arrow"])
+        for i, (value, q) in enumerate(zip(ev.x, qs, strict=True)):
+            at = sm.wheel_centre if kind == "longitudinal" and value > 0 else sm.contact_patch
+            np.testing.assert_allclose(start[i], _fk(sm, q).oMi[at.joint].act(at.point), atol=1e-12)
+            want = scale * value * np.array(_DIRECTIONS[kind])
+            np.testing.assert_allclose(end[i] - start[i], want, atol=1e-12)
+    rec, _ = _recorded(axle, ev)
+    assert {f"/meshcat/axle/loads/{s}/arrow/{n}" for s in ax.SIDES for n in ("shaft", "head")} | {
+        f"/meshcat/axle/loads/{s}/label/text" for s in ax.SIDES
+    } <= set(rec.paths)
+    page = axle_html(axle, ev)
+    assert f"arrows: {kind} {'moment vector' if kind == 'aligning' else 'force'}" in page
+    assert f"mm per {unit}" in page
+
+
+def test_load_arrows_refuse_another_event(axle, events):
+    from macpherson.viewer import axle_loads as al
+
+    with pytest.raises(ViewerError, match="the roll event applies no load to draw"):
+        al.arrow_scale(events["roll"])
+
+
+@pytest.mark.parametrize("name", ["parallel", "roll", "opposite"])
+def test_bar_twist_fins_fan_out_by_the_bar_twist(axle, events, name):
+    """The end fins lie along their arms (unit directions from the axis), the fins sit on
+    the tube at quarters of its length, and the angle between the end fins is the bar's
+    twist the solve reports (phi_L - phi_R); parallel travel: no twist, all aligned."""
+    ev = events[name]
+    frames = ax.event_transforms(axle, ev)
+    c0, c1 = _ends(frames["axle/bar/tube"])
+    fins = [_ends(frames[f"axle/bar/twist_{k}"]) for k in range(5)]
+    for k, (start, _) in enumerate(fins):
+        np.testing.assert_allclose(start, c0 + k / 4 * (c1 - c0), atol=1e-12)
+    for (start, end), side in ((fins[0], "left"), (fins[-1], "right")):
+        base, tip = _ends(frames[f"axle/bar/arm_{side}"])
+        d_arm = (tip - base) / np.linalg.norm(tip - base, axis=1)[:, None]
+        d_fin = (end - start) / np.linalg.norm(end - start, axis=1)[:, None]
+        np.testing.assert_allclose(d_fin, d_arm, atol=1e-9)
+    d0, d4 = ((e - s) / np.linalg.norm(e - s, axis=1)[:, None] for s, e in (fins[0], fins[-1]))
+    angle = np.degrees(np.arccos(np.clip(np.sum(d0 * d4, axis=1), -1.0, 1.0)))
+    np.testing.assert_allclose(angle, np.abs(ev.axle["bar_twist_deg"]), atol=1e-5)
+    if name == "parallel":
+        assert np.max(angle) < 1e-5
+    else:
+        assert np.max(angle) > 0.5
