@@ -382,6 +382,8 @@ def write_comparison(c: Comparison, out_dir: str | Path, *, note: str = "") -> l
 
 def _page(c: Comparison, figs: Mapping[str, bytes], note: str) -> str:
     head, rows = comparison_table(c)
+    loads = load_levels(next(iter(c.results.values())))
+    at = "the design position" if loads is None else "the load cases"
     where = "".join(
         f"<li><b>{html.escape(n)}</b>: <code>{html.escape(c.sources[n])}"
         f"</code>{_mode(c.results[n])}</li>"
@@ -407,7 +409,7 @@ figure {{ display: inline-block; margin: 0.5em; }} img {{ max-width: 100%; }}
 <p>{html.escape(note)} Vehicle axes: x rearward, y outboard, z up; each characteristic's sign
 convention is in the table's last column.</p>
 <ul>{where}</ul>
-<h2>At the design position ({c.position}); differences to {html.escape(c.names[0])}</h2>
+<h2>At {at} ({c.position}); differences to {html.escape(c.names[0])}</h2>
 {html_table(head, rows)}
 <h2>Overlays</h2>{imgs}
 </body></html>

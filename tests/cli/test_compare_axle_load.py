@@ -70,7 +70,7 @@ def test_compare_axle_load_rows_equal_each_axles_own_json(loads, from_files, tmp
         "bar_torque_Nm.png",
     }
     page = (out / "compare.html").read_text()
-    assert "At the design position (lateral load -1 kN, +1 kN on each wheel)" in page
+    assert "At the load cases (lateral load -1 kN, +1 kN on each wheel)" in page
     assert "lateral load on both wheels" in page
     rows = _csv_rows(out / "compare.csv")
     names = ["toe (left)", "toe (right)", "total toe", "bar_torque"]
