@@ -19,7 +19,10 @@ pivot = [1180.0, 400.0, 10.0]           # a point of the bar axis (its bushing);
 torsion_rate_Nm_per_deg = 20.0          # or: diameter_mm, shear_modulus_GPa, active_length_mm
 ```
 
-Paths are relative to the axle file, or bundled names. The bar is a U-bar: its axis is the
+Paths are relative to the axle file, or bundled names. A mirrored ``corner`` and the bar's
+left side are mirrored about ``y = 0``: with either, the vehicle file's ``centreline_y_mm``
+must be 0 (:func:`check_centreline`); two described corners without a bar may sit about any
+centre line. The bar is a U-bar: its axis is the
 line through ``pivot`` and its mirror image (parallel to y), each arm turns about it with the
 arm end on a circle, the drop link is rigid. Its torsion rate is given, or computed as
 ``G J / l`` with ``J = pi d^4 / 32`` (``shear_modulus_GPa`` default 79.3, steel;
@@ -52,7 +55,15 @@ from macpherson.description.vehicle import Vehicle, load_vehicle
 from macpherson.exceptions import FormatError
 from macpherson.resources import bundled
 
-__all__ = ["AXLE_FILE", "AntiRollBar", "AxleSpec", "is_axle_file", "load_axle", "steel_rate"]
+__all__ = [
+    "AXLE_FILE",
+    "AntiRollBar",
+    "AxleSpec",
+    "check_centreline",
+    "is_axle_file",
+    "load_axle",
+    "steel_rate",
+]
 
 #: The bundled axle file.
 AXLE_FILE = "macpherson.axle.toml"
@@ -114,6 +125,13 @@ class AxleSpec:
         vehicle: Vehicle parameters (defaults when the file names none).
         tolerances: The corner tolerance file named by the axle file (resolved), or None.
         side_correlation: Left/right correlation of the tolerances, in [0, 1).
+        mirrored: Whether the left corner is the right one mirrored about ``y = 0`` (the
+            file's ``corner``).
+
+    Raises:
+        FormatError: on construction (also by ``dataclasses.replace``), a vehicle centre
+            line off ``y = 0`` for an axle with a part mirrored about ``y = 0`` (a
+            ``corner``, or the anti-roll bar's left side): see :func:`check_centreline`.
     """
 
     name: str
@@ -124,6 +142,31 @@ class AxleSpec:
     vehicle: Vehicle
     tolerances: str | None = None
     side_correlation: float = 0.0
+    mirrored: bool = False
+
+    def __post_init__(self) -> None:
+        check_centreline(self)
+
+
+def check_centreline(spec: AxleSpec) -> None:
+    """Refuse a vehicle centre line off ``y = 0`` for an axle that mirrors a part about
+    ``y = 0`` (its ``corner``, or the anti-roll bar's left side): the axle would be
+    symmetric about ``y = 0``, not about its centre line, and the half tracks, roll moment
+    and roll centre measured from the centre line silently wrong (docs/modelling-choices.md).
+
+    Raises:
+        FormatError: one line naming the vehicle file, ``centreline_y_mm``, its value and
+            the valid one.
+    """
+    c = spec.vehicle.centreline_y
+    if c == 0.0 or not (spec.mirrored or spec.bar is not None):
+        return
+    part = "its corner is" if spec.mirrored else "its anti-roll bar's left side is"
+    raise FormatError(
+        f"centreline_y_mm = {c * 1e3:.6g} must be 0 for the axle {spec.path} ({part} "
+        "mirrored about y = 0; valid: 0, or 'left' and 'right' corners without a bar)",
+        path=spec.vehicle.path,
+    )
 
 
 def steel_rate(diameter: float, length: float, shear_modulus: float = STEEL_G) -> float:
@@ -160,7 +203,9 @@ def load_axle(path: str | Path | None = None) -> AxleSpec:
             no corners or both ``corner`` and ``left``/``right``, a ``corner`` URDF that
             cannot be mirrored (:func:`macpherson.description.urdf_mirror.mirror_urdf`),
             corners on the wrong sides, a bar point or rate of the wrong type or outside its
-            range, a bar link the corners do not have.
+            range, a bar link the corners do not have; a vehicle centre line off ``y = 0``
+            for a mirrored corner or a bar (named after the vehicle file,
+            :func:`check_centreline`).
     """
     p = bundled(AXLE_FILE) if path is None else resolve(path, what="axle", suffixes=(".toml",))
     where = str(p)
@@ -217,7 +262,9 @@ def load_axle(path: str | Path | None = None) -> AxleSpec:
     rho = d.get("side_correlation", 0.0)
     if not is_number(rho) or not 0.0 <= rho < 1.0:
         raise fail(f"side_correlation = {rho!r} must be a number in [0, 1)")
-    return AxleSpec(name, where, left, right, bar, vehicle, tols, float(rho))
+    return AxleSpec(
+        name, where, left, right, bar, vehicle, tols, float(rho), mirrored="corner" in d
+    )
 
 
 def source_path(axle: Path, val, fail, *, what: str = "vehicle file") -> Path:

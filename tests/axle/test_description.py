@@ -177,3 +177,101 @@ def test_left_and_right_descriptions(tmp_path):
     swapped = 'left = "macpherson.urdf"\nright = "l.urdf"\n'
     with pytest.raises(FormatError, match=r"the left corner .* is not a left"):
         load_axle(_file(tmp_path, swapped))
+
+
+def _vehicle(tmp_path, centreline_mm: float):
+    p = tmp_path / "v.vehicle.toml"
+    p.write_text(f"centreline_y_mm = {centreline_mm!r}\n")
+    return p
+
+
+@pytest.mark.parametrize(
+    "corners",
+    [
+        'corner = "macpherson.hardpoints.toml"\n',  # a mirrored corner
+        'corner = "macpherson.urdf"\n',
+        # two descriptions, but the bar's left side is mirrored about y = 0
+        'left = "l.urdf"\nright = "macpherson.urdf"\n' + BAR + "torsion_rate_Nm_per_deg = 20\n",
+    ],
+)
+def test_a_mirrored_axle_refuses_a_nonzero_centre_line(tmp_path, corners):
+    """A corner (or bar) mirrored about y = 0 with the vehicle centre line elsewhere would be
+    an axle asymmetric about its own centre line (roll centre 50 mm off at zero roll, a roll
+    moment at zero roll): refused, naming the vehicle file, key, value and the valid value."""
+    from macpherson.description.hardpoints import load_hardpoints
+    from macpherson.description.templates import build_urdf
+    from macpherson.resources import bundled
+
+    right = load_hardpoints(bundled("macpherson.hardpoints.toml"))
+    (tmp_path / "l.urdf").write_text(build_urdf(right.mirrored()))
+    _vehicle(tmp_path, 50.0)
+    with pytest.raises(
+        FormatError,
+        match=r"v\.vehicle\.toml: centreline_y_mm = 50 must be 0 for the axle .*a\.axle\.toml"
+        r" \(.*mirrored about y = 0.*\)$",
+    ):
+        load_axle(_file(tmp_path, 'vehicle = "v.vehicle.toml"\n' + corners))
+    _vehicle(tmp_path, 0.0)  # the valid value loads
+    assert load_axle(_file(tmp_path, 'vehicle = "v.vehicle.toml"\n' + corners)).vehicle.path
+
+
+def test_a_mirrored_axle_spec_refuses_a_nonzero_centre_line_from_python():
+    """The same check when the vehicle is replaced on a loaded spec (the Python API)."""
+    from dataclasses import replace
+
+    from macpherson.description.vehicle import Vehicle
+
+    spec = load_axle()
+    with pytest.raises(FormatError, match=r"centreline_y_mm = -20 must be 0 for the axle"):
+        replace(spec, vehicle=Vehicle(centreline_y=-0.02))
+
+
+def _shifted(table, dy: float):
+    """``table`` moved by ``dy`` [m] along y (every point; directions unchanged)."""
+    from dataclasses import replace
+    from types import MappingProxyType
+
+    d = np.array([0.0, dy, 0.0])
+    return replace(
+        table,
+        points=MappingProxyType({k: np.asarray(v) + d for k, v in table.points.items()}),
+        wheel=replace(table.wheel, centre=table.wheel.centre + d),
+        spring=replace(table.spring, upper=table.spring.upper + d, lower=table.spring.lower + d),
+    )
+
+
+def test_two_corners_about_a_shifted_centre_line_give_the_same_axle(tmp_path):
+    """The axle with centre line c (both corners described, no mirrored part) equals the one
+    with centre line 0 shifted by c in y: every characteristic and axle key the same, the
+    front-view instant centres' y shifted by c."""
+    from macpherson.axle.events import axle_event
+    from macpherson.description.hardpoints import load_hardpoints
+    from macpherson.description.writer import table_toml
+    from macpherson.resources import bundled
+
+    c = 0.035
+    right = load_hardpoints(bundled("macpherson.hardpoints.toml"))
+    for name, t in (("l", right.mirrored()), ("r", right)):
+        (tmp_path / f"{name}.hardpoints.toml").write_text(table_toml(_shifted(t, c)))
+        (tmp_path / f"{name}0.hardpoints.toml").write_text(table_toml(t))
+    _vehicle(tmp_path, c * 1e3)
+    shifted = load_axle(
+        _file(
+            tmp_path,
+            'left = "l.hardpoints.toml"\nright = "r.hardpoints.toml"\nvehicle = "v.vehicle.toml"\n',
+        )
+    )
+    p0 = tmp_path / "b.axle.toml"
+    p0.write_text('left = "l0.hardpoints.toml"\nright = "r0.hardpoints.toml"\n')
+    base = load_axle(p0)
+    assert shifted.vehicle.centreline_y == pytest.approx(c)
+    for event, values in (("roll", np.radians([0.0, 1.5])), ("opposite", np.array([0.0, 0.03]))):
+        ea = axle_event(build_axle(shifted, mode="compliant"), event, values)
+        eb = axle_event(build_axle(base, mode="compliant"), event, values)
+        for part in ("left", "right", "axle"):
+            a, b = getattr(ea, part), getattr(eb, part)
+            assert a.keys() == b.keys() and len(b) > 10
+            for key, vb in b.items():
+                want = vb + c if key == "fv_ic_y" else vb
+                np.testing.assert_allclose(a[key], want, rtol=1e-7, atol=1e-9, err_msg=key)
+    assert abs(eb.axle["roll_centre_lateral_mm"][1]) > 1.0  # off the centre line in roll
