@@ -11,53 +11,26 @@ import pytest
 
 from macpherson.analysis import reliability as ra
 from macpherson.analysis.design import DesignOptions, DesignSetup, design_spec, run_design
-from macpherson.analysis.variants import apply_overrides
 from macpherson.cli.main import main
 from macpherson.description.design_problem import parse_design_problem, read_design_problem
-from macpherson.description.load import load_suspension, suspension_tolerance_data
 from macpherson.description.tolerances import parse_tolerances
 from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
 from macpherson.solve.sweep import sweep
+from tests.analysis.design_cases import (
+    EXAMPLES,
+    MOVE_MM,
+    MOVE_OVERRIDES,
+    central_constraints,
+    central_objective,
+    dw_problem,
+    moved_z,
+    optimal_overrides,
+    rebuilt,
+    strut_problem,
+    toml,
+)
 
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 _DEG = 180.0 / np.pi
-
-
-def strut_problem(**extra) -> dict:
-    """A small strut problem: the tie-rod points in two coordinates, toe change target,
-    tolerance co-optimization, three positions, a packaging box and a minimum length."""
-    data = {
-        "suspension": "macpherson",
-        "travel": {"from_mm": -40.0, "to_mm": 40.0, "step_mm": 40.0},
-        "variable": [
-            {"hardpoint": "T", "components": ["z"], "min_mm": -15.0, "max_mm": 15.0},
-            {"hardpoint": "H", "components": ["x", "z"], "min_mm": -15.0, "max_mm": 15.0},
-        ],
-        "target": [{"characteristic": "toe", "change": True, "value": 0.0, "over_mm": [-40, 40]}],
-        "reliability": {"target": 0.997, "characteristics": ["toe", "camber", "caster"]},
-        "tolerances_optimization": {"optimize": True, "cost_cap": "min_cost"},
-        "packaging": {
-            "box": [{"hardpoint": "H", "min_mm": [1090, 600, 140], "max_mm": [1120, 700, 170]}],
-            "min_length": [{"from": "T", "to": "H", "min_mm": 330.0}],
-        },
-    }
-    data.update(extra)
-    return data
-
-
-def dw_problem(**extra) -> dict:
-    """The double wishbone: the upper arm's inner axis moved in z (UR linked to UF), camber
-    gain target at 0, camber and caster reliability with the file's tolerances."""
-    data = {
-        "suspension": "double_wishbone",
-        "travel": {"from_mm": -50.0, "to_mm": 50.0, "step_mm": 25.0},
-        "variable": [{"hardpoint": "UF", "components": ["z"], "min_mm": -15.0, "max_mm": 15.0}],
-        "link": [{"hardpoint": "UR", "component": "z", "follows": "UF.z"}],
-        "target": [{"characteristic": "camber_gain", "value": -18.0, "at_mm": 0.0}],
-        "reliability": {"target": 0.997, "characteristics": ["camber", "caster"]},
-    }
-    data.update(extra)
-    return data
 
 
 @pytest.fixture(scope="module")
@@ -71,20 +44,13 @@ def test_gradients_match_central_differences_of_the_full_computation(strut_setup
     differences of the full nonlinear computation: every side rebuilds the suspension with the
     points moved, re-solves it and recomputes its exact first-order sensitivities."""
     s = strut_setup
-    z = s.z0()
-    z[:3] = [2.0, -3.0, 1.5]
-    z[3:] = 0.1 * np.cos(np.arange(z.size - 3))
+    z = moved_z(s)
     f, grad, _ = s.objective(z)
     g, jac = s.constraints(z)
     assert jac.shape == (g.size, z.size)
-    for j in range(z.size):
-        h = 0.02 if j < 3 else 1e-4  # mm for the hardpoints, log(T) for the tolerances
-        e = np.zeros(z.size)
-        e[j] = h
-        fd_f = (s.objective(z + e)[0] - s.objective(z - e)[0]) / (2 * h)
-        fd_g = (s.constraints(z + e, jacobian=False) - s.constraints(z - e, jacobian=False)) / (
-            2 * h
-        )
+    for j in range(z.size):  # steps: mm for the hardpoints, log(T) for the tolerances
+        fd_f = central_objective(s, z, j)
+        fd_g = central_constraints(s, z, j)
         assert grad[j] == pytest.approx(fd_f, rel=1e-5, abs=1e-9 * abs(f))
         scale = max(np.max(np.abs(jac[:, j])), 1e-12)
         assert np.max(np.abs(jac[:, j] - fd_g)) <= 1e-5 * scale, j
@@ -136,12 +102,9 @@ def test_reliability_is_the_projects_mvfo(strut_setup):
     """The constraint's reliability at a moved geometry equals mvfo_over_travel on that
     geometry rebuilt from the files (tolerance nominals following the move)."""
     s = strut_setup
-    h = np.array([3.0, -2.0, 4.0])
+    h = np.array(MOVE_MM)
     r = s.reliability(h, s.T0)
-    susp = load_suspension("macpherson")
-    data, label = suspension_tolerance_data(susp)
-    spec, data = apply_overrides(susp.spec, data, {"T.z+=": 3.0, "H.x+=": -2.0, "H.z+=": 4.0})
-    tol = parse_tolerances(data, spec, path=label)
+    spec, tol = rebuilt("macpherson", MOVE_OVERRIDES)
     sens = sensitivity_sweep(build_sensitivity_model(spec, tol), tol, s.travel)
     tr = ra.mvfo_over_travel(sens)
     for i, n in enumerate(s.names):
@@ -153,7 +116,7 @@ def dw_run(tmp_path_factory):
     """The double-wishbone problem solved through the CLI (report folder and JSON)."""
     d = tmp_path_factory.mktemp("dw")
     problem = d / "dw.toml"
-    problem.write_text(_toml(dw_problem()), encoding="utf-8")
+    problem.write_text(toml(dw_problem()), encoding="utf-8")
     status = main(
         [
             "design",
@@ -175,15 +138,7 @@ def test_optimum_resolved_from_scratch(dw_run):
     assert status == 0 and out["status"] == "optimal"
     opt, ini = out["optimal"], out["initial"]
     assert opt["objective"] < 1e-6 * ini["objective"]  # -18 deg/m reached
-    susp = load_suspension("double_wishbone")
-    data, label = suspension_tolerance_data(susp)
-    over = {
-        f"{hp}.{ax}": opt["hardpoints_mm"][hp][k]
-        for hp in ("UF", "UR")
-        for k, ax in enumerate("xyz")
-    }
-    spec, data = apply_overrides(susp.spec, data, over)
-    tol = parse_tolerances(data, spec, path=label)
+    spec, tol = rebuilt("double_wishbone", optimal_overrides(opt))
     sm = build_sensitivity_model(spec, tol)
     travel = np.array(out["travel_mm"]) * 1e-3
     gain = sweep(sm, [0.0]).values["camber_gain"][0] * _DEG
@@ -226,7 +181,7 @@ def test_infeasible_names_the_binding_constraint(tmp_path, capsys):
     upper arm's axis cannot fix it: exit 3, one line naming the toe constraint."""
     problem = tmp_path / "dw.toml"
     data = dw_problem(reliability={"target": 0.997, "characteristics": ["toe", "camber"]})
-    problem.write_text(_toml(data), encoding="utf-8")
+    problem.write_text(toml(data), encoding="utf-8")
     status = main(["design", str(problem), "--json", str(tmp_path / "o.json"), "--quiet"])
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 3
@@ -275,49 +230,6 @@ def test_run_design_strut_improves_bump_steer():
         assert mvfo[n].min_value == pytest.approx(r.optimal.min_reliability[n][0], rel=1e-9)
 
 
-def _toml(data: dict) -> str:
-    """A tiny TOML writer for the test problems (tables, arrays of tables, scalars, lists)."""
-
-    def val(v):
-        if isinstance(v, bool):
-            return "true" if v else "false"
-        if isinstance(v, str):
-            return json.dumps(v)
-        if isinstance(v, list):
-            return "[" + ", ".join(val(x) for x in v) + "]"
-        return repr(float(v)) if isinstance(v, float) else str(v)
-
-    lines, tables = [], []
-    for k, v in data.items():
-        if isinstance(v, dict):
-            tables.append((k, v))
-        elif isinstance(v, list) and v and isinstance(v[0], dict):
-            tables.append((k, v))
-        else:
-            lines.append(f"{k} = {val(v)}")
-
-    def emit(prefix, v):
-        if isinstance(v, dict):
-            scal = {a: b for a, b in v.items() if not _nested(b)}
-            lines.append(f"[{prefix}]")
-            lines.extend(f"{a} = {val(b)}" for a, b in scal.items())
-            for a, b in v.items():
-                if _nested(b):
-                    emit(f"{prefix}.{a}", b)
-        else:
-            for row in v:
-                lines.append(f"[[{prefix}]]")
-                lines.extend(f"{a} = {val(b)}" for a, b in row.items())
-
-    for k, v in tables:
-        emit(k, v)
-    return "\n".join(lines) + "\n"
-
-
-def _nested(v) -> bool:
-    return isinstance(v, dict) or (isinstance(v, list) and bool(v) and isinstance(v[0], dict))
-
-
 @pytest.fixture(scope="module")
 def rotation_setup() -> DesignSetup:
     """D (the strut's cylindrical joint, with its conical clearance: rotations about axes
@@ -357,16 +269,11 @@ def test_rotation_tolerance_constraint_jacobian_matches_central_differences(rota
     """The reliability constraints' D columns against central differences of the full
     computation (each side rebuilt with D moved, re-solved, its sensitivities recomputed)."""
     s = rotation_setup
-    z = s.z0()
-    z[:3] = [1.0, -0.5, 0.7]
-    z[3:] = 0.1 * np.cos(np.arange(z.size - 3))
+    z = moved_z(s, (1.0, -0.5, 0.7))
     _, jac = s.constraints(z)
     n = len(s.names) * s.travel.size
     for j in range(3):
-        e = np.zeros(z.size)
-        e[j] = 0.02
-        fd = s.constraints(z + e, jacobian=False)[:n] - s.constraints(z - e, jacobian=False)[:n]
-        fd /= 0.04
+        fd = central_constraints(s, z, j, h=0.02, rows=slice(None, n))
         assert np.max(np.abs(jac[:n, j] - fd)) <= 1e-6 * np.max(np.abs(jac[:n, j])), j
 
 

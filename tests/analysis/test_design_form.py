@@ -12,17 +12,21 @@ import pytest
 
 from macpherson.analysis.design import DesignSetup
 from macpherson.analysis.position_reliability import form_at
-from macpherson.analysis.variants import apply_overrides
 from macpherson.cli.main import main
 from macpherson.description.design_problem import parse_design_problem, read_design_problem
-from macpherson.description.load import load_suspension, suspension_tolerance_data
-from macpherson.description.tolerances import parse_tolerances
 from macpherson.exceptions import FormatError, ModelError
 from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
 from macpherson.sensitivity.perturbed import PositionModel
 from macpherson.solve.sweep import sweep
-
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+from tests.analysis.design_cases import (
+    EXAMPLES,
+    MOVE_MM,
+    MOVE_OVERRIDES,
+    central_constraints,
+    moved_z,
+    optimal_overrides,
+    rebuilt,
+)
 
 
 def form_problem(**extra) -> dict:
@@ -58,19 +62,12 @@ def test_form_gradient_matches_central_differences_of_refitted_form(form_setup):
     geometries (hardpoints) and on the rescaled random vector (tolerances)."""
     s = form_setup
     npos = s.travel.size
-    z = s.z0()
-    z[:3] = [2.0, -3.0, 1.5]
-    z[3:] = 0.1 * np.cos(np.arange(z.size - 3))
+    z = moved_z(s)
     g, jac = s.constraints(z)
     rows = np.arange(npos)  # toe is the first characteristic: the FORM rows
     assert s.form_rows == [0]
     for j in range(z.size):
-        h = 0.02 if j < 3 else 1e-4
-        e = np.zeros(z.size)
-        e[j] = h
-        fd = (
-            s.constraints(z + e, jacobian=False)[rows] - s.constraints(z - e, jacobian=False)[rows]
-        ) / (2 * h)
+        fd = central_constraints(s, z, j, rows=rows)
         scale = max(np.max(np.abs(jac[rows, j])), 1e-3 * np.max(np.abs(jac[rows])))
         assert np.max(np.abs(jac[rows, j] - fd)) <= 2e-4 * scale, (j, jac[rows, j], fd)
     assert np.max(np.abs(jac[rows, :3])) > 1e-3  # the hardpoint columns are not empty
@@ -81,12 +78,9 @@ def test_form_is_the_projects_position_form(form_setup):
     position FORM (macpherson.analysis.position_reliability.form_at) on that geometry rebuilt
     from the files."""
     s = form_setup
-    h = np.array([3.0, -2.0, 4.0])
+    h = np.array(MOVE_MM)
     r = s.reliability(h, s.T0)
-    susp = load_suspension("macpherson")
-    data, label = suspension_tolerance_data(susp)
-    spec, data = apply_overrides(susp.spec, data, {"T.z+=": 3.0, "H.x+=": -2.0, "H.z+=": 4.0})
-    tol = parse_tolerances(data, spec, path=label)
+    spec, tol = rebuilt("macpherson", MOVE_OVERRIDES)
     sm = build_sensitivity_model(spec, tol)
     sw = sensitivity_sweep(sm, tol, s.travel).sweep
     band = tol.limit("toe").band
@@ -165,19 +159,13 @@ def test_form_gradient_with_a_rotation_tolerance_at_a_moved_point():
         variable=[{"hardpoint": "D", "components": ["x", "y", "z"], "min_mm": -5.0, "max_mm": 5.0}]
     )
     s = DesignSetup(parse_design_problem(data, path="d.toml"))
-    z = s.z0()
-    z[:3] = [1.0, -0.5, 0.7]
-    z[3:] = 0.1 * np.cos(np.arange(z.size - 3))
+    z = moved_z(s, (1.0, -0.5, 0.7))
     _, jac = s.constraints(z)
     rows = np.arange(s.travel.size)
     conical = [i for i, c in enumerate(s.tol0.components) if c.name.startswith("cyl_D_conical")]
     assert np.min(np.abs(s.form.state(*s.split(z)).u_star[..., conical])) > 1e-3  # turned
     for j in range(3):
-        e = np.zeros(z.size)
-        e[j] = 0.02
-        fd = (
-            s.constraints(z + e, jacobian=False)[rows] - s.constraints(z - e, jacobian=False)[rows]
-        ) / 0.04
+        fd = central_constraints(s, z, j, h=0.02, rows=rows)
         assert np.max(np.abs(jac[rows, j] - fd)) <= 1e-6 * np.max(np.abs(jac[rows, j])), j
     plain = DesignSetup(parse_design_problem(data, path="d.toml"))
     plain.rotation_turns = lambda ev: []
@@ -226,15 +214,7 @@ def test_form_optimum_resolved_from_scratch(dw_form_run):
     opt, ini = out["optimal"], out["initial"]
     assert opt["objective"] < 1e-6 * ini["objective"]
     assert ini["min_reliability"]["toe"]["value"] < 0.99  # the tolerances had to change
-    susp = load_suspension("double_wishbone")
-    data, label = suspension_tolerance_data(susp)
-    over = {
-        f"{hp}.{ax}": opt["hardpoints_mm"][hp][k]
-        for hp in ("UF", "UR")
-        for k, ax in enumerate("xyz")
-    }
-    spec, data = apply_overrides(susp.spec, data, over)
-    tol = parse_tolerances(data, spec, path=label)
+    spec, tol = rebuilt("double_wishbone", optimal_overrides(opt))
     sm = build_sensitivity_model(spec, tol)
     sw = sweep(sm, [0.0])
     gain = sw.values["camber_gain"][0] * 180.0 / np.pi

@@ -8,7 +8,7 @@ import pytest
 from macpherson.cli.main import main
 from macpherson.description.design_problem import parse_design_problem, read_design_problem
 from macpherson.exceptions import FormatError
-from tests.analysis.test_design import dw_problem
+from tests.analysis.design_cases import dw_problem
 
 
 def bad(**changes):
@@ -89,7 +89,7 @@ def test_refusals(data, message):
         parse_design_problem(data, path="p.toml")
 
 
-def test_unreadable_and_not_toml(tmp_path):
+def test_unreadable_and_nottoml(tmp_path):
     p = tmp_path / "p.toml"
     p.write_bytes(b'suspension = "caf\xe9"\n')
     with pytest.raises(FormatError, match=r"p\.toml: .*UTF-8"):

@@ -13,17 +13,22 @@ from scipy.special import ndtr
 
 from macpherson.analysis.design import DesignOptions, DesignSetup, run_design
 from macpherson.analysis.travel_reliability import first_order_moments
-from macpherson.analysis.variants import apply_overrides
 from macpherson.cli.main import main
 from macpherson.description.design_problem import parse_design_problem
-from macpherson.description.load import load_suspension, suspension_tolerance_data
-from macpherson.description.tolerances import parse_tolerances
 from macpherson.events.steering import steering_sensitivities, steering_sweep
 from macpherson.exceptions import FormatError, ModelError
 from macpherson.output.design_report import design_summary, write_design_report
 from macpherson.output.io import write_json
 from macpherson.sensitivity.direct import build_sensitivity_model
-from tests.analysis.test_design import _toml, strut_problem
+from tests.analysis.design_cases import (
+    MOVE_MM,
+    MOVE_OVERRIDES,
+    central_constraints,
+    moved_z,
+    rebuilt,
+    strut_problem,
+    toml,
+)
 
 RACK = {
     "characteristics": ["toe", "camber"],
@@ -45,16 +50,13 @@ def test_rack_reliability_is_the_mvfo_of_the_rebuilt_steering_event(rack_setup):
     +30 mm at +20 mm wheel travel) of the geometry rebuilt from the bundled files, std the
     project's MVFO moments."""
     s = rack_setup
-    h = np.array([3.0, -2.0, 4.0])
+    h = np.array(MOVE_MM)
     T = s.T0 * np.exp(0.2 * np.sin(np.arange(s.T0.size)))
     r = s.rack_reliability(h, T)
     assert [(n, x) for _, n, x, _ in s.rack_rows] == [
         (n, x) for n in ("toe", "camber") for x in (-30.0, 0.0, 30.0)
     ]
-    susp = load_suspension("macpherson")
-    data, label = suspension_tolerance_data(susp)
-    spec, data = apply_overrides(susp.spec, data, {"T.z+=": 3.0, "H.x+=": -2.0, "H.z+=": 4.0})
-    tol = parse_tolerances(data, spec, path=label)
+    spec, tol = rebuilt("macpherson", MOVE_OVERRIDES)
     sm = build_sensitivity_model(spec, tol)
     st = steering_sweep(sm, np.array([-30.0, 0.0, 30.0]) * 1e-3, travel=20e-3)
     sens = steering_sensitivities(sm, tol, st)
@@ -82,20 +84,14 @@ def test_rack_constraint_jacobian_matches_central_differences(rack_setup):
     """The rack rows of the constraint Jacobian, hardpoint and tolerance columns, against
     central differences of the full computation (rebuilt, re-solved, re-steered)."""
     s = rack_setup
-    z = s.z0()
-    z[:3] = [2.0, -3.0, 1.5]
-    z[3:] = 0.1 * np.cos(np.arange(z.size - 3))
+    z = moved_z(s)
     g, jac = s.constraints(z)
     names = s.constraint_names()
     assert len(names) == g.size
     rows = [i for i, n in enumerate(names) if " at rack " in n]
     assert names[rows[0]] == "reliability of 'toe' at rack -30 mm (wheel travel +20 mm)"
     for j in range(z.size):
-        step = 0.02 if j < 3 else 1e-4
-        e = np.zeros(z.size)
-        e[j] = step
-        fd = s.constraints(z + e, jacobian=False)[rows] - s.constraints(z - e, jacobian=False)[rows]
-        fd /= 2 * step
+        fd = central_constraints(s, z, j, rows=rows)
         scale = max(np.max(np.abs(jac[rows, j])), 1e-3 * np.max(np.abs(jac[rows])))
         assert np.max(np.abs(jac[rows, j] - fd)) <= 1e-6 * scale, j
     assert np.max(np.abs(jac[rows, :3])) > 1e-3
@@ -120,7 +116,7 @@ def test_rack_reliability_design_and_infeasible_message(tmp_path, capsys):
     fixed = dict(base)
     fixed.pop("tolerances_optimization")
     problem = tmp_path / "rack.toml"
-    problem.write_text(_toml(fixed), encoding="utf-8")
+    problem.write_text(toml(fixed), encoding="utf-8")
     status = main(["design", str(problem), "--json", str(tmp_path / "f.json"), "--quiet"])
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 3 and len(err) == 1

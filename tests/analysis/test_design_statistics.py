@@ -4,21 +4,27 @@ the gradients against central differences, the second-moment note, the off-centr
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 import reliability as rel
 from macpherson.analysis import reliability as ra
 from macpherson.analysis.design import DesignSetup
-from macpherson.analysis.variants import apply_overrides
 from macpherson.description.design_problem import parse_design_problem
-from macpherson.description.load import load_suspension, suspension_tolerance_data
-from macpherson.description.tolerances import parse_tolerances
 from macpherson.exceptions import ModelError
 from macpherson.sensitivity.direct import build_sensitivity_model, sensitivity_sweep
-from tests.analysis.test_design import strut_problem
+from tests.analysis.design_cases import (
+    MOVE_MM,
+    MOVE_OVERRIDES,
+    central_constraints,
+    moved_z,
+    rebuilt,
+    strut_problem,
+)
 
-URDF = __import__("pathlib").Path(__file__).resolve().parents[2] / "urdf"
+URDF = Path(__file__).resolve().parents[2] / "urdf"
 CORRELATION = (  # the lower arm and the tie rod from one fixture: toe's variance -25 %
     '\n[[correlation.group]]\nname = "same fixture"\nvariables = ["lower_arm_Fx", '
     '"lower_arm_Fy", "lower_arm_Fz", "tie_rod_length"]\nrho = 0.6\n'
@@ -69,12 +75,9 @@ def test_variance_is_the_projects_mvfo(stat_setup):
     """The constraint's reliability equals mvfo_over_travel (correlation and the uniform's
     std) on the moved geometry rebuilt from the files."""
     s = stat_setup
-    h = np.array([3.0, -2.0, 4.0])
+    h = np.array(MOVE_MM)
     r = s.reliability(h, s.T0)
-    susp = load_suspension("macpherson")
-    data, label = suspension_tolerance_data(susp, s.problem.tolerances)
-    spec, data = apply_overrides(susp.spec, data, {"T.z+=": 3.0, "H.x+=": -2.0, "H.z+=": 4.0})
-    tol = parse_tolerances(data, spec, path=label)
+    spec, tol = rebuilt("macpherson", MOVE_OVERRIDES, tolerances=s.problem.tolerances)
     tr = ra.mvfo_over_travel(sensitivity_sweep(build_sensitivity_model(spec, tol), tol, s.travel))
     for i, n in enumerate(s.names):
         np.testing.assert_allclose(r[i], tr[n].reliability, rtol=1e-9, atol=1e-12)
@@ -82,16 +85,11 @@ def test_variance_is_the_projects_mvfo(stat_setup):
 
 def test_correlated_gradients_match_central_differences(stat_setup):
     s = stat_setup
-    z = s.z0()
-    z[:3] = [2.0, -3.0, 1.5]
-    z[3:] = 0.1 * np.cos(np.arange(z.size - 3))
+    z = moved_z(s)
     g, jac = s.constraints(z)
     nrel = len(s.names) * s.travel.size
     for j in (0, 2, 3, 4, 6):  # T.z, H.z, tie rod (correlated, uniform), lower arm Fx, Fz
-        h = 0.02 if j < 3 else 1e-4
-        e = np.zeros(z.size)
-        e[j] = h
-        fd = (s.constraints(z + e, jacobian=False) - s.constraints(z - e, jacobian=False)) / (2 * h)
+        fd = central_constraints(s, z, j)
         scale = max(np.max(np.abs(jac[:nrel, j])), 1e-12)
         assert np.max(np.abs(jac[:nrel, j] - fd[:nrel])) <= 1e-5 * scale, j
 

@@ -8,12 +8,11 @@ import numpy as np
 import pytest
 
 from macpherson.analysis.design import DesignSetup
-from macpherson.analysis.variants import apply_overrides
 from macpherson.description.design_problem import parse_design_problem
-from macpherson.description.load import load_suspension, suspension_tolerance_data
 from macpherson.events.steering import steering_sweep
 from macpherson.exceptions import FormatError, ModelError
 from macpherson.model.model import build_model
+from tests.analysis.design_cases import central_objective, rebuilt
 
 _DEG = 180.0 / np.pi
 
@@ -56,9 +55,7 @@ def test_rack_curves_are_the_steering_event_of_the_rebuilt_geometry(rack_setup):
     s = rack_setup
     h = np.array([4.0, -3.0, 2.0])
     p = s.point(np.concatenate([h, np.zeros(0)]))
-    susp = load_suspension("macpherson")
-    data, _ = suspension_tolerance_data(susp)
-    spec, _ = apply_overrides(susp.spec, data, {"T.y+=": 4.0, "T.z+=": -3.0, "H.x+=": 2.0})
+    spec, _ = rebuilt("macpherson", {"T.y+=": 4.0, "T.z+=": -3.0, "H.x+=": 2.0})
     sm = build_model(spec)
     t0, t1 = s.problem.targets
     st = steering_sweep(sm, t0.rack_mm * 1e-3)
@@ -79,9 +76,7 @@ def test_rack_target_gradient_matches_central_differences(rack_setup):
     z = np.array([4.0, -3.0, 2.0])
     f, grad, _ = s.objective(z)
     for j in range(z.size):
-        e = np.zeros(z.size)
-        e[j] = 0.02
-        fd = (s.objective(z + e)[0] - s.objective(z - e)[0]) / 0.04
+        fd = central_objective(s, z, j, h=0.02)
         assert grad[j] == pytest.approx(fd, rel=1e-5, abs=1e-9 * f), j
     assert np.min(np.abs(grad)) > 1e-4 * np.max(np.abs(grad))  # every variable acts
 

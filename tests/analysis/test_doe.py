@@ -13,7 +13,7 @@ from macpherson.analysis.doe import doe_samples, run_doe
 from macpherson.cli.main import main
 from macpherson.description.design_problem import parse_design_problem
 from macpherson.exceptions import ModelError
-from tests.analysis.test_design import _toml, dw_problem
+from tests.analysis.design_cases import dw_problem, toml
 
 
 def problem(**extra):
@@ -76,7 +76,7 @@ def test_factorial_too_large_refused():
 
 def test_cli_json(tmp_path, capsys):
     src = tmp_path / "p.toml"
-    src.write_text(_toml(dw_problem(travel={"from_mm": -40.0, "to_mm": 40.0, "step_mm": 40.0})))
+    src.write_text(toml(dw_problem(travel={"from_mm": -40.0, "to_mm": 40.0, "step_mm": 40.0})))
     out = tmp_path / "doe.json"
     assert main(["doe", str(src), "--method", "lhs", "--samples", "4", "--json", str(out)]) == 0
     doc = json.loads(out.read_text())

@@ -9,6 +9,8 @@ import numpy as np
 from scipy.optimize import fsolve
 from scipy.spatial.transform import Rotation
 
+from tests.fd import central_columns
+
 
 def _unit(v):
     return v / np.linalg.norm(v)
@@ -35,12 +37,7 @@ def _jacobian(residual, h=1e-7):
     a design solution of ~1e-17)."""
 
     def jac(x, t):
-        cols = []
-        for j in range(x.size):
-            e = np.zeros(x.size)
-            e[j] = h
-            cols.append((np.asarray(residual(x + e, t)) - np.asarray(residual(x - e, t))) / (2 * h))
-        return np.column_stack(cols)
+        return central_columns(lambda y: residual(y, t), x, h)
 
     return jac
 

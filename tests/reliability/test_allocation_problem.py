@@ -17,6 +17,7 @@ from reliability import (
     mvfo_from_gradient,
     verify_allocation,
 )
+from tests.fd import central_columns
 
 from .allocation_cases import CV, FACTOR, TARGET, make_problem
 
@@ -41,14 +42,7 @@ def test_reliability_matches_two_sided_mvfo(problem) -> None:
 
 def fd_reliability_gradient(problem: AllocationProblem, t: np.ndarray) -> np.ndarray:
     """Central differences of ``problem.reliability`` in each tolerance (step 1e-6 T_v)."""
-    fd = np.empty((*problem.mean.shape, t.size))
-    for v in range(t.size):
-        h = 1e-6 * t[v]
-        tp, tm = t.copy(), t.copy()
-        tp[v] += h
-        tm[v] -= h
-        fd[..., v] = (problem.reliability(tp) - problem.reliability(tm)) / (2 * h)
-    return fd
+    return central_columns(problem.reliability, t, 1e-6 * t)
 
 
 def test_per_variable_sigma_rules() -> None:

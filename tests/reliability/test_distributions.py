@@ -26,6 +26,7 @@ from reliability import (
     mvfo,
     sorm,
 )
+from tests.fd import central_columns
 
 TRUNCATED = {
     "two-sided": (TruncatedNormal(1.0, 0.5, 0.2, 1.6), stats.truncnorm(-1.6, 1.2, 1.0, 0.5)),
@@ -99,10 +100,6 @@ def test_distribution_errors(build, match: str) -> None:
         build()
 
 
-def _fd_jacobian(f, w: np.ndarray, h: float = 1e-6) -> np.ndarray:
-    return np.array([(f(w + h * e) - f(w - h * e)) / (2 * h) for e in np.eye(w.size)]).T
-
-
 @pytest.mark.parametrize("dim", [1, 2, 3, 5])
 def test_uniform_ball(dim: int) -> None:
     ball = UniformBall(2.0, dim, center=tuple(range(dim)))
@@ -120,7 +117,7 @@ def test_uniform_ball(dim: int) -> None:
     np.testing.assert_allclose(np.cov(x.T).reshape(dim, dim), ball.covariance, atol=0.04)
     for point in (w[0], w[1], np.full(dim, 1e-3)):
         np.testing.assert_allclose(
-            ball.jacobian(point), _fd_jacobian(ball.x_from_w, point), rtol=1e-6, atol=1e-8
+            ball.jacobian(point), central_columns(ball.x_from_w, point, 1e-6), rtol=1e-6, atol=1e-8
         )
     assert np.all(np.isinf(ball.w_from_x(np.array([ball.mean + 2.5]))))
 
@@ -140,7 +137,9 @@ def test_rayleigh_vector() -> None:
         np.linalg.norm(x3, axis=1), stats.rayleigh(scale=0.3).ppf(q), rtol=1e-8
     )
     np.testing.assert_allclose(ray3.w_from_x(x3), w3, atol=1e-8)
-    np.testing.assert_allclose(ray3.jacobian(w3[0]), _fd_jacobian(ray3.x_from_w, w3[0]), rtol=1e-6)
+    np.testing.assert_allclose(
+        ray3.jacobian(w3[0]), central_columns(ray3.x_from_w, w3[0], 1e-6), rtol=1e-6
+    )
     np.testing.assert_allclose(ray3.covariance, 2 * 0.09 / 3 * np.eye(3))
 
 
@@ -156,7 +155,9 @@ def test_random_vector_with_block_and_copula() -> None:
     assert rv.dim == len(rv) == 5 and not rv.is_componentwise
     u = np.random.default_rng(3).standard_normal((4, 5))
     np.testing.assert_allclose(rv.to_u(rv.to_x(u)), u, atol=1e-9)
-    np.testing.assert_allclose(rv.jacobian(u[0]), _fd_jacobian(rv.to_x, u[0]), rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(
+        rv.jacobian(u[0]), central_columns(rv.to_x, u[0], 1e-6), rtol=1e-6, atol=1e-9
+    )
     grad = np.arange(1.0, 6.0)
     np.testing.assert_allclose(rv.gradient_to_u(u[0], grad), rv.jacobian(u[0]).T @ grad)
     with pytest.raises(InputError, match=r"needs independent scalar variables; use .*jacobian"):

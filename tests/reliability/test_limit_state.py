@@ -9,6 +9,7 @@ import pytest
 
 from reliability import InputError, LimitState, LimitStateError, as_limit_state
 from reliability import usecases as uc
+from tests.fd import central_columns
 
 POINTS = np.array([[1.3, -0.4], [-2.0, 0.7], [0.1, 2.5]])
 
@@ -34,9 +35,7 @@ def test_analytic_hessians_match_finite_differences() -> None:
         ls, _, _ = case()
         x = np.array([0.8, -0.3])
         h = 1e-5
-        fd = np.array(
-            [(ls.gradient(x + h * e) - ls.gradient(x - h * e)) / (2 * h) for e in np.eye(2)]
-        )
+        fd = central_columns(ls.gradient, x, h)
         np.testing.assert_allclose(ls.hessian(x), fd, rtol=1e-6, atol=1e-8)
 
 

@@ -11,6 +11,7 @@ import pytest
 
 from reliability import AllocationProblem, InputError, allocate_min_cost, verify_allocation
 from reliability.linear_variance import check_correlation, variance_matrices
+from tests.fd import central_columns
 
 CV = np.array([0, 0, 1, 2, 3])  # 4 variables, 5 components (variable 0 a 2-vector)
 FACTOR = np.array([1e-3, 1e-3, math.pi / 180.0, 2.0])
@@ -72,12 +73,9 @@ def test_exact_gradient_against_central_differences(what):
     else:
         f, g = p.response_variance, 2.0 * p.response_variance_half_gradient(t)
     worst = 0.0
+    fds = central_columns(f, t, 1e-5 * t)
     for v in range(t.size):
-        h = 1e-5 * t[v]
-        tp, tm = t.copy(), t.copy()
-        tp[v] += h
-        tm[v] -= h
-        fd = (f(tp) - f(tm)) / (2 * h)
+        fd = fds[..., v]
         # relative to the largest entry of the column (entries at R ~ 1 are round-off)
         worst = max(worst, float(np.max(np.abs(fd - g[..., v])) / np.max(np.abs(g[..., v]))))
     assert worst < 1e-7, worst  # measured: 2e-9 (R), 4e-10 (log pf), 1e-9 (variance)

@@ -9,6 +9,7 @@ import pytest
 from scipy import stats
 
 from reliability import InputError, LogNormal, Normal, RandomVector, Uniform, as_generator
+from tests.fd import central_columns
 
 DISTRIBUTIONS = {
     "normal": (Normal(3.0, 0.5, "n"), stats.norm(3.0, 0.5)),
@@ -80,7 +81,7 @@ def test_random_vector_transform_jacobian_and_names() -> None:
     np.testing.assert_allclose(rv.to_x(u[0]), x[0])
     h = 1e-6
     jac = rv.jacobian_x_u(u[0])
-    fd = np.array([(rv.to_x(u[0] + h * e) - rv.to_x(u[0] - h * e)) / (2 * h) for e in np.eye(3)]).T
+    fd = central_columns(rv.to_x, u[0], h)
     np.testing.assert_allclose(np.diag(jac), fd, rtol=1e-6, atol=1e-9)  # diagonal Jacobian
     np.testing.assert_allclose(rv.mean, [3.0, 10.0, 1.0])
     np.testing.assert_allclose(rv.std, [0.5, 2.0, 4.0 / math.sqrt(12.0)])
