@@ -21,6 +21,7 @@ try:
     )
     from macpherson.analysis.study import StudyOptions, StudyResult, run_study
     from macpherson.characteristics.registry import CHARACTERISTICS, Characteristic
+    from macpherson.description.parameter_site import ParameterSite
     from macpherson.description.spec import SuspensionSpec
     from macpherson.description.tolerances import ToleranceSpec, load_tolerances
     from macpherson.description.urdf_format import load_spec, parse_spec
@@ -40,7 +41,7 @@ try:
     from macpherson.exceptions import (
         ConvergenceError as ConvergenceError,  # alias of EquilibriumConvergenceError (old name)
     )
-    from macpherson.model.model import ParameterSite, SuspensionData, SuspensionModel, build_model
+    from macpherson.model.model import SuspensionData, SuspensionModel, build_model
     from macpherson.resources import bundled, bundled_names
     from macpherson.sensitivity.direct import (
         SensitivityResult,

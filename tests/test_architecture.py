@@ -158,6 +158,42 @@ def test_every_module_declares_all(package):
     assert missing == []
 
 
+#: Stages after the description (stage 1) that it must not import, at module level or inside
+#: a function (a function-local import hides the break from the cycle check). Known, not yet
+#: moved: ``description.design_targets`` and ``design_problem`` read the names of the
+#: characteristics (``characteristics``, ``sensitivity.direct``), ``hardpoints`` and
+#: ``urdf_format`` the element kinds' vocabulary (``elements``).
+LATER_THAN_DESCRIPTION = (
+    "macpherson.model",
+    "macpherson.solve",
+    "macpherson.analysis",
+    "macpherson.events",
+    "macpherson.axle",
+    "macpherson.output",
+    "macpherson.viewer",
+    "macpherson.cli",
+    "macpherson.execution",
+)
+
+
+def _later_imports(prefix: str, later: tuple[str, ...]) -> list[str]:
+    return sorted(
+        f"{m} imports {d}"
+        for m, tree in TREES.items()
+        if m.startswith(prefix)
+        for d in _imported(m, ast.walk(tree))
+        if d.startswith(later)
+    )
+
+
+def test_the_description_imports_no_later_stage():
+    assert _later_imports("macpherson.description", LATER_THAN_DESCRIPTION) == []
+    # the check can fail: the model imports the description
+    assert "macpherson.model.model imports macpherson.description.spec" in _later_imports(
+        "macpherson.model", ("macpherson.description",)
+    )
+
+
 def test_the_cycle_check_can_fail():
     """The checks can fail: a two-module cycle is found by the same Tarjan pass."""
     saved = dict(GRAPH)

@@ -47,9 +47,9 @@ from functools import lru_cache
 import numpy as np
 import pinocchio as pin
 
+from macpherson.description.parameter_site import ParameterSite
 from macpherson.description.spec import SuspensionSpec
 from macpherson.exceptions import ModelError
-from macpherson.model.model import ParameterSite
 
 __all__ = [
     "BIND_TOLERANCE",

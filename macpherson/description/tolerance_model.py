@@ -14,8 +14,8 @@ import numpy as np
 
 import reliability as rel
 from macpherson.description.keys import is_number, nearest
+from macpherson.description.parameter_site import ParameterSite
 from macpherson.exceptions import ToleranceFileError
-from macpherson.model.model import ParameterSite
 
 if TYPE_CHECKING:
     from macpherson.description.tolerance_statistics import CorrelationGroup, CorrelationPair

@@ -14,11 +14,12 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from macpherson.description.hardpoint_binding import bind_hardpoint
 from macpherson.description.keys import nearest
+from macpherson.description.parameter_site import ParameterSite
 from macpherson.description.spec import SuspensionSpec
 from macpherson.description.tolerance_model import BUSHING_AXES, UNITS, Component
 from macpherson.exceptions import ModelError
-from macpherson.model.model import ParameterSite
 
 __all__ = ["AXES", "variable_components"]
 
@@ -132,8 +133,6 @@ def variable_components(
         comp = component
         if comp not in AXES:
             raise fail(f"component = {comp!r} must be 'x', 'y' or 'z'", name)
-        from macpherson.description.hardpoint_binding import bind_hardpoint
-
         hname = element[len("hardpoint:") :]
         have = [h.name for h in spec.hardpoints]
         if hname not in have:

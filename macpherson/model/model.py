@@ -36,6 +36,7 @@ from types import MappingProxyType
 import numpy as np
 import pinocchio as pin
 
+from macpherson.description.parameter_site import ParameterSite
 from macpherson.description.spec import SuspensionSpec
 from macpherson.elements import KINDS
 from macpherson.elements.ball_closure import ClosureModel
@@ -47,7 +48,7 @@ from macpherson.exceptions import AssemblyError, ModelError
 __all__ = [
     "MODES",
     "Attachment",
-    "ParameterSite",
+    "ParameterSite",  # defined in macpherson.description.parameter_site, re-exported
     "SuspensionModel",
     "SuspensionData",
     "build_model",
@@ -61,40 +62,6 @@ CLOSURE_TOLERANCE = 1e-6
 #: Relative tolerance on the singular values of the constraint Jacobian (to its largest one)
 #: under which a constraint row counts as dependent on the others.
 RANK_TOLERANCE = 1e-9
-
-
-@dataclass(frozen=True)
-class ParameterSite:
-    """Where a design variable enters the model as a parameter joint (held at zero).
-
-    Attributes:
-        name: Parameter-joint name (unique).
-        target: ``"joint:<name>"`` (inserted just before that tree joint, at the joint's
-            origin with axes of the parent link frame, so it moves the joint),
-            ``"closure:<name>:A"`` / ``"closure:<name>:B"`` (moves that side's point of a ball
-            closure, in its body's frame), or one of the targets a hardpoint binds
-            (:mod:`macpherson.description.hardpoint_binding`): ``"child:<joint>"`` (between a tree
-            joint
-            and its child link: moves the child link's geometry against the joint),
-            ``"frame:<name>"`` (a ``sus:frame``'s point on its link; in kinematic mode the
-            frame A of a bushing that becomes a tree joint moves that joint, its frame C the
-            child link's geometry against it), ``"spring:<name>:A"`` / ``":B"`` (a spring
-            seat), ``"bump_stop:<name>:A"`` / ``":B"`` (an end of a stop; any registered
-            element kind's ``targets``), ``"steer:lower"`` / ``"steer:upper"`` (a steer-axis
-            point), ``"wheel"`` (the wheel centre on its link).
-        kind: ``"prismatic"`` (translation along ``axis``) or ``"revolute"`` (rotation about
-            ``axis`` through the site).
-        axis: Unit axis in the frame described above (``frame="local"``), or in vehicle axes
-            at the design position (``frame="vehicle"``: mapped into the local frame when the
-            model is built).
-        frame: ``"local"`` or ``"vehicle"``.
-    """
-
-    name: str
-    target: str
-    kind: str
-    axis: tuple[float, float, float]
-    frame: str = "local"
 
 
 def _se3(xyz, rpy) -> pin.SE3:
