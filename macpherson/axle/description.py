@@ -2,7 +2,8 @@
 
 ```toml
 name = "macpherson_axle"
-corner = "macpherson.hardpoints.toml"   # one corner (a table or a URDF), mirrored about y = 0
+corner = "macpherson.hardpoints.toml"   # one corner (a table or a URDF), mirrored about the
+                                        # vehicle centre line (y = centreline_y_mm, default 0)
 # or two separate descriptions (URDF or hardpoint tables):
 # left = "left.urdf"
 # right = "right.urdf"
@@ -20,13 +21,13 @@ torsion_rate_Nm_per_deg = 20.0          # or: diameter_mm, shear_modulus_GPa, ac
 ```
 
 Paths are relative to the axle file, or bundled names. A mirrored ``corner`` and the bar's
-left side are mirrored about ``y = 0``: with either, the vehicle file's ``centreline_y_mm``
-must be 0 (:func:`check_centreline`); two described corners without a bar may sit about any
-centre line. The bar is a U-bar: its axis is the
+left side are mirrored about the vehicle centre plane ``y = c`` (``centreline_y_mm`` of the
+vehicle file, default 0): points ``y -> 2c - y``, directions ``y -> -y``. The axle about a
+centre line ``c`` is the one about 0 shifted by ``c``. The bar is a U-bar: its axis is the
 line through ``pivot`` and its mirror image (parallel to y), each arm turns about it with the
 arm end on a circle, the drop link is rigid. Its torsion rate is given, or computed as
 ``G J / l`` with ``J = pi d^4 / 32`` (``shear_modulus_GPa`` default 79.3, steel;
-``active_length_mm`` default the distance between the two arms' planes).
+``active_length_mm`` default the distance between the two arms' planes, ``2 (arm_end y - c)``).
 
 ``tolerances`` names the corner's tolerance file, applied to each side
 (:mod:`macpherson.axle.tolerances`); ``side_correlation`` is the normal-score correlation of
@@ -59,7 +60,6 @@ __all__ = [
     "AXLE_FILE",
     "AntiRollBar",
     "AxleSpec",
-    "check_centreline",
     "is_axle_file",
     "load_axle",
     "steel_rate",
@@ -125,13 +125,15 @@ class AxleSpec:
         vehicle: Vehicle parameters (defaults when the file names none).
         tolerances: The corner tolerance file named by the axle file (resolved), or None.
         side_correlation: Left/right correlation of the tolerances, in [0, 1).
-        mirrored: Whether the left corner is the right one mirrored about ``y = 0`` (the
-            file's ``corner``).
+        mirror_plane_y: The plane ``y`` [m] the left side was mirrored about (a ``corner``,
+            the bar's points): the vehicle's centre line when read; None when nothing is
+            mirrored (two corners, no bar).
 
     Raises:
-        FormatError: on construction (also by ``dataclasses.replace``), a vehicle centre
-            line off ``y = 0`` for an axle with a part mirrored about ``y = 0`` (a
-            ``corner``, or the anti-roll bar's left side): see :func:`check_centreline`.
+        FormatError: on construction (also by ``dataclasses.replace(spec, vehicle=...)``):
+            a vehicle centre line other than ``mirror_plane_y`` (the left side would be
+            mirrored about another plane than the axle's centre line: half tracks, roll
+            moment and roll centre silently wrong).
     """
 
     name: str
@@ -142,31 +144,17 @@ class AxleSpec:
     vehicle: Vehicle
     tolerances: str | None = None
     side_correlation: float = 0.0
-    mirrored: bool = False
+    mirror_plane_y: float | None = None
 
     def __post_init__(self) -> None:
-        check_centreline(self)
-
-
-def check_centreline(spec: AxleSpec) -> None:
-    """Refuse a vehicle centre line off ``y = 0`` for an axle that mirrors a part about
-    ``y = 0`` (its ``corner``, or the anti-roll bar's left side): the axle would be
-    symmetric about ``y = 0``, not about its centre line, and the half tracks, roll moment
-    and roll centre measured from the centre line silently wrong (docs/modelling-choices.md).
-
-    Raises:
-        FormatError: one line naming the vehicle file, ``centreline_y_mm``, its value and
-            the valid one.
-    """
-    c = spec.vehicle.centreline_y
-    if c == 0.0 or not (spec.mirrored or spec.bar is not None):
-        return
-    part = "its corner is" if spec.mirrored else "its anti-roll bar's left side is"
-    raise FormatError(
-        f"centreline_y_mm = {c * 1e3:.6g} must be 0 for the axle {spec.path} ({part} "
-        "mirrored about y = 0; valid: 0, or 'left' and 'right' corners without a bar)",
-        path=spec.vehicle.path,
-    )
+        c, plane = self.vehicle.centreline_y, self.mirror_plane_y
+        if plane is not None and c != plane:
+            raise FormatError(
+                f"centreline_y_mm = {c * 1e3:.6g} must be {plane * 1e3:.6g} for the axle "
+                f"{self.path} (its left side is mirrored about y = {plane * 1e3:.6g} mm: read "
+                "the axle with this vehicle file instead)",
+                path=self.vehicle.path,
+            )
 
 
 def steel_rate(diameter: float, length: float, shear_modulus: float = STEEL_G) -> float:
@@ -203,9 +191,8 @@ def load_axle(path: str | Path | None = None) -> AxleSpec:
             no corners or both ``corner`` and ``left``/``right``, a ``corner`` URDF that
             cannot be mirrored (:func:`macpherson.description.urdf_mirror.mirror_urdf`),
             corners on the wrong sides, a bar point or rate of the wrong type or outside its
-            range, a bar link the corners do not have; a vehicle centre line off ``y = 0``
-            for a mirrored corner or a bar (named after the vehicle file,
-            :func:`check_centreline`).
+            range, a bar link the corners do not have; a corner or bar point not outboard
+            of the vehicle centre line.
     """
     p = bundled(AXLE_FILE) if path is None else resolve(path, what="axle", suffixes=(".toml",))
     where = str(p)
@@ -228,17 +215,21 @@ def load_axle(path: str | Path | None = None) -> AxleSpec:
         cand = p.parent / val
         return resolve(cand if cand.is_file() else val)
 
+    vehicle = Vehicle()
+    if "vehicle" in d:
+        vehicle = load_vehicle(source_path(p, d["vehicle"], fail))
+    c = vehicle.centreline_y
     if "corner" in d:
         if "left" in d or "right" in d:
             raise fail("give either 'corner' (mirrored) or 'left' and 'right', not both")
         src = source("corner")
         if is_table(src):
             table = load_hardpoints(src)
-            right_t = table if table.side == 1 else table.mirrored()
+            right_t = table if table.side == 1 else table.mirrored(centreline_y=c)
             right = _spec_of_table(right_t, str(src))
-            left = _spec_of_table(right_t.mirrored(), str(src))
+            left = _spec_of_table(right_t.mirrored(centreline_y=c), str(src))
         else:
-            given, other = load_mirrored(src)
+            given, other = load_mirrored(src, centreline_y=c)
             left, right = (other, given) if given.wheel.side > 0 else (given, other)
     elif "left" in d and "right" in d:
         left = _load_corner(source("left"))
@@ -249,10 +240,7 @@ def load_axle(path: str | Path | None = None) -> AxleSpec:
         if spec.wheel is None or spec.wheel.side != side:
             want = 'left (side = "left")' if side < 0 else 'right (side = "right")'
             raise fail(f"the {key} corner ({spec.path}) is not a {want} corner")
-    vehicle = Vehicle()
-    if "vehicle" in d:
-        vehicle = load_vehicle(source_path(p, d["vehicle"], fail))
-    bar = _read_bar(d["anti_roll_bar"], fail, right) if "anti_roll_bar" in d else None
+    bar = _read_bar(d["anti_roll_bar"], fail, right, c) if "anti_roll_bar" in d else None
     name = d.get("name", p.stem)
     if not isinstance(name, str):
         raise fail(f"name = {name!r} must be a string")
@@ -262,9 +250,8 @@ def load_axle(path: str | Path | None = None) -> AxleSpec:
     rho = d.get("side_correlation", 0.0)
     if not is_number(rho) or not 0.0 <= rho < 1.0:
         raise fail(f"side_correlation = {rho!r} must be a number in [0, 1)")
-    return AxleSpec(
-        name, where, left, right, bar, vehicle, tols, float(rho), mirrored="corner" in d
-    )
+    plane = c if "corner" in d or bar is not None else None
+    return AxleSpec(name, where, left, right, bar, vehicle, tols, float(rho), plane)
 
 
 def source_path(axle: Path, val, fail, *, what: str = "vehicle file") -> Path:
@@ -296,7 +283,7 @@ def _positive(t: dict, key: str, fail) -> float:
     return float(val)
 
 
-def _read_bar(t, fail, right: SuspensionSpec) -> AntiRollBar:
+def _read_bar(t, fail, right: SuspensionSpec, centreline_y: float) -> AntiRollBar:
     if not isinstance(t, dict):
         raise fail("anti_roll_bar must be a table [anti_roll_bar]")
     refuse_unknown_keys(t, _BAR, "[anti_roll_bar]", fail)
@@ -308,8 +295,12 @@ def _read_bar(t, fail, right: SuspensionSpec) -> AntiRollBar:
             f"(valid: {', '.join(links)})"
         )
     att, end, piv = (_point(t, k, fail) for k in ("attachment", "arm_end", "pivot"))
-    if not piv[1] > 0 or not end[1] > 0 or not att[1] > 0:
-        raise fail("[anti_roll_bar] give the right side's points (y > 0); the left is mirrored")
+    c = centreline_y
+    if not piv[1] > c or not end[1] > c or not att[1] > c:
+        raise fail(
+            f"[anti_roll_bar] give the right side's points (y > {c * 1e3:.6g} mm, the vehicle "
+            "centre line); the left is mirrored"
+        )
     radius = math.hypot(end[0] - piv[0], end[2] - piv[2])
     if radius < 0.01:
         raise fail(
@@ -346,7 +337,7 @@ def _read_bar(t, fail, right: SuspensionSpec) -> AntiRollBar:
         length = (
             _positive(t, "active_length_mm", fail) * 1e-3
             if "active_length_mm" in t
-            else 2.0 * float(end[1])
+            else 2.0 * float(end[1] - c)
         )
         rate = steel_rate(dia, length, g)
     note = t.get("note", "")

@@ -3,10 +3,11 @@ mirrored description) and the anti-roll bar joining them through forces only.
 
 Each corner carries one drop link of the bar (:mod:`macpherson.elements.anti_roll_bar`,
 the arm geometry of its side: the right side's points of the axle file, the left side's
-their mirror image about ``y = 0``). The bar's torque is an input of each corner's
-equilibrium; :mod:`macpherson.axle.solve` finds it. The arm angles ``phi_L`` and ``phi_R``
-are both measured in their side's mirrored frame (``e1``, ``e2`` mirrored), so that a
-symmetric position has ``phi_L = phi_R`` and the bar twist is ``phi_L - phi_R``.
+their mirror image about the vehicle centre plane ``y = centreline_y``). The bar's torque is
+an input of each corner's equilibrium; :mod:`macpherson.axle.solve` finds it. The arm angles
+``phi_L`` and ``phi_R`` are both measured in their side's mirrored frame (``e1``, ``e2``
+mirrored), so that a symmetric position has ``phi_L = phi_R`` and the bar twist is
+``phi_L - phi_R``.
 """
 
 from __future__ import annotations
@@ -94,14 +95,15 @@ def bar_sides(spec: AxleSpec) -> tuple[BarSide, BarSide]:
         if abs(float(arm_angle(bar.attachment, centre, e1, e2, radius, length, b))) < 1e-9:
             branch = b
     right = BarSide(centre, e1, e2, radius, length, branch, bar.attachment.copy())
+    shift = np.array([0.0, 2.0 * spec.vehicle.centreline_y, 0.0])  # points: about y = c
     left = BarSide(
-        centre * _MIRROR,
+        centre * _MIRROR + shift,
         e1 * _MIRROR,
         e2 * _MIRROR,
         radius,
         length,
         branch,
-        bar.attachment * _MIRROR,
+        bar.attachment * _MIRROR + shift,
     )
     return left, right
 

@@ -3,11 +3,12 @@ random variables (independent, or correlated through a left/right coefficient), 
 limit bands of the axle's alignment specifications.
 
 * **Variables.** The corner file is read against each corner (the left one with the
-  lateral nominals mirrored: a ``position`` along ``y`` has its nominal negated, as the
-  mirrored description has it). Every variable and component appears twice, named
-  ``left.<name>`` and ``right.<name>`` (:data:`SIDES`), left first: the axle's component
-  vector is the left corner's components, then the right corner's. Each side keeps its own
-  ``[correlation]`` groups and pairs.
+  lateral nominals mirrored about the vehicle centre plane ``y = c``, as the mirrored
+  description has it: a ``position`` along ``y`` has its nominal ``y -> 2c - y`` in the
+  vehicle frame, negated in a moving link's frame). Every variable and component appears
+  twice, named ``left.<name>`` and ``right.<name>`` (:data:`SIDES`), left first: the axle's
+  component vector is the left corner's components, then the right corner's. Each side keeps
+  its own ``[correlation]`` groups and pairs.
 * **Side correlation** ``rho`` (axle file ``side_correlation``, CLI ``--side-correlation``;
   ``[0, 1)``, default 0: the sides independent): the normal-score correlation of each
   component with its mirror image on the other side (parts from one batch, one fixture).
@@ -36,6 +37,7 @@ import pinocchio as pin
 import reliability as rel
 from macpherson.axle.description import AxleSpec
 from macpherson.description.keys import is_number, nearest, refuse_unknown_keys
+from macpherson.description.spec import SuspensionSpec
 from macpherson.description.tolerance_statistics import correlation_matrix
 from macpherson.description.tolerances import (
     ToleranceSpec,
@@ -289,25 +291,39 @@ def parse_axle_limits(data: dict, *, path: str) -> tuple[AxleLimit, ...]:
     return tuple(out)
 
 
-def _mirrored_data(data: dict) -> dict:
+def _mirror_mm(v: float, offset: float) -> float:
+    """A lateral coordinate [mm] mirrored: ``offset - v`` (``offset`` 2c), ``-v`` at c = 0."""
+    return offset - v if offset else -v
+
+
+def _mirrored_data(data: dict, right: SuspensionSpec, centreline_y: float) -> dict:
     """The tolerance file as the left (mirrored) corner reads it: lateral positions'
-    nominals (and truncation bounds) negated."""
+    nominals (and truncation bounds) mirrored about the centre plane ``y = c``: ``2c - y``
+    for a coordinate in the vehicle frame (a ``hardpoint:``, a joint from the root link of
+    the ``right`` corner), ``-y`` in a moving link's frame."""
     out = dict(data)
     rows = []
+    parents = {j.name: j.parent for j in right.joints}
     for rv in data.get("variable", []) or []:
         if isinstance(rv, dict) and rv.get("kind") == "position" and rv.get("component") == "y":
             rv = dict(rv)
+            el = rv.get("element")
+            in_vehicle = isinstance(el, str) and (
+                el.startswith("hardpoint:") or parents.get(el) == right.root
+            )
+            # in mm, a position's only unit (the reader refuses another one)
+            off = 2e3 * centreline_y if in_vehicle and centreline_y else 0.0
             for key in ("nominal",):
                 if is_number(rv.get(key)):
-                    rv[key] = -rv[key]
+                    rv[key] = _mirror_mm(rv[key], off)
             lo, hi = rv.get("low"), rv.get("high")
             if lo is not None or hi is not None:
                 rv.pop("low", None)
                 rv.pop("high", None)
                 if is_number(hi):
-                    rv["low"] = -hi
+                    rv["low"] = _mirror_mm(hi, off)
                 if is_number(lo):
-                    rv["high"] = -lo
+                    rv["high"] = _mirror_mm(lo, off)
         rows.append(rv)
     if "variable" in data:
         out["variable"] = rows
@@ -370,7 +386,8 @@ def load_axle_tolerances(
     where = str(path)
     data = read_tolerance_data(Path(path))
     tols = []
-    for side, cs, d in (("left", spec.left, _mirrored_data(data)), ("right", spec.right, data)):
+    left_data = _mirrored_data(data, spec.right, spec.vehicle.centreline_y)
+    for side, cs, d in (("left", spec.left, left_data), ("right", spec.right, data)):
         try:
             tols.append(parse_tolerances(d, cs, path=where))
         except ToleranceFileError as exc:  # the same line, the side named after the file

@@ -233,24 +233,33 @@ class HardpointTable:
             return np.array(getattr(self.spring, name[7:]), float)
         return np.array(self.points[name], float)
 
-    def mirrored(self) -> HardpointTable:
-        """The same suspension on the other side of the vehicle (y -> -y everywhere)."""
+    def mirrored(self, *, centreline_y: float = 0.0) -> HardpointTable:
+        """The same suspension on the other side of the vehicle: mirrored about the vehicle
+        centre plane ``y = centreline_y`` [m] (points ``y -> 2 centreline_y - y``, directions
+        ``y -> -y``); mirroring twice gives the table back."""
         m = np.array([1.0, -1.0, 1.0])
+        shift = np.array([0.0, 2.0 * centreline_y, 0.0])
 
-        def mir(v):
+        def mir(v):  # a direction
             return None if v is None else m * np.asarray(v, float)
 
+        def mir_point(v):  # a point (y = 0 itself: the exact negation, as directions)
+            if v is None:
+                return None
+            return mir(v) + shift if centreline_y else mir(v)
+
         def mir_end(e):  # a stop end: a point name follows its (mirrored) point
-            return e if isinstance(e, str) else mir(e)
+            return e if isinstance(e, str) else mir_point(e)
 
         w = self.wheel
+        spring = self.spring
         return replace(
             self,
-            points=MappingProxyType({k: mir(v) for k, v in self.points.items()}),
-            wheel=replace(w, centre=mir(w.centre), spin_axis=mir(w.spin_axis)),
+            points=MappingProxyType({k: mir_point(v) for k, v in self.points.items()}),
+            wheel=replace(w, centre=mir_point(w.centre), spin_axis=mir(w.spin_axis)),
             spring=None
-            if self.spring is None
-            else replace(self.spring, upper=mir(self.spring.upper), lower=mir(self.spring.lower)),
+            if spring is None
+            else replace(spring, upper=mir_point(spring.upper), lower=mir_point(spring.lower)),
             bushings=MappingProxyType(
                 {k: replace(b, axis=mir(b.axis)) for k, b in self.bushings.items()}
             ),

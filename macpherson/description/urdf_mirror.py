@@ -1,12 +1,19 @@
-"""A suspension URDF mirrored about the vehicle centre plane ``y = 0``: the other corner.
+"""A suspension URDF mirrored about the vehicle centre plane ``y = c``: the other corner.
 
-The mirror is ``M = diag(1, -1, 1)`` in vehicle axes. Every link's design placement
-``(R, p)`` becomes ``(M R M, M p)``, which a placement written in URDF terms gets as
+The mirror is ``M = diag(1, -1, 1)`` in vehicle axes about the plane ``y = c`` (``c`` the
+vehicle centre line, default 0). Every link's design placement ``(R, p)`` becomes
+``(M R M, M p + 2c e_y)``; relative to its parent link that is ``(M R M, M p)``, plus
+``2c e_y`` for what is given in the root (body) link's frame, the vehicle frame. A placement
+written in URDF terms gets
 
-* ``xyz (x, y, z) -> (x, -y, z)``, ``rpy (r, p, y) -> (-r, p, -y)``
+* ``xyz (x, y, z) -> (x, -y, z)`` (``(x, 2c - y, z)`` for a joint whose parent is the root
+  link, and a visual, collision or inertial origin of the root link),
+  ``rpy (r, p, y) -> (-r, p, -y)``
   (``M Rx(r) M = Rx(-r)``, ``M Ry(p) M = Ry(p)``, ``M Rz(y) M = Rz(-y)``);
 * a point or direction in a link or frame -> ``M v`` (``sus:`` points, the wheel's outboard
-  ``spin_axis``, a prismatic joint's axis: the same ``q`` slides the mirrored way);
+  ``spin_axis``, a prismatic joint's axis: the same ``q`` slides the mirrored way); a point
+  on the root link (``link`` the root, a ball constraint's point on the root body) also
+  ``+ 2c e_y``;
 * the axis ``a`` of a rotation (revolute / continuous joint, a bushing's revolute
   ``sus:kinematic_joint``) -> ``-M a``: the same angle ``q`` turns the mirrored way, so
   ``M exp(q [a]) M = exp(q [-M a])`` and every joint value, limit and design ``q = 0``
@@ -106,7 +113,9 @@ def _num(v: float) -> str:
     return text[:-2] if text.endswith(".0") else text
 
 
-def _vector(text: str, rule: str, where: str, path: str) -> str:
+def _vector(text: str, rule: str, where: str, path: str, offset: float = 0.0) -> str:
+    """``text``'s vector mirrored by ``rule``; ``offset`` [m] added to a point's ``y`` (``2c``
+    for a point in the root link's frame)."""
     try:
         v = [float(t) for t in text.split()]
     except ValueError:  # pragma: no cover - the reader checked the original
@@ -114,7 +123,7 @@ def _vector(text: str, rule: str, where: str, path: str) -> str:
     if len(v) != 3:  # pragma: no cover - the reader checked the original
         raise FormatError(f"{text!r} needs 3 numbers", path=path, element=where)
     if rule == "point":
-        v = [v[0], -v[1], v[2]]
+        v = [v[0], -v[1] + offset if offset else -v[1], v[2]]
     elif rule == "rpy":
         v = [-v[0], v[1], -v[2]]
     else:  # rotation_axis: -M a
@@ -122,24 +131,25 @@ def _vector(text: str, rule: str, where: str, path: str) -> str:
     return " ".join(_num(x) for x in v)
 
 
-def _origin(el: ET.Element, where: str, path: str) -> None:
+def _origin(el: ET.Element, where: str, path: str, offset: float = 0.0) -> None:
     o = el.find("origin")
     if o is None:
         return
     if o.get("xyz") is not None:
-        o.set("xyz", _vector(o.get("xyz"), "point", where, path))
+        o.set("xyz", _vector(o.get("xyz"), "point", where, path, offset))
     if o.get("rpy") is not None:
         o.set("rpy", _vector(o.get("rpy"), "rpy", where, path))
 
 
-def _link(link: ET.Element, path: str) -> None:
+def _link(link: ET.Element, path: str, offset: float) -> None:
+    """A link's visuals, collisions and inertial (``offset``: ``2c`` for the root link)."""
     where = f"link '{link.get('name')}'"
     for part in (*link.findall("visual"), *link.findall("collision")):
-        _origin(part, where, path)
+        _origin(part, where, path, offset)
         for mesh in part.findall("geometry/mesh"):
             mesh.set("scale", _vector(mesh.get("scale", "1 1 1"), "point", where, path))
     for inertial in link.findall("inertial"):
-        _origin(inertial, where, path)
+        _origin(inertial, where, path, offset)
         inertia = inertial.find("inertia")
         if inertia is not None:
             for key in ("ixy", "iyz"):
@@ -148,9 +158,10 @@ def _link(link: ET.Element, path: str) -> None:
                     inertia.set(key, _num(-float(raw)))
 
 
-def _joint(joint: ET.Element, kind: str, path: str) -> None:
+def _joint(joint: ET.Element, kind: str, path: str, offset: float) -> None:
+    """A joint's origin and axis (``offset``: ``2c`` for a joint from the root link)."""
     where = f"joint '{joint.get('name')}'"
-    _origin(joint, where, path)
+    _origin(joint, where, path, offset)
     if kind in (*_ROTATING, "prismatic"):
         axis = joint.find("axis")
         if axis is None:
@@ -159,8 +170,12 @@ def _joint(joint: ET.Element, kind: str, path: str) -> None:
         axis.set("xyz", _vector(axis.get("xyz", "1 0 0"), rule, where, path))
 
 
-def _extension(el: ET.Element, path: str) -> None:
-    """A ``sus:`` element and its ``sus:`` children, by :data:`RULES`."""
+def _extension(
+    el: ET.Element, path: str, root: str, offset: float, on_root: frozenset = frozenset()
+) -> None:
+    """A ``sus:`` element and its ``sus:`` children, by :data:`RULES`; ``offset`` (``2c``)
+    added to the ``y`` of a point on the ``root`` link (an ``xyz`` with ``link`` the root, or
+    a child in ``on_root``: a ball constraint's point on the root body)."""
     tag = el.tag[len(_NS) :]
     rules = RULES.get(tag)
     name = el.get("name")
@@ -181,18 +196,27 @@ def _extension(el: ET.Element, path: str) -> None:
         elif rule == "rotation_axis" and tag == "kinematic_joint" and el.get("type") != "revolute":
             continue  # the axis of a revolute kinematic joint only
         else:
-            el.set(attr, _vector(raw, rule, where, path))
-    for child in el:
-        if isinstance(child.tag, str) and child.tag.startswith(_NS):
-            _extension(child, path)
+            in_root = (attr == "xyz" and el.get("link") == root) or tag in on_root
+            off = offset if rule == "point" and in_root else 0.0
+            el.set(attr, _vector(raw, rule, where, path, off))
+    children = [c for c in el if isinstance(c.tag, str) and c.tag.startswith(_NS)]
+    points = set()  # a ball constraint's points on the root body
+    for side, point in (("A", "ball_constraint_p_AP"), ("B", "ball_constraint_p_BQ")):
+        body = el.find(f"{_NS}ball_constraint_body_{side}")
+        if body is not None and body.get("name") == root:
+            points.add(point)
+    for child in children:
+        _extension(child, path, root, offset, frozenset(points))
 
 
-def mirror_urdf(text: str | bytes, *, path: str = "<string>") -> str:
-    """The URDF text of ``text``'s corner mirrored about ``y = 0`` (see the module docstring).
+def mirror_urdf(text: str | bytes, *, path: str = "<string>", centreline_y: float = 0.0) -> str:
+    """The URDF text of ``text``'s corner mirrored about ``y = centreline_y`` (see the module
+    docstring).
 
     Args:
         text: A suspension URDF with ``sus:`` extensions (text, or a file's bytes).
         path: Where it came from, for error messages.
+        centreline_y: The vehicle centre line ``c`` [m]: the mirror plane ``y = c``.
 
     Returns:
         URDF text (UTF-8, no comments) of the mirror-image corner: a right corner's left one
@@ -205,7 +229,8 @@ def mirror_urdf(text: str | bytes, *, path: str = "<string>") -> str:
             mirrors into the other side), or it has a ``sus:`` element without a mirror rule.
     """
     spec = parse_spec(text, path=path)  # the reader's checks and messages first
-    _refuse_centre_plane(spec, text, path)
+    _refuse_centre_plane(spec, path, centreline_y)
+    offset = 2.0 * centreline_y
     root = ET.fromstring(text)
     kinds = {}
     for joint in root.findall("joint"):
@@ -215,16 +240,18 @@ def mirror_urdf(text: str | bytes, *, path: str = "<string>") -> str:
         if not isinstance(el.tag, str):
             continue
         if el.tag == "link":
-            _link(el, path)
+            _link(el, path, offset if el.get("name") == spec.root else 0.0)
         elif el.tag == "joint":
-            _joint(el, kinds[el.get("name")], path)
+            parent = el.find("parent")
+            from_root = parent is not None and parent.get("link") == spec.root
+            _joint(el, kinds[el.get("name")], path, offset if from_root else 0.0)
         elif el.tag.startswith(_NS):
-            _extension(el, path)
+            _extension(el, path, spec.root, offset)
     ET.register_namespace("sus", NAMESPACE)
     word = "left" if spec.wheel.side > 0 else "right"
     note = ET.Comment(
-        f" The {word} corner: {Path(path).name} mirrored about the vehicle centre plane y = 0 "
-        "(macpherson.description.urdf_mirror). "
+        f" The {word} corner: {Path(path).name} mirrored about the vehicle centre plane "
+        f"y = {_num(centreline_y)} m (macpherson.description.urdf_mirror). "
     )
     note.tail = "\n  "
     root.insert(0, note)
@@ -232,36 +259,43 @@ def mirror_urdf(text: str | bytes, *, path: str = "<string>") -> str:
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + body + "\n"
 
 
-def _refuse_centre_plane(spec: SuspensionSpec, text: str | bytes, path: str) -> None:
-    """Refuse a corner whose wheel centre is not on its side of ``y = 0`` (its mirror image
-    would not be the other corner of an axle)."""
+def _refuse_centre_plane(spec: SuspensionSpec, path: str, centreline_y: float) -> None:
+    """Refuse a corner whose wheel centre is not on its side of the centre plane
+    ``y = centreline_y`` (its mirror image would not be the other corner of an axle)."""
     centre_y = float(design_placements(spec)[spec.wheel.link].translation[1])
-    if not spec.wheel.side * centre_y > 0.0:
+    if not spec.wheel.side * (centre_y - centreline_y) > 0.0:
         word = "right" if spec.wheel.side > 0 else "left"
-        want = "> 0" if spec.wheel.side > 0 else "< 0"
+        want = ">" if spec.wheel.side > 0 else "<"
         raise FormatError(
             f"the wheel centre is at y = {centre_y * 1e3:.6g} mm at design: a {word} corner "
-            f"(side = '{word}') mirrors into the other side only with its wheel at y {want}",
+            f"(side = '{word}') mirrors into the other side only with its wheel at y {want} "
+            f"{centreline_y * 1e3:.6g} mm (the vehicle centre line)",
             path=path,
             element="sus:wheel",
         )
 
 
-def mirrored_spec(text: str | bytes, *, path: str = "<string>") -> SuspensionSpec:
-    """The mirror-image corner of URDF ``text``, read as any URDF is (``path`` kept).
+def mirrored_spec(
+    text: str | bytes, *, path: str = "<string>", centreline_y: float = 0.0
+) -> SuspensionSpec:
+    """The mirror-image corner of URDF ``text`` about ``y = centreline_y`` [m], read as any
+    URDF is (``path`` kept).
 
     Raises:
         FormatError: as :func:`mirror_urdf`.
     """
-    return parse_spec(mirror_urdf(text, path=path), path=path)
+    return parse_spec(mirror_urdf(text, path=path, centreline_y=centreline_y), path=path)
 
 
-def load_mirrored(path: str | Path) -> tuple[SuspensionSpec, SuspensionSpec]:
-    """Read the URDF file ``path`` and its mirror image: ``(the file's corner, the other)``.
+def load_mirrored(
+    path: str | Path, *, centreline_y: float = 0.0
+) -> tuple[SuspensionSpec, SuspensionSpec]:
+    """Read the URDF file ``path`` and its mirror image about ``y = centreline_y`` [m]:
+    ``(the file's corner, the other)``.
 
     Raises:
         FormatError: unreadable, or as :func:`mirror_urdf`.
     """
     spec = load_spec(path)
     data = Path(path).read_bytes()
-    return spec, mirrored_spec(data, path=str(path))
+    return spec, mirrored_spec(data, path=str(path), centreline_y=centreline_y)

@@ -78,7 +78,7 @@ def _file(tmp_path, text: str):
             'corner = "macpherson.hardpoints.toml"\n'
             + BAR.replace("[1040.0, 600.0, -18.0]", "[1040.0, -600.0, -18.0]")
             + "torsion_rate_Nm_per_deg = 3\n",
-            r"give the right side's points \(y > 0\)",
+            r"give the right side's points \(y > 0 mm",
         ),
         (
             'corner = "macpherson.hardpoints.toml"\n'
@@ -185,47 +185,6 @@ def _vehicle(tmp_path, centreline_mm: float):
     return p
 
 
-@pytest.mark.parametrize(
-    "corners",
-    [
-        'corner = "macpherson.hardpoints.toml"\n',  # a mirrored corner
-        'corner = "macpherson.urdf"\n',
-        # two descriptions, but the bar's left side is mirrored about y = 0
-        'left = "l.urdf"\nright = "macpherson.urdf"\n' + BAR + "torsion_rate_Nm_per_deg = 20\n",
-    ],
-)
-def test_a_mirrored_axle_refuses_a_nonzero_centre_line(tmp_path, corners):
-    """A corner (or bar) mirrored about y = 0 with the vehicle centre line elsewhere would be
-    an axle asymmetric about its own centre line (roll centre 50 mm off at zero roll, a roll
-    moment at zero roll): refused, naming the vehicle file, key, value and the valid value."""
-    from macpherson.description.hardpoints import load_hardpoints
-    from macpherson.description.templates import build_urdf
-    from macpherson.resources import bundled
-
-    right = load_hardpoints(bundled("macpherson.hardpoints.toml"))
-    (tmp_path / "l.urdf").write_text(build_urdf(right.mirrored()))
-    _vehicle(tmp_path, 50.0)
-    with pytest.raises(
-        FormatError,
-        match=r"v\.vehicle\.toml: centreline_y_mm = 50 must be 0 for the axle .*a\.axle\.toml"
-        r" \(.*mirrored about y = 0.*\)$",
-    ):
-        load_axle(_file(tmp_path, 'vehicle = "v.vehicle.toml"\n' + corners))
-    _vehicle(tmp_path, 0.0)  # the valid value loads
-    assert load_axle(_file(tmp_path, 'vehicle = "v.vehicle.toml"\n' + corners)).vehicle.path
-
-
-def test_a_mirrored_axle_spec_refuses_a_nonzero_centre_line_from_python():
-    """The same check when the vehicle is replaced on a loaded spec (the Python API)."""
-    from dataclasses import replace
-
-    from macpherson.description.vehicle import Vehicle
-
-    spec = load_axle()
-    with pytest.raises(FormatError, match=r"centreline_y_mm = -20 must be 0 for the axle"):
-        replace(spec, vehicle=Vehicle(centreline_y=-0.02))
-
-
 def _shifted(table, dy: float):
     """``table`` moved by ``dy`` [m] along y (every point; directions unchanged)."""
     from dataclasses import replace
@@ -240,31 +199,70 @@ def _shifted(table, dy: float):
     )
 
 
-def test_two_corners_about_a_shifted_centre_line_give_the_same_axle(tmp_path):
-    """The axle with centre line c (both corners described, no mirrored part) equals the one
-    with centre line 0 shifted by c in y: every characteristic and axle key the same, the
-    front-view instant centres' y shifted by c."""
+def _shift_bar(text: str, dy_mm: float) -> str:
+    """The bundled axle file's bar points moved by ``dy_mm`` along y."""
+    for key, y in (("attachment", "600.0"), ("arm_end", "590.0"), ("pivot", "420.0")):
+        old = f"{key} = [" + {"attachment": "1040.0", "arm_end": "1040.0", "pivot": "1250.0"}[key]
+        assert f"{old}, {y}," in text
+        text = text.replace(f"{old}, {y},", f"{old}, {float(y) + dy_mm!r},")
+    return text
+
+
+T_Y = """
+[[variable]]
+name = "T_y"
+kind = "position"
+element = "hardpoint:T"
+component = "y"
+unit = "mm"
+nominal = {nominal!r}
+tolerance = 0.3
+"""
+
+
+@pytest.mark.parametrize("corners", ["table", "urdf", "left and right"])
+def test_an_axle_about_a_shifted_centre_line_is_the_shifted_axle(tmp_path, corners):
+    """The bundled axle with its corner (a table, a URDF, or two described corners), its bar
+    and its tolerances moved by c along y, about a vehicle centre line c: the left side is
+    mirrored about y = c, and every characteristic and axle key equals the bundled axle's
+    (the front-view instant centres' y shifted by c); a tolerance variable in vehicle
+    coordinates (hardpoint:T, y) reads on the left corner at 2c - y (the reader checks the
+    nominal against the mirrored corner)."""
     from macpherson.axle.events import axle_event
+    from macpherson.axle.tolerances import load_axle_tolerances
     from macpherson.description.hardpoints import load_hardpoints
+    from macpherson.description.templates import build_urdf
     from macpherson.description.writer import table_toml
     from macpherson.resources import bundled
 
     c = 0.035
     right = load_hardpoints(bundled("macpherson.hardpoints.toml"))
-    for name, t in (("l", right.mirrored()), ("r", right)):
-        (tmp_path / f"{name}.hardpoints.toml").write_text(table_toml(_shifted(t, c)))
-        (tmp_path / f"{name}0.hardpoints.toml").write_text(table_toml(t))
-    _vehicle(tmp_path, c * 1e3)
-    shifted = load_axle(
-        _file(
-            tmp_path,
-            'left = "l.hardpoints.toml"\nright = "r.hardpoints.toml"\nvehicle = "v.vehicle.toml"\n',
-        )
+    moved = _shifted(right, c)
+    if corners == "table":
+        (tmp_path / "r.hardpoints.toml").write_text(table_toml(moved))
+        files = 'corner = "r.hardpoints.toml"\n'
+    elif corners == "urdf":
+        (tmp_path / "r.urdf").write_text(build_urdf(moved))
+        files = 'corner = "r.urdf"\n'
+    else:
+        (tmp_path / "l.urdf").write_text(build_urdf(_shifted(right.mirrored(), c)))
+        (tmp_path / "r.urdf").write_text(build_urdf(moved))
+        files = 'left = "l.urdf"\nright = "r.urdf"\n'
+    text = bundled("macpherson.vehicle.toml").read_text()
+    assert "centreline_y_mm = 0 " in text
+    (tmp_path / "v.vehicle.toml").write_text(
+        text.replace("centreline_y_mm = 0 ", "centreline_y_mm = 35 ")
     )
-    p0 = tmp_path / "b.axle.toml"
-    p0.write_text('left = "l0.hardpoints.toml"\nright = "r0.hardpoints.toml"\n')
-    base = load_axle(p0)
-    assert shifted.vehicle.centreline_y == pytest.approx(c)
+    tol_text = bundled("macpherson.tolerances.toml").read_text()
+    t_y = float(right.point("T")[1]) * 1e3
+    (tmp_path / "t.tolerances.toml").write_text(tol_text + T_Y.format(nominal=t_y + 35.0))
+    (tmp_path / "t0.tolerances.toml").write_text(tol_text + T_Y.format(nominal=t_y))
+    axle = bundled("macpherson.axle.toml").read_text()
+    body = axle[axle.index("[anti_roll_bar]") :]
+    head = 'vehicle = "v.vehicle.toml"\ntolerances = "t.tolerances.toml"\n'
+    shifted = load_axle(_file(tmp_path, head + files + _shift_bar(body, 35.0)))
+    base = load_axle()
+    assert shifted.vehicle.centreline_y == pytest.approx(c) and shifted.mirror_plane_y == c
     for event, values in (("roll", np.radians([0.0, 1.5])), ("opposite", np.array([0.0, 0.03]))):
         ea = axle_event(build_axle(shifted, mode="compliant"), event, values)
         eb = axle_event(build_axle(base, mode="compliant"), event, values)
@@ -275,3 +273,28 @@ def test_two_corners_about_a_shifted_centre_line_give_the_same_axle(tmp_path):
                 want = vb + c if key == "fv_ic_y" else vb
                 np.testing.assert_allclose(a[key], want, rtol=1e-7, atol=1e-9, err_msg=key)
     assert abs(eb.axle["roll_centre_lateral_mm"][1]) > 1.0  # off the centre line in roll
+    assert np.ptp(eb.axle["bar_torque_Nm"]) > 1.0  # the bar twists: its mirror matters
+    left_t = load_axle_tolerances(shifted).left.variable("T_y")
+    assert left_t.nominal == pytest.approx(2 * 35.0 - (t_y + 35.0))
+    base_t = load_axle_tolerances(base, tmp_path / "t0.tolerances.toml").left.variable("T_y")
+    assert base_t.nominal == pytest.approx(-t_y)
+
+
+def test_a_vehicle_replaced_off_the_mirror_plane_is_refused():
+    """The left side was mirrored about the centre line the axle was read with: a vehicle
+    with another one (the Python API's dataclasses.replace) is refused, naming the vehicle,
+    the key, its value and the valid one."""
+    from dataclasses import replace
+
+    from macpherson.description.vehicle import Vehicle
+
+    spec = load_axle()
+    assert spec.mirror_plane_y == 0.0
+    with pytest.raises(
+        FormatError,
+        match=r"^<defaults>: centreline_y_mm = -20 must be 0 for the axle .*macpherson\.axle"
+        r"\.toml \(its left side is mirrored about y = 0 mm: read the axle with this vehicle "
+        r"file instead\)$",
+    ):
+        replace(spec, vehicle=Vehicle(centreline_y=-0.02))
+    assert replace(spec, vehicle=Vehicle(wheelbase=3.0)).vehicle.wheelbase == 3.0

@@ -1,7 +1,7 @@
-"""A URDF corner mirrored about y = 0: against the corner built from the mirrored hardpoint
-table (an independent route: ``HardpointTable.mirrored`` + the template), against the
-original corner with the per-side signs, placements and motions checked with rotation
-matrices, twice mirrored = the original, and every error path."""
+"""A URDF corner mirrored about y = 0 (and about a centre line y = c): against the corner
+built from the mirrored hardpoint table (an independent route: ``HardpointTable.mirrored``
++ the template), against the original corner with the per-side signs, placements and motions
+checked with rotation matrices, twice mirrored = the original, and every error path."""
 
 from __future__ import annotations
 
@@ -115,23 +115,27 @@ def _world_point(world, link: str, xyz) -> np.ndarray:
     return world[link].act(np.asarray(xyz, float))
 
 
+@pytest.mark.parametrize("c", [0.0, 0.035])
 @pytest.mark.parametrize("name", NAMES)
-def test_placements_points_and_motions_are_mirrored(name):
-    """Checked with rotation matrices: every link at design (M R M, M p), every sus: frame,
-    every point M p, and every joint's motion at the same q the mirror image of the
-    original's."""
+def test_placements_points_and_motions_are_mirrored(name, c):
+    """Checked with rotation matrices: about the centre plane y = c, every link at design
+    (M R M, M p + 2c e_y), every sus: frame, every point M p + 2c e_y, and every joint's
+    motion at the same q the mirror image of the original's."""
     right = mp.parse_spec(_urdf(name))
-    left = mirrored_spec(_urdf(name))
+    left = mirrored_spec(_urdf(name), centreline_y=c)
+    shift = np.array([0.0, 2.0 * c, 0.0])
     wr, wl = design_placements(right), design_placements(left)
     assert wr.keys() == wl.keys()
     for link, pr in wr.items():
+        if link == right.root:  # the vehicle frame itself: what is on it moves (points below)
+            continue
         np.testing.assert_allclose(wl[link].rotation, M @ pr.rotation @ M, atol=1e-12)
-        np.testing.assert_allclose(wl[link].translation, M @ pr.translation, atol=1e-12)
+        np.testing.assert_allclose(wl[link].translation, M @ pr.translation + shift, atol=1e-12)
     for fr, fl in zip(right.frames, left.frames, strict=True):
         xr = wr[fr.link] * pin.SE3(pin.rpy.rpyToMatrix(*fr.rpy), np.array(fr.xyz))
         xl = wl[fl.link] * pin.SE3(pin.rpy.rpyToMatrix(*fl.rpy), np.array(fl.xyz))
         np.testing.assert_allclose(xl.rotation, M @ xr.rotation @ M, atol=1e-12)
-        np.testing.assert_allclose(xl.translation, M @ xr.translation, atol=1e-12)
+        np.testing.assert_allclose(xl.translation, M @ xr.translation + shift, atol=1e-12)
 
     def points(spec, world):
         out = [_world_point(world, h.link, h.xyz) for h in spec.hardpoints]
@@ -149,7 +153,7 @@ def test_placements_points_and_motions_are_mirrored(name):
 
     pr, pl = points(right, wr), points(left, wl)
     assert len(pr) >= 8
-    np.testing.assert_allclose(pl, pr @ M, atol=1e-12)
+    np.testing.assert_allclose(pl, pr @ M + shift, atol=1e-12)
     # the wheel's outboard spin axis in vehicle axes: mirrored
     sr = wr[right.wheel.link].rotation @ np.array(right.wheel.spin_axis)
     sl = wl[left.wheel.link].rotation @ np.array(left.wheel.spin_axis)
@@ -166,7 +170,7 @@ def test_placements_points_and_motions_are_mirrored(name):
         xr = wr[jr.parent] * pin.SE3(pin.rpy.rpyToMatrix(*jr.rpy), np.array(jr.xyz)) * mr
         xl = wl[jl.parent] * pin.SE3(pin.rpy.rpyToMatrix(*jl.rpy), np.array(jl.xyz)) * ml
         np.testing.assert_allclose(xl.rotation, M @ xr.rotation @ M, atol=1e-12)
-        np.testing.assert_allclose(xl.translation, M @ xr.translation, atol=1e-12)
+        np.testing.assert_allclose(xl.translation, M @ xr.translation + shift, atol=1e-12)
         moved += 1
     assert moved >= 3
     for br, bl in zip(right.bushings, left.bushings, strict=True):
@@ -189,6 +193,40 @@ def test_mirrored_twice_is_the_original(name):
         np.testing.assert_allclose(w2[link].homogeneous, p0.homogeneous, atol=1e-12)
     # a left corner mirrors into a right one
     assert mirrored_spec(once).wheel.side == 1
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_about_a_centre_line_twice_is_the_original_and_the_mirrored_table(name):
+    """About y = c: the URDF and the hardpoint table mirrored twice give the original back
+    (to round-off), and the mirrored URDF is the corner built from the mirrored table (its
+    sweep the same)."""
+    c = 0.035
+    text, table = _urdf(name), _table(name)
+    once = mirror_urdf(text, path="x.urdf", centreline_y=c)
+    assert "mirrored about the vehicle centre plane y = 0.035 m" in once
+    twice = mirrored_spec(once, path="x.urdf", centreline_y=c)
+    original = mp.parse_spec(text, path="x.urdf")
+    w2, w0 = design_placements(twice), design_placements(original)
+    for link, p0 in w0.items():
+        np.testing.assert_allclose(w2[link].homogeneous, p0.homogeneous, atol=1e-12)
+    back = table.mirrored(centreline_y=c).mirrored(centreline_y=c)
+    for k, v in table.points.items():
+        np.testing.assert_allclose(back.points[k], v, atol=1e-15)
+    y = table.wheel.centre[1]
+    np.testing.assert_allclose(table.mirrored(centreline_y=c).wheel.centre[1], 2 * c - y)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", mp.description.HardpointWarning)
+        from_table = mp.parse_spec(build_urdf(table.mirrored(centreline_y=c)), path=name)
+    left = mp.parse_spec(once)
+    ra = mp.sweep(mp.build_model(left, mode="compliant"), TRAVEL)
+    rb = mp.sweep(mp.build_model(from_table, mode="compliant"), TRAVEL)
+    for key, vb in rb.values.items():
+        np.testing.assert_allclose(ra.values[key], vb, rtol=1e-9, atol=1e-12, err_msg=key)
+    # a corner must be outboard of the centre line it is mirrored about
+    with pytest.raises(
+        FormatError, match=r"x\.urdf, sus:wheel: .* only with its wheel at y > 800 mm"
+    ):
+        mirror_urdf(text, path="x.urdf", centreline_y=0.8)
 
 
 def _sus(root: ET.Element, tag: str) -> ET.Element:
@@ -240,7 +278,8 @@ def test_refused():
     with pytest.raises(
         FormatError,
         match=r"^s\.urdf, sus:wheel: the wheel centre is at y = 7\d\d\.?\d* mm at design: a left "
-        r"corner \(side = 'left'\) mirrors into the other side only with its wheel at y < 0$",
+        r"corner \(side = 'left'\) mirrors into the other side only with its wheel at y < 0 mm "
+        r"\(the vehicle centre line\)$",
     ):
         mirror_urdf(text, path="s.urdf")
     # an invalid URDF: the reader's message
