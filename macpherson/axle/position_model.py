@@ -44,6 +44,14 @@ class AxleDesignMap:
     def nominal(self) -> np.ndarray:
         return np.concatenate([self.left.nominal, self.right.nominal])
 
+    def apply(self, am: AxleModel, x: np.ndarray) -> tuple[tuple, tuple]:
+        """Each corner's ``(q, rates)`` of axle design ``x`` (the left corner's components,
+        then the right's; :meth:`~macpherson.sensitivity.perturbed.DesignMap.apply`), as
+        :class:`~macpherson.axle.solve.AxleSolver` takes ``designs``."""
+        x = np.asarray(x, float)
+        nl = self.left.nominal.size
+        return (self.left.apply(am.left.q0, x[:nl]), self.right.apply(am.right.q0, x[nl:]))
+
 
 class AxlePositionModel:
     """The axle at parallel travel ``travel`` [m] (both wheels) for the nonlinear methods.
@@ -65,12 +73,7 @@ class AxlePositionModel:
         self.contexts = tuple(feature_context(sm, sm.create_data()) for sm in am.corners)
 
     def _solve(self, x: np.ndarray) -> tuple[AxleState, tuple]:
-        x = np.asarray(x, float)
-        nl = self.tol.n_left
-        designs = (
-            self.map.left.apply(self.am.left.q0, x[:nl]),
-            self.map.right.apply(self.am.right.q0, x[nl:]),
-        )
+        designs = self.map.apply(self.am, x)
         solver = AxleSolver(self.am, designs=designs)
         solver.last = self.nominal_state
         return solver.solve(self.travel, self.travel), designs

@@ -29,6 +29,7 @@ from macpherson.analysis.travel_reliability import (
 from macpherson.axle.description import AxleSpec
 from macpherson.axle.monte_carlo import axle_monte_carlo_at
 from macpherson.axle.position_model import NAMES, AxlePositionModel
+from macpherson.axle.roll_model import AxleRollModel
 from macpherson.axle.roll_sensitivity import roll_steer_sensitivity
 from macpherson.axle.sensitivity import (
     AxleSensitivity,
@@ -40,7 +41,6 @@ from macpherson.characteristics.registry import unit_key
 from macpherson.exceptions import AssemblyError, ConvergenceError, ModelError
 
 __all__ = [
-    "FORM_NOT_AVAILABLE",
     "axle_mvfo",
     "axle_reliability_summary",
     "axle_travel_reliability",
@@ -226,40 +226,38 @@ def _monte_carlo(out: dict, spec, atol, mode: str, bar: bool, tr: dict, sampling
         out[name]["min_mc"] = entry
 
 
-#: Why roll steer has no FORM estimate (the JSON's ``form_note``, the summary's line).
-FORM_NOT_AVAILABLE = (
-    "not available for roll steer (FORM would need the roll event's sensitivities at a "
-    "perturbed design's bushing rates); its MVFO and --method mc are"
-)
-
-
 def _form(out: dict, am, atol, tr: dict) -> None:
-    """FORM on the full nonlinear axle at each parallel-travel characteristic's worst MVFO
-    position (roll steer: not available)."""
+    """FORM on the full nonlinear axle at each characteristic's worst MVFO point: the
+    parallel-travel position (:class:`~macpherson.axle.position_model.AxlePositionModel`)
+    or, for roll steer, the roll angle (:class:`~macpherson.axle.roll_model.AxleRollModel`:
+    each iterate's own roll event)."""
 
     models: dict[float, AxlePositionModel] = {}
     for name, t in tr.items():
-        if name not in NAMES:  # said, not left out silently
-            out[name]["form_note"] = FORM_NOT_AVAILABLE
-            continue
         s = float(t.travel[t.min_index])
-        pm = models.setdefault(s, AxlePositionModel(am, atol, s))
+        at, af = ("travel_mm", 1e3) if name in NAMES else ("roll_deg", _DEG)
         nom = float(t.nominal[t.min_index])
         beta = min(float(t.beta_lower[t.min_index]), float(t.beta_upper[t.min_index]))
         if beta > _BETA_SKIP:  # the design point would be thousands of sigma out: no tail
-            entry = {"travel_mm": s * 1e3, "value": 1.0, "ppm": 0.0, "converged": True}
+            entry = {at: s * af, "value": 1.0, "ppm": 0.0, "converged": True}
             entry.update(calls=0, note=f"not run: MVFO beta {beta:.3g} > {_BETA_SKIP:g}")
             out[name]["reliability_form"] = out[name]["min_form"] = entry
             continue
         try:
+            if name in NAMES:
+                if s not in models:
+                    models[s] = AxlePositionModel(am, atol, s)
+                pm = models[s]
+            else:
+                pm = AxleRollModel(am, atol, s)
             e = form_at(pm, name, nom - t.band, nom + t.band)[0]
         except (AssemblyError, ConvergenceError) as exc:  # a design point out of reach
-            entry = {"travel_mm": s * 1e3, "value": None, "ppm": None, "converged": False}
+            entry = {at: s * af, "value": None, "ppm": None, "converged": False}
             entry["error"] = str(exc)
             out[name]["reliability_form"] = out[name]["min_form"] = entry
             continue
         entry = {
-            "travel_mm": s * 1e3,
+            at: s * af,
             "value": e.reliability,
             "ppm": e.ppm,
             "converged": e.converged,

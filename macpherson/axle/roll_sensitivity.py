@@ -101,25 +101,26 @@ def _corner_complex(
     direction: np.ndarray,
     dtau_i: float,
     dspin: np.ndarray,
+    rates=None,
 ):
     """One corner's inputs of the roll-steer definition moved by ``i h`` along one total
     design direction: ``direction`` (n_active + m,) of the solution, ``own`` the corner's
     component (its parameter site or bushing rate moves too) or None, ``dtau_i`` of its bar
-    torque, ``dspin`` of its spin axis. Returns complex ``(a, b, c, e, spin, jw, d_s,
-    d_tau)``."""
+    torque, ``dspin`` of its spin axis (``rates``: the bushing rates of a perturbed design,
+    or None). Returns complex ``(a, b, c, e, spin, jw, d_s, d_tau)``."""
     na = sm.n_active
     jw, rot, tr, fac = d.kinematics
     lam = cs.eq.lam[None]
     if own is not None:
         sol = np.zeros((1, direction.size, len(tol.components)))
         sol[0, :, own] = direction
-        jwc, rotc, trc, lamc, rates = design_inputs(sm, tol, jw, rot, tr, lam, sol, own)
+        jwc, rotc, trc, lamc, rates = design_inputs(sm, tol, jw, rot, tr, lam, sol, own, rates)
     else:
         u = np.zeros((1, sm.nv))
         u[0, sm.active] = direction[:na]
         djw, drot, dtr = input_directions(sm, jw, rot, tr, u)
         jwc, rotc, trc = jw + 1j * _H * djw, rot + 1j * _H * drot, tr + 1j * _H * dtr
-        lamc, rates = lam + 1j * _H * direction[None, na:], None
+        lamc = lam + 1j * _H * direction[None, na:]
     bar = "arb_link" in sm.elements
     tau_c = cs.tau + 1j * _H * dtau_i
     ov = {"arb_link": np.array([tau_c])} if bar else None
@@ -171,9 +172,10 @@ def _roll_steer(am: AxleModel, parts, t_l, t_r, theta):
     return 0.5 * (rates[1] - rates[0])
 
 
-def _at_state(am, atol, st, theta, half, dhalf, dload0):
-    """Roll steer and its gradient (n,) at one roll state."""
-    cd = coupled_design(am, st, atol)
+def _at_state(am, atol, st, theta, half, dhalf, dload0, rates):
+    """Roll steer and its gradient (n,) at one roll state (``rates``: each corner's bushing
+    rates of the design, or None)."""
+    cd = coupled_design(am, st, atol, rates=rates)
     nl, n = atol.n_left, len(atol.components)
     k = am.bar_rate
     tn = math.tan(theta)
@@ -207,7 +209,9 @@ def _at_state(am, atol, st, theta, half, dhalf, dload0):
                 + cs.dx_travel[3:6] * ds[i][col_j]
                 + sgn * cs.dx_tau[3:6] * (dtau[col_j] - cd.dtau[col_j])
             )
-            parts.append(_corner_complex(sm, cs, d, tol, own, direction, sgn * dtau[col_j], dspin))
+            parts.append(
+                _corner_complex(sm, cs, d, tol, own, direction, sgn * dtau[col_j], dspin, rates[i])
+            )
         t_l = half[0] + 1j * _H * dhalf[0][col_j]
         t_r = half[1] + 1j * _H * dhalf[1][col_j]
         grad[col_j] = float(np.imag(_roll_steer(am, parts, t_l, t_r, theta)) / _H)
@@ -215,7 +219,12 @@ def _at_state(am, atol, st, theta, half, dhalf, dload0):
 
 
 def roll_steer_sensitivity(
-    am: AxleModel, atol: AxleToleranceSpec, roll: np.ndarray, *, options=None
+    am: AxleModel,
+    atol: AxleToleranceSpec,
+    roll: np.ndarray,
+    *,
+    options=None,
+    designs=None,
 ) -> AxleSensitivity:
     """Roll steer and its exact design gradients over the roll event (module docstring).
 
@@ -225,6 +234,11 @@ def roll_steer_sensitivity(
         atol: The axle tolerances.
         roll: Roll angles [rad].
         options: Newton's rules for the corners.
+        designs: A perturbed design of each corner, ``((q, rates) left, (q, rates)
+            right)`` (:class:`~macpherson.axle.solve.AxleSolver`'s ``designs``): the roll
+            event of that design (its own design state, half tracks and axle load, as the
+            axle's Monte Carlo runs it) and the gradients there, its bushing rates
+            included; default the nominal design.
 
     Returns:
         An :class:`~macpherson.axle.sensitivity.AxleSensitivity` of event ``roll`` (its
@@ -232,17 +246,19 @@ def roll_steer_sensitivity(
 
     Raises:
         ModelError: no finite roll angles.
+        AssemblyError, ConvergenceError: the design's axle does not reach a roll angle.
     """
     roll = np.asarray(roll, float)
     if roll.ndim != 1 or roll.size == 0 or not np.all(np.isfinite(roll)):
         raise ModelError(f"the roll angles must be finite numbers, got {roll!r}")
-    solver = AxleSolver(am, options=options)
+    solver = AxleSolver(am, options=options, designs=designs)
+    rates = (None, None) if designs is None else (designs[0][1], designs[1][1])
     st0, half, states = event_states(solver, "roll", roll)
-    cd0 = coupled_design(am, st0, atol)
+    cd0 = coupled_design(am, st0, atol, rates=rates)
     dhalf = _half_track_gradients(am, st0, cd0)
     dload0 = cd0.dload[0] + cd0.dload[1]
     rows = [
-        _at_state(am, atol, st, float(th), half, dhalf, dload0)
+        _at_state(am, atol, st, float(th), half, dhalf, dload0, rates)
         for st, th in zip(states, roll, strict=True)
     ]
     return AxleSensitivity(

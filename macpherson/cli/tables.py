@@ -150,8 +150,6 @@ def print_axle_reliability(out: dict, *, wrote: str | None = None) -> None:
                 flag = "" if c["converged"] else " (NOT converged)"
                 text = f"{c['value']:.4f}{flag} ({c['calls']} limit-state calls)"
             print(f"               FORM on the nonlinear axle at the MVFO minimum: {text}")
-        if "form_note" in d:
-            print(f"               FORM: {d['form_note']}")
         if "min_mc" in d:
             c = d["min_mc"]
             flag = f" ({c['failed_samples']} did not assemble)" if c["failed_samples"] else ""

@@ -48,16 +48,21 @@ def test_reliability_axle_options(tmp_path):
 def test_reliability_axle_form(tmp_path, capsys):
     out = tmp_path / "form.json"
     argv = ["reliability", "--axle", "--travel=0:10:10", "--roll=0:1:1", "--kinematic"]
-    argv += ["--only", "tie_rod_length", "--method", "form", "--json", str(out)]
+    argv += ["--only", "tie_rod_length,lower_arm_Fy", "--method", "form", "--json", str(out)]
     assert main(argv) == 0
     d = json.loads(out.read_text())
     assert d["methods"] == ["form", "mvfo"]
     e = d["total_toe"]["min_form"]
     assert e["converged"] and e["travel_mm"] == d["total_toe"]["min_mvfo"]["travel_mm"]
     assert e["value"] == pytest.approx(d["total_toe"]["min_mvfo"]["value"], abs=2e-3)
-    assert "min_form" not in d["roll_steer"]
-    assert d["roll_steer"]["form_note"].startswith("not available for roll steer")
-    assert "FORM: not available for roll steer" in capsys.readouterr().out
+    r = d["roll_steer"]["min_form"]
+    assert "form_note" not in d["roll_steer"]
+    assert r["converged"] and r["roll_deg"] == d["roll_steer"]["min_mvfo"]["roll_deg"]
+    assert r["value"] == pytest.approx(d["roll_steer"]["min_mvfo"]["value"], abs=2e-3)
+    assert set(d["roll_steer"]["importance_form"]) == set(d["variables"])
+    assert set(r) - {"roll_deg"} == set(e) - {"travel_mm"}  # the same layout
+    text = capsys.readouterr().out
+    assert text.count("FORM on the nonlinear axle at the MVFO minimum") == 4
 
 
 def test_reliability_axle_monte_carlo(tmp_path):
