@@ -49,9 +49,9 @@ from macpherson.characteristics.screw import knuckle_twist
 from macpherson.description.tolerances import ToleranceSpec
 from macpherson.exceptions import ModelError
 from macpherson.model.model import SuspensionModel
-from macpherson.sensitivity.direct import design_inputs, input_directions
+from macpherson.sensitivity.direct import input_directions
 from macpherson.solve.assembly import assemble
-from macpherson.solve.newton import kkt_matrix
+from macpherson.solve.newton import active_kernel, kkt_matrix
 
 __all__ = ["roll_steer_sensitivity"]
 
@@ -92,69 +92,119 @@ def _toe_rate(sm: SuspensionModel, spin, omega):
     return np.sum(cv.toe_gradient(spin, sm.side) * np.cross(omega, spin), axis=-1)
 
 
+def _torque_kkt(sm: SuspensionModel, d: CornerDesign, cs: CornerState, rates) -> np.ndarray:
+    """d KKT / d tau (na + m, na + m) at the corner's (real) state: the tangent is affine in
+    the bar torque, so the difference of two assemblies is exact."""
+    jw, rot, tr, _ = d.kinematics
+    akern = active_kernel(sm)
+    a = sm.active
+    k = [
+        kkt_matrix(sm, *_tangent(akern, jw[..., a], rot, tr, cs.eq.lam[None], rates, t))[0]
+        for t in (0.0, 1.0)
+    ]
+    return k[1] - k[0]
+
+
+def _tangent(kern, jw, rot, tr, lam, rates, tau):
+    asm = assemble(
+        kern,
+        jw,
+        rot,
+        tr,
+        lam,
+        np.zeros(jw.shape[0]),
+        rates=rates,
+        overrides={"arb_link": np.array([tau])},
+    )
+    return asm.tangent, asm.phi_q
+
+
 def _corner_complex(
     sm: SuspensionModel,
     cs: CornerState,
     d: CornerDesign,
     tol: ToleranceSpec,
-    own: int | None,
+    own: np.ndarray,
     direction: np.ndarray,
-    dtau_i: float,
+    dtau_i: np.ndarray,
     dspin: np.ndarray,
     rates=None,
+    dkkt_tau: np.ndarray | None = None,
 ):
-    """One corner's inputs of the roll-steer definition moved by ``i h`` along one total
-    design direction: ``direction`` (n_active + m,) of the solution, ``own`` the corner's
-    component (its parameter site or bushing rate moves too) or None, ``dtau_i`` of its bar
-    torque, ``dspin`` of its spin axis (``rates``: the bushing rates of a perturbed design,
-    or None). Returns complex ``(a, b, c, e, spin, jw, d_s, d_tau)``."""
-    na = sm.n_active
+    """One corner's inputs of the roll-steer definition moved by ``i h`` along B total
+    design directions at once (one batched assembly): ``direction`` (B, n_active + m) of the
+    solution, ``own`` (B,) the corner's component of each (its parameter site or bushing
+    rate moves too) or -1, ``dtau_i`` (B,) of its bar torque, ``dspin`` (B, 3) of its spin
+    axis (``rates``: the bushing rates of a perturbed design, or None; ``dkkt_tau``: d KKT
+    / d tau at the state, :func:`_torque_kkt`, with a bar). The torque enters the assembly
+    real: the tangent is affine in it, so its direction adds ``dtau_i dkkt_tau`` exactly.
+    Returns complex ``(a, b, c, e, spin, jw, d_s, d_tau)``, each with the leading axis B."""
+    na, nb = sm.n_active, direction.shape[0]
+    act = sm.active
     jw, rot, tr, fac = d.kinematics
-    lam = cs.eq.lam[None]
-    if own is not None:
-        sol = np.zeros((1, direction.size, len(tol.components)))
-        sol[0, :, own] = direction
-        jwc, rotc, trc, lamc, rates = design_inputs(sm, tol, jw, rot, tr, lam, sol, own, rates)
-    else:
-        u = np.zeros((1, sm.nv))
-        u[0, sm.active] = direction[:na]
-        djw, drot, dtr = input_directions(sm, jw, rot, tr, u)
-        jwc, rotc, trc = jw + 1j * _H * djw, rot + 1j * _H * drot, tr + 1j * _H * dtr
-        lamc = lam + 1j * _H * direction[None, na:]
+    u = np.zeros((nb, sm.nv))
+    u[:, act] = direction[:, :na]
+    kin = np.array([o >= 0 and tol.components[o].site is not None for o in own], bool)
+    if kin.any():
+        u[np.ix_(kin, sm.parameters)] += tol.site_matrix()[:, own[kin]].T
+    jwb = np.broadcast_to(jw, (nb,) + jw.shape[1:])
+    rotb = np.broadcast_to(rot, (nb,) + rot.shape[1:])
+    trb = np.broadcast_to(tr, (nb,) + tr.shape[1:])
+    djw, drot, dtr = input_directions(sm, jwb, rotb, trb, u)
+    jwc, rotc, trc = jwb + 1j * _H * djw, rotb + 1j * _H * drot, trb + 1j * _H * dtr
+    lamc = cs.eq.lam[None] + 1j * _H * direction[:, na:]
+    index = {bu.name: i for i, bu in enumerate(sm.bushings)}
+    rows = [
+        (r, tol.components[o])
+        for r, o in enumerate(own)
+        if o >= 0 and tol.components[o].bushing in index
+    ]
+    if rows:  # i h on each own bushing component's rate
+        kern = sm.kernel
+        kt0, kr0 = (kern.b_kt, kern.b_kr) if rates is None else rates
+        kt = np.broadcast_to(kt0, (nb,) + kern.b_kt.shape).astype(complex)
+        kr = np.broadcast_to(kr0, (nb,) + kern.b_kr.shape).astype(complex)
+        for r, comp in rows:
+            for ax in comp.axes:
+                (kt if comp.translational else kr)[r, index[comp.bushing], ax] += 1j * _H
+        rates = (kt, kr)
     bar = "arb_link" in sm.elements
-    tau_c = cs.tau + 1j * _H * dtau_i
-    ov = {"arb_link": np.array([tau_c])} if bar else None
-    asm = assemble(sm.kernel, jwc, rotc, trc, lamc, np.zeros(1), rates=rates, overrides=ov)
+    ov = {"arb_link": np.array([cs.tau])} if bar else None
+    akern = active_kernel(sm)
+    jwa = jwc[..., act]
+    asm = assemble(akern, jwa, rotc, trc, lamc, np.zeros(nb), rates=rates, overrides=ov)
     dk = kkt_matrix(sm, asm.tangent, asm.phi_q).imag / _H
+    if bar:
+        dk = dk + dtau_i[:, None, None] * dkkt_tau[None]
     d_s, d_t = cs.d_travel, cs.d_tau
-    dd_s = -fac.solve((dk @ d_s)[:, :, None])[0, :, 0]
-    grad = d.grad[sm.active].astype(complex)
+    dd_s = -fac.solve((dk @ d_s).T[None])[0].T
+    grad = np.broadcast_to(d.grad[act], (nb, na)).astype(complex)
     if bar:
         r1 = assemble(
-            sm.kernel,
-            jwc,
+            akern,
+            jwa,
             rotc,
             trc,
             lamc,
-            np.zeros(1),
+            np.zeros(nb),
             tangent=False,
             rates=rates,
-            overrides={"arb_link": np.array([tau_c + 1.0])},
+            overrides={"arb_link": np.array([cs.tau + 1.0])},
         ).residual
-        dgrad = ((r1 - asm.residual)[0, sm.active]).imag / _H
-        rhs = dk @ d_t + np.concatenate([dgrad, np.zeros(sm.n_constraints)])[None]
-        dd_t = -fac.solve(rhs[:, :, None])[0, :, 0]
+        dgrad = (r1 - asm.residual).imag / _H  # d(dphi/dq) (B, na)
+        rhs = dk @ d_t + np.concatenate([dgrad, np.zeros((nb, sm.n_constraints))], axis=1)
+        dd_t = -fac.solve(rhs.T[None])[0].T
         grad = grad + 1j * _H * dgrad
     else:
-        dd_t = np.zeros_like(d_t)
-    ds_c = d_s + 1j * _H * dd_s
-    dt_c = d_t + 1j * _H * dd_t
-    a = -ds_c[-1]
-    b = -dt_c[-1]
-    c = grad @ ds_c[:na]
-    e = grad @ dt_c[:na]
-    spin = d.x[3:6] + 1j * _H * dspin
-    return a, b, c, e, spin, jwc[0], ds_c, dt_c
+        dd_t = np.zeros((nb, d_t.size))
+    ds_c = d_s[None] + 1j * _H * dd_s
+    dt_c = d_t[None] + 1j * _H * dd_t
+    a = -ds_c[:, -1]
+    b = -dt_c[:, -1]
+    c = np.sum(grad * ds_c[:, :na], axis=1)
+    e = np.sum(grad * dt_c[:, :na], axis=1)
+    spin = d.x[3:6][None] + 1j * _H * dspin
+    return a, b, c, e, spin, jwc, ds_c, dt_c
 
 
 def _roll_steer(am: AxleModel, parts, t_l, t_r, theta):
@@ -165,9 +215,13 @@ def _roll_steer(am: AxleModel, parts, t_l, t_r, theta):
     for i, (sm, p) in enumerate(zip(am.corners, parts, strict=True)):
         spin, jw, d_s, d_t = p[4:]
         sgn = 1.0 if i == 0 else -1.0
-        dv = np.zeros(sm.nv, dtype=complex)
-        dv[sm.active] = d_s[: sm.n_active] * ds[i] + sgn * d_t[: sm.n_active] * dtau
-        omega = knuckle_twist(sm, jw, dv)[3:]
+        na = sm.n_active
+        dv = np.zeros(np.shape(d_s)[:-1] + (sm.nv,), dtype=complex)
+        dv[..., sm.active] = (
+            d_s[..., :na] * np.asarray(ds[i])[..., None]
+            + sgn * d_t[..., :na] * np.asarray(dtau)[..., None]
+        )
+        omega = knuckle_twist(sm, jw, dv)[..., 3:]
         rates.append(_toe_rate(sm, spin, omega))
     return 0.5 * (rates[1] - rates[0])
 
@@ -192,29 +246,30 @@ def _at_state(am, atol, st, theta, half, dhalf, dload0, rates):
     for cs, d in zip(st.corners, cd.corners, strict=True):
         real.append((cs.a, cs.b, cs.c, cs.e, d.x[3:6], cs.jw, cs.d_travel, cs.d_tau))
     value = float(np.real(_roll_steer(am, real, half[0], half[1], theta)))
-    grad = np.zeros(n)
-    for col_j in range(n):
-        parts = []
-        for i, (sm, cs, d, tol) in enumerate(
-            zip(am.corners, st.corners, cd.corners, tols, strict=True)
-        ):
-            sgn = 1.0 if i == 0 else -1.0
-            own_range = range(0, nl) if i == 0 else range(nl, n)
-            own = col_j - own_range.start if col_j in own_range else None
-            direction = cs.d_travel * ds[i][col_j] + cs.d_tau * sgn * dtau[col_j]
-            if own is not None:
-                direction = direction + d.sol[:, own]
-            dspin = (
-                cd.dx[i][3:6, col_j]
-                + cs.dx_travel[3:6] * ds[i][col_j]
-                + sgn * cs.dx_tau[3:6] * (dtau[col_j] - cd.dtau[col_j])
-            )
-            parts.append(
-                _corner_complex(sm, cs, d, tol, own, direction, sgn * dtau[col_j], dspin, rates[i])
-            )
-        t_l = half[0] + 1j * _H * dhalf[0][col_j]
-        t_r = half[1] + 1j * _H * dhalf[1][col_j]
-        grad[col_j] = float(np.imag(_roll_steer(am, parts, t_l, t_r, theta)) / _H)
+    parts = []
+    cols = np.arange(n)
+    for i, (sm, cs, d, tol) in enumerate(
+        zip(am.corners, st.corners, cd.corners, tols, strict=True)
+    ):
+        sgn = 1.0 if i == 0 else -1.0
+        mine = slice(0, nl) if i == 0 else slice(nl, n)
+        own = np.full(n, -1)
+        own[mine] = np.arange(len(tol.components))
+        # the total direction of each column: the state's change and the own design's
+        direction = np.outer(ds[i], cs.d_travel) + sgn * np.outer(dtau, cs.d_tau)
+        direction[mine] += d.sol.T
+        dspin = (
+            cd.dx[i][3:6].T
+            + np.outer(ds[i], cs.dx_travel[3:6])
+            + sgn * np.outer(dtau - cd.dtau, cs.dx_tau[3:6])
+        )
+        dk_tau = _torque_kkt(sm, d, cs, rates[i]) if "arb_link" in sm.elements else None
+        parts.append(
+            _corner_complex(sm, cs, d, tol, own, direction, sgn * dtau, dspin, rates[i], dk_tau)
+        )
+    t_l = half[0] + 1j * _H * dhalf[0][cols]
+    t_r = half[1] + 1j * _H * dhalf[1][cols]
+    grad = np.imag(_roll_steer(am, parts, t_l, t_r, theta)) / _H
     return value, grad
 
 
