@@ -48,6 +48,18 @@ class AxleRollModel:
         self.map = AxleDesignMap(
             DesignMap.build(am.left, atol.left), DesignMap.build(am.right, atol.right)
         )
+        self._last: tuple[np.ndarray, tuple] | None = None  # the last design's roll event
+
+    def _event(self, x: np.ndarray) -> tuple:
+        """Design ``x``'s roll event at the angle (FORM differentiates the design it has
+        just evaluated: the last one is kept)."""
+        x = np.array(x, float)
+        if self._last is not None and np.array_equal(self._last[0], x):
+            return self._last[1]
+        solver = AxleSolver(self.am, options=self.options, designs=self.map.apply(self.am, x))
+        ev = event_states(solver, "roll", np.array([self.travel]))
+        self._last = (x, ev)
+        return ev
 
     def values(self, x: np.ndarray) -> dict[str, float]:
         """Roll steer [rad/rad] of design ``x`` (its roll event re-solved).
@@ -55,11 +67,9 @@ class AxleRollModel:
         Raises:
             AssemblyError, ConvergenceError: the design's axle does not reach the roll angle.
         """
-        solver = AxleSolver(self.am, options=self.options, designs=self.map.apply(self.am, x))
-        _, half, states = event_states(solver, "roll", np.array([self.travel]))
-        return {
-            "roll_steer": float(axle_values(self.am, states[0], half)[0]["roll_steer_deg_per_deg"])
-        }
+        _, half, states = self._event(x)
+        value = axle_values(self.am, states[0], half)[0]["roll_steer_deg_per_deg"]
+        return {"roll_steer": float(value)}
 
     def values_and_gradients(self, x: np.ndarray) -> tuple[dict, dict]:
         """Roll steer [rad/rad] and its exact gradient (n_components,) at design ``x``."""
@@ -69,6 +79,7 @@ class AxleRollModel:
             np.array([self.travel]),
             options=self.options,
             designs=self.map.apply(self.am, x),
+            event=self._event(x),
         )
         return (
             {"roll_steer": float(sens.values["roll_steer"][0])},

@@ -280,6 +280,7 @@ def roll_steer_sensitivity(
     *,
     options=None,
     designs=None,
+    event: tuple | None = None,
 ) -> AxleSensitivity:
     """Roll steer and its exact design gradients over the roll event (module docstring).
 
@@ -294,6 +295,9 @@ def roll_steer_sensitivity(
             event of that design (its own design state, half tracks and axle load, as the
             axle's Monte Carlo runs it) and the gradients there, its bushing rates
             included; default the nominal design.
+        event: That design's roll event at ``roll`` already solved, ``(design state, half
+            tracks, states)`` as :func:`~macpherson.axle.events.event_states` returns it
+            (default: solved here).
 
     Returns:
         An :class:`~macpherson.axle.sensitivity.AxleSensitivity` of event ``roll`` (its
@@ -306,9 +310,10 @@ def roll_steer_sensitivity(
     roll = np.asarray(roll, float)
     if roll.ndim != 1 or roll.size == 0 or not np.all(np.isfinite(roll)):
         raise ModelError(f"the roll angles must be finite numbers, got {roll!r}")
-    solver = AxleSolver(am, options=options, designs=designs)
     rates = (None, None) if designs is None else (designs[0][1], designs[1][1])
-    st0, half, states = event_states(solver, "roll", roll)
+    if event is None:
+        event = event_states(AxleSolver(am, options=options, designs=designs), "roll", roll)
+    st0, half, states = event
     cd0 = coupled_design(am, st0, atol, rates=rates)
     dhalf = _half_track_gradients(am, st0, cd0)
     dload0 = cd0.dload[0] + cd0.dload[1]
