@@ -24,7 +24,15 @@ assembly, whose kinematic inputs are moved analytically
 (:func:`~macpherson.sensitivity.direct.input_directions`, as the corner's
 travel-derivative sensitivities do); then ``d(d_s) = -KKT^-1 dKKT d_s`` and
 ``d(d_tau) = -KKT^-1 (dKKT d_tau + [d(dphi/dq); 0])``, and the definition above is evaluated
-in complex arithmetic: exact to rounding, no finite differences.
+in complex arithmetic: exact to rounding, no finite differences. All design columns of a
+corner go through one batched assembly over its active coordinates; the bar torque enters it
+real and its direction is added through ``dKKT/dtau`` at the state (exact: the tangent is
+affine in the torque).
+
+At a perturbed design (``designs``: each corner's parameter coordinates and bushing rates,
+what FORM's iterates need, :mod:`macpherson.axle.roll_model`) the same holds with that
+design's own roll event (design state, half tracks, axle load) and its bushing rates in every
+assembly and in eq. 15.
 """
 
 from __future__ import annotations
