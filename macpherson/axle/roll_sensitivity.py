@@ -26,8 +26,8 @@ travel-derivative sensitivities do); then ``d(d_s) = -KKT^-1 dKKT d_s`` and
 ``d(d_tau) = -KKT^-1 (dKKT d_tau + [d(dphi/dq); 0])``, and the definition above is evaluated
 in complex arithmetic: exact to rounding, no finite differences. All design columns of a
 corner go through one batched assembly over its active coordinates; the bar torque enters it
-real and its direction is added through ``dKKT/dtau`` at the state (exact: the tangent is
-affine in the torque).
+real and its direction is added through ``dKKT/dtau`` at the state (one complex step on the
+torque; exact: the tangent is affine in it).
 
 At a perturbed design (``designs``: each corner's parameter coordinates and bushing rates,
 what FORM's iterates need, :mod:`macpherson.axle.roll_model`) the same holds with that
@@ -101,30 +101,20 @@ def _toe_rate(sm: SuspensionModel, spin, omega):
 
 
 def _torque_kkt(sm: SuspensionModel, d: CornerDesign, cs: CornerState, rates) -> np.ndarray:
-    """d KKT / d tau (na + m, na + m) at the corner's (real) state: the tangent is affine in
-    the bar torque, so the difference of two assemblies is exact."""
+    """d KKT / d tau (na + m, na + m) at the corner's (real) state, by the complex step on
+    the bar torque (exact to rounding, no cancellation)."""
     jw, rot, tr, _ = d.kinematics
-    akern = active_kernel(sm)
-    a = sm.active
-    k = [
-        kkt_matrix(sm, *_tangent(akern, jw[..., a], rot, tr, cs.eq.lam[None], rates, t))[0]
-        for t in (0.0, 1.0)
-    ]
-    return k[1] - k[0]
-
-
-def _tangent(kern, jw, rot, tr, lam, rates, tau):
-    asm = assemble(
-        kern,
-        jw,
-        rot,
-        tr,
-        lam,
-        np.zeros(jw.shape[0]),
+    asm = assemble(  # complex inputs: the torque's complex forces need complex arrays
+        active_kernel(sm),
+        jw[..., sm.active].astype(complex),
+        rot.astype(complex),
+        tr.astype(complex),
+        cs.eq.lam[None],
+        np.zeros(1),
         rates=rates,
-        overrides={"arb_link": np.array([tau])},
+        overrides={"arb_link": np.array([cs.tau + 1j * _H])},
     )
-    return asm.tangent, asm.phi_q
+    return kkt_matrix(sm, asm.tangent, asm.phi_q)[0].imag / _H
 
 
 def _corner_complex(
