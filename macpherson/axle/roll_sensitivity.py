@@ -24,7 +24,15 @@ assembly, whose kinematic inputs are moved analytically
 (:func:`~macpherson.sensitivity.direct.input_directions`, as the corner's
 travel-derivative sensitivities do); then ``d(d_s) = -KKT^-1 dKKT d_s`` and
 ``d(d_tau) = -KKT^-1 (dKKT d_tau + [d(dphi/dq); 0])``, and the definition above is evaluated
-in complex arithmetic: exact to rounding, no finite differences.
+in complex arithmetic: exact to rounding, no finite differences. All design columns of a
+corner go through one batched assembly over its active coordinates; the bar torque enters it
+real and its direction is added through ``dKKT/dtau`` at the state (one complex step on the
+torque; exact: the tangent is affine in it).
+
+At a perturbed design (``designs``: each corner's parameter coordinates and bushing rates,
+what FORM's iterates need, :mod:`macpherson.axle.roll_model`) the same holds with that
+design's own roll event (design state, half tracks, axle load) and its bushing rates in every
+assembly and in eq. 15.
 """
 
 from __future__ import annotations
@@ -49,9 +57,9 @@ from macpherson.characteristics.screw import knuckle_twist
 from macpherson.description.tolerances import ToleranceSpec
 from macpherson.exceptions import ModelError
 from macpherson.model.model import SuspensionModel
-from macpherson.sensitivity.direct import design_inputs, input_directions
+from macpherson.sensitivity.direct import input_directions
 from macpherson.solve.assembly import assemble
-from macpherson.solve.newton import kkt_matrix
+from macpherson.solve.newton import active_kernel, kkt_matrix
 
 __all__ = ["roll_steer_sensitivity"]
 
@@ -92,68 +100,109 @@ def _toe_rate(sm: SuspensionModel, spin, omega):
     return np.sum(cv.toe_gradient(spin, sm.side) * np.cross(omega, spin), axis=-1)
 
 
+def _torque_kkt(sm: SuspensionModel, d: CornerDesign, cs: CornerState, rates) -> np.ndarray:
+    """d KKT / d tau (na + m, na + m) at the corner's (real) state, by the complex step on
+    the bar torque (exact to rounding, no cancellation)."""
+    jw, rot, tr, _ = d.kinematics
+    asm = assemble(  # complex inputs: the torque's complex forces need complex arrays
+        active_kernel(sm),
+        jw[..., sm.active].astype(complex),
+        rot.astype(complex),
+        tr.astype(complex),
+        cs.eq.lam[None],
+        np.zeros(1),
+        rates=rates,
+        overrides={"arb_link": np.array([cs.tau + 1j * _H])},
+    )
+    return kkt_matrix(sm, asm.tangent, asm.phi_q)[0].imag / _H
+
+
 def _corner_complex(
     sm: SuspensionModel,
     cs: CornerState,
     d: CornerDesign,
     tol: ToleranceSpec,
-    own: int | None,
+    own: np.ndarray,
     direction: np.ndarray,
-    dtau_i: float,
+    dtau_i: np.ndarray,
     dspin: np.ndarray,
+    rates=None,
+    dkkt_tau: np.ndarray | None = None,
 ):
-    """One corner's inputs of the roll-steer definition moved by ``i h`` along one total
-    design direction: ``direction`` (n_active + m,) of the solution, ``own`` the corner's
-    component (its parameter site or bushing rate moves too) or None, ``dtau_i`` of its bar
-    torque, ``dspin`` of its spin axis. Returns complex ``(a, b, c, e, spin, jw, d_s,
-    d_tau)``."""
-    na = sm.n_active
+    """One corner's inputs of the roll-steer definition moved by ``i h`` along B total
+    design directions at once (one batched assembly): ``direction`` (B, n_active + m) of the
+    solution, ``own`` (B,) the corner's component of each (its parameter site or bushing
+    rate moves too) or -1, ``dtau_i`` (B,) of its bar torque, ``dspin`` (B, 3) of its spin
+    axis (``rates``: the bushing rates of a perturbed design, or None; ``dkkt_tau``: d KKT
+    / d tau at the state, :func:`_torque_kkt`, with a bar). The torque enters the assembly
+    real: the tangent is affine in it, so its direction adds ``dtau_i dkkt_tau`` exactly.
+    Returns complex ``(a, b, c, e, spin, jw, d_s, d_tau)``, each with the leading axis B."""
+    na, nb = sm.n_active, direction.shape[0]
+    act = sm.active
     jw, rot, tr, fac = d.kinematics
-    lam = cs.eq.lam[None]
-    if own is not None:
-        sol = np.zeros((1, direction.size, len(tol.components)))
-        sol[0, :, own] = direction
-        jwc, rotc, trc, lamc, rates = design_inputs(sm, tol, jw, rot, tr, lam, sol, own)
-    else:
-        u = np.zeros((1, sm.nv))
-        u[0, sm.active] = direction[:na]
-        djw, drot, dtr = input_directions(sm, jw, rot, tr, u)
-        jwc, rotc, trc = jw + 1j * _H * djw, rot + 1j * _H * drot, tr + 1j * _H * dtr
-        lamc, rates = lam + 1j * _H * direction[None, na:], None
+    u = np.zeros((nb, sm.nv))
+    u[:, act] = direction[:, :na]
+    kin = np.array([o >= 0 and tol.components[o].site is not None for o in own], bool)
+    if kin.any():
+        u[np.ix_(kin, sm.parameters)] += tol.site_matrix()[:, own[kin]].T
+    jwb = np.broadcast_to(jw, (nb,) + jw.shape[1:])
+    rotb = np.broadcast_to(rot, (nb,) + rot.shape[1:])
+    trb = np.broadcast_to(tr, (nb,) + tr.shape[1:])
+    djw, drot, dtr = input_directions(sm, jwb, rotb, trb, u)
+    jwc, rotc, trc = jwb + 1j * _H * djw, rotb + 1j * _H * drot, trb + 1j * _H * dtr
+    lamc = cs.eq.lam[None] + 1j * _H * direction[:, na:]
+    index = {bu.name: i for i, bu in enumerate(sm.bushings)}
+    rows = [
+        (r, tol.components[o])
+        for r, o in enumerate(own)
+        if o >= 0 and tol.components[o].bushing in index
+    ]
+    if rows:  # i h on each own bushing component's rate
+        kern = sm.kernel
+        kt0, kr0 = (kern.b_kt, kern.b_kr) if rates is None else rates
+        kt = np.broadcast_to(kt0, (nb,) + kern.b_kt.shape).astype(complex)
+        kr = np.broadcast_to(kr0, (nb,) + kern.b_kr.shape).astype(complex)
+        for r, comp in rows:
+            for ax in comp.axes:
+                (kt if comp.translational else kr)[r, index[comp.bushing], ax] += 1j * _H
+        rates = (kt, kr)
     bar = "arb_link" in sm.elements
-    tau_c = cs.tau + 1j * _H * dtau_i
-    ov = {"arb_link": np.array([tau_c])} if bar else None
-    asm = assemble(sm.kernel, jwc, rotc, trc, lamc, np.zeros(1), rates=rates, overrides=ov)
+    ov = {"arb_link": np.array([cs.tau])} if bar else None
+    akern = active_kernel(sm)
+    jwa = jwc[..., act]
+    asm = assemble(akern, jwa, rotc, trc, lamc, np.zeros(nb), rates=rates, overrides=ov)
     dk = kkt_matrix(sm, asm.tangent, asm.phi_q).imag / _H
+    if bar:
+        dk = dk + dtau_i[:, None, None] * dkkt_tau[None]
     d_s, d_t = cs.d_travel, cs.d_tau
-    dd_s = -fac.solve((dk @ d_s)[:, :, None])[0, :, 0]
-    grad = d.grad[sm.active].astype(complex)
+    dd_s = -fac.solve((dk @ d_s).T[None])[0].T
+    grad = np.broadcast_to(d.grad[act], (nb, na)).astype(complex)
     if bar:
         r1 = assemble(
-            sm.kernel,
-            jwc,
+            akern,
+            jwa,
             rotc,
             trc,
             lamc,
-            np.zeros(1),
+            np.zeros(nb),
             tangent=False,
             rates=rates,
-            overrides={"arb_link": np.array([tau_c + 1.0])},
+            overrides={"arb_link": np.array([cs.tau + 1.0])},
         ).residual
-        dgrad = ((r1 - asm.residual)[0, sm.active]).imag / _H
-        rhs = dk @ d_t + np.concatenate([dgrad, np.zeros(sm.n_constraints)])[None]
-        dd_t = -fac.solve(rhs[:, :, None])[0, :, 0]
+        dgrad = (r1 - asm.residual).imag / _H  # d(dphi/dq) (B, na)
+        rhs = dk @ d_t + np.concatenate([dgrad, np.zeros((nb, sm.n_constraints))], axis=1)
+        dd_t = -fac.solve(rhs.T[None])[0].T
         grad = grad + 1j * _H * dgrad
     else:
-        dd_t = np.zeros_like(d_t)
-    ds_c = d_s + 1j * _H * dd_s
-    dt_c = d_t + 1j * _H * dd_t
-    a = -ds_c[-1]
-    b = -dt_c[-1]
-    c = grad @ ds_c[:na]
-    e = grad @ dt_c[:na]
-    spin = d.x[3:6] + 1j * _H * dspin
-    return a, b, c, e, spin, jwc[0], ds_c, dt_c
+        dd_t = np.zeros((nb, d_t.size))
+    ds_c = d_s[None] + 1j * _H * dd_s
+    dt_c = d_t[None] + 1j * _H * dd_t
+    a = -ds_c[:, -1]
+    b = -dt_c[:, -1]
+    c = np.sum(grad * ds_c[:, :na], axis=1)
+    e = np.sum(grad * dt_c[:, :na], axis=1)
+    spin = d.x[3:6][None] + 1j * _H * dspin
+    return a, b, c, e, spin, jwc, ds_c, dt_c
 
 
 def _roll_steer(am: AxleModel, parts, t_l, t_r, theta):
@@ -164,16 +213,21 @@ def _roll_steer(am: AxleModel, parts, t_l, t_r, theta):
     for i, (sm, p) in enumerate(zip(am.corners, parts, strict=True)):
         spin, jw, d_s, d_t = p[4:]
         sgn = 1.0 if i == 0 else -1.0
-        dv = np.zeros(sm.nv, dtype=complex)
-        dv[sm.active] = d_s[: sm.n_active] * ds[i] + sgn * d_t[: sm.n_active] * dtau
-        omega = knuckle_twist(sm, jw, dv)[3:]
+        na = sm.n_active
+        dv = np.zeros(np.shape(d_s)[:-1] + (sm.nv,), dtype=complex)
+        dv[..., sm.active] = (
+            d_s[..., :na] * np.asarray(ds[i])[..., None]
+            + sgn * d_t[..., :na] * np.asarray(dtau)[..., None]
+        )
+        omega = knuckle_twist(sm, jw, dv)[..., 3:]
         rates.append(_toe_rate(sm, spin, omega))
     return 0.5 * (rates[1] - rates[0])
 
 
-def _at_state(am, atol, st, theta, half, dhalf, dload0):
-    """Roll steer and its gradient (n,) at one roll state."""
-    cd = coupled_design(am, st, atol)
+def _at_state(am, atol, st, theta, half, dhalf, dload0, rates):
+    """Roll steer and its gradient (n,) at one roll state (``rates``: each corner's bushing
+    rates of the design, or None)."""
+    cd = coupled_design(am, st, atol, rates=rates)
     nl, n = atol.n_left, len(atol.components)
     k = am.bar_rate
     tn = math.tan(theta)
@@ -190,32 +244,41 @@ def _at_state(am, atol, st, theta, half, dhalf, dload0):
     for cs, d in zip(st.corners, cd.corners, strict=True):
         real.append((cs.a, cs.b, cs.c, cs.e, d.x[3:6], cs.jw, cs.d_travel, cs.d_tau))
     value = float(np.real(_roll_steer(am, real, half[0], half[1], theta)))
-    grad = np.zeros(n)
-    for col_j in range(n):
-        parts = []
-        for i, (sm, cs, d, tol) in enumerate(
-            zip(am.corners, st.corners, cd.corners, tols, strict=True)
-        ):
-            sgn = 1.0 if i == 0 else -1.0
-            own_range = range(0, nl) if i == 0 else range(nl, n)
-            own = col_j - own_range.start if col_j in own_range else None
-            direction = cs.d_travel * ds[i][col_j] + cs.d_tau * sgn * dtau[col_j]
-            if own is not None:
-                direction = direction + d.sol[:, own]
-            dspin = (
-                cd.dx[i][3:6, col_j]
-                + cs.dx_travel[3:6] * ds[i][col_j]
-                + sgn * cs.dx_tau[3:6] * (dtau[col_j] - cd.dtau[col_j])
-            )
-            parts.append(_corner_complex(sm, cs, d, tol, own, direction, sgn * dtau[col_j], dspin))
-        t_l = half[0] + 1j * _H * dhalf[0][col_j]
-        t_r = half[1] + 1j * _H * dhalf[1][col_j]
-        grad[col_j] = float(np.imag(_roll_steer(am, parts, t_l, t_r, theta)) / _H)
+    parts = []
+    cols = np.arange(n)
+    for i, (sm, cs, d, tol) in enumerate(
+        zip(am.corners, st.corners, cd.corners, tols, strict=True)
+    ):
+        sgn = 1.0 if i == 0 else -1.0
+        mine = slice(0, nl) if i == 0 else slice(nl, n)
+        own = np.full(n, -1)
+        own[mine] = np.arange(len(tol.components))
+        # the total direction of each column: the state's change and the own design's
+        direction = np.outer(ds[i], cs.d_travel) + sgn * np.outer(dtau, cs.d_tau)
+        direction[mine] += d.sol.T
+        dspin = (
+            cd.dx[i][3:6].T
+            + np.outer(ds[i], cs.dx_travel[3:6])
+            + sgn * np.outer(dtau - cd.dtau, cs.dx_tau[3:6])
+        )
+        dk_tau = _torque_kkt(sm, d, cs, rates[i]) if "arb_link" in sm.elements else None
+        parts.append(
+            _corner_complex(sm, cs, d, tol, own, direction, sgn * dtau, dspin, rates[i], dk_tau)
+        )
+    t_l = half[0] + 1j * _H * dhalf[0][cols]
+    t_r = half[1] + 1j * _H * dhalf[1][cols]
+    grad = np.imag(_roll_steer(am, parts, t_l, t_r, theta)) / _H
     return value, grad
 
 
 def roll_steer_sensitivity(
-    am: AxleModel, atol: AxleToleranceSpec, roll: np.ndarray, *, options=None
+    am: AxleModel,
+    atol: AxleToleranceSpec,
+    roll: np.ndarray,
+    *,
+    options=None,
+    designs=None,
+    event: tuple | None = None,
 ) -> AxleSensitivity:
     """Roll steer and its exact design gradients over the roll event (module docstring).
 
@@ -225,6 +288,14 @@ def roll_steer_sensitivity(
         atol: The axle tolerances.
         roll: Roll angles [rad].
         options: Newton's rules for the corners.
+        designs: A perturbed design of each corner, ``((q, rates) left, (q, rates)
+            right)`` (:class:`~macpherson.axle.solve.AxleSolver`'s ``designs``): the roll
+            event of that design (its own design state, half tracks and axle load, as the
+            axle's Monte Carlo runs it) and the gradients there, its bushing rates
+            included; default the nominal design.
+        event: That design's roll event at ``roll`` already solved, ``(design state, half
+            tracks, states)`` as :func:`~macpherson.axle.events.event_states` returns it
+            (default: solved here).
 
     Returns:
         An :class:`~macpherson.axle.sensitivity.AxleSensitivity` of event ``roll`` (its
@@ -232,17 +303,20 @@ def roll_steer_sensitivity(
 
     Raises:
         ModelError: no finite roll angles.
+        AssemblyError, ConvergenceError: the design's axle does not reach a roll angle.
     """
     roll = np.asarray(roll, float)
     if roll.ndim != 1 or roll.size == 0 or not np.all(np.isfinite(roll)):
         raise ModelError(f"the roll angles must be finite numbers, got {roll!r}")
-    solver = AxleSolver(am, options=options)
-    st0, half, states = event_states(solver, "roll", roll)
-    cd0 = coupled_design(am, st0, atol)
+    rates = (None, None) if designs is None else (designs[0][1], designs[1][1])
+    if event is None:
+        event = event_states(AxleSolver(am, options=options, designs=designs), "roll", roll)
+    st0, half, states = event
+    cd0 = coupled_design(am, st0, atol, rates=rates)
     dhalf = _half_track_gradients(am, st0, cd0)
     dload0 = cd0.dload[0] + cd0.dload[1]
     rows = [
-        _at_state(am, atol, st, float(th), half, dhalf, dload0)
+        _at_state(am, atol, st, float(th), half, dhalf, dload0, rates)
         for st, th in zip(states, roll, strict=True)
     ]
     return AxleSensitivity(
