@@ -225,15 +225,15 @@ def placements(kernel: Kernel, model: pin.Model, data: pin.Data, q: np.ndarray):
 
 
 def _placement_proxies(kernel: Kernel, data: pin.Data) -> list:
-    """Pinocchio's ``data.oMi[j]`` of the kernel's moving used joints, fetched once per
-    workspace (each fetch builds a proxy, which then follows every later computation)."""
-    cache = getattr(data, "_kernel_proxies", None)
-    key = tuple(j for _, j in kernel.moving_slots)
-    if cache is None or cache[0] != key:
-        omi = data.oMi
-        cache = (key, [omi[j] for j in key])
-        data._kernel_proxies = cache
-    return cache[1]
+    """Pinocchio's ``data.oMi[j]`` of the kernel's moving used joints, fetched once per gather
+    (each fetch builds a proxy, which then follows every computation of the gather).
+
+    Not cached on ``data``: a proxy keeps its ``Data`` alive, so a cache on the ``Data`` is a
+    reference cycle Python cannot collect (each workspace then leaked ~1.4 MB; the axle Monte
+    Carlo builds workspaces per sample). A fetch costs a few microseconds per gather.
+    """
+    omi = data.oMi
+    return [omi[j] for _, j in kernel.moving_slots]
 
 
 _HOMOGENEOUS = operator.attrgetter("homogeneous")
