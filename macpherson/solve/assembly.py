@@ -57,6 +57,13 @@ _SMALL = SMALL
 _cross = cross
 
 
+def _expanded(a: np.ndarray, size: int, *, axis: int = -1) -> np.ndarray:
+    """``a`` with its length-one axis ``axis`` repeated ``size`` times (a contiguous copy)."""
+    shape = list(a.shape)
+    shape[axis] = size
+    return np.ascontiguousarray(np.broadcast_to(a, tuple(shape)))
+
+
 def _cross_cols(a: np.ndarray, m: np.ndarray) -> np.ndarray:
     """``a x`` every column of ``m``: a (..., 3), m (..., 3, k) -> (..., 3, k) (one stacked
     3 x 3 product: 2-3x faster than elementwise products on strided slices at any batch)."""
@@ -154,8 +161,11 @@ class Kernel:
         self.incidence_t = inc.T.copy()
         # constant arrays in the shapes the assembly uses
         self.pt_col = self.pt_local[:, :, None]
-        self.pt_local_cols = tuple(self.pt_local[:, None, c].copy() for c in range(3))
-        self.pt_mask3 = self.pt_mask[:, None, :]
+        # constants of the elementwise products over a batch, stored in the products' full
+        # shapes (not broadcast): numpy then runs one inner loop over their whole extent
+        # instead of one per 3 or nv elements (the same products, a fraction of the calls)
+        self.pt_local_cols = tuple(_expanded(self.pt_local[:, None, c], 3) for c in range(3))
+        self.pt_mask3 = _expanded(self.pt_mask[:, None, :], 3, axis=1)
         self.pt_mask_t = self.pt_mask.T.copy()
         self.wheel_mask_col = self.wheel_mask[:, None]
         #: Tangent coordinates the assembly runs over (None: all nv; see :meth:`restricted`).
@@ -179,7 +189,7 @@ class Kernel:
         k.anc_t = self.anc_t[np.ix_(cols, cols)]
         k.pt_mask = self.pt_mask[:, cols]
         k.wheel_mask = self.wheel_mask[cols]
-        k.pt_mask3 = k.pt_mask[:, None, :]
+        k.pt_mask3 = _expanded(k.pt_mask[:, None, :], 3, axis=1)
         k.pt_mask_t = k.pt_mask.T.copy()
         k.wheel_mask_col = k.wheel_mask[:, None]
         # kinds with arrays indexed by coordinate restrict them (ElementKind.restricted)
@@ -200,7 +210,7 @@ class Kernel:
         k = copy.copy(self)
         k.rows = r
         k.anc_t = self.anc_t[r]
-        k.pt_mask3_rows = self.pt_mask3[..., r]
+        k.pt_mask3_rows = np.ascontiguousarray(self.pt_mask3[..., r])
         k.pt_mask_t = self.pt_mask_t[r]
         k.wheel_mask_col = self.wheel_mask_col[r]
         k.kinds = {name: e.with_tangent_rows(r) for name, e in self.kinds.items()}
@@ -415,10 +425,14 @@ def assemble(
         jw_r, nr, mask3 = jw[..., K.rows], K.rows.size, K.pt_mask3_rows
     jw_t = jw_r.swapaxes(-1, -2)  # (..., nr, 6)
     fk, mk = wsub[..., :3], wsub[..., 3:]
-    # rows [yv, x] against [J_v; J_w]: x = v_k x f + w_k x m, yv = w_k x f
-    vf_wf = _cross(jw_t.reshape(lead + (nr, 2, 3)), fk[..., None, :])  # (..., nr, 2, 3)
-    x = vf_wf[..., 0, :] + _cross(jw_t[..., 3:], mk)
-    k = (np.concatenate([vf_wf[..., 1, :], x], axis=-1) @ jw) * K.anc_t
+    # rows [yv, x] against [J_v; J_w]: x = v_k x f + w_k x m, yv = w_k x f (each cross
+    # product over whole (..., nr, 3) operands: no broadcast inner axis of two)
+    # product over whole (..., nr, 3) operands: no broadcast inner axis of two), of the
+    # kind the pair (..., nr, 2, 3) x (..., nr, 1, 3) had by its size
+    jv_t, jo_t = jw_t[..., :3], jw_t[..., 3:]
+    small_f = jw_t.size <= _SMALL
+    x = _cross(jv_t, fk, small=small_f) + _cross(jo_t, mk)
+    k = (np.concatenate([_cross(jo_t, fk, small=small_f), x], axis=-1) @ jw) * K.anc_t
     # moment arm of point forces: -w_i^T [h]x J_p
     om_p = jw_r[..., None, 3:, :] * mask3
     hj = _cross_cols(h, jp).reshape(lead + (3 * npt, nv))
