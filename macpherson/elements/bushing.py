@@ -34,6 +34,11 @@ from macpherson.elements.bushing_rotation import DEFAULT_MEASURE, MEASURES, rota
 __all__ = ["BushingModel", "BushingData", "Bushings", "rate_derivatives"]
 
 
+def _along_rows(rate: np.ndarray) -> np.ndarray:
+    """Rates (..., 3) repeated along the rows they scale: (..., 3, 3), ``[i, j] = rate[i]``."""
+    return np.repeat(rate[..., :, None], 3, axis=-1)
+
+
 @dataclass(frozen=True)
 class BushingModel:
     """One bushing: frames ``a`` (deflections measured in it) and ``c``, rates ``kt`` (3,)
@@ -95,6 +100,7 @@ class Bushings(ElementKind):
         self.tc = np.array([x.c.placement.translation for x in b]).reshape(-1, 3)
         self.kt = np.array([x.kt for x in b], dtype=float).reshape(-1, 3)
         self.kr = np.array([x.kr for x in b], dtype=float).reshape(-1, 3)
+        self.kt3, self.kr3 = _along_rows(self.kt), _along_rows(self.kr)
         self._set_masks(desc[:, self.ja].T.copy(), desc[:, self.jc].T.copy())
         self.tc_col = self.tc[:, :, None]
         self.ta_col = self.ta[:, :, None]
@@ -164,8 +170,10 @@ class Bushings(ElementKind):
     def _set_masks(self, mask_a: np.ndarray, mask_c: np.ndarray) -> None:
         """(nb, nv) masks: coordinate k moves frame A's (C's) joint."""
         self.mask_a, self.mask_c = mask_a, mask_c
-        self.mask_a3 = mask_a[:, None, :]
-        self.mask_c3 = mask_c[:, None, :]
+        # (nb, 6, nv), not broadcast over the twist's six rows: the products with a batch's
+        # Jacobians then run one numpy inner loop per bushing, not one per row
+        self.mask_a3 = np.repeat(mask_a[:, None, :], 6, axis=1)
+        self.mask_c3 = np.repeat(mask_c[:, None, :], 6, axis=1)
         #: (nv, nb): coordinate k carries C's wrench minus A's
         self.mask_dt = (mask_c - mask_a).T.copy()
 
@@ -229,8 +237,11 @@ class Bushings(ElementKind):
         dt_ = np.result_type(ws.p, kt, kr)  # complex when differentiated by the complex step
         # K_rel: d(w in C)/d(relative motion in C)
         krel = np.zeros(lead + (nb, 6, 6), dtype=dt_)
-        krel[..., :3, :3] = r_t @ (kt[..., :, None] * r_rel)
-        kr_rr = g.swapaxes(-1, -2) @ (kr[..., :, None] * g) + hessian(y)
+        # the rates repeated along the rows they scale (one numpy inner loop per batch, not
+        # one per row of three): the model's own once, others (perturbed designs) here
+        kt3, kr3 = (self.kt3, self.kr3) if kt is self.kt else (_along_rows(kt), _along_rows(kr))
+        krel[..., :3, :3] = r_t @ (kt3 * r_rel)
+        kr_rr = g.swapaxes(-1, -2) @ (kr3 * g) + hessian(y)
         # world: K_w = Ad*(oMc) K_rel Ad(oMc)^-1, Ad(M)^-1 = Ad*(M)^T
         adf = np.zeros(lead + (nb, 6, 6), dtype=dt_)
         adf[..., :3, :3] = o_rc
