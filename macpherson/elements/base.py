@@ -61,8 +61,10 @@ SMALL = 96
 
 
 def skew_batch(v: np.ndarray) -> np.ndarray:
-    """Cross-product matrices over the last axis: (..., 3) -> (..., 3, 3)."""
-    return (v @ _SKEW).reshape(v.shape[:-1] + (3, 3))
+    """Cross-product matrices over the last axis: (..., 3) -> (..., 3, 3) (one matrix
+    product over every vector at once: a stack would call BLAS once per leading index;
+    exact either way, each entry being one component or zero)."""
+    return (v.reshape(-1, 3) @ _SKEW).reshape(v.shape[:-1] + (3, 3))
 
 
 def cross(a: np.ndarray, b: np.ndarray, *, small: bool | None = None) -> np.ndarray:
