@@ -13,6 +13,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import lapack
 
 from macpherson.characteristics.features import (
     feature_context,
@@ -24,14 +25,21 @@ from macpherson.characteristics.screw import knuckle_twist, screw_arrays
 from macpherson.characteristics.steer_axis import instantaneous_values
 from macpherson.exceptions import AssemblyError
 from macpherson.model.model import SuspensionData, SuspensionModel
-from macpherson.solve.assembly import gather, placements
+from macpherson.solve.assembly import assemble, gather, placements
 from macpherson.solve.equilibrium import (
     Equilibrium,
     kkt_solve,
     solve_equilibrium,
     wheel_centre_height,
 )
-from macpherson.solve.newton import NewtonOptions, det_signs, newton
+from macpherson.solve.newton import (
+    NewtonOptions,
+    active_kernel,
+    det_signs,
+    is_singular,
+    kkt_matrix,
+    newton,
+)
 from reliability.results import freeze_fields
 
 __all__ = ["SweepResult", "json_number", "position_values", "sweep", "travel_grid"]
@@ -138,22 +146,30 @@ BATCH_MIN = 12
 ANCHOR_SPACING = 0.03
 
 
-def _newton_batch(sm, sd, travel, idx, q, lam, z0, options, rates, e):
+def _newton_batch(sm, sd, travel, idx, q, lam, z0, options, rates, e, design=None):
     """Newton on the positions ``travel[idx]`` at once from ``q, lam`` (len(idx), nq),
     (len(idx), m): the :class:`~macpherson.solve.newton.NewtonResult`, the derivatives of
     the solutions with respect to the travel (len(idx), n_active + m) and the WORLD
-    Jacobians of the last iterates over every column (len(idx), 6, nv)."""
-    sol = newton(sm, sd.data, q, lam, z0 + travel[idx], travel[idx], options=options, rates=rates)
-    dsol = sol.factors.solve(np.broadcast_to(e, (idx.size, e.size)))
-    jw = np.zeros((idx.size, 6, sm.nv))
+    Jacobians of the last iterates over every column (len(idx), 6, nv). With ``design``
+    (a start ``(q, lam)``), the design position (travel 0) is solved in the same batch as
+    row 0 of the three (len(idx) + 1 rows)."""
+    tr = travel[idx]
+    if design is not None:
+        q = np.concatenate([design[0][None], q])
+        lam = np.concatenate([design[1][None], lam])
+        tr = np.concatenate([[0.0], tr])
+    sol = newton(sm, sd.data, q, lam, z0 + tr, tr, options=options, rates=rates)
+    dsol = sol.factors.solve(np.broadcast_to(e, (tr.size, e.size)))
+    jw = np.zeros((tr.size, 6, sm.nv))
     jw[:, :, sm.active] = sol.jw  # the Newton's Jacobians are over the active columns
     return sol, dsol, jw
 
 
-def _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e):
+def _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e, design=None):
     """Newton on the positions ``travel[idx]`` at once from ``starts``: ``(index,
     equilibrium, (dsol_dtravel, world_jacobian, sign of det KKT))`` per position, in the
-    order of ``idx``."""
+    order of ``idx``. With ``design`` (see :func:`_newton_batch`): that list and the
+    design's ``NewtonResult`` restricted to its row (a batch of one)."""
     sol, dsol, jw = _newton_batch(
         sm,
         sd,
@@ -165,9 +181,11 @@ def _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e):
         options,
         rates,
         e,
+        design,
     )
+    head = 0 if design is None else 1
     out = []
-    for b, i in enumerate(idx):
+    for b, i in enumerate(idx, start=head):
         eq = Equilibrium(
             sol.q[b],
             sol.lam[b],
@@ -178,7 +196,21 @@ def _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e):
             None,
         )
         out.append((i, eq, (dsol[b], jw[b], sol.det_sign[b])))
-    return out
+    if design is None:
+        return out
+    row0 = replace(
+        sol,
+        q=sol.q[:1],
+        lam=sol.lam[:1],
+        iterations=sol.iterations[:1],
+        residual=sol.residual[:1],
+        factors=sol.factors[0],
+        det_sign=sol.det_sign[:1],
+        jw=sol.jw[:1],
+        rot=sol.rot[:1],
+        tr=sol.tr[:1],
+    )
+    return out, row0
 
 
 def _predict(
@@ -281,24 +313,57 @@ def position_values(
 ANCHOR_PREDICTOR_TRUST = 0.5
 
 
-def _anchors_at_once(sm, sd, travel, members, eq0, d0, z0, options, rates, e):
-    """Every anchor ``members`` ((branch, index) pairs) in one batch from the design's
-    tangent predictor: :func:`_solve_batch`'s output, or None when the batch fails or a
-    solution lies farther from its predictor than :data:`ANCHOR_PREDICTOR_TRUST` times the
-    predicted motion (a jump to another branch of the mechanism)."""
+def _start_tangent(sm, sd, q0, z0, options, rates):
+    """The design Newton's first evaluation, at its start ``q0`` (multipliers zero): its
+    Newton iterate and the travel derivative from its matrix, ``(q1, lam1, d)``, the base
+    of the anchors' tangent predictor when they are solved in one batch with the design
+    (their predictors are then as good as from the design's solution: the same Newton
+    iterations on the bundled corners, the error being the travel's curvature). None when
+    that evaluation is not finite or its matrix singular (the design then solved alone
+    says why)."""
+    na, nc = sm.n_active, sm.n_constraints
+    kern = active_kernel(sm)
+    jw, rot, tr = gather(kern, sm.model, sd.data, q0[None])
+    asm = assemble(kern, jw[0], rot[0], tr[0], np.zeros(nc), z0, rates=rates)
+    r = np.concatenate([asm.residual, asm.phi])
+    if not np.all(np.isfinite(r)):
+        return None
+    kkt = kkt_matrix(sm, asm.tangent[None], asm.phi_q[None])[0]
+    if options.check_singular and is_singular(kkt):
+        return None
+    lu, piv, info = lapack.dgetrf(kkt)
+    if info != 0:
+        return None
+    rhs = np.zeros((na + nc, 2))
+    rhs[:, 0], rhs[-1, 1] = -r, 1.0
+    x = lapack.dgetrs(lu, piv, rhs)[0]
+    dv = np.zeros(sm.nv)
+    nrm = np.sqrt(np.sum(x[:na, 0] ** 2))
+    dv[sm.active] = x[:na, 0] * min(1.0, options.max_step / max(nrm, 1e-300))
+    return pin.integrate(sm.model, q0, dv), x[na:, 0], x[:, 1]
+
+
+def _anchors_at_once(sm, sd, travel, members, eq0, d0, z0, options, rates, e, design=None):
+    """Every anchor ``members`` ((branch, index) pairs) in one batch from the tangent
+    predictor at ``eq0`` (the design's solution, or with ``design`` (the design's start
+    ``(q, lam)``, solved in the same batch) its first Newton iterate: :func:`_start_tangent`)
+    with the derivative ``d0``: :func:`_solve_batch`'s output, or None when the batch fails
+    or a solution lies farther from its predictor than :data:`ANCHOR_PREDICTOR_TRUST` times
+    the predicted motion (a jump to another branch of the mechanism)."""
     idx = np.array([i for _, i in members])
     starts = [_predict(sm, eq0, d0, float(travel[i])) for i in idx]
     try:
-        batch = _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e)
+        found = _solve_batch(sm, sd, travel, idx, starts, z0, options, rates, e, design)
     except AssemblyError:
         return None
+    batch = found if design is None else found[0]
     moved = np.abs(d0[: sm.n_active])
     for (i, eq, _), (q_pred, _) in zip(batch, starts, strict=True):
         err = pin.difference(sm.model, q_pred, eq.q)[sm.active]
         bound = ANCHOR_PREDICTOR_TRUST * np.max(moved) * abs(travel[i]) + 1e-9
         if np.max(np.abs(err)) > bound:
             return None
-    return batch
+    return found
 
 
 def _march_anchors(sm, sd, travel, lists, eq0, d0, z0, options, rates, e, record, known):
@@ -398,31 +463,61 @@ def sweep(
 
     opt = NewtonOptions() if options is None else options
     q0 = sm.q0 if q_start is None else np.asarray(q_start, float)
-    sol0 = newton(
-        sm,
-        sd.data,
-        q0[None],
-        np.zeros((1, nc)),
-        np.array([z0]),
-        np.zeros(1),
-        options=opt,
-        rates=rates,
-    )
+    opt_c = replace(opt, check_singular=False)
+    order = np.argsort(travel)
+    branches = (order[travel[order] >= 0.0], order[travel[order] < 0.0][::-1])
+    e = np.zeros(na + nc)
+    e[-1] = 1.0  # d(Phi_drive)/d(travel) = -1  ->  KKT d = -(-e)
+    one_by_one = n < BATCH_MIN or visitor is not None
+    lists: list[list[int]] = []
+    if not one_by_one:
+        # anchors every ANCHOR_SPACING along both branches
+        for branch in branches:
+            kept, s_prev = [], 0.0
+            for i in branch:
+                if abs(travel[i] - s_prev) >= ANCHOR_SPACING or i == branch[-1]:
+                    kept.append(int(i))
+                    s_prev = float(travel[i])
+            lists.append(kept)
+    members = [(b, i) for b, x in enumerate(lists) for i in x]
+    # the design position and every anchor in one batch (the Newton's fixed cost of a small
+    # batch is paid once, not once for the design and once for the anchors), the anchors
+    # from the tangent predictor at the design Newton's first iterate; a failure, or a
+    # solution that strays from its predictor (another branch), falls back to the design
+    # alone and the marching below
+    together = None
+    if members:
+        start = _start_tangent(sm, sd, q0, z0, opt, rates)
+        if start is not None:
+            q1, lam1, d1 = start
+            base = Equilibrium(q1, lam1, 0.0, True, 0, np.inf, None)
+            together = _anchors_at_once(
+                sm, sd, travel, members, base, d1, z0, opt_c, rates, e, (q0, np.zeros(nc))
+            )
+    if together is None:
+        sol0 = newton(
+            sm,
+            sd.data,
+            q0[None],
+            np.zeros((1, nc)),
+            np.array([z0]),
+            np.zeros(1),
+            options=opt,
+            rates=rates,
+        )
+        batch = None
+    else:
+        batch, sol0 = together
     sd.lu, sd.piv = sol0.factors.lu[0], sol0.factors.piv[0]
     sign0 = float(sol0.det_sign[0])
     eq0 = Equilibrium(
         sol0.q[0], sol0.lam[0], 0.0, True, int(sol0.iterations[0]), float(sol0.residual[0]), None
     )
-    opt_c = replace(opt, check_singular=False)
     d0 = _derivative(sm, sd)
     pin.computeJointJacobians(sm.model, sd.data, eq0.q)
     jw0 = np.reshape(sd.data.J, (6, sm.nv)).copy()
 
-    order = np.argsort(travel)
-    branches = (order[travel[order] >= 0.0], order[travel[order] < 0.0][::-1])
-    e = np.zeros(na + nc)
-    e[-1] = 1.0  # d(Phi_drive)/d(travel) = -1  ->  KKT d = -(-e)
-    if n < BATCH_MIN or visitor is not None:
+    if one_by_one:
         # one by one: the visitor sees each position's factorization in ``sd``
         for branch in branches:
             eq, d, s_prev = eq0, d0, 0.0
@@ -437,23 +532,10 @@ def sweep(
                 record(int(i), eq, d, np.reshape(sd.data.J, (6, sm.nv)), sign)
                 s_prev = s
     else:
-        # anchors every ANCHOR_SPACING along both branches, the two branches in one batch,
-        # then every other position at once from its nearest anchor's predictor
-        lists = []
-        for branch in branches:
-            kept, s_prev = [], 0.0
-            for i in branch:
-                if abs(travel[i] - s_prev) >= ANCHOR_SPACING or i == branch[-1]:
-                    kept.append(int(i))
-                    s_prev = float(travel[i])
-            lists.append(kept)
+        # the anchors (solved with the design above, or marching outwards), then every
+        # other position at once from the Hermite predictor between the two around it
         known = [(eq0, d0)]
         solved = np.zeros(n, dtype=bool)
-        # every anchor at once from the design's tangent predictor (the Newton's fixed cost
-        # of a small batch is paid once, not once per 30 mm); a failure, or a solution that
-        # strays from its predictor (another branch), falls back to the marching below
-        members = [(b, i) for b, x in enumerate(lists) for i in x]
-        batch = _anchors_at_once(sm, sd, travel, members, eq0, d0, z0, opt_c, rates, e)
         if batch is not None:
             for i, eq, d in batch:
                 record(int(i), eq, *d)
