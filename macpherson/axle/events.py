@@ -183,6 +183,8 @@ class AxleEvent:
         }
         if self.load is not None:
             out["load"] = self.load
+        if self.event in ("steer", "load"):  # both wheels held at one travel
+            out["held_travel_mm"] = json_number(float(self.travel[0, 0]) * 1e3)
         out[self.abscissa] = [json_number(v * factor) for v in self.x]
         for side, vals in (("left", self.left), ("right", self.right)):
             out[side] = {

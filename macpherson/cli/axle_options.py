@@ -21,6 +21,7 @@ __all__ = [
     "load_kind",
     "refuse_axle_options",
     "refuse_corner_options",
+    "refuse_load_options",
     "run_axle_event",
 ]
 
@@ -122,6 +123,7 @@ def run_axle_event(args: argparse.Namespace, source: str | None = None):
     from macpherson.axle.events import axle_event
     from macpherson.axle.model import build_axle
 
+    refuse_load_options(args, args.event)
     spec = load_axle(args.axle if source is None else source)
     mode = "kinematic" if args.kinematic else "compliant"
     am = build_axle(spec, mode=mode, bar=not args.no_arb)
@@ -142,6 +144,17 @@ def run_axle_event(args: argparse.Namespace, source: str | None = None):
         values = args.travel
     ev = axle_event(am, args.event, values, side=args.side, travel=args.at * 1e-3, load=kind)
     return spec, am, ev
+
+
+def refuse_load_options(args: argparse.Namespace, event: str, *, axle: bool = True) -> None:
+    """Refuse a load option (``--lateral`` ...) with an event other than the axles' load
+    event (``axle``: the designs are axles): it would be ignored (:class:`ModelError`)."""
+    given = [flag for flag, _, _, _ in LOADS if getattr(args, flag[2:], None) is not None]
+    if given and (event != "load" or not axle):
+        raise ModelError(
+            f"{given[0]} is an option of the axles' load event (--event load), not of "
+            f"--event {event}"
+        )
 
 
 def load_kind(args: argparse.Namespace) -> str:

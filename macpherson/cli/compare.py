@@ -20,7 +20,12 @@ from macpherson.cli.args import (
     print_warnings,
     travel_arg,
 )
-from macpherson.cli.axle_options import LOADS, add_axle_event_args, run_axle_event
+from macpherson.cli.axle_options import (
+    LOADS,
+    add_axle_event_args,
+    refuse_load_options,
+    run_axle_event,
+)
 from macpherson.cli.tables import print_table
 from macpherson.exceptions import ModelError
 from macpherson.solve.sweep import travel_grid
@@ -139,11 +144,7 @@ def _check_loads(args: argparse.Namespace, event: str, axle: bool, computed: boo
     (:class:`ModelError`)."""
     given = [flag for flag, _, _, _ in LOADS if getattr(args, flag[2:]) is not None]
     if event != "load" or not axle:
-        if given:
-            raise ModelError(
-                f"{given[0]} is an option of the axles' load event (--event load), not of "
-                f"--event {event}"
-            )
+        refuse_load_options(args, event, axle=axle)
         return
     if not computed:
         return

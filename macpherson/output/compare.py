@@ -285,7 +285,8 @@ def compare_results(
 
 def _axle_position(results: Mapping[str, Mapping], src: Mapping[str, str]) -> str:
     """The design position of axle results, refused unless they are of one event (the
-    load event: of one load kind, over the same load levels)."""
+    load event: of one load kind, over the same load levels; the steer and load events: at
+    one held travel)."""
     first = next(iter(results))
     ref = results[first]
     event = ref.get("event")
@@ -300,6 +301,12 @@ def _axle_position(results: Mapping[str, Mapping], src: Mapping[str, str]) -> st
             raise FormatError(
                 f"is an axle {d.get('load')} load event, {src[first]} a {ref.get('load')} "
                 "one: compare results of one load kind",
+                path=src[name],
+            )
+        if d.get("held_travel_mm") != ref.get("held_travel_mm"):
+            raise FormatError(
+                f"holds the wheels at {d.get('held_travel_mm')} mm travel, {src[first]} at "
+                f"{ref.get('held_travel_mm')} mm: compare events at one held travel (--at)",
                 path=src[name],
             )
         if load_levels(d) == ():

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 
 import pytest
 
@@ -88,3 +89,33 @@ def test_axle_load_needs_one_load(capsys):
     assert main(["axle", "--event", "load"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "exactly one of --lateral" in err[0]
+
+
+def test_axle_load_option_with_another_event_is_refused(tmp_path, capsys):
+    """A load option with a non-load event would be ignored: exit 2, one line, no file."""
+    js = tmp_path / "p.json"
+    argv = ["axle", "--event", "parallel", "--travel", "0:10:10", "--lateral=1:1:1"]
+    assert main([*argv, "--json", str(js)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and re.search(
+        r"--lateral is an option of the axles' load event \(--event load\), not of "
+        r"--event parallel",
+        err[0],
+    ), err
+    assert not js.exists()
+
+
+@pytest.mark.parametrize(
+    ("event", "extra"), [("steer", ["--rack", "-10:10:10"]), ("load", ["--vertical=0:1:1"])]
+)
+def test_axle_held_travel_is_recorded(event, extra, tmp_path):
+    """The steer and load events record the travel both wheels are held at (``--at``)."""
+    js = tmp_path / "h.json"
+    argv = ["axle", "--event", event, "--kinematic", "--at", "12.5", *extra, "--json", str(js)]
+    assert main(argv) == 0
+    d = json.loads(js.read_text())
+    assert d["held_travel_mm"] == pytest.approx(12.5, abs=1e-9)
+    pj = tmp_path / "p.json"
+    argv = ["axle", "--event", "parallel", "--kinematic", "--travel", "0:10:10"]
+    assert main([*argv, "--json", str(pj)]) == 0
+    assert "held_travel_mm" not in json.loads(pj.read_text())

@@ -107,6 +107,7 @@ def test_axle_load_result_plots_against_its_load(loads):
         (["{mj}", "{vert}"], r"is an axle vertical load event, .* a lateral one: compare"),
         (["{mj}", "{levels}"], r"has the load levels \[-2000.0, 2000.0\] N, .* same levels"),
         (["{mj}", "{zero}"], r"has no load level other than 0"),
+        (["{mj}", "{held}"], r"holds the wheels at 12.0 mm travel, .* at 0.0 mm: compare"),
     ],
 )
 def test_compare_axle_load_errors_exit_2_one_line(loads, argv, match, tmp_path, capsys):
@@ -116,6 +117,7 @@ def test_compare_axle_load_errors_exit_2_one_line(loads, argv, match, tmp_path, 
         "vert": dict(mj, load="vertical"),
         "levels": dict(mj, load_N=[-2000.0, 0.0, 2000.0]),
         "zero": dict(mj, load_N=[0.0, 0.0, 0.0]),
+        "held": dict(mj, held_travel_mm=12.0),
     }
     for k, v in files.items():
         (tmp_path / "in" / f"{k}.json").write_text(json.dumps(v))
