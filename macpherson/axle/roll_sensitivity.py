@@ -57,7 +57,7 @@ from macpherson.characteristics.screw import knuckle_twist
 from macpherson.description.tolerances import ToleranceSpec
 from macpherson.exceptions import ModelError
 from macpherson.model.model import SuspensionModel
-from macpherson.sensitivity.direct import input_directions
+from macpherson.sensitivity.direct import complex_step_rates, input_directions
 from macpherson.solve.assembly import assemble
 from macpherson.solve.newton import active_kernel, kkt_matrix
 
@@ -151,21 +151,9 @@ def _corner_complex(
     djw, drot, dtr = input_directions(sm, jwb, rotb, trb, u)
     jwc, rotc, trc = jwb + 1j * _H * djw, rotb + 1j * _H * drot, trb + 1j * _H * dtr
     lamc = cs.eq.lam[None] + 1j * _H * direction[:, na:]
-    index = {bu.name: i for i, bu in enumerate(sm.bushings)}
-    rows = [
-        (r, tol.components[o])
-        for r, o in enumerate(own)
-        if o >= 0 and tol.components[o].bushing in index
-    ]
-    if rows:  # i h on each own bushing component's rate
-        kern = sm.kernel
-        kt0, kr0 = (kern.b_kt, kern.b_kr) if rates is None else rates
-        kt = np.broadcast_to(kt0, (nb,) + kern.b_kt.shape).astype(complex)
-        kr = np.broadcast_to(kr0, (nb,) + kern.b_kr.shape).astype(complex)
-        for r, comp in rows:
-            for ax in comp.axes:
-                (kt if comp.translational else kr)[r, index[comp.bushing], ax] += 1j * _H
-        rates = (kt, kr)
+    # i h on each own bushing component's rate
+    own_rows = [(r, tol.components[o]) for r, o in enumerate(own) if o >= 0]
+    rates = complex_step_rates(sm, own_rows, nb, rates)
     bar = "arb_link" in sm.elements
     ov = {"arb_link": np.array([cs.tau])} if bar else None
     akern = active_kernel(sm)

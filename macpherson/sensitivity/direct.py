@@ -56,6 +56,7 @@ __all__ = [
     "instantaneous_axis_sensitivities",
     "check_sites",
     "design_assembly",
+    "complex_step_rates",
     "design_inputs",
     "design_kernel",
     "input_directions",
@@ -529,6 +530,33 @@ def instantaneous_axis_sensitivities(
     return out
 
 
+def complex_step_rates(sm: SuspensionModel, rows, n: int, rates=None):
+    """The bushing rates of a batch of ``n`` rows, complex, with ``i h`` on the rate of each
+    ``(row, component)`` of ``rows`` (a row index or a slice; components not on a bushing of
+    ``sm`` are left out).
+
+    Args:
+        rates: The design's ``(kt, kr)`` (each (n_bushings, 3) or (n, n_bushings, 3)), or None
+            for the nominal ones.
+
+    Returns:
+        ``(kt, kr)`` complex (n, n_bushings, 3), or ``rates`` unchanged when no component of
+        ``rows`` is a bushing rate of ``sm``.
+    """
+    index = {b.name: i for i, b in enumerate(sm.bushings)}
+    rows = [(r, comp) for r, comp in rows if comp.bushing is not None and comp.bushing in index]
+    if not rows:
+        return rates
+    kern = sm.kernel
+    kt0, kr0 = (kern.b_kt, kern.b_kr) if rates is None else rates
+    kt = np.broadcast_to(kt0, (n,) + kern.b_kt.shape).astype(complex)
+    kr = np.broadcast_to(kr0, (n,) + kern.b_kr.shape).astype(complex)
+    for r, comp in rows:
+        for ax in comp.axes:
+            (kt if comp.translational else kr)[r, index[comp.bushing], ax] += 1j * _H
+    return (kt, kr)
+
+
 def design_inputs(
     sm: SuspensionModel, tol: ToleranceSpec, jw, rot, tr, lam, sol, c: int, rates=None
 ):
@@ -539,7 +567,6 @@ def design_inputs(
 
     Returns ``(jw, rot, tr, lam, rates)``, complex (``rates`` is the design's ``rates`` for a
     kinematic component, None at nominal)."""
-    kern = sm.kernel
     a = sm.active
     n = jw.shape[0]
     comp = tol.components[c]
@@ -548,14 +575,7 @@ def design_inputs(
     if comp.site is not None:
         u[:, sm.parameters] += tol.site_matrix()[:, c]
     djw, drot, dtr = _input_directions(sm, jw, rot, tr, u)
-    index = {b.name: i for i, b in enumerate(sm.bushings)}
-    if comp.bushing is not None and comp.bushing in index:
-        kt0, kr0 = (kern.b_kt, kern.b_kr) if rates is None else rates
-        kt = np.broadcast_to(kt0, (n,) + kern.b_kt.shape).astype(complex)
-        kr = np.broadcast_to(kr0, (n,) + kern.b_kr.shape).astype(complex)
-        for ax in comp.axes:
-            (kt if comp.translational else kr)[:, index[comp.bushing], ax] += 1j * _H
-        rates = (kt, kr)
+    rates = complex_step_rates(sm, [(slice(None), comp)], n, rates)
     return (
         jw + 1j * _H * djw,
         rot + 1j * _H * drot,
