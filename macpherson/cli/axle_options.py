@@ -18,6 +18,7 @@ __all__ = [
     "add_axle_event_args",
     "add_axle_reliability_args",
     "degree_grid",
+    "given_loads",
     "load_kind",
     "refuse_axle_options",
     "refuse_corner_options",
@@ -133,13 +134,13 @@ def run_axle_event(args: argparse.Namespace, source: str | None = None):
     elif args.event == "steer":
         values = args.rack * 1e-3
     elif args.event == "load":
-        given = [f for flag, _, f, _ in LOADS if getattr(args, flag[2:]) is not None]
+        given = given_loads(args)
         if len(given) != 1:
             raise ModelError(
                 "the load event needs exactly one of --lateral, --longitudinal, --aligning, "
                 f"--vertical (got {len(given)})"
             )
-        values = getattr(args, kind) * given[0]
+        values = getattr(args, kind) * given[0][2]
     else:
         values = args.travel
     ev = axle_event(am, args.event, values, side=args.side, travel=args.at * 1e-3, load=kind)
@@ -149,19 +150,23 @@ def run_axle_event(args: argparse.Namespace, source: str | None = None):
 def refuse_load_options(args: argparse.Namespace, event: str, *, axle: bool = True) -> None:
     """Refuse a load option (``--lateral`` ...) with an event other than the axles' load
     event (``axle``: the designs are axles): it would be ignored (:class:`ModelError`)."""
-    given = [flag for flag, _, _, _ in LOADS if getattr(args, flag[2:], None) is not None]
+    given = given_loads(args)
     if given and (event != "load" or not axle):
         raise ModelError(
-            f"{given[0]} is an option of the axles' load event (--event load), not of "
+            f"{given[0][0]} is an option of the axles' load event (--event load), not of "
             f"--event {event}"
         )
 
 
+def given_loads(args: argparse.Namespace) -> list[tuple[str, str, float, str]]:
+    """The entries of :data:`LOADS` whose option is given, in that order."""
+    return [entry for entry in LOADS if getattr(args, entry[1], None) is not None]
+
+
 def load_kind(args: argparse.Namespace) -> str:
     """The load kind of the load event's options (the first given; ``lateral`` if none)."""
-    return next(
-        (k for flag, k, _, _ in LOADS if getattr(args, flag[2:], None) is not None), "lateral"
-    )
+    given = given_loads(args)
+    return given[0][1] if given else "lateral"
 
 
 def add_axle_reliability_args(p: argparse.ArgumentParser) -> None:

@@ -21,8 +21,8 @@ from macpherson.cli.args import (
     travel_arg,
 )
 from macpherson.cli.axle_options import (
-    LOADS,
     add_axle_event_args,
+    given_loads,
     refuse_load_options,
     run_axle_event,
 )
@@ -142,7 +142,7 @@ def _check_loads(args: argparse.Namespace, event: str, axle: bool, computed: boo
     """The load options: exactly one, with a level other than 0, with the axles' load event
     when an axle file is analysed (``computed``); none with another event
     (:class:`ModelError`)."""
-    given = [flag for flag, _, _, _ in LOADS if getattr(args, flag[2:]) is not None]
+    given = [flag for flag, _, _, _ in given_loads(args)]
     if event != "load" or not axle:
         refuse_load_options(args, event, axle=axle)
         return
