@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from macpherson.axle.description import load_axle
 from macpherson.axle.sensitivity import (
     axle_gradients,
     axle_sensitivity_sweep,
@@ -34,11 +33,6 @@ NAMES = (
 )
 #: Components checked: kinematic (a length, a lateral position, a clearance) and stiffness.
 CHECKED = ("tie_rod_length", "lower_arm_Fy", "ball_B_clearance[z]", "bush_A_radial")
-
-
-@pytest.fixture(scope="module")
-def spec():
-    return load_axle()
 
 
 @pytest.fixture(scope="module")

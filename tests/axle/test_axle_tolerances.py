@@ -18,11 +18,6 @@ from macpherson.resources import bundled
 
 
 @pytest.fixture(scope="module")
-def spec():
-    return load_axle()
-
-
-@pytest.fixture(scope="module")
 def atol(spec):
     return load_axle_tolerances(spec)
 

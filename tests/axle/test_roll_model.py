@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 import macpherson.axle.reliability as reliability_module
-from macpherson.axle.description import load_axle
 from macpherson.axle.reliability import axle_reliability_summary
 from macpherson.axle.roll_model import AxleRollModel
 from macpherson.axle.roll_sensitivity import roll_steer_sensitivity
@@ -18,11 +17,6 @@ from macpherson.exceptions import AssemblyError, EquilibriumConvergenceError
 
 THETA = np.radians(2.0)
 VARS = ("tie_rod_length", "ball_B_clearance", "bush_A_radial", "bush_C_radial")
-
-
-@pytest.fixture(scope="module")
-def spec():
-    return load_axle()
 
 
 @pytest.fixture(scope="module")

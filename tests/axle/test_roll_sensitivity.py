@@ -7,7 +7,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from macpherson.axle.description import load_axle
 from macpherson.axle.events import axle_event, axle_values, event_states
 from macpherson.axle.roll_sensitivity import roll_steer_sensitivity
 from macpherson.axle.sensitivity import build_axle_sensitivity_model
@@ -18,11 +17,6 @@ from macpherson.sensitivity.perturbed import DesignMap
 
 THETA = np.radians(2.0)
 VARS = ("tie_rod_length", "lower_arm_Fy", "ball_B_clearance", "bush_A_radial")
-
-
-@pytest.fixture(scope="module")
-def spec():
-    return load_axle()
 
 
 @pytest.fixture(scope="module")
